@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.20)
+project(texres VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(TEXRES_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(TEXRES_WERROR "Treat warnings as errors" ON)
+
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(embree 3 REQUIRED)
+pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
+
+set(TEXRES_WARNINGS -Wall -Wextra -Wshadow -Wno-missing-field-initializers)
+if(TEXRES_WERROR)
+  list(APPEND TEXRES_WARNINGS -Werror)
+endif()
+add_compile_definitions(_POSIX_C_SOURCE=200809L _DEFAULT_SOURCE)
+if(TEXRES_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+file(GLOB TEXRES_LIB_SOURCES CONFIGURE_DEPENDS
+  src/core/*.c src/scene/*.c src/prepass/*.c src/estimate/*.c
+  src/image/*.c src/texture/*.c src/render/*.c)
+add_library(texres STATIC ${TEXRES_LIB_SOURCES})
+target_include_directories(texres PUBLIC include PRIVATE src)
+target_compile_options(texres PRIVATE ${TEXRES_WARNINGS})
+target_link_libraries(texres PRIVATE embree PkgConfig::CJSON PkgConfig::ASSIMP PNG::PNG JPEG::JPEG
+  PUBLIC Threads::Threads m)
+
+file(GLOB TEXRES_CLI_SOURCES CONFIGURE_DEPENDS tools/texres/*.c)
+add_executable(texres_cli ${TEXRES_CLI_SOURCES})
+set_target_properties(texres_cli PROPERTIES OUTPUT_NAME texres RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+target_compile_options(texres_cli PRIVATE ${TEXRES_WARNINGS})
+target_link_libraries(texres_cli PRIVATE texres)
+
+enable_testing()
+add_subdirectory(tests)
+add_subdirectory(bench)

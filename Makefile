@@ -1,0 +1,45 @@
+# The two commands: `make demo` and `make test`. Each installs the Debian
+# packages it needs (scripts/install-deps.sh, skipped when present), builds
+# into build/ and runs. `make` alone just builds.
+BUILD      ?= build
+ASAN_BUILD ?= build-asan
+JOBS       ?= $(shell nproc)
+SHARED     ?= $(abspath ../shared)
+
+.PHONY: all deps build asan test test-normal test-asan demo bench clean format
+
+all: build
+
+deps:
+	@scripts/install-deps.sh
+
+build: deps
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+	@cmake --build $(BUILD) -j $(JOBS)
+
+asan: deps
+	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DTEXRES_SANITIZE=ON >/dev/null
+	@cmake --build $(ASAN_BUILD) -j $(JOBS)
+
+test-normal: build
+	@cd $(BUILD) && TEXRES_SHARED=$(SHARED) ctest --output-on-failure -j $(JOBS)
+
+test-asan: asan
+	@cd $(ASAN_BUILD) && TEXRES_SHARED=$(SHARED) ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j $(JOBS)
+
+test: test-normal test-asan
+
+demo: build
+	@rm -rf $(BUILD)/demo
+	@$(BUILD)/texres demo-scene $(BUILD)/demo
+	@$(BUILD)/texres estimate $(BUILD)/demo/demo.gltf --json $(BUILD)/demo/report.json --heatmap $(BUILD)/demo/heatmap.png
+	@echo "report: $(BUILD)/demo/report.json   heatmap: $(BUILD)/demo/heatmap.png"
+
+bench: build
+	@$(BUILD)/bench/prepass_bench $(SHARED)
+
+clean:
+	rm -rf $(BUILD) $(ASAN_BUILD)
+
+format:
+	clang-format -i include/texres/*.h src/*/*.c src/*/*.h tools/texres/*.c tests/*.c tests/*.h bench/*.c

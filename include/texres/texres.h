@@ -1,0 +1,381 @@
+/* texres — view-dependent texture resolution for renderers.
+ *
+ * The only header a user includes. A context owns the allocator, the logger,
+ * the thread count and the last error message; every other object comes from
+ * a context and must be released before it. Unless said otherwise, functions
+ * taking the same context must not be called from several threads at once;
+ * objects from different contexts are independent.
+ *
+ * Every fallible call returns texres_result (TEXRES_OK = 0) and writes its
+ * outputs through trailing out_ pointers; on failure the outputs are left
+ * untouched and texres_context_error() holds a one-line message of the form
+ * "<file or object>: <what went wrong>". Zeroed option structs give the
+ * documented defaults; the resolved values are reported back.
+ */
+#ifndef TEXRES_H
+#define TEXRES_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TEXRES_VERSION_MAJOR 0
+#define TEXRES_VERSION_MINOR 1
+#define TEXRES_VERSION_PATCH 0
+
+/* ------------------------------------------------------------------ results */
+
+typedef enum texres_result {
+    TEXRES_OK = 0,
+    TEXRES_ERROR_INVALID_ARGUMENT, /* caller passed something unusable */
+    TEXRES_ERROR_OUT_OF_MEMORY,
+    TEXRES_ERROR_IO,               /* a file could not be read or written */
+    TEXRES_ERROR_INVALID_DATA,     /* a file is malformed */
+    TEXRES_ERROR_UNSUPPORTED,      /* valid, but not something texres handles */
+    TEXRES_ERROR_LIMIT,            /* exceeds a size limit (see texres_limits) */
+    TEXRES_ERROR_BACKEND,          /* a pre-pass backend failed to start or run */
+    TEXRES_ERROR_CANCELLED,        /* the progress callback asked to stop */
+} texres_result;
+
+/* Static name of a result code ("ok", "invalid data", ...). Never NULL. */
+const char *texres_result_string(texres_result r);
+
+/* ------------------------------------------------------------------ context */
+
+typedef struct texres_context texres_context;
+
+typedef enum texres_log_level {
+    TEXRES_LOG_ERROR = 0,
+    TEXRES_LOG_WARNING,
+    TEXRES_LOG_INFO,
+    TEXRES_LOG_DEBUG,
+} texres_log_level;
+
+/* Called from the thread that made the call being logged. */
+typedef void (*texres_log_fn)(void *user, texres_log_level level, const char *message);
+
+/* Progress of a long stage: done of total units. Return non-zero to cancel;
+ * the running call then returns TEXRES_ERROR_CANCELLED. Called from the
+ * thread that made the call, never from workers. */
+typedef int (*texres_progress_fn)(void *user, const char *stage, uint64_t done, uint64_t total);
+
+typedef struct texres_allocator {
+    void *(*alloc)(void *user, size_t size);             /* NULL: malloc */
+    void *(*realloc)(void *user, void *ptr, size_t size);
+    void (*free)(void *user, void *ptr);
+    void *user;
+} texres_allocator;
+
+/* Hard limits on outside data, checked before anything is allocated for it.
+ * 0 means the default given. */
+typedef struct texres_limits {
+    uint64_t max_file_bytes;     /* default 4 GiB: largest scene/buffer file read */
+    uint32_t max_image_side;     /* default 65536 texels */
+    uint64_t max_image_texels;   /* default 2^30 texels (w*h) */
+    uint64_t max_triangles;      /* default 2^28 */
+    uint32_t max_node_depth;     /* default 1024 */
+} texres_limits;
+
+typedef struct texres_context_options {
+    texres_allocator allocator;
+    texres_log_fn log;            /* NULL: warnings and errors to stderr */
+    void *log_user;
+    /* Most verbose level passed on. 0 is TEXRES_LOG_ERROR; set TEXRES_LOG_WARNING
+     * or above to see warnings (the CLI does). */
+    texres_log_level log_level;
+    texres_progress_fn progress;  /* NULL: no progress reports */
+    void *progress_user;
+    int threads;                  /* 0: all cores */
+    texres_limits limits;
+} texres_context_options;
+
+/* opts may be NULL (all defaults). */
+texres_result texres_context_create(const texres_context_options *opts, texres_context **out_ctx);
+/* NULL does nothing. Every object made from the context must be released first. */
+void texres_context_release(texres_context *ctx);
+/* The last error message for this context; "" when none. Valid until the next call. */
+const char *texres_context_error(const texres_context *ctx);
+/* Resolved worker thread count. */
+int texres_context_threads(const texres_context *ctx);
+
+/* ------------------------------------------------------------------ scene */
+
+typedef struct texres_scene texres_scene;
+
+#define TEXRES_MAX_UV_SETS 4
+
+/* What a texture is used for in a material. The per-kind bias of the
+ * estimate is chosen by this. */
+typedef enum texres_kind {
+    TEXRES_KIND_BASE_COLOR = 0,
+    TEXRES_KIND_METALLIC_ROUGHNESS,
+    TEXRES_KIND_NORMAL,
+    TEXRES_KIND_OCCLUSION,
+    TEXRES_KIND_EMISSIVE,
+    TEXRES_KIND_TRANSMISSION,
+    TEXRES_KIND_THICKNESS,
+    TEXRES_KIND_CLEARCOAT,
+    TEXRES_KIND_CLEARCOAT_ROUGHNESS,
+    TEXRES_KIND_CLEARCOAT_NORMAL,
+    TEXRES_KIND_SHEEN_COLOR,
+    TEXRES_KIND_SHEEN_ROUGHNESS,
+    TEXRES_KIND_SPECULAR,
+    TEXRES_KIND_SPECULAR_COLOR,
+    TEXRES_KIND_IRIDESCENCE,
+    TEXRES_KIND_IRIDESCENCE_THICKNESS,
+    TEXRES_KIND_ANISOTROPY,
+    TEXRES_KIND_DIFFUSE_TRANSMISSION,
+    TEXRES_KIND_DIFFUSE_TRANSMISSION_COLOR,
+    TEXRES_KIND_COUNT
+} texres_kind;
+
+/* glTF-style name of a kind ("baseColor", "normal", ...); NULL when out of range. */
+const char *texres_kind_name(texres_kind kind);
+/* Inverse of texres_kind_name; returns -1 for an unknown name. */
+int texres_kind_from_name(const char *name);
+
+typedef enum texres_texture_source {
+    TEXRES_SOURCE_IMAGE = 0,      /* pixels come from an image file or memory */
+    TEXRES_SOURCE_PROCEDURAL,     /* pixels come from a callback */
+    TEXRES_SOURCE_COMMAND,        /* pixels come from an external command */
+} texres_texture_source;
+
+/* Makes width x height pixels of `channels` floats each, row-major, top row
+ * first, into out_pixels. May be called from any thread; must be
+ * deterministic. Return 0 on success. */
+typedef int (*texres_synthesize_fn)(void *user, int width, int height, int channels, float *out_pixels);
+
+typedef struct texres_texture_desc {
+    texres_texture_source source;
+    const char *name;             /* for reports (uri or a label); copied */
+    const char *uri;              /* image file or preview; copied; may be NULL */
+    /* Size of the image, or the reference size of a procedural texture (the
+     * size the naive approach would make). 0 x 0: unknown. */
+    int width, height;
+    int channels;                 /* 1..4; 0: 4 */
+    int bytes_per_channel;        /* 1, 2 or 4; 0: 1 */
+    texres_synthesize_fn synthesize;  /* TEXRES_SOURCE_PROCEDURAL */
+    void *user;                   /* kept, not owned: must outlive the scene */
+    const char *command;          /* TEXRES_SOURCE_COMMAND: template, copied */
+} texres_texture_desc;
+
+typedef enum texres_alpha_mode {
+    TEXRES_ALPHA_OPAQUE = 0,
+    TEXRES_ALPHA_MASK,
+    TEXRES_ALPHA_BLEND,
+} texres_alpha_mode;
+
+/* One texture use in a material (a glTF textureInfo). */
+typedef struct texres_texture_slot {
+    int texture;                  /* texture id, or -1 for an empty slot */
+    texres_kind kind;
+    int uv_set;                   /* 0..TEXRES_MAX_UV_SETS-1 */
+    /* KHR_texture_transform: uv' = offset + R(rotation) * S(scale) * uv.
+     * scale 0,0 means 1,1 (zero is default). */
+    float offset[2];
+    float rotation;               /* radians, as the glTF extension defines it */
+    float scale[2];
+} texres_texture_slot;
+
+#define TEXRES_MAX_SLOTS 24
+
+typedef struct texres_material_desc {
+    const char *name;             /* copied; may be NULL */
+    texres_alpha_mode alpha_mode;
+    float alpha_cutoff;           /* 0: 0.5 */
+    float base_color[4];          /* all 0: 1,1,1,1 */
+    float metallic, roughness;    /* factors, as glTF (defaults 1, 1 are the caller's to set) */
+    float transmission;           /* KHR_materials_transmission factor */
+    float ior;                    /* 0: 1.5 */
+    float thickness;              /* KHR_materials_volume thicknessFactor; 0: thin-walled */
+    int double_sided;
+    int slot_count;
+    texres_texture_slot slots[TEXRES_MAX_SLOTS];
+} texres_material_desc;
+
+/* Triangle mesh. Arrays are copied. Indices are triangles (3 per face). */
+typedef struct texres_mesh_desc {
+    const char *name;             /* copied; may be NULL */
+    uint32_t vertex_count;
+    const float *positions;       /* 3 floats per vertex */
+    const float *normals;         /* 3 floats per vertex, or NULL */
+    const float *uvs[TEXRES_MAX_UV_SETS]; /* 2 floats per vertex each, or NULL */
+    uint32_t index_count;         /* multiple of 3 */
+    const uint32_t *indices;
+    int material;                 /* material id, or -1 for the default material */
+} texres_mesh_desc;
+
+/* A pinhole camera looking from position at target. */
+typedef struct texres_camera_desc {
+    const char *name;
+    float position[3];
+    float target[3];              /* looked-at point */
+    float up[3];                  /* all 0: 0,1,0 */
+    float yfov;                   /* radians; 0: 0.6911 (39.6 degrees, glTF exporters' default) */
+} texres_camera_desc;
+
+typedef struct texres_scene_stats {
+    int meshes, instances, materials, textures, cameras;
+    uint64_t triangles;           /* over all instances */
+    float bounds_min[3], bounds_max[3];
+} texres_scene_stats;
+
+typedef struct texres_load_options {
+    int scene;                    /* glTF scene index; -1 or 0 with none: the default scene */
+    int reserved;
+} texres_load_options;
+
+texres_result texres_scene_create(texres_context *ctx, texres_scene **out_scene);
+/* Reads .gltf/.glb with texres's own reader, other formats (OBJ, FBX, ...)
+ * through assimp. Image sizes come from the file headers; pixels are not
+ * decoded. opts may be NULL. Errors name the file. */
+texres_result texres_scene_load(texres_context *ctx, const char *path, const texres_load_options *opts,
+                                texres_scene **out_scene);
+void texres_scene_release(texres_scene *scene);
+
+texres_result texres_scene_add_texture(texres_scene *scene, const texres_texture_desc *desc, int *out_id);
+texres_result texres_scene_add_material(texres_scene *scene, const texres_material_desc *desc, int *out_id);
+texres_result texres_scene_add_mesh(texres_scene *scene, const texres_mesh_desc *desc, int *out_id);
+/* Places a mesh in the world. transform: column-major 4x4, NULL for identity. */
+texres_result texres_scene_add_instance(texres_scene *scene, int mesh, const float transform[16], int *out_id);
+texres_result texres_scene_add_camera(texres_scene *scene, const texres_camera_desc *desc, int *out_id);
+
+void texres_scene_get_stats(const texres_scene *scene, texres_scene_stats *out_stats);
+/* Read back what was added or loaded. Pointers stay valid while the scene lives. */
+texres_result texres_scene_get_texture(const texres_scene *scene, int id, texres_texture_desc *out_desc);
+texres_result texres_scene_get_camera(const texres_scene *scene, int id, texres_camera_desc *out_desc);
+/* Path the scene was loaded from; NULL for a scene built through the API. */
+const char *texres_scene_path(const texres_scene *scene);
+
+/* ------------------------------------------------------------------ estimate */
+
+typedef enum texres_method {
+    TEXRES_METHOD_DEFAULT = 0,    /* raytrace */
+    TEXRES_METHOD_RAYTRACE,
+    TEXRES_METHOD_RASTER,
+} texres_method;
+
+typedef enum texres_filter {
+    TEXRES_FILTER_DEFAULT = 0,    /* anisotropic */
+    TEXRES_FILTER_ANISOTROPIC,
+    TEXRES_FILTER_ISOTROPIC,
+} texres_filter;
+
+typedef enum texres_round {
+    TEXRES_ROUND_DEFAULT = 0,     /* mip */
+    TEXRES_ROUND_MIP,             /* original / 2^k, per axis */
+    TEXRES_ROUND_POW2,            /* next power of two */
+    TEXRES_ROUND_MULT4,           /* next multiple of 4 */
+    TEXRES_ROUND_EXACT,           /* ceil */
+} texres_round;
+
+typedef enum texres_unseen {
+    TEXRES_UNSEEN_DEFAULT = 0,    /* keep */
+    TEXRES_UNSEEN_KEEP,           /* unseen textures keep their original size */
+    TEXRES_UNSEEN_MIN,            /* unseen textures shrink to min_size */
+} texres_unseen;
+
+/* A view: the final render's size and a camera. */
+typedef struct texres_view {
+    int width, height;            /* final render; 0: 1920 x 1080 */
+    int camera;                   /* scene camera id; -1: use `lookat`; -2: frame the scene's bounds */
+    texres_camera_desc lookat;    /* with camera == -1 */
+} texres_view;
+
+typedef struct texres_estimate_options {
+    float prepass_scale;          /* pre-pass = final x scale, in (0, 1]; 0: 0.25 */
+    texres_method method;
+    texres_filter filter;
+    /* Per-kind bias in mip levels, positive = finer (each +1 doubles the
+     * texels). Used for kinds whose bit (1u << kind) is set in bias_set;
+     * the others get the defaults (texres_estimate_default_bias). */
+    float bias[TEXRES_KIND_COUNT];
+    uint32_t bias_set;
+    float texel_scale;            /* texels per final pixel; 0: 1 */
+    int min_size;                 /* 0: 32; never above the original */
+    int max_size;                 /* procedural textures' cap; 0: 16384 */
+    texres_round round;
+    float percentile;             /* of sample demand, weighted by pixels, in (0, 100]; 0: 100 = max */
+    texres_unseen unseen;
+    int max_layers;               /* surfaces a ray may pass through (BLEND); 0: 8 */
+    int tile_size;                /* pre-pass tile side in pixels; 0: 32 */
+} texres_estimate_options;
+
+/* Default bias for a kind: +1 for normal maps (clearcoat normal too), 0 otherwise. */
+float texres_estimate_default_bias(texres_kind kind);
+
+typedef struct texres_estimate texres_estimate;
+
+typedef struct texres_texture_result {
+    int id;
+    const char *name;             /* the texture's name / uri */
+    texres_texture_source source;
+    uint32_t kinds;               /* bit (1u << texres_kind) per use */
+    int seen;                     /* some pre-pass sample uses it */
+    uint64_t samples;             /* pre-pass samples that use it */
+    double density[2];            /* texels per UV unit along u, v (0,0 when unseen) */
+    int original[2];              /* 0,0 when unknown */
+    int chosen[2];
+    float bias;                   /* the bias applied (max over its kinds) */
+    uint64_t bytes_original;      /* w*h*4*bytes_per_channel */
+    uint64_t bytes_chosen;
+} texres_texture_result;
+
+typedef struct texres_estimate_stats {
+    int render_width, render_height;
+    int prepass_width, prepass_height;
+    texres_method method;
+    texres_filter filter;
+    int views;
+    uint64_t primary_rays;        /* camera rays */
+    uint64_t rays;                /* all rays traced (continuations included) */
+    uint64_t hits;                /* surface samples recorded */
+    double prepass_ms, estimate_ms;
+    uint64_t bytes_original, bytes_chosen;
+    texres_estimate_options options;  /* with every default resolved */
+} texres_estimate_stats;
+
+/* Runs the pre-pass for each view and reduces the samples to a size per
+ * texture. The result holds copies of what it needs from the scene except
+ * the scene itself, which must outlive it. opts may be NULL. */
+texres_result texres_estimate_run(texres_scene *scene, const texres_view *views, int view_count,
+                                  const texres_estimate_options *opts, texres_estimate **out_est);
+void texres_estimate_release(texres_estimate *est);
+
+int texres_estimate_texture_count(const texres_estimate *est);
+texres_result texres_estimate_get(const texres_estimate *est, int texture_id, texres_texture_result *out_result);
+void texres_estimate_get_stats(const texres_estimate *est, texres_estimate_stats *out_stats);
+
+/* Per pre-pass pixel, the mip level the pixel could use relative to the
+ * chosen size of the most demanding texture it shows: 0 = the chosen size is
+ * just enough there, 1 = half would do, ...; NAN where no texture is seen.
+ * Only the first view. out_levels: prepass_width*prepass_height floats, row-major. */
+texres_result texres_estimate_get_levels(const texres_estimate *est, float *out_levels, size_t count);
+
+/* Writes the JSON report of DESIGN §4 to path (through a temporary file that
+ * is renamed, so a failure leaves nothing). timing: load/total times the
+ * library does not see, in ms, or NULL. */
+typedef struct texres_report_timing {
+    double load_ms, total_ms;
+} texres_report_timing;
+texres_result texres_estimate_save_report(const texres_estimate *est, const char *path,
+                                          const texres_report_timing *timing);
+
+/* ------------------------------------------------------------------ images */
+
+/* A plain image in memory: 8-bit sRGB or linear data, interleaved. */
+typedef struct texres_image {
+    int width, height, channels;
+    uint8_t *pixels;
+} texres_image;
+
+/* Writes an 8-bit PNG through a temporary file and rename. */
+texres_result texres_image_save_png(texres_context *ctx, const char *path, const texres_image *img);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

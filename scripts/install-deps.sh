@@ -1,0 +1,19 @@
+#!/bin/sh
+# Installs the Debian 12 packages texres builds and tests with (DESIGN.md §5).
+# Does nothing when they are all present; otherwise apt-get installs the
+# missing ones (as root, or through sudo).
+set -eu
+PKGS="build-essential cmake pkg-config libembree-dev libcjson-dev libassimp-dev
+libpng-dev libjpeg-dev libstb-dev"
+missing=""
+for p in $PKGS; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+done
+[ -z "$missing" ] && exit 0
+echo "texres: installing Debian packages:$missing"
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+# shellcheck disable=SC2086
+$SUDO apt-get install -y -qq --no-install-recommends $missing

@@ -1,0 +1,104 @@
+/* Private core: the context's internals, errors, checked allocation, growable
+ * arrays, threads and small math shared by every stage. Nothing here keeps
+ * process-wide state; all of it hangs off a texres_context. */
+#ifndef TEXRES_CORE_H
+#define TEXRES_CORE_H
+
+#include "texres/texres.h"
+
+#include <stdarg.h>
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#define TEXRES__ERROR_MAX 1024
+
+struct texres_context {
+    texres_allocator allocator;
+    texres_log_fn log;
+    void *log_user;
+    texres_log_level log_level;
+    texres_progress_fn progress;
+    void *progress_user;
+    int threads;
+    texres_limits limits;
+    char error[TEXRES__ERROR_MAX];
+};
+
+#if defined(__GNUC__)
+#define TEXRES__PRINTF(a, b) __attribute__((format(printf, a, b)))
+#else
+#define TEXRES__PRINTF(a, b)
+#endif
+
+/* Sets the context's message ("<fmt>") and returns code, so a failing path
+ * can `return texres__error(ctx, TEXRES_ERROR_..., "%s: ...", file)`. */
+texres_result texres__error(texres_context *ctx, texres_result code, const char *fmt, ...) TEXRES__PRINTF(3, 4);
+void texres__log(texres_context *ctx, texres_log_level level, const char *fmt, ...) TEXRES__PRINTF(3, 4);
+/* Non-zero when the user asked to cancel. Call from the calling thread only. */
+int texres__progress(texres_context *ctx, const char *stage, uint64_t done, uint64_t total);
+
+/* Allocation through the context. NULL on failure (the caller reports it). */
+void *texres__alloc(texres_context *ctx, size_t size);
+void *texres__calloc(texres_context *ctx, size_t count, size_t size); /* overflow-checked */
+void *texres__realloc(texres_context *ctx, void *ptr, size_t size);
+void texres__free(texres_context *ctx, void *ptr);
+char *texres__strdup(texres_context *ctx, const char *s); /* NULL in, NULL out */
+
+/* a*b into *out; false on overflow. */
+static inline bool texres__mul_ok(size_t a, size_t b, size_t *out)
+{
+    if (a != 0 && b > SIZE_MAX / a)
+        return false;
+    *out = a * b;
+    return true;
+}
+
+/* Grows *data (of *cap elements of elem bytes) to hold at least need
+ * elements, doubling. false when out of memory or overflow; *data unchanged. */
+bool texres__grow(texres_context *ctx, void **data, size_t *cap, size_t need, size_t elem);
+
+/* Runs fn(user, index, worker) for index in [0, count) on the context's
+ * threads; worker is in [0, texres_context_threads()). The calling thread
+ * takes part and reports progress under `stage` (NULL: none). Returns
+ * non-zero when progress asked to cancel (remaining items are skipped). */
+typedef void (*texres__task_fn)(void *user, int index, int worker);
+int texres__parallel_for(texres_context *ctx, int count, texres__task_fn fn, void *user, const char *stage);
+
+/* Reads a whole file (at most limits.max_file_bytes). On failure sets the
+ * context's error "<path>: <reason>" and returns its code. */
+texres_result texres__read_file(texres_context *ctx, const char *path, uint8_t **out_data, size_t *out_size);
+/* Writes data to path through "<path>.tmp.<pid>" and rename(). */
+texres_result texres__write_file_atomic(texres_context *ctx, const char *path, const void *data, size_t size);
+
+/* Monotonic clock in milliseconds. */
+double texres__now_ms(void);
+
+/* ---- small vector math */
+typedef struct texres__v3 {
+    float x, y, z;
+} texres__v3;
+
+static inline texres__v3 texres__v3_make(float x, float y, float z)
+{
+    texres__v3 r = {x, y, z};
+    return r;
+}
+static inline texres__v3 texres__v3_add(texres__v3 a, texres__v3 b) { return texres__v3_make(a.x + b.x, a.y + b.y, a.z + b.z); }
+static inline texres__v3 texres__v3_sub(texres__v3 a, texres__v3 b) { return texres__v3_make(a.x - b.x, a.y - b.y, a.z - b.z); }
+static inline texres__v3 texres__v3_scale(texres__v3 a, float s) { return texres__v3_make(a.x * s, a.y * s, a.z * s); }
+static inline float texres__v3_dot(texres__v3 a, texres__v3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+static inline texres__v3 texres__v3_cross(texres__v3 a, texres__v3 b)
+{
+    return texres__v3_make(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+float texres__v3_length(texres__v3 a);
+texres__v3 texres__v3_normalize(texres__v3 a);
+
+/* Column-major 4x4 (glTF): m[col*4+row]. */
+void texres__m4_identity(float m[16]);
+void texres__m4_mul(const float a[16], const float b[16], float out[16]); /* out = a*b; out may alias */
+texres__v3 texres__m4_point(const float m[16], texres__v3 p);
+texres__v3 texres__m4_vector(const float m[16], texres__v3 v);
+
+#endif

@@ -1,0 +1,435 @@
+/* The scene model's public C API: creating, filling, reading and releasing a
+ * scene. Every add copies its input and validates indices against what the
+ * scene holds, so later stages can trust the model (see scene.h). */
+#include "scene.h"
+
+#include <math.h>
+#include <string.h>
+
+static const char *const kind_names[TEXRES_KIND_COUNT] = {
+    [TEXRES_KIND_BASE_COLOR] = "baseColor",
+    [TEXRES_KIND_METALLIC_ROUGHNESS] = "metallicRoughness",
+    [TEXRES_KIND_NORMAL] = "normal",
+    [TEXRES_KIND_OCCLUSION] = "occlusion",
+    [TEXRES_KIND_EMISSIVE] = "emissive",
+    [TEXRES_KIND_TRANSMISSION] = "transmission",
+    [TEXRES_KIND_THICKNESS] = "thickness",
+    [TEXRES_KIND_CLEARCOAT] = "clearcoat",
+    [TEXRES_KIND_CLEARCOAT_ROUGHNESS] = "clearcoatRoughness",
+    [TEXRES_KIND_CLEARCOAT_NORMAL] = "clearcoatNormal",
+    [TEXRES_KIND_SHEEN_COLOR] = "sheenColor",
+    [TEXRES_KIND_SHEEN_ROUGHNESS] = "sheenRoughness",
+    [TEXRES_KIND_SPECULAR] = "specular",
+    [TEXRES_KIND_SPECULAR_COLOR] = "specularColor",
+    [TEXRES_KIND_IRIDESCENCE] = "iridescence",
+    [TEXRES_KIND_IRIDESCENCE_THICKNESS] = "iridescenceThickness",
+    [TEXRES_KIND_ANISOTROPY] = "anisotropy",
+    [TEXRES_KIND_DIFFUSE_TRANSMISSION] = "diffuseTransmission",
+    [TEXRES_KIND_DIFFUSE_TRANSMISSION_COLOR] = "diffuseTransmissionColor",
+};
+
+const char *texres_kind_name(texres_kind kind)
+{
+    if ((int)kind < 0 || kind >= TEXRES_KIND_COUNT)
+        return NULL;
+    return kind_names[kind];
+}
+
+int texres_kind_from_name(const char *name)
+{
+    if (!name)
+        return -1;
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++)
+        if (strcmp(kind_names[k], name) == 0)
+            return k;
+    return -1;
+}
+
+texres_result texres_scene_create(texres_context *ctx, texres_scene **out_scene)
+{
+    if (!ctx || !out_scene)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    texres_scene *s = texres__calloc(ctx, 1, sizeof *s);
+    if (!s)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "scene: out of memory");
+    s->ctx = ctx;
+    *out_scene = s;
+    return TEXRES_OK;
+}
+
+static bool has_suffix(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    if (m > n)
+        return false;
+    for (size_t i = 0; i < m; i++) {
+        char a = s[n - m + i], b = suffix[i];
+        if (a >= 'A' && a <= 'Z')
+            a = (char)(a - 'A' + 'a');
+        if (a != b)
+            return false;
+    }
+    return true;
+}
+
+texres_result texres_scene_load(texres_context *ctx, const char *path, const texres_load_options *opts,
+                                texres_scene **out_scene)
+{
+    if (!ctx || !path || !out_scene)
+        return ctx ? texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "texres_scene_load: NULL argument")
+                   : TEXRES_ERROR_INVALID_ARGUMENT;
+    texres_load_options o = {0};
+    if (opts)
+        o = *opts;
+    texres_scene *s = NULL;
+    texres_result r = texres_scene_create(ctx, &s);
+    if (r != TEXRES_OK)
+        return r;
+    r = texres__scene_set_path(s, path);
+    if (r == TEXRES_OK) {
+        if (has_suffix(path, ".gltf") || has_suffix(path, ".glb"))
+            r = texres__gltf_load(s, path, &o);
+        else
+            r = texres__assimp_load(s, path, &o);
+    }
+    if (r != TEXRES_OK) {
+        texres_scene_release(s);
+        return r;
+    }
+    *out_scene = s;
+    return TEXRES_OK;
+}
+
+void texres_scene_release(texres_scene *s)
+{
+    if (!s)
+        return;
+    texres_context *ctx = s->ctx;
+    for (size_t i = 0; i < s->texture_count; i++) {
+        texres__free(ctx, s->textures[i].name);
+        texres__free(ctx, s->textures[i].uri);
+        texres__free(ctx, s->textures[i].command);
+    }
+    for (size_t i = 0; i < s->material_count; i++)
+        texres__free(ctx, s->materials[i].name);
+    for (size_t i = 0; i < s->mesh_count; i++) {
+        texres__mesh *m = &s->meshes[i];
+        texres__free(ctx, m->name);
+        texres__free(ctx, m->positions);
+        texres__free(ctx, m->normals);
+        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+            texres__free(ctx, m->uvs[k]);
+        texres__free(ctx, m->indices);
+    }
+    for (size_t i = 0; i < s->camera_count; i++)
+        texres__free(ctx, s->cameras[i].name);
+    texres__free(ctx, s->textures);
+    texres__free(ctx, s->materials);
+    texres__free(ctx, s->meshes);
+    texres__free(ctx, s->instances);
+    texres__free(ctx, s->cameras);
+    texres__free(ctx, s->path);
+    texres__free(ctx, s);
+}
+
+texres_result texres__scene_set_path(texres_scene *s, const char *path)
+{
+    texres__free(s->ctx, s->path);
+    s->path = texres__strdup(s->ctx, path);
+    if (path && !s->path)
+        return texres__error(s->ctx, TEXRES_ERROR_OUT_OF_MEMORY, "scene: out of memory");
+    return TEXRES_OK;
+}
+
+const char *texres_scene_path(const texres_scene *s) { return s ? s->path : NULL; }
+
+#define OOM(s) texres__error((s)->ctx, TEXRES_ERROR_OUT_OF_MEMORY, "scene: out of memory")
+
+texres_result texres__scene_add_texture_indexed(texres_scene *s, const texres_texture_desc *desc, int file_index,
+                                                int *out_id)
+{
+    texres_context *ctx = s->ctx;
+    if (!desc)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "texture: NULL description");
+    if (desc->width < 0 || desc->height < 0 || (uint32_t)desc->width > ctx->limits.max_image_side ||
+        (uint32_t)desc->height > ctx->limits.max_image_side ||
+        (uint64_t)desc->width * (uint64_t)desc->height > ctx->limits.max_image_texels)
+        return texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: texture size %dx%d is out of range",
+                             desc->name ? desc->name : "texture", desc->width, desc->height);
+    if (desc->channels < 0 || desc->channels > 4 ||
+        !(desc->bytes_per_channel == 0 || desc->bytes_per_channel == 1 || desc->bytes_per_channel == 2 ||
+          desc->bytes_per_channel == 4))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: bad channel layout",
+                             desc->name ? desc->name : "texture");
+    if (desc->source == TEXRES_SOURCE_PROCEDURAL && !desc->synthesize)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: procedural texture without a callback",
+                             desc->name ? desc->name : "texture");
+    if (s->texture_count >= INT32_MAX ||
+        !texres__grow(ctx, (void **)&s->textures, &s->texture_cap, s->texture_count + 1, sizeof *s->textures))
+        return OOM(s);
+    texres__texture *t = &s->textures[s->texture_count];
+    memset(t, 0, sizeof *t);
+    t->desc = *desc;
+    t->name = texres__strdup(ctx, desc->name ? desc->name : desc->uri);
+    t->uri = texres__strdup(ctx, desc->uri);
+    t->command = texres__strdup(ctx, desc->command);
+    if ((desc->name || desc->uri) && !t->name) {
+        texres__free(ctx, t->uri);
+        texres__free(ctx, t->command);
+        return OOM(s);
+    }
+    t->desc.name = t->name;
+    t->desc.uri = t->uri;
+    t->desc.command = t->command;
+    if (!t->desc.channels)
+        t->desc.channels = 4;
+    if (!t->desc.bytes_per_channel)
+        t->desc.bytes_per_channel = 1;
+    t->file_index = file_index;
+    if (out_id)
+        *out_id = (int)s->texture_count;
+    s->texture_count++;
+    return TEXRES_OK;
+}
+
+texres_result texres_scene_add_texture(texres_scene *s, const texres_texture_desc *desc, int *out_id)
+{
+    if (!s)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    return texres__scene_add_texture_indexed(s, desc, -1, out_id);
+}
+
+texres_result texres_scene_add_material(texres_scene *s, const texres_material_desc *desc, int *out_id)
+{
+    if (!s)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    texres_context *ctx = s->ctx;
+    if (!desc || desc->slot_count < 0 || desc->slot_count > TEXRES_MAX_SLOTS)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "material: bad slot count");
+    for (int i = 0; i < desc->slot_count; i++) {
+        const texres_texture_slot *sl = &desc->slots[i];
+        if (sl->texture < -1 || sl->texture >= (int)s->texture_count)
+            return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "material %s: slot %d names texture %d of %zu",
+                                 desc->name ? desc->name : "", i, sl->texture, s->texture_count);
+        if (sl->uv_set < 0 || sl->uv_set >= TEXRES_MAX_UV_SETS)
+            return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "material %s: slot %d uses TEXCOORD_%d (at most %d sets)",
+                                 desc->name ? desc->name : "", i, sl->uv_set, TEXRES_MAX_UV_SETS);
+        if ((int)sl->kind < 0 || sl->kind >= TEXRES_KIND_COUNT)
+            return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "material: bad kind %d", (int)sl->kind);
+        float v[5] = {sl->offset[0], sl->offset[1], sl->rotation, sl->scale[0], sl->scale[1]};
+        for (int k = 0; k < 5; k++)
+            if (!isfinite(v[k]))
+                return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "material: non-finite texture transform");
+    }
+    if (s->material_count >= INT32_MAX ||
+        !texres__grow(ctx, (void **)&s->materials, &s->material_cap, s->material_count + 1, sizeof *s->materials))
+        return OOM(s);
+    texres__material *m = &s->materials[s->material_count];
+    memset(m, 0, sizeof *m);
+    m->desc = *desc;
+    m->name = texres__strdup(ctx, desc->name);
+    if (desc->name && !m->name)
+        return OOM(s);
+    m->desc.name = m->name;
+    if (m->desc.alpha_cutoff == 0)
+        m->desc.alpha_cutoff = 0.5f;
+    if (m->desc.ior == 0)
+        m->desc.ior = 1.5f;
+    if (!m->desc.base_color[0] && !m->desc.base_color[1] && !m->desc.base_color[2] && !m->desc.base_color[3])
+        m->desc.base_color[0] = m->desc.base_color[1] = m->desc.base_color[2] = m->desc.base_color[3] = 1.0f;
+    for (int i = 0; i < desc->slot_count; i++) {
+        texres_texture_slot *sl = &m->desc.slots[i];
+        if (sl->scale[0] == 0 && sl->scale[1] == 0)
+            sl->scale[0] = sl->scale[1] = 1.0f;
+        /* KHR_texture_transform: M = R * S with the column-major rotation
+         * mat3(cos, sin, 0, -sin, cos, 0, ...): u' = c*sx*u - s*sy*v,
+         * v' = s*sx*u + c*sy*v. Only the linear part matters for density. */
+        float c = cosf(sl->rotation), sn = sinf(sl->rotation);
+        m->slot_linear[i][0] = c * sl->scale[0];
+        m->slot_linear[i][1] = -sn * sl->scale[1];
+        m->slot_linear[i][2] = sn * sl->scale[0];
+        m->slot_linear[i][3] = c * sl->scale[1];
+        if (sl->texture >= 0)
+            m->uv_set_mask |= 1u << sl->uv_set;
+    }
+    if (out_id)
+        *out_id = (int)s->material_count;
+    s->material_count++;
+    return TEXRES_OK;
+}
+
+texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *desc, int *out_id)
+{
+    if (!s)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    texres_context *ctx = s->ctx;
+    const char *nm = desc && desc->name ? desc->name : "mesh";
+    if (!desc || !desc->positions || !desc->indices || desc->index_count % 3 != 0)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: needs positions and a multiple of 3 indices", nm);
+    if (desc->material < -1 || desc->material >= (int)s->material_count)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: material %d of %zu", nm, desc->material,
+                             s->material_count);
+    if (desc->index_count / 3 > ctx->limits.max_triangles)
+        return texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: %u triangles is over the limit", nm, desc->index_count / 3);
+    for (uint32_t i = 0; i < desc->index_count; i++)
+        if (desc->indices[i] >= desc->vertex_count)
+            return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: index %u = %u is past the %u vertices", nm, i,
+                                 desc->indices[i], desc->vertex_count);
+    for (size_t i = 0; i < (size_t)desc->vertex_count * 3; i++)
+        if (!isfinite(desc->positions[i]))
+            return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: non-finite vertex position", nm);
+    if (s->mesh_count >= INT32_MAX ||
+        !texres__grow(ctx, (void **)&s->meshes, &s->mesh_cap, s->mesh_count + 1, sizeof *s->meshes))
+        return OOM(s);
+    texres__mesh *m = &s->meshes[s->mesh_count];
+    memset(m, 0, sizeof *m);
+    size_t nv = desc->vertex_count;
+    m->name = texres__strdup(ctx, desc->name);
+    m->positions = texres__calloc(ctx, nv * 3 + 1, sizeof(float));
+    m->indices = texres__calloc(ctx, (size_t)desc->index_count + 1, sizeof(uint32_t));
+    bool ok = m->positions && m->indices && (!desc->name || m->name);
+    if (ok && desc->normals) {
+        m->normals = texres__calloc(ctx, nv * 3 + 1, sizeof(float));
+        ok = m->normals != NULL;
+    }
+    for (int k = 0; ok && k < TEXRES_MAX_UV_SETS; k++)
+        if (desc->uvs[k]) {
+            m->uvs[k] = texres__calloc(ctx, nv * 2 + 1, sizeof(float));
+            ok = m->uvs[k] != NULL;
+        }
+    if (!ok) {
+        texres__free(ctx, m->name);
+        texres__free(ctx, m->positions);
+        texres__free(ctx, m->indices);
+        texres__free(ctx, m->normals);
+        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+            texres__free(ctx, m->uvs[k]);
+        memset(m, 0, sizeof *m);
+        return OOM(s);
+    }
+    memcpy(m->positions, desc->positions, nv * 3 * sizeof(float));
+    memcpy(m->indices, desc->indices, (size_t)desc->index_count * sizeof(uint32_t));
+    if (desc->normals)
+        memcpy(m->normals, desc->normals, nv * 3 * sizeof(float));
+    for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+        if (desc->uvs[k])
+            memcpy(m->uvs[k], desc->uvs[k], nv * 2 * sizeof(float));
+    m->vertex_count = desc->vertex_count;
+    m->triangle_count = desc->index_count / 3;
+    m->material = desc->material;
+    if (out_id)
+        *out_id = (int)s->mesh_count;
+    s->mesh_count++;
+    return TEXRES_OK;
+}
+
+texres_result texres_scene_add_instance(texres_scene *s, int mesh, const float transform[16], int *out_id)
+{
+    if (!s)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    if (mesh < 0 || mesh >= (int)s->mesh_count)
+        return texres__error(s->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "instance: mesh %d of %zu", mesh, s->mesh_count);
+    if (transform)
+        for (int i = 0; i < 16; i++)
+            if (!isfinite(transform[i]))
+                return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "instance: non-finite transform");
+    if (s->instance_count >= INT32_MAX ||
+        !texres__grow(s->ctx, (void **)&s->instances, &s->instance_cap, s->instance_count + 1, sizeof *s->instances))
+        return OOM(s);
+    texres__instance *in = &s->instances[s->instance_count];
+    in->mesh = mesh;
+    if (transform)
+        memcpy(in->transform, transform, sizeof in->transform);
+    else
+        texres__m4_identity(in->transform);
+    if (out_id)
+        *out_id = (int)s->instance_count;
+    s->instance_count++;
+    return TEXRES_OK;
+}
+
+texres_result texres_scene_add_camera(texres_scene *s, const texres_camera_desc *desc, int *out_id)
+{
+    if (!s)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    if (!desc)
+        return texres__error(s->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "camera: NULL description");
+    texres_camera_desc d = *desc;
+    if (d.yfov == 0)
+        d.yfov = 0.6911f;
+    if (d.up[0] == 0 && d.up[1] == 0 && d.up[2] == 0)
+        d.up[1] = 1;
+    const float *v[3] = {d.position, d.target, d.up};
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++)
+            if (!isfinite(v[i][k]))
+                return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "camera: non-finite vector");
+    if (!(d.yfov > 1e-4f && d.yfov < 3.1f))
+        return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "camera: yfov %g is out of range", (double)d.yfov);
+    if (s->camera_count >= INT32_MAX ||
+        !texres__grow(s->ctx, (void **)&s->cameras, &s->camera_cap, s->camera_count + 1, sizeof *s->cameras))
+        return OOM(s);
+    texres__camera *c = &s->cameras[s->camera_count];
+    c->desc = d;
+    c->name = texres__strdup(s->ctx, desc->name);
+    if (desc->name && !c->name)
+        return OOM(s);
+    c->desc.name = c->name;
+    if (out_id)
+        *out_id = (int)s->camera_count;
+    s->camera_count++;
+    return TEXRES_OK;
+}
+
+bool texres__scene_bounds(const texres_scene *s, float out_min[3], float out_max[3])
+{
+    bool any = false;
+    for (size_t i = 0; i < s->instance_count; i++) {
+        const texres__instance *in = &s->instances[i];
+        const texres__mesh *m = &s->meshes[in->mesh];
+        for (uint32_t v = 0; v < m->vertex_count; v++) {
+            texres__v3 p = texres__m4_point(
+                in->transform, texres__v3_make(m->positions[v * 3], m->positions[v * 3 + 1], m->positions[v * 3 + 2]));
+            float q[3] = {p.x, p.y, p.z};
+            for (int k = 0; k < 3; k++) {
+                if (!any || q[k] < out_min[k])
+                    out_min[k] = q[k];
+                if (!any || q[k] > out_max[k])
+                    out_max[k] = q[k];
+            }
+            any = true;
+        }
+    }
+    return any;
+}
+
+void texres_scene_get_stats(const texres_scene *s, texres_scene_stats *st)
+{
+    memset(st, 0, sizeof *st);
+    if (!s)
+        return;
+    st->meshes = (int)s->mesh_count;
+    st->instances = (int)s->instance_count;
+    st->materials = (int)s->material_count;
+    st->textures = (int)s->texture_count;
+    st->cameras = (int)s->camera_count;
+    for (size_t i = 0; i < s->instance_count; i++)
+        st->triangles += s->meshes[s->instances[i].mesh].triangle_count;
+    texres__scene_bounds(s, st->bounds_min, st->bounds_max);
+}
+
+texres_result texres_scene_get_texture(const texres_scene *s, int id, texres_texture_desc *out)
+{
+    if (!s || !out || id < 0 || id >= (int)s->texture_count)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    *out = s->textures[id].desc;
+    return TEXRES_OK;
+}
+
+texres_result texres_scene_get_camera(const texres_scene *s, int id, texres_camera_desc *out)
+{
+    if (!s || !out || id < 0 || id >= (int)s->camera_count)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    *out = s->cameras[id].desc;
+    return TEXRES_OK;
+}

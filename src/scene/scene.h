@@ -1,0 +1,76 @@
+/* Private scene model: what every loader fills and every later stage reads.
+ * Invariant: every index stored here is in range (mesh material ids, slot
+ * texture ids, instance mesh ids, triangle vertex indices), checked when the
+ * element is added, so the pre-pass never bounds-checks. */
+#ifndef TEXRES_SCENE_H
+#define TEXRES_SCENE_H
+
+#include "../core/core.h"
+
+typedef struct texres__texture {
+    texres_texture_desc desc;     /* strings point into the owned copies below */
+    char *name, *uri, *command;
+    int file_index;               /* index in the source file (glTF image), or -1 */
+} texres__texture;
+
+typedef struct texres__material {
+    texres_material_desc desc;    /* desc.name points to name */
+    char *name;
+    /* 2x2 linear part of each slot's UV transform, row-major:
+     * [du'/du du'/dv; dv'/du dv'/dv]. Derived from desc.slots on add. */
+    float slot_linear[TEXRES_MAX_SLOTS][4];
+    uint32_t uv_set_mask;         /* bit per UV set some slot uses */
+} texres__material;
+
+typedef struct texres__mesh {
+    char *name;
+    uint32_t vertex_count;
+    uint32_t triangle_count;
+    float *positions;             /* 3 per vertex */
+    float *normals;               /* 3 per vertex or NULL */
+    float *uvs[TEXRES_MAX_UV_SETS]; /* 2 per vertex or NULL */
+    uint32_t *indices;            /* 3 per triangle, all < vertex_count */
+    int material;                 /* -1: default material (no textures) */
+} texres__mesh;
+
+typedef struct texres__instance {
+    int mesh;
+    float transform[16];          /* column-major, object to world */
+} texres__instance;
+
+typedef struct texres__camera {
+    texres_camera_desc desc;
+    char *name;
+} texres__camera;
+
+struct texres_scene {
+    texres_context *ctx;
+    char *path;                   /* loaded from, or NULL */
+    texres__texture *textures;
+    size_t texture_count, texture_cap;
+    texres__material *materials;
+    size_t material_count, material_cap;
+    texres__mesh *meshes;
+    size_t mesh_count, mesh_cap;
+    texres__instance *instances;
+    size_t instance_count, instance_cap;
+    texres__camera *cameras;
+    size_t camera_count, camera_cap;
+};
+
+/* Sets the path the scene came from (copied). */
+texres_result texres__scene_set_path(texres_scene *scene, const char *path);
+/* Adds a texture and records where it came from in the source file. */
+texres_result texres__scene_add_texture_indexed(texres_scene *scene, const texres_texture_desc *desc, int file_index,
+                                                int *out_id);
+
+/* Format readers, called by texres_scene_load on a created, empty scene.
+ * They report errors as "<path>: <what>" and may leave the scene partly
+ * filled (the caller releases it). */
+texres_result texres__gltf_load(texres_scene *scene, const char *path, const texres_load_options *opts);
+texres_result texres__assimp_load(texres_scene *scene, const char *path, const texres_load_options *opts);
+
+/* World-space bounds over all instances; false for an empty scene. */
+bool texres__scene_bounds(const texres_scene *scene, float out_min[3], float out_max[3]);
+
+#endif

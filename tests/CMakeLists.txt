@@ -1,0 +1,18 @@
+# One program per module; each case is its own ctest test named module::case.
+function(texres_test module)
+  add_executable(test_${module} test_${module}.c ${TEXRES_TEST_EXTRA_${module}})
+  target_compile_options(test_${module} PRIVATE ${TEXRES_WARNINGS})
+  target_compile_definitions(test_${module} PRIVATE TEXRES_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    TEXRES_CLI="$<TARGET_FILE:texres_cli>")
+  target_include_directories(test_${module} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(test_${module} PRIVATE texres)
+  foreach(c ${ARGN})
+    add_test(NAME ${module}::${c} COMMAND test_${module} ${c})
+    set_tests_properties(${module}::${c} PROPERTIES TIMEOUT 600)
+  endforeach()
+endfunction()
+
+file(GLOB TEXRES_TEST_MODULES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases_*.cmake)
+foreach(f ${TEXRES_TEST_MODULES})
+  include(${f})
+endforeach()

@@ -1,0 +1,94 @@
+/* A minimal test harness: each test program holds several cases, runs the one
+ * named on its command line (ctest registers each as module::case), or all of
+ * them with no argument. Checks print file:line and the values, then the
+ * case goes on so one run shows every failure. */
+#ifndef TEXRES_TEST_HARNESS_H
+#define TEXRES_TEST_HARNESS_H
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct test_case {
+    const char *name;
+    void (*fn)(void);
+} test_case;
+
+static int test_failures;
+
+#define CHECK(cond)                                                                                                    \
+    do {                                                                                                               \
+        if (!(cond)) {                                                                                                 \
+            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond);                                   \
+            test_failures++;                                                                                           \
+        }                                                                                                              \
+    } while (0)
+
+/* |a - b| <= tol */
+#define CHECK_NEAR(a, b, tol)                                                                                          \
+    do {                                                                                                               \
+        double a_ = (double)(a), b_ = (double)(b), t_ = (double)(tol);                                                 \
+        if (!(fabs(a_ - b_) <= t_)) {                                                                                  \
+            fprintf(stderr, "%s:%d: %s = %.6g, expected %s = %.6g within %.3g\n", __FILE__, __LINE__, #a, a_, #b, b_,  \
+                    t_);                                                                                               \
+            test_failures++;                                                                                           \
+        }                                                                                                              \
+    } while (0)
+
+/* |a - b| <= rel * |b| */
+#define CHECK_REL(a, b, rel) CHECK_NEAR(a, b, fabs((double)(b)) * (double)(rel))
+
+#define CHECK_EQ_INT(a, b)                                                                                             \
+    do {                                                                                                               \
+        long long a_ = (long long)(a), b_ = (long long)(b);                                                            \
+        if (a_ != b_) {                                                                                                \
+            fprintf(stderr, "%s:%d: %s = %lld, expected %s = %lld\n", __FILE__, __LINE__, #a, a_, #b, b_);             \
+            test_failures++;                                                                                           \
+        }                                                                                                              \
+    } while (0)
+
+/* Stops the case when a precondition fails (later checks would be noise). */
+#define REQUIRE(cond)                                                                                                  \
+    do {                                                                                                               \
+        if (!(cond)) {                                                                                                 \
+            fprintf(stderr, "%s:%d: requirement failed: %s\n", __FILE__, __LINE__, #cond);                             \
+            test_failures++;                                                                                           \
+            return;                                                                                                    \
+        }                                                                                                              \
+    } while (0)
+
+static inline int test_run(int argc, char **argv, const test_case *cases, int n)
+{
+    int ran = 0;
+    for (int i = 0; i < n; i++) {
+        if (argc > 1 && strcmp(argv[1], cases[i].name) != 0)
+            continue;
+        int before = test_failures;
+        cases[i].fn();
+        fprintf(stderr, "%s %s\n", test_failures == before ? "ok  " : "FAIL", cases[i].name);
+        ran++;
+    }
+    if (!ran) {
+        fprintf(stderr, "no test case named %s\n", argc > 1 ? argv[1] : "(any)");
+        return 2;
+    }
+    return test_failures ? 1 : 0;
+}
+
+#define TEST_MAIN(...)                                                                                                 \
+    int main(int argc, char **argv)                                                                                    \
+    {                                                                                                                  \
+        static const test_case cases_[] = {__VA_ARGS__};                                                               \
+        return test_run(argc, argv, cases_, (int)(sizeof cases_ / sizeof cases_[0]));                                  \
+    }
+#define TEST_CASE(fn) {#fn, fn}
+
+/* Where ../shared is: $TEXRES_SHARED, else ../shared from the source tree. */
+static inline const char *test_shared_dir(void)
+{
+    const char *s = getenv("TEXRES_SHARED");
+    return s && *s ? s : TEXRES_SOURCE_DIR "/../shared";
+}
+
+#endif

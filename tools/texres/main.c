@@ -1,0 +1,3 @@
+#include "texres/texres.h"
+#include <stdio.h>
+int main(void) { puts("texres"); return 0; }
