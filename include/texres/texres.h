@@ -224,8 +224,7 @@ typedef struct texres_scene_stats {
 } texres_scene_stats;
 
 typedef struct texres_load_options {
-    int scene;                    /* glTF scene index; -1 or 0 with none: the default scene */
-    int reserved;
+    int scene;                    /* 1 + glTF scene index; 0: the file's default scene */
 } texres_load_options;
 
 texres_result texres_scene_create(texres_context *ctx, texres_scene **out_scene);
