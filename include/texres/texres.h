@@ -62,6 +62,8 @@ typedef void (*texres_log_fn)(void *user, texres_log_level level, const char *me
  * thread that made the call, never from workers. */
 typedef int (*texres_progress_fn)(void *user, const char *stage, uint64_t done, uint64_t total);
 
+/* The functions may be called from several threads at once (pre-pass
+ * workers allocate), so they must be thread-safe, as malloc is. */
 typedef struct texres_allocator {
     void *(*alloc)(void *user, size_t size);             /* NULL: malloc */
     void *(*realloc)(void *user, void *ptr, size_t size);
@@ -277,11 +279,20 @@ typedef enum texres_unseen {
     TEXRES_UNSEEN_MIN,            /* unseen textures shrink to min_size */
 } texres_unseen;
 
+/* Where a view looks from. */
+typedef enum texres_view_kind {
+    TEXRES_VIEW_AUTO = 0,         /* the scene's first camera, else FRAME */
+    TEXRES_VIEW_CAMERA,           /* scene camera `camera` */
+    TEXRES_VIEW_LOOKAT,           /* the camera in `lookat` */
+    TEXRES_VIEW_FRAME,            /* frame the scene's bounds (yfov from lookat.yfov, 0: default) */
+} texres_view_kind;
+
 /* A view: the final render's size and a camera. */
 typedef struct texres_view {
     int width, height;            /* final render; 0: 1920 x 1080 */
-    int camera;                   /* scene camera id; -1: use `lookat`; -2: frame the scene's bounds */
-    texres_camera_desc lookat;    /* with camera == -1 */
+    texres_view_kind kind;
+    int camera;                   /* scene camera id with TEXRES_VIEW_CAMERA */
+    texres_camera_desc lookat;    /* with TEXRES_VIEW_LOOKAT (and yfov with FRAME) */
 } texres_view;
 
 typedef struct texres_estimate_options {

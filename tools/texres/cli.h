@@ -34,6 +34,30 @@ texres_result cli_context_create(texres_context **out_ctx);
 bool cli_parse_int(const char *s, long lo, long hi, long *out);
 bool cli_parse_float(const char *s, double lo, double hi, double *out);
 
+/* View and estimate options shared by estimate, bake, render and experiment
+ * (DESIGN §4): --width --height --camera --lookat --up --yfov and the
+ * estimate flags. */
+typedef struct cli_view_args {
+    int width, height;
+    const char *camera;          /* "N", "all" or NULL */
+    bool have_lookat;
+    texres_camera_desc lookat;
+    float yfov;                  /* radians, 0: default */
+} cli_view_args;
+
+/* Text for --help listing the options cli_parse_view_option takes. */
+extern const char cli_view_help[];
+
+/* If argv[*i] is one of the shared options, consumes it (and its value),
+ * advances *i past it and returns 1; returns 0 when it is not one; prints a
+ * usage error and returns -1 on a bad value. */
+int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texres_estimate_options *e);
+
+/* The views the arguments name for this scene (camera N, all cameras,
+ * look-at, or the default). *out_views is malloc'ed; free() it. Prints the
+ * error and returns an exit code on failure, CLI_EXIT_OK on success. */
+int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_view **out_views, int *out_count);
+
 int texres_cmd_estimate(int argc, char **argv);
 int texres_cmd_demo_scene(int argc, char **argv);
 

@@ -1,0 +1,543 @@
+/* texres_estimate_run and its pieces: resolve options and views, run the
+ * pre-pass backend, reduce samples per texture (max or weighted
+ * percentile over every sample and every use), then choose sizes. The
+ * reduction walks samples in the backend's deterministic order. */
+#include "estimate.h"
+
+#include <math.h>
+#include <string.h>
+
+float texres_estimate_default_bias(texres_kind kind)
+{
+    /* Normal maps carry lighting detail that shows at a texel per pixel and
+     * is lost by filtering (the paper gives them a higher resolution than
+     * base colour): one mip level finer. */
+    switch (kind) {
+    case TEXRES_KIND_NORMAL:
+    case TEXRES_KIND_CLEARCOAT_NORMAL:
+        return 1.0f;
+    default:
+        return 0.0f;
+    }
+}
+
+texres_result texres__estimate_options_resolve(texres_context *ctx, const texres_estimate_options *in,
+                                               texres_estimate_options *o)
+{
+    texres_estimate_options z = {0};
+    *o = in ? *in : z;
+    if (o->prepass_scale == 0)
+        o->prepass_scale = 0.25f;
+    if (!(o->prepass_scale > 0 && o->prepass_scale <= 1))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: prepass scale %g is not in (0, 1]",
+                             (double)o->prepass_scale);
+    if (o->method == TEXRES_METHOD_DEFAULT)
+        o->method = TEXRES_METHOD_RAYTRACE;
+    if (o->method == TEXRES_METHOD_RASTER)
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED,
+                             "estimate: the raster pre-pass is not built yet; use --method raytrace");
+    if (o->method != TEXRES_METHOD_RAYTRACE)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown method %d", (int)o->method);
+    if (o->filter == TEXRES_FILTER_DEFAULT)
+        o->filter = TEXRES_FILTER_ANISOTROPIC;
+    if (o->filter != TEXRES_FILTER_ANISOTROPIC && o->filter != TEXRES_FILTER_ISOTROPIC)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown filter %d", (int)o->filter);
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
+        if (!(o->bias_set & (1u << k)))
+            o->bias[k] = texres_estimate_default_bias((texres_kind)k);
+        if (!(o->bias[k] >= -16 && o->bias[k] <= 16))
+            return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: bias %g for %s is out of [-16, 16]",
+                                 (double)o->bias[k], texres_kind_name((texres_kind)k));
+    }
+    o->bias_set = (1u << TEXRES_KIND_COUNT) - 1;
+    if (o->texel_scale == 0)
+        o->texel_scale = 1;
+    if (!(o->texel_scale > 0 && o->texel_scale <= 64))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: texel scale %g is not in (0, 64]",
+                             (double)o->texel_scale);
+    if (o->min_size == 0)
+        o->min_size = 32;
+    if (o->max_size == 0)
+        o->max_size = 16384;
+    if (o->min_size < 1 || o->max_size < 1 || o->min_size > o->max_size || o->max_size > 65536)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: min size %d / max size %d are out of range",
+                             o->min_size, o->max_size);
+    if (o->round == TEXRES_ROUND_DEFAULT)
+        o->round = TEXRES_ROUND_MIP;
+    if (o->round < TEXRES_ROUND_MIP || o->round > TEXRES_ROUND_EXACT)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown rounding %d", (int)o->round);
+    if (o->percentile == 0)
+        o->percentile = 100;
+    if (!(o->percentile > 0 && o->percentile <= 100))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: percentile %g is not in (0, 100]",
+                             (double)o->percentile);
+    if (o->unseen == TEXRES_UNSEEN_DEFAULT)
+        o->unseen = TEXRES_UNSEEN_KEEP;
+    if (o->unseen != TEXRES_UNSEEN_KEEP && o->unseen != TEXRES_UNSEEN_MIN)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown unseen policy %d", (int)o->unseen);
+    if (o->max_layers == 0)
+        o->max_layers = 8;
+    if (o->max_layers < 1 || o->max_layers > 64)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: max layers %d is not in [1, 64]",
+                             o->max_layers);
+    if (o->tile_size == 0)
+        o->tile_size = 32;
+    if (o->tile_size < 4 || o->tile_size > 32)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: tile size %d is not in [4, 32]",
+                             o->tile_size);
+    return TEXRES_OK;
+}
+
+bool texres__sample_density(const float jac[4], const float L[4], texres_filter filter, const double ref[2],
+                            double out[2])
+{
+    /* Chain rule through the slot's UV transform: u' = L0 u + L1 v, v' = L2 u + L3 v. */
+    double ux = (double)L[0] * jac[0] + (double)L[1] * jac[2];
+    double uy = (double)L[0] * jac[1] + (double)L[1] * jac[3];
+    double vx = (double)L[2] * jac[0] + (double)L[3] * jac[2];
+    double vy = (double)L[2] * jac[1] + (double)L[3] * jac[3];
+    if (filter == TEXRES_FILTER_ISOTROPIC) {
+        /* OpenGL 4.6 §8.14: rho = max(|d(texel)/dx|, |d(texel)/dy|) against
+         * the reference size; needed = ref / rho along both axes. */
+        double rx = sqrt(ref[0] * ux * ref[0] * ux + ref[1] * vx * ref[1] * vx);
+        double ry = sqrt(ref[0] * uy * ref[0] * uy + ref[1] * vy * ref[1] * vy);
+        double rho = rx > ry ? rx : ry;
+        out[0] = rho > 0 ? ref[0] / rho : TEXRES__DENSITY_CAP;
+        out[1] = rho > 0 ? ref[1] / rho : TEXRES__DENSITY_CAP;
+    } else {
+        /* Per texture axis: one texel per pixel step along that axis. */
+        double lu = sqrt(ux * ux + uy * uy), lv = sqrt(vx * vx + vy * vy);
+        out[0] = lu > 0 ? 1.0 / lu : TEXRES__DENSITY_CAP;
+        out[1] = lv > 0 ? 1.0 / lv : TEXRES__DENSITY_CAP;
+    }
+    for (int a = 0; a < 2; a++) {
+        if (!(out[a] >= 0))
+            return false;
+        if (out[a] > TEXRES__DENSITY_CAP)
+            out[a] = TEXRES__DENSITY_CAP;
+    }
+    return true;
+}
+
+/* Number of texels along one axis under the rounding mode. orig 0 = no cap
+ * from an original (procedural): the cap is max_size. */
+static int round_axis(double want, int orig, const texres_estimate_options *o, int *out_k)
+{
+    int hi = orig > 0 ? orig : o->max_size;
+    int lo = o->min_size < hi ? o->min_size : hi;
+    if (!(want >= lo))
+        want = lo;
+    if (want > hi)
+        want = hi;
+    double w = want / TEXRES__ROUND_SLACK;
+    *out_k = 0;
+    texres_round mode = o->round;
+    if (mode == TEXRES_ROUND_MIP && orig <= 0)
+        mode = TEXRES_ROUND_POW2; /* without an original, mip levels are powers of two */
+    switch (mode) {
+    case TEXRES_ROUND_MIP: {
+        int k = 0;
+        while ((orig >> (k + 1)) >= 1 && (double)(orig >> (k + 1)) >= w && (orig >> (k + 1)) >= lo)
+            k++;
+        *out_k = k;
+        return orig >> k;
+    }
+    case TEXRES_ROUND_POW2: {
+        long p = 1;
+        while ((double)p < w && p < hi)
+            p *= 2;
+        return p > hi ? hi : (int)p;
+    }
+    case TEXRES_ROUND_MULT4: {
+        long m = 4 * (long)ceil(w / 4);
+        if (m < 4)
+            m = 4;
+        return m > hi ? hi : (int)m;
+    }
+    default: {
+        long e = (long)ceil(w);
+        if (e < 1)
+            e = 1;
+        return e > hi ? hi : (int)e;
+    }
+    }
+}
+
+void texres__choose_size(const texres_texture_desc *tex, const double density[2], bool seen, float bias,
+                         const texres_estimate_options *o, int out[2])
+{
+    int orig[2] = {tex->width, tex->height};
+    bool image = tex->source == TEXRES_SOURCE_IMAGE && orig[0] > 0 && orig[1] > 0;
+    int k[2];
+    if (!seen) {
+        for (int a = 0; a < 2; a++) {
+            if (o->unseen == TEXRES_UNSEEN_KEEP && orig[a] > 0)
+                out[a] = orig[a];
+            else
+                out[a] = round_axis(0, image ? orig[a] : 0, o, &k[a]);
+        }
+        return;
+    }
+    double gain = pow(2.0, bias) * o->texel_scale;
+    for (int a = 0; a < 2; a++)
+        out[a] = round_axis(density[a] * gain, image ? orig[a] : 0, o, &k[a]);
+    if (image && o->round == TEXRES_ROUND_MIP && o->filter == TEXRES_FILTER_ISOTROPIC && k[0] != k[1]) {
+        /* The isotropic estimate keeps the aspect: one mip level for both axes. */
+        int kk = k[0] < k[1] ? k[0] : k[1];
+        out[0] = orig[0] >> kk;
+        out[1] = orig[1] >> kk;
+    }
+}
+
+/* Per material, its textures with the slots that use each (a texture may
+ * fill several slots, e.g. occlusion and metallic-roughness). */
+typedef struct tex_group {
+    int texture;
+    int slot_count;
+    uint8_t slots[TEXRES_MAX_SLOTS];
+} tex_group;
+
+typedef struct mat_groups {
+    int count;
+    tex_group groups[TEXRES_MAX_SLOTS];
+} mat_groups;
+
+static void build_groups(const texres_scene *scene, mat_groups *out)
+{
+    for (size_t m = 0; m < scene->material_count; m++) {
+        const texres_material_desc *d = &scene->materials[m].desc;
+        mat_groups *mg = &out[m];
+        mg->count = 0;
+        for (int s = 0; s < d->slot_count; s++) {
+            int t = d->slots[s].texture;
+            if (t < 0)
+                continue;
+            int g = 0;
+            while (g < mg->count && mg->groups[g].texture != t)
+                g++;
+            if (g == mg->count) {
+                mg->groups[g].texture = t;
+                mg->groups[g].slot_count = 0;
+                mg->count++;
+            }
+            mg->groups[g].slots[mg->groups[g].slot_count++] = (uint8_t)s;
+        }
+    }
+}
+
+static void texture_ref(const texres__texture *t, texres_filter filter, double ref[2])
+{
+    (void)filter;
+    ref[0] = t->desc.width > 0 ? t->desc.width : 1;
+    ref[1] = t->desc.height > 0 ? t->desc.height : 1;
+}
+
+/* Max density over the slots of group g that this sample can measure; false
+ * when none can. */
+static bool group_density(const texres_scene *scene, const texres__sample *s, const tex_group *g,
+                          texres_filter filter, double out[2])
+{
+    const texres__material *mat = &scene->materials[s->material];
+    double ref[2];
+    texture_ref(&scene->textures[g->texture], filter, ref);
+    bool any = false;
+    for (int i = 0; i < g->slot_count; i++) {
+        const texres_texture_slot *sl = &mat->desc.slots[g->slots[i]];
+        if (!(s->uv_mask & (1u << sl->uv_set)))
+            continue;
+        double d[2];
+        if (!texres__sample_density(s->jac[sl->uv_set], mat->slot_linear[g->slots[i]], filter, ref, d))
+            continue;
+        if (!any) {
+            out[0] = d[0];
+            out[1] = d[1];
+        } else {
+            out[0] = d[0] > out[0] ? d[0] : out[0];
+            out[1] = d[1] > out[1] ? d[1] : out[1];
+        }
+        any = true;
+    }
+    return any;
+}
+
+static int hist_bin(double d)
+{
+    double b = (log2(d) - TEXRES__HIST_MIN_LOG2) * TEXRES__HIST_PER_OCTAVE;
+    if (!(b >= 0))
+        return 0;
+    if (b >= TEXRES__HIST_BINS)
+        return TEXRES__HIST_BINS - 1;
+    return (int)b;
+}
+
+static void reduce_samples(const texres_scene *scene, const mat_groups *groups, const texres__samples *samples,
+                           texres_filter filter, texres__accum *acc)
+{
+    for (size_t i = 0; i < samples->count; i++) {
+        const texres__sample *s = &samples->data[i];
+        const mat_groups *mg = &groups[s->material];
+        for (int g = 0; g < mg->count; g++) {
+            texres__accum *a = &acc[mg->groups[g].texture];
+            a->samples++;
+            double d[2];
+            if (!group_density(scene, s, &mg->groups[g], filter, d))
+                continue;
+            a->dense_samples++;
+            a->weight += s->weight;
+            for (int ax = 0; ax < 2; ax++) {
+                if (d[ax] > a->max[ax])
+                    a->max[ax] = d[ax];
+                if (a->hist)
+                    a->hist[ax * TEXRES__HIST_BINS + hist_bin(d[ax])] += s->weight;
+            }
+        }
+    }
+}
+
+/* The density below which `percentile` of the pixels' demand lies. */
+static double accum_density(const texres__accum *a, int axis, double percentile)
+{
+    if (!a->hist || percentile >= 100)
+        return a->max[axis];
+    const double *h = a->hist + axis * TEXRES__HIST_BINS;
+    double target = a->weight * percentile / 100.0, cum = 0;
+    for (int b = 0; b < TEXRES__HIST_BINS; b++) {
+        cum += h[b];
+        if (cum >= target && h[b] > 0) {
+            double edge = exp2(TEXRES__HIST_MIN_LOG2 + (double)(b + 1) / TEXRES__HIST_PER_OCTAVE);
+            return edge < a->max[axis] ? edge : a->max[axis];
+        }
+    }
+    return a->max[axis];
+}
+
+static uint64_t texture_bytes(const texres_texture_desc *d, int w, int h)
+{
+    return (uint64_t)w * (uint64_t)h * 4u * (uint64_t)(d->bytes_per_channel ? d->bytes_per_channel : 1);
+}
+
+/* Per pre-pass pixel of the first view: log2 of how much finer the chosen
+ * size is than this pixel needs, minimum over what the pixel shows. */
+static void compute_levels(texres_estimate *est, const mat_groups *groups, const texres__samples *samples,
+                           size_t count)
+{
+    for (size_t i = 0; i < count; i++)
+        est->levels[i] = NAN;
+    const texres_scene *scene = est->scene;
+    for (size_t i = 0; i < samples->count; i++) {
+        const texres__sample *s = &samples->data[i];
+        const mat_groups *mg = &groups[s->material];
+        for (int g = 0; g < mg->count; g++) {
+            double d[2];
+            if (!group_density(scene, s, &mg->groups[g], est->opts.filter, d))
+                continue;
+            const texres_texture_result *r = &est->results[mg->groups[g].texture];
+            double lu = log2((double)r->chosen[0] / d[0]), lv = log2((double)r->chosen[1] / d[1]);
+            float l = (float)(lu < lv ? lu : lv);
+            float *p = &est->levels[s->pixel];
+            if (isnan(*p) || l < *p)
+                *p = l;
+        }
+    }
+}
+
+texres_result texres_estimate_run(texres_scene *scene, const texres_view *views, int view_count,
+                                  const texres_estimate_options *opts, texres_estimate **out_est)
+{
+    if (!scene || !out_est)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    texres_context *ctx = scene->ctx;
+    texres_view one = {0};
+    if (!views || view_count <= 0) {
+        views = &one;
+        view_count = 1;
+    }
+    double t0 = texres__now_ms();
+    texres_estimate *est = texres__calloc(ctx, 1, sizeof *est);
+    if (!est)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    est->ctx = ctx;
+    est->scene = scene;
+    texres__samples samples = {0}, first = {0};
+    texres__accum *acc = NULL;
+    mat_groups *groups = NULL;
+    void *backend_state = NULL;
+    const texres__prepass_backend *backend = &texres__prepass_raytrace;
+    texres_result r = texres__estimate_options_resolve(ctx, opts, &est->opts);
+    if (r != TEXRES_OK)
+        goto fail;
+
+    size_t nt = scene->texture_count;
+    acc = texres__calloc(ctx, nt + 1, sizeof *acc);
+    groups = texres__calloc(ctx, scene->material_count + 1, sizeof *groups);
+    est->results = texres__calloc(ctx, nt + 1, sizeof *est->results);
+    if (!acc || !groups || !est->results) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto fail;
+    }
+    if (est->opts.percentile < 100)
+        for (size_t t = 0; t < nt; t++) {
+            acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(double));
+            if (!acc[t].hist) {
+                r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+                goto fail;
+            }
+        }
+    build_groups(scene, groups);
+
+    r = backend->create(scene, &backend_state);
+    if (r != TEXRES_OK)
+        goto fail;
+    texres__prepass_options po = {.max_layers = est->opts.max_layers, .tile_size = est->opts.tile_size};
+    texres__prepass_stats ps = {0};
+    texres__view_setup first_view = {0};
+    double t_reduce = 0;
+    for (int v = 0; v < view_count; v++) {
+        texres__view_setup vs;
+        r = texres__view_resolve(scene, &views[v], est->opts.prepass_scale, &vs);
+        if (r != TEXRES_OK)
+            goto fail;
+        samples.count = 0;
+        r = backend->run(backend_state, &vs, &po, &samples, &ps);
+        if (r != TEXRES_OK)
+            goto fail;
+        double tr = texres__now_ms();
+        reduce_samples(scene, groups, &samples, est->opts.filter, acc);
+        t_reduce += texres__now_ms() - tr;
+        if (v == 0) {
+            first_view = vs;
+            first = samples; /* kept for the levels; the next view gets a fresh buffer */
+            samples = (texres__samples){0};
+        }
+    }
+    double t_prepass_end = texres__now_ms();
+
+    uint64_t total_orig = 0, total_chosen = 0;
+    for (size_t t = 0; t < nt; t++) {
+        const texres__texture *tex = &scene->textures[t];
+        texres_texture_result *res = &est->results[t];
+        res->id = (int)t;
+        res->name = tex->name;
+        res->source = tex->desc.source;
+        for (size_t m = 0; m < scene->material_count; m++)
+            for (int s = 0; s < scene->materials[m].desc.slot_count; s++)
+                if (scene->materials[m].desc.slots[s].texture == (int)t)
+                    res->kinds |= 1u << scene->materials[m].desc.slots[s].kind;
+        float bias = -INFINITY;
+        for (int k = 0; k < TEXRES_KIND_COUNT; k++)
+            if ((res->kinds & (1u << k)) && est->opts.bias[k] > bias)
+                bias = est->opts.bias[k];
+        res->bias = isfinite(bias) ? bias : 0;
+        res->samples = acc[t].samples;
+        res->seen = acc[t].samples > 0;
+        bool dense = acc[t].dense_samples > 0;
+        if (dense) {
+            res->density[0] = accum_density(&acc[t], 0, est->opts.percentile);
+            res->density[1] = accum_density(&acc[t], 1, est->opts.percentile);
+        }
+        res->original[0] = tex->desc.width;
+        res->original[1] = tex->desc.height;
+        if (res->seen && !dense) {
+            /* Seen only where no density could be measured (edge-on, or UV
+             * degenerate): nothing says it can shrink, so it keeps its size. */
+            texres_estimate_options keep = est->opts;
+            keep.unseen = TEXRES_UNSEEN_KEEP;
+            texres__choose_size(&tex->desc, res->density, false, res->bias, &keep, res->chosen);
+        } else {
+            texres__choose_size(&tex->desc, res->density, dense, res->bias, &est->opts, res->chosen);
+        }
+        res->bytes_original = texture_bytes(&tex->desc, tex->desc.width, tex->desc.height);
+        res->bytes_chosen = texture_bytes(&tex->desc, res->chosen[0], res->chosen[1]);
+        total_orig += res->bytes_original;
+        total_chosen += res->bytes_chosen;
+    }
+    est->result_count = nt;
+
+    size_t npix = (size_t)first_view.prepass_width * (size_t)first_view.prepass_height;
+    est->levels = texres__calloc(ctx, npix + 1, sizeof(float));
+    if (!est->levels) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto fail;
+    }
+    compute_levels(est, groups, &first, npix);
+
+    texres_estimate_stats *st = &est->stats;
+    st->render_width = first_view.render_width;
+    st->render_height = first_view.render_height;
+    st->prepass_width = first_view.prepass_width;
+    st->prepass_height = first_view.prepass_height;
+    st->method = est->opts.method;
+    st->filter = est->opts.filter;
+    st->views = view_count;
+    st->primary_rays = ps.primary_rays;
+    st->rays = ps.rays;
+    st->hits = ps.hits;
+    st->bytes_original = total_orig;
+    st->bytes_chosen = total_chosen;
+    st->options = est->opts;
+    double t_end = texres__now_ms();
+    st->prepass_ms = t_prepass_end - t0 - t_reduce;
+    st->estimate_ms = t_reduce + (t_end - t_prepass_end);
+
+    backend->release(backend_state);
+    for (size_t t = 0; t < nt; t++)
+        texres__free(ctx, acc[t].hist);
+    texres__free(ctx, acc);
+    texres__free(ctx, groups);
+    texres__free(ctx, samples.data);
+    texres__free(ctx, first.data);
+    *out_est = est;
+    return TEXRES_OK;
+
+fail:
+    if (backend_state)
+        backend->release(backend_state);
+    if (acc)
+        for (size_t t = 0; t < scene->texture_count; t++)
+            texres__free(ctx, acc[t].hist);
+    texres__free(ctx, acc);
+    texres__free(ctx, groups);
+    texres__free(ctx, samples.data);
+    texres__free(ctx, first.data);
+    texres_estimate_release(est);
+    return r;
+}
+
+void texres_estimate_release(texres_estimate *est)
+{
+    if (!est)
+        return;
+    texres_context *ctx = est->ctx;
+    texres__free(ctx, est->results);
+    texres__free(ctx, est->levels);
+    texres__free(ctx, est);
+}
+
+int texres_estimate_texture_count(const texres_estimate *est) { return est ? (int)est->result_count : 0; }
+
+texres_result texres_estimate_get(const texres_estimate *est, int id, texres_texture_result *out)
+{
+    if (!est || !out || id < 0 || (size_t)id >= est->result_count)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    *out = est->results[id];
+    return TEXRES_OK;
+}
+
+void texres_estimate_get_stats(const texres_estimate *est, texres_estimate_stats *out)
+{
+    if (!est || !out)
+        return;
+    *out = est->stats;
+}
+
+texres_result texres_estimate_get_levels(const texres_estimate *est, float *out, size_t count)
+{
+    if (!est || !out)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    size_t n = (size_t)est->stats.prepass_width * (size_t)est->stats.prepass_height;
+    if (count < n)
+        return texres__error(est->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "levels: buffer of %zu floats, need %zu", count,
+                             n);
+    memcpy(out, est->levels, n * sizeof(float));
+    return TEXRES_OK;
+}

@@ -1,0 +1,55 @@
+/* Ray differentials (Igehy 1999): transfer of offset rays to the hit's
+ * tangent plane and the UV Jacobian that follows. Pure functions, shared by
+ * every backend that traces rays. */
+#include "prepass.h"
+
+#include <math.h>
+
+bool texres__transfer(texres__v3 o, texres__v3 d, texres__v3 p, texres__v3 n, texres__v3 *out)
+{
+    /* t' = n.(p - o) / n.d' */
+    float nd = texres__v3_dot(n, d);
+    float num = texres__v3_dot(n, texres__v3_sub(p, o));
+    if (!(fabsf(nd) > 1e-12f * texres__v3_length(n) * texres__v3_length(d)))
+        return false;
+    float t = num / nd;
+    if (!(t > 0) || !isfinite(t))
+        return false;
+    *out = texres__v3_add(o, texres__v3_scale(d, t));
+    return true;
+}
+
+bool texres__plane_deltas(texres__v3 p0, texres__v3 p1, texres__v3 p2, texres__v3 dpdx, texres__v3 dpdy,
+                          float out_ab[4])
+{
+    texres__v3 e1 = texres__v3_sub(p1, p0), e2 = texres__v3_sub(p2, p0);
+    double d00 = texres__v3_dot(e1, e1), d01 = texres__v3_dot(e1, e2), d11 = texres__v3_dot(e2, e2);
+    double det = d00 * d11 - d01 * d01;
+    if (!(det > 1e-12 * d00 * d11) || !(det > 0))
+        return false;
+    double inv = 1.0 / det;
+    texres__v3 w[2] = {dpdx, dpdy};
+    for (int k = 0; k < 2; k++) {
+        double w1 = texres__v3_dot(w[k], e1), w2 = texres__v3_dot(w[k], e2);
+        out_ab[k * 2 + 0] = (float)((d11 * w1 - d01 * w2) * inv);
+        out_ab[k * 2 + 1] = (float)((d00 * w2 - d01 * w1) * inv);
+    }
+    return true;
+}
+
+bool texres__uv_from_deltas(const float ab[4], const float *t0, const float *t1, const float *t2, float out[4])
+{
+    float du1 = t1[0] - t0[0], dv1 = t1[1] - t0[1];
+    float du2 = t2[0] - t0[0], dv2 = t2[1] - t0[1];
+    /* A triangle with (nearly) no area in UV maps the texture onto a line or
+     * a point: its derivatives say nothing about the resolution needed. */
+    double det = (double)du1 * dv2 - (double)du2 * dv1;
+    double scale = (fabs(du1) + fabs(du2)) * (fabs(dv1) + fabs(dv2));
+    if (!(fabs(det) > 1e-6 * scale) || !(scale > 0))
+        return false;
+    out[0] = ab[0] * du1 + ab[1] * du2; /* du/dx */
+    out[1] = ab[2] * du1 + ab[3] * du2; /* du/dy */
+    out[2] = ab[0] * dv1 + ab[1] * dv2; /* dv/dx */
+    out[3] = ab[2] * dv1 + ab[3] * dv2; /* dv/dy */
+    return isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]) && isfinite(out[3]);
+}

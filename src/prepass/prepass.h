@@ -1,0 +1,87 @@
+/* Pre-pass backends: from a scene and a view to surface samples, each holding
+ * the Jacobian of every UV set per *final* pixel. Backends sit behind a
+ * small table of function pointers (raytrace now; raster and specular paths
+ * fit the same table), and the estimate stage only ever sees samples. */
+#ifndef TEXRES_PREPASS_H
+#define TEXRES_PREPASS_H
+
+#include "../scene/scene.h"
+
+/* A resolved pinhole view. A ray through final-render pixel position (fx, fy)
+ * (continuous, 0..width) has origin eye and direction dir00 + fx*dx + fy*dy;
+ * dx and dy are exactly one final pixel, so they are also the directions'
+ * differentials. */
+typedef struct texres__view_setup {
+    int render_width, render_height;
+    int prepass_width, prepass_height;
+    texres__v3 eye, dir00, dx, dy;
+    texres__v3 forward;           /* unit */
+    float yfov;
+    float weight;                 /* final pixels per pre-pass sample */
+} texres__view_setup;
+
+enum {
+    TEXRES__SAMPLE_DIFF_OK = 1,   /* the differentials transferred (not grazing) */
+};
+
+/* One surface hit seen from the camera. */
+typedef struct texres__sample {
+    uint32_t pixel;               /* y * prepass_width + x */
+    int32_t material;             /* -1: default material */
+    float weight;                 /* final pixels it stands for */
+    uint8_t uv_mask;              /* bit k: jac[k] is valid */
+    uint8_t layer;                /* 0: first surface along the ray; 1: behind one BLEND surface, ... */
+    uint8_t flags;                /* TEXRES__SAMPLE_* */
+    uint8_t pad;
+    float jac[TEXRES_MAX_UV_SETS][4]; /* du/dx, du/dy, dv/dx, dv/dy per final pixel */
+} texres__sample;
+
+typedef struct texres__samples {
+    texres__sample *data;
+    size_t count, cap;
+} texres__samples;
+
+typedef struct texres__prepass_options {
+    int max_layers;               /* >= 1 */
+    int tile_size;                /* >= 4 */
+} texres__prepass_options;
+
+typedef struct texres__prepass_stats {
+    uint64_t primary_rays, rays, hits;
+} texres__prepass_stats;
+
+typedef struct texres__prepass_backend {
+    const char *name;
+    /* Builds what the backend needs for the scene (BVH, buffers); the scene
+     * must outlive the state. */
+    texres_result (*create)(texres_scene *scene, void **out_state);
+    /* Appends the view's samples to out in a deterministic order. */
+    texres_result (*run)(void *state, const texres__view_setup *view, const texres__prepass_options *opts,
+                         texres__samples *out, texres__prepass_stats *stats);
+    void (*release)(void *state);
+} texres__prepass_backend;
+
+extern const texres__prepass_backend texres__prepass_raytrace;
+
+/* Fills setup from a public view: camera choice, framing, pre-pass size. */
+texres_result texres__view_resolve(const texres_scene *scene, const texres_view *view, float prepass_scale,
+                                   texres__view_setup *out);
+
+/* Ray-differential helpers shared by backends (differentials.c).
+ * plane_deltas: dp/dx and dp/dy, which lie on the plane of triangle
+ * (p0, p1, p2), as barycentric steps: dp = a*(p1-p0) + b*(p2-p0); out_ab =
+ * {a_x, b_x, a_y, b_y}. This is the least-squares solution of pbrt's
+ * dp = dpdu*du + dpdv*dv, done once for all UV sets. false when the triangle
+ * has no area. */
+bool texres__plane_deltas(texres__v3 p0, texres__v3 p1, texres__v3 p2, texres__v3 dpdx, texres__v3 dpdy,
+                          float out_ab[4]);
+/* UV Jacobian from the barycentric steps and the corners' texture
+ * coordinates (2 floats each): out = du/dx, du/dy, dv/dx, dv/dy. false when
+ * the triangle is degenerate in UV (no meaningful density there). */
+bool texres__uv_from_deltas(const float ab[4], const float *t0, const float *t1, const float *t2, float out[4]);
+/* Transfers a differential ray (origin o, direction d) to the plane through
+ * p with normal n: returns the point on it in *out; false when the ray runs
+ * parallel to the plane or hits it behind the origin. */
+bool texres__transfer(texres__v3 o, texres__v3 d, texres__v3 p, texres__v3 n, texres__v3 *out);
+
+#endif

@@ -1,0 +1,116 @@
+/* Views: from the public texres_view (camera id, look-at or framing) to a
+ * pinhole setup whose pixel steps are exactly one final-render pixel. */
+#include "prepass.h"
+
+#include <math.h>
+
+#define DEFAULT_YFOV 0.6911f
+
+static texres_result setup_camera(const texres_scene *scene, const texres_camera_desc *cam, int w, int h,
+                                  float prepass_scale, texres__view_setup *out)
+{
+    texres_context *ctx = scene->ctx;
+    texres__v3 eye = texres__v3_make(cam->position[0], cam->position[1], cam->position[2]);
+    texres__v3 target = texres__v3_make(cam->target[0], cam->target[1], cam->target[2]);
+    texres__v3 up = texres__v3_make(cam->up[0], cam->up[1], cam->up[2]);
+    if (up.x == 0 && up.y == 0 && up.z == 0)
+        up = texres__v3_make(0, 1, 0);
+    float yfov = cam->yfov > 0 ? cam->yfov : DEFAULT_YFOV;
+    if (!(yfov > 1e-4f && yfov < 3.1f))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "view: field of view %g rad is out of range",
+                             (double)yfov);
+    texres__v3 fwd = texres__v3_sub(target, eye);
+    float fl = texres__v3_length(fwd);
+    if (!(fl > 0) || !isfinite(fl))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "view: camera position equals its target");
+    fwd = texres__v3_scale(fwd, 1.0f / fl);
+    texres__v3 right = texres__v3_cross(fwd, up);
+    if (!(texres__v3_length(right) > 1e-6f)) {
+        /* up parallel to the view direction: pick any perpendicular up */
+        up = fabsf(fwd.y) < 0.9f ? texres__v3_make(0, 1, 0) : texres__v3_make(1, 0, 0);
+        right = texres__v3_cross(fwd, up);
+    }
+    right = texres__v3_normalize(right);
+    texres__v3 cup = texres__v3_cross(right, fwd); /* unit, orthogonal */
+
+    float half_h = tanf(yfov * 0.5f);
+    float half_w = half_h * (float)w / (float)h;
+    out->render_width = w;
+    out->render_height = h;
+    int pw = (int)lround(w * (double)prepass_scale), ph = (int)lround(h * (double)prepass_scale);
+    out->prepass_width = pw < 1 ? 1 : pw;
+    out->prepass_height = ph < 1 ? 1 : ph;
+    out->eye = eye;
+    out->forward = fwd;
+    out->yfov = yfov;
+    out->dx = texres__v3_scale(right, 2.0f * half_w / (float)w);
+    out->dy = texres__v3_scale(cup, -2.0f * half_h / (float)h);
+    /* top-left corner of the image plane at distance 1 */
+    out->dir00 = texres__v3_add(fwd, texres__v3_add(texres__v3_scale(right, -half_w), texres__v3_scale(cup, half_h)));
+    out->weight = (float)((double)w * h / ((double)out->prepass_width * out->prepass_height));
+    return TEXRES_OK;
+}
+
+/* Looks at the bounds' centre from the front (+Z), a little above, far
+ * enough that the bounding sphere fits the narrower field of view. */
+static texres_result frame_bounds(const texres_scene *scene, float yfov, int w, int h, texres_camera_desc *out)
+{
+    float lo[3], hi[3];
+    if (!texres__scene_bounds(scene, lo, hi))
+        return texres__error(scene->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: scene is empty, nothing to frame",
+                             scene->path ? scene->path : "scene");
+    if (!(yfov > 0))
+        yfov = DEFAULT_YFOV;
+    texres__v3 c = texres__v3_make((lo[0] + hi[0]) * 0.5f, (lo[1] + hi[1]) * 0.5f, (lo[2] + hi[2]) * 0.5f);
+    float r = 0.5f * texres__v3_length(texres__v3_make(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]));
+    if (!(r > 0))
+        r = 1;
+    float hfov = 2.0f * atanf(tanf(yfov * 0.5f) * (float)w / (float)h);
+    float fov = yfov < hfov ? yfov : hfov;
+    float dist = r / sinf(fov * 0.5f);
+    texres__v3 dir = texres__v3_normalize(texres__v3_make(0, 0.3f, 1));
+    texres__v3 eye = texres__v3_add(c, texres__v3_scale(dir, dist));
+    *out = (texres_camera_desc){
+        .name = "framed",
+        .position = {eye.x, eye.y, eye.z},
+        .target = {c.x, c.y, c.z},
+        .up = {0, 1, 0},
+        .yfov = yfov,
+    };
+    return TEXRES_OK;
+}
+
+texres_result texres__view_resolve(const texres_scene *scene, const texres_view *view, float prepass_scale,
+                                   texres__view_setup *out)
+{
+    texres_context *ctx = scene->ctx;
+    int w = view->width ? view->width : 1920, h = view->height ? view->height : 1080;
+    if (w < 1 || h < 1 || w > 65536 || h > 65536)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "view: render size %dx%d is out of range", w, h);
+    texres_camera_desc cam = {0};
+    texres_view_kind kind = view->kind;
+    if (kind == TEXRES_VIEW_AUTO)
+        kind = scene->camera_count ? TEXRES_VIEW_CAMERA : TEXRES_VIEW_FRAME;
+    switch (kind) {
+    case TEXRES_VIEW_CAMERA: {
+        int id = view->kind == TEXRES_VIEW_AUTO ? 0 : view->camera;
+        if (id < 0 || id >= (int)scene->camera_count)
+            return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: no camera %d (the scene has %zu)",
+                                 scene->path ? scene->path : "scene", id, scene->camera_count);
+        cam = scene->cameras[id].desc;
+        break;
+    }
+    case TEXRES_VIEW_LOOKAT:
+        cam = view->lookat;
+        break;
+    case TEXRES_VIEW_FRAME: {
+        texres_result r = frame_bounds(scene, view->lookat.yfov, w, h, &cam);
+        if (r != TEXRES_OK)
+            return r;
+        break;
+    }
+    default:
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "view: unknown kind %d", (int)view->kind);
+    }
+    return setup_camera(scene, &cam, w, h, prepass_scale, out);
+}

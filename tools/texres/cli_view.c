@@ -1,0 +1,220 @@
+/* The view and estimate options every scene command shares (DESIGN §4),
+ * parsed once here so estimate, bake, render and experiment agree. */
+#include "cli.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+const char cli_view_help[] =
+    "view:\n"
+    "  --width W --height H     final render size (default 1920x1080)\n"
+    "  --camera N|all           the scene's camera N (from 0), or every camera (default: camera 0,\n"
+    "                           or frame the scene's bounds when it has none)\n"
+    "  --lookat EX,EY,EZ,TX,TY,TZ  a camera at E looking at T\n"
+    "  --up X,Y,Z               up vector for --lookat (default 0,1,0)\n"
+    "  --yfov DEG               vertical field of view for --lookat or framing (default 39.6)\n"
+    "estimate:\n"
+    "  --prepass-scale F        pre-pass = final x F, in (0, 1] (default 0.25)\n"
+    "  --method raytrace|raster pre-pass backend (default raytrace)\n"
+    "  --filter anisotropic|isotropic\n"
+    "                           per-axis demand (default), or the paper's OpenGL LOD\n"
+    "  --bias KIND=LEVELS       mip levels finer (+) or coarser (-) for a texture kind, e.g.\n"
+    "                           normal=1 (default: normal and clearcoatNormal +1, others 0)\n"
+    "  --texel-scale F          texels per final pixel (default 1)\n"
+    "  --min-size N             smallest side a texture shrinks to (default 32)\n"
+    "  --max-size N             largest side of a procedural texture (default 16384)\n"
+    "  --round mip|pow2|mult4|exact\n"
+    "                           sizes as original/2^k per axis (default), powers of two,\n"
+    "                           multiples of 4, or exact\n"
+    "  --percentile P           demand percentile over pixels, (0, 100] (default 100 = max)\n"
+    "  --unseen keep|min        textures no pixel sees keep their size (default) or shrink\n"
+    "  --max-layers N           surfaces a ray passes through (alphaMode BLEND) (default 8)\n";
+
+static bool parse_floats(const char *s, float *out, int n)
+{
+    const char *p = s;
+    for (int i = 0; i < n; i++) {
+        char *end;
+        double v = strtod(p, &end);
+        if (end == p || !isfinite(v))
+            return false;
+        out[i] = (float)v;
+        p = end;
+        if (i < n - 1) {
+            if (*p != ',')
+                return false;
+            p++;
+        }
+    }
+    return *p == 0;
+}
+
+static int bad(const char *opt, const char *val, const char *want)
+{
+    cli_fail(CLI_EXIT_USAGE, "%s '%s': expected %s", opt, val ? val : "", want);
+    return -1;
+}
+
+int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texres_estimate_options *e)
+{
+    const char *opt = argv[*i];
+    static const char *const with_value[] = {
+        "--width", "--height", "--camera", "--lookat", "--up", "--yfov", "--prepass-scale", "--method", "--filter",
+        "--bias", "--texel-scale", "--min-size", "--max-size", "--round", "--percentile", "--unseen", "--max-layers",
+    };
+    bool known = false;
+    for (size_t k = 0; k < sizeof with_value / sizeof with_value[0]; k++)
+        known |= strcmp(opt, with_value[k]) == 0;
+    if (!known)
+        return 0;
+    if (*i + 1 >= argc) {
+        cli_fail(CLI_EXIT_USAGE, "%s needs a value", opt);
+        return -1;
+    }
+    const char *val = argv[*i + 1];
+    *i += 2;
+    long n;
+    double f;
+    if (!strcmp(opt, "--width") || !strcmp(opt, "--height")) {
+        if (!cli_parse_int(val, 1, 65536, &n))
+            return bad(opt, val, "a size from 1 to 65536");
+        *(opt[2] == 'w' ? &v->width : &v->height) = (int)n;
+    } else if (!strcmp(opt, "--camera")) {
+        if (strcmp(val, "all") != 0 && !cli_parse_int(val, 0, 1 << 20, &n))
+            return bad(opt, val, "a camera number or 'all'");
+        v->camera = val;
+    } else if (!strcmp(opt, "--lookat")) {
+        float q[6];
+        if (!parse_floats(val, q, 6))
+            return bad(opt, val, "EX,EY,EZ,TX,TY,TZ");
+        memcpy(v->lookat.position, q, 3 * sizeof(float));
+        memcpy(v->lookat.target, q + 3, 3 * sizeof(float));
+        v->have_lookat = true;
+    } else if (!strcmp(opt, "--up")) {
+        if (!parse_floats(val, v->lookat.up, 3))
+            return bad(opt, val, "X,Y,Z");
+    } else if (!strcmp(opt, "--yfov")) {
+        if (!cli_parse_float(val, 0.01, 179, &f))
+            return bad(opt, val, "degrees in (0, 180)");
+        v->yfov = (float)(f * M_PI / 180.0);
+    } else if (!strcmp(opt, "--prepass-scale")) {
+        if (!cli_parse_float(val, 1e-4, 1, &f))
+            return bad(opt, val, "a number in (0, 1]");
+        e->prepass_scale = (float)f;
+    } else if (!strcmp(opt, "--method")) {
+        if (!strcmp(val, "raytrace"))
+            e->method = TEXRES_METHOD_RAYTRACE;
+        else if (!strcmp(val, "raster"))
+            e->method = TEXRES_METHOD_RASTER;
+        else
+            return bad(opt, val, "raytrace or raster");
+    } else if (!strcmp(opt, "--filter")) {
+        if (!strcmp(val, "anisotropic"))
+            e->filter = TEXRES_FILTER_ANISOTROPIC;
+        else if (!strcmp(val, "isotropic"))
+            e->filter = TEXRES_FILTER_ISOTROPIC;
+        else
+            return bad(opt, val, "anisotropic or isotropic");
+    } else if (!strcmp(opt, "--bias")) {
+        const char *eq = strchr(val, '=');
+        char kind[64];
+        if (!eq || eq == val || (size_t)(eq - val) >= sizeof kind)
+            return bad(opt, val, "KIND=LEVELS");
+        memcpy(kind, val, (size_t)(eq - val));
+        kind[eq - val] = 0;
+        int k = texres_kind_from_name(kind);
+        if (k < 0) {
+            char names[512] = "";
+            for (int j = 0; j < TEXRES_KIND_COUNT; j++) {
+                strncat(names, texres_kind_name((texres_kind)j), sizeof names - strlen(names) - 1);
+                strncat(names, j + 1 < TEXRES_KIND_COUNT ? ", " : "", sizeof names - strlen(names) - 1);
+            }
+            return bad(opt, val, names);
+        }
+        if (!cli_parse_float(eq + 1, -16, 16, &f))
+            return bad(opt, val, "a number of mip levels in [-16, 16]");
+        e->bias[k] = (float)f;
+        e->bias_set |= 1u << k;
+    } else if (!strcmp(opt, "--texel-scale")) {
+        if (!cli_parse_float(val, 1e-3, 64, &f))
+            return bad(opt, val, "a number in (0, 64]");
+        e->texel_scale = (float)f;
+    } else if (!strcmp(opt, "--min-size") || !strcmp(opt, "--max-size")) {
+        if (!cli_parse_int(val, 1, 65536, &n))
+            return bad(opt, val, "a size from 1 to 65536");
+        *(opt[3] == 'i' ? &e->min_size : &e->max_size) = (int)n;
+    } else if (!strcmp(opt, "--round")) {
+        static const char *const names[] = {"mip", "pow2", "mult4", "exact"};
+        int k = -1;
+        for (int j = 0; j < 4; j++)
+            if (!strcmp(val, names[j]))
+                k = j;
+        if (k < 0)
+            return bad(opt, val, "mip, pow2, mult4 or exact");
+        e->round = (texres_round)(TEXRES_ROUND_MIP + k);
+    } else if (!strcmp(opt, "--percentile")) {
+        if (!cli_parse_float(val, 1e-6, 100, &f))
+            return bad(opt, val, "a number in (0, 100]");
+        e->percentile = (float)f;
+    } else if (!strcmp(opt, "--unseen")) {
+        if (!strcmp(val, "keep"))
+            e->unseen = TEXRES_UNSEEN_KEEP;
+        else if (!strcmp(val, "min"))
+            e->unseen = TEXRES_UNSEEN_MIN;
+        else
+            return bad(opt, val, "keep or min");
+    } else if (!strcmp(opt, "--max-layers")) {
+        if (!cli_parse_int(val, 1, 64, &n))
+            return bad(opt, val, "a number from 1 to 64");
+        e->max_layers = (int)n;
+    }
+    return 1;
+}
+
+int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_view **out_views, int *out_count)
+{
+    texres_scene_stats st;
+    texres_scene_get_stats(scene, &st);
+    const char *path = texres_scene_path(scene) ? texres_scene_path(scene) : "scene";
+    if (v->have_lookat && v->camera)
+        return cli_fail(CLI_EXIT_USAGE, "--lookat and --camera exclude each other");
+    int count = 1;
+    if (v->camera && !strcmp(v->camera, "all")) {
+        if (st.cameras == 0)
+            return cli_fail(CLI_EXIT_INPUT, "%s: --camera all, but the scene has no cameras", path);
+        count = st.cameras;
+    }
+    texres_view *views = calloc((size_t)count, sizeof *views);
+    if (!views)
+        return cli_fail(CLI_EXIT_INPUT, "out of memory");
+    for (int i = 0; i < count; i++) {
+        texres_view *w = &views[i];
+        w->width = v->width ? v->width : 1920;
+        w->height = v->height ? v->height : 1080;
+        w->lookat.yfov = v->yfov;
+        if (v->have_lookat) {
+            w->kind = TEXRES_VIEW_LOOKAT;
+            w->lookat = v->lookat;
+            w->lookat.yfov = v->yfov;
+        } else if (v->camera && !strcmp(v->camera, "all")) {
+            w->kind = TEXRES_VIEW_CAMERA;
+            w->camera = i;
+        } else if (v->camera) {
+            long n = strtol(v->camera, NULL, 10);
+            if (n >= st.cameras) {
+                free(views);
+                return cli_fail(CLI_EXIT_INPUT, "%s: no camera %ld (the scene has %d)", path, n, st.cameras);
+            }
+            w->kind = TEXRES_VIEW_CAMERA;
+            w->camera = (int)n;
+        } else {
+            w->kind = st.cameras ? TEXRES_VIEW_CAMERA : TEXRES_VIEW_FRAME;
+            w->camera = 0;
+        }
+    }
+    *out_views = views;
+    *out_count = count;
+    return CLI_EXIT_OK;
+}

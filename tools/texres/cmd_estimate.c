@@ -1,0 +1,241 @@
+/* texres estimate SCENE [view] [options] [--json OUT] [--heatmap OUT.png]:
+ * the per-texture table on stdout, the JSON report, the heatmap. */
+#include "cli.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static void help(FILE *f)
+{
+    fprintf(f,
+            "usage: texres estimate SCENE [view] [options] [--json OUT.json] [--heatmap OUT.png]\n"
+            "\n"
+            "Runs a pre-pass of SCENE (.gltf, .glb, or anything assimp reads) from the view and\n"
+            "prints, per texture, the size it needs at the final resolution.\n"
+            "\n"
+            "%s"
+            "output:\n"
+            "  --json OUT.json          the JSON report (DESIGN §4 fields), written to a temporary name, then renamed\n"
+            "  --heatmap OUT.png        per pre-pass pixel, how many mip levels coarser than the\n"
+            "                           chosen size the pixel could take: red 0, yellow 1, green 2,\n"
+            "                           cyan 3, blue 4, violet 5+; magenta where the chosen size is\n"
+            "                           below the pixel's need (clamped or percentile); grey: no texture\n"
+            "  --quiet                  no table\n"
+            "  --help                   this text\n",
+            cli_view_help);
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+static void human_bytes(uint64_t b, char *out, size_t n)
+{
+    if (b >= (1ull << 30))
+        snprintf(out, n, "%.2f GiB", b / 1073741824.0);
+    else if (b >= (1ull << 20))
+        snprintf(out, n, "%.1f MiB", b / 1048576.0);
+    else
+        snprintf(out, n, "%.1f KiB", b / 1024.0);
+}
+
+static const char *base_name(const char *s)
+{
+    if (!s)
+        return "";
+    const char *b = strrchr(s, '/');
+    return b ? b + 1 : s;
+}
+
+static void print_table(const texres_estimate *est)
+{
+    int n = texres_estimate_texture_count(est);
+    texres_estimate_stats st;
+    texres_estimate_get_stats(est, &st);
+    printf("render %dx%d, pre-pass %dx%d (%s, %s), %d view%s, %llu rays\n", st.render_width, st.render_height,
+           st.prepass_width, st.prepass_height, st.method == TEXRES_METHOD_RASTER ? "raster" : "raytrace",
+           st.filter == TEXRES_FILTER_ISOTROPIC ? "isotropic" : "anisotropic", st.views, st.views == 1 ? "" : "s",
+           (unsigned long long)st.rays);
+    printf("%4s  %-36s %-28s %11s %11s %10s %10s %7s\n", "id", "texture", "kinds", "original", "chosen", "before",
+           "after", "ratio");
+    int seen = 0;
+    for (int i = 0; i < n; i++) {
+        texres_texture_result r;
+        texres_estimate_get(est, i, &r);
+        char kinds[128] = "";
+        for (int k = 0; k < TEXRES_KIND_COUNT; k++)
+            if (r.kinds & (1u << k)) {
+                if (*kinds)
+                    strncat(kinds, ",", sizeof kinds - strlen(kinds) - 1);
+                strncat(kinds, texres_kind_name((texres_kind)k), sizeof kinds - strlen(kinds) - 1);
+            }
+        if (!*kinds)
+            strcpy(kinds, "-");
+        if (strlen(kinds) > 28)
+            strcpy(kinds + 25, "...");
+        char name[40];
+        const char *bn = base_name(r.name);
+        if (strlen(bn) > 36)
+            snprintf(name, sizeof name, "...%s", bn + strlen(bn) - 33);
+        else
+            snprintf(name, sizeof name, "%s", bn);
+        char orig[24], chosen[24], before[16], after[16];
+        if (r.original[0] > 0)
+            snprintf(orig, sizeof orig, "%dx%d", r.original[0], r.original[1]);
+        else
+            strcpy(orig, "?");
+        snprintf(chosen, sizeof chosen, "%dx%d", r.chosen[0], r.chosen[1]);
+        human_bytes(r.bytes_original, before, sizeof before);
+        human_bytes(r.bytes_chosen, after, sizeof after);
+        char ratio[16];
+        if (r.bytes_chosen)
+            snprintf(ratio, sizeof ratio, "%.1fx", (double)r.bytes_original / (double)r.bytes_chosen);
+        else
+            strcpy(ratio, "-");
+        printf("%4d  %-36s %-28s %11s %11s %10s %10s %7s%s\n", i, name, kinds, orig, chosen, before, after, ratio,
+               r.seen ? "" : "  unseen");
+        seen += r.seen;
+    }
+    char before[16], after[16], label[64];
+    human_bytes(st.bytes_original, before, sizeof before);
+    human_bytes(st.bytes_chosen, after, sizeof after);
+    snprintf(label, sizeof label, "total: %d textures, %d seen", n, seen);
+    printf("%4s  %-89s %10s %10s %6.1fx\n", "", label, before, after,
+           st.bytes_chosen ? (double)st.bytes_original / (double)st.bytes_chosen : 0.0);
+}
+
+/* Level -> colour: red 0, yellow 1, green 2, cyan 3, blue 4, violet 5+. */
+static void level_colour(float l, uint8_t rgb[3])
+{
+    if (isnan(l)) {
+        rgb[0] = rgb[1] = rgb[2] = 40;
+        return;
+    }
+    if (l < -0.25f) {
+        rgb[0] = 255, rgb[1] = 0, rgb[2] = 255;
+        return;
+    }
+    static const float stops[6][3] = {{230, 30, 30}, {240, 220, 30}, {40, 200, 60}, {30, 200, 220}, {40, 60, 230},
+                                      {120, 40, 160}};
+    float x = l < 0 ? 0 : l > 5 ? 5 : l;
+    int i = (int)x;
+    if (i >= 5)
+        i = 4;
+    float t = x - (float)i;
+    for (int c = 0; c < 3; c++)
+        rgb[c] = (uint8_t)lrintf(stops[i][c] * (1 - t) + stops[i + 1][c] * t);
+}
+
+static int write_heatmap(texres_context *ctx, const texres_estimate *est, const char *path)
+{
+    texres_estimate_stats st;
+    texres_estimate_get_stats(est, &st);
+    size_t n = (size_t)st.prepass_width * (size_t)st.prepass_height;
+    float *levels = malloc(n * sizeof *levels);
+    uint8_t *px = malloc(n * 3);
+    int code = CLI_EXIT_OK;
+    if (!levels || !px) {
+        code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", path);
+        goto done;
+    }
+    if (texres_estimate_get_levels(est, levels, n) != TEXRES_OK) {
+        code = cli_fail_ctx(ctx);
+        goto done;
+    }
+    for (size_t i = 0; i < n; i++)
+        level_colour(levels[i], px + 3 * i);
+    texres_image img = {.width = st.prepass_width, .height = st.prepass_height, .channels = 3, .pixels = px};
+    if (texres_image_save_png(ctx, path, &img) != TEXRES_OK)
+        code = cli_fail_ctx(ctx);
+done:
+    free(levels);
+    free(px);
+    return code;
+}
+
+int texres_cmd_estimate(int argc, char **argv)
+{
+    double t0 = now_ms();
+    cli_view_args view = {0};
+    texres_estimate_options eopts = {0};
+    const char *scene_path = NULL, *json = NULL, *heatmap = NULL;
+    bool quiet = false;
+    for (int i = 1; i < argc;) {
+        int got = cli_parse_view_option(argc, argv, &i, &view, &eopts);
+        if (got < 0)
+            return CLI_EXIT_USAGE;
+        if (got)
+            continue;
+        const char *a = argv[i];
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            help(stdout);
+            return CLI_EXIT_OK;
+        } else if (!strcmp(a, "--json") || !strcmp(a, "--heatmap")) {
+            if (i + 1 >= argc)
+                return cli_fail(CLI_EXIT_USAGE, "%s needs a file name", a);
+            *(a[2] == 'j' ? &json : &heatmap) = argv[i + 1];
+            i += 2;
+        } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
+            quiet = true;
+            i++;
+        } else if (a[0] == '-' && a[1]) {
+            cli_fail(CLI_EXIT_USAGE, "estimate: unknown option '%s'", a);
+            help(stderr);
+            return CLI_EXIT_USAGE;
+        } else if (!scene_path) {
+            scene_path = a;
+            i++;
+        } else {
+            return cli_fail(CLI_EXIT_USAGE, "estimate: more than one scene ('%s' and '%s')", scene_path, a);
+        }
+    }
+    if (!scene_path) {
+        help(stderr);
+        return CLI_EXIT_USAGE;
+    }
+
+    texres_context *ctx = NULL;
+    texres_scene *scene = NULL;
+    texres_estimate *est = NULL;
+    texres_view *views = NULL;
+    int nviews = 0, code = CLI_EXIT_OK;
+    if (cli_context_create(&ctx) != TEXRES_OK)
+        return cli_fail(CLI_EXIT_INPUT, "cannot create a context");
+    if (texres_scene_load(ctx, scene_path, NULL, &scene) != TEXRES_OK) {
+        code = cli_fail_ctx(ctx);
+        goto done;
+    }
+    double t_load = now_ms() - t0;
+    code = cli_make_views(scene, &view, &views, &nviews);
+    if (code != CLI_EXIT_OK)
+        goto done;
+    texres_result r = texres_estimate_run(scene, views, nviews, &eopts, &est);
+    if (r != TEXRES_OK) {
+        code = r == TEXRES_ERROR_INVALID_ARGUMENT || r == TEXRES_ERROR_UNSUPPORTED
+                   ? cli_fail(CLI_EXIT_USAGE, "%s", texres_context_error(ctx))
+                   : cli_fail_ctx(ctx);
+        goto done;
+    }
+    if (!quiet)
+        print_table(est);
+    if (heatmap && (code = write_heatmap(ctx, est, heatmap)) != CLI_EXIT_OK)
+        goto done;
+    if (json) {
+        texres_report_timing timing = {.load_ms = t_load, .total_ms = now_ms() - t0};
+        if (texres_estimate_save_report(est, json, &timing) != TEXRES_OK) {
+            code = cli_fail_ctx(ctx);
+        }
+    }
+done:
+    free(views);
+    texres_estimate_release(est);
+    texres_scene_release(scene);
+    texres_context_release(ctx);
+    return code;
+}
