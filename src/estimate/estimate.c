@@ -129,7 +129,8 @@ static int round_axis(double want, int orig, const texres_estimate_options *o, i
         want = lo;
     if (want > hi)
         want = hi;
-    double w = want / TEXRES__ROUND_SLACK;
+    /* The slack only where a step doubles the size (mip, pow2). */
+    double w = o->round == TEXRES_ROUND_MIP || o->round == TEXRES_ROUND_POW2 ? want / TEXRES__ROUND_SLACK : want;
     *out_k = 0;
     texres_round mode = o->round;
     if (mode == TEXRES_ROUND_MIP && orig <= 0)

@@ -5,17 +5,22 @@
 
 #include <math.h>
 
-bool texres__transfer(texres__v3 o, texres__v3 d, texres__v3 p, texres__v3 n, texres__v3 *out)
+bool texres__transfer(texres__v3 d, float t, texres__v3 n, texres__v3 dorg, texres__v3 ddir, texres__v3 *out_dp)
 {
-    /* t' = n.(p - o) / n.d' */
-    float nd = texres__v3_dot(n, d);
-    float num = texres__v3_dot(n, texres__v3_sub(p, o));
-    if (!(fabsf(nd) > 1e-12f * texres__v3_length(n) * texres__v3_length(d)))
+    /* t' = n.(p - o') / n.d' with p = o + t d; then
+     * dp = o' + t' d' - p = dorg + t' ddir - ((n.dorg + t n.ddir) / n.d') d. */
+    double nd = texres__v3_dot(n, d), ndd = texres__v3_dot(n, ddir), ndo = texres__v3_dot(n, dorg);
+    double nd1 = nd + ndd;
+    double scale = (double)texres__v3_length(n) * texres__v3_length(texres__v3_add(d, ddir));
+    if (!(fabs(nd1) > 1e-9 * scale))
         return false;
-    float t = num / nd;
-    if (!(t > 0) || !isfinite(t))
+    double t1 = ((double)t * nd - ndo) / nd1;
+    double k = (ndo + (double)t * ndd) / nd1;
+    texres__v3 dp = texres__v3_make((float)(dorg.x + t1 * ddir.x - k * d.x), (float)(dorg.y + t1 * ddir.y - k * d.y),
+                                    (float)(dorg.z + t1 * ddir.z - k * d.z));
+    if (!(t1 > 0) || !isfinite(dp.x) || !isfinite(dp.y) || !isfinite(dp.z))
         return false;
-    *out = texres__v3_add(o, texres__v3_scale(d, t));
+    *out_dp = dp;
     return true;
 }
 

@@ -79,9 +79,12 @@ bool texres__plane_deltas(texres__v3 p0, texres__v3 p1, texres__v3 p2, texres__v
  * coordinates (2 floats each): out = du/dx, du/dy, dv/dx, dv/dy. false when
  * the triangle is degenerate in UV (no meaningful density there). */
 bool texres__uv_from_deltas(const float ab[4], const float *t0, const float *t1, const float *t2, float out[4]);
-/* Transfers a differential ray (origin o, direction d) to the plane through
- * p with normal n: returns the point on it in *out; false when the ray runs
- * parallel to the plane or hits it behind the origin. */
-bool texres__transfer(texres__v3 o, texres__v3 d, texres__v3 p, texres__v3 n, texres__v3 *out);
+/* Transfers a differential ray to the hit's tangent plane (Igehy 1999).
+ * The main ray o + t*d hits a surface of normal n at p = o + t*d; the
+ * offset ray has origin o + dorg and direction d + ddir. Writes the offset
+ * hit minus p to *out_dp, computed from the differences alone so that large
+ * world coordinates do not cancel. false when the offset ray runs parallel
+ * to the plane. */
+bool texres__transfer(texres__v3 d, float t, texres__v3 n, texres__v3 dorg, texres__v3 ddir, texres__v3 *out_dp);
 
 #endif

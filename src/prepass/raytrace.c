@@ -170,15 +170,13 @@ static bool record_hit(rt_job *job, texres__samples *out, const struct RTCRayHit
     texres__v3 p2 = texres__m4_point(in->transform, texres__v3_make(P[tri[2] * 3], P[tri[2] * 3 + 1], P[tri[2] * 3 + 2]));
     texres__v3 e1 = texres__v3_sub(p1, p0), e2 = texres__v3_sub(p2, p0);
     texres__v3 n = texres__v3_cross(e1, e2);
-    /* The hit from its barycentrics lies exactly on the triangle's plane. */
-    texres__v3 p = texres__v3_add(p0, texres__v3_add(texres__v3_scale(e1, rh->hit.u), texres__v3_scale(e2, rh->hit.v)));
-    texres__v3 o = texres__v3_make(rh->ray.org_x, rh->ray.org_y, rh->ray.org_z);
     texres__v3 d = texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z);
-    texres__v3 px, py;
+    texres__v3 zero = texres__v3_make(0, 0, 0), dpdx, dpdy;
     float ab[4];
-    if (!texres__transfer(o, texres__v3_add(d, v->dx), p, n, &px) ||
-        !texres__transfer(o, texres__v3_add(d, v->dy), p, n, &py) ||
-        !texres__plane_deltas(p0, p1, p2, texres__v3_sub(px, p), texres__v3_sub(py, p), ab))
+    /* Pinhole camera: the offset rays share the origin. */
+    if (!texres__transfer(d, rh->ray.tfar, n, zero, v->dx, &dpdx) ||
+        !texres__transfer(d, rh->ray.tfar, n, zero, v->dy, &dpdy) ||
+        !texres__plane_deltas(p0, p1, p2, dpdx, dpdy, ab))
         return true; /* grazing or degenerate: seen, but no density */
     s->flags |= TEXRES__SAMPLE_DIFF_OK;
     for (int k = 0; k < TEXRES_MAX_UV_SETS; k++) {

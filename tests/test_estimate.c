@@ -1,0 +1,466 @@
+/* Estimate against closed-form answers, on scenes built through the C API.
+ *
+ * Camera: at the origin looking down -Z, vertical field of view 40 degrees,
+ * final render 1920x1080. One final pixel at depth z spans q*z world units,
+ * q = 2*tan(20 deg)/1080. A fronto-parallel quad of side P*q*z at depth z
+ * covers P x P final pixels, so with UV [0,1]^2 it needs P texels per UV
+ * unit on both axes (DESIGN §2).
+ *
+ * Tolerances: the differentials are analytic for a one-final-pixel step, so
+ * on planes seen head-on the answer is exact up to float rounding: 1% is
+ * the issue's bound and covers it with room. On the grazing plane the
+ * answer depends on how close to the near edge the nearest pre-pass sample
+ * lands (half a pre-pass pixel at most), which moves the depth by
+ * q*z^2/h per final pixel; the bounds below are derived from that. */
+#include "harness.h"
+
+#include "estimate/estimate.h"
+
+#define W 1920
+#define H 1080
+#define YFOV (40.0 * M_PI / 180.0)
+
+static double pixel_q(void) { return 2.0 * tan(YFOV / 2) / H; }
+
+typedef struct fixture {
+    texres_context *ctx;
+    texres_scene *scene;
+} fixture;
+
+static fixture fixture_make(int threads)
+{
+    fixture f = {0};
+    texres_context_options o = {.threads = threads};
+    if (texres_context_create(&o, &f.ctx) != TEXRES_OK || texres_scene_create(f.ctx, &f.scene) != TEXRES_OK)
+        f.scene = NULL;
+    return f;
+}
+
+static void fixture_free(fixture *f)
+{
+    texres_scene_release(f->scene);
+    texres_context_release(f->ctx);
+}
+
+static int add_texture(fixture *f, const char *name, int w, int h)
+{
+    texres_texture_desc d = {.source = TEXRES_SOURCE_IMAGE, .name = name, .width = w, .height = h};
+    int id = -1;
+    CHECK(texres_scene_add_texture(f->scene, &d, &id) == TEXRES_OK);
+    return id;
+}
+
+static int add_material(fixture *f, int texture, texres_kind kind, const float scale[2], float rotation,
+                        texres_alpha_mode alpha)
+{
+    texres_material_desc m = {.alpha_mode = alpha, .metallic = 0, .roughness = 1, .slot_count = 1};
+    m.slots[0] = (texres_texture_slot){.texture = texture, .kind = kind, .rotation = rotation};
+    if (scale) {
+        m.slots[0].scale[0] = scale[0];
+        m.slots[0].scale[1] = scale[1];
+    }
+    int id = -1;
+    CHECK(texres_scene_add_material(f->scene, &m, &id) == TEXRES_OK);
+    return id;
+}
+
+/* A quad with corners c[0..3] (counter-clockwise seen from the camera) and
+ * UVs uv[0..3], placed once with an identity transform. */
+static void add_quad(fixture *f, const float c[4][3], const float uv[4][2], int material)
+{
+    float pos[12], tex[8];
+    memcpy(pos, c, sizeof pos);
+    memcpy(tex, uv, sizeof tex);
+    uint32_t idx[6] = {0, 1, 2, 0, 2, 3};
+    texres_mesh_desc m = {
+        .vertex_count = 4, .positions = pos, .uvs = {tex}, .index_count = 6, .indices = idx, .material = material};
+    int mesh = -1;
+    CHECK(texres_scene_add_mesh(f->scene, &m, &mesh) == TEXRES_OK);
+    CHECK(texres_scene_add_instance(f->scene, mesh, NULL, NULL) == TEXRES_OK);
+}
+
+/* A fronto-parallel quad at depth z covering p x p final pixels, centred at
+ * screen offset (ox, oy) final pixels, with u in [0, umax], v in [0, vmax]. */
+static void add_screen_quad(fixture *f, double z, double p, double ox, double oy, float umax, float vmax,
+                            int material)
+{
+    double s = p * pixel_q() * z / 2, cx = ox * pixel_q() * z, cy = oy * pixel_q() * z;
+    float c[4][3] = {{(float)(cx - s), (float)(cy - s), (float)-z},
+                     {(float)(cx + s), (float)(cy - s), (float)-z},
+                     {(float)(cx + s), (float)(cy + s), (float)-z},
+                     {(float)(cx - s), (float)(cy + s), (float)-z}};
+    float uv[4][2] = {{0, vmax}, {umax, vmax}, {umax, 0}, {0, 0}};
+    add_quad(f, c, uv, material);
+}
+
+static texres_view camera_view(void)
+{
+    texres_view v = {.width = W, .height = H, .kind = TEXRES_VIEW_LOOKAT};
+    v.lookat = (texres_camera_desc){.position = {0, 0, 0}, .target = {0, 0, -1}, .up = {0, 1, 0}, .yfov = (float)YFOV};
+    return v;
+}
+
+static bool run(fixture *f, texres_estimate_options *o, texres_estimate **est)
+{
+    texres_view v = camera_view();
+    texres_result r = texres_estimate_run(f->scene, &v, 1, o, est);
+    if (r != TEXRES_OK)
+        fprintf(stderr, "estimate failed: %s\n", texres_context_error(f->ctx));
+    return r == TEXRES_OK;
+}
+
+static texres_texture_result result_of(texres_estimate *est, int id)
+{
+    texres_texture_result r = {0};
+    CHECK(texres_estimate_get(est, id, &r) == TEXRES_OK);
+    return r;
+}
+
+static void quad_density(float scale_opt, double tol)
+{
+    const double P = 256;
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "quad", 2048, 2048);
+    add_screen_quad(&f, 3.0, P, 0, 0, 1, 1, add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    texres_estimate_options o = {.prepass_scale = scale_opt};
+    texres_estimate *est = NULL;
+    REQUIRE(run(&f, &o, &est));
+    texres_texture_result r = result_of(est, t);
+    CHECK(r.seen);
+    CHECK_REL(r.density[0], P, tol);
+    CHECK_REL(r.density[1], P, tol);
+    /* 256 needed of 2048: the mip rounding takes 2048/8 */
+    CHECK_EQ_INT(r.chosen[0], 256);
+    CHECK_EQ_INT(r.chosen[1], 256);
+    CHECK_EQ_INT(r.bytes_original, 2048ull * 2048 * 4);
+    CHECK_EQ_INT(r.bytes_chosen, 256ull * 256 * 4);
+    /* roughly P*P final pixels: the samples * weight */
+    texres_estimate_stats st;
+    texres_estimate_get_stats(est, &st);
+    CHECK_NEAR((double)r.samples * (double)W * H / ((double)st.prepass_width * st.prepass_height), P * P,
+               P * P * 0.05);
+    texres_estimate_release(est);
+    fixture_free(&f);
+}
+
+static void fronto_quad_full_prepass(void) { quad_density(1.0f, 0.01); }
+/* At the default 0.25 the plane is still exact: analytic differentials do
+ * not depend on the pre-pass resolution, only which points are sampled. */
+static void fronto_quad_default_prepass(void) { quad_density(0, 0.01); }
+
+static void tiled_u(texres_filter filter, double eu, double ev)
+{
+    const double P = 256;
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "tiled", 1024, 1024);
+    add_screen_quad(&f, 2.0, P, 0, 0, 4, 1, add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    texres_estimate_options o = {.prepass_scale = 1, .filter = filter};
+    texres_estimate *est = NULL;
+    REQUIRE(run(&f, &o, &est));
+    texres_texture_result r = result_of(est, t);
+    CHECK_REL(r.density[0], eu, 0.01);
+    CHECK_REL(r.density[1], ev, 0.01);
+    texres_estimate_release(est);
+    fixture_free(&f);
+}
+
+static void tiled_u4_anisotropic(void) { tiled_u(TEXRES_FILTER_ANISOTROPIC, 256.0 / 4, 256.0); }
+static void tiled_u4_isotropic(void) { tiled_u(TEXRES_FILTER_ISOTROPIC, 256.0 / 4, 256.0 / 4); }
+
+/* KHR_texture_transform: scale (2, 3) makes u' run over [0,2] and v' over
+ * [0,3]: P/2 and P/3. Rotated by 90 degrees u' follows v and v' follows u:
+ * the axes swap to P/3 and P/2. */
+static void texture_transform(void)
+{
+    const double P = 300;
+    for (int rot = 0; rot < 2; rot++) {
+        fixture f = fixture_make(0);
+        REQUIRE(f.scene);
+        int t = add_texture(&f, "xf", 4096, 4096);
+        float sc[2] = {2, 3};
+        add_screen_quad(&f, 4.0, P, 0, 0, 1, 1,
+                        add_material(&f, t, TEXRES_KIND_BASE_COLOR, sc, rot ? (float)(M_PI / 2) : 0, 0));
+        texres_estimate_options o = {.prepass_scale = 1};
+        texres_estimate *est = NULL;
+        REQUIRE(run(&f, &o, &est));
+        texres_texture_result r = result_of(est, t);
+        CHECK_REL(r.density[0], rot ? P / 3 : P / 2, 0.01);
+        CHECK_REL(r.density[1], rot ? P / 2 : P / 3, 0.01);
+        texres_estimate_release(est);
+        fixture_free(&f);
+    }
+}
+
+/* Ground plane y = -h from depth z0 to z1, world-mapped UVs (L units per
+ * UV). At depth z straight ahead: du per pixel = q*z/L, dv per pixel =
+ * q*z^2/(h*L): needed L/(q z) and h L/(q z^2), largest at the near edge. */
+static void grazing(float scale_opt, double tol_u, double tol_v)
+{
+    const double h = 1, z0 = 5, z1 = 200, L = 0.5;
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "ground", 16384, 16384);
+    float c[4][3] = {{-100, (float)-h, (float)-z0}, {100, (float)-h, (float)-z0}, {100, (float)-h, (float)-z1},
+                     {-100, (float)-h, (float)-z1}};
+    float uv[4][2] = {{(float)(-100 / L), (float)(z0 / L)}, {(float)(100 / L), (float)(z0 / L)},
+                      {(float)(100 / L), (float)(z1 / L)}, {(float)(-100 / L), (float)(z1 / L)}};
+    add_quad(&f, c, uv, add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    texres_estimate_options o = {.prepass_scale = scale_opt};
+    texres_estimate *est = NULL;
+    REQUIRE(run(&f, &o, &est));
+    texres_texture_result r = result_of(est, t);
+    double q = pixel_q();
+    double eu = L / (q * z0), ev = h * L / (q * z0 * z0);
+    /* Never above the near edge's demand, but for the secant: a one-pixel
+     * differential measures a finite step, which on the foreshortened v axis
+     * is shorter than the derivative by up to q*z0/h (0.34%). */
+    CHECK(r.density[0] <= eu * 1.001);
+    CHECK(r.density[1] <= ev * (1.001 + q * z0 / h));
+    CHECK_REL(r.density[0], eu, tol_u);
+    CHECK_REL(r.density[1], ev, tol_v);
+    texres_estimate_release(est);
+    fixture_free(&f);
+}
+
+/* Prepass 1: the nearest sample is within 0.5 final px of the edge; one
+ * pixel moves z by q*z^2/h = 0.017 (0.34% of z0): u within 0.5%, v (1/z^2)
+ * within 1%. Prepass 0.25: 2 final px, so 4x that: 1.5% and 3%. */
+static void grazing_plane_full_prepass(void) { grazing(1.0f, 0.005, 0.01); }
+static void grazing_plane_default_prepass(void) { grazing(0, 0.015, 0.03); }
+
+/* One texture on two quads: the nearer (denser) one decides. */
+static void nearer_quad_decides(void)
+{
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "shared", 2048, 2048);
+    int m = add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0);
+    add_screen_quad(&f, 2.0, 400, -500, 0, 1, 1, m); /* near: 400 px */
+    add_screen_quad(&f, 10.0, 100, 500, 0, 1, 1, m); /* far: 100 px */
+    texres_estimate_options o = {.prepass_scale = 1};
+    texres_estimate *est = NULL;
+    REQUIRE(run(&f, &o, &est));
+    texres_texture_result r = result_of(est, t);
+    CHECK_REL(r.density[0], 400, 0.01);
+    CHECK_REL(r.density[1], 400, 0.01);
+    texres_estimate_release(est);
+
+    /* Weighted by pixels, the far quad holds 100^2 of the 170000 pixels
+     * (~6%), so the 5th percentile is its demand; histogram bins are 1.1%
+     * wide. */
+    o.percentile = 5;
+    REQUIRE(run(&f, &o, &est));
+    r = result_of(est, t);
+    CHECK_REL(r.density[0], 100, 0.02);
+    texres_estimate_release(est);
+    fixture_free(&f);
+}
+
+/* A texture behind an opaque occluder is unseen; keep holds its size, min
+ * shrinks it. The occluder's own texture is seen. */
+static void hidden_texture_unseen(void)
+{
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int hidden = add_texture(&f, "hidden", 1024, 512);
+    int front = add_texture(&f, "front", 1024, 1024);
+    add_screen_quad(&f, 10.0, 200, 0, 0, 1, 1, add_material(&f, hidden, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    add_screen_quad(&f, 3.0, 600, 0, 0, 1, 1, add_material(&f, front, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    texres_estimate_options o = {.prepass_scale = 0.5f};
+    texres_estimate *est = NULL;
+    REQUIRE(run(&f, &o, &est));
+    texres_texture_result r = result_of(est, hidden);
+    CHECK(!r.seen);
+    CHECK_EQ_INT(r.samples, 0);
+    CHECK_EQ_INT(r.chosen[0], 1024);
+    CHECK_EQ_INT(r.chosen[1], 512);
+    CHECK(result_of(est, front).seen);
+    texres_estimate_release(est);
+    o.unseen = TEXRES_UNSEEN_MIN;
+    o.min_size = 16;
+    REQUIRE(run(&f, &o, &est));
+    r = result_of(est, hidden);
+    CHECK_EQ_INT(r.chosen[0], 16);
+    CHECK_EQ_INT(r.chosen[1], 16);
+    texres_estimate_release(est);
+    fixture_free(&f);
+}
+
+/* alphaMode BLEND lets the ray go on: the texture behind is counted too. */
+static void blend_surface_passes_rays(void)
+{
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int back = add_texture(&f, "back", 1024, 1024);
+    int glass = add_texture(&f, "glass", 1024, 1024);
+    add_screen_quad(&f, 10.0, 200, 0, 0, 1, 1, add_material(&f, back, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    add_screen_quad(&f, 3.0, 600, 0, 0, 1, 1,
+                    add_material(&f, glass, TEXRES_KIND_BASE_COLOR, NULL, 0, TEXRES_ALPHA_BLEND));
+    texres_estimate_options o = {.prepass_scale = 1};
+    texres_estimate *est = NULL;
+    REQUIRE(run(&f, &o, &est));
+    texres_texture_result r = result_of(est, back);
+    CHECK(r.seen);
+    CHECK_REL(r.density[0], 200, 0.01);
+    CHECK_REL(result_of(est, glass).density[0], 600, 0.01);
+    texres_estimate_release(est);
+    /* with a single layer the back one is hidden again */
+    o.max_layers = 1;
+    REQUIRE(run(&f, &o, &est));
+    CHECK(!result_of(est, back).seen);
+    texres_estimate_release(est);
+    fixture_free(&f);
+}
+
+/* An instance scaled 2x in x: the quad covers 2P x P pixels, so its UV
+ * [0,1]^2 needs (2P, P). */
+static void instance_transform(void)
+{
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "inst", 4096, 4096);
+    int m = add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0);
+    double z = 5, s = 100 * pixel_q() * z / 2;
+    float c[4][3] = {{(float)-s, (float)-s, 0}, {(float)s, (float)-s, 0}, {(float)s, (float)s, 0}, {(float)-s, (float)s, 0}};
+    float pos[12], uv[8] = {0, 1, 1, 1, 1, 0, 0, 0};
+    memcpy(pos, c, sizeof pos);
+    uint32_t idx[6] = {0, 1, 2, 0, 2, 3};
+    texres_mesh_desc md = {.vertex_count = 4, .positions = pos, .uvs = {uv}, .index_count = 6, .indices = idx, .material = m};
+    int mesh;
+    REQUIRE(texres_scene_add_mesh(f.scene, &md, &mesh) == TEXRES_OK);
+    float xf[16] = {2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, (float)-z, 1};
+    REQUIRE(texres_scene_add_instance(f.scene, mesh, xf, NULL) == TEXRES_OK);
+    texres_estimate_options o = {.prepass_scale = 1};
+    texres_estimate *est = NULL;
+    REQUIRE(run(&f, &o, &est));
+    texres_texture_result r = result_of(est, t);
+    CHECK_REL(r.density[0], 200, 0.01);
+    CHECK_REL(r.density[1], 100, 0.01);
+    texres_estimate_release(est);
+    fixture_free(&f);
+}
+
+/* The same samples and results whatever the thread count. */
+static void deterministic_across_threads(void)
+{
+    texres_texture_result res[2][2];
+    for (int k = 0; k < 2; k++) {
+        fixture f = fixture_make(k ? 2 : 1);
+        REQUIRE(f.scene);
+        int a = add_texture(&f, "a", 2048, 2048), b = add_texture(&f, "b", 2048, 1024);
+        add_screen_quad(&f, 3.0, 333, -300, 50, 3, 1, add_material(&f, a, TEXRES_KIND_BASE_COLOR, NULL, 0.3f, 0));
+        add_screen_quad(&f, 7.0, 250, 300, -20, 1, 2, add_material(&f, b, TEXRES_KIND_NORMAL, NULL, 0, 0));
+        texres_estimate_options o = {.percentile = 90};
+        texres_estimate *est = NULL;
+        REQUIRE(run(&f, &o, &est));
+        res[k][0] = result_of(est, a);
+        res[k][1] = result_of(est, b);
+        texres_estimate_release(est);
+        fixture_free(&f);
+    }
+    for (int t = 0; t < 2; t++) {
+        CHECK(res[0][t].density[0] == res[1][t].density[0]);
+        CHECK(res[0][t].density[1] == res[1][t].density[1]);
+        CHECK_EQ_INT(res[0][t].samples, res[1][t].samples);
+        CHECK_EQ_INT(res[0][t].chosen[0], res[1][t].chosen[0]);
+    }
+}
+
+/* ---- the pure pieces */
+
+static void choose_rounding(void)
+{
+    texres_estimate_options o;
+    REQUIRE(texres__estimate_options_resolve(NULL, NULL, &o) == TEXRES_OK);
+    texres_texture_desc img = {.source = TEXRES_SOURCE_IMAGE, .width = 2048, .height = 1024, .bytes_per_channel = 1};
+    int s[2];
+    double d[2] = {300, 300};
+    texres__choose_size(&img, d, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 512); /* 2048 / 4 >= 300 */
+    CHECK_EQ_INT(s[1], 512); /* 1024 / 2 */
+    o.round = TEXRES_ROUND_POW2;
+    texres__choose_size(&img, d, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 512);
+    o.round = TEXRES_ROUND_MULT4;
+    texres__choose_size(&img, d, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 300);
+    d[0] = 301.5;
+    texres__choose_size(&img, d, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 304);
+    o.round = TEXRES_ROUND_EXACT;
+    texres__choose_size(&img, d, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 302);
+    /* never upscale an image; min size; bias doubles per level */
+    o.round = TEXRES_ROUND_MIP;
+    double big[2] = {1e5, 1e5}, tiny[2] = {1, 1};
+    texres__choose_size(&img, big, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 2048);
+    CHECK_EQ_INT(s[1], 1024);
+    texres__choose_size(&img, tiny, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 32);
+    CHECK_EQ_INT(s[1], 32);
+    double d2[2] = {200, 200};
+    texres__choose_size(&img, d2, true, 1, &o, s);
+    CHECK_EQ_INT(s[0], 512); /* 400 -> 512 */
+    /* float noise just above a mip size does not double it */
+    double exact[2] = {256.0 * 1.001, 256};
+    texres__choose_size(&img, exact, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 256);
+    /* a procedural texture is capped by max_size, not by its reference */
+    texres_texture_desc proc = {.source = TEXRES_SOURCE_PROCEDURAL, .width = 512, .height = 512};
+    texres__choose_size(&proc, d, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 512);
+    double d3[2] = {3000, 3000};
+    texres__choose_size(&proc, d3, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 4096);
+    /* isotropic keeps the aspect with one mip level */
+    o.filter = TEXRES_FILTER_ISOTROPIC;
+    double d4[2] = {300, 40};
+    texres__choose_size(&img, d4, true, 0, &o, s);
+    CHECK_EQ_INT(s[0], 512);
+    CHECK_EQ_INT(s[1], 256);
+}
+
+static void density_formulas(void)
+{
+    /* u over 4 UV units across P pixels, v over 1: ux = 4/P, vy = 1/P */
+    const double P = 128;
+    float jac[4] = {(float)(4 / P), 0, 0, (float)(1 / P)};
+    float id[4] = {1, 0, 0, 1};
+    double ref[2] = {1024, 512}, d[2];
+    CHECK(texres__sample_density(jac, id, TEXRES_FILTER_ANISOTROPIC, ref, d));
+    CHECK_REL(d[0], P / 4, 1e-6);
+    CHECK_REL(d[1], P, 1e-6);
+    CHECK(texres__sample_density(jac, id, TEXRES_FILTER_ISOTROPIC, ref, d));
+    /* rho = max(1024*4/P, 512/P) = 4096/P: needed = (1024, 512) * P / 4096 */
+    CHECK_REL(d[0], P / 4, 1e-6);
+    CHECK_REL(d[1], P / 8, 1e-6);
+    /* vanishing derivatives saturate instead of overflowing */
+    float zero[4] = {0, 0, 0, 0};
+    CHECK(texres__sample_density(zero, id, TEXRES_FILTER_ANISOTROPIC, ref, d));
+    CHECK(d[0] == TEXRES__DENSITY_CAP);
+}
+
+static void options_rejected(void)
+{
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    texres_estimate_options in = {.prepass_scale = 2}, out;
+    CHECK(texres__estimate_options_resolve(ctx, &in, &out) == TEXRES_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(texres_context_error(ctx), "prepass scale") != NULL);
+    in = (texres_estimate_options){.percentile = 101};
+    CHECK(texres__estimate_options_resolve(ctx, &in, &out) != TEXRES_OK);
+    in = (texres_estimate_options){.min_size = 100, .max_size = 50};
+    CHECK(texres__estimate_options_resolve(ctx, &in, &out) != TEXRES_OK);
+    in = (texres_estimate_options){.method = TEXRES_METHOD_RASTER};
+    CHECK(texres__estimate_options_resolve(ctx, &in, &out) == TEXRES_ERROR_UNSUPPORTED);
+    texres_context_release(ctx);
+}
+
+TEST_MAIN(TEST_CASE(fronto_quad_full_prepass), TEST_CASE(fronto_quad_default_prepass), TEST_CASE(tiled_u4_anisotropic),
+          TEST_CASE(tiled_u4_isotropic), TEST_CASE(texture_transform), TEST_CASE(grazing_plane_full_prepass),
+          TEST_CASE(grazing_plane_default_prepass), TEST_CASE(nearer_quad_decides), TEST_CASE(hidden_texture_unseen),
+          TEST_CASE(blend_surface_passes_rays), TEST_CASE(instance_transform), TEST_CASE(deterministic_across_threads),
+          TEST_CASE(choose_rounding), TEST_CASE(density_formulas), TEST_CASE(options_rejected))
