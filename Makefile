@@ -36,7 +36,7 @@ demo: build
 	@echo "report: $(BUILD)/demo/report.json   heatmap: $(BUILD)/demo/heatmap.png"
 
 bench: build
-	@$(BUILD)/bench/prepass_bench $(SHARED)
+	@$(BUILD)/bench/prepass_bench $(SHARED) $(BUILD)/texres
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)

@@ -248,6 +248,8 @@ void texres_scene_get_stats(const texres_scene *scene, texres_scene_stats *out_s
 /* Read back what was added or loaded. Pointers stay valid while the scene lives. */
 texres_result texres_scene_get_texture(const texres_scene *scene, int id, texres_texture_desc *out_desc);
 texres_result texres_scene_get_camera(const texres_scene *scene, int id, texres_camera_desc *out_desc);
+/* The mesh and column-major transform of instance id. */
+texres_result texres_scene_get_instance(const texres_scene *scene, int id, int *out_mesh, float out_transform[16]);
 /* Path the scene was loaded from; NULL for a scene built through the API. */
 const char *texres_scene_path(const texres_scene *scene);
 
@@ -343,6 +345,7 @@ typedef struct texres_estimate_stats {
     uint64_t primary_rays;        /* camera rays */
     uint64_t rays;                /* all rays traced (continuations included) */
     uint64_t hits;                /* surface samples recorded */
+    double build_ms;              /* of prepass_ms: building the backend's scene (BVH) */
     double prepass_ms, estimate_ms;
     uint64_t bytes_original, bytes_chosen;
     texres_estimate_options options;  /* with every default resolved */

@@ -386,9 +386,11 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         }
     build_groups(scene, groups);
 
+    double t_build = texres__now_ms();
     r = backend->create(scene, &backend_state);
     if (r != TEXRES_OK)
         goto fail;
+    t_build = texres__now_ms() - t_build;
     texres__prepass_options po = {.max_layers = est->opts.max_layers, .tile_size = est->opts.tile_size};
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
@@ -477,6 +479,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     st->bytes_chosen = total_chosen;
     st->options = est->opts;
     double t_end = texres__now_ms();
+    st->build_ms = t_build;
     st->prepass_ms = t_prepass_end - t0 - t_reduce;
     st->estimate_ms = t_reduce + (t_end - t_prepass_end);
 

@@ -316,6 +316,14 @@ texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *des
             memcpy(m->uvs[k], desc->uvs[k], nv * 2 * sizeof(float));
     m->vertex_count = desc->vertex_count;
     m->triangle_count = desc->index_count / 3;
+    for (size_t v = 0; v < nv; v++)
+        for (int k = 0; k < 3; k++) {
+            float x = m->positions[v * 3 + k];
+            if (!v || x < m->bounds_min[k])
+                m->bounds_min[k] = x;
+            if (!v || x > m->bounds_max[k])
+                m->bounds_max[k] = x;
+        }
     m->material = desc->material;
     if (out_id)
         *out_id = (int)s->mesh_count;
@@ -387,9 +395,13 @@ bool texres__scene_bounds(const texres_scene *s, float out_min[3], float out_max
     for (size_t i = 0; i < s->instance_count; i++) {
         const texres__instance *in = &s->instances[i];
         const texres__mesh *m = &s->meshes[in->mesh];
-        for (uint32_t v = 0; v < m->vertex_count; v++) {
-            texres__v3 p = texres__m4_point(
-                in->transform, texres__v3_make(m->positions[v * 3], m->positions[v * 3 + 1], m->positions[v * 3 + 2]));
+        if (!m->vertex_count)
+            continue;
+        for (int c = 0; c < 8; c++) {
+            texres__v3 corner = texres__v3_make(c & 1 ? m->bounds_max[0] : m->bounds_min[0],
+                                                c & 2 ? m->bounds_max[1] : m->bounds_min[1],
+                                                c & 4 ? m->bounds_max[2] : m->bounds_min[2]);
+            texres__v3 p = texres__m4_point(in->transform, corner);
             float q[3] = {p.x, p.y, p.z};
             for (int k = 0; k < 3; k++) {
                 if (!any || q[k] < out_min[k])
@@ -431,5 +443,16 @@ texres_result texres_scene_get_camera(const texres_scene *s, int id, texres_came
     if (!s || !out || id < 0 || id >= (int)s->camera_count)
         return TEXRES_ERROR_INVALID_ARGUMENT;
     *out = s->cameras[id].desc;
+    return TEXRES_OK;
+}
+
+texres_result texres_scene_get_instance(const texres_scene *s, int id, int *out_mesh, float out_transform[16])
+{
+    if (!s || id < 0 || id >= (int)s->instance_count)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    if (out_mesh)
+        *out_mesh = s->instances[id].mesh;
+    if (out_transform)
+        memcpy(out_transform, s->instances[id].transform, 16 * sizeof(float));
     return TEXRES_OK;
 }

@@ -31,6 +31,7 @@ typedef struct texres__mesh {
     float *uvs[TEXRES_MAX_UV_SETS]; /* 2 per vertex or NULL */
     uint32_t *indices;            /* 3 per triangle, all < vertex_count */
     int material;                 /* -1: default material (no textures) */
+    float bounds_min[3], bounds_max[3]; /* object space, over all vertices */
 } texres__mesh;
 
 typedef struct texres__instance {
@@ -70,7 +71,9 @@ texres_result texres__scene_add_texture_indexed(texres_scene *scene, const texre
 texres_result texres__gltf_load(texres_scene *scene, const char *path, const texres_load_options *opts);
 texres_result texres__assimp_load(texres_scene *scene, const char *path, const texres_load_options *opts);
 
-/* World-space bounds over all instances; false for an empty scene. */
+/* World-space bounds over all instances (each instance's object-space box
+ * transformed, so a rotated instance counts with its box's corners); false
+ * for an empty scene. */
 bool texres__scene_bounds(const texres_scene *scene, float out_min[3], float out_max[3]);
 
 #endif

@@ -1,0 +1,213 @@
+/* bench/prepass: pre-pass rays per second and estimate time against
+ * pre-pass resolution and triangle count, and the end-to-end time of
+ * `texres estimate` on StainedGlassLamp at 1920x1080.
+ *
+ *     prepass_bench SHARED_DIR [TEXRES_CLI] [--runs N]
+ *
+ * Input: the shared glTF scenes; the triangle sweep instances a scene on an
+ * n x n grid (n = 1, 2, 4, 8, 16). View: framing the bounds, 1920x1080.
+ * Each configuration: one warm-up run, then N timed runs (default 7); the
+ * median is reported. Rays per second count camera and continuation rays
+ * over the tracing time (pre-pass time less the BVH build). */
+#include "texres/texres.h"
+
+#include <math.h>
+#include <spawn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+
+extern char **environ;
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Adds grid copies of every instance so the scene has n*n times the triangles. */
+static int instance_grid(texres_scene *scene, int n)
+{
+    texres_scene_stats st;
+    texres_scene_get_stats(scene, &st);
+    float size = 0;
+    for (int k = 0; k < 3; k++)
+        size = fmaxf(size, st.bounds_max[k] - st.bounds_min[k]);
+    float step = size * 1.1f;
+    int base = st.instances;
+    for (int gz = 0; gz < n; gz++)
+        for (int gx = 0; gx < n; gx++) {
+            if (!gx && !gz)
+                continue;
+            for (int i = 0; i < base; i++) {
+                int mesh;
+                float xf[16];
+                texres_scene_get_instance(scene, i, &mesh, xf);
+                xf[12] += gx * step;
+                xf[14] -= gz * step;
+                if (texres_scene_add_instance(scene, mesh, xf, NULL) != TEXRES_OK)
+                    return -1;
+            }
+        }
+    return 0;
+}
+
+typedef struct result {
+    double estimate_ms, trace_ms, build_ms, mrays;
+    uint64_t rays, hits, triangles;
+} result;
+
+static int measure(texres_scene *scene, float scale, int runs, result *out)
+{
+    texres_view view = {.width = 1920, .height = 1080, .kind = TEXRES_VIEW_FRAME};
+    texres_estimate_options o = {.prepass_scale = scale};
+    double est_ms[64], trace[64], build[64], mr[64];
+    texres_estimate_stats st = {0};
+    for (int r = -1; r < runs; r++) {
+        texres_estimate *est;
+        double t0 = now_ms();
+        if (texres_estimate_run(scene, &view, 1, &o, &est) != TEXRES_OK)
+            return -1;
+        double t = now_ms() - t0;
+        texres_estimate_get_stats(est, &st);
+        texres_estimate_release(est);
+        if (r < 0)
+            continue; /* warm-up */
+        est_ms[r] = t;
+        trace[r] = st.prepass_ms - st.build_ms;
+        build[r] = st.build_ms;
+        mr[r] = (double)st.rays / (trace[r] * 1e3);
+    }
+    texres_scene_stats ss;
+    texres_scene_get_stats(scene, &ss);
+    out->estimate_ms = median(est_ms, runs);
+    out->trace_ms = median(trace, runs);
+    out->build_ms = median(build, runs);
+    out->mrays = median(mr, runs);
+    out->rays = st.rays;
+    out->hits = st.hits;
+    out->triangles = ss.triangles;
+    return 0;
+}
+
+static double run_cli(const char *cli, const char *scene)
+{
+    char *argv[] = {(char *)cli, "estimate", (char *)scene, "--width", "1920", "--height", "1080", "--quiet", NULL};
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", 1, 0);
+    pid_t pid;
+    double t0 = now_ms();
+    if (posix_spawn(&pid, cli, &fa, NULL, argv, environ) != 0)
+        return -1;
+    int status;
+    waitpid(pid, &status, 0);
+    posix_spawn_file_actions_destroy(&fa);
+    return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? now_ms() - t0 : -1;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: prepass_bench SHARED_DIR [TEXRES_CLI] [--runs N]\n");
+        return 2;
+    }
+    const char *shared = argv[1], *cli = NULL;
+    int runs = 7;
+    for (int i = 2; i < argc; i++) {
+        if (!strcmp(argv[i], "--runs") && i + 1 < argc)
+            runs = atoi(argv[++i]);
+        else
+            cli = argv[i];
+    }
+    if (runs < 1 || runs > 64)
+        runs = 7;
+    texres_context *ctx;
+    texres_context_create(NULL, &ctx);
+    printf("# texres prepass benchmark: %d threads, median of %d runs after 1 warm-up, 1920x1080 final\n\n",
+           texres_context_threads(ctx), runs);
+
+    static const char *const names[] = {"StainedGlassLamp", "DamagedHelmet", "FlightHelmet512"};
+    static const char *const files[] = {"StainedGlassLamp/glTF/StainedGlassLamp.gltf",
+                                        "DamagedHelmet/glTF/DamagedHelmet.gltf", "FlightHelmet512/glTF/FlightHelmet.gltf"};
+    static const float scales[] = {0.125f, 0.25f, 0.5f, 1.0f};
+    printf("## Pre-pass resolution (scene as is)\n\n");
+    printf("| scene | triangles | pre-pass | rays | hit %% | BVH ms | trace ms | Mrays/s | estimate ms |\n");
+    printf("|---|---:|---|---:|---:|---:|---:|---:|---:|\n");
+    for (int s = 0; s < 3; s++) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/scenes/%s", shared, files[s]);
+        texres_scene *scene;
+        if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK) {
+            fprintf(stderr, "texres: %s\n", texres_context_error(ctx));
+            return 1;
+        }
+        for (int k = 0; k < 4; k++) {
+            result r;
+            if (measure(scene, scales[k], runs, &r) != 0)
+                return fprintf(stderr, "texres: %s\n", texres_context_error(ctx)), 1;
+            printf("| %s | %llu | %dx%d | %llu | %.0f | %.1f | %.1f | %.2f | %.1f |\n", names[s],
+                   (unsigned long long)r.triangles, (int)lround(1920 * scales[k]), (int)lround(1080 * scales[k]),
+                   (unsigned long long)r.rays, 100.0 * r.hits / r.rays, r.build_ms, r.trace_ms, r.mrays, r.estimate_ms);
+        }
+        texres_scene_release(scene);
+    }
+
+    printf("\n## Triangle count (StainedGlassLamp instanced n x n, pre-pass 480x270 and 960x540)\n\n");
+    printf("| n x n | triangles | pre-pass | rays | hit %% | BVH ms | trace ms | Mrays/s | estimate ms |\n");
+    printf("|---|---:|---|---:|---:|---:|---:|---:|---:|\n");
+    for (int n = 1; n <= 16; n *= 2) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/scenes/%s", shared, files[0]);
+        texres_scene *scene;
+        if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK || instance_grid(scene, n) != 0) {
+            fprintf(stderr, "texres: %s\n", texres_context_error(ctx));
+            return 1;
+        }
+        for (int k = 1; k <= 2; k++) {
+            result r;
+            if (measure(scene, scales[k], runs, &r) != 0)
+                return fprintf(stderr, "texres: %s\n", texres_context_error(ctx)), 1;
+            printf("| %dx%d | %llu | %dx%d | %llu | %.0f | %.1f | %.1f | %.2f | %.1f |\n", n, n,
+                   (unsigned long long)r.triangles, (int)lround(1920 * scales[k]), (int)lround(1080 * scales[k]),
+                   (unsigned long long)r.rays, 100.0 * r.hits / r.rays, r.build_ms, r.trace_ms, r.mrays, r.estimate_ms);
+        }
+        texres_scene_release(scene);
+    }
+
+    if (cli) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/scenes/%s", shared, files[0]);
+        double t[64];
+        for (int r = -1; r < runs; r++) {
+            double ms = run_cli(cli, path);
+            if (ms < 0)
+                return fprintf(stderr, "texres: %s estimate failed\n", cli), 1;
+            if (r >= 0)
+                t[r] = ms;
+        }
+        double lo = t[0], hi = t[0];
+        for (int r = 0; r < runs; r++)
+            lo = fmin(lo, t[r]), hi = fmax(hi, t[r]);
+        printf("\n## End to end\n\n`texres estimate StainedGlassLamp.gltf --width 1920 --height 1080` (process start to "
+               "exit, default pre-pass 480x270): median %.0f ms (min %.0f, max %.0f)\n",
+               median(t, runs), lo, hi);
+    }
+    texres_context_release(ctx);
+    return 0;
+}
