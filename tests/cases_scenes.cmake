@@ -1,0 +1,1 @@
+texres_test(scenes damaged_helmet flight_helmet glass_broken_window glass_hurricane glass_vase_flowers sheen_chair stained_glass_lamp toy_car_cameras obj_damaged_helmet obj_stained_glass_lamp obj_matches_gltf)

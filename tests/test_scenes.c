@@ -1,0 +1,138 @@
+/* Every shared scene (glTF and OBJ) loads and estimates from a chosen view
+ * with sane results: every texture accounted for, chosen within
+ * [1, original], densities finite, memory never grows, something seen. */
+#include "harness.h"
+
+#include "texres/texres.h"
+
+#include <stdio.h>
+
+typedef struct scene_case {
+    const char *path;     /* under shared/scenes */
+    texres_view_kind kind;
+    int all_cameras;      /* every camera of the file, merged */
+} scene_case;
+
+static void check_scene(const scene_case *sc)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/scenes/%s", test_shared_dir(), sc->path);
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    texres_scene *scene = NULL;
+    texres_result lr = texres_scene_load(ctx, path, NULL, &scene);
+    if (lr != TEXRES_OK)
+        fprintf(stderr, "%s\n", texres_context_error(ctx));
+    CHECK(lr == TEXRES_OK);
+    if (lr != TEXRES_OK) {
+        texres_context_release(ctx);
+        return;
+    }
+    texres_scene_stats ss;
+    texres_scene_get_stats(scene, &ss);
+    CHECK(ss.textures > 0);
+    CHECK(ss.triangles > 0);
+    texres_view views[16];
+    int nv = 1;
+    views[0] = (texres_view){.width = 1920, .height = 1080, .kind = sc->kind};
+    if (sc->all_cameras) {
+        CHECK(ss.cameras > 0);
+        nv = ss.cameras < 16 ? ss.cameras : 16;
+        for (int i = 0; i < nv; i++)
+            views[i] = (texres_view){.width = 1920, .height = 1080, .kind = TEXRES_VIEW_CAMERA, .camera = i};
+    }
+    texres_estimate *est = NULL;
+    texres_result r = texres_estimate_run(scene, views, nv, NULL, &est);
+    if (r != TEXRES_OK)
+        fprintf(stderr, "%s\n", texres_context_error(ctx));
+    CHECK(r == TEXRES_OK);
+    if (r == TEXRES_OK) {
+        CHECK_EQ_INT(texres_estimate_texture_count(est), ss.textures);
+        int seen = 0;
+        uint64_t orig = 0, chosen = 0;
+        for (int t = 0; t < ss.textures; t++) {
+            texres_texture_result res;
+            CHECK(texres_estimate_get(est, t, &res) == TEXRES_OK);
+            CHECK(res.kinds != 0 || !res.seen);
+            CHECK(res.original[0] > 0 && res.original[1] > 0);
+            CHECK(res.chosen[0] >= 1 && res.chosen[0] <= res.original[0]);
+            CHECK(res.chosen[1] >= 1 && res.chosen[1] <= res.original[1]);
+            CHECK(isfinite(res.density[0]) && isfinite(res.density[1]));
+            CHECK(res.density[0] >= 0 && res.density[1] >= 0);
+            CHECK(res.bytes_chosen <= res.bytes_original);
+            CHECK(res.seen == (res.samples > 0));
+            seen += res.seen;
+            orig += res.bytes_original;
+            chosen += res.bytes_chosen;
+        }
+        CHECK(seen > 0);
+        texres_estimate_stats st;
+        texres_estimate_get_stats(est, &st);
+        CHECK_EQ_INT(st.bytes_original, orig);
+        CHECK_EQ_INT(st.bytes_chosen, chosen);
+        CHECK(st.hits > 0);
+        CHECK_EQ_INT(st.views, nv);
+        fprintf(stderr, "%s: %d textures, %d seen, %.1f -> %.1f MiB\n", sc->path, ss.textures, seen,
+                orig / 1048576.0, chosen / 1048576.0);
+    }
+    texres_estimate_release(est);
+    texres_scene_release(scene);
+    texres_context_release(ctx);
+}
+
+#define SCENE_TEST(name, file, kind, all)                                                                              \
+    static void name(void)                                                                                             \
+    {                                                                                                                  \
+        scene_case c = {file, kind, all};                                                                              \
+        check_scene(&c);                                                                                               \
+    }
+
+SCENE_TEST(damaged_helmet, "DamagedHelmet/glTF/DamagedHelmet.gltf", TEXRES_VIEW_FRAME, 0)
+SCENE_TEST(flight_helmet, "FlightHelmet512/glTF/FlightHelmet.gltf", TEXRES_VIEW_FRAME, 0)
+SCENE_TEST(glass_broken_window, "GlassBrokenWindow/glTF/GlassBrokenWindow.gltf", TEXRES_VIEW_FRAME, 0)
+SCENE_TEST(glass_hurricane, "GlassHurricaneCandleHolder/glTF/GlassHurricaneCandleHolder.gltf", TEXRES_VIEW_FRAME, 0)
+SCENE_TEST(glass_vase_flowers, "GlassVaseFlowers/glTF/GlassVaseFlowers.gltf", TEXRES_VIEW_FRAME, 0)
+SCENE_TEST(sheen_chair, "SheenChair/glTF/SheenChair.gltf", TEXRES_VIEW_FRAME, 0)
+SCENE_TEST(stained_glass_lamp, "StainedGlassLamp/glTF/StainedGlassLamp.gltf", TEXRES_VIEW_FRAME, 0)
+SCENE_TEST(toy_car_cameras, "ToyCar/glTF/ToyCar.gltf", TEXRES_VIEW_CAMERA, 1)
+SCENE_TEST(obj_damaged_helmet, "obj/DamagedHelmet/DamagedHelmet.obj", TEXRES_VIEW_FRAME, 0)
+SCENE_TEST(obj_stained_glass_lamp, "obj/StainedGlassLamp/StainedGlassLamp.obj", TEXRES_VIEW_FRAME, 0)
+
+/* The glTF and OBJ versions of DamagedHelmet are the same mesh and UVs, so
+ * the shared base colour texture gets the same density within 2% (the
+ * converters may differ in vertex order, so sampling may differ slightly). */
+static void obj_matches_gltf(void)
+{
+    double dens[2][2] = {{0}};
+    const char *files[2] = {"DamagedHelmet/glTF/DamagedHelmet.gltf", "obj/DamagedHelmet/DamagedHelmet.obj"};
+    for (int f = 0; f < 2; f++) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/scenes/%s", test_shared_dir(), files[f]);
+        texres_context *ctx;
+        REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+        texres_scene *scene = NULL;
+        REQUIRE(texres_scene_load(ctx, path, NULL, &scene) == TEXRES_OK);
+        texres_view v = {.width = 1920, .height = 1080, .kind = TEXRES_VIEW_FRAME};
+        texres_estimate *est = NULL;
+        REQUIRE(texres_estimate_run(scene, &v, 1, NULL, &est) == TEXRES_OK);
+        for (int t = 0; t < texres_estimate_texture_count(est); t++) {
+            texres_texture_result r;
+            texres_estimate_get(est, t, &r);
+            if (r.kinds & (1u << TEXRES_KIND_BASE_COLOR)) {
+                dens[f][0] = r.density[0];
+                dens[f][1] = r.density[1];
+            }
+        }
+        texres_estimate_release(est);
+        texres_scene_release(scene);
+        texres_context_release(ctx);
+    }
+    CHECK(dens[0][0] > 0);
+    CHECK_REL(dens[1][0], dens[0][0], 0.02);
+    CHECK_REL(dens[1][1], dens[0][1], 0.02);
+}
+
+TEST_MAIN(TEST_CASE(damaged_helmet), TEST_CASE(flight_helmet), TEST_CASE(glass_broken_window),
+          TEST_CASE(glass_hurricane), TEST_CASE(glass_vase_flowers), TEST_CASE(sheen_chair),
+          TEST_CASE(stained_glass_lamp), TEST_CASE(toy_car_cameras), TEST_CASE(obj_damaged_helmet),
+          TEST_CASE(obj_stained_glass_lamp), TEST_CASE(obj_matches_gltf))
