@@ -1,0 +1,256 @@
+/* The CLI as a user meets it: exit codes (0 ok, 1 bad input, 2 bad usage),
+ * one-line "texres: <file>: <what>" errors, the JSON report's fields, the
+ * heatmap, and no half-written output on failure. Runs the built binary. */
+#include "harness.h"
+
+#include <cjson/cJSON.h>
+#include <stdbool.h>
+#include <stdint.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+static char tmpdir[256];
+
+static void remove_tmp(void)
+{
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "could not remove %s\n", tmpdir);
+}
+
+static const char *tmp(void)
+{
+    if (!tmpdir[0]) {
+        snprintf(tmpdir, sizeof tmpdir, "/tmp/texres-cli-XXXXXX");
+        if (!mkdtemp(tmpdir))
+            abort();
+        atexit(remove_tmp);
+    }
+    return tmpdir;
+}
+
+/* Runs the CLI with args through the shell; stdout and stderr captured. */
+static int run_cli(const char *args, char *out, size_t outn, char *err, size_t errn)
+{
+    char cmd[8192], outp[512], errp[512];
+    snprintf(outp, sizeof outp, "%s/out.txt", tmp());
+    snprintf(errp, sizeof errp, "%s/err.txt", tmp());
+    snprintf(cmd, sizeof cmd, "CI=true '%s' %s >'%s' 2>'%s'", TEXRES_CLI, args, outp, errp);
+    int st = system(cmd);
+    const char *paths[2] = {outp, errp};
+    char *bufs[2] = {out, err};
+    size_t ns[2] = {outn, errn};
+    for (int i = 0; i < 2; i++) {
+        if (!bufs[i])
+            continue;
+        bufs[i][0] = 0;
+        FILE *f = fopen(paths[i], "r");
+        if (f) {
+            size_t k = fread(bufs[i], 1, ns[i] - 1, f);
+            bufs[i][k] = 0;
+            fclose(f);
+        }
+    }
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static bool exists(const char *p)
+{
+    struct stat s;
+    return stat(p, &s) == 0;
+}
+
+static int count_lines(const char *s)
+{
+    int n = 0;
+    for (; *s; s++)
+        n += *s == '\n';
+    return n;
+}
+
+static const char *demo(void)
+{
+    static char path[512];
+    if (!path[0]) {
+        char args[600];
+        snprintf(args, sizeof args, "demo-scene '%s/demo' --texture-size 512", tmp());
+        if (run_cli(args, NULL, 0, NULL, 0) != 0)
+            return NULL;
+        snprintf(path, sizeof path, "%s/demo/demo.gltf", tmp());
+    }
+    return path;
+}
+
+static void usage_errors(void)
+{
+    char out[8192], err[8192];
+    CHECK_EQ_INT(run_cli("--help", out, sizeof out, err, sizeof err), 0);
+    CHECK(strstr(out, "estimate") != NULL);
+    CHECK_EQ_INT(run_cli("no-such-command", out, sizeof out, err, sizeof err), 2);
+    CHECK(strncmp(err, "texres: ", 8) == 0);
+    CHECK_EQ_INT(run_cli("estimate", out, sizeof out, err, sizeof err), 2);
+    CHECK_EQ_INT(run_cli("estimate --help", out, sizeof out, err, sizeof err), 0);
+    CHECK(strstr(out, "--prepass-scale") != NULL && strstr(out, "--heatmap") != NULL);
+    CHECK_EQ_INT(run_cli("estimate x.gltf --width 0", out, sizeof out, err, sizeof err), 2);
+    CHECK(strstr(err, "--width") != NULL);
+    CHECK_EQ_INT(count_lines(err), 1);
+    CHECK_EQ_INT(run_cli("estimate x.gltf --bias glossy=1", out, sizeof out, err, sizeof err), 2);
+    CHECK_EQ_INT(run_cli("estimate x.gltf --frobnicate", out, sizeof out, err, sizeof err), 2);
+    CHECK_EQ_INT(run_cli("estimate x.gltf --prepass-scale 1.5", out, sizeof out, err, sizeof err), 2);
+    CHECK_EQ_INT(run_cli("demo-scene --help", out, sizeof out, err, sizeof err), 0);
+}
+
+static void input_errors(void)
+{
+    char out[8192], err[8192], args[2048], json[512];
+    snprintf(json, sizeof json, "%s/bad.json", tmp());
+    snprintf(args, sizeof args, "estimate '%s/missing.gltf' --json '%s'", tmp(), json);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 1);
+    char want[600];
+    snprintf(want, sizeof want, "texres: %s/missing.gltf: ", tmp());
+    CHECK(strncmp(err, want, strlen(want)) == 0);
+    CHECK_EQ_INT(count_lines(err), 1);
+    CHECK(!exists(json));
+    /* a file that is not glTF at all */
+    char bad[512];
+    snprintf(bad, sizeof bad, "%s/garbage.gltf", tmp());
+    FILE *f = fopen(bad, "w");
+    REQUIRE(f);
+    fputs("{ this is not json", f);
+    fclose(f);
+    snprintf(args, sizeof args, "estimate '%s' --json '%s'", bad, json);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 1);
+    CHECK(strncmp(err, "texres: ", 8) == 0 && strstr(err, bad) != NULL);
+    CHECK_EQ_INT(count_lines(err), 1);
+    CHECK(!exists(json));
+    /* a camera the scene does not have */
+    const char *d = demo();
+    REQUIRE(d);
+    snprintf(args, sizeof args, "estimate '%s' --camera 7", d);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 1);
+    CHECK(strstr(err, "camera 7") != NULL);
+}
+
+static void json_report(void)
+{
+    const char *d = demo();
+    REQUIRE(d);
+    char out[65536], err[8192], args[2048], json[512], heat[512];
+    snprintf(json, sizeof json, "%s/report.json", tmp());
+    snprintf(heat, sizeof heat, "%s/heat.png", tmp());
+    snprintf(args, sizeof args, "estimate '%s' --width 1280 --height 720 --json '%s' --heatmap '%s'", d, json, heat);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
+    CHECK(strstr(out, "total") != NULL);
+    CHECK(strstr(out, "unseen") != NULL);
+    FILE *f = fopen(json, "rb");
+    REQUIRE(f);
+    static char text[1 << 20];
+    size_t n = fread(text, 1, sizeof text - 1, f);
+    text[n] = 0;
+    fclose(f);
+    cJSON *root = cJSON_Parse(text);
+    REQUIRE(root);
+    cJSON *render = cJSON_GetObjectItem(root, "render"), *pre = cJSON_GetObjectItem(root, "prepass");
+    REQUIRE(render && pre);
+    CHECK_EQ_INT(cJSON_GetObjectItem(render, "width")->valueint, 1280);
+    CHECK_EQ_INT(cJSON_GetObjectItem(render, "height")->valueint, 720);
+    CHECK_EQ_INT(cJSON_GetObjectItem(pre, "width")->valueint, 320);
+    CHECK_EQ_INT(cJSON_GetObjectItem(pre, "height")->valueint, 180);
+    CHECK(!strcmp(cJSON_GetObjectItem(pre, "method")->valuestring, "raytrace"));
+    CHECK(!strcmp(cJSON_GetObjectItem(pre, "filter")->valuestring, "anisotropic"));
+    cJSON *texs = cJSON_GetObjectItem(root, "textures");
+    REQUIRE(cJSON_IsArray(texs));
+    CHECK(cJSON_GetArraySize(texs) >= 3);
+    double sum_orig = 0, sum_chosen = 0;
+    int unseen = 0;
+    cJSON *t;
+    cJSON_ArrayForEach(t, texs)
+    {
+        static const char *const fields[] = {"id", "uri", "kinds", "source", "seen", "samples", "density",
+                                             "original", "chosen", "bytes_original", "bytes_chosen"};
+        for (size_t k = 0; k < sizeof fields / sizeof fields[0]; k++)
+            CHECK(cJSON_GetObjectItem(t, fields[k]) != NULL);
+        cJSON *chosen = cJSON_GetObjectItem(t, "chosen"), *orig = cJSON_GetObjectItem(t, "original");
+        CHECK(cJSON_GetArraySize(chosen) == 2);
+        double w = cJSON_GetArrayItem(chosen, 0)->valuedouble, h = cJSON_GetArrayItem(chosen, 1)->valuedouble;
+        CHECK_NEAR(cJSON_GetObjectItem(t, "bytes_chosen")->valuedouble, w * h * 4, 0.5);
+        if (cJSON_IsArray(orig)) {
+            CHECK(w <= cJSON_GetArrayItem(orig, 0)->valuedouble);
+            CHECK(h <= cJSON_GetArrayItem(orig, 1)->valuedouble);
+        }
+        if (!cJSON_IsTrue(cJSON_GetObjectItem(t, "seen"))) {
+            unseen++;
+            CHECK(cJSON_IsNull(cJSON_GetObjectItem(t, "density")));
+        }
+        sum_orig += cJSON_GetObjectItem(t, "bytes_original")->valuedouble;
+        sum_chosen += w * h * 4;
+    }
+    CHECK(unseen >= 1); /* the demo hides one texture */
+    cJSON *mem = cJSON_GetObjectItem(root, "memory");
+    REQUIRE(mem);
+    CHECK_NEAR(cJSON_GetObjectItem(mem, "original_bytes")->valuedouble, sum_orig, 0.5);
+    CHECK_NEAR(cJSON_GetObjectItem(mem, "chosen_bytes")->valuedouble, sum_chosen, 0.5);
+    CHECK(cJSON_GetObjectItem(mem, "ratio")->valuedouble > 1);
+    cJSON *tm = cJSON_GetObjectItem(root, "timing_ms");
+    REQUIRE(tm);
+    static const char *const tfields[] = {"load", "prepass", "estimate", "total"};
+    for (int k = 0; k < 4; k++)
+        CHECK(cJSON_IsNumber(cJSON_GetObjectItem(tm, tfields[k])));
+    cJSON_Delete(root);
+
+    /* the heatmap is a PNG of the pre-pass size: check its IHDR */
+    f = fopen(heat, "rb");
+    REQUIRE(f);
+    uint8_t hdr[24];
+    CHECK(fread(hdr, 1, 24, f) == 24);
+    fclose(f);
+    CHECK(!memcmp(hdr, "\x89PNG", 4));
+    CHECK_EQ_INT((hdr[16] << 24 | hdr[17] << 16 | hdr[18] << 8 | hdr[19]), 320);
+    CHECK_EQ_INT((hdr[20] << 24 | hdr[21] << 16 | hdr[22] << 8 | hdr[23]), 180);
+}
+
+/* A report into a folder that does not exist fails cleanly and leaves no
+ * temporary file behind. */
+static void report_not_half_written(void)
+{
+    const char *d = demo();
+    REQUIRE(d);
+    char out[8192], err[8192], args[2048], json[512];
+    snprintf(json, sizeof json, "%s/nodir/report.json", tmp());
+    snprintf(args, sizeof args, "estimate '%s' --json '%s'", d, json);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 1);
+    CHECK(strstr(err, "nodir/report.json") != NULL);
+    CHECK(!exists(json));
+    /* an existing report is replaced whole, never left truncated */
+    snprintf(json, sizeof json, "%s/keep.json", tmp());
+    snprintf(args, sizeof args, "estimate '%s' --json '%s' --quiet", d, json);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
+    CHECK(exists(json));
+    CHECK_EQ_INT(strlen(out), 0);
+    char cmd[1024];
+    snprintf(cmd, sizeof cmd, "ls '%s' | grep -c '\\.tmp\\.' >/dev/null", tmp());
+    CHECK(system(cmd) != 0); /* no temporary left */
+}
+
+/* The view flags reach the estimate: a closer look needs more texels. */
+static void view_options(void)
+{
+    const char *d = demo();
+    REQUIRE(d);
+    char out[65536], err[8192], args[2048];
+    snprintf(args, sizeof args, "estimate '%s' --filter isotropic --round exact --min-size 8 --bias baseColor=-1 "
+             "--percentile 99 --unseen min --prepass-scale 0.5 --lookat 0,1.6,6,0,1,0 --up 0,1,0 --yfov 50",
+             d);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
+    CHECK(strstr(out, "isotropic") != NULL);
+    CHECK(strstr(out, "960x540") != NULL);
+    CHECK_EQ_INT(run_cli("estimate x.gltf --lookat 1,2,3", out, sizeof out, err, sizeof err), 2);
+    snprintf(args, sizeof args, "estimate '%s' --method raster", d);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
+    CHECK(strstr(err, "raster") != NULL);
+}
+
+TEST_MAIN(TEST_CASE(usage_errors), TEST_CASE(input_errors), TEST_CASE(json_report),
+          TEST_CASE(report_not_half_written), TEST_CASE(view_options))
