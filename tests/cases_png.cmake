@@ -1,0 +1,1 @@
+texres_test(png roundtrip_gray roundtrip_gray_alpha roundtrip_rgb roundtrip_rgba write_missing_directory write_bad_arguments dimension_limits load_conversions load_errors load_shared_file demo_scene demo_scene_cli)

@@ -1,0 +1,710 @@
+/* texres demo-scene DIR: writes the built-in default scene (glTF 2.0 text,
+ * one binary buffer, one generated PNG per object) for trying the estimator.
+ * The objects sit at clearly different distances from the file's camera, so
+ * each texture gets a different size, and one texture is on an object behind
+ * the camera so "unseen" shows up. Every file goes through a temporary name
+ * and a rename, so an interrupted run leaves no half-written file. */
+#include "cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <dirent.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#define DEMO_DEFAULT_SIZE 2048
+#define DEMO_MAX_SIZE 16384
+
+static const char usage[] =
+    "usage: texres demo-scene DIR [--texture-size N] [--force]\n"
+    "\n"
+    "Writes the built-in demo scene: DIR/demo.gltf, DIR/demo.bin and one\n"
+    "generated NxN PNG per object in DIR/textures/. The camera is the file's\n"
+    "camera (16:9). DIR is created if missing; a non-empty DIR is refused\n"
+    "unless --force is given.\n"
+    "\n"
+    "  --texture-size N   side of every texture in pixels (default 2048, 8..16384)\n"
+    "  --force            write into a non-empty DIR (existing files are replaced)\n"
+    "  --help             this text\n";
+
+/* ------------------------------------------------------------------ textures */
+
+typedef enum pattern {
+    PAT_GROUND_CHECKER,
+    PAT_NEAR_RINGS,
+    PAT_BOX_GRID,
+    PAT_BOX_BUMPS_NORMAL,
+    PAT_FAR_CHECKER,
+    PAT_WALL_GRADIENT,
+    PAT_HIDDEN_STRIPES,
+} pattern;
+
+typedef struct demo_image {
+    const char *name; /* file is textures/<name>.png */
+    pattern pat;
+} demo_image;
+
+static const demo_image demo_images[] = {
+    {"ground_checker", PAT_GROUND_CHECKER}, {"near_rings", PAT_NEAR_RINGS},
+    {"box5_grid", PAT_BOX_GRID},            {"box5_normal", PAT_BOX_BUMPS_NORMAL},
+    {"box15_checker", PAT_FAR_CHECKER},     {"wall_gradient", PAT_WALL_GRADIENT},
+    {"hidden_unused", PAT_HIDDEN_STRIPES},
+};
+#define DEMO_IMAGE_COUNT (int)(sizeof demo_images / sizeof demo_images[0])
+
+static uint8_t to_byte(double v)
+{
+    if (!(v > 0))
+        return 0;
+    if (v >= 1)
+        return 255;
+    return (uint8_t)(v * 255.0 + 0.5);
+}
+
+static void put_rgb(uint8_t *p, double r, double g, double b)
+{
+    p[0] = to_byte(r);
+    p[1] = to_byte(g);
+    p[2] = to_byte(b);
+}
+
+/* Hue in [0,1) to a saturated RGB colour. */
+static void hue_rgb(double h, double out[3])
+{
+    h = (h - floor(h)) * 6.0;
+    int i = (int)h;
+    double f = h - i;
+    double t[6][3] = {{1, f, 0}, {1 - f, 1, 0}, {0, 1, f}, {0, 1 - f, 1}, {f, 0, 1}, {1, 0, 1 - f}};
+    memcpy(out, t[i % 6], sizeof t[0]);
+}
+
+/* Fills an n x n RGB image; every pattern is defined in units of the image
+ * side, so it looks the same at any --texture-size. */
+static void generate(pattern pat, int n, uint8_t *px)
+{
+    for (int y = 0; y < n; y++) {
+        for (int x = 0; x < n; x++) {
+            uint8_t *p = px + ((size_t)y * (size_t)n + (size_t)x) * 3;
+            double u = (x + 0.5) / n, v = (y + 0.5) / n; /* [0,1) */
+            switch (pat) {
+            case PAT_GROUND_CHECKER: {
+                /* 16 x 16 squares, with a dark seam at the tile border so the
+                 * 8 x 8 repeats on the ground can be counted. */
+                int cx = (int)(u * 16), cy = (int)(v * 16);
+                double base = ((cx + cy) & 1) ? 0.78 : 0.42;
+                double e = fmax(0.004, 1.0 / n); /* at least a pixel wide */
+                double seam = (u < e || u > 1 - e || v < e || v > 1 - e) ? 0.3 : 1.0;
+                put_rgb(p, base * 0.92 * seam, base * seam, base * 0.85 * seam);
+                break;
+            }
+            case PAT_NEAR_RINGS: {
+                double dx = u - 0.5, dy = v - 0.5;
+                double r = sqrt(dx * dx + dy * dy);
+                double w = 0.5 + 0.5 * cos(r * 2.0 * 3.14159265358979 * 24.0);
+                put_rgb(p, 0.95 * w + 0.1 * (1 - w), 0.55 * w + 0.3 * (1 - w), 0.15 * w + 0.8 * (1 - w));
+                break;
+            }
+            case PAT_BOX_GRID: {
+                double fu = u * 16 - floor(u * 16), fv = v * 16 - floor(v * 16);
+                double t = fmax(0.06, 16.0 / n); /* at least a pixel wide */
+                bool line = fu < t || fu > 1 - t || fv < t || fv > 1 - t;
+                if (line)
+                    put_rgb(p, 0.08, 0.12, 0.35);
+                else
+                    put_rgb(p, 0.75 + 0.2 * u, 0.85, 0.95 - 0.2 * v);
+                break;
+            }
+            case PAT_BOX_BUMPS_NORMAL: {
+                /* 8 x 8 hemispherical bumps: height h = sqrt(1 - r^2) inside
+                 * each cell's circle; tangent-space normal (-dh/du, -dh/dv, 1). */
+                double fu = u * 8 - floor(u * 8) - 0.5, fv = v * 8 - floor(v * 8) - 0.5;
+                double r2 = (fu * fu + fv * fv) / (0.4 * 0.4);
+                double nx = 0, ny = 0, nz = 1;
+                if (r2 < 0.98) {
+                    double h = sqrt(1 - r2);
+                    nx = fu / (0.4 * h) * 0.5;
+                    ny = -fv / (0.4 * h) * 0.5; /* image rows go down, +v of the normal goes up */
+                    double len = sqrt(nx * nx + ny * ny + 1);
+                    nx /= len;
+                    ny /= len;
+                    nz = 1 / len;
+                }
+                put_rgb(p, nx * 0.5 + 0.5, ny * 0.5 + 0.5, nz * 0.5 + 0.5);
+                break;
+            }
+            case PAT_FAR_CHECKER: {
+                int cx = (int)(u * 8), cy = (int)(v * 8);
+                if ((cx + cy) & 1)
+                    put_rgb(p, 0.85, 0.12, 0.1);
+                else
+                    put_rgb(p, 0.98, 0.85, 0.2);
+                break;
+            }
+            case PAT_WALL_GRADIENT: {
+                double c[3];
+                hue_rgb(u, c);
+                double shade = 1.0 - 0.6 * v;
+                double stripe = (u * 64 - floor(u * 64)) < fmax(0.1, 64.0 / n) ? 0.55 : 1.0;
+                put_rgb(p, c[0] * shade * stripe, c[1] * shade * stripe, c[2] * shade * stripe);
+                break;
+            }
+            case PAT_HIDDEN_STRIPES: {
+                double d = (u + v) * 12;
+                bool on = d - floor(d) < 0.5;
+                put_rgb(p, on ? 0.9 : 0.05, on ? 0.1 : 0.05, on ? 0.8 : 0.05);
+                break;
+            }
+            }
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ geometry */
+
+#define GEOM_MAX_VERTS 24
+#define GEOM_MAX_INDICES 36
+
+typedef struct geom {
+    int nv, ni;
+    float pos[GEOM_MAX_VERTS * 3], nrm[GEOM_MAX_VERTS * 3], uv[GEOM_MAX_VERTS * 2];
+    float tan[GEOM_MAX_VERTS * 4]; /* xyz along +u, w = +1: glTF's bitangent cross(n, t) points to -v */
+    uint16_t idx[GEOM_MAX_INDICES];
+} geom;
+
+/* A parallelogram o, o+du, o+du+dv, o+dv, front side along du x dv, with UV
+ * (0,0) at the top-left corner (o+dv), u along du, v against dv, repeated
+ * us x vs times. */
+static void geom_quad(geom *g, const float o[3], const float du[3], const float dv[3], float us, float vs)
+{
+    float n[3] = {du[1] * dv[2] - du[2] * dv[1], du[2] * dv[0] - du[0] * dv[2], du[0] * dv[1] - du[1] * dv[0]};
+    float len = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    float tl = sqrtf(du[0] * du[0] + du[1] * du[1] + du[2] * du[2]);
+    for (int k = 0; k < 3; k++)
+        n[k] /= len;
+    static const float cu[4] = {0, 1, 1, 0}, cv[4] = {0, 0, 1, 1};
+    int base = g->nv;
+    for (int c = 0; c < 4; c++) {
+        float *p = &g->pos[g->nv * 3];
+        for (int k = 0; k < 3; k++) {
+            p[k] = o[k] + cu[c] * du[k] + cv[c] * dv[k];
+            g->nrm[g->nv * 3 + k] = n[k];
+            g->tan[g->nv * 4 + k] = du[k] / tl;
+        }
+        g->tan[g->nv * 4 + 3] = 1;
+        g->uv[g->nv * 2 + 0] = cu[c] * us;
+        g->uv[g->nv * 2 + 1] = (1 - cv[c]) * vs;
+        g->nv++;
+    }
+    static const int tri[6] = {0, 1, 2, 0, 2, 3};
+    for (int k = 0; k < 6; k++)
+        g->idx[g->ni++] = (uint16_t)(base + tri[k]);
+}
+
+/* An axis-aligned cube of side s centred at the origin, each face with the
+ * whole texture. */
+static void geom_box(geom *g, float s)
+{
+    float h = s / 2;
+    const float faces[6][3][3] = {
+        {{h, -h, h}, {0, 0, -s}, {0, s, 0}},   /* +X */
+        {{-h, -h, -h}, {0, 0, s}, {0, s, 0}},  /* -X */
+        {{-h, h, h}, {s, 0, 0}, {0, 0, -s}},   /* +Y */
+        {{-h, -h, -h}, {s, 0, 0}, {0, 0, s}},  /* -Y */
+        {{-h, -h, h}, {s, 0, 0}, {0, s, 0}},   /* +Z */
+        {{h, -h, -h}, {-s, 0, 0}, {0, s, 0}},  /* -Z */
+    };
+    for (int f = 0; f < 6; f++)
+        geom_quad(g, faces[f][0], faces[f][1], faces[f][2], 1, 1);
+}
+
+typedef struct demo_object {
+    const char *name;
+    float translation[3];
+    float rotation[4];            /* quaternion x, y, z, w */
+    int base_image;               /* index in demo_images */
+    int normal_image;             /* or -1 */
+    float roughness;
+} demo_object;
+
+/* Camera at eye height looking down -Z, pitched 8 degrees down. */
+#define CAM_HEIGHT 1.6f
+#define CAM_PITCH_DEG (-8.0)
+#define CAM_YFOV 0.8726646 /* 50 degrees */
+#define CAM_ASPECT (16.0 / 9.0)
+
+enum { OBJ_GROUND, OBJ_NEAR, OBJ_BOX5, OBJ_BOX15, OBJ_WALL, OBJ_HIDDEN, OBJ_COUNT };
+
+static void build_geometry(geom g[OBJ_COUNT], demo_object obj[OBJ_COUNT])
+{
+    memset(g, 0, sizeof(geom) * OBJ_COUNT);
+    /* Ground: 40 x 40 m from just under the camera to the wall, the texture
+     * repeated 8 x 8 (5 m tiles), seen at a grazing angle far away. */
+    geom_quad(&g[OBJ_GROUND], (const float[3]){-20, 0, 0.5f}, (const float[3]){40, 0, 0},
+              (const float[3]){0, 0, -40}, 8, 8);
+    /* Near: a 0.8 m square 1.5 m in front, to the left: a large part of the view. */
+    geom_quad(&g[OBJ_NEAR], (const float[3]){-1.2f, 0.95f, -1.5f}, (const float[3]){0.8f, 0, 0},
+              (const float[3]){0, 0.8f, 0}, 1, 1);
+    geom_box(&g[OBJ_BOX5], 1.0f);
+    geom_box(&g[OBJ_BOX15], 2.0f);
+    /* Backdrop: 80 x 30 m at 40 m, wider than the view there. */
+    geom_quad(&g[OBJ_WALL], (const float[3]){-40, 0, -40}, (const float[3]){80, 0, 0}, (const float[3]){0, 30, 0}, 1,
+              1);
+    geom_box(&g[OBJ_HIDDEN], 1.0f);
+
+    const float s15 = (float)sin(15.0 * 3.14159265358979 / 180.0), c15 = (float)cos(15.0 * 3.14159265358979 / 180.0);
+    const demo_object o[OBJ_COUNT] = {
+        [OBJ_GROUND] = {"ground", {0, 0, 0}, {0, 0, 0, 1}, 0, -1, 0.9f},
+        [OBJ_NEAR] = {"near_quad", {0, 0, 0}, {0, 0, 0, 1}, 1, -1, 0.6f},
+        [OBJ_BOX5] = {"box_5m", {1.0f, 0.5f, -5.0f}, {0, s15, 0, c15}, 2, 3, 0.5f},
+        [OBJ_BOX15] = {"box_15m", {-1.0f, 1.0f, -15.0f}, {0, 0, 0, 1}, 4, -1, 0.5f},
+        [OBJ_WALL] = {"wall_40m", {0, 0, 0}, {0, 0, 0, 1}, 5, -1, 0.9f},
+        /* Behind the camera: its texture is in the scene but never seen. */
+        [OBJ_HIDDEN] = {"hidden_box_behind_camera", {0, 1.0f, 6.0f}, {0, 0, 0, 1}, 6, -1, 0.5f},
+    };
+    memcpy(obj, o, sizeof o);
+}
+
+/* ------------------------------------------------------------------ files */
+
+typedef struct bytes {
+    unsigned char *data;
+    size_t size, cap;
+} bytes;
+
+static bool bytes_put(bytes *b, const void *p, size_t n)
+{
+    if (b->size + n > b->cap) {
+        size_t cap = b->cap ? b->cap * 2 : 4096;
+        while (cap < b->size + n)
+            cap *= 2;
+        unsigned char *d = realloc(b->data, cap);
+        if (!d)
+            return false;
+        b->data = d;
+        b->cap = cap;
+    }
+    memcpy(b->data + b->size, p, n);
+    b->size += n;
+    return true;
+}
+
+static bool bytes_align4(bytes *b)
+{
+    static const unsigned char zero[4] = {0};
+    return b->size % 4 == 0 || bytes_put(b, zero, 4 - b->size % 4);
+}
+
+static char *join(const char *a, const char *b)
+{
+    size_t n = strlen(a) + strlen(b) + 2;
+    char *s = malloc(n);
+    if (s)
+        snprintf(s, n, "%s/%s", a, b);
+    return s;
+}
+
+static char *temp_name(const char *path)
+{
+    size_t n = strlen(path) + 32;
+    char *s = malloc(n);
+    if (s)
+        snprintf(s, n, "%s.tmp.%ld", path, (long)getpid());
+    return s;
+}
+
+/* Writes data to path through a temporary file and rename(). 0 on success,
+ * else errno-style failure reported by the caller. */
+static int write_atomic(const char *path, const void *data, size_t size)
+{
+    char *tmp = temp_name(path);
+    if (!tmp)
+        return ENOMEM;
+    FILE *f = fopen(tmp, "wb");
+    if (!f) {
+        int e = errno;
+        free(tmp);
+        return e;
+    }
+    int bad = fwrite(data, 1, size, f) != size || fflush(f) != 0;
+    int e = errno;
+    bad |= fclose(f) != 0;
+    if (!bad && rename(tmp, path) != 0) {
+        bad = 1;
+        e = errno;
+    }
+    if (bad)
+        remove(tmp);
+    free(tmp);
+    return bad ? (e ? e : EIO) : 0;
+}
+
+/* mkdir -p; 0 or errno. */
+static int make_dirs(const char *path)
+{
+    char *p = malloc(strlen(path) + 1);
+    if (!p)
+        return ENOMEM;
+    strcpy(p, path);
+    int rc = 0;
+    for (char *c = p + 1;; c++) {
+        if (*c == '/' || *c == '\0') {
+            char saved = *c;
+            *c = '\0';
+            if (mkdir(p, 0777) != 0 && errno != EEXIST) {
+                rc = errno;
+                break;
+            }
+            struct stat st;
+            if (stat(p, &st) != 0 || !S_ISDIR(st.st_mode)) {
+                rc = ENOTDIR;
+                break;
+            }
+            *c = saved;
+            if (saved == '\0')
+                break;
+        }
+    }
+    free(p);
+    return rc;
+}
+
+/* 1 when dir holds anything, 0 when empty, -1 on error (errno set). */
+static int dir_has_entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d)
+        return -1;
+    int any = 0;
+    struct dirent *e;
+    while (!any && (e = readdir(d)) != NULL)
+        any = strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0;
+    closedir(d);
+    return any;
+}
+
+/* ------------------------------------------------------------------ glTF */
+
+typedef struct view_info {
+    size_t offset, length;
+    int target;                   /* 34962 vertex data, 34963 indices */
+} view_info;
+
+typedef struct accessor_info {
+    int view;
+    int component;                /* 5126 float, 5123 unsigned short */
+    int count;
+    const char *type;
+    bool has_bounds;
+    float min[3], max[3];
+} accessor_info;
+
+#define MAX_VIEWS (OBJ_COUNT * 5)
+
+typedef struct gltf_build {
+    bytes bin;
+    view_info views[MAX_VIEWS];
+    accessor_info acc[MAX_VIEWS];
+    int nviews;
+    int mesh_acc[OBJ_COUNT][5];   /* POSITION, NORMAL, TEXCOORD_0, indices, TANGENT */
+} gltf_build;
+
+static bool add_view(gltf_build *b, const void *data, size_t len, int target, int component, int count,
+                     const char *type, int *out_acc)
+{
+    if (!bytes_align4(&b->bin))
+        return false;
+    int i = b->nviews++;
+    b->views[i] = (view_info){.offset = b->bin.size, .length = len, .target = target};
+    b->acc[i] = (accessor_info){.view = i, .component = component, .count = count, .type = type};
+    *out_acc = i;
+    return bytes_put(&b->bin, data, len);
+}
+
+/* Tangents go only to meshes with a normal map (the others would not use them). */
+static bool build_buffer(gltf_build *b, const geom g[OBJ_COUNT], const demo_object obj[OBJ_COUNT])
+{
+    for (int m = 0; m < OBJ_COUNT; m++) {
+        const geom *q = &g[m];
+        int a;
+        if (!add_view(b, q->pos, sizeof(float) * 3 * (size_t)q->nv, 34962, 5126, q->nv, "VEC3", &a))
+            return false;
+        b->acc[a].has_bounds = true;
+        for (int k = 0; k < 3; k++) {
+            b->acc[a].min[k] = b->acc[a].max[k] = q->pos[k];
+            for (int v = 1; v < q->nv; v++) {
+                float x = q->pos[v * 3 + k];
+                b->acc[a].min[k] = x < b->acc[a].min[k] ? x : b->acc[a].min[k];
+                b->acc[a].max[k] = x > b->acc[a].max[k] ? x : b->acc[a].max[k];
+            }
+        }
+        b->mesh_acc[m][0] = a;
+        if (!add_view(b, q->nrm, sizeof(float) * 3 * (size_t)q->nv, 34962, 5126, q->nv, "VEC3", &b->mesh_acc[m][1]) ||
+            !add_view(b, q->uv, sizeof(float) * 2 * (size_t)q->nv, 34962, 5126, q->nv, "VEC2", &b->mesh_acc[m][2]) ||
+            !add_view(b, q->idx, sizeof(uint16_t) * (size_t)q->ni, 34963, 5123, q->ni, "SCALAR", &b->mesh_acc[m][3]))
+            return false;
+        b->mesh_acc[m][4] = -1;
+        if (obj[m].normal_image >= 0 &&
+            !add_view(b, q->tan, sizeof(float) * 4 * (size_t)q->nv, 34962, 5126, q->nv, "VEC4", &b->mesh_acc[m][4]))
+            return false;
+    }
+    return bytes_align4(&b->bin);
+}
+
+static void print_floats(FILE *f, const float *v, int n)
+{
+    fputc('[', f);
+    for (int i = 0; i < n; i++)
+        fprintf(f, "%s%.9g", i ? ", " : "", (double)v[i]);
+    fputc(']', f);
+}
+
+static void write_gltf(FILE *f, const gltf_build *b, const demo_object obj[OBJ_COUNT], int texture_size)
+{
+    fprintf(f, "{\n  \"asset\": {\"version\": \"2.0\", \"generator\": \"texres demo-scene %d.%d.%d\"},\n",
+            TEXRES_VERSION_MAJOR, TEXRES_VERSION_MINOR, TEXRES_VERSION_PATCH);
+    fprintf(f, "  \"extras\": {\"texture_size\": %d},\n", texture_size);
+    fprintf(f, "  \"scene\": 0,\n  \"scenes\": [{\"name\": \"demo\", \"nodes\": [");
+    for (int i = 0; i <= OBJ_COUNT; i++)
+        fprintf(f, "%s%d", i ? ", " : "", i);
+    fprintf(f, "]}],\n");
+
+    fprintf(f, "  \"nodes\": [\n");
+    for (int i = 0; i < OBJ_COUNT; i++) {
+        fprintf(f, "    {\"name\": \"%s\", \"mesh\": %d, \"translation\": ", obj[i].name, i);
+        print_floats(f, obj[i].translation, 3);
+        fprintf(f, ", \"rotation\": ");
+        print_floats(f, obj[i].rotation, 4);
+        fprintf(f, "},\n");
+    }
+    double half = CAM_PITCH_DEG * 3.14159265358979 / 180.0 / 2.0;
+    const float cam_t[3] = {0, CAM_HEIGHT, 0};
+    const float cam_q[4] = {(float)sin(half), 0, 0, (float)cos(half)};
+    fprintf(f, "    {\"name\": \"camera\", \"camera\": 0, \"translation\": ");
+    print_floats(f, cam_t, 3);
+    fprintf(f, ", \"rotation\": ");
+    print_floats(f, cam_q, 4);
+    fprintf(f, "}\n  ],\n");
+
+    fprintf(f, "  \"cameras\": [{\"name\": \"main\", \"type\": \"perspective\", \"perspective\": "
+               "{\"yfov\": %.9g, \"aspectRatio\": %.9g, \"znear\": 0.05, \"zfar\": 500}}],\n",
+            CAM_YFOV, CAM_ASPECT);
+
+    fprintf(f, "  \"meshes\": [\n");
+    for (int i = 0; i < OBJ_COUNT; i++) {
+        fprintf(f, "    {\"name\": \"%s\", \"primitives\": [{\"attributes\": {\"POSITION\": %d, \"NORMAL\": %d, ",
+                obj[i].name, b->mesh_acc[i][0], b->mesh_acc[i][1]);
+        if (b->mesh_acc[i][4] >= 0)
+            fprintf(f, "\"TANGENT\": %d, ", b->mesh_acc[i][4]);
+        fprintf(f, "\"TEXCOORD_0\": %d}, \"indices\": %d, \"material\": %d, \"mode\": 4}]}%s\n", b->mesh_acc[i][2],
+                b->mesh_acc[i][3], i, i + 1 < OBJ_COUNT ? "," : "");
+    }
+    fprintf(f, "  ],\n");
+
+    fprintf(f, "  \"materials\": [\n");
+    for (int i = 0; i < OBJ_COUNT; i++) {
+        fprintf(f,
+                "    {\"name\": \"%s\", \"pbrMetallicRoughness\": {\"baseColorTexture\": {\"index\": %d}, "
+                "\"metallicFactor\": 0, \"roughnessFactor\": %.3g}",
+                obj[i].name, obj[i].base_image, (double)obj[i].roughness);
+        if (obj[i].normal_image >= 0)
+            fprintf(f, ", \"normalTexture\": {\"index\": %d}", obj[i].normal_image);
+        fprintf(f, "}%s\n", i + 1 < OBJ_COUNT ? "," : "");
+    }
+    fprintf(f, "  ],\n");
+
+    fprintf(f, "  \"textures\": [\n");
+    for (int i = 0; i < DEMO_IMAGE_COUNT; i++)
+        fprintf(f, "    {\"sampler\": 0, \"source\": %d}%s\n", i, i + 1 < DEMO_IMAGE_COUNT ? "," : "");
+    fprintf(f, "  ],\n  \"images\": [\n");
+    for (int i = 0; i < DEMO_IMAGE_COUNT; i++)
+        fprintf(f, "    {\"name\": \"%s\", \"uri\": \"textures/%s.png\", \"mimeType\": \"image/png\"}%s\n",
+                demo_images[i].name, demo_images[i].name, i + 1 < DEMO_IMAGE_COUNT ? "," : "");
+    fprintf(f, "  ],\n");
+    /* Linear, trilinear mip filtering, repeat: what a renderer would use. */
+    fprintf(f, "  \"samplers\": [{\"magFilter\": 9729, \"minFilter\": 9987, \"wrapS\": 10497, \"wrapT\": 10497}],\n");
+
+    fprintf(f, "  \"buffers\": [{\"uri\": \"demo.bin\", \"byteLength\": %zu}],\n", b->bin.size);
+    fprintf(f, "  \"bufferViews\": [\n");
+    for (int i = 0; i < b->nviews; i++)
+        fprintf(f, "    {\"buffer\": 0, \"byteOffset\": %zu, \"byteLength\": %zu, \"target\": %d}%s\n",
+                b->views[i].offset, b->views[i].length, b->views[i].target, i + 1 < b->nviews ? "," : "");
+    fprintf(f, "  ],\n  \"accessors\": [\n");
+    for (int i = 0; i < b->nviews; i++) {
+        const accessor_info *a = &b->acc[i];
+        fprintf(f, "    {\"bufferView\": %d, \"componentType\": %d, \"count\": %d, \"type\": \"%s\"", a->view,
+                a->component, a->count, a->type);
+        if (a->has_bounds) {
+            fprintf(f, ", \"min\": ");
+            print_floats(f, a->min, 3);
+            fprintf(f, ", \"max\": ");
+            print_floats(f, a->max, 3);
+        }
+        fprintf(f, "}%s\n", i + 1 < b->nviews ? "," : "");
+    }
+    fprintf(f, "  ]\n}\n");
+}
+
+/* Writes the glTF text through a temporary file; 0 or errno. */
+static int save_gltf(const char *path, const gltf_build *b, const demo_object obj[OBJ_COUNT], int texture_size)
+{
+    char *tmp = temp_name(path);
+    if (!tmp)
+        return ENOMEM;
+    FILE *f = fopen(tmp, "wb");
+    if (!f) {
+        int e = errno;
+        free(tmp);
+        return e;
+    }
+    write_gltf(f, b, obj, texture_size);
+    int bad = ferror(f) || fflush(f) != 0;
+    int e = errno;
+    bad |= fclose(f) != 0;
+    if (!bad && rename(tmp, path) != 0) {
+        bad = 1;
+        e = errno;
+    }
+    if (bad)
+        remove(tmp);
+    free(tmp);
+    return bad ? (e ? e : EIO) : 0;
+}
+
+/* ------------------------------------------------------------------ command */
+
+int texres_cmd_demo_scene(int argc, char **argv)
+{
+    const char *dir = NULL;
+    long size = DEMO_DEFAULT_SIZE;
+    bool force = false;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            fputs(usage, stdout);
+            return CLI_EXIT_OK;
+        } else if (strcmp(a, "--texture-size") == 0) {
+            if (i + 1 >= argc)
+                return cli_fail(CLI_EXIT_USAGE, "demo-scene: --texture-size needs a value");
+            if (!cli_parse_int(argv[++i], 8, DEMO_MAX_SIZE, &size))
+                return cli_fail(CLI_EXIT_USAGE, "demo-scene: --texture-size %s: expected an integer in 8..%d",
+                                argv[i], DEMO_MAX_SIZE);
+        } else if (strcmp(a, "--force") == 0) {
+            force = true;
+        } else if (a[0] == '-' && a[1] != '\0') {
+            return cli_fail(CLI_EXIT_USAGE, "demo-scene: unknown option %s (see texres demo-scene --help)", a);
+        } else if (!dir) {
+            dir = a;
+        } else {
+            return cli_fail(CLI_EXIT_USAGE, "demo-scene: one DIR expected, got %s and %s", dir, a);
+        }
+    }
+    if (!dir) {
+        fputs(usage, stderr);
+        return CLI_EXIT_USAGE;
+    }
+
+    struct stat st;
+    if (stat(dir, &st) == 0) {
+        if (!S_ISDIR(st.st_mode))
+            return cli_fail(CLI_EXIT_INPUT, "%s: exists and is not a directory", dir);
+        int any = dir_has_entries(dir);
+        if (any < 0)
+            return cli_fail(CLI_EXIT_INPUT, "%s: %s", dir, strerror(errno));
+        if (any && !force)
+            return cli_fail(CLI_EXIT_INPUT, "%s: directory is not empty (use --force to write into it)", dir);
+    }
+
+    int code = CLI_EXIT_INPUT;
+    texres_context *ctx = NULL;
+    uint8_t *pixels = NULL;
+    char *texdir = NULL, *path = NULL;
+    gltf_build *b = NULL;
+    geom *g = NULL;
+    demo_object obj[OBJ_COUNT];
+    int e;
+
+    if ((e = make_dirs(dir)) != 0) {
+        code = cli_fail(CLI_EXIT_INPUT, "%s: cannot create: %s", dir, strerror(e));
+        goto done;
+    }
+    texdir = join(dir, "textures");
+    b = calloc(1, sizeof *b);
+    g = calloc(OBJ_COUNT, sizeof *g);
+    pixels = malloc((size_t)size * (size_t)size * 3);
+    if (!texdir || !b || !g || !pixels) {
+        code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
+        goto done;
+    }
+    if ((e = make_dirs(texdir)) != 0) {
+        code = cli_fail(CLI_EXIT_INPUT, "%s: cannot create: %s", texdir, strerror(e));
+        goto done;
+    }
+    if (cli_context_create(&ctx) != TEXRES_OK) {
+        code = cli_fail(CLI_EXIT_INPUT, "%s: cannot create a texres context", dir);
+        goto done;
+    }
+
+    for (int i = 0; i < DEMO_IMAGE_COUNT; i++) {
+        char file[128];
+        snprintf(file, sizeof file, "textures/%s.png", demo_images[i].name);
+        free(path);
+        path = join(dir, file);
+        if (!path) {
+            code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
+            goto done;
+        }
+        generate(demo_images[i].pat, (int)size, pixels);
+        texres_image img = {.width = (int)size, .height = (int)size, .channels = 3, .pixels = pixels};
+        if (texres_image_save_png(ctx, path, &img) != TEXRES_OK) {
+            code = cli_fail_ctx(ctx);
+            goto done;
+        }
+        printf("wrote %s (%ldx%ld)\n", path, size, size);
+    }
+
+    build_geometry(g, obj);
+    if (!build_buffer(b, g, obj)) {
+        code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
+        goto done;
+    }
+    free(path);
+    path = join(dir, "demo.bin");
+    if (!path) {
+        code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
+        goto done;
+    }
+    if ((e = write_atomic(path, b->bin.data, b->bin.size)) != 0) {
+        code = cli_fail(CLI_EXIT_INPUT, "%s: %s", path, strerror(e));
+        goto done;
+    }
+    printf("wrote %s (%zu bytes)\n", path, b->bin.size);
+    free(path);
+    path = join(dir, "demo.gltf");
+    if (!path) {
+        code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
+        goto done;
+    }
+    if ((e = save_gltf(path, b, obj, (int)size)) != 0) {
+        code = cli_fail(CLI_EXIT_INPUT, "%s: %s", path, strerror(e));
+        goto done;
+    }
+    printf("wrote %s (%d objects, %d textures of %ldx%ld, camera \"main\")\n", path, OBJ_COUNT, DEMO_IMAGE_COUNT, size,
+           size);
+    code = CLI_EXIT_OK;
+
+done:
+    texres_context_release(ctx);
+    if (b)
+        free(b->bin.data);
+    free(b);
+    free(g);
+    free(pixels);
+    free(path);
+    free(texdir);
+    return code;
+}
