@@ -13,6 +13,7 @@
 
 #include <math.h>
 #include <spawn.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -72,9 +73,27 @@ typedef struct result {
     uint64_t rays, hits, triangles;
 } result;
 
-static int measure(texres_scene *scene, float scale, int runs, result *out)
+/* A view close enough that the scene fills the frame: most rays hit. */
+static texres_view close_view(texres_scene *scene)
+{
+    texres_scene_stats st;
+    texres_scene_get_stats(scene, &st);
+    float c[3], ext = 0;
+    for (int k = 0; k < 3; k++) {
+        c[k] = 0.5f * (st.bounds_min[k] + st.bounds_max[k]);
+        ext = fmaxf(ext, st.bounds_max[k] - st.bounds_min[k]);
+    }
+    float d = 0.35f * ext;
+    texres_view v = {.width = 1920, .height = 1080, .kind = TEXRES_VIEW_LOOKAT};
+    v.lookat = (texres_camera_desc){.position = {c[0], c[1] + 0.3f * d, c[2] + d}, .target = {c[0], c[1], c[2]}};
+    return v;
+}
+
+static int measure(texres_scene *scene, bool close, float scale, int runs, result *out)
 {
     texres_view view = {.width = 1920, .height = 1080, .kind = TEXRES_VIEW_FRAME};
+    if (close)
+        view = close_view(scene);
     texres_estimate_options o = {.prepass_scale = scale};
     double est_ms[64], trace[64], build[64], mr[64];
     texres_estimate_stats st = {0};
@@ -146,9 +165,9 @@ int main(int argc, char **argv)
     static const char *const files[] = {"StainedGlassLamp/glTF/StainedGlassLamp.gltf",
                                         "DamagedHelmet/glTF/DamagedHelmet.gltf", "FlightHelmet512/glTF/FlightHelmet.gltf"};
     static const float scales[] = {0.125f, 0.25f, 0.5f, 1.0f};
-    printf("## Pre-pass resolution (scene as is)\n\n");
-    printf("| scene | triangles | pre-pass | rays | hit %% | BVH ms | trace ms | Mrays/s | estimate ms |\n");
-    printf("|---|---:|---|---:|---:|---:|---:|---:|---:|\n");
+    printf("## Pre-pass resolution (scene as is; framed = the whole scene in view, close = it fills the frame)\n\n");
+    printf("| scene | view | triangles | pre-pass | rays | hit %% | BVH ms | trace ms | Mrays/s | estimate ms |\n");
+    printf("|---|---|---:|---|---:|---:|---:|---:|---:|---:|\n");
     for (int s = 0; s < 3; s++) {
         char path[4096];
         snprintf(path, sizeof path, "%s/scenes/%s", shared, files[s]);
@@ -157,18 +176,18 @@ int main(int argc, char **argv)
             fprintf(stderr, "texres: %s\n", texres_context_error(ctx));
             return 1;
         }
-        for (int k = 0; k < 4; k++) {
+        for (int k = 0; k < 8; k++) {
             result r;
-            if (measure(scene, scales[k], runs, &r) != 0)
+            if (measure(scene, k >= 4, scales[k % 4], runs, &r) != 0)
                 return fprintf(stderr, "texres: %s\n", texres_context_error(ctx)), 1;
-            printf("| %s | %llu | %dx%d | %llu | %.0f | %.1f | %.1f | %.2f | %.1f |\n", names[s],
-                   (unsigned long long)r.triangles, (int)lround(1920 * scales[k]), (int)lround(1080 * scales[k]),
+            printf("| %s | %s | %llu | %dx%d | %llu | %.0f | %.1f | %.1f | %.2f | %.1f |\n", names[s], k >= 4 ? "close" : "framed",
+                   (unsigned long long)r.triangles, (int)lround(1920 * scales[k % 4]), (int)lround(1080 * scales[k % 4]),
                    (unsigned long long)r.rays, 100.0 * r.hits / r.rays, r.build_ms, r.trace_ms, r.mrays, r.estimate_ms);
         }
         texres_scene_release(scene);
     }
 
-    printf("\n## Triangle count (StainedGlassLamp instanced n x n, pre-pass 480x270 and 960x540)\n\n");
+    printf("\n## Triangle count (StainedGlassLamp instanced n x n, close view, pre-pass 480x270 and 960x540)\n\n");
     printf("| n x n | triangles | pre-pass | rays | hit %% | BVH ms | trace ms | Mrays/s | estimate ms |\n");
     printf("|---|---:|---|---:|---:|---:|---:|---:|---:|\n");
     for (int n = 1; n <= 16; n *= 2) {
@@ -181,7 +200,7 @@ int main(int argc, char **argv)
         }
         for (int k = 1; k <= 2; k++) {
             result r;
-            if (measure(scene, scales[k], runs, &r) != 0)
+            if (measure(scene, true, scales[k], runs, &r) != 0)
                 return fprintf(stderr, "texres: %s\n", texres_context_error(ctx)), 1;
             printf("| %dx%d | %llu | %dx%d | %llu | %.0f | %.1f | %.1f | %.2f | %.1f |\n", n, n,
                    (unsigned long long)r.triangles, (int)lround(1920 * scales[k]), (int)lround(1080 * scales[k]),

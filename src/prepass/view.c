@@ -51,8 +51,9 @@ static texres_result setup_camera(const texres_scene *scene, const texres_camera
     return TEXRES_OK;
 }
 
-/* Looks at the bounds' centre from the front (+Z), a little above, far
- * enough that the bounding sphere fits the narrower field of view. */
+/* Looks at the bounds' centre from the front (+Z), a little above, from the
+ * nearest distance at which all eight corners of the box are inside the
+ * frustum, with a 5% margin. */
 static texres_result frame_bounds(const texres_scene *scene, float yfov, int w, int h, texres_camera_desc *out)
 {
     float lo[3], hi[3];
@@ -62,14 +63,23 @@ static texres_result frame_bounds(const texres_scene *scene, float yfov, int w, 
     if (!(yfov > 0))
         yfov = DEFAULT_YFOV;
     texres__v3 c = texres__v3_make((lo[0] + hi[0]) * 0.5f, (lo[1] + hi[1]) * 0.5f, (lo[2] + hi[2]) * 0.5f);
-    float r = 0.5f * texres__v3_length(texres__v3_make(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]));
-    if (!(r > 0))
-        r = 1;
-    float hfov = 2.0f * atanf(tanf(yfov * 0.5f) * (float)w / (float)h);
-    float fov = yfov < hfov ? yfov : hfov;
-    float dist = r / sinf(fov * 0.5f);
-    texres__v3 dir = texres__v3_normalize(texres__v3_make(0, 0.3f, 1));
-    texres__v3 eye = texres__v3_add(c, texres__v3_scale(dir, dist));
+    texres__v3 back = texres__v3_normalize(texres__v3_make(0, 0.3f, 1)); /* from the target to the eye */
+    texres__v3 right = texres__v3_normalize(texres__v3_cross(texres__v3_make(0, 1, 0), back));
+    texres__v3 up = texres__v3_cross(back, right);
+    float ty = tanf(yfov * 0.5f), tx = ty * (float)w / (float)h;
+    float dist = 0;
+    for (int k = 0; k < 8; k++) {
+        texres__v3 o = texres__v3_sub(texres__v3_make(k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]), c);
+        /* depth of the corner = dist - o.back; it must see |o.right| and |o.up| */
+        float need_x = texres__v3_dot(o, back) + fabsf(texres__v3_dot(o, right)) / tx;
+        float need_y = texres__v3_dot(o, back) + fabsf(texres__v3_dot(o, up)) / ty;
+        dist = fmaxf(dist, fmaxf(need_x, need_y));
+    }
+    float extent = texres__v3_length(texres__v3_make(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]));
+    if (!(dist > 0))
+        dist = extent > 0 ? extent : 1;
+    dist *= 1.05f;
+    texres__v3 eye = texres__v3_add(c, texres__v3_scale(back, dist));
     *out = (texres_camera_desc){
         .name = "framed",
         .position = {eye.x, eye.y, eye.z},
