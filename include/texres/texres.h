@@ -314,6 +314,7 @@ typedef struct texres_estimate_options {
     texres_unseen unseen;
     int max_layers;               /* surfaces a ray may pass through (BLEND); 0: 8 */
     int tile_size;                /* pre-pass tile side in pixels; 0: 32 */
+    int keep_levels;              /* non-zero: keep the first view's per-pixel levels (texres_estimate_get_levels) */
 } texres_estimate_options;
 
 /* Default bias for a kind: +1 for normal maps (clearcoat normal too), 0 otherwise. */
@@ -365,7 +366,8 @@ void texres_estimate_get_stats(const texres_estimate *est, texres_estimate_stats
 /* Per pre-pass pixel, the mip level the pixel could use relative to the
  * chosen size of the most demanding texture it shows: 0 = the chosen size is
  * just enough there, 1 = half would do, ...; NAN where no texture is seen.
- * Only the first view. out_levels: prepass_width*prepass_height floats, row-major. */
+ * Only the first view, and only when the estimate ran with keep_levels.
+ * out_levels: prepass_width*prepass_height floats, row-major. */
 texres_result texres_estimate_get_levels(const texres_estimate *est, float *out_levels, size_t count);
 
 /* Writes the JSON report of DESIGN §4 to path (through a temporary file that

@@ -274,8 +274,9 @@ static int hist_bin(double d)
 static void reduce_samples(const texres_scene *scene, const mat_groups *groups, const texres__samples *samples,
                            texres_filter filter, texres__accum *acc)
 {
-    for (size_t i = 0; i < samples->count; i++) {
-        const texres__sample *s = &samples->data[i];
+    for (size_t b = 0; b < samples->count; b++)
+    for (size_t i = 0; i < samples->blocks[b].count; i++) {
+        const texres__sample *s = &samples->blocks[b].data[i];
         const mat_groups *mg = &groups[s->material];
         for (int g = 0; g < mg->count; g++) {
             texres__accum *a = &acc[mg->groups[g].texture];
@@ -325,21 +326,24 @@ static void compute_levels(texres_estimate *est, const mat_groups *groups, const
     for (size_t i = 0; i < count; i++)
         est->levels[i] = NAN;
     const texres_scene *scene = est->scene;
-    for (size_t i = 0; i < samples->count; i++) {
-        const texres__sample *s = &samples->data[i];
+    for (size_t b = 0; b < samples->count; b++)
+    for (size_t i = 0; i < samples->blocks[b].count; i++) {
+        const texres__sample *s = &samples->blocks[b].data[i];
         const mat_groups *mg = &groups[s->material];
         for (int g = 0; g < mg->count; g++) {
             double d[2];
             if (!group_density(scene, s, &mg->groups[g], est->opts.filter, d))
                 continue;
             const texres_texture_result *r = &est->results[mg->groups[g].texture];
-            double lu = log2((double)r->chosen[0] / d[0]), lv = log2((double)r->chosen[1] / d[1]);
-            float l = (float)(lu < lv ? lu : lv);
+            double q = fmin((double)r->chosen[0] / d[0], (double)r->chosen[1] / d[1]);
             float *p = &est->levels[s->pixel];
-            if (isnan(*p) || l < *p)
-                *p = l;
+            if (isnan(*p) || q < *p)
+                *p = (float)q; /* a ratio here; log2 once per pixel below */
         }
     }
+    for (size_t i = 0; i < count; i++)
+        if (!isnan(est->levels[i]))
+            est->levels[i] = log2f(est->levels[i]);
 }
 
 texres_result texres_estimate_run(texres_scene *scene, const texres_view *views, int view_count,
@@ -400,15 +404,16 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         r = texres__view_resolve(scene, &views[v], est->opts.prepass_scale, &vs);
         if (r != TEXRES_OK)
             goto fail;
-        samples.count = 0;
+        texres__samples_clear(ctx, &samples);
         r = backend->run(backend_state, &vs, &po, &samples, &ps);
         if (r != TEXRES_OK)
             goto fail;
         double tr = texres__now_ms();
         reduce_samples(scene, groups, &samples, est->opts.filter, acc);
         t_reduce += texres__now_ms() - tr;
-        if (v == 0) {
+        if (v == 0)
             first_view = vs;
+        if (v == 0 && est->opts.keep_levels) {
             first = samples; /* kept for the levels; the next view gets a fresh buffer */
             samples = (texres__samples){0};
         }
@@ -456,13 +461,15 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     }
     est->result_count = nt;
 
-    size_t npix = (size_t)first_view.prepass_width * (size_t)first_view.prepass_height;
-    est->levels = texres__calloc(ctx, npix + 1, sizeof(float));
-    if (!est->levels) {
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-        goto fail;
+    if (est->opts.keep_levels) {
+        size_t npix = (size_t)first_view.prepass_width * (size_t)first_view.prepass_height;
+        est->levels = texres__calloc(ctx, npix + 1, sizeof(float));
+        if (!est->levels) {
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+            goto fail;
+        }
+        compute_levels(est, groups, &first, npix);
     }
-    compute_levels(est, groups, &first, npix);
 
     texres_estimate_stats *st = &est->stats;
     st->render_width = first_view.render_width;
@@ -488,8 +495,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         texres__free(ctx, acc[t].hist);
     texres__free(ctx, acc);
     texres__free(ctx, groups);
-    texres__free(ctx, samples.data);
-    texres__free(ctx, first.data);
+    texres__samples_clear(ctx, &samples);
+    texres__samples_clear(ctx, &first);
     *out_est = est;
     return TEXRES_OK;
 
@@ -501,8 +508,8 @@ fail:
             texres__free(ctx, acc[t].hist);
     texres__free(ctx, acc);
     texres__free(ctx, groups);
-    texres__free(ctx, samples.data);
-    texres__free(ctx, first.data);
+    texres__samples_clear(ctx, &samples);
+    texres__samples_clear(ctx, &first);
     texres_estimate_release(est);
     return r;
 }
@@ -538,6 +545,8 @@ texres_result texres_estimate_get_levels(const texres_estimate *est, float *out,
 {
     if (!est || !out)
         return TEXRES_ERROR_INVALID_ARGUMENT;
+    if (!est->levels)
+        return texres__error(est->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "levels: the estimate ran without keep_levels");
     size_t n = (size_t)est->stats.prepass_width * (size_t)est->stats.prepass_height;
     if (count < n)
         return texres__error(est->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "levels: buffer of %zu floats, need %zu", count,

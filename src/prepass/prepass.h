@@ -36,10 +36,21 @@ typedef struct texres__sample {
     float jac[TEXRES_MAX_UV_SETS][4]; /* du/dx, du/dy, dv/dx, dv/dy per final pixel */
 } texres__sample;
 
-typedef struct texres__samples {
+/* Samples come in blocks (one per tile, in tile order) so that no stage
+ * ever copies or reallocates the whole set. */
+typedef struct texres__sample_block {
     texres__sample *data;
     size_t count, cap;
+} texres__sample_block;
+
+typedef struct texres__samples {
+    texres__sample_block *blocks;
+    size_t count, cap;            /* blocks */
+    size_t total;                 /* samples over all blocks */
 } texres__samples;
+
+/* Frees every block and empties s. */
+void texres__samples_clear(texres_context *ctx, texres__samples *s);
 
 typedef struct texres__prepass_options {
     int max_layers;               /* >= 1 */

@@ -128,8 +128,10 @@ fail:
     return r;
 }
 
+enum { MAX_TILE_RAYS = 32 * 32 }; /* ~80 KiB of rays on a worker's stack */
+
 typedef struct rt_tile {
-    texres__samples samples;
+    texres__sample_block samples;
     texres__prepass_stats stats;
 } rt_tile;
 
@@ -143,7 +145,7 @@ typedef struct rt_job {
 } rt_job;
 
 /* Records the hit of ray (o, d) at the front of rh as a sample. */
-static bool record_hit(rt_job *job, texres__samples *out, const struct RTCRayHit *rh, uint32_t pixel, int layer)
+static bool record_hit(rt_job *job, texres__sample_block *out, const struct RTCRayHit *rh, uint32_t pixel, int layer)
 {
     const texres_scene *scene = job->st->scene;
     const texres__view_setup *v = job->view;
@@ -154,7 +156,9 @@ static bool record_hit(rt_job *job, texres__samples *out, const struct RTCRayHit
     const texres__material *mat = &scene->materials[m->material];
     if (!mat->uv_set_mask)
         return true;
-    if (!texres__grow(scene->ctx, (void **)&out->data, &out->cap, out->count + 1, sizeof *out->data))
+    /* a tile's first hit reserves one sample per pixel: most tiles need no more */
+    size_t need = out->count + 1 < MAX_TILE_RAYS ? MAX_TILE_RAYS : out->count + 1;
+    if (out->count + 1 > out->cap && !texres__grow(scene->ctx, (void **)&out->data, &out->cap, need, sizeof *out->data))
         return false;
     texres__sample *s = &out->data[out->count++];
     memset(s, 0, sizeof *s);
@@ -202,7 +206,6 @@ static void trace_tile(void *user, int index, int worker)
     int x0 = (index % job->tiles_x) * ts, y0 = (index / job->tiles_x) * ts;
     int x1 = x0 + ts < v->prepass_width ? x0 + ts : v->prepass_width;
     int y1 = y0 + ts < v->prepass_height ? y0 + ts : v->prepass_height;
-    enum { MAX_TILE_RAYS = 32 * 32 }; /* ~80 KiB of rays on the stack */
     struct RTCRayHit rays[MAX_TILE_RAYS];
     uint32_t pixels[MAX_TILE_RAYS];
     double sx = (double)v->render_width / v->prepass_width, sy = (double)v->render_height / v->prepass_height;
@@ -286,21 +289,23 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
         r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "prepass: cancelled");
     else if (atomic_load(&job.failed))
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "prepass: out of memory for samples");
-    size_t total = out->count;
+    size_t nonempty = 0;
     for (int i = 0; i < count; i++)
-        total += job.tiles[i].samples.count;
-    if (r == TEXRES_OK && !texres__grow(ctx, (void **)&out->data, &out->cap, total, sizeof *out->data))
+        nonempty += job.tiles[i].samples.count > 0;
+    if (r == TEXRES_OK &&
+        !texres__grow(ctx, (void **)&out->blocks, &out->cap, out->count + nonempty, sizeof *out->blocks))
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "prepass: out of memory for samples");
     for (int i = 0; i < count; i++) {
         rt_tile *t = &job.tiles[i];
         if (r == TEXRES_OK && t->samples.count) {
-            memcpy(out->data + out->count, t->samples.data, t->samples.count * sizeof *out->data);
-            out->count += t->samples.count;
+            out->blocks[out->count++] = t->samples; /* ownership moves, in tile order */
+            out->total += t->samples.count;
+        } else {
+            texres__free(ctx, t->samples.data);
         }
         stats->primary_rays += t->stats.primary_rays;
         stats->rays += t->stats.rays;
         stats->hits += t->stats.hits;
-        texres__free(ctx, t->samples.data);
     }
     texres__free(ctx, job.tiles);
     return r;

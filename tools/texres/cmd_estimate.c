@@ -215,6 +215,7 @@ int texres_cmd_estimate(int argc, char **argv)
     code = cli_make_views(scene, &view, &views, &nviews);
     if (code != CLI_EXIT_OK)
         goto done;
+    eopts.keep_levels = heatmap != NULL;
     texres_result r = texres_estimate_run(scene, views, nviews, &eopts, &est);
     if (r != TEXRES_OK) {
         code = r == TEXRES_ERROR_INVALID_ARGUMENT || r == TEXRES_ERROR_UNSUPPORTED
