@@ -1,8 +1,1664 @@
-/* glTF 2.0 reader (placeholder until the real reader lands). */
+/* glTF 2.0 reader (.gltf and .glb) on top of cJSON: fills a texres scene with
+ * one texture per glTF image (same index), every material (same index), one
+ * mesh per triangle primitive, instances and perspective cameras of the chosen
+ * scene. Invariant: nothing from the file is trusted — every index, length,
+ * count and number is checked against what it refers to before it is used or
+ * anything is allocated for it, and every error message starts with the path.
+ *
+ * Texture uri is the image's uri as written in the file (relative to the
+ * glTF's folder, still percent-encoded); data-URI and bufferView images have
+ * uri NULL and are named by the image's name or "image N". */
 #include "scene.h"
+#include "../image/image.h"
+
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+/* Most instances a file may make (each costs ~70 bytes); a few hundred bytes of
+ * JSON can otherwise ask for billions through nodes x primitives. */
+#define GLTF_MAX_INSTANCES ((size_t)1 << 22)
+/* Bound on numbers that are positions, transforms and UV transforms. */
+#define GLTF_BIG 1e30
+
+#define GLB_MAGIC 0x46546C67u /* "glTF" */
+#define GLB_JSON 0x4E4F534Au  /* "JSON" */
+#define GLB_BIN 0x004E4942u   /* "BIN\0" */
+
+typedef struct gl_buffer {
+    uint64_t byte_length;
+    const char *uri; /* NULL: the GLB BIN chunk */
+    const uint8_t *data; /* NULL until loaded */
+    uint8_t *owned;
+} gl_buffer;
+
+typedef struct gl_view {
+    int buffer;
+    uint64_t offset, length;
+    uint32_t stride; /* 0: tightly packed */
+} gl_view;
+
+typedef struct gl_accessor {
+    int view; /* -1: zeros (plus sparse values) */
+    uint64_t offset;
+    int ctype, csize, ncomp;
+    bool normalized;
+    uint32_t count;
+    uint64_t elem_size, stride;
+    uint32_t sparse_count; /* 0: not sparse */
+    int sparse_index_view, sparse_index_ctype;
+    uint64_t sparse_index_offset;
+    int sparse_value_view;
+    uint64_t sparse_value_offset;
+} gl_accessor;
+
+typedef struct gl_node {
+    const cJSON *json;
+    int parent, mesh, camera;
+    uint32_t depth;
+    float local[16], world[16];
+} gl_node;
+
+typedef struct gl_camera {
+    bool perspective;
+    float yfov;
+    const char *name;
+} gl_camera;
+
+typedef struct gltf {
+    texres_context *ctx;
+    texres_scene *scene;
+    const char *path;
+    char *dir; /* the glTF's folder with a trailing '/', or "" */
+    uint8_t *file;
+    size_t file_size;
+    const uint8_t *bin; /* GLB BIN chunk, or NULL */
+    size_t bin_size;
+    cJSON *root;
+    cJSON **j_buffers, **j_views, **j_accessors, **j_images, **j_textures, **j_materials, **j_meshes, **j_nodes,
+        **j_cameras, **j_scenes;
+    int n_buffers, n_views, n_accessors, n_images, n_textures, n_materials, n_meshes, n_nodes, n_cameras, n_scenes,
+        n_samplers, n_skins;
+    gl_buffer *buffers;
+    gl_view *views;
+    gl_accessor *accessors;
+    int *texture_image; /* per glTF texture: image index or -1 */
+    int *prim_start;    /* per glTF mesh: first entry in prim_mesh */
+    int *prim_mesh;     /* per primitive: scene mesh id, or -1 when skipped */
+    int n_prims;
+    gl_node *nodes;
+    gl_camera *cameras;
+    uint64_t total_triangles, total_vertices;
+} gltf;
+
+#define TRY(x)                                                                                                         \
+    do {                                                                                                               \
+        r = (x);                                                                                                       \
+        if (r != TEXRES_OK)                                                                                            \
+            goto fail;                                                                                                 \
+    } while (0)
+
+/* "<path>: <formatted>" */
+static texres_result gerr(gltf *g, texres_result code, const char *fmt, ...) TEXRES__PRINTF(3, 4);
+static texres_result gerr(gltf *g, texres_result code, const char *fmt, ...)
+{
+    char buf[TEXRES__ERROR_MAX];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    return texres__error(g->ctx, code, "%s: %s", g->path, buf);
+}
+
+/* "<path>: <what>: <the message a callee left>" */
+static texres_result gwrap(gltf *g, texres_result code, const char *what)
+{
+    char inner[TEXRES__ERROR_MAX];
+    snprintf(inner, sizeof inner, "%s", g->ctx->error);
+    return texres__error(g->ctx, code, "%s: %s: %s", g->path, what, inner);
+}
+
+static texres_result oom(gltf *g) { return gerr(g, TEXRES_ERROR_OUT_OF_MEMORY, "out of memory"); }
+
+/* ------------------------------------------------------------------ JSON access */
+
+static const cJSON *jget(const cJSON *obj, const char *key) { return cJSON_GetObjectItemCaseSensitive(obj, key); }
+
+static bool is_integer(const cJSON *v, double lo, double hi)
+{
+    if (!cJSON_IsNumber(v))
+        return false;
+    double d = v->valuedouble;
+    return isfinite(d) && d == floor(d) && d >= lo && d <= hi;
+}
+
+/* Integer member in [lo, hi]; def when absent (an error when required). */
+static texres_result j_int(gltf *g, const cJSON *obj, const char *key, const char *what, bool required, int64_t def,
+                           int64_t lo, int64_t hi, int64_t *out)
+{
+    const cJSON *v = jget(obj, key);
+    if (!v) {
+        if (required)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s is missing", what, key);
+        *out = def;
+        return TEXRES_OK;
+    }
+    if (!is_integer(v, (double)lo, (double)hi))
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s must be an integer in [%lld, %lld]", what, key,
+                    (long long)lo, (long long)hi);
+    *out = (int64_t)v->valuedouble;
+    return TEXRES_OK;
+}
+
+static texres_result j_index_value(gltf *g, const cJSON *v, const char *key, const char *what, int count,
+                                   const char *target, int *out);
+
+/* Index member into an array of count elements named target; -1 when absent. */
+static texres_result j_index(gltf *g, const cJSON *obj, const char *key, const char *what, bool required, int count,
+                             const char *target, int *out)
+{
+    const cJSON *v = jget(obj, key);
+    if (!v) {
+        if (required)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s is missing", what, key);
+        *out = -1;
+        return TEXRES_OK;
+    }
+    return j_index_value(g, v, key, what, count, target, out);
+}
+
+static texres_result j_index_value(gltf *g, const cJSON *v, const char *key, const char *what, int count,
+                                   const char *target, int *out)
+{
+    if (!is_integer(v, -1e18, 1e18))
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s must be an integer index", what, key);
+    if (v->valuedouble < 0 || v->valuedouble >= count)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s %lld is out of range (%d %s)", what, key,
+                    (long long)v->valuedouble, count, target);
+    *out = (int)v->valuedouble;
+    return TEXRES_OK;
+}
+
+static texres_result j_num(gltf *g, const cJSON *obj, const char *key, const char *what, double def, double lo,
+                           double hi, float *out)
+{
+    const cJSON *v = jget(obj, key);
+    if (!v) {
+        *out = (float)def;
+        return TEXRES_OK;
+    }
+    if (!cJSON_IsNumber(v) || !isfinite(v->valuedouble) || v->valuedouble < lo || v->valuedouble > hi)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s must be a number in [%g, %g]", what, key, lo, hi);
+    *out = (float)v->valuedouble;
+    return TEXRES_OK;
+}
+
+/* Array member of exactly n numbers in [lo, hi]; out untouched when absent. */
+static texres_result j_nums(gltf *g, const cJSON *obj, const char *key, const char *what, int n, double lo, double hi,
+                            float *out)
+{
+    const cJSON *v = jget(obj, key);
+    if (!v)
+        return TEXRES_OK;
+    if (!cJSON_IsArray(v) || cJSON_GetArraySize(v) != n)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s must be an array of %d numbers", what, key, n);
+    int i = 0;
+    const cJSON *e;
+    cJSON_ArrayForEach(e, v)
+    {
+        if (!cJSON_IsNumber(e) || !isfinite(e->valuedouble) || e->valuedouble < lo || e->valuedouble > hi)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s[%d] must be a number in [%g, %g]", what, key, i, lo, hi);
+        out[i++] = (float)e->valuedouble;
+    }
+    return TEXRES_OK;
+}
+
+static texres_result j_bool(gltf *g, const cJSON *obj, const char *key, const char *what, bool def, bool *out)
+{
+    const cJSON *v = jget(obj, key);
+    if (!v) {
+        *out = def;
+        return TEXRES_OK;
+    }
+    if (!cJSON_IsBool(v))
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s must be true or false", what, key);
+    *out = cJSON_IsTrue(v);
+    return TEXRES_OK;
+}
+
+static texres_result j_str(gltf *g, const cJSON *obj, const char *key, const char *what, bool required,
+                           const char **out)
+{
+    const cJSON *v = jget(obj, key);
+    *out = NULL;
+    if (!v) {
+        if (required)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s is missing", what, key);
+        return TEXRES_OK;
+    }
+    if (!cJSON_IsString(v) || !v->valuestring)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s must be a string", what, key);
+    *out = v->valuestring;
+    return TEXRES_OK;
+}
+
+/* Object member; NULL when absent. */
+static texres_result j_obj(gltf *g, const cJSON *obj, const char *key, const char *what, const cJSON **out)
+{
+    const cJSON *v = obj ? jget(obj, key) : NULL;
+    *out = NULL;
+    if (!v)
+        return TEXRES_OK;
+    if (!cJSON_IsObject(v))
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s must be an object", what, key);
+    *out = v;
+    return TEXRES_OK;
+}
+
+static texres_result j_arr(gltf *g, const cJSON *obj, const char *key, const char *what, const cJSON **out)
+{
+    const cJSON *v = jget(obj, key);
+    *out = NULL;
+    if (!v)
+        return TEXRES_OK;
+    if (!cJSON_IsArray(v))
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s must be an array", what, key);
+    *out = v;
+    return TEXRES_OK;
+}
+
+/* A top-level array of objects as a table (cJSON arrays are lists: indexing
+ * them one by one would be quadratic). */
+static texres_result j_table(gltf *g, const char *key, cJSON ***out_items, int *out_count)
+{
+    const cJSON *arr;
+    texres_result r = j_arr(g, g->root, key, "glTF", &arr);
+    if (r != TEXRES_OK)
+        return r;
+    *out_items = NULL;
+    *out_count = 0;
+    if (!arr)
+        return TEXRES_OK;
+    int n = cJSON_GetArraySize(arr);
+    if (n < 0 || n >= INT32_MAX)
+        return gerr(g, TEXRES_ERROR_LIMIT, "%s: too many elements", key);
+    cJSON **items = texres__calloc(g->ctx, (size_t)n + 1, sizeof *items);
+    if (!items)
+        return oom(g);
+    int i = 0;
+    cJSON *e;
+    cJSON_ArrayForEach(e, arr)
+    {
+        if (!cJSON_IsObject(e)) {
+            texres__free(g->ctx, items);
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s[%d] must be an object", key, i);
+        }
+        items[i++] = e;
+    }
+    *out_items = items;
+    *out_count = n;
+    return TEXRES_OK;
+}
+
+/* ------------------------------------------------------------------ container */
+
+static uint32_t rd_le32(const uint8_t *p)
+{
+    return (uint32_t)p[3] << 24 | (uint32_t)p[2] << 16 | (uint32_t)p[1] << 8 | p[0];
+}
+
+static bool is_json_space(uint8_t c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == 0; }
+
+static texres_result parse_json(gltf *g, const uint8_t *json, size_t len)
+{
+    if (len >= 3 && json[0] == 0xef && json[1] == 0xbb && json[2] == 0xbf) { /* a BOM, against the spec but seen */
+        json += 3;
+        len -= 3;
+    }
+    const char *end = NULL;
+    g->root = cJSON_ParseWithLengthOpts((const char *)json, len, &end, 0);
+    if (!g->root) {
+        size_t at = end && end >= (const char *)json ? (size_t)(end - (const char *)json) : 0;
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "JSON syntax error at byte %zu", at);
+    }
+    for (size_t i = (size_t)(end - (const char *)json); i < len; i++)
+        if (!is_json_space(json[i]))
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "JSON has trailing data at byte %zu", i);
+    if (!cJSON_IsObject(g->root))
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "JSON top level is not an object");
+    return TEXRES_OK;
+}
+
+static texres_result parse_glb(gltf *g)
+{
+    const uint8_t *d = g->file;
+    size_t size = g->file_size;
+    if (size < 20)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB of %zu bytes is truncated", size);
+    uint32_t version = rd_le32(d + 4), length = rd_le32(d + 8);
+    if (version != 2)
+        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "GLB version %u (only 2 is supported)", version);
+    if (length > size)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB header says %u bytes, the file has %zu", length, size);
+    if (length < 20)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB header length %u is too small", length);
+    if (length < size)
+        texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %zu bytes after the GLB's end are ignored", g->path,
+                    size - length);
+    size_t total = length;
+    uint32_t jlen = rd_le32(d + 12), jtype = rd_le32(d + 16);
+    if (jtype != GLB_JSON)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB first chunk is not JSON");
+    if (jlen > total - 20)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB JSON chunk of %u bytes runs past the end (%zu)", jlen, total);
+    size_t p = 20 + (size_t)jlen;
+    while (p < total) {
+        if (total - p < 8)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB has %zu stray bytes after its chunks", total - p);
+        uint32_t clen = rd_le32(d + p), ctype = rd_le32(d + p + 4);
+        if (clen > total - p - 8)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB chunk at byte %zu of %u bytes runs past the end (%zu)", p,
+                        clen, total);
+        if (ctype == GLB_BIN) {
+            if (g->bin)
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB has two BIN chunks");
+            g->bin = d + p + 8;
+            g->bin_size = clen;
+        } else if (ctype == GLB_JSON) {
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB has two JSON chunks");
+        }
+        p += 8 + (size_t)clen;
+    }
+    return parse_json(g, d + 20, jlen);
+}
+
+static bool extension_supported(const char *name)
+{
+    static const char *const known[] = {
+        "KHR_texture_transform", "KHR_mesh_quantization", "KHR_texture_basisu", "EXT_texture_webp",
+        "MSFT_texture_dds",      "KHR_lights_punctual",   "KHR_xmp_json_ld",    "KHR_animation_pointer",
+    };
+    if (strncmp(name, "KHR_materials_", 14) == 0)
+        return true; /* only textures and factors are read; any shading model is fine */
+    for (size_t i = 0; i < sizeof known / sizeof known[0]; i++)
+        if (strcmp(name, known[i]) == 0)
+            return true;
+    return false;
+}
+
+static texres_result check_asset(gltf *g)
+{
+    texres_result r;
+    const cJSON *asset, *req;
+    const char *version, *min_version;
+    TRY(j_obj(g, g->root, "asset", "glTF", &asset));
+    if (!asset)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "asset is missing (not a glTF file?)");
+    TRY(j_str(g, asset, "version", "asset", true, &version));
+    TRY(j_str(g, asset, "minVersion", "asset", false, &min_version));
+    if (strncmp(version, "2.", 2) != 0)
+        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "glTF version %s (only 2.x is supported)", version);
+    if (min_version && strcmp(min_version, "2.0") != 0)
+        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "glTF minVersion %s (only 2.0 is supported)", min_version);
+    TRY(j_arr(g, g->root, "extensionsRequired", "glTF", &req));
+    if (req) {
+        const cJSON *e;
+        cJSON_ArrayForEach(e, req)
+        {
+            if (!cJSON_IsString(e) || !e->valuestring)
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "extensionsRequired must hold strings");
+            if (!extension_supported(e->valuestring))
+                return gerr(g, TEXRES_ERROR_UNSUPPORTED, "required extension %s is not supported", e->valuestring);
+        }
+    }
+fail:
+    return r;
+}
+
+/* ------------------------------------------------------------------ URIs and buffers */
+
+static int b64_value(unsigned char c)
+{
+    if (c >= 'A' && c <= 'Z')
+        return c - 'A';
+    if (c >= 'a' && c <= 'z')
+        return c - 'a' + 26;
+    if (c >= '0' && c <= '9')
+        return c - '0' + 52;
+    if (c == '+')
+        return 62;
+    if (c == '/')
+        return 63;
+    return -1;
+}
+
+/* Decodes "data:<mime>;base64,<data>". buffer: only the glTF buffer types. */
+static texres_result decode_data_uri(gltf *g, const char *uri, const char *what, bool buffer, uint8_t **out,
+                                     size_t *out_size)
+{
+    const char *comma = strchr(uri, ',');
+    if (!comma)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: data URI has no ','", what);
+    const char *mime = uri + 5;
+    size_t hlen = (size_t)(comma - mime);
+    if (hlen < 7 || memcmp(comma - 7, ";base64", 7) != 0)
+        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "%s: data URI is not base64", what);
+    size_t mlen = hlen - 7;
+    if (buffer && !(mlen == 0 || (mlen == 24 && memcmp(mime, "application/octet-stream", 24) == 0) ||
+                    (mlen == 23 && memcmp(mime, "application/gltf-buffer", 23) == 0)))
+        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "%s: data URI of type '%.*s' is not a buffer", what,
+                    (int)(mlen > 64 ? 64 : mlen), mime);
+    const unsigned char *s = (const unsigned char *)comma + 1;
+    size_t n = strlen((const char *)s);
+    if (n % 4 != 0)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: base64 data of %zu characters is not a multiple of 4", what, n);
+    size_t pad = 0;
+    if (n >= 1 && s[n - 1] == '=')
+        pad++;
+    if (n >= 2 && s[n - 2] == '=')
+        pad++;
+    size_t size = n / 4 * 3 - pad;
+    uint8_t *data = texres__alloc(g->ctx, size + 1);
+    if (!data)
+        return oom(g);
+    size_t o = 0;
+    for (size_t i = 0; i < n; i += 4) {
+        int v[4];
+        for (int k = 0; k < 4; k++) {
+            size_t at = i + k;
+            if (s[at] == '=' && at >= n - pad) {
+                v[k] = 0;
+                continue;
+            }
+            v[k] = b64_value(s[at]);
+            if (v[k] < 0) {
+                texres__free(g->ctx, data);
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: bad base64 character 0x%02x at %zu", what, s[at], at);
+            }
+        }
+        uint32_t w = (uint32_t)v[0] << 18 | (uint32_t)v[1] << 12 | (uint32_t)v[2] << 6 | (uint32_t)v[3];
+        uint8_t b[3] = {(uint8_t)(w >> 16), (uint8_t)(w >> 8), (uint8_t)w};
+        for (int k = 0; k < 3 && o < size; k++)
+            data[o++] = b[k];
+    }
+    *out = data;
+    *out_size = size;
+    return TEXRES_OK;
+}
+
+static int hex_value(char c)
+{
+    if (c >= '0' && c <= '9')
+        return c - '0';
+    if (c >= 'a' && c <= 'f')
+        return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F')
+        return c - 'A' + 10;
+    return -1;
+}
+
+/* File path of a relative (or absolute-path) URI: percent-decoded, against the glTF's folder. */
+static texres_result resolve_uri(gltf *g, const char *uri, const char *what, char **out_path)
+{
+    const char *colon = strchr(uri, ':'), *slash = strchr(uri, '/');
+    if (colon && (!slash || colon < slash) && colon - uri >= 2)
+        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "%s: uri '%.64s' is not a relative file reference", what, uri);
+    size_t n = strlen(uri), dn = strlen(g->dir);
+    if (n == 0)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: empty uri", what);
+    char *p = texres__alloc(g->ctx, dn + n + 1);
+    if (!p)
+        return oom(g);
+    size_t o = 0;
+    if (uri[0] != '/') {
+        memcpy(p, g->dir, dn);
+        o = dn;
+    }
+    for (size_t i = 0; i < n; i++) {
+        char c = uri[i];
+        if (c == '%') {
+            int hi = i + 1 < n ? hex_value(uri[i + 1]) : -1;
+            int lo = i + 2 < n ? hex_value(uri[i + 2]) : -1;
+            if (hi < 0 || lo < 0 || (hi == 0 && lo == 0)) {
+                texres__free(g->ctx, p);
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: bad percent-encoding in uri '%.64s'", what, uri);
+            }
+            c = (char)(hi * 16 + lo);
+            i += 2;
+        }
+        p[o++] = c;
+    }
+    p[o] = 0;
+    *out_path = p;
+    return TEXRES_OK;
+}
+
+static texres_result load_buffer(gltf *g, int bi)
+{
+    gl_buffer *b = &g->buffers[bi];
+    if (b->data)
+        return TEXRES_OK;
+    texres_result r = TEXRES_OK;
+    char what[64], *file = NULL;
+    snprintf(what, sizeof what, "buffer %d", bi);
+    const uint8_t *data;
+    size_t size;
+    if (!b->uri) {
+        if (bi != 0 || !g->bin)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s has no uri and there is no GLB BIN chunk", what);
+        data = g->bin;
+        size = g->bin_size;
+    } else if (strncmp(b->uri, "data:", 5) == 0) {
+        TRY(decode_data_uri(g, b->uri, what, true, &b->owned, &size));
+        data = b->owned;
+    } else {
+        TRY(resolve_uri(g, b->uri, what, &file));
+        r = texres__read_file(g->ctx, file, &b->owned, &size);
+        if (r != TEXRES_OK) {
+            r = gwrap(g, r, what);
+            goto fail;
+        }
+        data = b->owned;
+    }
+    if (size < b->byte_length) {
+        r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s holds %zu bytes, byteLength says %llu", what, size,
+                 (unsigned long long)b->byte_length);
+        goto fail;
+    }
+    b->data = data;
+fail:
+    texres__free(g->ctx, file);
+    return r;
+}
+
+static texres_result parse_buffers(gltf *g)
+{
+    texres_result r = TEXRES_OK;
+    g->buffers = texres__calloc(g->ctx, (size_t)g->n_buffers + 1, sizeof *g->buffers);
+    g->views = texres__calloc(g->ctx, (size_t)g->n_views + 1, sizeof *g->views);
+    if (!g->buffers || !g->views)
+        return oom(g);
+    char what[64];
+    for (int i = 0; i < g->n_buffers; i++) {
+        snprintf(what, sizeof what, "buffer %d", i);
+        int64_t len;
+        TRY(j_int(g, g->j_buffers[i], "byteLength", what, true, 0, 1, (int64_t)1 << 53, &len));
+        TRY(j_str(g, g->j_buffers[i], "uri", what, false, &g->buffers[i].uri));
+        g->buffers[i].byte_length = (uint64_t)len;
+    }
+    for (int i = 0; i < g->n_views; i++) {
+        snprintf(what, sizeof what, "bufferView %d", i);
+        const cJSON *j = g->j_views[i];
+        gl_view *v = &g->views[i];
+        int64_t off, len, stride;
+        TRY(j_index(g, j, "buffer", what, true, g->n_buffers, "buffers", &v->buffer));
+        TRY(j_int(g, j, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &off));
+        TRY(j_int(g, j, "byteLength", what, true, 0, 1, (int64_t)1 << 53, &len));
+        TRY(j_int(g, j, "byteStride", what, false, 0, 4, 252, &stride));
+        if (stride % 4 != 0)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: byteStride %lld is not a multiple of 4", what,
+                        (long long)stride);
+        uint64_t blen = g->buffers[v->buffer].byte_length;
+        if ((uint64_t)off > blen || (uint64_t)len > blen - (uint64_t)off)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: bytes %lld..%lld are past buffer %d's %llu bytes", what,
+                        (long long)off, (long long)(off + len), v->buffer, (unsigned long long)blen);
+        v->offset = (uint64_t)off;
+        v->length = (uint64_t)len;
+        v->stride = (uint32_t)stride;
+    }
+fail:
+    return r;
+}
+
+/* The bytes of a buffer view (loads its buffer). */
+static texres_result view_bytes(gltf *g, int vi, const uint8_t **out)
+{
+    const gl_view *v = &g->views[vi];
+    texres_result r = load_buffer(g, v->buffer);
+    if (r != TEXRES_OK)
+        return r;
+    *out = g->buffers[v->buffer].data + v->offset;
+    return TEXRES_OK;
+}
+
+/* ------------------------------------------------------------------ accessors */
+
+static int component_size(int ctype)
+{
+    switch (ctype) {
+    case 5120:
+    case 5121:
+        return 1;
+    case 5122:
+    case 5123:
+        return 2;
+    case 5125:
+    case 5126:
+        return 4;
+    default:
+        return 0;
+    }
+}
+
+static texres_result parse_accessors(gltf *g)
+{
+    static const struct {
+        const char *name;
+        int ncomp, columns;
+    } types[] = {{"SCALAR", 1, 0}, {"VEC2", 2, 0}, {"VEC3", 3, 0}, {"VEC4", 4, 0},
+                 {"MAT2", 4, 2},   {"MAT3", 9, 3}, {"MAT4", 16, 4}};
+    texres_result r = TEXRES_OK;
+    g->accessors = texres__calloc(g->ctx, (size_t)g->n_accessors + 1, sizeof *g->accessors);
+    if (!g->accessors)
+        return oom(g);
+    char what[64];
+    for (int i = 0; i < g->n_accessors; i++) {
+        snprintf(what, sizeof what, "accessor %d", i);
+        const cJSON *j = g->j_accessors[i];
+        gl_accessor *a = &g->accessors[i];
+        int64_t off, ctype, count;
+        const char *type;
+        TRY(j_index(g, j, "bufferView", what, false, g->n_views, "bufferViews", &a->view));
+        TRY(j_int(g, j, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &off));
+        TRY(j_int(g, j, "componentType", what, true, 0, 5120, 5126, &ctype));
+        TRY(j_int(g, j, "count", what, true, 0, 1, UINT32_MAX, &count));
+        TRY(j_bool(g, j, "normalized", what, false, &a->normalized));
+        TRY(j_str(g, j, "type", what, true, &type));
+        a->ctype = (int)ctype;
+        a->csize = component_size(a->ctype);
+        if (!a->csize)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: componentType %d is not a glTF component type", what,
+                        a->ctype);
+        if (a->normalized && (a->ctype == 5125 || a->ctype == 5126))
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: normalized is not allowed for componentType %d", what,
+                        a->ctype);
+        int t = -1;
+        for (int k = 0; k < (int)(sizeof types / sizeof types[0]); k++)
+            if (strcmp(type, types[k].name) == 0)
+                t = k;
+        if (t < 0)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: type '%.32s' is not a glTF accessor type", what, type);
+        a->ncomp = types[t].ncomp;
+        if (types[t].columns) { /* matrix columns start on 4-byte boundaries */
+            uint64_t col = (uint64_t)types[t].columns * (uint64_t)a->csize;
+            col = (col + 3) & ~(uint64_t)3;
+            a->elem_size = col * (uint64_t)types[t].columns;
+        } else {
+            a->elem_size = (uint64_t)a->ncomp * (uint64_t)a->csize;
+        }
+        a->offset = (uint64_t)off;
+        a->count = (uint32_t)count;
+        if (a->view >= 0) {
+            const gl_view *v = &g->views[a->view];
+            a->stride = v->stride ? v->stride : a->elem_size;
+            if (a->stride < a->elem_size)
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: byteStride %u is less than the element size %llu", what,
+                            v->stride, (unsigned long long)a->elem_size);
+            /* count <= 2^32, stride <= 252 and offset <= 2^53: no overflow */
+            uint64_t end = a->offset + a->stride * (a->count - 1ull) + a->elem_size;
+            if (end > v->length)
+                return gerr(g, TEXRES_ERROR_INVALID_DATA,
+                            "%s: %u elements from byte %llu need %llu bytes, bufferView %d has %llu", what, a->count,
+                            (unsigned long long)a->offset, (unsigned long long)end, a->view,
+                            (unsigned long long)v->length);
+        } else {
+            a->stride = a->elem_size;
+            /* No data bounds it: zeros would be allocated for count elements. */
+            if ((uint64_t)a->count * a->elem_size > g->ctx->limits.max_file_bytes ||
+                (uint64_t)a->count > 3 * g->ctx->limits.max_triangles)
+                return gerr(g, TEXRES_ERROR_LIMIT, "%s: %u elements without a bufferView is over the limit", what,
+                            a->count);
+        }
+        const cJSON *sp;
+        TRY(j_obj(g, j, "sparse", what, &sp));
+        if (sp) {
+            const cJSON *si, *sv;
+            int64_t scount, ioff, voff, ictype;
+            TRY(j_int(g, sp, "count", what, true, 0, 1, a->count, &scount));
+            TRY(j_obj(g, sp, "indices", what, &si));
+            TRY(j_obj(g, sp, "values", what, &sv));
+            if (!si || !sv)
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: sparse needs indices and values", what);
+            TRY(j_index(g, si, "bufferView", what, true, g->n_views, "bufferViews", &a->sparse_index_view));
+            TRY(j_int(g, si, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &ioff));
+            TRY(j_int(g, si, "componentType", what, true, 0, 5121, 5125, &ictype));
+            TRY(j_index(g, sv, "bufferView", what, true, g->n_views, "bufferViews", &a->sparse_value_view));
+            TRY(j_int(g, sv, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &voff));
+            if (ictype != 5121 && ictype != 5123 && ictype != 5125)
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: sparse index componentType %lld", what,
+                            (long long)ictype);
+            a->sparse_count = (uint32_t)scount;
+            a->sparse_index_ctype = (int)ictype;
+            a->sparse_index_offset = (uint64_t)ioff;
+            a->sparse_value_offset = (uint64_t)voff;
+            uint64_t iend = a->sparse_index_offset + (uint64_t)scount * (uint64_t)component_size((int)ictype);
+            uint64_t vend = a->sparse_value_offset + (uint64_t)scount * a->elem_size;
+            if (iend > g->views[a->sparse_index_view].length || vend > g->views[a->sparse_value_view].length)
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: sparse data runs past its bufferView", what);
+        }
+    }
+fail:
+    return r;
+}
+
+static double read_component(const uint8_t *p, int ctype, bool normalized)
+{
+    switch (ctype) {
+    case 5120: {
+        double v = (int8_t)p[0];
+        return normalized ? fmax(v / 127.0, -1.0) : v;
+    }
+    case 5121:
+        return normalized ? p[0] / 255.0 : p[0];
+    case 5122: {
+        double v = (int16_t)(uint16_t)(p[0] | p[1] << 8);
+        return normalized ? fmax(v / 32767.0, -1.0) : v;
+    }
+    case 5123: {
+        double v = (uint16_t)(p[0] | p[1] << 8);
+        return normalized ? v / 65535.0 : v;
+    }
+    case 5125:
+        return rd_le32(p);
+    default: {
+        uint32_t u = rd_le32(p);
+        float f;
+        memcpy(&f, &u, sizeof f);
+        return f;
+    }
+    }
+}
+
+/* Reads the first ncomp components of every element of an accessor, into
+ * floats (outf) or unsigned integers (outu), count*ncomp of them. */
+static texres_result read_accessor(gltf *g, int ai, int ncomp, float *outf, uint32_t *outu)
+{
+    const gl_accessor *a = &g->accessors[ai];
+    texres_result r;
+    size_t n = (size_t)a->count * (size_t)ncomp;
+    if (outf)
+        memset(outf, 0, n * sizeof *outf);
+    else
+        memset(outu, 0, n * sizeof *outu);
+    if (a->view >= 0) {
+        const uint8_t *base;
+        if ((r = view_bytes(g, a->view, &base)) != TEXRES_OK)
+            return r;
+        base += a->offset;
+        for (uint32_t i = 0; i < a->count; i++) {
+            const uint8_t *e = base + (size_t)i * a->stride;
+            for (int c = 0; c < ncomp; c++) {
+                double v = read_component(e + (size_t)c * (size_t)a->csize, a->ctype, a->normalized);
+                if (outf)
+                    outf[(size_t)i * ncomp + c] = (float)v;
+                else
+                    outu[(size_t)i * ncomp + c] = (uint32_t)v;
+            }
+        }
+    }
+    if (a->sparse_count) {
+        const uint8_t *idx, *val;
+        if ((r = view_bytes(g, a->sparse_index_view, &idx)) != TEXRES_OK ||
+            (r = view_bytes(g, a->sparse_value_view, &val)) != TEXRES_OK)
+            return r;
+        idx += a->sparse_index_offset;
+        val += a->sparse_value_offset;
+        int isize = component_size(a->sparse_index_ctype);
+        uint64_t prev = 0;
+        for (uint32_t k = 0; k < a->sparse_count; k++) {
+            uint64_t at = (uint64_t)read_component(idx + (size_t)k * isize, a->sparse_index_ctype, false);
+            if (at >= a->count || (k > 0 && at <= prev))
+                return gerr(g, TEXRES_ERROR_INVALID_DATA,
+                            "accessor %d: sparse index %llu is out of range or not increasing", ai,
+                            (unsigned long long)at);
+            prev = at;
+            const uint8_t *e = val + (size_t)k * a->elem_size;
+            for (int c = 0; c < ncomp; c++) {
+                double v = read_component(e + (size_t)c * (size_t)a->csize, a->ctype, a->normalized);
+                if (outf)
+                    outf[at * ncomp + c] = (float)v;
+                else
+                    outu[at * ncomp + c] = (uint32_t)v;
+            }
+        }
+    }
+    if (outf)
+        for (size_t i = 0; i < n; i++)
+            if (!isfinite(outf[i]) || fabsf(outf[i]) > (float)GLTF_BIG)
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "accessor %d: element %zu is not a finite number", ai,
+                            i / (size_t)ncomp);
+    return TEXRES_OK;
+}
+
+/* A float attribute: the accessor must have type VECn with n == ncomp and count elements. */
+static texres_result read_attribute(gltf *g, int ai, int ncomp, uint32_t count, const char *what, const char *attr,
+                                    float **out)
+{
+    const gl_accessor *a = &g->accessors[ai];
+    if (a->ncomp != ncomp || a->elem_size > (uint64_t)ncomp * 4)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s accessor %d must be a VEC%d", what, attr, ai, ncomp);
+    if (a->count != count)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s accessor %d has %u elements, POSITION has %u", what, attr, ai,
+                    a->count, count);
+    float *f = texres__calloc(g->ctx, (size_t)count * (size_t)ncomp + 1, sizeof *f);
+    if (!f)
+        return oom(g);
+    texres_result r = read_accessor(g, ai, ncomp, f, NULL);
+    if (r != TEXRES_OK) {
+        texres__free(g->ctx, f);
+        return r;
+    }
+    *out = f;
+    return TEXRES_OK;
+}
+
+/* ------------------------------------------------------------------ images, textures */
+
+static texres_result load_images(gltf *g)
+{
+    texres_result r = TEXRES_OK;
+    char what[64], label[64];
+    char *file = NULL;
+    uint8_t *bytes = NULL;
+    for (int i = 0; i < g->n_images; i++) {
+        const cJSON *j = g->j_images[i];
+        snprintf(what, sizeof what, "image %d", i);
+        snprintf(label, sizeof label, "image %d", i);
+        const char *uri, *name, *mime;
+        int view;
+        TRY(j_str(g, j, "uri", what, false, &uri));
+        TRY(j_str(g, j, "name", what, false, &name));
+        TRY(j_str(g, j, "mimeType", what, false, &mime));
+        TRY(j_index(g, j, "bufferView", what, false, g->n_views, "bufferViews", &view));
+        texres_texture_desc desc = {.source = TEXRES_SOURCE_IMAGE};
+        texres__image_info info = {0};
+        texres_result pr;
+        if (uri && strncmp(uri, "data:", 5) == 0) {
+            size_t size;
+            TRY(decode_data_uri(g, uri, what, false, &bytes, &size));
+            pr = texres__image_probe(g->ctx, bytes, size, "data URI", &info);
+            texres__free(g->ctx, bytes);
+            bytes = NULL;
+            desc.name = name ? name : label;
+        } else if (uri) {
+            TRY(resolve_uri(g, uri, what, &file));
+            pr = texres__image_probe_file(g->ctx, file, &info);
+            texres__free(g->ctx, file);
+            file = NULL;
+            desc.name = uri;
+            desc.uri = uri;
+        } else if (view >= 0) {
+            const uint8_t *data;
+            TRY(view_bytes(g, view, &data));
+            char vname[32];
+            snprintf(vname, sizeof vname, "bufferView %d", view);
+            pr = texres__image_probe(g->ctx, data, (size_t)g->views[view].length, vname, &info);
+            desc.name = name ? name : label;
+        } else {
+            r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s has neither uri nor bufferView", what);
+            goto fail;
+        }
+        if (pr == TEXRES_ERROR_UNSUPPORTED) {
+            /* A format we cannot size (DDS, AVIF, ...): the estimate treats it as unknown. */
+            texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %s: %s; its size is unknown", g->path, what, g->ctx->error);
+        } else if (pr != TEXRES_OK) {
+            r = gwrap(g, pr, what);
+            goto fail;
+        } else {
+            desc.width = info.width;
+            desc.height = info.height;
+            desc.channels = info.channels;
+            desc.bytes_per_channel = info.bytes_per_channel;
+        }
+        r = texres__scene_add_texture_indexed(g->scene, &desc, i, NULL);
+        if (r != TEXRES_OK) {
+            r = gwrap(g, r, what);
+            goto fail;
+        }
+    }
+fail:
+    texres__free(g->ctx, file);
+    texres__free(g->ctx, bytes);
+    return r;
+}
+
+static texres_result parse_textures(gltf *g)
+{
+    static const char *const image_exts[] = {"EXT_texture_webp", "KHR_texture_basisu", "MSFT_texture_dds"};
+    texres_result r = TEXRES_OK;
+    g->texture_image = texres__calloc(g->ctx, (size_t)g->n_textures + 1, sizeof *g->texture_image);
+    if (!g->texture_image)
+        return oom(g);
+    char what[64];
+    for (int i = 0; i < g->n_textures; i++) {
+        const cJSON *j = g->j_textures[i], *ext;
+        snprintf(what, sizeof what, "texture %d", i);
+        int source, sampler;
+        TRY(j_index(g, j, "source", what, false, g->n_images, "images", &source));
+        TRY(j_index(g, j, "sampler", what, false, g->n_samplers, "samplers", &sampler));
+        TRY(j_obj(g, j, "extensions", what, &ext));
+        for (size_t k = 0; k < sizeof image_exts / sizeof image_exts[0]; k++) {
+            const cJSON *e;
+            int s;
+            TRY(j_obj(g, ext, image_exts[k], what, &e));
+            if (!e)
+                continue;
+            TRY(j_index(g, e, "source", what, false, g->n_images, "images", &s));
+            if (source < 0)
+                source = s;
+        }
+        g->texture_image[i] = source;
+    }
+fail:
+    return r;
+}
+
+/* ------------------------------------------------------------------ materials */
+
+/* Where a textureInfo lives: parent NULL is the material itself, a name
+ * starting with "KHR_" is material.extensions.<name>, else material.<name>. */
+static const struct {
+    const char *parent, *key;
+    texres_kind kind;
+} slot_table[] = {
+    {"pbrMetallicRoughness", "baseColorTexture", TEXRES_KIND_BASE_COLOR},
+    {"pbrMetallicRoughness", "metallicRoughnessTexture", TEXRES_KIND_METALLIC_ROUGHNESS},
+    {NULL, "normalTexture", TEXRES_KIND_NORMAL},
+    {NULL, "occlusionTexture", TEXRES_KIND_OCCLUSION},
+    {NULL, "emissiveTexture", TEXRES_KIND_EMISSIVE},
+    {"KHR_materials_transmission", "transmissionTexture", TEXRES_KIND_TRANSMISSION},
+    {"KHR_materials_volume", "thicknessTexture", TEXRES_KIND_THICKNESS},
+    {"KHR_materials_clearcoat", "clearcoatTexture", TEXRES_KIND_CLEARCOAT},
+    {"KHR_materials_clearcoat", "clearcoatRoughnessTexture", TEXRES_KIND_CLEARCOAT_ROUGHNESS},
+    {"KHR_materials_clearcoat", "clearcoatNormalTexture", TEXRES_KIND_CLEARCOAT_NORMAL},
+    {"KHR_materials_sheen", "sheenColorTexture", TEXRES_KIND_SHEEN_COLOR},
+    {"KHR_materials_sheen", "sheenRoughnessTexture", TEXRES_KIND_SHEEN_ROUGHNESS},
+    {"KHR_materials_specular", "specularTexture", TEXRES_KIND_SPECULAR},
+    {"KHR_materials_specular", "specularColorTexture", TEXRES_KIND_SPECULAR_COLOR},
+    {"KHR_materials_iridescence", "iridescenceTexture", TEXRES_KIND_IRIDESCENCE},
+    {"KHR_materials_iridescence", "iridescenceThicknessTexture", TEXRES_KIND_IRIDESCENCE_THICKNESS},
+    {"KHR_materials_anisotropy", "anisotropyTexture", TEXRES_KIND_ANISOTROPY},
+    {"KHR_materials_diffuse_transmission", "diffuseTransmissionTexture", TEXRES_KIND_DIFFUSE_TRANSMISSION},
+    {"KHR_materials_diffuse_transmission", "diffuseTransmissionColorTexture",
+     TEXRES_KIND_DIFFUSE_TRANSMISSION_COLOR},
+};
+
+static texres_result material_slot(gltf *g, int mi, const char *mname, const cJSON *parent, const char *key,
+                                   texres_kind kind, texres_material_desc *md)
+{
+    texres_result r;
+    const cJSON *info, *ext, *tt;
+    char what[96];
+    snprintf(what, sizeof what, "material %d", mi);
+    TRY(j_obj(g, parent, key, what, &info));
+    snprintf(what, sizeof what, "material %d %s", mi, key);
+    if (!info)
+        return TEXRES_OK;
+    int tex;
+    int64_t texcoord;
+    TRY(j_index(g, info, "index", what, true, g->n_textures, "textures", &tex));
+    TRY(j_int(g, info, "texCoord", what, false, 0, 0, INT32_MAX, &texcoord));
+    texres_texture_slot sl = {.texture = -1, .kind = kind, .scale = {1, 1}};
+    TRY(j_obj(g, info, "extensions", what, &ext));
+    TRY(j_obj(g, ext, "KHR_texture_transform", what, &tt));
+    if (tt) {
+        TRY(j_nums(g, tt, "offset", what, 2, -GLTF_BIG, GLTF_BIG, sl.offset));
+        TRY(j_num(g, tt, "rotation", what, 0, -GLTF_BIG, GLTF_BIG, &sl.rotation));
+        TRY(j_nums(g, tt, "scale", what, 2, -GLTF_BIG, GLTF_BIG, sl.scale));
+        TRY(j_int(g, tt, "texCoord", what, false, texcoord, 0, INT32_MAX, &texcoord));
+    }
+    if (texcoord >= TEXRES_MAX_UV_SETS)
+        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "material %d (%s): %s uses TEXCOORD_%lld (at most %d sets)", mi,
+                    mname, key, (long long)texcoord, TEXRES_MAX_UV_SETS);
+    int image = g->texture_image[tex];
+    if (image < 0) {
+        texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: material %d (%s): %s: texture %d has no image; slot skipped",
+                    g->path, mi, mname, key, tex);
+        return TEXRES_OK;
+    }
+    if (md->slot_count >= TEXRES_MAX_SLOTS)
+        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "material %d (%s): more than %d texture slots", mi, mname,
+                    TEXRES_MAX_SLOTS);
+    sl.texture = image; /* scene texture id == glTF image index */
+    sl.uv_set = (int)texcoord;
+    md->slots[md->slot_count++] = sl;
+fail:
+    return r;
+}
+
+static texres_result load_materials(gltf *g)
+{
+    texres_result r = TEXRES_OK;
+    char what[64];
+    for (int mi = 0; mi < g->n_materials; mi++) {
+        const cJSON *j = g->j_materials[mi], *pbr, *ext, *e;
+        snprintf(what, sizeof what, "material %d", mi);
+        texres_material_desc md = {0};
+        const char *name, *alpha;
+        bool double_sided;
+        TRY(j_str(g, j, "name", what, false, &name));
+        const char *mname = name ? name : "unnamed";
+        md.name = name;
+        TRY(j_obj(g, j, "pbrMetallicRoughness", what, &pbr));
+        TRY(j_obj(g, j, "extensions", what, &ext));
+        md.base_color[0] = md.base_color[1] = md.base_color[2] = md.base_color[3] = 1;
+        TRY(j_nums(g, pbr, "baseColorFactor", what, 4, 0, 1, md.base_color));
+        TRY(j_num(g, pbr, "metallicFactor", what, 1, 0, 1, &md.metallic));
+        TRY(j_num(g, pbr, "roughnessFactor", what, 1, 0, 1, &md.roughness));
+        TRY(j_str(g, j, "alphaMode", what, false, &alpha));
+        if (!alpha || strcmp(alpha, "OPAQUE") == 0)
+            md.alpha_mode = TEXRES_ALPHA_OPAQUE;
+        else if (strcmp(alpha, "MASK") == 0)
+            md.alpha_mode = TEXRES_ALPHA_MASK;
+        else if (strcmp(alpha, "BLEND") == 0)
+            md.alpha_mode = TEXRES_ALPHA_BLEND;
+        else
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: alphaMode '%.32s' is not OPAQUE, MASK or BLEND", what,
+                        alpha);
+        TRY(j_num(g, j, "alphaCutoff", what, 0.5, 0, GLTF_BIG, &md.alpha_cutoff));
+        TRY(j_bool(g, j, "doubleSided", what, false, &double_sided));
+        md.double_sided = double_sided;
+        TRY(j_obj(g, ext, "KHR_materials_transmission", what, &e));
+        TRY(j_num(g, e, "transmissionFactor", what, 0, 0, 1, &md.transmission));
+        TRY(j_obj(g, ext, "KHR_materials_ior", what, &e));
+        TRY(j_num(g, e, "ior", what, 1.5, 0, 1000, &md.ior));
+        TRY(j_obj(g, ext, "KHR_materials_volume", what, &e));
+        TRY(j_num(g, e, "thicknessFactor", what, 0, 0, GLTF_BIG, &md.thickness));
+        for (size_t k = 0; k < sizeof slot_table / sizeof slot_table[0]; k++) {
+            const cJSON *parent = j;
+            if (slot_table[k].parent && strncmp(slot_table[k].parent, "KHR_", 4) == 0)
+                TRY(j_obj(g, ext, slot_table[k].parent, what, &parent));
+            else if (slot_table[k].parent)
+                parent = pbr;
+            if (!parent)
+                continue;
+            TRY(material_slot(g, mi, mname, parent, slot_table[k].key, slot_table[k].kind, &md));
+        }
+        r = texres_scene_add_material(g->scene, &md, NULL);
+        if (r != TEXRES_OK)
+            return gwrap(g, r, what);
+    }
+fail:
+    return r;
+}
+
+/* ------------------------------------------------------------------ meshes */
+
+typedef struct prim_data {
+    float *positions, *normals, *uvs[TEXRES_MAX_UV_SETS];
+    uint32_t *source_indices, *indices;
+    char *name;
+} prim_data;
+
+static void prim_free(gltf *g, prim_data *p)
+{
+    texres__free(g->ctx, p->positions);
+    texres__free(g->ctx, p->normals);
+    for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+        texres__free(g->ctx, p->uvs[k]);
+    texres__free(g->ctx, p->source_indices);
+    texres__free(g->ctx, p->indices);
+    texres__free(g->ctx, p->name);
+    memset(p, 0, sizeof *p);
+}
+
+/* Adds one primitive as a scene mesh; *out_mesh = -1 when it is skipped. */
+static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_name, const cJSON *j, int *out_mesh)
+{
+    texres_result r = TEXRES_OK;
+    prim_data p = {0};
+    char what[96];
+    snprintf(what, sizeof what, "mesh %d primitive %d", mi, pi);
+    *out_mesh = -1;
+    const cJSON *attrs;
+    int64_t mode;
+    int index_acc, material;
+    TRY(j_obj(g, j, "attributes", what, &attrs));
+    if (!attrs) {
+        r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: attributes is missing", what);
+        goto fail;
+    }
+    TRY(j_int(g, j, "mode", what, false, 4, 0, 6, &mode));
+    TRY(j_index(g, j, "indices", what, false, g->n_accessors, "accessors", &index_acc));
+    TRY(j_index(g, j, "material", what, false, g->n_materials, "materials", &material));
+    int pos = -1, nrm = -1, uv[TEXRES_MAX_UV_SETS] = {-1, -1, -1, -1};
+    const cJSON *a;
+    cJSON_ArrayForEach(a, attrs)
+    {
+        int idx;
+        const char *key = a->string ? a->string : "";
+        TRY(j_index_value(g, a, key, what, g->n_accessors, "accessors", &idx));
+        if (strcmp(key, "POSITION") == 0)
+            pos = idx;
+        else if (strcmp(key, "NORMAL") == 0)
+            nrm = idx;
+        else if (strncmp(key, "TEXCOORD_", 9) == 0 && key[9] >= '0' && key[9] < '0' + TEXRES_MAX_UV_SETS &&
+                 key[10] == 0)
+            uv[key[9] - '0'] = idx;
+    }
+    if (mode < 4) {
+        texres__log(g->ctx, TEXRES_LOG_INFO, "%s: %s: points/lines (mode %lld) skipped", g->path, what,
+                    (long long)mode);
+        goto fail;
+    }
+    if (pos < 0) {
+        texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %s: no POSITION; skipped", g->path, what);
+        goto fail;
+    }
+    uint32_t nv = g->accessors[pos].count;
+    if ((uint64_t)nv + g->total_vertices > 3 * g->ctx->limits.max_triangles) {
+        r = gerr(g, TEXRES_ERROR_LIMIT, "%s: the file's vertex count is over the limit", what);
+        goto fail;
+    }
+    TRY(read_attribute(g, pos, 3, nv, what, "POSITION", &p.positions));
+    if (nrm >= 0)
+        TRY(read_attribute(g, nrm, 3, nv, what, "NORMAL", &p.normals));
+    for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+        if (uv[k] >= 0) {
+            char attr[16];
+            snprintf(attr, sizeof attr, "TEXCOORD_%d", k);
+            TRY(read_attribute(g, uv[k], 2, nv, what, attr, &p.uvs[k]));
+        }
+    uint32_t ni = nv;
+    if (index_acc >= 0) {
+        const gl_accessor *ia = &g->accessors[index_acc];
+        if (ia->ncomp != 1 || ia->normalized || !(ia->ctype == 5121 || ia->ctype == 5123 || ia->ctype == 5125)) {
+            r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: indices accessor %d must be unsigned byte/short/int SCALAR",
+                     what, index_acc);
+            goto fail;
+        }
+        ni = ia->count;
+    }
+    uint64_t tris = mode == 4 ? ni / 3 : (ni >= 2 ? ni - 2 : 0);
+    if ((mode == 4 && ni % 3 != 0) || ni < 3) {
+        r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %u indices do not make %s", what, ni,
+                 mode == 4 ? "whole triangles" : "a triangle");
+        goto fail;
+    }
+    if (tris + g->total_triangles > g->ctx->limits.max_triangles) {
+        r = gerr(g, TEXRES_ERROR_LIMIT, "%s: the file's triangle count is over the limit (%llu)", what,
+                 (unsigned long long)g->ctx->limits.max_triangles);
+        goto fail;
+    }
+    p.source_indices = texres__calloc(g->ctx, (size_t)ni + 1, sizeof *p.source_indices);
+    p.indices = texres__calloc(g->ctx, (size_t)tris * 3 + 1, sizeof *p.indices);
+    if (!p.source_indices || !p.indices) {
+        r = oom(g);
+        goto fail;
+    }
+    if (index_acc >= 0) {
+        TRY(read_accessor(g, index_acc, 1, NULL, p.source_indices));
+        for (uint32_t i = 0; i < ni; i++)
+            if (p.source_indices[i] >= nv) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: index %u = %u is past the %u vertices", what, i,
+                         p.source_indices[i], nv);
+                goto fail;
+            }
+    } else {
+        for (uint32_t i = 0; i < ni; i++)
+            p.source_indices[i] = i;
+    }
+    const uint32_t *s = p.source_indices;
+    for (uint64_t t = 0; t < tris; t++) {
+        uint32_t *o = p.indices + t * 3;
+        if (mode == 4) {
+            o[0] = s[t * 3], o[1] = s[t * 3 + 1], o[2] = s[t * 3 + 2];
+        } else if (mode == 5) { /* every other triangle flips, so all keep one winding */
+            o[0] = s[t], o[1] = s[t + 1 + t % 2], o[2] = s[t + 2 - t % 2];
+        } else {
+            o[0] = s[t + 1], o[1] = s[t + 2], o[2] = s[0];
+        }
+    }
+    size_t nlen = strlen(mesh_name) + 16;
+    p.name = texres__alloc(g->ctx, nlen);
+    if (!p.name) {
+        r = oom(g);
+        goto fail;
+    }
+    snprintf(p.name, nlen, "%s/%d", mesh_name, pi);
+    texres_mesh_desc md = {
+        .name = p.name,
+        .vertex_count = nv,
+        .positions = p.positions,
+        .normals = p.normals,
+        .index_count = (uint32_t)(tris * 3),
+        .indices = p.indices,
+        .material = material,
+    };
+    for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+        md.uvs[k] = p.uvs[k];
+    r = texres_scene_add_mesh(g->scene, &md, out_mesh);
+    if (r != TEXRES_OK) {
+        r = gwrap(g, r, what);
+        goto fail;
+    }
+    g->total_triangles += tris;
+    g->total_vertices += nv;
+fail:
+    prim_free(g, &p);
+    return r;
+}
+
+static texres_result load_meshes(gltf *g)
+{
+    texres_result r = TEXRES_OK;
+    char what[64];
+    g->prim_start = texres__calloc(g->ctx, (size_t)g->n_meshes + 1, sizeof *g->prim_start);
+    if (!g->prim_start)
+        return oom(g);
+    size_t total = 0;
+    for (int mi = 0; mi < g->n_meshes; mi++) {
+        const cJSON *prims;
+        snprintf(what, sizeof what, "mesh %d", mi);
+        TRY(j_arr(g, g->j_meshes[mi], "primitives", what, &prims));
+        if (!prims || cJSON_GetArraySize(prims) < 1)
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: primitives must be a non-empty array", what);
+        g->prim_start[mi] = (int)total;
+        total += (size_t)cJSON_GetArraySize(prims);
+        if (total >= INT32_MAX)
+            return gerr(g, TEXRES_ERROR_LIMIT, "too many primitives");
+    }
+    g->prim_start[g->n_meshes] = (int)total;
+    g->n_prims = (int)total;
+    g->prim_mesh = texres__calloc(g->ctx, total + 1, sizeof *g->prim_mesh);
+    if (!g->prim_mesh)
+        return oom(g);
+    for (int mi = 0; mi < g->n_meshes; mi++) {
+        const cJSON *prims = jget(g->j_meshes[mi], "primitives"), *pj;
+        const char *name;
+        snprintf(what, sizeof what, "mesh %d", mi);
+        TRY(j_str(g, g->j_meshes[mi], "name", what, false, &name));
+        int pi = 0;
+        cJSON_ArrayForEach(pj, prims)
+        {
+            if (!cJSON_IsObject(pj))
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: primitive %d must be an object", what, pi);
+            TRY(load_primitive(g, mi, pi, name ? name : what, pj, &g->prim_mesh[g->prim_start[mi] + pi]));
+            pi++;
+        }
+    }
+fail:
+    return r;
+}
+
+/* ------------------------------------------------------------------ nodes, cameras */
+
+static texres_result parse_cameras(gltf *g)
+{
+    texres_result r = TEXRES_OK;
+    char what[64];
+    g->cameras = texres__calloc(g->ctx, (size_t)g->n_cameras + 1, sizeof *g->cameras);
+    if (!g->cameras)
+        return oom(g);
+    for (int i = 0; i < g->n_cameras; i++) {
+        const cJSON *j = g->j_cameras[i], *persp, *ortho;
+        const char *type;
+        snprintf(what, sizeof what, "camera %d", i);
+        TRY(j_str(g, j, "type", what, true, &type));
+        TRY(j_str(g, j, "name", what, false, &g->cameras[i].name));
+        TRY(j_obj(g, j, "perspective", what, &persp));
+        TRY(j_obj(g, j, "orthographic", what, &ortho));
+        if (strcmp(type, "perspective") == 0) {
+            if (!persp)
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: perspective is missing", what);
+            if (!jget(persp, "yfov"))
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: yfov is missing", what);
+            TRY(j_num(g, persp, "yfov", what, 0, 1e-4, 3.1, &g->cameras[i].yfov));
+            g->cameras[i].perspective = true;
+        } else if (strcmp(type, "orthographic") != 0) {
+            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: type '%.32s' is not perspective or orthographic", what,
+                        type);
+        }
+    }
+fail:
+    return r;
+}
+
+static void trs_matrix(const float t[3], const float q[4], const float s[3], float m[16])
+{
+    float x = q[0], y = q[1], z = q[2], w = q[3];
+    float rot[9] = {
+        1 - 2 * (y * y + z * z), 2 * (x * y + z * w),     2 * (x * z - y * w),
+        2 * (x * y - z * w),     1 - 2 * (x * x + z * z), 2 * (y * z + x * w),
+        2 * (x * z + y * w),     2 * (y * z - x * w),     1 - 2 * (x * x + y * y),
+    };
+    for (int c = 0; c < 3; c++) {
+        for (int row = 0; row < 3; row++)
+            m[c * 4 + row] = rot[c * 3 + row] * s[c];
+        m[c * 4 + 3] = 0;
+    }
+    m[12] = t[0], m[13] = t[1], m[14] = t[2], m[15] = 1;
+}
+
+static bool matrix_finite(const float m[16])
+{
+    for (int i = 0; i < 16; i++)
+        if (!isfinite(m[i]) || fabsf(m[i]) > (float)GLTF_BIG)
+            return false;
+    return true;
+}
+
+/* Reads every node and checks that the hierarchy is a forest no deeper than
+ * the limit; world matrices are computed on the way (iteratively). */
+static texres_result parse_nodes(gltf *g)
+{
+    texres_result r = TEXRES_OK;
+    char what[64];
+    int n = g->n_nodes;
+    g->nodes = texres__calloc(g->ctx, (size_t)n + 1, sizeof *g->nodes);
+    int *stack = texres__calloc(g->ctx, (size_t)n + 1, sizeof *stack);
+    bool *seen = (bool *)texres__calloc(g->ctx, (size_t)n + 1, sizeof(bool));
+    if (!g->nodes || !stack || !seen) {
+        r = oom(g);
+        goto fail;
+    }
+    for (int i = 0; i < n; i++)
+        g->nodes[i].parent = -1;
+    for (int i = 0; i < n; i++) {
+        gl_node *nd = &g->nodes[i];
+        const cJSON *j = g->j_nodes[i], *children, *c;
+        int skin;
+        snprintf(what, sizeof what, "node %d", i);
+        nd->json = j;
+        TRY(j_index(g, j, "mesh", what, false, g->n_meshes, "meshes", &nd->mesh));
+        TRY(j_index(g, j, "camera", what, false, g->n_cameras, "cameras", &nd->camera));
+        TRY(j_index(g, j, "skin", what, false, g->n_skins, "skins", &skin));
+        TRY(j_arr(g, j, "children", what, &children));
+        if (jget(j, "matrix")) {
+            TRY(j_nums(g, j, "matrix", what, 16, -GLTF_BIG, GLTF_BIG, nd->local));
+        } else {
+            float t[3] = {0, 0, 0}, q[4] = {0, 0, 0, 1}, s[3] = {1, 1, 1};
+            TRY(j_nums(g, j, "translation", what, 3, -GLTF_BIG, GLTF_BIG, t));
+            TRY(j_nums(g, j, "rotation", what, 4, -2, 2, q));
+            TRY(j_nums(g, j, "scale", what, 3, -GLTF_BIG, GLTF_BIG, s));
+            float ql = sqrtf(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+            if (!(ql > 1e-6f)) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: rotation is not a unit quaternion", what);
+                goto fail;
+            }
+            for (int k = 0; k < 4; k++)
+                q[k] /= ql;
+            trs_matrix(t, q, s, nd->local);
+        }
+        if (!children)
+            continue;
+        int ci = 0;
+        cJSON_ArrayForEach(c, children)
+        {
+            if (!is_integer(c, 0, n - 1)) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: children[%d] is not a node index (%d nodes)", what, ci, n);
+                goto fail;
+            }
+            int child = (int)c->valuedouble;
+            if (child == i) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s is its own child", what);
+                goto fail;
+            }
+            if (g->nodes[child].parent == i) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s lists child %d twice", what, child);
+                goto fail;
+            }
+            if (g->nodes[child].parent >= 0) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "node %d is a child of nodes %d and %d", child,
+                         g->nodes[child].parent, i);
+                goto fail;
+            }
+            g->nodes[child].parent = i;
+            ci++;
+        }
+    }
+    /* Each node has at most one parent now, so walking down from the roots
+     * visits each node once; a node never reached sits on a cycle. */
+    int top = 0;
+    for (int i = 0; i < n; i++)
+        if (g->nodes[i].parent < 0) {
+            stack[top++] = i;
+            memcpy(g->nodes[i].world, g->nodes[i].local, sizeof g->nodes[i].world);
+            g->nodes[i].depth = 1;
+            seen[i] = true;
+        }
+    while (top > 0) {
+        int i = stack[--top];
+        gl_node *nd = &g->nodes[i];
+        if (nd->depth > g->ctx->limits.max_node_depth) {
+            r = gerr(g, TEXRES_ERROR_INVALID_DATA, "node %d is deeper than %u levels", i, g->ctx->limits.max_node_depth);
+            goto fail;
+        }
+        if (!matrix_finite(nd->world)) {
+            r = gerr(g, TEXRES_ERROR_INVALID_DATA, "node %d: world transform is not finite", i);
+            goto fail;
+        }
+        const cJSON *c, *children = jget(nd->json, "children");
+        cJSON_ArrayForEach(c, children)
+        {
+            int child = (int)c->valuedouble;
+            gl_node *cn = &g->nodes[child];
+            texres__m4_mul(nd->world, cn->local, cn->world);
+            cn->depth = nd->depth + 1;
+            seen[child] = true;
+            stack[top++] = child;
+        }
+    }
+    for (int i = 0; i < n; i++)
+        if (!seen[i]) {
+            r = gerr(g, TEXRES_ERROR_INVALID_DATA, "node %d is part of a cycle", i);
+            goto fail;
+        }
+fail:
+    texres__free(g->ctx, stack);
+    texres__free(g->ctx, seen);
+    return r;
+}
+
+static texres_result emit_node(gltf *g, int i)
+{
+    const gl_node *nd = &g->nodes[i];
+    texres_result r;
+    if (nd->mesh >= 0) {
+        for (int k = g->prim_start[nd->mesh]; k < g->prim_start[nd->mesh + 1]; k++) {
+            if (g->prim_mesh[k] < 0)
+                continue;
+            if (g->scene->instance_count >= GLTF_MAX_INSTANCES ||
+                g->scene->instance_count >= g->ctx->limits.max_triangles)
+                return gerr(g, TEXRES_ERROR_LIMIT, "more than %zu instances", g->scene->instance_count);
+            r = texres_scene_add_instance(g->scene, g->prim_mesh[k], nd->world, NULL);
+            if (r != TEXRES_OK) {
+                char what[32];
+                snprintf(what, sizeof what, "node %d", i);
+                return gwrap(g, r, what);
+            }
+        }
+    }
+    if (nd->camera >= 0) {
+        const gl_camera *cam = &g->cameras[nd->camera];
+        if (!cam->perspective) {
+            texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: node %d: orthographic camera %d skipped", g->path, i,
+                        nd->camera);
+            return TEXRES_OK;
+        }
+        texres__v3 pos = texres__m4_point(nd->world, texres__v3_make(0, 0, 0));
+        texres__v3 fwd = texres__m4_vector(nd->world, texres__v3_make(0, 0, -1));
+        texres__v3 up = texres__m4_vector(nd->world, texres__v3_make(0, 1, 0));
+        if (!(texres__v3_length(fwd) > 0) || !(texres__v3_length(up) > 0)) {
+            texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: node %d: camera with a zero scale skipped", g->path, i);
+            return TEXRES_OK;
+        }
+        fwd = texres__v3_normalize(fwd);
+        up = texres__v3_normalize(up);
+        char label[32];
+        snprintf(label, sizeof label, "camera %d", nd->camera);
+        texres_camera_desc cd = {
+            .name = cam->name ? cam->name : label,
+            .position = {pos.x, pos.y, pos.z},
+            .target = {pos.x + fwd.x, pos.y + fwd.y, pos.z + fwd.z},
+            .up = {up.x, up.y, up.z},
+            .yfov = cam->yfov,
+        };
+        r = texres_scene_add_camera(g->scene, &cd, NULL);
+        if (r != TEXRES_OK) {
+            char what[32];
+            snprintf(what, sizeof what, "node %d", i);
+            return gwrap(g, r, what);
+        }
+    }
+    return TEXRES_OK;
+}
+
+/* Instances and cameras of the chosen scene, depth first in file order. */
+static texres_result load_scene(gltf *g, const texres_load_options *opts)
+{
+    texres_result r = TEXRES_OK;
+    int n = g->n_nodes;
+    int *stack = texres__calloc(g->ctx, (size_t)n + 1, sizeof *stack);
+    bool *root_used = (bool *)texres__calloc(g->ctx, (size_t)n + 1, sizeof(bool));
+    if (!stack || !root_used) {
+        r = oom(g);
+        goto fail;
+    }
+    char what[64];
+    for (int si = 0; si < g->n_scenes; si++) { /* range-check every scene, use one */
+        const cJSON *nodes, *e;
+        snprintf(what, sizeof what, "scene %d", si);
+        TRY(j_arr(g, g->j_scenes[si], "nodes", what, &nodes));
+        int k = 0;
+        cJSON_ArrayForEach(e, nodes)
+        {
+            if (!is_integer(e, 0, n - 1)) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: nodes[%d] is not a node index (%d nodes)", what, k, n);
+                goto fail;
+            }
+            k++;
+        }
+    }
+    int64_t file_scene;
+    TRY(j_int(g, g->root, "scene", "glTF", false, -1, 0, g->n_scenes - 1, &file_scene));
+    int want = opts && opts->scene > 0 ? opts->scene - 1 : -1;
+    if (want >= g->n_scenes) {
+        r = gerr(g, TEXRES_ERROR_INVALID_ARGUMENT, "scene %d was asked for, the file has %d", want + 1, g->n_scenes);
+        goto fail;
+    }
+    if (want < 0)
+        want = file_scene >= 0 ? (int)file_scene : (g->n_scenes > 0 ? 0 : -1);
+    const cJSON *roots = want >= 0 ? jget(g->j_scenes[want], "nodes") : NULL;
+    int next_root = 0; /* without scenes: every parentless node in order */
+    const cJSON *root_it = roots ? roots->child : NULL;
+    for (;;) {
+        int root = -1;
+        if (want >= 0) {
+            if (!root_it)
+                break;
+            root = (int)root_it->valuedouble;
+            root_it = root_it->next;
+            if (g->nodes[root].parent >= 0) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "scene %d: node %d is not a root node", want, root);
+                goto fail;
+            }
+            if (root_used[root]) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "scene %d: node %d is listed twice", want, root);
+                goto fail;
+            }
+            root_used[root] = true;
+        } else {
+            while (next_root < n && g->nodes[next_root].parent >= 0)
+                next_root++;
+            if (next_root >= n)
+                break;
+            root = next_root++;
+        }
+        int top = 0;
+        stack[top++] = root;
+        while (top > 0) {
+            int i = stack[--top];
+            TRY(emit_node(g, i));
+            /* children pushed in reverse so that they pop in file order */
+            int base = top;
+            const cJSON *c, *children = jget(g->nodes[i].json, "children");
+            cJSON_ArrayForEach(c, children) stack[top++] = (int)c->valuedouble;
+            for (int a = base, b = top - 1; a < b; a++, b--) {
+                int t = stack[a];
+                stack[a] = stack[b];
+                stack[b] = t;
+            }
+        }
+    }
+fail:
+    texres__free(g->ctx, stack);
+    texres__free(g->ctx, root_used);
+    return r;
+}
+
+/* ------------------------------------------------------------------ entry */
 
 texres_result texres__gltf_load(texres_scene *scene, const char *path, const texres_load_options *opts)
 {
-    (void)opts;
-    return texres__error(scene->ctx, TEXRES_ERROR_UNSUPPORTED, "%s: glTF reader not built yet", path);
+    texres_context *ctx = scene->ctx;
+    gltf g0 = {.ctx = ctx, .scene = scene, .path = path}, *g = &g0;
+    texres_result r = texres__read_file(ctx, path, &g->file, &g->file_size);
+    if (r != TEXRES_OK)
+        return r; /* the message already names the path */
+    const char *slash = strrchr(path, '/');
+    size_t dn = slash ? (size_t)(slash - path) + 1 : 0;
+    g->dir = texres__alloc(ctx, dn + 1);
+    if (!g->dir) {
+        r = oom(g);
+        goto fail;
+    }
+    memcpy(g->dir, path, dn);
+    g->dir[dn] = 0;
+    if (g->file_size >= 4 && rd_le32(g->file) == GLB_MAGIC)
+        TRY(parse_glb(g));
+    else
+        TRY(parse_json(g, g->file, g->file_size));
+    TRY(check_asset(g));
+    TRY(j_table(g, "buffers", &g->j_buffers, &g->n_buffers));
+    TRY(j_table(g, "bufferViews", &g->j_views, &g->n_views));
+    TRY(j_table(g, "accessors", &g->j_accessors, &g->n_accessors));
+    TRY(j_table(g, "images", &g->j_images, &g->n_images));
+    TRY(j_table(g, "textures", &g->j_textures, &g->n_textures));
+    TRY(j_table(g, "materials", &g->j_materials, &g->n_materials));
+    TRY(j_table(g, "meshes", &g->j_meshes, &g->n_meshes));
+    TRY(j_table(g, "nodes", &g->j_nodes, &g->n_nodes));
+    TRY(j_table(g, "cameras", &g->j_cameras, &g->n_cameras));
+    TRY(j_table(g, "scenes", &g->j_scenes, &g->n_scenes));
+    const cJSON *arr;
+    TRY(j_arr(g, g->root, "samplers", "glTF", &arr));
+    g->n_samplers = arr ? cJSON_GetArraySize(arr) : 0;
+    TRY(j_arr(g, g->root, "skins", "glTF", &arr));
+    g->n_skins = arr ? cJSON_GetArraySize(arr) : 0;
+
+    TRY(parse_buffers(g));
+    TRY(parse_accessors(g));
+    TRY(parse_textures(g));
+    TRY(parse_cameras(g));
+    TRY(parse_nodes(g));
+    TRY(load_images(g));
+    TRY(load_materials(g));
+    TRY(load_meshes(g));
+    TRY(load_scene(g, opts));
+fail:
+    for (int i = 0; g->buffers && i < g->n_buffers; i++)
+        texres__free(ctx, g->buffers[i].owned);
+    texres__free(ctx, g->buffers);
+    texres__free(ctx, g->views);
+    texres__free(ctx, g->accessors);
+    texres__free(ctx, g->texture_image);
+    texres__free(ctx, g->prim_start);
+    texres__free(ctx, g->prim_mesh);
+    texres__free(ctx, g->nodes);
+    texres__free(ctx, g->cameras);
+    texres__free(ctx, g->j_buffers);
+    texres__free(ctx, g->j_views);
+    texres__free(ctx, g->j_accessors);
+    texres__free(ctx, g->j_images);
+    texres__free(ctx, g->j_textures);
+    texres__free(ctx, g->j_materials);
+    texres__free(ctx, g->j_meshes);
+    texres__free(ctx, g->j_nodes);
+    texres__free(ctx, g->j_cameras);
+    texres__free(ctx, g->j_scenes);
+    cJSON_Delete(g->root);
+    texres__free(ctx, g->dir);
+    texres__free(ctx, g->file);
+    return r;
 }
