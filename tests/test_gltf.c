@@ -744,6 +744,51 @@ static void interleaved_stride(void)
     dir_close();
 }
 
+/* Primitives sharing one vertex accessor keep only the vertices they use;
+ * a Draco primitive without a fallback is skipped with a warning. */
+static void shared_vertices(void)
+{
+    dir_open();
+    gb *b = gb_new();
+    gb_quad(b, NULL);
+    const uint16_t ia[3] = {0, 1, 2}, ib[3] = {2, 3, 0};
+    gb_data(b, ia, sizeof ia, 5123, 3, "SCALAR", false);
+    gb_data(b, ib, sizeof ib, 5123, 3, "SCALAR", false);
+    strcat(b->accs, ",{\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"}");
+    char *j = gb_json(b, NULL,
+                      "\"nodes\":[{\"mesh\":0}],\"meshes\":[{\"name\":\"m\",\"primitives\":["
+                      "{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1},\"indices\":3},"
+                      "{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1},\"indices\":4},"
+                      "{\"attributes\":{\"POSITION\":5},\"extensions\":{\"KHR_draco_mesh_compression\":"
+                      "{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}}}]}]");
+    write_text("sv.gltf", j);
+    texres_context *ctx = make_ctx_logged();
+    texres_scene *s = load_ok(ctx, in_dir("sv.gltf"), NULL);
+    REQUIRE(s != NULL && s->mesh_count == 2);
+    CHECK_EQ_INT(g_warnings, 1);
+    CHECK_EQ_INT(s->instance_count, 2);
+    const texres__mesh *m0 = &s->meshes[0], *m1 = &s->meshes[1];
+    CHECK_EQ_INT(m0->vertex_count, 3);
+    CHECK_EQ_INT(m1->vertex_count, 3);
+    /* each triangle still has the corners it had in the file */
+    const uint16_t *src[2] = {ia, ib};
+    const texres__mesh *ms[2] = {m0, m1};
+    for (int k = 0; k < 2; k++)
+        for (int c = 0; c < 3; c++) {
+            uint32_t v = ms[k]->indices[c];
+            REQUIRE(v < ms[k]->vertex_count);
+            for (int a = 0; a < 3; a++)
+                CHECK_NEAR(ms[k]->positions[v * 3 + a], quad_pos[src[k][c] * 3 + a], 0);
+            for (int a = 0; a < 2; a++)
+                CHECK_NEAR(ms[k]->uvs[0][v * 2 + a], quad_uv[src[k][c] * 2 + a], 0);
+        }
+    texres_scene_release(s);
+    texres_context_release(ctx);
+    free(j);
+    free(b);
+    dir_close();
+}
+
 /* Normalized unsigned byte/short UVs, KHR_mesh_quantization plain integer
  * UVs, normalized signed bytes, and u32 indices. */
 static void quantized_uvs(void)
@@ -1605,7 +1650,7 @@ TEST_MAIN(TEST_CASE(shared_damaged_helmet), TEST_CASE(shared_flight_helmet), TES
           TEST_CASE(shared_glass_hurricane), TEST_CASE(shared_glass_vase_flowers), TEST_CASE(shared_sheen_chair),
           TEST_CASE(shared_stained_glass_lamp), TEST_CASE(shared_toy_car), TEST_CASE(sheen_chair_slots),
           TEST_CASE(toy_car_cameras_slots), TEST_CASE(quad_data_uri), TEST_CASE(quad_glb),
-          TEST_CASE(glb_embedded_images), TEST_CASE(strip_and_fan), TEST_CASE(interleaved_stride),
+          TEST_CASE(glb_embedded_images), TEST_CASE(strip_and_fan), TEST_CASE(interleaved_stride), TEST_CASE(shared_vertices),
           TEST_CASE(quantized_uvs), TEST_CASE(hierarchy_trs), TEST_CASE(hierarchy_matrix), TEST_CASE(hierarchy_deep),
           TEST_CASE(texture_transform), TEST_CASE(material_factors), TEST_CASE(texture_sources),
           TEST_CASE(points_lines_skipped), TEST_CASE(sparse_accessor), TEST_CASE(scene_choice), TEST_CASE(cameras),

@@ -1087,7 +1087,7 @@ fail:
 
 typedef struct prim_data {
     float *positions, *normals, *uvs[TEXRES_MAX_UV_SETS];
-    uint32_t *source_indices, *indices;
+    uint32_t *source_indices, *indices, *remap;
     char *name;
 } prim_data;
 
@@ -1098,6 +1098,7 @@ static void prim_free(gltf *g, prim_data *p)
     for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
         texres__free(g->ctx, p->uvs[k]);
     texres__free(g->ctx, p->source_indices);
+    texres__free(g->ctx, p->remap);
     texres__free(g->ctx, p->indices);
     texres__free(g->ctx, p->name);
     memset(p, 0, sizeof *p);
@@ -1146,6 +1147,14 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
         texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %s: no POSITION; skipped", g->path, what);
         goto fail;
     }
+    const cJSON *pext;
+    TRY(j_obj(g, j, "extensions", what, &pext));
+    if (pext && jget(pext, "KHR_draco_mesh_compression") && g->accessors[pos].view < 0 &&
+        !g->accessors[pos].sparse_count) {
+        texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %s: Draco-compressed without a fallback; skipped", g->path,
+                    what);
+        goto fail;
+    }
     uint32_t nv = g->accessors[pos].count;
     if ((uint64_t)nv + g->total_vertices > 3 * g->ctx->limits.max_triangles) {
         r = gerr(g, TEXRES_ERROR_LIMIT, "%s: the file's vertex count is over the limit", what);
@@ -1176,7 +1185,7 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
                  mode == 4 ? "whole triangles" : "a triangle");
         goto fail;
     }
-    if (tris + g->total_triangles > g->ctx->limits.max_triangles) {
+    if (tris + g->total_triangles > g->ctx->limits.max_triangles || tris > UINT32_MAX / 3) {
         r = gerr(g, TEXRES_ERROR_LIMIT, "%s: the file's triangle count is over the limit (%llu)", what,
                  (unsigned long long)g->ctx->limits.max_triangles);
         goto fail;
@@ -1199,6 +1208,44 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
         for (uint32_t i = 0; i < ni; i++)
             p.source_indices[i] = i;
     }
+    /* Keep only the vertices this primitive uses: primitives often share one
+     * vertex accessor, and a mesh per primitive would copy all of it each time. */
+    uint32_t nu = nv;
+    if (index_acc >= 0) {
+        p.remap = texres__alloc(g->ctx, ((size_t)nv + 1) * sizeof *p.remap);
+        if (!p.remap) {
+            r = oom(g);
+            goto fail;
+        }
+        memset(p.remap, 0xff, (size_t)nv * sizeof *p.remap);
+        nu = 0;
+        for (uint32_t i = 0; i < ni; i++)
+            if (p.remap[p.source_indices[i]] == UINT32_MAX)
+                p.remap[p.source_indices[i]] = nu++;
+    }
+    if (nu < nv) {
+        float **arrays[2 + TEXRES_MAX_UV_SETS] = {&p.positions, &p.normals};
+        int comps[2 + TEXRES_MAX_UV_SETS] = {3, 3};
+        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+            arrays[2 + k] = &p.uvs[k], comps[2 + k] = 2;
+        for (int k = 0; k < 2 + TEXRES_MAX_UV_SETS; k++) {
+            if (!*arrays[k])
+                continue;
+            float *c = texres__alloc(g->ctx, ((size_t)nu * (size_t)comps[k] + 1) * sizeof *c);
+            if (!c) {
+                r = oom(g);
+                goto fail;
+            }
+            for (uint32_t v = 0; v < nv; v++)
+                if (p.remap[v] != UINT32_MAX)
+                    memcpy(c + (size_t)p.remap[v] * comps[k], *arrays[k] + (size_t)v * comps[k],
+                           (size_t)comps[k] * sizeof *c);
+            texres__free(g->ctx, *arrays[k]);
+            *arrays[k] = c;
+        }
+        for (uint32_t i = 0; i < ni; i++)
+            p.source_indices[i] = p.remap[p.source_indices[i]];
+    }
     const uint32_t *s = p.source_indices;
     for (uint64_t t = 0; t < tris; t++) {
         uint32_t *o = p.indices + t * 3;
@@ -1219,7 +1266,7 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
     snprintf(p.name, nlen, "%s/%d", mesh_name, pi);
     texres_mesh_desc md = {
         .name = p.name,
-        .vertex_count = nv,
+        .vertex_count = nu,
         .positions = p.positions,
         .normals = p.normals,
         .index_count = (uint32_t)(tris * 3),
@@ -1234,7 +1281,7 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
         goto fail;
     }
     g->total_triangles += tris;
-    g->total_vertices += nv;
+    g->total_vertices += nv; /* what was read: bounds the work, not only the memory */
 fail:
     prim_free(g, &p);
     return r;
