@@ -1,0 +1,573 @@
+/* PNG (libpng) and JPEG (libjpeg) decoding and encoding in memory.
+ * Invariants: each library's setjmp lives in a small function whose caller
+ * owns every resource, so an error frees everything; no pixel memory is
+ * allocated before the header's size passed ctx->limits. */
+#include "decode.h"
+
+#include <png.h>
+/* jpeglib.h needs FILE and size_t declared first */
+#include <stdio.h>
+#include <jpeglib.h>
+
+#include <setjmp.h>
+#include <string.h>
+
+#define PNG_ZLIB_LEVEL 3
+
+static bool size_ok(const texres_context *ctx, uint64_t w, uint64_t h)
+{
+    return w >= 1 && h >= 1 && w <= ctx->limits.max_image_side && h <= ctx->limits.max_image_side &&
+           w * h <= ctx->limits.max_image_texels && w <= 0x7fffffff && h <= 0x7fffffff;
+}
+
+static texres_result limit_error(texres_context *ctx, const char *name, uint64_t w, uint64_t h)
+{
+    return texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: image size %llux%llu is over the limits (side %u, %llu texels)",
+                         name, (unsigned long long)w, (unsigned long long)h, ctx->limits.max_image_side,
+                         (unsigned long long)ctx->limits.max_image_texels);
+}
+
+texres_result texres__pixels_alloc(texres_context *ctx, texres__pixels *px, const char *name)
+{
+    if (px->channels < 1 || px->channels > 4 ||
+        !(px->bytes_per_channel == 1 || px->bytes_per_channel == 2 || px->bytes_per_channel == 4))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: bad pixel layout (%d channels of %d bytes)", name,
+                             px->channels, px->bytes_per_channel);
+    if (!size_ok(ctx, (uint64_t)(px->width > 0 ? px->width : 0), (uint64_t)(px->height > 0 ? px->height : 0)))
+        return limit_error(ctx, name, (uint64_t)(px->width > 0 ? px->width : 0),
+                           (uint64_t)(px->height > 0 ? px->height : 0));
+    size_t n;
+    if (!texres__mul_ok((size_t)px->width, (size_t)px->height, &n) ||
+        !texres__mul_ok(n, (size_t)px->channels * (size_t)px->bytes_per_channel, &n))
+        return limit_error(ctx, name, (uint64_t)px->width, (uint64_t)px->height);
+    px->data = texres__alloc(ctx, n ? n : 1);
+    if (!px->data)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for %dx%d pixels", name, px->width,
+                             px->height);
+    return TEXRES_OK;
+}
+
+void texres__pixels_free(texres_context *ctx, texres__pixels *px)
+{
+    if (!px)
+        return;
+    texres__free(ctx, px->data);
+    memset(px, 0, sizeof *px);
+}
+
+/* A growable output buffer for the encoders. */
+typedef struct membuf {
+    texres_context *ctx;
+    uint8_t *data;
+    size_t size, cap;
+    bool failed;
+} membuf;
+
+static bool membuf_reserve(membuf *m, size_t extra)
+{
+    if (m->failed)
+        return false;
+    if (extra > SIZE_MAX - m->size) {
+        m->failed = true;
+        return false;
+    }
+    if (m->size + extra <= m->cap)
+        return true;
+    size_t cap = m->cap ? m->cap : 65536;
+    while (cap < m->size + extra)
+        cap = cap > SIZE_MAX / 2 ? m->size + extra : cap * 2;
+    uint8_t *p = texres__realloc(m->ctx, m->data, cap);
+    if (!p) {
+        m->failed = true;
+        return false;
+    }
+    m->data = p;
+    m->cap = cap;
+    return true;
+}
+
+/* ------------------------------------------------------------------ PNG */
+
+typedef struct png_job {
+    texres_context *ctx;
+    const char *name;
+    png_structp png;
+    png_infop info;
+    const uint8_t *src;
+    size_t src_size, src_pos;
+    membuf out;
+    texres__pixels px;
+    png_bytep *rows;
+    bool out_of_memory, over_limit;
+    char message[256];
+} png_job;
+
+static void png_on_error(png_structp png, png_const_charp msg)
+{
+    png_job *j = png_get_error_ptr(png);
+    snprintf(j->message, sizeof j->message, "%s", msg ? msg : "libpng error");
+    png_longjmp(png, 1);
+}
+
+static void png_on_warning(png_structp png, png_const_charp msg)
+{
+    png_job *j = png_get_error_ptr(png);
+    texres__log(j->ctx, TEXRES_LOG_DEBUG, "%s: libpng: %s", j->name, msg ? msg : "");
+}
+
+static png_voidp png_on_malloc(png_structp png, png_alloc_size_t size)
+{
+    png_job *j = png_get_mem_ptr(png);
+    void *p = texres__alloc(j->ctx, size);
+    if (!p)
+        j->out_of_memory = true;
+    return p;
+}
+
+static void png_on_free(png_structp png, png_voidp ptr)
+{
+    png_job *j = png_get_mem_ptr(png);
+    texres__free(j->ctx, ptr);
+}
+
+static void png_on_read(png_structp png, png_bytep out, size_t n)
+{
+    png_job *j = png_get_io_ptr(png);
+    if (n > j->src_size - j->src_pos)
+        png_error(png, "truncated PNG data");
+    memcpy(out, j->src + j->src_pos, n);
+    j->src_pos += n;
+}
+
+static void png_on_write(png_structp png, png_bytep data, size_t n)
+{
+    png_job *j = png_get_io_ptr(png);
+    if (!membuf_reserve(&j->out, n)) {
+        j->out_of_memory = true;
+        png_error(png, "out of memory");
+    }
+    memcpy(j->out.data + j->out.size, data, n);
+    j->out.size += n;
+}
+
+static void png_on_flush(png_structp png) { (void)png; }
+
+static bool little_endian(void)
+{
+    const uint16_t one = 1;
+    return *(const uint8_t *)&one == 1;
+}
+
+/* 0 on success, -1 after a libpng error or a refused size. */
+static int png_read(png_job *j)
+{
+    if (setjmp(png_jmpbuf(j->png)))
+        return -1;
+    png_set_read_fn(j->png, j, png_on_read);
+    png_set_user_limits(j->png, PNG_UINT_31_MAX, PNG_UINT_31_MAX);
+    png_read_info(j->png, j->info);
+    png_uint_32 w = 0, h = 0;
+    int depth = 0, color = 0, interlace = 0;
+    png_get_IHDR(j->png, j->info, &w, &h, &depth, &color, &interlace, NULL, NULL);
+    if (!size_ok(j->ctx, w, h)) {
+        j->over_limit = true;
+        snprintf(j->message, sizeof j->message, "image size %lux%lu is over the limits", (unsigned long)w,
+                 (unsigned long)h);
+        return -1;
+    }
+    png_set_expand(j->png); /* palette -> RGB, gray < 8 bits -> 8, tRNS -> alpha */
+    if (depth == 16 && little_endian())
+        png_set_swap(j->png);
+    png_set_interlace_handling(j->png);
+    png_read_update_info(j->png, j->info);
+    int channels = png_get_channels(j->png, j->info);
+    int bits = png_get_bit_depth(j->png, j->info);
+    size_t rowbytes = png_get_rowbytes(j->png, j->info);
+    if (channels < 1 || channels > 4 || !(bits == 8 || bits == 16) ||
+        rowbytes != (size_t)w * (size_t)channels * (size_t)(bits / 8)) {
+        snprintf(j->message, sizeof j->message, "unexpected layout after conversion (%d channels of %d bits)",
+                 channels, bits);
+        return -1;
+    }
+    j->px.width = (int)w;
+    j->px.height = (int)h;
+    j->px.channels = channels;
+    j->px.bytes_per_channel = bits / 8;
+    j->px.format = TEXRES__IMAGE_PNG;
+    size_t total;
+    if (!texres__mul_ok(rowbytes, h, &total)) {
+        j->over_limit = true;
+        snprintf(j->message, sizeof j->message, "image too large");
+        return -1;
+    }
+    j->px.data = texres__alloc(j->ctx, total);
+    j->rows = texres__calloc(j->ctx, h, sizeof *j->rows);
+    if (!j->px.data || !j->rows) {
+        j->out_of_memory = true;
+        return -1;
+    }
+    for (png_uint_32 y = 0; y < h; y++)
+        j->rows[y] = (png_bytep)j->px.data + (size_t)y * rowbytes;
+    png_read_image(j->png, j->rows);
+    png_read_end(j->png, NULL);
+    return 0;
+}
+
+static texres_result decode_png(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
+                                texres__pixels *out)
+{
+    texres_result r = TEXRES_OK;
+    png_job j = {.ctx = ctx, .name = name, .src = data, .src_size = size};
+    j.png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, &j, png_on_error, png_on_warning, &j, png_on_malloc,
+                                     png_on_free);
+    if (j.png)
+        j.info = png_create_info_struct(j.png);
+    if (!j.png || !j.info) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+        goto done;
+    }
+    if (png_read(&j) != 0) {
+        if (j.out_of_memory)
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+        else if (j.over_limit)
+            r = limit_error(ctx, name, (uint64_t)png_get_image_width(j.png, j.info),
+                            (uint64_t)png_get_image_height(j.png, j.info));
+        else
+            r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: bad PNG: %s", name, j.message);
+        goto done;
+    }
+    *out = j.px;
+    j.px.data = NULL;
+done:
+    if (j.png)
+        png_destroy_read_struct(&j.png, j.info ? &j.info : NULL, NULL);
+    texres__free(ctx, j.px.data);
+    texres__free(ctx, j.rows);
+    return r;
+}
+
+static int png_write(png_job *j, const texres__pixels *px)
+{
+    if (setjmp(png_jmpbuf(j->png)))
+        return -1;
+    static const int color_types[5] = {0, PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA, PNG_COLOR_TYPE_RGB,
+                                       PNG_COLOR_TYPE_RGB_ALPHA};
+    png_set_write_fn(j->png, j, png_on_write, png_on_flush);
+    png_set_user_limits(j->png, PNG_UINT_31_MAX, PNG_UINT_31_MAX);
+    png_set_compression_level(j->png, PNG_ZLIB_LEVEL);
+    png_set_IHDR(j->png, j->info, (png_uint_32)px->width, (png_uint_32)px->height, px->bytes_per_channel * 8,
+                 color_types[px->channels], PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(j->png, j->info);
+    if (px->bytes_per_channel == 2 && little_endian())
+        png_set_swap(j->png);
+    size_t stride = (size_t)px->width * (size_t)px->channels * (size_t)px->bytes_per_channel;
+    for (int y = 0; y < px->height; y++)
+        png_write_row(j->png, (png_const_bytep)px->data + (size_t)y * stride);
+    png_write_end(j->png, NULL);
+    return 0;
+}
+
+texres_result texres__image_encode_png(texres_context *ctx, const texres__pixels *px, const char *name,
+                                       uint8_t **out_data, size_t *out_size)
+{
+    if (!px || !px->data || px->channels < 1 || px->channels > 4 ||
+        !(px->bytes_per_channel == 1 || px->bytes_per_channel == 2))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: PNG takes 1 to 4 channels of 8 or 16 bits",
+                             name);
+    if (!size_ok(ctx, (uint64_t)(px->width > 0 ? px->width : 0), (uint64_t)(px->height > 0 ? px->height : 0)))
+        return limit_error(ctx, name, (uint64_t)(px->width > 0 ? px->width : 0),
+                           (uint64_t)(px->height > 0 ? px->height : 0));
+    texres_result r = TEXRES_OK;
+    png_job j = {.ctx = ctx, .name = name, .out = {.ctx = ctx}};
+    j.png = png_create_write_struct_2(PNG_LIBPNG_VER_STRING, &j, png_on_error, png_on_warning, &j, png_on_malloc,
+                                      png_on_free);
+    if (j.png)
+        j.info = png_create_info_struct(j.png);
+    if (!j.png || !j.info) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+        goto done;
+    }
+    if (png_write(&j, px) != 0) {
+        r = j.out_of_memory ? texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name)
+                            : texres__error(ctx, TEXRES_ERROR_IO, "%s: encoding PNG failed: %s", name, j.message);
+        goto done;
+    }
+    *out_data = j.out.data;
+    *out_size = j.out.size;
+    j.out.data = NULL;
+done:
+    if (j.png)
+        png_destroy_write_struct(&j.png, j.info ? &j.info : NULL);
+    texres__free(ctx, j.out.data);
+    return r;
+}
+
+/* ------------------------------------------------------------------ JPEG */
+
+typedef struct jpeg_job {
+    struct jpeg_error_mgr err; /* first: libjpeg hands back this pointer */
+    jmp_buf jump;
+    texres_context *ctx;
+    const char *name;
+    struct jpeg_decompress_struct d;
+    struct jpeg_compress_struct c;
+    struct jpeg_destination_mgr dest;
+    membuf out;
+    texres__pixels px;
+    bool over_limit, unsupported, out_of_memory;
+    char message[JMSG_LENGTH_MAX + 64];
+} jpeg_job;
+
+static void jpeg_on_error(j_common_ptr cinfo)
+{
+    jpeg_job *j = (jpeg_job *)cinfo->err;
+    char buf[JMSG_LENGTH_MAX];
+    (*cinfo->err->format_message)(cinfo, buf);
+    snprintf(j->message, sizeof j->message, "%s", buf);
+    longjmp(j->jump, 1);
+}
+
+static void jpeg_on_message(j_common_ptr cinfo, int level)
+{
+    jpeg_job *j = (jpeg_job *)cinfo->err;
+    if (level < 0 && cinfo->err->num_warnings++ == 0) { /* a corrupt-data warning: say it once */
+        char buf[JMSG_LENGTH_MAX];
+        (*cinfo->err->format_message)(cinfo, buf);
+        texres__log(j->ctx, TEXRES_LOG_WARNING, "%s: libjpeg: %s", j->name, buf);
+    }
+}
+
+static int jpeg_read(jpeg_job *j, const uint8_t *data, size_t size)
+{
+    if (setjmp(j->jump))
+        return -1;
+    jpeg_create_decompress(&j->d);
+    /* libjpeg-turbo's jpeg_mem_src takes an unsigned long size */
+    jpeg_mem_src(&j->d, (const unsigned char *)data, (unsigned long)size);
+    jpeg_read_header(&j->d, TRUE);
+    if (!size_ok(j->ctx, j->d.image_width, j->d.image_height)) {
+        j->over_limit = true;
+        return -1;
+    }
+    switch (j->d.jpeg_color_space) {
+    case JCS_GRAYSCALE:
+        j->d.out_color_space = JCS_GRAYSCALE;
+        break;
+    case JCS_YCbCr:
+    case JCS_RGB:
+        j->d.out_color_space = JCS_RGB;
+        break;
+    default:
+        j->unsupported = true;
+        snprintf(j->message, sizeof j->message, "JPEG colour space %d (CMYK/YCCK) is not supported",
+                 (int)j->d.jpeg_color_space);
+        return -1;
+    }
+    j->d.dct_method = JDCT_ISLOW;
+    jpeg_start_decompress(&j->d);
+    int ch = j->d.output_components;
+    if (ch != 1 && ch != 3) {
+        snprintf(j->message, sizeof j->message, "unexpected %d output components", ch);
+        return -1;
+    }
+    j->px.width = (int)j->d.output_width;
+    j->px.height = (int)j->d.output_height;
+    j->px.channels = ch;
+    j->px.bytes_per_channel = 1;
+    j->px.format = TEXRES__IMAGE_JPEG;
+    size_t total;
+    if (!texres__mul_ok((size_t)j->px.width * (size_t)ch, (size_t)j->px.height, &total)) {
+        j->over_limit = true;
+        return -1;
+    }
+    j->px.data = texres__alloc(j->ctx, total);
+    if (!j->px.data) {
+        j->out_of_memory = true;
+        return -1;
+    }
+    size_t stride = (size_t)j->px.width * (size_t)ch;
+    while (j->d.output_scanline < j->d.output_height) {
+        JSAMPROW row = (JSAMPROW)j->px.data + (size_t)j->d.output_scanline * stride;
+        jpeg_read_scanlines(&j->d, &row, 1);
+    }
+    jpeg_finish_decompress(&j->d);
+    return 0;
+}
+
+static texres_result decode_jpeg(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
+                                 texres__pixels *out)
+{
+    if (size > (size_t)0xffffffffu)
+        return texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: JPEG of %zu bytes is too large", name, size);
+    jpeg_job *j = texres__calloc(ctx, 1, sizeof *j); /* the jmp_buf and libjpeg state are large */
+    if (!j)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+    j->ctx = ctx;
+    j->name = name;
+    j->d.err = jpeg_std_error(&j->err);
+    j->err.error_exit = jpeg_on_error;
+    j->err.emit_message = jpeg_on_message;
+    texres_result r = TEXRES_OK;
+    if (jpeg_read(j, data, size) != 0) {
+        if (j->over_limit)
+            r = limit_error(ctx, name, j->d.image_width, j->d.image_height);
+        else if (j->out_of_memory)
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+        else if (j->unsupported)
+            r = texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: %s", name, j->message);
+        else
+            r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: bad JPEG: %s", name, j->message);
+    } else {
+        *out = j->px;
+        j->px.data = NULL;
+    }
+    jpeg_destroy_decompress(&j->d);
+    texres__free(ctx, j->px.data);
+    texres__free(ctx, j);
+    return r;
+}
+
+#define JPEG_CHUNK 65536
+
+static void jdest_init(j_compress_ptr c)
+{
+    jpeg_job *j = (jpeg_job *)c->err;
+    if (!membuf_reserve(&j->out, JPEG_CHUNK)) {
+        j->out_of_memory = true;
+        longjmp(j->jump, 1);
+    }
+    c->dest->next_output_byte = j->out.data;
+    c->dest->free_in_buffer = j->out.cap;
+}
+
+static boolean jdest_empty(j_compress_ptr c)
+{
+    jpeg_job *j = (jpeg_job *)c->err;
+    j->out.size = j->out.cap; /* the whole buffer is full */
+    if (!membuf_reserve(&j->out, JPEG_CHUNK)) {
+        j->out_of_memory = true;
+        longjmp(j->jump, 1);
+    }
+    c->dest->next_output_byte = j->out.data + j->out.size;
+    c->dest->free_in_buffer = j->out.cap - j->out.size;
+    return TRUE;
+}
+
+static void jdest_term(j_compress_ptr c)
+{
+    jpeg_job *j = (jpeg_job *)c->err;
+    j->out.size = (size_t)(c->dest->next_output_byte - j->out.data);
+}
+
+static int jpeg_write(jpeg_job *j, const texres__pixels *px, int quality, bool full_chroma)
+{
+    if (setjmp(j->jump))
+        return -1;
+    jpeg_create_compress(&j->c);
+    j->dest.init_destination = jdest_init;
+    j->dest.empty_output_buffer = jdest_empty;
+    j->dest.term_destination = jdest_term;
+    j->c.dest = &j->dest;
+    j->c.image_width = (JDIMENSION)px->width;
+    j->c.image_height = (JDIMENSION)px->height;
+    j->c.input_components = px->channels;
+    j->c.in_color_space = px->channels == 1 ? JCS_GRAYSCALE : JCS_RGB;
+    jpeg_set_defaults(&j->c);
+    jpeg_set_quality(&j->c, quality, TRUE);
+    j->c.dct_method = JDCT_ISLOW;
+    j->c.optimize_coding = TRUE;
+    if (full_chroma && px->channels == 3)
+        for (int k = 0; k < 3; k++)
+            j->c.comp_info[k].h_samp_factor = j->c.comp_info[k].v_samp_factor = 1;
+    jpeg_start_compress(&j->c, TRUE);
+    size_t stride = (size_t)px->width * (size_t)px->channels;
+    while (j->c.next_scanline < j->c.image_height) {
+        JSAMPROW row = (JSAMPROW)px->data + (size_t)j->c.next_scanline * stride;
+        jpeg_write_scanlines(&j->c, &row, 1);
+    }
+    jpeg_finish_compress(&j->c);
+    return 0;
+}
+
+texres_result texres__image_encode_jpeg(texres_context *ctx, const texres__pixels *px, int quality, bool full_chroma,
+                                        const char *name, uint8_t **out_data, size_t *out_size)
+{
+    if (!px || !px->data || !(px->channels == 1 || px->channels == 3) || px->bytes_per_channel != 1)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: JPEG takes 8-bit gray or RGB", name);
+    if (!size_ok(ctx, (uint64_t)(px->width > 0 ? px->width : 0), (uint64_t)(px->height > 0 ? px->height : 0)) ||
+        px->width > 65500 || px->height > 65500)
+        return limit_error(ctx, name, (uint64_t)(px->width > 0 ? px->width : 0),
+                           (uint64_t)(px->height > 0 ? px->height : 0));
+    if (quality < 1 || quality > 100)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: JPEG quality %d is not in 1..100", name,
+                             quality);
+    jpeg_job *j = texres__calloc(ctx, 1, sizeof *j);
+    if (!j)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+    j->ctx = ctx;
+    j->name = name;
+    j->out.ctx = ctx;
+    j->c.err = jpeg_std_error(&j->err);
+    j->err.error_exit = jpeg_on_error;
+    j->err.emit_message = jpeg_on_message;
+    texres_result r = TEXRES_OK;
+    if (jpeg_write(j, px, quality, full_chroma) != 0) {
+        r = j->out_of_memory ? texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name)
+                             : texres__error(ctx, TEXRES_ERROR_IO, "%s: encoding JPEG failed: %s", name, j->message);
+    } else {
+        *out_data = j->out.data;
+        *out_size = j->out.size;
+        j->out.data = NULL;
+    }
+    jpeg_destroy_compress(&j->c);
+    texres__free(ctx, j->out.data);
+    texres__free(ctx, j);
+    return r;
+}
+
+/* ------------------------------------------------------------------ entry */
+
+texres_result texres__image_decode(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
+                                   texres__pixels *out)
+{
+    if (!ctx)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    if (!name)
+        name = "image";
+    if (!data || !out)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: no data to decode", name);
+    texres__image_info info;
+    texres_result r = texres__image_probe(ctx, data, size, name, &info);
+    if (r != TEXRES_OK)
+        return r;
+    switch (info.format) {
+    case TEXRES__IMAGE_PNG:
+        return decode_png(ctx, data, size, name, out);
+    case TEXRES__IMAGE_JPEG:
+        return decode_jpeg(ctx, data, size, name, out);
+    case TEXRES__IMAGE_WEBP:
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: decoding WebP is not supported", name);
+    case TEXRES__IMAGE_EXR:
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: decoding OpenEXR is not supported", name);
+    case TEXRES__IMAGE_KTX2:
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: decoding KTX2 is not supported", name);
+    default:
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: unknown image format", name);
+    }
+}
+
+texres_result texres__image_decode_file(texres_context *ctx, const char *path, texres__pixels *out)
+{
+    if (!ctx)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    if (!path)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "texres__image_decode_file: no path");
+    uint8_t *data;
+    size_t size;
+    texres_result r = texres__read_file(ctx, path, &data, &size);
+    if (r != TEXRES_OK)
+        return r;
+    r = texres__image_decode(ctx, data, size, path, out);
+    texres__free(ctx, data);
+    return r;
+}

@@ -1,0 +1,56 @@
+/* Private image codecs: decoding PNG (8/16-bit) and JPEG into interleaved
+ * sample buffers, and encoding them back (PNG 8/16-bit, JPEG) into memory.
+ * Invariant: sizes are checked against ctx->limits from the header, before
+ * any pixel memory is allocated; libpng/libjpeg errors never escape as
+ * longjmps past decode.c. */
+#ifndef TEXRES_IMAGE_DECODE_H
+#define TEXRES_IMAGE_DECODE_H
+
+#include "image.h"
+
+/* Decoded pixels: width*height*channels samples, interleaved (gray, gray+alpha,
+ * RGB, RGBA), rows tightly packed, top row first. Sample type by
+ * bytes_per_channel: 1 = uint8_t, 2 = uint16_t (host byte order), 4 = float.
+ * data is allocated through the context; free it with texres__pixels_free. */
+typedef struct texres__pixels {
+    int width, height;
+    int channels;            /* 1..4 */
+    int bytes_per_channel;   /* 1, 2 or 4 */
+    texres__image_format format; /* what it was decoded from (UNKNOWN when made in memory) */
+    void *data;
+} texres__pixels;
+
+/* Allocates px->data for px's width/height/channels/bytes_per_channel
+ * (checked against the limits). name is for the error message. */
+texres_result texres__pixels_alloc(texres_context *ctx, texres__pixels *px, const char *name);
+/* Frees px->data and zeroes px; NULL or empty does nothing. */
+void texres__pixels_free(texres_context *ctx, texres__pixels *px);
+
+/* Decodes an encoded PNG or JPEG image held in memory. PNG: palette and tRNS
+ * expanded to RGB(A), gray below 8 bits expanded to 8, 16-bit kept as 16-bit.
+ * JPEG: gray stays 1 channel, YCbCr becomes RGB; CMYK is unsupported.
+ * Colour values are returned as stored (sRGB-encoded or data), with no
+ * gamma or ICC conversion. On failure *out is untouched and the context's
+ * error reads "<name>: <why>": TEXRES_ERROR_INVALID_DATA for a malformed
+ * image, TEXRES_ERROR_UNSUPPORTED for another format (WebP, EXR, KTX2),
+ * TEXRES_ERROR_LIMIT when the size breaks ctx->limits,
+ * TEXRES_ERROR_OUT_OF_MEMORY. Thread-safe for distinct contexts; with one
+ * context only the error message is shared. */
+texres_result texres__image_decode(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
+                                   texres__pixels *out);
+/* Same for a file (at most limits.max_file_bytes); TEXRES_ERROR_IO when it
+ * cannot be read. */
+texres_result texres__image_decode_file(texres_context *ctx, const char *path, texres__pixels *out);
+
+/* Encoders into a buffer allocated through ctx (*out_data, free with
+ * texres__free). PNG takes 8- or 16-bit pixels; zlib level 3 (a fast level:
+ * these images are written once, read by renderers). */
+texres_result texres__image_encode_png(texres_context *ctx, const texres__pixels *px, const char *name,
+                                       uint8_t **out_data, size_t *out_size);
+/* JPEG takes 8-bit gray or RGB (an alpha channel is refused); quality 1..100;
+ * full_chroma: 4:4:4 (for normal and data maps, where chroma subsampling
+ * mixes unrelated channels), else libjpeg's 4:2:0. */
+texres_result texres__image_encode_jpeg(texres_context *ctx, const texres__pixels *px, int quality, bool full_chroma,
+                                        const char *name, uint8_t **out_data, size_t *out_size);
+
+#endif

@@ -1,0 +1,2 @@
+texres_test(resize decode_png_roundtrip_8_and_16 decode_jpeg_roundtrip decode_shared_textures
+  decode_limits_before_allocation decode_malformed)
