@@ -150,6 +150,13 @@ typedef enum texres_texture_source {
  * deterministic. Return 0 on success. */
 typedef int (*texres_synthesize_fn)(void *user, int width, int height, int channels, float *out_pixels);
 
+/* A generator parameter as text: numbers ("8", "0.5"), colours ("r,g,b",
+ * sRGB in [0,1]), names ("simplex") or paths. */
+typedef struct texres_param {
+    const char *key;
+    const char *value;
+} texres_param;
+
 typedef struct texres_texture_desc {
     texres_texture_source source;
     const char *name;             /* for reports (uri or a label); copied */
@@ -161,7 +168,17 @@ typedef struct texres_texture_desc {
     int bytes_per_channel;        /* 1, 2 or 4; 0: 1 */
     texres_synthesize_fn synthesize;  /* TEXRES_SOURCE_PROCEDURAL */
     void *user;                   /* kept, not owned: must outlive the scene */
-    const char *command;          /* TEXRES_SOURCE_COMMAND: template, copied */
+    /* TEXRES_SOURCE_COMMAND: an argv template, copied, e.g.
+     * "gen --size {w}x{h} -o {out}". Split into words at blanks ('...' and
+     * "..." group, no shell), then {w} {h} {channels} {out} are replaced in
+     * each word; the command must write a PNG of exactly w x h to {out}. */
+    const char *command;
+    /* TEXRES_SOURCE_PROCEDURAL with synthesize NULL: a built-in generator by
+     * name (texres_generator_get) and its parameters (missing ones take their
+     * defaults); all copied, checked when the texture is added. */
+    const char *generator;
+    const texres_param *params;
+    int param_count;
 } texres_texture_desc;
 
 typedef enum texres_alpha_mode {
@@ -315,7 +332,17 @@ typedef struct texres_estimate_options {
     int max_layers;               /* surfaces a ray may pass through (BLEND); 0: 8 */
     int tile_size;                /* pre-pass tile side in pixels; 0: 32 */
     int keep_levels;              /* non-zero: keep the first view's per-pixel levels (texres_estimate_get_levels) */
+    /* Specular chains: reflections off mirrors and refractions through thick
+     * glass followed per path; 0: 4; TEXRES_SPECULAR_OFF: none. */
+    int specular_depth;
+    /* Metallic (>= 0.9) surfaces with roughness factor below mirror_roughness
+     * are perfect mirrors (0: 0.02); below glossy_roughness (0: 0.1, at least
+     * mirror_roughness) they are near-specular and followed in the mirror
+     * direction too, as LuxCore does, with the mirror's footprint. */
+    float mirror_roughness, glossy_roughness;
 } texres_estimate_options;
+
+#define TEXRES_SPECULAR_OFF (-1)
 
 /* Default bias for a kind: +1 for normal maps (clearcoat normal too), 0 otherwise. */
 float texres_estimate_default_bias(texres_kind kind);
@@ -329,6 +356,7 @@ typedef struct texres_texture_result {
     uint32_t kinds;               /* bit (1u << texres_kind) per use */
     int seen;                     /* some pre-pass sample uses it */
     uint64_t samples;             /* pre-pass samples that use it */
+    uint64_t specular_samples;    /* of them, reached through mirrors or glass */
     double density[2];            /* texels per UV unit along u, v (0,0 when unseen) */
     int original[2];              /* 0,0 when unknown */
     int chosen[2];
@@ -346,6 +374,7 @@ typedef struct texres_estimate_stats {
     uint64_t primary_rays;        /* camera rays */
     uint64_t rays;                /* all rays traced (continuations included) */
     uint64_t hits;                /* surface samples recorded */
+    uint64_t specular_rays;       /* rays spawned by reflection or refraction */
     double build_ms;              /* of prepass_ms: building the backend's scene (BVH) */
     double prepass_ms, estimate_ms;
     uint64_t bytes_original, bytes_chosen;
@@ -378,6 +407,43 @@ typedef struct texres_report_timing {
 } texres_report_timing;
 texres_result texres_estimate_save_report(const texres_estimate *est, const char *path,
                                           const texres_report_timing *timing);
+
+/* ------------------------------------------------------------------ synthesis */
+
+typedef struct texres_generator_param_info {
+    const char *name;
+    const char *default_value;    /* as text; never NULL */
+    const char *help;             /* one line: meaning, unit, range */
+} texres_generator_param_info;
+
+/* A built-in generator. Implicit ones (noise, marble, ...) take their
+ * parameters in UV units, so one parameter set gives the same picture at
+ * any size, sampled finer; octaves and edges finer than about two texels of
+ * the requested size are faded out rather than aliased. Every generator
+ * takes `seed`. Static data: valid for the life of the process. */
+typedef struct texres_generator_info {
+    const char *name;             /* "noise", "marble", ..., "quilt" */
+    const char *summary;
+    int param_count;
+    const texres_generator_param_info *params;
+} texres_generator_info;
+
+/* Number of built-in generators; texres_generator_get(0..count-1) lists them.
+ * No context needed; thread-safe. */
+int texres_generator_count(void);
+/* TEXRES_ERROR_INVALID_ARGUMENT when index is out of range. */
+texres_result texres_generator_get(int index, texres_generator_info *out_info);
+
+/* Runs built-in generator `name` at width x height: out_pixels holds
+ * width*height*channels floats (caller-owned), row-major, top row first,
+ * texel (x, y) centred on uv ((x+0.5)/width, (y+0.5)/height); colour in
+ * sRGB-encoded [0,1] (channels 1: luma, 2: luma+alpha, 3: RGB, 4: RGBA).
+ * params may be NULL (count 0). Tiled over the context's threads; the
+ * result is identical for any thread count. Fails with INVALID_ARGUMENT for
+ * an unknown generator, key or bad value, LIMIT for a size over the
+ * context's limits, IO/INVALID_DATA for an exemplar that cannot be read. */
+texres_result texres_synth_run(texres_context *ctx, const char *name, const texres_param *params, int param_count,
+                               int width, int height, int channels, float *out_pixels);
 
 /* ------------------------------------------------------------------ images */
 

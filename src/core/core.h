@@ -100,5 +100,13 @@ void texres__m4_identity(float m[16]);
 void texres__m4_mul(const float a[16], const float b[16], float out[16]); /* out = a*b; out may alias */
 texres__v3 texres__m4_point(const float m[16], texres__v3 p);
 texres__v3 texres__m4_vector(const float m[16], texres__v3 v);
+/* Inverse transpose of m's 3x3 part (row-major 3x3 out), for normals; a
+ * singular m gives its plain 3x3 part. */
+void texres__m4_normal_matrix(const float m[16], float out[9]);
+static inline texres__v3 texres__m3_apply(const float a[9], texres__v3 v)
+{
+    return texres__v3_make(a[0] * v.x + a[1] * v.y + a[2] * v.z, a[3] * v.x + a[4] * v.y + a[5] * v.z,
+                           a[6] * v.x + a[7] * v.y + a[8] * v.z);
+}
 
 #endif

@@ -80,6 +80,20 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
     if (o->max_layers < 1 || o->max_layers > 64)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: max layers %d is not in [1, 64]",
                              o->max_layers);
+    if (o->specular_depth == 0)
+        o->specular_depth = 4;
+    if (o->specular_depth != TEXRES_SPECULAR_OFF && (o->specular_depth < 0 || o->specular_depth > 64))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: specular depth %d is not in [0, 64]",
+                             o->specular_depth);
+    if (o->mirror_roughness == 0)
+        o->mirror_roughness = 0.02f;
+    if (o->glossy_roughness == 0)
+        o->glossy_roughness = 0.1f;
+    if (!(o->mirror_roughness >= 0 && o->mirror_roughness <= 1 && o->glossy_roughness >= 0 &&
+          o->glossy_roughness <= 1))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: roughness thresholds must be in [0, 1]");
+    if (o->glossy_roughness < o->mirror_roughness)
+        o->glossy_roughness = o->mirror_roughness;
     if (o->tile_size == 0)
         o->tile_size = 32;
     if (o->tile_size < 4 || o->tile_size > 32)
@@ -281,6 +295,7 @@ static void reduce_samples(const texres_scene *scene, const mat_groups *groups, 
         for (int g = 0; g < mg->count; g++) {
             texres__accum *a = &acc[mg->groups[g].texture];
             a->samples++;
+            a->specular_samples += (s->flags & TEXRES__SAMPLE_SPECULAR) != 0;
             double d[2];
             if (!group_density(scene, s, &mg->groups[g], filter, d))
                 continue;
@@ -395,7 +410,11 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     if (r != TEXRES_OK)
         goto fail;
     t_build = texres__now_ms() - t_build;
-    texres__prepass_options po = {.max_layers = est->opts.max_layers, .tile_size = est->opts.tile_size};
+    texres__prepass_options po = {.max_layers = est->opts.max_layers,
+                                  .tile_size = est->opts.tile_size,
+                                  .specular_depth = est->opts.specular_depth < 0 ? 0 : est->opts.specular_depth,
+                                  .mirror_roughness = est->opts.mirror_roughness,
+                                  .glossy_roughness = est->opts.glossy_roughness};
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
     double t_reduce = 0;
@@ -437,6 +456,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
                 bias = est->opts.bias[k];
         res->bias = isfinite(bias) ? bias : 0;
         res->samples = acc[t].samples;
+        res->specular_samples = acc[t].specular_samples;
         res->seen = acc[t].samples > 0;
         bool dense = acc[t].dense_samples > 0;
         if (dense) {
@@ -482,6 +502,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     st->primary_rays = ps.primary_rays;
     st->rays = ps.rays;
     st->hits = ps.hits;
+    st->specular_rays = ps.specular_rays;
     st->bytes_original = total_orig;
     st->bytes_chosen = total_chosen;
     st->options = est->opts;

@@ -23,6 +23,7 @@
 
 typedef struct texres__accum {
     uint64_t samples;             /* samples that see the texture */
+    uint64_t specular_samples;    /* of them, through mirrors or glass */
     uint64_t dense_samples;       /* of them, with a usable density */
     double weight;                /* final pixels of the dense samples */
     double max[2];

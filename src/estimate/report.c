@@ -59,6 +59,7 @@ static cJSON *build_report(const texres_estimate *est, const texres_report_timin
     cJSON_AddNumberToObject(pre, "views", st->views);
     cJSON_AddNumberToObject(pre, "rays", (double)st->rays);
     cJSON_AddNumberToObject(pre, "hits", (double)st->hits);
+    cJSON_AddNumberToObject(pre, "specular_rays", (double)st->specular_rays);
 
     cJSON *opt = cJSON_AddObjectToObject(root, "options");
     cJSON_AddNumberToObject(opt, "prepass_scale", tidy(o->prepass_scale));
@@ -69,6 +70,9 @@ static cJSON *build_report(const texres_estimate *est, const texres_report_timin
     cJSON_AddNumberToObject(opt, "percentile", tidy(o->percentile));
     cJSON_AddStringToObject(opt, "unseen", o->unseen == TEXRES_UNSEEN_MIN ? "min" : "keep");
     cJSON_AddNumberToObject(opt, "max_layers", o->max_layers);
+    cJSON_AddNumberToObject(opt, "specular_depth", o->specular_depth < 0 ? 0 : o->specular_depth);
+    cJSON_AddNumberToObject(opt, "mirror_roughness", tidy(o->mirror_roughness));
+    cJSON_AddNumberToObject(opt, "glossy_roughness", tidy(o->glossy_roughness));
     cJSON *bias = cJSON_AddObjectToObject(opt, "bias");
     for (int k = 0; k < TEXRES_KIND_COUNT; k++)
         cJSON_AddNumberToObject(bias, texres_kind_name((texres_kind)k), o->bias[k]);
@@ -93,6 +97,7 @@ static cJSON *build_report(const texres_estimate *est, const texres_report_timin
         cJSON_AddStringToObject(j, "source", source_name(r->source));
         cJSON_AddBoolToObject(j, "seen", r->seen);
         cJSON_AddNumberToObject(j, "samples", (double)r->samples);
+        cJSON_AddNumberToObject(j, "specular_samples", (double)r->specular_samples);
         if (r->density[0] > 0 || r->density[1] > 0) {
             double d[2] = {tidy(r->density[0]), tidy(r->density[1])};
             cJSON_AddItemToObject(j, "density", cJSON_CreateDoubleArray(d, 2));

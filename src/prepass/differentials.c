@@ -58,3 +58,38 @@ bool texres__uv_from_deltas(const float ab[4], const float *t0, const float *t1,
     out[3] = ab[2] * dv1 + ab[3] * dv2; /* dv/dy */
     return isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]) && isfinite(out[3]);
 }
+
+void texres__reflect(texres__v3 d, const texres__v3 dd[2], texres__v3 n, const texres__v3 dn[2], texres__v3 *out_r,
+                     texres__v3 out_dr[2])
+{
+    /* r = d - 2(d.n)n;  dr = dd - 2[(d.n) dn + (dd.n + d.dn) n] */
+    float dn0 = texres__v3_dot(d, n);
+    *out_r = texres__v3_sub(d, texres__v3_scale(n, 2 * dn0));
+    for (int k = 0; k < 2; k++) {
+        float ddn = texres__v3_dot(dd[k], n) + texres__v3_dot(d, dn[k]);
+        out_dr[k] = texres__v3_sub(dd[k], texres__v3_scale(texres__v3_add(texres__v3_scale(dn[k], dn0),
+                                                                          texres__v3_scale(n, ddn)),
+                                                           2));
+    }
+}
+
+bool texres__refract(texres__v3 d, const texres__v3 dd[2], texres__v3 n, const texres__v3 dn[2], float eta,
+                     texres__v3 *out_t, texres__v3 out_dt[2])
+{
+    /* t = eta d + mu n, mu = eta cos_i - cos_t, cos_i = -d.n;
+     * dmu = (eta - eta^2 cos_i / cos_t) dcos_i;  dt = eta dd + mu dn + dmu n */
+    float cos_i = -texres__v3_dot(d, n);
+    float sin2_t = eta * eta * (1 - cos_i * cos_i);
+    if (sin2_t >= 1)
+        return false;
+    float cos_t = sqrtf(1 - sin2_t);
+    float mu = eta * cos_i - cos_t;
+    *out_t = texres__v3_add(texres__v3_scale(d, eta), texres__v3_scale(n, mu));
+    for (int k = 0; k < 2; k++) {
+        float dcos_i = -(texres__v3_dot(dd[k], n) + texres__v3_dot(d, dn[k]));
+        float dmu = (eta - eta * eta * cos_i / cos_t) * dcos_i;
+        out_dt[k] = texres__v3_add(texres__v3_scale(dd[k], eta),
+                                   texres__v3_add(texres__v3_scale(dn[k], mu), texres__v3_scale(n, dmu)));
+    }
+    return true;
+}

@@ -22,6 +22,7 @@ typedef struct texres__view_setup {
 
 enum {
     TEXRES__SAMPLE_DIFF_OK = 1,   /* the differentials transferred (not grazing) */
+    TEXRES__SAMPLE_SPECULAR = 2,  /* reached through a mirror or glass (reflection, refraction, thin transmission) */
 };
 
 /* One surface hit seen from the camera. */
@@ -30,7 +31,7 @@ typedef struct texres__sample {
     int32_t material;             /* -1: default material */
     float weight;                 /* final pixels it stands for */
     uint8_t uv_mask;              /* bit k: jac[k] is valid */
-    uint8_t layer;                /* 0: first surface along the ray; 1: behind one BLEND surface, ... */
+    uint8_t layer;                /* surfaces passed before this one (BLEND, thin glass, masked out, specular) */
     uint8_t flags;                /* TEXRES__SAMPLE_* */
     uint8_t pad;
     float jac[TEXRES_MAX_UV_SETS][4]; /* du/dx, du/dy, dv/dx, dv/dy per final pixel */
@@ -53,13 +54,28 @@ typedef struct texres__samples {
 void texres__samples_clear(texres_context *ctx, texres__samples *s);
 
 typedef struct texres__prepass_options {
-    int max_layers;               /* >= 1 */
+    int max_layers;               /* >= 1: straight pass-throughs (BLEND, thin glass, alpha cut-outs) */
     int tile_size;                /* >= 4 */
+    int specular_depth;           /* >= 0: reflections/refractions followed */
+    float mirror_roughness;       /* metallic surfaces below: perfect mirrors */
+    float glossy_roughness;       /* metallic surfaces below: followed in the mirror direction */
 } texres__prepass_options;
 
 typedef struct texres__prepass_stats {
     uint64_t primary_rays, rays, hits;
+    uint64_t specular_rays;       /* rays spawned by reflection or refraction */
 } texres__prepass_stats;
+
+/* Specular transport of a ray and its differentials (Igehy 1999; pbrt-v4's
+ * SurfaceInteraction::SpawnRay). d and its differentials dd[2] must be
+ * normalized-direction derivatives; n is the unit shading normal facing the
+ * incoming ray (d.n < 0) and dn[2] its derivatives. reflect: r and dr.
+ * refract: eta = n_incident / n_transmitted; returns false on total
+ * internal reflection (then reflect). */
+void texres__reflect(texres__v3 d, const texres__v3 dd[2], texres__v3 n, const texres__v3 dn[2], texres__v3 *out_r,
+                     texres__v3 out_dr[2]);
+bool texres__refract(texres__v3 d, const texres__v3 dd[2], texres__v3 n, const texres__v3 dn[2], float eta,
+                     texres__v3 *out_t, texres__v3 out_dt[2]);
 
 typedef struct texres__prepass_backend {
     const char *name;

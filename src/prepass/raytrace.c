@@ -17,6 +17,7 @@ typedef struct rt_state {
     RTCScene top;
     RTCScene *mesh_scenes; /* NULL for meshes without triangles */
     size_t mesh_count;
+    float *normal_matrices; /* per instance: inverse transpose of the 3x3 part, row-major */
 } rt_state;
 
 static void device_error(void *user, enum RTCError code, const char *str)
@@ -37,6 +38,7 @@ static void rt_release(void *state)
         if (st->mesh_scenes[i])
             rtcReleaseScene(st->mesh_scenes[i]);
     texres__free(ctx, st->mesh_scenes);
+    texres__free(ctx, st->normal_matrices);
     if (st->device)
         rtcReleaseDevice(st->device);
     texres__free(ctx, st);
@@ -95,6 +97,13 @@ static texres_result rt_create(texres_scene *scene, void **out_state)
         rtcCommitScene(s);
         st->mesh_scenes[i] = s;
     }
+    st->normal_matrices = texres__calloc(ctx, 9 * scene->instance_count + 1, sizeof(float));
+    if (!st->normal_matrices) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
+        goto fail;
+    }
+    for (size_t i = 0; i < scene->instance_count; i++)
+        texres__m4_normal_matrix(scene->instances[i].transform, st->normal_matrices + 9 * i);
     st->top = rtcNewScene(st->device);
     if (!st->top) {
         r = embree_failed(ctx, st->device, "create the scene");
@@ -144,53 +153,183 @@ typedef struct rt_job {
     atomic_int failed;
 } rt_job;
 
-/* Records the hit of ray (o, d) at the front of rh as a sample. */
-static bool record_hit(rt_job *job, texres__sample_block *out, const struct RTCRayHit *rh, uint32_t pixel, int layer)
+/* The state a ray carries besides Embree's origin and direction: its
+ * differentials (offsets of the origin and the direction for one final
+ * pixel in x and y) and how it got here. */
+typedef struct rt_path {
+    uint32_t pixel;
+    uint8_t layer;                /* surfaces passed so far */
+    uint8_t depth;                /* specular bounces so far */
+    uint8_t specular;             /* came through a mirror or glass */
+    texres__v3 dorg[2], ddir[2];
+} rt_path;
+
+typedef enum rt_next {
+    RT_STOP = 0,
+    RT_PASS,                      /* go on along the same ray */
+    RT_BOUNCE,                    /* a new ray from the hit (reflection/refraction) */
+} rt_next;
+
+static texres__v3 load3(const float *a, uint32_t i) { return texres__v3_make(a[i * 3], a[i * 3 + 1], a[i * 3 + 2]); }
+
+static texres__sample *new_sample(texres_context *ctx, texres__sample_block *out)
 {
-    const texres_scene *scene = job->st->scene;
-    const texres__view_setup *v = job->view;
-    const texres__instance *in = &scene->instances[rh->hit.instID[0]];
-    const texres__mesh *m = &scene->meshes[in->mesh];
-    if (m->material < 0)
-        return true;
-    const texres__material *mat = &scene->materials[m->material];
-    if (!mat->uv_set_mask)
-        return true;
     /* a tile's first hit reserves one sample per pixel: most tiles need no more */
     size_t need = out->count + 1 < MAX_TILE_RAYS ? MAX_TILE_RAYS : out->count + 1;
-    if (out->count + 1 > out->cap && !texres__grow(scene->ctx, (void **)&out->data, &out->cap, need, sizeof *out->data))
-        return false;
+    if (out->count + 1 > out->cap && !texres__grow(ctx, (void **)&out->data, &out->cap, need, sizeof *out->data))
+        return NULL;
     texres__sample *s = &out->data[out->count++];
     memset(s, 0, sizeof *s);
-    s->pixel = pixel;
-    s->material = m->material;
-    s->weight = v->weight;
-    s->layer = (uint8_t)layer;
+    return s;
+}
+
+/* Handles the hit at the front of rh: records a sample for a textured
+ * surface, and decides whether and how the path goes on. On RT_BOUNCE, rh
+ * and path are rewritten as the new ray. false when out of memory. */
+static bool shade_hit(rt_job *job, texres__sample_block *out, struct RTCRayHit *rh, rt_path *path, rt_next *next)
+{
+    const rt_state *st = job->st;
+    const texres_scene *scene = st->scene;
+    const texres__prepass_options *po = job->opts;
+    const texres__instance *in = &scene->instances[rh->hit.instID[0]];
+    const texres__mesh *m = &scene->meshes[in->mesh];
+    const texres__material *mat = m->material >= 0 ? &scene->materials[m->material] : NULL;
+    *next = RT_STOP;
 
     const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
-    const float *P = m->positions;
-    texres__v3 p0 = texres__m4_point(in->transform, texres__v3_make(P[tri[0] * 3], P[tri[0] * 3 + 1], P[tri[0] * 3 + 2]));
-    texres__v3 p1 = texres__m4_point(in->transform, texres__v3_make(P[tri[1] * 3], P[tri[1] * 3 + 1], P[tri[1] * 3 + 2]));
-    texres__v3 p2 = texres__m4_point(in->transform, texres__v3_make(P[tri[2] * 3], P[tri[2] * 3 + 1], P[tri[2] * 3 + 2]));
-    texres__v3 e1 = texres__v3_sub(p1, p0), e2 = texres__v3_sub(p2, p0);
-    texres__v3 n = texres__v3_cross(e1, e2);
+    texres__v3 p0 = texres__m4_point(in->transform, load3(m->positions, tri[0]));
+    texres__v3 p1 = texres__m4_point(in->transform, load3(m->positions, tri[1]));
+    texres__v3 p2 = texres__m4_point(in->transform, load3(m->positions, tri[2]));
+    texres__v3 ng = texres__v3_cross(texres__v3_sub(p1, p0), texres__v3_sub(p2, p0));
     texres__v3 d = texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z);
-    texres__v3 zero = texres__v3_make(0, 0, 0), dpdx, dpdy;
+    float t = rh->ray.tfar;
+    texres__v3 dp[2];
     float ab[4];
-    /* Pinhole camera: the offset rays share the origin. */
-    if (!texres__transfer(d, rh->ray.tfar, n, zero, v->dx, &dpdx) ||
-        !texres__transfer(d, rh->ray.tfar, n, zero, v->dy, &dpdy) ||
-        !texres__plane_deltas(p0, p1, p2, dpdx, dpdy, ab))
-        return true; /* grazing or degenerate: seen, but no density */
-    s->flags |= TEXRES__SAMPLE_DIFF_OK;
-    for (int k = 0; k < TEXRES_MAX_UV_SETS; k++) {
-        if (!(mat->uv_set_mask & (1u << k)) || !m->uvs[k])
-            continue;
-        const float *T = m->uvs[k];
-        if (texres__uv_from_deltas(ab, T + tri[0] * 2, T + tri[1] * 2, T + tri[2] * 2, s->jac[k]))
-            s->uv_mask |= (uint8_t)(1u << k);
+    bool diff_ok = texres__transfer(d, t, ng, path->dorg[0], path->ddir[0], &dp[0]) &&
+                   texres__transfer(d, t, ng, path->dorg[1], path->ddir[1], &dp[1]) &&
+                   texres__plane_deltas(p0, p1, p2, dp[0], dp[1], ab);
+
+    if (mat && mat->uv_set_mask) {
+        texres__sample *s = new_sample(scene->ctx, out);
+        if (!s)
+            return false;
+        s->pixel = path->pixel;
+        s->material = m->material;
+        s->weight = job->view->weight;
+        s->layer = path->layer;
+        if (path->specular)
+            s->flags |= TEXRES__SAMPLE_SPECULAR;
+        if (diff_ok) {
+            s->flags |= TEXRES__SAMPLE_DIFF_OK;
+            for (int k = 0; k < TEXRES_MAX_UV_SETS; k++) {
+                if (!(mat->uv_set_mask & (1u << k)) || !m->uvs[k])
+                    continue;
+                const float *T = m->uvs[k];
+                if (texres__uv_from_deltas(ab, T + tri[0] * 2, T + tri[1] * 2, T + tri[2] * 2, s->jac[k]))
+                    s->uv_mask |= (uint8_t)(1u << k);
+            }
+        }
     }
+    if (!mat)
+        return true;
+    const texres_material_desc *md = &mat->desc;
+    bool thick = md->transmission > 0 && md->thickness > 0;
+    bool thin_glass = md->transmission > 0 && !thick;
+    bool mirror = !(md->transmission > 0) && md->metallic >= 0.9f && md->roughness < po->glossy_roughness;
+
+    if (md->alpha_mode == TEXRES_ALPHA_BLEND || thin_glass) {
+        /* Seen through: the same ray goes on. A thin-walled glass sheet bends
+         * a ray in and out by the same angle, so it goes on straight too. */
+        if (path->layer + 1 < po->max_layers) {
+            path->layer++;
+            path->specular |= thin_glass;
+            *next = RT_PASS;
+        }
+        return true;
+    }
+    if (!(thick || mirror) || path->depth >= po->specular_depth || !diff_ok)
+        return true;
+
+    /* Specular: a new ray from the hit. Directions and their differentials
+     * are normalized first (the camera's are not). */
+    float dl = texres__v3_length(d);
+    texres__v3 dn_dir = texres__v3_scale(d, 1 / dl), ddn[2];
+    for (int k = 0; k < 2; k++)
+        ddn[k] = texres__v3_scale(
+            texres__v3_sub(path->ddir[k], texres__v3_scale(dn_dir, texres__v3_dot(dn_dir, path->ddir[k]))), 1 / dl);
+    /* Shading normal and its derivatives from the barycentric steps. */
+    texres__v3 n, dnrm[2];
+    bool back = texres__v3_dot(d, ng) > 0;
+    if (m->normals) {
+        const float *nm = st->normal_matrices + 9 * (size_t)rh->hit.instID[0];
+        texres__v3 n0 = texres__m3_apply(nm, load3(m->normals, tri[0]));
+        texres__v3 n1 = texres__m3_apply(nm, load3(m->normals, tri[1]));
+        texres__v3 n2 = texres__m3_apply(nm, load3(m->normals, tri[2]));
+        texres__v3 e1 = texres__v3_sub(n1, n0), e2 = texres__v3_sub(n2, n0);
+        texres__v3 N = texres__v3_add(n0, texres__v3_add(texres__v3_scale(e1, rh->hit.u), texres__v3_scale(e2, rh->hit.v)));
+        float nl = texres__v3_length(N);
+        if (!(nl > 0))
+            return true;
+        n = texres__v3_scale(N, 1 / nl);
+        for (int k = 0; k < 2; k++) {
+            texres__v3 dN = texres__v3_add(texres__v3_scale(e1, ab[2 * k]), texres__v3_scale(e2, ab[2 * k + 1]));
+            dnrm[k] = texres__v3_scale(texres__v3_sub(dN, texres__v3_scale(n, texres__v3_dot(n, dN))), 1 / nl);
+        }
+    } else {
+        n = texres__v3_normalize(ng);
+        dnrm[0] = dnrm[1] = texres__v3_make(0, 0, 0);
+    }
+    if (back) { /* face the incoming ray */
+        n = texres__v3_scale(n, -1);
+        dnrm[0] = texres__v3_scale(dnrm[0], -1);
+        dnrm[1] = texres__v3_scale(dnrm[1], -1);
+    }
+    if (texres__v3_dot(dn_dir, n) >= 0) /* shading normal turned away: treat as geometric */
+        n = texres__v3_normalize(back ? texres__v3_scale(ng, -1) : ng);
+
+    texres__v3 r, dr[2];
+    bool refracted = false;
+    if (thick) {
+        /* Entering through a front face, leaving through a back face. */
+        float eta = back ? md->ior : 1.0f / md->ior;
+        refracted = texres__refract(dn_dir, ddn, n, dnrm, eta, &r, dr);
+    }
+    if (!refracted)
+        texres__reflect(dn_dir, ddn, n, dnrm, &r, dr); /* mirror, or total internal reflection */
+
+    texres__v3 p = texres__v3_add(texres__v3_make(rh->ray.org_x, rh->ray.org_y, rh->ray.org_z), texres__v3_scale(d, t));
+    /* Start the new ray just off the surface on its outgoing side. */
+    texres__v3 ngu = texres__v3_normalize(ng);
+    float side = (texres__v3_dot(r, ngu) > 0) ? 1.0f : -1.0f;
+    float scale = fmaxf(fmaxf(fabsf(p.x), fabsf(p.y)), fmaxf(fabsf(p.z), 1.0f));
+    p = texres__v3_add(p, texres__v3_scale(ngu, side * 1e-4f * scale));
+    rh->ray.org_x = p.x, rh->ray.org_y = p.y, rh->ray.org_z = p.z;
+    rh->ray.dir_x = r.x, rh->ray.dir_y = r.y, rh->ray.dir_z = r.z;
+    rh->ray.tnear = 0;
+    path->dorg[0] = dp[0];
+    path->dorg[1] = dp[1];
+    path->ddir[0] = dr[0];
+    path->ddir[1] = dr[1];
+    path->depth++;
+    path->specular = 1;
+    *next = RT_BOUNCE;
     return true;
+}
+
+static void init_ray(struct RTCRayHit *rh, texres__v3 o, texres__v3 d)
+{
+    memset(rh, 0, sizeof *rh);
+    rh->ray.org_x = o.x;
+    rh->ray.org_y = o.y;
+    rh->ray.org_z = o.z;
+    rh->ray.dir_x = d.x;
+    rh->ray.dir_y = d.y;
+    rh->ray.dir_z = d.z;
+    rh->ray.tnear = 0;
+    rh->ray.tfar = INFINITY;
+    rh->ray.mask = 0xFFFFFFFFu;
+    rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
 }
 
 static void trace_tile(void *user, int index, int worker)
@@ -200,14 +339,13 @@ static void trace_tile(void *user, int index, int worker)
     if (atomic_load(&job->failed))
         return;
     const texres__view_setup *v = job->view;
-    const texres_scene *scene = job->st->scene;
     rt_tile *tile = &job->tiles[index];
     int ts = job->opts->tile_size;
     int x0 = (index % job->tiles_x) * ts, y0 = (index / job->tiles_x) * ts;
     int x1 = x0 + ts < v->prepass_width ? x0 + ts : v->prepass_width;
     int y1 = y0 + ts < v->prepass_height ? y0 + ts : v->prepass_height;
     struct RTCRayHit rays[MAX_TILE_RAYS];
-    uint32_t pixels[MAX_TILE_RAYS];
+    rt_path paths[MAX_TILE_RAYS];
     double sx = (double)v->render_width / v->prepass_width, sy = (double)v->render_height / v->prepass_height;
     unsigned n = 0;
     for (int y = y0; y < y1; y++)
@@ -215,55 +353,52 @@ static void trace_tile(void *user, int index, int worker)
             /* the pre-pass pixel's centre, in final-render pixels */
             float fx = (float)((x + 0.5) * sx), fy = (float)((y + 0.5) * sy);
             texres__v3 d = texres__v3_add(v->dir00, texres__v3_add(texres__v3_scale(v->dx, fx), texres__v3_scale(v->dy, fy)));
-            struct RTCRayHit *rh = &rays[n];
-            memset(rh, 0, sizeof *rh);
-            rh->ray.org_x = v->eye.x;
-            rh->ray.org_y = v->eye.y;
-            rh->ray.org_z = v->eye.z;
-            rh->ray.dir_x = d.x;
-            rh->ray.dir_y = d.y;
-            rh->ray.dir_z = d.z;
-            rh->ray.tnear = 0;
-            rh->ray.tfar = INFINITY;
-            rh->ray.mask = 0xFFFFFFFFu;
-            rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
-            rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-            pixels[n] = (uint32_t)y * (uint32_t)v->prepass_width + (uint32_t)x;
+            init_ray(&rays[n], v->eye, d);
+            rt_path *p = &paths[n];
+            memset(p, 0, sizeof *p);
+            p->pixel = (uint32_t)y * (uint32_t)v->prepass_width + (uint32_t)x;
+            /* a pinhole camera: offset rays share the origin, their directions
+             * differ by one final pixel */
+            p->ddir[0] = v->dx;
+            p->ddir[1] = v->dy;
             n++;
         }
     tile->stats.primary_rays += n;
     struct RTCIntersectContext ictx;
-    for (int layer = 0; n > 0 && layer < job->opts->max_layers; layer++) {
+    int max_rounds = job->opts->max_layers + job->opts->specular_depth;
+    for (int round = 0; n > 0 && round < max_rounds; round++) {
         rtcInitIntersectContext(&ictx);
-        ictx.flags = layer == 0 ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+        ictx.flags = round == 0 ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
         rtcIntersect1M(job->st->top, &ictx, rays, n, sizeof(struct RTCRayHit));
         tile->stats.rays += n;
-        unsigned next = 0;
+        unsigned kept = 0;
         for (unsigned i = 0; i < n; i++) {
             struct RTCRayHit *rh = &rays[i];
             if (rh->hit.geomID == RTC_INVALID_GEOMETRY_ID)
                 continue;
             tile->stats.hits++;
-            if (!record_hit(job, &tile->samples, rh, pixels[i], layer)) {
+            rt_next next;
+            float t = rh->ray.tfar;
+            if (!shade_hit(job, &tile->samples, rh, &paths[i], &next)) {
                 atomic_store(&job->failed, 1);
                 return;
             }
-            /* A BLEND surface lets the ray go on to what lies behind it. */
-            const texres__mesh *m = &scene->meshes[scene->instances[rh->hit.instID[0]].mesh];
-            if (m->material < 0 || scene->materials[m->material].desc.alpha_mode != TEXRES_ALPHA_BLEND)
+            if (next == RT_STOP)
                 continue;
-            float t = rh->ray.tfar;
-            struct RTCRayHit *cont = &rays[next];
-            if (cont != rh)
-                *cont = *rh;
-            cont->ray.tnear = t + 1e-5f * (t > 1 ? t : 1);
-            cont->ray.tfar = INFINITY;
-            cont->hit.geomID = RTC_INVALID_GEOMETRY_ID;
-            cont->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-            pixels[next] = pixels[i];
-            next++;
+            if (next == RT_PASS)
+                rh->ray.tnear = t + 1e-5f * (t > 1 ? t : 1);
+            else
+                tile->stats.specular_rays++;
+            rh->ray.tfar = INFINITY;
+            rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+            if (kept != i) {
+                rays[kept] = *rh;
+                paths[kept] = paths[i];
+            }
+            kept++;
         }
-        n = next;
+        n = kept;
     }
 }
 
@@ -306,6 +441,7 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
         stats->primary_rays += t->stats.primary_rays;
         stats->rays += t->stats.rays;
         stats->hits += t->stats.hits;
+        stats->specular_rays += t->stats.specular_rays;
     }
     texres__free(ctx, job.tiles);
     return r;

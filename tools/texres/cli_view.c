@@ -30,7 +30,12 @@ const char cli_view_help[] =
     "                           multiples of 4, or exact\n"
     "  --percentile P           demand percentile over pixels, (0, 100] (default 100 = max)\n"
     "  --unseen keep|min        textures no pixel sees keep their size (default) or shrink\n"
-    "  --max-layers N           surfaces a ray passes through (alphaMode BLEND) (default 8)\n";
+    "  --max-layers N           surfaces a ray passes through (BLEND, thin glass, alpha cut-outs)\n"
+    "                           (default 8)\n"
+    "  --specular-depth N       mirror reflections and glass refractions followed (default 4;\n"
+    "                           0: none)\n"
+    "  --mirror-roughness R     metallic surfaces below are perfect mirrors (default 0.02)\n"
+    "  --glossy-roughness R     ... and below this near-specular, followed too (default 0.1)\n";
 
 static bool parse_floats(const char *s, float *out, int n)
 {
@@ -63,6 +68,7 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
     static const char *const with_value[] = {
         "--width", "--height", "--camera", "--lookat", "--up", "--yfov", "--prepass-scale", "--method", "--filter",
         "--bias", "--texel-scale", "--min-size", "--max-size", "--round", "--percentile", "--unseen", "--max-layers",
+        "--specular-depth", "--mirror-roughness", "--glossy-roughness",
     };
     bool known = false;
     for (size_t k = 0; k < sizeof with_value / sizeof with_value[0]; k++)
@@ -165,6 +171,14 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
             e->unseen = TEXRES_UNSEEN_MIN;
         else
             return bad(opt, val, "keep or min");
+    } else if (!strcmp(opt, "--specular-depth")) {
+        if (!cli_parse_int(val, 0, 64, &n))
+            return bad(opt, val, "a number from 0 to 64");
+        e->specular_depth = n ? (int)n : TEXRES_SPECULAR_OFF;
+    } else if (!strcmp(opt, "--mirror-roughness") || !strcmp(opt, "--glossy-roughness")) {
+        if (!cli_parse_float(val, 1e-6, 1, &f))
+            return bad(opt, val, "a roughness in (0, 1]");
+        *(opt[2] == 'm' ? &e->mirror_roughness : &e->glossy_roughness) = (float)f;
     } else if (!strcmp(opt, "--max-layers")) {
         if (!cli_parse_int(val, 1, 64, &n))
             return bad(opt, val, "a number from 1 to 64");

@@ -1,0 +1,1 @@
+texres_test(specular planar_mirror rough_metal_is_no_mirror thin_glass_pane thick_slab convex_mirror_shading_normals)

@@ -1,0 +1,145 @@
+/* Specular chains against closed-form answers (camera of fixture.h: origin,
+ * looking down -Z, q = world size of one final pixel at unit depth).
+ *
+ * A fronto-parallel quad of side S seen along a path whose footprint grows
+ * by q*L per pixel needs S/(q*L) texels per UV unit. Through a flat mirror
+ * L is the total path length; through a thin pane the direct distance;
+ * through a slab of thickness T and index n the paraxial footprint is
+ * q*(D - T + T/n); off a convex mirror of radius R (shading normals only)
+ * the reflected spread gains 2*dp/R, so L = D1 + D2 + 2*D1*D2/R.
+ * Tolerance 1%: the quads subtend a few degrees, so the paraxial forms hold
+ * to well under that; 2% for the curved mirror, whose normals are the
+ * first-order (linearly interpolated) sphere. */
+#include "fixture.h"
+
+static int plain_material(fixture *f, float metallic, float roughness, float transmission, float thickness)
+{
+    texres_material_desc m = {.metallic = metallic,
+                              .roughness = roughness,
+                              .transmission = transmission,
+                              .thickness = thickness,
+                              .ior = 1.5f};
+    int id = -1;
+    CHECK(texres_scene_add_material(f->scene, &m, &id) == TEXRES_OK);
+    return id;
+}
+
+/* A square of half-side a at depth z (z < 0: in front of the camera),
+ * facing +Z (towards the camera) or -Z. */
+static void add_square(fixture *f, double a, double z, bool facing_camera, const float nrm[4][3], int material)
+{
+    float A = (float)a, Z = (float)z;
+    float front[4][3] = {{-A, -A, Z}, {A, -A, Z}, {A, A, Z}, {-A, A, Z}};
+    float back[4][3] = {{-A, -A, Z}, {-A, A, Z}, {A, A, Z}, {A, -A, Z}};
+    float uv[4][2] = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
+    add_quad_normals(f, facing_camera ? front : back, uv, nrm, material);
+}
+
+static texres_texture_result run_one(fixture *f, int texture, int specular_depth)
+{
+    texres_estimate_options o = {.prepass_scale = 1, .specular_depth = specular_depth};
+    texres_estimate *est = NULL;
+    texres_texture_result r = {0};
+    if (run(f, &o, &est))
+        r = result_of(est, texture);
+    texres_estimate_release(est);
+    return r;
+}
+
+/* Mirror at z = -4 facing the camera; the textured quad behind the camera at
+ * z = +2 facing the mirror: path length 4 + 6 = 10. */
+static void planar_mirror(void)
+{
+    const double D1 = 4, D2 = 6, P = 200, L = D1 + D2, S = P * pixel_q() * L;
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "reflected", 2048, 2048);
+    add_square(&f, 3, -D1, true, NULL, plain_material(&f, 1, 0, 0, 0));
+    add_square(&f, S / 2, D2 - D1, false, NULL, add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    texres_texture_result r = run_one(&f, t, 0);
+    CHECK(r.seen);
+    CHECK_REL(r.density[0], P, 0.01);
+    CHECK_REL(r.density[1], P, 0.01);
+    CHECK_EQ_INT(r.specular_samples, r.samples);
+    /* without specular paths it is not seen at all */
+    r = run_one(&f, t, TEXRES_SPECULAR_OFF);
+    CHECK(!r.seen);
+    /* a rough metal is no mirror */
+    fixture_free(&f);
+}
+
+static void rough_metal_is_no_mirror(void)
+{
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "reflected", 2048, 2048);
+    add_square(&f, 3, -4, true, NULL, plain_material(&f, 1, 0.5f, 0, 0));
+    add_square(&f, 0.5, 2, false, NULL, add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    CHECK(!run_one(&f, t, 0).seen);
+    fixture_free(&f);
+}
+
+/* A thin-walled pane (transmission, no volume) at z = -2 changes nothing:
+ * the quad at z = -6 needs what it needs seen directly. */
+static void thin_glass_pane(void)
+{
+    const double D = 6, P = 200, S = P * pixel_q() * D;
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "behind", 2048, 2048);
+    add_square(&f, 3, -2, true, NULL, plain_material(&f, 0, 0, 1, 0));
+    add_square(&f, S / 2, -D, true, NULL, add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    texres_texture_result r = run_one(&f, t, 0);
+    CHECK(r.seen);
+    CHECK_REL(r.density[0], P, 0.01);
+    CHECK_REL(r.density[1], P, 0.01);
+    CHECK(r.specular_samples > 0);
+    fixture_free(&f);
+}
+
+/* A slab from z = -2 to z = -3 (front face towards the camera, back face
+ * away), index 1.5, then the quad at z = -6: footprint q*(6 - 1 + 1/1.5). */
+static void thick_slab(void)
+{
+    const double D = 6, T = 1, n = 1.5, P = 150, S = P * pixel_q() * D;
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "behind", 2048, 2048);
+    int glass = plain_material(&f, 0, 0, 1, (float)T);
+    add_square(&f, 3, -2, true, NULL, glass);
+    add_square(&f, 3, -2 - T, false, NULL, glass);
+    add_square(&f, S / 2, -D, true, NULL, add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    double expect = S / (pixel_q() * (D - T + T / n));
+    texres_texture_result r = run_one(&f, t, 0);
+    CHECK(r.seen);
+    CHECK_REL(r.density[0], expect, 0.01);
+    CHECK_REL(r.density[1], expect, 0.01);
+    CHECK(r.density[0] > P * 1.04); /* visibly not the direct answer */
+    /* one bounce gets the ray into the slab but not out: unseen */
+    CHECK(!run_one(&f, t, 1).seen);
+    fixture_free(&f);
+}
+
+/* A flat quad whose shading normals are those of a convex sphere of radius
+ * R (bulging towards the camera): only the normal derivatives curve it. */
+static void convex_mirror_shading_normals(void)
+{
+    const double D1 = 4, D2 = 6, R = 10, P = 100;
+    const double L = D1 + D2 + 2 * D1 * D2 / R, S = P * pixel_q() * L;
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "reflected", 2048, 2048);
+    const float a = 3;
+    float nrm[4][3] = {{-a / (float)R, -a / (float)R, 1}, {a / (float)R, -a / (float)R, 1},
+                       {a / (float)R, a / (float)R, 1}, {-a / (float)R, a / (float)R, 1}};
+    add_square(&f, a, -D1, true, nrm, plain_material(&f, 1, 0, 0, 0));
+    add_square(&f, S / 2, D2 - D1, false, NULL, add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    texres_texture_result r = run_one(&f, t, 0);
+    CHECK(r.seen);
+    CHECK_REL(r.density[0], P, 0.02);
+    CHECK_REL(r.density[1], P, 0.02);
+    fixture_free(&f);
+}
+
+TEST_MAIN(TEST_CASE(planar_mirror), TEST_CASE(rough_metal_is_no_mirror), TEST_CASE(thin_glass_pane),
+          TEST_CASE(thick_slab), TEST_CASE(convex_mirror_shading_normals))
