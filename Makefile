@@ -4,6 +4,7 @@
 BUILD      ?= build
 ASAN_BUILD ?= build-asan
 JOBS       ?= $(shell nproc)
+MAKEFLAGS  += --no-print-directory
 SHARED     ?= $(abspath ../shared)
 
 .PHONY: all deps build asan test test-normal test-asan demo bench clean format

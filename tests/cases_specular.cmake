@@ -1,1 +1,1 @@
-texres_test(specular planar_mirror rough_metal_is_no_mirror thin_glass_pane thick_slab convex_mirror_shading_normals)
+texres_test(specular alpha_mask_opens planar_mirror rough_metal_is_no_mirror thin_glass_pane thick_slab convex_mirror_shading_normals)

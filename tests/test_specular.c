@@ -12,6 +12,8 @@
  * first-order (linearly interpolated) sphere. */
 #include "fixture.h"
 
+#include <unistd.h>
+
 static int plain_material(fixture *f, float metallic, float roughness, float transmission, float thickness)
 {
     texres_material_desc m = {.metallic = metallic,
@@ -141,5 +143,54 @@ static void convex_mirror_shading_normals(void)
     fixture_free(&f);
 }
 
-TEST_MAIN(TEST_CASE(planar_mirror), TEST_CASE(rough_metal_is_no_mirror), TEST_CASE(thin_glass_pane),
+/* An alpha-masked quad (left half alpha 0, right half 255) in front of a
+ * textured quad: the texture behind is seen through the open half only,
+ * with its direct density; the mask's own texture only where it is solid. */
+static void alpha_mask_opens(void)
+{
+    char dir[] = "/tmp/texres-mask-XXXXXX", png[64];
+    REQUIRE(mkdtemp(dir));
+    snprintf(png, sizeof png, "%s/mask.png", dir);
+    enum { MW = 64, MH = 32 };
+    static uint8_t px[MW * MH * 4];
+    for (int y = 0; y < MH; y++)
+        for (int x = 0; x < MW; x++) {
+            uint8_t *p = px + (y * MW + x) * 4;
+            p[0] = p[1] = p[2] = 200;
+            p[3] = x < MW / 2 ? 0 : 255;
+        }
+    for (int mode = 0; mode < 2; mode++) {
+        fixture f = fixture_make(0);
+        REQUIRE(f.scene);
+        texres_image img = {.width = MW, .height = MH, .channels = 4, .pixels = px};
+        REQUIRE(texres_image_save_png(f.ctx, png, &img) == TEXRES_OK);
+        texres_texture_desc md = {.source = TEXRES_SOURCE_IMAGE, .name = "mask", .uri = png, .width = MW, .height = MH};
+        int mask_tex = -1, back = add_texture(&f, "behind", 2048, 2048);
+        REQUIRE(texres_scene_add_texture(f.scene, &md, &mask_tex) == TEXRES_OK);
+        add_screen_quad(&f, 6.0, 200, 0, 0, 1, 1, add_material(&f, back, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+        add_screen_quad(&f, 2.0, 600, 0, 0, 1, 1,
+                        add_material(&f, mask_tex, TEXRES_KIND_BASE_COLOR, NULL, 0,
+                                     mode ? TEXRES_ALPHA_MASK : TEXRES_ALPHA_OPAQUE));
+        texres_estimate_options o = {.prepass_scale = 1};
+        texres_estimate *est = NULL;
+        REQUIRE(run(&f, &o, &est));
+        texres_texture_result rb = result_of(est, back), rm = result_of(est, mask_tex);
+        if (!mode) {
+            CHECK(!rb.seen); /* opaque: hidden */
+            CHECK_NEAR((double)rm.samples, 600.0 * 600, 600.0 * 600 * 0.02);
+        } else {
+            CHECK(rb.seen);
+            CHECK_REL(rb.density[0], 200, 0.01);
+            /* half of its 200 x 200 pixels show, within a pixel column */
+            CHECK_NEAR((double)rb.samples, 200.0 * 100, 200.0 * 2);
+            CHECK_NEAR((double)rm.samples, 600.0 * 300, 600.0 * 4);
+        }
+        texres_estimate_release(est);
+        fixture_free(&f);
+    }
+    remove(png);
+    rmdir(dir);
+}
+
+TEST_MAIN(TEST_CASE(alpha_mask_opens), TEST_CASE(planar_mirror), TEST_CASE(rough_metal_is_no_mirror), TEST_CASE(thin_glass_pane),
           TEST_CASE(thick_slab), TEST_CASE(convex_mirror_shading_normals))

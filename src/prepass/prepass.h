@@ -90,6 +90,19 @@ typedef struct texres__prepass_backend {
 
 extern const texres__prepass_backend texres__prepass_raytrace;
 
+/* Alpha of MASK materials' base colour textures, decoded once at their
+ * original resolution (alpha.c). maps[t] is empty for textures no MASK
+ * material uses as base colour. */
+typedef struct texres__alpha_map {
+    int width, height;
+    uint8_t *alpha;               /* width*height, top row first */
+} texres__alpha_map;
+
+texres_result texres__alpha_maps_create(texres_scene *scene, texres__alpha_map **out_maps);
+void texres__alpha_maps_release(texres_scene *scene, texres__alpha_map *maps);
+/* Alpha in [0, 1] at (u, v), nearest texel, repeating. */
+float texres__alpha_at(const texres__alpha_map *m, float u, float v);
+
 /* Fills setup from a public view: camera choice, framing, pre-pass size. */
 texres_result texres__view_resolve(const texres_scene *scene, const texres_view *view, float prepass_scale,
                                    texres__view_setup *out);

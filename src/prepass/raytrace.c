@@ -18,6 +18,7 @@ typedef struct rt_state {
     RTCScene *mesh_scenes; /* NULL for meshes without triangles */
     size_t mesh_count;
     float *normal_matrices; /* per instance: inverse transpose of the 3x3 part, row-major */
+    texres__alpha_map *alpha; /* per texture, for MASK materials */
 } rt_state;
 
 static void device_error(void *user, enum RTCError code, const char *str)
@@ -39,6 +40,7 @@ static void rt_release(void *state)
             rtcReleaseScene(st->mesh_scenes[i]);
     texres__free(ctx, st->mesh_scenes);
     texres__free(ctx, st->normal_matrices);
+    texres__alpha_maps_release(st->scene, st->alpha);
     if (st->device)
         rtcReleaseDevice(st->device);
     texres__free(ctx, st);
@@ -97,6 +99,9 @@ static texres_result rt_create(texres_scene *scene, void **out_state)
         rtcCommitScene(s);
         st->mesh_scenes[i] = s;
     }
+    r = texres__alpha_maps_create(scene, &st->alpha);
+    if (r != TEXRES_OK)
+        goto fail;
     st->normal_matrices = texres__calloc(ctx, 9 * scene->instance_count + 1, sizeof(float));
     if (!st->normal_matrices) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
@@ -183,6 +188,27 @@ static texres__sample *new_sample(texres_context *ctx, texres__sample_block *out
     return s;
 }
 
+/* Whether the base colour alpha at the hit is under the material's cutoff. */
+static bool masked_out(const rt_state *st, const texres__mesh *m, const texres__material *mat, const uint32_t *tri,
+                       float bu, float bv)
+{
+    float alpha = mat->desc.base_color[3];
+    for (int i = 0; i < mat->desc.slot_count; i++) {
+        const texres_texture_slot *sl = &mat->desc.slots[i];
+        if (sl->kind != TEXRES_KIND_BASE_COLOR || sl->texture < 0 || !m->uvs[sl->uv_set])
+            continue;
+        const float *T = m->uvs[sl->uv_set];
+        float w0 = 1 - bu - bv;
+        float u = w0 * T[tri[0] * 2] + bu * T[tri[1] * 2] + bv * T[tri[2] * 2];
+        float v = w0 * T[tri[0] * 2 + 1] + bu * T[tri[1] * 2 + 1] + bv * T[tri[2] * 2 + 1];
+        const float *L = mat->slot_linear[i];
+        float tu = sl->offset[0] + L[0] * u + L[1] * v, tv = sl->offset[1] + L[2] * u + L[3] * v;
+        alpha *= texres__alpha_at(&st->alpha[sl->texture], tu, tv);
+        break;
+    }
+    return alpha < mat->desc.alpha_cutoff;
+}
+
 /* Handles the hit at the front of rh: records a sample for a textured
  * surface, and decides whether and how the path goes on. On RT_BOUNCE, rh
  * and path are rewritten as the new ray. false when out of memory. */
@@ -209,6 +235,14 @@ static bool shade_hit(rt_job *job, texres__sample_block *out, struct RTCRayHit *
                    texres__transfer(d, t, ng, path->dorg[1], path->ddir[1], &dp[1]) &&
                    texres__plane_deltas(p0, p1, p2, dp[0], dp[1], ab);
 
+    if (mat && mat->desc.alpha_mode == TEXRES_ALPHA_MASK && masked_out(st, m, mat, tri, rh->hit.u, rh->hit.v)) {
+        /* A cut-out: nothing is seen here; the ray goes on behind. */
+        if (path->layer + 1 < po->max_layers) {
+            path->layer++;
+            *next = RT_PASS;
+        }
+        return true;
+    }
     if (mat && mat->uv_set_mask) {
         texres__sample *s = new_sample(scene->ctx, out);
         if (!s)

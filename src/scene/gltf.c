@@ -874,18 +874,18 @@ static texres_result load_images(gltf *g)
         texres_texture_desc desc = {.source = TEXRES_SOURCE_IMAGE};
         texres__image_info info = {0};
         texres_result pr;
+        const uint8_t *src_bytes = NULL, *src_view = NULL; /* encoded pixels kept for decoding stages */
+        size_t src_size = 0;
         if (uri && strncmp(uri, "data:", 5) == 0) {
             size_t size;
             TRY(decode_data_uri(g, uri, what, false, &bytes, &size));
             pr = texres__image_probe(g->ctx, bytes, size, "data URI", &info);
-            texres__free(g->ctx, bytes);
-            bytes = NULL;
+            src_bytes = bytes;
+            src_size = size;
             desc.name = name ? name : label;
         } else if (uri) {
             TRY(resolve_uri(g, uri, what, &file));
             pr = texres__image_probe_file(g->ctx, file, &info);
-            texres__free(g->ctx, file);
-            file = NULL;
             desc.name = uri;
             desc.uri = uri;
         } else if (view >= 0) {
@@ -894,6 +894,8 @@ static texres_result load_images(gltf *g)
             char vname[32];
             snprintf(vname, sizeof vname, "bufferView %d", view);
             pr = texres__image_probe(g->ctx, data, (size_t)g->views[view].length, vname, &info);
+            src_view = data;
+            src_size = (size_t)g->views[view].length;
             desc.name = name ? name : label;
         } else {
             r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s has neither uri nor bufferView", what);
@@ -911,11 +913,18 @@ static texres_result load_images(gltf *g)
             desc.channels = info.channels;
             desc.bytes_per_channel = info.bytes_per_channel;
         }
-        r = texres__scene_add_texture_indexed(g->scene, &desc, i, NULL);
+        int id;
+        r = texres__scene_add_texture_indexed(g->scene, &desc, i, &id);
+        if (r == TEXRES_OK)
+            r = texres__scene_texture_set_source(g->scene, id, file, src_bytes ? src_bytes : src_view, src_size);
         if (r != TEXRES_OK) {
             r = gwrap(g, r, what);
             goto fail;
         }
+        texres__free(g->ctx, file);
+        texres__free(g->ctx, bytes);
+        file = NULL;
+        bytes = NULL;
     }
 fail:
     texres__free(g->ctx, file);

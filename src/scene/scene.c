@@ -109,6 +109,8 @@ void texres_scene_release(texres_scene *s)
         texres__free(ctx, s->textures[i].name);
         texres__free(ctx, s->textures[i].uri);
         texres__free(ctx, s->textures[i].command);
+        texres__free(ctx, s->textures[i].path);
+        texres__free(ctx, s->textures[i].encoded);
     }
     for (size_t i = 0; i < s->material_count; i++)
         texres__free(ctx, s->materials[i].name);
@@ -189,6 +191,27 @@ texres_result texres__scene_add_texture_indexed(texres_scene *s, const texres_te
     if (out_id)
         *out_id = (int)s->texture_count;
     s->texture_count++;
+    return TEXRES_OK;
+}
+
+texres_result texres__scene_texture_set_source(texres_scene *s, int id, const char *path, const uint8_t *bytes,
+                                               size_t size)
+{
+    texres__texture *t = &s->textures[id];
+    char *p = texres__strdup(s->ctx, path);
+    uint8_t *b = bytes ? texres__alloc(s->ctx, size ? size : 1) : NULL;
+    if ((path && !p) || (bytes && !b)) {
+        texres__free(s->ctx, p);
+        texres__free(s->ctx, b);
+        return OOM(s);
+    }
+    if (b)
+        memcpy(b, bytes, size);
+    texres__free(s->ctx, t->path);
+    texres__free(s->ctx, t->encoded);
+    t->path = p;
+    t->encoded = b;
+    t->encoded_size = bytes ? size : 0;
     return TEXRES_OK;
 }
 

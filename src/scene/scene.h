@@ -11,6 +11,12 @@ typedef struct texres__texture {
     texres_texture_desc desc;     /* strings point into the owned copies below */
     char *name, *uri, *command;
     int file_index;               /* index in the source file (glTF image), or -1 */
+    /* Where the encoded pixels are, for stages that decode them (alpha
+     * masks, bake): a resolved file path, or a copy of embedded bytes (data
+     * URI, GLB bufferView). Both NULL: desc.uri is the path. */
+    char *path;
+    uint8_t *encoded;
+    size_t encoded_size;
 } texres__texture;
 
 typedef struct texres__material {
@@ -64,6 +70,10 @@ texres_result texres__scene_set_path(texres_scene *scene, const char *path);
 /* Adds a texture and records where it came from in the source file. */
 texres_result texres__scene_add_texture_indexed(texres_scene *scene, const texres_texture_desc *desc, int file_index,
                                                 int *out_id);
+
+/* Records where texture id's encoded pixels are (copies path and bytes). */
+texres_result texres__scene_texture_set_source(texres_scene *scene, int id, const char *path, const uint8_t *bytes,
+                                               size_t size);
 
 /* Format readers, called by texres_scene_load on a created, empty scene.
  * They report errors as "<path>: <what>" and may leave the scene partly

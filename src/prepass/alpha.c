@@ -1,0 +1,96 @@
+/* Alpha masks for the pre-pass: the base colour alpha of every alphaMode
+ * MASK material, decoded once per texture at its original resolution so a
+ * ray can go on through the cut-out parts (leaves, grilles). */
+#include "prepass.h"
+#include "../image/decode.h"
+
+#include <math.h>
+#include <string.h>
+
+static bool texture_masked(const texres_scene *scene, int t)
+{
+    for (size_t m = 0; m < scene->material_count; m++) {
+        const texres_material_desc *d = &scene->materials[m].desc;
+        if (d->alpha_mode != TEXRES_ALPHA_MASK)
+            continue;
+        for (int s = 0; s < d->slot_count; s++)
+            if (d->slots[s].texture == t && d->slots[s].kind == TEXRES_KIND_BASE_COLOR)
+                return true;
+    }
+    return false;
+}
+
+static texres_result decode_texture(texres_context *ctx, const texres__texture *t, texres__pixels *px)
+{
+    if (t->encoded)
+        return texres__image_decode(ctx, t->encoded, t->encoded_size, t->name ? t->name : "image", px);
+    const char *path = t->path ? t->path : t->uri;
+    if (!path)
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: no pixels to read the alpha mask from",
+                             t->name ? t->name : "texture");
+    return texres__image_decode_file(ctx, path, px);
+}
+
+texres_result texres__alpha_maps_create(texres_scene *scene, texres__alpha_map **out_maps)
+{
+    texres_context *ctx = scene->ctx;
+    texres__alpha_map *maps = texres__calloc(ctx, scene->texture_count + 1, sizeof *maps);
+    if (!maps)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "alpha masks: out of memory");
+    for (size_t t = 0; t < scene->texture_count; t++) {
+        const texres__texture *tex = &scene->textures[t];
+        if (tex->desc.source != TEXRES_SOURCE_IMAGE || !texture_masked(scene, (int)t))
+            continue;
+        texres__pixels px = {0};
+        texres_result r = decode_texture(ctx, tex, &px);
+        if (r != TEXRES_OK) {
+            /* A mask that cannot be read makes the surface opaque, as a
+             * renderer without the image would: say so, and go on. */
+            texres__log(ctx, TEXRES_LOG_WARNING, "%s; its surfaces are treated as opaque", ctx->error);
+            continue;
+        }
+        size_t n = (size_t)px.width * (size_t)px.height;
+        uint8_t *a = texres__alloc(ctx, n ? n : 1);
+        if (!a) {
+            texres__pixels_free(ctx, &px);
+            texres__alpha_maps_release(scene, maps);
+            return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "alpha masks: out of memory");
+        }
+        bool has_alpha = px.channels == 2 || px.channels == 4;
+        for (size_t i = 0; i < n; i++) {
+            size_t k = i * (size_t)px.channels + (size_t)px.channels - 1;
+            if (!has_alpha)
+                a[i] = 255;
+            else if (px.bytes_per_channel == 1)
+                a[i] = ((const uint8_t *)px.data)[k];
+            else if (px.bytes_per_channel == 2)
+                a[i] = (uint8_t)(((const uint16_t *)px.data)[k] >> 8);
+            else
+                a[i] = (uint8_t)lrintf(fminf(fmaxf(((const float *)px.data)[k], 0), 1) * 255);
+        }
+        maps[t] = (texres__alpha_map){.width = px.width, .height = px.height, .alpha = a};
+        texres__pixels_free(ctx, &px);
+    }
+    *out_maps = maps;
+    return TEXRES_OK;
+}
+
+void texres__alpha_maps_release(texres_scene *scene, texres__alpha_map *maps)
+{
+    if (!maps)
+        return;
+    for (size_t t = 0; t < scene->texture_count; t++)
+        texres__free(scene->ctx, maps[t].alpha);
+    texres__free(scene->ctx, maps);
+}
+
+float texres__alpha_at(const texres__alpha_map *m, float u, float v)
+{
+    if (!m->alpha)
+        return 1;
+    float fu = u - floorf(u), fv = v - floorf(v);
+    int x = (int)(fu * (float)m->width), y = (int)(fv * (float)m->height);
+    x = x < 0 ? 0 : x >= m->width ? m->width - 1 : x;
+    y = y < 0 ? 0 : y >= m->height ? m->height - 1 : y;
+    return m->alpha[(size_t)y * (size_t)m->width + (size_t)x] * (1.0f / 255.0f);
+}
