@@ -144,6 +144,9 @@ fail:
 
 enum { MAX_TILE_RAYS = 32 * 32 }; /* ~80 KiB of rays on a worker's stack */
 
+/* Largest magnification a specular path may show (see shade_hit). */
+#define TEXRES__MAX_MAGNIFICATION 8.0f
+
 typedef struct rt_tile {
     texres__sample_block samples;
     texres__prepass_stats stats;
@@ -151,6 +154,7 @@ typedef struct rt_tile {
 
 typedef struct rt_job {
     rt_state *st;
+    float pixel_angle;            /* one final pixel, in radians, at the image centre */
     const texres__view_setup *view;
     const texres__prepass_options *opts;
     int tiles_x, tiles_y;
@@ -166,6 +170,7 @@ typedef struct rt_path {
     uint8_t layer;                /* surfaces passed so far */
     uint8_t depth;                /* specular bounces so far */
     uint8_t specular;             /* came through a mirror or glass */
+    float length;                 /* distance travelled before this ray's origin */
     texres__v3 dorg[2], ddir[2];
 } rt_path;
 
@@ -232,8 +237,20 @@ static bool shade_hit(rt_job *job, texres__sample_block *out, struct RTCRayHit *
     texres__v3 dp[2];
     float ab[4];
     bool diff_ok = texres__transfer(d, t, ng, path->dorg[0], path->ddir[0], &dp[0]) &&
-                   texres__transfer(d, t, ng, path->dorg[1], path->ddir[1], &dp[1]) &&
-                   texres__plane_deltas(p0, p1, p2, dp[0], dp[1], ab);
+                   texres__transfer(d, t, ng, path->dorg[1], path->ddir[1], &dp[1]);
+    if (diff_ok && path->specular) {
+        /* First-order differentials collapse at caustics (focal points of
+         * curved glass and mirrors), where they would ask for unbounded
+         * resolution: a footprint may shrink at most TEXRES__MAX_MAGNIFICATION
+         * times below a direct view at the same path length. */
+        float floor_len = job->pixel_angle * (path->length + t * texres__v3_length(d)) / TEXRES__MAX_MAGNIFICATION;
+        for (int k = 0; k < 2; k++) {
+            float l = texres__v3_length(dp[k]);
+            if (l < floor_len)
+                dp[k] = l > 0 ? texres__v3_scale(dp[k], floor_len / l) : dp[k];
+        }
+    }
+    diff_ok = diff_ok && texres__plane_deltas(p0, p1, p2, dp[0], dp[1], ab);
 
     if (mat && mat->desc.alpha_mode == TEXRES_ALPHA_MASK && masked_out(st, m, mat, tri, rh->hit.u, rh->hit.v)) {
         /* A cut-out: nothing is seen here; the ray goes on behind. */
@@ -344,6 +361,7 @@ static bool shade_hit(rt_job *job, texres__sample_block *out, struct RTCRayHit *
     path->dorg[1] = dp[1];
     path->ddir[0] = dr[0];
     path->ddir[1] = dr[1];
+    path->length += t * dl;
     path->depth++;
     path->specular = 1;
     *next = RT_BOUNCE;
@@ -444,7 +462,7 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
     int ts = opts->tile_size < 4 ? 4 : opts->tile_size > 32 ? 32 : opts->tile_size;
     texres__prepass_options o = *opts;
     o.tile_size = ts;
-    rt_job job = {.st = st, .view = view, .opts = &o};
+    rt_job job = {.st = st, .view = view, .opts = &o, .pixel_angle = texres__v3_length(view->dx)};
     job.tiles_x = (view->prepass_width + ts - 1) / ts;
     job.tiles_y = (view->prepass_height + ts - 1) / ts;
     int count = job.tiles_x * job.tiles_y;
