@@ -5,6 +5,7 @@
 #include "../image/decode.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 static bool texture_masked(const texres_scene *scene, int t)
@@ -31,31 +32,37 @@ static texres_result decode_texture(texres_context *ctx, const texres__texture *
     return texres__image_decode_file(ctx, path, px);
 }
 
-texres_result texres__alpha_maps_create(texres_scene *scene, texres__alpha_map **out_maps)
+typedef struct mask_job {
+    texres_scene *scene;
+    texres__alpha_map *maps;
+    int *textures;                /* the masked textures to decode */
+    texres_result *results;
+    char (*errors)[TEXRES__ERROR_MAX];
+} mask_job;
+
+/* Decodes one mask. Runs on a worker: it uses a context of its own so that
+ * error messages of concurrent decodes do not mix. */
+static void decode_mask(void *user, int index, int worker)
 {
-    texres_context *ctx = scene->ctx;
-    texres__alpha_map *maps = texres__calloc(ctx, scene->texture_count + 1, sizeof *maps);
-    if (!maps)
-        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "alpha masks: out of memory");
-    for (size_t t = 0; t < scene->texture_count; t++) {
-        const texres__texture *tex = &scene->textures[t];
-        if (tex->desc.source != TEXRES_SOURCE_IMAGE || !texture_masked(scene, (int)t))
-            continue;
-        texres__pixels px = {0};
-        texres_result r = decode_texture(ctx, tex, &px);
-        if (r != TEXRES_OK) {
-            /* A mask that cannot be read makes the surface opaque, as a
-             * renderer without the image would: say so, and go on. */
-            texres__log(ctx, TEXRES_LOG_WARNING, "%s; its surfaces are treated as opaque", ctx->error);
-            continue;
-        }
-        size_t n = (size_t)px.width * (size_t)px.height;
-        uint8_t *a = texres__alloc(ctx, n ? n : 1);
-        if (!a) {
-            texres__pixels_free(ctx, &px);
-            texres__alpha_maps_release(scene, maps);
-            return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "alpha masks: out of memory");
-        }
+    (void)worker;
+    mask_job *job = user;
+    texres_context *parent = job->scene->ctx, *ctx;
+    texres_context_options o = {.allocator = parent->allocator, .log = parent->log, .log_user = parent->log_user,
+                                .log_level = parent->log_level, .threads = 1, .limits = parent->limits};
+    texres_result r = texres_context_create(&o, &ctx);
+    if (r != TEXRES_OK) {
+        job->results[index] = r;
+        snprintf(job->errors[index], TEXRES__ERROR_MAX, "alpha mask: out of memory");
+        return;
+    }
+    int t = job->textures[index];
+    texres__pixels px = {0};
+    r = decode_texture(ctx, &job->scene->textures[t], &px);
+    size_t n = (size_t)px.width * (size_t)px.height;
+    uint8_t *a = r == TEXRES_OK ? texres__alloc(ctx, n ? n : 1) : NULL;
+    if (r == TEXRES_OK && !a)
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "alpha mask: out of memory");
+    if (r == TEXRES_OK) {
         bool has_alpha = px.channels == 2 || px.channels == 4;
         for (size_t i = 0; i < n; i++) {
             size_t k = i * (size_t)px.channels + (size_t)px.channels - 1;
@@ -68,8 +75,53 @@ texres_result texres__alpha_maps_create(texres_scene *scene, texres__alpha_map *
             else
                 a[i] = (uint8_t)lrintf(fminf(fmaxf(((const float *)px.data)[k], 0), 1) * 255);
         }
-        maps[t] = (texres__alpha_map){.width = px.width, .height = px.height, .alpha = a};
-        texres__pixels_free(ctx, &px);
+        job->maps[t] = (texres__alpha_map){.width = px.width, .height = px.height, .alpha = a};
+    } else {
+        snprintf(job->errors[index], TEXRES__ERROR_MAX, "%s", ctx->error);
+    }
+    job->results[index] = r;
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+}
+
+texres_result texres__alpha_maps_create(texres_scene *scene, texres__alpha_map **out_maps)
+{
+    texres_context *ctx = scene->ctx;
+    size_t nt = scene->texture_count;
+    texres__alpha_map *maps = texres__calloc(ctx, nt + 1, sizeof *maps);
+    mask_job job = {.scene = scene, .maps = maps};
+    job.textures = texres__calloc(ctx, nt + 1, sizeof *job.textures);
+    job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
+    job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
+    if (!maps || !job.textures || !job.results || !job.errors) {
+        texres__free(ctx, job.textures);
+        texres__free(ctx, job.results);
+        texres__free(ctx, job.errors);
+        texres__free(ctx, maps);
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "alpha masks: out of memory");
+    }
+    int count = 0;
+    for (size_t t = 0; t < nt; t++)
+        if (scene->textures[t].desc.source == TEXRES_SOURCE_IMAGE && texture_masked(scene, (int)t))
+            job.textures[count++] = (int)t;
+    /* Masks are independent images: decode them side by side. */
+    texres__parallel_for(ctx, count, decode_mask, &job, NULL);
+    texres_result r = TEXRES_OK;
+    for (int i = 0; i < count; i++) {
+        if (job.results[i] == TEXRES_ERROR_OUT_OF_MEMORY) {
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s", job.errors[i]);
+        } else if (job.results[i] != TEXRES_OK) {
+            /* A mask that cannot be read makes the surface opaque, as a
+             * renderer without the image would: say so, and go on. */
+            texres__log(ctx, TEXRES_LOG_WARNING, "%s; its surfaces are treated as opaque", job.errors[i]);
+        }
+    }
+    texres__free(ctx, job.textures);
+    texres__free(ctx, job.results);
+    texres__free(ctx, job.errors);
+    if (r != TEXRES_OK) {
+        texres__alpha_maps_release(scene, maps);
+        return r;
     }
     *out_maps = maps;
     return TEXRES_OK;
