@@ -166,7 +166,7 @@ int main(int argc, char **argv)
                                         "DamagedHelmet/glTF/DamagedHelmet.gltf", "FlightHelmet512/glTF/FlightHelmet.gltf"};
     static const float scales[] = {0.125f, 0.25f, 0.5f, 1.0f};
     printf("## Pre-pass resolution (scene as is; framed = the whole scene in view, close = it fills the frame)\n\n");
-    printf("| scene | view | triangles | pre-pass | rays | hit %% | BVH ms | trace ms | Mrays/s | estimate ms |\n");
+    printf("| scene | view | triangles | pre-pass | rays | hit %% | set-up ms | trace ms | Mrays/s | estimate ms |\n");
     printf("|---|---|---:|---|---:|---:|---:|---:|---:|---:|\n");
     for (int s = 0; s < 3; s++) {
         char path[4096];
@@ -188,7 +188,7 @@ int main(int argc, char **argv)
     }
 
     printf("\n## Triangle count (StainedGlassLamp instanced n x n, close view, pre-pass 480x270 and 960x540)\n\n");
-    printf("| n x n | triangles | pre-pass | rays | hit %% | BVH ms | trace ms | Mrays/s | estimate ms |\n");
+    printf("| n x n | triangles | pre-pass | rays | hit %% | set-up ms | trace ms | Mrays/s | estimate ms |\n");
     printf("|---|---:|---|---:|---:|---:|---:|---:|---:|\n");
     for (int n = 1; n <= 16; n *= 2) {
         char path[4096];

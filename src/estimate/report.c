@@ -121,7 +121,7 @@ static cJSON *build_report(const texres_estimate *est, const texres_report_timin
     cJSON *tm = cJSON_AddObjectToObject(root, "timing_ms");
     cJSON_AddNumberToObject(tm, "load", timing ? tidy(timing->load_ms) : 0);
     cJSON_AddNumberToObject(tm, "prepass", tidy(st->prepass_ms));
-    cJSON_AddNumberToObject(tm, "bvh", tidy(st->build_ms));
+    cJSON_AddNumberToObject(tm, "prepass_setup", tidy(st->build_ms));
     cJSON_AddNumberToObject(tm, "estimate", tidy(st->estimate_ms));
     cJSON_AddNumberToObject(tm, "total",
                             tidy(timing && timing->total_ms > 0 ? timing->total_ms : st->prepass_ms + st->estimate_ms));
