@@ -1,7 +1,8 @@
 /* texres_estimate_run and its pieces: resolve options and views, run the
- * pre-pass backend, reduce samples per texture (max or weighted
- * percentile over every sample and every use), then choose sizes. The
- * reduction walks samples in the backend's deterministic order. */
+ * pre-pass backend into a sink that reduces every sample as it comes (max
+ * or weighted percentile over every sample and every use, per worker, then
+ * merged), then choose sizes. Every reduction is order-independent, so the
+ * result is the same for any thread count. */
 #include "estimate.h"
 
 #include <math.h>
@@ -285,30 +286,62 @@ static int hist_bin(double d)
     return (int)b;
 }
 
-static void reduce_samples(const texres_scene *scene, const mat_groups *groups, const texres__samples *samples,
-                           texres_filter filter, texres__accum *acc)
+/* What the sink needs while the pre-pass runs: per worker, one accumulator
+ * per texture (merged after the pass), and the first view's samples when
+ * levels are kept. */
+typedef struct reducer {
+    const texres_scene *scene;
+    const mat_groups *groups;
+    texres_filter filter;
+    size_t texture_count;
+    texres__accum *acc;           /* [worker * texture_count + texture] */
+    texres__sample_block *kept;   /* [worker], or NULL */
+} reducer;
+
+static bool reduce_sample(void *user, int worker, const texres__sample *s)
 {
-    for (size_t b = 0; b < samples->count; b++)
-    for (size_t i = 0; i < samples->blocks[b].count; i++) {
-        const texres__sample *s = &samples->blocks[b].data[i];
-        const mat_groups *mg = &groups[s->material];
-        for (int g = 0; g < mg->count; g++) {
-            texres__accum *a = &acc[mg->groups[g].texture];
-            a->samples++;
-            a->specular_samples += (s->flags & TEXRES__SAMPLE_SPECULAR) != 0;
-            double d[2];
-            if (!group_density(scene, s, &mg->groups[g], filter, d))
-                continue;
-            a->dense_samples++;
-            a->weight += s->weight;
-            for (int ax = 0; ax < 2; ax++) {
-                if (d[ax] > a->max[ax])
-                    a->max[ax] = d[ax];
-                if (a->hist)
-                    a->hist[ax * TEXRES__HIST_BINS + hist_bin(d[ax])] += s->weight;
-            }
+    reducer *rd = user;
+    texres__accum *acc = rd->acc + (size_t)worker * rd->texture_count;
+    const mat_groups *mg = &rd->groups[s->material];
+    uint64_t w = (uint64_t)llround(s->weight * TEXRES__WEIGHT_QUANTUM);
+    for (int g = 0; g < mg->count; g++) {
+        texres__accum *a = &acc[mg->groups[g].texture];
+        a->samples++;
+        a->specular_samples += (s->flags & TEXRES__SAMPLE_SPECULAR) != 0;
+        double d[2];
+        if (!group_density(rd->scene, s, &mg->groups[g], rd->filter, d))
+            continue;
+        a->dense_samples++;
+        a->weight += w;
+        for (int ax = 0; ax < 2; ax++) {
+            if (d[ax] > a->max[ax])
+                a->max[ax] = d[ax];
+            if (a->hist)
+                a->hist[ax * TEXRES__HIST_BINS + hist_bin(d[ax])] += w;
         }
     }
+    if (rd->kept) {
+        texres__sample_block *b = &rd->kept[worker];
+        if (!texres__grow(rd->scene->ctx, (void **)&b->data, &b->cap, b->count + 1, sizeof *b->data))
+            return false;
+        b->data[b->count++] = *s;
+    }
+    return true;
+}
+
+/* Adds worker accumulator src into dst. */
+static void accum_merge(texres__accum *dst, const texres__accum *src)
+{
+    dst->samples += src->samples;
+    dst->specular_samples += src->specular_samples;
+    dst->dense_samples += src->dense_samples;
+    dst->weight += src->weight;
+    for (int ax = 0; ax < 2; ax++)
+        if (src->max[ax] > dst->max[ax])
+            dst->max[ax] = src->max[ax];
+    if (dst->hist && src->hist)
+        for (int b = 0; b < 2 * TEXRES__HIST_BINS; b++)
+            dst->hist[b] += src->hist[b];
 }
 
 /* The density below which `percentile` of the pixels' demand lies. */
@@ -316,11 +349,12 @@ static double accum_density(const texres__accum *a, int axis, double percentile)
 {
     if (!a->hist || percentile >= 100)
         return a->max[axis];
-    const double *h = a->hist + axis * TEXRES__HIST_BINS;
-    double target = a->weight * percentile / 100.0, cum = 0;
+    const uint64_t *h = a->hist + axis * TEXRES__HIST_BINS;
+    double target = (double)a->weight * percentile / 100.0;
+    uint64_t cum = 0;
     for (int b = 0; b < TEXRES__HIST_BINS; b++) {
         cum += h[b];
-        if (cum >= target && h[b] > 0) {
+        if ((double)cum >= target && h[b] > 0) {
             double edge = exp2(TEXRES__HIST_MIN_LOG2 + (double)(b + 1) / TEXRES__HIST_PER_OCTAVE);
             return edge < a->max[axis] ? edge : a->max[axis];
         }
@@ -335,15 +369,16 @@ static uint64_t texture_bytes(const texres_texture_desc *d, int w, int h)
 
 /* Per pre-pass pixel of the first view: log2 of how much finer the chosen
  * size is than this pixel needs, minimum over what the pixel shows. */
-static void compute_levels(texres_estimate *est, const mat_groups *groups, const texres__samples *samples,
-                           size_t count)
+static void compute_levels(texres_estimate *est, const mat_groups *groups, const texres__sample_block *kept,
+                           int workers, size_t count)
 {
     for (size_t i = 0; i < count; i++)
         est->levels[i] = NAN;
     const texres_scene *scene = est->scene;
-    for (size_t b = 0; b < samples->count; b++)
-    for (size_t i = 0; i < samples->blocks[b].count; i++) {
-        const texres__sample *s = &samples->blocks[b].data[i];
+    /* a minimum per pixel: the order of the samples does not matter */
+    for (int b = 0; b < workers; b++)
+    for (size_t i = 0; i < kept[b].count; i++) {
+        const texres__sample *s = &kept[b].data[i];
         const mat_groups *mg = &groups[s->material];
         for (int g = 0; g < mg->count; g++) {
             double d[2];
@@ -359,6 +394,18 @@ static void compute_levels(texres_estimate *est, const mat_groups *groups, const
     for (size_t i = 0; i < count; i++)
         if (!isnan(est->levels[i]))
             est->levels[i] = log2f(est->levels[i]);
+}
+
+static void free_reduction(texres_context *ctx, texres__accum *acc, size_t nacc, texres__sample_block *kept, int workers)
+{
+    if (acc)
+        for (size_t t = 0; t < nacc; t++)
+            texres__free(ctx, acc[t].hist);
+    texres__free(ctx, acc);
+    if (kept)
+        for (int w = 0; w < workers; w++)
+            texres__free(ctx, kept[w].data);
+    texres__free(ctx, kept);
 }
 
 texres_result texres_estimate_run(texres_scene *scene, const texres_view *views, int view_count,
@@ -378,8 +425,9 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
     est->ctx = ctx;
     est->scene = scene;
-    texres__samples samples = {0}, first = {0};
     texres__accum *acc = NULL;
+    texres__sample_block *kept = NULL;
+    int workers = texres_context_threads(ctx);
     mat_groups *groups = NULL;
     void *backend_state = NULL;
     const texres__prepass_backend *backend = &texres__prepass_raytrace;
@@ -388,16 +436,20 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         goto fail;
 
     size_t nt = scene->texture_count;
-    acc = texres__calloc(ctx, nt + 1, sizeof *acc);
+    /* accumulators: one set per worker, then row 0 receives the merge */
+    size_t nacc = (size_t)workers * nt;
+    acc = texres__calloc(ctx, nacc + 1, sizeof *acc);
+    if (est->opts.keep_levels)
+        kept = texres__calloc(ctx, (size_t)workers, sizeof *kept);
     groups = texres__calloc(ctx, scene->material_count + 1, sizeof *groups);
     est->results = texres__calloc(ctx, nt + 1, sizeof *est->results);
-    if (!acc || !groups || !est->results) {
+    if (!acc || !groups || !est->results || (est->opts.keep_levels && !kept)) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto fail;
     }
     if (est->opts.percentile < 100)
-        for (size_t t = 0; t < nt; t++) {
-            acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(double));
+        for (size_t t = 0; t < nacc; t++) {
+            acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(uint64_t));
             if (!acc[t].hist) {
                 r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
                 goto fail;
@@ -417,26 +469,23 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
                                   .glossy_roughness = est->opts.glossy_roughness};
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
-    double t_reduce = 0;
+    reducer rd = {.scene = scene, .groups = groups, .filter = est->opts.filter, .texture_count = nt, .acc = acc};
+    texres__sample_sink sink = {.emit = reduce_sample, .user = &rd};
     for (int v = 0; v < view_count; v++) {
         texres__view_setup vs;
         r = texres__view_resolve(scene, &views[v], est->opts.prepass_scale, &vs);
         if (r != TEXRES_OK)
             goto fail;
-        texres__samples_clear(ctx, &samples);
-        r = backend->run(backend_state, &vs, &po, &samples, &ps);
-        if (r != TEXRES_OK)
-            goto fail;
-        double tr = texres__now_ms();
-        reduce_samples(scene, groups, &samples, est->opts.filter, acc);
-        t_reduce += texres__now_ms() - tr;
         if (v == 0)
             first_view = vs;
-        if (v == 0 && est->opts.keep_levels) {
-            first = samples; /* kept for the levels; the next view gets a fresh buffer */
-            samples = (texres__samples){0};
-        }
+        rd.kept = v == 0 ? kept : NULL; /* levels: the first view only */
+        r = backend->run(backend_state, &vs, &po, &sink, &ps);
+        if (r != TEXRES_OK)
+            goto fail;
     }
+    for (int w = 1; w < workers; w++)
+        for (size_t t = 0; t < nt; t++)
+            accum_merge(&acc[t], &acc[(size_t)w * nt + t]);
     double t_prepass_end = texres__now_ms();
 
     uint64_t total_orig = 0, total_chosen = 0;
@@ -488,7 +537,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
             r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
             goto fail;
         }
-        compute_levels(est, groups, &first, npix);
+        compute_levels(est, groups, kept, workers, npix);
     }
 
     texres_estimate_stats *st = &est->stats;
@@ -508,29 +557,21 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     st->options = est->opts;
     double t_end = texres__now_ms();
     st->build_ms = t_build;
-    st->prepass_ms = t_prepass_end - t0 - t_reduce;
-    st->estimate_ms = t_reduce + (t_end - t_prepass_end);
+    /* the per-sample reduction runs inside the pre-pass (the sink) */
+    st->prepass_ms = t_prepass_end - t0;
+    st->estimate_ms = t_end - t_prepass_end;
 
     backend->release(backend_state);
-    for (size_t t = 0; t < nt; t++)
-        texres__free(ctx, acc[t].hist);
-    texres__free(ctx, acc);
+    free_reduction(ctx, acc, nacc, kept, workers);
     texres__free(ctx, groups);
-    texres__samples_clear(ctx, &samples);
-    texres__samples_clear(ctx, &first);
     *out_est = est;
     return TEXRES_OK;
 
 fail:
     if (backend_state)
         backend->release(backend_state);
-    if (acc)
-        for (size_t t = 0; t < scene->texture_count; t++)
-            texres__free(ctx, acc[t].hist);
-    texres__free(ctx, acc);
+    free_reduction(ctx, acc, (size_t)workers * scene->texture_count, kept, workers);
     texres__free(ctx, groups);
-    texres__samples_clear(ctx, &samples);
-    texres__samples_clear(ctx, &first);
     texres_estimate_release(est);
     return r;
 }

@@ -21,13 +21,18 @@
  * noise on an exact answer does not double the memory. */
 #define TEXRES__ROUND_SLACK 1.005
 
+/* Weights are summed as integers of 1/256 pixel, so the sums, and the
+ * percentiles read from them, do not depend on the order samples arrive in
+ * from the workers. */
+#define TEXRES__WEIGHT_QUANTUM 256.0
+
 typedef struct texres__accum {
     uint64_t samples;             /* samples that see the texture */
     uint64_t specular_samples;    /* of them, through mirrors or glass */
     uint64_t dense_samples;       /* of them, with a usable density */
-    double weight;                /* final pixels of the dense samples */
+    uint64_t weight;              /* final pixels of the dense samples, in quanta */
     double max[2];
-    double *hist;                 /* 2 * TEXRES__HIST_BINS weights, or NULL */
+    uint64_t *hist;               /* 2 * TEXRES__HIST_BINS weights in quanta, or NULL */
 } texres__accum;
 
 struct texres_estimate {

@@ -37,21 +37,22 @@ typedef struct texres__sample {
     float jac[TEXRES_MAX_UV_SETS][4]; /* du/dx, du/dy, dv/dx, dv/dy per final pixel */
 } texres__sample;
 
-/* Samples come in blocks (one per tile, in tile order) so that no stage
- * ever copies or reallocates the whole set. */
+/* Where a backend delivers its samples: emit is called on worker threads,
+ * with the worker's index in [0, texres_context_threads()), in no fixed
+ * order, so whatever the sink computes must not depend on the order (max,
+ * min, integer sums). Returns false to stop the pass (out of memory). The
+ * pre-pass keeps no samples itself: memory stays independent of the
+ * pre-pass resolution. */
+typedef struct texres__sample_sink {
+    bool (*emit)(void *user, int worker, const texres__sample *s);
+    void *user;
+} texres__sample_sink;
+
+/* A growable run of samples, for sinks that keep some. */
 typedef struct texres__sample_block {
     texres__sample *data;
     size_t count, cap;
 } texres__sample_block;
-
-typedef struct texres__samples {
-    texres__sample_block *blocks;
-    size_t count, cap;            /* blocks */
-    size_t total;                 /* samples over all blocks */
-} texres__samples;
-
-/* Frees every block and empties s. */
-void texres__samples_clear(texres_context *ctx, texres__samples *s);
 
 typedef struct texres__prepass_options {
     int max_layers;               /* >= 1: straight pass-throughs (BLEND, thin glass, alpha cut-outs) */
@@ -82,9 +83,9 @@ typedef struct texres__prepass_backend {
     /* Builds what the backend needs for the scene (BVH, buffers); the scene
      * must outlive the state. */
     texres_result (*create)(texres_scene *scene, void **out_state);
-    /* Appends the view's samples to out in a deterministic order. */
+    /* Traces the view and hands every sample to sink; adds to stats. */
     texres_result (*run)(void *state, const texres__view_setup *view, const texres__prepass_options *opts,
-                         texres__samples *out, texres__prepass_stats *stats);
+                         const texres__sample_sink *sink, texres__prepass_stats *stats);
     void (*release)(void *state);
 } texres__prepass_backend;
 

@@ -1,8 +1,8 @@
 /* The ray-traced pre-pass on Embree 3: one BLAS per mesh, one instance per
  * scene instance; camera rays in tiles, ray differentials for a one-final-
- * pixel step transferred analytically to each hit's plane. Samples are kept
- * per tile and joined in tile order, so the output does not depend on the
- * thread count. */
+ * pixel step transferred analytically to each hit's plane and carried
+ * through mirrors and glass. Samples go straight to the estimate's sink;
+ * which samples are made does not depend on the thread count. */
 #include "prepass.h"
 
 #include <embree3/rtcore.h>
@@ -148,7 +148,6 @@ enum { MAX_TILE_RAYS = 32 * 32 }; /* ~80 KiB of rays on a worker's stack */
 #define TEXRES__MAX_MAGNIFICATION 8.0f
 
 typedef struct rt_tile {
-    texres__sample_block samples;
     texres__prepass_stats stats;
 } rt_tile;
 
@@ -157,6 +156,7 @@ typedef struct rt_job {
     float pixel_angle;            /* one final pixel, in radians, at the image centre */
     const texres__view_setup *view;
     const texres__prepass_options *opts;
+    const texres__sample_sink *sink;
     int tiles_x, tiles_y;
     rt_tile *tiles;
     atomic_int failed;
@@ -182,17 +182,6 @@ typedef enum rt_next {
 
 static texres__v3 load3(const float *a, uint32_t i) { return texres__v3_make(a[i * 3], a[i * 3 + 1], a[i * 3 + 2]); }
 
-static texres__sample *new_sample(texres_context *ctx, texres__sample_block *out)
-{
-    /* a tile's first hit reserves one sample per pixel: most tiles need no more */
-    size_t need = out->count + 1 < MAX_TILE_RAYS ? MAX_TILE_RAYS : out->count + 1;
-    if (out->count + 1 > out->cap && !texres__grow(ctx, (void **)&out->data, &out->cap, need, sizeof *out->data))
-        return NULL;
-    texres__sample *s = &out->data[out->count++];
-    memset(s, 0, sizeof *s);
-    return s;
-}
-
 /* Whether the base colour alpha at the hit is under the material's cutoff. */
 static bool masked_out(const rt_state *st, const texres__mesh *m, const texres__material *mat, const uint32_t *tri,
                        float bu, float bv)
@@ -217,7 +206,7 @@ static bool masked_out(const rt_state *st, const texres__mesh *m, const texres__
 /* Handles the hit at the front of rh: records a sample for a textured
  * surface, and decides whether and how the path goes on. On RT_BOUNCE, rh
  * and path are rewritten as the new ray. false when out of memory. */
-static bool shade_hit(rt_job *job, texres__sample_block *out, struct RTCRayHit *rh, rt_path *path, rt_next *next)
+static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *path, rt_next *next)
 {
     const rt_state *st = job->st;
     const texres_scene *scene = st->scene;
@@ -261,9 +250,8 @@ static bool shade_hit(rt_job *job, texres__sample_block *out, struct RTCRayHit *
         return true;
     }
     if (mat && mat->uv_set_mask) {
-        texres__sample *s = new_sample(scene->ctx, out);
-        if (!s)
-            return false;
+        texres__sample sample, *s = &sample;
+        memset(s, 0, sizeof *s);
         s->pixel = path->pixel;
         s->material = m->material;
         s->weight = job->view->weight;
@@ -280,6 +268,8 @@ static bool shade_hit(rt_job *job, texres__sample_block *out, struct RTCRayHit *
                     s->uv_mask |= (uint8_t)(1u << k);
             }
         }
+        if (!job->sink->emit(job->sink->user, worker, s))
+            return false;
     }
     if (!mat)
         return true;
@@ -386,7 +376,6 @@ static void init_ray(struct RTCRayHit *rh, texres__v3 o, texres__v3 d)
 
 static void trace_tile(void *user, int index, int worker)
 {
-    (void)worker;
     rt_job *job = user;
     if (atomic_load(&job->failed))
         return;
@@ -431,7 +420,7 @@ static void trace_tile(void *user, int index, int worker)
             tile->stats.hits++;
             rt_next next;
             float t = rh->ray.tfar;
-            if (!shade_hit(job, &tile->samples, rh, &paths[i], &next)) {
+            if (!shade_hit(job, worker, rh, &paths[i], &next)) {
                 atomic_store(&job->failed, 1);
                 return;
             }
@@ -455,14 +444,14 @@ static void trace_tile(void *user, int index, int worker)
 }
 
 static texres_result rt_run(void *state, const texres__view_setup *view, const texres__prepass_options *opts,
-                            texres__samples *out, texres__prepass_stats *stats)
+                            const texres__sample_sink *sink, texres__prepass_stats *stats)
 {
     rt_state *st = state;
     texres_context *ctx = st->scene->ctx;
     int ts = opts->tile_size < 4 ? 4 : opts->tile_size > 32 ? 32 : opts->tile_size;
     texres__prepass_options o = *opts;
     o.tile_size = ts;
-    rt_job job = {.st = st, .view = view, .opts = &o, .pixel_angle = texres__v3_length(view->dx)};
+    rt_job job = {.st = st, .view = view, .opts = &o, .sink = sink, .pixel_angle = texres__v3_length(view->dx)};
     job.tiles_x = (view->prepass_width + ts - 1) / ts;
     job.tiles_y = (view->prepass_height + ts - 1) / ts;
     int count = job.tiles_x * job.tiles_y;
@@ -476,20 +465,8 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
         r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "prepass: cancelled");
     else if (atomic_load(&job.failed))
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "prepass: out of memory for samples");
-    size_t nonempty = 0;
-    for (int i = 0; i < count; i++)
-        nonempty += job.tiles[i].samples.count > 0;
-    if (r == TEXRES_OK &&
-        !texres__grow(ctx, (void **)&out->blocks, &out->cap, out->count + nonempty, sizeof *out->blocks))
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "prepass: out of memory for samples");
     for (int i = 0; i < count; i++) {
-        rt_tile *t = &job.tiles[i];
-        if (r == TEXRES_OK && t->samples.count) {
-            out->blocks[out->count++] = t->samples; /* ownership moves, in tile order */
-            out->total += t->samples.count;
-        } else {
-            texres__free(ctx, t->samples.data);
-        }
+        const rt_tile *t = &job.tiles[i];
         stats->primary_rays += t->stats.primary_rays;
         stats->rays += t->stats.rays;
         stats->hits += t->stats.hits;
