@@ -39,7 +39,7 @@ static void add_square(fixture *f, double a, double z, bool facing_camera, const
 
 static texres_texture_result run_one(fixture *f, int texture, int specular_depth)
 {
-    texres_estimate_options o = {.prepass_scale = 1, .specular_depth = specular_depth};
+    texres_estimate_options o = {.prepass_scale = 0.5f, .specular_depth = specular_depth};
     texres_estimate *est = NULL;
     texres_texture_result r = {0};
     if (run(f, &o, &est))
