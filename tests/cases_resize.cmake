@@ -1,2 +1,5 @@
 texres_test(resize decode_png_roundtrip_8_and_16 decode_jpeg_roundtrip decode_shared_textures
-  decode_limits_before_allocation decode_malformed)
+  decode_limits_before_allocation decode_malformed
+  resize_constant_stays_constant resize_colour_in_linear_light resize_premultiplied_alpha
+  resize_linear_ramp_data resize_normals_unit_length resize_same_bytes_any_threads
+  resize_box_prefilter_close_to_exact resize_same_size_is_identity toksvig_roughness)

@@ -7,7 +7,7 @@
 #include "harness.h"
 
 #include "image/decode.h"
-/* resize.h: see the resize cases */
+#include "image/resize.h"
 
 #include <stdint.h>
 
@@ -33,7 +33,7 @@ static size_t sample_count(const texres__pixels *px)
     return (size_t)px->width * (size_t)px->height * (size_t)px->channels;
 }
 
-static inline double sample(const texres__pixels *px, int x, int y, int c)
+static double sample(const texres__pixels *px, int x, int y, int c)
 {
     size_t i = ((size_t)y * (size_t)px->width + (size_t)x) * (size_t)px->channels + (size_t)c;
     switch (px->bytes_per_channel) {
@@ -189,5 +189,249 @@ static void decode_malformed(void)
     texres_context_release(ctx);
 }
 
+/* ------------------------------------------------------------------ resize */
+
+static uint32_t rng_next(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return *s >> 8;
+}
+
+static void resize_constant_stays_constant(void)
+{
+    texres_context *ctx = make_ctx(2);
+    static const texres__resize_kind kinds[3] = {TEXRES__RESIZE_COLOR, TEXRES__RESIZE_DATA, TEXRES__RESIZE_NORMAL};
+    for (int k = 0; k < 3; k++) {
+        texres__pixels px = make_pixels(ctx, 200, 120, 4, 1);
+        static const uint8_t v[4] = {200, 90, 230, 180};
+        for (size_t i = 0; i < sample_count(&px); i++)
+            ((uint8_t *)px.data)[i] = v[i % 4];
+        static const int sizes[][2] = {{100, 60}, {37, 13}, {1, 1}, {200, 30}, {7, 120}};
+        for (int s = 0; s < 5; s++) {
+            texres__resize_options o = {.kind = kinds[k]};
+            texres__pixels out = {0};
+            REQUIRE(texres__resize(ctx, &px, sizes[s][0], sizes[s][1], &o, "c", &out) == TEXRES_OK);
+            CHECK_EQ_INT(out.width, sizes[s][0]);
+            CHECK_EQ_INT(out.height, sizes[s][1]);
+            double worst = 0;
+            double ref[4];
+            for (int c = 0; c < 4; c++)
+                ref[c] = v[c];
+            if (kinds[k] == TEXRES__RESIZE_NORMAL) { /* the constant normal, renormalized */
+                double n[3], len = 0;
+                for (int c = 0; c < 3; c++)
+                    n[c] = v[c] / 255.0 * 2 - 1, len += n[c] * n[c];
+                for (int c = 0; c < 3; c++)
+                    ref[c] = (n[c] / sqrt(len) * 0.5 + 0.5) * 255;
+            }
+            for (int y = 0; y < out.height; y++)
+                for (int x = 0; x < out.width; x++)
+                    for (int c = 0; c < 4; c++)
+                        worst = fmax(worst, fabs(sample(&out, x, y, c) - ref[c]));
+            CHECK(worst <= 1.0);
+            texres__pixels_free(ctx, &out);
+        }
+        texres__pixels_free(ctx, &px);
+    }
+    texres_context_release(ctx);
+}
+
+static void resize_colour_in_linear_light(void)
+{
+    texres_context *ctx = make_ctx(2);
+    texres__pixels px = make_pixels(ctx, 64, 64, 3, 1);
+    for (int y = 0; y < 64; y++)
+        for (int x = 0; x < 64; x++)
+            for (int c = 0; c < 3; c++)
+                ((uint8_t *)px.data)[(y * 64 + x) * 3 + c] = ((x + y) & 1) ? 255 : 0;
+    texres__resize_options o = {.kind = TEXRES__RESIZE_COLOR};
+    texres__pixels out = {0};
+    REQUIRE(texres__resize(ctx, &px, 16, 16, &o, "checker", &out) == TEXRES_OK);
+    /* half white, half black in linear light is 0.5 linear = sRGB 187.5 */
+    double expect = texres__linear_to_srgb(0.5f) * 255.0;
+    for (int y = 2; y < 14; y++)
+        for (int x = 2; x < 14; x++)
+            CHECK_NEAR(sample(&out, x, y, 0), expect, 1.0);
+    texres__pixels_free(ctx, &out);
+    o.kind = TEXRES__RESIZE_DATA; /* as stored: the plain mean */
+    REQUIRE(texres__resize(ctx, &px, 16, 16, &o, "checker", &out) == TEXRES_OK);
+    CHECK_NEAR(sample(&out, 8, 8, 1), 127.5, 1.0);
+    texres__pixels_free(ctx, &out);
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+}
+
+static void resize_premultiplied_alpha(void)
+{
+    texres_context *ctx = make_ctx(2);
+    texres__pixels px = make_pixels(ctx, 64, 64, 4, 1);
+    for (int y = 0; y < 64; y++)
+        for (int x = 0; x < 64; x++) {
+            uint8_t *p = (uint8_t *)px.data + (y * 64 + x) * 4;
+            bool red = (x + y) & 1;
+            p[0] = red ? 255 : 0, p[1] = red ? 0 : 255, p[2] = 0, p[3] = red ? 255 : 0;
+        }
+    texres__resize_options o = {.kind = TEXRES__RESIZE_COLOR};
+    texres__pixels out = {0};
+    REQUIRE(texres__resize(ctx, &px, 16, 16, &o, "alpha", &out) == TEXRES_OK);
+    for (int y = 2; y < 14; y++)
+        for (int x = 2; x < 14; x++) {
+            CHECK_NEAR(sample(&out, x, y, 0), 255, 1.0); /* the visible texels' colour */
+            CHECK_NEAR(sample(&out, x, y, 1), 0, 1.0);   /* no green from invisible texels */
+            CHECK_NEAR(sample(&out, x, y, 3), 127.5, 1.0);
+        }
+    texres__pixels_free(ctx, &out);
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+}
+
+static void resize_linear_ramp_data(void)
+{
+    texres_context *ctx = make_ctx(2);
+    texres__pixels px = make_pixels(ctx, 512, 40, 1, 4);
+    for (int y = 0; y < 40; y++)
+        for (int x = 0; x < 512; x++)
+            ((float *)px.data)[y * 512 + x] = ((float)x + 0.5f) / 512.0f;
+    for (int f = 0; f < 2; f++) {
+        static const int widths[3] = {128, 100, 17};
+        for (int wi = 0; wi < 3; wi++) {
+            int w = widths[wi];
+            texres__resize_options o = {.kind = TEXRES__RESIZE_DATA, .filter = (texres__resize_filter)f};
+            texres__pixels out = {0};
+            REQUIRE(texres__resize(ctx, &px, w, 10, &o, "ramp", &out) == TEXRES_OK);
+            /* away from the edges a symmetric, normalized kernel reproduces a linear function */
+            int margin = (int)ceil(4.0 * w / 512.0 * 512.0 / w) + 1;
+            for (int x = margin; x < w - margin; x++)
+                CHECK_NEAR(sample(&out, x, 5, 0), ((double)x + 0.5) / w, 2e-5);
+            texres__pixels_free(ctx, &out);
+        }
+    }
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+}
+
+static void resize_normals_unit_length(void)
+{
+    texres_context *ctx = make_ctx(2);
+    texres__pixels px = make_pixels(ctx, 128, 128, 3, 1);
+    uint32_t seed = 7;
+    for (int y = 0; y < 128; y++)
+        for (int x = 0; x < 128; x++) {
+            double a = (rng_next(&seed) % 1000) / 1000.0 * 2 * M_PI, tilt = (x < 64) ? 0.0 : 0.6;
+            double n[3] = {sin(tilt) * cos(a), sin(tilt) * sin(a), cos(tilt)};
+            for (int c = 0; c < 3; c++)
+                ((uint8_t *)px.data)[(y * 128 + x) * 3 + c] = (uint8_t)lrint((n[c] * 0.5 + 0.5) * 255);
+        }
+    float *len = calloc(32 * 32, sizeof *len);
+    texres__resize_options o = {.kind = TEXRES__RESIZE_NORMAL, .out_normal_length = len};
+    texres__pixels out = {0};
+    REQUIRE(texres__resize(ctx, &px, 32, 32, &o, "normals", &out) == TEXRES_OK);
+    for (int y = 0; y < 32; y++)
+        for (int x = 0; x < 32; x++) {
+            double l2 = 0;
+            for (int c = 0; c < 3; c++) {
+                double v = sample(&out, x, y, c) / 255.0 * 2 - 1;
+                l2 += v * v;
+            }
+            CHECK_NEAR(sqrt(l2), 1.0, 0.01);
+        }
+    /* the flat half keeps its length; the jittered half loses about 1 - cos(0.6) */
+    CHECK_NEAR(len[8 * 32 + 4], 1.0, 0.003);
+    CHECK(len[8 * 32 + 28] < 0.9f && len[8 * 32 + 28] > 0.75f);
+    free(len);
+    texres__pixels_free(ctx, &out);
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+}
+
+static void resize_same_bytes_any_threads(void)
+{
+    texres__pixels ref = {0};
+    texres_context *c1 = make_ctx(1);
+    texres__pixels px = make_pixels(c1, 301, 257, 4, 1);
+    uint32_t seed = 3;
+    for (size_t i = 0; i < sample_count(&px); i++)
+        ((uint8_t *)px.data)[i] = (uint8_t)rng_next(&seed);
+    texres__resize_options o = {.kind = TEXRES__RESIZE_COLOR};
+    REQUIRE(texres__resize(c1, &px, 75, 64, &o, "t", &ref) == TEXRES_OK);
+    for (int threads = 2; threads <= 5; threads += 3) {
+        texres_context *cn = make_ctx(threads);
+        texres__pixels out = {0};
+        REQUIRE(texres__resize(cn, &px, 75, 64, &o, "t", &out) == TEXRES_OK);
+        CHECK(memcmp(out.data, ref.data, sample_count(&ref)) == 0);
+        texres__pixels_free(cn, &out);
+        texres_context_release(cn);
+    }
+    o.serial = 1;
+    texres__pixels out = {0};
+    REQUIRE(texres__resize(c1, &px, 75, 64, &o, "t", &out) == TEXRES_OK);
+    CHECK(memcmp(out.data, ref.data, sample_count(&ref)) == 0);
+    texres__pixels_free(c1, &out);
+    texres__pixels_free(c1, &ref);
+    texres__pixels_free(c1, &px);
+    texres_context_release(c1);
+}
+
+static void resize_box_prefilter_close_to_exact(void)
+{
+    texres_context *ctx = make_ctx(2);
+    int W = 1024;
+    texres__pixels px = make_pixels(ctx, W, W, 1, 4);
+    for (int y = 0; y < W; y++)
+        for (int x = 0; x < W; x++) /* band-limited content below the output's Nyquist, plus fine detail */
+            ((float *)px.data)[(size_t)y * W + x] = 0.5f + 0.25f * sinf(x * 0.02f) * cosf(y * 0.03f) +
+                                                  0.2f * sinf(x * 1.3f + y * 0.7f);
+    texres__resize_options box = {.kind = TEXRES__RESIZE_DATA}, exact = {.kind = TEXRES__RESIZE_DATA, .no_box = 1};
+    texres__pixels a = {0}, b = {0};
+    REQUIRE(texres__resize(ctx, &px, 64, 64, &box, "box", &a) == TEXRES_OK);
+    REQUIRE(texres__resize(ctx, &px, 64, 64, &exact, "exact", &b) == TEXRES_OK);
+    double se = 0;
+    for (int i = 0; i < 64 * 64; i++) {
+        double d = ((float *)a.data)[i] - ((float *)b.data)[i];
+        se += d * d;
+    }
+    double psnr = 10 * log10(1.0 / (se / (64 * 64) + 1e-20));
+    fprintf(stderr, "box prefilter vs exact at 16:1: PSNR %.1f dB\n", psnr);
+    CHECK(psnr > 45);
+    texres__pixels_free(ctx, &a);
+    texres__pixels_free(ctx, &b);
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+}
+
+static void resize_same_size_is_identity(void)
+{
+    texres_context *ctx = make_ctx(2);
+    texres__pixels px = make_pixels(ctx, 33, 20, 3, 2);
+    uint32_t seed = 11;
+    for (size_t i = 0; i < sample_count(&px); i++)
+        ((uint16_t *)px.data)[i] = (uint16_t)rng_next(&seed);
+    texres__resize_options o = {.kind = TEXRES__RESIZE_DATA};
+    texres__pixels out = {0};
+    REQUIRE(texres__resize(ctx, &px, 33, 20, &o, "same", &out) == TEXRES_OK);
+    CHECK_EQ_INT(out.bytes_per_channel, 2);
+    CHECK(memcmp(out.data, px.data, sample_count(&px) * 2) == 0);
+    texres__pixels_free(ctx, &out);
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+}
+
+static void toksvig_roughness(void)
+{
+    CHECK_NEAR(texres__toksvig_roughness(0.5f, 1.0f), 0.5, 1e-6);
+    CHECK(texres__toksvig_roughness(0.5f, 0.95f) > 0.5f);
+    CHECK(texres__toksvig_roughness(0.2f, 0.9f) > texres__toksvig_roughness(0.2f, 0.95f));
+    CHECK_NEAR(texres__toksvig_roughness(0.9f, 0.1f), 1.0, 1e-6); /* clamped */
+    /* alpha'^2 = alpha^2 + 2 (1 - len) / len */
+    double a2 = pow(0.3, 4) + 2 * (1 - 0.99) / 0.99;
+    CHECK_NEAR(texres__toksvig_roughness(0.3f, 0.99f), pow(a2, 0.25), 1e-5);
+    CHECK_NEAR(texres__srgb_to_linear(texres__linear_to_srgb(0.3f)), 0.3, 1e-6);
+}
+
 TEST_MAIN(TEST_CASE(decode_png_roundtrip_8_and_16), TEST_CASE(decode_jpeg_roundtrip), TEST_CASE(decode_shared_textures),
-          TEST_CASE(decode_limits_before_allocation), TEST_CASE(decode_malformed))
+          TEST_CASE(decode_limits_before_allocation), TEST_CASE(decode_malformed),
+          TEST_CASE(resize_constant_stays_constant), TEST_CASE(resize_colour_in_linear_light),
+          TEST_CASE(resize_premultiplied_alpha), TEST_CASE(resize_linear_ramp_data),
+          TEST_CASE(resize_normals_unit_length), TEST_CASE(resize_same_bytes_any_threads),
+          TEST_CASE(resize_box_prefilter_close_to_exact), TEST_CASE(resize_same_size_is_identity),
+          TEST_CASE(toksvig_roughness))
