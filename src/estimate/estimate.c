@@ -216,7 +216,16 @@ typedef struct tex_group {
 typedef struct mat_groups {
     int count;
     tex_group groups[TEXRES_MAX_SLOTS];
+    /* per slot, the first slot with the same UV set and transform: their
+     * anisotropic demand is the same, so a sample computes it once */
+    uint8_t same_as[TEXRES_MAX_SLOTS];
 } mat_groups;
+
+/* Per-sample memo of the anisotropic demand by slot (see same_as). */
+typedef struct demand_memo {
+    uint32_t done, ok;            /* bit per slot */
+    double d[TEXRES_MAX_SLOTS][2];
+} demand_memo;
 
 static void build_groups(const texres_scene *scene, mat_groups *out)
 {
@@ -238,6 +247,16 @@ static void build_groups(const texres_scene *scene, mat_groups *out)
             }
             mg->groups[g].slots[mg->groups[g].slot_count++] = (uint8_t)s;
         }
+        const float(*L)[4] = scene->materials[m].slot_linear;
+        for (int s = 0; s < d->slot_count; s++) {
+            int first = s;
+            for (int k = 0; k < s; k++)
+                if (d->slots[k].uv_set == d->slots[s].uv_set && !memcmp(L[k], L[s], sizeof L[s])) {
+                    first = k;
+                    break;
+                }
+            mg->same_as[s] = (uint8_t)first;
+        }
     }
 }
 
@@ -250,20 +269,35 @@ static void texture_ref(const texres__texture *t, texres_filter filter, double r
 
 /* Max density over the slots of group g that this sample can measure; false
  * when none can. */
-static bool group_density(const texres_scene *scene, const texres__sample *s, const tex_group *g,
-                          texres_filter filter, double out[2])
+static inline bool group_density(const texres_scene *scene, const texres__sample *s, const mat_groups *mg, const tex_group *g,
+                          texres_filter filter, demand_memo *memo, double out[2])
 {
     const texres__material *mat = &scene->materials[s->material];
-    double ref[2];
-    texture_ref(&scene->textures[g->texture], filter, ref);
+    double ref[2] = {1, 1};
+    if (filter == TEXRES_FILTER_ISOTROPIC)
+        texture_ref(&scene->textures[g->texture], filter, ref);
     bool any = false;
     for (int i = 0; i < g->slot_count; i++) {
-        const texres_texture_slot *sl = &mat->desc.slots[g->slots[i]];
+        int slot = g->slots[i];
+        const texres_texture_slot *sl = &mat->desc.slots[slot];
         if (!(s->uv_mask & (1u << sl->uv_set)))
             continue;
         double d[2];
-        if (!texres__sample_density(s->jac[sl->uv_set], mat->slot_linear[g->slots[i]], filter, ref, d))
+        if (filter == TEXRES_FILTER_ANISOTROPIC && memo) {
+            /* anisotropic demand does not depend on the texture: share it */
+            int k = mg->same_as[slot];
+            if (!(memo->done & (1u << k))) {
+                memo->done |= 1u << k;
+                if (texres__sample_density(s->jac[sl->uv_set], mat->slot_linear[k], filter, ref, memo->d[k]))
+                    memo->ok |= 1u << k;
+            }
+            if (!(memo->ok & (1u << k)))
+                continue;
+            d[0] = memo->d[k][0];
+            d[1] = memo->d[k][1];
+        } else if (!texres__sample_density(s->jac[sl->uv_set], mat->slot_linear[slot], filter, ref, d)) {
             continue;
+        }
         if (!any) {
             out[0] = d[0];
             out[1] = d[1];
@@ -304,12 +338,14 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
     texres__accum *acc = rd->acc + (size_t)worker * rd->texture_count;
     const mat_groups *mg = &rd->groups[s->material];
     uint64_t w = (uint64_t)llround(s->weight * TEXRES__WEIGHT_QUANTUM);
+    demand_memo memo;
+    memo.done = memo.ok = 0;
     for (int g = 0; g < mg->count; g++) {
         texres__accum *a = &acc[mg->groups[g].texture];
         a->samples++;
         a->specular_samples += (s->flags & TEXRES__SAMPLE_SPECULAR) != 0;
         double d[2];
-        if (!group_density(rd->scene, s, &mg->groups[g], rd->filter, d))
+        if (!group_density(rd->scene, s, mg, &mg->groups[g], rd->filter, &memo, d))
             continue;
         a->dense_samples++;
         a->weight += w;
@@ -382,7 +418,7 @@ static void compute_levels(texres_estimate *est, const mat_groups *groups, const
         const mat_groups *mg = &groups[s->material];
         for (int g = 0; g < mg->count; g++) {
             double d[2];
-            if (!group_density(scene, s, &mg->groups[g], est->opts.filter, d))
+            if (!group_density(scene, s, mg, &mg->groups[g], est->opts.filter, NULL, d))
                 continue;
             const texres_texture_result *r = &est->results[mg->groups[g].texture];
             double q = fmin((double)r->chosen[0] / d[0], (double)r->chosen[1] / d[1]);
