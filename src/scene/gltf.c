@@ -10,6 +10,7 @@
  * uri NULL and are named by the image's name or "image N". */
 #include "scene.h"
 #include "../image/image.h"
+#include "../texture/texture.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -871,6 +872,20 @@ static texres_result load_images(gltf *g)
         TRY(j_str(g, j, "name", what, false, &name));
         TRY(j_str(g, j, "mimeType", what, false, &mime));
         TRY(j_index(g, j, "bufferView", what, false, g->n_views, "bufferViews", &view));
+        /* extras.texres: a procedural texture made by a built-in generator at
+         * the size the estimate picks; a uri is only a preview, not opened. */
+        const cJSON *jx = jget(j, "extras");
+        const cJSON *jt = cJSON_IsObject(jx) ? jget(jx, "texres") : NULL;
+        if (jt) {
+            const char *preview = uri && strncmp(uri, "data:", 5) != 0 ? uri : NULL;
+            r = texres__texture_add_from_json(g->scene, jt, g->dir, preview, preview ? preview : name ? name : label,
+                                              i);
+            if (r != TEXRES_OK) {
+                r = gwrap(g, r, what);
+                goto fail;
+            }
+            continue;
+        }
         texres_texture_desc desc = {.source = TEXRES_SOURCE_IMAGE};
         texres__image_info info = {0};
         texres_result pr;

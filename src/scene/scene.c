@@ -2,6 +2,7 @@
  * scene. Every add copies its input and validates indices against what the
  * scene holds, so later stages can trust the model (see scene.h). */
 #include "scene.h"
+#include "../texture/texture.h"
 
 #include <math.h>
 #include <string.h>
@@ -109,6 +110,7 @@ void texres_scene_release(texres_scene *s)
         texres__free(ctx, s->textures[i].name);
         texres__free(ctx, s->textures[i].uri);
         texres__free(ctx, s->textures[i].command);
+        texres__texture_free_params(ctx, &s->textures[i]);
         texres__free(ctx, s->textures[i].path);
         texres__free(ctx, s->textures[i].encoded);
     }
@@ -163,9 +165,9 @@ texres_result texres__scene_add_texture_indexed(texres_scene *s, const texres_te
           desc->bytes_per_channel == 4))
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: bad channel layout",
                              desc->name ? desc->name : "texture");
-    if (desc->source == TEXRES_SOURCE_PROCEDURAL && !desc->synthesize)
-        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: procedural texture without a callback",
-                             desc->name ? desc->name : "texture");
+    texres_result cr = texres__texture_check(ctx, desc);
+    if (cr != TEXRES_OK)
+        return cr;
     if (s->texture_count >= INT32_MAX ||
         !texres__grow(ctx, (void **)&s->textures, &s->texture_cap, s->texture_count + 1, sizeof *s->textures))
         return OOM(s);
@@ -183,6 +185,12 @@ texres_result texres__scene_add_texture_indexed(texres_scene *s, const texres_te
     t->desc.name = t->name;
     t->desc.uri = t->uri;
     t->desc.command = t->command;
+    if (texres__texture_copy_params(ctx, t, desc) != TEXRES_OK) {
+        texres__free(ctx, t->name);
+        texres__free(ctx, t->uri);
+        texres__free(ctx, t->command);
+        return OOM(s);
+    }
     if (!t->desc.channels)
         t->desc.channels = 4;
     if (!t->desc.bytes_per_channel)

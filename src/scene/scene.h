@@ -10,6 +10,9 @@
 typedef struct texres__texture {
     texres_texture_desc desc;     /* strings point into the owned copies below */
     char *name, *uri, *command;
+    char *generator;              /* built-in generator (desc.generator), or NULL */
+    texres_param *params;         /* desc.params: keys and values point into param_text */
+    char *param_text;
     int file_index;               /* index in the source file (glTF image), or -1 */
     /* Where the encoded pixels are, for stages that decode them (alpha
      * masks, bake): a resolved file path, or a copy of embedded bytes (data

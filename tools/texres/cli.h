@@ -60,5 +60,6 @@ int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_vie
 
 int texres_cmd_estimate(int argc, char **argv);
 int texres_cmd_demo_scene(int argc, char **argv);
+int texres_cmd_synth(int argc, char **argv);
 
 #endif

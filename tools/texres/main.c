@@ -116,6 +116,7 @@ static const struct command {
 } commands[] = {
     {"estimate", texres_cmd_estimate, "how many texels each texture needs for a view"},
     {"demo-scene", texres_cmd_demo_scene, "write the built-in default scene"},
+    {"synth", texres_cmd_synth, "run a built-in texture generator at a size (--list names them)"},
 };
 
 static void usage(FILE *f)

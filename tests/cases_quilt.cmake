@@ -1,0 +1,1 @@
+texres_test(quilt seams histogram deterministic generator small_sizes)

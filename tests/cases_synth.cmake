@@ -1,0 +1,1 @@
+texres_test(synth registry same_pattern_two_sizes band_limit threads_deterministic periodic parameter_errors channels gltf_extras api_sources command_source cli)
