@@ -456,6 +456,67 @@ typedef struct texres_image {
 /* Writes an 8-bit PNG through a temporary file and rename. */
 texres_result texres_image_save_png(texres_context *ctx, const char *path, const texres_image *img);
 
+/* ------------------------------------------------------------------ bake */
+
+typedef enum texres_bake_filter {
+    TEXRES_BAKE_FILTER_DEFAULT = 0, /* lanczos3 */
+    TEXRES_BAKE_FILTER_LANCZOS3,    /* sinc windowed by sinc, radius 3 */
+    TEXRES_BAKE_FILTER_KAISER,      /* sinc windowed by Kaiser (beta 6), radius 4 */
+} texres_bake_filter;
+
+typedef struct texres_bake_options {
+    const char *out_dir;          /* required: the folder to create */
+    int force;                    /* non-zero: replace out_dir even when it is not empty */
+    int jpeg_quality;             /* 1..100; 0: 95 */
+    texres_bake_filter filter;
+    /* Non-zero: the normal length a shrunk normal map loses (a spread of
+     * normals averaged away) widens the roughness of the metallic-roughness
+     * texture of the same material (Toksvig), so shrunk normal maps do not
+     * make surfaces look smoother. Materials whose two maps use different
+     * UVs are left alone (with a warning). */
+    int fold_normal_variance;
+    const texres_report_timing *timing; /* load/total times for report.json; may be NULL */
+} texres_bake_options;
+
+typedef struct texres_bake_stats {
+    int images_resized;           /* decoded, resized (or folded) and re-encoded */
+    int images_copied;            /* chosen size = original: copied byte for byte */
+    int images_synthesized;       /* procedural / command textures made at their size */
+    int images_shared;            /* images whose output another image's file holds */
+    int images_kept;              /* of the copied: a format texres cannot decode, kept at its size */
+    int roughness_folded;         /* roughness textures widened by --fold-normal-variance */
+    uint64_t bytes_original, bytes_chosen; /* GPU bytes, as the estimate counts them */
+    uint64_t file_bytes_out;      /* encoded image bytes written */
+    double decode_ms, resize_ms, encode_ms; /* summed over worker threads */
+    double total_ms;
+} texres_bake_stats;
+
+/* Writes est's scene into opts->out_dir with every texture at its chosen
+ * size (texres_estimate_get), plus report.json (texres_estimate_save_report):
+ *  - a .gltf scene as .gltf with external image files, a .glb as .glb with
+ *    images in its BIN chunk; everything else in the file (nodes, meshes,
+ *    materials, samplers, extensions, extras) is kept as it was; external
+ *    buffers are copied. Scenes not from a glTF file get the texture files
+ *    and the report only.
+ *  - images are decoded, resized for their kind (colour maps in linear
+ *    light with premultiplied alpha; data maps as stored; normal maps as
+ *    renormalized vectors) with Lanczos3 (or Kaiser-sinc), and re-encoded in
+ *    their format (PNG -> PNG at their bit depth, JPEG -> JPEG at
+ *    jpeg_quality); an image whose chosen size is its original is copied
+ *    byte for byte; procedural textures are synthesized at their size.
+ *  - output file names are made from the image index and a sanitized base
+ *    name, so whatever the URIs say every file lands inside out_dir.
+ *  - out_dir must not exist or be empty (force: replaced). Everything is
+ *    written into "<out_dir>.tmp.<pid>" beside it and renamed at the end; on
+ *    failure nothing is left at either. The input is only read.
+ * Work runs on the context's threads; the output is the same for any thread
+ * count. out_stats may be NULL. Reports progress under "bake". Errors name
+ * the file: TEXRES_ERROR_IO (unreadable input, unwritable output),
+ * TEXRES_ERROR_INVALID_DATA, TEXRES_ERROR_INVALID_ARGUMENT (a non-empty
+ * out_dir without force), TEXRES_ERROR_UNSUPPORTED (a procedural texture in
+ * a build without synthesis). */
+texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts, texres_bake_stats *out_stats);
+
 #ifdef __cplusplus
 }
 #endif

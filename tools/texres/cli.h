@@ -60,6 +60,10 @@ int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_vie
 
 int texres_cmd_estimate(int argc, char **argv);
 int texres_cmd_demo_scene(int argc, char **argv);
+int texres_cmd_bake(int argc, char **argv);
+/* The per-texture memory table of an estimate (the paper's Table 1: original
+ * and chosen size and bytes, ratio; totals), on stdout (cli_table.c). */
+void cli_print_table(const texres_estimate *est);
 int texres_cmd_synth(int argc, char **argv);
 
 #endif

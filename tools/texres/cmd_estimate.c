@@ -35,81 +35,6 @@ static double now_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-static void human_bytes(uint64_t b, char *out, size_t n)
-{
-    if (b >= (1ull << 30))
-        snprintf(out, n, "%.2f GiB", b / 1073741824.0);
-    else if (b >= (1ull << 20))
-        snprintf(out, n, "%.1f MiB", b / 1048576.0);
-    else
-        snprintf(out, n, "%.1f KiB", b / 1024.0);
-}
-
-static const char *base_name(const char *s)
-{
-    if (!s)
-        return "";
-    const char *b = strrchr(s, '/');
-    return b ? b + 1 : s;
-}
-
-static void print_table(const texres_estimate *est)
-{
-    int n = texres_estimate_texture_count(est);
-    texres_estimate_stats st;
-    texres_estimate_get_stats(est, &st);
-    printf("render %dx%d, pre-pass %dx%d (%s, %s), %d view%s, %llu rays\n", st.render_width, st.render_height,
-           st.prepass_width, st.prepass_height, st.method == TEXRES_METHOD_RASTER ? "raster" : "raytrace",
-           st.filter == TEXRES_FILTER_ISOTROPIC ? "isotropic" : "anisotropic", st.views, st.views == 1 ? "" : "s",
-           (unsigned long long)st.rays);
-    printf("%4s  %-36s %-28s %11s %11s %10s %10s %7s\n", "id", "texture", "kinds", "original", "chosen", "before",
-           "after", "ratio");
-    int seen = 0;
-    for (int i = 0; i < n; i++) {
-        texres_texture_result r;
-        texres_estimate_get(est, i, &r);
-        char kinds[128] = "";
-        for (int k = 0; k < TEXRES_KIND_COUNT; k++)
-            if (r.kinds & (1u << k)) {
-                if (*kinds)
-                    strncat(kinds, ",", sizeof kinds - strlen(kinds) - 1);
-                strncat(kinds, texres_kind_name((texres_kind)k), sizeof kinds - strlen(kinds) - 1);
-            }
-        if (!*kinds)
-            strcpy(kinds, "-");
-        if (strlen(kinds) > 28)
-            strcpy(kinds + 25, "...");
-        char name[40];
-        const char *bn = base_name(r.name);
-        if (strlen(bn) > 36)
-            snprintf(name, sizeof name, "...%s", bn + strlen(bn) - 33);
-        else
-            snprintf(name, sizeof name, "%s", bn);
-        char orig[24], chosen[24], before[16], after[16];
-        if (r.original[0] > 0)
-            snprintf(orig, sizeof orig, "%dx%d", r.original[0], r.original[1]);
-        else
-            strcpy(orig, "?");
-        snprintf(chosen, sizeof chosen, "%dx%d", r.chosen[0], r.chosen[1]);
-        human_bytes(r.bytes_original, before, sizeof before);
-        human_bytes(r.bytes_chosen, after, sizeof after);
-        char ratio[16];
-        if (r.bytes_chosen)
-            snprintf(ratio, sizeof ratio, "%.1fx", (double)r.bytes_original / (double)r.bytes_chosen);
-        else
-            strcpy(ratio, "-");
-        printf("%4d  %-36s %-28s %11s %11s %10s %10s %7s%s\n", i, name, kinds, orig, chosen, before, after, ratio,
-               r.seen ? "" : "  unseen");
-        seen += r.seen;
-    }
-    char before[16], after[16], label[64];
-    human_bytes(st.bytes_original, before, sizeof before);
-    human_bytes(st.bytes_chosen, after, sizeof after);
-    snprintf(label, sizeof label, "total: %d textures, %d seen", n, seen);
-    printf("%4s  %-89s %10s %10s %6.1fx\n", "", label, before, after,
-           st.bytes_chosen ? (double)st.bytes_original / (double)st.bytes_chosen : 0.0);
-}
-
 /* Level -> colour: red 0, yellow 1, green 2, cyan 3, blue 4, violet 5+. */
 static void level_colour(float l, uint8_t rgb[3])
 {
@@ -224,7 +149,7 @@ int texres_cmd_estimate(int argc, char **argv)
         goto done;
     }
     if (!quiet)
-        print_table(est);
+        cli_print_table(est);
     if (heatmap && (code = write_heatmap(ctx, est, heatmap)) != CLI_EXIT_OK)
         goto done;
     if (json) {

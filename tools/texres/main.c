@@ -115,6 +115,7 @@ static const struct command {
     const char *summary;
 } commands[] = {
     {"estimate", texres_cmd_estimate, "how many texels each texture needs for a view"},
+    {"bake", texres_cmd_bake, "write the scene with every texture at the size the view needs"},
     {"demo-scene", texres_cmd_demo_scene, "write the built-in default scene"},
     {"synth", texres_cmd_synth, "run a built-in texture generator at a size (--list names them)"},
 };

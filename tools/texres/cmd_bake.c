@@ -1,0 +1,156 @@
+/* texres bake SCENE -o OUTDIR [view] [options]: estimates, then writes the
+ * scene with every texture at its chosen size (texres_bake), and prints the
+ * memory table (the paper's Table 1). */
+#include "cli.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static void help(FILE *f)
+{
+    fprintf(f,
+            "usage: texres bake SCENE -o OUTDIR [view] [options]\n"
+            "\n"
+            "Runs the estimate of SCENE (.gltf or .glb) for the view and writes into OUTDIR the\n"
+            "scene (.gltf with image files, or .glb), every texture resized to its chosen size, and\n"
+            "report.json. Images keep their format (PNG, JPEG); an image whose size is kept is\n"
+            "copied byte for byte. OUTDIR is written into a temporary folder beside it and\n"
+            "renamed at the end: a failed bake leaves nothing.\n"
+            "\n"
+            "%s"
+            "bake:\n"
+            "  -o, --out OUTDIR         the folder to create (must not exist, or be empty)\n"
+            "  --force                  replace OUTDIR even when it is not empty\n"
+            "  --jpeg-quality Q         1..100 (default 95)\n"
+            "  --resize-filter lanczos3|kaiser\n"
+            "                           windowed sinc used to shrink images (default lanczos3)\n"
+            "  --fold-normal-variance   widen the roughness of materials whose normal map shrinks by\n"
+            "                           the variance the shrinking averages away (Toksvig)\n"
+            "  --quiet                  no table\n"
+            "  --help                   this text\n",
+            cli_view_help);
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+int texres_cmd_bake(int argc, char **argv)
+{
+    double t0 = now_ms();
+    cli_view_args view = {0};
+    texres_estimate_options eopts = {0};
+    texres_bake_options bopts = {0};
+    const char *scene_path = NULL;
+    bool quiet = false;
+    for (int i = 1; i < argc;) {
+        int got = cli_parse_view_option(argc, argv, &i, &view, &eopts);
+        if (got < 0)
+            return CLI_EXIT_USAGE;
+        if (got)
+            continue;
+        const char *a = argv[i];
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            help(stdout);
+            return CLI_EXIT_OK;
+        } else if (!strcmp(a, "-o") || !strcmp(a, "--out")) {
+            if (i + 1 >= argc || !argv[i + 1][0])
+                return cli_fail(CLI_EXIT_USAGE, "%s needs a folder", a);
+            bopts.out_dir = argv[i + 1];
+            i += 2;
+        } else if (!strcmp(a, "--force")) {
+            bopts.force = 1;
+            i++;
+        } else if (!strcmp(a, "--fold-normal-variance")) {
+            bopts.fold_normal_variance = 1;
+            i++;
+        } else if (!strcmp(a, "--jpeg-quality")) {
+            long q;
+            if (i + 1 >= argc || !cli_parse_int(argv[i + 1], 1, 100, &q))
+                return cli_fail(CLI_EXIT_USAGE, "--jpeg-quality '%s': expected 1..100", i + 1 < argc ? argv[i + 1] : "");
+            bopts.jpeg_quality = (int)q;
+            i += 2;
+        } else if (!strcmp(a, "--resize-filter")) {
+            const char *v = i + 1 < argc ? argv[i + 1] : "";
+            if (!strcmp(v, "lanczos3"))
+                bopts.filter = TEXRES_BAKE_FILTER_LANCZOS3;
+            else if (!strcmp(v, "kaiser"))
+                bopts.filter = TEXRES_BAKE_FILTER_KAISER;
+            else
+                return cli_fail(CLI_EXIT_USAGE, "--resize-filter '%s': expected lanczos3 or kaiser", v);
+            i += 2;
+        } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
+            quiet = true;
+            i++;
+        } else if (a[0] == '-' && a[1]) {
+            cli_fail(CLI_EXIT_USAGE, "bake: unknown option '%s'", a);
+            help(stderr);
+            return CLI_EXIT_USAGE;
+        } else if (!scene_path) {
+            scene_path = a;
+            i++;
+        } else {
+            return cli_fail(CLI_EXIT_USAGE, "bake: more than one scene ('%s' and '%s')", scene_path, a);
+        }
+    }
+    if (!scene_path) {
+        help(stderr);
+        return CLI_EXIT_USAGE;
+    }
+    if (!bopts.out_dir)
+        return cli_fail(CLI_EXIT_USAGE, "bake: no output folder (-o OUTDIR)");
+
+    texres_context *ctx = NULL;
+    texres_scene *scene = NULL;
+    texres_estimate *est = NULL;
+    texres_view *views = NULL;
+    int nviews = 0, code = CLI_EXIT_OK;
+    if (cli_context_create(&ctx) != TEXRES_OK)
+        return cli_fail(CLI_EXIT_INPUT, "cannot create a context");
+    if (texres_scene_load(ctx, scene_path, NULL, &scene) != TEXRES_OK) {
+        code = cli_fail_ctx(ctx);
+        goto done;
+    }
+    double t_load = now_ms() - t0;
+    code = cli_make_views(scene, &view, &views, &nviews);
+    if (code != CLI_EXIT_OK)
+        goto done;
+    texres_result r = texres_estimate_run(scene, views, nviews, &eopts, &est);
+    if (r != TEXRES_OK) {
+        code = r == TEXRES_ERROR_INVALID_ARGUMENT || r == TEXRES_ERROR_UNSUPPORTED
+                   ? cli_fail(CLI_EXIT_USAGE, "%s", texres_context_error(ctx))
+                   : cli_fail_ctx(ctx);
+        goto done;
+    }
+    texres_report_timing timing = {.load_ms = t_load, .total_ms = now_ms() - t0};
+    bopts.timing = &timing;
+    texres_bake_stats bs;
+    r = texres_bake(est, &bopts, &bs);
+    if (r != TEXRES_OK) {
+        code = r == TEXRES_ERROR_INVALID_ARGUMENT && bopts.out_dir ? cli_fail(CLI_EXIT_USAGE, "%s", texres_context_error(ctx))
+                                                                   : cli_fail_ctx(ctx);
+        goto done;
+    }
+    if (!quiet) {
+        cli_print_table(est);
+        printf("baked into %s: %d resized, %d copied, %d synthesized, %d shared%s; %.1f MiB of image files; "
+               "%.0f ms (estimate %.0f ms, bake %.0f ms)\n",
+               bopts.out_dir, bs.images_resized, bs.images_copied, bs.images_synthesized, bs.images_shared,
+               bs.roughness_folded ? ", roughness widened" : "", (double)bs.file_bytes_out / 1048576.0,
+               now_ms() - t0, timing.total_ms, bs.total_ms);
+        if (bs.images_kept)
+            printf("%d image%s in a format texres cannot decode kept at the original size\n", bs.images_kept,
+                   bs.images_kept == 1 ? "" : "s");
+    }
+done:
+    free(views);
+    texres_estimate_release(est);
+    texres_scene_release(scene);
+    texres_context_release(ctx);
+    return code;
+}
