@@ -171,7 +171,12 @@ texres_result texres__quilt(texres_context *ctx, const float *exemplar, int ew, 
                         }
                 }
                 q.ntaps = nt;
-                if (texres__parallel_for(ctx, q.ncy, cost_row, &q, "quilt")) {
+                /* Threads only pay off for a large search (they are started
+                 * per patch); either way each row is computed the same. */
+                if ((double)q.ncy * q.ncx_pad * nt < 4e6) {
+                    for (int y = 0; y < q.ncy; y++)
+                        cost_row(&q, y, 0);
+                } else if (texres__parallel_for(ctx, q.ncy, cost_row, &q, "quilt")) {
                     r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "quilt: cancelled");
                     goto fail;
                 }
