@@ -9,6 +9,9 @@ missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
+# node and npm run the Khronos glTF validator in the bake tests; a node that
+# is already there (from any source) will do, so only a missing one is installed
+command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 || missing="$missing nodejs npm"
 [ -z "$missing" ] && exit 0
 echo "texres: installing Debian packages:$missing"
 SUDO=""

@@ -1,0 +1,755 @@
+/* texres bake as a user meets it (the built CLI) and texres_bake through the
+ * library: outputs pass the Khronos glTF validator (node + npm
+ * gltf-validator; a missing validator fails the test, it never skips),
+ * written image sizes equal report.json's chosen sizes, kept images are
+ * byte-for-byte copies, inputs are unchanged (hashes before and after),
+ * failures (corrupt image, full disk) leave no output folder, URIs that
+ * climb out of the scene folder are written inside the output, GLB in ->
+ * GLB out, shared images written once, and the Toksvig fold. */
+#include "harness.h"
+
+#include "image/decode.h"
+#include "texres/texres.h"
+
+#include <cjson/cJSON.h>
+#include <dirent.h>
+#include <stdbool.h>
+#include <stdint.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+/* Paths here live in fixed buffers far larger than the temporary folder
+ * names they hold; GCC cannot see that. */
+#pragma GCC diagnostic ignored "-Wformat-truncation"
+
+static char tmpdir[256];
+
+static void remove_tmp(void)
+{
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "chmod -R u+w '%s' 2>/dev/null; rm -rf '%s'", tmpdir, tmpdir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "could not remove %s\n", tmpdir);
+}
+
+static const char *tmp(void)
+{
+    if (!tmpdir[0]) {
+        snprintf(tmpdir, sizeof tmpdir, "/tmp/texres-bake-XXXXXX");
+        if (!mkdtemp(tmpdir))
+            abort();
+        atexit(remove_tmp);
+    }
+    return tmpdir;
+}
+
+static bool exists(const char *p)
+{
+    struct stat s;
+    return lstat(p, &s) == 0;
+}
+
+static int sh(const char *cmd)
+{
+    int st = system(cmd);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* Runs the CLI with args (through sh, so args may hold redirections). */
+static int run_cli(const char *args)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "CI=true '%s' %s", TEXRES_CLI, args);
+    return sh(cmd);
+}
+
+static uint8_t *read_all(const char *path, size_t *n)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    long len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    uint8_t *d = malloc((size_t)len + 1);
+    if (d && fread(d, 1, (size_t)len, f) != (size_t)len) {
+        free(d);
+        d = NULL;
+    }
+    fclose(f);
+    if (d) {
+        d[len] = 0;
+        *n = (size_t)len;
+    }
+    return d;
+}
+
+static bool write_all(const char *path, const void *d, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    if (!f)
+        return false;
+    bool ok = fwrite(d, 1, n, f) == n;
+    return fclose(f) == 0 && ok;
+}
+
+/* FNV-1a over every regular file under dir (names and contents, sorted by
+ * name), so any change to the folder changes it. */
+static uint64_t hash_tree(const char *dir)
+{
+    char cmd[1024], list[512];
+    snprintf(list, sizeof list, "%s/hash-list.txt", tmp());
+    snprintf(cmd, sizeof cmd, "cd '%s' && find . -type f | LC_ALL=C sort > '%s'", dir, list);
+    if (sh(cmd) != 0)
+        return 0;
+    size_t n;
+    char *names = (char *)read_all(list, &n);
+    uint64_t h = 1469598103934665603ull;
+    for (char *line = strtok(names, "\n"); line; line = strtok(NULL, "\n")) {
+        char path[2048];
+        snprintf(path, sizeof path, "%s/%s", dir, line);
+        size_t m = 0;
+        uint8_t *d = read_all(path, &m);
+        for (const char *p = line; *p; p++)
+            h = (h ^ (uint8_t)*p) * 1099511628211ull;
+        for (size_t i = 0; d && i < m; i++)
+            h = (h ^ d[i]) * 1099511628211ull;
+        free(d);
+    }
+    free(names);
+    return h;
+}
+
+static const char *validator_dir(void)
+{
+    const char *e = getenv("TEXRES_GLTF_VALIDATOR");
+    return e && *e ? e : TEXRES_SOURCE_DIR "/build-tools/node_modules/gltf-validator";
+}
+
+/* 0 errors from the Khronos validator; fails loudly when it cannot run. */
+static int validate(const char *file)
+{
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "node '%s/tests/gltf_validate.js' '%s' '%s'", TEXRES_SOURCE_DIR, validator_dir(), file);
+    int rc = sh(cmd);
+    if (rc == 2 || rc == 127 || rc < 0)
+        fprintf(stderr, "the glTF validator could not run (node + npm gltf-validator; `make deps` installs it)\n");
+    return rc;
+}
+
+static cJSON *read_json(const char *path)
+{
+    size_t n;
+    char *d = (char *)read_all(path, &n);
+    cJSON *j = d ? cJSON_ParseWithLength(d, n) : NULL;
+    free(d);
+    return j;
+}
+
+/* The JSON chunk of a GLB, checking the container on the way. */
+static cJSON *read_glb_json(const char *path, size_t *bin_len)
+{
+    size_t n;
+    uint8_t *d = read_all(path, &n);
+    if (!d || n < 28)
+        return free(d), NULL;
+#define LE32(p) ((uint32_t)(p)[0] | (uint32_t)(p)[1] << 8 | (uint32_t)(p)[2] << 16 | (uint32_t)(p)[3] << 24)
+    CHECK_EQ_INT(LE32(d), 0x46546C67u);
+    CHECK_EQ_INT(LE32(d + 8), n);
+    uint32_t jl = LE32(d + 12);
+    CHECK_EQ_INT(jl % 4, 0);
+    cJSON *j = cJSON_ParseWithLength((const char *)d + 20, jl);
+    *bin_len = 0;
+    if (20 + (size_t)jl + 8 <= n) {
+        *bin_len = LE32(d + 20 + jl);
+        CHECK_EQ_INT(*bin_len % 4, 0);
+        CHECK_EQ_INT(20 + (size_t)jl + 8 + *bin_len, n);
+    }
+    free(d);
+    return j;
+}
+
+/* Every image of the baked glTF at OUT/NAME has the report's chosen size. */
+static void check_sizes_match_report(const char *out, const char *name)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/%s", out, name);
+    cJSON *g = read_json(p);
+    snprintf(p, sizeof p, "%s/report.json", out);
+    cJSON *rep = read_json(p);
+    REQUIRE(g && rep);
+    cJSON *images = cJSON_GetObjectItem(g, "images"), *t;
+    int checked = 0;
+    cJSON_ArrayForEach(t, cJSON_GetObjectItem(rep, "textures"))
+    {
+        int id = cJSON_GetObjectItem(t, "id")->valueint;
+        cJSON *chosen = cJSON_GetObjectItem(t, "chosen");
+        cJSON *img = cJSON_GetArrayItem(images, id);
+        REQUIRE(img);
+        const char *uri = cJSON_GetStringValue(cJSON_GetObjectItem(img, "uri"));
+        REQUIRE(uri);
+        CHECK(strchr(uri, '/') == NULL && uri[0] != '.');
+        char ip[1024];
+        snprintf(ip, sizeof ip, "%s/%s", out, uri);
+        size_t n;
+        uint8_t *d = read_all(ip, &n);
+        REQUIRE(d);
+        texres_context *ctx;
+        texres_context_create(NULL, &ctx);
+        texres__image_info info;
+        REQUIRE(texres__image_probe(ctx, d, n, uri, &info) == TEXRES_OK);
+        CHECK_EQ_INT(info.width, cJSON_GetArrayItem(chosen, 0)->valueint);
+        CHECK_EQ_INT(info.height, cJSON_GetArrayItem(chosen, 1)->valueint);
+        texres_context_release(ctx);
+        free(d);
+        checked++;
+    }
+    CHECK(checked > 0);
+    cJSON_Delete(g);
+    cJSON_Delete(rep);
+}
+
+/* Kept images are the input's bytes. */
+static int count_byte_copies(const char *scene_dir, const char *out, const char *name)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/%s", out, name);
+    cJSON *g = read_json(p);
+    snprintf(p, sizeof p, "%s/report.json", out);
+    cJSON *rep = read_json(p);
+    int copies = 0;
+    cJSON *t;
+    cJSON_ArrayForEach(t, cJSON_GetObjectItem(rep, "textures"))
+    {
+        cJSON *o = cJSON_GetObjectItem(t, "original"), *c = cJSON_GetObjectItem(t, "chosen");
+        const char *src_uri = cJSON_GetStringValue(cJSON_GetObjectItem(t, "uri"));
+        if (!cJSON_IsArray(o) || !src_uri || cJSON_GetArrayItem(o, 0)->valueint != cJSON_GetArrayItem(c, 0)->valueint ||
+            cJSON_GetArrayItem(o, 1)->valueint != cJSON_GetArrayItem(c, 1)->valueint)
+            continue;
+        int id = cJSON_GetObjectItem(t, "id")->valueint;
+        const char *uri = cJSON_GetStringValue(cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(g, "images"), id), "uri"));
+        char a[1024], b[1024];
+        snprintf(a, sizeof a, "%s/%s", scene_dir, src_uri);
+        snprintf(b, sizeof b, "%s/%s", out, uri);
+        size_t na, nb;
+        uint8_t *da = read_all(a, &na), *db = read_all(b, &nb);
+        CHECK(da && db && na == nb && memcmp(da, db, na) == 0);
+        free(da);
+        free(db);
+        copies++;
+    }
+    cJSON_Delete(g);
+    cJSON_Delete(rep);
+    return copies;
+}
+
+/* Bakes a shared scene through the CLI and checks everything checkable. */
+static void bake_shared(const char *scene, const char *file, const char *view)
+{
+    char dir[1024], out[1024], args[4096];
+    snprintf(dir, sizeof dir, "%s/scenes/%s/glTF", test_shared_dir(), scene);
+    snprintf(out, sizeof out, "%s/out-%s", tmp(), scene);
+    uint64_t before = hash_tree(dir);
+    snprintf(args, sizeof args, "bake '%s/%s' -o '%s' %s --quiet", dir, file, out, view);
+    REQUIRE(run_cli(args) == 0);
+    CHECK(hash_tree(dir) == before);
+    char p[1200];
+    snprintf(p, sizeof p, "%s/%s", out, file);
+    CHECK(validate(p) == 0);
+    check_sizes_match_report(out, file);
+    fprintf(stderr, "%s: %d images copied byte for byte\n", scene, count_byte_copies(dir, out, file));
+    snprintf(p, sizeof p, "%s.tmp.*", out);
+    char cmd[1400];
+    snprintf(cmd, sizeof cmd, "ls -d %s >/dev/null 2>&1", p);
+    CHECK(sh(cmd) != 0); /* no temporary left */
+}
+
+static void shared_scenes_validate(void)
+{
+    bake_shared("DamagedHelmet", "DamagedHelmet.gltf", "--width 640 --height 360");
+    bake_shared("FlightHelmet512", "FlightHelmet.gltf", "--width 800 --height 600");
+    bake_shared("ToyCar", "ToyCar.gltf", "--width 960 --height 540 --camera 2");
+    bake_shared("GlassVaseFlowers", "GlassVaseFlowers.gltf", "--width 480 --height 270");
+    bake_shared("SheenChair", "SheenChair.gltf", "--width 640 --height 480 --fold-normal-variance");
+}
+
+static void stained_glass_lamp(void)
+{
+    bake_shared("StainedGlassLamp", "StainedGlassLamp.gltf", "");
+}
+
+/* ------------------------------------------------------------------ made scenes */
+
+/* A 1x1 quad in z=0 facing +z with UV [0,1]^2, and a camera at z=2 looking
+ * at it: at a render of S x S pixels it covers about 0.7 S pixels, so a
+ * 256^2 texture shrinks for small S. */
+static void quad_geometry(uint8_t out[92])
+{
+    float pos[12] = {-0.5f, -0.5f, 0, 0.5f, -0.5f, 0, 0.5f, 0.5f, 0, -0.5f, 0.5f, 0};
+    float uv[8] = {0, 1, 1, 1, 1, 0, 0, 0};
+    uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+    memcpy(out, pos, 48);
+    memcpy(out + 48, uv, 32);
+    memcpy(out + 80, idx, 12);
+}
+
+typedef struct made_image {
+    const char *uri;  /* NULL: in a bufferView (GLB) */
+    int bump;         /* 0: smooth colour; 1: a bumpy normal map; 2: constant roughness */
+} made_image;
+
+static bool make_png(const char *path, int kind, int size, uint8_t **out, size_t *out_n)
+{
+    texres_context *ctx;
+    texres_context_create(NULL, &ctx);
+    uint8_t *px = malloc((size_t)size * size * 3);
+    for (int y = 0; y < size; y++)
+        for (int x = 0; x < size; x++) {
+            uint8_t *p = px + ((size_t)y * size + x) * 3;
+            if (kind == 1) { /* normals tilted 0.5 rad in alternating directions: averaging loses length */
+                double a = ((x ^ y) & 1) ? 0.5 : -0.5;
+                p[0] = (uint8_t)lrint((sin(a) * 0.5 + 0.5) * 255), p[1] = 128, p[2] = (uint8_t)lrint((cos(a) * 0.5 + 0.5) * 255);
+            } else if (kind == 2) {
+                p[0] = 255, p[1] = 51, p[2] = 0; /* occlusion 1, roughness 0.2, metal 0 */
+            } else {
+                p[0] = (uint8_t)(x * 255 / size), p[1] = (uint8_t)(y * 255 / size), p[2] = 90;
+            }
+        }
+    texres_image img = {.width = size, .height = size, .channels = 3, .pixels = px};
+    bool ok = texres_image_save_png(ctx, path, &img) == TEXRES_OK;
+    free(px);
+    texres_context_release(ctx);
+    if (ok && out)
+        *out = read_all(path, out_n);
+    return ok;
+}
+
+/* Writes DIR/NAME (.gltf with quad.bin, or .glb) with one material using
+ * images[0] as baseColor, images[1] (if any) as normal, images[2] (if any)
+ * as metallicRoughness, and one more material that reuses images[0]. */
+static bool make_scene(const char *dir, const char *name, const made_image *imgs, int n_img, bool glb)
+{
+    char p[1024];
+    uint8_t geo[92];
+    quad_geometry(geo);
+    uint8_t *bin = malloc(1 << 22);
+    size_t bin_n = 92;
+    memcpy(bin, geo, 92);
+    cJSON *root = cJSON_CreateObject();
+    cJSON *asset = cJSON_AddObjectToObject(root, "asset");
+    cJSON_AddStringToObject(asset, "version", "2.0");
+    cJSON_AddStringToObject(asset, "generator", "texres test_bake");
+    cJSON *extras = cJSON_AddObjectToObject(root, "extras");
+    cJSON_AddStringToObject(extras, "kept", "as it was");
+    cJSON *views = cJSON_AddArrayToObject(root, "bufferViews");
+    static const int vo[3] = {0, 48, 80}, vl[3] = {48, 32, 12};
+    for (int i = 0; i < 3; i++) {
+        cJSON *v = cJSON_CreateObject();
+        cJSON_AddNumberToObject(v, "buffer", 0);
+        cJSON_AddNumberToObject(v, "byteOffset", vo[i]);
+        cJSON_AddNumberToObject(v, "byteLength", vl[i]);
+        cJSON_AddNumberToObject(v, "target", i < 2 ? 34962 : 34963);
+        cJSON_AddItemToArray(views, v);
+    }
+    cJSON *images = cJSON_AddArrayToObject(root, "images");
+    for (int i = 0; i < n_img; i++) {
+        cJSON *im = cJSON_CreateObject();
+        uint8_t *png = NULL;
+        size_t png_n = 0;
+        if (imgs[i].uri) {
+            char dec[1024];
+            /* the test URIs use %20 for spaces only */
+            size_t o = 0;
+            for (const char *s = imgs[i].uri; *s && o < sizeof dec - 1; s++) {
+                if (!strncmp(s, "%20", 3)) {
+                    dec[o++] = ' ';
+                    s += 2;
+                } else {
+                    dec[o++] = *s;
+                }
+            }
+            dec[o] = 0;
+            if (dec[0] == '/')
+                snprintf(p, sizeof p, "%s", dec);
+            else
+                snprintf(p, sizeof p, "%s/%s", dir, dec);
+            char mk[1200];
+            snprintf(mk, sizeof mk, "mkdir -p \"$(dirname '%s')\"", p);
+            if (sh(mk) != 0 || !make_png(p, imgs[i].bump, 256, NULL, NULL))
+                return false;
+            cJSON_AddStringToObject(im, "uri", imgs[i].uri);
+        } else {
+            snprintf(p, sizeof p, "%s/tmp-%d.png", tmp(), i);
+            if (!make_png(p, imgs[i].bump, 256, &png, &png_n))
+                return false;
+            bin_n = (bin_n + 3) & ~(size_t)3;
+            memcpy(bin + bin_n, png, png_n);
+            cJSON *v = cJSON_CreateObject();
+            cJSON_AddNumberToObject(v, "buffer", 0);
+            cJSON_AddNumberToObject(v, "byteOffset", (double)bin_n);
+            cJSON_AddNumberToObject(v, "byteLength", (double)png_n);
+            cJSON_AddItemToArray(views, v);
+            cJSON_AddNumberToObject(im, "bufferView", cJSON_GetArraySize(views) - 1);
+            cJSON_AddStringToObject(im, "mimeType", "image/png");
+            bin_n += png_n;
+            free(png);
+        }
+        cJSON_AddItemToArray(images, im);
+    }
+    bin_n = (bin_n + 3) & ~(size_t)3;
+    cJSON *buffers = cJSON_AddArrayToObject(root, "buffers");
+    cJSON *b0 = cJSON_CreateObject();
+    cJSON_AddNumberToObject(b0, "byteLength", (double)bin_n);
+    if (!glb)
+        cJSON_AddStringToObject(b0, "uri", "quad.bin");
+    cJSON_AddItemToArray(buffers, b0);
+    cJSON *samplers = cJSON_AddArrayToObject(root, "samplers");
+    cJSON *smp = cJSON_CreateObject();
+    cJSON_AddNumberToObject(smp, "magFilter", 9729);
+    cJSON_AddItemToArray(samplers, smp);
+    cJSON *textures = cJSON_AddArrayToObject(root, "textures");
+    for (int i = 0; i < n_img; i++) {
+        cJSON *t = cJSON_CreateObject();
+        cJSON_AddNumberToObject(t, "source", i);
+        cJSON_AddNumberToObject(t, "sampler", 0);
+        cJSON_AddItemToArray(textures, t);
+    }
+    cJSON *mats = cJSON_AddArrayToObject(root, "materials");
+    for (int m = 0; m < 2; m++) {
+        cJSON *mat = cJSON_CreateObject();
+        cJSON *pbr = cJSON_AddObjectToObject(mat, "pbrMetallicRoughness");
+        cJSON *bc = cJSON_AddObjectToObject(pbr, "baseColorTexture");
+        cJSON_AddNumberToObject(bc, "index", 0);
+        if (m == 0 && n_img > 2) {
+            cJSON *mr = cJSON_AddObjectToObject(pbr, "metallicRoughnessTexture");
+            cJSON_AddNumberToObject(mr, "index", 2);
+        }
+        if (m == 0 && n_img > 1) {
+            cJSON *nt = cJSON_AddObjectToObject(mat, "normalTexture");
+            cJSON_AddNumberToObject(nt, "index", 1);
+        }
+        cJSON_AddStringToObject(mat, "name", m ? "reuses image 0" : "main");
+        cJSON_AddItemToArray(mats, mat);
+    }
+    cJSON *meshes = cJSON_AddArrayToObject(root, "meshes");
+    for (int m = 0; m < 2; m++) {
+        cJSON *mesh = cJSON_CreateObject(), *prims = cJSON_AddArrayToObject(mesh, "primitives");
+        cJSON *prim = cJSON_CreateObject(), *attr = cJSON_AddObjectToObject(prim, "attributes");
+        cJSON_AddNumberToObject(attr, "POSITION", 0);
+        cJSON_AddNumberToObject(attr, "TEXCOORD_0", 1);
+        cJSON_AddNumberToObject(prim, "indices", 2);
+        cJSON_AddNumberToObject(prim, "material", m);
+        cJSON_AddItemToArray(prims, prim);
+        cJSON_AddItemToArray(meshes, mesh);
+    }
+    cJSON *accs = cJSON_AddArrayToObject(root, "accessors");
+    static const char *types[3] = {"VEC3", "VEC2", "SCALAR"};
+    for (int i = 0; i < 3; i++) {
+        cJSON *a = cJSON_CreateObject();
+        cJSON_AddNumberToObject(a, "bufferView", i);
+        cJSON_AddNumberToObject(a, "componentType", i < 2 ? 5126 : 5123);
+        cJSON_AddNumberToObject(a, "count", i < 2 ? 4 : 6);
+        cJSON_AddStringToObject(a, "type", types[i]);
+        if (i == 0) {
+            double mn[3] = {-0.5, -0.5, 0}, mx[3] = {0.5, 0.5, 0};
+            cJSON_AddItemToObject(a, "min", cJSON_CreateDoubleArray(mn, 3));
+            cJSON_AddItemToObject(a, "max", cJSON_CreateDoubleArray(mx, 3));
+        }
+        cJSON_AddItemToArray(accs, a);
+    }
+    cJSON *nodes = cJSON_AddArrayToObject(root, "nodes");
+    cJSON *n0 = cJSON_CreateObject();
+    cJSON_AddNumberToObject(n0, "mesh", 0);
+    cJSON_AddItemToArray(nodes, n0);
+    cJSON *n1 = cJSON_CreateObject();
+    cJSON_AddNumberToObject(n1, "mesh", 1);
+    double t1[3] = {0, 0, -3}; /* behind the first quad: the second material is unseen */
+    cJSON_AddItemToObject(n1, "translation", cJSON_CreateDoubleArray(t1, 3));
+    cJSON_AddItemToArray(nodes, n1);
+    cJSON *n2 = cJSON_CreateObject();
+    cJSON_AddNumberToObject(n2, "camera", 0);
+    double t2[3] = {0, 0, 2};
+    cJSON_AddItemToObject(n2, "translation", cJSON_CreateDoubleArray(t2, 3));
+    cJSON_AddItemToArray(nodes, n2);
+    cJSON *cams = cJSON_AddArrayToObject(root, "cameras");
+    cJSON *cam = cJSON_CreateObject(), *persp = cJSON_AddObjectToObject(cam, "perspective");
+    cJSON_AddStringToObject(cam, "type", "perspective");
+    cJSON_AddNumberToObject(persp, "yfov", 0.7);
+    cJSON_AddNumberToObject(persp, "znear", 0.01);
+    cJSON_AddItemToArray(cams, cam);
+    cJSON *scenes = cJSON_AddArrayToObject(root, "scenes");
+    cJSON *sc = cJSON_CreateObject();
+    int roots[3] = {0, 1, 2};
+    cJSON_AddItemToObject(sc, "nodes", cJSON_CreateIntArray(roots, 3));
+    cJSON_AddItemToArray(scenes, sc);
+    cJSON_AddNumberToObject(root, "scene", 0);
+    char *json = cJSON_PrintUnformatted(root);
+    cJSON_Delete(root);
+    bool ok;
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    if (glb) {
+        size_t jn = strlen(json), jp = (jn + 3) & ~(size_t)3, total = 12 + 8 + jp + 8 + bin_n;
+        uint8_t *g = calloc(1, total);
+        uint32_t h[5] = {0x46546C67u, 2, (uint32_t)total, (uint32_t)jp, 0x4E4F534Au};
+        memcpy(g, h, 20);
+        memcpy(g + 20, json, jn);
+        memset(g + 20 + jn, ' ', jp - jn);
+        uint32_t bh[2] = {(uint32_t)bin_n, 0x004E4942u};
+        memcpy(g + 20 + jp, bh, 8);
+        memcpy(g + 28 + jp, bin, bin_n);
+        ok = write_all(p, g, total);
+        free(g);
+    } else {
+        char bp[1024];
+        snprintf(bp, sizeof bp, "%s/quad.bin", dir);
+        ok = write_all(p, json, strlen(json)) && write_all(bp, bin, bin_n);
+    }
+    free(json);
+    free(bin);
+    return ok;
+}
+
+static void glb_in_glb_out(void)
+{
+    char dir[512], out[600], args[2048], p[700];
+    snprintf(dir, sizeof dir, "%s/glbscene", tmp());
+    mkdir(dir, 0777);
+    made_image imgs[3] = {{NULL, 0}, {NULL, 1}, {"outside%20dir/rough.png", 2}};
+    REQUIRE(make_scene(dir, "quad.glb", imgs, 3, true));
+    snprintf(p, sizeof p, "%s/quad.glb", dir);
+    CHECK(validate(p) == 0);
+    uint64_t before = hash_tree(dir);
+    snprintf(out, sizeof out, "%s/glb-out", tmp());
+    snprintf(args, sizeof args, "bake '%s/quad.glb' -o '%s' --width 64 --height 64 --quiet", dir, out);
+    REQUIRE(run_cli(args) == 0);
+    CHECK(hash_tree(dir) == before);
+    snprintf(p, sizeof p, "%s/quad.glb", out);
+    CHECK(validate(p) == 0);
+    size_t bin_len = 0;
+    cJSON *g = read_glb_json(p, &bin_len);
+    REQUIRE(g);
+    CHECK(bin_len > 0);
+    CHECK_EQ_INT(cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(g, "buffers"), 0), "byteLength")->valueint,
+                 bin_len);
+    cJSON *im;
+    cJSON_ArrayForEach(im, cJSON_GetObjectItem(g, "images"))
+    {
+        CHECK(cJSON_GetObjectItem(im, "uri") == NULL); /* every image in the BIN chunk */
+        CHECK(cJSON_IsNumber(cJSON_GetObjectItem(im, "bufferView")));
+    }
+    cJSON *extras = cJSON_GetObjectItem(g, "extras");
+    CHECK(extras && !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(extras, "kept")), "as it was"));
+    cJSON_Delete(g);
+    /* the baked GLB loads, with the chosen sizes */
+    texres_context *ctx;
+    texres_context_create(NULL, &ctx);
+    texres_scene *sc = NULL;
+    REQUIRE(texres_scene_load(ctx, p, NULL, &sc) == TEXRES_OK);
+    snprintf(p, sizeof p, "%s/report.json", out);
+    cJSON *rep = read_json(p);
+    REQUIRE(rep);
+    cJSON *t;
+    int i = 0, shrunk = 0;
+    cJSON_ArrayForEach(t, cJSON_GetObjectItem(rep, "textures"))
+    {
+        texres_texture_desc d;
+        REQUIRE(texres_scene_get_texture(sc, i++, &d) == TEXRES_OK);
+        cJSON *c = cJSON_GetObjectItem(t, "chosen");
+        CHECK_EQ_INT(d.width, cJSON_GetArrayItem(c, 0)->valueint);
+        CHECK_EQ_INT(d.height, cJSON_GetArrayItem(c, 1)->valueint);
+        shrunk += d.width < 256;
+    }
+    CHECK(shrunk >= 2);
+    cJSON_Delete(rep);
+    texres_scene_release(sc);
+    texres_context_release(ctx);
+}
+
+static void uris_stay_inside(void)
+{
+    char dir[512], out[600], args[2048], p[1024];
+    snprintf(dir, sizeof dir, "%s/evil/scene", tmp());
+    REQUIRE(sh("true") == 0);
+    snprintf(p, sizeof p, "mkdir -p '%s'", dir);
+    REQUIRE(sh(p) == 0);
+    char abs_uri[600];
+    snprintf(abs_uri, sizeof abs_uri, "%s/evil/abs%%20olute.png", tmp());
+    made_image imgs[3] = {{"../up%20one/..colour.png", 0}, {"sub/../../.hidden.png", 1}, {abs_uri, 2}};
+    REQUIRE(make_scene(dir, "evil.gltf", imgs, 3, false));
+    snprintf(p, sizeof p, "%s/evil", tmp());
+    uint64_t before = hash_tree(p);
+    snprintf(out, sizeof out, "%s/evil-out", tmp());
+    snprintf(args, sizeof args, "bake '%s/evil.gltf' -o '%s' --width 64 --height 64 --quiet", dir, out);
+    REQUIRE(run_cli(args) == 0);
+    /* nothing changed where the URIs point (the scene folder and above it) */
+    CHECK(hash_tree(p) == before);
+    /* every file is a plain file right inside OUTDIR, and the uris name them */
+    DIR *d = opendir(out);
+    REQUIRE(d);
+    struct dirent *e;
+    int files = 0;
+    while ((e = readdir(d))) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+            continue;
+        char fp[1200];
+        snprintf(fp, sizeof fp, "%s/%s", out, e->d_name);
+        struct stat st;
+        CHECK(lstat(fp, &st) == 0 && S_ISREG(st.st_mode));
+        CHECK(e->d_name[0] != '.');
+        files++;
+    }
+    closedir(d);
+    CHECK_EQ_INT(files, 6); /* evil.gltf, quad.bin, report.json, 3 images */
+    snprintf(p, sizeof p, "%s/evil.gltf", out);
+    CHECK(validate(p) == 0);
+    check_sizes_match_report(out, "evil.gltf");
+}
+
+static void failures_leave_nothing(void)
+{
+    char dir[512], out[600], args[2048], p[1024], cmd[2048];
+    snprintf(dir, sizeof dir, "%s/fail", tmp());
+    mkdir(dir, 0777);
+    made_image imgs[2] = {{"colour.png", 0}, {"normal.png", 1}};
+    REQUIRE(make_scene(dir, "quad.gltf", imgs, 2, false));
+    snprintf(out, sizeof out, "%s/fail-out", tmp());
+    /* a full disk: files may not grow past 512 bytes (ulimit -f; SIGXFSZ ignored, so writes fail with EFBIG) */
+    snprintf(args, sizeof args, "sh -c \"trap '' XFSZ; ulimit -f 1; exec '%s' bake '%s/quad.gltf' -o '%s' --quiet\" 2>/dev/null",
+             TEXRES_CLI, dir, out);
+    CHECK(sh(args) == 1);
+    CHECK(!exists(out));
+    snprintf(cmd, sizeof cmd, "ls -d '%s'.* >/dev/null 2>&1", out);
+    CHECK(sh(cmd) != 0);
+    /* a read-only parent (only meaningful when not root: root writes anyway) */
+    if (geteuid() != 0) {
+        char ro[700];
+        snprintf(ro, sizeof ro, "%s/ro", tmp());
+        mkdir(ro, 0555);
+        snprintf(args, sizeof args, "bake '%s/quad.gltf' -o '%s/out' --quiet 2>/dev/null", dir, ro);
+        CHECK(run_cli(args) == 1);
+        snprintf(p, sizeof p, "%s/out", ro);
+        CHECK(!exists(p));
+    }
+    /* an image whose header is fine but whose data is not: found while decoding */
+    snprintf(p, sizeof p, "%s/colour.png", dir);
+    size_t n;
+    uint8_t *d = read_all(p, &n);
+    REQUIRE(d && n > 200);
+    REQUIRE(write_all(p, d, 120)); /* the header survives, the pixels do not */
+    free(d);
+    snprintf(args, sizeof args, "bake '%s/quad.gltf' -o '%s' --width 64 --height 64 --quiet 2>'%s/err.txt'", dir, out,
+             tmp());
+    CHECK(run_cli(args) == 1);
+    CHECK(!exists(out));
+    CHECK(sh(cmd) != 0);
+    snprintf(p, sizeof p, "%s/err.txt", tmp());
+    char *err = (char *)read_all(p, &n);
+    CHECK(err && strncmp(err, "texres: ", 8) == 0 && strstr(err, "colour.png"));
+    free(err);
+}
+
+static void out_dir_rules(void)
+{
+    char dir[512], out[600], args[2048], p[1024];
+    snprintf(dir, sizeof dir, "%s/rules", tmp());
+    mkdir(dir, 0777);
+    made_image imgs[1] = {{"c.png", 0}};
+    REQUIRE(make_scene(dir, "q.gltf", imgs, 1, false));
+    snprintf(out, sizeof out, "%s/rules-out", tmp());
+    mkdir(out, 0777);
+    snprintf(p, sizeof p, "%s/keep.txt", out);
+    REQUIRE(write_all(p, "mine", 4));
+    snprintf(args, sizeof args, "bake '%s/q.gltf' -o '%s' --quiet 2>/dev/null", dir, out);
+    CHECK(run_cli(args) == 2); /* not empty: refused */
+    CHECK(exists(p));
+    snprintf(args, sizeof args, "bake '%s/q.gltf' -o '%s' --force --quiet", dir, out);
+    CHECK(run_cli(args) == 0);
+    CHECK(!exists(p));
+    snprintf(p, sizeof p, "%s/q.gltf", out);
+    CHECK(exists(p));
+    /* an empty folder is fine */
+    snprintf(out, sizeof out, "%s/rules-empty", tmp());
+    mkdir(out, 0777);
+    snprintf(args, sizeof args, "bake '%s/q.gltf' -o '%s' --quiet", dir, out);
+    CHECK(run_cli(args) == 0);
+    snprintf(p, sizeof p, "%s/report.json", out);
+    CHECK(exists(p));
+}
+
+static void shared_image_written_once(void)
+{
+    char dir[512], out[600], p[1024], cmd[1024];
+    /* through the library: same image used by two materials -> one file */
+    snprintf(dir, sizeof dir, "%s/dupe2", tmp());
+    mkdir(dir, 0777);
+    made_image one[1] = {{"only.png", 0}};
+    REQUIRE(make_scene(dir, "o.gltf", one, 1, false)); /* both materials use image 0 */
+    texres_context *ctx;
+    texres_context_create(NULL, &ctx);
+    texres_scene *sc;
+    snprintf(p, sizeof p, "%s/o.gltf", dir);
+    REQUIRE(texres_scene_load(ctx, p, NULL, &sc) == TEXRES_OK);
+    texres_view v = {.width = 64, .height = 64};
+    texres_estimate *est;
+    REQUIRE(texres_estimate_run(sc, &v, 1, NULL, &est) == TEXRES_OK);
+    snprintf(out, sizeof out, "%s/dupe2-out", tmp());
+    texres_bake_options bo = {.out_dir = out};
+    texres_bake_stats st;
+    REQUIRE(texres_bake(est, &bo, &st) == TEXRES_OK);
+    CHECK_EQ_INT(st.images_resized + st.images_copied, 1);
+    snprintf(cmd, sizeof cmd, "test $(ls '%s' | grep -c png) -eq 1", out);
+    CHECK(sh(cmd) == 0);
+    texres_estimate_release(est);
+    texres_scene_release(sc);
+    texres_context_release(ctx);
+}
+
+static double mean_channel(const char *path, int c)
+{
+    texres_context *ctx;
+    texres_context_create(NULL, &ctx);
+    texres__pixels px = {0};
+    double s = 0;
+    if (texres__image_decode_file(ctx, path, &px) == TEXRES_OK) {
+        size_t n = (size_t)px.width * px.height;
+        for (size_t i = 0; i < n; i++)
+            s += ((uint8_t *)px.data)[i * px.channels + c];
+        s /= (double)n;
+    }
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+    return s;
+}
+
+static void fold_normal_variance(void)
+{
+    char dir[512], out[600], args[2048], p[1200];
+    snprintf(dir, sizeof dir, "%s/fold", tmp());
+    mkdir(dir, 0777);
+    made_image imgs[3] = {{"c.png", 0}, {"n.png", 1}, {"mr.png", 2}};
+    REQUIRE(make_scene(dir, "f.gltf", imgs, 3, false));
+    for (int fold = 0; fold < 2; fold++) {
+        snprintf(out, sizeof out, "%s/fold-out-%d", tmp(), fold);
+        snprintf(args, sizeof args, "bake '%s/f.gltf' -o '%s' --width 64 --height 64 --quiet %s", dir, out,
+                 fold ? "--fold-normal-variance" : "");
+        REQUIRE(run_cli(args) == 0);
+        snprintf(p, sizeof p, "%s/f.gltf", out);
+        CHECK(validate(p) == 0);
+        cJSON *g = read_json(p);
+        REQUIRE(g);
+        const char *mr = cJSON_GetStringValue(
+            cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(g, "images"), 2), "uri"));
+        snprintf(p, sizeof p, "%s/%s", out, mr);
+        double rough = mean_channel(p, 1) / 255.0;
+        /* normals +-0.5 rad averaged: length cos(0.5) = 0.8776, s2 = 0.1395,
+         * alpha'^2 = 0.2^4 + 0.279, roughness' = 0.728 */
+        double expect = fold ? pow(pow(0.2, 4) + 2 * (1 - cos(0.5)) / cos(0.5), 0.25) : 0.2;
+        CHECK_NEAR(rough, expect, 0.02);
+        cJSON_Delete(g);
+    }
+}
+
+TEST_MAIN(TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST_CASE(glb_in_glb_out),
+          TEST_CASE(uris_stay_inside), TEST_CASE(failures_leave_nothing), TEST_CASE(out_dir_rules),
+          TEST_CASE(shared_image_written_once), TEST_CASE(fold_normal_variance))
