@@ -18,6 +18,11 @@ pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
 find_package(PNG REQUIRED)
 find_package(JPEG REQUIRED)
+# The renderer's environment maps: OpenEXR (through its C RGBA interface,
+# ImfCRgbaFile.h) and stb_image (.hdr).
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+find_library(TEXRES_OPENEXR NAMES OpenEXR-3_1 OpenEXR REQUIRED)
+find_path(TEXRES_OPENEXR_INCLUDE OpenEXR/ImfCRgbaFile.h REQUIRED)
 
 set(TEXRES_WARNINGS -Wall -Wextra -Wshadow -Wno-missing-field-initializers)
 if(TEXRES_WERROR)
@@ -35,7 +40,9 @@ file(GLOB TEXRES_LIB_SOURCES CONFIGURE_DEPENDS
 add_library(texres STATIC ${TEXRES_LIB_SOURCES})
 target_include_directories(texres PUBLIC include PRIVATE src)
 target_compile_options(texres PRIVATE ${TEXRES_WARNINGS})
+target_include_directories(texres PRIVATE ${TEXRES_OPENEXR_INCLUDE})
 target_link_libraries(texres PRIVATE embree PkgConfig::CJSON PkgConfig::ASSIMP PNG::PNG JPEG::JPEG
+  ${TEXRES_OPENEXR} PkgConfig::STB
   PUBLIC Threads::Threads m)
 
 file(GLOB TEXRES_CLI_SOURCES CONFIGURE_DEPENDS tools/texres/*.c)

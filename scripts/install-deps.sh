@@ -4,7 +4,7 @@
 # missing ones (as root, or through sudo).
 set -eu
 PKGS="build-essential cmake pkg-config libembree-dev libcjson-dev libassimp-dev
-libpng-dev libjpeg-dev libstb-dev"
+libpng-dev libjpeg-dev libstb-dev libopenexr-dev"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

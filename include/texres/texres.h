@@ -213,6 +213,9 @@ typedef struct texres_material_desc {
     int double_sided;
     int slot_count;
     texres_texture_slot slots[TEXRES_MAX_SLOTS];
+    /* emissiveFactor times KHR_materials_emissive_strength (linear; all 0:
+     * not emissive, as glTF's default). Only the renderer reads it. */
+    float emissive[3];
 } texres_material_desc;
 
 /* Triangle mesh. Arrays are copied. Indices are triangles (3 per face). */
@@ -260,6 +263,25 @@ texres_result texres_scene_add_mesh(texres_scene *scene, const texres_mesh_desc 
 /* Places a mesh in the world. transform: column-major 4x4, NULL for identity. */
 texres_result texres_scene_add_instance(texres_scene *scene, int mesh, const float transform[16], int *out_id);
 texres_result texres_scene_add_camera(texres_scene *scene, const texres_camera_desc *desc, int *out_id);
+
+/* A KHR_lights_punctual light, in world space. Only the renderer reads lights. */
+typedef enum texres_light_type {
+    TEXRES_LIGHT_POINT = 0,
+    TEXRES_LIGHT_SPOT,
+    TEXRES_LIGHT_DIRECTIONAL,
+} texres_light_type;
+
+typedef struct texres_light_desc {
+    texres_light_type type;
+    float color[3];               /* linear RGB; all 0: 1,1,1 */
+    float intensity;              /* as glTF: candela (point, spot), lux (directional) */
+    float position[3];            /* point, spot */
+    float direction[3];           /* spot, directional: where the light points; all 0: 0,0,-1 */
+    float range;                  /* 0: infinite */
+    float inner_cone, outer_cone; /* spot, radians; outer 0: pi/4 */
+} texres_light_desc;
+
+texres_result texres_scene_add_light(texres_scene *scene, const texres_light_desc *desc, int *out_id);
 
 void texres_scene_get_stats(const texres_scene *scene, texres_scene_stats *out_stats);
 /* Read back what was added or loaded. Pointers stay valid while the scene lives. */
@@ -455,6 +477,81 @@ typedef struct texres_image {
 
 /* Writes an 8-bit PNG through a temporary file and rename. */
 texres_result texres_image_save_png(texres_context *ctx, const char *path, const texres_image *img);
+/* Reads a PNG as 8-bit (1..4 channels; 16-bit scaled down). out->pixels is
+ * allocated through the context: free with texres_image_free. */
+texres_result texres_image_load_png(texres_context *ctx, const char *path, texres_image *out);
+/* Frees pixels from texres_image_load_png, texres_render_run or
+ * texres_image_compare and zeroes img; NULL or empty does nothing. */
+void texres_image_free(texres_context *ctx, texres_image *img);
+
+/* Differences between two images of the same size, on their RGB channels
+ * (gray is taken as R=G=B, alpha ignored), on the 8-bit scale: MSE averaged
+ * over pixels and channels (the paper's measure), PSNR = 10 log10(255^2 /
+ * MSE) (INFINITY for identical images), SSIM as Wang et al. 2004 (11x11
+ * Gaussian window, sigma 1.5, K1 0.01, K2 0.03, L 255, per channel, mean
+ * over the positions where the whole window fits, then over channels). */
+typedef struct texres_compare_result {
+    int width, height;
+    double mse, psnr, ssim;
+    double mse_channel[3];
+    int max_abs;                  /* largest |a - b| of any channel */
+    double differing;             /* fraction of pixels where some channel differs */
+} texres_compare_result;
+
+/* out_diff, if not NULL, receives an RGB picture of |a - b| per channel
+ * times diff_scale (0: 8), free with texres_image_free. Fails with
+ * INVALID_ARGUMENT when the sizes differ. Thread-safe for distinct contexts. */
+texres_result texres_image_compare(texres_context *ctx, const texres_image *a, const texres_image *b, float diff_scale,
+                                   texres_compare_result *out, texres_image *out_diff);
+
+/* ------------------------------------------------------------------ render */
+
+typedef enum texres_render_filter {
+    TEXRES_RENDER_FILTER_DEFAULT = 0, /* anisotropic */
+    TEXRES_RENDER_FILTER_ANISOTROPIC, /* up to 16 trilinear taps along the footprint's long axis */
+    TEXRES_RENDER_FILTER_TRILINEAR,   /* isotropic: the level of the footprint's long axis */
+    TEXRES_RENDER_FILTER_NEAREST,     /* level 0, nearest texel (no mip maps; for tests) */
+} texres_render_filter;
+
+typedef struct texres_render_options {
+    int spp;                      /* samples per pixel; 0: 16 */
+    uint32_t seed;                /* same scene, view, options and seed: same bytes, any thread count */
+    int max_depth;                /* surface bounces; 0: 6 */
+    const char *env_map;          /* lat-long .exr or .hdr; NULL: the built-in sky */
+    float env_intensity;          /* 0: 1 */
+    float exposure;               /* linear multiplier before sRGB encoding; 0: 1 */
+    float clamp_indirect;         /* largest indirect sample value; 0: 10 (as Cycles); < 0: none */
+    texres_render_filter filter;
+    /* Texture footprint: ray differentials for `footprint` final pixels;
+     * 0: 1 (a texture at one texel per pixel is enough, as the estimate
+     * assumes). pbrt-v4 uses max(1/8, 1/sqrt(spp)). */
+    float footprint;
+    int tile_size;                /* 0: 16 */
+    /* Renders as if texture t had been resized to texture_sizes[t] = {w, h}
+     * ({0, 0}: as loaded) by the bake's resizer (colour in linear light,
+     * normal maps renormalized, data as stored), for t < texture_size_count.
+     * NULL: every texture as loaded. */
+    const int (*texture_sizes)[2];
+    int texture_size_count;
+} texres_render_options;
+
+typedef struct texres_render_stats {
+    int width, height, spp;
+    uint64_t rays;
+    uint64_t texture_bytes;       /* decoded textures with their mip maps */
+    double load_ms, render_ms;
+} texres_render_stats;
+
+/* Path-traces the scene from the view (the view's size is the image's)
+ * into out_image (8-bit sRGB RGB, free with texres_image_free). Materials
+ * are glTF metallic-roughness (GGX and Lambert, normal maps, emission,
+ * thin transmission, alpha), lights are the scene's punctual lights and the
+ * environment; textures are decoded from their files and mip-mapped.
+ * opts may be NULL; out_stats may be NULL. Tiled over the context's
+ * threads with per-pixel random numbers, so the result does not depend on
+ * the thread count. Reports progress under "render". */
+texres_result texres_render_run(texres_scene *scene, const texres_view *view, const texres_render_options *opts,
+                                texres_image *out_image, texres_render_stats *out_stats);
 
 /* ------------------------------------------------------------------ bake */
 

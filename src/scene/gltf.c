@@ -1089,6 +1089,12 @@ static texres_result load_materials(gltf *g)
         TRY(j_num(g, e, "ior", what, 1.5, 0, 1000, &md.ior));
         TRY(j_obj(g, ext, "KHR_materials_volume", what, &e));
         TRY(j_num(g, e, "thicknessFactor", what, 0, 0, GLTF_BIG, &md.thickness));
+        float emissive_strength;
+        TRY(j_nums(g, j, "emissiveFactor", what, 3, 0, GLTF_BIG, md.emissive));
+        TRY(j_obj(g, ext, "KHR_materials_emissive_strength", what, &e));
+        TRY(j_num(g, e, "emissiveStrength", what, 1, 0, GLTF_BIG, &emissive_strength));
+        for (int c = 0; c < 3; c++)
+            md.emissive[c] *= emissive_strength;
         for (size_t k = 0; k < sizeof slot_table / sizeof slot_table[0]; k++) {
             const cJSON *parent = j;
             if (slot_table[k].parent && strncmp(slot_table[k].parent, "KHR_", 4) == 0)
@@ -1522,6 +1528,54 @@ fail:
     return r;
 }
 
+/* The node's KHR_lights_punctual light, if any, placed at the node: it
+ * shines along the node's -Z. */
+static texres_result emit_light(gltf *g, int i)
+{
+    texres_result r = TEXRES_OK;
+    const gl_node *nd = &g->nodes[i];
+    const cJSON *ext, *lp, *root_ext, *root_lp, *lights, *j, *spot;
+    char what[64];
+    snprintf(what, sizeof what, "node %d", i);
+    TRY(j_obj(g, nd->json, "extensions", what, &ext));
+    TRY(j_obj(g, ext, "KHR_lights_punctual", what, &lp));
+    if (!lp)
+        return TEXRES_OK;
+    TRY(j_obj(g, g->root, "extensions", "glTF", &root_ext));
+    TRY(j_obj(g, root_ext, "KHR_lights_punctual", "glTF", &root_lp));
+    TRY(j_arr(g, root_lp, "lights", "KHR_lights_punctual", &lights));
+    int n = lights ? cJSON_GetArraySize(lights) : 0, li;
+    TRY(j_index(g, lp, "light", what, true, n, "KHR_lights_punctual lights", &li));
+    j = cJSON_GetArrayItem(lights, li);
+    snprintf(what, sizeof what, "KHR_lights_punctual light %d", li);
+    const char *type;
+    texres_light_desc d = {.color = {1, 1, 1}, .intensity = 1};
+    TRY(j_str(g, j, "type", what, true, &type));
+    if (strcmp(type, "point") == 0)
+        d.type = TEXRES_LIGHT_POINT;
+    else if (strcmp(type, "spot") == 0)
+        d.type = TEXRES_LIGHT_SPOT;
+    else if (strcmp(type, "directional") == 0)
+        d.type = TEXRES_LIGHT_DIRECTIONAL;
+    else
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: type '%.32s' is not point, spot or directional", what, type);
+    TRY(j_nums(g, j, "color", what, 3, 0, GLTF_BIG, d.color));
+    TRY(j_num(g, j, "intensity", what, 1, 0, GLTF_BIG, &d.intensity));
+    TRY(j_num(g, j, "range", what, 0, 0, GLTF_BIG, &d.range));
+    TRY(j_obj(g, j, "spot", what, &spot));
+    TRY(j_num(g, spot, "innerConeAngle", what, 0, 0, 1.5707964, &d.inner_cone));
+    TRY(j_num(g, spot, "outerConeAngle", what, 0.7853982, 0, 1.5707964, &d.outer_cone));
+    texres__v3 pos = texres__m4_point(nd->world, texres__v3_make(0, 0, 0));
+    texres__v3 dir = texres__m4_vector(nd->world, texres__v3_make(0, 0, -1));
+    d.position[0] = pos.x, d.position[1] = pos.y, d.position[2] = pos.z;
+    d.direction[0] = dir.x, d.direction[1] = dir.y, d.direction[2] = dir.z;
+    r = texres_scene_add_light(g->scene, &d, NULL);
+    if (r != TEXRES_OK)
+        return gwrap(g, r, what);
+fail:
+    return r;
+}
+
 static texres_result emit_node(gltf *g, int i)
 {
     const gl_node *nd = &g->nodes[i];
@@ -1642,6 +1696,7 @@ static texres_result load_scene(gltf *g, const texres_load_options *opts)
         while (top > 0) {
             int i = stack[--top];
             TRY(emit_node(g, i));
+            TRY(emit_light(g, i));
             /* children pushed in reverse so that they pop in file order */
             int base = top;
             const cJSON *c, *children = jget(g->nodes[i].json, "children");

@@ -132,6 +132,7 @@ void texres_scene_release(texres_scene *s)
     texres__free(ctx, s->meshes);
     texres__free(ctx, s->instances);
     texres__free(ctx, s->cameras);
+    texres__free(ctx, s->lights);
     texres__free(ctx, s->path);
     texres__free(ctx, s);
 }
@@ -444,6 +445,42 @@ bool texres__scene_bounds(const texres_scene *s, float out_min[3], float out_max
         }
     }
     return any;
+}
+
+texres_result texres_scene_add_light(texres_scene *s, const texres_light_desc *desc, int *out_id)
+{
+    if (!s)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    if (!desc)
+        return texres__error(s->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "light: NULL description");
+    texres_light_desc d = *desc;
+    if ((unsigned)d.type > TEXRES_LIGHT_DIRECTIONAL)
+        return texres__error(s->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "light: unknown type %d", (int)d.type);
+    const float *vals[3] = {d.color, d.position, d.direction};
+    for (int k = 0; k < 3; k++)
+        for (int c = 0; c < 3; c++)
+            if (!isfinite(vals[k][c]))
+                return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "light: non-finite vector");
+    if (!isfinite(d.intensity) || d.intensity < 0 || !isfinite(d.range) || d.range < 0 || !isfinite(d.inner_cone) ||
+        !isfinite(d.outer_cone))
+        return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "light: bad intensity, range or cone");
+    if (d.color[0] == 0 && d.color[1] == 0 && d.color[2] == 0)
+        d.color[0] = d.color[1] = d.color[2] = 1;
+    texres__v3 dir = texres__v3_make(d.direction[0], d.direction[1], d.direction[2]);
+    dir = texres__v3_length(dir) > 0 ? texres__v3_normalize(dir) : texres__v3_make(0, 0, -1);
+    d.direction[0] = dir.x, d.direction[1] = dir.y, d.direction[2] = dir.z;
+    if (!(d.outer_cone > 0))
+        d.outer_cone = 0.7853982f;
+    if (d.inner_cone >= d.outer_cone)
+        d.inner_cone = 0;
+    if (s->light_count >= INT32_MAX ||
+        !texres__grow(s->ctx, (void **)&s->lights, &s->light_cap, s->light_count + 1, sizeof *s->lights))
+        return texres__error(s->ctx, TEXRES_ERROR_OUT_OF_MEMORY, "light: out of memory");
+    s->lights[s->light_count] = d;
+    if (out_id)
+        *out_id = (int)s->light_count;
+    s->light_count++;
+    return TEXRES_OK;
 }
 
 void texres_scene_get_stats(const texres_scene *s, texres_scene_stats *st)

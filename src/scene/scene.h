@@ -66,6 +66,8 @@ struct texres_scene {
     size_t instance_count, instance_cap;
     texres__camera *cameras;
     size_t camera_count, camera_cap;
+    texres_light_desc *lights;    /* world space, defaults resolved */
+    size_t light_count, light_cap;
 };
 
 /* Sets the path the scene came from (copied). */

@@ -117,6 +117,8 @@ static const struct command {
     {"estimate", texres_cmd_estimate, "how many texels each texture needs for a view"},
     {"bake", texres_cmd_bake, "write the scene with every texture at the size the view needs"},
     {"demo-scene", texres_cmd_demo_scene, "write the built-in default scene"},
+    {"render", texres_cmd_render, "path-trace a view of a scene into a PNG"},
+    {"compare", texres_cmd_compare, "MSE, PSNR and SSIM between two PNGs"},
     {"synth", texres_cmd_synth, "run a built-in texture generator at a size (--list names them)"},
 };
 

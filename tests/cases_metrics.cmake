@@ -1,0 +1,1 @@
+texres_test(metrics identical_images mse_psnr_independent ssim_matches_direct_formula ssim_drops_for_blur compare_cli)
