@@ -296,7 +296,8 @@ static void quad_geometry(uint8_t out[92])
 
 typedef struct made_image {
     const char *uri;  /* NULL: in a bufferView (GLB) */
-    int bump;         /* 0: smooth colour; 1: a bumpy normal map; 2: constant roughness */
+    int bump;         /* 0: smooth colour; 1: a bumpy normal map; 2: constant roughness;
+                         3: procedural (extras.texres noise, reference 256^2, uri a preview never written) */
 } made_image;
 
 static bool make_png(const char *path, int kind, int size, uint8_t **out, size_t *out_n)
@@ -357,7 +358,13 @@ static bool make_scene(const char *dir, const char *name, const made_image *imgs
         cJSON *im = cJSON_CreateObject();
         uint8_t *png = NULL;
         size_t png_n = 0;
-        if (imgs[i].uri) {
+        if (imgs[i].bump == 3) {
+            cJSON_AddStringToObject(im, "uri", imgs[i].uri);
+            cJSON *tx = cJSON_AddObjectToObject(cJSON_AddObjectToObject(im, "extras"), "texres");
+            cJSON_AddStringToObject(tx, "procedural", "noise");
+            int size[2] = {256, 256};
+            cJSON_AddItemToObject(tx, "size", cJSON_CreateIntArray(size, 2));
+        } else if (imgs[i].uri) {
             char dec[1024];
             /* the test URIs use %20 for spaces only */
             size_t o = 0;
@@ -750,6 +757,30 @@ static void fold_normal_variance(void)
     }
 }
 
+static void procedural_synthesized(void)
+{
+    char dir[512], out[600], args[2048], p[1200];
+    snprintf(dir, sizeof dir, "%s/proc", tmp());
+    mkdir(dir, 0777);
+    made_image imgs[1] = {{"noise-preview.png", 3}};
+    REQUIRE(make_scene(dir, "p.gltf", imgs, 1, false));
+    snprintf(out, sizeof out, "%s/proc-out", tmp());
+    snprintf(args, sizeof args, "bake '%s/p.gltf' -o '%s' --width 64 --height 64 --quiet", dir, out);
+    REQUIRE(run_cli(args) == 0);
+    snprintf(p, sizeof p, "%s/p.gltf", out);
+    CHECK(validate(p) == 0);
+    check_sizes_match_report(out, "p.gltf");
+    cJSON *g = read_json(p);
+    REQUIRE(g);
+    cJSON *im = cJSON_GetArrayItem(cJSON_GetObjectItem(g, "images"), 0);
+    CHECK(cJSON_GetObjectItem(im, "extras") != NULL); /* kept as it was */
+    snprintf(p, sizeof p, "%s/%s", out, cJSON_GetStringValue(cJSON_GetObjectItem(im, "uri")));
+    double m = mean_channel(p, 0);
+    CHECK(m > 20 && m < 235); /* noise, not a blank image */
+    cJSON_Delete(g);
+}
+
 TEST_MAIN(TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST_CASE(glb_in_glb_out),
           TEST_CASE(uris_stay_inside), TEST_CASE(failures_leave_nothing), TEST_CASE(out_dir_rules),
-          TEST_CASE(shared_image_written_once), TEST_CASE(fold_normal_variance))
+          TEST_CASE(shared_image_written_once), TEST_CASE(fold_normal_variance),
+          TEST_CASE(procedural_synthesized))

@@ -610,8 +610,8 @@ typedef struct texres_bake_stats {
  * count. out_stats may be NULL. Reports progress under "bake". Errors name
  * the file: TEXRES_ERROR_IO (unreadable input, unwritable output),
  * TEXRES_ERROR_INVALID_DATA, TEXRES_ERROR_INVALID_ARGUMENT (a non-empty
- * out_dir without force), TEXRES_ERROR_UNSUPPORTED (a procedural texture in
- * a build without synthesis). */
+ * out_dir without force), TEXRES_ERROR_UNSUPPORTED (an image URI that is
+ * not a file). */
 texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts, texres_bake_stats *out_stats);
 
 #ifdef __cplusplus

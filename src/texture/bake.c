@@ -25,11 +25,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-/* The synthesizer lives in src/texture/source.c; a build without it still
- * links, and procedural textures then fail with TEXRES_ERROR_UNSUPPORTED. */
-texres_result texres__texture_synthesize(texres_context *ctx, const texres__texture *t, int width, int height,
-                                         int channels, float *out) __attribute__((weak));
-
 #define GLB_MAGIC 0x46546C67u
 #define GLB_JSON 0x4E4F534Au
 #define GLB_BIN 0x004E4942u
@@ -721,9 +716,6 @@ static void apply_folds(bake *b, item *it, texres__pixels *px)
 static texres_result synthesize(bake *b, texres_context *wctx, item *it, texres__pixels *out)
 {
     const texres__texture *t = &b->scene->textures[it->texture];
-    if (!texres__texture_synthesize)
-        return texres__error(wctx, TEXRES_ERROR_UNSUPPORTED, "%s: this build cannot synthesize textures",
-                             t->name ? t->name : "texture");
     int C = t->desc.channels >= 1 && t->desc.channels <= 4 ? t->desc.channels : 4;
     texres__pixels px = {.width = it->w, .height = it->h, .channels = C, .bytes_per_channel = 1};
     size_t n;
