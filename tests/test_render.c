@@ -3,7 +3,8 @@
  * texture resolution (a texture cut 8x costs more MSE than one cut 2x);
  * environment maps (.hdr radiance lands in the background exactly; the
  * shared .exr maps load); KHR_lights_punctual lights from a glTF file give
- * the radiance of a Lambert + GGX plane (within 3 of 255); the CLI. Tiny
+ * the radiance of a Lambert + GGX plane (within 3 of 255); the CLI and
+ * texres experiment. Tiny
  * images, few samples: the whole module runs in seconds. */
 #include "harness.h"
 
@@ -338,5 +339,43 @@ static void render_cli(void)
     CHECK_EQ_INT(run_cmd(cmd), 1);
 }
 
+/* texres experiment on a shared scene at a tiny size: tables, pictures and
+ * JSON are written, memory shrinks, and the baked render stays close. */
+static void experiment_cli(void)
+{
+    char scene[512], dir[512], cmd[2048], path[600];
+    snprintf(scene, sizeof scene, "%s/scenes/DamagedHelmet/glTF/DamagedHelmet.gltf", test_shared_dir());
+    if (access(scene, R_OK) != 0) {
+        fprintf(stderr, "skipped: %s not found\n", scene);
+        return;
+    }
+    snprintf(dir, sizeof dir, "%s/exp", tmp());
+    snprintf(cmd, sizeof cmd,
+             "CI=1 '%s' experiment '%s' -o '%s' --width 64 --height 36 --spp 2 --scales 1,2 >'%s/out.txt' 2>/dev/null",
+             TEXRES_CLI, scene, dir, tmp());
+    CHECK_EQ_INT(run_cmd(cmd), 0);
+    static const char *const files[] = {"reference-64x36.png", "baked-64x36.png", "diff-64x36.png",
+                                        "reference-128x72.png", "tables.md", "experiment.json"};
+    for (int i = 0; i < 6; i++) {
+        snprintf(path, sizeof path, "%s/%s", dir, files[i]);
+        CHECK(access(path, R_OK) == 0);
+    }
+    snprintf(path, sizeof path, "%s/experiment.json", dir);
+    FILE *f = fopen(path, "r");
+    REQUIRE(f);
+    char buf[8192];
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    buf[n] = 0;
+    fclose(f);
+    const char *ratio = strstr(buf, "\"ratio\":"), *mse = strstr(buf, "\"mse\":");
+    REQUIRE(ratio && mse);
+    double r = atof(ratio + 8), m = atof(mse + 6);
+    fprintf(stderr, "64x36: memory ratio %.2f, MSE %.3f\n", r, m);
+    CHECK(r > 2);
+    CHECK(m < 20); /* 640x less memory at this size: close, not identical */
+    snprintf(cmd, sizeof cmd, "'%s' experiment '%s' 2>/dev/null", TEXRES_CLI, scene);
+    CHECK_EQ_INT(run_cmd(cmd), 2); /* no -o */
+}
+
 TEST_MAIN(TEST_CASE(same_bytes_any_threads), TEST_CASE(sees_texture_resolution), TEST_CASE(environment_maps),
-          TEST_CASE(punctual_lights), TEST_CASE(render_cli))
+          TEST_CASE(punctual_lights), TEST_CASE(render_cli), TEST_CASE(experiment_cli))

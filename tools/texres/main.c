@@ -119,6 +119,7 @@ static const struct command {
     {"demo-scene", texres_cmd_demo_scene, "write the built-in default scene"},
     {"render", texres_cmd_render, "path-trace a view of a scene into a PNG"},
     {"compare", texres_cmd_compare, "MSE, PSNR and SSIM between two PNGs"},
+    {"experiment", texres_cmd_experiment, "original vs baked textures: memory, MSE, PSNR, SSIM"},
     {"synth", texres_cmd_synth, "run a built-in texture generator at a size (--list names them)"},
 };
 
