@@ -72,16 +72,6 @@ int cli_write_compare_json(FILE *f, const texres_compare_result *r);
 int texres_cmd_render(int argc, char **argv);
 int texres_cmd_compare(int argc, char **argv);
 int texres_cmd_experiment(int argc, char **argv);
-
-/* Render options shared by render and experiment (cmd_render.c): --spp
- * --seed --env --env-intensity --exposure --max-depth --clamp
- * --texture-filter --footprint; same contract as cli_parse_view_option. */
-extern const char cli_render_help[];
-int cli_parse_render_option(int argc, char **argv, int *i, texres_render_options *o);
-/* One compare result as a JSON object, no newline (cmd_compare.c). */
-int cli_write_compare_json(FILE *f, const texres_compare_result *r);
-int texres_cmd_render(int argc, char **argv);
-int texres_cmd_compare(int argc, char **argv);
 int texres_cmd_bake(int argc, char **argv);
 /* The per-texture memory table of an estimate (the paper's Table 1: original
  * and chosen size and bytes, ratio; totals), on stdout (cli_table.c). */
