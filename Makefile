@@ -39,6 +39,7 @@ demo: build
 
 bench: build
 	@$(BUILD)/bench/prepass_bench $(SHARED) $(BUILD)/texres
+	@$(BUILD)/bench/bake_bench $(SHARED)
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)
