@@ -12,7 +12,7 @@ SHARED     ?= $(abspath ../shared)
 all: build
 
 deps:
-	@scripts/install-deps.sh
+	@sh scripts/install-deps.sh
 	@[ -f build-tools/node_modules/gltf-validator/package.json ] || npm install --prefix build-tools --no-audit --no-fund --silent gltf-validator
 
 build: deps
@@ -33,9 +33,14 @@ test: test-normal test-asan
 
 demo: build
 	@rm -rf $(BUILD)/demo
-	@$(BUILD)/texres demo-scene $(BUILD)/demo
-	@$(BUILD)/texres estimate $(BUILD)/demo/demo.gltf --json $(BUILD)/demo/report.json --heatmap $(BUILD)/demo/heatmap.png
-	@echo "report: $(BUILD)/demo/report.json   heatmap: $(BUILD)/demo/heatmap.png"
+	@$(BUILD)/texres demo-scene $(BUILD)/demo/scene --procedural >/dev/null
+	@echo "== the built-in scene (mostly procedural textures): estimate"
+	@$(BUILD)/texres estimate $(BUILD)/demo/scene/demo.gltf --json $(BUILD)/demo/report.json --heatmap $(BUILD)/demo/heatmap.png
+	@echo "== bake at the estimated sizes"
+	@$(BUILD)/texres bake $(BUILD)/demo/scene/demo.gltf -o $(BUILD)/demo/baked --quiet
+	@echo "== the naive way: every texture at its reference size"
+	@$(BUILD)/texres bake $(BUILD)/demo/scene/demo.gltf -o $(BUILD)/demo/reference --reference-sizes --quiet
+	@echo "report: $(BUILD)/demo/report.json  heatmap: $(BUILD)/demo/heatmap.png  scene: $(BUILD)/demo/baked/demo.gltf"
 
 bench: build
 	@$(BUILD)/bench/prepass_bench $(SHARED) $(BUILD)/texres

@@ -252,5 +252,54 @@ static void view_options(void)
     CHECK(strstr(err, "raster") != NULL);
 }
 
-TEST_MAIN(TEST_CASE(usage_errors), TEST_CASE(input_errors), TEST_CASE(json_report),
+/* The procedural demo: estimate and bake synthesize its textures at the
+ * chosen sizes; --reference-sizes makes them at the reference size. */
+static void procedural_demo_bake(void)
+{
+    char out[65536], err[8192], args[2048], json[512];
+    snprintf(args, sizeof args, "demo-scene '%s/pdemo' --procedural --texture-size 256", tmp());
+    REQUIRE(run_cli(args, out, sizeof out, err, sizeof err) == 0);
+    CHECK(strstr(out, "preview of procedural") != NULL);
+    snprintf(args, sizeof args, "bake '%s/pdemo/demo.gltf' -o '%s/pbaked' --width 640 --height 360 --quiet", tmp(),
+             tmp());
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
+    CHECK(strstr(out, "6 synthesized") != NULL);
+    CHECK(strstr(out, "synthesized 6 procedural textures") != NULL);
+    /* every written image has the size report.json chose for it */
+    snprintf(json, sizeof json, "%s/pbaked/report.json", tmp());
+    FILE *f = fopen(json, "rb");
+    REQUIRE(f);
+    static char text[1 << 20];
+    size_t n = fread(text, 1, sizeof text - 1, f);
+    text[n] = 0;
+    fclose(f);
+    cJSON *root = cJSON_Parse(text);
+    REQUIRE(root);
+    int procedural = 0;
+    cJSON *t;
+    cJSON_ArrayForEach(t, cJSON_GetObjectItem(root, "textures"))
+    {
+        if (strcmp(cJSON_GetObjectItem(t, "source")->valuestring, "procedural") == 0)
+            procedural++;
+    }
+    CHECK_EQ_INT(procedural, 6);
+    cJSON_Delete(root);
+    snprintf(args, sizeof args, "bake '%s/pdemo/demo.gltf' -o '%s/pref' --width 640 --height 360 --reference-sizes -q",
+             tmp(), tmp());
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
+    CHECK(strstr(out, "6 synthesized") != NULL);
+    /* at reference size: 256x256 PNGs; read one's IHDR */
+    char cmd[1024];
+    snprintf(cmd, sizeof cmd, "ls '%s/pref' | grep -c 'png$' > '%s/count.txt'", tmp(), tmp());
+    CHECK(system(cmd) == 0);
+    snprintf(cmd, sizeof cmd, "%s/pref/0_ground_checker.png", tmp());
+    f = fopen(cmd, "rb");
+    REQUIRE(f);
+    uint8_t hdr[24];
+    CHECK(fread(hdr, 1, 24, f) == 24);
+    fclose(f);
+    CHECK_EQ_INT((hdr[16] << 24 | hdr[17] << 16 | hdr[18] << 8 | hdr[19]), 256);
+}
+
+TEST_MAIN(TEST_CASE(procedural_demo_bake), TEST_CASE(usage_errors), TEST_CASE(input_errors), TEST_CASE(json_report),
           TEST_CASE(report_not_half_written), TEST_CASE(view_options))

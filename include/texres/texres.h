@@ -573,6 +573,10 @@ typedef struct texres_bake_options {
      * UVs are left alone (with a warning). */
     int fold_normal_variance;
     const texres_report_timing *timing; /* load/total times for report.json; may be NULL */
+    /* Non-zero: ignore the chosen sizes and make every texture at its
+     * original (image) or reference (procedural) size, as the scene would be
+     * without texres: the baseline for memory, time and quality comparisons. */
+    int reference_sizes;
 } texres_bake_options;
 
 typedef struct texres_bake_stats {
@@ -585,6 +589,7 @@ typedef struct texres_bake_stats {
     uint64_t bytes_original, bytes_chosen; /* GPU bytes, as the estimate counts them */
     uint64_t file_bytes_out;      /* encoded image bytes written */
     double decode_ms, resize_ms, encode_ms; /* summed over worker threads */
+    double synth_ms;              /* synthesis of procedural/command textures, summed over threads */
     double total_ms;
 } texres_bake_stats;
 

@@ -73,7 +73,7 @@ typedef struct item {
     /* outcome */
     texres_result r;
     char error[TEXRES__ERROR_MAX];
-    double decode_ms, resize_ms, encode_ms;
+    double decode_ms, resize_ms, encode_ms, synth_ms;
 } item;
 
 typedef struct bake {
@@ -523,6 +523,8 @@ static texres_result plan_item(bake *b, item *it, const cJSON *jimage)
     if (t && t->desc.source != TEXRES_SOURCE_IMAGE) {
         it->action = ACT_SYNTH;
         it->w = res->chosen[0], it->h = res->chosen[1];
+        if (b->o.reference_sizes && t->desc.width > 0 && t->desc.height > 0)
+            it->w = t->desc.width, it->h = t->desc.height;
         it->src_format = TEXRES__IMAGE_PNG;
         return TEXRES_OK;
     }
@@ -564,8 +566,8 @@ static texres_result plan_item(bake *b, item *it, const cJSON *jimage)
         return r;
     it->src_format = r == TEXRES_OK ? info.format : TEXRES__IMAGE_UNKNOWN;
     it->orig_w = info.width, it->orig_h = info.height;
-    it->w = res ? res->chosen[0] : info.width;
-    it->h = res ? res->chosen[1] : info.height;
+    it->w = res && !b->o.reference_sizes ? res->chosen[0] : info.width;
+    it->h = res && !b->o.reference_sizes ? res->chosen[1] : info.height;
     bool decodable = it->src_format == TEXRES__IMAGE_PNG || it->src_format == TEXRES__IMAGE_JPEG;
     if (r != TEXRES_OK || (it->w == it->orig_w && it->h == it->orig_h) || it->w <= 0 || it->h <= 0) {
         it->action = ACT_COPY;
@@ -758,7 +760,7 @@ static void process(bake *b, item *it, bool serial)
         r = synthesize(b, &wctx, it, &dst);
         if (r != TEXRES_OK)
             goto fail;
-        it->resize_ms += now_ms() - t0;
+        it->synth_ms += now_ms() - t0;
     } else {
         const uint8_t *data = it->src;
         size_t size = it->src_size;
@@ -1483,9 +1485,10 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
             s.decode_ms += it->decode_ms;
             s.resize_ms += it->resize_ms;
             s.encode_ms += it->encode_ms;
+            s.synth_ms += it->synth_ms;
         }
         s.bytes_original = est->stats.bytes_original;
-        s.bytes_chosen = est->stats.bytes_chosen;
+        s.bytes_chosen = b->o.reference_sizes ? est->stats.bytes_original : est->stats.bytes_chosen;
         s.total_ms = now_ms() - t0;
         *out_stats = s;
     }

@@ -26,9 +26,11 @@ static void help(FILE *f)
             "  --jpeg-quality Q         1..100 (default 95)\n"
             "  --resize-filter lanczos3|kaiser\n"
             "                           windowed sinc used to shrink images (default lanczos3)\n"
+            "  --reference-sizes        make every texture at its original (procedural: reference) size,\n"
+            "                           as without texres: the baseline to compare memory and time with\n"
             "  --fold-normal-variance   widen the roughness of materials whose normal map shrinks by\n"
             "                           the variance the shrinking averages away (Toksvig)\n"
-            "  --quiet                  no table\n"
+            "  --quiet                  no table (the summary lines still print)\n"
             "  --help                   this text\n",
             cli_view_help);
 }
@@ -65,6 +67,9 @@ int texres_cmd_bake(int argc, char **argv)
             i += 2;
         } else if (!strcmp(a, "--force")) {
             bopts.force = 1;
+            i++;
+        } else if (!strcmp(a, "--reference-sizes")) {
+            bopts.reference_sizes = 1;
             i++;
         } else if (!strcmp(a, "--fold-normal-variance")) {
             bopts.fold_normal_variance = 1;
@@ -136,13 +141,18 @@ int texres_cmd_bake(int argc, char **argv)
                                                                    : cli_fail_ctx(ctx);
         goto done;
     }
-    if (!quiet) {
+    if (!quiet)
         cli_print_table(est);
+    {
         printf("baked into %s: %d resized, %d copied, %d synthesized, %d shared%s; %.1f MiB of image files; "
                "%.0f ms (estimate %.0f ms, bake %.0f ms)\n",
                bopts.out_dir, bs.images_resized, bs.images_copied, bs.images_synthesized, bs.images_shared,
                bs.roughness_folded ? ", roughness widened" : "", (double)bs.file_bytes_out / 1048576.0,
                now_ms() - t0, timing.total_ms, bs.total_ms);
+        if (bs.images_synthesized)
+            printf("synthesized %d procedural texture%s in %.0f ms (summed over threads), %.1f MiB of GPU memory\n",
+                   bs.images_synthesized, bs.images_synthesized == 1 ? "" : "s", bs.synth_ms,
+                   (double)bs.bytes_chosen / 1048576.0);
         if (bs.images_kept)
             printf("%d image%s in a format texres cannot decode kept at the original size\n", bs.images_kept,
                    bs.images_kept == 1 ? "" : "s");

@@ -21,7 +21,7 @@
 #define DEMO_MAX_SIZE 16384
 
 static const char usage[] =
-    "usage: texres demo-scene DIR [--texture-size N] [--force]\n"
+    "usage: texres demo-scene DIR [--texture-size N] [--procedural] [--force]\n"
     "\n"
     "Writes the built-in demo scene: DIR/demo.gltf, DIR/demo.bin and one\n"
     "generated NxN PNG per object in DIR/textures/. The camera is the file's\n"
@@ -29,6 +29,9 @@ static const char usage[] =
     "unless --force is given.\n"
     "\n"
     "  --texture-size N   side of every texture in pixels (default 2048, 8..16384)\n"
+    "  --procedural       make every texture but the normal map procedural (glTF image\n"
+    "                     extras.texres: a built-in generator, its parameters and N as\n"
+    "                     the reference size), with a small preview PNG as its uri\n"
     "  --force            write into a non-empty DIR (existing files are replaced)\n"
     "  --help             this text\n";
 
@@ -47,14 +50,37 @@ typedef enum pattern {
 typedef struct demo_image {
     const char *name; /* file is textures/<name>.png */
     pattern pat;
+    /* With --procedural: the built-in generator and its parameters (JSON
+     * object text and the same as key/value pairs), or NULL to stay an image. */
+    const char *generator;
+    const char *params_json;
+    texres_param params[4];
 } demo_image;
 
 static const demo_image demo_images[] = {
-    {"ground_checker", PAT_GROUND_CHECKER}, {"near_rings", PAT_NEAR_RINGS},
-    {"box5_grid", PAT_BOX_GRID},            {"box5_normal", PAT_BOX_BUMPS_NORMAL},
-    {"box15_checker", PAT_FAR_CHECKER},     {"wall_gradient", PAT_WALL_GRADIENT},
-    {"hidden_unused", PAT_HIDDEN_STRIPES},
+    {"ground_checker", PAT_GROUND_CHECKER, "bricks", "{\"rows\": \"16\", \"columns\": \"8\"}",
+     {{"rows", "16"}, {"columns", "8"}}},
+    {"near_rings", PAT_NEAR_RINGS, "marble", "{\"stripes\": \"4\"}", {{"stripes", "4"}}},
+    {"box5_grid", PAT_BOX_GRID, "wood", "{\"rings\": \"12\"}", {{"rings", "12"}}},
+    {"box5_normal", PAT_BOX_BUMPS_NORMAL, NULL, NULL, {{0}}},
+    {"box15_checker", PAT_FAR_CHECKER, "cellular", "{\"scale\": \"12\", \"mode\": \"edges\"}",
+     {{"scale", "12"}, {"mode", "edges"}}},
+    {"wall_gradient", PAT_WALL_GRADIENT, "noise", "{\"scale\": \"6\", \"color0\": \"0.2,0.3,0.5\"}",
+     {{"scale", "6"}, {"color0", "0.2,0.3,0.5"}}},
+    {"hidden_unused", PAT_HIDDEN_STRIPES, "checker", "{\"scale\": \"16\"}", {{"scale", "16"}}},
 };
+
+/* Size of the preview image a procedural texture's uri points at (a
+ * renderer without texres shows it; the bake replaces it). */
+#define DEMO_PREVIEW_SIZE 64
+
+static int param_count(const demo_image *im)
+{
+    int n = 0;
+    while (n < 4 && im->params[n].key)
+        n++;
+    return n;
+}
 #define DEMO_IMAGE_COUNT (int)(sizeof demo_images / sizeof demo_images[0])
 
 static uint8_t to_byte(double v)
@@ -463,7 +489,8 @@ static void print_floats(FILE *f, const float *v, int n)
     fputc(']', f);
 }
 
-static void write_gltf(FILE *f, const gltf_build *b, const demo_object obj[OBJ_COUNT], int texture_size)
+static void write_gltf(FILE *f, const gltf_build *b, const demo_object obj[OBJ_COUNT], int texture_size,
+                       bool procedural)
 {
     fprintf(f, "{\n  \"asset\": {\"version\": \"2.0\", \"generator\": \"texres demo-scene %d.%d.%d\"},\n",
             TEXRES_VERSION_MAJOR, TEXRES_VERSION_MINOR, TEXRES_VERSION_PATCH);
@@ -521,9 +548,15 @@ static void write_gltf(FILE *f, const gltf_build *b, const demo_object obj[OBJ_C
     for (int i = 0; i < DEMO_IMAGE_COUNT; i++)
         fprintf(f, "    {\"sampler\": 0, \"source\": %d}%s\n", i, i + 1 < DEMO_IMAGE_COUNT ? "," : "");
     fprintf(f, "  ],\n  \"images\": [\n");
-    for (int i = 0; i < DEMO_IMAGE_COUNT; i++)
-        fprintf(f, "    {\"name\": \"%s\", \"uri\": \"textures/%s.png\", \"mimeType\": \"image/png\"}%s\n",
-                demo_images[i].name, demo_images[i].name, i + 1 < DEMO_IMAGE_COUNT ? "," : "");
+    for (int i = 0; i < DEMO_IMAGE_COUNT; i++) {
+        const demo_image *im = &demo_images[i];
+        fprintf(f, "    {\"name\": \"%s\", \"uri\": \"textures/%s.png\", \"mimeType\": \"image/png\"", im->name,
+                im->name);
+        if (procedural && im->generator)
+            fprintf(f, ", \"extras\": {\"texres\": {\"procedural\": \"%s\", \"params\": %s, \"size\": [%d, %d]}}",
+                    im->generator, im->params_json, texture_size, texture_size);
+        fprintf(f, "}%s\n", i + 1 < DEMO_IMAGE_COUNT ? "," : "");
+    }
     fprintf(f, "  ],\n");
     /* Linear, trilinear mip filtering, repeat: what a renderer would use. */
     fprintf(f, "  \"samplers\": [{\"magFilter\": 9729, \"minFilter\": 9987, \"wrapS\": 10497, \"wrapT\": 10497}],\n");
@@ -550,7 +583,8 @@ static void write_gltf(FILE *f, const gltf_build *b, const demo_object obj[OBJ_C
 }
 
 /* Writes the glTF text through a temporary file; 0 or errno. */
-static int save_gltf(const char *path, const gltf_build *b, const demo_object obj[OBJ_COUNT], int texture_size)
+static int save_gltf(const char *path, const gltf_build *b, const demo_object obj[OBJ_COUNT], int texture_size,
+                     bool procedural)
 {
     char *tmp = temp_name(path);
     if (!tmp)
@@ -561,7 +595,7 @@ static int save_gltf(const char *path, const gltf_build *b, const demo_object ob
         free(tmp);
         return e;
     }
-    write_gltf(f, b, obj, texture_size);
+    write_gltf(f, b, obj, texture_size, procedural);
     int bad = ferror(f) || fflush(f) != 0;
     int e = errno;
     bad |= fclose(f) != 0;
@@ -581,7 +615,7 @@ int texres_cmd_demo_scene(int argc, char **argv)
 {
     const char *dir = NULL;
     long size = DEMO_DEFAULT_SIZE;
-    bool force = false;
+    bool force = false, procedural = false;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
@@ -595,6 +629,8 @@ int texres_cmd_demo_scene(int argc, char **argv)
                                 argv[i], DEMO_MAX_SIZE);
         } else if (strcmp(a, "--force") == 0) {
             force = true;
+        } else if (strcmp(a, "--procedural") == 0) {
+            procedural = true;
         } else if (a[0] == '-' && a[1] != '\0') {
             return cli_fail(CLI_EXIT_USAGE, "demo-scene: unknown option %s (see texres demo-scene --help)", a);
         } else if (!dir) {
@@ -658,13 +694,30 @@ int texres_cmd_demo_scene(int argc, char **argv)
             code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
             goto done;
         }
-        generate(demo_images[i].pat, (int)size, pixels);
-        texres_image img = {.width = (int)size, .height = (int)size, .channels = 3, .pixels = pixels};
+        const demo_image *im = &demo_images[i];
+        int side = (int)size;
+        if (procedural && im->generator) {
+            /* only a small preview on disk: the bake synthesizes the texture */
+            side = size < DEMO_PREVIEW_SIZE ? (int)size : DEMO_PREVIEW_SIZE;
+            float rgb[DEMO_PREVIEW_SIZE * DEMO_PREVIEW_SIZE * 3];
+            if (texres_synth_run(ctx, im->generator, im->params, param_count(im), side, side, 3, rgb) != TEXRES_OK) {
+                code = cli_fail_ctx(ctx);
+                goto done;
+            }
+            for (int k = 0; k < side * side * 3; k++)
+                pixels[k] = to_byte(rgb[k]);
+        } else {
+            generate(im->pat, side, pixels);
+        }
+        texres_image img = {.width = side, .height = side, .channels = 3, .pixels = pixels};
         if (texres_image_save_png(ctx, path, &img) != TEXRES_OK) {
             code = cli_fail_ctx(ctx);
             goto done;
         }
-        printf("wrote %s (%ldx%ld)\n", path, size, size);
+        if (procedural && im->generator)
+            printf("wrote %s (preview of procedural %s, %ldx%ld reference)\n", path, im->generator, size, size);
+        else
+            printf("wrote %s (%ldx%ld)\n", path, size, size);
     }
 
     build_geometry(g, obj);
@@ -689,7 +742,7 @@ int texres_cmd_demo_scene(int argc, char **argv)
         code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
         goto done;
     }
-    if ((e = save_gltf(path, b, obj, (int)size)) != 0) {
+    if ((e = save_gltf(path, b, obj, (int)size, procedural)) != 0) {
         code = cli_fail(CLI_EXIT_INPUT, "%s: %s", path, strerror(e));
         goto done;
     }
