@@ -19,7 +19,36 @@ typedef struct rt_state {
     size_t mesh_count;
     float *normal_matrices; /* per instance: inverse transpose of the 3x3 part, row-major */
     texres__alpha_map *alpha; /* per texture, for MASK materials */
+    struct rt_filter *filters; /* per mesh: what the alpha-mask filter needs */
 } rt_state;
+
+typedef struct rt_filter {
+    const rt_state *st;
+    const texres__mesh *mesh;
+    const texres__material *material;
+} rt_filter;
+
+static bool masked_out(const rt_state *st, const texres__mesh *m, const texres__material *mat, const uint32_t *tri,
+                       float bu, float bv);
+
+/* Embree intersection filter of alphaMode MASK meshes: a hit where the base
+ * colour alpha is under the cutoff is no hit, and traversal goes on. */
+static void mask_filter(const struct RTCFilterFunctionNArguments *args)
+{
+    const rt_filter *f = args->geometryUserPtr;
+    for (unsigned i = 0; i < args->N; i++) {
+        if (args->valid[i] != -1)
+            continue;
+        /* RTCHitN is a structure of arrays of N: Ng_x, Ng_y, Ng_z, u, v,
+         * primID, ... (its accessors are C++ only) */
+        const float *h = (const float *)args->hit;
+        const unsigned *hu = (const unsigned *)args->hit;
+        unsigned prim = hu[5 * args->N + i];
+        const uint32_t *tri = f->mesh->indices + 3 * (size_t)prim;
+        if (masked_out(f->st, f->mesh, f->material, tri, h[3 * args->N + i], h[4 * args->N + i]))
+            args->valid[i] = 0;
+    }
+}
 
 static void device_error(void *user, enum RTCError code, const char *str)
 {
@@ -40,6 +69,7 @@ static void rt_release(void *state)
             rtcReleaseScene(st->mesh_scenes[i]);
     texres__free(ctx, st->mesh_scenes);
     texres__free(ctx, st->normal_matrices);
+    texres__free(ctx, st->filters);
     texres__alpha_maps_release(st->scene, st->alpha);
     if (st->device)
         rtcReleaseDevice(st->device);
@@ -69,7 +99,15 @@ static texres_result rt_create(texres_scene *scene, void **out_state)
         goto fail;
     }
     rtcSetDeviceErrorFunction(st->device, device_error, ctx);
+    r = texres__alpha_maps_create(scene, &st->alpha);
+    if (r != TEXRES_OK)
+        goto fail;
     st->mesh_count = scene->mesh_count;
+    st->filters = texres__calloc(ctx, st->mesh_count + 1, sizeof *st->filters);
+    if (!st->filters) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
+        goto fail;
+    }
     st->mesh_scenes = texres__calloc(ctx, st->mesh_count + 1, sizeof *st->mesh_scenes);
     if (!st->mesh_scenes) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
@@ -93,15 +131,18 @@ static texres_result rt_create(texres_scene *scene, void **out_state)
                                    3 * sizeof(float), m->vertex_count);
         rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m->indices, 0,
                                    3 * sizeof(uint32_t), m->triangle_count);
+        if (m->material >= 0 && scene->materials[m->material].desc.alpha_mode == TEXRES_ALPHA_MASK) {
+            /* Cut-outs are skipped inside the traversal: no ray restarts. */
+            st->filters[i] = (rt_filter){.st = st, .mesh = m, .material = &scene->materials[m->material]};
+            rtcSetGeometryUserData(g, &st->filters[i]);
+            rtcSetGeometryIntersectFilterFunction(g, mask_filter);
+        }
         rtcCommitGeometry(g);
         rtcAttachGeometryByID(s, g, 0);
         rtcReleaseGeometry(g);
         rtcCommitScene(s);
         st->mesh_scenes[i] = s;
     }
-    r = texres__alpha_maps_create(scene, &st->alpha);
-    if (r != TEXRES_OK)
-        goto fail;
     st->normal_matrices = texres__calloc(ctx, 9 * scene->instance_count + 1, sizeof(float));
     if (!st->normal_matrices) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
@@ -241,14 +282,6 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
     }
     diff_ok = diff_ok && texres__plane_deltas(p0, p1, p2, dp[0], dp[1], ab);
 
-    if (mat && mat->desc.alpha_mode == TEXRES_ALPHA_MASK && masked_out(st, m, mat, tri, rh->hit.u, rh->hit.v)) {
-        /* A cut-out: nothing is seen here; the ray goes on behind. */
-        if (path->layer + 1 < po->max_layers) {
-            path->layer++;
-            *next = RT_PASS;
-        }
-        return true;
-    }
     if (mat && mat->uv_set_mask) {
         texres__sample sample, *s = &sample;
         memset(s, 0, sizeof *s);
