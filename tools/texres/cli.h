@@ -59,6 +59,18 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
  * error and returns an exit code on failure, CLI_EXIT_OK on success. */
 int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_view **out_views, int *out_count);
 
+/* The end of every scene command's argument loop: an unknown option is a
+ * usage error (message, then help on stderr); any other argument is the
+ * scene, of which there is one. Returns CLI_EXIT_OK when a was taken as the
+ * scene, else the exit code to return. */
+int cli_scene_arg(const char *cmd, const char *a, const char **scene_path, void (*help)(FILE *));
+
+/* Creates the command's context, loads the scene and makes its views.
+ * Prints the error and returns its exit code on failure; whatever was made
+ * is in the outputs either way (release them: NULL is fine). */
+int cli_open_scene(const char *path, const cli_view_args *v, texres_context **out_ctx, texres_scene **out_scene,
+                   texres_view **out_views, int *out_count);
+
 int texres_cmd_estimate(int argc, char **argv);
 int texres_cmd_demo_scene(int argc, char **argv);
 

@@ -232,3 +232,31 @@ int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_vie
     *out_count = count;
     return CLI_EXIT_OK;
 }
+
+int cli_scene_arg(const char *cmd, const char *a, const char **scene_path, void (*help)(FILE *))
+{
+    if (a[0] == '-' && a[1]) {
+        cli_fail(CLI_EXIT_USAGE, "%s: unknown option '%s'", cmd, a);
+        help(stderr);
+        return CLI_EXIT_USAGE;
+    }
+    if (*scene_path)
+        return cli_fail(CLI_EXIT_USAGE, "%s: more than one scene ('%s' and '%s')", cmd, *scene_path, a);
+    *scene_path = a;
+    return CLI_EXIT_OK;
+}
+
+int cli_open_scene(const char *path, const cli_view_args *v, texres_context **out_ctx, texres_scene **out_scene,
+                   texres_view **out_views, int *out_count)
+{
+    *out_scene = NULL;
+    *out_views = NULL;
+    *out_count = 0;
+    if (cli_context_create(out_ctx) != TEXRES_OK) {
+        *out_ctx = NULL;
+        return cli_fail(CLI_EXIT_INPUT, "cannot create a context");
+    }
+    if (texres_scene_load(*out_ctx, path, NULL, out_scene) != TEXRES_OK)
+        return cli_fail_ctx(*out_ctx);
+    return cli_make_views(*out_scene, v, out_views, out_count);
+}

@@ -109,15 +109,11 @@ int texres_cmd_estimate(int argc, char **argv)
         } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
             quiet = true;
             i++;
-        } else if (a[0] == '-' && a[1]) {
-            cli_fail(CLI_EXIT_USAGE, "estimate: unknown option '%s'", a);
-            help(stderr);
-            return CLI_EXIT_USAGE;
-        } else if (!scene_path) {
-            scene_path = a;
-            i++;
         } else {
-            return cli_fail(CLI_EXIT_USAGE, "estimate: more than one scene ('%s' and '%s')", scene_path, a);
+            int c = cli_scene_arg("estimate", a, &scene_path, help);
+            if (c != CLI_EXIT_OK)
+                return c;
+            i++;
         }
     }
     if (!scene_path) {
@@ -130,16 +126,10 @@ int texres_cmd_estimate(int argc, char **argv)
     texres_estimate *est = NULL;
     texres_view *views = NULL;
     int nviews = 0, code = CLI_EXIT_OK;
-    if (cli_context_create(&ctx) != TEXRES_OK)
-        return cli_fail(CLI_EXIT_INPUT, "cannot create a context");
-    if (texres_scene_load(ctx, scene_path, NULL, &scene) != TEXRES_OK) {
-        code = cli_fail_ctx(ctx);
+    if ((code = cli_open_scene(scene_path, &view, &ctx, &scene, &views, &nviews)) != CLI_EXIT_OK)
         goto done;
-    }
     double t_load = now_ms() - t0;
-    code = cli_make_views(scene, &view, &views, &nviews);
-    if (code != CLI_EXIT_OK)
-        goto done;
+
     eopts.keep_levels = heatmap != NULL;
     texres_result r = texres_estimate_run(scene, views, nviews, &eopts, &est);
     if (r != TEXRES_OK) {

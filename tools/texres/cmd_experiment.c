@@ -301,15 +301,11 @@ int texres_cmd_experiment(int argc, char **argv)
         } else if (!strcmp(a, "--fold-normal-variance")) {
             fold = 1;
             i++;
-        } else if (a[0] == '-' && a[1]) {
-            cli_fail(CLI_EXIT_USAGE, "experiment: unknown option '%s'", a);
-            help(stderr);
-            return CLI_EXIT_USAGE;
-        } else if (!scene_path) {
-            scene_path = a;
-            i++;
         } else {
-            return cli_fail(CLI_EXIT_USAGE, "experiment: more than one scene ('%s' and '%s')", scene_path, a);
+            int c = cli_scene_arg("experiment", a, &scene_path, help);
+            if (c != CLI_EXIT_OK)
+                return c;
+            i++;
         }
     }
     if (!scene_path || !dir) {
@@ -328,14 +324,9 @@ int texres_cmd_experiment(int argc, char **argv)
     run_result runs[4];
     memset(runs, 0, sizeof runs);
     int nviews = 0, code = CLI_EXIT_OK;
-    if (cli_context_create(&ctx) != TEXRES_OK)
-        return cli_fail(CLI_EXIT_INPUT, "cannot create a context");
-    if (texres_scene_load(ctx, scene_path, NULL, &scene) != TEXRES_OK) {
-        code = cli_fail_ctx(ctx);
+    if ((code = cli_open_scene(scene_path, &view, &ctx, &scene, &views, &nviews)) != CLI_EXIT_OK)
         goto done;
-    }
-    if ((code = cli_make_views(scene, &view, &views, &nviews)) != CLI_EXIT_OK)
-        goto done;
+
     for (int k = 0; k < nscales; k++) {
         texres_view v = views[0];
         v.width *= scales[k];

@@ -115,15 +115,11 @@ int texres_cmd_render(int argc, char **argv)
                 return cli_fail(CLI_EXIT_USAGE, "%s needs a file name", a);
             out_path = argv[i + 1];
             i += 2;
-        } else if (a[0] == '-' && a[1]) {
-            cli_fail(CLI_EXIT_USAGE, "render: unknown option '%s'", a);
-            help(stderr);
-            return CLI_EXIT_USAGE;
-        } else if (!scene_path) {
-            scene_path = a;
-            i++;
         } else {
-            return cli_fail(CLI_EXIT_USAGE, "render: more than one scene ('%s' and '%s')", scene_path, a);
+            int c = cli_scene_arg("render", a, &scene_path, help);
+            if (c != CLI_EXIT_OK)
+                return c;
+            i++;
         }
     }
     if (!scene_path || !out_path) {
@@ -139,14 +135,9 @@ int texres_cmd_render(int argc, char **argv)
     texres_view *views = NULL;
     texres_image img = {0};
     int nviews = 0, code = CLI_EXIT_OK;
-    if (cli_context_create(&ctx) != TEXRES_OK)
-        return cli_fail(CLI_EXIT_INPUT, "cannot create a context");
-    if (texres_scene_load(ctx, scene_path, NULL, &scene) != TEXRES_OK) {
-        code = cli_fail_ctx(ctx);
+    if ((code = cli_open_scene(scene_path, &view, &ctx, &scene, &views, &nviews)) != CLI_EXIT_OK)
         goto done;
-    }
-    if ((code = cli_make_views(scene, &view, &views, &nviews)) != CLI_EXIT_OK)
-        goto done;
+
     texres_render_stats st;
     texres_result r = texres_render_run(scene, &views[0], &ropts, &img, &st);
     if (r != TEXRES_OK) {
