@@ -9,6 +9,7 @@
  * glTF's folder, still percent-encoded); data-URI and bufferView images have
  * uri NULL and are named by the image's name or "image N". */
 #include "scene.h"
+#include "uri.h"
 #include "../image/image.h"
 #include "../texture/texture.h"
 
@@ -419,120 +420,30 @@ fail:
 
 /* ------------------------------------------------------------------ URIs and buffers */
 
-static int b64_value(unsigned char c)
-{
-    if (c >= 'A' && c <= 'Z')
-        return c - 'A';
-    if (c >= 'a' && c <= 'z')
-        return c - 'a' + 26;
-    if (c >= '0' && c <= '9')
-        return c - '0' + 52;
-    if (c == '+')
-        return 62;
-    if (c == '/')
-        return 63;
-    return -1;
-}
-
 /* Decodes "data:<mime>;base64,<data>". buffer: only the glTF buffer types. */
 static texres_result decode_data_uri(gltf *g, const char *uri, const char *what, bool buffer, uint8_t **out,
                                      size_t *out_size)
 {
-    const char *comma = strchr(uri, ',');
-    if (!comma)
-        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: data URI has no ','", what);
-    const char *mime = uri + 5;
-    size_t hlen = (size_t)(comma - mime);
-    if (hlen < 7 || memcmp(comma - 7, ";base64", 7) != 0)
-        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "%s: data URI is not base64", what);
-    size_t mlen = hlen - 7;
+    const char *mime;
+    size_t mlen;
+    texres_result r = texres__data_uri_decode(g->ctx, uri, out, out_size, &mime, &mlen);
+    if (r != TEXRES_OK)
+        return gwrap(g, r, what);
     if (buffer && !(mlen == 0 || (mlen == 24 && memcmp(mime, "application/octet-stream", 24) == 0) ||
-                    (mlen == 23 && memcmp(mime, "application/gltf-buffer", 23) == 0)))
+                    (mlen == 23 && memcmp(mime, "application/gltf-buffer", 23) == 0))) {
+        texres__free(g->ctx, *out);
+        *out = NULL;
         return gerr(g, TEXRES_ERROR_UNSUPPORTED, "%s: data URI of type '%.*s' is not a buffer", what,
                     (int)(mlen > 64 ? 64 : mlen), mime);
-    const unsigned char *s = (const unsigned char *)comma + 1;
-    size_t n = strlen((const char *)s);
-    if (n % 4 != 0)
-        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: base64 data of %zu characters is not a multiple of 4", what, n);
-    size_t pad = 0;
-    if (n >= 1 && s[n - 1] == '=')
-        pad++;
-    if (n >= 2 && s[n - 2] == '=')
-        pad++;
-    size_t size = n / 4 * 3 - pad;
-    uint8_t *data = texres__alloc(g->ctx, size + 1);
-    if (!data)
-        return oom(g);
-    size_t o = 0;
-    for (size_t i = 0; i < n; i += 4) {
-        int v[4];
-        for (int k = 0; k < 4; k++) {
-            size_t at = i + k;
-            if (s[at] == '=' && at >= n - pad) {
-                v[k] = 0;
-                continue;
-            }
-            v[k] = b64_value(s[at]);
-            if (v[k] < 0) {
-                texres__free(g->ctx, data);
-                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: bad base64 character 0x%02x at %zu", what, s[at], at);
-            }
-        }
-        uint32_t w = (uint32_t)v[0] << 18 | (uint32_t)v[1] << 12 | (uint32_t)v[2] << 6 | (uint32_t)v[3];
-        uint8_t b[3] = {(uint8_t)(w >> 16), (uint8_t)(w >> 8), (uint8_t)w};
-        for (int k = 0; k < 3 && o < size; k++)
-            data[o++] = b[k];
     }
-    *out = data;
-    *out_size = size;
     return TEXRES_OK;
-}
-
-static int hex_value(char c)
-{
-    if (c >= '0' && c <= '9')
-        return c - '0';
-    if (c >= 'a' && c <= 'f')
-        return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F')
-        return c - 'A' + 10;
-    return -1;
 }
 
 /* File path of a relative (or absolute-path) URI: percent-decoded, against the glTF's folder. */
 static texres_result resolve_uri(gltf *g, const char *uri, const char *what, char **out_path)
 {
-    const char *colon = strchr(uri, ':'), *slash = strchr(uri, '/');
-    if (colon && (!slash || colon < slash) && colon - uri >= 2)
-        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "%s: uri '%.64s' is not a relative file reference", what, uri);
-    size_t n = strlen(uri), dn = strlen(g->dir);
-    if (n == 0)
-        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: empty uri", what);
-    char *p = texres__alloc(g->ctx, dn + n + 1);
-    if (!p)
-        return oom(g);
-    size_t o = 0;
-    if (uri[0] != '/') {
-        memcpy(p, g->dir, dn);
-        o = dn;
-    }
-    for (size_t i = 0; i < n; i++) {
-        char c = uri[i];
-        if (c == '%') {
-            int hi = i + 1 < n ? hex_value(uri[i + 1]) : -1;
-            int lo = i + 2 < n ? hex_value(uri[i + 2]) : -1;
-            if (hi < 0 || lo < 0 || (hi == 0 && lo == 0)) {
-                texres__free(g->ctx, p);
-                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: bad percent-encoding in uri '%.64s'", what, uri);
-            }
-            c = (char)(hi * 16 + lo);
-            i += 2;
-        }
-        p[o++] = c;
-    }
-    p[o] = 0;
-    *out_path = p;
-    return TEXRES_OK;
+    texres_result r = texres__uri_resolve(g->ctx, g->dir, uri, out_path);
+    return r == TEXRES_OK ? r : gwrap(g, r, what);
 }
 
 static texres_result load_buffer(gltf *g, int bi)

@@ -12,6 +12,7 @@
 #include "../estimate/estimate.h"
 #include "../image/decode.h"
 #include "../image/resize.h"
+#include "../scene/uri.h"
 
 #include <cjson/cJSON.h>
 #include <errno.h>
@@ -138,42 +139,6 @@ static double now_ms(void) { return texres__now_ms(); }
 
 /* ------------------------------------------------------------------ names and paths */
 
-static int hex_value(char c)
-{
-    if (c >= '0' && c <= '9')
-        return c - '0';
-    if (c >= 'a' && c <= 'f')
-        return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F')
-        return c - 'A' + 10;
-    return -1;
-}
-
-/* Percent-decodes uri; NULL on a bad escape or %00. */
-static char *uri_decode(texres_context *ctx, const char *uri)
-{
-    size_t n = strlen(uri);
-    char *p = texres__alloc(ctx, n + 1);
-    if (!p)
-        return NULL;
-    size_t o = 0;
-    for (size_t i = 0; i < n; i++) {
-        char c = uri[i];
-        if (c == '%') {
-            int hi = i + 1 < n ? hex_value(uri[i + 1]) : -1, lo = i + 2 < n ? hex_value(uri[i + 2]) : -1;
-            if (hi < 0 || lo < 0 || (hi == 0 && lo == 0)) {
-                texres__free(ctx, p);
-                return NULL;
-            }
-            c = (char)(hi * 16 + lo);
-            i += 2;
-        }
-        p[o++] = c;
-    }
-    p[o] = 0;
-    return p;
-}
-
 /* Percent-encodes everything but RFC 3986 unreserved characters. */
 static char *uri_encode(texres_context *ctx, const char *s)
 {
@@ -283,68 +248,25 @@ static char *path_join(texres_context *ctx, const char *dir, const char *name)
     return p;
 }
 
-/* File path of a relative (or absolute-path) URI against the scene's folder. */
-static char *resolve_uri(bake *b, const char *uri)
+/* Percent-decodes uri (for output names); NULL when it cannot be. */
+static char *uri_decode(texres_context *ctx, const char *uri)
 {
-    const char *colon = strchr(uri, ':'), *slash = strchr(uri, '/');
-    if (colon && (!slash || colon < slash) && colon - uri >= 2)
-        return NULL;
-    char *dec = uri_decode(b->ctx, uri);
-    if (!dec)
-        return NULL;
-    if (dec[0] == '/')
-        return dec;
-    size_t n = strlen(b->dir) + strlen(dec) + 1;
-    char *p = texres__alloc(b->ctx, n);
-    if (p)
-        snprintf(p, n, "%s%s", b->dir, dec);
-    texres__free(b->ctx, dec);
-    return p;
+    char *p = NULL;
+    return texres__uri_resolve(ctx, "", uri, &p) == TEXRES_OK ? p : NULL;
 }
 
-static int b64_value(unsigned char c)
+/* File path of a relative (or absolute-path) URI against the scene's folder;
+ * NULL (error in the context) when it is no file reference. */
+static char *resolve_uri(bake *b, const char *uri)
 {
-    if (c >= 'A' && c <= 'Z')
-        return c - 'A';
-    if (c >= 'a' && c <= 'z')
-        return c - 'a' + 26;
-    if (c >= '0' && c <= '9')
-        return c - '0' + 52;
-    return c == '+' ? 62 : c == '/' ? 63 : -1;
+    char *p = NULL;
+    return texres__uri_resolve(b->ctx, b->dir, uri, &p) == TEXRES_OK ? p : NULL;
 }
 
 /* Bytes of a "data:...;base64,..." URI; false when malformed. */
 static bool data_uri_decode(texres_context *ctx, const char *uri, uint8_t **out, size_t *out_size)
 {
-    const char *comma = strchr(uri, ',');
-    if (!comma || comma - uri < 12 || memcmp(comma - 7, ";base64", 7) != 0)
-        return false;
-    const unsigned char *s = (const unsigned char *)comma + 1;
-    size_t n = strlen((const char *)s);
-    if (n % 4)
-        return false;
-    size_t pad = (n >= 1 && s[n - 1] == '=') + (n >= 2 && s[n - 2] == '=');
-    size_t size = n / 4 * 3 - pad, o = 0;
-    uint8_t *d = texres__alloc(ctx, size + 1);
-    if (!d)
-        return false;
-    for (size_t i = 0; i < n; i += 4) {
-        int v[4];
-        for (int k = 0; k < 4; k++) {
-            v[k] = (s[i + k] == '=' && i + k >= n - pad) ? 0 : b64_value(s[i + k]);
-            if (v[k] < 0) {
-                texres__free(ctx, d);
-                return false;
-            }
-        }
-        uint32_t w = (uint32_t)v[0] << 18 | (uint32_t)v[1] << 12 | (uint32_t)v[2] << 6 | (uint32_t)v[3];
-        uint8_t t[3] = {(uint8_t)(w >> 16), (uint8_t)(w >> 8), (uint8_t)w};
-        for (int k = 0; k < 3 && o < size; k++)
-            d[o++] = t[k];
-    }
-    *out = d;
-    *out_size = size;
-    return true;
+    return texres__data_uri_decode(ctx, uri, out, out_size, NULL, NULL) == TEXRES_OK;
 }
 
 /* ------------------------------------------------------------------ folders */
