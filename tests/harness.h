@@ -91,4 +91,27 @@ static inline const char *test_shared_dir(void)
     return s && *s ? s : TEXRES_SOURCE_DIR "/../shared";
 }
 
+/* A temporary folder for this test program, made on first use and removed
+ * (with what is in it) at exit. */
+static char test_tmpdir_path[256];
+
+static void test_tmpdir_remove(void)
+{
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", test_tmpdir_path);
+    if (system(cmd) != 0)
+        fprintf(stderr, "could not remove %s\n", test_tmpdir_path);
+}
+
+static inline const char *test_tmpdir(void)
+{
+    if (!test_tmpdir_path[0]) {
+        snprintf(test_tmpdir_path, sizeof test_tmpdir_path, "/tmp/texres-test-XXXXXX");
+        if (!mkdtemp(test_tmpdir_path))
+            abort();
+        atexit(test_tmpdir_remove);
+    }
+    return test_tmpdir_path;
+}
+
 #endif

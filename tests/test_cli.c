@@ -10,33 +10,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-static char tmpdir[256];
-
-static void remove_tmp(void)
-{
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
-    if (system(cmd) != 0)
-        fprintf(stderr, "could not remove %s\n", tmpdir);
-}
-
-static const char *tmp(void)
-{
-    if (!tmpdir[0]) {
-        snprintf(tmpdir, sizeof tmpdir, "/tmp/texres-cli-XXXXXX");
-        if (!mkdtemp(tmpdir))
-            abort();
-        atexit(remove_tmp);
-    }
-    return tmpdir;
-}
-
 /* Runs the CLI with args through the shell; stdout and stderr captured. */
 static int run_cli(const char *args, char *out, size_t outn, char *err, size_t errn)
 {
     char cmd[8192], outp[512], errp[512];
-    snprintf(outp, sizeof outp, "%s/out.txt", tmp());
-    snprintf(errp, sizeof errp, "%s/err.txt", tmp());
+    snprintf(outp, sizeof outp, "%s/out.txt", test_tmpdir());
+    snprintf(errp, sizeof errp, "%s/err.txt", test_tmpdir());
     snprintf(cmd, sizeof cmd, "CI=true '%s' %s >'%s' 2>'%s'", TEXRES_CLI, args, outp, errp);
     int st = system(cmd);
     const char *paths[2] = {outp, errp};
@@ -75,10 +54,10 @@ static const char *demo(void)
     static char path[512];
     if (!path[0]) {
         char args[600];
-        snprintf(args, sizeof args, "demo-scene '%s/demo' --texture-size 512", tmp());
+        snprintf(args, sizeof args, "demo-scene '%s/demo' --texture-size 512", test_tmpdir());
         if (run_cli(args, NULL, 0, NULL, 0) != 0)
             return NULL;
-        snprintf(path, sizeof path, "%s/demo/demo.gltf", tmp());
+        snprintf(path, sizeof path, "%s/demo/demo.gltf", test_tmpdir());
     }
     return path;
 }
@@ -105,17 +84,17 @@ static void usage_errors(void)
 static void input_errors(void)
 {
     char out[8192], err[8192], args[2048], json[512];
-    snprintf(json, sizeof json, "%s/bad.json", tmp());
-    snprintf(args, sizeof args, "estimate '%s/missing.gltf' --json '%s'", tmp(), json);
+    snprintf(json, sizeof json, "%s/bad.json", test_tmpdir());
+    snprintf(args, sizeof args, "estimate '%s/missing.gltf' --json '%s'", test_tmpdir(), json);
     CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 1);
     char want[600];
-    snprintf(want, sizeof want, "texres: %s/missing.gltf: ", tmp());
+    snprintf(want, sizeof want, "texres: %s/missing.gltf: ", test_tmpdir());
     CHECK(strncmp(err, want, strlen(want)) == 0);
     CHECK_EQ_INT(count_lines(err), 1);
     CHECK(!exists(json));
     /* a file that is not glTF at all */
     char bad[512];
-    snprintf(bad, sizeof bad, "%s/garbage.gltf", tmp());
+    snprintf(bad, sizeof bad, "%s/garbage.gltf", test_tmpdir());
     FILE *f = fopen(bad, "w");
     REQUIRE(f);
     fputs("{ this is not json", f);
@@ -138,8 +117,8 @@ static void json_report(void)
     const char *d = demo();
     REQUIRE(d);
     char out[65536], err[8192], args[2048], json[512], heat[512];
-    snprintf(json, sizeof json, "%s/report.json", tmp());
-    snprintf(heat, sizeof heat, "%s/heat.png", tmp());
+    snprintf(json, sizeof json, "%s/report.json", test_tmpdir());
+    snprintf(heat, sizeof heat, "%s/heat.png", test_tmpdir());
     snprintf(args, sizeof args, "estimate '%s' --width 1280 --height 720 --json '%s' --heatmap '%s'", d, json, heat);
     CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
     CHECK(strstr(out, "total") != NULL);
@@ -218,19 +197,19 @@ static void report_not_half_written(void)
     const char *d = demo();
     REQUIRE(d);
     char out[8192], err[8192], args[2048], json[512];
-    snprintf(json, sizeof json, "%s/nodir/report.json", tmp());
+    snprintf(json, sizeof json, "%s/nodir/report.json", test_tmpdir());
     snprintf(args, sizeof args, "estimate '%s' --json '%s'", d, json);
     CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 1);
     CHECK(strstr(err, "nodir/report.json") != NULL);
     CHECK(!exists(json));
     /* an existing report is replaced whole, never left truncated */
-    snprintf(json, sizeof json, "%s/keep.json", tmp());
+    snprintf(json, sizeof json, "%s/keep.json", test_tmpdir());
     snprintf(args, sizeof args, "estimate '%s' --json '%s' --quiet", d, json);
     CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
     CHECK(exists(json));
     CHECK_EQ_INT(strlen(out), 0);
     char cmd[1024];
-    snprintf(cmd, sizeof cmd, "ls '%s' | grep -c '\\.tmp\\.' >/dev/null", tmp());
+    snprintf(cmd, sizeof cmd, "ls '%s' | grep -c '\\.tmp\\.' >/dev/null", test_tmpdir());
     CHECK(system(cmd) != 0); /* no temporary left */
 }
 
@@ -257,16 +236,16 @@ static void view_options(void)
 static void procedural_demo_bake(void)
 {
     char out[65536], err[8192], args[2048], json[512];
-    snprintf(args, sizeof args, "demo-scene '%s/pdemo' --procedural --texture-size 256", tmp());
+    snprintf(args, sizeof args, "demo-scene '%s/pdemo' --procedural --texture-size 256", test_tmpdir());
     REQUIRE(run_cli(args, out, sizeof out, err, sizeof err) == 0);
     CHECK(strstr(out, "preview of procedural") != NULL);
-    snprintf(args, sizeof args, "bake '%s/pdemo/demo.gltf' -o '%s/pbaked' --width 640 --height 360 --quiet", tmp(),
-             tmp());
+    snprintf(args, sizeof args, "bake '%s/pdemo/demo.gltf' -o '%s/pbaked' --width 640 --height 360 --quiet", test_tmpdir(),
+             test_tmpdir());
     CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
     CHECK(strstr(out, "6 synthesized") != NULL);
     CHECK(strstr(out, "synthesized 6 procedural textures") != NULL);
     /* every written image has the size report.json chose for it */
-    snprintf(json, sizeof json, "%s/pbaked/report.json", tmp());
+    snprintf(json, sizeof json, "%s/pbaked/report.json", test_tmpdir());
     FILE *f = fopen(json, "rb");
     REQUIRE(f);
     static char text[1 << 20];
@@ -285,14 +264,14 @@ static void procedural_demo_bake(void)
     CHECK_EQ_INT(procedural, 6);
     cJSON_Delete(root);
     snprintf(args, sizeof args, "bake '%s/pdemo/demo.gltf' -o '%s/pref' --width 640 --height 360 --reference-sizes -q",
-             tmp(), tmp());
+             test_tmpdir(), test_tmpdir());
     CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
     CHECK(strstr(out, "6 synthesized") != NULL);
     /* at reference size: 256x256 PNGs; read one's IHDR */
     char cmd[1024];
-    snprintf(cmd, sizeof cmd, "ls '%s/pref' | grep -c 'png$' > '%s/count.txt'", tmp(), tmp());
+    snprintf(cmd, sizeof cmd, "ls '%s/pref' | grep -c 'png$' > '%s/count.txt'", test_tmpdir(), test_tmpdir());
     CHECK(system(cmd) == 0);
-    snprintf(cmd, sizeof cmd, "%s/pref/0_ground_checker.png", tmp());
+    snprintf(cmd, sizeof cmd, "%s/pref/0_ground_checker.png", test_tmpdir());
     f = fopen(cmd, "rb");
     REQUIRE(f);
     uint8_t hdr[24];

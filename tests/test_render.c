@@ -15,27 +15,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-static char tmpdir[256];
-
-static void remove_tmp(void)
-{
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
-    if (system(cmd) != 0)
-        fprintf(stderr, "could not remove %s\n", tmpdir);
-}
-
-static const char *tmp(void)
-{
-    if (!tmpdir[0]) {
-        snprintf(tmpdir, sizeof tmpdir, "/tmp/texres-render-XXXXXX");
-        if (!mkdtemp(tmpdir))
-            abort();
-        atexit(remove_tmp);
-    }
-    return tmpdir;
-}
-
 static texres_context *make_ctx(int threads)
 {
     texres_context_options o = {.threads = threads};
@@ -194,7 +173,7 @@ static void environment_maps(void)
     texres_scene *scene = NULL;
     REQUIRE(texres_scene_create(ctx, &scene) == TEXRES_OK);
     char hdr[512];
-    snprintf(hdr, sizeof hdr, "%s/half.hdr", tmp());
+    snprintf(hdr, sizeof hdr, "%s/half.hdr", test_tmpdir());
     write_hdr(hdr, 4, 2, 128, 128); /* 128 * 2^(128-136) = 0.5 */
     texres_view v = quad_view(8, 6);
     texres_render_options o = {.spp = 1, .env_map = hdr};
@@ -285,7 +264,7 @@ static void punctual_lights(void)
                                          "{\"type\":\"spot\",\"intensity\":1,\"spot\":{\"innerConeAngle\":0.2,\"outerConeAngle\":0.3}}"};
     for (int k = 0; k < 3; k++) {
         char path[512];
-        snprintf(path, sizeof path, "%s/light%d.gltf", tmp(), k);
+        snprintf(path, sizeof path, "%s/light%d.gltf", test_tmpdir(), k);
         write_light_gltf(path, lights[k]);
         texres_context *ctx = make_ctx(2);
         texres_scene *scene = NULL;
@@ -318,8 +297,8 @@ static int run_cmd(const char *cmd)
 static void render_cli(void)
 {
     char scene[512], out[512], cmd[2048];
-    snprintf(scene, sizeof scene, "%s/cli.gltf", tmp());
-    snprintf(out, sizeof out, "%s/cli.png", tmp());
+    snprintf(scene, sizeof scene, "%s/cli.gltf", test_tmpdir());
+    snprintf(out, sizeof out, "%s/cli.png", test_tmpdir());
     write_light_gltf(scene, "{\"type\":\"point\",\"intensity\":1}");
     snprintf(cmd, sizeof cmd, "CI=1 '%s' render '%s' -o '%s' --width 12 --height 10 --spp 1 --seed 3 2>/dev/null",
              TEXRES_CLI, scene, out);
@@ -349,10 +328,10 @@ static void experiment_cli(void)
         fprintf(stderr, "skipped: %s not found\n", scene);
         return;
     }
-    snprintf(dir, sizeof dir, "%s/exp", tmp());
+    snprintf(dir, sizeof dir, "%s/exp", test_tmpdir());
     snprintf(cmd, sizeof cmd,
              "CI=1 '%s' experiment '%s' -o '%s' --width 64 --height 36 --spp 2 --scales 1,2 >'%s/out.txt' 2>/dev/null",
-             TEXRES_CLI, scene, dir, tmp());
+             TEXRES_CLI, scene, dir, test_tmpdir());
     CHECK_EQ_INT(run_cmd(cmd), 0);
     static const char *const files[] = {"reference-64x36.png", "baked-64x36.png", "diff-64x36.png",
                                         "reference-128x72.png", "tables.md", "experiment.json"};

@@ -13,27 +13,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-static char tmpdir[256];
-
-static void remove_tmp(void)
-{
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
-    if (system(cmd) != 0)
-        fprintf(stderr, "could not remove %s\n", tmpdir);
-}
-
-static const char *tmp(void)
-{
-    if (!tmpdir[0]) {
-        snprintf(tmpdir, sizeof tmpdir, "/tmp/texres-synth-XXXXXX");
-        if (!mkdtemp(tmpdir))
-            abort();
-        atexit(remove_tmp);
-    }
-    return tmpdir;
-}
-
 static texres_context *make_ctx(int threads)
 {
     texres_context *ctx = NULL;
@@ -300,7 +279,7 @@ static void write_text(const char *path, const char *text)
 static void gltf_extras(void)
 {
     char dir[300], path[400], ex[400];
-    snprintf(dir, sizeof dir, "%s/gltf", tmp());
+    snprintf(dir, sizeof dir, "%s/gltf", test_tmpdir());
     mkdir(dir, 0755);
     snprintf(path, sizeof path, "%s/proc.gltf", dir);
     snprintf(ex, sizeof ex, "%s/stone.png", dir);
@@ -455,7 +434,7 @@ static void command_source(void)
     texres_scene *scene;
     REQUIRE(texres_scene_create(ctx, &scene) == TEXRES_OK);
     char tmpl[1024], marker[400];
-    snprintf(marker, sizeof marker, "%s/injected", tmp());
+    snprintf(marker, sizeof marker, "%s/injected", test_tmpdir());
     const char *cmds[5];
     char c0[1024], c1[1024], c2[1024], c3[1024], c4[1024];
     snprintf(c0, sizeof c0, "'%s' synth checker --width {w} --height {h} --channels {channels} -o {out}", TEXRES_CLI);
@@ -495,7 +474,7 @@ static void command_source(void)
 static int run(const char *args)
 {
     char cmd[2048];
-    snprintf(cmd, sizeof cmd, "'%s' %s > '%s/cli.out' 2> '%s/cli.err'", TEXRES_CLI, args, tmp(), tmp());
+    snprintf(cmd, sizeof cmd, "'%s' %s > '%s/cli.out' 2> '%s/cli.err'", TEXRES_CLI, args, test_tmpdir(), test_tmpdir());
     int s = system(cmd);
     return WIFEXITED(s) ? WEXITSTATUS(s) : -1;
 }
@@ -503,7 +482,7 @@ static int run(const char *args)
 static char *slurp(const char *name)
 {
     char path[400];
-    snprintf(path, sizeof path, "%s/%s", tmp(), name);
+    snprintf(path, sizeof path, "%s/%s", test_tmpdir(), name);
     FILE *f = fopen(path, "rb");
     if (!f)
         return NULL;
@@ -525,7 +504,7 @@ static void cli(void)
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         CHECK(strstr(out, names[i]) != NULL);
     char args[1024], png[400];
-    snprintf(png, sizeof png, "%s/wood.png", tmp());
+    snprintf(png, sizeof png, "%s/wood.png", test_tmpdir());
     snprintf(args, sizeof args, "synth wood --width 70 --height 30 --param rings=4 --param seed=2 -o '%s'", png);
     CHECK_EQ_INT(run(args), 0);
     texres_context *ctx = make_ctx(1);
@@ -538,13 +517,13 @@ static void cli(void)
     texres_context_release(ctx);
     CHECK_EQ_INT(run("synth wood --width 8 --height 8"), 2);
     CHECK_EQ_INT(run("synth --width 8 -o x.png"), 2);
-    snprintf(args, sizeof args, "synth wood --param rings=abc -o '%s/x.png'", tmp());
+    snprintf(args, sizeof args, "synth wood --param rings=abc -o '%s/x.png'", test_tmpdir());
     CHECK_EQ_INT(run(args), 2);
     const char *err = slurp("cli.err");
     CHECK(err && strncmp(err, "texres: ", 8) == 0 && strstr(err, "rings"));
-    snprintf(args, sizeof args, "synth nosuch -o '%s/x.png'", tmp());
+    snprintf(args, sizeof args, "synth nosuch -o '%s/x.png'", test_tmpdir());
     CHECK_EQ_INT(run(args), 2);
-    snprintf(args, sizeof args, "synth quilt --param exemplar=/nonexistent.png -o '%s/x.png'", tmp());
+    snprintf(args, sizeof args, "synth quilt --param exemplar=/nonexistent.png -o '%s/x.png'", test_tmpdir());
     CHECK_EQ_INT(run(args), 1);
     CHECK_EQ_INT(run("synth --help"), 0);
 }
