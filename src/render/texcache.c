@@ -31,17 +31,6 @@ static float srgb_to_linear(float v)
     return v <= 0.04045f ? v / 12.92f : powf((v + 0.055f) / 1.055f, 2.4f);
 }
 
-static float linear_to_srgb(float v)
-{
-    return v <= 0.0031308f ? v * 12.92f : 1.055f * powf(v, 1 / 2.4f) - 0.055f;
-}
-
-static uint8_t to_srgb8(float lin)
-{
-    float s = linear_to_srgb(lin);
-    return (uint8_t)lrintf(fminf(fmaxf(s, 0), 1) * 255.0f);
-}
-
 /* RGBA8 level 0 from decoded pixels of any layout. */
 static bool to_rgba8(texres_context *ctx, const texres__pixels *px, texres__mip *out)
 {
@@ -79,37 +68,21 @@ static bool to_rgba8(texres_context *ctx, const texres__pixels *px, texres__mip 
     return true;
 }
 
-/* Next level: each texel the mean of its 2x2 parents (the last row or
- * column repeated for odd sizes), colour in linear light. */
-static bool halve(texres_context *ctx, const texres__mip *src, bool srgb, const float *lut, texres__mip *dst)
+/* Level k of the pyramid, made from the full-resolution pixels with the
+ * bake's own resize (texres__resize: Lanczos3, colour in linear light,
+ * normals renormalized). So a texture the bake cut to half its size is
+ * exactly the original's level 1, and the experiment measures the cost of
+ * the chosen sizes, not a difference between two downsampling filters. */
+static bool make_level(texres_context *ctx, const texres__pixels *px, int level, const texres__resize_options *ro,
+                       const char *name, texres__mip *out)
 {
-    int w = src->width > 1 ? src->width / 2 : 1, h = src->height > 1 ? src->height / 2 : 1;
-    uint8_t *t = texres__alloc(ctx, (size_t)w * (size_t)h * 4);
-    if (!t)
+    int w = px->width >> level, h = px->height >> level;
+    texres__pixels small = {0};
+    if (texres__resize(ctx, px, w > 0 ? w : 1, h > 0 ? h : 1, ro, name, &small) != TEXRES_OK)
         return false;
-    for (int y = 0; y < h; y++) {
-        int y0 = 2 * y < src->height ? 2 * y : src->height - 1;
-        int y1 = 2 * y + 1 < src->height ? 2 * y + 1 : src->height - 1;
-        for (int x = 0; x < w; x++) {
-            int x0 = 2 * x < src->width ? 2 * x : src->width - 1;
-            int x1 = 2 * x + 1 < src->width ? 2 * x + 1 : src->width - 1;
-            const uint8_t *p[4] = {src->texels + ((size_t)y0 * src->width + x0) * 4,
-                                   src->texels + ((size_t)y0 * src->width + x1) * 4,
-                                   src->texels + ((size_t)y1 * src->width + x0) * 4,
-                                   src->texels + ((size_t)y1 * src->width + x1) * 4};
-            uint8_t *o = t + ((size_t)y * w + x) * 4;
-            for (int c = 0; c < 4; c++) {
-                if (srgb && c < 3) {
-                    float s = (lut[p[0][c]] + lut[p[1][c]] + lut[p[2][c]] + lut[p[3][c]]) * 0.25f;
-                    o[c] = to_srgb8(s);
-                } else {
-                    o[c] = (uint8_t)((p[0][c] + p[1][c] + p[2][c] + p[3][c] + 2) / 4);
-                }
-            }
-        }
-    }
-    *dst = (texres__mip){.width = w, .height = h, .texels = t};
-    return true;
+    bool ok = to_rgba8(ctx, &small, out);
+    texres__pixels_free(ctx, &small);
+    return ok;
 }
 
 static texres_result decode_one(texres_context *ctx, const texres__texture *t, texres__pixels *px)
@@ -166,12 +139,12 @@ static void load_texture(void *user, int index, int worker)
         return;
     }
     const texres_render_options *o = job->opts;
+    texres__resize_options ro = {.kind = rt->srgb           ? TEXRES__RESIZE_COLOR
+                                         : job->normal[index] ? TEXRES__RESIZE_NORMAL
+                                                              : TEXRES__RESIZE_DATA,
+                                 .serial = 1};
     if (index < o->texture_size_count && o->texture_sizes[index][0] > 0 && o->texture_sizes[index][1] > 0 &&
         (o->texture_sizes[index][0] != px.width || o->texture_sizes[index][1] != px.height)) {
-        texres__resize_options ro = {.kind = rt->srgb           ? TEXRES__RESIZE_COLOR
-                                             : job->normal[index] ? TEXRES__RESIZE_NORMAL
-                                                                  : TEXRES__RESIZE_DATA,
-                                     .serial = 1};
         texres__pixels small = {0};
         r = texres__resize(ctx, &px, o->texture_sizes[index][0], o->texture_sizes[index][1], &ro,
                            t->name ? t->name : "texture", &small);
@@ -184,12 +157,12 @@ static void load_texture(void *user, int index, int worker)
         px = small;
     }
     bool ok = to_rgba8(ctx, &px, &rt->mip[0]);
-    texres__pixels_free(ctx, &px);
     int levels = ok ? 1 : 0;
     while (ok && levels < TEXRES__MAX_MIPS && (rt->mip[levels - 1].width > 1 || rt->mip[levels - 1].height > 1)) {
-        ok = halve(ctx, &rt->mip[levels - 1], rt->srgb, job->cache->srgb_lut, &rt->mip[levels]);
+        ok = make_level(ctx, &px, levels, &ro, t->name ? t->name : "texture", &rt->mip[levels]);
         levels += ok;
     }
+    texres__pixels_free(ctx, &px);
     if (!ok) {
         for (int l = 0; l < levels; l++)
             texres__free(ctx, rt->mip[l].texels);
