@@ -548,7 +548,7 @@ texres_result texres__image_decode(texres_context *ctx, const uint8_t *data, siz
     case TEXRES__IMAGE_WEBP:
         return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: decoding WebP is not supported", name);
     case TEXRES__IMAGE_EXR:
-        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: decoding OpenEXR is not supported", name);
+        return texres__exr_decode(ctx, data, size, name, out);
     case TEXRES__IMAGE_KTX2:
         return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: decoding KTX2 is not supported", name);
     default:

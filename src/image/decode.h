@@ -32,7 +32,7 @@ void texres__pixels_free(texres_context *ctx, texres__pixels *px);
  * Colour values are returned as stored (sRGB-encoded or data), with no
  * gamma or ICC conversion. On failure *out is untouched and the context's
  * error reads "<name>: <why>": TEXRES_ERROR_INVALID_DATA for a malformed
- * image, TEXRES_ERROR_UNSUPPORTED for another format (WebP, EXR, KTX2),
+ * image, TEXRES_ERROR_UNSUPPORTED for another format (WebP, KTX2),
  * TEXRES_ERROR_LIMIT when the size breaks ctx->limits,
  * TEXRES_ERROR_OUT_OF_MEMORY. Thread-safe for distinct contexts; with one
  * context only the error message is shared. */
@@ -52,5 +52,12 @@ texres_result texres__image_encode_png(texres_context *ctx, const texres__pixels
  * mixes unrelated channels), else libjpeg's 4:2:0. */
 texres_result texres__image_encode_jpeg(texres_context *ctx, const texres__pixels *px, int quality, bool full_chroma,
                                         const char *name, uint8_t **out_data, size_t *out_size);
+
+/* OpenEXR (exr.c): decoded to float RGBA (linear, as stored); encoded from
+ * float pixels as half RGBA (or RGB), ZIP-compressed. */
+texres_result texres__exr_decode(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
+                                 texres__pixels *out);
+texres_result texres__image_encode_exr(texres_context *ctx, const texres__pixels *px, const char *name,
+                                       uint8_t **out_data, size_t *out_size);
 
 #endif

@@ -490,7 +490,8 @@ static texres_result plan_item(bake *b, item *it, const cJSON *jimage)
     it->orig_w = info.width, it->orig_h = info.height;
     it->w = res && !b->o.reference_sizes ? res->chosen[0] : info.width;
     it->h = res && !b->o.reference_sizes ? res->chosen[1] : info.height;
-    bool decodable = it->src_format == TEXRES__IMAGE_PNG || it->src_format == TEXRES__IMAGE_JPEG;
+    bool decodable = it->src_format == TEXRES__IMAGE_PNG || it->src_format == TEXRES__IMAGE_JPEG ||
+                     it->src_format == TEXRES__IMAGE_EXR;
     if (r != TEXRES_OK || (it->w == it->orig_w && it->h == it->orig_h) || it->w <= 0 || it->h <= 0) {
         it->action = ACT_COPY;
     } else if (!decodable) {
@@ -724,7 +725,9 @@ static void process(bake *b, item *it, bool serial)
         it->resize_ms += now_ms() - t1;
     }
     double t2 = now_ms();
-    if (it->src_format == TEXRES__IMAGE_JPEG) {
+    if (it->src_format == TEXRES__IMAGE_EXR) {
+        r = texres__image_encode_exr(&wctx, &dst, label, &it->out, &it->out_size);
+    } else if (it->src_format == TEXRES__IMAGE_JPEG) {
         int q = b->o.jpeg_quality > 0 ? b->o.jpeg_quality : DEFAULT_JPEG_QUALITY;
         r = texres__image_encode_jpeg(&wctx, &dst, q, it->kind != TEXRES__RESIZE_COLOR, label, &it->out,
                                       &it->out_size);
@@ -1255,7 +1258,8 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
             r = oom(b);
             goto fail;
         }
-        memcpy(b->dir, spath, dn);
+        if (dn)
+            memcpy(b->dir, spath, dn);
         b->dir[dn] = 0;
     }
     if (gltf) {

@@ -1,0 +1,1 @@
+texres_test(exr roundtrip bake_exr_to_exr)
