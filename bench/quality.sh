@@ -1,5 +1,5 @@
 #!/bin/sh
-# bench/quality.sh SHARED TEXRES OUTDIR [WIDTH HEIGHT SPP]   (TEXEL_SCALES="0.5 2" by default)
+# bench/quality.sh SHARED TEXRES OUTDIR [WIDTH HEIGHT SPP]   (TEXEL_SCALES="0.5 2", FILTERS="anisotropic isotropic" by default)
 # The paper's experiment (texres experiment) on every glTF scene in
 # SHARED/scenes from two views, with the default estimate and with
 # --filter isotropic, at WIDTHxHEIGHT and twice it; then, for the first view,
@@ -47,7 +47,7 @@ for gltf in "$SHARED"/scenes/*/glTF/*.gltf; do
     for v in $views; do
         name=${v%%:*}
         args=${v#*:}
-        for filt in anisotropic isotropic; do
+        for filt in ${FILTERS:-anisotropic isotropic}; do
             d="$OUT/$scene-$name-$filt"
             IFS=' '
             # shellcheck disable=SC2086
