@@ -773,7 +773,10 @@ static void procedural_synthesized(void)
     cJSON *g = read_json(p);
     REQUIRE(g);
     cJSON *im = cJSON_GetArrayItem(cJSON_GetObjectItem(g, "images"), 0);
-    CHECK(cJSON_GetObjectItem(im, "extras") != NULL); /* kept as it was */
+    /* made now: its extras.texres goes (a reload must not synthesize it
+     * again over the baked image); other extras would stay */
+    cJSON *ex = cJSON_GetObjectItem(im, "extras");
+    CHECK(!ex || !cJSON_GetObjectItem(ex, "texres"));
     snprintf(p, sizeof p, "%s/%s", out, cJSON_GetStringValue(cJSON_GetObjectItem(im, "uri")));
     double m = mean_channel(p, 0);
     CHECK(m > 20 && m < 235); /* noise, not a blank image */

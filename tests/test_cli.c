@@ -263,6 +263,22 @@ static void procedural_demo_bake(void)
     }
     CHECK_EQ_INT(procedural, 6);
     cJSON_Delete(root);
+    /* the baked scene's images are plain images now: no extras.texres left */
+    snprintf(json, sizeof json, "%s/pbaked/demo.gltf", test_tmpdir());
+    f = fopen(json, "rb");
+    REQUIRE(f);
+    n = fread(text, 1, sizeof text - 1, f);
+    text[n] = 0;
+    fclose(f);
+    root = cJSON_Parse(text);
+    REQUIRE(root);
+    cJSON *im;
+    cJSON_ArrayForEach(im, cJSON_GetObjectItem(root, "images"))
+    {
+        cJSON *ex = cJSON_GetObjectItem(im, "extras");
+        CHECK(!ex || !cJSON_GetObjectItem(ex, "texres"));
+    }
+    cJSON_Delete(root);
     snprintf(args, sizeof args, "bake '%s/pdemo/demo.gltf' -o '%s/pref' --width 640 --height 360 --reference-sizes -q",
              test_tmpdir(), test_tmpdir());
     CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);

@@ -3,6 +3,7 @@
  * lookups (nearest, trilinear, anisotropic) for a ray-differential
  * footprint. Read-only once built, so tiles share it without locks. */
 #include "render.h"
+#include "../texture/texture.h"
 #include "../image/decode.h"
 #include "../image/resize.h"
 
@@ -87,18 +88,20 @@ static bool make_level(texres_context *ctx, const texres__pixels *px, int level,
 
 static texres_result decode_one(texres_context *ctx, const texres__texture *t, texres__pixels *px)
 {
-    if (t->desc.source == TEXRES_SOURCE_PROCEDURAL && t->desc.synthesize) {
+    if (t->desc.source != TEXRES_SOURCE_IMAGE) {
+        /* Procedural (callback or built-in generator) and command textures,
+         * made at their reference size, as the scene would be without texres. */
         int w = t->desc.width > 0 ? t->desc.width : 512, h = t->desc.height > 0 ? t->desc.height : 512;
         *px = (texres__pixels){.width = w, .height = h, .channels = 4, .bytes_per_channel = 4};
         texres_result r = texres__pixels_alloc(ctx, px, t->name ? t->name : "texture");
         if (r != TEXRES_OK)
             return r;
-        if (t->desc.synthesize(t->desc.user, w, h, 4, px->data) != 0) {
+        r = texres__texture_synthesize(ctx, t, w, h, 4, px->data);
+        if (r != TEXRES_OK) {
             texres__pixels_free(ctx, px);
-            return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: the synthesis callback failed",
-                                 t->name ? t->name : "texture");
+            return r;
         }
-        /* Callbacks give sRGB-encoded floats; as 16-bit samples they are
+        /* Sources give sRGB-encoded floats; as 16-bit samples they are
          * what an image holds (the resizer takes float images as linear). */
         float *f = px->data;
         uint16_t *q = px->data;
@@ -110,9 +113,6 @@ static texres_result decode_one(texres_context *ctx, const texres__texture *t, t
         px->bytes_per_channel = 2;
         return TEXRES_OK;
     }
-    if (t->desc.source != TEXRES_SOURCE_IMAGE)
-        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: the renderer reads image textures and callbacks only",
-                             t->name ? t->name : "texture");
     if (t->encoded)
         return texres__image_decode(ctx, t->encoded, t->encoded_size, t->name ? t->name : "image", px);
     const char *path = t->path ? t->path : t->uri;

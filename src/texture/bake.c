@@ -897,6 +897,18 @@ static texres_result name_items(bake *b)
 
 /* .gltf (or a GLB whose images stay outside): image files beside the scene,
  * external buffers copied, URIs pointing at them. */
+/* A synthesized image is an image now: its extras.texres (what made the
+ * preview) goes, so the baked scene does not make it again when loaded. */
+static void drop_procedural(cJSON *jimage)
+{
+    cJSON *extras = cJSON_GetObjectItemCaseSensitive(jimage, "extras");
+    if (!cJSON_IsObject(extras))
+        return;
+    cJSON_DeleteItemFromObjectCaseSensitive(extras, "texres");
+    if (!extras->child)
+        cJSON_DeleteItemFromObjectCaseSensitive(jimage, "extras");
+}
+
 static texres_result write_external(bake *b)
 {
     texres_result r = TEXRES_OK;
@@ -922,6 +934,8 @@ static texres_result write_external(bake *b)
         cJSON_DeleteItemFromObjectCaseSensitive(j, "bufferView");
         if (jget(j, "mimeType"))
             TRY(set_string(b, j, "mimeType", o->mime));
+        if (o->action == ACT_SYNTH)
+            drop_procedural(j);
     }
     for (int bi = 0; bi < b->n_buffers; bi++) {
         const cJSON *uri = jget(b->j_buffers[bi], "uri");
@@ -1065,6 +1079,8 @@ static texres_result write_glb(bake *b, const char *scene_file)
         cJSON_DeleteItemFromObjectCaseSensitive(j, "uri");
         TRY(set_number(b, j, "bufferView", v));
         TRY(set_string(b, j, "mimeType", o->mime));
+        if (o->action == ACT_SYNTH)
+            drop_procedural(j);
     }
     /* buffer 0 is the BIN chunk */
     cJSON *bufs = jget(b->root, "buffers");
