@@ -91,17 +91,31 @@ static inline const char *test_shared_dir(void)
     return s && *s ? s : TEXRES_SOURCE_DIR "/../shared";
 }
 
+/* Removes a folder and everything in it. */
+static inline void test_remove_tree(const char *dir)
+{
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "could not remove %s\n", dir);
+}
+
+/* A fresh temporary folder (the last 8 stay valid); NULL on failure. The
+ * caller removes it. */
+static inline char *test_make_tmpdir(void)
+{
+    static char buf[8][64];
+    static int next;
+    char *d = buf[next++ % 8];
+    snprintf(d, 64, "/tmp/texres-test-XXXXXX");
+    return mkdtemp(d);
+}
+
 /* A temporary folder for this test program, made on first use and removed
  * (with what is in it) at exit. */
 static char test_tmpdir_path[256];
 
-static void test_tmpdir_remove(void)
-{
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", test_tmpdir_path);
-    if (system(cmd) != 0)
-        fprintf(stderr, "could not remove %s\n", test_tmpdir_path);
-}
+static void test_tmpdir_remove(void) { test_remove_tree(test_tmpdir_path); }
 
 static inline const char *test_tmpdir(void)
 {

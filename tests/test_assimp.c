@@ -26,23 +26,6 @@ static texres_context *make_ctx(const texres_limits *limits)
     return ctx;
 }
 
-static char *make_tmpdir(void)
-{
-    static char buf[8][64];
-    static int next;
-    char *d = buf[next++ % 8];
-    snprintf(d, 64, "/tmp/texres-assimp-XXXXXX");
-    return mkdtemp(d);
-}
-
-static void remove_tree(const char *dir)
-{
-    char cmd[256];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    if (system(cmd) != 0)
-        fprintf(stderr, "could not remove %s\n", dir);
-}
-
 static void path_in(char *out, size_t n, const char *dir, const char *name) { snprintf(out, n, "%s/%s", dir, name); }
 
 static bool write_text(const char *path, const char *text)
@@ -281,7 +264,7 @@ static void missing_file(void)
 
 static void garbage_file(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     texres_context *ctx = make_ctx(NULL);
     REQUIRE(ctx);
@@ -316,7 +299,7 @@ static void garbage_file(void)
     CHECK(texres_scene_load(ctx, path, NULL, &s) != TEXRES_OK);
     CHECK(strstr(texres_context_error(ctx), path) != NULL);
     texres_context_release(ctx);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 static const char tri_obj[] = "mtllib t.mtl\n"
@@ -327,7 +310,7 @@ static const char tri_obj[] = "mtllib t.mtl\n"
 
 static void missing_texture(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     char obj[256], mtl[256];
     path_in(obj, sizeof obj, dir, "t.obj");
@@ -375,7 +358,7 @@ static void missing_texture(void)
     CHECK_EQ_INT(m->desc.slot_count, 1); /* both uses are base colour: one slot */
     texres_scene_release(s);
     texres_context_release(ctx);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 /* ------------------------------------------------------------------ glTF through assimp */
@@ -442,7 +425,7 @@ static bool write_test_gltf(texres_context *ctx, const char *dir, char *out_path
 
 static void gltf_nodes_camera_embedded(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     texres_context *ctx = make_ctx(NULL);
     REQUIRE(ctx);
@@ -517,7 +500,7 @@ static void gltf_nodes_camera_embedded(void)
     CHECK(strstr(texres_context_error(small), path) != NULL);
     texres_context_release(small);
     texres_context_release(ctx);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 /* Limits on triangles and file bytes are checked before the scene is built. */
@@ -559,7 +542,7 @@ static void limits(void)
  * camera. Needs the CLI dispatcher in tools/texres/main.c. */
 static void demo_scene_via_assimp(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     char out[256], cmd[1024];
     path_in(out, sizeof out, dir, "demo");
@@ -601,7 +584,7 @@ static void demo_scene_via_assimp(void)
     CHECK_NEAR(st.bounds_max[1], 30, 1e-4);
     texres_scene_release(s);
     texres_context_release(ctx);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 TEST_MAIN(TEST_CASE(obj_damaged_helmet), TEST_CASE(obj_stained_glass_lamp), TEST_CASE(missing_file),

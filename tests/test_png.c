@@ -30,23 +30,6 @@ static texres_context *make_ctx(const texres_limits *limits)
     return ctx;
 }
 
-static char *make_tmpdir(void)
-{
-    static char buf[8][64];
-    static int next;
-    char *d = buf[next++ % 8];
-    snprintf(d, 64, "/tmp/texres-png-XXXXXX");
-    return mkdtemp(d);
-}
-
-static void remove_tree(const char *dir)
-{
-    char cmd[256];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    if (system(cmd) != 0)
-        fprintf(stderr, "could not remove %s\n", dir);
-}
-
 static bool file_exists(const char *path)
 {
     struct stat st;
@@ -91,7 +74,7 @@ static void fill_pattern(uint8_t *px, int w, int h, int c)
 
 static void roundtrip(int channels)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     texres_context *ctx = make_ctx(NULL);
     REQUIRE(ctx);
@@ -129,7 +112,7 @@ static void roundtrip(int channels)
     texres__free(ctx, back.pixels);
     free(px);
     texres_context_release(ctx);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 static void roundtrip_gray(void) { roundtrip(1); }
@@ -141,7 +124,7 @@ static void roundtrip_rgba(void) { roundtrip(4); }
 
 static void write_missing_directory(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     texres_context *ctx = make_ctx(NULL);
     REQUIRE(ctx);
@@ -163,12 +146,12 @@ static void write_missing_directory(void)
     CHECK_EQ_INT(count_entries(dir), 1); /* only adir.png itself */
     CHECK_EQ_INT(count_entries(target), 0);
     texres_context_release(ctx);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 static void write_bad_arguments(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     texres_context *ctx = make_ctx(NULL);
     REQUIRE(ctx);
@@ -187,12 +170,12 @@ static void write_bad_arguments(void)
     CHECK_EQ_INT(texres_image_save_png(NULL, path, &bad[0]), TEXRES_ERROR_INVALID_ARGUMENT);
     CHECK_EQ_INT(count_entries(dir), 0);
     texres_context_release(ctx);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 static void dimension_limits(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     texres_limits lim = {.max_image_side = 16, .max_image_texels = 200};
     texres_context *ctx = make_ctx(&lim);
@@ -227,7 +210,7 @@ static void dimension_limits(void)
     texres__free(ctx, out.pixels);
     texres_context_release(ctx);
     texres_context_release(big);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 /* ------------------------------------------------------------------ decoding */
@@ -267,7 +250,7 @@ static bool write_raw_png(const char *path, int w, int h, int depth, int color, 
 
 static void load_conversions(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     texres_context *ctx = make_ctx(NULL);
     REQUIRE(ctx);
@@ -335,12 +318,12 @@ static void load_conversions(void)
         texres__free(ctx, out.pixels);
     }
     texres_context_release(ctx);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 static void load_errors(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     texres_context *ctx = make_ctx(NULL);
     REQUIRE(ctx);
@@ -389,7 +372,7 @@ static void load_errors(void)
     CHECK_EQ_INT(out.width, -1);
     CHECK(out.pixels == NULL);
     texres_context_release(ctx);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 /* A real file from ../shared: 2048x1024 RGBA. */
@@ -428,7 +411,7 @@ static const char *const demo_textures[] = {"ground_checker", "near_rings",    "
  * Needs the CLI dispatcher (tools/texres/main.c) and the glTF reader. */
 static void demo_scene(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     char out[256], cmd[1024], path[512];
     snprintf(out, sizeof out, "%s/demo", dir);
@@ -490,14 +473,14 @@ static void demo_scene(void)
     CHECK_NEAR(dz / len, -cos(8 * 3.14159265358979 / 180), 1e-4);
     texres_scene_release(s);
     texres_context_release(ctx);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 /* The command line of demo-scene: help, usage errors (2), refusing a
  * non-empty DIR (1) unless --force, a DIR that is a file, nested DIRs. */
 static void demo_scene_cli(void)
 {
-    char *dir = make_tmpdir();
+    char *dir = test_make_tmpdir();
     REQUIRE(dir);
     char cmd[1024], path[512];
     snprintf(cmd, sizeof cmd, "'%s' demo-scene --help > '%s/help.txt'", TEXRES_CLI, dir);
@@ -551,7 +534,7 @@ static void demo_scene_cli(void)
     snprintf(path, sizeof path, "%s/err.txt", dir);
     snprintf(cmd, sizeof cmd, "'%s' demo-scene '%s' 2>/dev/null", TEXRES_CLI, path);
     CHECK_EQ_INT(run(cmd), 1);
-    remove_tree(dir);
+    test_remove_tree(dir);
 }
 
 TEST_MAIN(TEST_CASE(roundtrip_gray), TEST_CASE(roundtrip_gray_alpha), TEST_CASE(roundtrip_rgb),
