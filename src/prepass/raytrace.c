@@ -4,8 +4,8 @@
  * through mirrors and glass. Samples go straight to the estimate's sink;
  * which samples are made does not depend on the thread count. */
 #include "prepass.h"
+#include "rtscene.h"
 
-#include <embree3/rtcore.h>
 #include <math.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -13,11 +13,7 @@
 
 typedef struct rt_state {
     texres_scene *scene;
-    RTCDevice device;
-    RTCScene top;
-    RTCScene *mesh_scenes; /* NULL for meshes without triangles */
-    size_t mesh_count;
-    float *normal_matrices; /* per instance: inverse transpose of the 3x3 part, row-major */
+    texres__rt_scene rt;
     texres__alpha_map *alpha; /* per texture, for MASK materials */
     struct rt_filter *filters; /* per mesh: what the alpha-mask filter needs */
 } rt_state;
@@ -50,37 +46,29 @@ static void mask_filter(const struct RTCFilterFunctionNArguments *args)
     }
 }
 
-static void device_error(void *user, enum RTCError code, const char *str)
-{
-    texres_context *ctx = user;
-    texres__log(ctx, TEXRES_LOG_ERROR, "embree: error %d: %s", (int)code, str ? str : "");
-}
-
 static void rt_release(void *state)
 {
     rt_state *st = state;
     if (!st)
         return;
     texres_context *ctx = st->scene->ctx;
-    if (st->top)
-        rtcReleaseScene(st->top);
-    for (size_t i = 0; i < st->mesh_count; i++)
-        if (st->mesh_scenes[i])
-            rtcReleaseScene(st->mesh_scenes[i]);
-    texres__free(ctx, st->mesh_scenes);
-    texres__free(ctx, st->normal_matrices);
+    texres__rt_scene_release(ctx, &st->rt);
     texres__free(ctx, st->filters);
     texres__alpha_maps_release(st->scene, st->alpha);
-    if (st->device)
-        rtcReleaseDevice(st->device);
     texres__free(ctx, st);
 }
 
-static texres_result embree_failed(texres_context *ctx, RTCDevice device, const char *what)
+/* Meshes of alphaMode MASK skip their cut-outs inside the traversal: no ray
+ * restarts. */
+static void prepare_mesh(void *user, RTCGeometry g, size_t mesh)
 {
-    enum RTCError e = device ? rtcGetDeviceError(device) : rtcGetDeviceError(NULL);
-    return texres__error(ctx, e == RTC_ERROR_OUT_OF_MEMORY ? TEXRES_ERROR_OUT_OF_MEMORY : TEXRES_ERROR_BACKEND,
-                         "raytrace: embree failed to %s (error %d)", what, (int)e);
+    rt_state *st = user;
+    const texres__mesh *m = &st->scene->meshes[mesh];
+    if (m->material < 0 || st->scene->materials[m->material].desc.alpha_mode != TEXRES_ALPHA_MASK)
+        return;
+    st->filters[mesh] = (rt_filter){.st = st, .mesh = m, .material = &st->scene->materials[m->material]};
+    rtcSetGeometryUserData(g, &st->filters[mesh]);
+    rtcSetGeometryIntersectFilterFunction(g, mask_filter);
 }
 
 static texres_result rt_create(texres_scene *scene, void **out_state)
@@ -90,97 +78,17 @@ static texres_result rt_create(texres_scene *scene, void **out_state)
     if (!st)
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
     st->scene = scene;
-    texres_result r = TEXRES_OK;
-    char config[64];
-    snprintf(config, sizeof config, "threads=%d", ctx->threads);
-    st->device = rtcNewDevice(config);
-    if (!st->device) {
-        r = embree_failed(ctx, NULL, "create a device");
-        goto fail;
-    }
-    rtcSetDeviceErrorFunction(st->device, device_error, ctx);
-    r = texres__alpha_maps_create(scene, &st->alpha);
-    if (r != TEXRES_OK)
-        goto fail;
-    st->mesh_count = scene->mesh_count;
-    st->filters = texres__calloc(ctx, st->mesh_count + 1, sizeof *st->filters);
-    if (!st->filters) {
+    texres_result r = texres__alpha_maps_create(scene, &st->alpha);
+    if (r == TEXRES_OK && !(st->filters = texres__calloc(ctx, scene->mesh_count + 1, sizeof *st->filters)))
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
-        goto fail;
-    }
-    st->mesh_scenes = texres__calloc(ctx, st->mesh_count + 1, sizeof *st->mesh_scenes);
-    if (!st->mesh_scenes) {
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
-        goto fail;
-    }
-    for (size_t i = 0; i < scene->mesh_count; i++) {
-        texres__mesh *m = &scene->meshes[i];
-        if (!m->triangle_count)
-            continue;
-        RTCScene s = rtcNewScene(st->device);
-        RTCGeometry g = rtcNewGeometry(st->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-        if (!s || !g) {
-            if (s)
-                rtcReleaseScene(s);
-            r = embree_failed(ctx, st->device, "create a mesh");
-            goto fail;
-        }
-        /* The model's position arrays carry one float of padding, which
-         * Embree's 16-byte vertex loads need. */
-        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, m->positions, 0,
-                                   3 * sizeof(float), m->vertex_count);
-        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m->indices, 0,
-                                   3 * sizeof(uint32_t), m->triangle_count);
-        if (m->material >= 0 && scene->materials[m->material].desc.alpha_mode == TEXRES_ALPHA_MASK) {
-            /* Cut-outs are skipped inside the traversal: no ray restarts. */
-            st->filters[i] = (rt_filter){.st = st, .mesh = m, .material = &scene->materials[m->material]};
-            rtcSetGeometryUserData(g, &st->filters[i]);
-            rtcSetGeometryIntersectFilterFunction(g, mask_filter);
-        }
-        rtcCommitGeometry(g);
-        rtcAttachGeometryByID(s, g, 0);
-        rtcReleaseGeometry(g);
-        rtcCommitScene(s);
-        st->mesh_scenes[i] = s;
-    }
-    st->normal_matrices = texres__calloc(ctx, 9 * scene->instance_count + 1, sizeof(float));
-    if (!st->normal_matrices) {
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
-        goto fail;
-    }
-    for (size_t i = 0; i < scene->instance_count; i++)
-        texres__m4_normal_matrix(scene->instances[i].transform, st->normal_matrices + 9 * i);
-    st->top = rtcNewScene(st->device);
-    if (!st->top) {
-        r = embree_failed(ctx, st->device, "create the scene");
-        goto fail;
-    }
-    for (size_t i = 0; i < scene->instance_count; i++) {
-        texres__instance *in = &scene->instances[i];
-        RTCScene ms = st->mesh_scenes[in->mesh];
-        if (!ms)
-            continue;
-        RTCGeometry g = rtcNewGeometry(st->device, RTC_GEOMETRY_TYPE_INSTANCE);
-        if (!g) {
-            r = embree_failed(ctx, st->device, "create an instance");
-            goto fail;
-        }
-        rtcSetGeometryInstancedScene(g, ms);
-        rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, in->transform);
-        rtcCommitGeometry(g);
-        rtcAttachGeometryByID(st->top, g, (unsigned)i);
-        rtcReleaseGeometry(g);
-    }
-    rtcCommitScene(st->top);
-    if (rtcGetDeviceError(st->device) != RTC_ERROR_NONE) {
-        r = embree_failed(ctx, st->device, "build the BVH");
-        goto fail;
+    if (r == TEXRES_OK)
+        r = texres__rt_scene_build(scene, "raytrace", prepare_mesh, st, &st->rt);
+    if (r != TEXRES_OK) {
+        rt_release(st);
+        return r;
     }
     *out_state = st;
     return TEXRES_OK;
-fail:
-    rt_release(st);
-    return r;
 }
 
 enum { MAX_TILE_RAYS = 32 * 32 }; /* ~80 KiB of rays on a worker's stack */
@@ -335,7 +243,7 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
     texres__v3 n, dnrm[2];
     bool back = texres__v3_dot(d, ng) > 0;
     if (m->normals) {
-        const float *nm = st->normal_matrices + 9 * (size_t)rh->hit.instID[0];
+        const float *nm = st->rt.normal_matrices + 9 * (size_t)rh->hit.instID[0];
         texres__v3 n0 = texres__m3_apply(nm, load3(m->normals, tri[0]));
         texres__v3 n1 = texres__m3_apply(nm, load3(m->normals, tri[1]));
         texres__v3 n2 = texres__m3_apply(nm, load3(m->normals, tri[2]));
@@ -443,7 +351,7 @@ static void trace_tile(void *user, int index, int worker)
     for (int round = 0; n > 0 && round < max_rounds; round++) {
         rtcInitIntersectContext(&ictx);
         ictx.flags = round == 0 ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-        rtcIntersect1M(job->st->top, &ictx, rays, n, sizeof(struct RTCRayHit));
+        rtcIntersect1M(job->st->rt.top, &ictx, rays, n, sizeof(struct RTCRayHit));
         tile->stats.rays += n;
         unsigned kept = 0;
         for (unsigned i = 0; i < n; i++) {

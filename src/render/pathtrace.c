@@ -8,8 +8,8 @@
  * own pixels, so the image is the same bytes for any thread count. */
 #include "render.h"
 #include "../prepass/prepass.h"
+#include "../prepass/rtscene.h"
 
-#include <embree3/rtcore.h>
 #include <math.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -21,10 +21,7 @@
 
 typedef struct pt_state {
     texres_scene *scene;
-    RTCDevice device;
-    RTCScene top;
-    RTCScene *mesh_scenes;
-    float *normal_matrices;
+    texres__rt_scene rt;
     texres__texcache tex;
     texres__envmap env;
     texres__view_setup view;
@@ -50,91 +47,14 @@ static inline float rnd(uint64_t key, uint32_t dim)
     return (float)(mix64(key ^ ((uint64_t)dim * 0xD1B54A32D192ED03ull)) >> 40) * (1.0f / 16777216.0f);
 }
 
-/* ------------------------------------------------------------------ Embree scene */
-
-static void device_error(void *user, enum RTCError code, const char *str)
-{
-    texres__log(user, TEXRES_LOG_ERROR, "embree: error %d: %s", (int)code, str ? str : "");
-}
-
 static void state_release(pt_state *st)
 {
     texres_context *ctx = st->scene->ctx;
-    if (st->top)
-        rtcReleaseScene(st->top);
-    for (size_t i = 0; st->mesh_scenes && i < st->scene->mesh_count; i++)
-        if (st->mesh_scenes[i])
-            rtcReleaseScene(st->mesh_scenes[i]);
-    if (st->device)
-        rtcReleaseDevice(st->device);
-    texres__free(ctx, st->mesh_scenes);
-    texres__free(ctx, st->normal_matrices);
+    texres__rt_scene_release(ctx, &st->rt);
     texres__free(ctx, st->image);
     texres__free(ctx, st->tile_rays);
     texres__texcache_release(ctx, &st->tex);
     texres__envmap_release(ctx, &st->env);
-}
-
-static texres_result build_bvh(pt_state *st)
-{
-    texres_scene *scene = st->scene;
-    texres_context *ctx = scene->ctx;
-    char config[64];
-    snprintf(config, sizeof config, "threads=%d", ctx->threads);
-    st->device = rtcNewDevice(config);
-    if (!st->device)
-        return texres__error(ctx, TEXRES_ERROR_BACKEND, "render: embree failed to create a device");
-    rtcSetDeviceErrorFunction(st->device, device_error, ctx);
-    st->mesh_scenes = texres__calloc(ctx, scene->mesh_count + 1, sizeof *st->mesh_scenes);
-    st->normal_matrices = texres__calloc(ctx, 9 * scene->instance_count + 1, sizeof(float));
-    if (!st->mesh_scenes || !st->normal_matrices)
-        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "render: out of memory");
-    for (size_t i = 0; i < scene->mesh_count; i++) {
-        texres__mesh *m = &scene->meshes[i];
-        if (!m->triangle_count)
-            continue;
-        RTCScene s = rtcNewScene(st->device);
-        RTCGeometry g = rtcNewGeometry(st->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-        if (!s || !g) {
-            if (s)
-                rtcReleaseScene(s);
-            if (g)
-                rtcReleaseGeometry(g);
-            return texres__error(ctx, TEXRES_ERROR_BACKEND, "render: embree failed to create a mesh");
-        }
-        /* positions carry the float of padding Embree's vector loads need */
-        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, m->positions, 0,
-                                   3 * sizeof(float), m->vertex_count);
-        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m->indices, 0,
-                                   3 * sizeof(uint32_t), m->triangle_count);
-        rtcCommitGeometry(g);
-        rtcAttachGeometryByID(s, g, 0);
-        rtcReleaseGeometry(g);
-        rtcCommitScene(s);
-        st->mesh_scenes[i] = s;
-    }
-    st->top = rtcNewScene(st->device);
-    if (!st->top)
-        return texres__error(ctx, TEXRES_ERROR_BACKEND, "render: embree failed to create the scene");
-    for (size_t i = 0; i < scene->instance_count; i++) {
-        texres__instance *in = &scene->instances[i];
-        texres__m4_normal_matrix(in->transform, st->normal_matrices + 9 * i);
-        RTCScene ms = st->mesh_scenes[in->mesh];
-        if (!ms)
-            continue;
-        RTCGeometry g = rtcNewGeometry(st->device, RTC_GEOMETRY_TYPE_INSTANCE);
-        if (!g)
-            return texres__error(ctx, TEXRES_ERROR_BACKEND, "render: embree failed to create an instance");
-        rtcSetGeometryInstancedScene(g, ms);
-        rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, in->transform);
-        rtcCommitGeometry(g);
-        rtcAttachGeometryByID(st->top, g, (unsigned)i);
-        rtcReleaseGeometry(g);
-    }
-    rtcCommitScene(st->top);
-    if (rtcGetDeviceError(st->device) != RTC_ERROR_NONE)
-        return texres__error(ctx, TEXRES_ERROR_BACKEND, "render: embree failed to build the BVH");
-    return TEXRES_OK;
 }
 
 /* ------------------------------------------------------------------ surfaces and materials */
@@ -185,7 +105,7 @@ static void surface(const pt_state *st, const struct RTCRayHit *rh, const texres
     h->ng = texres__v3_normalize(ng);
     h->ns = h->ng;
     if (h->m->normals) {
-        const float *nm = st->normal_matrices + 9 * (size_t)rh->hit.instID[0];
+        const float *nm = st->rt.normal_matrices + 9 * (size_t)rh->hit.instID[0];
         texres__v3 n0 = texres__m3_apply(nm, load3(h->m->normals, tri[0]));
         texres__v3 n1 = texres__m3_apply(nm, load3(h->m->normals, tri[1]));
         texres__v3 n2 = texres__m3_apply(nm, load3(h->m->normals, tri[2]));
@@ -478,7 +398,7 @@ static void intersect(pt_tile_ctx *tc, struct RTCRayHit *rh)
 {
     struct RTCIntersectContext ictx;
     rtcInitIntersectContext(&ictx);
-    rtcIntersect1(tc->st->top, &ictx, rh);
+    rtcIntersect1(tc->st->rt.top, &ictx, rh);
     tc->rays++;
 }
 
@@ -812,7 +732,7 @@ texres_result texres_render_run(texres_scene *scene, const texres_view *view, co
     int w = st.view.render_width, h = st.view.render_height;
     size_t npix = (size_t)w * (size_t)h;
     uint8_t *px = NULL;
-    if ((r = build_bvh(&st)) != TEXRES_OK)
+    if ((r = texres__rt_scene_build(scene, "render", NULL, NULL, &st.rt)) != TEXRES_OK)
         goto fail;
     if ((r = texres__texcache_create(scene, &st.opts, &st.tex)) != TEXRES_OK)
         goto fail;

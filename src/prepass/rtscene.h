@@ -1,0 +1,31 @@
+/* Private: the Embree scene every ray tracer of texres uses (the pre-pass
+ * and the verification renderer): one BLAS per mesh on the model's own
+ * buffers, one instance per scene instance (geometry id = instance index),
+ * and each instance's normal matrix. */
+#ifndef TEXRES_PREPASS_RTSCENE_H
+#define TEXRES_PREPASS_RTSCENE_H
+
+#include "../scene/scene.h"
+
+#include <embree3/rtcore.h>
+
+typedef struct texres__rt_scene {
+    RTCDevice device;
+    RTCScene top;
+    RTCScene *mesh_scenes;        /* per mesh; NULL for a mesh without triangles */
+    size_t mesh_count;
+    float *normal_matrices;       /* per instance: inverse transpose of the 3x3 part, row-major */
+} texres__rt_scene;
+
+/* Called for each mesh's triangle geometry before it is committed, to set
+ * user data or filter functions. */
+typedef void (*texres__rt_geometry_fn)(void *user, RTCGeometry geometry, size_t mesh);
+
+/* Builds out for scene on the context's threads; who names the caller in
+ * error messages ("raytrace", "render"). prepare may be NULL. On failure
+ * out holds what was made: release it either way. */
+texres_result texres__rt_scene_build(texres_scene *scene, const char *who, texres__rt_geometry_fn prepare, void *user,
+                                     texres__rt_scene *out);
+void texres__rt_scene_release(texres_context *ctx, texres__rt_scene *rs);
+
+#endif
