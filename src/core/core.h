@@ -31,6 +31,15 @@ struct texres_context {
 #define TEXRES__PRINTF(a, b)
 #endif
 
+/* In a function with `texres_result r` and a `fail:` label (STYLE §8):
+ * runs x, jumps to fail unless it returned TEXRES_OK. */
+#define TEXRES__TRY(x)                                                                                                 \
+    do {                                                                                                               \
+        r = (x);                                                                                                       \
+        if (r != TEXRES_OK)                                                                                            \
+            goto fail;                                                                                                 \
+    } while (0)
+
 /* Sets the context's message ("<fmt>") and returns code, so a failing path
  * can `return texres__error(ctx, TEXRES_ERROR_..., "%s: ...", file)`. */
 texres_result texres__error(texres_context *ctx, texres_result code, const char *fmt, ...) TEXRES__PRINTF(3, 4);

@@ -94,13 +94,6 @@ typedef struct gltf {
     uint64_t total_triangles, total_vertices;
 } gltf;
 
-#define TRY(x)                                                                                                         \
-    do {                                                                                                               \
-        r = (x);                                                                                                       \
-        if (r != TEXRES_OK)                                                                                            \
-            goto fail;                                                                                                 \
-    } while (0)
-
 /* "<path>: <formatted>" */
 static texres_result gerr(gltf *g, texres_result code, const char *fmt, ...) TEXRES__PRINTF(3, 4);
 static texres_result gerr(gltf *g, texres_result code, const char *fmt, ...)
@@ -394,16 +387,16 @@ static texres_result check_asset(gltf *g)
     texres_result r;
     const cJSON *asset, *req;
     const char *version, *min_version;
-    TRY(j_obj(g, g->root, "asset", "glTF", &asset));
+    TEXRES__TRY(j_obj(g, g->root, "asset", "glTF", &asset));
     if (!asset)
         return gerr(g, TEXRES_ERROR_INVALID_DATA, "asset is missing (not a glTF file?)");
-    TRY(j_str(g, asset, "version", "asset", true, &version));
-    TRY(j_str(g, asset, "minVersion", "asset", false, &min_version));
+    TEXRES__TRY(j_str(g, asset, "version", "asset", true, &version));
+    TEXRES__TRY(j_str(g, asset, "minVersion", "asset", false, &min_version));
     if (strncmp(version, "2.", 2) != 0)
         return gerr(g, TEXRES_ERROR_UNSUPPORTED, "glTF version %s (only 2.x is supported)", version);
     if (min_version && strcmp(min_version, "2.0") != 0)
         return gerr(g, TEXRES_ERROR_UNSUPPORTED, "glTF minVersion %s (only 2.0 is supported)", min_version);
-    TRY(j_arr(g, g->root, "extensionsRequired", "glTF", &req));
+    TEXRES__TRY(j_arr(g, g->root, "extensionsRequired", "glTF", &req));
     if (req) {
         const cJSON *e;
         cJSON_ArrayForEach(e, req)
@@ -462,10 +455,10 @@ static texres_result load_buffer(gltf *g, int bi)
         data = g->bin;
         size = g->bin_size;
     } else if (strncmp(b->uri, "data:", 5) == 0) {
-        TRY(decode_data_uri(g, b->uri, what, true, &b->owned, &size));
+        TEXRES__TRY(decode_data_uri(g, b->uri, what, true, &b->owned, &size));
         data = b->owned;
     } else {
-        TRY(resolve_uri(g, b->uri, what, &file));
+        TEXRES__TRY(resolve_uri(g, b->uri, what, &file));
         r = texres__read_file(g->ctx, file, &b->owned, &size);
         if (r != TEXRES_OK) {
             r = gwrap(g, r, what);
@@ -495,8 +488,8 @@ static texres_result parse_buffers(gltf *g)
     for (int i = 0; i < g->n_buffers; i++) {
         snprintf(what, sizeof what, "buffer %d", i);
         int64_t len;
-        TRY(j_int(g, g->j_buffers[i], "byteLength", what, true, 0, 1, (int64_t)1 << 53, &len));
-        TRY(j_str(g, g->j_buffers[i], "uri", what, false, &g->buffers[i].uri));
+        TEXRES__TRY(j_int(g, g->j_buffers[i], "byteLength", what, true, 0, 1, (int64_t)1 << 53, &len));
+        TEXRES__TRY(j_str(g, g->j_buffers[i], "uri", what, false, &g->buffers[i].uri));
         g->buffers[i].byte_length = (uint64_t)len;
     }
     for (int i = 0; i < g->n_views; i++) {
@@ -504,10 +497,10 @@ static texres_result parse_buffers(gltf *g)
         const cJSON *j = g->j_views[i];
         gl_view *v = &g->views[i];
         int64_t off, len, stride;
-        TRY(j_index(g, j, "buffer", what, true, g->n_buffers, "buffers", &v->buffer));
-        TRY(j_int(g, j, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &off));
-        TRY(j_int(g, j, "byteLength", what, true, 0, 1, (int64_t)1 << 53, &len));
-        TRY(j_int(g, j, "byteStride", what, false, 0, 4, 252, &stride));
+        TEXRES__TRY(j_index(g, j, "buffer", what, true, g->n_buffers, "buffers", &v->buffer));
+        TEXRES__TRY(j_int(g, j, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &off));
+        TEXRES__TRY(j_int(g, j, "byteLength", what, true, 0, 1, (int64_t)1 << 53, &len));
+        TEXRES__TRY(j_int(g, j, "byteStride", what, false, 0, 4, 252, &stride));
         if (stride % 4 != 0)
             return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: byteStride %lld is not a multiple of 4", what,
                         (long long)stride);
@@ -571,12 +564,12 @@ static texres_result parse_accessors(gltf *g)
         gl_accessor *a = &g->accessors[i];
         int64_t off, ctype, count;
         const char *type;
-        TRY(j_index(g, j, "bufferView", what, false, g->n_views, "bufferViews", &a->view));
-        TRY(j_int(g, j, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &off));
-        TRY(j_int(g, j, "componentType", what, true, 0, 5120, 5126, &ctype));
-        TRY(j_int(g, j, "count", what, true, 0, 1, UINT32_MAX, &count));
-        TRY(j_bool(g, j, "normalized", what, false, &a->normalized));
-        TRY(j_str(g, j, "type", what, true, &type));
+        TEXRES__TRY(j_index(g, j, "bufferView", what, false, g->n_views, "bufferViews", &a->view));
+        TEXRES__TRY(j_int(g, j, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &off));
+        TEXRES__TRY(j_int(g, j, "componentType", what, true, 0, 5120, 5126, &ctype));
+        TEXRES__TRY(j_int(g, j, "count", what, true, 0, 1, UINT32_MAX, &count));
+        TEXRES__TRY(j_bool(g, j, "normalized", what, false, &a->normalized));
+        TEXRES__TRY(j_str(g, j, "type", what, true, &type));
         a->ctype = (int)ctype;
         a->csize = component_size(a->ctype);
         if (!a->csize)
@@ -623,20 +616,20 @@ static texres_result parse_accessors(gltf *g)
                             a->count);
         }
         const cJSON *sp;
-        TRY(j_obj(g, j, "sparse", what, &sp));
+        TEXRES__TRY(j_obj(g, j, "sparse", what, &sp));
         if (sp) {
             const cJSON *si, *sv;
             int64_t scount, ioff, voff, ictype;
-            TRY(j_int(g, sp, "count", what, true, 0, 1, a->count, &scount));
-            TRY(j_obj(g, sp, "indices", what, &si));
-            TRY(j_obj(g, sp, "values", what, &sv));
+            TEXRES__TRY(j_int(g, sp, "count", what, true, 0, 1, a->count, &scount));
+            TEXRES__TRY(j_obj(g, sp, "indices", what, &si));
+            TEXRES__TRY(j_obj(g, sp, "values", what, &sv));
             if (!si || !sv)
                 return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: sparse needs indices and values", what);
-            TRY(j_index(g, si, "bufferView", what, true, g->n_views, "bufferViews", &a->sparse_index_view));
-            TRY(j_int(g, si, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &ioff));
-            TRY(j_int(g, si, "componentType", what, true, 0, 5121, 5125, &ictype));
-            TRY(j_index(g, sv, "bufferView", what, true, g->n_views, "bufferViews", &a->sparse_value_view));
-            TRY(j_int(g, sv, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &voff));
+            TEXRES__TRY(j_index(g, si, "bufferView", what, true, g->n_views, "bufferViews", &a->sparse_index_view));
+            TEXRES__TRY(j_int(g, si, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &ioff));
+            TEXRES__TRY(j_int(g, si, "componentType", what, true, 0, 5121, 5125, &ictype));
+            TEXRES__TRY(j_index(g, sv, "bufferView", what, true, g->n_views, "bufferViews", &a->sparse_value_view));
+            TEXRES__TRY(j_int(g, sv, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &voff));
             if (ictype != 5121 && ictype != 5123 && ictype != 5125)
                 return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: sparse index componentType %lld", what,
                             (long long)ictype);
@@ -779,10 +772,10 @@ static texres_result load_images(gltf *g)
         snprintf(label, sizeof label, "image %d", i);
         const char *uri, *name, *mime;
         int view;
-        TRY(j_str(g, j, "uri", what, false, &uri));
-        TRY(j_str(g, j, "name", what, false, &name));
-        TRY(j_str(g, j, "mimeType", what, false, &mime));
-        TRY(j_index(g, j, "bufferView", what, false, g->n_views, "bufferViews", &view));
+        TEXRES__TRY(j_str(g, j, "uri", what, false, &uri));
+        TEXRES__TRY(j_str(g, j, "name", what, false, &name));
+        TEXRES__TRY(j_str(g, j, "mimeType", what, false, &mime));
+        TEXRES__TRY(j_index(g, j, "bufferView", what, false, g->n_views, "bufferViews", &view));
         /* extras.texres: a procedural texture made by a built-in generator at
          * the size the estimate picks; a uri is only a preview, not opened. */
         const cJSON *jx = jget(j, "extras");
@@ -804,19 +797,19 @@ static texres_result load_images(gltf *g)
         size_t src_size = 0;
         if (uri && strncmp(uri, "data:", 5) == 0) {
             size_t size;
-            TRY(decode_data_uri(g, uri, what, false, &bytes, &size));
+            TEXRES__TRY(decode_data_uri(g, uri, what, false, &bytes, &size));
             pr = texres__image_probe(g->ctx, bytes, size, "data URI", &info);
             src_bytes = bytes;
             src_size = size;
             desc.name = name ? name : label;
         } else if (uri) {
-            TRY(resolve_uri(g, uri, what, &file));
+            TEXRES__TRY(resolve_uri(g, uri, what, &file));
             pr = texres__image_probe_file(g->ctx, file, &info);
             desc.name = uri;
             desc.uri = uri;
         } else if (view >= 0) {
             const uint8_t *data;
-            TRY(view_bytes(g, view, &data));
+            TEXRES__TRY(view_bytes(g, view, &data));
             char vname[32];
             snprintf(vname, sizeof vname, "bufferView %d", view);
             pr = texres__image_probe(g->ctx, data, (size_t)g->views[view].length, vname, &info);
@@ -870,16 +863,16 @@ static texres_result parse_textures(gltf *g)
         const cJSON *j = g->j_textures[i], *ext;
         snprintf(what, sizeof what, "texture %d", i);
         int source, sampler;
-        TRY(j_index(g, j, "source", what, false, g->n_images, "images", &source));
-        TRY(j_index(g, j, "sampler", what, false, g->n_samplers, "samplers", &sampler));
-        TRY(j_obj(g, j, "extensions", what, &ext));
+        TEXRES__TRY(j_index(g, j, "source", what, false, g->n_images, "images", &source));
+        TEXRES__TRY(j_index(g, j, "sampler", what, false, g->n_samplers, "samplers", &sampler));
+        TEXRES__TRY(j_obj(g, j, "extensions", what, &ext));
         for (size_t k = 0; k < sizeof image_exts / sizeof image_exts[0]; k++) {
             const cJSON *e;
             int s;
-            TRY(j_obj(g, ext, image_exts[k], what, &e));
+            TEXRES__TRY(j_obj(g, ext, image_exts[k], what, &e));
             if (!e)
                 continue;
-            TRY(j_index(g, e, "source", what, false, g->n_images, "images", &s));
+            TEXRES__TRY(j_index(g, e, "source", what, false, g->n_images, "images", &s));
             if (source < 0)
                 source = s;
         }
@@ -926,22 +919,22 @@ static texres_result material_slot(gltf *g, int mi, const char *mname, const cJS
     const cJSON *info, *ext, *tt;
     char what[96];
     snprintf(what, sizeof what, "material %d", mi);
-    TRY(j_obj(g, parent, key, what, &info));
+    TEXRES__TRY(j_obj(g, parent, key, what, &info));
     snprintf(what, sizeof what, "material %d %s", mi, key);
     if (!info)
         return TEXRES_OK;
     int tex;
     int64_t texcoord;
-    TRY(j_index(g, info, "index", what, true, g->n_textures, "textures", &tex));
-    TRY(j_int(g, info, "texCoord", what, false, 0, 0, INT32_MAX, &texcoord));
+    TEXRES__TRY(j_index(g, info, "index", what, true, g->n_textures, "textures", &tex));
+    TEXRES__TRY(j_int(g, info, "texCoord", what, false, 0, 0, INT32_MAX, &texcoord));
     texres_texture_slot sl = {.texture = -1, .kind = kind, .scale = {1, 1}};
-    TRY(j_obj(g, info, "extensions", what, &ext));
-    TRY(j_obj(g, ext, "KHR_texture_transform", what, &tt));
+    TEXRES__TRY(j_obj(g, info, "extensions", what, &ext));
+    TEXRES__TRY(j_obj(g, ext, "KHR_texture_transform", what, &tt));
     if (tt) {
-        TRY(j_nums(g, tt, "offset", what, 2, -GLTF_BIG, GLTF_BIG, sl.offset));
-        TRY(j_num(g, tt, "rotation", what, 0, -GLTF_BIG, GLTF_BIG, &sl.rotation));
-        TRY(j_nums(g, tt, "scale", what, 2, -GLTF_BIG, GLTF_BIG, sl.scale));
-        TRY(j_int(g, tt, "texCoord", what, false, texcoord, 0, INT32_MAX, &texcoord));
+        TEXRES__TRY(j_nums(g, tt, "offset", what, 2, -GLTF_BIG, GLTF_BIG, sl.offset));
+        TEXRES__TRY(j_num(g, tt, "rotation", what, 0, -GLTF_BIG, GLTF_BIG, &sl.rotation));
+        TEXRES__TRY(j_nums(g, tt, "scale", what, 2, -GLTF_BIG, GLTF_BIG, sl.scale));
+        TEXRES__TRY(j_int(g, tt, "texCoord", what, false, texcoord, 0, INT32_MAX, &texcoord));
     }
     if (texcoord >= TEXRES_MAX_UV_SETS)
         return gerr(g, TEXRES_ERROR_UNSUPPORTED, "material %d (%s): %s uses TEXCOORD_%lld (at most %d sets)", mi,
@@ -972,16 +965,16 @@ static texres_result load_materials(gltf *g)
         texres_material_desc md = {0};
         const char *name, *alpha;
         bool double_sided;
-        TRY(j_str(g, j, "name", what, false, &name));
+        TEXRES__TRY(j_str(g, j, "name", what, false, &name));
         const char *mname = name ? name : "unnamed";
         md.name = name;
-        TRY(j_obj(g, j, "pbrMetallicRoughness", what, &pbr));
-        TRY(j_obj(g, j, "extensions", what, &ext));
+        TEXRES__TRY(j_obj(g, j, "pbrMetallicRoughness", what, &pbr));
+        TEXRES__TRY(j_obj(g, j, "extensions", what, &ext));
         md.base_color[0] = md.base_color[1] = md.base_color[2] = md.base_color[3] = 1;
-        TRY(j_nums(g, pbr, "baseColorFactor", what, 4, 0, 1, md.base_color));
-        TRY(j_num(g, pbr, "metallicFactor", what, 1, 0, 1, &md.metallic));
-        TRY(j_num(g, pbr, "roughnessFactor", what, 1, 0, 1, &md.roughness));
-        TRY(j_str(g, j, "alphaMode", what, false, &alpha));
+        TEXRES__TRY(j_nums(g, pbr, "baseColorFactor", what, 4, 0, 1, md.base_color));
+        TEXRES__TRY(j_num(g, pbr, "metallicFactor", what, 1, 0, 1, &md.metallic));
+        TEXRES__TRY(j_num(g, pbr, "roughnessFactor", what, 1, 0, 1, &md.roughness));
+        TEXRES__TRY(j_str(g, j, "alphaMode", what, false, &alpha));
         if (!alpha || strcmp(alpha, "OPAQUE") == 0)
             md.alpha_mode = TEXRES_ALPHA_OPAQUE;
         else if (strcmp(alpha, "MASK") == 0)
@@ -991,30 +984,30 @@ static texres_result load_materials(gltf *g)
         else
             return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: alphaMode '%.32s' is not OPAQUE, MASK or BLEND", what,
                         alpha);
-        TRY(j_num(g, j, "alphaCutoff", what, 0.5, 0, GLTF_BIG, &md.alpha_cutoff));
-        TRY(j_bool(g, j, "doubleSided", what, false, &double_sided));
+        TEXRES__TRY(j_num(g, j, "alphaCutoff", what, 0.5, 0, GLTF_BIG, &md.alpha_cutoff));
+        TEXRES__TRY(j_bool(g, j, "doubleSided", what, false, &double_sided));
         md.double_sided = double_sided;
-        TRY(j_obj(g, ext, "KHR_materials_transmission", what, &e));
-        TRY(j_num(g, e, "transmissionFactor", what, 0, 0, 1, &md.transmission));
-        TRY(j_obj(g, ext, "KHR_materials_ior", what, &e));
-        TRY(j_num(g, e, "ior", what, 1.5, 0, 1000, &md.ior));
-        TRY(j_obj(g, ext, "KHR_materials_volume", what, &e));
-        TRY(j_num(g, e, "thicknessFactor", what, 0, 0, GLTF_BIG, &md.thickness));
+        TEXRES__TRY(j_obj(g, ext, "KHR_materials_transmission", what, &e));
+        TEXRES__TRY(j_num(g, e, "transmissionFactor", what, 0, 0, 1, &md.transmission));
+        TEXRES__TRY(j_obj(g, ext, "KHR_materials_ior", what, &e));
+        TEXRES__TRY(j_num(g, e, "ior", what, 1.5, 0, 1000, &md.ior));
+        TEXRES__TRY(j_obj(g, ext, "KHR_materials_volume", what, &e));
+        TEXRES__TRY(j_num(g, e, "thicknessFactor", what, 0, 0, GLTF_BIG, &md.thickness));
         float emissive_strength;
-        TRY(j_nums(g, j, "emissiveFactor", what, 3, 0, GLTF_BIG, md.emissive));
-        TRY(j_obj(g, ext, "KHR_materials_emissive_strength", what, &e));
-        TRY(j_num(g, e, "emissiveStrength", what, 1, 0, GLTF_BIG, &emissive_strength));
+        TEXRES__TRY(j_nums(g, j, "emissiveFactor", what, 3, 0, GLTF_BIG, md.emissive));
+        TEXRES__TRY(j_obj(g, ext, "KHR_materials_emissive_strength", what, &e));
+        TEXRES__TRY(j_num(g, e, "emissiveStrength", what, 1, 0, GLTF_BIG, &emissive_strength));
         for (int c = 0; c < 3; c++)
             md.emissive[c] *= emissive_strength;
         for (size_t k = 0; k < sizeof slot_table / sizeof slot_table[0]; k++) {
             const cJSON *parent = j;
             if (slot_table[k].parent && strncmp(slot_table[k].parent, "KHR_", 4) == 0)
-                TRY(j_obj(g, ext, slot_table[k].parent, what, &parent));
+                TEXRES__TRY(j_obj(g, ext, slot_table[k].parent, what, &parent));
             else if (slot_table[k].parent)
                 parent = pbr;
             if (!parent)
                 continue;
-            TRY(material_slot(g, mi, mname, parent, slot_table[k].key, slot_table[k].kind, &md));
+            TEXRES__TRY(material_slot(g, mi, mname, parent, slot_table[k].key, slot_table[k].kind, &md));
         }
         r = texres_scene_add_material(g->scene, &md, NULL);
         if (r != TEXRES_OK)
@@ -1056,21 +1049,21 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
     const cJSON *attrs;
     int64_t mode;
     int index_acc, material;
-    TRY(j_obj(g, j, "attributes", what, &attrs));
+    TEXRES__TRY(j_obj(g, j, "attributes", what, &attrs));
     if (!attrs) {
         r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: attributes is missing", what);
         goto fail;
     }
-    TRY(j_int(g, j, "mode", what, false, 4, 0, 6, &mode));
-    TRY(j_index(g, j, "indices", what, false, g->n_accessors, "accessors", &index_acc));
-    TRY(j_index(g, j, "material", what, false, g->n_materials, "materials", &material));
+    TEXRES__TRY(j_int(g, j, "mode", what, false, 4, 0, 6, &mode));
+    TEXRES__TRY(j_index(g, j, "indices", what, false, g->n_accessors, "accessors", &index_acc));
+    TEXRES__TRY(j_index(g, j, "material", what, false, g->n_materials, "materials", &material));
     int pos = -1, nrm = -1, uv[TEXRES_MAX_UV_SETS] = {-1, -1, -1, -1};
     const cJSON *a;
     cJSON_ArrayForEach(a, attrs)
     {
         int idx;
         const char *key = a->string ? a->string : "";
-        TRY(j_index_value(g, a, key, what, g->n_accessors, "accessors", &idx));
+        TEXRES__TRY(j_index_value(g, a, key, what, g->n_accessors, "accessors", &idx));
         if (strcmp(key, "POSITION") == 0)
             pos = idx;
         else if (strcmp(key, "NORMAL") == 0)
@@ -1089,7 +1082,7 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
         goto fail;
     }
     const cJSON *pext;
-    TRY(j_obj(g, j, "extensions", what, &pext));
+    TEXRES__TRY(j_obj(g, j, "extensions", what, &pext));
     if (pext && jget(pext, "KHR_draco_mesh_compression") && g->accessors[pos].view < 0 &&
         !g->accessors[pos].sparse_count) {
         texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %s: Draco-compressed without a fallback; skipped", g->path,
@@ -1101,14 +1094,14 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
         r = gerr(g, TEXRES_ERROR_LIMIT, "%s: the file's vertex count is over the limit", what);
         goto fail;
     }
-    TRY(read_attribute(g, pos, 3, nv, what, "POSITION", &p.positions));
+    TEXRES__TRY(read_attribute(g, pos, 3, nv, what, "POSITION", &p.positions));
     if (nrm >= 0)
-        TRY(read_attribute(g, nrm, 3, nv, what, "NORMAL", &p.normals));
+        TEXRES__TRY(read_attribute(g, nrm, 3, nv, what, "NORMAL", &p.normals));
     for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
         if (uv[k] >= 0) {
             char attr[16];
             snprintf(attr, sizeof attr, "TEXCOORD_%d", k);
-            TRY(read_attribute(g, uv[k], 2, nv, what, attr, &p.uvs[k]));
+            TEXRES__TRY(read_attribute(g, uv[k], 2, nv, what, attr, &p.uvs[k]));
         }
     uint32_t ni = nv;
     if (index_acc >= 0) {
@@ -1138,7 +1131,7 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
         goto fail;
     }
     if (index_acc >= 0) {
-        TRY(read_accessor(g, index_acc, 1, NULL, p.source_indices));
+        TEXRES__TRY(read_accessor(g, index_acc, 1, NULL, p.source_indices));
         for (uint32_t i = 0; i < ni; i++)
             if (p.source_indices[i] >= nv) {
                 r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: index %u = %u is past the %u vertices", what, i,
@@ -1239,7 +1232,7 @@ static texres_result load_meshes(gltf *g)
     for (int mi = 0; mi < g->n_meshes; mi++) {
         const cJSON *prims;
         snprintf(what, sizeof what, "mesh %d", mi);
-        TRY(j_arr(g, g->j_meshes[mi], "primitives", what, &prims));
+        TEXRES__TRY(j_arr(g, g->j_meshes[mi], "primitives", what, &prims));
         if (!prims || cJSON_GetArraySize(prims) < 1)
             return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: primitives must be a non-empty array", what);
         g->prim_start[mi] = (int)total;
@@ -1256,13 +1249,13 @@ static texres_result load_meshes(gltf *g)
         const cJSON *prims = jget(g->j_meshes[mi], "primitives"), *pj;
         const char *name;
         snprintf(what, sizeof what, "mesh %d", mi);
-        TRY(j_str(g, g->j_meshes[mi], "name", what, false, &name));
+        TEXRES__TRY(j_str(g, g->j_meshes[mi], "name", what, false, &name));
         int pi = 0;
         cJSON_ArrayForEach(pj, prims)
         {
             if (!cJSON_IsObject(pj))
                 return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: primitive %d must be an object", what, pi);
-            TRY(load_primitive(g, mi, pi, name ? name : what, pj, &g->prim_mesh[g->prim_start[mi] + pi]));
+            TEXRES__TRY(load_primitive(g, mi, pi, name ? name : what, pj, &g->prim_mesh[g->prim_start[mi] + pi]));
             pi++;
         }
     }
@@ -1283,16 +1276,16 @@ static texres_result parse_cameras(gltf *g)
         const cJSON *j = g->j_cameras[i], *persp, *ortho;
         const char *type;
         snprintf(what, sizeof what, "camera %d", i);
-        TRY(j_str(g, j, "type", what, true, &type));
-        TRY(j_str(g, j, "name", what, false, &g->cameras[i].name));
-        TRY(j_obj(g, j, "perspective", what, &persp));
-        TRY(j_obj(g, j, "orthographic", what, &ortho));
+        TEXRES__TRY(j_str(g, j, "type", what, true, &type));
+        TEXRES__TRY(j_str(g, j, "name", what, false, &g->cameras[i].name));
+        TEXRES__TRY(j_obj(g, j, "perspective", what, &persp));
+        TEXRES__TRY(j_obj(g, j, "orthographic", what, &ortho));
         if (strcmp(type, "perspective") == 0) {
             if (!persp)
                 return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: perspective is missing", what);
             if (!jget(persp, "yfov"))
                 return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: yfov is missing", what);
-            TRY(j_num(g, persp, "yfov", what, 0, 1e-4, 3.1, &g->cameras[i].yfov));
+            TEXRES__TRY(j_num(g, persp, "yfov", what, 0, 1e-4, 3.1, &g->cameras[i].yfov));
             g->cameras[i].perspective = true;
         } else if (strcmp(type, "orthographic") != 0) {
             return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: type '%.32s' is not perspective or orthographic", what,
@@ -1349,17 +1342,17 @@ static texres_result parse_nodes(gltf *g)
         int skin;
         snprintf(what, sizeof what, "node %d", i);
         nd->json = j;
-        TRY(j_index(g, j, "mesh", what, false, g->n_meshes, "meshes", &nd->mesh));
-        TRY(j_index(g, j, "camera", what, false, g->n_cameras, "cameras", &nd->camera));
-        TRY(j_index(g, j, "skin", what, false, g->n_skins, "skins", &skin));
-        TRY(j_arr(g, j, "children", what, &children));
+        TEXRES__TRY(j_index(g, j, "mesh", what, false, g->n_meshes, "meshes", &nd->mesh));
+        TEXRES__TRY(j_index(g, j, "camera", what, false, g->n_cameras, "cameras", &nd->camera));
+        TEXRES__TRY(j_index(g, j, "skin", what, false, g->n_skins, "skins", &skin));
+        TEXRES__TRY(j_arr(g, j, "children", what, &children));
         if (jget(j, "matrix")) {
-            TRY(j_nums(g, j, "matrix", what, 16, -GLTF_BIG, GLTF_BIG, nd->local));
+            TEXRES__TRY(j_nums(g, j, "matrix", what, 16, -GLTF_BIG, GLTF_BIG, nd->local));
         } else {
             float t[3] = {0, 0, 0}, q[4] = {0, 0, 0, 1}, s[3] = {1, 1, 1};
-            TRY(j_nums(g, j, "translation", what, 3, -GLTF_BIG, GLTF_BIG, t));
-            TRY(j_nums(g, j, "rotation", what, 4, -2, 2, q));
-            TRY(j_nums(g, j, "scale", what, 3, -GLTF_BIG, GLTF_BIG, s));
+            TEXRES__TRY(j_nums(g, j, "translation", what, 3, -GLTF_BIG, GLTF_BIG, t));
+            TEXRES__TRY(j_nums(g, j, "rotation", what, 4, -2, 2, q));
+            TEXRES__TRY(j_nums(g, j, "scale", what, 3, -GLTF_BIG, GLTF_BIG, s));
             float ql = sqrtf(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
             if (!(ql > 1e-6f)) {
                 r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: rotation is not a unit quaternion", what);
@@ -1448,20 +1441,20 @@ static texres_result emit_light(gltf *g, int i)
     const cJSON *ext, *lp, *root_ext, *root_lp, *lights, *j, *spot;
     char what[64];
     snprintf(what, sizeof what, "node %d", i);
-    TRY(j_obj(g, nd->json, "extensions", what, &ext));
-    TRY(j_obj(g, ext, "KHR_lights_punctual", what, &lp));
+    TEXRES__TRY(j_obj(g, nd->json, "extensions", what, &ext));
+    TEXRES__TRY(j_obj(g, ext, "KHR_lights_punctual", what, &lp));
     if (!lp)
         return TEXRES_OK;
-    TRY(j_obj(g, g->root, "extensions", "glTF", &root_ext));
-    TRY(j_obj(g, root_ext, "KHR_lights_punctual", "glTF", &root_lp));
-    TRY(j_arr(g, root_lp, "lights", "KHR_lights_punctual", &lights));
+    TEXRES__TRY(j_obj(g, g->root, "extensions", "glTF", &root_ext));
+    TEXRES__TRY(j_obj(g, root_ext, "KHR_lights_punctual", "glTF", &root_lp));
+    TEXRES__TRY(j_arr(g, root_lp, "lights", "KHR_lights_punctual", &lights));
     int n = lights ? cJSON_GetArraySize(lights) : 0, li;
-    TRY(j_index(g, lp, "light", what, true, n, "KHR_lights_punctual lights", &li));
+    TEXRES__TRY(j_index(g, lp, "light", what, true, n, "KHR_lights_punctual lights", &li));
     j = cJSON_GetArrayItem(lights, li);
     snprintf(what, sizeof what, "KHR_lights_punctual light %d", li);
     const char *type;
     texres_light_desc d = {.color = {1, 1, 1}, .intensity = 1};
-    TRY(j_str(g, j, "type", what, true, &type));
+    TEXRES__TRY(j_str(g, j, "type", what, true, &type));
     if (strcmp(type, "point") == 0)
         d.type = TEXRES_LIGHT_POINT;
     else if (strcmp(type, "spot") == 0)
@@ -1470,12 +1463,12 @@ static texres_result emit_light(gltf *g, int i)
         d.type = TEXRES_LIGHT_DIRECTIONAL;
     else
         return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: type '%.32s' is not point, spot or directional", what, type);
-    TRY(j_nums(g, j, "color", what, 3, 0, GLTF_BIG, d.color));
-    TRY(j_num(g, j, "intensity", what, 1, 0, GLTF_BIG, &d.intensity));
-    TRY(j_num(g, j, "range", what, 0, 0, GLTF_BIG, &d.range));
-    TRY(j_obj(g, j, "spot", what, &spot));
-    TRY(j_num(g, spot, "innerConeAngle", what, 0, 0, 1.5707964, &d.inner_cone));
-    TRY(j_num(g, spot, "outerConeAngle", what, 0.7853982, 0, 1.5707964, &d.outer_cone));
+    TEXRES__TRY(j_nums(g, j, "color", what, 3, 0, GLTF_BIG, d.color));
+    TEXRES__TRY(j_num(g, j, "intensity", what, 1, 0, GLTF_BIG, &d.intensity));
+    TEXRES__TRY(j_num(g, j, "range", what, 0, 0, GLTF_BIG, &d.range));
+    TEXRES__TRY(j_obj(g, j, "spot", what, &spot));
+    TEXRES__TRY(j_num(g, spot, "innerConeAngle", what, 0, 0, 1.5707964, &d.inner_cone));
+    TEXRES__TRY(j_num(g, spot, "outerConeAngle", what, 0.7853982, 0, 1.5707964, &d.outer_cone));
     texres__v3 pos = texres__m4_point(nd->world, texres__v3_make(0, 0, 0));
     texres__v3 dir = texres__m4_vector(nd->world, texres__v3_make(0, 0, -1));
     d.position[0] = pos.x, d.position[1] = pos.y, d.position[2] = pos.z;
@@ -1556,7 +1549,7 @@ static texres_result load_scene(gltf *g, const texres_load_options *opts)
     for (int si = 0; si < g->n_scenes; si++) { /* range-check every scene, use one */
         const cJSON *nodes, *e;
         snprintf(what, sizeof what, "scene %d", si);
-        TRY(j_arr(g, g->j_scenes[si], "nodes", what, &nodes));
+        TEXRES__TRY(j_arr(g, g->j_scenes[si], "nodes", what, &nodes));
         int k = 0;
         cJSON_ArrayForEach(e, nodes)
         {
@@ -1568,7 +1561,7 @@ static texres_result load_scene(gltf *g, const texres_load_options *opts)
         }
     }
     int64_t file_scene;
-    TRY(j_int(g, g->root, "scene", "glTF", false, -1, 0, g->n_scenes - 1, &file_scene));
+    TEXRES__TRY(j_int(g, g->root, "scene", "glTF", false, -1, 0, g->n_scenes - 1, &file_scene));
     int want = opts && opts->scene > 0 ? opts->scene - 1 : -1;
     if (want >= g->n_scenes) {
         r = gerr(g, TEXRES_ERROR_INVALID_ARGUMENT, "scene %d was asked for, the file has %d", want + 1, g->n_scenes);
@@ -1606,8 +1599,8 @@ static texres_result load_scene(gltf *g, const texres_load_options *opts)
         stack[top++] = root;
         while (top > 0) {
             int i = stack[--top];
-            TRY(emit_node(g, i));
-            TRY(emit_light(g, i));
+            TEXRES__TRY(emit_node(g, i));
+            TEXRES__TRY(emit_light(g, i));
             /* children pushed in reverse so that they pop in file order */
             int base = top;
             const cJSON *c, *children = jget(g->nodes[i].json, "children");
@@ -1644,35 +1637,35 @@ texres_result texres__gltf_load(texres_scene *scene, const char *path, const tex
     memcpy(g->dir, path, dn);
     g->dir[dn] = 0;
     if (g->file_size >= 4 && rd_le32(g->file) == GLB_MAGIC)
-        TRY(parse_glb(g));
+        TEXRES__TRY(parse_glb(g));
     else
-        TRY(parse_json(g, g->file, g->file_size));
-    TRY(check_asset(g));
-    TRY(j_table(g, "buffers", &g->j_buffers, &g->n_buffers));
-    TRY(j_table(g, "bufferViews", &g->j_views, &g->n_views));
-    TRY(j_table(g, "accessors", &g->j_accessors, &g->n_accessors));
-    TRY(j_table(g, "images", &g->j_images, &g->n_images));
-    TRY(j_table(g, "textures", &g->j_textures, &g->n_textures));
-    TRY(j_table(g, "materials", &g->j_materials, &g->n_materials));
-    TRY(j_table(g, "meshes", &g->j_meshes, &g->n_meshes));
-    TRY(j_table(g, "nodes", &g->j_nodes, &g->n_nodes));
-    TRY(j_table(g, "cameras", &g->j_cameras, &g->n_cameras));
-    TRY(j_table(g, "scenes", &g->j_scenes, &g->n_scenes));
+        TEXRES__TRY(parse_json(g, g->file, g->file_size));
+    TEXRES__TRY(check_asset(g));
+    TEXRES__TRY(j_table(g, "buffers", &g->j_buffers, &g->n_buffers));
+    TEXRES__TRY(j_table(g, "bufferViews", &g->j_views, &g->n_views));
+    TEXRES__TRY(j_table(g, "accessors", &g->j_accessors, &g->n_accessors));
+    TEXRES__TRY(j_table(g, "images", &g->j_images, &g->n_images));
+    TEXRES__TRY(j_table(g, "textures", &g->j_textures, &g->n_textures));
+    TEXRES__TRY(j_table(g, "materials", &g->j_materials, &g->n_materials));
+    TEXRES__TRY(j_table(g, "meshes", &g->j_meshes, &g->n_meshes));
+    TEXRES__TRY(j_table(g, "nodes", &g->j_nodes, &g->n_nodes));
+    TEXRES__TRY(j_table(g, "cameras", &g->j_cameras, &g->n_cameras));
+    TEXRES__TRY(j_table(g, "scenes", &g->j_scenes, &g->n_scenes));
     const cJSON *arr;
-    TRY(j_arr(g, g->root, "samplers", "glTF", &arr));
+    TEXRES__TRY(j_arr(g, g->root, "samplers", "glTF", &arr));
     g->n_samplers = arr ? cJSON_GetArraySize(arr) : 0;
-    TRY(j_arr(g, g->root, "skins", "glTF", &arr));
+    TEXRES__TRY(j_arr(g, g->root, "skins", "glTF", &arr));
     g->n_skins = arr ? cJSON_GetArraySize(arr) : 0;
 
-    TRY(parse_buffers(g));
-    TRY(parse_accessors(g));
-    TRY(parse_textures(g));
-    TRY(parse_cameras(g));
-    TRY(parse_nodes(g));
-    TRY(load_images(g));
-    TRY(load_materials(g));
-    TRY(load_meshes(g));
-    TRY(load_scene(g, opts));
+    TEXRES__TRY(parse_buffers(g));
+    TEXRES__TRY(parse_accessors(g));
+    TEXRES__TRY(parse_textures(g));
+    TEXRES__TRY(parse_cameras(g));
+    TEXRES__TRY(parse_nodes(g));
+    TEXRES__TRY(load_images(g));
+    TEXRES__TRY(load_materials(g));
+    TEXRES__TRY(load_meshes(g));
+    TEXRES__TRY(load_scene(g, opts));
 fail:
     for (int i = 0; g->buffers && i < g->n_buffers; i++)
         texres__free(ctx, g->buffers[i].owned);

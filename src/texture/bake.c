@@ -102,13 +102,6 @@ typedef struct bake {
     int *order;                  /* work items of a phase, largest first */
 } bake;
 
-#define TRY(x)                                                                                                         \
-    do {                                                                                                               \
-        r = (x);                                                                                                       \
-        if (r != TEXRES_OK)                                                                                            \
-            goto fail;                                                                                                 \
-    } while (0)
-
 static texres_result oom(bake *b) { return texres__error(b->ctx, TEXRES_ERROR_OUT_OF_MEMORY, "bake: out of memory"); }
 
 static const char *scene_name(const bake *b) { return b->scene->path ? b->scene->path : "scene"; }
@@ -464,7 +457,7 @@ static texres_result plan_item(bake *b, item *it, const cJSON *jimage)
                 return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: %s: uri '%.64s' is not a file",
                                      scene_name(b), what, uri->valuestring);
         } else if (j_index(jimage, "bufferView", b->n_views, &view)) {
-            TRY(view_bytes(b, view, &it->src, &it->src_size));
+            TEXRES__TRY(view_bytes(b, view, &it->src, &it->src_size));
         } else {
             return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: %s has neither uri nor bufferView",
                                  scene_name(b), what);
@@ -919,7 +912,7 @@ static texres_result write_external(bake *b)
             const uint8_t *d;
             size_t n;
             output_bytes(it, &d, &n);
-            TRY(write_file(b, it->name, d, n));
+            TEXRES__TRY(write_file(b, it->name, d, n));
         }
         if (it->image < 0)
             continue;
@@ -933,7 +926,7 @@ static texres_result write_external(bake *b)
             return r;
         cJSON_DeleteItemFromObjectCaseSensitive(j, "bufferView");
         if (jget(j, "mimeType"))
-            TRY(set_string(b, j, "mimeType", o->mime));
+            TEXRES__TRY(set_string(b, j, "mimeType", o->mime));
         if (o->action == ACT_SYNTH)
             drop_procedural(j);
     }
@@ -941,7 +934,7 @@ static texres_result write_external(bake *b)
         const cJSON *uri = jget(b->j_buffers[bi], "uri");
         if (!cJSON_IsString(uri) || strncmp(uri->valuestring, "data:", 5) == 0)
             continue;
-        TRY(load_buffer(b, bi));
+        TEXRES__TRY(load_buffer(b, bi));
         char *dec = uri_decode(b->ctx, uri->valuestring);
         char base[NAME_MAX_BASE + 1];
         sanitize_base(dec, "buffer.bin", base);
@@ -949,7 +942,7 @@ static texres_result write_external(bake *b)
         char *name = take_name(b, base, "b_");
         if (!name)
             return oom(b);
-        TRY(write_file(b, name, b->buffer_data[bi], b->buffer_size[bi]));
+        TEXRES__TRY(write_file(b, name, b->buffer_data[bi], b->buffer_size[bi]));
         char *enc = uri_encode(b->ctx, name);
         if (!enc)
             return oom(b);
@@ -1025,7 +1018,7 @@ static texres_result write_glb(bake *b, const char *scene_file)
                 if (view_item[v] >= 0) {
                     output_bytes(&b->items[view_item[v]], &d, &n);
                 } else {
-                    TRY(view_bytes(b, v, &d, &n));
+                    TEXRES__TRY(view_bytes(b, v, &d, &n));
                 }
             } else {
                 while (k < b->n_items && !(b->items[k].dup_of < 0 && b->items[k].image >= 0 && item_view[k] < 0))
@@ -1045,8 +1038,8 @@ static texres_result write_glb(bake *b, const char *scene_file)
             }
             total += n;
             if (pass == 1 && v < b->n_views) {
-                TRY(set_number(b, b->j_views[v], "byteOffset", (double)offs[v]));
-                TRY(set_number(b, b->j_views[v], "byteLength", (double)n));
+                TEXRES__TRY(set_number(b, b->j_views[v], "byteOffset", (double)offs[v]));
+                TEXRES__TRY(set_number(b, b->j_views[v], "byteLength", (double)n));
             } else if (pass == 1) {
                 cJSON *nv = cJSON_CreateObject();
                 if (!nv) {
@@ -1054,9 +1047,9 @@ static texres_result write_glb(bake *b, const char *scene_file)
                     goto fail;
                 }
                 cJSON_AddItemToArray(views_arr, nv);
-                TRY(set_number(b, nv, "buffer", 0));
-                TRY(set_number(b, nv, "byteOffset", (double)offs[v]));
-                TRY(set_number(b, nv, "byteLength", (double)n));
+                TEXRES__TRY(set_number(b, nv, "buffer", 0));
+                TEXRES__TRY(set_number(b, nv, "byteOffset", (double)offs[v]));
+                TEXRES__TRY(set_number(b, nv, "byteLength", (double)n));
             }
         }
         total = (total + 3) & ~(size_t)3;
@@ -1077,8 +1070,8 @@ static texres_result write_glb(bake *b, const char *scene_file)
         int v = item_view[o - b->items];
         cJSON *j = b->j_images[it->image];
         cJSON_DeleteItemFromObjectCaseSensitive(j, "uri");
-        TRY(set_number(b, j, "bufferView", v));
-        TRY(set_string(b, j, "mimeType", o->mime));
+        TEXRES__TRY(set_number(b, j, "bufferView", v));
+        TEXRES__TRY(set_string(b, j, "mimeType", o->mime));
         if (o->action == ACT_SYNTH)
             drop_procedural(j);
     }
@@ -1102,13 +1095,13 @@ static texres_result write_glb(bake *b, const char *scene_file)
     cJSON *b0 = cJSON_GetArrayItem(bufs, 0);
     if (total == 0) /* an empty BIN chunk: a buffer must hold at least one byte */
         total = 4;
-    TRY(set_number(b, b0, "byteLength", (double)total));
+    TEXRES__TRY(set_number(b, b0, "byteLength", (double)total));
     /* other external buffers are copied beside the GLB */
     for (int bi = 1; bi < b->n_buffers; bi++) {
         const cJSON *uri = jget(b->j_buffers[bi], "uri");
         if (!cJSON_IsString(uri) || strncmp(uri->valuestring, "data:", 5) == 0)
             continue;
-        TRY(load_buffer(b, bi));
+        TEXRES__TRY(load_buffer(b, bi));
         char *dec = uri_decode(ctx, uri->valuestring);
         char base[NAME_MAX_BASE + 1];
         sanitize_base(dec, "buffer.bin", base);
@@ -1118,7 +1111,7 @@ static texres_result write_glb(bake *b, const char *scene_file)
             r = oom(b);
             goto fail;
         }
-        TRY(write_file(b, name, b->buffer_data[bi], b->buffer_size[bi]));
+        TEXRES__TRY(write_file(b, name, b->buffer_data[bi], b->buffer_size[bi]));
         char *enc = uri_encode(ctx, name);
         if (!enc) {
             r = oom(b);
@@ -1158,7 +1151,7 @@ container:
         wr_le32(glb + 24 + jpad, GLB_BIN);
         memcpy(glb + 28 + jpad, bin, total);
     }
-    TRY(write_file(b, scene_file, glb, size));
+    TEXRES__TRY(write_file(b, scene_file, glb, size));
 fail:
     cJSON_free(json);
     texres__free(ctx, glb);
@@ -1279,10 +1272,10 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
         b->dir[dn] = 0;
     }
     if (gltf) {
-        TRY(read_scene(b));
-        TRY(table(b, "images", &b->j_images, &b->n_images));
-        TRY(table(b, "bufferViews", &b->j_views, &b->n_views));
-        TRY(table(b, "buffers", &b->j_buffers, &b->n_buffers));
+        TEXRES__TRY(read_scene(b));
+        TEXRES__TRY(table(b, "images", &b->j_images, &b->n_images));
+        TEXRES__TRY(table(b, "bufferViews", &b->j_views, &b->n_views));
+        TEXRES__TRY(table(b, "buffers", &b->j_buffers, &b->n_buffers));
         b->buffer_data = texres__calloc(ctx, (size_t)b->n_buffers + 1, sizeof *b->buffer_data);
         b->buffer_size = texres__calloc(ctx, (size_t)b->n_buffers + 1, sizeof *b->buffer_size);
         if (!b->buffer_data || !b->buffer_size) {
@@ -1360,17 +1353,17 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
         r = oom(b);
         goto fail;
     }
-    TRY(name_items(b));
-    TRY(run_phase(b, 0));
-    TRY(run_phase(b, 1));
-    TRY(load_copy_sources(b));
+    TEXRES__TRY(name_items(b));
+    TEXRES__TRY(run_phase(b, 0));
+    TEXRES__TRY(run_phase(b, 1));
+    TEXRES__TRY(load_copy_sources(b));
 
     if (gltf && b->glb && b->embed) {
-        TRY(write_glb(b, scene_file));
+        TEXRES__TRY(write_glb(b, scene_file));
     } else if (gltf) {
-        TRY(write_external(b));
+        TEXRES__TRY(write_external(b));
         if (b->glb) {
-            TRY(write_glb(b, scene_file)); /* no BIN to embed into: images stay beside it */
+            TEXRES__TRY(write_glb(b, scene_file)); /* no BIN to embed into: images stay beside it */
         } else {
             char *text = cJSON_Print(b->root);
             if (!text) {
@@ -1390,7 +1383,7 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
             size_t n;
             output_bytes(&b->items[i], &d, &n);
             if (b->items[i].dup_of < 0)
-                TRY(write_file(b, b->items[i].name, d, n));
+                TEXRES__TRY(write_file(b, b->items[i].name, d, n));
         }
     }
     {
@@ -1404,7 +1397,7 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
         if (r != TEXRES_OK)
             goto fail;
     }
-    TRY(commit_dir(b));
+    TEXRES__TRY(commit_dir(b));
     tmp_made = false;
 
     if (out_stats) {
