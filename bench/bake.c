@@ -11,6 +11,8 @@
  * the comparisons; says so and skips that part when they are missing. */
 #include "texres/texres.h"
 
+#include "bench.h"
+
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <stdbool.h>
@@ -22,25 +24,6 @@
 #include <unistd.h>
 
 #pragma GCC diagnostic ignored "-Wformat-truncation"
-
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 static int sh(const char *cmd) { return system(cmd); }
 
@@ -67,7 +50,7 @@ static double bake_once(const char *scene_path, const texres_view *view, const c
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", out);
     if (sh(cmd) != 0)
         return -1;
-    double t0 = now_ms();
+    double t0 = bench_now_ms();
     texres_context *ctx = NULL;
     texres_scene *scene = NULL;
     texres_estimate *est = NULL;
@@ -78,7 +61,7 @@ static double bake_once(const char *scene_path, const texres_view *view, const c
         texres_estimate_run(scene, view, 1, NULL, &est) == TEXRES_OK) {
         texres_bake_options bo = {.out_dir = out};
         if (texres_bake(est, &bo, bs) == TEXRES_OK)
-            ms = now_ms() - t0;
+            ms = bench_now_ms() - t0;
     }
     if (ms < 0)
         fprintf(stderr, "bake failed: %s\n", texres_context_error(ctx));
@@ -180,7 +163,7 @@ int main(int argc, char **argv)
         return 1;
     for (int r = 0; r < runs; r++)
         t[r] = bake_once(scene_path, &view, out, &bs);
-    double ours = median(t, runs);
+    double ours = bench_median(t, runs);
 
     /* what it resized, from its report */
     char rp[600];
@@ -249,19 +232,19 @@ int main(int argc, char **argv)
         snprintf(cmd, sizeof cmd, "sh '%s'", list);
         sh(cmd); /* warm-up */
         for (int r = 0; r < runs; r++) {
-            double t0 = now_ms();
+            double t0 = bench_now_ms();
             sh(cmd);
-            tv[r] = now_ms() - t0;
+            tv[r] = bench_now_ms() - t0;
         }
         snprintf(cmd, sizeof cmd, "xargs -P $(nproc) -I{} sh -c {} < '%s'", list);
         for (int r = 0; r < runs; r++) {
-            double t0 = now_ms();
+            double t0 = bench_now_ms();
             sh(cmd);
-            tp[r] = now_ms() - t0;
+            tp[r] = bench_now_ms() - t0;
         }
         printf("| vips thumbnail, the %d resized textures, one process each, one after another | %.0f |\n", nresized,
-               median(tv, runs));
-        printf("| vips thumbnail, the same, $(nproc) processes at a time | %.0f |\n", median(tp, runs));
+               bench_median(tv, runs));
+        printf("| vips thumbnail, the same, $(nproc) processes at a time | %.0f |\n", bench_median(tp, runs));
     }
 
     if (!have("oiiotool")) {

@@ -11,6 +11,8 @@
  * over the tracing time (pre-pass time less the BVH build). */
 #include "texres/texres.h"
 
+#include "bench.h"
+
 #include <math.h>
 #include <spawn.h>
 #include <stdbool.h>
@@ -21,25 +23,6 @@
 #include <time.h>
 
 extern char **environ;
-
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 /* Adds grid copies of every instance so the scene has n*n times the triangles. */
 static int instance_grid(texres_scene *scene, int n)
@@ -99,10 +82,10 @@ static int measure(texres_scene *scene, bool close, float scale, int runs, resul
     texres_estimate_stats st = {0};
     for (int r = -1; r < runs; r++) {
         texres_estimate *est;
-        double t0 = now_ms();
+        double t0 = bench_now_ms();
         if (texres_estimate_run(scene, &view, 1, &o, &est) != TEXRES_OK)
             return -1;
-        double t = now_ms() - t0;
+        double t = bench_now_ms() - t0;
         texres_estimate_get_stats(est, &st);
         texres_estimate_release(est);
         if (r < 0)
@@ -114,10 +97,10 @@ static int measure(texres_scene *scene, bool close, float scale, int runs, resul
     }
     texres_scene_stats ss;
     texres_scene_get_stats(scene, &ss);
-    out->estimate_ms = median(est_ms, runs);
-    out->trace_ms = median(trace, runs);
-    out->build_ms = median(build, runs);
-    out->mrays = median(mr, runs);
+    out->estimate_ms = bench_median(est_ms, runs);
+    out->trace_ms = bench_median(trace, runs);
+    out->build_ms = bench_median(build, runs);
+    out->mrays = bench_median(mr, runs);
     out->rays = st.rays;
     out->hits = st.hits;
     out->triangles = ss.triangles;
@@ -131,13 +114,13 @@ static double run_cli(const char *cli, const char *scene)
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", 1, 0);
     pid_t pid;
-    double t0 = now_ms();
+    double t0 = bench_now_ms();
     if (posix_spawn(&pid, cli, &fa, NULL, argv, environ) != 0)
         return -1;
     int status;
     waitpid(pid, &status, 0);
     posix_spawn_file_actions_destroy(&fa);
-    return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? now_ms() - t0 : -1;
+    return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? bench_now_ms() - t0 : -1;
 }
 
 int main(int argc, char **argv)
@@ -225,7 +208,7 @@ int main(int argc, char **argv)
             lo = fmin(lo, t[r]), hi = fmax(hi, t[r]);
         printf("\n## End to end\n\n`texres estimate StainedGlassLamp.gltf --width 1920 --height 1080` (process start to "
                "exit, default pre-pass 480x270): median %.0f ms (min %.0f, max %.0f)\n",
-               median(t, runs), lo, hi);
+               bench_median(t, runs), lo, hi);
     }
     texres_context_release(ctx);
     return 0;

@@ -7,17 +7,13 @@
  *     specular_bench SHARED_DIR [--runs N] */
 #include "texres/texres.h"
 
+#include "bench.h"
+
 #include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
 
 typedef struct run_result {
     texres_estimate *est;
@@ -48,10 +44,8 @@ static int run(texres_scene *scene, int depth, int runs, run_result *out)
         else
             texres_estimate_release(est);
     }
-    qsort(mr, (size_t)runs, sizeof *mr, cmp_double);
-    qsort(tr, (size_t)runs, sizeof *tr, cmp_double);
-    out->mrays = mr[runs / 2];
-    out->trace_ms = tr[runs / 2];
+    out->mrays = bench_median(mr, runs);
+    out->trace_ms = bench_median(tr, runs);
     return 0;
 }
 

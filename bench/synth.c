@@ -12,23 +12,12 @@
  */
 #include "texres/texres.h"
 
+#include "bench.h"
+
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
-
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
 
 static float *buffer;
 
@@ -38,16 +27,15 @@ static double median_ms(texres_context *ctx, const char *gen, const texres_param
     if (reps > 64)
         reps = 64;
     for (int i = -1; i < reps; i++) {
-        double t0 = now_ms();
+        double t0 = bench_now_ms();
         if (texres_synth_run(ctx, gen, p, n, size, size, 3, buffer) != TEXRES_OK) {
             fprintf(stderr, "synth_bench: %s\n", texres_context_error(ctx));
             exit(1);
         }
         if (i >= 0)
-            t[i] = now_ms() - t0;
+            t[i] = bench_now_ms() - t0;
     }
-    qsort(t, (size_t)reps, sizeof t[0], cmp);
-    return t[reps / 2];
+    return bench_median(t, reps);
 }
 
 int main(int argc, char **argv)
