@@ -35,6 +35,12 @@ texres_result cli_context_create(texres_context **out_ctx);
 bool cli_parse_int(const char *s, long lo, long hi, long *out);
 bool cli_parse_float(const char *s, double lo, double hi, double *out);
 
+/* If argv[*i] is one of the count names (options that take a value), sets
+ * *out_value to the argument after it, advances *i past both and returns 1;
+ * returns 0 when it is none of them; prints "<option> needs a value" and
+ * returns -1 when the value is missing. */
+int cli_option_value(int argc, char **argv, int *i, const char *const *names, size_t count, const char **out_value);
+
 /* View and estimate options shared by estimate, bake, render and experiment
  * (DESIGN §4): --width --height --camera --lookat --up --yfov and the
  * estimate flags. */

@@ -70,17 +70,10 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         "--bias", "--texel-scale", "--min-size", "--max-size", "--round", "--percentile", "--unseen", "--max-layers",
         "--specular-depth", "--mirror-roughness", "--glossy-roughness",
     };
-    bool known = false;
-    for (size_t k = 0; k < sizeof with_value / sizeof with_value[0]; k++)
-        known |= strcmp(opt, with_value[k]) == 0;
-    if (!known)
-        return 0;
-    if (*i + 1 >= argc) {
-        cli_fail(CLI_EXIT_USAGE, "%s needs a value", opt);
-        return -1;
-    }
-    const char *val = argv[*i + 1];
-    *i += 2;
+    const char *val;
+    int got = cli_option_value(argc, argv, i, with_value, sizeof with_value / sizeof with_value[0], &val);
+    if (got <= 0)
+        return got;
     long n;
     double f;
     if (!strcmp(opt, "--width") || !strcmp(opt, "--height")) {
@@ -231,6 +224,23 @@ int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_vie
     *out_views = views;
     *out_count = count;
     return CLI_EXIT_OK;
+}
+
+int cli_option_value(int argc, char **argv, int *i, const char *const *names, size_t count, const char **out_value)
+{
+    const char *opt = argv[*i];
+    size_t k = 0;
+    while (k < count && strcmp(opt, names[k]) != 0)
+        k++;
+    if (k == count)
+        return 0;
+    if (*i + 1 >= argc) {
+        cli_fail(CLI_EXIT_USAGE, "%s needs a value", opt);
+        return -1;
+    }
+    *out_value = argv[*i + 1];
+    *i += 2;
+    return 1;
 }
 
 int cli_scene_arg(const char *cmd, const char *a, const char **scene_path, void (*help)(FILE *))

@@ -39,17 +39,10 @@ int cli_parse_render_option(int argc, char **argv, int *i, texres_render_options
     const char *opt = argv[*i];
     static const char *const with_value[] = {"--spp", "--seed", "--env", "--env-intensity", "--exposure",
                                              "--max-depth", "--clamp", "--texture-filter", "--footprint"};
-    bool known = false;
-    for (size_t k = 0; k < sizeof with_value / sizeof with_value[0]; k++)
-        known |= strcmp(opt, with_value[k]) == 0;
-    if (!known)
-        return 0;
-    if (*i + 1 >= argc) {
-        cli_fail(CLI_EXIT_USAGE, "%s needs a value", opt);
-        return -1;
-    }
-    const char *val = argv[*i + 1];
-    *i += 2;
+    const char *val;
+    int got = cli_option_value(argc, argv, i, with_value, sizeof with_value / sizeof with_value[0], &val);
+    if (got <= 0)
+        return got;
     long n;
     double f;
     if (!strcmp(opt, "--spp")) {
