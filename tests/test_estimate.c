@@ -275,50 +275,58 @@ static void choose_rounding(void)
     texres_texture_desc img = {.source = TEXRES_SOURCE_IMAGE, .width = 2048, .height = 1024, .bytes_per_channel = 1};
     int s[2];
     double d[2] = {300, 300};
-    texres__choose_size(&img, d, true, 0, &o, s);
+    texres__choose_size(&img, d, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 512); /* 2048 / 4 >= 300 */
     CHECK_EQ_INT(s[1], 512); /* 1024 / 2 */
     o.round = TEXRES_ROUND_POW2;
-    texres__choose_size(&img, d, true, 0, &o, s);
+    texres__choose_size(&img, d, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 512);
     o.round = TEXRES_ROUND_MULT4;
-    texres__choose_size(&img, d, true, 0, &o, s);
+    texres__choose_size(&img, d, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 300);
     d[0] = 301.5;
-    texres__choose_size(&img, d, true, 0, &o, s);
+    texres__choose_size(&img, d, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 304);
     o.round = TEXRES_ROUND_EXACT;
-    texres__choose_size(&img, d, true, 0, &o, s);
+    texres__choose_size(&img, d, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 302);
     /* never upscale an image; min size; bias doubles per level */
     o.round = TEXRES_ROUND_MIP;
     double big[2] = {1e5, 1e5}, tiny[2] = {1, 1};
-    texres__choose_size(&img, big, true, 0, &o, s);
+    texres__choose_size(&img, big, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 2048);
     CHECK_EQ_INT(s[1], 1024);
-    texres__choose_size(&img, tiny, true, 0, &o, s);
+    texres__choose_size(&img, tiny, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 32);
     CHECK_EQ_INT(s[1], 32);
     double d2[2] = {200, 200};
-    texres__choose_size(&img, d2, true, 1, &o, s);
+    texres__choose_size(&img, d2, TEXRES__DEMAND_MEASURED, 1, &o, s);
     CHECK_EQ_INT(s[0], 512); /* 400 -> 512 */
     /* float noise just above a mip size does not double it */
     double exact[2] = {256.0 * 1.001, 256};
-    texres__choose_size(&img, exact, true, 0, &o, s);
+    texres__choose_size(&img, exact, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 256);
     /* a procedural texture is capped by max_size, not by its reference */
     texres_texture_desc proc = {.source = TEXRES_SOURCE_PROCEDURAL, .width = 512, .height = 512};
-    texres__choose_size(&proc, d, true, 0, &o, s);
+    texres__choose_size(&proc, d, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 512);
     double d3[2] = {3000, 3000};
-    texres__choose_size(&proc, d3, true, 0, &o, s);
+    texres__choose_size(&proc, d3, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 4096);
     /* isotropic keeps the aspect with one mip level */
     o.filter = TEXRES_FILTER_ISOTROPIC;
     double d4[2] = {300, 40};
-    texres__choose_size(&img, d4, true, 0, &o, s);
+    texres__choose_size(&img, d4, TEXRES__DEMAND_MEASURED, 0, &o, s);
     CHECK_EQ_INT(s[0], 512);
     CHECK_EQ_INT(s[1], 256);
+    /* seen where nothing could be measured: kept whole even under --unseen min */
+    o.unseen = TEXRES_UNSEEN_MIN;
+    texres__choose_size(&img, d4, TEXRES__DEMAND_UNKNOWN, 0, &o, s);
+    CHECK_EQ_INT(s[0], 2048);
+    CHECK_EQ_INT(s[1], 1024);
+    texres__choose_size(&img, d4, TEXRES__DEMAND_UNSEEN, 0, &o, s);
+    CHECK_EQ_INT(s[0], 32);
+    CHECK_EQ_INT(s[1], 32);
 }
 
 static void density_formulas(void)

@@ -179,15 +179,16 @@ static int round_axis(double want, int orig, const texres_estimate_options *o, i
     }
 }
 
-void texres__choose_size(const texres_texture_desc *tex, const double density[2], bool seen, float bias,
+void texres__choose_size(const texres_texture_desc *tex, const double density[2], texres__demand demand, float bias,
                          const texres_estimate_options *o, int out[2])
 {
     int orig[2] = {tex->width, tex->height};
     bool image = tex->source == TEXRES_SOURCE_IMAGE && orig[0] > 0 && orig[1] > 0;
     int k[2];
-    if (!seen) {
+    if (demand != TEXRES__DEMAND_MEASURED) {
+        bool keep = demand == TEXRES__DEMAND_UNKNOWN || o->unseen == TEXRES_UNSEEN_KEEP;
         for (int a = 0; a < 2; a++) {
-            if (o->unseen == TEXRES_UNSEEN_KEEP && orig[a] > 0)
+            if (keep && orig[a] > 0)
                 out[a] = orig[a];
             else
                 out[a] = round_axis(0, image ? orig[a] : 0, o, &k[a]);
@@ -550,15 +551,10 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         }
         res->original[0] = tex->desc.width;
         res->original[1] = tex->desc.height;
-        if (res->seen && !dense) {
-            /* Seen only where no density could be measured (edge-on, or UV
-             * degenerate): nothing says it can shrink, so it keeps its size. */
-            texres_estimate_options keep = est->opts;
-            keep.unseen = TEXRES_UNSEEN_KEEP;
-            texres__choose_size(&tex->desc, res->density, false, res->bias, &keep, res->chosen);
-        } else {
-            texres__choose_size(&tex->desc, res->density, dense, res->bias, &est->opts, res->chosen);
-        }
+        texres__demand demand = dense       ? TEXRES__DEMAND_MEASURED
+                                : res->seen ? TEXRES__DEMAND_UNKNOWN
+                                            : TEXRES__DEMAND_UNSEEN;
+        texres__choose_size(&tex->desc, res->density, demand, res->bias, &est->opts, res->chosen);
         res->bytes_original = texture_bytes(&tex->desc, tex->desc.width, tex->desc.height);
         res->bytes_chosen = texture_bytes(&tex->desc, res->chosen[0], res->chosen[1]);
         total_orig += res->bytes_original;

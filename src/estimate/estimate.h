@@ -56,8 +56,16 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
 bool texres__sample_density(const float jac[4], const float linear[4], texres_filter filter, const double ref[2],
                             double out[2]);
 
+/* What the pre-pass learned about a texture's demand. */
+typedef enum texres__demand {
+    TEXRES__DEMAND_UNSEEN = 0,    /* no sample: opts->unseen decides */
+    TEXRES__DEMAND_UNKNOWN,       /* seen, but only where no density could be measured
+                                     (edge-on, UV-degenerate): nothing says it can shrink */
+    TEXRES__DEMAND_MEASURED,      /* density holds it */
+} texres__demand;
+
 /* Size for one texture from its density and what it is. */
-void texres__choose_size(const texres_texture_desc *tex, const double density[2], bool seen, float bias,
+void texres__choose_size(const texres_texture_desc *tex, const double density[2], texres__demand demand, float bias,
                          const texres_estimate_options *opts, int out_size[2]);
 
 #endif
