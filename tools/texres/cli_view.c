@@ -217,8 +217,7 @@ int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_vie
             w->kind = TEXRES_VIEW_CAMERA;
             w->camera = (int)n;
         } else {
-            w->kind = st.cameras ? TEXRES_VIEW_CAMERA : TEXRES_VIEW_FRAME;
-            w->camera = 0;
+            w->kind = TEXRES_VIEW_AUTO; /* the library's rule: camera 0, else framing */
         }
     }
     *out_views = views;
