@@ -31,10 +31,11 @@ typedef struct texres__sample {
     int32_t material;             /* -1: default material */
     float weight;                 /* final pixels it stands for */
     uint8_t uv_mask;              /* bit k: jac[k] is valid */
+    uint8_t uv_at_mask;           /* bit k: uv[k] is valid (set even where jac[k] is not) */
     uint8_t layer;                /* surfaces passed before this one (BLEND, thin glass, masked out, specular) */
     uint8_t flags;                /* TEXRES__SAMPLE_* */
-    uint8_t pad;
     float jac[TEXRES_MAX_UV_SETS][4]; /* du/dx, du/dy, dv/dx, dv/dy per final pixel */
+    float uv[TEXRES_MAX_UV_SETS][2];  /* texture coordinates at the hit, before the slot's transform */
 } texres__sample;
 
 /* Where a backend delivers its samples: emit is called on worker threads,

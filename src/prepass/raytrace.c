@@ -199,6 +199,16 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
         s->layer = path->layer;
         if (path->specular)
             s->flags |= TEXRES__SAMPLE_SPECULAR;
+        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++) {
+            if (!(mat->uv_set_mask & (1u << k)) || !m->uvs[k])
+                continue;
+            /* where on the texture: the content analysis weighs its tiles by this */
+            const float *T = m->uvs[k];
+            float bu = rh->hit.u, bv = rh->hit.v, bw = 1 - bu - bv;
+            for (int c = 0; c < 2; c++)
+                s->uv[k][c] = bw * T[tri[0] * 2 + c] + bu * T[tri[1] * 2 + c] + bv * T[tri[2] * 2 + c];
+            s->uv_at_mask |= (uint8_t)(1u << k);
+        }
         if (diff_ok) {
             s->flags |= TEXRES__SAMPLE_DIFF_OK;
             for (int k = 0; k < TEXRES_MAX_UV_SETS; k++) {
