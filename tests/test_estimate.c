@@ -166,7 +166,7 @@ static void hidden_texture_unseen(void)
     int front = add_texture(&f, "front", 1024, 1024);
     add_screen_quad(&f, 10.0, 200, 0, 0, 1, 1, add_material(&f, hidden, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
     add_screen_quad(&f, 3.0, 600, 0, 0, 1, 1, add_material(&f, front, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
-    texres_estimate_options o = {.prepass_scale = 0.5f};
+    texres_estimate_options o = {.prepass_scale = 0.5f, .size_mode = TEXRES_SIZE_GEOMETRIC};
     texres_estimate *est = NULL;
     REQUIRE(run(&f, &o, &est));
     texres_texture_result r = result_of(est, hidden);
@@ -182,6 +182,14 @@ static void hidden_texture_unseen(void)
     r = result_of(est, hidden);
     CHECK_EQ_INT(r.chosen[0], 16);
     CHECK_EQ_INT(r.chosen[1], 16);
+    texres_estimate_release(est);
+    /* the content-aware default: unseen textures are cut to 128 on their
+     * longer side, aspect kept */
+    o = (texres_estimate_options){.prepass_scale = 0.5f};
+    REQUIRE(run(&f, &o, &est));
+    r = result_of(est, hidden);
+    CHECK_EQ_INT(r.chosen[0], 128);
+    CHECK_EQ_INT(r.chosen[1], 64);
     texres_estimate_release(est);
     fixture_free(&f);
 }

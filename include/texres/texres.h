@@ -315,10 +315,44 @@ typedef enum texres_round {
 } texres_round;
 
 typedef enum texres_unseen {
-    TEXRES_UNSEEN_DEFAULT = 0,    /* keep */
+    TEXRES_UNSEEN_DEFAULT = 0,    /* geometric sizing: keep; the others: cap */
     TEXRES_UNSEEN_KEEP,           /* unseen textures keep their original size */
     TEXRES_UNSEEN_MIN,            /* unseen textures shrink to min_size */
+    /* unseen textures are cut to the largest mip level not over unseen_size
+     * on either side: they only show in indirect light and glossy
+     * reflections rougher than glossy_roughness, which blur them (see
+     * docs/estimate.md) */
+    TEXRES_UNSEEN_CAP,
 } texres_unseen;
+
+/* How sizes are chosen from the pre-pass. */
+typedef enum texres_size_mode {
+    TEXRES_SIZE_DEFAULT = 0,      /* target_mse */
+    /* The paper's: the largest need over the samples (or a percentile),
+     * whatever the texture holds there. */
+    TEXRES_SIZE_GEOMETRIC,
+    /* Content-aware: the least memory whose predicted MSE of the final
+     * picture stays under target_mse. */
+    TEXRES_SIZE_TARGET_MSE,
+    /* Content-aware: the least predicted MSE within budget_bytes. */
+    TEXRES_SIZE_BUDGET,
+    /* Every texture cut to the largest mip level not over `cap` texels on
+     * either side, whatever the view (gltf-transform's resize), with its
+     * predicted MSE: the blind baseline. */
+    TEXRES_SIZE_CAP,
+} texres_size_mode;
+
+/* How the renderer that will use the textures reconstructs them: it
+ * decides how much detail finer than a pixel still shows. */
+typedef enum texres_renderer_profile {
+    TEXRES_RENDERER_DEFAULT = 0,  /* mipmap */
+    /* Filtered lookups at the pixel's footprint (texres render, GPU
+     * trilinear/anisotropic, OIIO/Arnold/RenderMan texture systems). */
+    TEXRES_RENDERER_MIPMAP,
+    /* Point sampling under a pixel filter, no mip maps (Blender Cycles
+     * before 5.2): part of the detail above a pixel's need still shows. */
+    TEXRES_RENDERER_POINT,
+} texres_renderer_profile;
 
 /* Where a view looks from. */
 typedef enum texres_view_kind {
@@ -362,12 +396,32 @@ typedef struct texres_estimate_options {
      * mirror_roughness) they are near-specular and followed in the mirror
      * direction too, as LuxCore does, with the mirror's footprint. */
     float mirror_roughness, glossy_roughness;
+
+    /* Content-aware sizing (docs/estimate.md, "Error model"). */
+    texres_size_mode size_mode;
+    double target_mse;            /* whole picture, 8-bit scale; 0: 0.5 */
+    uint64_t budget_bytes;        /* TEXRES_SIZE_BUDGET: texture bytes as the report counts them */
+    int cap;                      /* TEXRES_SIZE_CAP: texels per side; 0: 1024 */
+    int unseen_size;              /* TEXRES_UNSEEN_CAP: texels per side; 0: 128 */
+    texres_renderer_profile renderer;
+    /* Per-kind sensitivity: MSE of the shaded pixel per unit of MSE in the
+     * map (8-bit scale), for kinds whose bit is set in sensitivity_set; the
+     * others get texres_estimate_default_sensitivity (measured). */
+    float sensitivity[TEXRES_KIND_COUNT];
+    uint32_t sensitivity_set;
+    /* Folder of the content-analysis cache: NULL: $XDG_CACHE_HOME/texres,
+     * else ~/.cache/texres; no_cache: neither read nor written. */
+    const char *cache_dir;
+    int no_cache;
 } texres_estimate_options;
 
 #define TEXRES_SPECULAR_OFF (-1)
 
 /* Default bias for a kind: +1 for normal maps (clearcoat normal too), 0 otherwise. */
 float texres_estimate_default_bias(texres_kind kind);
+/* The measured sensitivity of a kind (docs/estimate.md): how much a unit of
+ * MSE in the map moves the MSE of the shaded pixel. */
+float texres_estimate_default_sensitivity(texres_kind kind);
 
 typedef struct texres_estimate texres_estimate;
 
@@ -385,6 +439,17 @@ typedef struct texres_texture_result {
     float bias;                   /* the bias applied (max over its kinds) */
     uint64_t bytes_original;      /* w*h*4*bytes_per_channel */
     uint64_t bytes_chosen;
+    /* The paper's geometric size (maximum need, bias, clamping, rounding),
+     * whatever the sizing mode; under_need: the need is above the original
+     * (the texture cannot give what the view resolves). */
+    int geometric[2];
+    int under_need;
+    /* Content-aware sizing: analyzed is non-zero when the texture's content
+     * was measured (decoded, or read from the cache); predicted_mse is the
+     * predicted MSE of the final picture its chosen size costs (8-bit
+     * scale), negative when it cannot be predicted (not analyzed). */
+    int analyzed;
+    double predicted_mse;
 } texres_texture_result;
 
 typedef struct texres_estimate_stats {
@@ -399,6 +464,10 @@ typedef struct texres_estimate_stats {
     uint64_t specular_rays;       /* rays spawned by reflection or refraction */
     double build_ms;              /* of prepass_ms: the backend's set-up (BVH build, alpha masks decoded) */
     double prepass_ms, estimate_ms;
+    double analysis_ms;           /* of estimate_ms: content analysis (decodes, or cache reads) */
+    int analyzed, cache_hits;     /* textures analyzed; of them, read from the cache */
+    int under_need;               /* textures whose need is above their original */
+    double predicted_mse;         /* sum over the textures (those analyzed) */
     uint64_t bytes_original, bytes_chosen;
     texres_estimate_options options;  /* with every default resolved */
 } texres_estimate_stats;
@@ -419,6 +488,12 @@ void texres_estimate_get_stats(const texres_estimate *est, texres_estimate_stats
  * just enough there, 1 = half would do, ...; NAN where no texture is seen.
  * Only the first view, and only when the estimate ran with keep_levels.
  * out_levels: prepass_width*prepass_height floats, row-major. */
+/* Predicted MSE of the final picture (8-bit scale) if texture id were made
+ * at width x height (mip levels of its original along each axis; other
+ * sizes take the next finer level), from the content analysis and the
+ * demand the pre-pass saw. TEXRES_ERROR_UNSUPPORTED when the texture was
+ * not analyzed (geometric mode, undecodable, unseen). */
+texres_result texres_estimate_predict(const texres_estimate *est, int id, int width, int height, double *out_mse);
 texres_result texres_estimate_get_levels(const texres_estimate *est, float *out_levels, size_t count);
 
 /* Writes the JSON report of DESIGN §4 to path (through a temporary file that

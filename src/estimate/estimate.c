@@ -4,8 +4,11 @@
  * merged), then choose sizes. Every reduction is order-independent, so the
  * result is the same for any thread count. */
 #include "estimate.h"
+#include "../texture/texture.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 float texres_estimate_default_bias(texres_kind kind)
@@ -43,9 +46,16 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
         o->filter = TEXRES_FILTER_ANISOTROPIC;
     if (o->filter != TEXRES_FILTER_ANISOTROPIC && o->filter != TEXRES_FILTER_ISOTROPIC)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown filter %d", (int)o->filter);
+    if (o->size_mode == TEXRES_SIZE_DEFAULT)
+        o->size_mode = TEXRES_SIZE_TARGET_MSE;
+    if (o->size_mode < TEXRES_SIZE_GEOMETRIC || o->size_mode > TEXRES_SIZE_CAP)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown size mode %d", (int)o->size_mode);
+    bool geometric = o->size_mode == TEXRES_SIZE_GEOMETRIC;
     for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
+        /* The default bias is the geometric estimate's guard for normal
+         * maps; the error model weighs them by their sensitivity instead. */
         if (!(o->bias_set & (1u << k)))
-            o->bias[k] = texres_estimate_default_bias((texres_kind)k);
+            o->bias[k] = geometric ? texres_estimate_default_bias((texres_kind)k) : 0.0f;
         if (!(o->bias[k] >= -16 && o->bias[k] <= 16))
             return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: bias %g for %s is out of [-16, 16]",
                                  (double)o->bias[k], texres_kind_name((texres_kind)k));
@@ -73,9 +83,36 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: percentile %g is not in (0, 100]",
                              (double)o->percentile);
     if (o->unseen == TEXRES_UNSEEN_DEFAULT)
-        o->unseen = TEXRES_UNSEEN_KEEP;
-    if (o->unseen != TEXRES_UNSEEN_KEEP && o->unseen != TEXRES_UNSEEN_MIN)
+        o->unseen = geometric ? TEXRES_UNSEEN_KEEP : TEXRES_UNSEEN_CAP;
+    if (o->unseen < TEXRES_UNSEEN_KEEP || o->unseen > TEXRES_UNSEEN_CAP)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown unseen policy %d", (int)o->unseen);
+    if (o->unseen_size == 0)
+        o->unseen_size = 128;
+    if (o->cap == 0)
+        o->cap = 1024;
+    if (o->unseen_size < 1 || o->unseen_size > 65536 || o->cap < 1 || o->cap > 65536)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unseen size %d / cap %d are out of range",
+                             o->unseen_size, o->cap);
+    if (o->target_mse == 0)
+        o->target_mse = 0.5;
+    if (!(o->target_mse > 0 && o->target_mse < 65025))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: target MSE %g is not in (0, 65025)",
+                             o->target_mse);
+    if (o->size_mode == TEXRES_SIZE_BUDGET && o->budget_bytes == 0)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: a budget of 0 bytes");
+    if (o->renderer == TEXRES_RENDERER_DEFAULT)
+        o->renderer = TEXRES_RENDERER_MIPMAP;
+    if (o->renderer != TEXRES_RENDERER_MIPMAP && o->renderer != TEXRES_RENDERER_POINT)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown renderer profile %d",
+                             (int)o->renderer);
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
+        if (!(o->sensitivity_set & (1u << k)))
+            o->sensitivity[k] = texres_estimate_default_sensitivity((texres_kind)k);
+        if (!(o->sensitivity[k] >= 0 && o->sensitivity[k] <= 1000))
+            return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: sensitivity %g for %s is out of [0, 1000]",
+                                 (double)o->sensitivity[k], texres_kind_name((texres_kind)k));
+    }
+    o->sensitivity_set = (1u << TEXRES_KIND_COUNT) - 1;
     if (o->max_layers == 0)
         o->max_layers = 8;
     if (o->max_layers < 1 || o->max_layers > 64)
@@ -179,14 +216,30 @@ static int round_axis(double want, int orig, const texres_estimate_options *o, i
     }
 }
 
+int texres__cap_level(const int orig[2], int cap, int min_size)
+{
+    int k = 0;
+    while (((orig[0] >> k) > cap || (orig[1] >> k) > cap) && (orig[0] >> (k + 1)) >= 1 && (orig[1] >> (k + 1)) >= 1 &&
+           (orig[0] >> (k + 1)) >= (min_size < orig[0] ? min_size : orig[0]) &&
+           (orig[1] >> (k + 1)) >= (min_size < orig[1] ? min_size : orig[1]))
+        k++;
+    return k;
+}
+
 void texres__choose_size(const texres_texture_desc *tex, const double density[2], texres__demand demand, float bias,
                          const texres_estimate_options *o, int out[2])
 {
     int orig[2] = {tex->width, tex->height};
     bool image = tex->source == TEXRES_SOURCE_IMAGE && orig[0] > 0 && orig[1] > 0;
     int k[2];
+    if (demand == TEXRES__DEMAND_UNSEEN && o->unseen == TEXRES_UNSEEN_CAP && image) {
+        int kk = texres__cap_level(orig, o->unseen_size, o->min_size);
+        out[0] = orig[0] >> kk;
+        out[1] = orig[1] >> kk;
+        return;
+    }
     if (demand != TEXRES__DEMAND_MEASURED) {
-        bool keep = demand == TEXRES__DEMAND_UNKNOWN || o->unseen == TEXRES_UNSEEN_KEEP;
+        bool keep = demand == TEXRES__DEMAND_UNKNOWN || o->unseen != TEXRES_UNSEEN_MIN;
         for (int a = 0; a < 2; a++) {
             if (keep && orig[a] > 0)
                 out[a] = orig[a];
@@ -327,11 +380,53 @@ static int hist_bin(double d)
 typedef struct reducer {
     const texres_scene *scene;
     const mat_groups *groups;
+    const texres__curve_plan *plans; /* per texture */
+    texres_renderer_profile profile;
     texres_filter filter;
     size_t texture_count;
     texres__accum *acc;           /* [worker * texture_count + texture] */
     texres__sample_block *kept;   /* [worker], or NULL */
 } reducer;
+
+/* Texture coordinates of group g at the sample, after its first slot's
+ * transform that has them; false when none has. */
+static bool group_uv(const texres_scene *scene, const texres__sample *s, const tex_group *g, float out[2])
+{
+    const texres__material *mat = &scene->materials[s->material];
+    for (int i = 0; i < g->slot_count; i++) {
+        const texres_texture_slot *sl = &mat->desc.slots[g->slots[i]];
+        if (!(s->uv_at_mask & (1u << sl->uv_set)))
+            continue;
+        const float *L = mat->slot_linear[g->slots[i]], *uv = s->uv[sl->uv_set];
+        out[0] = sl->offset[0] + L[0] * uv[0] + L[1] * uv[1];
+        out[1] = sl->offset[1] + L[2] * uv[0] + L[3] * uv[1];
+        return true;
+    }
+    return false;
+}
+
+/* Adds a sample's demand to its tile's band weights (texres__accum.bandw).
+ * UVs repeat (glTF's default sampler). */
+static void add_demand(const texres__curve_plan *p, uint64_t *bw, const float uv[2], const double d[2], uint64_t w,
+                       texres_renderer_profile profile)
+{
+    int tile[2];
+    for (int a = 0; a < 2; a++) {
+        double f = (double)uv[a] - floor((double)uv[a]);
+        int t = (int)(f * p->tiles[a]);
+        tile[a] = t >= 0 && t < p->tiles[a] ? t : t >= p->tiles[a] ? p->tiles[a] - 1 : 0;
+    }
+    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
+    size_t ti = (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0];
+    for (int a = 0; a < 2; a++) {
+        double n = log2((double)p->ref[a] / (d[a] * p->gain));
+        for (int k = 0; k < p->bands; k++) {
+            double f = texres__band_share(profile, k, n);
+            if (f > 0)
+                bw[((size_t)a * (size_t)p->bands + (size_t)k) * ntiles + ti] += f >= 1 ? w : (uint64_t)llround((double)w * f);
+        }
+    }
+}
 
 static bool reduce_sample(void *user, int worker, const texres__sample *s)
 {
@@ -350,6 +445,9 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
             continue;
         a->dense_samples++;
         a->weight += w;
+        float uv[2];
+        if (a->bandw && group_uv(rd->scene, s, &mg->groups[g], uv))
+            add_demand(&rd->plans[mg->groups[g].texture], a->bandw, uv, d, w, rd->profile);
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > a->max[ax])
                 a->max[ax] = d[ax];
@@ -379,6 +477,12 @@ static void accum_merge(texres__accum *dst, const texres__accum *src)
     if (dst->hist && src->hist)
         for (int b = 0; b < 2 * TEXRES__HIST_BINS; b++)
             dst->hist[b] += src->hist[b];
+}
+
+static void bandw_merge(uint64_t *dst, const uint64_t *src, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        dst[i] += src[i];
 }
 
 /* The density below which `percentile` of the pixels' demand lies. */
@@ -436,13 +540,306 @@ static void compute_levels(texres_estimate *est, const mat_groups *groups, const
 static void free_reduction(texres_context *ctx, texres__accum *acc, size_t nacc, texres__sample_block *kept, int workers)
 {
     if (acc)
-        for (size_t t = 0; t < nacc; t++)
+        for (size_t t = 0; t < nacc; t++) {
             texres__free(ctx, acc[t].hist);
+            texres__free(ctx, acc[t].bandw);
+        }
     texres__free(ctx, acc);
     if (kept)
         for (int w = 0; w < workers; w++)
             texres__free(ctx, kept[w].data);
     texres__free(ctx, kept);
+}
+
+/* ---- content-aware sizing: plans, analysis, choice */
+
+static uint32_t texture_kinds(const texres_scene *scene, int t)
+{
+    uint32_t kinds = 0;
+    for (size_t m = 0; m < scene->material_count; m++)
+        for (int s = 0; s < scene->materials[m].desc.slot_count; s++)
+            if (scene->materials[m].desc.slots[s].texture == t)
+                kinds |= 1u << scene->materials[m].desc.slots[s].kind;
+    return kinds;
+}
+
+/* The largest bias of a texture's kinds (0 for none). */
+static float kinds_bias(uint32_t kinds, const texres_estimate_options *o)
+{
+    float bias = -INFINITY;
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++)
+        if ((kinds & (1u << k)) && o->bias[k] > bias)
+            bias = o->bias[k];
+    return isfinite(bias) ? bias : 0;
+}
+
+static texres__resize_kind resize_kind(uint32_t kinds)
+{
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++)
+        if ((kinds & (1u << k)) && texres__kind_is_color((texres_kind)k))
+            return TEXRES__RESIZE_COLOR;
+    if (kinds & ((1u << TEXRES_KIND_NORMAL) | (1u << TEXRES_KIND_CLEARCOAT_NORMAL)))
+        return TEXRES__RESIZE_NORMAL;
+    return TEXRES__RESIZE_DATA;
+}
+
+/* Which textures gather demand by tile: images of known size and
+ * procedural textures (at their reference size), when sizes are not
+ * geometric. */
+static void make_plans(const texres_scene *scene, const texres_estimate_options *o, texres__curve_plan *plans)
+{
+    for (size_t t = 0; t < scene->texture_count; t++) {
+        const texres_texture_desc *d = &scene->textures[t].desc;
+        texres__curve_plan *p = &plans[t];
+        memset(p, 0, sizeof *p);
+        if (o->size_mode == TEXRES_SIZE_GEOMETRIC)
+            continue;
+        if (d->source == TEXRES_SOURCE_IMAGE) {
+            if (d->width <= 0 || d->height <= 0)
+                continue;
+            p->ref[0] = d->width;
+            p->ref[1] = d->height;
+        } else {
+            p->ref[0] = d->width > 0 ? d->width : TEXRES__DEFAULT_REFERENCE;
+            p->ref[1] = d->height > 0 ? d->height : TEXRES__DEFAULT_REFERENCE;
+        }
+        uint32_t kinds = texture_kinds(scene, (int)t);
+        if (!kinds)
+            continue;
+        texres__content_layout(p->ref[0], p->ref[1], p->tiles, &p->bands);
+        p->gain = pow(2.0, kinds_bias(kinds, o)) * o->texel_scale;
+        p->active = p->bands > 0;
+    }
+}
+
+/* The cache folder the options name (NULL: none). */
+static const char *cache_folder(const texres_estimate_options *o, char *buf, size_t n)
+{
+    if (o->no_cache)
+        return NULL;
+    if (o->cache_dir && *o->cache_dir)
+        return o->cache_dir;
+    const char *x = getenv("XDG_CACHE_HOME"), *home = getenv("HOME");
+    if (x && *x)
+        snprintf(buf, n, "%s/texres", x);
+    else if (home && *home)
+        snprintf(buf, n, "%s/.cache/texres", home);
+    else
+        return NULL;
+    return buf;
+}
+
+typedef struct analysis_job {
+    texres_scene *scene;
+    const texres__curve_plan *plans;
+    const bool *wanted;
+    const char *cache;            /* folder or NULL */
+    texres__content *content;     /* per texture */
+    texres_result *results;
+    char (*errors)[TEXRES__ERROR_MAX];
+    uint8_t *hit;                 /* read from the cache */
+} analysis_job;
+
+/* The cache key of texture t made as kind: its bytes (images), its
+ * generator, parameters and size (built-in procedural), its command; 0
+ * for a callback, which cannot be named. */
+static uint64_t content_key(const texres__texture *t, const uint8_t *bytes, size_t size, texres__resize_kind kind,
+                            const int ref[2])
+{
+    uint64_t seed = (uint64_t)kind * 0x100000001b3ull + (uint64_t)ref[0] * 65537u + (uint64_t)ref[1];
+    if (t->desc.source == TEXRES_SOURCE_IMAGE)
+        return texres__hash64(bytes, size, seed) | 1;
+    if (t->desc.source == TEXRES_SOURCE_COMMAND && t->command)
+        return texres__hash64(t->command, strlen(t->command), seed ^ 0xc0ffee) | 1;
+    if (t->desc.synthesize || !t->generator)
+        return 0;
+    uint64_t h = texres__hash64(t->generator, strlen(t->generator), seed ^ 0x9e4e);
+    for (int i = 0; i < t->desc.param_count; i++) {
+        h = texres__hash64(t->desc.params[i].key, strlen(t->desc.params[i].key), h);
+        h = texres__hash64(t->desc.params[i].value, strlen(t->desc.params[i].value), h);
+    }
+    return h | 1;
+}
+
+static void analyze_one(void *user, int index, int worker)
+{
+    (void)worker;
+    analysis_job *job = user;
+    if (!job->wanted[index])
+        return;
+    texres_context *ctx = job->scene->ctx;
+    const texres__texture *t = &job->scene->textures[index];
+    const texres__curve_plan *p = &job->plans[index];
+    texres__resize_kind kind = resize_kind(texture_kinds(job->scene, index));
+    const uint8_t *bytes = NULL;
+    size_t size = 0;
+    uint8_t *owned = NULL;
+    texres__pixels px = {0};
+    const char *name = t->name ? t->name : "texture";
+    texres_result r = TEXRES_OK;
+    if (t->desc.source == TEXRES_SOURCE_IMAGE)
+        TEXRES__TRY(texres__texture_read(ctx, t, &bytes, &size, &owned));
+    uint64_t key = content_key(t, bytes, size, kind, p->ref);
+    if (job->cache && key &&
+        texres__content_cache_load(ctx, job->cache, key, p->ref[0], p->ref[1], &job->content[index]) == TEXRES_OK) {
+        job->hit[index] = 1; /* nothing to decode */
+        goto fail;
+    }
+    TEXRES__TRY(texres__texture_pixels(ctx, t, bytes, size, &px));
+    if (px.bytes_per_channel == 4) {
+        /* float (HDR) values have no 8-bit scale until a tone map says one */
+        r = texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: a float image has no 8-bit scale to measure", name);
+        goto fail;
+    }
+    if (px.width != p->ref[0] || px.height != p->ref[1]) {
+        r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: decodes to %dx%d, its header says %dx%d", name,
+                          px.width, px.height, p->ref[0], p->ref[1]);
+        goto fail;
+    }
+    TEXRES__TRY(texres__content_analyze(ctx, &px, kind, 1, name, &job->content[index]));
+    if (job->cache && key && texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK)
+        snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error); /* a warning only */
+fail:
+    if (r != TEXRES_OK)
+        snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error);
+    job->results[index] = r;
+    texres__pixels_free(ctx, &px);
+    texres__free(ctx, owned);
+}
+
+/* Measures the content of every texture in wanted (in parallel, one
+ * texture per worker), into content[]. A texture that cannot be analyzed
+ * is left empty, with a warning: geometry sizes it. */
+static texres_result analyze_textures(texres_estimate *est, const texres__curve_plan *plans, const bool *wanted,
+                                      texres__content *content)
+{
+    texres_context *ctx = est->ctx;
+    size_t nt = est->scene->texture_count;
+    char buf[4096];
+    analysis_job job = {.scene = est->scene, .plans = plans, .wanted = wanted,
+                        .cache = cache_folder(&est->opts, buf, sizeof buf), .content = content};
+    job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
+    job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
+    job.hit = texres__calloc(ctx, nt + 1, 1);
+    texres_result r = TEXRES_OK;
+    if (!job.results || !job.errors || !job.hit) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto done;
+    }
+    if (texres__parallel_for(ctx, (int)nt, analyze_one, &job, "analysis")) {
+        r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "estimate: cancelled");
+        goto done;
+    }
+    for (size_t t = 0; t < nt; t++) {
+        if (job.results[t] == TEXRES_ERROR_OUT_OF_MEMORY) {
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s", job.errors[t]);
+            goto done;
+        }
+        if (job.results[t] != TEXRES_OK)
+            texres__log(ctx, TEXRES_LOG_WARNING, "%s; sized by geometry alone", job.errors[t]);
+        else if (job.errors[t][0])
+            texres__log(ctx, TEXRES_LOG_WARNING, "content cache: %s", job.errors[t]);
+        est->stats.cache_hits += job.hit[t];
+    }
+done:
+    texres__free(ctx, job.results);
+    texres__free(ctx, job.errors);
+    texres__free(ctx, job.hit);
+    return r;
+}
+
+/* Coarsest mip level of n texels that still has min(min_size, n). */
+static int max_level(int n, int min_size)
+{
+    int lo = min_size < n ? min_size : n, k = 0;
+    while ((n >> (k + 1)) >= 1 && (n >> (k + 1)) >= lo)
+        k++;
+    return k;
+}
+
+/* Sizes by the error model: curves from the demand and content, then the
+ * knapsack (or the uniform cap). Textures with no curve keep the size the
+ * geometric rules gave them. */
+static texres_result choose_content(texres_estimate *est, const texres__curve_plan *plans, const texres__accum *acc,
+                                    double pixels)
+{
+    texres_context *ctx = est->ctx;
+    const texres_scene *scene = est->scene;
+    const texres_estimate_options *o = &est->opts;
+    size_t nt = scene->texture_count;
+    double t0 = texres__now_ms();
+    texres__content *content = texres__calloc(ctx, nt + 1, sizeof *content);
+    bool *wanted = texres__calloc(ctx, nt + 1, sizeof *wanted);
+    texres__choice *items = texres__calloc(ctx, nt + 1, sizeof *items);
+    est->curves = texres__calloc(ctx, nt + 1, sizeof *est->curves);
+    texres_result r = TEXRES_OK;
+    if (!content || !wanted || !items || !est->curves) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto done;
+    }
+    for (size_t t = 0; t < nt; t++)
+        wanted[t] = plans[t].active && acc[t].dense_samples > 0;
+    TEXRES__TRY(analyze_textures(est, plans, wanted, content));
+    for (size_t t = 0; t < nt; t++) {
+        texres_texture_result *res = &est->results[t];
+        texres__choice *it = &items[t];
+        const texres_texture_desc *d = &scene->textures[t].desc;
+        it->bytes_per_texel = 4 * (d->bytes_per_channel ? d->bytes_per_channel : 1);
+        if (wanted[t] && content[t].d) {
+            float wt[4];
+            texres__channel_weights(scene, (int)t, o, wt);
+            texres__curve_make(&plans[t], acc[t].bandw, &content[t], wt, pixels, &est->curves[t]);
+            res->analyzed = 1;
+            est->stats.analyzed++;
+            it->curve = &est->curves[t];
+            for (int a = 0; a < 2; a++) {
+                it->ref[a] = plans[t].ref[a];
+                it->max_level[a] = max_level(plans[t].ref[a], o->min_size);
+            }
+            if (o->size_mode == TEXRES_SIZE_CAP) {
+                it->level[0] = it->level[1] = texres__cap_level(it->ref, o->cap, o->min_size);
+                it->curve = NULL; /* fixed */
+            }
+        } else {
+            /* fixed at what the geometric rules chose */
+            it->ref[0] = res->chosen[0];
+            it->ref[1] = res->chosen[1];
+            if (o->size_mode == TEXRES_SIZE_CAP && d->source == TEXRES_SOURCE_IMAGE && res->original[0] > 0) {
+                int k = texres__cap_level(res->original, o->cap, o->min_size);
+                it->ref[0] = res->original[0] >> k;
+                it->ref[1] = res->original[1] >> k;
+            }
+        }
+    }
+    if (o->size_mode != TEXRES_SIZE_CAP &&
+        !texres__choose_levels(items, nt, o->size_mode, o->target_mse, o->budget_bytes,
+                               o->filter == TEXRES_FILTER_ISOTROPIC))
+        texres__log(ctx, TEXRES_LOG_WARNING, "estimate: the budget of %llu bytes cannot be met; every texture is at its smallest",
+                    (unsigned long long)o->budget_bytes);
+    for (size_t t = 0; t < nt; t++) {
+        texres_texture_result *res = &est->results[t];
+        const texres__choice *it = &items[t];
+        const texres_texture_desc *d = &scene->textures[t].desc;
+        res->chosen[0] = it->ref[0] >> it->level[0] > 0 ? it->ref[0] >> it->level[0] : 1;
+        res->chosen[1] = it->ref[1] >> it->level[1] > 0 ? it->ref[1] >> it->level[1] : 1;
+        res->bytes_chosen = texture_bytes(d, res->chosen[0], res->chosen[1]);
+        res->predicted_mse = -1;
+        if (est->curves[t].valid) {
+            res->predicted_mse = est->curves[t].e[0][it->level[0]] + est->curves[t].e[1][it->level[1]];
+            est->stats.predicted_mse += res->predicted_mse;
+        }
+        texres__content_free(ctx, &content[t]);
+    }
+done:
+fail:
+    if (content)
+        for (size_t t = 0; t < nt; t++)
+            texres__content_free(ctx, &content[t]);
+    texres__free(ctx, content);
+    texres__free(ctx, wanted);
+    texres__free(ctx, items);
+    est->stats.analysis_ms = texres__now_ms() - t0;
+    return r;
 }
 
 texres_result texres_estimate_run(texres_scene *scene, const texres_view *views, int view_count,
@@ -466,6 +863,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     texres__sample_block *kept = NULL;
     int workers = texres_context_threads(ctx);
     mat_groups *groups = NULL;
+    texres__curve_plan *plans = NULL;
     void *backend_state = NULL;
     const texres__prepass_backend *backend = &texres__prepass_raytrace;
     texres_result r = texres__estimate_options_resolve(ctx, opts, &est->opts);
@@ -493,6 +891,19 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
             }
         }
     build_groups(scene, groups);
+    plans = texres__calloc(ctx, nt + 1, sizeof *plans);
+    if (!plans) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto fail;
+    }
+    make_plans(scene, &est->opts, plans);
+    for (size_t t = 0; t < nacc; t++) {
+        const texres__curve_plan *p = &plans[t % nt];
+        if (p->active && !(acc[t].bandw = texres__calloc(ctx, texres__bandw_count(p), sizeof(uint64_t)))) {
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
+            goto fail;
+        }
+    }
 
     double t_build = texres__now_ms();
     r = backend->create(scene, &backend_state);
@@ -506,7 +917,9 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
                                   .glossy_roughness = est->opts.glossy_roughness};
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
-    reducer rd = {.scene = scene, .groups = groups, .filter = est->opts.filter, .texture_count = nt, .acc = acc};
+    reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
+                  .filter = est->opts.filter, .texture_count = nt, .acc = acc};
+    double pixels = 0; /* final pixels over all views */
     texres__sample_sink sink = {.emit = reduce_sample, .user = &rd};
     for (int v = 0; v < view_count; v++) {
         texres__view_setup vs;
@@ -515,14 +928,18 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
             goto fail;
         if (v == 0)
             first_view = vs;
+        pixels += (double)vs.render_width * (double)vs.render_height;
         rd.kept = v == 0 ? kept : NULL; /* levels: the first view only */
         r = backend->run(backend_state, &vs, &po, &sink, &ps);
         if (r != TEXRES_OK)
             goto fail;
     }
     for (int w = 1; w < workers; w++)
-        for (size_t t = 0; t < nt; t++)
+        for (size_t t = 0; t < nt; t++) {
             accum_merge(&acc[t], &acc[(size_t)w * nt + t]);
+            if (plans[t].active)
+                bandw_merge(acc[t].bandw, acc[(size_t)w * nt + t].bandw, texres__bandw_count(&plans[t]));
+        }
     double t_prepass_end = texres__now_ms();
 
     uint64_t total_orig = 0, total_chosen = 0;
@@ -532,15 +949,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         res->id = (int)t;
         res->name = tex->name;
         res->source = tex->desc.source;
-        for (size_t m = 0; m < scene->material_count; m++)
-            for (int s = 0; s < scene->materials[m].desc.slot_count; s++)
-                if (scene->materials[m].desc.slots[s].texture == (int)t)
-                    res->kinds |= 1u << scene->materials[m].desc.slots[s].kind;
-        float bias = -INFINITY;
-        for (int k = 0; k < TEXRES_KIND_COUNT; k++)
-            if ((res->kinds & (1u << k)) && est->opts.bias[k] > bias)
-                bias = est->opts.bias[k];
-        res->bias = isfinite(bias) ? bias : 0;
+        res->kinds = texture_kinds(scene, (int)t);
+        res->bias = kinds_bias(res->kinds, &est->opts);
         res->samples = acc[t].samples;
         res->specular_samples = acc[t].specular_samples;
         res->seen = acc[t].samples > 0;
@@ -555,12 +965,23 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
                                 : res->seen ? TEXRES__DEMAND_UNKNOWN
                                             : TEXRES__DEMAND_UNSEEN;
         texres__choose_size(&tex->desc, res->density, demand, res->bias, &est->opts, res->chosen);
+        res->geometric[0] = res->chosen[0];
+        res->geometric[1] = res->chosen[1];
+        double gain = pow(2.0, res->bias) * est->opts.texel_scale;
+        for (int a = 0; a < 2 && dense && res->original[a] > 0; a++)
+            res->under_need |= res->density[a] * gain > res->original[a] * TEXRES__ROUND_SLACK;
+        est->stats.under_need += res->under_need;
+        res->predicted_mse = -1;
         res->bytes_original = texture_bytes(&tex->desc, tex->desc.width, tex->desc.height);
         res->bytes_chosen = texture_bytes(&tex->desc, res->chosen[0], res->chosen[1]);
-        total_orig += res->bytes_original;
-        total_chosen += res->bytes_chosen;
     }
     est->result_count = nt;
+    if (est->opts.size_mode != TEXRES_SIZE_GEOMETRIC)
+        TEXRES__TRY(choose_content(est, plans, acc, pixels));
+    for (size_t t = 0; t < nt; t++) {
+        total_orig += est->results[t].bytes_original;
+        total_chosen += est->results[t].bytes_chosen;
+    }
 
     if (est->opts.keep_levels) {
         size_t npix = (size_t)first_view.prepass_width * (size_t)first_view.prepass_height;
@@ -596,6 +1017,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     backend->release(backend_state);
     free_reduction(ctx, acc, nacc, kept, workers);
     texres__free(ctx, groups);
+    texres__free(ctx, plans);
     *out_est = est;
     return TEXRES_OK;
 
@@ -604,6 +1026,7 @@ fail:
         backend->release(backend_state);
     free_reduction(ctx, acc, (size_t)workers * scene->texture_count, kept, workers);
     texres__free(ctx, groups);
+    texres__free(ctx, plans);
     texres_estimate_release(est);
     return r;
 }
@@ -615,6 +1038,7 @@ void texres_estimate_release(texres_estimate *est)
     texres_context *ctx = est->ctx;
     texres__free(ctx, est->results);
     texres__free(ctx, est->levels);
+    texres__free(ctx, est->curves);
     texres__free(ctx, est);
 }
 
@@ -633,6 +1057,26 @@ void texres_estimate_get_stats(const texres_estimate *est, texres_estimate_stats
     if (!est || !out)
         return;
     *out = est->stats;
+}
+
+texres_result texres_estimate_predict(const texres_estimate *est, int id, int width, int height, double *out_mse)
+{
+    if (!est || !out_mse || id < 0 || (size_t)id >= est->result_count || width < 1 || height < 1)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    const texres__curve *c = est->curves ? &est->curves[id] : NULL;
+    if (!c || !c->valid)
+        return texres__error(est->ctx, TEXRES_ERROR_UNSUPPORTED, "predict: texture %d was not analyzed", id);
+    const int want[2] = {width, height};
+    double e = 0;
+    for (int a = 0; a < 2; a++) {
+        /* the coarsest level that still holds the size (a finer one otherwise) */
+        int k = 0;
+        while (k < c->bands && (c->ref[a] >> (k + 1)) >= want[a])
+            k++;
+        e += c->e[a][k];
+    }
+    *out_mse = e;
+    return TEXRES_OK;
 }
 
 texres_result texres_estimate_get_levels(const texres_estimate *est, float *out, size_t count)

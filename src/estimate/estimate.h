@@ -6,6 +6,7 @@
 #define TEXRES_ESTIMATE_H
 
 #include "../prepass/prepass.h"
+#include "content.h"
 
 /* Demand above this (texels per UV unit) is treated as this: it only comes
  * from UV derivatives that vanish, and no texture is that large. */
@@ -33,7 +34,71 @@ typedef struct texres__accum {
     uint64_t weight;              /* final pixels of the dense samples, in quanta */
     double max[2];
     uint64_t *hist;               /* 2 * TEXRES__HIST_BINS weights in quanta, or NULL */
+    /* Where the demand falls (content-aware sizing), or NULL: per axis,
+     * band k and tile, the final pixels (quanta) that lose band k when the
+     * texture is served coarser than level k: whole for samples that need
+     * level k or finer, a fraction for the one straddling it (by the
+     * renderer profile). Layout of texres__curve_plan. */
+    uint64_t *bandw;
 } texres__accum;
+
+/* Per texture, what its demand and error curve are measured against. */
+typedef struct texres__curve_plan {
+    bool active;                  /* demand is gathered for it */
+    int ref[2];                   /* level 0: the original, or the procedural reference size */
+    int tiles[2], bands;          /* texres__content_layout(ref) */
+    double gain;                  /* 2^bias * texel_scale: need = density * gain */
+} texres__curve_plan;
+
+static inline size_t texres__bandw_count(const texres__curve_plan *p)
+{
+    return 2 * (size_t)p->bands * (size_t)p->tiles[0] * (size_t)p->tiles[1];
+}
+
+/* A texture's predicted MSE of the final picture when served at level l
+ * along each axis: e[0][lu] + e[1][lv] (bands along u and v add, being
+ * nearly orthogonal). e[a][0] = 0. */
+typedef struct texres__curve {
+    bool valid;
+    int bands;
+    int ref[2];                   /* level 0 */
+    double e[2][TEXRES__CONTENT_MAX_BANDS + 1];
+} texres__curve;
+
+/* Weight of each RGBA channel of a texture's bands in the shaded pixel's
+ * MSE: the sum over its kinds of sensitivity x the kind's channel share
+ * (alpha of a base colour counts where masked or blended). */
+void texres__channel_weights(const texres_scene *scene, int texture, const texres_estimate_options *o, float out[4]);
+
+/* Fills curve from the demand (bandw, merged) and the content: the sum over
+ * tiles and bands below l of weight x detail, per final pixel of all views
+ * (pixels). */
+void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
+                        const float weights[4], double pixels, texres__curve *out);
+
+/* Fraction of band k a sample needing level n (fractional, per axis) loses
+ * when served coarser than k, for a renderer profile. */
+double texres__band_share(texres_renderer_profile profile, int k, double n);
+
+/* Item of the content-aware choice: a texture with a curve, the levels it
+ * may take along each axis, its bytes per texel; out: the chosen levels. */
+typedef struct texres__choice {
+    const texres__curve *curve;   /* NULL: fixed at `level` (bytes count, no error) */
+    int ref[2];
+    int max_level[2];             /* coarsest level allowed per axis */
+    int bytes_per_texel;
+    int level[2];                 /* in: start (0,0 for curves); out: chosen */
+    uint8_t blocked;              /* scratch: bit per axis move that overshot the target */
+} texres__choice;
+
+/* The knapsack over the curves (greedy on error per byte saved, one level
+ * at a time): TARGET_MSE takes the least bytes whose total error is at most
+ * target; BUDGET the least error within budget (false: the budget cannot be
+ * met even at the coarsest levels; they are taken). isotropic: both axes
+ * move together. Deterministic: ties go to the lower index, then u. */
+bool texres__choose_levels(texres__choice *items, size_t n, texres_size_mode mode, double target, uint64_t budget,
+                           bool isotropic);
+
 
 struct texres_estimate {
     texres_context *ctx;
@@ -43,6 +108,7 @@ struct texres_estimate {
     texres_texture_result *results;
     size_t result_count;
     float *levels;                /* first view, prepass_width*prepass_height */
+    texres__curve *curves;        /* per texture, or NULL (geometric sizing) */
 };
 
 /* Fills every zero field with its default and clamps the rest. */
@@ -63,6 +129,10 @@ typedef enum texres__demand {
                                      (edge-on, UV-degenerate): nothing says it can shrink */
     TEXRES__DEMAND_MEASURED,      /* density holds it */
 } texres__demand;
+
+/* The mip level of an orig[0] x orig[1] image that is the largest with
+ * neither side over cap, but no side under min(min_size, that side). */
+int texres__cap_level(const int orig[2], int cap, int min_size);
 
 /* Size for one texture from its density and what it is. */
 void texres__choose_size(const texres_texture_desc *tex, const double density[2], texres__demand demand, float bias,

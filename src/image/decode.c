@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <jpeglib.h>
 
+#include <math.h>
 #include <setjmp.h>
 #include <string.h>
 
@@ -570,4 +571,51 @@ texres_result texres__image_decode_file(texres_context *ctx, const char *path, t
     r = texres__image_decode(ctx, data, size, path, out);
     texres__free(ctx, data);
     return r;
+}
+
+uint8_t *texres__pixels_to_rgba8(texres_context *ctx, const texres__pixels *px)
+{
+    size_t n, bytes;
+    if (!texres__mul_ok((size_t)px->width, (size_t)px->height, &n) || !texres__mul_ok(n, 4, &bytes))
+        return NULL;
+    uint8_t *t = texres__alloc(ctx, bytes ? bytes : 1);
+    if (!t)
+        return NULL;
+    int ch = px->channels;
+    if (px->bytes_per_channel == 1) {
+        /* the common case, without float round trips */
+        const uint8_t *s = px->data;
+        for (size_t i = 0; i < n; i++, s += ch) {
+            uint8_t *o = t + i * 4;
+            if (ch <= 2) {
+                o[0] = o[1] = o[2] = s[0];
+                o[3] = ch == 2 ? s[1] : 255;
+            } else {
+                o[0] = s[0], o[1] = s[1], o[2] = s[2], o[3] = ch == 4 ? s[3] : 255;
+            }
+        }
+        return t;
+    }
+    for (size_t i = 0; i < n; i++) {
+        float v[4] = {0, 0, 0, 1};
+        for (int c = 0; c < ch; c++) {
+            size_t k = i * (size_t)ch + (size_t)c;
+            if (px->bytes_per_channel == 1)
+                v[c] = ((const uint8_t *)px->data)[k] / 255.0f;
+            else if (px->bytes_per_channel == 2)
+                v[c] = ((const uint16_t *)px->data)[k] / 65535.0f;
+            else
+                v[c] = ((const float *)px->data)[k];
+        }
+        float rgba[4];
+        if (ch <= 2) { /* gray (+ alpha) */
+            rgba[0] = rgba[1] = rgba[2] = v[0];
+            rgba[3] = ch == 2 ? v[1] : 1;
+        } else {
+            rgba[0] = v[0], rgba[1] = v[1], rgba[2] = v[2], rgba[3] = ch == 4 ? v[3] : 1;
+        }
+        for (int c = 0; c < 4; c++)
+            t[i * 4 + (size_t)c] = (uint8_t)lrintf(fminf(fmaxf(rgba[c], 0), 1) * 255.0f);
+    }
+    return t;
 }

@@ -53,6 +53,11 @@ texres_result texres__image_encode_png(texres_context *ctx, const texres__pixels
 texres_result texres__image_encode_jpeg(texres_context *ctx, const texres__pixels *px, int quality, bool full_chroma,
                                         const char *name, uint8_t **out_data, size_t *out_size);
 
+/* px as RGBA8, what a renderer's 8-bit texture holds: gray becomes R=G=B,
+ * a missing alpha is 255, 16-bit and float samples are scaled and clamped
+ * to [0, 1]. Allocated through ctx; NULL when out of memory. */
+uint8_t *texres__pixels_to_rgba8(texres_context *ctx, const texres__pixels *px);
+
 /* OpenEXR (exr.c): decoded to float RGBA (linear, as stored); encoded from
  * float pixels as half RGBA (or RGB), ZIP-compressed. */
 texres_result texres__exr_decode(texres_context *ctx, const uint8_t *data, size_t size, const char *name,

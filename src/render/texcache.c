@@ -32,41 +32,13 @@ static float srgb_to_linear(float v)
     return v <= 0.04045f ? v / 12.92f : powf((v + 0.055f) / 1.055f, 2.4f);
 }
 
-/* RGBA8 level 0 from decoded pixels of any layout. */
+/* RGBA8 level from decoded pixels of any layout. */
 static bool to_rgba8(texres_context *ctx, const texres__pixels *px, texres__mip *out)
 {
-    size_t n = (size_t)px->width * (size_t)px->height, bytes;
-    if (!texres__mul_ok(n, 4, &bytes))
-        return false;
-    uint8_t *t = texres__alloc(ctx, bytes ? bytes : 1);
-    if (!t)
-        return false;
-    int ch = px->channels;
-    for (size_t i = 0; i < n; i++) {
-        float v[4] = {0, 0, 0, 1};
-        for (int c = 0; c < ch; c++) {
-            size_t k = i * (size_t)ch + (size_t)c;
-            if (px->bytes_per_channel == 1)
-                v[c] = ((const uint8_t *)px->data)[k] / 255.0f;
-            else if (px->bytes_per_channel == 2)
-                v[c] = ((const uint16_t *)px->data)[k] / 65535.0f;
-            else
-                v[c] = ((const float *)px->data)[k];
-        }
-        float rgba[4];
-        if (ch <= 2) { /* gray (+ alpha) */
-            rgba[0] = rgba[1] = rgba[2] = v[0];
-            rgba[3] = ch == 2 ? v[1] : 1;
-        } else {
-            rgba[0] = v[0], rgba[1] = v[1], rgba[2] = v[2], rgba[3] = ch == 4 ? v[3] : 1;
-        }
-        for (int c = 0; c < 4; c++)
-            t[i * 4 + (size_t)c] = (uint8_t)lrintf(fminf(fmaxf(rgba[c], 0), 1) * 255.0f);
-    }
+    out->texels = texres__pixels_to_rgba8(ctx, px);
     out->width = px->width;
     out->height = px->height;
-    out->texels = t;
-    return true;
+    return out->texels != NULL;
 }
 
 /* Level k of the pyramid, made from the full-resolution pixels with the
@@ -88,37 +60,16 @@ static bool make_level(texres_context *ctx, const texres__pixels *px, int level,
 
 static texres_result decode_one(texres_context *ctx, const texres__texture *t, texres__pixels *px)
 {
-    if (t->desc.source != TEXRES_SOURCE_IMAGE) {
-        /* Procedural (callback or built-in generator) and command textures,
-         * made at their reference size, as the scene would be without texres. */
-        int w = t->desc.width > 0 ? t->desc.width : 512, h = t->desc.height > 0 ? t->desc.height : 512;
-        *px = (texres__pixels){.width = w, .height = h, .channels = 4, .bytes_per_channel = 4};
-        texres_result r = texres__pixels_alloc(ctx, px, t->name ? t->name : "texture");
-        if (r != TEXRES_OK)
-            return r;
-        r = texres__texture_synthesize(ctx, t, w, h, 4, px->data);
-        if (r != TEXRES_OK) {
-            texres__pixels_free(ctx, px);
-            return r;
-        }
-        /* Sources give sRGB-encoded floats; as 16-bit samples they are
-         * what an image holds (the resizer takes float images as linear). */
-        float *f = px->data;
-        uint16_t *q = px->data;
-        size_t n = (size_t)w * (size_t)h * 4;
-        for (size_t i = 0; i < n; i++) {
-            float v = f[i];
-            q[i] = (uint16_t)lrintf((v > 0 ? (v < 1 ? v : 1) : 0) * 65535.0f);
-        }
-        px->bytes_per_channel = 2;
-        return TEXRES_OK;
-    }
-    if (t->encoded)
-        return texres__image_decode(ctx, t->encoded, t->encoded_size, t->name ? t->name : "image", px);
-    const char *path = t->path ? t->path : t->uri;
-    if (!path)
-        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: no pixels", t->name ? t->name : "texture");
-    return texres__image_decode_file(ctx, path, px);
+    const uint8_t *data = NULL;
+    size_t size = 0;
+    uint8_t *owned = NULL;
+    texres_result r = TEXRES_OK;
+    if (t->desc.source == TEXRES_SOURCE_IMAGE)
+        r = texres__texture_read(ctx, t, &data, &size, &owned);
+    if (r == TEXRES_OK)
+        r = texres__texture_pixels(ctx, t, data, size, px);
+    texres__free(ctx, owned);
+    return r;
 }
 
 static void load_texture(void *user, int index, int worker)
@@ -196,7 +147,7 @@ texres_result texres__texcache_create(texres_scene *scene, const texres_render_o
             if (sl->texture < 0 || !kind_used(sl->kind))
                 continue;
             wanted[sl->texture] = true;
-            if (sl->kind == TEXRES_KIND_BASE_COLOR || sl->kind == TEXRES_KIND_EMISSIVE)
+            if (texres__kind_is_color(sl->kind))
                 c.tex[sl->texture].srgb = true;
             if (sl->kind == TEXRES_KIND_NORMAL)
                 normal[sl->texture] = true;

@@ -406,3 +406,58 @@ texres_result texres__texture_synthesize(texres_context *ctx, const texres__text
     }
     return r;
 }
+
+/* ------------------------------------------------------------------ pixels */
+
+texres_result texres__texture_read(texres_context *ctx, const texres__texture *t, const uint8_t **out_data,
+                                   size_t *out_size, uint8_t **out_owned)
+{
+    *out_owned = NULL;
+    if (t->encoded) {
+        *out_data = t->encoded;
+        *out_size = t->encoded_size;
+        return TEXRES_OK;
+    }
+    const char *path = t->path ? t->path : t->uri;
+    if (!path)
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: no pixels", tname(&t->desc));
+    texres_result r = texres__read_file(ctx, path, out_owned, out_size);
+    *out_data = *out_owned;
+    return r;
+}
+
+texres_result texres__texture_pixels(texres_context *ctx, const texres__texture *t, const uint8_t *data, size_t size,
+                                     texres__pixels *px)
+{
+    if (t->desc.source == TEXRES_SOURCE_IMAGE)
+        return texres__image_decode(ctx, data, size, tname(&t->desc), px);
+    int w = t->desc.width > 0 ? t->desc.width : TEXRES__DEFAULT_REFERENCE,
+        h = t->desc.height > 0 ? t->desc.height : TEXRES__DEFAULT_REFERENCE;
+    *px = (texres__pixels){.width = w, .height = h, .channels = 4, .bytes_per_channel = 4};
+    texres_result r = texres__pixels_alloc(ctx, px, tname(&t->desc));
+    if (r != TEXRES_OK)
+        return r;
+    r = texres__texture_synthesize(ctx, t, w, h, 4, px->data);
+    if (r != TEXRES_OK) {
+        texres__pixels_free(ctx, px);
+        return r;
+    }
+    /* Sources give sRGB-encoded floats; as 16-bit samples they are what an
+     * image holds (the resizer takes float images as linear). In place:
+     * sample i's 2 bytes never pass float i's 4. */
+    float *f = px->data;
+    uint16_t *q = px->data;
+    size_t n = (size_t)w * (size_t)h * 4;
+    for (size_t i = 0; i < n; i++) {
+        float v = f[i];
+        q[i] = (uint16_t)lrintf((v > 0 ? (v < 1 ? v : 1) : 0) * 65535.0f);
+    }
+    px->bytes_per_channel = 2;
+    return TEXRES_OK;
+}
+
+bool texres__kind_is_color(texres_kind k)
+{
+    return k == TEXRES_KIND_BASE_COLOR || k == TEXRES_KIND_EMISSIVE || k == TEXRES_KIND_SHEEN_COLOR ||
+           k == TEXRES_KIND_SPECULAR_COLOR || k == TEXRES_KIND_DIFFUSE_TRANSMISSION_COLOR;
+}

@@ -7,6 +7,11 @@
 #define TEXRES_TEXTURE_H
 
 #include "../scene/scene.h"
+#include "../image/decode.h"
+
+/* Side of a procedural texture with no reference size, wherever one is made
+ * at "its reference size" (renderer, content analysis). */
+#define TEXRES__DEFAULT_REFERENCE 512
 
 /* Makes texture t (TEXRES_SOURCE_PROCEDURAL or TEXRES_SOURCE_COMMAND) at
  * width x height: out holds width*height*channels floats, row-major, top row
@@ -34,5 +39,18 @@ void texres__texture_free_params(texres_context *ctx, texres__texture *t);
 struct cJSON;
 texres_result texres__texture_add_from_json(texres_scene *scene, const struct cJSON *texres_extras, const char *dir,
                                             const char *preview_uri, const char *name, int file_index);
+
+/* The encoded bytes of image texture t: its embedded copy, or its file read
+ * whole (*out_owned, free with texres__free; NULL when embedded). */
+texres_result texres__texture_read(texres_context *ctx, const texres__texture *t, const uint8_t **out_data,
+                                   size_t *out_size, uint8_t **out_owned);
+/* t's pixels at its own size: an image decoded from data/size (its bytes,
+ * texres__texture_read), a procedural or command texture synthesized at its
+ * reference size (TEXRES__DEFAULT_REFERENCE when unknown; data unused) as
+ * 16-bit sRGB-encoded samples, the way an image holds them. */
+texres_result texres__texture_pixels(texres_context *ctx, const texres__texture *t, const uint8_t *data, size_t size,
+                                     texres__pixels *px);
+/* Kinds whose texels are sRGB-encoded colour (the others are data). */
+bool texres__kind_is_color(texres_kind k);
 
 #endif

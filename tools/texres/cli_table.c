@@ -33,8 +33,21 @@ void cli_print_table(const texres_estimate *est)
            st.prepass_width, st.prepass_height, st.method == TEXRES_METHOD_RASTER ? "raster" : "raytrace",
            st.filter == TEXRES_FILTER_ISOTROPIC ? "isotropic" : "anisotropic", st.views, st.views == 1 ? "" : "s",
            (unsigned long long)st.rays);
-    printf("%4s  %-36s %-28s %11s %11s %10s %10s %7s\n", "id", "texture", "kinds", "original", "chosen", "before",
-           "after", "ratio");
+    static const char *const modes[] = {"", "geometric", "target MSE", "budget", "cap"};
+    const texres_estimate_options *o = &st.options;
+    char mode[96];
+    if (o->size_mode == TEXRES_SIZE_TARGET_MSE)
+        snprintf(mode, sizeof mode, "target MSE %g", o->target_mse);
+    else if (o->size_mode == TEXRES_SIZE_BUDGET)
+        snprintf(mode, sizeof mode, "budget %.1f MiB", o->budget_bytes / 1048576.0);
+    else if (o->size_mode == TEXRES_SIZE_CAP)
+        snprintf(mode, sizeof mode, "cap %d", o->cap);
+    else
+        snprintf(mode, sizeof mode, "%s", modes[o->size_mode]);
+    printf("sizes: %s, renderer %s; %d textures analyzed (%d from the cache)\n", mode,
+           o->renderer == TEXRES_RENDERER_POINT ? "point" : "mipmap", st.analyzed, st.cache_hits);
+    printf("%4s  %-32s %-24s %11s %11s %11s %10s %10s %7s %8s\n", "id", "texture", "kinds", "original", "geometric",
+           "chosen", "before", "after", "ratio", "pred.MSE");
     int seen = 0;
     for (int i = 0; i < n; i++) {
         texres_texture_result r;
@@ -48,20 +61,26 @@ void cli_print_table(const texres_estimate *est)
             }
         if (!*kinds)
             strcpy(kinds, "-");
-        if (strlen(kinds) > 28)
-            strcpy(kinds + 25, "...");
+        if (strlen(kinds) > 24)
+            strcpy(kinds + 21, "...");
         char name[40];
         const char *bn = base_name(r.name);
-        if (strlen(bn) > 36)
-            snprintf(name, sizeof name, "...%s", bn + strlen(bn) - 33);
+        if (strlen(bn) > 32)
+            snprintf(name, sizeof name, "...%s", bn + strlen(bn) - 29);
         else
             snprintf(name, sizeof name, "%s", bn);
-        char orig[24], chosen[24], before[16], after[16];
+        char orig[24], geom[24], chosen[24], before[16], after[16], mse[16];
         if (r.original[0] > 0)
             snprintf(orig, sizeof orig, "%dx%d", r.original[0], r.original[1]);
         else
             strcpy(orig, "?");
         snprintf(chosen, sizeof chosen, "%dx%d", r.chosen[0], r.chosen[1]);
+        /* '!': the view resolves more than the texture has */
+        snprintf(geom, sizeof geom, "%s%dx%d", r.under_need ? "!" : "", r.geometric[0], r.geometric[1]);
+        if (r.predicted_mse >= 0)
+            snprintf(mse, sizeof mse, "%.3f", r.predicted_mse);
+        else
+            strcpy(mse, "-");
         human_bytes(r.bytes_original, before, sizeof before);
         human_bytes(r.bytes_chosen, after, sizeof after);
         char ratio[16];
@@ -69,14 +88,18 @@ void cli_print_table(const texres_estimate *est)
             snprintf(ratio, sizeof ratio, "%.1fx", (double)r.bytes_original / (double)r.bytes_chosen);
         else
             strcpy(ratio, "-");
-        printf("%4d  %-36s %-28s %11s %11s %10s %10s %7s%s\n", i, name, kinds, orig, chosen, before, after, ratio,
-               r.seen ? "" : "  unseen");
+        printf("%4d  %-32s %-24s %11s %11s %11s %10s %10s %7s %8s%s\n", i, name, kinds, orig, geom, chosen, before,
+               after, ratio, mse, r.seen ? "" : "  unseen");
         seen += r.seen;
     }
     char before[16], after[16], label[64];
     human_bytes(st.bytes_original, before, sizeof before);
     human_bytes(st.bytes_chosen, after, sizeof after);
-    snprintf(label, sizeof label, "total: %d textures, %d seen", n, seen);
-    printf("%4s  %-89s %10s %10s %6.1fx\n", "", label, before, after,
-           st.bytes_chosen ? (double)st.bytes_original / (double)st.bytes_chosen : 0.0);
+    snprintf(label, sizeof label, "total: %d textures, %d seen, %d need more than they have (!)", n, seen,
+             st.under_need);
+    char total_mse[16] = "-";
+    if (st.analyzed)
+        snprintf(total_mse, sizeof total_mse, "%.3f", st.predicted_mse);
+    printf("%4s  %-93s %10s %10s %6.1fx %8s\n", "", label, before, after,
+           st.bytes_chosen ? (double)st.bytes_original / (double)st.bytes_chosen : 0.0, total_mse);
 }

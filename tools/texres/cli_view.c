@@ -21,7 +21,8 @@ const char cli_view_help[] =
     "  --filter anisotropic|isotropic\n"
     "                           per-axis demand (default), or the paper's OpenGL LOD\n"
     "  --bias KIND=LEVELS       mip levels finer (+) or coarser (-) for a texture kind, e.g.\n"
-    "                           normal=1 (default: normal and clearcoatNormal +1, others 0)\n"
+    "                           normal=1 (default 0; with --mode geometric, normal and\n"
+    "                           clearcoatNormal +1)\n"
     "  --texel-scale F          texels per final pixel (default 1)\n"
     "  --min-size N             smallest side a texture shrinks to (default 32)\n"
     "  --max-size N             largest side of a procedural texture (default 16384)\n"
@@ -29,13 +30,30 @@ const char cli_view_help[] =
     "                           sizes as original/2^k per axis (default), powers of two,\n"
     "                           multiples of 4, or exact\n"
     "  --percentile P           demand percentile over pixels, (0, 100] (default 100 = max)\n"
-    "  --unseen keep|min        textures no pixel sees keep their size (default) or shrink\n"
+    "  --unseen keep|min|cap    textures no pixel sees keep their size, shrink to --min-size,\n"
+    "                           or are cut to --unseen-size (default: cap; keep with --mode geometric)\n"
+    "  --unseen-size N          the cap for unseen textures (default 128)\n"
     "  --max-layers N           surfaces a ray passes through (BLEND, thin glass, alpha cut-outs)\n"
     "                           (default 8)\n"
     "  --specular-depth N       mirror reflections and glass refractions followed (default 4;\n"
     "                           0: none)\n"
     "  --mirror-roughness R     metallic surfaces below are perfect mirrors (default 0.02)\n"
-    "  --glossy-roughness R     ... and below this near-specular, followed too (default 0.1)\n";
+    "  --glossy-roughness R     ... and below this near-specular, followed too (default 0.1)\n"
+    "sizes (docs/estimate.md):\n"
+    "  --mode target|budget|geometric|cap\n"
+    "                           least memory under a predicted picture MSE (default), least\n"
+    "                           predicted MSE in a memory budget, the paper's geometric maximum\n"
+    "                           (content-blind), or every texture capped at --cap (the blind baseline)\n"
+    "  --target-mse E           predicted MSE of the final picture, 8-bit scale (default 0.5)\n"
+    "  --budget BYTES           texture memory, K/M/G suffixes (implies --mode budget)\n"
+    "  --cap N                  texels per side for --mode cap (default 1024)\n"
+    "  --renderer mipmap|point  how the final renderer reads textures: filtered mip maps\n"
+    "                           (GPU, texres render; default), or point-sampled under a pixel\n"
+    "                           filter (Blender Cycles)\n"
+    "  --sensitivity KIND=S     pixel MSE per unit map MSE for a kind (default: measured table)\n"
+    "  --cache DIR              content-analysis cache (default $XDG_CACHE_HOME/texres or\n"
+    "                           ~/.cache/texres)\n"
+    "  --no-cache               neither read nor write the cache\n";
 
 static bool parse_floats(const char *s, float *out, int n)
 {
@@ -68,8 +86,14 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
     static const char *const with_value[] = {
         "--width", "--height", "--camera", "--lookat", "--up", "--yfov", "--prepass-scale", "--method", "--filter",
         "--bias", "--texel-scale", "--min-size", "--max-size", "--round", "--percentile", "--unseen", "--max-layers",
-        "--specular-depth", "--mirror-roughness", "--glossy-roughness",
+        "--specular-depth", "--mirror-roughness", "--glossy-roughness", "--mode", "--target-mse", "--budget", "--cap",
+        "--unseen-size", "--renderer", "--sensitivity", "--cache",
     };
+    if (!strcmp(opt, "--no-cache")) {
+        e->no_cache = 1;
+        (*i)++;
+        return 1;
+    }
     const char *val;
     int got = cli_option_value(argc, argv, i, with_value, sizeof with_value / sizeof with_value[0], &val);
     if (got <= 0)
@@ -116,11 +140,12 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
             e->filter = TEXRES_FILTER_ISOTROPIC;
         else
             return bad(opt, val, "anisotropic or isotropic");
-    } else if (!strcmp(opt, "--bias")) {
+    } else if (!strcmp(opt, "--bias") || !strcmp(opt, "--sensitivity")) {
+        bool bias = opt[2] == 'b';
         const char *eq = strchr(val, '=');
         char kind[64];
         if (!eq || eq == val || (size_t)(eq - val) >= sizeof kind)
-            return bad(opt, val, "KIND=LEVELS");
+            return bad(opt, val, bias ? "KIND=LEVELS" : "KIND=S");
         memcpy(kind, val, (size_t)(eq - val));
         kind[eq - val] = 0;
         int k = texres_kind_from_name(kind);
@@ -132,10 +157,17 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
             }
             return bad(opt, val, names);
         }
-        if (!cli_parse_float(eq + 1, -16, 16, &f))
-            return bad(opt, val, "a number of mip levels in [-16, 16]");
-        e->bias[k] = (float)f;
-        e->bias_set |= 1u << k;
+        if (bias) {
+            if (!cli_parse_float(eq + 1, -16, 16, &f))
+                return bad(opt, val, "a number of mip levels in [-16, 16]");
+            e->bias[k] = (float)f;
+            e->bias_set |= 1u << k;
+        } else {
+            if (!cli_parse_float(eq + 1, 0, 1000, &f))
+                return bad(opt, val, "a sensitivity in [0, 1000]");
+            e->sensitivity[k] = (float)f;
+            e->sensitivity_set |= 1u << k;
+        }
     } else if (!strcmp(opt, "--texel-scale")) {
         if (!cli_parse_float(val, 1e-3, 64, &f))
             return bad(opt, val, "a number in (0, 64]");
@@ -162,8 +194,52 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
             e->unseen = TEXRES_UNSEEN_KEEP;
         else if (!strcmp(val, "min"))
             e->unseen = TEXRES_UNSEEN_MIN;
+        else if (!strcmp(val, "cap"))
+            e->unseen = TEXRES_UNSEEN_CAP;
         else
-            return bad(opt, val, "keep or min");
+            return bad(opt, val, "keep, min or cap");
+    } else if (!strcmp(opt, "--unseen-size") || !strcmp(opt, "--cap")) {
+        if (!cli_parse_int(val, 1, 65536, &n))
+            return bad(opt, val, "a size from 1 to 65536");
+        *(opt[2] == 'u' ? &e->unseen_size : &e->cap) = (int)n;
+        if (opt[2] == 'c' && !e->size_mode)
+            e->size_mode = TEXRES_SIZE_CAP;
+    } else if (!strcmp(opt, "--mode")) {
+        static const char *const names[] = {"geometric", "target", "budget", "cap"};
+        int k = -1;
+        for (int j = 0; j < 4; j++)
+            if (!strcmp(val, names[j]))
+                k = j;
+        if (k < 0)
+            return bad(opt, val, "target, budget, geometric or cap");
+        e->size_mode = (texres_size_mode)(TEXRES_SIZE_GEOMETRIC + k);
+    } else if (!strcmp(opt, "--target-mse")) {
+        if (!cli_parse_float(val, 1e-9, 65000, &f))
+            return bad(opt, val, "an MSE above 0 (8-bit scale)");
+        e->target_mse = f;
+    } else if (!strcmp(opt, "--budget")) {
+        char *end;
+        double b = strtod(val, &end);
+        double mul = 1;
+        if (*end == 'K' || *end == 'k')
+            mul = 1024, end++;
+        else if (*end == 'M' || *end == 'm')
+            mul = 1048576, end++;
+        else if (*end == 'G' || *end == 'g')
+            mul = 1073741824, end++;
+        if (end == val || *end || !(b > 0) || !(b * mul < 1.8e19))
+            return bad(opt, val, "bytes above 0, with an optional K, M or G suffix");
+        e->budget_bytes = (uint64_t)(b * mul);
+        e->size_mode = TEXRES_SIZE_BUDGET;
+    } else if (!strcmp(opt, "--renderer")) {
+        if (!strcmp(val, "mipmap"))
+            e->renderer = TEXRES_RENDERER_MIPMAP;
+        else if (!strcmp(val, "point"))
+            e->renderer = TEXRES_RENDERER_POINT;
+        else
+            return bad(opt, val, "mipmap or point");
+    } else if (!strcmp(opt, "--cache")) {
+        e->cache_dir = val;
     } else if (!strcmp(opt, "--specular-depth")) {
         if (!cli_parse_int(val, 0, 64, &n))
             return bad(opt, val, "a number from 0 to 64");

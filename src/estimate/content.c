@@ -1,0 +1,284 @@
+/* Content analysis: the detail every mip band of a texture adds, per UV
+ * tile, channel and axis (content.h), and its on-disk cache. Each level is
+ * made from the one above with the bake's resize; a band is measured by
+ * halving the level along one axis and reading it back bilinearly (with
+ * repeat, as a renderer's REPEAT sampler does), on RGBA8 values. */
+#include "content.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#define CACHE_MAGIC 0x43525854u /* "TXRC" */
+#define CACHE_VERSION 1u
+
+static int tiles_for(int n)
+{
+    int t = n / TEXRES__CONTENT_TILE;
+    return t < 1 ? 1 : t > TEXRES__CONTENT_MAX_TILES ? TEXRES__CONTENT_MAX_TILES : t;
+}
+
+void texres__content_layout(int w, int h, int out_tiles[2], int *out_bands)
+{
+    out_tiles[0] = tiles_for(w);
+    out_tiles[1] = tiles_for(h);
+    int m = w > h ? w : h, b = 0;
+    while ((m >> b) > 1 && b < TEXRES__CONTENT_MAX_BANDS)
+        b++;
+    *out_bands = b;
+}
+
+void texres__content_free(texres_context *ctx, texres__content *c)
+{
+    if (!c)
+        return;
+    texres__free(ctx, c->d);
+    memset(c, 0, sizeof *c);
+}
+
+static texres_result content_alloc(texres_context *ctx, texres__content *c, const char *name)
+{
+    size_t n = (size_t)c->bands * 2 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+    c->d = texres__calloc(ctx, n + 1, sizeof(float));
+    return c->d ? TEXRES_OK : texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
+}
+
+static inline int wrap(int i, int n)
+{
+    i %= n;
+    return i < 0 ? i + n : i;
+}
+
+/* Where texel i of n reads the half-size axis of hn texels back: between
+ * texels p and q (wrapped) at fraction f, as bilinear magnification does. */
+typedef struct tap {
+    int p, q;
+    float f;
+} tap;
+
+static void make_taps(tap *t, int n, int hn)
+{
+    for (int i = 0; i < n; i++) {
+        float s = ((float)i + 0.5f) * (float)hn / (float)n - 0.5f;
+        int s0 = (int)floorf(s);
+        t[i].f = s - (float)s0;
+        t[i].p = wrap(s0, hn);
+        t[i].q = wrap(s0 + 1, hn);
+    }
+}
+
+/* Band `axis` of level a (RGBA8, w x h) against half (RGBA8, halved along
+ * axis), into c's tiles for band k. Each tile averages the texels whose
+ * index range it covers (at coarse levels, the one texel under it). */
+static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int w, int h, const uint8_t *half,
+                         tap *taps)
+{
+    int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
+    make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
+    for (int tv = 0; tv < c->tiles[1]; tv++) {
+        int y0 = (int)((int64_t)tv * h / c->tiles[1]), y1 = (int)((int64_t)(tv + 1) * h / c->tiles[1]);
+        if (y1 <= y0)
+            y1 = y0 + 1;
+        for (int tu = 0; tu < c->tiles[0]; tu++) {
+            int x0 = (int)((int64_t)tu * w / c->tiles[0]), x1 = (int)((int64_t)(tu + 1) * w / c->tiles[0]);
+            if (x1 <= x0)
+                x1 = x0 + 1;
+            float sum[4] = {0, 0, 0, 0};
+            for (int y = y0; y < y1; y++) {
+                float row[4] = {0, 0, 0, 0};
+                const uint8_t *o = a + ((size_t)y * (size_t)w + (size_t)x0) * 4;
+                for (int x = x0; x < x1; x++, o += 4) {
+                    const tap *t = &taps[axis == 0 ? x : y];
+                    const uint8_t *e0 = axis == 0 ? half + ((size_t)y * (size_t)hw + (size_t)t->p) * 4
+                                                  : half + ((size_t)t->p * (size_t)hw + (size_t)x) * 4;
+                    const uint8_t *e1 = axis == 0 ? half + ((size_t)y * (size_t)hw + (size_t)t->q) * 4
+                                                  : half + ((size_t)t->q * (size_t)hw + (size_t)x) * 4;
+                    for (int ch = 0; ch < 4; ch++) {
+                        float dd = (float)o[ch] - ((float)e0[ch] + t->f * (float)(e1[ch] - e0[ch]));
+                        row[ch] += dd * dd;
+                    }
+                }
+                for (int ch = 0; ch < 4; ch++)
+                    sum[ch] += row[ch];
+            }
+            float cnt = (float)(y1 - y0) * (float)(x1 - x0);
+            float *out = c->d + texres__content_index(c, k, axis, tu, tv);
+            for (int ch = 0; ch < 4; ch++)
+                out[ch] = sum[ch] / cnt;
+        }
+    }
+}
+
+texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
+                                      int serial, const char *name, texres__content *out)
+{
+    texres__content c = {.width = px->width, .height = px->height};
+    texres__content_layout(px->width, px->height, c.tiles, &c.bands);
+    texres__resize_options ro = {.kind = kind, .serial = serial};
+    texres__pixels level = {0}, half = {0}, next = {0};
+    uint8_t *a8 = NULL, *h8 = NULL;
+    const texres__pixels *cur = px;
+    texres_result r;
+    tap *taps = texres__calloc(ctx, (size_t)(px->width > px->height ? px->width : px->height), sizeof *taps);
+    if (!taps)
+        goto oom;
+    TEXRES__TRY(content_alloc(ctx, &c, name));
+    for (int k = 0; k < c.bands; k++) {
+        int w = cur->width, h = cur->height;
+        bool last = k + 1 == c.bands;
+        if (!(a8 = texres__pixels_to_rgba8(ctx, cur)))
+            goto oom;
+        for (int axis = 0; axis < 2; axis++) {
+            if ((axis == 0 ? w : h) < 2)
+                continue; /* nothing to halve: the band is zero */
+            TEXRES__TRY(texres__resize(ctx, cur, axis == 0 ? w >> 1 : w, axis == 1 ? h >> 1 : h, &ro, name, &half));
+            if (!(h8 = texres__pixels_to_rgba8(ctx, &half)))
+                goto oom;
+            measure_band(&c, k, axis, a8, w, h, h8, taps);
+            texres__free(ctx, h8);
+            h8 = NULL;
+            if (axis == 0 && !last) {
+                /* the next level from the u-halved one: the same separable
+                 * filter, on half the input */
+                TEXRES__TRY(texres__resize(ctx, &half, w >> 1, h >> 1 > 0 ? h >> 1 : 1, &ro, name, &next));
+            }
+            texres__pixels_free(ctx, &half);
+        }
+        texres__free(ctx, a8);
+        a8 = NULL;
+        if (!last) {
+            if (!next.data) /* one texel wide: only v halves */
+                TEXRES__TRY(texres__resize(ctx, cur, 1, h >> 1 > 0 ? h >> 1 : 1, &ro, name, &next));
+            texres__pixels_free(ctx, &level);
+            level = next;
+            next = (texres__pixels){0};
+            cur = &level;
+        }
+    }
+    texres__pixels_free(ctx, &level);
+    texres__free(ctx, taps);
+    *out = c;
+    return TEXRES_OK;
+oom:
+    r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
+fail:
+    texres__free(ctx, taps);
+    texres__free(ctx, a8);
+    texres__free(ctx, h8);
+    texres__pixels_free(ctx, &half);
+    texres__pixels_free(ctx, &next);
+    texres__pixels_free(ctx, &level);
+    texres__content_free(ctx, &c);
+    return r;
+}
+
+uint64_t texres__hash64(const void *data, size_t size, uint64_t seed)
+{
+    /* 64-bit multiply-xorshift over 8-byte words (a splitmix finalizer per
+     * word), then the tail and the length. */
+    const uint8_t *p = data;
+    uint64_t h = seed ^ 0x9e3779b97f4a7c15ull;
+    size_t i = 0;
+    for (; i + 8 <= size; i += 8) {
+        uint64_t w;
+        memcpy(&w, p + i, 8);
+        w *= 0xbf58476d1ce4e5b9ull;
+        w ^= w >> 31;
+        h = (h ^ w) * 0x94d049bb133111ebull;
+        h ^= h >> 29;
+    }
+    uint64_t t = 0;
+    for (size_t k = 0; i + k < size; k++)
+        t |= (uint64_t)p[i + k] << (8 * k);
+    h = (h ^ t ^ ((uint64_t)size << 1)) * 0xbf58476d1ce4e5b9ull;
+    h ^= h >> 31;
+    h *= 0x94d049bb133111ebull;
+    return h ^ (h >> 32);
+}
+
+typedef struct cache_header {
+    uint32_t magic, version;
+    int32_t width, height, bands, tiles[2], pad;
+    uint64_t key;
+} cache_header;
+
+static void cache_path(const char *dir, uint64_t key, char *out, size_t n)
+{
+    snprintf(out, n, "%s/content-%016llx.bin", dir, (unsigned long long)key);
+}
+
+texres_result texres__content_cache_load(texres_context *ctx, const char *dir, uint64_t key, int w, int h,
+                                         texres__content *out)
+{
+    char path[4096];
+    cache_path(dir, key, path, sizeof path);
+    memset(out, 0, sizeof *out);
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return TEXRES_ERROR_IO;
+    cache_header hd;
+    texres__content c = {0};
+    texres_result r = TEXRES_ERROR_IO;
+    if (fread(&hd, sizeof hd, 1, f) != 1 || hd.magic != CACHE_MAGIC || hd.version != CACHE_VERSION || hd.key != key ||
+        hd.width != w || hd.height != h)
+        goto done;
+    c.width = w;
+    c.height = h;
+    texres__content_layout(w, h, c.tiles, &c.bands);
+    if (hd.bands != c.bands || hd.tiles[0] != c.tiles[0] || hd.tiles[1] != c.tiles[1])
+        goto done;
+    if (content_alloc(ctx, &c, "cache") != TEXRES_OK)
+        goto done;
+    size_t n = (size_t)c.bands * 2 * (size_t)c.tiles[0] * (size_t)c.tiles[1] * 4;
+    if (fread(c.d, sizeof(float), n, f) != n || fgetc(f) != EOF) {
+        texres__content_free(ctx, &c);
+        goto done;
+    }
+    *out = c;
+    r = TEXRES_OK;
+done:
+    fclose(f);
+    return r;
+}
+
+/* mkdir -p, for the cache folder only. */
+static bool make_dirs(const char *dir)
+{
+    char p[4096];
+    size_t n = strlen(dir);
+    if (n == 0 || n >= sizeof p)
+        return false;
+    memcpy(p, dir, n + 1);
+    for (size_t i = 1; i <= n; i++)
+        if (p[i] == '/' || p[i] == 0) {
+            char c = p[i];
+            p[i] = 0;
+            if (mkdir(p, 0755) != 0 && errno != EEXIST)
+                return false;
+            p[i] = c;
+        }
+    return true;
+}
+
+texres_result texres__content_cache_save(texres_context *ctx, const char *dir, uint64_t key, const texres__content *c)
+{
+    if (!make_dirs(dir))
+        return texres__error(ctx, TEXRES_ERROR_IO, "%s: cannot make the cache folder: %s", dir, strerror(errno));
+    size_t n = (size_t)c->bands * 2 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+    size_t bytes = sizeof(cache_header) + n * sizeof(float);
+    uint8_t *buf = texres__alloc(ctx, bytes);
+    if (!buf)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "cache: out of memory");
+    cache_header hd = {.magic = CACHE_MAGIC, .version = CACHE_VERSION, .width = c->width, .height = c->height,
+                       .bands = c->bands, .tiles = {c->tiles[0], c->tiles[1]}, .key = key};
+    memcpy(buf, &hd, sizeof hd);
+    memcpy(buf + sizeof hd, c->d, n * sizeof(float));
+    char path[4096];
+    cache_path(dir, key, path, sizeof path);
+    texres_result r = texres__write_file_atomic(ctx, path, buf, bytes);
+    texres__free(ctx, buf);
+    return r;
+}

@@ -1,0 +1,57 @@
+/* Private content analysis (DESIGN §7): for one texture, the detail each mip
+ * band adds, per UV tile, per channel and per axis, measured on the 8-bit
+ * values a renderer reads; and its cache on disk, keyed by a hash of the
+ * source's bytes, so that estimating a scene again decodes nothing.
+ * Invariant: band k along an axis is level k against level k+1 halved along
+ * that axis only and read back bilinearly at level k's size, made with the
+ * bake's own resize (texres__resize), so the error it predicts is the error
+ * of the bake's own output. */
+#ifndef TEXRES_ESTIMATE_CONTENT_H
+#define TEXRES_ESTIMATE_CONTENT_H
+
+#include "../image/resize.h"
+
+/* At least this many top-level texels per tile side, and at most this many
+ * tiles per axis. */
+#define TEXRES__CONTENT_TILE 32
+#define TEXRES__CONTENT_MAX_TILES 32
+#define TEXRES__CONTENT_MAX_BANDS 16
+
+typedef struct texres__content {
+    int width, height;            /* level 0 */
+    int bands;                    /* band k (k < bands): level k against level k+1 */
+    int tiles[2];                 /* tile grid over one UV period: along u, along v */
+    /* mean squared 8-bit difference, [band][axis][tile v][tile u][channel RGBA];
+     * zero along an axis that is one texel wide at that level */
+    float *d;
+} texres__content;
+
+/* Tile grid and band count for a texture of w x h (both > 0): what the
+ * analysis will have, so demand can be gathered before it is made. */
+void texres__content_layout(int w, int h, int out_tiles[2], int *out_bands);
+
+static inline size_t texres__content_index(const texres__content *c, int band, int axis, int tu, int tv)
+{
+    return ((((size_t)band * 2 + (size_t)axis) * (size_t)c->tiles[1] + (size_t)tv) * (size_t)c->tiles[0] +
+            (size_t)tu) * 4;
+}
+
+/* Measures px (any layout) as resize kind `kind`. serial: resize on the
+ * calling thread only (for callers that run one texture per worker). */
+texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
+                                      int serial, const char *name, texres__content *out);
+void texres__content_free(texres_context *ctx, texres__content *c);
+
+/* 64-bit hash of bytes (not cryptographic: a cache key beside the size). */
+uint64_t texres__hash64(const void *data, size_t size, uint64_t seed);
+
+/* Cache file for a key in dir: TEXRES_OK and *out filled, or
+ * TEXRES_ERROR_IO when absent or unreadable (then *out is empty). A file
+ * that does not match w x h is ignored. */
+texres_result texres__content_cache_load(texres_context *ctx, const char *dir, uint64_t key, int w, int h,
+                                         texres__content *out);
+/* Writes c under key (the folder is made if missing); failures are
+ * returned, and callers only warn (a cache is an optimization). */
+texres_result texres__content_cache_save(texres_context *ctx, const char *dir, uint64_t key, const texres__content *c);
+
+#endif

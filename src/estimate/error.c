@@ -1,0 +1,196 @@
+/* The error model of content-aware sizing (docs/estimate.md, "Error
+ * model"): per-kind sensitivities and channel shares, a texture's error
+ * curve from where its demand falls and what its bands hold, and the
+ * knapsack over all curves. Pure functions of their inputs. */
+#include "estimate.h"
+
+#include <math.h>
+#include <string.h>
+
+/* Which channels a kind reads (glTF 2.0 and its KHR_materials_*), and the
+ * measured sensitivity (bench/calibrate.c, the table in docs/estimate.md):
+ * MSE of the shaded pixel per unit MSE of the map on the channels' mean. */
+typedef struct kind_model {
+    uint8_t channels;             /* bit c: channel c (R, G, B, A) */
+    float sensitivity;
+} kind_model;
+
+#define RGB 7u
+static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
+    [TEXRES_KIND_BASE_COLOR] = {RGB, 0.60f},
+    [TEXRES_KIND_METALLIC_ROUGHNESS] = {2u | 4u, 0.25f},
+    [TEXRES_KIND_NORMAL] = {RGB, 0.35f},
+    /* a path tracer computes occlusion itself (texres render and Cycles
+     * leave the map unconnected): its resolution never shows */
+    [TEXRES_KIND_OCCLUSION] = {1u, 0.0f},
+    [TEXRES_KIND_EMISSIVE] = {RGB, 1.0f},
+    [TEXRES_KIND_TRANSMISSION] = {1u, 0.25f},
+    [TEXRES_KIND_THICKNESS] = {2u, 0.05f},
+    [TEXRES_KIND_CLEARCOAT] = {1u, 0.05f},
+    [TEXRES_KIND_CLEARCOAT_ROUGHNESS] = {2u, 0.05f},
+    [TEXRES_KIND_CLEARCOAT_NORMAL] = {RGB, 0.1f},
+    [TEXRES_KIND_SHEEN_COLOR] = {RGB, 0.1f},
+    [TEXRES_KIND_SHEEN_ROUGHNESS] = {8u, 0.05f},
+    [TEXRES_KIND_SPECULAR] = {8u, 0.05f},
+    [TEXRES_KIND_SPECULAR_COLOR] = {RGB, 0.05f},
+    [TEXRES_KIND_IRIDESCENCE] = {1u, 0.05f},
+    [TEXRES_KIND_IRIDESCENCE_THICKNESS] = {2u, 0.05f},
+    [TEXRES_KIND_ANISOTROPY] = {RGB, 0.05f},
+    [TEXRES_KIND_DIFFUSE_TRANSMISSION] = {8u, 0.1f},
+    [TEXRES_KIND_DIFFUSE_TRANSMISSION_COLOR] = {RGB, 0.1f},
+};
+/* A base colour's alpha where the material masks or blends: coverage. */
+#define ALPHA_SENSITIVITY 0.3f
+
+float texres_estimate_default_sensitivity(texres_kind kind)
+{
+    return kind >= 0 && kind < TEXRES_KIND_COUNT ? KIND_MODEL[kind].sensitivity : 0.0f;
+}
+
+void texres__channel_weights(const texres_scene *scene, int texture, const texres_estimate_options *o, float out[4])
+{
+    uint32_t kinds = 0;
+    bool alpha = false;
+    memset(out, 0, 4 * sizeof *out);
+    for (size_t m = 0; m < scene->material_count; m++) {
+        const texres_material_desc *d = &scene->materials[m].desc;
+        for (int s = 0; s < d->slot_count; s++) {
+            if (d->slots[s].texture != texture)
+                continue;
+            kinds |= 1u << d->slots[s].kind;
+            alpha |= d->slots[s].kind == TEXRES_KIND_BASE_COLOR && d->alpha_mode != TEXRES_ALPHA_OPAQUE;
+        }
+    }
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
+        if (!(kinds & (1u << k)))
+            continue;
+        int n = 0;
+        for (int c = 0; c < 4; c++)
+            n += (KIND_MODEL[k].channels >> c) & 1;
+        float s = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity;
+        for (int c = 0; c < 4; c++)
+            if ((KIND_MODEL[k].channels >> c) & 1)
+                out[c] += s / (float)n;
+    }
+    if (alpha)
+        out[3] += ALPHA_SENSITIVITY;
+}
+
+double texres__band_share(texres_renderer_profile profile, int k, double n)
+{
+    /* Band k holds detail between level k and k+1. A sample needing level n
+     * sees it whole when n <= k, a fraction (k + 1 - n) when it straddles.
+     * Point sampling under a pixel filter shows half a level more: its
+     * filter passes part of the band just above the pixel's need
+     * (calibrated against Cycles, docs/estimate.md). */
+    double x = (double)k + 1 - n + (profile == TEXRES_RENDERER_POINT ? 0.5 : 0.0);
+    return x <= 0 ? 0 : x >= 1 ? 1 : x;
+}
+
+void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
+                        const float wt[4], double pixels, texres__curve *out)
+{
+    memset(out, 0, sizeof *out);
+    out->bands = p->bands;
+    out->ref[0] = p->ref[0];
+    out->ref[1] = p->ref[1];
+    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
+    double norm = 1.0 / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
+    for (int a = 0; a < 2; a++) {
+        double cum = 0;
+        for (int k = 0; k < p->bands; k++) {
+            const uint64_t *w = bandw + ((size_t)a * (size_t)p->bands + (size_t)k) * ntiles;
+            double band = 0;
+            for (int tv = 0; tv < p->tiles[1]; tv++)
+                for (int tu = 0; tu < p->tiles[0]; tu++) {
+                    uint64_t q = w[(size_t)tv * (size_t)p->tiles[0] + (size_t)tu];
+                    if (!q)
+                        continue;
+                    const float *d = c->d + texres__content_index(c, k, a, tu, tv);
+                    band += (double)q * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
+                }
+            cum += band * norm;
+            out->e[a][k + 1] = cum;
+        }
+    }
+    out->valid = true;
+}
+
+static uint64_t item_bytes(const texres__choice *it, int lu, int lv)
+{
+    uint64_t w = (uint64_t)(it->ref[0] >> lu), h = (uint64_t)(it->ref[1] >> lv);
+    return (w ? w : 1) * (h ? h : 1) * (uint64_t)it->bytes_per_texel;
+}
+
+static double item_error(const texres__choice *it, int lu, int lv)
+{
+    return it->curve ? it->curve->e[0][lu] + it->curve->e[1][lv] : 0;
+}
+
+/* The move of item it along axis a (2: both) from its level: false when it
+ * cannot move. */
+static bool item_move(const texres__choice *it, int a, double *out_de, uint64_t *out_db)
+{
+    if (!it->curve)
+        return false;
+    int lu = it->level[0] + (a != 1), lv = it->level[1] + (a != 0);
+    if (lu > it->max_level[0] || lv > it->max_level[1])
+        return false;
+    *out_de = item_error(it, lu, lv) - item_error(it, it->level[0], it->level[1]);
+    uint64_t b0 = item_bytes(it, it->level[0], it->level[1]), b1 = item_bytes(it, lu, lv);
+    if (b1 >= b0)
+        return false;
+    *out_db = b0 - b1;
+    return true;
+}
+
+bool texres__choose_levels(texres__choice *items, size_t n, texres_size_mode mode, double target, uint64_t budget,
+                           bool isotropic)
+{
+    double err = 0;
+    uint64_t bytes = 0;
+    for (size_t i = 0; i < n; i++) {
+        err += item_error(&items[i], items[i].level[0], items[i].level[1]);
+        bytes += item_bytes(&items[i], items[i].level[0], items[i].level[1]);
+    }
+    for (size_t i = 0; i < n; i++)
+        items[i].blocked = 0;
+    int first_axis = isotropic ? 2 : 0, last_axis = isotropic ? 2 : 1;
+    for (;;) {
+        if (mode == TEXRES_SIZE_BUDGET && bytes <= budget)
+            return true;
+        size_t best = n;
+        int best_axis = 0;
+        double best_ratio = INFINITY, best_de = 0;
+        uint64_t best_db = 0;
+        for (size_t i = 0; i < n; i++)
+            for (int a = first_axis; a <= last_axis; a++) {
+                double de;
+                uint64_t db;
+                if (((items[i].blocked >> a) & 1) || !item_move(&items[i], a, &de, &db))
+                    continue;
+                if (de < 0)
+                    de = 0; /* float noise on a flat curve */
+                double ratio = de / (double)db;
+                if (ratio < best_ratio) {
+                    best_ratio = ratio;
+                    best = i;
+                    best_axis = a;
+                    best_de = de;
+                    best_db = db;
+                }
+            }
+        if (best == n)
+            return mode != TEXRES_SIZE_BUDGET;
+        if (mode == TEXRES_SIZE_TARGET_MSE && err + best_de > target) {
+            /* the cheapest move overshoots; another item's may still fit */
+            items[best].blocked |= (uint8_t)(1u << best_axis);
+            continue;
+        }
+        texres__choice *it = &items[best];
+        it->level[0] += best_axis != 1;
+        it->level[1] += best_axis != 0;
+        err += best_de;
+        bytes -= best_db;
+    }
+}
