@@ -13,7 +13,7 @@
 #include <sys/stat.h>
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
-#define CACHE_VERSION 1u
+#define CACHE_VERSION 2u
 
 static int tiles_for(int n)
 {
@@ -41,7 +41,7 @@ void texres__content_free(texres_context *ctx, texres__content *c)
 
 static texres_result content_alloc(texres_context *ctx, texres__content *c, const char *name)
 {
-    size_t n = (size_t)c->bands * 2 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+    size_t n = (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
     c->d = texres__calloc(ctx, n + 1, sizeof(float));
     return c->d ? TEXRES_OK : texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
 }
@@ -70,44 +70,108 @@ static void make_taps(tap *t, int n, int hn)
     }
 }
 
+/* What a pixel at one texel of this level shows of a texel, per axis. The
+ * pixel's box convolved with bilinear interpolation would be [1/8, 3/4,
+ * 1/8]; fitted to texres render (jittered box pixels, bilinear lookups in
+ * linear light) on noise and on sines (content::halving_matches_render,
+ * docs/estimate.md), the texel-scale band shows a little less. */
+#define SEEN_SIDE 0.152f
+#define SEEN_MID (1 - 2 * SEEN_SIDE)
+
+static inline void tile_range(int t, int tiles, int n, int *lo, int *hi)
+{
+    *lo = (int)((int64_t)t * n / tiles);
+    *hi = (int)((int64_t)(t + 1) * n / tiles);
+    if (*hi <= *lo)
+        *hi = *lo + 1;
+}
+
+/* Row yy (wrapped) of the band's difference: into diff, its squares into
+ * raw_out, and horizontally filtered by SEEN_* into filt_out. */
+static void band_row(int yy, int axis, const uint8_t *a, int w, int h, const uint8_t *half, int hw, const tap *taps,
+                     float *diff, float *raw_out, float *filt_out)
+{
+    int y = wrap(yy, h);
+    for (int x = 0; x < w; x++) {
+        const tap *t = &taps[axis == 0 ? x : y];
+        const uint8_t *e0 = axis == 0 ? half + ((size_t)y * (size_t)hw + (size_t)t->p) * 4
+                                      : half + ((size_t)t->p * (size_t)hw + (size_t)x) * 4;
+        const uint8_t *e1 = axis == 0 ? half + ((size_t)y * (size_t)hw + (size_t)t->q) * 4
+                                      : half + ((size_t)t->q * (size_t)hw + (size_t)x) * 4;
+        const uint8_t *o = a + ((size_t)y * (size_t)w + (size_t)x) * 4;
+        for (int ch = 0; ch < 4; ch++) {
+            float dd = (float)o[ch] - ((float)e0[ch] + t->f * (float)(e1[ch] - e0[ch]));
+            diff[(size_t)x * 4 + ch] = dd;
+            raw_out[(size_t)x * 4 + ch] = dd * dd;
+        }
+    }
+    for (int x = 0; x < w; x++) {
+        const float *l = diff + (size_t)wrap(x - 1, w) * 4, *m = diff + (size_t)x * 4,
+                    *r = diff + (size_t)wrap(x + 1, w) * 4;
+        for (int ch = 0; ch < 4; ch++)
+            filt_out[(size_t)x * 4 + ch] = SEEN_MID * m[ch] + SEEN_SIDE * (l[ch] + r[ch]);
+    }
+}
+
 /* Band `axis` of level a (RGBA8, w x h) against half (RGBA8, halved along
- * axis), into c's tiles for band k. Each tile averages the texels whose
- * index range it covers (at coarse levels, the one texel under it). */
+ * axis) read back bilinearly, into c's tiles for band k: variant 0 the raw
+ * energy of the difference, variant 1 the energy a pixel of one texel
+ * shows (the difference filtered by SEEN_* in both axes, wrapping). Each
+ * tile averages the texels whose index range it covers (at coarse levels,
+ * the one texel under it). scratch: 8 rows of w x 4 floats. */
 static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int w, int h, const uint8_t *half,
-                         tap *taps)
+                         tap *taps, float *scratch)
 {
     int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
     make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
-    for (int tv = 0; tv < c->tiles[1]; tv++) {
-        int y0 = (int)((int64_t)tv * h / c->tiles[1]), y1 = (int)((int64_t)(tv + 1) * h / c->tiles[1]);
-        if (y1 <= y0)
-            y1 = y0 + 1;
-        for (int tu = 0; tu < c->tiles[0]; tu++) {
-            int x0 = (int)((int64_t)tu * w / c->tiles[0]), x1 = (int)((int64_t)(tu + 1) * w / c->tiles[0]);
-            if (x1 <= x0)
-                x1 = x0 + 1;
-            float sum[4] = {0, 0, 0, 0};
-            for (int y = y0; y < y1; y++) {
-                float row[4] = {0, 0, 0, 0};
-                const uint8_t *o = a + ((size_t)y * (size_t)w + (size_t)x0) * 4;
-                for (int x = x0; x < x1; x++, o += 4) {
-                    const tap *t = &taps[axis == 0 ? x : y];
-                    const uint8_t *e0 = axis == 0 ? half + ((size_t)y * (size_t)hw + (size_t)t->p) * 4
-                                                  : half + ((size_t)t->p * (size_t)hw + (size_t)x) * 4;
-                    const uint8_t *e1 = axis == 0 ? half + ((size_t)y * (size_t)hw + (size_t)t->q) * 4
-                                                  : half + ((size_t)t->q * (size_t)hw + (size_t)x) * 4;
+    size_t rw = (size_t)w * 4;
+    float *filt = scratch, *raw = scratch + 3 * rw, *diff = scratch + 6 * rw, *seen = scratch + 7 * rw;
+    for (int tv = 0; tv < c->tiles[1]; tv++)
+        for (int tu = 0; tu < c->tiles[0]; tu++)
+            for (int v = 0; v < 2; v++)
+                memset(c->d + texres__content_index(c, k, axis, v, tu, tv), 0, 4 * sizeof(float));
+    /* rows y-1, y, y+1 live in slots (y mod 3) of filt and raw */
+    band_row(-1, axis, a, w, h, half, hw, taps, diff, raw + 2 * rw, filt + 2 * rw);
+    band_row(0, axis, a, w, h, half, hw, taps, diff, raw, filt);
+    for (int y = 0; y < h; y++) {
+        band_row(y + 1, axis, a, w, h, half, hw, taps, diff, raw + (size_t)wrap(y + 1, 3) * rw,
+                 filt + (size_t)wrap(y + 1, 3) * rw);
+        const float *up = filt + (size_t)wrap(y - 1, 3) * rw, *mid = filt + (size_t)wrap(y, 3) * rw,
+                    *dn = filt + (size_t)wrap(y + 1, 3) * rw, *r = raw + (size_t)wrap(y, 3) * rw;
+        for (size_t i = 0; i < rw; i++) {
+            float f = SEEN_MID * mid[i] + SEEN_SIDE * (up[i] + dn[i]);
+            seen[i] = f * f;
+        }
+        for (int tv = 0; tv < c->tiles[1]; tv++) {
+            int y0, y1;
+            tile_range(tv, c->tiles[1], h, &y0, &y1);
+            if (y < y0 || y >= y1)
+                continue;
+            for (int tu = 0; tu < c->tiles[0]; tu++) {
+                int x0, x1;
+                tile_range(tu, c->tiles[0], w, &x0, &x1);
+                float *o0 = c->d + texres__content_index(c, k, axis, 0, tu, tv);
+                float *o1 = c->d + texres__content_index(c, k, axis, 1, tu, tv);
+                for (int x = x0; x < x1; x++)
                     for (int ch = 0; ch < 4; ch++) {
-                        float dd = (float)o[ch] - ((float)e0[ch] + t->f * (float)(e1[ch] - e0[ch]));
-                        row[ch] += dd * dd;
+                        o0[ch] += r[(size_t)x * 4 + ch];
+                        o1[ch] += seen[(size_t)x * 4 + ch];
                     }
-                }
-                for (int ch = 0; ch < 4; ch++)
-                    sum[ch] += row[ch];
             }
+        }
+    }
+    for (int tv = 0; tv < c->tiles[1]; tv++) {
+        int y0, y1;
+        tile_range(tv, c->tiles[1], h, &y0, &y1);
+        for (int tu = 0; tu < c->tiles[0]; tu++) {
+            int x0, x1;
+            tile_range(tu, c->tiles[0], w, &x0, &x1);
             float cnt = (float)(y1 - y0) * (float)(x1 - x0);
-            float *out = c->d + texres__content_index(c, k, axis, tu, tv);
-            for (int ch = 0; ch < 4; ch++)
-                out[ch] = sum[ch] / cnt;
+            for (int v = 0; v < 2; v++) {
+                float *o = c->d + texres__content_index(c, k, axis, v, tu, tv);
+                for (int ch = 0; ch < 4; ch++)
+                    o[ch] /= cnt;
+            }
         }
     }
 }
@@ -123,7 +187,8 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     const texres__pixels *cur = px;
     texres_result r;
     tap *taps = texres__calloc(ctx, (size_t)(px->width > px->height ? px->width : px->height), sizeof *taps);
-    if (!taps)
+    float *scratch = texres__calloc(ctx, (size_t)px->width * 4 * 8, sizeof *scratch);
+    if (!taps || !scratch)
         goto oom;
     TEXRES__TRY(content_alloc(ctx, &c, name));
     for (int k = 0; k < c.bands; k++) {
@@ -137,7 +202,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
             TEXRES__TRY(texres__resize(ctx, cur, axis == 0 ? w >> 1 : w, axis == 1 ? h >> 1 : h, &ro, name, &half));
             if (!(h8 = texres__pixels_to_rgba8(ctx, &half)))
                 goto oom;
-            measure_band(&c, k, axis, a8, w, h, h8, taps);
+            measure_band(&c, k, axis, a8, w, h, h8, taps, scratch);
             texres__free(ctx, h8);
             h8 = NULL;
             if (axis == 0 && !last) {
@@ -160,12 +225,14 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     }
     texres__pixels_free(ctx, &level);
     texres__free(ctx, taps);
+    texres__free(ctx, scratch);
     *out = c;
     return TEXRES_OK;
 oom:
     r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
 fail:
     texres__free(ctx, taps);
+    texres__free(ctx, scratch);
     texres__free(ctx, a8);
     texres__free(ctx, h8);
     texres__pixels_free(ctx, &half);
@@ -232,7 +299,7 @@ texres_result texres__content_cache_load(texres_context *ctx, const char *dir, u
         goto done;
     if (content_alloc(ctx, &c, "cache") != TEXRES_OK)
         goto done;
-    size_t n = (size_t)c.bands * 2 * (size_t)c.tiles[0] * (size_t)c.tiles[1] * 4;
+    size_t n = (size_t)c.bands * 4 * (size_t)c.tiles[0] * (size_t)c.tiles[1] * 4;
     if (fread(c.d, sizeof(float), n, f) != n || fgetc(f) != EOF) {
         texres__content_free(ctx, &c);
         goto done;
@@ -267,7 +334,7 @@ texres_result texres__content_cache_save(texres_context *ctx, const char *dir, u
 {
     if (!make_dirs(dir))
         return texres__error(ctx, TEXRES_ERROR_IO, "%s: cannot make the cache folder: %s", dir, strerror(errno));
-    size_t n = (size_t)c->bands * 2 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+    size_t n = (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
     size_t bytes = sizeof(cache_header) + n * sizeof(float);
     uint8_t *buf = texres__alloc(ctx, bytes);
     if (!buf)

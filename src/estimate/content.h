@@ -21,8 +21,10 @@ typedef struct texres__content {
     int width, height;            /* level 0 */
     int bands;                    /* band k (k < bands): level k against level k+1 */
     int tiles[2];                 /* tile grid over one UV period: along u, along v */
-    /* mean squared 8-bit difference, [band][axis][tile v][tile u][channel RGBA];
-     * zero along an axis that is one texel wide at that level */
+    /* mean squared 8-bit difference, [band][axis][variant][tile v][tile u][channel
+     * RGBA]: variant 0 as stored, variant 1 as a pixel of one texel of that
+     * level shows it (box x bilinear); zero along an axis that is one texel
+     * wide at that level */
     float *d;
 } texres__content;
 
@@ -30,9 +32,10 @@ typedef struct texres__content {
  * analysis will have, so demand can be gathered before it is made. */
 void texres__content_layout(int w, int h, int out_tiles[2], int *out_bands);
 
-static inline size_t texres__content_index(const texres__content *c, int band, int axis, int tu, int tv)
+static inline size_t texres__content_index(const texres__content *c, int band, int axis, int variant, int tu, int tv)
 {
-    return ((((size_t)band * 2 + (size_t)axis) * (size_t)c->tiles[1] + (size_t)tv) * (size_t)c->tiles[0] +
+    return (((((size_t)band * 2 + (size_t)axis) * 2 + (size_t)variant) * (size_t)c->tiles[1] + (size_t)tv) *
+                (size_t)c->tiles[0] +
             (size_t)tu) * 4;
 }
 

@@ -76,15 +76,18 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
         out[3] += ALPHA_SENSITIVITY;
 }
 
-double texres__band_share(texres_renderer_profile profile, int k, double n)
+void texres__band_share(texres_renderer_profile profile, int k, double n, double out[2])
 {
-    /* Band k holds detail between level k and k+1. A sample needing level n
-     * sees it whole when n <= k, a fraction (k + 1 - n) when it straddles.
-     * Point sampling under a pixel filter shows half a level more: its
-     * filter passes part of the band just above the pixel's need
-     * (calibrated against Cycles, docs/estimate.md). */
+    /* Band k holds the detail between level k and k+1. A pixel needing
+     * level n = k (one level-k texel) sees it through its own footprint (box
+     * x bilinear: the "seen" energy); one needing a level finer than k - 1
+     * sees it as stored; one needing k + 1 or coarser, not at all (a
+     * mip-mapped lookup filters it away). Linear between. Point sampling
+     * under a pixel filter shows half a level more: no mip map filters the
+     * detail above the pixel's need, only the pixel filter does. */
     double x = (double)k + 1 - n + (profile == TEXRES_RENDERER_POINT ? 0.5 : 0.0);
-    return x <= 0 ? 0 : x >= 1 ? 1 : x;
+    out[0] = x >= 2 ? 1 : x > 1 ? x - 1 : 0;
+    out[1] = x <= 0 || x >= 2 ? 0 : x <= 1 ? x : 2 - x;
 }
 
 void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
@@ -99,16 +102,18 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
     for (int a = 0; a < 2; a++) {
         double cum = 0;
         for (int k = 0; k < p->bands; k++) {
-            const uint64_t *w = bandw + ((size_t)a * (size_t)p->bands + (size_t)k) * ntiles;
             double band = 0;
-            for (int tv = 0; tv < p->tiles[1]; tv++)
-                for (int tu = 0; tu < p->tiles[0]; tu++) {
-                    uint64_t q = w[(size_t)tv * (size_t)p->tiles[0] + (size_t)tu];
-                    if (!q)
-                        continue;
-                    const float *d = c->d + texres__content_index(c, k, a, tu, tv);
-                    band += (double)q * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
-                }
+            for (int var = 0; var < 2; var++) {
+                const uint64_t *w = bandw + (((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var) * ntiles;
+                for (int tv = 0; tv < p->tiles[1]; tv++)
+                    for (int tu = 0; tu < p->tiles[0]; tu++) {
+                        uint64_t q = w[(size_t)tv * (size_t)p->tiles[0] + (size_t)tu];
+                        if (!q)
+                            continue;
+                        const float *d = c->d + texres__content_index(c, k, a, var, tu, tv);
+                        band += (double)q * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
+                    }
+            }
             cum += band * norm;
             out->e[a][k + 1] = cum;
         }

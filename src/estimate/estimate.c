@@ -421,9 +421,12 @@ static void add_demand(const texres__curve_plan *p, uint64_t *bw, const float uv
     for (int a = 0; a < 2; a++) {
         double n = log2((double)p->ref[a] / (d[a] * p->gain));
         for (int k = 0; k < p->bands; k++) {
-            double f = texres__band_share(profile, k, n);
-            if (f > 0)
-                bw[((size_t)a * (size_t)p->bands + (size_t)k) * ntiles + ti] += f >= 1 ? w : (uint64_t)llround((double)w * f);
+            double f[2];
+            texres__band_share(profile, k, n, f);
+            for (int var = 0; var < 2; var++)
+                if (f[var] > 0)
+                    bw[(((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var) * ntiles + ti] +=
+                        f[var] >= 1 ? w : (uint64_t)llround((double)w * f[var]);
         }
     }
 }

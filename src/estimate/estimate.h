@@ -35,10 +35,10 @@ typedef struct texres__accum {
     double max[2];
     uint64_t *hist;               /* 2 * TEXRES__HIST_BINS weights in quanta, or NULL */
     /* Where the demand falls (content-aware sizing), or NULL: per axis,
-     * band k and tile, the final pixels (quanta) that lose band k when the
-     * texture is served coarser than level k: whole for samples that need
-     * level k or finer, a fraction for the one straddling it (by the
-     * renderer profile). Layout of texres__curve_plan. */
+     * band k, variant and tile, the final pixels (quanta) that lose band k
+     * when the texture is served coarser than level k, split by how they
+     * see it (texres__band_share): variant 0 as stored, variant 1 as a pixel
+     * of one level-k texel shows it. [axis][band][variant][tile]. */
     uint64_t *bandw;
 } texres__accum;
 
@@ -52,7 +52,7 @@ typedef struct texres__curve_plan {
 
 static inline size_t texres__bandw_count(const texres__curve_plan *p)
 {
-    return 2 * (size_t)p->bands * (size_t)p->tiles[0] * (size_t)p->tiles[1];
+    return 4 * (size_t)p->bands * (size_t)p->tiles[0] * (size_t)p->tiles[1];
 }
 
 /* A texture's predicted MSE of the final picture when served at level l
@@ -76,9 +76,10 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
 void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float weights[4], double pixels, texres__curve *out);
 
-/* Fraction of band k a sample needing level n (fractional, per axis) loses
- * when served coarser than k, for a renderer profile. */
-double texres__band_share(texres_renderer_profile profile, int k, double n);
+/* How a sample needing level n (fractional, per axis) sees band k when it
+ * is lost: out[0] the share of the band's stored energy, out[1] the share
+ * of its energy as a one-texel pixel shows it, for a renderer profile. */
+void texres__band_share(texres_renderer_profile profile, int k, double n, double out[2]);
 
 /* Item of the content-aware choice: a texture with a curve, the levels it
  * may take along each axis, its bytes per texel; out: the chosen levels. */

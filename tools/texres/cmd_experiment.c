@@ -39,6 +39,7 @@ typedef struct run_result {
     int width, height;
     uint64_t bytes_original, bytes_chosen;
     int textures, textures_shrunk;
+    double predicted_mse;         /* the estimate's, < 0 when nothing was analyzed */
     texres_compare_result cmp;
     double ref_ms, baked_ms;
     bool inline_resize;
@@ -106,6 +107,7 @@ static int one_run(texres_context *ctx, texres_scene *scene, const texres_view *
     texres_estimate_get_stats(est, &es);
     res->bytes_original = es.bytes_original;
     res->bytes_chosen = es.bytes_chosen;
+    res->predicted_mse = es.analyzed ? es.predicted_mse : -1;
     int n = texres_estimate_texture_count(est);
     res->textures = n;
     for (int i = 0; i < n; i++) {
@@ -214,10 +216,15 @@ static bool write_outputs(const char *dir, const char *scene_path, const texres_
         const run_result *r = &runs[i];
         fprintf(f,
                 "%s{\"width\":%d,\"height\":%d,\"textures\":%d,\"textures_shrunk\":%d,\"resize\":\"%s\","
-                "\"memory\":{\"original_bytes\":%llu,\"chosen_bytes\":%llu,\"ratio\":%.4f},\"compare\":",
+                "\"memory\":{\"original_bytes\":%llu,\"chosen_bytes\":%llu,\"ratio\":%.4f},\"predicted_mse\":",
                 i ? "," : "", r->width, r->height, r->textures, r->textures_shrunk, r->inline_resize ? "inline" : "bake",
                 (unsigned long long)r->bytes_original, (unsigned long long)r->bytes_chosen,
                 r->bytes_chosen ? (double)r->bytes_original / (double)r->bytes_chosen : 0.0);
+        if (r->predicted_mse >= 0)
+            fprintf(f, "%.6g", r->predicted_mse);
+        else
+            fprintf(f, "null");
+        fprintf(f, ",\"compare\":");
         cli_write_compare_json(f, &r->cmp);
         fprintf(f, ",\"render_ms\":{\"reference\":%.0f,\"baked\":%.0f}}", r->ref_ms, r->baked_ms);
     }
@@ -234,12 +241,14 @@ static bool write_outputs(const char *dir, const char *scene_path, const texres_
         fprintf(f, "| %s | %dx%d | %.1f | %.1f | %.2fx |\n", base_name(scene_path), runs[i].width, runs[i].height,
                 runs[i].bytes_original / 1048576.0, runs[i].bytes_chosen / 1048576.0,
                 runs[i].bytes_chosen ? (double)runs[i].bytes_original / (double)runs[i].bytes_chosen : 0.0);
-    fprintf(f, "\nTable 2: baked against original textures (8-bit)\n\n| scene | resolution | MSE | PSNR dB | SSIM |\n|---|---|---|---|---|\n");
+    fprintf(f, "\nTable 2: baked against original textures (8-bit)\n\n| scene | resolution | predicted MSE | MSE | PSNR dB | SSIM |\n|---|---|---|---|---|---|\n");
     for (int i = 0; i < nruns; i++) {
-        char psnr[32];
+        char psnr[32], pred[32] = "-";
         snprintf(psnr, sizeof psnr, isfinite(runs[i].cmp.psnr) ? "%.2f" : "inf", runs[i].cmp.psnr);
-        fprintf(f, "| %s | %dx%d | %.3f | %s | %.5f |\n", base_name(scene_path), runs[i].width, runs[i].height,
-                runs[i].cmp.mse, psnr, runs[i].cmp.ssim);
+        if (runs[i].predicted_mse >= 0)
+            snprintf(pred, sizeof pred, "%.3f", runs[i].predicted_mse);
+        fprintf(f, "| %s | %dx%d | %s | %.3f | %s | %.5f |\n", base_name(scene_path), runs[i].width, runs[i].height,
+                pred, runs[i].cmp.mse, psnr, runs[i].cmp.ssim);
     }
     if (fclose(f) != 0 || rename(tmp, path) != 0)
         return false;
@@ -338,15 +347,18 @@ int texres_cmd_experiment(int argc, char **argv)
         code = cli_fail(CLI_EXIT_INPUT, "%s: cannot write experiment.json or tables.md", dir);
         goto done;
     }
-    printf("%-28s %11s %12s %12s %7s %9s %8s %8s\n", "scene", "resolution", "original", "chosen", "ratio", "MSE",
-           "PSNR", "SSIM");
+    printf("%-28s %11s %12s %12s %7s %9s %9s %8s %8s\n", "scene", "resolution", "original", "chosen", "ratio",
+           "pred.MSE", "MSE", "PSNR", "SSIM");
     for (int k = 0; k < nscales; k++) {
         const run_result *r = &runs[k];
         char res[32];
         snprintf(res, sizeof res, "%dx%d", r->width, r->height);
-        printf("%-28s %11s %8.1f MiB %8.1f MiB %6.2fx %9.3f %8.2f %8.5f\n", base_name(scene_path), res,
+        char pred[32] = "-";
+        if (r->predicted_mse >= 0)
+            snprintf(pred, sizeof pred, "%.3f", r->predicted_mse);
+        printf("%-28s %11s %8.1f MiB %8.1f MiB %6.2fx %9s %9.3f %8.2f %8.5f\n", base_name(scene_path), res,
                r->bytes_original / 1048576.0, r->bytes_chosen / 1048576.0,
-               r->bytes_chosen ? (double)r->bytes_original / (double)r->bytes_chosen : 0.0, r->cmp.mse,
+               r->bytes_chosen ? (double)r->bytes_original / (double)r->bytes_chosen : 0.0, pred, r->cmp.mse,
                isfinite(r->cmp.psnr) ? r->cmp.psnr : INFINITY, r->cmp.ssim);
     }
 done:

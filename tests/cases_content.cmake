@@ -1,0 +1,1 @@
+texres_test(content flat_drops_to_min island_decides checker_keeps_resolving_level halving_matches_render)

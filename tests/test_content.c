@@ -1,0 +1,294 @@
+/* Content-aware sizing (src/estimate/content.c, error.c): answers known in
+ * advance. A flat texture drops to the minimum size from any view; a
+ * texture whose detail lies in one UV island is sized by that island's
+ * demand alone; a smooth checkerboard keeps the level that still resolves
+ * its period; the predicted error of halving an image matches the MSE of
+ * texres render with the halved texture on a fronto-parallel view; the
+ * cache gives the same answer without decoding; budgets are met. */
+#include "harness.h"
+
+#include "estimate/content.h"
+#include "texres/texres.h"
+
+#include <math.h>
+#include <string.h>
+
+static texres_context *make_ctx(void)
+{
+    texres_context *ctx = NULL;
+    if (texres_context_create(NULL, &ctx) != TEXRES_OK)
+        abort();
+    return ctx;
+}
+
+static uint32_t lcg(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return *s >> 8;
+}
+
+/* ---- procedural textures (sRGB-encoded [0, 1] values) */
+
+static int flat_texture(void *user, int w, int h, int channels, float *out)
+{
+    (void)user;
+    for (size_t i = 0; i < (size_t)w * h * channels; i++)
+        out[i] = i % (size_t)channels == 3 ? 1.0f : 0.4f;
+    return 0;
+}
+
+/* Detail at every scale: per-texel noise plus sines; left half only when
+ * user is non-NULL (the right half is flat). */
+static int noise_texture(void *user, int w, int h, int channels, float *out)
+{
+    uint32_t s = 99;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            double u = (x + 0.5) / w, v = (y + 0.5) / h;
+            double n = (lcg(&s) & 255) / 255.0 - 0.5;
+            double g = 0.5 + 0.2 * n + 0.1 * sin(2 * M_PI * 37 * u) * sin(2 * M_PI * 29 * v);
+            if (user && u >= 0.5)
+                g = 0.5;
+            for (int c = 0; c < channels; c++)
+                out[((size_t)y * w + x) * channels + c] = c == 3 ? 1.0f : (float)g;
+        }
+    return 0;
+}
+
+/* sin(2 pi x / P) sin(2 pi y / P): a checkerboard with no edges, of period
+ * *(int *)user texels. */
+static int checker_texture(void *user, int w, int h, int channels, float *out)
+{
+    double p = *(const int *)user;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            double g = 0.5 + 0.35 * sin(2 * M_PI * (x + 0.5) / p) * sin(2 * M_PI * (y + 0.5) / p);
+            for (int c = 0; c < channels; c++)
+                out[((size_t)y * w + x) * channels + c] = c == 3 ? 1.0f : (float)g;
+        }
+    return 0;
+}
+
+/* ---- scenes: a camera at the origin looking down -Z with a 90 degree
+ * field of view, so the square [-1, 1]^2 at z = -1 fills a square picture */
+
+static int add_tex(texres_scene *s, texres_synthesize_fn fn, void *user, int size)
+{
+    texres_texture_desc d = {.source = TEXRES_SOURCE_PROCEDURAL, .name = "t", .width = size, .height = size,
+                             .synthesize = fn, .user = user};
+    int id = -1;
+    CHECK(texres_scene_add_texture(s, &d, &id) == TEXRES_OK);
+    return id;
+}
+
+/* A material with the texture in one slot; emissive materials are black
+ * and fully rough, so what shows is the emission. */
+static int add_mat(texres_scene *s, int tex, texres_kind kind)
+{
+    texres_material_desc m = {.metallic = 0, .roughness = 1, .slot_count = 1};
+    if (kind == TEXRES_KIND_EMISSIVE) {
+        m.emissive[0] = m.emissive[1] = m.emissive[2] = 1;
+        m.base_color[3] = 1;
+    } else {
+        for (int c = 0; c < 4; c++)
+            m.base_color[c] = 1;
+    }
+    m.slots[0] = (texres_texture_slot){.texture = tex, .kind = kind};
+    int id = -1;
+    CHECK(texres_scene_add_material(s, &m, &id) == TEXRES_OK);
+    return id;
+}
+
+/* The screen rectangle [x0, x1] x [y0, y1] (in [-1, 1], y up) at z = -1,
+ * with u over [u0, u1] left to right and v over [0, 1] top to bottom. */
+static void add_rect(texres_scene *s, float x0, float y0, float x1, float y1, float u0, float u1, int mat)
+{
+    float pos[12] = {x0, y0, -1, x1, y0, -1, x1, y1, -1, x0, y1, -1};
+    float uv[8] = {u0, 1, u1, 1, u1, 0, u0, 0};
+    uint32_t idx[6] = {0, 1, 2, 0, 2, 3};
+    texres_mesh_desc m = {.vertex_count = 4, .positions = pos, .uvs = {uv}, .index_count = 6, .indices = idx,
+                          .material = mat};
+    int mesh = -1;
+    CHECK(texres_scene_add_mesh(s, &m, &mesh) == TEXRES_OK);
+    CHECK(texres_scene_add_instance(s, mesh, NULL, NULL) == TEXRES_OK);
+}
+
+static texres_view square_view(int size)
+{
+    texres_view v = {.width = size, .height = size, .kind = TEXRES_VIEW_LOOKAT};
+    v.lookat = (texres_camera_desc){.position = {0, 0, 0}, .target = {0, 0, -1}, .up = {0, 1, 0},
+                                    .yfov = (float)(M_PI / 2)};
+    return v;
+}
+
+static texres_texture_result estimate_one(texres_scene *s, int size, texres_estimate_options o, int tex,
+                                          texres_estimate **keep)
+{
+    texres_view v = square_view(size);
+    texres_estimate *est = NULL;
+    texres_texture_result r = {0};
+    o.no_cache = 1;
+    if (!o.prepass_scale)
+        o.prepass_scale = 1;
+    if (texres_estimate_run(s, &v, 1, &o, &est) != TEXRES_OK) {
+        CHECK(!"estimate failed");
+        abort();
+    }
+    CHECK(texres_estimate_get(est, tex, &r) == TEXRES_OK);
+    if (keep)
+        *keep = est;
+    else
+        texres_estimate_release(est);
+    return r;
+}
+
+/* A flat colour has nothing to lose: the minimum size from a far view and
+ * from one that needs every texel, where the geometric size keeps all. */
+static void flat_drops_to_min(void)
+{
+    texres_context *ctx = make_ctx();
+    texres_scene *s = NULL;
+    REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+    int t = add_tex(s, flat_texture, NULL, 1024);
+    add_rect(s, -1, -1, 1, 1, 0, 1, add_mat(s, t, TEXRES_KIND_BASE_COLOR));
+    int sizes[2] = {64, 1024};
+    for (int i = 0; i < 2; i++) {
+        texres_texture_result r = estimate_one(s, sizes[i], (texres_estimate_options){0}, t, NULL);
+        CHECK(r.analyzed);
+        CHECK_EQ_INT(r.geometric[0], sizes[i]);
+        CHECK_EQ_INT(r.chosen[0], 32);
+        CHECK_EQ_INT(r.chosen[1], 32);
+        CHECK(r.predicted_mse >= 0 && r.predicted_mse < 1e-6);
+    }
+    texres_scene_release(s);
+    texres_context_release(ctx);
+}
+
+/* Detail only in the left half of the texture (u < 0.5). A big rectangle
+ * shows the middle of the flat right half (u 0.625..0.875, away from the
+ * detail that filters leak across u = 0.5 and, repeating, u = 1) at 512 x
+ * 256 texels per UV unit; a small one the detailed half at 128 (u) x 64
+ * (v). The geometric size follows the big rectangle; the content-aware one
+ * the small rectangle alone, under any target. */
+static void island_decides(void)
+{
+    texres_context *ctx = make_ctx();
+    texres_scene *s = NULL, *alone = NULL;
+    REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+    REQUIRE(texres_scene_create(ctx, &alone) == TEXRES_OK);
+    int half = 1;
+    int t = add_tex(s, noise_texture, &half, 1024);
+    int m = add_mat(s, t, TEXRES_KIND_BASE_COLOR);
+    add_rect(s, -1, -1, 0, 1, 0.625f, 0.875f, m);  /* 128 x 256 px over u 0.625..0.875 */
+    add_rect(s, 0.5f, 0.5f, 1, 1, 0, 0.5f, m);     /* 64 x 64 px over u 0..0.5 */
+    int ta = add_tex(alone, noise_texture, &half, 1024);
+    add_rect(alone, 0.5f, 0.5f, 1, 1, 0, 0.5f, add_mat(alone, ta, TEXRES_KIND_BASE_COLOR));
+    texres_estimate_options o = {.target_mse = 1e-3};
+    texres_texture_result r = estimate_one(s, 256, o, t, NULL);
+    texres_estimate_options g = {.size_mode = TEXRES_SIZE_GEOMETRIC};
+    texres_texture_result ra = estimate_one(alone, 256, g, ta, NULL);
+    texres_texture_result rg = estimate_one(s, 256, g, t, NULL);
+    CHECK_EQ_INT(rg.chosen[0], 512);
+    CHECK_EQ_INT(rg.chosen[1], 256);
+    CHECK_EQ_INT(ra.chosen[0], 128);
+    CHECK_EQ_INT(ra.chosen[1], 64);
+    CHECK_EQ_INT(r.chosen[0], ra.chosen[0]);
+    CHECK_EQ_INT(r.chosen[1], ra.chosen[1]);
+    texres_scene_release(s);
+    texres_scene_release(alone);
+    texres_context_release(ctx);
+}
+
+/* A smooth checkerboard of period P texels, seen at one texel per pixel:
+ * the level that keeps it is set by texels per period alone, not by P or
+ * the texture's size, and lies where the period still has 4 to 16 texels
+ * (2 texels a period lose it all; 32 lose no more than 8-bit rounding). */
+static void checker_keeps_resolving_level(void)
+{
+    texres_context *ctx = make_ctx();
+    static int periods[] = {16, 32, 64};
+    int per_period[3];
+    for (int i = 0; i < 3; i++) {
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int t = add_tex(s, checker_texture, &periods[i], 512);
+        add_rect(s, -1, -1, 1, 1, 0, 1, add_mat(s, t, TEXRES_KIND_EMISSIVE));
+        texres_estimate *est = NULL;
+        texres_texture_result r = estimate_one(s, 512, (texres_estimate_options){.target_mse = 2}, t, &est);
+        int p = periods[i];
+        double e32 = 0, e2;
+        if (p >= 32)
+            REQUIRE(texres_estimate_predict(est, t, 512 * 32 / p, 512 * 32 / p, &e32) == TEXRES_OK);
+        REQUIRE(texres_estimate_predict(est, t, 512 * 2 / p, 512 * 2 / p, &e2) == TEXRES_OK);
+        per_period[i] = r.chosen[0] * p / 512;
+        fprintf(stderr, "period %d: chosen %dx%d (%d texels a period), E(32 texels a period) %.4f, E(2) %.1f\n", p,
+                r.chosen[0], r.chosen[1], per_period[i], e32, e2);
+        CHECK(e32 < 0.5); /* the 8-bit rounding of a resize, nothing more */
+        CHECK(e2 > 1000);
+        CHECK(per_period[i] >= 4 && per_period[i] <= 16);
+        CHECK_EQ_INT(r.chosen[1], r.chosen[0]);
+        CHECK(r.predicted_mse <= 2);
+        texres_estimate_release(est);
+        texres_scene_release(s);
+    }
+    CHECK_EQ_INT(per_period[1], per_period[0]);
+    CHECK_EQ_INT(per_period[2], per_period[0]);
+    texres_context_release(ctx);
+}
+
+/* Sines of 9 to 53 cycles over the texture, in both axes: detail below
+ * and near a 128-texel texture's Nyquist limit, no noise. */
+static int sines_texture(void *user, int w, int h, int channels, float *out)
+{
+    (void)user;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            double u = (x + 0.5) / w, v = (y + 0.5) / h;
+            double g = 0.5 + 0.12 * sin(2 * M_PI * 53 * u) + 0.12 * sin(2 * M_PI * 41 * v + 1) +
+                       0.1 * sin(2 * M_PI * 9 * (u + v)) + 0.08 * sin(2 * M_PI * 29 * (u - 0.5 * v));
+            for (int c = 0; c < channels; c++)
+                out[((size_t)y * w + x) * channels + c] = c == 3 ? 1.0f : (float)(g * (0.8 + 0.1 * c));
+        }
+    return 0;
+}
+
+/* Emission seen head-on at one texel per pixel: the predicted MSE of
+ * serving it at half size against texres render's MSE with the half-size
+ * texture (the bake's resize), within 10%, for noise and for sines. */
+static void halving_matches_render(void)
+{
+    texres_synthesize_fn fns[2] = {noise_texture, sines_texture};
+    for (int i = 0; i < 2; i++) {
+        texres_context *ctx = make_ctx();
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int t = add_tex(s, fns[i], NULL, 128);
+        add_rect(s, -1, -1, 1, 1, 0, 1, add_mat(s, t, TEXRES_KIND_EMISSIVE));
+        texres_estimate *est = NULL;
+        estimate_one(s, 128, (texres_estimate_options){0}, t, &est);
+        double pred;
+        REQUIRE(texres_estimate_predict(est, t, 64, 64, &pred) == TEXRES_OK);
+        texres_view v = square_view(128);
+        texres_render_options ro = {.spp = 64, .seed = 3, .max_depth = 1};
+        texres_image ref = {0}, half = {0};
+        REQUIRE(texres_render_run(s, &v, &ro, &ref, NULL) == TEXRES_OK);
+        const int sizes[1][2] = {{64, 64}};
+        ro.texture_sizes = sizes;
+        ro.texture_size_count = 1;
+        REQUIRE(texres_render_run(s, &v, &ro, &half, NULL) == TEXRES_OK);
+        texres_compare_result c;
+        REQUIRE(texres_image_compare(ctx, &ref, &half, 0, &c, NULL) == TEXRES_OK);
+        fprintf(stderr, "halving %s: predicted %.3f, rendered %.3f (ratio %.3f)\n", i ? "sines" : "noise", pred,
+                c.mse, c.mse / pred);
+        CHECK(pred > 10);
+        CHECK(fabs(c.mse / pred - 1) < 0.10);
+        texres_image_free(ctx, &ref);
+        texres_image_free(ctx, &half);
+        texres_estimate_release(est);
+        texres_scene_release(s);
+        texres_context_release(ctx);
+    }
+}
+
+TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
+          TEST_CASE(halving_matches_render))
