@@ -58,7 +58,7 @@ int main(int argc, char **argv)
     int n = texres_estimate_texture_count(est);
     int(*sizes)[2] = calloc((size_t)n + 1, sizeof *sizes);
     texres_image ref[2] = {{0}, {0}};
-    for (int s = 0; s < 2; s++) {
+    for (int s = 0; s < 2 && !getenv("PRED_ONLY"); s++) {
         texres_render_options ro = {.spp = spp[s], .seed = 7};
         if (texres_render_run(scene, &v, &ro, &ref[s], NULL) != TEXRES_OK) {
             fprintf(stderr, "calibrate: %s\n", texres_context_error(ctx));
@@ -94,8 +94,8 @@ int main(int argc, char **argv)
             }
             if (!count)
                 continue;
-            double m[2];
-            for (int s = 0; s < 2; s++)
+            double m[2] = {0, 0};
+            for (int s = 0; s < 2 && !getenv("PRED_ONLY"); s++)
                 m[s] = render_mse(scene, &v, &ref[s], spp[s], (const int(*)[2])sizes, n, ctx);
             /* MSE(N) = A + B/N through the two points */
             double a = (spp[1] * m[1] - spp[0] * m[0]) / (spp[1] - spp[0]);

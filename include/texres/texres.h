@@ -468,6 +468,11 @@ typedef struct texres_estimate_stats {
     int analyzed, cache_hits;     /* textures analyzed; of them, read from the cache */
     int under_need;               /* textures whose need is above their original */
     double predicted_mse;         /* sum over the textures (those analyzed) */
+    /* The first view as resolved: the scene camera (-1 when looked at or
+     * framed), the eye, the unit forward direction, the vertical field of
+     * view in radians. */
+    int view_camera;
+    float view_eye[3], view_forward[3], view_yfov;
     uint64_t bytes_original, bytes_chosen;
     texres_estimate_options options;  /* with every default resolved */
 } texres_estimate_stats;

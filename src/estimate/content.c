@@ -13,7 +13,7 @@
 #include <sys/stat.h>
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
-#define CACHE_VERSION 2u
+#define CACHE_VERSION 4u
 
 static int tiles_for(int n)
 {
@@ -41,7 +41,7 @@ void texres__content_free(texres_context *ctx, texres__content *c)
 
 static texres_result content_alloc(texres_context *ctx, texres__content *c, const char *name)
 {
-    size_t n = (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+    size_t n = ((size_t)c->bands + 1) * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
     c->d = texres__calloc(ctx, n + 1, sizeof(float));
     return c->d ? TEXRES_OK : texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
 }
@@ -86,10 +86,17 @@ static inline void tile_range(int t, int tiles, int n, int *lo, int *hi)
         *hi = *lo + 1;
 }
 
-/* Row yy (wrapped) of the band's difference: into diff, its squares into
- * raw_out, and horizontally filtered by SEEN_* into filt_out. */
+/* A magnified texel is read bilinearly: the mean square of the bilinear
+ * surface between texel centres is sum d (K * d) with K = [1/6, 2/3, 1/6]
+ * per axis (the autocorrelation of the differences weighted by the
+ * integrals of the tent products), not the mean of d^2. */
+#define MAG_SIDE (1.0f / 6)
+#define MAG_MID (2.0f / 3)
+
+/* Row yy (wrapped) of the band's difference into diff_out, and filtered
+ * horizontally by SEEN_* into seen_out and by MAG_* into mag_out. */
 static void band_row(int yy, int axis, const uint8_t *a, int w, int h, const uint8_t *half, int hw, const tap *taps,
-                     float *diff, float *raw_out, float *filt_out)
+                     float *diff_out, float *seen_out, float *mag_out)
 {
     int y = wrap(yy, h);
     for (int x = 0; x < w; x++) {
@@ -99,48 +106,51 @@ static void band_row(int yy, int axis, const uint8_t *a, int w, int h, const uin
         const uint8_t *e1 = axis == 0 ? half + ((size_t)y * (size_t)hw + (size_t)t->q) * 4
                                       : half + ((size_t)t->q * (size_t)hw + (size_t)x) * 4;
         const uint8_t *o = a + ((size_t)y * (size_t)w + (size_t)x) * 4;
-        for (int ch = 0; ch < 4; ch++) {
-            float dd = (float)o[ch] - ((float)e0[ch] + t->f * (float)(e1[ch] - e0[ch]));
-            diff[(size_t)x * 4 + ch] = dd;
-            raw_out[(size_t)x * 4 + ch] = dd * dd;
-        }
+        for (int ch = 0; ch < 4; ch++)
+            diff_out[(size_t)x * 4 + ch] = (float)o[ch] - ((float)e0[ch] + t->f * (float)(e1[ch] - e0[ch]));
     }
     for (int x = 0; x < w; x++) {
-        const float *l = diff + (size_t)wrap(x - 1, w) * 4, *m = diff + (size_t)x * 4,
-                    *r = diff + (size_t)wrap(x + 1, w) * 4;
-        for (int ch = 0; ch < 4; ch++)
-            filt_out[(size_t)x * 4 + ch] = SEEN_MID * m[ch] + SEEN_SIDE * (l[ch] + r[ch]);
+        const float *l = diff_out + (size_t)wrap(x - 1, w) * 4, *m = diff_out + (size_t)x * 4,
+                    *r = diff_out + (size_t)wrap(x + 1, w) * 4;
+        for (int ch = 0; ch < 4; ch++) {
+            seen_out[(size_t)x * 4 + ch] = SEEN_MID * m[ch] + SEEN_SIDE * (l[ch] + r[ch]);
+            mag_out[(size_t)x * 4 + ch] = MAG_MID * m[ch] + MAG_SIDE * (l[ch] + r[ch]);
+        }
     }
 }
 
 /* Band `axis` of level a (RGBA8, w x h) against half (RGBA8, halved along
- * axis) read back bilinearly, into c's tiles for band k: variant 0 the raw
- * energy of the difference, variant 1 the energy a pixel of one texel
- * shows (the difference filtered by SEEN_* in both axes, wrapping). Each
- * tile averages the texels whose index range it covers (at coarse levels,
- * the one texel under it). scratch: 8 rows of w x 4 floats. */
+ * axis) read back bilinearly, into c's tiles for band k: variant 0 the
+ * energy of the difference as a magnified (bilinear) texture shows it,
+ * variant 1 as a pixel of one texel shows it (the difference filtered by
+ * SEEN_* in both axes); both wrap. Each tile averages the texels whose
+ * index range it covers (at coarse levels, the one texel under it).
+ * scratch: 11 rows of w x 4 floats. */
 static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int w, int h, const uint8_t *half,
-                         tap *taps, float *scratch)
+                         bool halved, tap *taps, float *scratch)
 {
-    int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
-    make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
+    /* not halved: half is the same size as a (identity taps) */
+    int hw = axis == 0 && halved ? (w >> 1 > 0 ? w >> 1 : 1) : w;
+    make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : halved && h >> 1 > 0 ? h >> 1 : h);
     size_t rw = (size_t)w * 4;
-    float *filt = scratch, *raw = scratch + 3 * rw, *diff = scratch + 6 * rw, *seen = scratch + 7 * rw;
+    float *diff = scratch, *seen = scratch + 3 * rw, *mag = scratch + 6 * rw, *e_seen = scratch + 9 * rw,
+          *e_mag = scratch + 10 * rw;
     for (int tv = 0; tv < c->tiles[1]; tv++)
         for (int tu = 0; tu < c->tiles[0]; tu++)
             for (int v = 0; v < 2; v++)
                 memset(c->d + texres__content_index(c, k, axis, v, tu, tv), 0, 4 * sizeof(float));
-    /* rows y-1, y, y+1 live in slots (y mod 3) of filt and raw */
-    band_row(-1, axis, a, w, h, half, hw, taps, diff, raw + 2 * rw, filt + 2 * rw);
-    band_row(0, axis, a, w, h, half, hw, taps, diff, raw, filt);
+    /* rows y-1, y, y+1 live in slots (y mod 3) */
+#define SLOT(buf, yy) ((buf) + (size_t)wrap((yy), 3) * rw)
+    band_row(-1, axis, a, w, h, half, hw, taps, SLOT(diff, -1), SLOT(seen, -1), SLOT(mag, -1));
+    band_row(0, axis, a, w, h, half, hw, taps, SLOT(diff, 0), SLOT(seen, 0), SLOT(mag, 0));
     for (int y = 0; y < h; y++) {
-        band_row(y + 1, axis, a, w, h, half, hw, taps, diff, raw + (size_t)wrap(y + 1, 3) * rw,
-                 filt + (size_t)wrap(y + 1, 3) * rw);
-        const float *up = filt + (size_t)wrap(y - 1, 3) * rw, *mid = filt + (size_t)wrap(y, 3) * rw,
-                    *dn = filt + (size_t)wrap(y + 1, 3) * rw, *r = raw + (size_t)wrap(y, 3) * rw;
+        band_row(y + 1, axis, a, w, h, half, hw, taps, SLOT(diff, y + 1), SLOT(seen, y + 1), SLOT(mag, y + 1));
+        const float *su = SLOT(seen, y - 1), *sm = SLOT(seen, y), *sd = SLOT(seen, y + 1);
+        const float *mu = SLOT(mag, y - 1), *mm = SLOT(mag, y), *md = SLOT(mag, y + 1), *d = SLOT(diff, y);
         for (size_t i = 0; i < rw; i++) {
-            float f = SEEN_MID * mid[i] + SEEN_SIDE * (up[i] + dn[i]);
-            seen[i] = f * f;
+            float f = SEEN_MID * sm[i] + SEEN_SIDE * (su[i] + sd[i]);
+            e_seen[i] = f * f;
+            e_mag[i] = d[i] * (MAG_MID * mm[i] + MAG_SIDE * (mu[i] + md[i]));
         }
         for (int tv = 0; tv < c->tiles[1]; tv++) {
             int y0, y1;
@@ -154,12 +164,13 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
                 float *o1 = c->d + texres__content_index(c, k, axis, 1, tu, tv);
                 for (int x = x0; x < x1; x++)
                     for (int ch = 0; ch < 4; ch++) {
-                        o0[ch] += r[(size_t)x * 4 + ch];
-                        o1[ch] += seen[(size_t)x * 4 + ch];
+                        o0[ch] += e_mag[(size_t)x * 4 + ch];
+                        o1[ch] += e_seen[(size_t)x * 4 + ch];
                     }
             }
         }
     }
+#undef SLOT
     for (int tv = 0; tv < c->tiles[1]; tv++) {
         int y0, y1;
         tile_range(tv, c->tiles[1], h, &y0, &y1);
@@ -170,7 +181,7 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
             for (int v = 0; v < 2; v++) {
                 float *o = c->d + texres__content_index(c, k, axis, v, tu, tv);
                 for (int ch = 0; ch < 4; ch++)
-                    o[ch] /= cnt;
+                    o[ch] = o[ch] > 0 ? o[ch] / cnt : 0; /* a mean square is never negative */
             }
         }
     }
@@ -187,7 +198,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     const texres__pixels *cur = px;
     texres_result r;
     tap *taps = texres__calloc(ctx, (size_t)(px->width > px->height ? px->width : px->height), sizeof *taps);
-    float *scratch = texres__calloc(ctx, (size_t)px->width * 4 * 8, sizeof *scratch);
+    float *scratch = texres__calloc(ctx, (size_t)px->width * 4 * 11, sizeof *scratch);
     if (!taps || !scratch)
         goto oom;
     TEXRES__TRY(content_alloc(ctx, &c, name));
@@ -196,13 +207,26 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         bool last = k + 1 == c.bands;
         if (!(a8 = texres__pixels_to_rgba8(ctx, cur)))
             goto oom;
+        if (k == 2) {
+            /* The floor: level 2 made in two steps (as a renderer makes the
+             * mip maps of a texture already cut in half) against level 2
+             * made at once from the original: the requantization every cut
+             * costs, even where no band is lost. */
+            TEXRES__TRY(texres__resize(ctx, px, w, h, &ro, name, &half));
+            if (!(h8 = texres__pixels_to_rgba8(ctx, &half)))
+                goto oom;
+            measure_band(&c, c.bands, 0, a8, w, h, h8, false, taps, scratch);
+            texres__free(ctx, h8);
+            h8 = NULL;
+            texres__pixels_free(ctx, &half);
+        }
         for (int axis = 0; axis < 2; axis++) {
             if ((axis == 0 ? w : h) < 2)
                 continue; /* nothing to halve: the band is zero */
             TEXRES__TRY(texres__resize(ctx, cur, axis == 0 ? w >> 1 : w, axis == 1 ? h >> 1 : h, &ro, name, &half));
             if (!(h8 = texres__pixels_to_rgba8(ctx, &half)))
                 goto oom;
-            measure_band(&c, k, axis, a8, w, h, h8, taps, scratch);
+            measure_band(&c, k, axis, a8, w, h, h8, true, taps, scratch);
             texres__free(ctx, h8);
             h8 = NULL;
             if (axis == 0 && !last) {
@@ -299,7 +323,7 @@ texres_result texres__content_cache_load(texres_context *ctx, const char *dir, u
         goto done;
     if (content_alloc(ctx, &c, "cache") != TEXRES_OK)
         goto done;
-    size_t n = (size_t)c.bands * 4 * (size_t)c.tiles[0] * (size_t)c.tiles[1] * 4;
+    size_t n = ((size_t)c.bands + 1) * 4 * (size_t)c.tiles[0] * (size_t)c.tiles[1] * 4;
     if (fread(c.d, sizeof(float), n, f) != n || fgetc(f) != EOF) {
         texres__content_free(ctx, &c);
         goto done;
@@ -334,7 +358,7 @@ texres_result texres__content_cache_save(texres_context *ctx, const char *dir, u
 {
     if (!make_dirs(dir))
         return texres__error(ctx, TEXRES_ERROR_IO, "%s: cannot make the cache folder: %s", dir, strerror(errno));
-    size_t n = (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+    size_t n = ((size_t)c->bands + 1) * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
     size_t bytes = sizeof(cache_header) + n * sizeof(float);
     uint8_t *buf = texres__alloc(ctx, bytes);
     if (!buf)

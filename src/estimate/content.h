@@ -22,9 +22,12 @@ typedef struct texres__content {
     int bands;                    /* band k (k < bands): level k against level k+1 */
     int tiles[2];                 /* tile grid over one UV period: along u, along v */
     /* mean squared 8-bit difference, [band][axis][variant][tile v][tile u][channel
-     * RGBA]: variant 0 as stored, variant 1 as a pixel of one texel of that
-     * level shows it (box x bilinear); zero along an axis that is one texel
-     * wide at that level */
+     * RGBA]: variant 0 as a magnified texture shows it (the mean square of
+     * its bilinear surface), variant 1 as a pixel of one texel of that level
+     * shows it (box x bilinear); zero along an axis that is one texel
+     * wide at that level. Band index `bands`, axis 0, is the floor: the
+     * requantization a cut costs wherever it is seen (level 2 made in two
+     * steps against at once), even where no band is lost. */
     float *d;
 } texres__content;
 

@@ -17,14 +17,15 @@ typedef struct kind_model {
 
 #define RGB 7u
 static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
-    [TEXRES_KIND_BASE_COLOR] = {RGB, 0.60f},
-    [TEXRES_KIND_METALLIC_ROUGHNESS] = {2u | 4u, 0.25f},
-    [TEXRES_KIND_NORMAL] = {RGB, 0.35f},
+    [TEXRES_KIND_BASE_COLOR] = {RGB, 0.55f},
+    [TEXRES_KIND_METALLIC_ROUGHNESS] = {2u | 4u, 0.08f},
+    [TEXRES_KIND_NORMAL] = {RGB, 0.60f},
     /* a path tracer computes occlusion itself (texres render and Cycles
      * leave the map unconnected): its resolution never shows */
     [TEXRES_KIND_OCCLUSION] = {1u, 0.0f},
-    [TEXRES_KIND_EMISSIVE] = {RGB, 1.0f},
-    [TEXRES_KIND_TRANSMISSION] = {1u, 0.25f},
+    [TEXRES_KIND_EMISSIVE] = {RGB, 0.80f},
+    /* not calibrated yet (docs/estimate.md): below, guesses kept on the safe side */
+    [TEXRES_KIND_TRANSMISSION] = {1u, 0.3f},
     [TEXRES_KIND_THICKNESS] = {2u, 0.05f},
     [TEXRES_KIND_CLEARCOAT] = {1u, 0.05f},
     [TEXRES_KIND_CLEARCOAT_ROUGHNESS] = {2u, 0.05f},
@@ -87,7 +88,7 @@ void texres__band_share(texres_renderer_profile profile, int k, double n, double
      * detail above the pixel's need, only the pixel filter does. */
     double x = (double)k + 1 - n + (profile == TEXRES_RENDERER_POINT ? 0.5 : 0.0);
     out[0] = x >= 2 ? 1 : x > 1 ? x - 1 : 0;
-    out[1] = x <= 0 || x >= 2 ? 0 : x <= 1 ? x : 2 - x;
+    out[1] = x <= 0 ? 0 : x <= 1 ? x : 1 - out[0];
 }
 
 void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
@@ -99,6 +100,17 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
     out->ref[1] = p->ref[1];
     size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
     double norm = 1.0 / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
+    /* the floor of any cut, seen as a one-texel pixel shows it, half per
+     * axis (a cut along one axis requantizes too) */
+    double floor_e = 0;
+    const uint64_t *fw = bandw + 4 * (size_t)p->bands * ntiles;
+    for (int tv = 0; tv < p->tiles[1]; tv++)
+        for (int tu = 0; tu < p->tiles[0]; tu++) {
+            uint64_t q = fw[(size_t)tv * (size_t)p->tiles[0] + (size_t)tu];
+            const float *d = c->d + texres__content_index(c, p->bands, 0, 1, tu, tv);
+            floor_e += (double)q * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
+        }
+    floor_e *= 0.5 * norm;
     for (int a = 0; a < 2; a++) {
         double cum = 0;
         for (int k = 0; k < p->bands; k++) {
@@ -115,7 +127,7 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
                     }
             }
             cum += band * norm;
-            out->e[a][k + 1] = cum;
+            out->e[a][k + 1] = cum + floor_e;
         }
     }
     out->valid = true;

@@ -171,6 +171,49 @@ bool texres__sample_density(const float jac[4], const float L[4], texres_filter 
     return true;
 }
 
+bool texres__sample_resolved_density(const float jac[4], const float L[4], double out[2])
+{
+    double a = (double)L[0] * jac[0] + (double)L[1] * jac[2]; /* du/dx */
+    double b = (double)L[0] * jac[1] + (double)L[1] * jac[3]; /* du/dy */
+    double c = (double)L[2] * jac[0] + (double)L[3] * jac[2]; /* dv/dx */
+    double d = (double)L[2] * jac[1] + (double)L[3] * jac[3]; /* dv/dy */
+    /* J = [a b; c d] maps a pixel step to a UV step. Its singular values
+     * s1 >= s2 are the footprint's major and minor axes; an anisotropic
+     * filter resolves the minor one, up to TEXRES__MAX_ANISO times finer
+     * than the major. Pixels per UV unit along u is |J^-1 e_u| with s2
+     * clamped so: sqrt((U_u1 / s1)^2 + (U_u2 / s2)^2), U = J J^T's
+     * eigenvectors. */
+    double p = a * a + b * b, q = a * c + b * d, r = c * c + d * d; /* J J^T */
+    double tr = p + r, det = p * r - q * q, disc = sqrt(fmax(tr * tr / 4 - det, 0));
+    double l1 = tr / 2 + disc, l2 = tr / 2 - disc;
+    if (!(l1 > 0) || !isfinite(l1))
+        return false;
+    double s1 = sqrt(l1), s2 = sqrt(fmax(l2, 0));
+    if (s2 < s1 / TEXRES__MAX_ANISO)
+        s2 = s1 / TEXRES__MAX_ANISO;
+    /* eigenvector of l1: (q, l1 - p), or (l1 - r, q); the other is its normal */
+    double ex = q, ey = l1 - p;
+    if (fabs(ex) + fabs(ey) < 1e-30 * (fabs(p) + fabs(r))) {
+        ex = l1 - r;
+        ey = q;
+    }
+    double el = sqrt(ex * ex + ey * ey);
+    if (!(el > 0)) {
+        ex = 1;
+        ey = 0;
+        el = 1;
+    }
+    ex /= el;
+    ey /= el;
+    /* u components of the two axes: ex (major) and -ey (minor); v: ey and ex */
+    out[0] = sqrt((ex / s1) * (ex / s1) + (ey / s2) * (ey / s2));
+    out[1] = sqrt((ey / s1) * (ey / s1) + (ex / s2) * (ex / s2));
+    for (int k = 0; k < 2; k++)
+        if (!(out[k] <= TEXRES__DENSITY_CAP))
+            out[k] = TEXRES__DENSITY_CAP;
+    return true;
+}
+
 /* Number of texels along one axis under the rounding mode. orig 0 = no cap
  * from an original (procedural): the cap is max_size. */
 static int round_axis(double want, int orig, const texres_estimate_options *o, int *out_k)
@@ -405,6 +448,25 @@ static bool group_uv(const texres_scene *scene, const texres__sample *s, const t
     return false;
 }
 
+/* What the renderer resolves of group g at the sample (the finest over its
+ * slots), texres__sample_resolved_density; false when no slot can say. */
+static bool group_resolved(const texres_scene *scene, const texres__sample *s, const tex_group *g, double out[2])
+{
+    const texres__material *mat = &scene->materials[s->material];
+    bool any = false;
+    for (int i = 0; i < g->slot_count; i++) {
+        const texres_texture_slot *sl = &mat->desc.slots[g->slots[i]];
+        double d[2];
+        if (!(s->uv_mask & (1u << sl->uv_set)) ||
+            !texres__sample_resolved_density(s->jac[sl->uv_set], mat->slot_linear[g->slots[i]], d))
+            continue;
+        out[0] = any && out[0] > d[0] ? out[0] : d[0];
+        out[1] = any && out[1] > d[1] ? out[1] : d[1];
+        any = true;
+    }
+    return any;
+}
+
 /* Adds a sample's demand to its tile's band weights (texres__accum.bandw).
  * UVs repeat (glTF's default sampler). */
 static void add_demand(const texres__curve_plan *p, uint64_t *bw, const float uv[2], const double d[2], uint64_t w,
@@ -418,6 +480,7 @@ static void add_demand(const texres__curve_plan *p, uint64_t *bw, const float uv
     }
     size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
     size_t ti = (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0];
+    bw[4 * (size_t)p->bands * ntiles + ti] += w;
     for (int a = 0; a < 2; a++) {
         double n = log2((double)p->ref[a] / (d[a] * p->gain));
         for (int k = 0; k < p->bands; k++) {
@@ -449,8 +512,10 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
         a->dense_samples++;
         a->weight += w;
         float uv[2];
-        if (a->bandw && group_uv(rd->scene, s, &mg->groups[g], uv))
-            add_demand(&rd->plans[mg->groups[g].texture], a->bandw, uv, d, w, rd->profile);
+        double rd2[2];
+        if (a->bandw && group_uv(rd->scene, s, &mg->groups[g], uv) &&
+            group_resolved(rd->scene, s, &mg->groups[g], rd2))
+            add_demand(&rd->plans[mg->groups[g].texture], a->bandw, uv, rd2, w, rd->profile);
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > a->max[ax])
                 a->max[ax] = d[ax];
@@ -997,6 +1062,13 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     }
 
     texres_estimate_stats *st = &est->stats;
+    st->view_camera = views[0].kind == TEXRES_VIEW_CAMERA                          ? views[0].camera
+                      : views[0].kind == TEXRES_VIEW_AUTO && scene->camera_count > 0 ? 0
+                                                                                     : -1;
+    st->view_eye[0] = first_view.eye.x, st->view_eye[1] = first_view.eye.y, st->view_eye[2] = first_view.eye.z;
+    st->view_forward[0] = first_view.forward.x, st->view_forward[1] = first_view.forward.y;
+    st->view_forward[2] = first_view.forward.z;
+    st->view_yfov = first_view.yfov;
     st->render_width = first_view.render_width;
     st->render_height = first_view.render_height;
     st->prepass_width = first_view.prepass_width;

@@ -38,7 +38,8 @@ typedef struct texres__accum {
      * band k, variant and tile, the final pixels (quanta) that lose band k
      * when the texture is served coarser than level k, split by how they
      * see it (texres__band_share): variant 0 as stored, variant 1 as a pixel
-     * of one level-k texel shows it. [axis][band][variant][tile]. */
+     * of one level-k texel shows it. [axis][band][variant][tile], then
+     * [tile]: every dense sample's pixels (they all see a cut's floor). */
     uint64_t *bandw;
 } texres__accum;
 
@@ -52,7 +53,7 @@ typedef struct texres__curve_plan {
 
 static inline size_t texres__bandw_count(const texres__curve_plan *p)
 {
-    return 4 * (size_t)p->bands * (size_t)p->tiles[0] * (size_t)p->tiles[1];
+    return (4 * (size_t)p->bands + 1) * (size_t)p->tiles[0] * (size_t)p->tiles[1];
 }
 
 /* A texture's predicted MSE of the final picture when served at level l
@@ -122,6 +123,17 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
  * (isotropic only; 1,1 when unknown). false when the Jacobian is unusable. */
 bool texres__sample_density(const float jac[4], const float linear[4], texres_filter filter, const double ref[2],
                             double out[2]);
+
+/* Largest anisotropy of the filters the error model stands for (GPU
+ * anisotropic filtering, texres render): 16. */
+#define TEXRES__MAX_ANISO 16.0
+
+/* Texels per UV unit along u and v that a renderer filtering the footprint
+ * anisotropically resolves (the content model's need): one texel per pixel
+ * along the footprint's minor axis, whatever its direction in UV, so a
+ * footprint stretched along a UV diagonal needs more along both axes than
+ * texres__sample_density's per-axis lengths say. false when unusable. */
+bool texres__sample_resolved_density(const float jac[4], const float linear[4], double out[2]);
 
 /* What the pre-pass learned about a texture's demand. */
 typedef enum texres__demand {

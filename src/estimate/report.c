@@ -60,6 +60,19 @@ static cJSON *build_report(const texres_estimate *est, const texres_report_timin
     cJSON_AddNumberToObject(pre, "rays", (double)st->rays);
     cJSON_AddNumberToObject(pre, "hits", (double)st->hits);
     cJSON_AddNumberToObject(pre, "specular_rays", (double)st->specular_rays);
+    cJSON *view = cJSON_AddObjectToObject(root, "view");
+    if (st->view_camera >= 0)
+        cJSON_AddNumberToObject(view, "camera", st->view_camera);
+    else
+        cJSON_AddNullToObject(view, "camera");
+    double eye[3], fwd[3];
+    for (int c = 0; c < 3; c++) {
+        eye[c] = tidy(st->view_eye[c]);
+        fwd[c] = tidy(st->view_forward[c]);
+    }
+    cJSON_AddItemToObject(view, "eye", cJSON_CreateDoubleArray(eye, 3));
+    cJSON_AddItemToObject(view, "forward", cJSON_CreateDoubleArray(fwd, 3));
+    cJSON_AddNumberToObject(view, "yfov_deg", tidy(st->view_yfov * 180.0 / M_PI));
 
     cJSON *opt = cJSON_AddObjectToObject(root, "options");
     cJSON_AddNumberToObject(opt, "prepass_scale", tidy(o->prepass_scale));
@@ -68,7 +81,18 @@ static cJSON *build_report(const texres_estimate *est, const texres_report_timin
     cJSON_AddNumberToObject(opt, "max_size", o->max_size);
     cJSON_AddStringToObject(opt, "round", round_name(o->round));
     cJSON_AddNumberToObject(opt, "percentile", tidy(o->percentile));
-    cJSON_AddStringToObject(opt, "unseen", o->unseen == TEXRES_UNSEEN_MIN ? "min" : "keep");
+    cJSON_AddStringToObject(opt, "unseen",
+                            o->unseen == TEXRES_UNSEEN_MIN ? "min" : o->unseen == TEXRES_UNSEEN_CAP ? "cap" : "keep");
+    static const char *const modes[] = {"", "geometric", "target", "budget", "cap"};
+    cJSON_AddStringToObject(opt, "mode", modes[o->size_mode]);
+    cJSON_AddNumberToObject(opt, "target_mse", tidy(o->target_mse));
+    cJSON_AddNumberToObject(opt, "budget_bytes", (double)o->budget_bytes);
+    cJSON_AddNumberToObject(opt, "cap", o->cap);
+    cJSON_AddNumberToObject(opt, "unseen_size", o->unseen_size);
+    cJSON_AddStringToObject(opt, "renderer", o->renderer == TEXRES_RENDERER_POINT ? "point" : "mipmap");
+    cJSON *sens = cJSON_AddObjectToObject(opt, "sensitivity");
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++)
+        cJSON_AddNumberToObject(sens, texres_kind_name((texres_kind)k), tidy(o->sensitivity[k]));
     cJSON_AddNumberToObject(opt, "max_layers", o->max_layers);
     cJSON_AddNumberToObject(opt, "specular_depth", o->specular_depth < 0 ? 0 : o->specular_depth);
     cJSON_AddNumberToObject(opt, "mirror_roughness", tidy(o->mirror_roughness));
@@ -109,6 +133,13 @@ static cJSON *build_report(const texres_estimate *est, const texres_report_timin
         else
             cJSON_AddNullToObject(j, "original");
         cJSON_AddItemToObject(j, "chosen", pair_int(r->chosen[0], r->chosen[1]));
+        cJSON_AddItemToObject(j, "geometric", pair_int(r->geometric[0], r->geometric[1]));
+        cJSON_AddBoolToObject(j, "under_need", r->under_need);
+        cJSON_AddBoolToObject(j, "analyzed", r->analyzed);
+        if (r->predicted_mse >= 0)
+            cJSON_AddNumberToObject(j, "predicted_mse", tidy(r->predicted_mse));
+        else
+            cJSON_AddNullToObject(j, "predicted_mse");
         cJSON_AddNumberToObject(j, "bias", r->bias);
         cJSON_AddNumberToObject(j, "bytes_original", (double)r->bytes_original);
         cJSON_AddNumberToObject(j, "bytes_chosen", (double)r->bytes_chosen);
@@ -118,11 +149,20 @@ static cJSON *build_report(const texres_estimate *est, const texres_report_timin
     cJSON_AddNumberToObject(mem, "chosen_bytes", (double)st->bytes_chosen);
     cJSON_AddNumberToObject(mem, "ratio",
                             st->bytes_chosen ? tidy((double)st->bytes_original / (double)st->bytes_chosen) : 0);
+    cJSON *q = cJSON_AddObjectToObject(root, "quality");
+    cJSON_AddNumberToObject(q, "analyzed", st->analyzed);
+    cJSON_AddNumberToObject(q, "cache_hits", st->cache_hits);
+    cJSON_AddNumberToObject(q, "under_need", st->under_need);
+    if (st->analyzed)
+        cJSON_AddNumberToObject(q, "predicted_mse", tidy(st->predicted_mse));
+    else
+        cJSON_AddNullToObject(q, "predicted_mse");
     cJSON *tm = cJSON_AddObjectToObject(root, "timing_ms");
     cJSON_AddNumberToObject(tm, "load", timing ? tidy(timing->load_ms) : 0);
     cJSON_AddNumberToObject(tm, "prepass", tidy(st->prepass_ms));
     cJSON_AddNumberToObject(tm, "prepass_setup", tidy(st->build_ms));
     cJSON_AddNumberToObject(tm, "estimate", tidy(st->estimate_ms));
+    cJSON_AddNumberToObject(tm, "analysis", tidy(st->analysis_ms));
     cJSON_AddNumberToObject(tm, "total",
                             tidy(timing && timing->total_ms > 0 ? timing->total_ms : st->prepass_ms + st->estimate_ms));
     return root;
