@@ -388,6 +388,7 @@ typedef struct texres_estimate_options {
     int max_layers;               /* surfaces a ray may pass through (BLEND); 0: 8 */
     int tile_size;                /* pre-pass tile side in pixels; 0: 32 */
     int keep_levels;              /* non-zero: keep the first view's per-pixel levels (texres_estimate_get_levels) */
+    int levels_texture;           /* with keep_levels: 0 every texture, else only texture id levels_texture - 1 */
     /* Specular chains: reflections off mirrors and refractions through thick
      * glass followed per path; 0: 4; TEXRES_SPECULAR_OFF: none. */
     int specular_depth;

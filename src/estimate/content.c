@@ -13,7 +13,7 @@
 #include <sys/stat.h>
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
-#define CACHE_VERSION 4u
+#define CACHE_VERSION 5u
 
 static int tiles_for(int n)
 {
@@ -41,7 +41,7 @@ void texres__content_free(texres_context *ctx, texres__content *c)
 
 static texres_result content_alloc(texres_context *ctx, texres__content *c, const char *name)
 {
-    size_t n = ((size_t)c->bands + 1) * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+    size_t n = (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
     c->d = texres__calloc(ctx, n + 1, sizeof(float));
     return c->d ? TEXRES_OK : texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
 }
@@ -127,11 +127,10 @@ static void band_row(int yy, int axis, const uint8_t *a, int w, int h, const uin
  * index range it covers (at coarse levels, the one texel under it).
  * scratch: 11 rows of w x 4 floats. */
 static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int w, int h, const uint8_t *half,
-                         bool halved, tap *taps, float *scratch)
+                         tap *taps, float *scratch)
 {
-    /* not halved: half is the same size as a (identity taps) */
-    int hw = axis == 0 && halved ? (w >> 1 > 0 ? w >> 1 : 1) : w;
-    make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : halved && h >> 1 > 0 ? h >> 1 : h);
+    int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
+    make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
     size_t rw = (size_t)w * 4;
     float *diff = scratch, *seen = scratch + 3 * rw, *mag = scratch + 6 * rw, *e_seen = scratch + 9 * rw,
           *e_mag = scratch + 10 * rw;
@@ -207,26 +206,13 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         bool last = k + 1 == c.bands;
         if (!(a8 = texres__pixels_to_rgba8(ctx, cur)))
             goto oom;
-        if (k == 2) {
-            /* The floor: level 2 made in two steps (as a renderer makes the
-             * mip maps of a texture already cut in half) against level 2
-             * made at once from the original: the requantization every cut
-             * costs, even where no band is lost. */
-            TEXRES__TRY(texres__resize(ctx, px, w, h, &ro, name, &half));
-            if (!(h8 = texres__pixels_to_rgba8(ctx, &half)))
-                goto oom;
-            measure_band(&c, c.bands, 0, a8, w, h, h8, false, taps, scratch);
-            texres__free(ctx, h8);
-            h8 = NULL;
-            texres__pixels_free(ctx, &half);
-        }
         for (int axis = 0; axis < 2; axis++) {
             if ((axis == 0 ? w : h) < 2)
                 continue; /* nothing to halve: the band is zero */
             TEXRES__TRY(texres__resize(ctx, cur, axis == 0 ? w >> 1 : w, axis == 1 ? h >> 1 : h, &ro, name, &half));
             if (!(h8 = texres__pixels_to_rgba8(ctx, &half)))
                 goto oom;
-            measure_band(&c, k, axis, a8, w, h, h8, true, taps, scratch);
+            measure_band(&c, k, axis, a8, w, h, h8, taps, scratch);
             texres__free(ctx, h8);
             h8 = NULL;
             if (axis == 0 && !last) {
@@ -323,7 +309,7 @@ texres_result texres__content_cache_load(texres_context *ctx, const char *dir, u
         goto done;
     if (content_alloc(ctx, &c, "cache") != TEXRES_OK)
         goto done;
-    size_t n = ((size_t)c.bands + 1) * 4 * (size_t)c.tiles[0] * (size_t)c.tiles[1] * 4;
+    size_t n = (size_t)c.bands * 4 * (size_t)c.tiles[0] * (size_t)c.tiles[1] * 4;
     if (fread(c.d, sizeof(float), n, f) != n || fgetc(f) != EOF) {
         texres__content_free(ctx, &c);
         goto done;
@@ -358,7 +344,7 @@ texres_result texres__content_cache_save(texres_context *ctx, const char *dir, u
 {
     if (!make_dirs(dir))
         return texres__error(ctx, TEXRES_ERROR_IO, "%s: cannot make the cache folder: %s", dir, strerror(errno));
-    size_t n = ((size_t)c->bands + 1) * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+    size_t n = (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
     size_t bytes = sizeof(cache_header) + n * sizeof(float);
     uint8_t *buf = texres__alloc(ctx, bytes);
     if (!buf)

@@ -25,9 +25,7 @@ typedef struct texres__content {
      * RGBA]: variant 0 as a magnified texture shows it (the mean square of
      * its bilinear surface), variant 1 as a pixel of one texel of that level
      * shows it (box x bilinear); zero along an axis that is one texel
-     * wide at that level. Band index `bands`, axis 0, is the floor: the
-     * requantization a cut costs wherever it is seen (level 2 made in two
-     * steps against at once), even where no band is lost. */
+     * wide at that level. */
     float *d;
 } texres__content;
 

@@ -100,17 +100,6 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
     out->ref[1] = p->ref[1];
     size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
     double norm = 1.0 / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
-    /* the floor of any cut, seen as a one-texel pixel shows it, half per
-     * axis (a cut along one axis requantizes too) */
-    double floor_e = 0;
-    const uint64_t *fw = bandw + 4 * (size_t)p->bands * ntiles;
-    for (int tv = 0; tv < p->tiles[1]; tv++)
-        for (int tu = 0; tu < p->tiles[0]; tu++) {
-            uint64_t q = fw[(size_t)tv * (size_t)p->tiles[0] + (size_t)tu];
-            const float *d = c->d + texres__content_index(c, p->bands, 0, 1, tu, tv);
-            floor_e += (double)q * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
-        }
-    floor_e *= 0.5 * norm;
     for (int a = 0; a < 2; a++) {
         double cum = 0;
         for (int k = 0; k < p->bands; k++) {
@@ -127,7 +116,7 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
                     }
             }
             cum += band * norm;
-            out->e[a][k + 1] = cum + floor_e;
+            out->e[a][k + 1] = cum;
         }
     }
     out->valid = true;

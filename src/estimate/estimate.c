@@ -132,6 +132,8 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: roughness thresholds must be in [0, 1]");
     if (o->glossy_roughness < o->mirror_roughness)
         o->glossy_roughness = o->mirror_roughness;
+    if (o->levels_texture < 0)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: levels texture %d", o->levels_texture - 1);
     if (o->tile_size == 0)
         o->tile_size = 32;
     if (o->tile_size < 4 || o->tile_size > 32)
@@ -480,7 +482,6 @@ static void add_demand(const texres__curve_plan *p, uint64_t *bw, const float uv
     }
     size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
     size_t ti = (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0];
-    bw[4 * (size_t)p->bands * ntiles + ti] += w;
     for (int a = 0; a < 2; a++) {
         double n = log2((double)p->ref[a] / (d[a] * p->gain));
         for (int k = 0; k < p->bands; k++) {
@@ -591,6 +592,8 @@ static void compute_levels(texres_estimate *est, const mat_groups *groups, const
         const mat_groups *mg = &groups[s->material];
         for (int g = 0; g < mg->count; g++) {
             double d[2];
+            if (est->opts.levels_texture > 0 && mg->groups[g].texture != est->opts.levels_texture - 1)
+                continue;
             if (!group_density(scene, s, mg, &mg->groups[g], est->opts.filter, NULL, d))
                 continue;
             const texres_texture_result *r = &est->results[mg->groups[g].texture];
@@ -937,6 +940,11 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     texres_result r = texres__estimate_options_resolve(ctx, opts, &est->opts);
     if (r != TEXRES_OK)
         goto fail;
+    if ((size_t)est->opts.levels_texture > scene->texture_count) {
+        r = texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: no texture %d (the scene has %zu)",
+                          est->opts.levels_texture - 1, scene->texture_count);
+        goto fail;
+    }
 
     size_t nt = scene->texture_count;
     /* accumulators: one set per worker, then row 0 receives the merge */

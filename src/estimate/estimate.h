@@ -38,8 +38,7 @@ typedef struct texres__accum {
      * band k, variant and tile, the final pixels (quanta) that lose band k
      * when the texture is served coarser than level k, split by how they
      * see it (texres__band_share): variant 0 as stored, variant 1 as a pixel
-     * of one level-k texel shows it. [axis][band][variant][tile], then
-     * [tile]: every dense sample's pixels (they all see a cut's floor). */
+     * of one level-k texel shows it. [axis][band][variant][tile]. */
     uint64_t *bandw;
 } texres__accum;
 
@@ -53,7 +52,7 @@ typedef struct texres__curve_plan {
 
 static inline size_t texres__bandw_count(const texres__curve_plan *p)
 {
-    return (4 * (size_t)p->bands + 1) * (size_t)p->tiles[0] * (size_t)p->tiles[1];
+    return 4 * (size_t)p->bands * (size_t)p->tiles[0] * (size_t)p->tiles[1];
 }
 
 /* A texture's predicted MSE of the final picture when served at level l

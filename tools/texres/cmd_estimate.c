@@ -22,7 +22,9 @@ static void help(FILE *f)
             "  --heatmap OUT.png        per pre-pass pixel, how many mip levels coarser than the\n"
             "                           chosen size the pixel could take: red 0, yellow 1, green 2,\n"
             "                           cyan 3, blue 4, violet 5+; magenta where the chosen size is\n"
-            "                           below the pixel's need (clamped or percentile); grey: no texture\n"
+            "                           below the pixel's need; grey: no texture (legend in the picture)\n"
+            "  --heatmap-texture ID     the heatmap of texture ID alone (default: the most demanding\n"
+            "                           texture per pixel)\n"
             "  --quiet                  no table\n"
             "  --help                   this text\n",
             cli_view_help);
@@ -57,13 +59,54 @@ static void level_colour(float l, uint8_t rgb[3])
         rgb[c] = (uint8_t)lrintf(stops[i][c] * (1 - t) + stops[i + 1][c] * t);
 }
 
+/* 3x5 glyphs for the legend: digits, '+', '<' and '-' (bit 2 = left column). */
+static const uint8_t GLYPHS[][5] = {
+    {7, 5, 5, 5, 7}, {2, 6, 2, 2, 7}, {7, 1, 7, 4, 7}, {7, 1, 7, 1, 7}, {5, 5, 7, 1, 1},
+    {7, 4, 7, 1, 7}, {7, 4, 7, 5, 7}, {7, 1, 1, 1, 1}, {7, 5, 7, 5, 7}, {7, 5, 7, 1, 7},
+    {0, 2, 7, 2, 0}, {1, 2, 4, 2, 1}, {0, 0, 7, 0, 0},
+};
+
+static void draw_text(uint8_t *px, int w, int h, int x, int y, const char *s, int scale)
+{
+    for (; *s; s++, x += 4 * scale) {
+        int g = *s >= '0' && *s <= '9' ? *s - '0' : *s == '+' ? 10 : *s == '<' ? 11 : 12;
+        for (int r = 0; r < 5; r++)
+            for (int c = 0; c < 3; c++)
+                if (GLYPHS[g][r] & (4 >> c))
+                    for (int dy = 0; dy < scale; dy++)
+                        for (int dx = 0; dx < scale; dx++) {
+                            int X = x + c * scale + dx, Y = y + r * scale + dy;
+                            if (X >= 0 && X < w && Y >= 0 && Y < h)
+                                memset(px + 3 * ((size_t)Y * w + X), 255, 3);
+                        }
+    }
+}
+
+/* A strip under the picture: a swatch per level 0..5+, '<' (the chosen size
+ * is below the need) and '-' (no texture), each with its label. */
+static void draw_legend(uint8_t *px, int w, int y0, int strip)
+{
+    static const float levels[] = {0, 1, 2, 3, 4, 5, -1, NAN};
+    static const char *const labels[] = {"0", "1", "2", "3", "4", "5+", "<", "-"};
+    int scale = strip >= 24 ? 2 : 1, cell = w / 8;
+    for (int i = 0; i < 8; i++) {
+        uint8_t rgb[3];
+        level_colour(levels[i], rgb);
+        for (int y = y0 + 2; y < y0 + strip - 2; y++)
+            for (int x = i * cell + 2; x < i * cell + cell / 2; x++)
+                memcpy(px + 3 * ((size_t)y * w + x), rgb, 3);
+        draw_text(px, w, y0 + strip, i * cell + cell / 2 + 2, y0 + (strip - 5 * scale) / 2, labels[i], scale);
+    }
+}
+
 static int write_heatmap(texres_context *ctx, const texres_estimate *est, const char *path)
 {
     texres_estimate_stats st;
     texres_estimate_get_stats(est, &st);
     size_t n = (size_t)st.prepass_width * (size_t)st.prepass_height;
+    int strip = st.prepass_height >= 200 ? 28 : 14;
     float *levels = malloc(n * sizeof *levels);
-    uint8_t *px = malloc(n * 3);
+    uint8_t *px = calloc(n + (size_t)st.prepass_width * (size_t)strip, 3);
     int code = CLI_EXIT_OK;
     if (!levels || !px) {
         code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", path);
@@ -75,7 +118,8 @@ static int write_heatmap(texres_context *ctx, const texres_estimate *est, const 
     }
     for (size_t i = 0; i < n; i++)
         level_colour(levels[i], px + 3 * i);
-    texres_image img = {.width = st.prepass_width, .height = st.prepass_height, .channels = 3, .pixels = px};
+    draw_legend(px, st.prepass_width, st.prepass_height, strip);
+    texres_image img = {.width = st.prepass_width, .height = st.prepass_height + strip, .channels = 3, .pixels = px};
     if (texres_image_save_png(ctx, path, &img) != TEXRES_OK)
         code = cli_fail_ctx(ctx);
 done:
@@ -105,6 +149,12 @@ int texres_cmd_estimate(int argc, char **argv)
             if (i + 1 >= argc)
                 return cli_fail(CLI_EXIT_USAGE, "%s needs a file name", a);
             *(a[2] == 'j' ? &json : &heatmap) = argv[i + 1];
+            i += 2;
+        } else if (!strcmp(a, "--heatmap-texture")) {
+            long id;
+            if (i + 1 >= argc || !cli_parse_int(argv[i + 1], 0, 1 << 24, &id))
+                return cli_fail(CLI_EXIT_USAGE, "--heatmap-texture needs a texture id (from 0)");
+            eopts.levels_texture = (int)id + 1;
             i += 2;
         } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
             quiet = true;
