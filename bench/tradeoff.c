@@ -1,7 +1,7 @@
 /* Memory against quality (docs/estimate.md, bench/README.md "content-aware
  * sizes"): for one scene and view, texres's content-aware sizes at several
  * target MSEs, the geometric sizes, and a uniform cap of every texture at
- * 2048 ... 128 (gltf-transform's resize), each rendered with texres render
+ * 1024 ... 128 (gltf-transform's resize), each rendered with texres render
  * (textures resized in memory by the bake's resizer) against the original
  * textures, same seed, at two sample counts; the converged MSE is
  * extrapolated from MSE(N) = A + B/N.
@@ -52,9 +52,7 @@ int main(int argc, char **argv)
         {"target 0.25", {.target_mse = 0.25}},
         {"target 0.5", {.target_mse = 0.5}},
         {"target 1", {.target_mse = 1}},
-        {"target 2", {.target_mse = 2}},
         {"geometric", {.size_mode = TEXRES_SIZE_GEOMETRIC}},
-        {"cap 2048", {.size_mode = TEXRES_SIZE_CAP, .cap = 2048}},
         {"cap 1024", {.size_mode = TEXRES_SIZE_CAP, .cap = 1024}},
         {"cap 512", {.size_mode = TEXRES_SIZE_CAP, .cap = 512}},
         {"cap 256", {.size_mode = TEXRES_SIZE_CAP, .cap = 256}},

@@ -179,7 +179,8 @@ static void json_report(void)
         CHECK(cJSON_IsNumber(cJSON_GetObjectItem(tm, tfields[k])));
     cJSON_Delete(root);
 
-    /* the heatmap is a PNG of the pre-pass size: check its IHDR */
+    /* the heatmap is a PNG of the pre-pass size, plus its legend strip (14
+     * rows under 200): check its IHDR */
     f = fopen(heat, "rb");
     REQUIRE(f);
     uint8_t hdr[24];
@@ -187,7 +188,7 @@ static void json_report(void)
     fclose(f);
     CHECK(!memcmp(hdr, "\x89PNG", 4));
     CHECK_EQ_INT((hdr[16] << 24 | hdr[17] << 16 | hdr[18] << 8 | hdr[19]), 320);
-    CHECK_EQ_INT((hdr[20] << 24 | hdr[21] << 16 | hdr[22] << 8 | hdr[23]), 180);
+    CHECK_EQ_INT((hdr[20] << 24 | hdr[21] << 16 | hdr[22] << 8 | hdr[23]), 180 + 14);
 }
 
 /* A report into a folder that does not exist fails cleanly and leaves no

@@ -73,9 +73,9 @@ static void make_taps(tap *t, int n, int hn)
 /* What a pixel at one texel of this level shows of a texel, per axis. The
  * pixel's box convolved with bilinear interpolation would be [1/8, 3/4,
  * 1/8]; fitted to texres render (jittered box pixels, bilinear lookups in
- * linear light) on noise and on sines (content::halving_matches_render,
+ * linear light) on sines and on noise (content::halving_matches_render,
  * docs/estimate.md), the texel-scale band shows a little less. */
-#define SEEN_SIDE 0.152f
+#define SEEN_SIDE 0.13f
 #define SEEN_MID (1 - 2 * SEEN_SIDE)
 
 static inline void tile_range(int t, int tiles, int n, int *lo, int *hi)
