@@ -169,7 +169,8 @@ static void flat_drops_to_min(void)
  * detail that filters leak across u = 0.5 and, repeating, u = 1) at 512 x
  * 256 texels per UV unit; a small one the detailed half at 128 (u) x 64
  * (v). The geometric size follows the big rectangle; the content-aware one
- * the small rectangle alone, under any target. */
+ * the small rectangle alone (its finer axis: cuts keep the aspect), under
+ * any target. */
 static void island_decides(void)
 {
     texres_context *ctx = make_ctx();
@@ -192,8 +193,9 @@ static void island_decides(void)
     CHECK_EQ_INT(rg.chosen[1], 256);
     CHECK_EQ_INT(ra.chosen[0], 128);
     CHECK_EQ_INT(ra.chosen[1], 64);
-    CHECK_EQ_INT(r.chosen[0], ra.chosen[0]);
-    CHECK_EQ_INT(r.chosen[1], ra.chosen[1]);
+    /* content-aware steps keep the aspect: the island's finer axis decides */
+    CHECK_EQ_INT(r.chosen[0], 128);
+    CHECK_EQ_INT(r.chosen[1], 128);
     texres_scene_release(s);
     texres_scene_release(alone);
     texres_context_release(ctx);

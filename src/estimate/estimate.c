@@ -882,9 +882,12 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
             }
         }
     }
+    /* Both axes move together: a renderer's mip maps halve both, so a
+     * texture cut along one axis only is blurred along the other at every
+     * coarser level it reads (GlassVaseFlowers, 320x180, target 0.1: MSE
+     * 1.57 cut per axis, 0.06 with the aspect kept; docs/estimate.md). */
     if (o->size_mode != TEXRES_SIZE_CAP &&
-        !texres__choose_levels(items, nt, o->size_mode, o->target_mse, o->budget_bytes,
-                               o->filter == TEXRES_FILTER_ISOTROPIC))
+        !texres__choose_levels(items, nt, o->size_mode, o->target_mse, o->budget_bytes, true))
         texres__log(ctx, TEXRES_LOG_WARNING, "estimate: the budget of %llu bytes cannot be met; every texture is at its smallest",
                     (unsigned long long)o->budget_bytes);
     for (size_t t = 0; t < nt; t++) {
