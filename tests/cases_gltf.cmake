@@ -3,4 +3,5 @@ texres_test(gltf shared_damaged_helmet shared_flight_helmet shared_glass_broken_
   toy_car_cameras_slots quad_data_uri quad_glb glb_embedded_images strip_and_fan interleaved_stride shared_vertices quantized_uvs
   hierarchy_trs hierarchy_matrix hierarchy_deep texture_transform material_factors texture_sources
   points_lines_skipped sparse_accessor scene_choice cameras bad_json_text bad_glb bad_buffers bad_images bad_nodes
-  bad_meshes bad_materials mutations)
+  bad_meshes bad_materials mutations
+  no_triangles json_spans)

@@ -191,7 +191,16 @@ static void check_sizes_match_report(const char *out, const char *name)
         REQUIRE(uri);
         CHECK(strchr(uri, '/') == NULL && uri[0] != '.');
         char ip[1024];
-        snprintf(ip, sizeof ip, "%s/%s", out, uri);
+        snprintf(ip, sizeof ip, "%s/", out);
+        for (const char *c = uri; *c; c++) { /* percent-decoded */
+            unsigned v;
+            size_t l = strlen(ip);
+            if (c[0] == '%' && sscanf(c + 1, "%2x", &v) == 1)
+                ip[l] = (char)v, c += 2;
+            else
+                ip[l] = *c;
+            ip[l + 1] = 0;
+        }
         size_t n;
         uint8_t *d = read_all(ip, &n);
         REQUIRE(d);
@@ -540,10 +549,15 @@ static void glb_in_glb_out(void)
     CHECK_EQ_INT(cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(g, "buffers"), 0), "byteLength")->valueint,
                  bin_len);
     cJSON *im;
+    int k = 0;
     cJSON_ArrayForEach(im, cJSON_GetObjectItem(g, "images"))
     {
-        CHECK(cJSON_GetObjectItem(im, "uri") == NULL); /* every image in the BIN chunk */
-        CHECK(cJSON_IsNumber(cJSON_GetObjectItem(im, "bufferView")));
+        if (k++ < 2) { /* images in the BIN chunk stay there */
+            CHECK(cJSON_GetObjectItem(im, "uri") == NULL);
+            CHECK(cJSON_IsNumber(cJSON_GetObjectItem(im, "bufferView")));
+        } else { /* the one outside stays a file, under its own name */
+            CHECK(!strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(im, "uri")), "rough.png"));
+        }
     }
     cJSON *extras = cJSON_GetObjectItem(g, "extras");
     CHECK(extras && !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(extras, "kept")), "as it was"));
@@ -783,7 +797,48 @@ static void procedural_synthesized(void)
     cJSON_Delete(g);
 }
 
+/* Every model under ../shared/conformance and ../shared/scenes: bakes (or is
+ * refused as tests/gltf_roundtrip.js lists, negative models with one clear
+ * line), and every bake validates with no new error, keeps the JSON outside
+ * the image entries (numbers to the bit, key order), the accessor bytes,
+ * embedded images embedded, file names and PNG colour chunks, and loads back
+ * with the sizes the report gives. Two bakes at a time. */
+static void conformance(void)
+{
+    char cmd[4096];
+    snprintf(cmd, sizeof cmd, "sh '%s/tests/bake_conformance.sh' '%s' '%s' '%s' '%s/conformance' 2", TEXRES_SOURCE_DIR,
+             TEXRES_CLI, validator_dir(), test_shared_dir(), tmp());
+    CHECK_EQ_INT(sh(cmd), 0);
+}
+
+/* A scene read through assimp (OBJ) has no glTF to write the images into:
+ * the bake refuses it (exit 1, one line) instead of claiming a bake. */
+static void non_gltf_refused(void)
+{
+    char args[2048], p[1024];
+    snprintf(p, sizeof p, "%s/scenes/obj", test_shared_dir());
+    char cmd[1400];
+    snprintf(cmd, sizeof cmd, "ls '%s'/*/*.obj '%s'/*.obj 2>/dev/null | head -n 1 > '%s/obj.txt'", p, p, tmp());
+    REQUIRE(sh(cmd) == 0);
+    snprintf(p, sizeof p, "%s/obj.txt", tmp());
+    size_t n;
+    char *obj = (char *)read_all(p, &n);
+    REQUIRE(obj && n > 1);
+    obj[strcspn(obj, "\n")] = 0;
+    snprintf(args, sizeof args, "bake '%s' -o '%s/obj-out' --width 64 --height 64 --quiet 2>'%s/obj.err'", obj, tmp(),
+             tmp());
+    CHECK_EQ_INT(run_cli(args), 1);
+    snprintf(p, sizeof p, "%s/obj-out", tmp());
+    CHECK(!exists(p));
+    snprintf(p, sizeof p, "%s/obj.err", tmp());
+    char *err = (char *)read_all(p, &n);
+    REQUIRE(err);
+    CHECK(strstr(err, "texres: ") && strstr(err, "not read from glTF"));
+    free(err);
+    free(obj);
+}
+
 TEST_MAIN(TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST_CASE(glb_in_glb_out),
           TEST_CASE(uris_stay_inside), TEST_CASE(failures_leave_nothing), TEST_CASE(out_dir_rules),
           TEST_CASE(shared_image_written_once), TEST_CASE(fold_normal_variance),
-          TEST_CASE(procedural_synthesized))
+          TEST_CASE(procedural_synthesized), TEST_CASE(conformance), TEST_CASE(non_gltf_refused))

@@ -287,7 +287,7 @@ static void procedural_demo_bake(void)
     char cmd[1024];
     snprintf(cmd, sizeof cmd, "ls '%s/pref' | grep -c 'png$' > '%s/count.txt'", test_tmpdir(), test_tmpdir());
     CHECK(system(cmd) == 0);
-    snprintf(cmd, sizeof cmd, "%s/pref/0_ground_checker.png", test_tmpdir());
+    snprintf(cmd, sizeof cmd, "%s/pref/ground_checker.png", test_tmpdir());
     f = fopen(cmd, "rb");
     REQUIRE(f);
     uint8_t hdr[24];

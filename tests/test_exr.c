@@ -81,7 +81,7 @@ static void bake_exr_to_exr(void)
     REQUIRE(texres_bake(est, &bo, &bs) == TEXRES_OK);
     CHECK_EQ_INT(bs.images_resized, 1);
     CHECK_EQ_INT(bs.images_kept, 0);
-    snprintf(baked, sizeof baked, "%s/0_hdr.exr", out);
+    snprintf(baked, sizeof baked, "%s/hdr.exr", out);
     texres__image_info info;
     REQUIRE(texres__image_probe_file(f.ctx, baked, &info) == TEXRES_OK);
     CHECK_EQ_INT(info.format, TEXRES__IMAGE_EXR);

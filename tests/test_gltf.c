@@ -4,6 +4,7 @@
  * starts with the file's path (and, under the sanitizer build, without a
  * leak or a bad read). Generated files live in a mkdtemp folder. */
 #include "harness.h"
+#include "scene/jtext.h"
 #include "scene/scene.h"
 
 #include <dirent.h>
@@ -1105,7 +1106,7 @@ static void points_lines_skipped(void)
     CHECK_EQ_INT(s->mesh_count, 1);
     CHECK_EQ_INT(s->instance_count, 1);
     CHECK(strcmp(s->meshes[0].name, "quad/2") == 0);
-    CHECK_EQ_INT(g_warnings, 0);
+    CHECK_EQ_INT(g_warnings, 2); /* each skipped primitive says so */
     texres_scene_release(s);
     texres_context_release(ctx);
     free(j);
@@ -1646,6 +1647,71 @@ static void mutations(void)
     dir_close();
 }
 
+/* A scene of points and lines only: each warned about, then one clear
+ * error (INVALID_DATA, so the CLI exits 1), not an empty scene. */
+static void no_triangles(void)
+{
+    dir_open();
+    char *base = quad_json();
+    EXPECT_FAIL_REP(base, "\"indices\":2", "\"indices\":2,\"mode\":1", TEXRES_ERROR_INVALID_DATA);
+    EXPECT_FAIL_REP(base, "\"indices\":2", "\"mode\":0", TEXRES_ERROR_INVALID_DATA);
+    free(base);
+    dir_close();
+}
+
+/* The span tokenizer under the bake's faithful round trip: spans, member
+ * lookups, object rewrites that keep other members byte for byte, edits
+ * spliced in order, malformed text refused. */
+static void json_spans(void)
+{
+    texres_context *ctx = NULL;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    const char *t = "{ \"a\" : [1.0000000000000002, -0e5, \"x\\\"y\"],\n \"b\":{\"k\":true,\"n\":null}, \"c\":3 }";
+    texres__jtext jt;
+    REQUIRE(texres__jtext_parse(ctx, t, strlen(t), "t", &jt) == TEXRES_OK);
+    int a = texres__jtext_member(&jt, 0, "a"), b = texres__jtext_member(&jt, 0, "b");
+    REQUIRE(a > 0 && b > 0);
+    CHECK_EQ_INT(jt.nodes[a].count, 3);
+    int e0 = texres__jtext_at(&jt, a, 0), e2 = texres__jtext_at(&jt, a, 2);
+    CHECK(strncmp(t + jt.nodes[e0].start, "1.0000000000000002", jt.nodes[e0].end - jt.nodes[e0].start) == 0);
+    CHECK(jt.nodes[e2].type == TEXRES__J_STRING && jt.nodes[e2].end - jt.nodes[e2].start == 6);
+    CHECK(texres__jtext_member(&jt, 0, "zz") < 0 && texres__jtext_at(&jt, a, 3) < 0);
+    /* rewrite b: k removed, n replaced, m added */
+    texres__jset set[3] = {{"k", NULL}, {"n", "7"}, {"m", "\"q\""}};
+    char *nb = texres__jtext_object_with(ctx, &jt, b, set, 3);
+    REQUIRE(nb);
+    CHECK(strcmp(nb, "{\"n\":7,\"m\":\"q\"}") == 0);
+    texres__jedits ed = {0};
+    CHECK(texres__jedits_add(ctx, &ed, jt.nodes[b].start, jt.nodes[b].end, nb) == TEXRES_OK);
+    int c = texres__jtext_member(&jt, 0, "c");
+    CHECK(texres__jedits_add(ctx, &ed, jt.nodes[c].start, jt.nodes[c].end, "4") == TEXRES_OK);
+    char *out = NULL;
+    size_t n = 0;
+    REQUIRE(texres__jedits_apply(ctx, &ed, t, strlen(t), &out, &n) == TEXRES_OK);
+    CHECK(strcmp(out, "{ \"a\" : [1.0000000000000002, -0e5, \"x\\\"y\"],\n \"b\":{\"n\":7,\"m\":\"q\"}, \"c\":4 }") == 0);
+    texres__free(ctx, out);
+    /* overlapping edits are refused */
+    CHECK(texres__jedits_add(ctx, &ed, jt.nodes[b].start + 1, jt.nodes[b].start + 2, "") == TEXRES_OK);
+    CHECK(texres__jedits_apply(ctx, &ed, t, strlen(t), &out, &n) != TEXRES_OK);
+    texres__jedits_free(ctx, &ed);
+    texres__free(ctx, nb);
+    texres__jtext_free(ctx, &jt);
+    char *q = texres__json_quote(ctx, "a\"b\\c\n");
+    CHECK(q && strcmp(q, "\"a\\\"b\\\\c\\u000a\"") == 0);
+    texres__free(ctx, q);
+    static const char *const bad[] = {"", "{", "{\"a\":}", "[1,]", "{\"a\" 1}", "01", "1.", "-", "\"\\x\"", "\"a",
+                                      "tru", "[1] 2", "{\"a\":1,}", "\"\x01\""};
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+        CHECK(texres__jtext_parse(ctx, bad[i], strlen(bad[i]), "bad", &jt) == TEXRES_ERROR_INVALID_DATA);
+        CHECK(jt.nodes == NULL);
+    }
+    char deep[600];
+    memset(deep, '[', 300);
+    memset(deep + 300, ']', 300);
+    CHECK(texres__jtext_parse(ctx, deep, 600, "deep", &jt) == TEXRES_ERROR_INVALID_DATA);
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(shared_damaged_helmet), TEST_CASE(shared_flight_helmet), TEST_CASE(shared_glass_broken_window),
           TEST_CASE(shared_glass_hurricane), TEST_CASE(shared_glass_vase_flowers), TEST_CASE(shared_sheen_chair),
           TEST_CASE(shared_stained_glass_lamp), TEST_CASE(shared_toy_car), TEST_CASE(sheen_chair_slots),
@@ -1655,4 +1721,5 @@ TEST_MAIN(TEST_CASE(shared_damaged_helmet), TEST_CASE(shared_flight_helmet), TES
           TEST_CASE(texture_transform), TEST_CASE(material_factors), TEST_CASE(texture_sources),
           TEST_CASE(points_lines_skipped), TEST_CASE(sparse_accessor), TEST_CASE(scene_choice), TEST_CASE(cameras),
           TEST_CASE(bad_json_text), TEST_CASE(bad_glb), TEST_CASE(bad_buffers), TEST_CASE(bad_images),
-          TEST_CASE(bad_nodes), TEST_CASE(bad_meshes), TEST_CASE(bad_materials), TEST_CASE(mutations))
+          TEST_CASE(bad_nodes), TEST_CASE(bad_meshes), TEST_CASE(bad_materials), TEST_CASE(mutations),
+          TEST_CASE(no_triangles), TEST_CASE(json_spans))

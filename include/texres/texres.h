@@ -577,6 +577,9 @@ typedef struct texres_bake_options {
      * original (image) or reference (procedural) size, as the scene would be
      * without texres: the baseline for memory, time and quality comparisons. */
     int reference_sizes;
+    /* Non-zero: images embedded in the scene (data URIs) are written as
+     * files beside it instead of embedded again. */
+    int external_images;
 } texres_bake_options;
 
 typedef struct texres_bake_stats {
@@ -595,19 +598,25 @@ typedef struct texres_bake_stats {
 
 /* Writes est's scene into opts->out_dir with every texture at its chosen
  * size (texres_estimate_get), plus report.json (texres_estimate_save_report):
- *  - a .gltf scene as .gltf with external image files, a .glb as .glb with
- *    images in its BIN chunk; everything else in the file (nodes, meshes,
- *    materials, samplers, extensions, extras) is kept as it was; external
- *    buffers are copied. Scenes not from a glTF file get the texture files
- *    and the report only.
+ *  - the scene file again (.gltf or .glb) as the input's JSON text with
+ *    only its image entries edited (and, where an embedded image changed,
+ *    the offsets of its buffer's views): every other byte is kept. Images
+ *    stay where they were: files (under their own names), data URIs, buffer
+ *    views (their buffer rebuilt, nothing orphaned). External buffers are
+ *    copied. A scene read from another format is refused
+ *    (TEXRES_ERROR_UNSUPPORTED); scenes built through the API get the
+ *    texture files and the report only.
  *  - images are decoded, resized for their kind (colour maps in linear
  *    light with premultiplied alpha; data maps as stored; normal maps as
  *    renormalized vectors) with Lanczos3 (or Kaiser-sinc), and re-encoded in
  *    their format (PNG -> PNG at their bit depth, JPEG -> JPEG at
  *    jpeg_quality); an image whose chosen size is its original is copied
  *    byte for byte; procedural textures are synthesized at their size.
- *  - output file names are made from the image index and a sanitized base
- *    name, so whatever the URIs say every file lands inside out_dir.
+ *  - output file names are the images' own base names (a suffix only on a
+ *    collision), so whatever the URIs say every file lands inside out_dir.
+ *  - an image texres cannot decode (KTX2, WebP) is kept at its size, and
+ *    est's result for it says so (chosen = original): report.json and the
+ *    results never state a size that was not written.
  *  - out_dir must not exist or be empty (force: replaced). Everything is
  *    written into "<out_dir>.tmp.<pid>" beside it and renamed at the end; on
  *    failure nothing is left at either. The input is only read.

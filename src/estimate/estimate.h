@@ -68,4 +68,8 @@ typedef enum texres__demand {
 void texres__choose_size(const texres_texture_desc *tex, const double density[2], texres__demand demand, float bias,
                          const texres_estimate_options *opts, int out_size[2]);
 
+/* The report of texres_estimate_save_report as a cJSON tree (owned by the
+ * caller, NULL when out of memory): the bake adds what it wrote. */
+struct cJSON *texres__report_build(const texres_estimate *est, const texres_report_timing *timing);
+
 #endif

@@ -38,7 +38,7 @@ static double tidy(double x)
     return round(x * m) / m;
 }
 
-static cJSON *build_report(const texres_estimate *est, const texres_report_timing *timing)
+cJSON *texres__report_build(const texres_estimate *est, const texres_report_timing *timing)
 {
     const texres_estimate_stats *st = &est->stats;
     const texres_estimate_options *o = &est->opts;
@@ -134,7 +134,7 @@ texres_result texres_estimate_save_report(const texres_estimate *est, const char
     if (!est || !path)
         return TEXRES_ERROR_INVALID_ARGUMENT;
     texres_context *ctx = est->ctx;
-    cJSON *root = build_report(est, timing);
+    cJSON *root = texres__report_build(est, timing);
     char *text = root ? cJSON_Print(root) : NULL;
     cJSON_Delete(root);
     if (!text)

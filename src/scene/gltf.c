@@ -92,6 +92,7 @@ typedef struct gltf {
     gl_node *nodes;
     gl_camera *cameras;
     uint64_t total_triangles, total_vertices;
+    int skipped_prims;  /* points, lines, no POSITION */
 } gltf;
 
 /* "<path>: <formatted>" */
@@ -1039,6 +1040,34 @@ static void prim_free(gltf *g, prim_data *p)
 }
 
 /* Adds one primitive as a scene mesh; *out_mesh = -1 when it is skipped. */
+/* The largest value of an index type: primitive restart in graphics APIs,
+ * which glTF forbids in index data. */
+static uint32_t restart_value(int ctype) { return ctype == 5121 ? 0xffu : ctype == 5123 ? 0xffffu : 0xffffffffu; }
+
+/* Refuses index data of points and lines (which are skipped, not read)
+ * holding the restart value. */
+static texres_result check_restart(gltf *g, int ai, const char *what)
+{
+    const gl_accessor *ia = &g->accessors[ai];
+    if (ia->ncomp != 1 || !(ia->ctype == 5121 || ia->ctype == 5123 || ia->ctype == 5125))
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: indices accessor %d must be unsigned byte/short/int SCALAR",
+                    what, ai);
+    if ((uint64_t)ia->count > 3 * g->ctx->limits.max_triangles)
+        return gerr(g, TEXRES_ERROR_LIMIT, "%s: indices accessor %d is over the limit", what, ai);
+    uint32_t *v = texres__calloc(g->ctx, (size_t)ia->count + 1, sizeof *v);
+    if (!v)
+        return oom(g);
+    texres_result r = read_accessor(g, ai, 1, NULL, v);
+    uint32_t restart = restart_value(ia->ctype);
+    for (uint32_t i = 0; r == TEXRES_OK && i < ia->count; i++)
+        if (v[i] == restart)
+            r = gerr(g, TEXRES_ERROR_INVALID_DATA,
+                     "%s: indices accessor %d: index %u is %u, the primitive restart value glTF forbids", what, ai, i,
+                     restart);
+    texres__free(g->ctx, v);
+    return r;
+}
+
 static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_name, const cJSON *j, int *out_mesh)
 {
     texres_result r = TEXRES_OK;
@@ -1073,12 +1102,16 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
             uv[key[9] - '0'] = idx;
     }
     if (mode < 4) {
-        texres__log(g->ctx, TEXRES_LOG_INFO, "%s: %s: points/lines (mode %lld) skipped", g->path, what,
-                    (long long)mode);
+        if (index_acc >= 0)
+            TEXRES__TRY(check_restart(g, index_acc, what));
+        texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %s: %s (mode %lld) skipped: texres estimates triangles",
+                    g->path, what, mode == 0 ? "points" : "lines", (long long)mode);
+        g->skipped_prims++;
         goto fail;
     }
     if (pos < 0) {
         texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %s: no POSITION; skipped", g->path, what);
+        g->skipped_prims++;
         goto fail;
     }
     const cJSON *pext;
@@ -1132,8 +1165,14 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
     }
     if (index_acc >= 0) {
         TEXRES__TRY(read_accessor(g, index_acc, 1, NULL, p.source_indices));
+        uint32_t restart = restart_value(g->accessors[index_acc].ctype);
         for (uint32_t i = 0; i < ni; i++)
-            if (p.source_indices[i] >= nv) {
+            if (p.source_indices[i] == restart) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA,
+                         "%s: indices accessor %d: index %u is %u, the primitive restart value glTF forbids", what,
+                         index_acc, i, restart);
+                goto fail;
+            } else if (p.source_indices[i] >= nv) {
                 r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: index %u = %u is past the %u vertices", what, i,
                          p.source_indices[i], nv);
                 goto fail;
@@ -1259,6 +1298,11 @@ static texres_result load_meshes(gltf *g)
             pi++;
         }
     }
+    if (g->total_triangles == 0 && g->skipped_prims > 0)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA,
+                    "no triangles: its %d primitive%s (points, lines or without POSITION) %s skipped, and texres "
+                    "estimates textures on triangles",
+                    g->skipped_prims, g->skipped_prims == 1 ? "" : "s", g->skipped_prims == 1 ? "is" : "are");
 fail:
     return r;
 }

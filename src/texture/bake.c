@@ -1,17 +1,20 @@
 /* texres_bake: writes the scene with every texture at its chosen size into a
  * fresh folder — images decoded, resized for their kind and re-encoded in
  * their format (or copied byte for byte when the size is kept), procedural
- * textures synthesized, the glTF re-read with cJSON and only its image (and,
- * for GLB, buffer-view) entries changed, and report.json.
- * Invariants: the input is only read; everything is written into a
- * temporary folder beside the output, renamed into place at the end (so a
- * failure leaves nothing); every file name written is made here from an
- * index and a sanitized base name, never taken from a URI. */
+ * textures synthesized, report.json — and the scene file as the input's own
+ * JSON text with only the image entries (and the views of buffers holding
+ * changed embedded images) spliced in place (src/scene/jtext.h).
+ * Invariants: the input is only read; every byte of the JSON outside the
+ * edited entries is the input's; images stay where they were (file, data
+ * URI, buffer view); everything is written into a temporary folder beside
+ * the output, renamed into place at the end (so a failure leaves nothing);
+ * every file name lands inside the output folder whatever the URIs say. */
 #define _XOPEN_SOURCE 700 /* nftw */
 #include "texture.h"
 #include "../estimate/estimate.h"
 #include "../image/decode.h"
 #include "../image/resize.h"
+#include "../scene/jtext.h"
 #include "../scene/uri.h"
 
 #include <cjson/cJSON.h>
@@ -31,6 +34,10 @@
 #define GLB_BIN 0x004E4942u
 #define NAME_MAX_BASE 96
 #define DEFAULT_JPEG_QUALITY 95
+
+/* Where an image's bytes go: beside the scene as a file, back into the
+ * buffer view it came from, or into a data URI again. */
+typedef enum item_place { PLACE_FILE = 0, PLACE_VIEW, PLACE_DATA } item_place;
 
 typedef enum item_action {
     ACT_COPY = 0, /* keep the encoded bytes */
@@ -59,12 +66,15 @@ typedef struct item {
     char *src_path;
     texres__image_format src_format;
     int dup_of;                  /* item with the same output, or -1 */
+    item_place place;
+    int view;                    /* PLACE_VIEW: the image's buffer view */
     /* output */
     char *name;                  /* file name in the output folder */
     const char *mime;
     uint8_t *out;                /* owned encoded bytes; NULL with ACT_COPY (src is written) */
     size_t out_size;
     bool kept;                   /* could not be resized (format texres cannot decode): kept as it was */
+    const char *kept_why;
     /* Toksvig */
     bool want_length;            /* a normal map some fold reads */
     float *length;               /* w*h mean-normal lengths, when resized */
@@ -85,9 +95,14 @@ typedef struct bake {
     const char *out_dir;
     char *tmp_dir;
     char *dir;                   /* the scene's folder with a trailing '/', or "" */
-    bool glb, embed;             /* GLB output; images embedded in its BIN chunk */
+    bool glb;                    /* GLB in, GLB out */
     uint8_t *file;               /* the scene file */
     size_t file_size;
+    const char *json;            /* its JSON text (in file) */
+    size_t json_len;
+    texres__jtext jt;            /* spans of that text's values */
+    texres__jedits edits;        /* the changes spliced into it */
+    int *jn_images, *jn_views, *jn_buffers; /* their nodes in jt */
     const uint8_t *bin;          /* GLB BIN chunk */
     size_t bin_size;
     cJSON *root;
@@ -100,6 +115,7 @@ typedef struct bake {
     char **names;                /* file names taken in the output folder */
     int n_names, cap_names;
     int *order;                  /* work items of a phase, largest first */
+    int *item_of_texture;        /* per scene texture: its item, or -1 */
 } bake;
 
 static texres_result oom(bake *b) { return texres__error(b->ctx, TEXRES_ERROR_OUT_OF_MEMORY, "bake: out of memory"); }
@@ -154,9 +170,11 @@ static char *uri_encode(texres_context *ctx, const char *s)
     return p;
 }
 
-/* The last path component of s, reduced to [A-Za-z0-9._-], without leading
- * dots, at most NAME_MAX_BASE characters (keeping the extension), or
- * fallback when nothing is left. */
+/* The last path component of s as a file name: control characters and
+ * those some file systems refuse (\\ : * ? " < > |) become '_', no leading
+ * dots, at most NAME_MAX_BASE bytes (keeping the extension, never cutting a
+ * UTF-8 sequence), or fallback when nothing is left. Spaces and UTF-8 stay:
+ * the URI written is percent-encoded. */
 static void sanitize_base(const char *s, const char *fallback, char out[NAME_MAX_BASE + 1])
 {
     const char *b = s ? s : "";
@@ -167,23 +185,24 @@ static void sanitize_base(const char *s, const char *fallback, char out[NAME_MAX
     size_t o = 0;
     for (const char *p = b; *p && o < sizeof tmp - 1; p++) {
         unsigned char c = (unsigned char)*p;
-        bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_' ||
-                  c == '.';
+        bool ok = c >= 0x20 && c != 0x7f && !strchr(":*?\"<>|", (char)c);
         tmp[o++] = ok ? (char)c : '_';
     }
     tmp[o] = 0;
     const char *t = tmp;
-    while (*t == '.')
+    while (*t == '.' || *t == ' ')
         t++;
     if (!*t)
         t = fallback;
     size_t n = strlen(t);
     if (n > NAME_MAX_BASE) { /* keep the extension */
         const char *dot = strrchr(t, '.');
-        size_t ext = dot && strlen(dot) <= 8 ? strlen(dot) : 0;
-        memcpy(out, t, NAME_MAX_BASE - ext);
-        memcpy(out + NAME_MAX_BASE - ext, t + n - ext, ext);
-        out[NAME_MAX_BASE] = 0;
+        size_t ext = dot && strlen(dot) <= 8 ? strlen(dot) : 0, head = NAME_MAX_BASE - ext;
+        while (head > 0 && ((unsigned char)t[head] & 0xc0) == 0x80) /* t[head] continues a sequence */
+            head--;
+        memcpy(out, t, head);
+        memcpy(out + head, t + n - ext, ext);
+        out[head + ext] = 0;
     } else {
         memcpy(out, t, n + 1);
     }
@@ -212,14 +231,17 @@ static bool name_taken(const bake *b, const char *n)
     return false;
 }
 
-/* Reserves a file name in the output folder: want, else "<prefix><k>_want".
- * Returns the owned copy (kept in b->names), NULL when out of memory. */
-static char *take_name(bake *b, const char *want, const char *prefix)
+/* Reserves a file name in the output folder: want, else want with "_2",
+ * "_3", ... before its extension. Returns the owned copy (kept in
+ * b->names), NULL when out of memory. */
+static char *take_name(bake *b, const char *want)
 {
     char buf[NAME_MAX_BASE + 64];
     snprintf(buf, sizeof buf, "%s", want);
-    for (int k = 1; name_taken(b, buf) && k < 100000; k++)
-        snprintf(buf, sizeof buf, "%s%d_%s", prefix, k, want);
+    const char *dot = strrchr(want, '.');
+    int stem = dot && dot != want ? (int)(dot - want) : (int)strlen(want);
+    for (int k = 2; name_taken(b, buf) && k < 100000; k++)
+        snprintf(buf, sizeof buf, "%.*s_%d%s", stem, want, k, want + stem);
     if (name_taken(b, buf))
         return NULL;
     size_t cap = (size_t)b->cap_names;
@@ -327,31 +349,49 @@ static texres_result read_scene(bake *b)
             p += 8 + (size_t)clen;
         }
     }
+    while (jlen && json[jlen - 1] == 0) /* NUL padding some writers leave in the JSON chunk */
+        jlen--;
+    b->json = (const char *)json, b->json_len = jlen;
+    TEXRES__TRY(texres__jtext_parse(b->ctx, b->json, jlen, path, &b->jt));
     if (jlen >= 3 && json[0] == 0xef && json[1] == 0xbb && json[2] == 0xbf)
         json += 3, jlen -= 3;
     b->root = cJSON_ParseWithLength((const char *)json, jlen);
-    if (!b->root || !cJSON_IsObject(b->root))
+    if (!b->root || !cJSON_IsObject(b->root) || b->jt.nodes[0].type != TEXRES__J_OBJECT)
         return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: JSON does not parse", path);
     return TEXRES_OK;
+fail:
+    return r;
 }
 
-static texres_result table(bake *b, const char *key, cJSON ***out, int *count)
+/* The entries of a top-level array: cJSON values and their text nodes
+ * (-1 for an entry that is not an object). */
+static texres_result table(bake *b, const char *key, cJSON ***out, int **out_nodes, int *count)
 {
     cJSON *arr = jget(b->root, key);
     *out = NULL;
+    *out_nodes = NULL;
     *count = 0;
     if (!arr)
         return TEXRES_OK;
-    if (!cJSON_IsArray(arr))
+    int an = texres__jtext_member(&b->jt, 0, key);
+    if (!cJSON_IsArray(arr) || an < 0 || b->jt.nodes[an].type != TEXRES__J_ARRAY)
         return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: %s is not an array", scene_name(b), key);
     int n = cJSON_GetArraySize(arr);
     cJSON **t = texres__calloc(b->ctx, (size_t)n + 1, sizeof *t);
-    if (!t)
+    int *nodes = texres__calloc(b->ctx, (size_t)n + 1, sizeof *nodes);
+    if (!t || !nodes) {
+        texres__free(b->ctx, t);
+        texres__free(b->ctx, nodes);
         return oom(b);
+    }
     int i = 0;
     cJSON *e;
     cJSON_ArrayForEach(e, arr) t[i++] = e;
+    int c = b->jt.nodes[an].first;
+    for (i = 0; i < n; i++, c = c >= 0 ? b->jt.nodes[c].next : -1)
+        nodes[i] = c >= 0 && b->jt.nodes[c].type == TEXRES__J_OBJECT ? c : -1;
     *out = t;
+    *out_nodes = nodes;
     *count = n;
     return TEXRES_OK;
 }
@@ -435,6 +475,13 @@ static texres_result plan_item(bake *b, item *it, const cJSON *jimage)
     const texres_texture_result *res = it->texture >= 0 ? &b->est->results[it->texture] : NULL;
     it->dup_of = -1;
     it->kind = kind_of(res ? res->kinds : 0);
+    if (jimage) { /* embedded images stay embedded */
+        const cJSON *uri = jget(jimage, "uri");
+        if (cJSON_IsString(uri) && strncmp(uri->valuestring, "data:", 5) == 0)
+            it->place = b->o.external_images ? PLACE_FILE : PLACE_DATA;
+        else if (!uri && j_index(jimage, "bufferView", b->n_views, &it->view))
+            it->place = PLACE_VIEW;
+    }
     if (t && t->desc.source != TEXRES_SOURCE_IMAGE) {
         it->action = ACT_SYNTH;
         it->w = res->chosen[0], it->h = res->chosen[1];
@@ -456,7 +503,7 @@ static texres_result plan_item(bake *b, item *it, const cJSON *jimage)
             if (!it->src_path)
                 return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: %s: uri '%.64s' is not a file",
                                      scene_name(b), what, uri->valuestring);
-        } else if (j_index(jimage, "bufferView", b->n_views, &view)) {
+        } else if (!uri && j_index(jimage, "bufferView", b->n_views, &view)) {
             TEXRES__TRY(view_bytes(b, view, &it->src, &it->src_size));
         } else {
             return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: %s has neither uri nor bufferView",
@@ -485,17 +532,25 @@ static texres_result plan_item(bake *b, item *it, const cJSON *jimage)
     it->h = res && !b->o.reference_sizes ? res->chosen[1] : info.height;
     bool decodable = it->src_format == TEXRES__IMAGE_PNG || it->src_format == TEXRES__IMAGE_JPEG ||
                      it->src_format == TEXRES__IMAGE_EXR;
-    if (r != TEXRES_OK || (it->w == it->orig_w && it->h == it->orig_h) || it->w <= 0 || it->h <= 0) {
+    if (r != TEXRES_OK) {
+        it->action = ACT_COPY;
+        it->kept = true;
+        it->kept_why = "not an image format texres knows";
+        texres__log(ctx, TEXRES_LOG_WARNING, "%s: %s: %s; copied as it is", scene_name(b), what, it->kept_why);
+    } else if ((it->w == it->orig_w && it->h == it->orig_h) || it->w <= 0 || it->h <= 0) {
         it->action = ACT_COPY;
     } else if (!decodable) {
         it->action = ACT_COPY;
         it->kept = true;
-        texres__log(ctx, TEXRES_LOG_WARNING, "%s: %s: texres cannot decode %s images; kept at %dx%d", scene_name(b),
-                    what, mime_of(it->src_format), it->orig_w, it->orig_h);
+        it->kept_why = it->src_format == TEXRES__IMAGE_KTX2   ? "texres cannot decode KTX2 images"
+                       : it->src_format == TEXRES__IMAGE_WEBP ? "texres cannot decode WebP images"
+                                                              : "texres cannot decode this format";
+        texres__log(ctx, TEXRES_LOG_WARNING, "%s: %s: %s; kept at %dx%d", scene_name(b), what, it->kept_why,
+                    it->orig_w, it->orig_h);
     } else {
         it->action = ACT_RESIZE;
     }
-    if (it->action == ACT_COPY && !it->kept && r == TEXRES_OK)
+    if (it->action == ACT_COPY && r == TEXRES_OK)
         it->w = it->orig_w, it->h = it->orig_h;
     return TEXRES_OK;
 fail:
@@ -662,6 +717,9 @@ static texres_result synthesize(bake *b, texres_context *wctx, item *it, texres_
     return TEXRES_OK;
 }
 
+static texres_result keep_png_colour(texres_context *ctx, const uint8_t *src, size_t src_size, uint8_t **out,
+                                     size_t *out_size);
+
 static void process(bake *b, item *it, bool serial)
 {
     texres_context wctx = *b->ctx; /* private error buffer; no progress from workers */
@@ -670,6 +728,7 @@ static void process(bake *b, item *it, bool serial)
     texres_result r;
     texres__pixels src = {0}, dst = {0};
     uint8_t *file = NULL;
+    size_t size_in = 0;
     const char *label = it->src_path ? it->src_path : it->name;
     double t0 = now_ms();
     if (it->action == ACT_SYNTH) {
@@ -685,6 +744,7 @@ static void process(bake *b, item *it, bool serial)
             if (r != TEXRES_OK)
                 goto fail;
             data = file;
+            size_in = size;
         }
         r = texres__image_decode(&wctx, data, size, label, &src);
         if (r != TEXRES_OK)
@@ -726,6 +786,9 @@ static void process(bake *b, item *it, bool serial)
                                       &it->out_size);
     } else {
         r = texres__image_encode_png(&wctx, &dst, label, &it->out, &it->out_size);
+        if (r == TEXRES_OK && it->action == ACT_RESIZE)
+            r = keep_png_colour(&wctx, file ? file : it->src, file ? size_in : it->src_size, &it->out,
+                                &it->out_size);
     }
     if (r != TEXRES_OK)
         goto fail;
@@ -823,7 +886,7 @@ static texres_result load_copy_sources(bake *b)
 {
     for (int i = 0; i < b->n_items; i++) {
         item *it = &b->items[i];
-        if (it->action != ACT_COPY || it->dup_of >= 0 || !it->src_path)
+        if (it->action != ACT_COPY || it->dup_of >= 0 || !it->src_path || it->src)
             continue;
         texres_result r = texres__read_file(b->ctx, it->src_path, &it->src_owned, &it->src_size);
         if (r != TEXRES_OK)
@@ -833,333 +896,567 @@ static texres_result load_copy_sources(bake *b)
     return TEXRES_OK;
 }
 
-static texres_result set_string(bake *b, cJSON *obj, const char *key, const char *value)
-{
-    cJSON *s = cJSON_CreateString(value);
-    if (!s)
-        return oom(b);
-    if (jget(obj, key))
-        cJSON_ReplaceItemInObjectCaseSensitive(obj, key, s);
-    else
-        cJSON_AddItemToObject(obj, key, s);
-    return TEXRES_OK;
-}
-
-static texres_result set_number(bake *b, cJSON *obj, const char *key, double value)
-{
-    cJSON *s = cJSON_CreateNumber(value);
-    if (!s)
-        return oom(b);
-    if (jget(obj, key))
-        cJSON_ReplaceItemInObjectCaseSensitive(obj, key, s);
-    else
-        cJSON_AddItemToObject(obj, key, s);
-    return TEXRES_OK;
-}
-
-/* Names every output image file (external images). */
+/* Names every image written as a file: the base name of its URI (or its
+ * glTF name, or "image<N>"), with a suffix only when two would collide. */
 static texres_result name_items(bake *b)
 {
     for (int i = 0; i < b->n_items; i++) {
         item *it = &b->items[i];
-        if (it->dup_of >= 0)
+        texres__image_format f = it->action == ACT_SYNTH ? TEXRES__IMAGE_PNG : it->src_format;
+        it->mime = mime_of(f);
+        if (it->dup_of >= 0 || it->place != PLACE_FILE)
             continue;
         const texres__texture *t = it->texture >= 0 ? &b->scene->textures[it->texture] : NULL;
         const char *from = NULL;
         const cJSON *j = it->image >= 0 ? b->j_images[it->image] : NULL;
         const cJSON *uri = j ? jget(j, "uri") : NULL, *nm = j ? jget(j, "name") : NULL;
-        char *dec = NULL;
+        char *dec = NULL, fallback[32];
         if (cJSON_IsString(uri) && strncmp(uri->valuestring, "data:", 5) != 0)
             from = dec = uri_decode(b->ctx, uri->valuestring);
-        if (!from && cJSON_IsString(nm))
+        if (!from && cJSON_IsString(nm) && nm->valuestring[0])
             from = nm->valuestring;
         if (!from && t)
             from = t->uri ? t->uri : t->name;
-        char base[NAME_MAX_BASE + 16], want[NAME_MAX_BASE + 48];
-        sanitize_base(from, "image", base);
+        snprintf(fallback, sizeof fallback, "image%d", it->image >= 0 ? it->image : it->texture);
+        char base[NAME_MAX_BASE + 16];
+        sanitize_base(from, fallback, base);
         texres__free(b->ctx, dec);
-        set_extension(base, it->action == ACT_SYNTH ? TEXRES__IMAGE_PNG : it->src_format);
-        snprintf(want, sizeof want, "%d_%s", it->image >= 0 ? it->image : it->texture, base);
-        it->name = take_name(b, want, "t_");
+        set_extension(base, f);
+        it->name = take_name(b, base);
         if (!it->name)
             return oom(b);
-        it->mime = mime_of(it->action == ACT_SYNTH ? TEXRES__IMAGE_PNG : it->src_format);
     }
     return TEXRES_OK;
 }
 
-/* .gltf (or a GLB whose images stay outside): image files beside the scene,
- * external buffers copied, URIs pointing at them. */
-/* A synthesized image is an image now: its extras.texres (what made the
- * preview) goes, so the baked scene does not make it again when loaded. */
-static void drop_procedural(cJSON *jimage)
+/* RFC 4648 base64 of data, NUL-terminated, after prefix. */
+static char *base64_with(texres_context *ctx, const char *prefix, const uint8_t *d, size_t n)
 {
-    cJSON *extras = cJSON_GetObjectItemCaseSensitive(jimage, "extras");
-    if (!cJSON_IsObject(extras))
-        return;
-    cJSON_DeleteItemFromObjectCaseSensitive(extras, "texres");
-    if (!extras->child)
-        cJSON_DeleteItemFromObjectCaseSensitive(jimage, "extras");
+    static const char tab[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    size_t pl = strlen(prefix), q;
+    if (n > (SIZE_MAX - pl - 8) / 4 * 3)
+        return NULL;
+    q = (n + 2) / 3 * 4;
+    char *s = texres__alloc(ctx, pl + q + 1);
+    if (!s)
+        return NULL;
+    memcpy(s, prefix, pl);
+    char *o = s + pl;
+    size_t i = 0;
+    for (; i + 2 < n; i += 3) {
+        uint32_t v = (uint32_t)d[i] << 16 | (uint32_t)d[i + 1] << 8 | d[i + 2];
+        *o++ = tab[v >> 18], *o++ = tab[(v >> 12) & 63], *o++ = tab[(v >> 6) & 63], *o++ = tab[v & 63];
+    }
+    if (i < n) {
+        uint32_t v = (uint32_t)d[i] << 16 | (i + 1 < n ? (uint32_t)d[i + 1] << 8 : 0);
+        *o++ = tab[v >> 18], *o++ = tab[(v >> 12) & 63];
+        *o++ = i + 1 < n ? tab[(v >> 6) & 63] : '=';
+        *o++ = '=';
+    }
+    *o = 0;
+    return s;
 }
 
-static texres_result write_external(bake *b)
+/* The "data:<mime>;base64," prefix of uri (kept for the new bytes). */
+static void data_prefix(const char *uri, const char *mime, char out[128])
 {
-    texres_result r = TEXRES_OK;
-    for (int i = 0; i < b->n_items; i++) {
-        item *it = &b->items[i];
-        const item *o = output_of(b, it);
-        if (it->dup_of < 0) {
-            const uint8_t *d;
-            size_t n;
-            output_bytes(it, &d, &n);
-            TEXRES__TRY(write_file(b, it->name, d, n));
-        }
-        if (it->image < 0)
-            continue;
-        cJSON *j = b->j_images[it->image];
-        char *enc = uri_encode(b->ctx, o->name);
-        if (!enc)
-            return oom(b);
-        r = set_string(b, j, "uri", enc);
-        texres__free(b->ctx, enc);
-        if (r != TEXRES_OK)
-            return r;
-        cJSON_DeleteItemFromObjectCaseSensitive(j, "bufferView");
-        if (jget(j, "mimeType"))
-            TEXRES__TRY(set_string(b, j, "mimeType", o->mime));
-        if (o->action == ACT_SYNTH)
-            drop_procedural(j);
+    const char *comma = strchr(uri, ',');
+    size_t n = comma ? (size_t)(comma - uri) + 1 : 0;
+    if (n && n < 128 && n >= 12 && memcmp(comma - 7, ";base64", 7) == 0) {
+        memcpy(out, uri, n);
+        out[n] = 0;
+    } else {
+        snprintf(out, 128, "data:%s;base64,", mime);
     }
-    for (int bi = 0; bi < b->n_buffers; bi++) {
-        const cJSON *uri = jget(b->j_buffers[bi], "uri");
-        if (!cJSON_IsString(uri) || strncmp(uri->valuestring, "data:", 5) == 0)
-            continue;
-        TEXRES__TRY(load_buffer(b, bi));
-        char *dec = uri_decode(b->ctx, uri->valuestring);
-        char base[NAME_MAX_BASE + 1];
-        sanitize_base(dec, "buffer.bin", base);
+}
+
+/* The URI text for file name: the original one when it already names that
+ * file (so an unchanged reference stays byte for byte), else the name
+ * percent-encoded. Owned, as a JSON literal. */
+static char *uri_literal(bake *b, const cJSON *old, const char *name, bool *changed)
+{
+    *changed = true;
+    if (cJSON_IsString(old) && strncmp(old->valuestring, "data:", 5) != 0) {
+        char *dec = uri_decode(b->ctx, old->valuestring);
+        bool same = dec && strcmp(dec, name) == 0;
         texres__free(b->ctx, dec);
-        char *name = take_name(b, base, "b_");
-        if (!name)
-            return oom(b);
-        TEXRES__TRY(write_file(b, name, b->buffer_data[bi], b->buffer_size[bi]));
-        char *enc = uri_encode(b->ctx, name);
-        if (!enc)
-            return oom(b);
-        r = set_string(b, b->j_buffers[bi], "uri", enc);
-        texres__free(b->ctx, enc);
-        if (r != TEXRES_OK)
-            return r;
+        if (same) {
+            *changed = false;
+            return NULL;
+        }
     }
-fail:
+    char *enc = uri_encode(b->ctx, name);
+    char *q = enc ? texres__json_quote(b->ctx, enc) : NULL;
+    texres__free(b->ctx, enc);
+    return q;
+}
+
+/* Adds the edit that rewrites object node with the changes (none: no edit). */
+static texres_result edit_object(bake *b, int node, const texres__jset *set, int n)
+{
+    if (n == 0)
+        return TEXRES_OK;
+    if (node < 0)
+        return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: an entry to change is not an object",
+                             scene_name(b));
+    char *t = texres__jtext_object_with(b->ctx, &b->jt, node, set, n);
+    if (!t)
+        return oom(b);
+    texres_result r = texres__jedits_add(b->ctx, &b->edits, b->jt.nodes[node].start, b->jt.nodes[node].end, t);
+    texres__free(b->ctx, t);
     return r;
 }
 
-/* GLB: the BIN chunk rebuilt from every buffer view of buffer 0 in order,
- * image views replaced by the new bytes, images held elsewhere moved into
- * new views; each view starts on a 4-byte boundary. */
-static texres_result write_glb(bake *b, const char *scene_file)
+/* The view of an image held in a buffer view, or -1. */
+static int image_view(const item *it)
+{
+    return it->image >= 0 && it->place == PLACE_VIEW ? it->view : -1;
+}
+
+/* Buffer bi again, with its image views holding the new bytes: every view
+ * of bi in index order, each on a 4-byte boundary (no bytes orphaned). The
+ * views' offsets and lengths are edited; *out (owned) and *out_size. */
+static texres_result rebuild_buffer(bake *b, int bi, const int *view_item, uint8_t **out, size_t *out_size)
 {
     texres_context *ctx = b->ctx;
     texres_result r = TEXRES_OK;
-    int *view_item = texres__alloc(ctx, ((size_t)b->n_views + 1) * sizeof *view_item);
-    int *item_view = texres__alloc(ctx, ((size_t)b->n_items + 1) * sizeof *item_view);
-    uint8_t *bin = NULL, *glb = NULL;
-    char *json = NULL;
-    size_t total = 0, *offs = NULL;
-    if (!view_item || !item_view) {
-        r = oom(b);
-        goto fail;
-    }
-    for (int v = 0; v < b->n_views; v++)
-        view_item[v] = -1;
-    for (int i = 0; i < b->n_items; i++)
-        item_view[i] = -1;
-    if (!b->embed)
-        goto container; /* images and buffers were written beside it */
-    /* an image's own view on buffer 0 is reused for its new bytes */
-    for (int i = 0; i < b->n_items; i++) {
-        item *it = &b->items[i];
-        int v, bi;
-        if (it->image < 0 || it->dup_of >= 0 || !j_index(b->j_images[it->image], "bufferView", b->n_views, &v))
-            continue;
-        if (jget(b->j_images[it->image], "uri"))
-            continue;
-        if (!j_index(b->j_views[v], "buffer", b->n_buffers, &bi) || bi != 0 || view_item[v] >= 0)
-            continue;
-        view_item[v] = i;
-        item_view[i] = v;
-    }
-    /* lay out buffer 0 */
-    cJSON *views_arr = jget(b->root, "bufferViews");
-    int n_new = 0;
-    for (int i = 0; i < b->n_items; i++)
-        if (b->items[i].dup_of < 0 && b->items[i].image >= 0 && item_view[i] < 0)
-            n_new++;
-    if (n_new && !views_arr && !(views_arr = cJSON_AddArrayToObject(b->root, "bufferViews"))) {
-        r = oom(b);
-        goto fail;
-    }
-    offs = texres__calloc(ctx, (size_t)b->n_views + (size_t)n_new + 1, sizeof *offs);
-    if (!offs) {
+    size_t *offs = texres__calloc(ctx, (size_t)b->n_views + 1, sizeof *offs);
+    size_t *lens = texres__calloc(ctx, (size_t)b->n_views + 1, sizeof *lens);
+    uint8_t *buf = NULL;
+    size_t total = 0;
+    if (!offs || !lens) {
         r = oom(b);
         goto fail;
     }
     for (int pass = 0; pass < 2; pass++) {
         total = 0;
-        int k = 0;
-        for (int v = 0; v < b->n_views + n_new; v++) {
-            const uint8_t *d = NULL;
-            size_t n = 0;
-            if (v < b->n_views) {
-                int bi;
-                if (!j_index(b->j_views[v], "buffer", b->n_buffers, &bi) || bi != 0)
-                    continue;
-                if (view_item[v] >= 0) {
-                    output_bytes(&b->items[view_item[v]], &d, &n);
-                } else {
-                    TEXRES__TRY(view_bytes(b, v, &d, &n));
-                }
-            } else {
-                while (k < b->n_items && !(b->items[k].dup_of < 0 && b->items[k].image >= 0 && item_view[k] < 0))
-                    k++;
-                output_bytes(&b->items[k], &d, &n);
-                if (pass == 1)
-                    item_view[k] = v;
-                k++;
-            }
+        for (int v = 0; v < b->n_views; v++) {
+            int vb;
+            if (!j_index(b->j_views[v], "buffer", b->n_buffers, &vb) || vb != bi)
+                continue;
+            const uint8_t *d;
+            size_t n;
+            if (view_item[v] >= 0)
+                output_bytes(&b->items[view_item[v]], &d, &n);
+            else
+                TEXRES__TRY(view_bytes(b, v, &d, &n));
             total = (total + 3) & ~(size_t)3;
-            if (pass == 1 && n)
-                memcpy(bin + total, d, n);
-            offs[v] = total;
             if (n > (size_t)0xfffffff0u - total) {
-                r = texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: the GLB would be over 4 GiB", scene_file);
+                r = texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: buffer %d would be over 4 GiB", scene_name(b), bi);
                 goto fail;
             }
+            if (pass == 1 && n)
+                memcpy(buf + total, d, n);
+            offs[v] = total, lens[v] = n;
             total += n;
-            if (pass == 1 && v < b->n_views) {
-                TEXRES__TRY(set_number(b, b->j_views[v], "byteOffset", (double)offs[v]));
-                TEXRES__TRY(set_number(b, b->j_views[v], "byteLength", (double)n));
-            } else if (pass == 1) {
-                cJSON *nv = cJSON_CreateObject();
-                if (!nv) {
-                    r = oom(b);
-                    goto fail;
-                }
-                cJSON_AddItemToArray(views_arr, nv);
-                TEXRES__TRY(set_number(b, nv, "buffer", 0));
-                TEXRES__TRY(set_number(b, nv, "byteOffset", (double)offs[v]));
-                TEXRES__TRY(set_number(b, nv, "byteLength", (double)n));
-            }
         }
-        total = (total + 3) & ~(size_t)3;
-        if (pass == 0) {
-            bin = texres__calloc(ctx, total + 4, 1);
-            if (!bin) {
-                r = oom(b);
-                goto fail;
-            }
+        if (pass == 0 && !(buf = texres__calloc(ctx, total + 4, 1))) {
+            r = oom(b);
+            goto fail;
         }
     }
-    /* images point at their views */
+    for (int v = 0; v < b->n_views; v++) {
+        int vb;
+        if (!j_index(b->j_views[v], "buffer", b->n_buffers, &vb) || vb != bi)
+            continue;
+        const cJSON *jo = jget(b->j_views[v], "byteOffset"), *jl = jget(b->j_views[v], "byteLength");
+        double oo = cJSON_IsNumber(jo) ? jo->valuedouble : 0, ol = cJSON_IsNumber(jl) ? jl->valuedouble : -1;
+        char so[32], sl[32];
+        texres__jset set[2];
+        int n = 0;
+        snprintf(so, sizeof so, "%zu", offs[v]);
+        snprintf(sl, sizeof sl, "%zu", lens[v]);
+        if (oo != (double)offs[v])
+            set[n++] = (texres__jset){"byteOffset", so};
+        if (ol != (double)lens[v])
+            set[n++] = (texres__jset){"byteLength", sl};
+        TEXRES__TRY(edit_object(b, b->jn_views[v], set, n));
+    }
+    *out = buf, *out_size = total;
+    buf = NULL;
+fail:
+    texres__free(ctx, buf);
+    texres__free(ctx, offs);
+    texres__free(ctx, lens);
+    return r;
+}
+
+/* The image entries: a file's URI, a data URI's new bytes, the MIME type of
+ * what the image holds now, a synthesized image's extras.texres removed. */
+static texres_result edit_images(bake *b)
+{
+    texres_context *ctx = b->ctx;
+    texres_result r = TEXRES_OK;
     for (int i = 0; i < b->n_items; i++) {
         item *it = &b->items[i];
         if (it->image < 0)
             continue;
         const item *o = output_of(b, it);
-        int v = item_view[o - b->items];
-        cJSON *j = b->j_images[it->image];
-        cJSON_DeleteItemFromObjectCaseSensitive(j, "uri");
-        TEXRES__TRY(set_number(b, j, "bufferView", v));
-        TEXRES__TRY(set_string(b, j, "mimeType", o->mime));
-        if (o->action == ACT_SYNTH)
-            drop_procedural(j);
-    }
-    /* buffer 0 is the BIN chunk */
-    cJSON *bufs = jget(b->root, "buffers");
-    if (!bufs) {
-        bufs = cJSON_AddArrayToObject(b->root, "buffers");
-        if (!bufs) {
-            r = oom(b);
-            goto fail;
+        const cJSON *j = b->j_images[it->image];
+        int node = b->jn_images[it->image];
+        texres__jset set[4];
+        char *own[4] = {0};
+        int n = 0;
+        bool changed_bytes = o->action != ACT_COPY;
+        if (it->place == PLACE_FILE) {
+            bool ch;
+            char *u = uri_literal(b, jget(j, "uri"), o->name, &ch);
+            if (ch && !u) {
+                r = oom(b);
+                goto next;
+            }
+            if (ch)
+                set[n] = (texres__jset){"uri", u}, own[n++] = u;
+            if (jget(j, "bufferView"))
+                set[n++] = (texres__jset){"bufferView", NULL};
+        } else if (it->place == PLACE_DATA && changed_bytes) {
+            char prefix[128];
+            const uint8_t *d;
+            size_t sz;
+            output_bytes(o, &d, &sz);
+            data_prefix(cJSON_GetStringValue(jget(j, "uri")), o->mime, prefix);
+            if (o->action == ACT_SYNTH)
+                snprintf(prefix, sizeof prefix, "data:%s;base64,", o->mime);
+            char *u = base64_with(ctx, prefix, d, sz), *q = u ? texres__json_quote(ctx, u) : NULL;
+            texres__free(ctx, u);
+            if (!q) {
+                r = oom(b);
+                goto next;
+            }
+            set[n] = (texres__jset){"uri", q}, own[n++] = q;
         }
-    }
-    if (cJSON_GetArraySize(bufs) == 0) {
-        cJSON *nb = cJSON_CreateObject();
-        if (!nb) {
-            r = oom(b);
-            goto fail;
+        const cJSON *mt = jget(j, "mimeType");
+        bool need_mime = it->place == PLACE_VIEW;
+        if (changed_bytes && (mt || need_mime) && !(cJSON_IsString(mt) && strcmp(mt->valuestring, o->mime) == 0)) {
+            char *q = texres__json_quote(ctx, o->mime);
+            if (!q) {
+                r = oom(b);
+                goto next;
+            }
+            set[n] = (texres__jset){"mimeType", q}, own[n++] = q;
         }
-        cJSON_AddItemToArray(bufs, nb);
+        const cJSON *extras = jget(j, "extras");
+        if (o->action == ACT_SYNTH && cJSON_IsObject(extras) && jget(extras, "texres")) {
+            /* a synthesized image is an image now: loading the bake reads it, not the recipe */
+            int en = texres__jtext_member(&b->jt, node, "extras");
+            texres__jset drop = {"texres", NULL};
+            char *e = extras->child && extras->child->next ? texres__jtext_object_with(ctx, &b->jt, en, &drop, 1)
+                                                           : NULL;
+            if (extras->child && extras->child->next && !e) {
+                r = oom(b);
+                goto next;
+            }
+            set[n] = (texres__jset){"extras", e}, own[n++] = e;
+        }
+        r = edit_object(b, node, set, n);
+    next:
+        for (int k = 0; k < n; k++)
+            texres__free(ctx, own[k]);
+        if (r != TEXRES_OK)
+            return r;
     }
-    cJSON *b0 = cJSON_GetArrayItem(bufs, 0);
-    if (total == 0) /* an empty BIN chunk: a buffer must hold at least one byte */
-        total = 4;
-    TEXRES__TRY(set_number(b, b0, "byteLength", (double)total));
-    /* other external buffers are copied beside the GLB */
-    for (int bi = 1; bi < b->n_buffers; bi++) {
-        const cJSON *uri = jget(b->j_buffers[bi], "uri");
-        if (!cJSON_IsString(uri) || strncmp(uri->valuestring, "data:", 5) == 0)
+    return TEXRES_OK;
+}
+
+/* The scene file: the input's JSON with only image entries (and the views
+ * and buffers holding changed embedded images) edited; images written as
+ * files; external buffers copied (rebuilt when they hold changed images);
+ * for GLB the BIN chunk rebuilt the same way. */
+static texres_result write_scene(bake *b, const char *scene_file)
+{
+    texres_context *ctx = b->ctx;
+    texres_result r = TEXRES_OK;
+    int *view_item = texres__alloc(ctx, ((size_t)b->n_views + 1) * sizeof *view_item);
+    bool *rebuild = texres__calloc(ctx, (size_t)b->n_buffers + 1, sizeof *rebuild);
+    uint8_t *bin = NULL, *glb = NULL, *nb = NULL;
+    size_t bin_size = 0, nb_size = 0;
+    char *json = NULL;
+    size_t jn = 0;
+    if (!view_item || !rebuild) {
+        r = oom(b);
+        goto fail;
+    }
+    for (int v = 0; v < b->n_views; v++)
+        view_item[v] = -1;
+    /* image files */
+    for (int i = 0; i < b->n_items; i++) {
+        item *it = &b->items[i];
+        if (it->dup_of >= 0 || it->place != PLACE_FILE)
             continue;
-        TEXRES__TRY(load_buffer(b, bi));
-        char *dec = uri_decode(ctx, uri->valuestring);
-        char base[NAME_MAX_BASE + 1];
-        sanitize_base(dec, "buffer.bin", base);
-        texres__free(ctx, dec);
-        char *name = take_name(b, base, "b_");
-        if (!name) {
-            r = oom(b);
-            goto fail;
+        const uint8_t *d;
+        size_t n;
+        output_bytes(it, &d, &n);
+        TEXRES__TRY(write_file(b, it->name, d, n));
+    }
+    /* images in views: their new bytes take the view's place */
+    for (int i = 0; i < b->n_items; i++) {
+        const item *it = &b->items[i];
+        int v = image_view(it), bi;
+        if (v < 0 || !j_index(b->j_views[v], "buffer", b->n_buffers, &bi))
+            continue;
+        const item *o = output_of(b, it);
+        view_item[v] = (int)(o - b->items);
+        if (o->action != ACT_COPY)
+            rebuild[bi] = true;
+    }
+    TEXRES__TRY(edit_images(b));
+    /* buffers */
+    for (int bi = 0; bi < b->n_buffers; bi++) {
+        const cJSON *uri = jget(b->j_buffers[bi], "uri");
+        bool is_bin = bi == 0 && b->glb && !uri;
+        texres__jset set[2];
+        char *own[2] = {0};
+        int n = 0;
+        if (rebuild[bi]) {
+            TEXRES__TRY(rebuild_buffer(b, bi, view_item, &nb, &nb_size));
+            char len[32];
+            snprintf(len, sizeof len, "%zu", nb_size ? nb_size : (size_t)1);
+            const cJSON *jl = jget(b->j_buffers[bi], "byteLength");
+            if (!(cJSON_IsNumber(jl) && jl->valuedouble == (double)(nb_size ? nb_size : 1))) {
+                own[n] = texres__strdup(ctx, len);
+                set[n] = (texres__jset){"byteLength", own[n]};
+                n++;
+            }
+        } else if (!is_bin) {
+            TEXRES__TRY(load_buffer(b, bi));
         }
-        TEXRES__TRY(write_file(b, name, b->buffer_data[bi], b->buffer_size[bi]));
-        char *enc = uri_encode(ctx, name);
-        if (!enc) {
-            r = oom(b);
-            goto fail;
+        const uint8_t *data = rebuild[bi] ? nb : is_bin ? b->bin : b->buffer_data[bi];
+        size_t size = rebuild[bi] ? nb_size : is_bin ? b->bin_size : b->buffer_size[bi];
+        if (is_bin) {
+            bin = rebuild[bi] ? nb : NULL;
+            bin_size = size;
+            if (rebuild[bi])
+                nb = NULL;
+        } else if (cJSON_IsString(uri) && strncmp(uri->valuestring, "data:", 5) == 0) {
+            if (rebuild[bi]) {
+                char prefix[128];
+                data_prefix(uri->valuestring, "application/octet-stream", prefix);
+                char *u = base64_with(ctx, prefix, data, size);
+                own[n] = u ? texres__json_quote(ctx, u) : NULL;
+                texres__free(ctx, u);
+                set[n] = (texres__jset){"uri", own[n]};
+                n++;
+            }
+        } else if (cJSON_IsString(uri)) {
+            char *dec = uri_decode(ctx, uri->valuestring);
+            char base[NAME_MAX_BASE + 16];
+            sanitize_base(dec, "buffer.bin", base);
+            texres__free(ctx, dec);
+            char *name = take_name(b, base);
+            if (!name) {
+                r = oom(b);
+                goto buf_done;
+            }
+            r = write_file(b, name, data, size);
+            if (r != TEXRES_OK)
+                goto buf_done;
+            bool ch;
+            char *u = uri_literal(b, uri, name, &ch);
+            if (ch) {
+                own[n] = u;
+                set[n] = (texres__jset){"uri", u};
+                n++;
+            }
         }
-        r = set_string(b, b->j_buffers[bi], "uri", enc);
-        texres__free(ctx, enc);
+        for (int k = 0; k < n; k++)
+            if (!own[k])
+                r = oom(b);
+        if (r == TEXRES_OK)
+            r = edit_object(b, b->jn_buffers[bi], set, n);
+    buf_done:
+        for (int k = 0; k < n; k++)
+            texres__free(ctx, own[k]);
+        texres__free(ctx, nb);
+        nb = NULL;
         if (r != TEXRES_OK)
             goto fail;
     }
-container:
-    json = cJSON_PrintUnformatted(b->root);
-    if (!json) {
-        r = oom(b);
-        goto fail;
+    TEXRES__TRY(texres__jedits_apply(ctx, &b->edits, b->json, b->json_len, &json, &jn));
+    if (!b->glb) {
+        TEXRES__TRY(write_file(b, scene_file, json, jn));
+        goto fail; /* done */
     }
-    size_t jn = strlen(json), jpad = (jn + 3) & ~(size_t)3;
-    size_t size = 12 + 8 + jpad + (total ? 8 + total : 0);
-    if (size > 0xffffffffu) {
-        r = texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: the GLB would be over 4 GiB", scene_file);
-        goto fail;
+    {
+        const uint8_t *bd = bin ? bin : b->bin;
+        size_t bn = bin ? bin_size : b->bin_size;
+        bool has_bin = b->bin || bin;
+        size_t jpad = (jn + 3) & ~(size_t)3, bpad = (bn + 3) & ~(size_t)3;
+        size_t size = 12 + 8 + jpad + (has_bin ? 8 + bpad : 0);
+        if (size > 0xffffffffu) {
+            r = texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: the GLB would be over 4 GiB", scene_file);
+            goto fail;
+        }
+        glb = texres__calloc(ctx, size, 1);
+        if (!glb) {
+            r = oom(b);
+            goto fail;
+        }
+        wr_le32(glb, GLB_MAGIC);
+        wr_le32(glb + 4, 2);
+        wr_le32(glb + 8, (uint32_t)size);
+        wr_le32(glb + 12, (uint32_t)jpad);
+        wr_le32(glb + 16, GLB_JSON);
+        memcpy(glb + 20, json, jn);
+        memset(glb + 20 + jn, ' ', jpad - jn);
+        if (has_bin) {
+            wr_le32(glb + 20 + jpad, (uint32_t)bpad);
+            wr_le32(glb + 24 + jpad, GLB_BIN);
+            if (bn)
+                memcpy(glb + 28 + jpad, bd, bn);
+        }
+        TEXRES__TRY(write_file(b, scene_file, glb, size));
     }
-    glb = texres__alloc(ctx, size);
-    if (!glb) {
-        r = oom(b);
-        goto fail;
-    }
-    wr_le32(glb, GLB_MAGIC);
-    wr_le32(glb + 4, 2);
-    wr_le32(glb + 8, (uint32_t)size);
-    wr_le32(glb + 12, (uint32_t)jpad);
-    wr_le32(glb + 16, GLB_JSON);
-    memcpy(glb + 20, json, jn);
-    memset(glb + 20 + jn, ' ', jpad - jn);
-    if (total) {
-        wr_le32(glb + 20 + jpad, (uint32_t)total);
-        wr_le32(glb + 24 + jpad, GLB_BIN);
-        memcpy(glb + 28 + jpad, bin, total);
-    }
-    TEXRES__TRY(write_file(b, scene_file, glb, size));
 fail:
-    cJSON_free(json);
+    texres__free(ctx, json);
     texres__free(ctx, glb);
     texres__free(ctx, bin);
-    texres__free(ctx, offs);
+    texres__free(ctx, nb);
     texres__free(ctx, view_item);
-    texres__free(ctx, item_view);
+    texres__free(ctx, rebuild);
     return r;
+}
+
+/* ------------------------------------------------------------------ report */
+
+static const char *action_name(const item *it)
+{
+    return it->kept                    ? "kept"
+           : it->action == ACT_SYNTH   ? "synthesized"
+           : it->action == ACT_RESIZE  ? "resized"
+                                       : "copied";
+}
+
+/* report.json: the estimate's report, with per texture what the bake did
+ * and where the bytes went. Sizes in it are the sizes written: a kept image
+ * was already given its original size back (texres_bake). */
+static texres_result write_report(bake *b, const char *scene_file)
+{
+    cJSON *root = texres__report_build(b->est, b->o.timing);
+    cJSON *texs = root ? jget(root, "textures") : NULL;
+    if (!root)
+        return oom(b);
+    int i = 0;
+    cJSON *jt;
+    bool bad = false;
+    cJSON_ArrayForEach(jt, texs)
+    {
+        int k = i < (int)b->scene->texture_count ? b->item_of_texture[i] : -1;
+        i++;
+        if (k < 0) {
+            bad |= !cJSON_AddNullToObject(jt, "bake");
+            continue;
+        }
+        const item *it = &b->items[k], *o = output_of(b, it);
+        cJSON *jb = cJSON_AddObjectToObject(jt, "bake");
+        if (!jb) {
+            bad = true;
+            continue;
+        }
+        bad |= !cJSON_AddStringToObject(jb, "action", action_name(o));
+        if (it->place == PLACE_FILE || !scene_file) {
+            bad |= !cJSON_AddStringToObject(jb, "file", o->name ? o->name : "");
+        } else {
+            bad |= !cJSON_AddStringToObject(jb, "file", scene_file);
+            char where[48];
+            if (it->place == PLACE_VIEW)
+                snprintf(where, sizeof where, "bufferView %d", it->view);
+            else
+                snprintf(where, sizeof where, "data URI");
+            bad |= !cJSON_AddStringToObject(jb, "embedded", where);
+        }
+        if (o->kept)
+            bad |= !cJSON_AddStringToObject(jb, "reason", o->kept_why ? o->kept_why : "kept");
+        if (it->dup_of >= 0 && o->image >= 0)
+            bad |= !cJSON_AddNumberToObject(jb, "shared_with_image", o->image);
+        if (o->folded)
+            bad |= !cJSON_AddTrueToObject(jb, "roughness_folded");
+    }
+    char *text = bad ? NULL : cJSON_Print(root);
+    cJSON_Delete(root);
+    if (!text)
+        return oom(b);
+    size_t n = strlen(text);
+    text[n] = '\n';
+    texres_result r = write_file(b, "report.json", text, n + 1);
+    cJSON_free(text);
+    return r;
+}
+
+/* A kept image (one texres cannot decode) stays at its original size: the
+ * estimate's result says so too, so no report or table claims a size that
+ * was not written. */
+static void give_back_kept_sizes(bake *b)
+{
+    texres_estimate *est = b->est;
+    for (size_t t = 0; t < b->scene->texture_count && t < est->result_count; t++) {
+        int k = b->item_of_texture[t];
+        if (k < 0 || !output_of(b, &b->items[k])->kept)
+            continue;
+        texres_texture_result *res = &est->results[t];
+        if (res->original[0] <= 0 || res->original[1] <= 0)
+            continue;
+        est->stats.bytes_chosen += res->bytes_original - res->bytes_chosen;
+        res->chosen[0] = res->original[0], res->chosen[1] = res->original[1];
+        res->bytes_chosen = res->bytes_original;
+    }
+}
+
+/* ------------------------------------------------------------------ PNG colour */
+
+static uint32_t rd_be32(const uint8_t *p)
+{
+    return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
+}
+
+/* The encoded PNG out again with the source's colour chunks (iCCP, sRGB,
+ * gAMA, cHRM) after its IHDR, so a resized image keeps its colour space.
+ * An ICC profile is kept only when source and output are both grey or both
+ * colour (a profile is for one of them). Leaves out as it is when src has
+ * none or is no PNG. */
+static texres_result keep_png_colour(texres_context *ctx, const uint8_t *src, size_t src_size, uint8_t **out,
+                                     size_t *out_size)
+{
+    static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (src_size < 33 || memcmp(src, sig, 8) != 0 || *out_size < 33 || memcmp(*out, sig, 8) != 0)
+        return TEXRES_OK;
+    bool src_colour = (src[25] & 2) != 0, out_colour = ((*out)[25] & 2) != 0;
+    size_t keep = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        uint8_t *dst = NULL;
+        size_t w = 33;
+        if (pass == 1) {
+            if (!keep)
+                return TEXRES_OK;
+            dst = texres__alloc(ctx, *out_size + keep);
+            if (!dst)
+                return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "PNG: out of memory");
+            memcpy(dst, *out, 33);
+        }
+        for (size_t p = 8; p + 12 <= src_size;) {
+            uint32_t len = rd_be32(src + p);
+            if (len > src_size - p - 12)
+                break;
+            const uint8_t *type = src + p + 4;
+            if (!memcmp(type, "IDAT", 4) || !memcmp(type, "PLTE", 4) || !memcmp(type, "IEND", 4))
+                break;
+            bool want = !memcmp(type, "sRGB", 4) || !memcmp(type, "gAMA", 4) || !memcmp(type, "cHRM", 4) ||
+                        (!memcmp(type, "iCCP", 4) && src_colour == out_colour);
+            if (want) {
+                if (pass == 0)
+                    keep += 12 + (size_t)len;
+                else
+                    memcpy(dst + w, src + p, 12 + (size_t)len), w += 12 + (size_t)len;
+            }
+            p += 12 + (size_t)len;
+        }
+        if (pass == 1) {
+            memcpy(dst + w, *out + 33, *out_size - 33);
+            texres__free(ctx, *out);
+            *out = dst;
+            *out_size += keep;
+        }
+    }
+    return TEXRES_OK;
 }
 
 /* ------------------------------------------------------------------ entry */
@@ -1177,6 +1474,7 @@ static void bake_free(bake *b)
     }
     texres__free(ctx, b->items);
     texres__free(ctx, b->order);
+    texres__free(ctx, b->item_of_texture);
     for (int i = 0; i < b->n_buffers; i++)
         if (b->buffer_data)
             texres__free(ctx, b->buffer_data[i]);
@@ -1188,6 +1486,11 @@ static void bake_free(bake *b)
     texres__free(ctx, b->j_images);
     texres__free(ctx, b->j_views);
     texres__free(ctx, b->j_buffers);
+    texres__free(ctx, b->jn_images);
+    texres__free(ctx, b->jn_views);
+    texres__free(ctx, b->jn_buffers);
+    texres__jtext_free(ctx, &b->jt);
+    texres__jedits_free(ctx, &b->edits);
     cJSON_Delete(b->root);
     texres__free(ctx, b->file);
     texres__free(ctx, b->dir);
@@ -1248,6 +1551,12 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
     const char *spath = b->scene->path;
     bool gltf = is_gltf_path(spath);
 
+    if (spath && !gltf) {
+        r = texres__error(ctx, TEXRES_ERROR_UNSUPPORTED,
+                          "%s: the bake writes glTF scenes, and this one was not read from glTF (convert it first)",
+                          spath);
+        goto fail;
+    }
     int st = out_dir_state(b->out_dir);
     if (st == 3) {
         r = texres__error(ctx, TEXRES_ERROR_IO, "%s: exists and is not a folder", b->out_dir);
@@ -1273,27 +1582,23 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
     }
     if (gltf) {
         TEXRES__TRY(read_scene(b));
-        TEXRES__TRY(table(b, "images", &b->j_images, &b->n_images));
-        TEXRES__TRY(table(b, "bufferViews", &b->j_views, &b->n_views));
-        TEXRES__TRY(table(b, "buffers", &b->j_buffers, &b->n_buffers));
+        TEXRES__TRY(table(b, "images", &b->j_images, &b->jn_images, &b->n_images));
+        TEXRES__TRY(table(b, "bufferViews", &b->j_views, &b->jn_views, &b->n_views));
+        TEXRES__TRY(table(b, "buffers", &b->j_buffers, &b->jn_buffers, &b->n_buffers));
         b->buffer_data = texres__calloc(ctx, (size_t)b->n_buffers + 1, sizeof *b->buffer_data);
         b->buffer_size = texres__calloc(ctx, (size_t)b->n_buffers + 1, sizeof *b->buffer_size);
         if (!b->buffer_data || !b->buffer_size) {
             r = oom(b);
             goto fail;
         }
-        if (b->glb) {
-            b->embed = b->n_buffers == 0 || (b->bin && !jget(b->j_buffers[0], "uri"));
-        }
     }
 
     /* one item per glTF image (or per texture without a file) */
     size_t nt = b->scene->texture_count;
-    int *item_of_texture = texres__alloc(ctx, (nt + 1) * sizeof *item_of_texture);
+    int *item_of_texture = b->item_of_texture = texres__alloc(ctx, (nt + 1) * sizeof *item_of_texture);
     b->items = texres__calloc(ctx, (size_t)b->n_images + nt + 1, sizeof *b->items);
     b->order = texres__calloc(ctx, (size_t)b->n_images + nt + 1, sizeof *b->order);
     if (!item_of_texture || !b->items || !b->order) {
-        texres__free(ctx, item_of_texture);
         r = oom(b);
         goto fail;
     }
@@ -1318,10 +1623,10 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
         r = plan_item(b, &b->items[i], b->items[i].image >= 0 ? b->j_images[b->items[i].image] : NULL);
     if (r == TEXRES_OK && opts->fold_normal_variance)
         r = plan_folds(b, item_of_texture);
-    texres__free(ctx, item_of_texture);
     if (r != TEXRES_OK)
         goto fail;
     plan_duplicates(b);
+    give_back_kept_sizes(b);
 
     /* the temporary folder beside the output */
     {
@@ -1345,11 +1650,11 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
     char scene_file[NAME_MAX_BASE + 16] = "";
     if (gltf) {
         sanitize_base(spath, b->glb ? "scene.glb" : "scene.gltf", scene_file);
-        if (!take_name(b, scene_file, "") || !take_name(b, "report.json", "")) {
+        if (!take_name(b, scene_file) || !take_name(b, "report.json")) {
             r = oom(b);
             goto fail;
         }
-    } else if (!take_name(b, "report.json", "")) {
+    } else if (!take_name(b, "report.json")) {
         r = oom(b);
         goto fail;
     }
@@ -1358,25 +1663,8 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
     TEXRES__TRY(run_phase(b, 1));
     TEXRES__TRY(load_copy_sources(b));
 
-    if (gltf && b->glb && b->embed) {
-        TEXRES__TRY(write_glb(b, scene_file));
-    } else if (gltf) {
-        TEXRES__TRY(write_external(b));
-        if (b->glb) {
-            TEXRES__TRY(write_glb(b, scene_file)); /* no BIN to embed into: images stay beside it */
-        } else {
-            char *text = cJSON_Print(b->root);
-            if (!text) {
-                r = oom(b);
-                goto fail;
-            }
-            size_t n = strlen(text);
-            text[n] = '\n';
-            r = write_file(b, scene_file, text, n + 1);
-            cJSON_free(text);
-            if (r != TEXRES_OK)
-                goto fail;
-        }
+    if (gltf) {
+        TEXRES__TRY(write_scene(b, scene_file));
     } else {
         for (int i = 0; i < b->n_items; i++) {
             const uint8_t *d;
@@ -1386,17 +1674,7 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
                 TEXRES__TRY(write_file(b, b->items[i].name, d, n));
         }
     }
-    {
-        char *rp = path_join(ctx, b->tmp_dir, "report.json");
-        if (!rp) {
-            r = oom(b);
-            goto fail;
-        }
-        r = texres_estimate_save_report(est, rp, opts->timing);
-        texres__free(ctx, rp);
-        if (r != TEXRES_OK)
-            goto fail;
-    }
+    TEXRES__TRY(write_report(b, gltf ? scene_file : NULL));
     TEXRES__TRY(commit_dir(b));
     tmp_made = false;
 
