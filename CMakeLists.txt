@@ -36,7 +36,7 @@ endif()
 
 file(GLOB TEXRES_LIB_SOURCES CONFIGURE_DEPENDS
   src/core/*.c src/scene/*.c src/prepass/*.c src/estimate/*.c
-  src/image/*.c src/texture/*.c src/render/*.c)
+  src/image/*.c src/texture/*.c src/bake/*.c src/render/*.c)
 add_library(texres STATIC ${TEXRES_LIB_SOURCES})
 target_include_directories(texres PUBLIC include PRIVATE src)
 target_compile_options(texres PRIVATE ${TEXRES_WARNINGS})

@@ -1,4 +1,4 @@
-/* glTF 2.0 reader (.gltf and .glb) on top of cJSON: fills a texres scene with
+/* glTF 2.0 reader (.gltf and .glb) on the document layer (gltfdoc.h): fills a texres scene with
  * one texture per glTF image (same index), every material (same index), one
  * mesh per triangle primitive, instances and perspective cameras of the chosen
  * scene. Invariant: nothing from the file is trusted — every index, length,
@@ -9,9 +9,10 @@
  * glTF's folder, still percent-encoded); data-URI and bufferView images have
  * uri NULL and are named by the image's name or "image N". */
 #include "scene.h"
+#include "gltfdoc.h"
 #include "uri.h"
 #include "../image/image.h"
-#include "../texture/texture.h"
+#include "../texture/generators.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -24,9 +25,6 @@
 /* Bound on numbers that are positions, transforms and UV transforms. */
 #define GLTF_BIG 1e30
 
-#define GLB_MAGIC 0x46546C67u /* "glTF" */
-#define GLB_JSON 0x4E4F534Au  /* "JSON" */
-#define GLB_BIN 0x004E4942u   /* "BIN\0" */
 
 typedef struct gl_buffer {
     uint64_t byte_length;
@@ -72,12 +70,9 @@ typedef struct gltf {
     texres_context *ctx;
     texres_scene *scene;
     const char *path;
-    char *dir; /* the glTF's folder with a trailing '/', or "" */
-    uint8_t *file;
-    size_t file_size;
-    const uint8_t *bin; /* GLB BIN chunk, or NULL */
-    size_t bin_size;
-    cJSON *root;
+    texres__gltf_doc doc; /* the file: container, JSON, buffers */
+    const char *dir;      /* doc.dir: the glTF's folder with a trailing '/', or "" */
+    cJSON *root;          /* doc.root */
     cJSON **j_buffers, **j_views, **j_accessors, **j_images, **j_textures, **j_materials, **j_meshes, **j_nodes,
         **j_cameras, **j_scenes;
     int n_buffers, n_views, n_accessors, n_images, n_textures, n_materials, n_meshes, n_nodes, n_cameras, n_scenes,
@@ -297,76 +292,11 @@ static texres_result j_table(gltf *g, const char *key, cJSON ***out_items, int *
     return TEXRES_OK;
 }
 
-/* ------------------------------------------------------------------ container */
+/* ------------------------------------------------------------------ asset */
 
 static uint32_t rd_le32(const uint8_t *p)
 {
     return (uint32_t)p[3] << 24 | (uint32_t)p[2] << 16 | (uint32_t)p[1] << 8 | p[0];
-}
-
-static bool is_json_space(uint8_t c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == 0; }
-
-static texres_result parse_json(gltf *g, const uint8_t *json, size_t len)
-{
-    if (len >= 3 && json[0] == 0xef && json[1] == 0xbb && json[2] == 0xbf) { /* a BOM, against the spec but seen */
-        json += 3;
-        len -= 3;
-    }
-    const char *end = NULL;
-    g->root = cJSON_ParseWithLengthOpts((const char *)json, len, &end, 0);
-    if (!g->root) {
-        size_t at = end && end >= (const char *)json ? (size_t)(end - (const char *)json) : 0;
-        return gerr(g, TEXRES_ERROR_INVALID_DATA, "JSON syntax error at byte %zu", at);
-    }
-    for (size_t i = (size_t)(end - (const char *)json); i < len; i++)
-        if (!is_json_space(json[i]))
-            return gerr(g, TEXRES_ERROR_INVALID_DATA, "JSON has trailing data at byte %zu", i);
-    if (!cJSON_IsObject(g->root))
-        return gerr(g, TEXRES_ERROR_INVALID_DATA, "JSON top level is not an object");
-    return TEXRES_OK;
-}
-
-static texres_result parse_glb(gltf *g)
-{
-    const uint8_t *d = g->file;
-    size_t size = g->file_size;
-    if (size < 20)
-        return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB of %zu bytes is truncated", size);
-    uint32_t version = rd_le32(d + 4), length = rd_le32(d + 8);
-    if (version != 2)
-        return gerr(g, TEXRES_ERROR_UNSUPPORTED, "GLB version %u (only 2 is supported)", version);
-    if (length > size)
-        return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB header says %u bytes, the file has %zu", length, size);
-    if (length < 20)
-        return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB header length %u is too small", length);
-    if (length < size)
-        texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %zu bytes after the GLB's end are ignored", g->path,
-                    size - length);
-    size_t total = length;
-    uint32_t jlen = rd_le32(d + 12), jtype = rd_le32(d + 16);
-    if (jtype != GLB_JSON)
-        return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB first chunk is not JSON");
-    if (jlen > total - 20)
-        return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB JSON chunk of %u bytes runs past the end (%zu)", jlen, total);
-    size_t p = 20 + (size_t)jlen;
-    while (p < total) {
-        if (total - p < 8)
-            return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB has %zu stray bytes after its chunks", total - p);
-        uint32_t clen = rd_le32(d + p), ctype = rd_le32(d + p + 4);
-        if (clen > total - p - 8)
-            return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB chunk at byte %zu of %u bytes runs past the end (%zu)", p,
-                        clen, total);
-        if (ctype == GLB_BIN) {
-            if (g->bin)
-                return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB has two BIN chunks");
-            g->bin = d + p + 8;
-            g->bin_size = clen;
-        } else if (ctype == GLB_JSON) {
-            return gerr(g, TEXRES_ERROR_INVALID_DATA, "GLB has two JSON chunks");
-        }
-        p += 8 + (size_t)clen;
-    }
-    return parse_json(g, d + 20, jlen);
 }
 
 static bool extension_supported(const char *name)
@@ -445,37 +375,18 @@ static texres_result load_buffer(gltf *g, int bi)
     gl_buffer *b = &g->buffers[bi];
     if (b->data)
         return TEXRES_OK;
-    texres_result r = TEXRES_OK;
-    char what[64], *file = NULL;
+    char what[64];
     snprintf(what, sizeof what, "buffer %d", bi);
     const uint8_t *data;
     size_t size;
-    if (!b->uri) {
-        if (bi != 0 || !g->bin)
-            return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s has no uri and there is no GLB BIN chunk", what);
-        data = g->bin;
-        size = g->bin_size;
-    } else if (strncmp(b->uri, "data:", 5) == 0) {
-        TEXRES__TRY(decode_data_uri(g, b->uri, what, true, &b->owned, &size));
-        data = b->owned;
-    } else {
-        TEXRES__TRY(resolve_uri(g, b->uri, what, &file));
-        r = texres__read_file(g->ctx, file, &b->owned, &size);
-        if (r != TEXRES_OK) {
-            r = gwrap(g, r, what);
-            goto fail;
-        }
-        data = b->owned;
-    }
-    if (size < b->byte_length) {
-        r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s holds %zu bytes, byteLength says %llu", what, size,
-                 (unsigned long long)b->byte_length);
-        goto fail;
-    }
+    texres_result r = texres__gltf_doc_buffer(&g->doc, bi, b->uri, what, &b->owned, &data, &size);
+    if (r != TEXRES_OK)
+        return r;
+    if (size < b->byte_length)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s holds %zu bytes, byteLength says %llu", what, size,
+                    (unsigned long long)b->byte_length);
     b->data = data;
-fail:
-    texres__free(g->ctx, file);
-    return r;
+    return TEXRES_OK;
 }
 
 static texres_result parse_buffers(gltf *g)
@@ -759,6 +670,123 @@ static texres_result read_attribute(gltf *g, int ai, int ncomp, uint32_t count, 
     return TEXRES_OK;
 }
 
+/* ------------------------------------------------------------------ extras.texres */
+
+static bool is_absolute(const char *p) { return p[0] == '/'; }
+
+/* Adds the procedural texture that a glTF image's extras.texres describes,
+ * {"procedural": NAME, "params": {KEY: number | string | [numbers]},
+ * "size": [W, H]}: the built-in generator NAME, its parameters (paths made
+ * relative to dir, the glTF's folder), reference size W x H (0 x 0 when
+ * absent). preview_uri (may be NULL) is kept as the texture's uri but never
+ * opened. Errors are "extras.texres...: <why>" for the caller to prefix.
+ * The reader owns this (texture/ only makes pixels; it never calls back
+ * into the scene). */
+static texres_result add_procedural(texres_scene *scene, const cJSON *jt, const char *dir, const char *preview_uri,
+                                    const char *name, int file_index)
+{
+    texres_context *ctx = scene->ctx;
+    texres_result r = TEXRES_OK;
+    texres_param params[TEXRES__MAX_PARAMS];
+    char *texts[TEXRES__MAX_PARAMS] = {0};
+    int n = 0;
+    const cJSON *jg = cJSON_GetObjectItemCaseSensitive(jt, "procedural");
+    if (!cJSON_IsObject(jt) || !cJSON_IsString(jg))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres: expected {\"procedural\": NAME, ...}");
+    const texres__generator *g = texres__generator_find(jg->valuestring);
+    if (!g)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres: no generator named '%.64s'",
+                             jg->valuestring);
+    int size[2] = {0, 0};
+    const cJSON *js = cJSON_GetObjectItemCaseSensitive(jt, "size");
+    if (js) {
+        if (!cJSON_IsArray(js) || cJSON_GetArraySize(js) != 2)
+            return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres.size: expected [W, H]");
+        for (int k = 0; k < 2; k++) {
+            const cJSON *e = cJSON_GetArrayItem(js, k);
+            if (!cJSON_IsNumber(e) || !(e->valuedouble >= 1) || e->valuedouble > ctx->limits.max_image_side ||
+                e->valuedouble != floor(e->valuedouble))
+                return texres__error(ctx, TEXRES_ERROR_INVALID_DATA,
+                                     "extras.texres.size: expected two whole numbers in 1..%u",
+                                     (unsigned)ctx->limits.max_image_side);
+            size[k] = (int)e->valuedouble;
+        }
+    }
+    const cJSON *jp = cJSON_GetObjectItemCaseSensitive(jt, "params");
+    if (jp && !cJSON_IsObject(jp))
+        return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres.params: expected an object");
+    const cJSON *e;
+    cJSON_ArrayForEach(e, jp)
+    {
+        if (n == TEXRES__MAX_PARAMS) {
+            r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres.params: too many parameters");
+            goto fail;
+        }
+        const texres__pspec *spec = NULL;
+        for (int i = 0; i < g->param_count; i++)
+            if (e->string && strcmp(g->params[i].info.name, e->string) == 0)
+                spec = &g->params[i];
+        char buf[256];
+        buf[0] = 0;
+        if (cJSON_IsNumber(e)) {
+            snprintf(buf, sizeof buf, "%.17g", e->valuedouble);
+        } else if (cJSON_IsBool(e)) {
+            snprintf(buf, sizeof buf, "%d", cJSON_IsTrue(e) ? 1 : 0);
+        } else if (cJSON_IsArray(e) && cJSON_GetArraySize(e) <= 4) {
+            const cJSON *c;
+            size_t o = 0;
+            cJSON_ArrayForEach(c, e)
+            {
+                if (!cJSON_IsNumber(c)) {
+                    buf[0] = 0, o = 0;
+                    break;
+                }
+                o += (size_t)snprintf(buf + o, sizeof buf - o, "%s%.9g", o ? "," : "", c->valuedouble);
+            }
+            if (!o) {
+                r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres.params.%.64s: expected numbers",
+                                  e->string ? e->string : "");
+                goto fail;
+            }
+        } else if (!cJSON_IsString(e)) {
+            r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA,
+                              "extras.texres.params.%.64s: expected a number, a string or an array of numbers",
+                              e->string ? e->string : "");
+            goto fail;
+        }
+        const char *value = cJSON_IsString(e) ? e->valuestring : buf;
+        /* Paths are relative to the glTF file, as its uris are. */
+        bool rel = spec && spec->type == TEXRES__P_PATH && *value && !is_absolute(value) && dir && *dir;
+        size_t len = strlen(value) + (rel ? strlen(dir) : 0);
+        texts[n] = texres__alloc(ctx, len + 1);
+        if (!texts[n]) {
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "out of memory");
+            goto fail;
+        }
+        snprintf(texts[n], len + 1, "%s%s", rel ? dir : "", value);
+        params[n].key = e->string ? e->string : "";
+        params[n].value = texts[n];
+        n++;
+    }
+    texres_texture_desc desc = {
+        .source = TEXRES_SOURCE_PROCEDURAL,
+        .name = name,
+        .uri = preview_uri,
+        .width = size[0],
+        .height = size[1],
+        .channels = 4,
+        .bytes_per_channel = 1,
+        .generator = g->name,
+        .params = params,
+        .param_count = n,
+    };
+    r = texres__scene_add_texture_indexed(scene, &desc, file_index, NULL);
+fail:
+    for (int i = 0; i < n + 1 && i < TEXRES__MAX_PARAMS; i++)
+        texres__free(ctx, texts[i]);
+    return r;
+}
+
 /* ------------------------------------------------------------------ images, textures */
 
 static texres_result load_images(gltf *g)
@@ -783,7 +811,7 @@ static texres_result load_images(gltf *g)
         const cJSON *jt = cJSON_IsObject(jx) ? jget(jx, "texres") : NULL;
         if (jt) {
             const char *preview = uri && strncmp(uri, "data:", 5) != 0 ? uri : NULL;
-            r = texres__texture_add_from_json(g->scene, jt, g->dir, preview, preview ? preview : name ? name : label,
+            r = add_procedural(g->scene, jt, g->dir, preview, preview ? preview : name ? name : label,
                                               i);
             if (r != TEXRES_OK) {
                 r = gwrap(g, r, what);
@@ -1668,22 +1696,11 @@ texres_result texres__gltf_load(texres_scene *scene, const char *path, const tex
 {
     texres_context *ctx = scene->ctx;
     gltf g0 = {.ctx = ctx, .scene = scene, .path = path}, *g = &g0;
-    texres_result r = texres__read_file(ctx, path, &g->file, &g->file_size);
+    texres_result r = texres__gltf_doc_open(ctx, path, 0, &g->doc);
     if (r != TEXRES_OK)
         return r; /* the message already names the path */
-    const char *slash = strrchr(path, '/');
-    size_t dn = slash ? (size_t)(slash - path) + 1 : 0;
-    g->dir = texres__alloc(ctx, dn + 1);
-    if (!g->dir) {
-        r = oom(g);
-        goto fail;
-    }
-    memcpy(g->dir, path, dn);
-    g->dir[dn] = 0;
-    if (g->file_size >= 4 && rd_le32(g->file) == GLB_MAGIC)
-        TEXRES__TRY(parse_glb(g));
-    else
-        TEXRES__TRY(parse_json(g, g->file, g->file_size));
+    g->root = g->doc.root;
+    g->dir = g->doc.dir;
     TEXRES__TRY(check_asset(g));
     TEXRES__TRY(j_table(g, "buffers", &g->j_buffers, &g->n_buffers));
     TEXRES__TRY(j_table(g, "bufferViews", &g->j_views, &g->n_views));
@@ -1731,8 +1748,6 @@ fail:
     texres__free(ctx, g->j_nodes);
     texres__free(ctx, g->j_cameras);
     texres__free(ctx, g->j_scenes);
-    cJSON_Delete(g->root);
-    texres__free(ctx, g->dir);
-    texres__free(ctx, g->file);
+    texres__gltf_doc_close(&g->doc);
     return r;
 }

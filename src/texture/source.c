@@ -1,6 +1,5 @@
 /* Texture sources: checking and copying a texture's generator and
- * parameters into the scene, reading them from a glTF image's
- * extras.texres, and making a procedural or command texture's pixels at the
+ * parameters into the scene, and making a procedural or command texture's pixels at the
  * size the bake asks for. Invariant: an external command is run from an
  * argv built here (posix_spawn, no shell), so nothing in a template or a
  * substituted value is ever interpreted by a shell. */
@@ -8,7 +7,6 @@
 #include "generators.h"
 #include "../image/png.h"
 
-#include <cjson/cJSON.h>
 #include <errno.h>
 #include <math.h>
 #include <spawn.h>
@@ -89,115 +87,6 @@ void texres__texture_free_params(texres_context *ctx, texres__texture *t)
     texres__free(ctx, t->params);
     texres__free(ctx, t->param_text);
     t->generator = NULL, t->params = NULL, t->param_text = NULL;
-}
-
-/* ------------------------------------------------------------------ glTF extras */
-
-static bool is_absolute(const char *p) { return p[0] == '/'; }
-
-texres_result texres__texture_add_from_json(texres_scene *scene, const struct cJSON *jt, const char *dir,
-                                            const char *preview_uri, const char *name, int file_index)
-{
-    texres_context *ctx = scene->ctx;
-    texres_result r = TEXRES_OK;
-    texres_param params[TEXRES__MAX_PARAMS];
-    char *texts[TEXRES__MAX_PARAMS] = {0};
-    int n = 0;
-    const cJSON *jg = cJSON_GetObjectItemCaseSensitive(jt, "procedural");
-    if (!cJSON_IsObject(jt) || !cJSON_IsString(jg))
-        return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres: expected {\"procedural\": NAME, ...}");
-    const texres__generator *g = texres__generator_find(jg->valuestring);
-    if (!g)
-        return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres: no generator named '%.64s'",
-                             jg->valuestring);
-    int size[2] = {0, 0};
-    const cJSON *js = cJSON_GetObjectItemCaseSensitive(jt, "size");
-    if (js) {
-        if (!cJSON_IsArray(js) || cJSON_GetArraySize(js) != 2)
-            return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres.size: expected [W, H]");
-        for (int k = 0; k < 2; k++) {
-            const cJSON *e = cJSON_GetArrayItem(js, k);
-            if (!cJSON_IsNumber(e) || !(e->valuedouble >= 1) || e->valuedouble > ctx->limits.max_image_side ||
-                e->valuedouble != floor(e->valuedouble))
-                return texres__error(ctx, TEXRES_ERROR_INVALID_DATA,
-                                     "extras.texres.size: expected two whole numbers in 1..%u",
-                                     (unsigned)ctx->limits.max_image_side);
-            size[k] = (int)e->valuedouble;
-        }
-    }
-    const cJSON *jp = cJSON_GetObjectItemCaseSensitive(jt, "params");
-    if (jp && !cJSON_IsObject(jp))
-        return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres.params: expected an object");
-    const cJSON *e;
-    cJSON_ArrayForEach(e, jp)
-    {
-        if (n == TEXRES__MAX_PARAMS) {
-            r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres.params: too many parameters");
-            goto fail;
-        }
-        const texres__pspec *spec = NULL;
-        for (int i = 0; i < g->param_count; i++)
-            if (e->string && strcmp(g->params[i].info.name, e->string) == 0)
-                spec = &g->params[i];
-        char buf[256];
-        buf[0] = 0;
-        if (cJSON_IsNumber(e)) {
-            snprintf(buf, sizeof buf, "%.17g", e->valuedouble);
-        } else if (cJSON_IsBool(e)) {
-            snprintf(buf, sizeof buf, "%d", cJSON_IsTrue(e) ? 1 : 0);
-        } else if (cJSON_IsArray(e) && cJSON_GetArraySize(e) <= 4) {
-            const cJSON *c;
-            size_t o = 0;
-            cJSON_ArrayForEach(c, e)
-            {
-                if (!cJSON_IsNumber(c)) {
-                    buf[0] = 0, o = 0;
-                    break;
-                }
-                o += (size_t)snprintf(buf + o, sizeof buf - o, "%s%.9g", o ? "," : "", c->valuedouble);
-            }
-            if (!o) {
-                r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "extras.texres.params.%.64s: expected numbers",
-                                  e->string ? e->string : "");
-                goto fail;
-            }
-        } else if (!cJSON_IsString(e)) {
-            r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA,
-                              "extras.texres.params.%.64s: expected a number, a string or an array of numbers",
-                              e->string ? e->string : "");
-            goto fail;
-        }
-        const char *value = cJSON_IsString(e) ? e->valuestring : buf;
-        /* Paths are relative to the glTF file, as its uris are. */
-        bool rel = spec && spec->type == TEXRES__P_PATH && *value && !is_absolute(value) && dir && *dir;
-        size_t len = strlen(value) + (rel ? strlen(dir) : 0);
-        texts[n] = texres__alloc(ctx, len + 1);
-        if (!texts[n]) {
-            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "out of memory");
-            goto fail;
-        }
-        snprintf(texts[n], len + 1, "%s%s", rel ? dir : "", value);
-        params[n].key = e->string ? e->string : "";
-        params[n].value = texts[n];
-        n++;
-    }
-    texres_texture_desc desc = {
-        .source = TEXRES_SOURCE_PROCEDURAL,
-        .name = name,
-        .uri = preview_uri,
-        .width = size[0],
-        .height = size[1],
-        .channels = 4,
-        .bytes_per_channel = 1,
-        .generator = g->name,
-        .params = params,
-        .param_count = n,
-    };
-    r = texres__scene_add_texture_indexed(scene, &desc, file_index, NULL);
-fail:
-    for (int i = 0; i < n + 1 && i < TEXRES__MAX_PARAMS; i++)
-        texres__free(ctx, texts[i]);
-    return r;
 }
 
 /* ------------------------------------------------------------------ commands */

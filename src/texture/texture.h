@@ -25,14 +25,4 @@ texres_result texres__texture_check(texres_context *ctx, const texres_texture_de
 texres_result texres__texture_copy_params(texres_context *ctx, texres__texture *t, const texres_texture_desc *desc);
 void texres__texture_free_params(texres_context *ctx, texres__texture *t);
 
-/* Adds the procedural texture that a glTF image's extras.texres describes,
- * {"procedural": NAME, "params": {KEY: number | string | [numbers]},
- * "size": [W, H]}: the built-in generator NAME, its parameters (paths made
- * relative to dir, the glTF's folder), reference size W x H (0 x 0 when
- * absent). preview_uri (may be NULL) is kept as the texture's uri but never
- * opened. Errors are "extras.texres...: <why>" for the caller to prefix. */
-struct cJSON;
-texres_result texres__texture_add_from_json(texres_scene *scene, const struct cJSON *texres_extras, const char *dir,
-                                            const char *preview_uri, const char *name, int file_index);
-
 #endif

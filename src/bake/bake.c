@@ -10,11 +10,11 @@
  * the output, renamed into place at the end (so a failure leaves nothing);
  * every file name lands inside the output folder whatever the URIs say. */
 #define _XOPEN_SOURCE 700 /* nftw */
-#include "texture.h"
+#include "../texture/texture.h"
 #include "../estimate/estimate.h"
 #include "../image/decode.h"
 #include "../image/resize.h"
-#include "../scene/jtext.h"
+#include "../scene/gltfdoc.h"
 #include "../scene/uri.h"
 
 #include <cjson/cJSON.h>
@@ -29,9 +29,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define GLB_MAGIC 0x46546C67u
-#define GLB_JSON 0x4E4F534Au
-#define GLB_BIN 0x004E4942u
 #define NAME_MAX_BASE 96
 #define DEFAULT_JPEG_QUALITY 95
 
@@ -95,12 +92,10 @@ typedef struct bake {
     const char *out_dir;
     char *tmp_dir;
     char *dir;                   /* the scene's folder with a trailing '/', or "" */
+    texres__gltf_doc doc;        /* the scene file: container, JSON tree and spans, buffers */
     bool glb;                    /* GLB in, GLB out */
-    uint8_t *file;               /* the scene file */
-    size_t file_size;
-    const char *json;            /* its JSON text (in file) */
+    const char *json;            /* doc's JSON text */
     size_t json_len;
-    texres__jtext jt;            /* spans of that text's values */
     texres__jedits edits;        /* the changes spliced into it */
     int *jn_images, *jn_views, *jn_buffers; /* their nodes in jt */
     const uint8_t *bin;          /* GLB BIN chunk */
@@ -132,16 +127,6 @@ static bool j_index(const cJSON *o, const char *k, int count, int *out)
         return false;
     *out = (int)v->valuedouble;
     return true;
-}
-
-static uint32_t rd_le32(const uint8_t *p)
-{
-    return (uint32_t)p[3] << 24 | (uint32_t)p[2] << 16 | (uint32_t)p[1] << 8 | p[0];
-}
-
-static void wr_le32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)v, p[1] = (uint8_t)(v >> 8), p[2] = (uint8_t)(v >> 16), p[3] = (uint8_t)(v >> 24);
 }
 
 static double now_ms(void) { return texres__now_ms(); }
@@ -318,49 +303,17 @@ static int out_dir_state(const char *path)
 
 /* ------------------------------------------------------------------ scene file */
 
+/* The scene file through the document layer, with the spans of its JSON. */
 static texres_result read_scene(bake *b)
 {
-    texres_result r = texres__read_file(b->ctx, b->scene->path, &b->file, &b->file_size);
+    texres_result r = texres__gltf_doc_open(b->ctx, b->scene->path, TEXRES__GLTF_DOC_SPANS, &b->doc);
     if (r != TEXRES_OK)
         return r;
-    const char *path = b->scene->path;
-    const uint8_t *json = b->file;
-    size_t jlen = b->file_size;
-    if (b->file_size >= 4 && rd_le32(b->file) == GLB_MAGIC) {
-        b->glb = true;
-        if (b->file_size < 20)
-            return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: truncated GLB", path);
-        size_t total = rd_le32(b->file + 8);
-        if (total > b->file_size)
-            total = b->file_size;
-        jlen = rd_le32(b->file + 12);
-        if (rd_le32(b->file + 16) != GLB_JSON || jlen > total - 20)
-            return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: bad GLB JSON chunk", path);
-        json = b->file + 20;
-        size_t p = 20 + jlen;
-        while (p + 8 <= total) {
-            uint32_t clen = rd_le32(b->file + p), ctype = rd_le32(b->file + p + 4);
-            if (clen > total - p - 8)
-                break;
-            if (ctype == GLB_BIN && !b->bin) {
-                b->bin = b->file + p + 8;
-                b->bin_size = clen;
-            }
-            p += 8 + (size_t)clen;
-        }
-    }
-    while (jlen && json[jlen - 1] == 0) /* NUL padding some writers leave in the JSON chunk */
-        jlen--;
-    b->json = (const char *)json, b->json_len = jlen;
-    TEXRES__TRY(texres__jtext_parse(b->ctx, b->json, jlen, path, &b->jt));
-    if (jlen >= 3 && json[0] == 0xef && json[1] == 0xbb && json[2] == 0xbf)
-        json += 3, jlen -= 3;
-    b->root = cJSON_ParseWithLength((const char *)json, jlen);
-    if (!b->root || !cJSON_IsObject(b->root) || b->jt.nodes[0].type != TEXRES__J_OBJECT)
-        return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: JSON does not parse", path);
+    b->glb = b->doc.glb;
+    b->bin = b->doc.bin, b->bin_size = b->doc.bin_size;
+    b->json = b->doc.json, b->json_len = b->doc.json_len;
+    b->root = b->doc.root;
     return TEXRES_OK;
-fail:
-    return r;
 }
 
 /* The entries of a top-level array: cJSON values and their text nodes
@@ -373,8 +326,8 @@ static texres_result table(bake *b, const char *key, cJSON ***out, int **out_nod
     *count = 0;
     if (!arr)
         return TEXRES_OK;
-    int an = texres__jtext_member(&b->jt, 0, key);
-    if (!cJSON_IsArray(arr) || an < 0 || b->jt.nodes[an].type != TEXRES__J_ARRAY)
+    int an = texres__jtext_member(&b->doc.spans, 0, key);
+    if (!cJSON_IsArray(arr) || an < 0 || b->doc.spans.nodes[an].type != TEXRES__J_ARRAY)
         return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: %s is not an array", scene_name(b), key);
     int n = cJSON_GetArraySize(arr);
     cJSON **t = texres__calloc(b->ctx, (size_t)n + 1, sizeof *t);
@@ -387,35 +340,29 @@ static texres_result table(bake *b, const char *key, cJSON ***out, int **out_nod
     int i = 0;
     cJSON *e;
     cJSON_ArrayForEach(e, arr) t[i++] = e;
-    int c = b->jt.nodes[an].first;
-    for (i = 0; i < n; i++, c = c >= 0 ? b->jt.nodes[c].next : -1)
-        nodes[i] = c >= 0 && b->jt.nodes[c].type == TEXRES__J_OBJECT ? c : -1;
+    int c = b->doc.spans.nodes[an].first;
+    for (i = 0; i < n; i++, c = c >= 0 ? b->doc.spans.nodes[c].next : -1)
+        nodes[i] = c >= 0 && b->doc.spans.nodes[c].type == TEXRES__J_OBJECT ? c : -1;
     *out = t;
     *out_nodes = nodes;
     *count = n;
     return TEXRES_OK;
 }
 
-/* Loads buffer bi (external file, data URI or the GLB BIN). */
+/* Loads buffer bi (external file or data URI; the GLB BIN is b->bin). */
 static texres_result load_buffer(bake *b, int bi)
 {
-    if (b->buffer_data[bi] || (bi == 0 && b->bin && !jget(b->j_buffers[0], "uri")))
-        return TEXRES_OK;
     const cJSON *uri = jget(b->j_buffers[bi], "uri");
-    if (!cJSON_IsString(uri))
-        return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: buffer %d has no uri", scene_name(b), bi);
-    if (strncmp(uri->valuestring, "data:", 5) == 0) {
-        if (!data_uri_decode(b->ctx, uri->valuestring, &b->buffer_data[bi], &b->buffer_size[bi]))
-            return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: buffer %d: bad data URI", scene_name(b), bi);
+    if (b->buffer_data[bi] || (bi == 0 && b->bin && !uri))
         return TEXRES_OK;
-    }
-    char *path = resolve_uri(b, uri->valuestring);
-    if (!path)
-        return texres__error(b->ctx, TEXRES_ERROR_UNSUPPORTED, "%s: buffer %d: uri '%.64s' is not a file",
-                             scene_name(b), bi, uri->valuestring);
-    texres_result r = texres__read_file(b->ctx, path, &b->buffer_data[bi], &b->buffer_size[bi]);
-    texres__free(b->ctx, path);
-    return r;
+    if (uri && !cJSON_IsString(uri))
+        return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: buffer %d: uri is not a string", scene_name(b),
+                             bi);
+    char what[32];
+    snprintf(what, sizeof what, "buffer %d", bi);
+    const uint8_t *data;
+    return texres__gltf_doc_buffer(&b->doc, bi, uri ? uri->valuestring : NULL, what, &b->buffer_data[bi], &data,
+                                   &b->buffer_size[bi]);
 }
 
 static texres_result view_bytes(bake *b, int vi, const uint8_t **out, size_t *out_size)
@@ -999,10 +946,10 @@ static texres_result edit_object(bake *b, int node, const texres__jset *set, int
     if (node < 0)
         return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: an entry to change is not an object",
                              scene_name(b));
-    char *t = texres__jtext_object_with(b->ctx, &b->jt, node, set, n);
+    char *t = texres__jtext_object_with(b->ctx, &b->doc.spans, node, set, n);
     if (!t)
         return oom(b);
-    texres_result r = texres__jedits_add(b->ctx, &b->edits, b->jt.nodes[node].start, b->jt.nodes[node].end, t);
+    texres_result r = texres__jedits_add(b->ctx, &b->edits, b->doc.spans.nodes[node].start, b->doc.spans.nodes[node].end, t);
     texres__free(b->ctx, t);
     return r;
 }
@@ -1138,9 +1085,9 @@ static texres_result edit_images(bake *b)
         const cJSON *extras = jget(j, "extras");
         if (o->action == ACT_SYNTH && cJSON_IsObject(extras) && jget(extras, "texres")) {
             /* a synthesized image is an image now: loading the bake reads it, not the recipe */
-            int en = texres__jtext_member(&b->jt, node, "extras");
+            int en = texres__jtext_member(&b->doc.spans, node, "extras");
             texres__jset drop = {"texres", NULL};
-            char *e = extras->child && extras->child->next ? texres__jtext_object_with(ctx, &b->jt, en, &drop, 1)
+            char *e = extras->child && extras->child->next ? texres__jtext_object_with(ctx, &b->doc.spans, en, &drop, 1)
                                                            : NULL;
             if (extras->child && extras->child->next && !e) {
                 r = oom(b);
@@ -1277,33 +1224,9 @@ static texres_result write_scene(bake *b, const char *scene_file)
         goto fail; /* done */
     }
     {
-        const uint8_t *bd = bin ? bin : b->bin;
-        size_t bn = bin ? bin_size : b->bin_size;
-        bool has_bin = b->bin || bin;
-        size_t jpad = (jn + 3) & ~(size_t)3, bpad = (bn + 3) & ~(size_t)3;
-        size_t size = 12 + 8 + jpad + (has_bin ? 8 + bpad : 0);
-        if (size > 0xffffffffu) {
-            r = texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: the GLB would be over 4 GiB", scene_file);
-            goto fail;
-        }
-        glb = texres__calloc(ctx, size, 1);
-        if (!glb) {
-            r = oom(b);
-            goto fail;
-        }
-        wr_le32(glb, GLB_MAGIC);
-        wr_le32(glb + 4, 2);
-        wr_le32(glb + 8, (uint32_t)size);
-        wr_le32(glb + 12, (uint32_t)jpad);
-        wr_le32(glb + 16, GLB_JSON);
-        memcpy(glb + 20, json, jn);
-        memset(glb + 20 + jn, ' ', jpad - jn);
-        if (has_bin) {
-            wr_le32(glb + 20 + jpad, (uint32_t)bpad);
-            wr_le32(glb + 24 + jpad, GLB_BIN);
-            if (bn)
-                memcpy(glb + 28 + jpad, bd, bn);
-        }
+        size_t size;
+        TEXRES__TRY(texres__glb_pack(ctx, scene_file, json, jn, bin || b->bin, bin ? bin : b->bin,
+                                     bin ? bin_size : b->bin_size, &glb, &size));
         TEXRES__TRY(write_file(b, scene_file, glb, size));
     }
 fail:
@@ -1489,10 +1412,8 @@ static void bake_free(bake *b)
     texres__free(ctx, b->jn_images);
     texres__free(ctx, b->jn_views);
     texres__free(ctx, b->jn_buffers);
-    texres__jtext_free(ctx, &b->jt);
     texres__jedits_free(ctx, &b->edits);
-    cJSON_Delete(b->root);
-    texres__free(ctx, b->file);
+    texres__gltf_doc_close(&b->doc);
     texres__free(ctx, b->dir);
     texres__free(ctx, b->tmp_dir);
 }
