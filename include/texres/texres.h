@@ -292,6 +292,30 @@ texres_result texres_scene_get_instance(const texres_scene *scene, int id, int *
 /* Path the scene was loaded from; NULL for a scene built through the API. */
 const char *texres_scene_path(const texres_scene *scene);
 
+/* ------------------------------------------------------------------ scene save */
+
+typedef struct texres_scene_save_options {
+    /* Per texture id, the URI to write for its image (relative to the saved
+     * file, not encoded yet), e.g. where a bake put it; a NULL entry (or ids
+     * past image_uri_count): the texture's own file, referenced relative to
+     * the saved file's folder; embedded bytes go into the buffer. */
+    const char *const *image_uris;
+    int image_uri_count;
+} texres_scene_save_options;
+
+/* Writes scene as glTF 2.0 that the Khronos validator accepts: path ending
+ * ".glb" one GLB, else a .gltf with "<stem>.bin" beside it. One glTF mesh
+ * per scene mesh (POSITION with min/max, unit NORMAL, TEXCOORD_n, uint32
+ * indices), one node per instance (matrix), one per camera (perspective,
+ * looking along -Z), materials with their factors and every slot as a
+ * textureInfo (KHR_texture_transform, KHR_materials_* where the kind
+ * lives), images by URI; a procedural texture with a built-in generator is
+ * an image whose extras.texres holds the generator, parameters and
+ * reference size (its preview uri, or a 1x1 PNG in the buffer), so loading
+ * the file makes it again. Files are written through a temporary name and
+ * renamed. opts may be NULL. TEXRES_ERROR_IO, _OUT_OF_MEMORY, _LIMIT. */
+texres_result texres_scene_save(texres_scene *scene, const char *path, const texres_scene_save_options *opts);
+
 /* ------------------------------------------------------------------ estimate */
 
 typedef enum texres_method {

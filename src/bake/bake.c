@@ -1239,6 +1239,30 @@ fail:
     return r;
 }
 
+/* A scene read from another format: written as glTF (texres_scene_save),
+ * its images the files just written. */
+static texres_result save_converted(bake *b, const char *scene_file)
+{
+    texres_context *ctx = b->ctx;
+    size_t nt = b->scene->texture_count;
+    const char **uris = texres__calloc(ctx, nt + 1, sizeof *uris);
+    char *path = path_join(ctx, b->tmp_dir, scene_file);
+    texres_result r = TEXRES_OK;
+    if (!uris || !path) {
+        r = oom(b);
+    } else {
+        for (size_t t = 0; t < nt; t++) {
+            int k = b->item_of_texture[t];
+            uris[t] = k >= 0 ? output_of(b, &b->items[k])->name : NULL;
+        }
+        texres_scene_save_options so = {.image_uris = uris, .image_uri_count = (int)nt};
+        r = texres_scene_save(b->scene, path, &so);
+    }
+    texres__free(ctx, uris);
+    texres__free(ctx, path);
+    return r;
+}
+
 /* ------------------------------------------------------------------ report */
 
 static const char *action_name(const item *it)
@@ -1472,12 +1496,6 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
     const char *spath = b->scene->path;
     bool gltf = is_gltf_path(spath);
 
-    if (spath && !gltf) {
-        r = texres__error(ctx, TEXRES_ERROR_UNSUPPORTED,
-                          "%s: the bake writes glTF scenes, and this one was not read from glTF (convert it first)",
-                          spath);
-        goto fail;
-    }
     int st = out_dir_state(b->out_dir);
     if (st == 3) {
         r = texres__error(ctx, TEXRES_ERROR_IO, "%s: exists and is not a folder", b->out_dir);
@@ -1575,6 +1593,19 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
             r = oom(b);
             goto fail;
         }
+    } else if (spath) { /* read through assimp: written as a new .gltf (and its .bin) */
+        char base[NAME_MAX_BASE + 16];
+        sanitize_base(spath, "scene.gltf", base);
+        char *dot = strrchr(base, '.');
+        if (dot && dot != base)
+            *dot = 0;
+        snprintf(scene_file, sizeof scene_file, "%.*s.gltf", NAME_MAX_BASE, base);
+        char bin[NAME_MAX_BASE + 16];
+        snprintf(bin, sizeof bin, "%.*s.bin", NAME_MAX_BASE, base);
+        if (!take_name(b, scene_file) || !take_name(b, bin) || !take_name(b, "report.json")) {
+            r = oom(b);
+            goto fail;
+        }
     } else if (!take_name(b, "report.json")) {
         r = oom(b);
         goto fail;
@@ -1594,8 +1625,10 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
             if (b->items[i].dup_of < 0)
                 TEXRES__TRY(write_file(b, b->items[i].name, d, n));
         }
+        if (spath)
+            TEXRES__TRY(save_converted(b, scene_file));
     }
-    TEXRES__TRY(write_report(b, gltf ? scene_file : NULL));
+    TEXRES__TRY(write_report(b, gltf || spath ? scene_file : NULL));
     TEXRES__TRY(commit_dir(b));
     tmp_made = false;
 
