@@ -401,7 +401,8 @@ static const shared_scene shared_scenes[] = {
     {"GlassBrokenWindow/glTF/GlassBrokenWindow.gltf", 5, 3, 3, 3, 0, 987, {S1K3, S1K4, S1K3, S1K3, {256, 256, 3}}},
     {"GlassHurricaneCandleHolder/glTF/GlassHurricaneCandleHolder.gltf", 3, 2, 2, 2, 0, 4126, {S2K3, S2K3, S2K3}},
     {"GlassVaseFlowers/glTF/GlassVaseFlowers.gltf", 4, 3, 3, 4, 0, 14036, {S1K3, S1K4, S1K3, S1K3}},
-    {"SheenChair/glTF/SheenChair.gltf", 7, 6, 4, 4, 0, 39936, {S1K3, S512, S512, S512, S512, {1024, 512, 3}, S512}},
+    /* 6 materials in the file, and one for the primitive whose KHR_materials_variants add textures */
+    {"SheenChair/glTF/SheenChair.gltf", 7, 7, 4, 4, 0, 39936, {S1K3, S512, S512, S512, S512, {1024, 512, 3}, S512}},
     {"StainedGlassLamp/glTF/StainedGlassLamp.gltf", 19, 13, 8, 8, 0, 35132,
      {S2K3, S2K3, S2K3, {2048, 2048, 4}, {256, 256, 3}, S2K3, S2K3, S2K3, S2K3, S2K3, S2K3, S2K3, S2K3, S512,
       {2048, 1024, 3}, {2048, 1024, 3}, {2048, 1024, 3}, {2048, 1024, 4}, {2048, 1024, 3}}},
@@ -493,8 +494,15 @@ static void sheen_chair_slots(void)
     texres_context *ctx = make_ctx();
     REQUIRE(ctx);
     texres_scene *s = load_shared(ctx, "SheenChair/glTF/SheenChair.gltf");
-    REQUIRE(s && s->material_count == 6);
+    REQUIRE(s && s->material_count == 7);
     const texres__material *m0 = &s->materials[0], *m1 = &s->materials[1];
+    /* the variants' material: its default's slots first, then the variants' own */
+    const texres__material *mv = &s->materials[6];
+    CHECK(mv->desc.slot_count > 3);
+    bool variant_mr = false;
+    for (int k = 0; k < mv->desc.slot_count; k++)
+        variant_mr |= mv->desc.slots[k].texture == 6 && mv->desc.slots[k].kind == TEXRES_KIND_METALLIC_ROUGHNESS;
+    CHECK(variant_mr);
     CHECK(strcmp(m0->desc.name, "fabric Mystere Mango Velvet") == 0);
     CHECK_EQ_INT(m0->desc.slot_count, 3);
     CHECK_SLOT(m0, TEXRES_KIND_BASE_COLOR, 2, 0, -3.0, 3.0, 0.0, 7.0, 7.0);
@@ -1647,6 +1655,26 @@ static void mutations(void)
     dir_close();
 }
 
+/* KHR_materials_pbrSpecularGlossiness: its diffuse and specular-glossiness
+ * textures are uses with colour kinds (the Asset Generator's models). */
+static void specular_glossiness(void)
+{
+    texres_context *ctx = make_ctx_logged();
+    char p[1024];
+    snprintf(p, sizeof p, "%s/conformance/asset-generator/Positive/Material_SpecularGlossiness/"
+             "Material_SpecularGlossiness_04.gltf", test_shared_dir());
+    texres_scene *s = load_ok(ctx, p, NULL);
+    REQUIRE(s != NULL);
+    bool spec = false;
+    for (size_t m = 0; m < s->material_count; m++)
+        for (int k = 0; k < s->materials[m].desc.slot_count; k++)
+            spec |= s->materials[m].desc.slots[k].kind == TEXRES_KIND_SPECULAR_COLOR &&
+                    s->materials[m].desc.slots[k].texture == 1;
+    CHECK(spec);
+    texres_scene_release(s);
+    texres_context_release(ctx);
+}
+
 /* A scene of points and lines only: each warned about, then one clear
  * error (INVALID_DATA, so the CLI exits 1), not an empty scene. */
 static void no_triangles(void)
@@ -1722,4 +1750,5 @@ TEST_MAIN(TEST_CASE(shared_damaged_helmet), TEST_CASE(shared_flight_helmet), TES
           TEST_CASE(points_lines_skipped), TEST_CASE(sparse_accessor), TEST_CASE(scene_choice), TEST_CASE(cameras),
           TEST_CASE(bad_json_text), TEST_CASE(bad_glb), TEST_CASE(bad_buffers), TEST_CASE(bad_images),
           TEST_CASE(bad_nodes), TEST_CASE(bad_meshes), TEST_CASE(bad_materials), TEST_CASE(mutations),
-          TEST_CASE(no_triangles), TEST_CASE(json_spans))
+          TEST_CASE(no_triangles), TEST_CASE(json_spans),
+          TEST_CASE(specular_glossiness))

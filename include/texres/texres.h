@@ -627,9 +627,9 @@ typedef struct texres_bake_stats {
  *    the offsets of its buffer's views): every other byte is kept. Images
  *    stay where they were: files (under their own names), data URIs, buffer
  *    views (their buffer rebuilt, nothing orphaned). External buffers are
- *    copied. A scene read from another format is refused
- *    (TEXRES_ERROR_UNSUPPORTED); scenes built through the API get the
- *    texture files and the report only.
+ *    copied. A scene read from another format is written as a new .gltf
+ *    (texres_scene_save) beside its images; scenes built through the API
+ *    get the texture files and the report only.
  *  - images are decoded, resized for their kind (colour maps in linear
  *    light with premultiplied alpha; data maps as stored; normal maps as
  *    renormalized vectors) with Lanczos3 (or Kaiser-sinc), and re-encoded in

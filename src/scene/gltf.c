@@ -939,6 +939,9 @@ static const struct {
     {"KHR_materials_diffuse_transmission", "diffuseTransmissionTexture", TEXRES_KIND_DIFFUSE_TRANSMISSION},
     {"KHR_materials_diffuse_transmission", "diffuseTransmissionColorTexture",
      TEXRES_KIND_DIFFUSE_TRANSMISSION_COLOR},
+    /* the specular-glossiness workflow: diffuse is base colour, specular (RGB, sRGB) the specular colour */
+    {"KHR_materials_pbrSpecularGlossiness", "diffuseTexture", TEXRES_KIND_BASE_COLOR},
+    {"KHR_materials_pbrSpecularGlossiness", "specularGlossinessTexture", TEXRES_KIND_SPECULAR_COLOR},
 };
 
 static texres_result material_slot(gltf *g, int mi, const char *mname, const cJSON *parent, const char *key,
@@ -1065,6 +1068,64 @@ static void prim_free(gltf *g, prim_data *p)
     texres__free(g->ctx, p->indices);
     texres__free(g->ctx, p->name);
     memset(p, 0, sizeof *p);
+}
+
+static bool same_slot(const texres_texture_slot *a, const texres_texture_slot *b)
+{
+    return a->texture == b->texture && a->kind == b->kind && a->uv_set == b->uv_set && a->offset[0] == b->offset[0] &&
+           a->offset[1] == b->offset[1] && a->rotation == b->rotation && a->scale[0] == b->scale[0] &&
+           a->scale[1] == b->scale[1];
+}
+
+/* KHR_materials_variants: every variant's material may be shown on the
+ * primitive, so each of their textures is used where it is. The primitive
+ * gets a material of its own: its default material's slots first (what the
+ * renderer shows), then the slots of every mapped material not there yet. */
+static texres_result variant_material(gltf *g, const cJSON *prim, const char *what, int material, int *out)
+{
+    texres_result r = TEXRES_OK;
+    const cJSON *ext, *var, *maps, *mp;
+    *out = material;
+    TEXRES__TRY(j_obj(g, prim, "extensions", what, &ext));
+    TEXRES__TRY(j_obj(g, ext, "KHR_materials_variants", what, &var));
+    TEXRES__TRY(j_arr(g, var, "mappings", what, &maps));
+    if (!maps)
+        return TEXRES_OK;
+    texres_material_desc md = {0};
+    if (material >= 0)
+        md = g->scene->materials[material].desc;
+    else
+        md.base_color[0] = md.base_color[1] = md.base_color[2] = md.base_color[3] = 1, md.metallic = 1,
+        md.roughness = 1;
+    bool added = false;
+    cJSON_ArrayForEach(mp, maps)
+    {
+        int vm;
+        TEXRES__TRY(j_index(g, mp, "material", what, true, g->n_materials, "materials", &vm));
+        const texres_material_desc *vd = &g->scene->materials[vm].desc;
+        for (int k = 0; k < vd->slot_count; k++) {
+            bool have = false;
+            for (int q = 0; q < md.slot_count && !have; q++)
+                have = same_slot(&md.slots[q], &vd->slots[k]);
+            if (have)
+                continue;
+            if (md.slot_count >= TEXRES_MAX_SLOTS) {
+                texres__log(g->ctx, TEXRES_LOG_WARNING,
+                            "%s: %s: more than %d texture slots over its variants; the rest are not counted", g->path,
+                            what, TEXRES_MAX_SLOTS);
+                break;
+            }
+            md.slots[md.slot_count++] = vd->slots[k];
+            added = true;
+        }
+    }
+    if (!added)
+        return TEXRES_OK;
+    r = texres_scene_add_material(g->scene, &md, out);
+    if (r != TEXRES_OK)
+        return gwrap(g, r, what);
+fail:
+    return r;
 }
 
 /* Adds one primitive as a scene mesh; *out_mesh = -1 when it is skipped. */
@@ -1276,6 +1337,7 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
     };
     for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
         md.uvs[k] = p.uvs[k];
+    TEXRES__TRY(variant_material(g, j, what, material, &md.material));
     r = texres_scene_add_mesh(g->scene, &md, out_mesh);
     if (r != TEXRES_OK) {
         r = gwrap(g, r, what);

@@ -139,7 +139,7 @@ static texres_result write_mesh(writer *w, const texres__mesh *m, cJSON *meshes)
                 return oom(w);
             uv = zeros;
         }
-        char key[16];
+        char key[32];
         snprintf(key, sizeof key, "TEXCOORD_%d", k);
         cJSON_AddItemToObject(attrs, key, num(add_accessor(w, uv, 8, nv, 5126, "VEC2", NULL, NULL, 0)));
     }

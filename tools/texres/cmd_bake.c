@@ -13,11 +13,12 @@ static void help(FILE *f)
     fprintf(f,
             "usage: texres bake SCENE -o OUTDIR [view] [options]\n"
             "\n"
-            "Runs the estimate of SCENE (.gltf or .glb) for the view and writes into OUTDIR the\n"
-            "scene (.gltf with image files, or .glb), every texture resized to its chosen size, and\n"
-            "report.json. Images keep their format (PNG, JPEG); an image whose size is kept is\n"
-            "copied byte for byte. OUTDIR is written into a temporary folder beside it and\n"
-            "renamed at the end: a failed bake leaves nothing.\n"
+            "Runs the estimate of SCENE for the view and writes into OUTDIR the scene (a .gltf or\n"
+            "a .glb as the input's own JSON with only the image entries changed; other formats\n"
+            "as a new .gltf), every texture resized to its chosen size, and report.json. Images\n"
+            "keep their format (PNG, JPEG) and their place (file, data URI, buffer view); an\n"
+            "image whose size is kept is copied byte for byte. OUTDIR is written into a\n"
+            "temporary folder beside it and renamed at the end: a failed bake leaves nothing.\n"
             "\n"
             "%s"
             "bake:\n"
@@ -30,6 +31,7 @@ static void help(FILE *f)
             "                           as without texres: the baseline to compare memory and time with\n"
             "  --fold-normal-variance   widen the roughness of materials whose normal map shrinks by\n"
             "                           the variance the shrinking averages away (Toksvig)\n"
+            "  --external-images        write images embedded as data URIs as files instead\n"
             "  --quiet                  no table (the summary lines still print)\n"
             "  --help                   this text\n",
             cli_view_help);
@@ -67,6 +69,9 @@ int texres_cmd_bake(int argc, char **argv)
             i += 2;
         } else if (!strcmp(a, "--force")) {
             bopts.force = 1;
+            i++;
+        } else if (!strcmp(a, "--external-images")) {
+            bopts.external_images = 1;
             i++;
         } else if (!strcmp(a, "--reference-sizes")) {
             bopts.reference_sizes = 1;
