@@ -3,13 +3,16 @@
 # time), reads each bake back with `texres estimate`, then checks them all
 # in one node process (tests/gltf_roundtrip.js: which models must read,
 # which are refused and why, validator, JSON diff, accessor bytes, sizes).
-#   sh tests/bake_conformance.sh CLI VALIDATOR_DIR SHARED WORKDIR [JOBS]
+#   sh tests/bake_conformance.sh CLI VALIDATOR_DIR SHARED WORKDIR [JOBS [STRIDE]]
+# STRIDE N > 1 takes every Nth model only (sanitizer builds, where each run
+# costs seconds).
 set -eu
-cli=$1 vdir=$2 shared=$3 work=$4 jobs=${5:-2}
+cli=$1 vdir=$2 shared=$3 work=$4 jobs=${5:-2} stride=${6:-1}
 here=$(cd "$(dirname "$0")" && pwd)
 rm -rf "$work"
 mkdir -p "$work"
-find "$shared/conformance" "$shared/scenes" \( -name '*.gltf' -o -name '*.glb' \) | LC_ALL=C sort > "$work/models.txt"
+find "$shared/conformance" "$shared/scenes" \( -name '*.gltf' -o -name '*.glb' \) | LC_ALL=C sort |
+    awk -v s="$stride" 'NR % s == 0' > "$work/models.txt"
 [ -s "$work/models.txt" ] || { echo "no models under $shared"; exit 1; }
 # one job: bake into WORK/<n>, the baked scene read back into WORK/<n>.back.json
 cat > "$work/job.sh" <<'EOF'

@@ -803,12 +803,18 @@ static void procedural_synthesized(void)
  * line), and every bake validates with no new error, keeps the JSON outside
  * the image entries (numbers to the bit, key order), the accessor bytes,
  * embedded images embedded, file names and PNG colour chunks, and loads back
- * with the sizes the report gives. Two bakes at a time. */
+ * with the sizes the report gives. Two bakes at a time; under the
+ * sanitizers every 7th model. */
 static void conformance(void)
 {
+#if defined(__SANITIZE_ADDRESS__)
+    const int stride = 7; /* every run costs seconds under the sanitizers: a spread of the models */
+#else
+    const int stride = 1;
+#endif
     char cmd[4096];
-    snprintf(cmd, sizeof cmd, "sh '%s/tests/bake_conformance.sh' '%s' '%s' '%s' '%s/conformance' 2", TEXRES_SOURCE_DIR,
-             TEXRES_CLI, validator_dir(), test_shared_dir(), tmp());
+    snprintf(cmd, sizeof cmd, "sh '%s/tests/bake_conformance.sh' '%s' '%s' '%s' '%s/conformance' 2 %d",
+             TEXRES_SOURCE_DIR, TEXRES_CLI, validator_dir(), test_shared_dir(), tmp(), stride);
     CHECK_EQ_INT(sh(cmd), 0);
 }
 
@@ -845,6 +851,50 @@ static void obj_bakes_to_gltf(void)
     texres_scene_release(obj);
     texres_scene_release(sc);
     texres_context_release(ctx);
+}
+
+/* An image texres cannot decode (a WebP header here) is kept byte for
+ * byte, and report.json says so: chosen = original, action "kept" with the
+ * reason; no size is claimed that was not written. */
+static void undecodable_kept(void)
+{
+    char dir[512], out[600], args[2048], p[800];
+    snprintf(dir, sizeof dir, "%s/webp", tmp());
+    mkdir(dir, 0777);
+    made_image imgs[1] = {{"c.png", 0}};
+    REQUIRE(make_scene(dir, "w.gltf", imgs, 1, false));
+    const uint32_t bits = (256 - 1) | (uint32_t)(256 - 1) << 14;
+    uint8_t webp[25] = {'R', 'I', 'F', 'F', 17, 0, 0, 0, 'W', 'E', 'B', 'P', 'V', 'P', '8', 'L', 5, 0, 0, 0, 0x2f,
+                        (uint8_t)bits, (uint8_t)(bits >> 8), (uint8_t)(bits >> 16), (uint8_t)(bits >> 24)};
+    snprintf(p, sizeof p, "%s/c.png", dir);
+    FILE *f = fopen(p, "wb");
+    REQUIRE(f);
+    CHECK(fwrite(webp, 1, sizeof webp, f) == sizeof webp);
+    fclose(f);
+    snprintf(out, sizeof out, "%s/webp-out", tmp());
+    snprintf(args, sizeof args, "bake '%s/w.gltf' -o '%s' --width 64 --height 64 --quiet 2>/dev/null", dir, out);
+    REQUIRE(run_cli(args) == 0);
+    snprintf(p, sizeof p, "%s/report.json", out);
+    cJSON *rep = read_json(p);
+    REQUIRE(rep);
+    cJSON *t = cJSON_GetArrayItem(cJSON_GetObjectItem(rep, "textures"), 0);
+    REQUIRE(t);
+    cJSON *chosen = cJSON_GetObjectItem(t, "chosen"), *orig = cJSON_GetObjectItem(t, "original");
+    CHECK_EQ_INT(cJSON_GetArrayItem(chosen, 0)->valueint, 256);
+    CHECK_EQ_INT(cJSON_GetArrayItem(chosen, 1)->valueint, cJSON_GetArrayItem(orig, 1)->valueint);
+    CHECK(cJSON_GetObjectItem(t, "bytes_chosen")->valuedouble == cJSON_GetObjectItem(t, "bytes_original")->valuedouble);
+    cJSON *bk = cJSON_GetObjectItem(t, "bake");
+    CHECK(bk && !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "action")), "kept"));
+    CHECK(strstr(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "reason")), "WebP") != NULL);
+    CHECK(!strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "file")), "c.png"));
+    cJSON *mem = cJSON_GetObjectItem(rep, "memory");
+    CHECK(cJSON_GetObjectItem(mem, "chosen_bytes")->valuedouble == cJSON_GetObjectItem(mem, "original_bytes")->valuedouble);
+    cJSON_Delete(rep);
+    snprintf(p, sizeof p, "%s/c.png", out);
+    size_t n;
+    uint8_t *d = read_all(p, &n);
+    CHECK(d && n == sizeof webp && !memcmp(d, webp, n));
+    free(d);
 }
 
 /* texres_scene_save on a scene built through the API: .gltf (with .bin)
@@ -930,4 +980,4 @@ TEST_MAIN(TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST
           TEST_CASE(uris_stay_inside), TEST_CASE(failures_leave_nothing), TEST_CASE(out_dir_rules),
           TEST_CASE(shared_image_written_once), TEST_CASE(fold_normal_variance),
           TEST_CASE(procedural_synthesized), TEST_CASE(conformance), TEST_CASE(obj_bakes_to_gltf),
-          TEST_CASE(scene_save_validates))
+          TEST_CASE(scene_save_validates), TEST_CASE(undecodable_kept))
