@@ -1,5 +1,7 @@
-/* texres demo-scene DIR: writes the built-in default scene (glTF 2.0 text,
- * one binary buffer, one generated PNG per object) for trying the estimator.
+/* texres demo-scene DIR: writes the built-in default scene (one generated
+ * PNG per object, then the scene built through the public API and written
+ * by texres_scene_save: glTF 2.0 text and one binary buffer) for trying the
+ * estimator.
  * The objects sit at clearly different distances from the file's camera, so
  * each texture gets a different size, and one texture is on an object behind
  * the camera so "unseen" shows up. Every file goes through a temporary name
@@ -297,34 +299,6 @@ static void build_geometry(geom g[OBJ_COUNT], demo_object obj[OBJ_COUNT])
 
 /* ------------------------------------------------------------------ files */
 
-typedef struct bytes {
-    unsigned char *data;
-    size_t size, cap;
-} bytes;
-
-static bool bytes_put(bytes *b, const void *p, size_t n)
-{
-    if (b->size + n > b->cap) {
-        size_t cap = b->cap ? b->cap * 2 : 4096;
-        while (cap < b->size + n)
-            cap *= 2;
-        unsigned char *d = realloc(b->data, cap);
-        if (!d)
-            return false;
-        b->data = d;
-        b->cap = cap;
-    }
-    memcpy(b->data + b->size, p, n);
-    b->size += n;
-    return true;
-}
-
-static bool bytes_align4(bytes *b)
-{
-    static const unsigned char zero[4] = {0};
-    return b->size % 4 == 0 || bytes_put(b, zero, 4 - b->size % 4);
-}
-
 static char *join(const char *a, const char *b)
 {
     size_t n = strlen(a) + strlen(b) + 2;
@@ -332,41 +306,6 @@ static char *join(const char *a, const char *b)
     if (s)
         snprintf(s, n, "%s/%s", a, b);
     return s;
-}
-
-static char *temp_name(const char *path)
-{
-    size_t n = strlen(path) + 32;
-    char *s = malloc(n);
-    if (s)
-        snprintf(s, n, "%s.tmp.%ld", path, (long)getpid());
-    return s;
-}
-
-/* Writes data to path through a temporary file and rename(). 0 on success,
- * else errno-style failure reported by the caller. */
-static int write_atomic(const char *path, const void *data, size_t size)
-{
-    char *tmp = temp_name(path);
-    if (!tmp)
-        return ENOMEM;
-    FILE *f = fopen(tmp, "wb");
-    if (!f) {
-        int e = errno;
-        free(tmp);
-        return e;
-    }
-    int bad = fwrite(data, 1, size, f) != size || fflush(f) != 0;
-    int e = errno;
-    bad |= fclose(f) != 0;
-    if (!bad && rename(tmp, path) != 0) {
-        bad = 1;
-        e = errno;
-    }
-    if (bad)
-        remove(tmp);
-    free(tmp);
-    return bad ? (e ? e : EIO) : 0;
 }
 
 /* mkdir -p; 0 or errno. */
@@ -413,200 +352,92 @@ static int dir_has_entries(const char *dir)
     return any;
 }
 
-/* ------------------------------------------------------------------ glTF */
+/* ------------------------------------------------------------------ the scene */
 
-typedef struct view_info {
-    size_t offset, length;
-    int target;                   /* 34962 vertex data, 34963 indices */
-} view_info;
-
-typedef struct accessor_info {
-    int view;
-    int component;                /* 5126 float, 5123 unsigned short */
-    int count;
-    const char *type;
-    bool has_bounds;
-    float min[3], max[3];
-} accessor_info;
-
-#define MAX_VIEWS (OBJ_COUNT * 5)
-
-typedef struct gltf_build {
-    bytes bin;
-    view_info views[MAX_VIEWS];
-    accessor_info acc[MAX_VIEWS];
-    int nviews;
-    int mesh_acc[OBJ_COUNT][5];   /* POSITION, NORMAL, TEXCOORD_0, indices, TANGENT */
-} gltf_build;
-
-static bool add_view(gltf_build *b, const void *data, size_t len, int target, int component, int count,
-                     const char *type, int *out_acc)
+/* Column-major matrix of a translation and a unit quaternion (x, y, z, w). */
+static void trs_matrix(const float t[3], const float q[4], float m[16])
 {
-    if (!bytes_align4(&b->bin))
-        return false;
-    int i = b->nviews++;
-    b->views[i] = (view_info){.offset = b->bin.size, .length = len, .target = target};
-    b->acc[i] = (accessor_info){.view = i, .component = component, .count = count, .type = type};
-    *out_acc = i;
-    return bytes_put(&b->bin, data, len);
+    float x = q[0], y = q[1], z = q[2], w = q[3];
+    const float r[9] = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w),     2 * (x * z - y * w),
+                        2 * (x * y - z * w),     1 - 2 * (x * x + z * z), 2 * (y * z + x * w),
+                        2 * (x * z + y * w),     2 * (y * z - x * w),     1 - 2 * (x * x + y * y)};
+    for (int c = 0; c < 3; c++) {
+        for (int k = 0; k < 3; k++)
+            m[c * 4 + k] = r[c * 3 + k];
+        m[c * 4 + 3] = 0;
+    }
+    m[12] = t[0], m[13] = t[1], m[14] = t[2], m[15] = 1;
 }
 
-/* Tangents go only to meshes with a normal map (the others would not use them). */
-static bool build_buffer(gltf_build *b, const geom g[OBJ_COUNT], const demo_object obj[OBJ_COUNT])
+/* Builds the scene through the public API and writes it with
+ * texres_scene_save: the images are the PNGs in DIR/textures (procedural
+ * ones as built-in generators with their preview as uri). */
+static texres_result save_scene(texres_context *ctx, const char *dir, const char *path, const geom g[OBJ_COUNT],
+                                const demo_object obj[OBJ_COUNT], int texture_size, bool procedural)
 {
-    for (int m = 0; m < OBJ_COUNT; m++) {
-        const geom *q = &g[m];
-        int a;
-        if (!add_view(b, q->pos, sizeof(float) * 3 * (size_t)q->nv, 34962, 5126, q->nv, "VEC3", &a))
-            return false;
-        b->acc[a].has_bounds = true;
-        for (int k = 0; k < 3; k++) {
-            b->acc[a].min[k] = b->acc[a].max[k] = q->pos[k];
-            for (int v = 1; v < q->nv; v++) {
-                float x = q->pos[v * 3 + k];
-                b->acc[a].min[k] = x < b->acc[a].min[k] ? x : b->acc[a].min[k];
-                b->acc[a].max[k] = x > b->acc[a].max[k] ? x : b->acc[a].max[k];
-            }
-        }
-        b->mesh_acc[m][0] = a;
-        if (!add_view(b, q->nrm, sizeof(float) * 3 * (size_t)q->nv, 34962, 5126, q->nv, "VEC3", &b->mesh_acc[m][1]) ||
-            !add_view(b, q->uv, sizeof(float) * 2 * (size_t)q->nv, 34962, 5126, q->nv, "VEC2", &b->mesh_acc[m][2]) ||
-            !add_view(b, q->idx, sizeof(uint16_t) * (size_t)q->ni, 34963, 5123, q->ni, "SCALAR", &b->mesh_acc[m][3]))
-            return false;
-        b->mesh_acc[m][4] = -1;
-        if (obj[m].normal_image >= 0 &&
-            !add_view(b, q->tan, sizeof(float) * 4 * (size_t)q->nv, 34962, 5126, q->nv, "VEC4", &b->mesh_acc[m][4]))
-            return false;
-    }
-    return bytes_align4(&b->bin);
-}
-
-static void print_floats(FILE *f, const float *v, int n)
-{
-    fputc('[', f);
-    for (int i = 0; i < n; i++)
-        fprintf(f, "%s%.9g", i ? ", " : "", (double)v[i]);
-    fputc(']', f);
-}
-
-static void write_gltf(FILE *f, const gltf_build *b, const demo_object obj[OBJ_COUNT], int texture_size,
-                       bool procedural)
-{
-    fprintf(f, "{\n  \"asset\": {\"version\": \"2.0\", \"generator\": \"texres demo-scene %d.%d.%d\"},\n",
-            TEXRES_VERSION_MAJOR, TEXRES_VERSION_MINOR, TEXRES_VERSION_PATCH);
-    fprintf(f, "  \"extras\": {\"texture_size\": %d},\n", texture_size);
-    fprintf(f, "  \"scene\": 0,\n  \"scenes\": [{\"name\": \"demo\", \"nodes\": [");
-    for (int i = 0; i <= OBJ_COUNT; i++)
-        fprintf(f, "%s%d", i ? ", " : "", i);
-    fprintf(f, "]}],\n");
-
-    fprintf(f, "  \"nodes\": [\n");
-    for (int i = 0; i < OBJ_COUNT; i++) {
-        fprintf(f, "    {\"name\": \"%s\", \"mesh\": %d, \"translation\": ", obj[i].name, i);
-        print_floats(f, obj[i].translation, 3);
-        fprintf(f, ", \"rotation\": ");
-        print_floats(f, obj[i].rotation, 4);
-        fprintf(f, "},\n");
-    }
-    double half = CAM_PITCH_DEG * 3.14159265358979 / 180.0 / 2.0;
-    const float cam_t[3] = {0, CAM_HEIGHT, 0};
-    const float cam_q[4] = {(float)sin(half), 0, 0, (float)cos(half)};
-    fprintf(f, "    {\"name\": \"camera\", \"camera\": 0, \"translation\": ");
-    print_floats(f, cam_t, 3);
-    fprintf(f, ", \"rotation\": ");
-    print_floats(f, cam_q, 4);
-    fprintf(f, "}\n  ],\n");
-
-    fprintf(f, "  \"cameras\": [{\"name\": \"main\", \"type\": \"perspective\", \"perspective\": "
-               "{\"yfov\": %.9g, \"aspectRatio\": %.9g, \"znear\": 0.05, \"zfar\": 500}}],\n",
-            CAM_YFOV, CAM_ASPECT);
-
-    fprintf(f, "  \"meshes\": [\n");
-    for (int i = 0; i < OBJ_COUNT; i++) {
-        fprintf(f, "    {\"name\": \"%s\", \"primitives\": [{\"attributes\": {\"POSITION\": %d, \"NORMAL\": %d, ",
-                obj[i].name, b->mesh_acc[i][0], b->mesh_acc[i][1]);
-        if (b->mesh_acc[i][4] >= 0)
-            fprintf(f, "\"TANGENT\": %d, ", b->mesh_acc[i][4]);
-        fprintf(f, "\"TEXCOORD_0\": %d}, \"indices\": %d, \"material\": %d, \"mode\": 4}]}%s\n", b->mesh_acc[i][2],
-                b->mesh_acc[i][3], i, i + 1 < OBJ_COUNT ? "," : "");
-    }
-    fprintf(f, "  ],\n");
-
-    fprintf(f, "  \"materials\": [\n");
-    for (int i = 0; i < OBJ_COUNT; i++) {
-        fprintf(f,
-                "    {\"name\": \"%s\", \"pbrMetallicRoughness\": {\"baseColorTexture\": {\"index\": %d}, "
-                "\"metallicFactor\": 0, \"roughnessFactor\": %.3g}",
-                obj[i].name, obj[i].base_image, (double)obj[i].roughness);
-        if (obj[i].normal_image >= 0)
-            fprintf(f, ", \"normalTexture\": {\"index\": %d}", obj[i].normal_image);
-        fprintf(f, "}%s\n", i + 1 < OBJ_COUNT ? "," : "");
-    }
-    fprintf(f, "  ],\n");
-
-    fprintf(f, "  \"textures\": [\n");
-    for (int i = 0; i < DEMO_IMAGE_COUNT; i++)
-        fprintf(f, "    {\"sampler\": 0, \"source\": %d}%s\n", i, i + 1 < DEMO_IMAGE_COUNT ? "," : "");
-    fprintf(f, "  ],\n  \"images\": [\n");
-    for (int i = 0; i < DEMO_IMAGE_COUNT; i++) {
+    texres_scene *scene = NULL;
+    texres_result r = texres_scene_create(ctx, &scene);
+    char *files[DEMO_IMAGE_COUNT] = {0}, uris[DEMO_IMAGE_COUNT][96];
+    const char *uri_list[DEMO_IMAGE_COUNT];
+    for (int i = 0; i < DEMO_IMAGE_COUNT && r == TEXRES_OK; i++) {
         const demo_image *im = &demo_images[i];
-        fprintf(f, "    {\"name\": \"%s\", \"uri\": \"textures/%s.png\", \"mimeType\": \"image/png\"", im->name,
-                im->name);
-        if (procedural && im->generator)
-            fprintf(f, ", \"extras\": {\"texres\": {\"procedural\": \"%s\", \"params\": %s, \"size\": [%d, %d]}}",
-                    im->generator, im->params_json, texture_size, texture_size);
-        fprintf(f, "}%s\n", i + 1 < DEMO_IMAGE_COUNT ? "," : "");
-    }
-    fprintf(f, "  ],\n");
-    /* Linear, trilinear mip filtering, repeat: what a renderer would use. */
-    fprintf(f, "  \"samplers\": [{\"magFilter\": 9729, \"minFilter\": 9987, \"wrapS\": 10497, \"wrapT\": 10497}],\n");
-
-    fprintf(f, "  \"buffers\": [{\"uri\": \"demo.bin\", \"byteLength\": %zu}],\n", b->bin.size);
-    fprintf(f, "  \"bufferViews\": [\n");
-    for (int i = 0; i < b->nviews; i++)
-        fprintf(f, "    {\"buffer\": 0, \"byteOffset\": %zu, \"byteLength\": %zu, \"target\": %d}%s\n",
-                b->views[i].offset, b->views[i].length, b->views[i].target, i + 1 < b->nviews ? "," : "");
-    fprintf(f, "  ],\n  \"accessors\": [\n");
-    for (int i = 0; i < b->nviews; i++) {
-        const accessor_info *a = &b->acc[i];
-        fprintf(f, "    {\"bufferView\": %d, \"componentType\": %d, \"count\": %d, \"type\": \"%s\"", a->view,
-                a->component, a->count, a->type);
-        if (a->has_bounds) {
-            fprintf(f, ", \"min\": ");
-            print_floats(f, a->min, 3);
-            fprintf(f, ", \"max\": ");
-            print_floats(f, a->max, 3);
+        snprintf(uris[i], sizeof uris[i], "textures/%s.png", im->name);
+        uri_list[i] = uris[i];
+        if (!(files[i] = join(dir, uris[i]))) {
+            r = TEXRES_ERROR_OUT_OF_MEMORY;
+            break;
         }
-        fprintf(f, "}%s\n", i + 1 < b->nviews ? "," : "");
+        texres_texture_desc td = {.name = im->name, .uri = files[i], .width = texture_size, .height = texture_size};
+        if (procedural && im->generator) {
+            td.source = TEXRES_SOURCE_PROCEDURAL;
+            td.generator = im->generator;
+            td.params = im->params;
+            td.param_count = param_count(im);
+            td.channels = 4;
+        }
+        r = texres_scene_add_texture(scene, &td, NULL);
     }
-    fprintf(f, "  ]\n}\n");
-}
-
-/* Writes the glTF text through a temporary file; 0 or errno. */
-static int save_gltf(const char *path, const gltf_build *b, const demo_object obj[OBJ_COUNT], int texture_size,
-                     bool procedural)
-{
-    char *tmp = temp_name(path);
-    if (!tmp)
-        return ENOMEM;
-    FILE *f = fopen(tmp, "wb");
-    if (!f) {
-        int e = errno;
-        free(tmp);
-        return e;
+    for (int m = 0; m < OBJ_COUNT && r == TEXRES_OK; m++) {
+        const geom *q = &g[m];
+        texres_material_desc md = {.name = obj[m].name, .base_color = {1, 1, 1, 1}, .metallic = 0,
+                                   .roughness = obj[m].roughness, .slot_count = 1};
+        md.slots[0] = (texres_texture_slot){.texture = obj[m].base_image, .kind = TEXRES_KIND_BASE_COLOR};
+        if (obj[m].normal_image >= 0)
+            md.slots[md.slot_count++] =
+                (texres_texture_slot){.texture = obj[m].normal_image, .kind = TEXRES_KIND_NORMAL};
+        int mat = -1, mesh = -1;
+        if ((r = texres_scene_add_material(scene, &md, &mat)) != TEXRES_OK)
+            break;
+        uint32_t idx[GEOM_MAX_INDICES];
+        for (int k = 0; k < q->ni; k++)
+            idx[k] = q->idx[k];
+        texres_mesh_desc mesh_desc = {.name = obj[m].name, .vertex_count = (uint32_t)q->nv, .positions = q->pos,
+                                      .normals = q->nrm, .uvs = {q->uv}, .index_count = (uint32_t)q->ni,
+                                      .indices = idx, .material = mat};
+        if ((r = texres_scene_add_mesh(scene, &mesh_desc, &mesh)) != TEXRES_OK)
+            break;
+        float xf[16];
+        trs_matrix(obj[m].translation, obj[m].rotation, xf);
+        r = texres_scene_add_instance(scene, mesh, xf, NULL);
     }
-    write_gltf(f, b, obj, texture_size, procedural);
-    int bad = ferror(f) || fflush(f) != 0;
-    int e = errno;
-    bad |= fclose(f) != 0;
-    if (!bad && rename(tmp, path) != 0) {
-        bad = 1;
-        e = errno;
+    if (r == TEXRES_OK) {
+        /* at eye height looking down -Z, pitched CAM_PITCH_DEG */
+        double pitch = CAM_PITCH_DEG * 3.14159265358979 / 180.0;
+        texres_camera_desc cd = {.name = "main",
+                                 .position = {0, CAM_HEIGHT, 0},
+                                 .target = {0, (float)(CAM_HEIGHT + sin(pitch)), (float)-cos(pitch)},
+                                 .up = {0, 1, 0},
+                                 .yfov = (float)CAM_YFOV};
+        r = texres_scene_add_camera(scene, &cd, NULL);
     }
-    if (bad)
-        remove(tmp);
-    free(tmp);
-    return bad ? (e ? e : EIO) : 0;
+    if (r == TEXRES_OK) {
+        texres_scene_save_options so = {.image_uris = uri_list, .image_uri_count = DEMO_IMAGE_COUNT};
+        r = texres_scene_save(scene, path, &so);
+    }
+    for (int i = 0; i < DEMO_IMAGE_COUNT; i++)
+        free(files[i]);
+    texres_scene_release(scene);
+    return r;
 }
 
 /* ------------------------------------------------------------------ command */
@@ -659,7 +490,6 @@ int texres_cmd_demo_scene(int argc, char **argv)
     texres_context *ctx = NULL;
     uint8_t *pixels = NULL;
     char *texdir = NULL, *path = NULL;
-    gltf_build *b = NULL;
     geom *g = NULL;
     demo_object obj[OBJ_COUNT];
     int e;
@@ -669,10 +499,9 @@ int texres_cmd_demo_scene(int argc, char **argv)
         goto done;
     }
     texdir = join(dir, "textures");
-    b = calloc(1, sizeof *b);
     g = calloc(OBJ_COUNT, sizeof *g);
     pixels = malloc((size_t)size * (size_t)size * 3);
-    if (!texdir || !b || !g || !pixels) {
+    if (!texdir || !g || !pixels) {
         code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
         goto done;
     }
@@ -721,29 +550,14 @@ int texres_cmd_demo_scene(int argc, char **argv)
     }
 
     build_geometry(g, obj);
-    if (!build_buffer(b, g, obj)) {
-        code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
-        goto done;
-    }
-    free(path);
-    path = join(dir, "demo.bin");
-    if (!path) {
-        code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
-        goto done;
-    }
-    if ((e = write_atomic(path, b->bin.data, b->bin.size)) != 0) {
-        code = cli_fail(CLI_EXIT_INPUT, "%s: %s", path, strerror(e));
-        goto done;
-    }
-    printf("wrote %s (%zu bytes)\n", path, b->bin.size);
     free(path);
     path = join(dir, "demo.gltf");
     if (!path) {
         code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", dir);
         goto done;
     }
-    if ((e = save_gltf(path, b, obj, (int)size, procedural)) != 0) {
-        code = cli_fail(CLI_EXIT_INPUT, "%s: %s", path, strerror(e));
+    if (save_scene(ctx, dir, path, g, obj, (int)size, procedural) != TEXRES_OK) {
+        code = cli_fail_ctx(ctx);
         goto done;
     }
     printf("wrote %s (%d objects, %d textures of %ldx%ld, camera \"main\")\n", path, OBJ_COUNT, DEMO_IMAGE_COUNT, size,
@@ -752,9 +566,6 @@ int texres_cmd_demo_scene(int argc, char **argv)
 
 done:
     texres_context_release(ctx);
-    if (b)
-        free(b->bin.data);
-    free(b);
     free(g);
     free(pixels);
     free(path);
