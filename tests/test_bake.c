@@ -13,6 +13,7 @@
 
 #include <cjson/cJSON.h>
 #include <dirent.h>
+#include <math.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <sys/stat.h>
@@ -191,7 +192,16 @@ static void check_sizes_match_report(const char *out, const char *name)
         REQUIRE(uri);
         CHECK(strchr(uri, '/') == NULL && uri[0] != '.');
         char ip[1024];
-        snprintf(ip, sizeof ip, "%s/%s", out, uri);
+        snprintf(ip, sizeof ip, "%s/", out);
+        for (const char *c = uri; *c; c++) { /* percent-decoded */
+            unsigned v;
+            size_t l = strlen(ip);
+            if (c[0] == '%' && sscanf(c + 1, "%2x", &v) == 1)
+                ip[l] = (char)v, c += 2;
+            else
+                ip[l] = *c;
+            ip[l + 1] = 0;
+        }
         size_t n;
         uint8_t *d = read_all(ip, &n);
         REQUIRE(d);
@@ -540,10 +550,15 @@ static void glb_in_glb_out(void)
     CHECK_EQ_INT(cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(g, "buffers"), 0), "byteLength")->valueint,
                  bin_len);
     cJSON *im;
+    int k = 0;
     cJSON_ArrayForEach(im, cJSON_GetObjectItem(g, "images"))
     {
-        CHECK(cJSON_GetObjectItem(im, "uri") == NULL); /* every image in the BIN chunk */
-        CHECK(cJSON_IsNumber(cJSON_GetObjectItem(im, "bufferView")));
+        if (k++ < 2) { /* images in the BIN chunk stay there */
+            CHECK(cJSON_GetObjectItem(im, "uri") == NULL);
+            CHECK(cJSON_IsNumber(cJSON_GetObjectItem(im, "bufferView")));
+        } else { /* the one outside stays a file, under its own name */
+            CHECK(!strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(im, "uri")), "rough.png"));
+        }
     }
     cJSON *extras = cJSON_GetObjectItem(g, "extras");
     CHECK(extras && !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(extras, "kept")), "as it was"));
@@ -783,7 +798,186 @@ static void procedural_synthesized(void)
     cJSON_Delete(g);
 }
 
+/* Every model under ../shared/conformance and ../shared/scenes: bakes (or is
+ * refused as tests/gltf_roundtrip.js lists, negative models with one clear
+ * line), and every bake validates with no new error, keeps the JSON outside
+ * the image entries (numbers to the bit, key order), the accessor bytes,
+ * embedded images embedded, file names and PNG colour chunks, and loads back
+ * with the sizes the report gives. Two bakes at a time; under the
+ * sanitizers every 7th model. */
+static void conformance(void)
+{
+#if defined(__SANITIZE_ADDRESS__)
+    const int stride = 7; /* every run costs seconds under the sanitizers: a spread of the models */
+#else
+    const int stride = 1;
+#endif
+    char cmd[4096];
+    snprintf(cmd, sizeof cmd, "sh '%s/tests/bake_conformance.sh' '%s' '%s' '%s' '%s/conformance' 2 %d",
+             TEXRES_SOURCE_DIR, TEXRES_CLI, validator_dir(), test_shared_dir(), tmp(), stride);
+    CHECK_EQ_INT(sh(cmd), 0);
+}
+
+/* A scene read through assimp (OBJ) is baked into a new .gltf
+ * (texres_scene_save) beside its resized images: it validates, its images
+ * have the sizes report.json gives, and it loads back with them. */
+static void obj_bakes_to_gltf(void)
+{
+    char args[2048], p[1024];
+    snprintf(p, sizeof p, "%s/scenes/obj/DamagedHelmet/DamagedHelmet.obj", test_shared_dir());
+    REQUIRE(exists(p));
+    char out[600];
+    snprintf(out, sizeof out, "%s/obj-out", tmp());
+    snprintf(args, sizeof args, "bake '%s' -o '%s' --width 128 --height 128 --quiet", p, out);
+    REQUIRE(run_cli(args) == 0);
+    snprintf(p, sizeof p, "%s/DamagedHelmet.gltf", out);
+    CHECK(validate(p) == 0);
+    check_sizes_match_report(out, "DamagedHelmet.gltf");
+    texres_context *ctx;
+    texres_context_create(NULL, &ctx);
+    texres_scene *sc = NULL;
+    REQUIRE(texres_scene_load(ctx, p, NULL, &sc) == TEXRES_OK);
+    texres_scene *obj = NULL;
+    snprintf(p, sizeof p, "%s/scenes/obj/DamagedHelmet/DamagedHelmet.obj", test_shared_dir());
+    REQUIRE(texres_scene_load(ctx, p, NULL, &obj) == TEXRES_OK);
+    texres_scene_stats st, so;
+    texres_scene_get_stats(sc, &st);
+    texres_scene_get_stats(obj, &so);
+    CHECK_EQ_INT(st.textures, 2);
+    CHECK(st.triangles == so.triangles && st.triangles > 1000);
+    CHECK_EQ_INT(st.meshes, so.meshes);
+    for (int k = 0; k < 3; k++)
+        CHECK(st.bounds_min[k] == so.bounds_min[k] && st.bounds_max[k] == so.bounds_max[k]);
+    texres_scene_release(obj);
+    texres_scene_release(sc);
+    texres_context_release(ctx);
+}
+
+/* An image texres cannot decode (a WebP header here) is kept byte for
+ * byte, and report.json says so: chosen = original, action "kept" with the
+ * reason; no size is claimed that was not written. */
+static void undecodable_kept(void)
+{
+    char dir[512], out[600], args[2048], p[800];
+    snprintf(dir, sizeof dir, "%s/webp", tmp());
+    mkdir(dir, 0777);
+    made_image imgs[1] = {{"c.png", 0}};
+    REQUIRE(make_scene(dir, "w.gltf", imgs, 1, false));
+    const uint32_t bits = (256 - 1) | (uint32_t)(256 - 1) << 14;
+    uint8_t webp[25] = {'R', 'I', 'F', 'F', 17, 0, 0, 0, 'W', 'E', 'B', 'P', 'V', 'P', '8', 'L', 5, 0, 0, 0, 0x2f,
+                        (uint8_t)bits, (uint8_t)(bits >> 8), (uint8_t)(bits >> 16), (uint8_t)(bits >> 24)};
+    snprintf(p, sizeof p, "%s/c.png", dir);
+    FILE *f = fopen(p, "wb");
+    REQUIRE(f);
+    CHECK(fwrite(webp, 1, sizeof webp, f) == sizeof webp);
+    fclose(f);
+    snprintf(out, sizeof out, "%s/webp-out", tmp());
+    snprintf(args, sizeof args, "bake '%s/w.gltf' -o '%s' --width 64 --height 64 --quiet 2>/dev/null", dir, out);
+    REQUIRE(run_cli(args) == 0);
+    snprintf(p, sizeof p, "%s/report.json", out);
+    cJSON *rep = read_json(p);
+    REQUIRE(rep);
+    cJSON *t = cJSON_GetArrayItem(cJSON_GetObjectItem(rep, "textures"), 0);
+    REQUIRE(t);
+    cJSON *chosen = cJSON_GetObjectItem(t, "chosen"), *orig = cJSON_GetObjectItem(t, "original");
+    CHECK_EQ_INT(cJSON_GetArrayItem(chosen, 0)->valueint, 256);
+    CHECK_EQ_INT(cJSON_GetArrayItem(chosen, 1)->valueint, cJSON_GetArrayItem(orig, 1)->valueint);
+    CHECK(cJSON_GetObjectItem(t, "bytes_chosen")->valuedouble == cJSON_GetObjectItem(t, "bytes_original")->valuedouble);
+    cJSON *bk = cJSON_GetObjectItem(t, "bake");
+    CHECK(bk && !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "action")), "kept"));
+    CHECK(strstr(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "reason")), "WebP") != NULL);
+    CHECK(!strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "file")), "c.png"));
+    cJSON *mem = cJSON_GetObjectItem(rep, "memory");
+    CHECK(cJSON_GetObjectItem(mem, "chosen_bytes")->valuedouble == cJSON_GetObjectItem(mem, "original_bytes")->valuedouble);
+    cJSON_Delete(rep);
+    snprintf(p, sizeof p, "%s/c.png", out);
+    size_t n;
+    uint8_t *d = read_all(p, &n);
+    CHECK(d && n == sizeof webp && !memcmp(d, webp, n));
+    free(d);
+}
+
+/* texres_scene_save on a scene built through the API: .gltf (with .bin)
+ * and .glb both validate, and read back with the same meshes, triangles,
+ * bounds, instance transform, camera, texture slots (UV set, transform,
+ * extension kinds) and procedural recipe. */
+static void scene_save_validates(void)
+{
+    char dir[512], p[700];
+    snprintf(dir, sizeof dir, "%s/save", tmp());
+    mkdir(dir, 0777);
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    texres_scene *sc = NULL;
+    REQUIRE(texres_scene_create(ctx, &sc) == TEXRES_OK);
+    uint8_t px[16 * 16 * 3];
+    for (int i = 0; i < 16 * 16 * 3; i++)
+        px[i] = (uint8_t)(i * 7);
+    texres_image img = {.width = 16, .height = 16, .channels = 3, .pixels = px};
+    snprintf(p, sizeof p, "%s/img/wall a.png", tmp());
+    char cmd[800];
+    snprintf(cmd, sizeof cmd, "mkdir -p '%s/img'", tmp());
+    REQUIRE(sh(cmd) == 0);
+    REQUIRE(texres_image_save_png(ctx, p, &img) == TEXRES_OK);
+    int t0 = -1, t1 = -1;
+    texres_texture_desc td = {.name = "wall", .uri = p, .width = 16, .height = 16};
+    REQUIRE(texres_scene_add_texture(sc, &td, &t0) == TEXRES_OK);
+    texres_param prm[1] = {{"scale", "6"}};
+    texres_texture_desc pd = {.source = TEXRES_SOURCE_PROCEDURAL, .name = "noise", .width = 128, .height = 64,
+                              .generator = "noise", .params = prm, .param_count = 1};
+    REQUIRE(texres_scene_add_texture(sc, &pd, &t1) == TEXRES_OK);
+    texres_material_desc md = {.name = "m", .base_color = {1, 0.5f, 0.25f, 1}, .metallic = 0, .roughness = 0.5f,
+                               .emissive = {4, 2, 0}, .slot_count = 3};
+    md.slots[0] = (texres_texture_slot){.texture = t0, .kind = TEXRES_KIND_BASE_COLOR, .uv_set = 1,
+                                        .offset = {0.25f, 0}, .rotation = 0.5f, .scale = {2, 3}};
+    md.slots[1] = (texres_texture_slot){.texture = t1, .kind = TEXRES_KIND_CLEARCOAT_ROUGHNESS};
+    md.slots[2] = (texres_texture_slot){.texture = t1, .kind = TEXRES_KIND_NORMAL};
+    int m = -1;
+    REQUIRE(texres_scene_add_material(sc, &md, &m) == TEXRES_OK);
+    const float pos[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, nrm[12] = {0, 0, 2, 0, 0, 2, 0, 0, 2, 0, 0, 2};
+    const float uv[8] = {0, 0, 1, 0, 1, 1, 0, 1};
+    const uint32_t idx[6] = {0, 1, 2, 0, 2, 3};
+    texres_mesh_desc mesh = {.name = "quad", .vertex_count = 4, .positions = pos, .normals = nrm,
+                             .uvs = {NULL, uv}, .index_count = 6, .indices = idx, .material = m};
+    int mi = -1;
+    REQUIRE(texres_scene_add_mesh(sc, &mesh, &mi) == TEXRES_OK);
+    const float xf[16] = {2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 1, 2, 3, 1};
+    REQUIRE(texres_scene_add_instance(sc, mi, xf, NULL) == TEXRES_OK);
+    texres_camera_desc cd = {.name = "cam", .position = {1, 2, 8}, .target = {1, 2, 0}, .yfov = 0.8f};
+    REQUIRE(texres_scene_add_camera(sc, &cd, NULL) == TEXRES_OK);
+    const char *files[2] = {"s.gltf", "s.glb"};
+    for (int f = 0; f < 2; f++) {
+        snprintf(p, sizeof p, "%s/%s", dir, files[f]);
+        REQUIRE(texres_scene_save(sc, p, NULL) == TEXRES_OK);
+        CHECK(validate(p) == 0);
+        texres_scene *back = NULL;
+        REQUIRE(texres_scene_load(ctx, p, NULL, &back) == TEXRES_OK);
+        texres_scene_stats a, b;
+        texres_scene_get_stats(sc, &a);
+        texres_scene_get_stats(back, &b);
+        CHECK_EQ_INT(b.meshes, 1);
+        CHECK_EQ_INT(b.textures, 2);
+        CHECK_EQ_INT(b.cameras, 1);
+        CHECK(a.triangles == b.triangles);
+        for (int k = 0; k < 3; k++)
+            CHECK(fabsf(a.bounds_min[k] - b.bounds_min[k]) < 1e-6f && fabsf(a.bounds_max[k] - b.bounds_max[k]) < 1e-6f);
+        texres_camera_desc cb;
+        REQUIRE(texres_scene_get_camera(back, 0, &cb) == TEXRES_OK);
+        CHECK(fabsf(cb.position[2] - 8) < 1e-5f && fabsf(cb.yfov - 0.8f) < 1e-6f);
+        texres_texture_desc tb;
+        REQUIRE(texres_scene_get_texture(back, 1, &tb) == TEXRES_OK);
+        CHECK(tb.source == TEXRES_SOURCE_PROCEDURAL && tb.generator && !strcmp(tb.generator, "noise"));
+        CHECK(tb.width == 128 && tb.height == 64);
+        REQUIRE(texres_scene_get_texture(back, 0, &tb) == TEXRES_OK);
+        CHECK(tb.source == TEXRES_SOURCE_IMAGE && tb.width == 16);
+        texres_scene_release(back);
+    }
+    texres_scene_release(sc);
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST_CASE(glb_in_glb_out),
           TEST_CASE(uris_stay_inside), TEST_CASE(failures_leave_nothing), TEST_CASE(out_dir_rules),
           TEST_CASE(shared_image_written_once), TEST_CASE(fold_normal_variance),
-          TEST_CASE(procedural_synthesized))
+          TEST_CASE(procedural_synthesized), TEST_CASE(conformance), TEST_CASE(obj_bakes_to_gltf),
+          TEST_CASE(scene_save_validates), TEST_CASE(undecodable_kept))

@@ -292,6 +292,30 @@ texres_result texres_scene_get_instance(const texres_scene *scene, int id, int *
 /* Path the scene was loaded from; NULL for a scene built through the API. */
 const char *texres_scene_path(const texres_scene *scene);
 
+/* ------------------------------------------------------------------ scene save */
+
+typedef struct texres_scene_save_options {
+    /* Per texture id, the URI to write for its image (relative to the saved
+     * file, not encoded yet), e.g. where a bake put it; a NULL entry (or ids
+     * past image_uri_count): the texture's own file, referenced relative to
+     * the saved file's folder; embedded bytes go into the buffer. */
+    const char *const *image_uris;
+    int image_uri_count;
+} texres_scene_save_options;
+
+/* Writes scene as glTF 2.0 that the Khronos validator accepts: path ending
+ * ".glb" one GLB, else a .gltf with "<stem>.bin" beside it. One glTF mesh
+ * per scene mesh (POSITION with min/max, unit NORMAL, TEXCOORD_n, uint32
+ * indices), one node per instance (matrix), one per camera (perspective,
+ * looking along -Z), materials with their factors and every slot as a
+ * textureInfo (KHR_texture_transform, KHR_materials_* where the kind
+ * lives), images by URI; a procedural texture with a built-in generator is
+ * an image whose extras.texres holds the generator, parameters and
+ * reference size (its preview uri, or a 1x1 PNG in the buffer), so loading
+ * the file makes it again. Files are written through a temporary name and
+ * renamed. opts may be NULL. TEXRES_ERROR_IO, _OUT_OF_MEMORY, _LIMIT. */
+texres_result texres_scene_save(texres_scene *scene, const char *path, const texres_scene_save_options *opts);
+
 /* ------------------------------------------------------------------ estimate */
 
 typedef enum texres_method {
@@ -658,6 +682,9 @@ typedef struct texres_bake_options {
      * original (image) or reference (procedural) size, as the scene would be
      * without texres: the baseline for memory, time and quality comparisons. */
     int reference_sizes;
+    /* Non-zero: images embedded in the scene (data URIs) are written as
+     * files beside it instead of embedded again. */
+    int external_images;
 } texres_bake_options;
 
 typedef struct texres_bake_stats {
@@ -676,19 +703,25 @@ typedef struct texres_bake_stats {
 
 /* Writes est's scene into opts->out_dir with every texture at its chosen
  * size (texres_estimate_get), plus report.json (texres_estimate_save_report):
- *  - a .gltf scene as .gltf with external image files, a .glb as .glb with
- *    images in its BIN chunk; everything else in the file (nodes, meshes,
- *    materials, samplers, extensions, extras) is kept as it was; external
- *    buffers are copied. Scenes not from a glTF file get the texture files
- *    and the report only.
+ *  - the scene file again (.gltf or .glb) as the input's JSON text with
+ *    only its image entries edited (and, where an embedded image changed,
+ *    the offsets of its buffer's views): every other byte is kept. Images
+ *    stay where they were: files (under their own names), data URIs, buffer
+ *    views (their buffer rebuilt, nothing orphaned). External buffers are
+ *    copied. A scene read from another format is written as a new .gltf
+ *    (texres_scene_save) beside its images; scenes built through the API
+ *    get the texture files and the report only.
  *  - images are decoded, resized for their kind (colour maps in linear
  *    light with premultiplied alpha; data maps as stored; normal maps as
  *    renormalized vectors) with Lanczos3 (or Kaiser-sinc), and re-encoded in
  *    their format (PNG -> PNG at their bit depth, JPEG -> JPEG at
  *    jpeg_quality); an image whose chosen size is its original is copied
  *    byte for byte; procedural textures are synthesized at their size.
- *  - output file names are made from the image index and a sanitized base
- *    name, so whatever the URIs say every file lands inside out_dir.
+ *  - output file names are the images' own base names (a suffix only on a
+ *    collision), so whatever the URIs say every file lands inside out_dir.
+ *  - an image texres cannot decode (KTX2, WebP) is kept at its size, and
+ *    est's result for it says so (chosen = original): report.json and the
+ *    results never state a size that was not written.
  *  - out_dir must not exist or be empty (force: replaced). Everything is
  *    written into "<out_dir>.tmp.<pid>" beside it and renamed at the end; on
  *    failure nothing is left at either. The input is only read.
