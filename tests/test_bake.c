@@ -547,8 +547,10 @@ static void glb_in_glb_out(void)
     cJSON *g = read_glb_json(p, &bin_len);
     REQUIRE(g);
     CHECK(bin_len > 0);
-    CHECK_EQ_INT(cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(g, "buffers"), 0), "byteLength")->valueint,
-                 bin_len);
+    /* the BIN chunk is the buffer padded to 4 bytes (glTF 2.0, 4.4.3.3) */
+    CHECK_EQ_INT(
+        (cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(g, "buffers"), 0), "byteLength")->valueint + 3) & ~3,
+        bin_len);
     cJSON *im;
     int k = 0;
     cJSON_ArrayForEach(im, cJSON_GetObjectItem(g, "images"))
