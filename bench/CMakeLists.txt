@@ -7,3 +7,6 @@ foreach(src ${TEXRES_BENCH_SOURCES})
   target_compile_options(${name}_bench PRIVATE ${TEXRES_WARNINGS})
   target_link_libraries(${name}_bench PRIVATE texres)
 endforeach()
+# The bare-Embree baseline reads the loaded scene's meshes and calls Embree itself.
+target_include_directories(embree_bare_bench PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(embree_bare_bench PRIVATE embree)

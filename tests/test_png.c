@@ -4,6 +4,7 @@
  * the demo-scene command, whose textures are PNGs written by this code. */
 #include "harness.h"
 
+#include "image/decode.h"
 #include "image/png.h"
 
 #include <png.h>
@@ -537,7 +538,103 @@ static void demo_scene_cli(void)
     test_remove_tree(dir);
 }
 
+/* ------------------------------------------------------------------ alpha masks */
+
+/* texres__image_decode_alpha against the full decode: at every reduction
+ * each block is the rounded mean of the alpha it covers (edge blocks of
+ * what they hold), for 8-bit RGBA and gray+alpha, 16-bit RGBA (high byte);
+ * images without alpha (RGB PNG, JPEG) are opaque without pixels. */
+static void alpha_reduced(void)
+{
+    texres_context *ctx = make_ctx(NULL);
+    REQUIRE(ctx);
+    const int w = 67, h = 41;
+    for (int layout = 0; layout < 3; layout++) {
+        int ch = layout == 1 ? 2 : 4, bpc = layout == 2 ? 2 : 1;
+        texres__pixels px = {.width = w, .height = h, .channels = ch, .bytes_per_channel = bpc};
+        REQUIRE(texres__pixels_alloc(ctx, &px, "test") == TEXRES_OK);
+        fill_pattern(px.data, w, h * bpc, ch);
+        uint8_t *png;
+        size_t size;
+        REQUIRE(texres__image_encode_png(ctx, &px, "test", &png, &size) == TEXRES_OK);
+        texres__pixels full = {0};
+        REQUIRE(texres__image_decode(ctx, png, size, "test", &full) == TEXRES_OK);
+        for (int shift = 0; shift <= 7; shift++) {
+            texres__alpha_pixels a = {0};
+            REQUIRE(texres__image_decode_alpha(ctx, png, size, "test", shift, &a) == TEXRES_OK);
+            int f = 1 << shift, ow = (w + f - 1) / f, oh = (h + f - 1) / f;
+            CHECK_EQ_INT(a.width, ow);
+            CHECK_EQ_INT(a.height, oh);
+            CHECK_EQ_INT(a.src_width, w);
+            CHECK_EQ_INT(a.src_height, h);
+            REQUIRE(a.alpha);
+            int bad = 0;
+            for (int by = 0; by < oh; by++)
+                for (int bx = 0; bx < ow; bx++) {
+                    uint32_t sum = 0, n = 0;
+                    for (int y = by * f; y < h && y < (by + 1) * f; y++)
+                        for (int x = bx * f; x < w && x < (bx + 1) * f; x++, n++) {
+                            size_t k = ((size_t)y * w + x) * ch + ch - 1;
+                            sum += bpc == 1 ? ((const uint8_t *)full.data)[k] : ((const uint16_t *)full.data)[k] >> 8;
+                        }
+                    bad += a.alpha[by * ow + bx] != (sum + n / 2) / n;
+                }
+            CHECK_EQ_INT(bad, 0);
+            texres__free(ctx, a.alpha);
+        }
+        texres__pixels_free(ctx, &full);
+        texres__free(ctx, png);
+        texres__pixels_free(ctx, &px);
+    }
+    /* no alpha channel: opaque, nothing decoded */
+    texres__pixels rgb = {.width = w, .height = h, .channels = 3, .bytes_per_channel = 1};
+    REQUIRE(texres__pixels_alloc(ctx, &rgb, "test") == TEXRES_OK);
+    fill_pattern(rgb.data, w, h, 3);
+    for (int jpeg = 0; jpeg < 2; jpeg++) {
+        uint8_t *enc;
+        size_t size;
+        REQUIRE((jpeg ? texres__image_encode_jpeg(ctx, &rgb, 90, false, "test", &enc, &size)
+                      : texres__image_encode_png(ctx, &rgb, "test", &enc, &size)) == TEXRES_OK);
+        texres__alpha_pixels a = {0};
+        REQUIRE(texres__image_decode_alpha(ctx, enc, size, "test", 2, &a) == TEXRES_OK);
+        CHECK(!a.alpha);
+        CHECK_EQ_INT(a.src_width, w);
+        CHECK_EQ_INT(a.src_height, h);
+        /* a cut-off stream fails cleanly */
+        if (!jpeg) {
+            texres__alpha_pixels b = {0};
+            CHECK(texres__image_decode_alpha(ctx, enc, size / 2, "test", 1, &b) != TEXRES_OK || !b.alpha);
+            texres__free(ctx, b.alpha);
+        }
+        texres__free(ctx, enc);
+    }
+    texres__pixels_free(ctx, &rgb);
+    texres_context_release(ctx);
+}
+
+/* A truncated RGBA stream is an error, not a partial mask. */
+static void alpha_truncated(void)
+{
+    texres_context *ctx = make_ctx(NULL);
+    REQUIRE(ctx);
+    texres__pixels px = {.width = 64, .height = 64, .channels = 4, .bytes_per_channel = 1};
+    REQUIRE(texres__pixels_alloc(ctx, &px, "test") == TEXRES_OK);
+    fill_pattern(px.data, 64, 64, 4);
+    uint8_t *png;
+    size_t size;
+    REQUIRE(texres__image_encode_png(ctx, &px, "test", &png, &size) == TEXRES_OK);
+    for (size_t cut = 8; cut < size; cut += size / 7) {
+        texres__alpha_pixels a = {0};
+        CHECK(texres__image_decode_alpha(ctx, png, cut, "test", 1, &a) != TEXRES_OK);
+        CHECK(!a.alpha);
+    }
+    texres__free(ctx, png);
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(roundtrip_gray), TEST_CASE(roundtrip_gray_alpha), TEST_CASE(roundtrip_rgb),
           TEST_CASE(roundtrip_rgba), TEST_CASE(write_missing_directory), TEST_CASE(write_bad_arguments),
           TEST_CASE(dimension_limits), TEST_CASE(load_conversions), TEST_CASE(load_errors),
-          TEST_CASE(load_shared_file), TEST_CASE(demo_scene), TEST_CASE(demo_scene_cli))
+          TEST_CASE(load_shared_file), TEST_CASE(demo_scene), TEST_CASE(demo_scene_cli),
+          TEST_CASE(alpha_reduced), TEST_CASE(alpha_truncated))

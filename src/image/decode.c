@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <jpeglib.h>
 
+#include <math.h>
 #include <setjmp.h>
 #include <string.h>
 
@@ -523,6 +524,222 @@ texres_result texres__image_encode_jpeg(texres_context *ctx, const texres__pixel
     texres__free(ctx, j->out.data);
     texres__free(ctx, j);
     return r;
+}
+
+/* ------------------------------------------------------------------ alpha only */
+
+/* Box reduction of one alpha channel by 2^shift per axis, fed row by row:
+ * sums per output column, written out when a block row is complete. Edge
+ * blocks average the texels they hold. */
+typedef struct alpha_reducer {
+    int width, height, shift;     /* source size */
+    int out_width, out_height;
+    uint32_t *sums;               /* out_width */
+    uint8_t *out;                 /* out_width * out_height */
+} alpha_reducer;
+
+static void alpha_reduce_row(alpha_reducer *a, int y, const uint8_t *row, int stride, int offset)
+{
+    if (!a->shift) {
+        uint8_t *o = a->out + (size_t)y * (size_t)a->width;
+        for (int x = 0; x < a->width; x++)
+            o[x] = row[(size_t)x * (size_t)stride + (size_t)offset];
+        return;
+    }
+    for (int x = 0; x < a->width; x++)
+        a->sums[x >> a->shift] += row[(size_t)x * (size_t)stride + (size_t)offset];
+    int f = 1 << a->shift;
+    if ((y & (f - 1)) != f - 1 && y != a->height - 1)
+        return;
+    int oy = y >> a->shift, bh = y - (oy << a->shift) + 1;
+    uint8_t *o = a->out + (size_t)oy * (size_t)a->out_width;
+    for (int ox = 0; ox < a->out_width; ox++) {
+        int bw = a->width - (ox << a->shift);
+        bw = bw < f ? bw : f;
+        uint32_t n = (uint32_t)(bw * bh);
+        o[ox] = (uint8_t)((a->sums[ox] + n / 2) / n);
+        a->sums[ox] = 0;
+    }
+}
+
+static texres_result alpha_reducer_init(texres_context *ctx, alpha_reducer *a, int w, int h, int shift,
+                                        const char *name)
+{
+    if (shift < 0 || shift > 16)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: bad alpha reduction %d", name, shift);
+    a->width = w;
+    a->height = h;
+    a->shift = shift;
+    a->out_width = (int)(((int64_t)w + (1 << shift) - 1) >> shift);
+    a->out_height = (int)(((int64_t)h + (1 << shift) - 1) >> shift);
+    a->sums = texres__calloc(ctx, (size_t)a->out_width + 1, sizeof *a->sums);
+    a->out = texres__alloc(ctx, (size_t)a->out_width * (size_t)a->out_height);
+    if (!a->sums || !a->out) {
+        texres__free(ctx, a->sums);
+        texres__free(ctx, a->out);
+        a->sums = NULL;
+        a->out = NULL;
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for the alpha", name);
+    }
+    return TEXRES_OK;
+}
+
+typedef struct png_alpha_job {
+    png_job base;                 /* first: the libpng callbacks take it */
+    alpha_reducer red;
+    png_bytep row;
+    int shift;
+    bool opaque, interlaced;
+} png_alpha_job;
+
+static int png_read_alpha(png_alpha_job *a)
+{
+    png_job *j = &a->base;
+    if (setjmp(png_jmpbuf(j->png)))
+        return -1;
+    png_set_read_fn(j->png, j, png_on_read);
+    png_set_user_limits(j->png, PNG_UINT_31_MAX, PNG_UINT_31_MAX);
+    png_read_info(j->png, j->info);
+    png_uint_32 w = 0, h = 0;
+    int depth = 0, color = 0, interlace = 0;
+    png_get_IHDR(j->png, j->info, &w, &h, &depth, &color, &interlace, NULL, NULL);
+    if (!size_ok(j->ctx, w, h)) {
+        j->over_limit = true;
+        snprintf(j->message, sizeof j->message, "image size %lux%lu is over the limits", (unsigned long)w,
+                 (unsigned long)h);
+        return -1;
+    }
+    j->px.width = (int)w;
+    j->px.height = (int)h;
+    if (!(color & PNG_COLOR_MASK_ALPHA) && !png_get_valid(j->png, j->info, PNG_INFO_tRNS)) {
+        a->opaque = true;         /* no alpha anywhere: nothing to decode */
+        return 0;
+    }
+    if (interlace != PNG_INTERLACE_NONE) {
+        a->interlaced = true;     /* rows come in passes: the caller decodes it whole */
+        return 0;
+    }
+    png_set_expand(j->png);
+    png_set_strip_16(j->png);     /* the high byte, as the full decode's alpha */
+    png_read_update_info(j->png, j->info);
+    int channels = png_get_channels(j->png, j->info);
+    size_t rowbytes = png_get_rowbytes(j->png, j->info);
+    if (!(channels == 2 || channels == 4) || png_get_bit_depth(j->png, j->info) != 8 ||
+        rowbytes != (size_t)w * (size_t)channels) {
+        snprintf(j->message, sizeof j->message, "unexpected layout after conversion (%d channels)", channels);
+        return -1;
+    }
+    a->row = texres__alloc(j->ctx, rowbytes);
+    if (!a->row || alpha_reducer_init(j->ctx, &a->red, (int)w, (int)h, a->shift, j->name) != TEXRES_OK) {
+        j->out_of_memory = true;
+        return -1;
+    }
+    for (png_uint_32 y = 0; y < h; y++) {
+        png_read_row(j->png, a->row, NULL);
+        alpha_reduce_row(&a->red, (int)y, a->row, channels, channels - 1);
+    }
+    png_read_end(j->png, NULL);
+    return 0;
+}
+
+/* Reduces the alpha of fully decoded pixels (interlaced PNG, EXR). */
+static texres_result alpha_from_pixels(texres_context *ctx, const texres__pixels *px, int shift, const char *name,
+                                       alpha_reducer *red)
+{
+    texres_result r = alpha_reducer_init(ctx, red, px->width, px->height, shift, name);
+    if (r != TEXRES_OK)
+        return r;
+    uint8_t *row = texres__alloc(ctx, (size_t)px->width + 1);
+    if (!row)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for the alpha", name);
+    int ch = px->channels;
+    for (int y = 0; y < px->height; y++) {
+        size_t base = (size_t)y * (size_t)px->width * (size_t)ch;
+        for (int x = 0; x < px->width; x++) {
+            size_t k = base + (size_t)x * (size_t)ch + (size_t)ch - 1;
+            if (px->bytes_per_channel == 1)
+                row[x] = ((const uint8_t *)px->data)[k];
+            else if (px->bytes_per_channel == 2)
+                row[x] = (uint8_t)(((const uint16_t *)px->data)[k] >> 8);
+            else
+                row[x] = (uint8_t)lrintf(fminf(fmaxf(((const float *)px->data)[k], 0), 1) * 255);
+        }
+        alpha_reduce_row(red, y, row, 1, 0);
+    }
+    texres__free(ctx, row);
+    return TEXRES_OK;
+}
+
+texres_result texres__image_decode_alpha(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
+                                         int shift, texres__alpha_pixels *out)
+{
+    if (!ctx)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    if (!name)
+        name = "image";
+    if (!data || !out)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: no data to decode", name);
+    texres__image_info info;
+    texres_result r = texres__image_probe(ctx, data, size, name, &info);
+    if (r != TEXRES_OK)
+        return r;
+    if (info.format == TEXRES__IMAGE_JPEG) {
+        /* JPEG has no alpha: opaque, without decoding a pixel */
+        *out = (texres__alpha_pixels){.src_width = (int)info.width, .src_height = (int)info.height};
+        return TEXRES_OK;
+    }
+    alpha_reducer red = {0};
+    if (info.format == TEXRES__IMAGE_PNG) {
+        png_alpha_job a = {.base = {.ctx = ctx, .name = name, .src = data, .src_size = size}, .shift = shift};
+        png_job *j = &a.base;
+        j->png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, j, png_on_error, png_on_warning, j, png_on_malloc,
+                                          png_on_free);
+        if (j->png)
+            j->info = png_create_info_struct(j->png);
+        if (!j->png || !j->info)
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+        else if (png_read_alpha(&a) != 0) {
+            if (j->out_of_memory)
+                r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+            else if (j->over_limit)
+                r = limit_error(ctx, name, (uint64_t)png_get_image_width(j->png, j->info),
+                                (uint64_t)png_get_image_height(j->png, j->info));
+            else
+                r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: bad PNG: %s", name, j->message);
+        }
+        int w = j->px.width, h = j->px.height;
+        bool interlaced = a.interlaced, opaque = a.opaque;
+        if (j->png)
+            png_destroy_read_struct(&j->png, j->info ? &j->info : NULL, NULL);
+        texres__free(ctx, a.row);
+        red = a.red;
+        if (r == TEXRES_OK && opaque) {
+            *out = (texres__alpha_pixels){.src_width = w, .src_height = h};
+            return TEXRES_OK;
+        }
+        if (r != TEXRES_OK || !interlaced)
+            goto done;
+    }
+    /* Everything else (interlaced PNG, EXR): the full decode, then the alpha. */
+    texres__pixels px = {0};
+    r = texres__image_decode(ctx, data, size, name, &px);
+    if (r == TEXRES_OK && !(px.channels == 2 || px.channels == 4)) {
+        *out = (texres__alpha_pixels){.src_width = px.width, .src_height = px.height};
+        texres__pixels_free(ctx, &px);
+        return TEXRES_OK;
+    }
+    if (r == TEXRES_OK)
+        r = alpha_from_pixels(ctx, &px, shift, name, &red);
+    texres__pixels_free(ctx, &px);
+done:
+    texres__free(ctx, red.sums);
+    if (r != TEXRES_OK) {
+        texres__free(ctx, red.out);
+        return r;
+    }
+    *out = (texres__alpha_pixels){.width = red.out_width, .height = red.out_height, .src_width = red.width,
+                                  .src_height = red.height, .alpha = red.out};
+    return TEXRES_OK;
 }
 
 /* ------------------------------------------------------------------ entry */

@@ -53,6 +53,24 @@ texres_result texres__image_encode_png(texres_context *ctx, const texres__pixels
 texres_result texres__image_encode_jpeg(texres_context *ctx, const texres__pixels *px, int quality, bool full_chroma,
                                         const char *name, uint8_t **out_data, size_t *out_size);
 
+/* The alpha channel of an image alone, box-averaged over blocks of
+ * 2^shift x 2^shift texels (edge blocks average what they hold), for alpha
+ * masks: width/height are the reduced size (ceil(W/2^shift) x
+ * ceil(H/2^shift)), alpha is width*height bytes, top row first, allocated
+ * through ctx (free with texres__free). Non-interlaced PNG is read row by
+ * row (no full-size buffer); JPEG and PNG without an alpha channel or tRNS
+ * give alpha == NULL (opaque) without decoding a pixel; anything else is
+ * decoded whole first. 16-bit alpha keeps its high byte, float alpha is
+ * clamped to [0, 1]. Failures as texres__image_decode. */
+typedef struct texres__alpha_pixels {
+    int width, height;       /* reduced */
+    int src_width, src_height; /* the image's own */
+    uint8_t *alpha;          /* NULL: opaque everywhere */
+} texres__alpha_pixels;
+
+texres_result texres__image_decode_alpha(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
+                                         int shift, texres__alpha_pixels *out);
+
 /* OpenEXR (exr.c): decoded to float RGBA (linear, as stored); encoded from
  * float pixels as half RGBA (or RGB), ZIP-compressed. */
 texres_result texres__exr_decode(texres_context *ctx, const uint8_t *data, size_t size, const char *name,

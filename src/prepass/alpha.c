@@ -1,6 +1,8 @@
 /* Alpha masks for the pre-pass: the base colour alpha of every alphaMode
- * MASK material, decoded once per texture at its original resolution so a
- * ray can go on through the cut-out parts (leaves, grilles). */
+ * MASK material, so a ray can go on through the cut-out parts (leaves,
+ * grilles). Each mask is decoded once, alpha only and box-reduced while it
+ * is read, to the finest size the pre-pass can tell apart (see
+ * texres__alpha_shift); the reduction never depends on the thread count. */
 #include "prepass.h"
 #include "../image/decode.h"
 
@@ -21,20 +23,37 @@ static bool texture_masked(const texres_scene *scene, int t)
     return false;
 }
 
-static texres_result decode_texture(texres_context *ctx, const texres__texture *t, texres__pixels *px)
+static texres_result decode_texture(texres_context *ctx, const texres__texture *t, int shift,
+                                    texres__alpha_pixels *out)
 {
+    const char *name = t->name ? t->name : "image";
     if (t->encoded)
-        return texres__image_decode(ctx, t->encoded, t->encoded_size, t->name ? t->name : "image", px);
+        return texres__image_decode_alpha(ctx, t->encoded, t->encoded_size, name, shift, out);
     const char *path = t->path ? t->path : t->uri;
     if (!path)
-        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: no pixels to read the alpha mask from",
-                             t->name ? t->name : "texture");
-    return texres__image_decode_file(ctx, path, px);
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: no pixels to read the alpha mask from", name);
+    uint8_t *data;
+    size_t size;
+    texres_result r = texres__read_file(ctx, path, &data, &size);
+    if (r != TEXRES_OK)
+        return r;
+    r = texres__image_decode_alpha(ctx, data, size, path, shift, out);
+    texres__free(ctx, data);
+    return r;
+}
+
+int texres__alpha_shift(int width, int height, int side)
+{
+    int big = width > height ? width : height, k = 0;
+    while (k < 16 && (big >> (k + 1)) >= side && (big >> (k + 1)) > 0)
+        k++;
+    return k;
 }
 
 typedef struct mask_job {
     texres_scene *scene;
     texres__alpha_map *maps;
+    int side;                     /* the pre-pass's longest side */
     int *textures;                /* the masked textures to decode */
     texres_result *results;
     char (*errors)[TEXRES__ERROR_MAX];
@@ -56,40 +75,25 @@ static void decode_mask(void *user, int index, int worker)
         return;
     }
     int t = job->textures[index];
-    texres__pixels px = {0};
-    r = decode_texture(ctx, &job->scene->textures[t], &px);
-    size_t n = (size_t)px.width * (size_t)px.height;
-    uint8_t *a = r == TEXRES_OK ? texres__alloc(ctx, n ? n : 1) : NULL;
-    if (r == TEXRES_OK && !a)
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "alpha mask: out of memory");
-    if (r == TEXRES_OK) {
-        bool has_alpha = px.channels == 2 || px.channels == 4;
-        for (size_t i = 0; i < n; i++) {
-            size_t k = i * (size_t)px.channels + (size_t)px.channels - 1;
-            if (!has_alpha)
-                a[i] = 255;
-            else if (px.bytes_per_channel == 1)
-                a[i] = ((const uint8_t *)px.data)[k];
-            else if (px.bytes_per_channel == 2)
-                a[i] = (uint8_t)(((const uint16_t *)px.data)[k] >> 8);
-            else
-                a[i] = (uint8_t)lrintf(fminf(fmaxf(((const float *)px.data)[k], 0), 1) * 255);
-        }
-        job->maps[t] = (texres__alpha_map){.width = px.width, .height = px.height, .alpha = a};
-    } else {
+    const texres__texture *tex = &job->scene->textures[t];
+    int shift = texres__alpha_shift(tex->desc.width, tex->desc.height, job->side);
+    texres__alpha_pixels ap = {0};
+    r = decode_texture(ctx, tex, shift, &ap);
+    if (r == TEXRES_OK)
+        job->maps[t] = (texres__alpha_map){.width = ap.src_width, .height = ap.src_height,
+                                           .shift = shift, .stride = ap.width, .alpha = ap.alpha};
+    else
         snprintf(job->errors[index], TEXRES__ERROR_MAX, "%s", ctx->error);
-    }
     job->results[index] = r;
-    texres__pixels_free(ctx, &px);
     texres_context_release(ctx);
 }
 
-texres_result texres__alpha_maps_create(texres_scene *scene, texres__alpha_map **out_maps)
+texres_result texres__alpha_maps_create(texres_scene *scene, int side, texres__alpha_map **out_maps)
 {
     texres_context *ctx = scene->ctx;
     size_t nt = scene->texture_count;
     texres__alpha_map *maps = texres__calloc(ctx, nt + 1, sizeof *maps);
-    mask_job job = {.scene = scene, .maps = maps};
+    mask_job job = {.scene = scene, .maps = maps, .side = side};
     job.textures = texres__calloc(ctx, nt + 1, sizeof *job.textures);
     job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
     job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
@@ -140,9 +144,10 @@ float texres__alpha_at(const texres__alpha_map *m, float u, float v)
 {
     if (!m->alpha)
         return 1;
+    /* the texel of the original (width x height) image, then its block */
     float fu = u - floorf(u), fv = v - floorf(v);
     int x = (int)(fu * (float)m->width), y = (int)(fv * (float)m->height);
     x = x < 0 ? 0 : x >= m->width ? m->width - 1 : x;
     y = y < 0 ? 0 : y >= m->height ? m->height - 1 : y;
-    return m->alpha[(size_t)y * (size_t)m->width + (size_t)x] * (1.0f / 255.0f);
+    return m->alpha[(size_t)(y >> m->shift) * (size_t)m->stride + (size_t)(x >> m->shift)] * (1.0f / 255.0f);
 }

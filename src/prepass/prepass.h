@@ -66,6 +66,7 @@ typedef struct texres__prepass_options {
 typedef struct texres__prepass_stats {
     uint64_t primary_rays, rays, hits;
     uint64_t specular_rays;       /* rays spawned by reflection or refraction */
+    double setup_ms;              /* set-up done inside run (alpha masks sized for the view) */
 } texres__prepass_stats;
 
 /* Specular transport of a ray and its differentials (Igehy 1999; pbrt-v4's
@@ -92,17 +93,26 @@ typedef struct texres__prepass_backend {
 
 extern const texres__prepass_backend texres__prepass_raytrace;
 
-/* Alpha of MASK materials' base colour textures, decoded once at their
- * original resolution (alpha.c). maps[t] is empty for textures no MASK
- * material uses as base colour. */
+/* Alpha of MASK materials' base colour textures (alpha.c), decoded once
+ * per view size: box-reduced by 2^shift per axis (texres__alpha_shift), so
+ * a cut-out contour moves by less than one block (docs/estimate.md gives
+ * the bound in pixels). maps[t] has alpha == NULL (opaque) for textures no
+ * MASK material uses as base colour and for images without alpha. */
 typedef struct texres__alpha_map {
-    int width, height;
-    uint8_t *alpha;               /* width*height, top row first */
+    int width, height;            /* the original image's */
+    int shift;                    /* blocks of 2^shift x 2^shift texels */
+    int stride;                   /* blocks per row */
+    uint8_t *alpha;               /* stride * ceil(height / 2^shift), top row first */
 } texres__alpha_map;
 
-texres_result texres__alpha_maps_create(texres_scene *scene, texres__alpha_map **out_maps);
+/* side: the pre-pass's longest side in pixels. */
+texres_result texres__alpha_maps_create(texres_scene *scene, int side, texres__alpha_map **out_maps);
 void texres__alpha_maps_release(texres_scene *scene, texres__alpha_map *maps);
-/* Alpha in [0, 1] at (u, v), nearest texel, repeating. */
+/* The reduction for a width x height mask seen by a pre-pass of longest
+ * side `side`: the largest k with max(width, height) / 2^k >= side (0 when
+ * the image is no larger than the pre-pass). */
+int texres__alpha_shift(int width, int height, int side);
+/* Alpha in [0, 1] at (u, v), nearest block, repeating. */
 float texres__alpha_at(const texres__alpha_map *m, float u, float v);
 
 /* Fills setup from a public view: camera choice, framing, pre-pass size. */

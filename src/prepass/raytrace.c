@@ -14,7 +14,8 @@
 typedef struct rt_state {
     texres_scene *scene;
     texres__rt_scene rt;
-    texres__alpha_map *alpha; /* per texture, for MASK materials */
+    texres__alpha_map *alpha; /* per texture, for MASK materials; made by the first run */
+    int alpha_side;           /* the pre-pass side the masks were reduced for */
     struct rt_filter *filters; /* per mesh: what the alpha-mask filter needs */
 } rt_state;
 
@@ -78,8 +79,8 @@ static texres_result rt_create(texres_scene *scene, void **out_state)
     if (!st)
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
     st->scene = scene;
-    texres_result r = texres__alpha_maps_create(scene, &st->alpha);
-    if (r == TEXRES_OK && !(st->filters = texres__calloc(ctx, scene->mesh_count + 1, sizeof *st->filters)))
+    texres_result r = TEXRES_OK;
+    if (!(st->filters = texres__calloc(ctx, scene->mesh_count + 1, sizeof *st->filters)))
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
     if (r == TEXRES_OK)
         r = texres__rt_scene_build(scene, "raytrace", prepare_mesh, st, &st->rt);
@@ -394,11 +395,46 @@ static void trace_tile(void *user, int index, int worker)
     }
 }
 
+/* Alpha masks are reduced to what the pre-pass can resolve, which takes
+ * the view: they are decoded by the first run, and again only when a later
+ * view's pre-pass is large enough to need a finer block (never coarser, so
+ * a run's masks are the finest any earlier view of this state needed). */
+static texres_result ensure_masks(rt_state *st, int side)
+{
+    const texres_scene *scene = st->scene;
+    if (st->alpha) {
+        bool finer = false;
+        for (size_t t = 0; t < scene->texture_count && !finer; t++) {
+            const texres__alpha_map *m = &st->alpha[t];
+            finer = m->alpha && texres__alpha_shift(m->width, m->height, side) < m->shift;
+        }
+        if (!finer) {
+            st->alpha_side = side > st->alpha_side ? side : st->alpha_side;
+            return TEXRES_OK;
+        }
+    }
+    int want = side > st->alpha_side ? side : st->alpha_side;
+    texres__alpha_map *maps;
+    texres_result r = texres__alpha_maps_create(st->scene, want, &maps);
+    if (r != TEXRES_OK)
+        return r;
+    texres__alpha_maps_release(st->scene, st->alpha);
+    st->alpha = maps;
+    st->alpha_side = want;
+    return TEXRES_OK;
+}
+
 static texres_result rt_run(void *state, const texres__view_setup *view, const texres__prepass_options *opts,
                             const texres__sample_sink *sink, texres__prepass_stats *stats)
 {
     rt_state *st = state;
     texres_context *ctx = st->scene->ctx;
+    double t_masks = texres__now_ms();
+    texres_result mr = ensure_masks(st, view->prepass_width > view->prepass_height ? view->prepass_width
+                                                                                 : view->prepass_height);
+    if (mr != TEXRES_OK)
+        return mr;
+    stats->setup_ms += texres__now_ms() - t_masks;
     int ts = opts->tile_size < 4 ? 4 : opts->tile_size > 32 ? 32 : opts->tile_size;
     texres__prepass_options o = *opts;
     o.tile_size = ts;

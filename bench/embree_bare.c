@@ -1,0 +1,389 @@
+/* bench/embree_bare: texres's pre-pass against bare Embree on the same
+ * scene, view and ray count, in one run, with the ratio.
+ *
+ *     embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid]
+ *
+ * Bare Embree: the meshes of the scene as texres loads them, one BLAS per
+ * mesh and one instance per scene instance in a top-level BVH (what a
+ * renderer builds; for a scene of single-use meshes it is one BVH), built
+ * on the same device settings texres uses (threads = the context's), then
+ * one rtcIntersect1 camera ray through the centre of every pre-pass pixel
+ * in 32x32 tiles on the same thread pool, nothing else: no differentials,
+ * no shading, no alpha, no continuation rays.
+ *
+ * texres: texres_estimate_run with pre-pass scale 1 on the same view, and
+ * the raytrace backend alone (create + run into a counting sink) to split
+ * set-up from tracing.
+ *
+ * Inputs: every shared glTF scene (Showroom included) with its default view
+ * (camera 0, or the bounds framed), 960x540 and 1920x1080; with --grid also
+ * StainedGlassLamp instanced n x n (n = 8, 16: 2.2 M and 9 M triangles),
+ * seen close, at 960x540. Each configuration: one warm-up round, then N
+ * rounds (default 7) of bare, backend and estimate interleaved so they share
+ * the machine's noise; medians are printed, and the ratios of medians. */
+#include "texres/texres.h"
+
+#include "../src/prepass/prepass.h"
+
+#include "bench.h"
+
+#include <embree3/rtcore.h>
+#include <math.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- bare Embree */
+
+typedef struct bare {
+    RTCDevice device;
+    RTCScene top;
+    RTCScene *blas;
+    size_t count;
+} bare;
+
+static void bare_release(bare *b)
+{
+    if (b->top)
+        rtcReleaseScene(b->top);
+    for (size_t i = 0; b->blas && i < b->count; i++)
+        if (b->blas[i])
+            rtcReleaseScene(b->blas[i]);
+    free(b->blas);
+    if (b->device)
+        rtcReleaseDevice(b->device);
+    memset(b, 0, sizeof *b);
+}
+
+static int bare_build(texres_scene *scene, bare *b)
+{
+    char config[64];
+    snprintf(config, sizeof config, "threads=%d", texres_context_threads(scene->ctx));
+    memset(b, 0, sizeof *b);
+    b->device = rtcNewDevice(config);
+    b->count = scene->mesh_count;
+    b->blas = calloc(b->count + 1, sizeof *b->blas);
+    if (!b->device || !b->blas)
+        return -1;
+    for (size_t i = 0; i < scene->mesh_count; i++) {
+        const texres__mesh *m = &scene->meshes[i];
+        if (!m->triangle_count)
+            continue;
+        RTCScene s = rtcNewScene(b->device);
+        RTCGeometry g = rtcNewGeometry(b->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, m->positions, 0,
+                                   3 * sizeof(float), m->vertex_count);
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m->indices, 0, 3 * sizeof(uint32_t),
+                                   m->triangle_count);
+        rtcCommitGeometry(g);
+        rtcAttachGeometry(s, g);
+        rtcReleaseGeometry(g);
+        rtcCommitScene(s);
+        b->blas[i] = s;
+    }
+    b->top = rtcNewScene(b->device);
+    for (size_t i = 0; i < scene->instance_count; i++) {
+        const texres__instance *in = &scene->instances[i];
+        if (!b->blas[in->mesh])
+            continue;
+        RTCGeometry g = rtcNewGeometry(b->device, RTC_GEOMETRY_TYPE_INSTANCE);
+        rtcSetGeometryInstancedScene(g, b->blas[in->mesh]);
+        rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, in->transform);
+        rtcCommitGeometry(g);
+        rtcAttachGeometry(b->top, g);
+        rtcReleaseGeometry(g);
+    }
+    rtcCommitScene(b->top);
+    return rtcGetDeviceError(b->device) == RTC_ERROR_NONE ? 0 : -1;
+}
+
+typedef struct bare_job {
+    const bare *b;
+    const texres__view_setup *v;
+    int tiles_x;
+    atomic_uint_fast64_t hits;
+} bare_job;
+
+static void bare_tile(void *user, int index, int worker)
+{
+    (void)worker;
+    bare_job *job = user;
+    const texres__view_setup *v = job->v;
+    int x0 = (index % job->tiles_x) * 32, y0 = (index / job->tiles_x) * 32;
+    int x1 = x0 + 32 < v->prepass_width ? x0 + 32 : v->prepass_width;
+    int y1 = y0 + 32 < v->prepass_height ? y0 + 32 : v->prepass_height;
+    double sx = (double)v->render_width / v->prepass_width, sy = (double)v->render_height / v->prepass_height;
+    struct RTCIntersectContext ictx;
+    rtcInitIntersectContext(&ictx);
+    uint64_t hits = 0;
+    for (int y = y0; y < y1; y++)
+        for (int x = x0; x < x1; x++) {
+            float fx = (float)((x + 0.5) * sx), fy = (float)((y + 0.5) * sy);
+            struct RTCRayHit rh;
+            memset(&rh, 0, sizeof rh);
+            rh.ray.org_x = v->eye.x, rh.ray.org_y = v->eye.y, rh.ray.org_z = v->eye.z;
+            rh.ray.dir_x = v->dir00.x + fx * v->dx.x + fy * v->dy.x;
+            rh.ray.dir_y = v->dir00.y + fx * v->dx.y + fy * v->dy.y;
+            rh.ray.dir_z = v->dir00.z + fx * v->dx.z + fy * v->dy.z;
+            rh.ray.tfar = INFINITY;
+            rh.ray.mask = 0xFFFFFFFFu;
+            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+            rtcIntersect1(job->b->top, &ictx, &rh);
+            hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        }
+    atomic_fetch_add(&job->hits, hits);
+}
+
+typedef struct timing {
+    double setup_ms, trace_ms, total_ms;
+    uint64_t rays, hits;
+} timing;
+
+static int bare_run(texres_scene *scene, const texres__view_setup *v, timing *out)
+{
+    bare b;
+    double t0 = bench_now_ms();
+    int rc = bare_build(scene, &b);
+    double t1 = bench_now_ms();
+    bare_job job = {.b = &b, .v = v, .tiles_x = (v->prepass_width + 31) / 32};
+    atomic_init(&job.hits, 0);
+    if (rc == 0)
+        texres__parallel_for(scene->ctx, job.tiles_x * ((v->prepass_height + 31) / 32), bare_tile, &job, NULL);
+    double t2 = bench_now_ms();
+    bare_release(&b);
+    *out = (timing){.setup_ms = t1 - t0, .trace_ms = t2 - t1, .total_ms = t2 - t0,
+                    .rays = (uint64_t)v->prepass_width * (uint64_t)v->prepass_height, .hits = atomic_load(&job.hits)};
+    return rc;
+}
+
+/* ---- texres: the raytrace backend alone, into a sink that only counts */
+
+static bool count_sample(void *user, int worker, const texres__sample *s)
+{
+    (void)s;
+    ((uint64_t *)user)[worker * 8]++; /* a cache line per worker */
+    return true;
+}
+
+/* The pre-pass options texres_estimate_run uses by default. */
+static int default_prepass_options(texres_scene *scene, texres__prepass_options *out)
+{
+    texres_estimate_options eo = {.prepass_scale = 0.125f};
+    texres_estimate *est;
+    if (texres_estimate_run(scene, NULL, 0, &eo, &est) != TEXRES_OK)
+        return -1;
+    texres_estimate_stats es;
+    texres_estimate_get_stats(est, &es);
+    texres_estimate_release(est);
+    *out = (texres__prepass_options){.max_layers = es.options.max_layers,
+                                     .tile_size = es.options.tile_size,
+                                     .specular_depth = es.options.specular_depth,
+                                     .mirror_roughness = es.options.mirror_roughness,
+                                     .glossy_roughness = es.options.glossy_roughness};
+    return 0;
+}
+
+static int backend_run(texres_scene *scene, const texres__view_setup *v, const texres__prepass_options *popts,
+                       timing *out)
+{
+    const texres__prepass_backend *be = &texres__prepass_raytrace;
+    uint64_t counts[64 * 8] = {0};
+    texres__sample_sink sink = {.emit = count_sample, .user = counts};
+    texres__prepass_options po = *popts;
+    texres__prepass_stats ps = {0};
+    void *state = NULL;
+    double t0 = bench_now_ms();
+    texres_result r = be->create(scene, &state);
+    double t1 = bench_now_ms();
+    if (r == TEXRES_OK)
+        r = be->run(state, v, &po, &sink, &ps);
+    double t2 = bench_now_ms();
+    be->release(state);
+    *out = (timing){.setup_ms = t1 - t0 + ps.setup_ms, .trace_ms = t2 - t1 - ps.setup_ms, .total_ms = t2 - t0,
+                    .rays = ps.rays, .hits = ps.hits};
+    return r == TEXRES_OK ? 0 : -1;
+}
+
+static int estimate_run(texres_scene *scene, const texres_view *view, timing *out)
+{
+    texres_estimate_options o = {.prepass_scale = 1};
+    texres_estimate *est;
+    double t0 = bench_now_ms();
+    if (texres_estimate_run(scene, view, 1, &o, &est) != TEXRES_OK)
+        return -1;
+    double t1 = bench_now_ms();
+    texres_estimate_stats st;
+    texres_estimate_get_stats(est, &st);
+    texres_estimate_release(est);
+    *out = (timing){.setup_ms = st.build_ms, .trace_ms = st.prepass_ms - st.build_ms, .total_ms = st.prepass_ms,
+                    .rays = st.rays, .hits = st.hits};
+    (void)t0, (void)t1;
+    return 0;
+}
+
+/* ---- the table */
+
+static double med(double *v, int n) { return bench_median(v, n); }
+
+static int measure(const char *name, texres_scene *scene, const texres_view *view, int runs)
+{
+    texres__view_setup vs;
+    texres__prepass_options po;
+    if (texres__view_resolve(scene, view, 1.0f, &vs) != TEXRES_OK || default_prepass_options(scene, &po) != 0)
+        return -1;
+    double bs[64], bt[64], btot[64], xs[64], xt[64], xtot[64], es[64], etot[64];
+    timing b = {0}, x = {0}, e = {0};
+    for (int r = -1; r < runs; r++) {
+        if (bare_run(scene, &vs, &b) != 0 || backend_run(scene, &vs, &po, &x) != 0 || estimate_run(scene, view, &e) != 0)
+            return -1;
+        if (r < 0)
+            continue;
+        bs[r] = b.setup_ms, bt[r] = b.trace_ms, btot[r] = b.total_ms;
+        xs[r] = x.setup_ms, xt[r] = x.trace_ms, xtot[r] = x.total_ms;
+        es[r] = e.setup_ms, etot[r] = e.total_ms;
+    }
+    texres_scene_stats ss;
+    texres_scene_get_stats(scene, &ss);
+    double mbs = med(bs, runs), mbt = med(bt, runs), mbtot = med(btot, runs);
+    double mxs = med(xs, runs), mxt = med(xt, runs), mxtot = med(xtot, runs);
+    double mes = med(es, runs), metot = med(etot, runs);
+    double bare_mrays = (double)b.rays / (mbt * 1e3), x_mrays = (double)x.rays / (mxt * 1e3);
+    /* the estimate's trace: its pre-pass less the backend's set-up (BVH in
+     * build_ms, masks measured by the backend run) */
+    double e_trace = metot - mxs;
+    double e_mrays = (double)e.rays / (e_trace * 1e3);
+    (void)mes;
+    printf("| %s | %dx%d | %llu | %llu / %llu | %.1f + %.1f = %.1f | %.2f | %.1f + %.1f = %.1f | %.2f | %.1f | %.2f | "
+           "**%.2f** | %.2f |\n",
+           name, vs.prepass_width, vs.prepass_height, (unsigned long long)ss.triangles, (unsigned long long)b.rays,
+           (unsigned long long)e.rays, mbs, mbt, mbtot, bare_mrays, mxs, mxt, mxtot, x_mrays, metot, e_mrays,
+           metot / mbtot, bare_mrays / e_mrays);
+    fflush(stdout);
+    return 0;
+}
+
+/* Adds grid copies of every instance so the scene has n*n times the triangles. */
+static int instance_grid(texres_scene *scene, int n)
+{
+    texres_scene_stats st;
+    texres_scene_get_stats(scene, &st);
+    float size = 0;
+    for (int k = 0; k < 3; k++)
+        size = fmaxf(size, st.bounds_max[k] - st.bounds_min[k]);
+    float step = size * 1.1f;
+    int base = st.instances;
+    for (int gz = 0; gz < n; gz++)
+        for (int gx = 0; gx < n; gx++) {
+            if (!gx && !gz)
+                continue;
+            for (int i = 0; i < base; i++) {
+                int mesh;
+                float xf[16];
+                texres_scene_get_instance(scene, i, &mesh, xf);
+                xf[12] += gx * step;
+                xf[14] -= gz * step;
+                if (texres_scene_add_instance(scene, mesh, xf, NULL) != TEXRES_OK)
+                    return -1;
+            }
+        }
+    return 0;
+}
+
+/* The close view of bench/prepass: the scene (its first copy) fills the frame. */
+static texres_view close_view(const float bmin[3], const float bmax[3], int w, int h)
+{
+    float c[3], ext = 0;
+    for (int k = 0; k < 3; k++) {
+        c[k] = 0.5f * (bmin[k] + bmax[k]);
+        ext = fmaxf(ext, bmax[k] - bmin[k]);
+    }
+    float d = 0.35f * ext;
+    texres_view v = {.width = w, .height = h, .kind = TEXRES_VIEW_LOOKAT};
+    v.lookat = (texres_camera_desc){.position = {c[0], c[1] + 0.3f * d, c[2] + d}, .target = {c[0], c[1], c[2]}};
+    return v;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid]\n");
+        return 2;
+    }
+    const char *shared = argv[1], *only = NULL;
+    int runs = 7;
+    bool grid = false;
+    for (int i = 2; i < argc; i++) {
+        if (!strcmp(argv[i], "--runs") && i + 1 < argc)
+            runs = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--only") && i + 1 < argc)
+            only = argv[++i];
+        else if (!strcmp(argv[i], "--grid"))
+            grid = true;
+    }
+    if (runs < 1 || runs > 64)
+        runs = 7;
+    static const char *const files[] = {
+        "DamagedHelmet/glTF/DamagedHelmet.gltf",
+        "FlightHelmet512/glTF/FlightHelmet.gltf",
+        "StainedGlassLamp/glTF/StainedGlassLamp.gltf",
+        "ToyCar/glTF/ToyCar.gltf",
+        "GlassVaseFlowers/glTF/GlassVaseFlowers.gltf",
+        "GlassHurricaneCandleHolder/glTF/GlassHurricaneCandleHolder.gltf",
+        "GlassBrokenWindow/glTF/GlassBrokenWindow.gltf",
+        "SheenChair/glTF/SheenChair.gltf",
+        "Showroom/Showroom.gltf",
+    };
+    static const int sizes[2][2] = {{960, 540}, {1920, 1080}};
+    texres_context *ctx;
+    if (texres_context_create(NULL, &ctx) != TEXRES_OK)
+        return 1;
+    printf("# bare Embree against the texres pre-pass: %d threads, pre-pass scale 1, median of %d runs after 1 "
+           "warm-up\n\n",
+           texres_context_threads(ctx), runs);
+    printf("| scene | pre-pass | triangles | rays bare / texres | bare build + trace = ms | bare Mrays/s | "
+           "backend set-up + trace = ms | backend Mrays/s | estimate pre-pass ms | estimate Mrays/s | "
+           "time ratio | Mrays/s ratio |\n");
+    printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for (size_t f = 0; f < sizeof files / sizeof *files; f++) {
+        char path[4096], name[256];
+        snprintf(path, sizeof path, "%s/scenes/%s", shared, files[f]);
+        snprintf(name, sizeof name, "%s", files[f]);
+        *strchr(name, '/') = 0;
+        if (only && strcmp(only, name))
+            continue;
+        texres_scene *scene;
+        if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK) {
+            fprintf(stderr, "texres: %s\n", texres_context_error(ctx));
+            continue;
+        }
+        for (int s = 0; s < 2; s++) {
+            texres_view view = {.width = sizes[s][0], .height = sizes[s][1]};
+            if (measure(name, scene, &view, runs) != 0)
+                fprintf(stderr, "texres: %s: %s\n", name, texres_context_error(ctx));
+        }
+        texres_scene_release(scene);
+    }
+    if (grid)
+        for (int n = 8; n <= 16; n *= 2) {
+            char path[4096], name[64];
+            snprintf(path, sizeof path, "%s/scenes/%s", shared, files[2]);
+            texres_scene *scene;
+            if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK)
+                return fprintf(stderr, "texres: %s\n", texres_context_error(ctx)), 1;
+            texres_scene_stats st;
+            texres_scene_get_stats(scene, &st);
+            if (instance_grid(scene, n) != 0)
+                return fprintf(stderr, "texres: %s\n", texres_context_error(ctx)), 1;
+            snprintf(name, sizeof name, "StainedGlassLamp %dx%d close", n, n);
+            for (int s = 0; s < 2; s++) {
+                texres_view view = close_view(st.bounds_min, st.bounds_max, sizes[s][0], sizes[s][1]);
+                if (measure(name, scene, &view, runs) != 0)
+                    fprintf(stderr, "texres: %s: %s\n", name, texres_context_error(ctx));
+            }
+            texres_scene_release(scene);
+        }
+    texres_context_release(ctx);
+    return 0;
+}
