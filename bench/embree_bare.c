@@ -138,6 +138,7 @@ static void bare_tile(void *user, int index, int worker)
 
 typedef struct timing {
     double setup_ms, trace_ms, total_ms;
+    double masks_ms;              /* of setup_ms: alpha masks (texres backend) */
     uint64_t rays, hits;
 } timing;
 
@@ -202,7 +203,7 @@ static int backend_run(texres_scene *scene, const texres__view_setup *v, const t
     double t2 = bench_now_ms();
     be->release(state);
     *out = (timing){.setup_ms = t1 - t0 + ps.setup_ms, .trace_ms = t2 - t1 - ps.setup_ms, .total_ms = t2 - t0,
-                    .rays = ps.rays, .hits = ps.hits};
+                    .masks_ms = ps.setup_ms, .rays = ps.rays, .hits = ps.hits};
     return r == TEXRES_OK ? 0 : -1;
 }
 
@@ -233,7 +234,7 @@ static int measure(const char *name, texres_scene *scene, const texres_view *vie
     texres__prepass_options po;
     if (texres__view_resolve(scene, view, 1.0f, &vs) != TEXRES_OK || default_prepass_options(scene, &po) != 0)
         return -1;
-    double bs[64], bt[64], btot[64], xs[64], xt[64], xtot[64], es[64], etot[64];
+    double bs[64], bt[64], btot[64], xs[64], xm[64], xt[64], xtot[64], es[64], etot[64];
     timing b = {0}, x = {0}, e = {0};
     for (int r = -1; r < runs; r++) {
         if (bare_run(scene, &vs, &b) != 0 || backend_run(scene, &vs, &po, &x) != 0 || estimate_run(scene, view, &e) != 0)
@@ -241,12 +242,13 @@ static int measure(const char *name, texres_scene *scene, const texres_view *vie
         if (r < 0)
             continue;
         bs[r] = b.setup_ms, bt[r] = b.trace_ms, btot[r] = b.total_ms;
-        xs[r] = x.setup_ms, xt[r] = x.trace_ms, xtot[r] = x.total_ms;
+        xs[r] = x.setup_ms, xm[r] = x.masks_ms, xt[r] = x.trace_ms, xtot[r] = x.total_ms;
         es[r] = e.setup_ms, etot[r] = e.total_ms;
     }
     texres_scene_stats ss;
     texres_scene_get_stats(scene, &ss);
     double mbs = med(bs, runs), mbt = med(bt, runs), mbtot = med(btot, runs);
+    double mxm = med(xm, runs);
     double mxs = med(xs, runs), mxt = med(xt, runs), mxtot = med(xtot, runs);
     double mes = med(es, runs), metot = med(etot, runs);
     double bare_mrays = (double)b.rays / (mbt * 1e3), x_mrays = (double)x.rays / (mxt * 1e3);
@@ -255,10 +257,10 @@ static int measure(const char *name, texres_scene *scene, const texres_view *vie
     double e_trace = metot - mxs;
     double e_mrays = (double)e.rays / (e_trace * 1e3);
     (void)mes;
-    printf("| %s | %dx%d | %llu | %llu / %llu | %.1f + %.1f = %.1f | %.2f | %.1f + %.1f = %.1f | %.2f | %.1f | %.2f | "
-           "**%.2f** | %.2f |\n",
+    printf("| %s | %dx%d | %llu | %llu / %llu | %.1f + %.1f = %.1f | %.2f | %.1f (%.1f) + %.1f = %.1f | %.2f | %.1f | "
+           "%.2f | **%.2f** | %.2f |\n",
            name, vs.prepass_width, vs.prepass_height, (unsigned long long)ss.triangles, (unsigned long long)b.rays,
-           (unsigned long long)e.rays, mbs, mbt, mbtot, bare_mrays, mxs, mxt, mxtot, x_mrays, metot, e_mrays,
+           (unsigned long long)e.rays, mbs, mbt, mbtot, bare_mrays, mxs, mxm, mxt, mxtot, x_mrays, metot, e_mrays,
            metot / mbtot, bare_mrays / e_mrays);
     fflush(stdout);
     return 0;
@@ -343,7 +345,7 @@ int main(int argc, char **argv)
            "warm-up\n\n",
            texres_context_threads(ctx), runs);
     printf("| scene | pre-pass | triangles | rays bare / texres | bare build + trace = ms | bare Mrays/s | "
-           "backend set-up + trace = ms | backend Mrays/s | estimate pre-pass ms | estimate Mrays/s | "
+           "backend set-up (masks) + trace = ms | backend Mrays/s | estimate pre-pass ms | estimate Mrays/s | "
            "time ratio | Mrays/s ratio |\n");
     printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (size_t f = 0; f < sizeof files / sizeof *files; f++) {

@@ -132,7 +132,60 @@ static void obj_matches_gltf(void)
     CHECK_REL(dens[1][1], dens[0][1], 0.02);
 }
 
+/* Real scenes with alpha masks, instances and glass give identical results
+ * on 1, 2 and 3 threads: the meshes' BVHs are built side by side and the
+ * masks decoded side by side, and neither may change a sample. Showroom at
+ * its camera, StainedGlassLamp framed, both at pre-pass scale 1 (masks
+ * reduced once) and the default 0.25. */
+static void threads_identical(void)
+{
+    const char *files[2] = {"Showroom/Showroom.gltf", "StainedGlassLamp/glTF/StainedGlassLamp.gltf"};
+    const float scales[2] = {1, 0.25f};
+    for (int f = 0; f < 2; f++)
+        for (int s = 0; s < 2; s++) {
+            texres_texture_result first[128];
+            int count = 0;
+            for (int threads = 1; threads <= 3; threads++) {
+                char path[4096];
+                snprintf(path, sizeof path, "%s/scenes/%s", test_shared_dir(), files[f]);
+                texres_context_options co = {.threads = threads};
+                texres_context *ctx;
+                REQUIRE(texres_context_create(&co, &ctx) == TEXRES_OK);
+                texres_scene *scene = NULL;
+                REQUIRE(texres_scene_load(ctx, path, NULL, &scene) == TEXRES_OK);
+                texres_view v = {.width = 960, .height = 540};
+                texres_estimate_options o = {.prepass_scale = scales[s]};
+                texres_estimate *est = NULL;
+                REQUIRE(texres_estimate_run(scene, &v, 1, &o, &est) == TEXRES_OK);
+                int n = texres_estimate_texture_count(est);
+                REQUIRE(n <= 128);
+                if (threads == 1)
+                    count = n;
+                CHECK_EQ_INT(n, count);
+                int differ = 0;
+                for (int t = 0; t < n && t < count; t++) {
+                    texres_texture_result r;
+                    texres_estimate_get(est, t, &r);
+                    if (threads == 1) {
+                        first[t] = r;
+                        continue;
+                    }
+                    differ += r.samples != first[t].samples || r.density[0] != first[t].density[0] ||
+                              r.density[1] != first[t].density[1] || r.chosen[0] != first[t].chosen[0] ||
+                              r.chosen[1] != first[t].chosen[1];
+                }
+                if (differ)
+                    fprintf(stderr, "%s scale %g: %d textures differ on %d threads\n", files[f], (double)scales[s],
+                            differ, threads);
+                CHECK_EQ_INT(differ, 0);
+                texres_estimate_release(est);
+                texres_scene_release(scene);
+                texres_context_release(ctx);
+            }
+        }
+}
+
 TEST_MAIN(TEST_CASE(damaged_helmet), TEST_CASE(flight_helmet), TEST_CASE(glass_broken_window),
           TEST_CASE(glass_hurricane), TEST_CASE(glass_vase_flowers), TEST_CASE(sheen_chair),
           TEST_CASE(stained_glass_lamp), TEST_CASE(toy_car_cameras), TEST_CASE(obj_damaged_helmet),
-          TEST_CASE(obj_stained_glass_lamp), TEST_CASE(obj_matches_gltf))
+          TEST_CASE(obj_stained_glass_lamp), TEST_CASE(obj_matches_gltf), TEST_CASE(threads_identical))

@@ -72,6 +72,10 @@ static void prepare_mesh(void *user, RTCGeometry g, size_t mesh)
     rtcSetGeometryIntersectFilterFunction(g, mask_filter);
 }
 
+#ifndef TEXRES__PREPASS_BUILD_QUALITY
+#define TEXRES__PREPASS_BUILD_QUALITY RTC_BUILD_QUALITY_MEDIUM
+#endif
+
 static texres_result rt_create(texres_scene *scene, void **out_state)
 {
     texres_context *ctx = scene->ctx;
@@ -83,7 +87,7 @@ static texres_result rt_create(texres_scene *scene, void **out_state)
     if (!(st->filters = texres__calloc(ctx, scene->mesh_count + 1, sizeof *st->filters)))
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
     if (r == TEXRES_OK)
-        r = texres__rt_scene_build(scene, "raytrace", prepare_mesh, st, &st->rt);
+        r = texres__rt_scene_build(scene, "raytrace", TEXRES__PREPASS_BUILD_QUALITY, prepare_mesh, st, &st->rt);
     if (r != TEXRES_OK) {
         rt_release(st);
         return r;

@@ -4,6 +4,7 @@
 #include "rtscene.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static void device_error(void *user, enum RTCError code, const char *str)
@@ -18,8 +19,60 @@ static texres_result failed(texres_context *ctx, RTCDevice device, const char *w
                          "%s: embree failed to %s (error %d)", who, what, (int)e);
 }
 
-texres_result texres__rt_scene_build(texres_scene *scene, const char *who, texres__rt_geometry_fn prepare, void *user,
-                                     texres__rt_scene *out)
+typedef struct blas_job {
+    texres_scene *scene;
+    texres__rt_scene *out;
+    texres__rt_geometry_fn prepare;
+    void *user;
+    enum RTCBuildQuality quality;
+    int *order;                   /* meshes with triangles, largest first */
+    int *failed;                  /* per mesh: 1 when Embree could not make it */
+} blas_job;
+
+/* Builds one mesh's BVH. Meshes are independent: they are built side by side
+ * (Embree's API allows commits of distinct scenes from several threads), and
+ * each commit may still spread over Embree's own workers. */
+static void build_blas(void *user, int index, int worker)
+{
+    (void)worker;
+    blas_job *job = user;
+    int i = job->order[index];
+    texres__mesh *m = &job->scene->meshes[i];
+    RTCDevice device = job->out->device;
+    RTCScene s = rtcNewScene(device);
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    if (!s || !g) {
+        if (s)
+            rtcReleaseScene(s);
+        if (g)
+            rtcReleaseGeometry(g);
+        job->failed[i] = 1;
+        return;
+    }
+    rtcSetSceneBuildQuality(s, job->quality);
+    rtcSetGeometryBuildQuality(g, job->quality);
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, m->positions, 0, 3 * sizeof(float),
+                               m->vertex_count);
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m->indices, 0, 3 * sizeof(uint32_t),
+                               m->triangle_count);
+    if (job->prepare)
+        job->prepare(job->user, g, (size_t)i);
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(s, g, 0);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(s);
+    job->out->mesh_scenes[i] = s;
+}
+
+/* Sort key: triangles in the high 32 bits (descending via complement), mesh in the low. */
+static int by_key(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return (x > y) - (x < y);
+}
+
+texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum RTCBuildQuality quality,
+                                     texres__rt_geometry_fn prepare, void *user, texres__rt_scene *out)
 {
     texres_context *ctx = scene->ctx;
     memset(out, 0, sizeof *out);
@@ -32,33 +85,37 @@ texres_result texres__rt_scene_build(texres_scene *scene, const char *who, texre
     out->mesh_count = scene->mesh_count;
     out->mesh_scenes = texres__calloc(ctx, scene->mesh_count + 1, sizeof *out->mesh_scenes);
     out->normal_matrices = texres__calloc(ctx, 9 * scene->instance_count + 1, sizeof(float));
-    if (!out->mesh_scenes || !out->normal_matrices)
+    blas_job job = {.scene = scene, .out = out, .prepare = prepare, .user = user, .quality = quality};
+    job.order = texres__calloc(ctx, scene->mesh_count + 1, sizeof *job.order);
+    job.failed = texres__calloc(ctx, scene->mesh_count + 1, sizeof *job.failed);
+    if (!out->mesh_scenes || !out->normal_matrices || !job.order || !job.failed) {
+        texres__free(ctx, job.order);
+        texres__free(ctx, job.failed);
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", who);
-    for (size_t i = 0; i < scene->mesh_count; i++) {
-        texres__mesh *m = &scene->meshes[i];
-        if (!m->triangle_count)
-            continue;
-        RTCScene s = rtcNewScene(out->device);
-        RTCGeometry g = rtcNewGeometry(out->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-        if (!s || !g) {
-            if (s)
-                rtcReleaseScene(s);
-            if (g)
-                rtcReleaseGeometry(g);
-            return failed(ctx, out->device, who, "create a mesh");
-        }
-        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, m->positions, 0,
-                                   3 * sizeof(float), m->vertex_count);
-        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m->indices, 0,
-                                   3 * sizeof(uint32_t), m->triangle_count);
-        if (prepare)
-            prepare(user, g, i);
-        rtcCommitGeometry(g);
-        rtcAttachGeometryByID(s, g, 0);
-        rtcReleaseGeometry(g);
-        rtcCommitScene(s);
-        out->mesh_scenes[i] = s;
     }
+    int count = 0;
+    uint64_t *keys = texres__calloc(ctx, scene->mesh_count + 1, sizeof *keys);
+    if (!keys) {
+        texres__free(ctx, job.order);
+        texres__free(ctx, job.failed);
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", who);
+    }
+    for (size_t i = 0; i < scene->mesh_count; i++)
+        if (scene->meshes[i].triangle_count)
+            keys[count++] = (uint64_t)(UINT32_MAX - scene->meshes[i].triangle_count) << 32 | (uint64_t)i;
+    /* largest first, so the last builds to start are the short ones */
+    qsort(keys, (size_t)count, sizeof *keys, by_key);
+    for (int k = 0; k < count; k++)
+        job.order[k] = (int)(keys[k] & UINT32_MAX);
+    texres__free(ctx, keys);
+    texres__parallel_for(ctx, count, build_blas, &job, NULL);
+    bool mesh_failed = false;
+    for (int k = 0; k < count; k++)
+        mesh_failed |= job.failed[job.order[k]] != 0;
+    texres__free(ctx, job.order);
+    texres__free(ctx, job.failed);
+    if (mesh_failed)
+        return failed(ctx, out->device, who, "create a mesh");
     out->top = rtcNewScene(out->device);
     if (!out->top)
         return failed(ctx, out->device, who, "create the scene");

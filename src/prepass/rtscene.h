@@ -21,11 +21,15 @@ typedef struct texres__rt_scene {
  * user data or filter functions. */
 typedef void (*texres__rt_geometry_fn)(void *user, RTCGeometry geometry, size_t mesh);
 
-/* Builds out for scene on the context's threads; who names the caller in
- * error messages ("raytrace", "render"). prepare may be NULL. On failure
- * out holds what was made: release it either way. */
-texres_result texres__rt_scene_build(texres_scene *scene, const char *who, texres__rt_geometry_fn prepare, void *user,
-                                     texres__rt_scene *out);
+/* Builds out for scene on the context's threads: the meshes' BVHs side by
+ * side (prepare is called on worker threads, once per mesh, and may be
+ * NULL), then the instances'. quality: Embree's build quality for the
+ * meshes (LOW: a fast Morton build, for a few rays per triangle; MEDIUM:
+ * Embree's default SAH build). who names the caller in error messages
+ * ("raytrace", "render"). On failure out holds what was made: release it
+ * either way. */
+texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum RTCBuildQuality quality,
+                                     texres__rt_geometry_fn prepare, void *user, texres__rt_scene *out);
 void texres__rt_scene_release(texres_context *ctx, texres__rt_scene *rs);
 
 #endif
