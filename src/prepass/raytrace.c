@@ -72,8 +72,12 @@ static void prepare_mesh(void *user, RTCGeometry g, size_t mesh)
     rtcSetGeometryIntersectFilterFunction(g, mask_filter);
 }
 
+/* A pre-pass traces a few rays per triangle, so the BVH build is a large part
+ * of its cost: Embree's LOW quality (a Morton build) builds several times
+ * faster than its default SAH build and traces these rays nearly as fast
+ * (bench/README.md, bench/embree_bare). */
 #ifndef TEXRES__PREPASS_BUILD_QUALITY
-#define TEXRES__PREPASS_BUILD_QUALITY RTC_BUILD_QUALITY_MEDIUM
+#define TEXRES__PREPASS_BUILD_QUALITY RTC_BUILD_QUALITY_LOW
 #endif
 
 static texres_result rt_create(texres_scene *scene, void **out_state)
