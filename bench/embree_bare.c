@@ -11,9 +11,14 @@
  * in 32x32 tiles on the same thread pool, nothing else: no differentials,
  * no shading, no alpha, no continuation rays.
  *
- * texres: texres_estimate_run with pre-pass scale 1 on the same view, and
- * the raytrace backend alone (create + run into a counting sink) to split
- * set-up from tracing.
+ * texres: the raytrace backend alone (create + run into a sink that only
+ * counts), to split its BVH build, alpha-mask decoding and tracing; and
+ * texres_estimate_run with pre-pass scale 1 on the same view, cold (the
+ * scene's kept alpha masks dropped first, as in a fresh process) and warm
+ * (run again on the same scene: masks kept, BVH built again). The time
+ * ratios are estimate pre-pass ms (set-up included) over bare build +
+ * trace; the Mrays/s ratio is bare over the warm estimate's rays per
+ * second of pre-pass less BVH build (the reduction is in it).
  *
  * Inputs: every shared glTF scene (Showroom included) with its default view
  * (camera 0, or the bounds framed), 960x540 and 1920x1080; with --grid also
@@ -234,34 +239,37 @@ static int measure(const char *name, texres_scene *scene, const texres_view *vie
     texres__prepass_options po;
     if (texres__view_resolve(scene, view, 1.0f, &vs) != TEXRES_OK || default_prepass_options(scene, &po) != 0)
         return -1;
-    double bs[64], bt[64], btot[64], xs[64], xm[64], xt[64], xtot[64], es[64], etot[64];
-    timing b = {0}, x = {0}, e = {0};
+    enum { BS, BT, BTOT, XS, XM, XT, ECOLD, EWARM, EBUILD, NCOL };
+    double col[NCOL][64];
+    timing b = {0}, x = {0}, e = {0}, w = {0};
     for (int r = -1; r < runs; r++) {
-        if (bare_run(scene, &vs, &b) != 0 || backend_run(scene, &vs, &po, &x) != 0 || estimate_run(scene, view, &e) != 0)
+        /* cold: the scene's kept alpha masks dropped first, as in a fresh process */
+        texres__alpha_cache_clear(scene);
+        if (bare_run(scene, &vs, &b) != 0 || backend_run(scene, &vs, &po, &x) != 0)
+            return -1;
+        texres__alpha_cache_clear(scene);
+        if (estimate_run(scene, view, &e) != 0 || estimate_run(scene, view, &w) != 0)
             return -1;
         if (r < 0)
             continue;
-        bs[r] = b.setup_ms, bt[r] = b.trace_ms, btot[r] = b.total_ms;
-        xs[r] = x.setup_ms, xm[r] = x.masks_ms, xt[r] = x.trace_ms, xtot[r] = x.total_ms;
-        es[r] = e.setup_ms, etot[r] = e.total_ms;
+        col[BS][r] = b.setup_ms, col[BT][r] = b.trace_ms, col[BTOT][r] = b.total_ms;
+        col[XS][r] = x.setup_ms - x.masks_ms, col[XM][r] = x.masks_ms, col[XT][r] = x.trace_ms;
+        col[ECOLD][r] = e.total_ms, col[EWARM][r] = w.total_ms, col[EBUILD][r] = w.setup_ms;
     }
+    double m[NCOL];
+    for (int c = 0; c < NCOL; c++)
+        m[c] = med(col[c], runs);
     texres_scene_stats ss;
     texres_scene_get_stats(scene, &ss);
-    double mbs = med(bs, runs), mbt = med(bt, runs), mbtot = med(btot, runs);
-    double mxm = med(xm, runs);
-    double mxs = med(xs, runs), mxt = med(xt, runs), mxtot = med(xtot, runs);
-    double mes = med(es, runs), metot = med(etot, runs);
-    double bare_mrays = (double)b.rays / (mbt * 1e3), x_mrays = (double)x.rays / (mxt * 1e3);
-    /* the estimate's trace: its pre-pass less the backend's set-up (BVH in
-     * build_ms, masks measured by the backend run) */
-    double e_trace = metot - mxs;
-    double e_mrays = (double)e.rays / (e_trace * 1e3);
-    (void)mes;
-    printf("| %s | %dx%d | %llu | %llu / %llu | %.1f + %.1f = %.1f | %.2f | %.1f (%.1f) + %.1f = %.1f | %.2f | %.1f | "
-           "%.2f | **%.2f** | %.2f |\n",
+    double bare_mrays = (double)b.rays / (m[BT] * 1e3), x_mrays = (double)x.rays / (m[XT] * 1e3);
+    /* the estimate's trace: a warm pre-pass less its BVH build (the masks
+     * are kept), so the reduction into the estimate's sink is in it */
+    double e_mrays = (double)e.rays / ((m[EWARM] - m[EBUILD]) * 1e3);
+    printf("| %s | %dx%d | %llu | %llu / %llu | %.1f + %.1f = %.1f | %.1f | %.1f + %.1f + %.1f | %.1f | %.1f | %.1f | "
+           "%.1f | **%.2f** | **%.2f** | %.2f |\n",
            name, vs.prepass_width, vs.prepass_height, (unsigned long long)ss.triangles, (unsigned long long)b.rays,
-           (unsigned long long)e.rays, mbs, mbt, mbtot, bare_mrays, mxs, mxm, mxt, mxtot, x_mrays, metot, e_mrays,
-           metot / mbtot, bare_mrays / e_mrays);
+           (unsigned long long)e.rays, m[BS], m[BT], m[BTOT], bare_mrays, m[XS], m[XM], m[XT], x_mrays, m[ECOLD],
+           m[EWARM], e_mrays, m[ECOLD] / m[BTOT], m[EWARM] / m[BTOT], bare_mrays / e_mrays);
     fflush(stdout);
     return 0;
 }
@@ -345,9 +353,9 @@ int main(int argc, char **argv)
            "warm-up\n\n",
            texres_context_threads(ctx), runs);
     printf("| scene | pre-pass | triangles | rays bare / texres | bare build + trace = ms | bare Mrays/s | "
-           "backend set-up (masks) + trace = ms | backend Mrays/s | estimate pre-pass ms | estimate Mrays/s | "
-           "time ratio | Mrays/s ratio |\n");
-    printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+           "texres BVH + masks + trace ms | texres Mrays/s | estimate pre-pass ms, cold | warm | estimate Mrays/s | "
+           "time ratio cold | warm | Mrays/s ratio |\n");
+    printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (size_t f = 0; f < sizeof files / sizeof *files; f++) {
         char path[4096], name[256];
         snprintf(path, sizeof path, "%s/scenes/%s", shared, files[f]);

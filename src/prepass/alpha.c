@@ -59,6 +59,12 @@ typedef struct mask_job {
     char (*errors)[TEXRES__ERROR_MAX];
 } mask_job;
 
+static texres__alpha_map map_of(const texres__mask_cache *c)
+{
+    return (texres__alpha_map){.width = c->width, .height = c->height, .shift = c->shift, .stride = c->stride,
+                               .alpha = c->alpha};
+}
+
 /* Decodes one mask. Runs on a worker: it uses a context of its own so that
  * error messages of concurrent decodes do not mix. */
 static void decode_mask(void *user, int index, int worker)
@@ -75,15 +81,19 @@ static void decode_mask(void *user, int index, int worker)
         return;
     }
     int t = job->textures[index];
-    const texres__texture *tex = &job->scene->textures[t];
+    texres__texture *tex = &job->scene->textures[t];
     int shift = texres__alpha_shift(tex->desc.width, tex->desc.height, job->side);
     texres__alpha_pixels ap = {0};
     r = decode_texture(ctx, tex, shift, &ap);
-    if (r == TEXRES_OK)
-        job->maps[t] = (texres__alpha_map){.width = ap.src_width, .height = ap.src_height,
-                                           .shift = shift, .stride = ap.width, .alpha = ap.alpha};
-    else
+    if (r == TEXRES_OK) {
+        /* workers write distinct textures' caches */
+        texres__free(ctx, tex->mask.alpha);
+        tex->mask = (texres__mask_cache){.kept = true, .shift = shift, .width = ap.src_width,
+                                         .height = ap.src_height, .stride = ap.width, .alpha = ap.alpha};
+        job->maps[t] = map_of(&tex->mask);
+    } else {
         snprintf(job->errors[index], TEXRES__ERROR_MAX, "%s", ctx->error);
+    }
     job->results[index] = r;
     texres_context_release(ctx);
 }
@@ -105,9 +115,16 @@ texres_result texres__alpha_maps_create(texres_scene *scene, int side, texres__a
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "alpha masks: out of memory");
     }
     int count = 0;
-    for (size_t t = 0; t < nt; t++)
-        if (scene->textures[t].desc.source == TEXRES_SOURCE_IMAGE && texture_masked(scene, (int)t))
+    for (size_t t = 0; t < nt; t++) {
+        const texres__texture *tex = &scene->textures[t];
+        if (tex->desc.source != TEXRES_SOURCE_IMAGE || !texture_masked(scene, (int)t))
+            continue;
+        /* kept from an earlier estimate at the same reduction: the same bytes */
+        if (tex->mask.kept && tex->mask.shift == texres__alpha_shift(tex->desc.width, tex->desc.height, side))
+            maps[t] = map_of(&tex->mask);
+        else
             job.textures[count++] = (int)t;
+    }
     /* Masks are independent images: decode them side by side. */
     texres__parallel_for(ctx, count, decode_mask, &job, NULL);
     texres_result r = TEXRES_OK;
@@ -133,11 +150,15 @@ texres_result texres__alpha_maps_create(texres_scene *scene, int side, texres__a
 
 void texres__alpha_maps_release(texres_scene *scene, texres__alpha_map *maps)
 {
-    if (!maps)
-        return;
-    for (size_t t = 0; t < scene->texture_count; t++)
-        texres__free(scene->ctx, maps[t].alpha);
-    texres__free(scene->ctx, maps);
+    texres__free(scene->ctx, maps); /* the pixels belong to the scene's cache */
+}
+
+void texres__alpha_cache_clear(texres_scene *scene)
+{
+    for (size_t t = 0; t < scene->texture_count; t++) {
+        texres__free(scene->ctx, scene->textures[t].mask.alpha);
+        memset(&scene->textures[t].mask, 0, sizeof scene->textures[t].mask);
+    }
 }
 
 float texres__alpha_at(const texres__alpha_map *m, float u, float v)

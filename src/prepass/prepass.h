@@ -105,9 +105,15 @@ typedef struct texres__alpha_map {
     uint8_t *alpha;               /* stride * ceil(height / 2^shift), top row first */
 } texres__alpha_map;
 
-/* side: the pre-pass's longest side in pixels. */
+/* side: the pre-pass's longest side in pixels. The pixels live in the
+ * scene's per-texture cache (texres__mask_cache), so a later estimate at
+ * the same reduction decodes nothing; a mask needed at another reduction is
+ * decoded again and replaces the kept one. The maps stay valid until the
+ * next create or the scene's release; release frees only the array. */
 texres_result texres__alpha_maps_create(texres_scene *scene, int side, texres__alpha_map **out_maps);
 void texres__alpha_maps_release(texres_scene *scene, texres__alpha_map *maps);
+/* Drops the scene's kept masks (benchmarks: a cold scene). */
+void texres__alpha_cache_clear(texres_scene *scene);
 /* The reduction for a width x height mask seen by a pre-pass of longest
  * side `side`: the largest k with max(width, height) / 2^k >= side (0 when
  * the image is no larger than the pre-pass). */

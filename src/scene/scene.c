@@ -113,6 +113,7 @@ void texres_scene_release(texres_scene *s)
         texres__texture_free_params(ctx, &s->textures[i]);
         texres__free(ctx, s->textures[i].path);
         texres__free(ctx, s->textures[i].encoded);
+        texres__free(ctx, s->textures[i].mask.alpha);
     }
     for (size_t i = 0; i < s->material_count; i++)
         texres__free(ctx, s->materials[i].name);

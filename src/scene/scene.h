@@ -7,6 +7,15 @@
 
 #include "../core/core.h"
 
+/* An alpha mask the pre-pass decoded from a texture (prepass/alpha.c), kept
+ * with the scene so that later estimates at the same reduction need not
+ * decode it again: a texture never changes once added. */
+typedef struct texres__mask_cache {
+    bool kept;                    /* holds the decode at `shift` (alpha NULL: opaque) */
+    int shift, width, height, stride;
+    uint8_t *alpha;
+} texres__mask_cache;
+
 typedef struct texres__texture {
     texres_texture_desc desc;     /* strings point into the owned copies below */
     char *name, *uri, *command;
@@ -20,6 +29,7 @@ typedef struct texres__texture {
     char *path;
     uint8_t *encoded;
     size_t encoded_size;
+    texres__mask_cache mask;
 } texres__texture;
 
 typedef struct texres__material {
