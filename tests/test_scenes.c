@@ -185,7 +185,45 @@ static void threads_identical(void)
         }
 }
 
+/* Alpha masks kept with the scene change nothing: estimates at pre-pass
+ * scales 1, 0.25, 1, 0.25 on one StainedGlassLamp scene (masks decoded at
+ * one reduction, then another, then again) match a fresh scene's. */
+static void masks_kept_identical(void)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/scenes/StainedGlassLamp/glTF/StainedGlassLamp.gltf", test_shared_dir());
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    texres_scene *kept = NULL;
+    REQUIRE(texres_scene_load(ctx, path, NULL, &kept) == TEXRES_OK);
+    const float scales[4] = {1, 0.25f, 1, 0.25f};
+    for (int i = 0; i < 4; i++) {
+        texres_scene *fresh = NULL;
+        REQUIRE(texres_scene_load(ctx, path, NULL, &fresh) == TEXRES_OK);
+        texres_view v = {.width = 960, .height = 540};
+        texres_estimate_options o = {.prepass_scale = scales[i]};
+        texres_estimate *a = NULL, *b = NULL;
+        REQUIRE(texres_estimate_run(kept, &v, 1, &o, &a) == TEXRES_OK);
+        REQUIRE(texres_estimate_run(fresh, &v, 1, &o, &b) == TEXRES_OK);
+        int differ = 0, n = texres_estimate_texture_count(a);
+        CHECK_EQ_INT(texres_estimate_texture_count(b), n);
+        for (int t = 0; t < n; t++) {
+            texres_texture_result ra, rb;
+            texres_estimate_get(a, t, &ra);
+            texres_estimate_get(b, t, &rb);
+            differ += ra.samples != rb.samples || ra.density[0] != rb.density[0] || ra.density[1] != rb.density[1];
+        }
+        CHECK_EQ_INT(differ, 0);
+        texres_estimate_release(a);
+        texres_estimate_release(b);
+        texres_scene_release(fresh);
+    }
+    texres_scene_release(kept);
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(damaged_helmet), TEST_CASE(flight_helmet), TEST_CASE(glass_broken_window),
           TEST_CASE(glass_hurricane), TEST_CASE(glass_vase_flowers), TEST_CASE(sheen_chair),
           TEST_CASE(stained_glass_lamp), TEST_CASE(toy_car_cameras), TEST_CASE(obj_damaged_helmet),
-          TEST_CASE(obj_stained_glass_lamp), TEST_CASE(obj_matches_gltf), TEST_CASE(threads_identical))
+          TEST_CASE(obj_stained_glass_lamp), TEST_CASE(obj_matches_gltf), TEST_CASE(threads_identical),
+          TEST_CASE(masks_kept_identical))
