@@ -11,8 +11,10 @@ bool texres__transfer(texres__v3 d, float t, texres__v3 n, texres__v3 dorg, texr
      * dp = o' + t' d' - p = dorg + t' ddir - ((n.dorg + t n.ddir) / n.d') d. */
     double nd = texres__v3_dot(n, d), ndd = texres__v3_dot(n, ddir), ndo = texres__v3_dot(n, dorg);
     double nd1 = nd + ndd;
-    double scale = (double)texres__v3_length(n) * texres__v3_length(texres__v3_add(d, ddir));
-    if (!(fabs(nd1) > 1e-9 * scale))
+    /* |n.d'| > 1e-9 |n| |d'|, squared: no square roots on the per-hit path */
+    texres__v3 d1 = texres__v3_add(d, ddir);
+    double scale2 = (double)texres__v3_dot(n, n) * (double)texres__v3_dot(d1, d1);
+    if (!(nd1 * nd1 > 1e-18 * scale2))
         return false;
     double t1 = ((double)t * nd - ndo) / nd1;
     double k = (ndo + (double)t * ndd) / nd1;

@@ -140,6 +140,14 @@ typedef enum rt_next {
 
 static texres__v3 load3(const float *a, uint32_t i) { return texres__v3_make(a[i * 3], a[i * 3 + 1], a[i * 3 + 2]); }
 
+/* texres__m4_point's arithmetic, inlined: three of these per hit. */
+static inline texres__v3 point_of(const float m[16], const float *a, uint32_t i)
+{
+    float x = a[i * 3], y = a[i * 3 + 1], z = a[i * 3 + 2];
+    return texres__v3_make(m[0] * x + m[4] * y + m[8] * z + m[12], m[1] * x + m[5] * y + m[9] * z + m[13],
+                           m[2] * x + m[6] * y + m[10] * z + m[14]);
+}
+
 /* Whether the base colour alpha at the hit is under the material's cutoff. */
 static bool masked_out(const rt_state *st, const texres__mesh *m, const texres__material *mat, const uint32_t *tri,
                        float bu, float bv)
@@ -175,9 +183,9 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
     *next = RT_STOP;
 
     const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
-    texres__v3 p0 = texres__m4_point(in->transform, load3(m->positions, tri[0]));
-    texres__v3 p1 = texres__m4_point(in->transform, load3(m->positions, tri[1]));
-    texres__v3 p2 = texres__m4_point(in->transform, load3(m->positions, tri[2]));
+    texres__v3 p0 = point_of(in->transform, m->positions, tri[0]);
+    texres__v3 p1 = point_of(in->transform, m->positions, tri[1]);
+    texres__v3 p2 = point_of(in->transform, m->positions, tri[2]);
     texres__v3 ng = texres__v3_cross(texres__v3_sub(p1, p0), texres__v3_sub(p2, p0));
     texres__v3 d = texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z);
     float t = rh->ray.tfar;
