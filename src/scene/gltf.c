@@ -682,11 +682,38 @@ static texres_result read_accessor(gltf *g, int ai, int ncomp, float *outf, uint
     const gl_accessor *a = &g->accessors[ai];
     texres_result r;
     size_t n = (size_t)a->count * (size_t)ncomp;
-    if (outf)
-        memset(outf, 0, n * sizeof *outf);
-    else
-        memset(outu, 0, n * sizeof *outu);
-    if (a->view >= 0) {
+    if (a->view < 0) {
+        if (outf)
+            memset(outf, 0, n * sizeof *outf);
+        else
+            memset(outu, 0, n * sizeof *outu);
+    }
+    const uint16_t one = 1;
+    bool little = *(const uint8_t *)&one == 1;
+    if (a->view >= 0 && little && ((outf && a->ctype == 5126) || (outu && a->ctype == 5125))) {
+        /* the common case, 32-bit floats or indices as stored: copies */
+        const uint8_t *base;
+        if ((r = view_bytes(g, a->view, &base)) != TEXRES_OK)
+            return r;
+        base += a->offset;
+        uint8_t *out = outf ? (uint8_t *)outf : (uint8_t *)outu;
+        size_t row = (size_t)ncomp * 4;
+        if (a->stride == row)
+            memcpy(out, base, n * 4);
+        else
+            for (uint32_t i = 0; i < a->count; i++)
+                memcpy(out + (size_t)i * row, base + (size_t)i * a->stride, row);
+    } else if (a->view >= 0 && outu && a->ctype == 5123) {
+        const uint8_t *base;
+        if ((r = view_bytes(g, a->view, &base)) != TEXRES_OK)
+            return r;
+        base += a->offset;
+        for (uint32_t i = 0; i < a->count; i++) {
+            const uint8_t *e = base + (size_t)i * a->stride;
+            for (int c = 0; c < ncomp; c++)
+                outu[(size_t)i * ncomp + c] = (uint32_t)(e[2 * c] | e[2 * c + 1] << 8);
+        }
+    } else if (a->view >= 0) {
         const uint8_t *base;
         if ((r = view_bytes(g, a->view, &base)) != TEXRES_OK)
             return r;
@@ -746,9 +773,12 @@ static texres_result read_attribute(gltf *g, int ai, int ncomp, uint32_t count, 
     if (a->count != count)
         return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s accessor %d has %u elements, POSITION has %u", what, attr, ai,
                     a->count, count);
-    float *f = texres__calloc(g->ctx, (size_t)count * (size_t)ncomp + 1, sizeof *f);
+    /* read_accessor writes every element: only the padding float needs zeroing */
+    size_t nf = (size_t)count * (size_t)ncomp;
+    float *f = texres__alloc(g->ctx, (nf + 1) * sizeof *f);
     if (!f)
         return oom(g);
+    f[nf] = 0;
     texres_result r = read_accessor(g, ai, ncomp, f, NULL);
     if (r != TEXRES_OK) {
         texres__free(g->ctx, f);
@@ -1124,8 +1154,13 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
                  (unsigned long long)g->ctx->limits.max_triangles);
         goto fail;
     }
-    p.source_indices = texres__calloc(g->ctx, (size_t)ni + 1, sizeof *p.source_indices);
-    p.indices = texres__calloc(g->ctx, (size_t)tris * 3 + 1, sizeof *p.indices);
+    /* every element is written below; the padding one is zeroed */
+    p.source_indices = texres__alloc(g->ctx, ((size_t)ni + 1) * sizeof *p.source_indices);
+    p.indices = texres__alloc(g->ctx, ((size_t)tris * 3 + 1) * sizeof *p.indices);
+    if (p.source_indices)
+        p.source_indices[ni] = 0;
+    if (p.indices)
+        p.indices[tris * 3] = 0;
     if (!p.source_indices || !p.indices) {
         r = oom(g);
         goto fail;

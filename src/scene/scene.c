@@ -291,6 +291,19 @@ texres_result texres_scene_add_material(texres_scene *s, const texres_material_d
     return TEXRES_OK;
 }
 
+/* count elements of size bytes plus one zeroed past the end (Embree's
+ * 16-byte vertex loads read it); the count is left to the caller. */
+static void *alloc_padded(texres_context *ctx, size_t count, size_t size)
+{
+    size_t total;
+    if (!texres__mul_ok(count + 1, size, &total))
+        return NULL;
+    uint8_t *p = texres__alloc(ctx, total);
+    if (p)
+        memset(p + count * size, 0, size);
+    return p;
+}
+
 texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *desc, int *out_id)
 {
     if (!s)
@@ -318,16 +331,17 @@ texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *des
     memset(m, 0, sizeof *m);
     size_t nv = desc->vertex_count;
     m->name = texres__strdup(ctx, desc->name);
-    m->positions = texres__calloc(ctx, nv * 3 + 1, sizeof(float));
-    m->indices = texres__calloc(ctx, (size_t)desc->index_count + 1, sizeof(uint32_t));
+    /* filled by the copies below; only the padding element is zeroed here */
+    m->positions = alloc_padded(ctx, nv * 3, sizeof(float));
+    m->indices = alloc_padded(ctx, (size_t)desc->index_count, sizeof(uint32_t));
     bool ok = m->positions && m->indices && (!desc->name || m->name);
     if (ok && desc->normals) {
-        m->normals = texres__calloc(ctx, nv * 3 + 1, sizeof(float));
+        m->normals = alloc_padded(ctx, nv * 3, sizeof(float));
         ok = m->normals != NULL;
     }
     for (int k = 0; ok && k < TEXRES_MAX_UV_SETS; k++)
         if (desc->uvs[k]) {
-            m->uvs[k] = texres__calloc(ctx, nv * 2 + 1, sizeof(float));
+            m->uvs[k] = alloc_padded(ctx, nv * 2, sizeof(float));
             ok = m->uvs[k] != NULL;
         }
     if (!ok) {
