@@ -17,6 +17,7 @@ find_package(embree 3 REQUIRED)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
 find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(JPEG REQUIRED)
 # The renderer's environment maps: OpenEXR (through its C RGBA interface,
 # ImfCRgbaFile.h) and stb_image (.hdr).
@@ -41,7 +42,7 @@ add_library(texres STATIC ${TEXRES_LIB_SOURCES})
 target_include_directories(texres PUBLIC include PRIVATE src)
 target_compile_options(texres PRIVATE ${TEXRES_WARNINGS})
 target_include_directories(texres PRIVATE ${TEXRES_OPENEXR_INCLUDE})
-target_link_libraries(texres PRIVATE embree PkgConfig::CJSON PkgConfig::ASSIMP PNG::PNG JPEG::JPEG
+target_link_libraries(texres PRIVATE embree PkgConfig::CJSON PkgConfig::ASSIMP PNG::PNG ZLIB::ZLIB JPEG::JPEG
   ${TEXRES_OPENEXR} PkgConfig::STB
   PUBLIC Threads::Threads m)
 

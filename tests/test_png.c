@@ -612,6 +612,46 @@ static void alpha_reduced(void)
     texres_context_release(ctx);
 }
 
+/* The alpha-only reader on real files (every PNG filter type occurs in
+ * them) against libpng's full decode, at full resolution and reduced. */
+static void alpha_shared_files(void)
+{
+    static const char *const files[] = {"StainedGlassLamp/glTF/StainedGlassLamp_grill_basecolor-alpha.png",
+                                        "StainedGlassLamp/glTF/StainedGlassLamp_glass_basecolor-alpha.png",
+                                        "GlassVaseFlowers/glTF/shrub_sorrel_01_color_1k.png"};
+    texres_context *ctx = make_ctx(NULL);
+    REQUIRE(ctx);
+    for (int f = 0; f < 3; f++) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/scenes/%s", test_shared_dir(), files[f]);
+        uint8_t *data;
+        size_t size;
+        REQUIRE(texres__read_file(ctx, path, &data, &size) == TEXRES_OK);
+        texres__pixels full = {0};
+        REQUIRE(texres__image_decode(ctx, data, size, path, &full) == TEXRES_OK);
+        REQUIRE(full.channels == 4 && full.bytes_per_channel == 1);
+        for (int shift = 0; shift <= 3; shift += 3) {
+            texres__alpha_pixels a = {0};
+            REQUIRE(texres__image_decode_alpha(ctx, data, size, path, shift, &a) == TEXRES_OK);
+            REQUIRE(a.alpha);
+            int fs = 1 << shift, bad = 0;
+            for (int by = 0; by < a.height; by++)
+                for (int bx = 0; bx < a.width; bx++) {
+                    uint32_t sum = 0, n = 0;
+                    for (int y = by * fs; y < full.height && y < (by + 1) * fs; y++)
+                        for (int x = bx * fs; x < full.width && x < (bx + 1) * fs; x++, n++)
+                            sum += ((const uint8_t *)full.data)[((size_t)y * full.width + x) * 4 + 3];
+                    bad += a.alpha[(size_t)by * a.width + bx] != (sum + n / 2) / n;
+                }
+            CHECK_EQ_INT(bad, 0);
+            texres__free(ctx, a.alpha);
+        }
+        texres__pixels_free(ctx, &full);
+        texres__free(ctx, data);
+    }
+    texres_context_release(ctx);
+}
+
 /* A truncated RGBA stream is an error, not a partial mask. */
 static void alpha_truncated(void)
 {
@@ -637,4 +677,4 @@ TEST_MAIN(TEST_CASE(roundtrip_gray), TEST_CASE(roundtrip_gray_alpha), TEST_CASE(
           TEST_CASE(roundtrip_rgba), TEST_CASE(write_missing_directory), TEST_CASE(write_bad_arguments),
           TEST_CASE(dimension_limits), TEST_CASE(load_conversions), TEST_CASE(load_errors),
           TEST_CASE(load_shared_file), TEST_CASE(demo_scene), TEST_CASE(demo_scene_cli),
-          TEST_CASE(alpha_reduced), TEST_CASE(alpha_truncated))
+          TEST_CASE(alpha_reduced), TEST_CASE(alpha_truncated), TEST_CASE(alpha_shared_files))

@@ -5,12 +5,14 @@
 #include "decode.h"
 
 #include <png.h>
+#include <zlib.h>
 /* jpeglib.h needs FILE and size_t declared first */
 #include <stdio.h>
 #include <jpeglib.h>
 
 #include <math.h>
 #include <setjmp.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define PNG_ZLIB_LEVEL 3
@@ -670,6 +672,149 @@ static texres_result alpha_from_pixels(texres_context *ctx, const texres__pixels
     return TEXRES_OK;
 }
 
+static uint32_t be32(const uint8_t *p) { return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3]; }
+
+/* zlib's allocations through the context */
+static voidpf z_on_alloc(voidpf user, uInt items, uInt size)
+{
+    size_t n;
+    return texres__mul_ok(items, size, &n) ? texres__alloc(user, n) : NULL;
+}
+static void z_on_free(voidpf user, voidpf p) { texres__free(user, p); }
+
+/* The alpha of a non-interlaced 8- or 16-bit RGBA or gray+alpha PNG, read
+ * without libpng: PNG's filters work on each byte of a pixel apart from the
+ * others (left, up and up-left are the same byte of the neighbouring
+ * pixels, sums mod 256), so the alpha byte (for 16-bit, its high byte) can
+ * be unfiltered alone, skipping three quarters of the unfiltering and every
+ * row copy. The stream is still inflated whole. Checksums (chunk CRCs,
+ * zlib's Adler-32) are not verified: a mask only steers pre-pass rays, and
+ * the bake decodes the same file in full with every check; a malformed
+ * stream still fails. Returns 1 when the image is not of this kind (the
+ * caller takes libpng's path), 0 on success, -1 on a malformed stream. */
+static int png_alpha_direct(texres_context *ctx, const uint8_t *data, size_t size, const char *name, int shift,
+                            alpha_reducer *red, char *message, size_t message_size)
+{
+    if (size < 8 + 25 || memcmp(data + 12, "IHDR", 4) != 0 || be32(data + 8) != 13)
+        return 1;
+    const uint8_t *ih = data + 16;
+    uint32_t w = be32(ih), h = be32(ih + 4);
+    int depth = ih[8], color = ih[9], interlace = ih[12];
+    if (!(color == 4 || color == 6) || !(depth == 8 || depth == 16) || interlace != 0 || ih[10] != 0 || ih[11] != 0 ||
+        !size_ok(ctx, w, h))
+        return 1;
+    int bpp = (color == 6 ? 4 : 2) * (depth / 8), aoff = (color == 6 ? 3 : 1) * (depth / 8);
+    size_t rowbytes = (size_t)w * (size_t)bpp + 1;
+    uint8_t *row = texres__alloc(ctx, rowbytes);
+    uint8_t *alpha = texres__alloc(ctx, 2 * (size_t)w);
+    if (!row || !alpha || alpha_reducer_init(ctx, red, (int)w, (int)h, shift, name) != TEXRES_OK) {
+        texres__free(ctx, row);
+        texres__free(ctx, alpha);
+        snprintf(message, message_size, "out of memory");
+        return -2;
+    }
+    uint8_t *prev = alpha, *cur = alpha + w;
+    memset(prev, 0, w);
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    z.zalloc = z_on_alloc;
+    z.zfree = z_on_free;
+    z.opaque = ctx;
+    int rc = -1;
+    if (inflateInit(&z) != Z_OK) {
+        snprintf(message, message_size, "zlib would not start");
+        goto done;
+    }
+    inflateValidate(&z, 0);
+    size_t pos = 8;
+    bool ended = false;
+    for (uint32_t y = 0; y < h; y++) {
+        z.next_out = row;
+        z.avail_out = (uInt)rowbytes;
+        while (z.avail_out > 0) {
+            while (z.avail_in == 0) { /* the next IDAT's payload */
+                if (ended || pos + 12 > size) {
+                    snprintf(message, message_size, "image data ends early");
+                    goto fail;
+                }
+                uint32_t len = be32(data + pos);
+                const uint8_t *type = data + pos + 4;
+                if (len > size - pos - 12) {
+                    snprintf(message, message_size, "chunk past the end of the file");
+                    goto fail;
+                }
+                if (!memcmp(type, "IDAT", 4)) {
+                    z.next_in = (Bytef *)(data + pos + 8);
+                    z.avail_in = len;
+                } else if (!memcmp(type, "IEND", 4)) {
+                    ended = true;
+                }
+                pos += 12 + (size_t)len;
+            }
+            int zr = inflate(&z, Z_NO_FLUSH);
+            if (zr == Z_STREAM_END && z.avail_out > 0) {
+                snprintf(message, message_size, "image data ends early");
+                goto fail;
+            }
+            if (zr != Z_OK && zr != Z_STREAM_END) {
+                snprintf(message, message_size, "bad image data (%s)", z.msg ? z.msg : "zlib");
+                goto fail;
+            }
+        }
+        int filter = row[0];
+        const uint8_t *raw = row + 1 + aoff;
+        switch (filter) {
+        case 0:
+            for (uint32_t x = 0; x < w; x++)
+                cur[x] = raw[(size_t)x * bpp];
+            break;
+        case 1:
+            cur[0] = raw[0];
+            for (uint32_t x = 1; x < w; x++)
+                cur[x] = (uint8_t)(raw[(size_t)x * bpp] + cur[x - 1]);
+            break;
+        case 2:
+            for (uint32_t x = 0; x < w; x++)
+                cur[x] = (uint8_t)(raw[(size_t)x * bpp] + prev[x]);
+            break;
+        case 3:
+            cur[0] = (uint8_t)(raw[0] + (prev[0] >> 1));
+            for (uint32_t x = 1; x < w; x++)
+                cur[x] = (uint8_t)(raw[(size_t)x * bpp] + ((cur[x - 1] + prev[x]) >> 1));
+            break;
+        case 4:
+            cur[0] = (uint8_t)(raw[0] + prev[0]); /* Paeth with a = c = 0 picks b */
+            for (uint32_t x = 1; x < w; x++) {
+                int a = cur[x - 1], b = prev[x], c = prev[x - 1];
+                int pa = abs(b - c), pb = abs(a - c), pc = abs(a + b - 2 * c);
+                int pr = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+                cur[x] = (uint8_t)(raw[(size_t)x * bpp] + pr);
+            }
+            break;
+        default:
+            snprintf(message, message_size, "bad filter type %d", filter);
+            goto fail;
+        }
+        alpha_reduce_row(red, (int)y, cur, 1, 0);
+        uint8_t *t = prev;
+        prev = cur;
+        cur = t;
+    }
+    rc = 0;
+fail:
+    inflateEnd(&z);
+done:
+    texres__free(ctx, row);
+    texres__free(ctx, alpha);
+    if (rc != 0) {
+        texres__free(ctx, red->sums);
+        texres__free(ctx, red->out);
+        red->sums = NULL;
+        red->out = NULL;
+    }
+    return rc;
+}
+
 texres_result texres__image_decode_alpha(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
                                          int shift, texres__alpha_pixels *out)
 {
@@ -689,6 +834,16 @@ texres_result texres__image_decode_alpha(texres_context *ctx, const uint8_t *dat
         return TEXRES_OK;
     }
     alpha_reducer red = {0};
+    if (info.format == TEXRES__IMAGE_PNG) {
+        char message[128] = "";
+        int d = png_alpha_direct(ctx, data, size, name, shift, &red, message, sizeof message);
+        if (d == -2)
+            return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+        if (d == -1)
+            return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: bad PNG: %s", name, message);
+        if (d == 0)
+            goto done;
+    }
     if (info.format == TEXRES__IMAGE_PNG) {
         png_alpha_job a = {.base = {.ctx = ctx, .name = name, .src = data, .src_size = size}, .shift = shift};
         png_job *j = &a.base;
