@@ -542,15 +542,31 @@ typedef struct alpha_reducer {
 
 static void alpha_reduce_row(alpha_reducer *a, int y, const uint8_t *row, int stride, int offset)
 {
+    int f = 1 << a->shift;
     if (!a->shift) {
         uint8_t *o = a->out + (size_t)y * (size_t)a->width;
-        for (int x = 0; x < a->width; x++)
-            o[x] = row[(size_t)x * (size_t)stride + (size_t)offset];
+        if (stride == 1)
+            memcpy(o, row + offset, (size_t)a->width);
+        else
+            for (int x = 0; x < a->width; x++)
+                o[x] = row[(size_t)x * (size_t)stride + (size_t)offset];
         return;
     }
-    for (int x = 0; x < a->width; x++)
-        a->sums[x >> a->shift] += row[(size_t)x * (size_t)stride + (size_t)offset];
-    int f = 1 << a->shift;
+    if (stride == 1) { /* a block row's bytes are contiguous: sum them per block */
+        const uint8_t *r = row + offset;
+        int full = a->width >> a->shift;
+        for (int ox = 0; ox < full; ox++, r += f) {
+            uint32_t sum = 0;
+            for (int k = 0; k < f; k++)
+                sum += r[k];
+            a->sums[ox] += sum;
+        }
+        for (int x = full << a->shift; x < a->width; x++)
+            a->sums[full] += row[x + offset];
+    } else {
+        for (int x = 0; x < a->width; x++)
+            a->sums[x >> a->shift] += row[(size_t)x * (size_t)stride + (size_t)offset];
+    }
     if ((y & (f - 1)) != f - 1 && y != a->height - 1)
         return;
     int oy = y >> a->shift, bh = y - (oy << a->shift) + 1;
