@@ -183,6 +183,11 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
     *next = RT_STOP;
 
     const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
+    if (!mat || (!mat->uv_set_mask && mat->desc.alpha_mode != TEXRES_ALPHA_BLEND && !(mat->desc.transmission > 0) &&
+                 !(mat->desc.metallic >= 0.9f && mat->desc.roughness < po->glossy_roughness))) {
+        /* nothing to record and nowhere to go: an opaque, untextured stop */
+        return true;
+    }
     texres__v3 p0 = point_of(in->transform, m->positions, tri[0]);
     texres__v3 p1 = point_of(in->transform, m->positions, tri[1]);
     texres__v3 p2 = point_of(in->transform, m->positions, tri[2]);
