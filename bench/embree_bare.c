@@ -1,7 +1,7 @@
 /* bench/embree_bare: texres's pre-pass against bare Embree on the same
  * scene, view and ray count, in one run, with the ratio.
  *
- *     embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid]
+ *     embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid] [--cli TEXRES]
  *
  * Bare Embree: the meshes of the scene as texres loads them, one BLAS per
  * mesh and one instance per scene instance in a top-level BVH (what a
@@ -25,7 +25,11 @@
  * StainedGlassLamp instanced n x n (n = 8, 16: 2.2 M and 9 M triangles),
  * seen close, at 960x540. Each configuration: one warm-up round, then N
  * rounds (default 7) of bare, backend and estimate interleaved so they share
- * the machine's noise; medians are printed, and the ratios of medians. */
+ * the machine's noise; medians are printed, and the ratios of medians.
+ *
+ * With --cli: `TEXRES estimate Showroom.gltf --width 1920 --height 1080
+ * --quiet` (default settings), process start to exit, one warm-up (so the
+ * file cache is warm) and then 4N runs, median, min and max. */
 #include "texres/texres.h"
 
 #include "../src/prepass/prepass.h"
@@ -34,6 +38,8 @@
 
 #include <embree3/rtcore.h>
 #include <math.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -229,6 +235,27 @@ static int estimate_run(texres_scene *scene, const texres_view *view, timing *ou
     return 0;
 }
 
+/* ---- the command line, end to end */
+
+extern char **environ;
+
+static double run_cli(const char *cli, const char *scene)
+{
+    char *argv[] = {(char *)cli, "estimate", (char *)scene, "--width", "1920", "--height", "1080", "--quiet", NULL};
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", 1, 0);
+    pid_t pid;
+    double t0 = bench_now_ms();
+    int rc = posix_spawn(&pid, cli, &fa, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0)
+        return -1;
+    int status;
+    waitpid(pid, &status, 0);
+    return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? bench_now_ms() - t0 : -1;
+}
+
 /* ---- the table */
 
 static double med(double *v, int n) { return bench_median(v, n); }
@@ -321,7 +348,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid]\n");
         return 2;
     }
-    const char *shared = argv[1], *only = NULL;
+    const char *shared = argv[1], *only = NULL, *cli = NULL;
     int runs = 7;
     bool grid = false;
     for (int i = 2; i < argc; i++) {
@@ -331,6 +358,8 @@ int main(int argc, char **argv)
             only = argv[++i];
         else if (!strcmp(argv[i], "--grid"))
             grid = true;
+        else if (!strcmp(argv[i], "--cli") && i + 1 < argc)
+            cli = argv[++i];
     }
     if (runs < 1 || runs > 64)
         runs = 7;
@@ -394,6 +423,25 @@ int main(int argc, char **argv)
             }
             texres_scene_release(scene);
         }
+    if (cli) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/scenes/Showroom/Showroom.gltf", shared);
+        double t[256];
+        int n = 4 * runs;
+        for (int r = -1; r < n; r++) {
+            double ms = run_cli(cli, path);
+            if (ms < 0)
+                return fprintf(stderr, "texres: %s estimate failed\n", cli), 1;
+            if (r >= 0)
+                t[r] = ms;
+        }
+        double lo = t[0], hi = t[0];
+        for (int r = 0; r < n; r++)
+            lo = fmin(lo, t[r]), hi = fmax(hi, t[r]);
+        printf("\n`texres estimate Showroom.gltf --width 1920 --height 1080` (default settings, process start to exit, "
+               "warm file cache): median %.0f ms of %d (min %.0f, max %.0f)\n",
+               bench_median(t, n), n, lo, hi);
+    }
     texres_context_release(ctx);
     return 0;
 }
