@@ -1205,6 +1205,7 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
                 r = oom(g);
                 goto fail;
             }
+            c[(size_t)nu * (size_t)comps[k]] = 0; /* the padding the scene's arrays carry */
             for (uint32_t v = 0; v < nv; v++)
                 if (p.remap[v] != UINT32_MAX)
                     memcpy(c + (size_t)p.remap[v] * comps[k], *arrays[k] + (size_t)v * comps[k],
@@ -1244,11 +1245,16 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
     };
     for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
         md.uvs[k] = p.uvs[k];
-    r = texres_scene_add_mesh(g->scene, &md, out_mesh);
+    r = texres__scene_add_mesh_adopt(g->scene, &md, out_mesh);
     if (r != TEXRES_OK) {
         r = gwrap(g, r, what);
         goto fail;
     }
+    /* the scene owns the arrays now */
+    p.positions = p.normals = NULL;
+    for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+        p.uvs[k] = NULL;
+    p.indices = NULL;
     g->total_triangles += tris;
     g->total_vertices += nv; /* what was read: bounds the work, not only the memory */
 fail:

@@ -304,7 +304,19 @@ static void *alloc_padded(texres_context *ctx, size_t count, size_t size)
     return p;
 }
 
+static texres_result add_mesh(texres_scene *s, const texres_mesh_desc *desc, bool adopt, int *out_id);
+
 texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *desc, int *out_id)
+{
+    return add_mesh(s, desc, false, out_id);
+}
+
+texres_result texres__scene_add_mesh_adopt(texres_scene *s, const texres_mesh_desc *desc, int *out_id)
+{
+    return add_mesh(s, desc, true, out_id);
+}
+
+static texres_result add_mesh(texres_scene *s, const texres_mesh_desc *desc, bool adopt, int *out_id)
 {
     if (!s)
         return TEXRES_ERROR_INVALID_ARGUMENT;
@@ -331,6 +343,20 @@ texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *des
     memset(m, 0, sizeof *m);
     size_t nv = desc->vertex_count;
     m->name = texres__strdup(ctx, desc->name);
+    if (adopt) {
+        /* the loader's arrays, padded as Embree needs: taken, not copied */
+        m->name = texres__strdup(ctx, desc->name);
+        if (desc->name && !m->name) {
+            memset(m, 0, sizeof *m);
+            return OOM(s);
+        }
+        m->positions = (float *)desc->positions;
+        m->indices = (uint32_t *)desc->indices;
+        m->normals = (float *)desc->normals;
+        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+            m->uvs[k] = (float *)desc->uvs[k];
+        goto filled;
+    }
     /* filled by the copies below; only the padding element is zeroed here */
     m->positions = alloc_padded(ctx, nv * 3, sizeof(float));
     m->indices = alloc_padded(ctx, (size_t)desc->index_count, sizeof(uint32_t));
@@ -361,6 +387,7 @@ texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *des
     for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
         if (desc->uvs[k])
             memcpy(m->uvs[k], desc->uvs[k], nv * 2 * sizeof(float));
+filled:
     m->vertex_count = desc->vertex_count;
     m->triangle_count = desc->index_count / 3;
     for (size_t v = 0; v < nv; v++)

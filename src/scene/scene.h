@@ -80,6 +80,11 @@ struct texres_scene {
     size_t light_count, light_cap;
 };
 
+/* texres_scene_add_mesh without the copies, for loaders: on success the
+ * scene takes desc's positions, normals, uvs and indices, which must come
+ * from the scene's context with one zeroed element past the end of each
+ * (Embree's 16-byte vertex loads); on failure the caller keeps them. */
+texres_result texres__scene_add_mesh_adopt(texres_scene *s, const texres_mesh_desc *desc, int *out_id);
 /* Sets the path the scene came from (copied). */
 texres_result texres__scene_set_path(texres_scene *scene, const char *path);
 /* Adds a texture and records where it came from in the source file. */
