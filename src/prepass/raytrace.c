@@ -74,8 +74,9 @@ static void prepare_mesh(void *user, RTCGeometry g, size_t mesh)
 
 /* A pre-pass traces a few rays per triangle, so the BVH build is a large part
  * of its cost: Embree's LOW quality (a Morton build) builds several times
- * faster than its default SAH build and traces these rays nearly as fast
- * (bench/README.md, bench/embree_bare). */
+ * faster than its default SAH build and traces these rays nearly as fast,
+ * and a compact BVH (indices, not vertex copies: Showroom 31 -> ~18 MB)
+ * saves more in page faults than it costs in traversal (bench/README.md). */
 #ifndef TEXRES__PREPASS_BUILD_QUALITY
 #define TEXRES__PREPASS_BUILD_QUALITY RTC_BUILD_QUALITY_LOW
 #endif
@@ -91,7 +92,8 @@ static texres_result rt_create(texres_scene *scene, void **out_state)
     if (!(st->filters = texres__calloc(ctx, scene->mesh_count + 1, sizeof *st->filters)))
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
     if (r == TEXRES_OK)
-        r = texres__rt_scene_build(scene, "raytrace", TEXRES__PREPASS_BUILD_QUALITY, prepare_mesh, st, &st->rt);
+        r = texres__rt_scene_build(scene, "raytrace", TEXRES__PREPASS_BUILD_QUALITY, RTC_SCENE_FLAG_COMPACT,
+                                   prepare_mesh, st, &st->rt);
     if (r != TEXRES_OK) {
         rt_release(st);
         return r;

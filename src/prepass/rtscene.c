@@ -25,6 +25,7 @@ typedef struct blas_job {
     texres__rt_geometry_fn prepare;
     void *user;
     enum RTCBuildQuality quality;
+    enum RTCSceneFlags flags;
     int *order;                   /* meshes with triangles, largest first */
     int *failed;                  /* per mesh: 1 when Embree could not make it */
 } blas_job;
@@ -50,6 +51,7 @@ static void build_blas(void *user, int index, int worker)
         return;
     }
     rtcSetSceneBuildQuality(s, job->quality);
+    rtcSetSceneFlags(s, job->flags);
     rtcSetGeometryBuildQuality(g, job->quality);
     rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, m->positions, 0, 3 * sizeof(float),
                                m->vertex_count);
@@ -72,7 +74,8 @@ static int by_key(const void *a, const void *b)
 }
 
 texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum RTCBuildQuality quality,
-                                     texres__rt_geometry_fn prepare, void *user, texres__rt_scene *out)
+                                     enum RTCSceneFlags flags, texres__rt_geometry_fn prepare, void *user,
+                                     texres__rt_scene *out)
 {
     texres_context *ctx = scene->ctx;
     memset(out, 0, sizeof *out);
@@ -85,7 +88,7 @@ texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum 
     out->mesh_count = scene->mesh_count;
     out->mesh_scenes = texres__calloc(ctx, scene->mesh_count + 1, sizeof *out->mesh_scenes);
     out->normal_matrices = texres__calloc(ctx, 9 * scene->instance_count + 1, sizeof(float));
-    blas_job job = {.scene = scene, .out = out, .prepare = prepare, .user = user, .quality = quality};
+    blas_job job = {.scene = scene, .out = out, .prepare = prepare, .user = user, .quality = quality, .flags = flags};
     job.order = texres__calloc(ctx, scene->mesh_count + 1, sizeof *job.order);
     job.failed = texres__calloc(ctx, scene->mesh_count + 1, sizeof *job.failed);
     if (!out->mesh_scenes || !out->normal_matrices || !job.order || !job.failed) {

@@ -23,13 +23,16 @@ typedef void (*texres__rt_geometry_fn)(void *user, RTCGeometry geometry, size_t 
 
 /* Builds out for scene on the context's threads: the meshes' BVHs side by
  * side (prepare is called on worker threads, once per mesh, and may be
- * NULL), then the instances'. quality: Embree's build quality for the
- * meshes (LOW: a fast Morton build, for a few rays per triangle; MEDIUM:
- * Embree's default SAH build). who names the caller in error messages
+ * NULL), then the instances'. quality and flags: Embree's build quality
+ * and scene flags for the meshes (LOW with RTC_SCENE_FLAG_COMPACT: a fast
+ * Morton build holding indices rather than vertex copies, for a few rays
+ * per triangle; MEDIUM and no flags: Embree's defaults, for many rays).
+ * who names the caller in error messages
  * ("raytrace", "render"). On failure out holds what was made: release it
  * either way. */
 texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum RTCBuildQuality quality,
-                                     texres__rt_geometry_fn prepare, void *user, texres__rt_scene *out);
+                                     enum RTCSceneFlags flags, texres__rt_geometry_fn prepare, void *user,
+                                     texres__rt_scene *out);
 void texres__rt_scene_release(texres_context *ctx, texres__rt_scene *rs);
 
 #endif

@@ -732,7 +732,8 @@ texres_result texres_render_run(texres_scene *scene, const texres_view *view, co
     int w = st.view.render_width, h = st.view.render_height;
     size_t npix = (size_t)w * (size_t)h;
     uint8_t *px = NULL;
-    if ((r = texres__rt_scene_build(scene, "render", RTC_BUILD_QUALITY_MEDIUM, NULL, NULL, &st.rt)) != TEXRES_OK)
+    if ((r = texres__rt_scene_build(scene, "render", RTC_BUILD_QUALITY_MEDIUM, RTC_SCENE_FLAG_NONE, NULL, NULL,
+                                    &st.rt)) != TEXRES_OK)
         goto fail;
     if ((r = texres__texcache_create(scene, &st.opts, &st.tex)) != TEXRES_OK)
         goto fail;
