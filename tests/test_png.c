@@ -652,6 +652,56 @@ static void alpha_shared_files(void)
     texres_context_release(ctx);
 }
 
+/* Hostile bytes: every prefix, and every byte of a small RGBA and
+ * gray+alpha PNG set to a few values, decode to a mask of the right size
+ * or fail cleanly (run under AddressSanitizer by make test-asan). */
+static void alpha_hostile(void)
+{
+    texres_context *ctx = make_ctx(NULL);
+    REQUIRE(ctx);
+    for (int ch = 2; ch <= 4; ch += 2) {
+        texres__pixels px = {.width = 19, .height = 7, .channels = ch, .bytes_per_channel = 1};
+        REQUIRE(texres__pixels_alloc(ctx, &px, "test") == TEXRES_OK);
+        fill_pattern(px.data, 19, 7, ch);
+        uint8_t *png;
+        size_t size;
+        REQUIRE(texres__image_encode_png(ctx, &px, "test", &png, &size) == TEXRES_OK);
+        uint8_t *bad = malloc(size);
+        REQUIRE(bad);
+        int accepted = 0, rejected = 0;
+        static const uint8_t values[] = {0x00, 0x01, 0x7f, 0x80, 0xff};
+        for (size_t i = 0; i <= size; i++)
+            for (int v = -1; v < (int)(sizeof values); v++) {
+                size_t n = v < 0 ? i : size;
+                if (n > size || (v >= 0 && i == size))
+                    continue;
+                memcpy(bad, png, size);
+                if (v >= 0)
+                    bad[i] = values[v];
+                texres__alpha_pixels a = {0};
+                for (int shift = 0; shift <= 2; shift += 2) {
+                    if (texres__image_decode_alpha(ctx, bad, n, "hostile", shift, &a) == TEXRES_OK) {
+                        accepted++;
+                        if (a.alpha) {
+                            CHECK(a.width == ((a.src_width + (1 << shift) - 1) >> shift));
+                            CHECK(a.height == ((a.src_height + (1 << shift) - 1) >> shift));
+                        }
+                        texres__free(ctx, a.alpha);
+                        a.alpha = NULL;
+                    } else {
+                        rejected++;
+                    }
+                }
+            }
+        CHECK(accepted > 0);
+        CHECK(rejected > 0);
+        free(bad);
+        texres__free(ctx, png);
+        texres__pixels_free(ctx, &px);
+    }
+    texres_context_release(ctx);
+}
+
 /* A truncated RGBA stream is an error, not a partial mask. */
 static void alpha_truncated(void)
 {
@@ -677,4 +727,5 @@ TEST_MAIN(TEST_CASE(roundtrip_gray), TEST_CASE(roundtrip_gray_alpha), TEST_CASE(
           TEST_CASE(roundtrip_rgba), TEST_CASE(write_missing_directory), TEST_CASE(write_bad_arguments),
           TEST_CASE(dimension_limits), TEST_CASE(load_conversions), TEST_CASE(load_errors),
           TEST_CASE(load_shared_file), TEST_CASE(demo_scene), TEST_CASE(demo_scene_cli),
-          TEST_CASE(alpha_reduced), TEST_CASE(alpha_truncated), TEST_CASE(alpha_shared_files))
+          TEST_CASE(alpha_reduced), TEST_CASE(alpha_truncated), TEST_CASE(alpha_shared_files),
+          TEST_CASE(alpha_hostile))
