@@ -1,7 +1,7 @@
 /* bench/embree_bare: texres's pre-pass against bare Embree on the same
  * scene, view and ray count, in one run, with the ratio.
  *
- *     embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid] [--cli TEXRES]
+ *     embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid] [--apis] [--cli TEXRES]
  *
  * Bare Embree: the meshes of the scene as texres loads them, one BLAS per
  * mesh and one instance per scene instance in a top-level BVH (what a
@@ -26,6 +26,10 @@
  * seen close, at 960x540. Each configuration: one warm-up round, then N
  * rounds (default 7) of bare, backend and estimate interleaved so they share
  * the machine's noise; medians are printed, and the ratios of medians.
+ *
+ * With --apis: bare Embree's ray APIs against each other (rtcIntersect1 per
+ * ray, rtcIntersect1M per tile as texres does, rtcIntersect16 per 4x4
+ * pixels), trace only, 1920x1080, instead of the main table.
  *
  * With --cli: `TEXRES estimate Showroom.gltf --width 1920 --height 1080
  * --quiet` (default settings), process start to exit, one warm-up (so the
@@ -113,8 +117,65 @@ typedef struct bare_job {
     const bare *b;
     const texres__view_setup *v;
     int tiles_x;
+    int api;                      /* 0: rtcIntersect1 per ray; 1: rtcIntersect1M per tile; 16: rtcIntersect16 */
     atomic_uint_fast64_t hits;
 } bare_job;
+
+static void camera_ray(const texres__view_setup *v, int x, int y, double sx, double sy, struct RTCRayHit *rh)
+{
+    float fx = (float)((x + 0.5) * sx), fy = (float)((y + 0.5) * sy);
+    memset(rh, 0, sizeof *rh);
+    rh->ray.org_x = v->eye.x, rh->ray.org_y = v->eye.y, rh->ray.org_z = v->eye.z;
+    rh->ray.dir_x = v->dir00.x + fx * v->dx.x + fy * v->dy.x;
+    rh->ray.dir_y = v->dir00.y + fx * v->dx.y + fy * v->dy.y;
+    rh->ray.dir_z = v->dir00.z + fx * v->dx.z + fy * v->dy.z;
+    rh->ray.tfar = INFINITY;
+    rh->ray.mask = 0xFFFFFFFFu;
+    rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+}
+
+/* The other ray APIs on the same tile: a stream of the tile's rays, or
+ * packets of 16 (4x4 pixels). */
+static uint64_t bare_tile_batched(const bare_job *job, int x0, int y0, int x1, int y1, double sx, double sy)
+{
+    const texres__view_setup *v = job->v;
+    struct RTCIntersectContext ictx;
+    rtcInitIntersectContext(&ictx);
+    ictx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    uint64_t hits = 0;
+    if (job->api == 1) {
+        static _Thread_local struct RTCRayHit rays[32 * 32];
+        unsigned n = 0;
+        for (int y = y0; y < y1; y++)
+            for (int x = x0; x < x1; x++)
+                camera_ray(v, x, y, sx, sy, &rays[n++]);
+        rtcIntersect1M(job->b->top, &ictx, rays, n, sizeof *rays);
+        for (unsigned i = 0; i < n; i++)
+            hits += rays[i].hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        return hits;
+    }
+    for (int py = y0; py < y1; py += 4)
+        for (int px = x0; px < x1; px += 4) {
+            struct RTCRayHit16 p;
+            _Alignas(64) int valid[16]; /* Embree wants the mask aligned like the packet */
+            for (int k = 0; k < 16; k++) {
+                int x = px + (k & 3), y = py + (k >> 2);
+                struct RTCRayHit rh;
+                camera_ray(v, x < x1 ? x : x1 - 1, y < y1 ? y : y1 - 1, sx, sy, &rh);
+                valid[k] = x < x1 && y < y1 ? -1 : 0;
+                p.ray.org_x[k] = rh.ray.org_x, p.ray.org_y[k] = rh.ray.org_y, p.ray.org_z[k] = rh.ray.org_z;
+                p.ray.dir_x[k] = rh.ray.dir_x, p.ray.dir_y[k] = rh.ray.dir_y, p.ray.dir_z[k] = rh.ray.dir_z;
+                p.ray.tnear[k] = 0, p.ray.tfar[k] = INFINITY, p.ray.time[k] = 0;
+                p.ray.mask[k] = 0xFFFFFFFFu, p.ray.id[k] = 0, p.ray.flags[k] = 0;
+                p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID, p.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+            }
+            rtcIntersect16(valid, job->b->top, &ictx, &p);
+            for (int k = 0; k < 16; k++)
+                hits += valid[k] && p.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+        }
+    return hits;
+}
 
 static void bare_tile(void *user, int index, int worker)
 {
@@ -125,6 +186,10 @@ static void bare_tile(void *user, int index, int worker)
     int x1 = x0 + 32 < v->prepass_width ? x0 + 32 : v->prepass_width;
     int y1 = y0 + 32 < v->prepass_height ? y0 + 32 : v->prepass_height;
     double sx = (double)v->render_width / v->prepass_width, sy = (double)v->render_height / v->prepass_height;
+    if (job->api) {
+        atomic_fetch_add(&job->hits, bare_tile_batched(job, x0, y0, x1, y1, sx, sy));
+        return;
+    }
     struct RTCIntersectContext ictx;
     rtcInitIntersectContext(&ictx);
     uint64_t hits = 0;
@@ -153,13 +218,13 @@ typedef struct timing {
     uint64_t rays, hits;
 } timing;
 
-static int bare_run(texres_scene *scene, const texres__view_setup *v, timing *out)
+static int bare_run(texres_scene *scene, const texres__view_setup *v, int api, timing *out)
 {
     bare b;
     double t0 = bench_now_ms();
     int rc = bare_build(scene, &b);
     double t1 = bench_now_ms();
-    bare_job job = {.b = &b, .v = v, .tiles_x = (v->prepass_width + 31) / 32};
+    bare_job job = {.b = &b, .v = v, .tiles_x = (v->prepass_width + 31) / 32, .api = api};
     atomic_init(&job.hits, 0);
     if (rc == 0)
         texres__parallel_for(scene->ctx, job.tiles_x * ((v->prepass_height + 31) / 32), bare_tile, &job, NULL);
@@ -266,20 +331,21 @@ static int measure(const char *name, texres_scene *scene, const texres_view *vie
     texres__prepass_options po;
     if (texres__view_resolve(scene, view, 1.0f, &vs) != TEXRES_OK || default_prepass_options(scene, &po) != 0)
         return -1;
-    enum { BS, BT, BTOT, XS, XM, XT, ECOLD, EWARM, EBUILD, NCOL };
+    enum { BS, BT, BTOT, BM, XS, XM, XT, ECOLD, EWARM, EBUILD, NCOL };
     double col[NCOL][64];
-    timing b = {0}, x = {0}, e = {0}, w = {0};
+    timing b = {0}, bm = {0}, x = {0}, e = {0}, w = {0};
     for (int r = -1; r < runs; r++) {
         /* cold: the scene's kept alpha masks dropped first, as in a fresh process */
         texres__alpha_cache_clear(scene);
-        if (bare_run(scene, &vs, &b) != 0 || backend_run(scene, &vs, &po, &x) != 0)
+        if (bare_run(scene, &vs, 0, &b) != 0 || bare_run(scene, &vs, 1, &bm) != 0 ||
+            backend_run(scene, &vs, &po, &x) != 0)
             return -1;
         texres__alpha_cache_clear(scene);
         if (estimate_run(scene, view, &e) != 0 || estimate_run(scene, view, &w) != 0)
             return -1;
         if (r < 0)
             continue;
-        col[BS][r] = b.setup_ms, col[BT][r] = b.trace_ms, col[BTOT][r] = b.total_ms;
+        col[BS][r] = b.setup_ms, col[BT][r] = b.trace_ms, col[BTOT][r] = b.total_ms, col[BM][r] = bm.trace_ms;
         col[XS][r] = x.setup_ms - x.masks_ms, col[XM][r] = x.masks_ms, col[XT][r] = x.trace_ms;
         col[ECOLD][r] = e.total_ms, col[EWARM][r] = w.total_ms, col[EBUILD][r] = w.setup_ms;
     }
@@ -288,15 +354,45 @@ static int measure(const char *name, texres_scene *scene, const texres_view *vie
         m[c] = med(col[c], runs);
     texres_scene_stats ss;
     texres_scene_get_stats(scene, &ss);
-    double bare_mrays = (double)b.rays / (m[BT] * 1e3), x_mrays = (double)x.rays / (m[XT] * 1e3);
+    double bare_mrays = (double)b.rays / (m[BT] * 1e3), bare_m_mrays = (double)b.rays / (m[BM] * 1e3);
     /* the estimate's trace: a warm pre-pass less its BVH build (the masks
      * are kept), so the reduction into the estimate's sink is in it */
     double e_mrays = (double)e.rays / ((m[EWARM] - m[EBUILD]) * 1e3);
-    printf("| %s | %dx%d | %llu | %llu / %llu | %.1f + %.1f = %.1f | %.1f | %.1f + %.1f + %.1f | %.1f | %.1f | %.1f | "
-           "%.1f | **%.2f** | **%.2f** | %.2f |\n",
+    printf("| %s | %dx%d | %llu | %llu / %llu | %.1f + %.1f = %.1f | %.1f + %.1f + %.1f | %.1f | %.1f | **%.2f** | "
+           "**%.2f** | %.1f / %.1f / %.1f | **%.2f** | %.2f |\n",
            name, vs.prepass_width, vs.prepass_height, (unsigned long long)ss.triangles, (unsigned long long)b.rays,
-           (unsigned long long)e.rays, m[BS], m[BT], m[BTOT], bare_mrays, m[XS], m[XM], m[XT], x_mrays, m[ECOLD],
-           m[EWARM], e_mrays, m[ECOLD] / m[BTOT], m[EWARM] / m[BTOT], bare_mrays / e_mrays);
+           (unsigned long long)e.rays, m[BS], m[BT], m[BTOT], m[XS], m[XM], m[XT], m[ECOLD], m[EWARM],
+           m[ECOLD] / m[BTOT], m[EWARM] / m[BTOT], bare_mrays, bare_m_mrays, e_mrays, bare_mrays / e_mrays,
+           bare_m_mrays / e_mrays);
+    fflush(stdout);
+    return 0;
+}
+
+/* Bare Embree's ray APIs against each other on one scene and view: trace ms
+ * (build excluded) for rtcIntersect1 per ray, rtcIntersect1M per 32x32 tile
+ * (what texres uses) and rtcIntersect16 per 4x4 pixels. */
+static int measure_apis(const char *name, texres_scene *scene, const texres_view *view, int runs)
+{
+    texres__view_setup vs;
+    if (texres__view_resolve(scene, view, 1.0f, &vs) != TEXRES_OK)
+        return -1;
+    static const int apis[3] = {0, 1, 16};
+    double t[3][64];
+    uint64_t hits[3] = {0};
+    for (int r = -1; r < runs; r++)
+        for (int a = 0; a < 3; a++) {
+            timing b;
+            if (bare_run(scene, &vs, apis[a], &b) != 0)
+                return -1;
+            hits[a] = b.hits;
+            if (r >= 0)
+                t[a][r] = b.trace_ms;
+        }
+    double m[3];
+    for (int a = 0; a < 3; a++)
+        m[a] = med(t[a], runs);
+    printf("| %s | %dx%d | %.1f | %.1f | %.1f | %s |\n", name, vs.prepass_width, vs.prepass_height, m[0], m[1], m[2],
+           hits[0] == hits[1] && hits[1] == hits[2] ? "same" : "DIFFER");
     fflush(stdout);
     return 0;
 }
@@ -349,6 +445,7 @@ int main(int argc, char **argv)
         return 2;
     }
     const char *shared = argv[1], *only = NULL, *cli = NULL;
+    bool apis = false;
     int runs = 7;
     bool grid = false;
     for (int i = 2; i < argc; i++) {
@@ -360,6 +457,8 @@ int main(int argc, char **argv)
             grid = true;
         else if (!strcmp(argv[i], "--cli") && i + 1 < argc)
             cli = argv[++i];
+        else if (!strcmp(argv[i], "--apis"))
+            apis = true;
     }
     if (runs < 1 || runs > 64)
         runs = 7;
@@ -381,11 +480,11 @@ int main(int argc, char **argv)
     printf("# bare Embree against the texres pre-pass: %d threads, pre-pass scale 1, median of %d runs after 1 "
            "warm-up\n\n",
            texres_context_threads(ctx), runs);
-    printf("| scene | pre-pass | triangles | rays bare / texres | bare build + trace = ms | bare Mrays/s | "
-           "texres BVH + masks + trace ms | texres Mrays/s | estimate pre-pass ms, cold | warm | estimate Mrays/s | "
-           "time ratio cold | warm | Mrays/s ratio |\n");
-    printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-    for (size_t f = 0; f < sizeof files / sizeof *files; f++) {
+    printf("| scene | pre-pass | triangles | rays bare / texres | bare build + trace ms | texres BVH + masks + "
+           "trace ms | texres pre-pass ms cold | warm | ratio cold | ratio warm | Mrays/s bare 1 / bare 1M / "
+           "texres | Mrays/s ratio (bare 1) | (bare 1M) |\n");
+    printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for (size_t f = 0; f < sizeof files / sizeof *files && !apis; f++) {
         char path[4096], name[256];
         snprintf(path, sizeof path, "%s/scenes/%s", shared, files[f]);
         snprintf(name, sizeof name, "%s", files[f]);
@@ -423,6 +522,25 @@ int main(int argc, char **argv)
             }
             texres_scene_release(scene);
         }
+    if (apis) {
+        printf("\n| scene | pre-pass | rtcIntersect1 ms | rtcIntersect1M ms | rtcIntersect16 ms | hits |\n");
+        printf("|---|---|---:|---:|---:|---|\n");
+        for (size_t f = 0; f < sizeof files / sizeof *files; f++) {
+            char path[4096], name[256];
+            snprintf(path, sizeof path, "%s/scenes/%s", shared, files[f]);
+            snprintf(name, sizeof name, "%s", files[f]);
+            *strchr(name, '/') = 0;
+            if (only && strcmp(only, name))
+                continue;
+            texres_scene *scene;
+            if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK)
+                continue;
+            texres_view view = {.width = 1920, .height = 1080};
+            if (measure_apis(name, scene, &view, runs) != 0)
+                fprintf(stderr, "texres: %s: %s\n", name, texres_context_error(ctx));
+            texres_scene_release(scene);
+        }
+    }
     if (cli) {
         char path[4096];
         snprintf(path, sizeof path, "%s/scenes/Showroom/Showroom.gltf", shared);
