@@ -345,7 +345,6 @@ static texres_result add_mesh(texres_scene *s, const texres_mesh_desc *desc, boo
     m->name = texres__strdup(ctx, desc->name);
     if (adopt) {
         /* the loader's arrays, padded as Embree needs: taken, not copied */
-        m->name = texres__strdup(ctx, desc->name);
         if (desc->name && !m->name) {
             memset(m, 0, sizeof *m);
             return OOM(s);
