@@ -4,6 +4,7 @@
  * the demo-scene command, whose textures are PNGs written by this code. */
 #include "harness.h"
 
+#include "image/decode.h"
 #include "image/png.h"
 
 #include <png.h>
@@ -537,7 +538,194 @@ static void demo_scene_cli(void)
     test_remove_tree(dir);
 }
 
+/* ------------------------------------------------------------------ alpha masks */
+
+/* texres__image_decode_alpha against the full decode: at every reduction
+ * each block is the rounded mean of the alpha it covers (edge blocks of
+ * what they hold), for 8-bit RGBA and gray+alpha, 16-bit RGBA (high byte);
+ * images without alpha (RGB PNG, JPEG) are opaque without pixels. */
+static void alpha_reduced(void)
+{
+    texres_context *ctx = make_ctx(NULL);
+    REQUIRE(ctx);
+    const int w = 67, h = 41;
+    for (int layout = 0; layout < 3; layout++) {
+        int ch = layout == 1 ? 2 : 4, bpc = layout == 2 ? 2 : 1;
+        texres__pixels px = {.width = w, .height = h, .channels = ch, .bytes_per_channel = bpc};
+        REQUIRE(texres__pixels_alloc(ctx, &px, "test") == TEXRES_OK);
+        fill_pattern(px.data, w, h * bpc, ch);
+        uint8_t *png;
+        size_t size;
+        REQUIRE(texres__image_encode_png(ctx, &px, "test", &png, &size) == TEXRES_OK);
+        texres__pixels full = {0};
+        REQUIRE(texres__image_decode(ctx, png, size, "test", &full) == TEXRES_OK);
+        for (int shift = 0; shift <= 7; shift++) {
+            texres__alpha_pixels a = {0};
+            REQUIRE(texres__image_decode_alpha(ctx, png, size, "test", shift, &a) == TEXRES_OK);
+            int f = 1 << shift, ow = (w + f - 1) / f, oh = (h + f - 1) / f;
+            CHECK_EQ_INT(a.width, ow);
+            CHECK_EQ_INT(a.height, oh);
+            CHECK_EQ_INT(a.src_width, w);
+            CHECK_EQ_INT(a.src_height, h);
+            REQUIRE(a.alpha);
+            int bad = 0;
+            for (int by = 0; by < oh; by++)
+                for (int bx = 0; bx < ow; bx++) {
+                    uint32_t sum = 0, n = 0;
+                    for (int y = by * f; y < h && y < (by + 1) * f; y++)
+                        for (int x = bx * f; x < w && x < (bx + 1) * f; x++, n++) {
+                            size_t k = ((size_t)y * w + x) * ch + ch - 1;
+                            sum += bpc == 1 ? ((const uint8_t *)full.data)[k] : ((const uint16_t *)full.data)[k] >> 8;
+                        }
+                    bad += a.alpha[by * ow + bx] != (sum + n / 2) / n;
+                }
+            CHECK_EQ_INT(bad, 0);
+            texres__free(ctx, a.alpha);
+        }
+        texres__pixels_free(ctx, &full);
+        texres__free(ctx, png);
+        texres__pixels_free(ctx, &px);
+    }
+    /* no alpha channel: opaque, nothing decoded */
+    texres__pixels rgb = {.width = w, .height = h, .channels = 3, .bytes_per_channel = 1};
+    REQUIRE(texres__pixels_alloc(ctx, &rgb, "test") == TEXRES_OK);
+    fill_pattern(rgb.data, w, h, 3);
+    for (int jpeg = 0; jpeg < 2; jpeg++) {
+        uint8_t *enc;
+        size_t size;
+        REQUIRE((jpeg ? texres__image_encode_jpeg(ctx, &rgb, 90, false, "test", &enc, &size)
+                      : texres__image_encode_png(ctx, &rgb, "test", &enc, &size)) == TEXRES_OK);
+        texres__alpha_pixels a = {0};
+        REQUIRE(texres__image_decode_alpha(ctx, enc, size, "test", 2, &a) == TEXRES_OK);
+        CHECK(!a.alpha);
+        CHECK_EQ_INT(a.src_width, w);
+        CHECK_EQ_INT(a.src_height, h);
+        /* a cut-off stream fails cleanly */
+        if (!jpeg) {
+            texres__alpha_pixels b = {0};
+            CHECK(texres__image_decode_alpha(ctx, enc, size / 2, "test", 1, &b) != TEXRES_OK || !b.alpha);
+            texres__free(ctx, b.alpha);
+        }
+        texres__free(ctx, enc);
+    }
+    texres__pixels_free(ctx, &rgb);
+    texres_context_release(ctx);
+}
+
+/* The alpha-only reader on real files (every PNG filter type occurs in
+ * them) against libpng's full decode, at full resolution and reduced. */
+static void alpha_shared_files(void)
+{
+    static const char *const files[] = {"StainedGlassLamp/glTF/StainedGlassLamp_grill_basecolor-alpha.png",
+                                        "StainedGlassLamp/glTF/StainedGlassLamp_glass_basecolor-alpha.png",
+                                        "GlassVaseFlowers/glTF/shrub_sorrel_01_color_1k.png"};
+    texres_context *ctx = make_ctx(NULL);
+    REQUIRE(ctx);
+    for (int f = 0; f < 3; f++) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/scenes/%s", test_shared_dir(), files[f]);
+        uint8_t *data;
+        size_t size;
+        REQUIRE(texres__read_file(ctx, path, &data, &size) == TEXRES_OK);
+        texres__pixels full = {0};
+        REQUIRE(texres__image_decode(ctx, data, size, path, &full) == TEXRES_OK);
+        REQUIRE(full.channels == 4 && full.bytes_per_channel == 1);
+        for (int shift = 0; shift <= 3; shift += 3) {
+            texres__alpha_pixels a = {0};
+            REQUIRE(texres__image_decode_alpha(ctx, data, size, path, shift, &a) == TEXRES_OK);
+            REQUIRE(a.alpha);
+            int fs = 1 << shift, bad = 0;
+            for (int by = 0; by < a.height; by++)
+                for (int bx = 0; bx < a.width; bx++) {
+                    uint32_t sum = 0, n = 0;
+                    for (int y = by * fs; y < full.height && y < (by + 1) * fs; y++)
+                        for (int x = bx * fs; x < full.width && x < (bx + 1) * fs; x++, n++)
+                            sum += ((const uint8_t *)full.data)[((size_t)y * full.width + x) * 4 + 3];
+                    bad += a.alpha[(size_t)by * a.width + bx] != (sum + n / 2) / n;
+                }
+            CHECK_EQ_INT(bad, 0);
+            texres__free(ctx, a.alpha);
+        }
+        texres__pixels_free(ctx, &full);
+        texres__free(ctx, data);
+    }
+    texres_context_release(ctx);
+}
+
+/* Hostile bytes: every prefix, and every byte of a small RGBA and
+ * gray+alpha PNG set to a few values, decode to a mask of the right size
+ * or fail cleanly (run under AddressSanitizer by make test-asan). */
+static void alpha_hostile(void)
+{
+    texres_context *ctx = make_ctx(NULL);
+    REQUIRE(ctx);
+    for (int ch = 2; ch <= 4; ch += 2) {
+        texres__pixels px = {.width = 19, .height = 7, .channels = ch, .bytes_per_channel = 1};
+        REQUIRE(texres__pixels_alloc(ctx, &px, "test") == TEXRES_OK);
+        fill_pattern(px.data, 19, 7, ch);
+        uint8_t *png;
+        size_t size;
+        REQUIRE(texres__image_encode_png(ctx, &px, "test", &png, &size) == TEXRES_OK);
+        uint8_t *bad = malloc(size);
+        REQUIRE(bad);
+        int accepted = 0, rejected = 0;
+        static const uint8_t values[] = {0x00, 0x01, 0x7f, 0x80, 0xff};
+        for (size_t i = 0; i <= size; i++)
+            for (int v = -1; v < (int)(sizeof values); v++) {
+                size_t n = v < 0 ? i : size;
+                if (n > size || (v >= 0 && i == size))
+                    continue;
+                memcpy(bad, png, size);
+                if (v >= 0)
+                    bad[i] = values[v];
+                texres__alpha_pixels a = {0};
+                for (int shift = 0; shift <= 2; shift += 2) {
+                    if (texres__image_decode_alpha(ctx, bad, n, "hostile", shift, &a) == TEXRES_OK) {
+                        accepted++;
+                        if (a.alpha) {
+                            CHECK(a.width == ((a.src_width + (1 << shift) - 1) >> shift));
+                            CHECK(a.height == ((a.src_height + (1 << shift) - 1) >> shift));
+                        }
+                        texres__free(ctx, a.alpha);
+                        a.alpha = NULL;
+                    } else {
+                        rejected++;
+                    }
+                }
+            }
+        CHECK(accepted > 0);
+        CHECK(rejected > 0);
+        free(bad);
+        texres__free(ctx, png);
+        texres__pixels_free(ctx, &px);
+    }
+    texres_context_release(ctx);
+}
+
+/* A truncated RGBA stream is an error, not a partial mask. */
+static void alpha_truncated(void)
+{
+    texres_context *ctx = make_ctx(NULL);
+    REQUIRE(ctx);
+    texres__pixels px = {.width = 64, .height = 64, .channels = 4, .bytes_per_channel = 1};
+    REQUIRE(texres__pixels_alloc(ctx, &px, "test") == TEXRES_OK);
+    fill_pattern(px.data, 64, 64, 4);
+    uint8_t *png;
+    size_t size;
+    REQUIRE(texres__image_encode_png(ctx, &px, "test", &png, &size) == TEXRES_OK);
+    for (size_t cut = 8; cut < size; cut += size / 7) {
+        texres__alpha_pixels a = {0};
+        CHECK(texres__image_decode_alpha(ctx, png, cut, "test", 1, &a) != TEXRES_OK);
+        CHECK(!a.alpha);
+    }
+    texres__free(ctx, png);
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(roundtrip_gray), TEST_CASE(roundtrip_gray_alpha), TEST_CASE(roundtrip_rgb),
           TEST_CASE(roundtrip_rgba), TEST_CASE(write_missing_directory), TEST_CASE(write_bad_arguments),
           TEST_CASE(dimension_limits), TEST_CASE(load_conversions), TEST_CASE(load_errors),
-          TEST_CASE(load_shared_file), TEST_CASE(demo_scene), TEST_CASE(demo_scene_cli))
+          TEST_CASE(load_shared_file), TEST_CASE(demo_scene), TEST_CASE(demo_scene_cli),
+          TEST_CASE(alpha_reduced), TEST_CASE(alpha_truncated), TEST_CASE(alpha_shared_files),
+          TEST_CASE(alpha_hostile))

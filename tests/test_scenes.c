@@ -132,7 +132,98 @@ static void obj_matches_gltf(void)
     CHECK_REL(dens[1][1], dens[0][1], 0.02);
 }
 
+/* Real scenes with alpha masks, instances and glass give identical results
+ * on 1, 2 and 3 threads: the meshes' BVHs are built side by side and the
+ * masks decoded side by side, and neither may change a sample. Showroom at
+ * its camera, StainedGlassLamp framed, both at pre-pass scale 1 (masks
+ * reduced once) and the default 0.25. */
+static void threads_identical(void)
+{
+    const char *files[2] = {"Showroom/Showroom.gltf", "StainedGlassLamp/glTF/StainedGlassLamp.gltf"};
+    const float scales[2] = {1, 0.25f};
+    for (int f = 0; f < 2; f++)
+        for (int s = 0; s < 2; s++) {
+            texres_texture_result first[128];
+            int count = 0;
+            for (int threads = 1; threads <= 3; threads++) {
+                char path[4096];
+                snprintf(path, sizeof path, "%s/scenes/%s", test_shared_dir(), files[f]);
+                texres_context_options co = {.threads = threads};
+                texres_context *ctx;
+                REQUIRE(texres_context_create(&co, &ctx) == TEXRES_OK);
+                texres_scene *scene = NULL;
+                REQUIRE(texres_scene_load(ctx, path, NULL, &scene) == TEXRES_OK);
+                texres_view v = {.width = 960, .height = 540};
+                texres_estimate_options o = {.prepass_scale = scales[s]};
+                texres_estimate *est = NULL;
+                REQUIRE(texres_estimate_run(scene, &v, 1, &o, &est) == TEXRES_OK);
+                int n = texres_estimate_texture_count(est);
+                REQUIRE(n <= 128);
+                if (threads == 1)
+                    count = n;
+                CHECK_EQ_INT(n, count);
+                int differ = 0;
+                for (int t = 0; t < n && t < count; t++) {
+                    texres_texture_result r;
+                    texres_estimate_get(est, t, &r);
+                    if (threads == 1) {
+                        first[t] = r;
+                        continue;
+                    }
+                    differ += r.samples != first[t].samples || r.density[0] != first[t].density[0] ||
+                              r.density[1] != first[t].density[1] || r.chosen[0] != first[t].chosen[0] ||
+                              r.chosen[1] != first[t].chosen[1];
+                }
+                if (differ)
+                    fprintf(stderr, "%s scale %g: %d textures differ on %d threads\n", files[f], (double)scales[s],
+                            differ, threads);
+                CHECK_EQ_INT(differ, 0);
+                texres_estimate_release(est);
+                texres_scene_release(scene);
+                texres_context_release(ctx);
+            }
+        }
+}
+
+/* Alpha masks kept with the scene change nothing: estimates at pre-pass
+ * scales 1, 0.25, 1, 0.25 on one StainedGlassLamp scene (masks decoded at
+ * one reduction, then another, then again) match a fresh scene's. */
+static void masks_kept_identical(void)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/scenes/StainedGlassLamp/glTF/StainedGlassLamp.gltf", test_shared_dir());
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    texres_scene *kept = NULL;
+    REQUIRE(texres_scene_load(ctx, path, NULL, &kept) == TEXRES_OK);
+    const float scales[4] = {1, 0.25f, 1, 0.25f};
+    for (int i = 0; i < 4; i++) {
+        texres_scene *fresh = NULL;
+        REQUIRE(texres_scene_load(ctx, path, NULL, &fresh) == TEXRES_OK);
+        texres_view v = {.width = 960, .height = 540};
+        texres_estimate_options o = {.prepass_scale = scales[i]};
+        texres_estimate *a = NULL, *b = NULL;
+        REQUIRE(texres_estimate_run(kept, &v, 1, &o, &a) == TEXRES_OK);
+        REQUIRE(texres_estimate_run(fresh, &v, 1, &o, &b) == TEXRES_OK);
+        int differ = 0, n = texres_estimate_texture_count(a);
+        CHECK_EQ_INT(texres_estimate_texture_count(b), n);
+        for (int t = 0; t < n; t++) {
+            texres_texture_result ra, rb;
+            texres_estimate_get(a, t, &ra);
+            texres_estimate_get(b, t, &rb);
+            differ += ra.samples != rb.samples || ra.density[0] != rb.density[0] || ra.density[1] != rb.density[1];
+        }
+        CHECK_EQ_INT(differ, 0);
+        texres_estimate_release(a);
+        texres_estimate_release(b);
+        texres_scene_release(fresh);
+    }
+    texres_scene_release(kept);
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(damaged_helmet), TEST_CASE(flight_helmet), TEST_CASE(glass_broken_window),
           TEST_CASE(glass_hurricane), TEST_CASE(glass_vase_flowers), TEST_CASE(sheen_chair),
           TEST_CASE(stained_glass_lamp), TEST_CASE(toy_car_cameras), TEST_CASE(obj_damaged_helmet),
-          TEST_CASE(obj_stained_glass_lamp), TEST_CASE(obj_matches_gltf))
+          TEST_CASE(obj_stained_glass_lamp), TEST_CASE(obj_matches_gltf), TEST_CASE(threads_identical),
+          TEST_CASE(masks_kept_identical))

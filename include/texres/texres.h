@@ -487,7 +487,8 @@ typedef struct texres_estimate_stats {
     uint64_t rays;                /* all rays traced (continuations included) */
     uint64_t hits;                /* surface samples recorded */
     uint64_t specular_rays;       /* rays spawned by reflection or refraction */
-    double build_ms;              /* of prepass_ms: the backend's set-up (BVH build, alpha masks decoded) */
+    double build_ms;              /* of prepass_ms: the backend's set-up (BVH build; alpha masks are
+                                   * decoded by the first view's run, in prepass_ms but not here) */
     double prepass_ms, estimate_ms;
     double analysis_ms;           /* of estimate_ms: content analysis (decodes, or cache reads) */
     int analyzed, cache_hits;     /* textures analyzed; of them, read from the cache */

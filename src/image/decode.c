@@ -5,12 +5,14 @@
 #include "decode.h"
 
 #include <png.h>
+#include <zlib.h>
 /* jpeglib.h needs FILE and size_t declared first */
 #include <stdio.h>
 #include <jpeglib.h>
 
 #include <math.h>
 #include <setjmp.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define PNG_ZLIB_LEVEL 3
@@ -524,6 +526,391 @@ texres_result texres__image_encode_jpeg(texres_context *ctx, const texres__pixel
     texres__free(ctx, j->out.data);
     texres__free(ctx, j);
     return r;
+}
+
+/* ------------------------------------------------------------------ alpha only */
+
+/* Box reduction of one alpha channel by 2^shift per axis, fed row by row:
+ * sums per output column, written out when a block row is complete. Edge
+ * blocks average the texels they hold. */
+typedef struct alpha_reducer {
+    int width, height, shift;     /* source size */
+    int out_width, out_height;
+    uint32_t *sums;               /* out_width */
+    uint8_t *out;                 /* out_width * out_height */
+} alpha_reducer;
+
+static void alpha_reduce_row(alpha_reducer *a, int y, const uint8_t *row, int stride, int offset)
+{
+    int f = 1 << a->shift;
+    if (!a->shift) {
+        uint8_t *o = a->out + (size_t)y * (size_t)a->width;
+        if (stride == 1)
+            memcpy(o, row + offset, (size_t)a->width);
+        else
+            for (int x = 0; x < a->width; x++)
+                o[x] = row[(size_t)x * (size_t)stride + (size_t)offset];
+        return;
+    }
+    if (stride == 1) { /* a block row's bytes are contiguous: sum them per block */
+        const uint8_t *r = row + offset;
+        int full = a->width >> a->shift;
+        for (int ox = 0; ox < full; ox++, r += f) {
+            uint32_t sum = 0;
+            for (int k = 0; k < f; k++)
+                sum += r[k];
+            a->sums[ox] += sum;
+        }
+        for (int x = full << a->shift; x < a->width; x++)
+            a->sums[full] += row[x + offset];
+    } else {
+        for (int x = 0; x < a->width; x++)
+            a->sums[x >> a->shift] += row[(size_t)x * (size_t)stride + (size_t)offset];
+    }
+    if ((y & (f - 1)) != f - 1 && y != a->height - 1)
+        return;
+    int oy = y >> a->shift, bh = y - (oy << a->shift) + 1;
+    uint8_t *o = a->out + (size_t)oy * (size_t)a->out_width;
+    for (int ox = 0; ox < a->out_width; ox++) {
+        int bw = a->width - (ox << a->shift);
+        bw = bw < f ? bw : f;
+        uint32_t n = (uint32_t)(bw * bh);
+        o[ox] = (uint8_t)((a->sums[ox] + n / 2) / n);
+        a->sums[ox] = 0;
+    }
+}
+
+static texres_result alpha_reducer_init(texres_context *ctx, alpha_reducer *a, int w, int h, int shift,
+                                        const char *name)
+{
+    if (shift < 0 || shift > 16)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: bad alpha reduction %d", name, shift);
+    a->width = w;
+    a->height = h;
+    a->shift = shift;
+    a->out_width = (int)(((int64_t)w + (1 << shift) - 1) >> shift);
+    a->out_height = (int)(((int64_t)h + (1 << shift) - 1) >> shift);
+    a->sums = texres__calloc(ctx, (size_t)a->out_width + 1, sizeof *a->sums);
+    a->out = texres__alloc(ctx, (size_t)a->out_width * (size_t)a->out_height);
+    if (!a->sums || !a->out) {
+        texres__free(ctx, a->sums);
+        texres__free(ctx, a->out);
+        a->sums = NULL;
+        a->out = NULL;
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for the alpha", name);
+    }
+    return TEXRES_OK;
+}
+
+typedef struct png_alpha_job {
+    png_job base;                 /* first: the libpng callbacks take it */
+    alpha_reducer red;
+    png_bytep row;
+    int shift;
+    bool opaque, interlaced;
+} png_alpha_job;
+
+static int png_read_alpha(png_alpha_job *a)
+{
+    png_job *j = &a->base;
+    if (setjmp(png_jmpbuf(j->png)))
+        return -1;
+    png_set_read_fn(j->png, j, png_on_read);
+    png_set_user_limits(j->png, PNG_UINT_31_MAX, PNG_UINT_31_MAX);
+    png_read_info(j->png, j->info);
+    png_uint_32 w = 0, h = 0;
+    int depth = 0, color = 0, interlace = 0;
+    png_get_IHDR(j->png, j->info, &w, &h, &depth, &color, &interlace, NULL, NULL);
+    if (!size_ok(j->ctx, w, h)) {
+        j->over_limit = true;
+        snprintf(j->message, sizeof j->message, "image size %lux%lu is over the limits", (unsigned long)w,
+                 (unsigned long)h);
+        return -1;
+    }
+    j->px.width = (int)w;
+    j->px.height = (int)h;
+    if (!(color & PNG_COLOR_MASK_ALPHA) && !png_get_valid(j->png, j->info, PNG_INFO_tRNS)) {
+        a->opaque = true;         /* no alpha anywhere: nothing to decode */
+        return 0;
+    }
+    if (interlace != PNG_INTERLACE_NONE) {
+        a->interlaced = true;     /* rows come in passes: the caller decodes it whole */
+        return 0;
+    }
+    png_set_expand(j->png);
+    png_set_strip_16(j->png);     /* the high byte, as the full decode's alpha */
+    png_read_update_info(j->png, j->info);
+    int channels = png_get_channels(j->png, j->info);
+    size_t rowbytes = png_get_rowbytes(j->png, j->info);
+    if (!(channels == 2 || channels == 4) || png_get_bit_depth(j->png, j->info) != 8 ||
+        rowbytes != (size_t)w * (size_t)channels) {
+        snprintf(j->message, sizeof j->message, "unexpected layout after conversion (%d channels)", channels);
+        return -1;
+    }
+    a->row = texres__alloc(j->ctx, rowbytes);
+    if (!a->row || alpha_reducer_init(j->ctx, &a->red, (int)w, (int)h, a->shift, j->name) != TEXRES_OK) {
+        j->out_of_memory = true;
+        return -1;
+    }
+    for (png_uint_32 y = 0; y < h; y++) {
+        png_read_row(j->png, a->row, NULL);
+        alpha_reduce_row(&a->red, (int)y, a->row, channels, channels - 1);
+    }
+    png_read_end(j->png, NULL);
+    return 0;
+}
+
+/* Reduces the alpha of fully decoded pixels (interlaced PNG, EXR). */
+static texres_result alpha_from_pixels(texres_context *ctx, const texres__pixels *px, int shift, const char *name,
+                                       alpha_reducer *red)
+{
+    texres_result r = alpha_reducer_init(ctx, red, px->width, px->height, shift, name);
+    if (r != TEXRES_OK)
+        return r;
+    uint8_t *row = texres__alloc(ctx, (size_t)px->width + 1);
+    if (!row)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for the alpha", name);
+    int ch = px->channels;
+    for (int y = 0; y < px->height; y++) {
+        size_t base = (size_t)y * (size_t)px->width * (size_t)ch;
+        for (int x = 0; x < px->width; x++) {
+            size_t k = base + (size_t)x * (size_t)ch + (size_t)ch - 1;
+            if (px->bytes_per_channel == 1)
+                row[x] = ((const uint8_t *)px->data)[k];
+            else if (px->bytes_per_channel == 2)
+                row[x] = (uint8_t)(((const uint16_t *)px->data)[k] >> 8);
+            else
+                row[x] = (uint8_t)lrintf(fminf(fmaxf(((const float *)px->data)[k], 0), 1) * 255);
+        }
+        alpha_reduce_row(red, y, row, 1, 0);
+    }
+    texres__free(ctx, row);
+    return TEXRES_OK;
+}
+
+static uint32_t be32(const uint8_t *p) { return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3]; }
+
+/* zlib's allocations through the context */
+static voidpf z_on_alloc(voidpf user, uInt items, uInt size)
+{
+    size_t n;
+    return texres__mul_ok(items, size, &n) ? texres__alloc(user, n) : NULL;
+}
+static void z_on_free(voidpf user, voidpf p) { texres__free(user, p); }
+
+/* The alpha of a non-interlaced 8- or 16-bit RGBA or gray+alpha PNG, read
+ * without libpng: PNG's filters work on each byte of a pixel apart from the
+ * others (left, up and up-left are the same byte of the neighbouring
+ * pixels, sums mod 256), so the alpha byte (for 16-bit, its high byte) can
+ * be unfiltered alone, skipping three quarters of the unfiltering and every
+ * row copy. The stream is still inflated whole. Checksums (chunk CRCs,
+ * zlib's Adler-32) are not verified: a mask only steers pre-pass rays, and
+ * the bake decodes the same file in full with every check; a malformed
+ * stream still fails. Returns 1 when the image is not of this kind (the
+ * caller takes libpng's path), 0 on success, -1 on a malformed stream. */
+static int png_alpha_direct(texres_context *ctx, const uint8_t *data, size_t size, const char *name, int shift,
+                            alpha_reducer *red, char *message, size_t message_size)
+{
+    if (size < 8 + 25 || memcmp(data + 12, "IHDR", 4) != 0 || be32(data + 8) != 13)
+        return 1;
+    const uint8_t *ih = data + 16;
+    uint32_t w = be32(ih), h = be32(ih + 4);
+    int depth = ih[8], color = ih[9], interlace = ih[12];
+    if (!(color == 4 || color == 6) || !(depth == 8 || depth == 16) || interlace != 0 || ih[10] != 0 || ih[11] != 0 ||
+        !size_ok(ctx, w, h))
+        return 1;
+    int bpp = (color == 6 ? 4 : 2) * (depth / 8), aoff = (color == 6 ? 3 : 1) * (depth / 8);
+    size_t rowbytes = (size_t)w * (size_t)bpp + 1;
+    uint8_t *row = texres__alloc(ctx, rowbytes);
+    uint8_t *alpha = texres__alloc(ctx, 2 * (size_t)w);
+    if (!row || !alpha || alpha_reducer_init(ctx, red, (int)w, (int)h, shift, name) != TEXRES_OK) {
+        texres__free(ctx, row);
+        texres__free(ctx, alpha);
+        snprintf(message, message_size, "out of memory");
+        return -2;
+    }
+    uint8_t *prev = alpha, *cur = alpha + w;
+    memset(prev, 0, w);
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    z.zalloc = z_on_alloc;
+    z.zfree = z_on_free;
+    z.opaque = ctx;
+    int rc = -1;
+    if (inflateInit(&z) != Z_OK) {
+        snprintf(message, message_size, "zlib would not start");
+        goto done;
+    }
+    inflateValidate(&z, 0);
+    size_t pos = 8;
+    bool ended = false;
+    for (uint32_t y = 0; y < h; y++) {
+        z.next_out = row;
+        z.avail_out = (uInt)rowbytes;
+        while (z.avail_out > 0) {
+            while (z.avail_in == 0) { /* the next IDAT's payload */
+                if (ended || pos + 12 > size) {
+                    snprintf(message, message_size, "image data ends early");
+                    goto fail;
+                }
+                uint32_t len = be32(data + pos);
+                const uint8_t *type = data + pos + 4;
+                if (len > size - pos - 12) {
+                    snprintf(message, message_size, "chunk past the end of the file");
+                    goto fail;
+                }
+                if (!memcmp(type, "IDAT", 4)) {
+                    z.next_in = (Bytef *)(data + pos + 8);
+                    z.avail_in = len;
+                } else if (!memcmp(type, "IEND", 4)) {
+                    ended = true;
+                }
+                pos += 12 + (size_t)len;
+            }
+            int zr = inflate(&z, Z_NO_FLUSH);
+            if (zr == Z_STREAM_END && z.avail_out > 0) {
+                snprintf(message, message_size, "image data ends early");
+                goto fail;
+            }
+            if (zr != Z_OK && zr != Z_STREAM_END) {
+                snprintf(message, message_size, "bad image data (%s)", z.msg ? z.msg : "zlib");
+                goto fail;
+            }
+        }
+        int filter = row[0];
+        const uint8_t *raw = row + 1 + aoff;
+        switch (filter) {
+        case 0:
+            for (uint32_t x = 0; x < w; x++)
+                cur[x] = raw[(size_t)x * bpp];
+            break;
+        case 1:
+            cur[0] = raw[0];
+            for (uint32_t x = 1; x < w; x++)
+                cur[x] = (uint8_t)(raw[(size_t)x * bpp] + cur[x - 1]);
+            break;
+        case 2:
+            for (uint32_t x = 0; x < w; x++)
+                cur[x] = (uint8_t)(raw[(size_t)x * bpp] + prev[x]);
+            break;
+        case 3:
+            cur[0] = (uint8_t)(raw[0] + (prev[0] >> 1));
+            for (uint32_t x = 1; x < w; x++)
+                cur[x] = (uint8_t)(raw[(size_t)x * bpp] + ((cur[x - 1] + prev[x]) >> 1));
+            break;
+        case 4:
+            cur[0] = (uint8_t)(raw[0] + prev[0]); /* Paeth with a = c = 0 picks b */
+            for (uint32_t x = 1; x < w; x++) {
+                int a = cur[x - 1], b = prev[x], c = prev[x - 1];
+                int pa = abs(b - c), pb = abs(a - c), pc = abs(a + b - 2 * c);
+                int pr = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+                cur[x] = (uint8_t)(raw[(size_t)x * bpp] + pr);
+            }
+            break;
+        default:
+            snprintf(message, message_size, "bad filter type %d", filter);
+            goto fail;
+        }
+        alpha_reduce_row(red, (int)y, cur, 1, 0);
+        uint8_t *t = prev;
+        prev = cur;
+        cur = t;
+    }
+    rc = 0;
+fail:
+    inflateEnd(&z);
+done:
+    texres__free(ctx, row);
+    texres__free(ctx, alpha);
+    if (rc != 0) {
+        texres__free(ctx, red->sums);
+        texres__free(ctx, red->out);
+        red->sums = NULL;
+        red->out = NULL;
+    }
+    return rc;
+}
+
+texres_result texres__image_decode_alpha(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
+                                         int shift, texres__alpha_pixels *out)
+{
+    if (!ctx)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    if (!name)
+        name = "image";
+    if (!data || !out)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: no data to decode", name);
+    texres__image_info info;
+    texres_result r = texres__image_probe(ctx, data, size, name, &info);
+    if (r != TEXRES_OK)
+        return r;
+    if (info.format == TEXRES__IMAGE_JPEG) {
+        /* JPEG has no alpha: opaque, without decoding a pixel */
+        *out = (texres__alpha_pixels){.src_width = (int)info.width, .src_height = (int)info.height};
+        return TEXRES_OK;
+    }
+    alpha_reducer red = {0};
+    if (info.format == TEXRES__IMAGE_PNG) {
+        char message[128] = "";
+        int d = png_alpha_direct(ctx, data, size, name, shift, &red, message, sizeof message);
+        if (d == -2)
+            return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+        if (d == -1)
+            return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: bad PNG: %s", name, message);
+        if (d == 0)
+            goto done;
+    }
+    if (info.format == TEXRES__IMAGE_PNG) {
+        png_alpha_job a = {.base = {.ctx = ctx, .name = name, .src = data, .src_size = size}, .shift = shift};
+        png_job *j = &a.base;
+        j->png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, j, png_on_error, png_on_warning, j, png_on_malloc,
+                                          png_on_free);
+        if (j->png)
+            j->info = png_create_info_struct(j->png);
+        if (!j->png || !j->info)
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+        else if (png_read_alpha(&a) != 0) {
+            if (j->out_of_memory)
+                r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
+            else if (j->over_limit)
+                r = limit_error(ctx, name, (uint64_t)png_get_image_width(j->png, j->info),
+                                (uint64_t)png_get_image_height(j->png, j->info));
+            else
+                r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: bad PNG: %s", name, j->message);
+        }
+        int w = j->px.width, h = j->px.height;
+        bool interlaced = a.interlaced, opaque = a.opaque;
+        if (j->png)
+            png_destroy_read_struct(&j->png, j->info ? &j->info : NULL, NULL);
+        texres__free(ctx, a.row);
+        red = a.red;
+        if (r == TEXRES_OK && opaque) {
+            *out = (texres__alpha_pixels){.src_width = w, .src_height = h};
+            return TEXRES_OK;
+        }
+        if (r != TEXRES_OK || !interlaced)
+            goto done;
+    }
+    /* Everything else (interlaced PNG, EXR): the full decode, then the alpha. */
+    texres__pixels px = {0};
+    r = texres__image_decode(ctx, data, size, name, &px);
+    if (r == TEXRES_OK && !(px.channels == 2 || px.channels == 4)) {
+        *out = (texres__alpha_pixels){.src_width = px.width, .src_height = px.height};
+        texres__pixels_free(ctx, &px);
+        return TEXRES_OK;
+    }
+    if (r == TEXRES_OK)
+        r = alpha_from_pixels(ctx, &px, shift, name, &red);
+    texres__pixels_free(ctx, &px);
+done:
+    texres__free(ctx, red.sums);
+    if (r != TEXRES_OK) {
+        texres__free(ctx, red.out);
+        return r;
+    }
+    *out = (texres__alpha_pixels){.width = red.out_width, .height = red.out_height, .src_width = red.width,
+                                  .src_height = red.height, .alpha = red.out};
+    return TEXRES_OK;
 }
 
 /* ------------------------------------------------------------------ entry */

@@ -1,6 +1,8 @@
 /* Alpha masks for the pre-pass: the base colour alpha of every alphaMode
- * MASK material, decoded once per texture at its original resolution so a
- * ray can go on through the cut-out parts (leaves, grilles). */
+ * MASK material, so a ray can go on through the cut-out parts (leaves,
+ * grilles). Each mask is decoded once, alpha only and box-reduced while it
+ * is read, to the finest size the pre-pass can tell apart (see
+ * texres__alpha_shift); the reduction never depends on the thread count. */
 #include "prepass.h"
 #include "../image/decode.h"
 
@@ -21,24 +23,47 @@ static bool texture_masked(const texres_scene *scene, int t)
     return false;
 }
 
-static texres_result decode_texture(texres_context *ctx, const texres__texture *t, texres__pixels *px)
+static texres_result decode_texture(texres_context *ctx, const texres__texture *t, int shift,
+                                    texres__alpha_pixels *out)
 {
+    const char *name = t->name ? t->name : "image";
     if (t->encoded)
-        return texres__image_decode(ctx, t->encoded, t->encoded_size, t->name ? t->name : "image", px);
+        return texres__image_decode_alpha(ctx, t->encoded, t->encoded_size, name, shift, out);
     const char *path = t->path ? t->path : t->uri;
     if (!path)
-        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: no pixels to read the alpha mask from",
-                             t->name ? t->name : "texture");
-    return texres__image_decode_file(ctx, path, px);
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: no pixels to read the alpha mask from", name);
+    uint8_t *data;
+    size_t size;
+    texres_result r = texres__read_file(ctx, path, &data, &size);
+    if (r != TEXRES_OK)
+        return r;
+    r = texres__image_decode_alpha(ctx, data, size, path, shift, out);
+    texres__free(ctx, data);
+    return r;
+}
+
+int texres__alpha_shift(int width, int height, int side)
+{
+    int big = width > height ? width : height, k = 0;
+    while (k < 16 && (big >> (k + 1)) >= side && (big >> (k + 1)) > 0)
+        k++;
+    return k;
 }
 
 typedef struct mask_job {
     texres_scene *scene;
     texres__alpha_map *maps;
+    int side;                     /* the pre-pass's longest side */
     int *textures;                /* the masked textures to decode */
     texres_result *results;
     char (*errors)[TEXRES__ERROR_MAX];
 } mask_job;
+
+static texres__alpha_map map_of(const texres__mask_cache *c)
+{
+    return (texres__alpha_map){.width = c->width, .height = c->height, .shift = c->shift, .stride = c->stride,
+                               .alpha = c->alpha};
+}
 
 /* Decodes one mask. Runs on a worker: it uses a context of its own so that
  * error messages of concurrent decodes do not mix. */
@@ -56,40 +81,29 @@ static void decode_mask(void *user, int index, int worker)
         return;
     }
     int t = job->textures[index];
-    texres__pixels px = {0};
-    r = decode_texture(ctx, &job->scene->textures[t], &px);
-    size_t n = (size_t)px.width * (size_t)px.height;
-    uint8_t *a = r == TEXRES_OK ? texres__alloc(ctx, n ? n : 1) : NULL;
-    if (r == TEXRES_OK && !a)
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "alpha mask: out of memory");
+    texres__texture *tex = &job->scene->textures[t];
+    int shift = texres__alpha_shift(tex->desc.width, tex->desc.height, job->side);
+    texres__alpha_pixels ap = {0};
+    r = decode_texture(ctx, tex, shift, &ap);
     if (r == TEXRES_OK) {
-        bool has_alpha = px.channels == 2 || px.channels == 4;
-        for (size_t i = 0; i < n; i++) {
-            size_t k = i * (size_t)px.channels + (size_t)px.channels - 1;
-            if (!has_alpha)
-                a[i] = 255;
-            else if (px.bytes_per_channel == 1)
-                a[i] = ((const uint8_t *)px.data)[k];
-            else if (px.bytes_per_channel == 2)
-                a[i] = (uint8_t)(((const uint16_t *)px.data)[k] >> 8);
-            else
-                a[i] = (uint8_t)lrintf(fminf(fmaxf(((const float *)px.data)[k], 0), 1) * 255);
-        }
-        job->maps[t] = (texres__alpha_map){.width = px.width, .height = px.height, .alpha = a};
+        /* workers write distinct textures' caches */
+        texres__free(ctx, tex->mask.alpha);
+        tex->mask = (texres__mask_cache){.kept = true, .shift = shift, .width = ap.src_width,
+                                         .height = ap.src_height, .stride = ap.width, .alpha = ap.alpha};
+        job->maps[t] = map_of(&tex->mask);
     } else {
         snprintf(job->errors[index], TEXRES__ERROR_MAX, "%s", ctx->error);
     }
     job->results[index] = r;
-    texres__pixels_free(ctx, &px);
     texres_context_release(ctx);
 }
 
-texres_result texres__alpha_maps_create(texres_scene *scene, texres__alpha_map **out_maps)
+texres_result texres__alpha_maps_create(texres_scene *scene, int side, texres__alpha_map **out_maps)
 {
     texres_context *ctx = scene->ctx;
     size_t nt = scene->texture_count;
     texres__alpha_map *maps = texres__calloc(ctx, nt + 1, sizeof *maps);
-    mask_job job = {.scene = scene, .maps = maps};
+    mask_job job = {.scene = scene, .maps = maps, .side = side};
     job.textures = texres__calloc(ctx, nt + 1, sizeof *job.textures);
     job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
     job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
@@ -101,9 +115,16 @@ texres_result texres__alpha_maps_create(texres_scene *scene, texres__alpha_map *
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "alpha masks: out of memory");
     }
     int count = 0;
-    for (size_t t = 0; t < nt; t++)
-        if (scene->textures[t].desc.source == TEXRES_SOURCE_IMAGE && texture_masked(scene, (int)t))
+    for (size_t t = 0; t < nt; t++) {
+        const texres__texture *tex = &scene->textures[t];
+        if (tex->desc.source != TEXRES_SOURCE_IMAGE || !texture_masked(scene, (int)t))
+            continue;
+        /* kept from an earlier estimate at the same reduction: the same bytes */
+        if (tex->mask.kept && tex->mask.shift == texres__alpha_shift(tex->desc.width, tex->desc.height, side))
+            maps[t] = map_of(&tex->mask);
+        else
             job.textures[count++] = (int)t;
+    }
     /* Masks are independent images: decode them side by side. */
     texres__parallel_for(ctx, count, decode_mask, &job, NULL);
     texres_result r = TEXRES_OK;
@@ -129,20 +150,25 @@ texres_result texres__alpha_maps_create(texres_scene *scene, texres__alpha_map *
 
 void texres__alpha_maps_release(texres_scene *scene, texres__alpha_map *maps)
 {
-    if (!maps)
-        return;
-    for (size_t t = 0; t < scene->texture_count; t++)
-        texres__free(scene->ctx, maps[t].alpha);
-    texres__free(scene->ctx, maps);
+    texres__free(scene->ctx, maps); /* the pixels belong to the scene's cache */
+}
+
+void texres__alpha_cache_clear(texres_scene *scene)
+{
+    for (size_t t = 0; t < scene->texture_count; t++) {
+        texres__free(scene->ctx, scene->textures[t].mask.alpha);
+        memset(&scene->textures[t].mask, 0, sizeof scene->textures[t].mask);
+    }
 }
 
 float texres__alpha_at(const texres__alpha_map *m, float u, float v)
 {
     if (!m->alpha)
         return 1;
+    /* the texel of the original (width x height) image, then its block */
     float fu = u - floorf(u), fv = v - floorf(v);
     int x = (int)(fu * (float)m->width), y = (int)(fv * (float)m->height);
     x = x < 0 ? 0 : x >= m->width ? m->width - 1 : x;
     y = y < 0 ? 0 : y >= m->height ? m->height - 1 : y;
-    return m->alpha[(size_t)y * (size_t)m->width + (size_t)x] * (1.0f / 255.0f);
+    return m->alpha[(size_t)(y >> m->shift) * (size_t)m->stride + (size_t)(x >> m->shift)] * (1.0f / 255.0f);
 }

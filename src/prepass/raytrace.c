@@ -14,7 +14,8 @@
 typedef struct rt_state {
     texres_scene *scene;
     texres__rt_scene rt;
-    texres__alpha_map *alpha; /* per texture, for MASK materials */
+    texres__alpha_map *alpha; /* per texture, for MASK materials; made by the first run */
+    int alpha_side;           /* the pre-pass side the masks were reduced for */
     struct rt_filter *filters; /* per mesh: what the alpha-mask filter needs */
 } rt_state;
 
@@ -71,6 +72,15 @@ static void prepare_mesh(void *user, RTCGeometry g, size_t mesh)
     rtcSetGeometryIntersectFilterFunction(g, mask_filter);
 }
 
+/* A pre-pass traces a few rays per triangle, so the BVH build is a large part
+ * of its cost: Embree's LOW quality (a Morton build) builds several times
+ * faster than its default SAH build and traces these rays nearly as fast,
+ * and a compact BVH (indices, not vertex copies: Showroom 31 -> ~18 MB)
+ * saves more in page faults than it costs in traversal (bench/README.md). */
+#ifndef TEXRES__PREPASS_BUILD_QUALITY
+#define TEXRES__PREPASS_BUILD_QUALITY RTC_BUILD_QUALITY_LOW
+#endif
+
 static texres_result rt_create(texres_scene *scene, void **out_state)
 {
     texres_context *ctx = scene->ctx;
@@ -78,11 +88,12 @@ static texres_result rt_create(texres_scene *scene, void **out_state)
     if (!st)
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
     st->scene = scene;
-    texres_result r = texres__alpha_maps_create(scene, &st->alpha);
-    if (r == TEXRES_OK && !(st->filters = texres__calloc(ctx, scene->mesh_count + 1, sizeof *st->filters)))
+    texres_result r = TEXRES_OK;
+    if (!(st->filters = texres__calloc(ctx, scene->mesh_count + 1, sizeof *st->filters)))
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
     if (r == TEXRES_OK)
-        r = texres__rt_scene_build(scene, "raytrace", prepare_mesh, st, &st->rt);
+        r = texres__rt_scene_build(scene, "raytrace", TEXRES__PREPASS_BUILD_QUALITY, RTC_SCENE_FLAG_COMPACT,
+                                   prepare_mesh, st, &st->rt);
     if (r != TEXRES_OK) {
         rt_release(st);
         return r;
@@ -131,6 +142,14 @@ typedef enum rt_next {
 
 static texres__v3 load3(const float *a, uint32_t i) { return texres__v3_make(a[i * 3], a[i * 3 + 1], a[i * 3 + 2]); }
 
+/* texres__m4_point's arithmetic, inlined: three of these per hit. */
+static inline texres__v3 point_of(const float m[16], const float *a, uint32_t i)
+{
+    float x = a[i * 3], y = a[i * 3 + 1], z = a[i * 3 + 2];
+    return texres__v3_make(m[0] * x + m[4] * y + m[8] * z + m[12], m[1] * x + m[5] * y + m[9] * z + m[13],
+                           m[2] * x + m[6] * y + m[10] * z + m[14]);
+}
+
 /* Whether the base colour alpha at the hit is under the material's cutoff. */
 static bool masked_out(const rt_state *st, const texres__mesh *m, const texres__material *mat, const uint32_t *tri,
                        float bu, float bv)
@@ -166,9 +185,14 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
     *next = RT_STOP;
 
     const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
-    texres__v3 p0 = texres__m4_point(in->transform, load3(m->positions, tri[0]));
-    texres__v3 p1 = texres__m4_point(in->transform, load3(m->positions, tri[1]));
-    texres__v3 p2 = texres__m4_point(in->transform, load3(m->positions, tri[2]));
+    if (!mat || (!mat->uv_set_mask && mat->desc.alpha_mode != TEXRES_ALPHA_BLEND && !(mat->desc.transmission > 0) &&
+                 !(mat->desc.metallic >= 0.9f && mat->desc.roughness < po->glossy_roughness))) {
+        /* nothing to record and nowhere to go: an opaque, untextured stop */
+        return true;
+    }
+    texres__v3 p0 = point_of(in->transform, m->positions, tri[0]);
+    texres__v3 p1 = point_of(in->transform, m->positions, tri[1]);
+    texres__v3 p2 = point_of(in->transform, m->positions, tri[2]);
     texres__v3 ng = texres__v3_cross(texres__v3_sub(p1, p0), texres__v3_sub(p2, p0));
     texres__v3 d = texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z);
     float t = rh->ray.tfar;
@@ -394,11 +418,46 @@ static void trace_tile(void *user, int index, int worker)
     }
 }
 
+/* Alpha masks are reduced to what the pre-pass can resolve, which takes
+ * the view: they are decoded by the first run, and again only when a later
+ * view's pre-pass is large enough to need a finer block (never coarser, so
+ * a run's masks are the finest any earlier view of this state needed). */
+static texres_result ensure_masks(rt_state *st, int side)
+{
+    const texres_scene *scene = st->scene;
+    if (st->alpha) {
+        bool finer = false;
+        for (size_t t = 0; t < scene->texture_count && !finer; t++) {
+            const texres__alpha_map *m = &st->alpha[t];
+            finer = m->alpha && texres__alpha_shift(m->width, m->height, side) < m->shift;
+        }
+        if (!finer) {
+            st->alpha_side = side > st->alpha_side ? side : st->alpha_side;
+            return TEXRES_OK;
+        }
+    }
+    int want = side > st->alpha_side ? side : st->alpha_side;
+    texres__alpha_map *maps;
+    texres_result r = texres__alpha_maps_create(st->scene, want, &maps);
+    if (r != TEXRES_OK)
+        return r;
+    texres__alpha_maps_release(st->scene, st->alpha);
+    st->alpha = maps;
+    st->alpha_side = want;
+    return TEXRES_OK;
+}
+
 static texres_result rt_run(void *state, const texres__view_setup *view, const texres__prepass_options *opts,
                             const texres__sample_sink *sink, texres__prepass_stats *stats)
 {
     rt_state *st = state;
     texres_context *ctx = st->scene->ctx;
+    double t_masks = texres__now_ms();
+    texres_result mr = ensure_masks(st, view->prepass_width > view->prepass_height ? view->prepass_width
+                                                                                 : view->prepass_height);
+    if (mr != TEXRES_OK)
+        return mr;
+    stats->setup_ms += texres__now_ms() - t_masks;
     int ts = opts->tile_size < 4 ? 4 : opts->tile_size > 32 ? 32 : opts->tile_size;
     texres__prepass_options o = *opts;
     o.tile_size = ts;

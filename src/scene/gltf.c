@@ -594,11 +594,38 @@ static texres_result read_accessor(gltf *g, int ai, int ncomp, float *outf, uint
     const gl_accessor *a = &g->accessors[ai];
     texres_result r;
     size_t n = (size_t)a->count * (size_t)ncomp;
-    if (outf)
-        memset(outf, 0, n * sizeof *outf);
-    else
-        memset(outu, 0, n * sizeof *outu);
-    if (a->view >= 0) {
+    if (a->view < 0) {
+        if (outf)
+            memset(outf, 0, n * sizeof *outf);
+        else
+            memset(outu, 0, n * sizeof *outu);
+    }
+    const uint16_t one = 1;
+    bool little = *(const uint8_t *)&one == 1;
+    if (a->view >= 0 && little && ((outf && a->ctype == 5126) || (outu && a->ctype == 5125))) {
+        /* the common case, 32-bit floats or indices as stored: copies */
+        const uint8_t *base;
+        if ((r = view_bytes(g, a->view, &base)) != TEXRES_OK)
+            return r;
+        base += a->offset;
+        uint8_t *out = outf ? (uint8_t *)outf : (uint8_t *)outu;
+        size_t row = (size_t)ncomp * 4;
+        if (a->stride == row)
+            memcpy(out, base, n * 4);
+        else
+            for (uint32_t i = 0; i < a->count; i++)
+                memcpy(out + (size_t)i * row, base + (size_t)i * a->stride, row);
+    } else if (a->view >= 0 && outu && a->ctype == 5123) {
+        const uint8_t *base;
+        if ((r = view_bytes(g, a->view, &base)) != TEXRES_OK)
+            return r;
+        base += a->offset;
+        for (uint32_t i = 0; i < a->count; i++) {
+            const uint8_t *e = base + (size_t)i * a->stride;
+            for (int c = 0; c < ncomp; c++)
+                outu[(size_t)i * ncomp + c] = (uint32_t)(e[2 * c] | e[2 * c + 1] << 8);
+        }
+    } else if (a->view >= 0) {
         const uint8_t *base;
         if ((r = view_bytes(g, a->view, &base)) != TEXRES_OK)
             return r;
@@ -658,9 +685,12 @@ static texres_result read_attribute(gltf *g, int ai, int ncomp, uint32_t count, 
     if (a->count != count)
         return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: %s accessor %d has %u elements, POSITION has %u", what, attr, ai,
                     a->count, count);
-    float *f = texres__calloc(g->ctx, (size_t)count * (size_t)ncomp + 1, sizeof *f);
+    /* read_accessor writes every element: only the padding float needs zeroing */
+    size_t nf = (size_t)count * (size_t)ncomp;
+    float *f = texres__alloc(g->ctx, (nf + 1) * sizeof *f);
     if (!f)
         return oom(g);
+    f[nf] = 0;
     texres_result r = read_accessor(g, ai, ncomp, f, NULL);
     if (r != TEXRES_OK) {
         texres__free(g->ctx, f);
@@ -1246,8 +1276,13 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
                  (unsigned long long)g->ctx->limits.max_triangles);
         goto fail;
     }
-    p.source_indices = texres__calloc(g->ctx, (size_t)ni + 1, sizeof *p.source_indices);
-    p.indices = texres__calloc(g->ctx, (size_t)tris * 3 + 1, sizeof *p.indices);
+    /* every element is written below; the padding one is zeroed */
+    p.source_indices = texres__alloc(g->ctx, ((size_t)ni + 1) * sizeof *p.source_indices);
+    p.indices = texres__alloc(g->ctx, ((size_t)tris * 3 + 1) * sizeof *p.indices);
+    if (p.source_indices)
+        p.source_indices[ni] = 0;
+    if (p.indices)
+        p.indices[tris * 3] = 0;
     if (!p.source_indices || !p.indices) {
         r = oom(g);
         goto fail;
@@ -1298,6 +1333,7 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
                 r = oom(g);
                 goto fail;
             }
+            c[(size_t)nu * (size_t)comps[k]] = 0; /* the padding the scene's arrays carry */
             for (uint32_t v = 0; v < nv; v++)
                 if (p.remap[v] != UINT32_MAX)
                     memcpy(c + (size_t)p.remap[v] * comps[k], *arrays[k] + (size_t)v * comps[k],
@@ -1338,11 +1374,16 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
     for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
         md.uvs[k] = p.uvs[k];
     TEXRES__TRY(variant_material(g, j, what, material, &md.material));
-    r = texres_scene_add_mesh(g->scene, &md, out_mesh);
+    r = texres__scene_add_mesh_adopt(g->scene, &md, out_mesh);
     if (r != TEXRES_OK) {
         r = gwrap(g, r, what);
         goto fail;
     }
+    /* the scene owns the arrays now */
+    p.positions = p.normals = NULL;
+    for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+        p.uvs[k] = NULL;
+    p.indices = NULL;
     g->total_triangles += tris;
     g->total_vertices += nv; /* what was read: bounds the work, not only the memory */
 fail:

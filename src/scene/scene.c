@@ -113,6 +113,7 @@ void texres_scene_release(texres_scene *s)
         texres__texture_free_params(ctx, &s->textures[i]);
         texres__free(ctx, s->textures[i].path);
         texres__free(ctx, s->textures[i].encoded);
+        texres__free(ctx, s->textures[i].mask.alpha);
     }
     for (size_t i = 0; i < s->material_count; i++)
         texres__free(ctx, s->materials[i].name);
@@ -290,7 +291,32 @@ texres_result texres_scene_add_material(texres_scene *s, const texres_material_d
     return TEXRES_OK;
 }
 
+/* count elements of size bytes plus one zeroed past the end (Embree's
+ * 16-byte vertex loads read it); the count is left to the caller. */
+static void *alloc_padded(texres_context *ctx, size_t count, size_t size)
+{
+    size_t total;
+    if (!texres__mul_ok(count + 1, size, &total))
+        return NULL;
+    uint8_t *p = texres__alloc(ctx, total);
+    if (p)
+        memset(p + count * size, 0, size);
+    return p;
+}
+
+static texres_result add_mesh(texres_scene *s, const texres_mesh_desc *desc, bool adopt, int *out_id);
+
 texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *desc, int *out_id)
+{
+    return add_mesh(s, desc, false, out_id);
+}
+
+texres_result texres__scene_add_mesh_adopt(texres_scene *s, const texres_mesh_desc *desc, int *out_id)
+{
+    return add_mesh(s, desc, true, out_id);
+}
+
+static texres_result add_mesh(texres_scene *s, const texres_mesh_desc *desc, bool adopt, int *out_id)
 {
     if (!s)
         return TEXRES_ERROR_INVALID_ARGUMENT;
@@ -317,16 +343,30 @@ texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *des
     memset(m, 0, sizeof *m);
     size_t nv = desc->vertex_count;
     m->name = texres__strdup(ctx, desc->name);
-    m->positions = texres__calloc(ctx, nv * 3 + 1, sizeof(float));
-    m->indices = texres__calloc(ctx, (size_t)desc->index_count + 1, sizeof(uint32_t));
+    if (adopt) {
+        /* the loader's arrays, padded as Embree needs: taken, not copied */
+        if (desc->name && !m->name) {
+            memset(m, 0, sizeof *m);
+            return OOM(s);
+        }
+        m->positions = (float *)desc->positions;
+        m->indices = (uint32_t *)desc->indices;
+        m->normals = (float *)desc->normals;
+        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+            m->uvs[k] = (float *)desc->uvs[k];
+        goto filled;
+    }
+    /* filled by the copies below; only the padding element is zeroed here */
+    m->positions = alloc_padded(ctx, nv * 3, sizeof(float));
+    m->indices = alloc_padded(ctx, (size_t)desc->index_count, sizeof(uint32_t));
     bool ok = m->positions && m->indices && (!desc->name || m->name);
     if (ok && desc->normals) {
-        m->normals = texres__calloc(ctx, nv * 3 + 1, sizeof(float));
+        m->normals = alloc_padded(ctx, nv * 3, sizeof(float));
         ok = m->normals != NULL;
     }
     for (int k = 0; ok && k < TEXRES_MAX_UV_SETS; k++)
         if (desc->uvs[k]) {
-            m->uvs[k] = texres__calloc(ctx, nv * 2 + 1, sizeof(float));
+            m->uvs[k] = alloc_padded(ctx, nv * 2, sizeof(float));
             ok = m->uvs[k] != NULL;
         }
     if (!ok) {
@@ -346,6 +386,7 @@ texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *des
     for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
         if (desc->uvs[k])
             memcpy(m->uvs[k], desc->uvs[k], nv * 2 * sizeof(float));
+filled:
     m->vertex_count = desc->vertex_count;
     m->triangle_count = desc->index_count / 3;
     for (size_t v = 0; v < nv; v++)

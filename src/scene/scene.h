@@ -7,6 +7,15 @@
 
 #include "../core/core.h"
 
+/* An alpha mask the pre-pass decoded from a texture (prepass/alpha.c), kept
+ * with the scene so that later estimates at the same reduction need not
+ * decode it again: a texture never changes once added. */
+typedef struct texres__mask_cache {
+    bool kept;                    /* holds the decode at `shift` (alpha NULL: opaque) */
+    int shift, width, height, stride;
+    uint8_t *alpha;
+} texres__mask_cache;
+
 typedef struct texres__texture {
     texres_texture_desc desc;     /* strings point into the owned copies below */
     char *name, *uri, *command;
@@ -20,6 +29,7 @@ typedef struct texres__texture {
     char *path;
     uint8_t *encoded;
     size_t encoded_size;
+    texres__mask_cache mask;
 } texres__texture;
 
 typedef struct texres__material {
@@ -70,6 +80,11 @@ struct texres_scene {
     size_t light_count, light_cap;
 };
 
+/* texres_scene_add_mesh without the copies, for loaders: on success the
+ * scene takes desc's positions, normals, uvs and indices, which must come
+ * from the scene's context with one zeroed element past the end of each
+ * (Embree's 16-byte vertex loads); on failure the caller keeps them. */
+texres_result texres__scene_add_mesh_adopt(texres_scene *s, const texres_mesh_desc *desc, int *out_id);
 /* Sets the path the scene came from (copied). */
 texres_result texres__scene_set_path(texres_scene *scene, const char *path);
 /* Adds a texture and records where it came from in the source file. */
