@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt
 rows = []
 for line in open(sys.argv[1]):
     p = line.split()
-    if len(p) < 10 or p[0] == "scene":
+    if len(p) < 9 or p[0] == "scene":
         continue
     # scene camera config... : the config label is one or two words
     scene, cam = p[0], p[1]

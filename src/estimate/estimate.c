@@ -94,7 +94,7 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unseen size %d / cap %d are out of range",
                              o->unseen_size, o->cap);
     if (o->target_mse == 0)
-        o->target_mse = 0.5;
+        o->target_mse = 0.25;
     if (!(o->target_mse > 0 && o->target_mse < 65025))
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: target MSE %g is not in (0, 65025)",
                              o->target_mse);

@@ -44,7 +44,7 @@ const char cli_view_help[] =
     "                           least memory under a predicted picture MSE (default), least\n"
     "                           predicted MSE in a memory budget, the paper's geometric maximum\n"
     "                           (content-blind), or every texture capped at --cap (the blind baseline)\n"
-    "  --target-mse E           predicted MSE of the final picture, 8-bit scale (default 0.5)\n"
+    "  --target-mse E           predicted MSE of the final picture, 8-bit scale (default 0.25)\n"
     "  --budget BYTES           texture memory, K/M/G suffixes (implies --mode budget)\n"
     "  --cap N                  texels per side for --mode cap (default 1024)\n"
     "  --renderer mipmap|point  how the final renderer reads textures: filtered mip maps\n"

@@ -1,0 +1,40 @@
+#!/usr/bin/env python3
+"""bench/tradeoff.sh's table as markdown: per scene and view, memory saved
+and converged MSE for texres's targets, the geometric rule and the uniform
+caps, and whether texres beats the best cap at no higher MSE.
+  tradeoff_table.py TABLE"""
+import sys
+from collections import defaultdict
+
+by = defaultdict(list)
+for line in open(sys.argv[1]):
+    p = line.split()
+    if len(p) < 9 or p[0] == "scene":
+        continue
+    key = p[0].replace(".gltf", "") + ("" if p[1] == "-" else " cam " + p[1])
+    by[key].append((" ".join(p[2:-6]), float(p[-5]), p[-4], float(p[-1])))
+cols = ["target 0.1", "target 0.25", "target 0.5", "target 1", "geometric", "cap 1024", "cap 512", "cap 256", "cap 128"]
+print("| scene | " + " | ".join(cols) + " |")
+print("|---|" + "---|" * len(cols))
+for k, rs in by.items():
+    d = {r[0]: r for r in rs}
+    cells = []
+    for c in cols:
+        if c in d:
+            _, ratio, pred, conv = d[c]
+            cells.append("%.1f× / %.3f%s" % (ratio, conv, "" if pred == "nan" else " (%.3f)" % float(pred)))
+        else:
+            cells.append("-")
+    print("| %s | %s |" % (k, " | ".join(cells)))
+print()
+print("| scene | texres default (target 0.25): saved / MSE | best cap with MSE ≤ that: saved / MSE | texres saves more? |")
+print("|---|---|---|---|")
+for k, rs in by.items():
+    d = {r[0]: r for r in rs}
+    t = d.get("target 0.25")
+    if not t:
+        continue
+    caps = [r for r in rs if r[0].startswith("cap") and r[3] <= t[3] + 1e-9]
+    best = max(caps, key=lambda r: r[1]) if caps else None
+    print("| %s | %.1f× / %.3f | %s | %s |" % (k, t[1], t[3], "%s: %.1f× / %.3f" % (best[0], best[1], best[3]) if best else "none",
+                                             "yes" if not best or t[1] >= best[1] else "no"))
