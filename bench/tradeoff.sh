@@ -16,4 +16,5 @@ for cam in 0 1; do
     "$BUILD/bench/tradeoff_bench" "$SHARED/scenes/Showroom/Showroom.gltf" "$W" "$H" "$LO" "$HI" $cam 2>/dev/null |
         sed "1{/^scene/d}" >> "$OUT"
 done
-python3 bench/tradeoff_plot.py "$OUT" "${OUT%.txt}"
+PY=python3; [ -x /usr/bin/python3 ] && PY=/usr/bin/python3  # Debian's, with python3-matplotlib
+"$PY" bench/tradeoff_plot.py "$OUT" "${OUT%.txt}"

@@ -38,3 +38,12 @@ for k, rs in by.items():
     best = max(caps, key=lambda r: r[1]) if caps else None
     print("| %s | %.1f× / %.3f | %s | %s |" % (k, t[1], t[3], "%s: %.1f× / %.3f" % (best[0], best[1], best[3]) if best else "none",
                                              "yes" if not best or t[1] >= best[1] else "no"))
+print()
+print("| scene | caps matched or beaten by a texres target (more saved, no higher MSE) | caps no texres target matches |")
+print("|---|---|---|")
+for k, rs in by.items():
+    ts = [r for r in rs if r[0].startswith("target")]
+    won, lost = [], []
+    for c in (r for r in rs if r[0].startswith("cap") and r[1] > 1.001):
+        (won if any(t[1] >= c[1] and t[3] <= c[3] + 1e-9 for t in ts) else lost).append(c[0].split()[1])
+    print("| %s | %s | %s |" % (k, ", ".join(won) or "-", ", ".join(lost) or "-"))
