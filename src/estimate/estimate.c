@@ -277,7 +277,8 @@ void texres__choose_size(const texres_texture_desc *tex, const double density[2]
     int orig[2] = {tex->width, tex->height};
     bool image = tex->source == TEXRES_SOURCE_IMAGE && orig[0] > 0 && orig[1] > 0;
     int k[2];
-    if (demand == TEXRES__DEMAND_UNSEEN && o->unseen == TEXRES_UNSEEN_CAP && image) {
+    if (demand == TEXRES__DEMAND_UNSEEN && o->unseen == TEXRES_UNSEEN_CAP && orig[0] > 0 && orig[1] > 0) {
+        /* images and procedural textures of a known reference size alike */
         int kk = texres__cap_level(orig, o->unseen_size, o->min_size);
         out[0] = orig[0] >> kk;
         out[1] = orig[1] >> kk;
