@@ -19,6 +19,9 @@ static texres_result setup_camera(const texres_scene *scene, const texres_camera
     if (!(yfov > 1e-4f && yfov < 3.1f))
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "view: field of view %g rad is out of range",
                              (double)yfov);
+    const char *why = texres__camera_problem(cam);
+    if (why)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "view: camera %s", why);
     texres__v3 fwd = texres__v3_sub(target, eye);
     float fl = texres__v3_length(fwd);
     if (!(fl > 0) || !isfinite(fl))
@@ -58,7 +61,7 @@ static texres_result frame_bounds(const texres_scene *scene, float yfov, int w, 
 {
     float lo[3], hi[3];
     if (!texres__scene_bounds(scene, lo, hi))
-        return texres__error(scene->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: scene is empty, nothing to frame",
+        return texres__error(scene->ctx, TEXRES_ERROR_INVALID_DATA, "%s: scene is empty, nothing to frame",
                              scene->path ? scene->path : "scene");
     if (!(yfov > 0))
         yfov = DEFAULT_YFOV;

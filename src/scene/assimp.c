@@ -535,7 +535,7 @@ static texres_result add_camera(loader *L, const struct aiCamera *cam, const flo
     if (!(texres__v3_length(up) > 0))
         up = texres__v3_make(0, 1, 0);
     up = texres__v3_normalize(up);
-    texres__v3 target = texres__v3_add(p, texres__v3_normalize(dir));
+    texres__v3 target = texres__v3_add(p, texres__v3_scale(texres__v3_normalize(dir), texres__far_reach(p)));
     /* assimp documents mHorizontalFOV as a half angle, but its importers
      * (FBX, Collada, glTF 2) store the full angle; take it as full. (assimp
      * 5.2's glTF 2 importer also stores yfov * aspect rather than the true
@@ -594,7 +594,9 @@ static texres_result walk_nodes(loader *L, float (*camera_world)[16], bool *came
             }
             if (L->mesh_ids[mi] < 0)
                 continue;
-            r = texres_scene_add_instance(L->scene, L->mesh_ids[mi], world, NULL);
+            char node[96];
+            snprintf(node, sizeof node, "node %.64s", ai_str(&it.node->mName));
+            r = texres__scene_add_node_instance(L->scene, L->mesh_ids[mi], world, node, NULL);
             if (r != TEXRES_OK) {
                 r = wrap_error(L, r);
                 goto done;

@@ -1473,7 +1473,9 @@ static texres_result emit_light(gltf *g, int i)
     texres__v3 dir = texres__m4_vector(nd->world, texres__v3_make(0, 0, -1));
     d.position[0] = pos.x, d.position[1] = pos.y, d.position[2] = pos.z;
     d.direction[0] = dir.x, d.direction[1] = dir.y, d.direction[2] = dir.z;
-    r = texres_scene_add_light(g->scene, &d, NULL);
+    char node[32];
+    snprintf(node, sizeof node, "node %d", i);
+    r = texres__scene_add_node_light(g->scene, &d, node, NULL);
     if (r != TEXRES_OK)
         return gwrap(g, r, what);
 fail:
@@ -1491,12 +1493,11 @@ static texres_result emit_node(gltf *g, int i)
             if (g->scene->instance_count >= GLTF_MAX_INSTANCES ||
                 g->scene->instance_count >= g->ctx->limits.max_triangles)
                 return gerr(g, TEXRES_ERROR_LIMIT, "more than %zu instances", g->scene->instance_count);
-            r = texres_scene_add_instance(g->scene, g->prim_mesh[k], nd->world, NULL);
-            if (r != TEXRES_OK) {
-                char what[32];
-                snprintf(what, sizeof what, "node %d", i);
+            char what[32];
+            snprintf(what, sizeof what, "node %d", i);
+            r = texres__scene_add_node_instance(g->scene, g->prim_mesh[k], nd->world, what, NULL);
+            if (r != TEXRES_OK)
                 return gwrap(g, r, what);
-            }
         }
     }
     if (nd->camera >= 0) {
@@ -1513,7 +1514,7 @@ static texres_result emit_node(gltf *g, int i)
             texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: node %d: camera with a zero scale skipped", g->path, i);
             return TEXRES_OK;
         }
-        fwd = texres__v3_normalize(fwd);
+        fwd = texres__v3_scale(texres__v3_normalize(fwd), texres__far_reach(pos));
         up = texres__v3_normalize(up);
         char label[32];
         snprintf(label, sizeof label, "camera %d", nd->camera);

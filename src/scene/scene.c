@@ -363,29 +363,127 @@ texres_result texres_scene_add_mesh(texres_scene *s, const texres_mesh_desc *des
     return TEXRES_OK;
 }
 
-texres_result texres_scene_add_instance(texres_scene *s, int mesh, const float transform[16], int *out_id)
+const char *texres__transform_problem(const float m[16], const float lo[3], const float hi[3])
 {
-    if (!s)
-        return TEXRES_ERROR_INVALID_ARGUMENT;
+    static const char *const out_of_range = "transform places the mesh out of range (more than 1e10 from the origin)";
+    for (int i = 0; i < 16; i++)
+        if (!isfinite(m[i]))
+            return "transform is not finite";
+    double a[3][3], len[3];
+    for (int c = 0; c < 3; c++) {
+        for (int r = 0; r < 3; r++)
+            a[r][c] = m[c * 4 + r];
+        len[c] = sqrt(a[0][c] * a[0][c] + a[1][c] * a[1][c] + a[2][c] * a[2][c]);
+    }
+    for (int c = 0; c < 3; c++)
+        if (!(len[c] * TEXRES__SHRINK_MAX >= 1))
+            return "transform has a zero or vanishing scale";
+    double cof[3][3];
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) {
+            int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
+            cof[r][c] = a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1];
+        }
+    double det = a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2];
+    /* relative to the column lengths, so a uniformly small (or large) but
+     * well-shaped transform is not called singular */
+    if (!(fabs(det) > 1e-6 * len[0] * len[1] * len[2]))
+        return "transform is singular";
+    /* the inverse is cof^T / det; its Frobenius norm bounds how much any
+     * direction shrinks */
+    double inv2 = 0;
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+            inv2 += cof[r][c] * cof[r][c];
+    if (!(sqrt(inv2) / fabs(det) <= TEXRES__SHRINK_MAX))
+        return "transform has a vanishing scale";
+    for (int k = 0; k < 3; k++)
+        if (!(fabs(m[12 + k]) <= TEXRES__WORLD_MAX))
+            return out_of_range;
+    for (int c = 0; lo && hi && c < 8; c++) {
+        double p[3] = {c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]};
+        for (int r = 0; r < 3; r++) {
+            double w = a[r][0] * p[0] + a[r][1] * p[1] + a[r][2] * p[2] + m[12 + r];
+            if (!(fabs(w) <= TEXRES__WORLD_MAX))
+                return out_of_range;
+        }
+    }
+    return NULL;
+}
+
+/* node NULL: through the API, where a bad transform is an error */
+static texres_result add_instance(texres_scene *s, int mesh, const float transform[16], const char *node, int *out_id)
+{
+    if (out_id)
+        *out_id = -1;
     if (mesh < 0 || mesh >= (int)s->mesh_count)
         return texres__error(s->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "instance: mesh %d of %zu", mesh, s->mesh_count);
-    if (transform)
-        for (int i = 0; i < 16; i++)
-            if (!isfinite(transform[i]))
-                return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "instance: non-finite transform");
+    float identity[16];
+    texres__m4_identity(identity);
+    const texres__mesh *m = &s->meshes[mesh];
+    bool box = m->vertex_count > 0;
+    const char *why = texres__transform_problem(transform ? transform : identity, box ? m->bounds_min : NULL,
+                                                box ? m->bounds_max : NULL);
+    if (why && node) {
+        texres__log(s->ctx, TEXRES_LOG_WARNING, "%s: %s: %s; skipped", s->path ? s->path : "scene", node, why);
+        return TEXRES_OK;
+    }
+    if (why)
+        return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "instance: %s", why);
     if (s->instance_count >= INT32_MAX ||
         !texres__grow(s->ctx, (void **)&s->instances, &s->instance_cap, s->instance_count + 1, sizeof *s->instances))
         return OOM(s);
     texres__instance *in = &s->instances[s->instance_count];
     in->mesh = mesh;
-    if (transform)
-        memcpy(in->transform, transform, sizeof in->transform);
-    else
-        texres__m4_identity(in->transform);
+    memcpy(in->transform, transform ? transform : identity, sizeof in->transform);
     if (out_id)
         *out_id = (int)s->instance_count;
     s->instance_count++;
     return TEXRES_OK;
+}
+
+texres_result texres_scene_add_instance(texres_scene *s, int mesh, const float transform[16], int *out_id)
+{
+    if (!s)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    return add_instance(s, mesh, transform, NULL, out_id);
+}
+
+texres_result texres__scene_add_node_instance(texres_scene *s, int mesh, const float transform[16], const char *node,
+                                              int *out_id)
+{
+    return add_instance(s, mesh, transform, node ? node : "node", out_id);
+}
+
+/* |v[k]| <= TEXRES__WORLD_MAX for each coordinate */
+static bool in_world(const float v[3])
+{
+    for (int k = 0; k < 3; k++)
+        if (!(fabsf(v[k]) <= (float)TEXRES__WORLD_MAX))
+            return false;
+    return true;
+}
+
+const char *texres__camera_problem(const texres_camera_desc *d)
+{
+    const float *v[3] = {d->position, d->target, d->up};
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++)
+            if (!isfinite(v[i][k]))
+                return "non-finite vector";
+    if (!in_world(d->position) || !in_world(d->target))
+        return "position or target is out of range (more than 1e10 from the origin)";
+    /* The view direction is target - position in float: it must be well
+     * above the rounding of either point, or the view is noise. */
+    double dd = 0, mag = 0;
+    for (int k = 0; k < 3; k++) {
+        double e = (double)d->target[k] - d->position[k];
+        dd += e * e;
+        mag = fmax(mag, fmax(fabs(d->position[k]), fabs(d->target[k])));
+    }
+    if (dd == 0 || !(sqrt(dd) > 1e-5 * mag))
+        return "target is too close to its position";
+    return NULL;
 }
 
 texres_result texres_scene_add_camera(texres_scene *s, const texres_camera_desc *desc, int *out_id)
@@ -399,11 +497,9 @@ texres_result texres_scene_add_camera(texres_scene *s, const texres_camera_desc 
         d.yfov = 0.6911f;
     if (d.up[0] == 0 && d.up[1] == 0 && d.up[2] == 0)
         d.up[1] = 1;
-    const float *v[3] = {d.position, d.target, d.up};
-    for (int i = 0; i < 3; i++)
-        for (int k = 0; k < 3; k++)
-            if (!isfinite(v[i][k]))
-                return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "camera: non-finite vector");
+    const char *why = texres__camera_problem(&d);
+    if (why)
+        return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "camera: %s", why);
     if (!(d.yfov > 1e-4f && d.yfov < 3.1f))
         return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "camera: yfov %g is out of range", (double)d.yfov);
     if (s->camera_count >= INT32_MAX ||
@@ -447,6 +543,29 @@ bool texres__scene_bounds(const texres_scene *s, float out_min[3], float out_max
     return any;
 }
 
+texres_result texres__scene_add_node_light(texres_scene *s, const texres_light_desc *desc, const char *node,
+                                           int *out_id)
+{
+    const char *path = s->path ? s->path : "scene", *nm = node ? node : "node";
+    if (out_id)
+        *out_id = -1;
+    if (desc && desc->type != TEXRES_LIGHT_DIRECTIONAL && !in_world(desc->position)) {
+        texres__log(s->ctx, TEXRES_LOG_WARNING, "%s: %s: light position is out of range; skipped", path, nm);
+        return TEXRES_OK;
+    }
+    if (desc && desc->type != TEXRES_LIGHT_POINT) {
+        double l = 0;
+        for (int k = 0; k < 3; k++)
+            l += (double)desc->direction[k] * desc->direction[k];
+        if (!(sqrt(l) * TEXRES__SHRINK_MAX >= 1) || !isfinite(l)) {
+            texres__log(s->ctx, TEXRES_LOG_WARNING, "%s: %s: light direction has a zero or vanishing scale; skipped",
+                        path, nm);
+            return TEXRES_OK;
+        }
+    }
+    return texres_scene_add_light(s, desc, out_id);
+}
+
 texres_result texres_scene_add_light(texres_scene *s, const texres_light_desc *desc, int *out_id)
 {
     if (!s)
@@ -461,6 +580,9 @@ texres_result texres_scene_add_light(texres_scene *s, const texres_light_desc *d
         for (int c = 0; c < 3; c++)
             if (!isfinite(vals[k][c]))
                 return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "light: non-finite vector");
+    if (!in_world(d.position))
+        return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA,
+                             "light: position is out of range (more than 1e10 from the origin)");
     if (!isfinite(d.intensity) || d.intensity < 0 || !isfinite(d.range) || d.range < 0 || !isfinite(d.inner_cone) ||
         !isfinite(d.outer_cone))
         return texres__error(s->ctx, TEXRES_ERROR_INVALID_DATA, "light: bad intensity, range or cone");

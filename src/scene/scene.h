@@ -7,6 +7,8 @@
 
 #include "../core/core.h"
 
+#include <math.h>
+
 typedef struct texres__texture {
     texres_texture_desc desc;     /* strings point into the owned copies below */
     char *name, *uri, *command;
@@ -85,6 +87,42 @@ texres_result texres__scene_texture_set_source(texres_scene *scene, int id, cons
  * filled (the caller releases it). */
 texres_result texres__gltf_load(texres_scene *scene, const char *path, const texres_load_options *opts);
 texres_result texres__assimp_load(texres_scene *scene, const char *path, const texres_load_options *opts);
+
+/* Largest |coordinate| of a camera, a light or a placed mesh's box, and the
+ * largest factor by which an instance transform may shrink a direction
+ * (its inverse's norm). Together they keep every ray Embree sees, in world
+ * and in instance space, far inside its valid range (|x| < 1.8e18). */
+#define TEXRES__WORLD_MAX 1e10
+#define TEXRES__SHRINK_MAX 1e6
+
+/* NULL when transform (column-major, object to world) can place a mesh with
+ * object-space box [lo, hi] (NULL: no box); else why not. */
+const char *texres__transform_problem(const float transform[16], const float lo[3], const float hi[3]);
+/* NULL when a camera's vectors are finite, in range and its target far
+ * enough from its position for float precision; else why not. */
+const char *texres__camera_problem(const texres_camera_desc *camera);
+
+/* How far from a camera at p a loader puts its target: 1, or 1e-3 of p's
+ * distance from the origin when that is more, so that a far camera's view
+ * direction survives float rounding (texres__camera_problem). */
+static inline float texres__far_reach(texres__v3 p)
+{
+    float m = fabsf(p.x) > fabsf(p.y) ? fabsf(p.x) : fabsf(p.y);
+    m = m > fabsf(p.z) ? m : fabsf(p.z);
+    return m * 1e-3f > 1.0f ? m * 1e-3f : 1.0f;
+}
+
+/* Adds an instance read from a file's node (node: "node 3"): a transform
+ * that texres__transform_problem refuses is skipped with the warning
+ * "<scene path>: <node>: <problem>; skipped" and *out_id (if given) is -1.
+ * Other errors are returned as by texres_scene_add_instance. */
+texres_result texres__scene_add_node_instance(texres_scene *scene, int mesh, const float transform[16],
+                                              const char *node, int *out_id);
+/* Adds a light read from a file's node; a light whose node transform
+ * cannot place it (position out of range, a vanishing direction for spot
+ * and directional lights) is skipped with a warning naming the node. */
+texres_result texres__scene_add_node_light(texres_scene *scene, const texres_light_desc *desc, const char *node,
+                                           int *out_id);
 
 /* World-space bounds over all instances (each instance's object-space box
  * transformed, so a rotated instance counts with its box's corners); false
