@@ -8,11 +8,23 @@
 /* jpeglib.h needs FILE and size_t declared first */
 #include <stdio.h>
 #include <jpeglib.h>
+#include <jerror.h>
 
+#include <limits.h>
 #include <setjmp.h>
 #include <string.h>
 
 #define PNG_ZLIB_LEVEL 3
+/* libpng's cap on one chunk's allocation (text, iCCP, unknown chunks and
+ * their decompressed forms) and on the number of ancillary chunks kept */
+#define PNG_CHUNK_MAX ((png_alloc_size_t)16 << 20)
+#define PNG_CHUNK_COUNT_MAX 1000
+/* Most pixel data an encoded byte can stand for: deflate expands at most
+ * 1032:1; Huffman-coded JPEG needs at least one bit per 8x8 block of a
+ * full-resolution component (512 pixels a byte); arithmetic coding less. */
+#define PNG_RATIO_MAX 1040
+#define JPEG_PIXELS_PER_BYTE 1024
+#define JPEG_ARITH_PIXELS_PER_BYTE 65536
 
 static bool size_ok(const texres_context *ctx, uint64_t w, uint64_t h)
 {
@@ -165,6 +177,8 @@ static int png_read(png_job *j)
         return -1;
     png_set_read_fn(j->png, j, png_on_read);
     png_set_user_limits(j->png, PNG_UINT_31_MAX, PNG_UINT_31_MAX);
+    png_set_chunk_malloc_max(j->png, PNG_CHUNK_MAX);
+    png_set_chunk_cache_max(j->png, PNG_CHUNK_COUNT_MAX);
     png_read_info(j->png, j->info);
     png_uint_32 w = 0, h = 0;
     int depth = 0, color = 0, interlace = 0;
@@ -173,6 +187,13 @@ static int png_read(png_job *j)
         j->over_limit = true;
         snprintf(j->message, sizeof j->message, "image size %lux%lu is over the limits", (unsigned long)w,
                  (unsigned long)h);
+        return -1;
+    }
+    /* the filtered rows as stored, which the file's bytes must inflate to */
+    uint64_t raw = ((uint64_t)w * png_get_channels(j->png, j->info) * (uint64_t)depth + 7) / 8 + 1;
+    if (raw * h / PNG_RATIO_MAX > j->src_size) {
+        snprintf(j->message, sizeof j->message, "%lux%lu pixels cannot come from %zu bytes (truncated?)",
+                 (unsigned long)w, (unsigned long)h, j->src_size);
         return -1;
     }
     png_set_expand(j->png); /* palette -> RGB, gray < 8 bits -> 8, tRNS -> alpha */
@@ -330,6 +351,10 @@ static void jpeg_on_error(j_common_ptr cinfo)
 static void jpeg_on_message(j_common_ptr cinfo, int level)
 {
     jpeg_job *j = (jpeg_job *)cinfo->err;
+    if (level < 0 && cinfo->err->msg_code == JWRN_JPEG_EOF) { /* truncated: an error, not a warning */
+        snprintf(j->message, sizeof j->message, "premature end of JPEG data (truncated)");
+        longjmp(j->jump, 1);
+    }
     if (level < 0 && cinfo->err->num_warnings++ == 0) { /* a corrupt-data warning: say it once */
         char buf[JMSG_LENGTH_MAX];
         (*cinfo->err->format_message)(cinfo, buf);
@@ -349,6 +374,17 @@ static int jpeg_read(jpeg_job *j, const uint8_t *data, size_t size)
         j->over_limit = true;
         return -1;
     }
+    uint64_t pixels = (uint64_t)j->d.image_width * j->d.image_height;
+    uint64_t per_byte = j->d.arith_code ? JPEG_ARITH_PIXELS_PER_BYTE : JPEG_PIXELS_PER_BYTE;
+    if (pixels / per_byte > size) {
+        snprintf(j->message, sizeof j->message, "%ux%u pixels cannot come from %zu bytes (truncated?)",
+                 (unsigned)j->d.image_width, (unsigned)j->d.image_height, size);
+        return -1;
+    }
+    /* libjpeg's own working memory (a progressive image's coefficients:
+     * at most 6 bytes a pixel), past which it fails instead of allocating */
+    uint64_t work = pixels * 8 + ((uint64_t)64 << 20);
+    j->d.mem->max_memory_to_use = work > (uint64_t)LONG_MAX ? LONG_MAX : (long)work;
     switch (j->d.jpeg_color_space) {
     case JCS_GRAYSCALE:
         j->d.out_color_space = JCS_GRAYSCALE;

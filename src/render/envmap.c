@@ -1,10 +1,11 @@
 /* Environment lighting for the renderer: lat-long maps read from OpenEXR
- * (its C RGBA interface) or Radiance .hdr (stb_image), the built-in sky, and
- * importance sampling by luminance times sin(theta) (piecewise constant
+ * (image/exr.c's bounded decoder) or Radiance .hdr (stb_image, after a
+ * header check), the built-in sky, and importance sampling by luminance times sin(theta) (piecewise constant
  * over texels, as pbrt's infinite area light). */
 #include "render.h"
 
-#include <OpenEXR/ImfCRgbaFile.h>
+#include "../image/decode.h"
+
 #include <math.h>
 #include <stb/stb_image.h>
 #include <string.h>
@@ -22,54 +23,67 @@ static bool alloc_rgb(texres_context *ctx, texres__envmap *env, int w, int h)
     return env->rgb != NULL;
 }
 
-/* Through OpenEXR's C interface to its RGBA reader (ImfCRgbaFile.h), which
- * decodes every compression (the Core C API of OpenEXR 3.1 lacks DWAA/DWAB,
- * which the shared HDRIs use); luminance-chroma files come back as RGB. */
+/* Through the bake's bounded OpenEXR decoder (image/exr.c: header held to
+ * the limits and the file's length, no temporary file left anywhere),
+ * which decodes every compression; luminance-chroma files come back as RGB. */
 static texres_result load_exr(texres_context *ctx, const char *path, texres__envmap *out)
 {
-    ImfInputFile *in = ImfOpenInputFile(path);
-    if (!in)
-        return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: OpenEXR: %s", path, ImfErrorMessage());
-    texres_result r = TEXRES_OK;
-    ImfRgba *buf = NULL;
-    int x0, y0, x1, y1;
-    ImfHeaderDataWindow(ImfInputHeader(in), &x0, &y0, &x1, &y1);
-    int64_t w = (int64_t)x1 - x0 + 1, h = (int64_t)y1 - y0 + 1;
-    if (w < 1 || h < 1 || w > ctx->limits.max_image_side || h > ctx->limits.max_image_side ||
-        (uint64_t)(w * h) > ctx->limits.max_image_texels) {
-        r = texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: %lldx%lld is over the image limits", path, (long long)w,
-                          (long long)h);
-        goto done;
+    uint8_t *data = NULL;
+    size_t size = 0;
+    texres__pixels px = {0};
+    texres_result r = texres__read_file(ctx, path, &data, &size);
+    if (r == TEXRES_OK)
+        r = texres__exr_decode(ctx, data, size, path, &px);
+    texres__free(ctx, data);
+    if (r != TEXRES_OK)
+        return r;
+    if (!alloc_rgb(ctx, out, px.width, px.height)) {
+        texres__pixels_free(ctx, &px);
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", path);
     }
-    buf = texres__calloc(ctx, (size_t)(w * h), sizeof *buf);
-    if (!buf || !alloc_rgb(ctx, out, (int)w, (int)h)) {
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", path);
-        goto done;
-    }
-    /* OpenEXR addresses the frame buffer by absolute pixel coordinates */
-    ImfRgba *base = (ImfRgba *)((uintptr_t)buf - ((intptr_t)x0 + (intptr_t)y0 * (intptr_t)w) * (intptr_t)sizeof *buf);
-    if (!ImfInputSetFrameBuffer(in, base, 1, (size_t)w) || !ImfInputReadPixels(in, y0, y1)) {
-        r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: OpenEXR: %s", path, ImfErrorMessage());
-        goto done;
-    }
-    for (size_t i = 0; i < (size_t)(w * h); i++) {
-        out->rgb[i * 3 + 0] = ImfHalfToFloat(buf[i].r);
-        out->rgb[i * 3 + 1] = ImfHalfToFloat(buf[i].g);
-        out->rgb[i * 3 + 2] = ImfHalfToFloat(buf[i].b);
-    }
-done:
-    texres__free(ctx, buf);
-    ImfCloseInputFile(in);
-    return r;
+    const float *f = px.data;
+    for (size_t i = 0; i < (size_t)px.width * (size_t)px.height; i++)
+        for (int c = 0; c < 3; c++)
+            out->rgb[i * 3 + c] = f[i * 4 + c];
+    texres__pixels_free(ctx, &px);
+    return TEXRES_OK;
 }
+
+/* Radiance RGBE through stb_image, after its header's size passed the
+ * limits and what the file's length can hold (run-length scan lines carry
+ * at most 127 pixels in 2 bytes per channel: under 16 pixels a byte). */
+#define HDR_PIXELS_PER_BYTE 32
 
 static texres_result load_hdr(texres_context *ctx, const char *path, texres__envmap *out)
 {
-    int w, h, n;
-    float *data = stbi_loadf(path, &w, &h, &n, 3);
+    uint8_t *file = NULL;
+    size_t size = 0;
+    texres_result r = texres__read_file(ctx, path, &file, &size); /* NUL-terminated */
+    if (r != TEXRES_OK)
+        return r;
+    const char *text = (const char *)file, *blank = strstr(text, "\n\n");
+    int w = 0, h = 0;
+    char ys[3] = "", xs[3] = "";
+    if (size > INT32_MAX || strncmp(text, "#?", 2) != 0 || !blank ||
+        sscanf(blank + 2, "%2s %d %2s %d", ys, &h, xs, &w) != 4 || w < 1 || h < 1) {
+        texres__free(ctx, file);
+        return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: not a Radiance HDR file", path);
+    }
+    if (w > (int)ctx->limits.max_image_side || h > (int)ctx->limits.max_image_side ||
+        (uint64_t)w * (uint64_t)h > ctx->limits.max_image_texels) {
+        texres__free(ctx, file);
+        return texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: %dx%d is over the image limits", path, w, h);
+    }
+    if ((uint64_t)w * (uint64_t)h / HDR_PIXELS_PER_BYTE > size) {
+        texres__free(ctx, file);
+        return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: %dx%d pixels cannot come from %zu bytes (truncated?)",
+                             path, w, h, size);
+    }
+    int n;
+    float *data = stbi_loadf_from_memory(file, (int)size, &w, &h, &n, 3);
+    texres__free(ctx, file);
     if (!data)
         return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: %s", path, stbi_failure_reason());
-    texres_result r = TEXRES_OK;
     if (w > (int)ctx->limits.max_image_side || h > (int)ctx->limits.max_image_side ||
         (uint64_t)w * (uint64_t)h > ctx->limits.max_image_texels)
         r = texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: %dx%d is over the image limits", path, w, h);

@@ -557,6 +557,11 @@ static texres_result parse_accessors(gltf *g)
     g->accessors = texres__calloc(g->ctx, (size_t)g->n_accessors + 1, sizeof *g->accessors);
     if (!g->accessors)
         return oom(g);
+    /* An accessor without a bufferView is zeros the file does not pay for:
+     * its bytes are held to a multiple of the data the file does carry. */
+    uint64_t view_bytes = 0;
+    for (int k = 0; k < g->n_views && view_bytes < ((uint64_t)1 << 50); k++)
+        view_bytes += g->views[k].length; /* each at most 2^53 */
     char what[64];
     for (int i = 0; i < g->n_accessors; i++) {
         snprintf(what, sizeof what, "accessor %d", i);
@@ -611,6 +616,7 @@ static texres_result parse_accessors(gltf *g)
             a->stride = a->elem_size;
             /* No data bounds it: zeros would be allocated for count elements. */
             if ((uint64_t)a->count * a->elem_size > g->ctx->limits.max_file_bytes ||
+                (uint64_t)a->count * a->elem_size > 64 * view_bytes + 65536 ||
                 (uint64_t)a->count > 3 * g->ctx->limits.max_triangles)
                 return gerr(g, TEXRES_ERROR_LIMIT, "%s: %u elements without a bufferView is over the limit", what,
                             a->count);
