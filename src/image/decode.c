@@ -110,6 +110,7 @@ typedef struct png_job {
     membuf out;
     texres__pixels px;
     png_bytep *rows;
+    uint32_t chunk_length; /* of the last chunk header read */
     bool out_of_memory, over_limit;
     char message[256];
 } png_job;
@@ -124,6 +125,14 @@ static void png_on_error(png_structp png, png_const_charp msg)
 static void png_on_warning(png_structp png, png_const_charp msg)
 {
     png_job *j = png_get_error_ptr(png);
+    /* libpng reports a chunk over png_set_chunk_malloc_max as a benign
+     * error and then allocates it anyway: a chunk longer than what is left
+     * of the file is truncation, an error before that allocation */
+    if (msg && strstr(msg, "chunk data is too large") && j->chunk_length > j->src_size - j->src_pos) {
+        snprintf(j->message, sizeof j->message, "chunk of %u bytes runs past the end of the file (truncated?)",
+                 j->chunk_length);
+        png_longjmp(png, 1);
+    }
     texres__log(j->ctx, TEXRES_LOG_DEBUG, "%s: libpng: %s", j->name, msg ? msg : "");
 }
 
@@ -149,6 +158,8 @@ static void png_on_read(png_structp png, png_bytep out, size_t n)
         png_error(png, "truncated PNG data");
     memcpy(out, j->src + j->src_pos, n);
     j->src_pos += n;
+    if (n == 8) /* a chunk header: length, type */
+        j->chunk_length = (uint32_t)out[0] << 24 | (uint32_t)out[1] << 16 | (uint32_t)out[2] << 8 | out[3];
 }
 
 static void png_on_write(png_structp png, png_bytep data, size_t n)

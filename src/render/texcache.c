@@ -210,7 +210,19 @@ texres_result texres__texcache_create(texres_scene *scene, const texres_render_o
             r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "render: out of memory for texture %zu", i);
             goto done;
         }
-        if (results[i] != TEXRES_OK)
+        if (results[i] == TEXRES_ERROR_INVALID_DATA || results[i] == TEXRES_ERROR_LIMIT ||
+            results[i] == TEXRES_ERROR_IO) {
+            /* a broken, truncated or oversized image is an error, as in the
+             * bake; the workers shared the context's message, so decode it
+             * again alone for its own */
+            texres__pixels px = {0};
+            r = decode_one(ctx, &scene->textures[i], &px);
+            texres__pixels_free(ctx, &px);
+            if (r == TEXRES_OK)
+                r = texres__error(ctx, results[i], "render: %s: cannot be decoded", errors[i]);
+            goto done;
+        }
+        if (results[i] != TEXRES_OK) /* a format the renderer does not decode (WebP, KTX2) */
             texres__log(ctx, TEXRES_LOG_WARNING, "render: %s: cannot be decoded (%s); rendered without it",
                         errors[i], texres_result_string(results[i]));
         for (int l = 0; l < c.tex[i].levels; l++)
