@@ -10,6 +10,7 @@ endif()
 
 option(TEXRES_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(TEXRES_WERROR "Treat warnings as errors" ON)
+option(TEXRES_FUZZ "Build the libFuzzer targets (clang; fuzz/README.md)" OFF)
 
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
@@ -33,6 +34,13 @@ if(TEXRES_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(TEXRES_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "TEXRES_FUZZ needs clang (CC=clang); `make fuzz` sets it")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 file(GLOB TEXRES_LIB_SOURCES CONFIGURE_DEPENDS
   src/core/*.c src/scene/*.c src/prepass/*.c src/estimate/*.c
@@ -53,4 +61,5 @@ target_link_libraries(texres_cli PRIVATE texres)
 
 enable_testing()
 add_subdirectory(tests)
+add_subdirectory(fuzz)
 add_subdirectory(bench)
