@@ -3,11 +3,13 @@
 # into build/ and runs. `make` alone just builds.
 BUILD      ?= build
 ASAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 60
 JOBS       ?= $(shell nproc)
 MAKEFLAGS  += --no-print-directory
 SHARED     ?= $(abspath ../shared)
 
-.PHONY: all deps build asan test test-normal test-asan demo bench clean format
+.PHONY: all deps build asan test test-normal test-asan fuzz demo bench clean format
 
 all: build
 
@@ -31,6 +33,13 @@ test-asan: asan
 
 test: test-normal test-asan
 
+# libFuzzer targets (fuzz/README.md), each run for FUZZ_SECONDS; needs clang.
+fuzz: deps
+	@sh scripts/install-deps.sh --fuzz
+	@CC=clang cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTEXRES_FUZZ=ON -DTEXRES_WERROR=OFF >/dev/null
+	@cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_targets
+	@sh fuzz/run.sh $(FUZZ_BUILD) $(SHARED) $(FUZZ_SECONDS)
+
 demo: build
 	@rm -rf $(BUILD)/demo
 	@$(BUILD)/texres demo-scene $(BUILD)/demo/scene --procedural >/dev/null
@@ -47,7 +56,7 @@ bench: build
 	@$(BUILD)/bench/bake_bench $(SHARED)
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD)
+	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD)
 
 format:
-	clang-format -i include/texres/*.h src/*/*.c src/*/*.h tools/texres/*.c tests/*.c tests/*.h bench/*.c
+	clang-format -i include/texres/*.h src/*/*.c src/*/*.h tools/texres/*.c tests/*.c tests/*.h bench/*.c fuzz/*.c fuzz/*.h

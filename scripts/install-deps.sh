@@ -1,17 +1,22 @@
 #!/bin/sh
 # Installs the Debian 12 packages texres builds and tests with (DESIGN.md §5).
 # Does nothing when they are all present; otherwise apt-get installs the
-# missing ones (as root, or through sudo).
+# missing ones (as root, or through sudo). With --fuzz, only what `make
+# fuzz` adds: clang and its libFuzzer runtime.
 set -eu
 PKGS="build-essential cmake pkg-config libembree-dev libcjson-dev libassimp-dev
 libpng-dev libjpeg-dev libstb-dev libopenexr-dev"
+FUZZ=0
+[ "${1:-}" = "--fuzz" ] && FUZZ=1 && PKGS="clang libclang-rt-dev"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
 # node and npm run the Khronos glTF validator in the bake tests; a node that
 # is already there (from any source) will do, so only a missing one is installed
-command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 || missing="$missing nodejs npm"
+if [ $FUZZ -eq 0 ]; then
+    command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 || missing="$missing nodejs npm"
+fi
 [ -z "$missing" ] && exit 0
 echo "texres: installing Debian packages:$missing"
 SUDO=""

@@ -1,7 +1,8 @@
 /* Environment lighting for the renderer: lat-long maps read from OpenEXR
  * (image/exr.c's bounded decoder) or Radiance .hdr (stb_image, after a
- * header check), the built-in sky, and importance sampling by luminance times sin(theta) (piecewise constant
- * over texels, as pbrt's infinite area light). */
+ * header check), the built-in sky, and importance sampling by luminance
+ * times sin(theta) (piecewise constant over texels, as pbrt's infinite area
+ * light). */
 #include "render.h"
 
 #include "../image/decode.h"
