@@ -260,8 +260,14 @@ void texres_scene_release(texres_scene *scene);
 texres_result texres_scene_add_texture(texres_scene *scene, const texres_texture_desc *desc, int *out_id);
 texres_result texres_scene_add_material(texres_scene *scene, const texres_material_desc *desc, int *out_id);
 texres_result texres_scene_add_mesh(texres_scene *scene, const texres_mesh_desc *desc, int *out_id);
-/* Places a mesh in the world. transform: column-major 4x4, NULL for identity. */
+/* Places a mesh in the world. transform: column-major 4x4, NULL for identity.
+ * TEXRES_ERROR_INVALID_DATA (and *out_id -1) for a transform that is not
+ * finite, singular, shrinks a direction below 1e-6 or places the mesh beyond
+ * 1e10 from the origin (docs/hardening.md); loaders skip such nodes with a
+ * warning instead. */
 texres_result texres_scene_add_instance(texres_scene *scene, int mesh, const float transform[16], int *out_id);
+/* TEXRES_ERROR_INVALID_DATA for a position or target that is not finite or
+ * beyond 1e10, or a target within float rounding of the position. */
 texres_result texres_scene_add_camera(texres_scene *scene, const texres_camera_desc *desc, int *out_id);
 
 /* A KHR_lights_punctual light, in world space. Only the renderer reads lights. */

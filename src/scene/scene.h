@@ -1,7 +1,9 @@
 /* Private scene model: what every loader fills and every later stage reads.
  * Invariant: every index stored here is in range (mesh material ids, slot
  * texture ids, instance mesh ids, triangle vertex indices), checked when the
- * element is added, so the pre-pass never bounds-checks. */
+ * element is added, so the pre-pass never bounds-checks; and every instance
+ * transform, camera and light is one Embree can trace (finite, invertible,
+ * in range: texres__transform_problem, texres__camera_problem). */
 #ifndef TEXRES_SCENE_H
 #define TEXRES_SCENE_H
 
