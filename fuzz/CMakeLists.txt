@@ -1,7 +1,8 @@
 # Fuzz targets (fuzz/README.md). Each target is built twice:
 #  - replay_<t>: with replay.c's main, by any compiler, always; ctest runs it
-#    over the committed seeds and ../shared (fuzz::<t>), so `make test` and
-#    `make test-asan` replay every corpus through every target;
+#    over the committed seeds and ../shared and deterministic mutants of
+#    each (fuzz::<t>), so `make test` and `make test-asan` replay every
+#    corpus through every target;
 #  - fuzz_<t>: with libFuzzer (clang, -DTEXRES_FUZZ=ON; `make fuzz`).
 set(TEXRES_FUZZ_TARGETS gltf glb obj datauri image envmap bake)
 set(TEXRES_FUZZ_SRC_gltf fuzz_gltf.c)
@@ -26,9 +27,11 @@ set(TEXRES_FUZZ_REPLAY_bake "--ext .png,.jpg,.jpeg,.exr --max-bytes 300000 \"${S
 if(TEXRES_SANITIZE OR TEXRES_FUZZ)
   set(TEXRES_FUZZ_LIMITS "true")
   set(TEXRES_FUZZ_SECONDS 60)
+  set(TEXRES_FUZZ_MUTANTS 2)
 else()
   set(TEXRES_FUZZ_LIMITS "ulimit -v 4194304")
   set(TEXRES_FUZZ_SECONDS 10)
+  set(TEXRES_FUZZ_MUTANTS 8)
 endif()
 
 foreach(t ${TEXRES_FUZZ_TARGETS})
@@ -38,7 +41,7 @@ foreach(t ${TEXRES_FUZZ_TARGETS})
   target_include_directories(replay_${t} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(replay_${t} PRIVATE texres)
   add_test(NAME fuzz::${t}
-    COMMAND sh -c "${TEXRES_FUZZ_LIMITS}; exec '$<TARGET_FILE:replay_${t}>' --max-seconds ${TEXRES_FUZZ_SECONDS} '${CMAKE_CURRENT_SOURCE_DIR}/seeds/${t}' ${TEXRES_FUZZ_REPLAY_${t}}")
+    COMMAND sh -c "${TEXRES_FUZZ_LIMITS}; exec '$<TARGET_FILE:replay_${t}>' --max-seconds ${TEXRES_FUZZ_SECONDS} --mutations ${TEXRES_FUZZ_MUTANTS} '${CMAKE_CURRENT_SOURCE_DIR}/seeds/${t}' ${TEXRES_FUZZ_REPLAY_${t}}")
   set_tests_properties(fuzz::${t} PROPERTIES TIMEOUT 600)
   if(TEXRES_FUZZ)
     add_executable(fuzz_${t} ${TEXRES_FUZZ_SRC_${t}} fuzz_common.c)

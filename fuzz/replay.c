@@ -1,12 +1,16 @@
 /* A main() for the fuzz targets without libFuzzer, so that any compiler
  * (and the ctest suite, under AddressSanitizer in `make test-asan`) can run
  * each target over a corpus:
- *     replay_<target> [--ext .a,.b] [--max-bytes N] [--max-seconds S] FILE|DIR...
+ *     replay_<target> [--ext .a,.b] [--max-bytes N] [--max-seconds S] [--mutations K] FILE|DIR...
  * Folders are walked recursively; files whose names do not end in one of
  * --ext, or larger than --max-bytes, are skipped. A target that defines
  * fuzz_run_file gets real files by path (a glTF keeps its .bin and images
- * beside it); other targets get the bytes. Fails when no input ran, or one
- * took longer than --max-seconds (default 10). */
+ * beside it); other targets get the bytes. With --mutations, each input is
+ * also run as K deterministic mutants (bytes overwritten, a cut, a number
+ * made hostile, a 32-bit word made huge), a small fuzzer without libFuzzer,
+ * so that mutated scenes reach the pre-pass and mutated images the decoders
+ * in every ctest run (inputs up to 256 KiB). Fails when no input ran, or one took longer than
+ * --max-seconds (default 10). */
 #include "fuzz.h"
 
 #include <dirent.h>
@@ -23,7 +27,66 @@ static const char *exts = NULL;
 static long long max_bytes = 4 << 20;
 static double max_seconds = 10, slowest = 0;
 static char slowest_name[1024];
-static int ran, too_slow;
+static int ran, too_slow, mutations;
+/* larger inputs are replayed, not mutated: their mutants cost too much time */
+#define MUTATE_MAX_BYTES (256 << 10)
+
+static uint64_t rng_next(uint64_t *s)
+{
+    *s ^= *s << 13, *s ^= *s >> 7, *s ^= *s << 17;
+    return *s;
+}
+
+/* Mutant k of d[0..n) into out (room for n + 32 bytes); returns its size. */
+static size_t mutate(const uint8_t *d, size_t n, const char *path, int k, uint8_t *out)
+{
+    uint64_t s = 1469598103934665603ull;
+    for (const char *p = path; *p; p++)
+        s = (s ^ (uint8_t)*p) * 1099511628211ull;
+    s ^= (uint64_t)(k + 1) * 0x9e3779b97f4a7c15ull;
+    if (!s)
+        s = 1;
+    memcpy(out, d, n);
+    if (!n)
+        return 0;
+    switch (k % 4) {
+    case 0: /* a few bytes overwritten */
+        for (int i = 0, m = 1 + (int)(rng_next(&s) % 4); i < m; i++)
+            out[rng_next(&s) % n] = (uint8_t)rng_next(&s);
+        return n;
+    case 1: /* cut short */
+        return (size_t)(rng_next(&s) % n);
+    case 2: { /* a number made hostile (text formats) */
+        static const char *const nums[] = {"0", "-1", "1e20", "4294967295", "300000000", "-0.0", "1e-30", "65536"};
+        size_t at = (size_t)(rng_next(&s) % n), i = at;
+        while (i < n && !(out[i] >= '0' && out[i] <= '9'))
+            i++;
+        if (i == n)
+            return n;
+        size_t j = i;
+        while (j < n && ((out[j] >= '0' && out[j] <= '9') || out[j] == '.'))
+            j++;
+        const char *v = nums[rng_next(&s) % 8];
+        size_t vl = strlen(v);
+        if (vl > j - i + 32)
+            return n;
+        memmove(out + i + vl, d + j, n - j);
+        memcpy(out + i, v, vl);
+        return n - (j - i) + vl;
+    }
+    default: { /* a 32-bit word made huge (binary lengths, sizes, counts) */
+        static const uint32_t words[] = {0xffffffffu, 0x7fffffffu, 0x80000000u, 0x40000000u, 0x00010000u};
+        if (n < 4)
+            return n;
+        size_t at = (size_t)(rng_next(&s) % (n - 3));
+        uint32_t w = words[rng_next(&s) % 5];
+        bool be = rng_next(&s) & 1;
+        for (int b = 0; b < 4; b++)
+            out[at + (size_t)b] = (uint8_t)(w >> (be ? 24 - 8 * b : 8 * b));
+        return n;
+    }
+    }
+}
 
 static bool wanted(const char *name)
 {
@@ -46,23 +109,30 @@ static void run_one(const char *path, const struct stat *st)
         return;
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    if (fuzz_run_file) {
-        fuzz_run_file(path);
-    } else {
+    uint8_t *d = NULL, *m = NULL;
+    size_t n = (size_t)st->st_size;
+    if (!fuzz_run_file || mutations > 0) {
         FILE *f = fopen(path, "rb");
         if (!f)
             return;
-        size_t n = (size_t)st->st_size;
-        uint8_t *d = malloc(n + 1);
-        if (!d || fread(d, 1, n, f) != n) {
+        d = malloc(n + 1);
+        m = malloc(n + 33);
+        if (!d || !m || fread(d, 1, n, f) != n) {
             free(d);
+            free(m);
             fclose(f);
             return;
         }
         fclose(f);
-        LLVMFuzzerTestOneInput(d, n);
-        free(d);
     }
+    if (fuzz_run_file)
+        fuzz_run_file(path);
+    else
+        LLVMFuzzerTestOneInput(d, n);
+    for (int k = 0; k < mutations && n <= MUTATE_MAX_BYTES; k++)
+        LLVMFuzzerTestOneInput(m, mutate(d, n, path, k, m));
+    free(d);
+    free(m);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     double s = (double)(t1.tv_sec - t0.tv_sec) + (double)(t1.tv_nsec - t0.tv_nsec) * 1e-9;
     if (s > slowest) {
@@ -133,12 +203,15 @@ int main(int argc, char **argv)
             max_bytes = atoll(argv[++i]);
         else if (!strcmp(argv[i], "--max-seconds") && i + 1 < argc)
             max_seconds = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--mutations") && i + 1 < argc)
+            mutations = atoi(argv[++i]);
         else {
             walk(argv[i], 0);
             inputs++;
         }
     }
-    fprintf(stderr, "replay: %d inputs from %d paths; slowest %.2f s (%s)\n", ran, inputs, slowest,
+    fprintf(stderr, "replay: %d inputs (%d mutants each) from %d paths; slowest %.2f s (%s)\n", ran, mutations,
+            inputs, slowest,
             slowest_name[0] ? slowest_name : "-");
     if (!ran) {
         fprintf(stderr, "replay: no input ran\n");
