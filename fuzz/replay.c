@@ -1,11 +1,13 @@
 /* A main() for the fuzz targets without libFuzzer, so that any compiler
  * (and the ctest suite, under AddressSanitizer in `make test-asan`) can run
  * each target over a corpus:
- *     replay_<target> [--ext .a,.b] [--max-bytes N] [--max-seconds S] [--mutations K] FILE|DIR...
+ *     replay_<target> [--ext .a,.b] [--max-bytes N] [--max-seconds S] [--mutations K]
+ *                     [--dump-mutants DIR] FILE|DIR...
  * Folders are walked recursively; files whose names do not end in one of
  * --ext, or larger than --max-bytes, are skipped. A target that defines
- * fuzz_run_file gets real files by path (a glTF keeps its .bin and images
- * beside it); other targets get the bytes. With --mutations, each input is
+ * fuzz_run_file gets real files by path when --ext names their format (a
+ * glTF keeps its .bin and images beside it); other targets, and inputs
+ * given without --ext (seeds, findings), get the bytes. With --mutations, each input is
  * also run as K deterministic mutants (bytes overwritten, a cut, a number
  * made hostile, a 32-bit word made huge), a small fuzzer without libFuzzer,
  * so that mutated scenes reach the pre-pass and mutated images the decoders
@@ -28,6 +30,7 @@ static long long max_bytes = 4 << 20;
 static double max_seconds = 10, slowest = 0;
 static char slowest_name[1024];
 static int ran, too_slow, mutations;
+static const char *dump_dir;
 /* larger inputs are replayed, not mutated: their mutants cost too much time */
 #define MUTATE_MAX_BYTES (256 << 10)
 
@@ -111,7 +114,7 @@ static void run_one(const char *path, const struct stat *st)
     clock_gettime(CLOCK_MONOTONIC, &t0);
     uint8_t *d = NULL, *m = NULL;
     size_t n = (size_t)st->st_size;
-    if (!fuzz_run_file || mutations > 0) {
+    if (!fuzz_run_file || mutations > 0 || !exts) {
         FILE *f = fopen(path, "rb");
         if (!f)
             return;
@@ -125,12 +128,26 @@ static void run_one(const char *path, const struct stat *st)
         }
         fclose(f);
     }
-    if (fuzz_run_file)
+    if (fuzz_run_file && exts) /* a real file of the format, by path */
+        fuzz_run_file(path);
+    else if (fuzz_run_file && !d) /* no --ext: by path too */
         fuzz_run_file(path);
     else
         LLVMFuzzerTestOneInput(d, n);
-    for (int k = 0; k < mutations && n <= MUTATE_MAX_BYTES; k++)
-        LLVMFuzzerTestOneInput(m, mutate(d, n, path, k, m));
+    for (int k = 0; k < mutations && n <= MUTATE_MAX_BYTES; k++) {
+        size_t mn = mutate(d, n, path, k, m);
+        if (dump_dir) { /* to reproduce a mutant alone: written before it runs */
+            char p[4096];
+            const char *base = strrchr(path, '/');
+            snprintf(p, sizeof p, "%s/%s.mutant%d", dump_dir, base ? base + 1 : path, k);
+            FILE *f = fopen(p, "wb");
+            if (f) {
+                fwrite(m, 1, mn, f);
+                fclose(f);
+            }
+        }
+        LLVMFuzzerTestOneInput(m, mn);
+    }
     free(d);
     free(m);
     clock_gettime(CLOCK_MONOTONIC, &t1);
@@ -205,6 +222,8 @@ int main(int argc, char **argv)
             max_seconds = atof(argv[++i]);
         else if (!strcmp(argv[i], "--mutations") && i + 1 < argc)
             mutations = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--dump-mutants") && i + 1 < argc)
+            dump_dir = argv[++i];
         else {
             walk(argv[i], 0);
             inputs++;

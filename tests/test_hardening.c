@@ -489,6 +489,25 @@ static void huge_accessor(void)
     expect_cli_failure(s, "texres: %s: accessor 0: 300000000 elements without a bufferView is over the limit\n");
 }
 
+/* ------------------------------------------------------------------ assimp */
+
+static void obj_mtl_map_before_newmtl(void)
+{
+    /* found by fuzz_obj: assimp 5.2 writes through a NULL material here */
+    static const char obj[] = "mtllib bad.mtl\nv 1 -1 -3\nv 1 1 -3\nv -1 1 -3\nusemtl m\nf 1 2 3\n";
+    static const char mtl[] = "# made by hand\nmap_Kd tex.png\nnewmtl m\n";
+    REQUIRE(write_all(path_in("bad.obj"), obj, sizeof obj - 1));
+    REQUIRE(write_all(path_in("bad.mtl"), mtl, sizeof mtl - 1));
+    expect_cli_failure("bad.obj", "texres: %s: MTL bad.mtl: 'map_Kd tex.png' before the first newmtl\n");
+    /* the same statement after newmtl is fine */
+    static const char good[] = "newmtl m\nKd 1 1 1\n";
+    REQUIRE(write_all(path_in("bad.mtl"), good, sizeof good - 1));
+    char *err;
+    CHECK_EQ_INT(run_cli("estimate bad.obj --quiet", &err, NULL), 0);
+    remove(path_in("bad.obj"));
+    remove(path_in("bad.mtl"));
+}
+
 /* ------------------------------------------------------------------ images */
 
 /* decode through the library: the code, and that it took under a second */
@@ -702,6 +721,6 @@ static void hdr_env_bounded(void)
 }
 
 TEST_MAIN(TEST_CASE(zero_scale_node), TEST_CASE(singular_matrix), TEST_CASE(camera_far), TEST_CASE(api_transforms),
-          TEST_CASE(huge_accessor), TEST_CASE(png_huge_chunk), TEST_CASE(png_chunk_limit),
+          TEST_CASE(huge_accessor), TEST_CASE(obj_mtl_map_before_newmtl), TEST_CASE(png_huge_chunk), TEST_CASE(png_chunk_limit),
           TEST_CASE(jpeg_truncated_big), TEST_CASE(exr_offset_overflow), TEST_CASE(exr_tiled_huge),
           TEST_CASE(exr_no_temp_files), TEST_CASE(hdr_env_bounded))

@@ -18,6 +18,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 
 /* One distinct image: a file (resolved path) or an embedded texture. */
@@ -689,6 +690,81 @@ done:
     return r;
 }
 
+/* assimp 5.2's MTL reader writes through a NULL material when a texture
+ * statement (map_Kd, bump, disp, ...) comes before the first newmtl (found
+ * by fuzz_obj), so such an MTL is refused before assimp reads it. Returns
+ * true when the MTL at path (or, missing, assimp's fallback: the OBJ's name
+ * with .mtl) is safe, or neither opens. */
+static bool mtl_safe(char *path, size_t path_size, const char *obj_path, char *bad_line, size_t n)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) { /* path becomes the file read */
+        snprintf(path, path_size, "%.*smtl", (int)(strlen(obj_path) - 3), obj_path);
+        f = fopen(path, "r");
+    }
+    if (!f)
+        return true;
+    char line[512];
+    bool safe = true;
+    while (fgets(line, sizeof line, f)) {
+        const char *p = line + strspn(line, " \t\r");
+        if (!strncasecmp(p, "newmtl", 6))
+            break;
+        if (!strncasecmp(p, "map_", 4) || !strncasecmp(p, "bump", 4) || !strncasecmp(p, "disp", 4) ||
+            !strncasecmp(p, "decal", 5) || !strncasecmp(p, "norm", 4)) {
+            snprintf(bad_line, n, "%.*s", (int)strcspn(p, "\r\n"), p);
+            safe = false;
+            break;
+        }
+        if (!strchr(line, '\n') && !feof(f)) { /* a long line: skip its rest */
+            int c;
+            while ((c = fgetc(f)) != EOF && c != '\n')
+                ;
+        }
+    }
+    fclose(f);
+    return safe;
+}
+
+/* The MTL files an OBJ names (mtllib lines; the rest of the line is one
+ * name, as assimp reads it), each checked by mtl_safe. */
+static texres_result obj_check(texres_context *ctx, const char *path, const char *dir)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return TEXRES_OK; /* assimp reports it */
+    char line[1024], mtl[1200], bad[96];
+    texres_result r = TEXRES_OK;
+    while (r == TEXRES_OK && fgets(line, sizeof line, f)) {
+        const char *p = line + strspn(line, " \t");
+        if (strncmp(p, "mtllib", 6) == 0 && (p[6] == ' ' || p[6] == '\t')) {
+            p += 6 + strspn(p + 6, " \t");
+            int len = (int)strcspn(p, "\r\n");
+            while (len > 0 && (p[len - 1] == ' ' || p[len - 1] == '\t'))
+                len--;
+            snprintf(mtl, sizeof mtl, "%s%.*s", p[0] == '/' ? "" : dir, len, p);
+            if (!mtl_safe(mtl, sizeof mtl, path, bad, sizeof bad)) {
+                size_t nd = strlen(dir);
+                r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: MTL %s: '%s' before the first newmtl", path,
+                                  strncmp(mtl, dir, nd) == 0 ? mtl + nd : mtl, bad);
+            }
+        }
+        if (!strchr(line, '\n') && !feof(f)) {
+            int c;
+            while ((c = fgetc(f)) != EOF && c != '\n')
+                ;
+        }
+    }
+    fclose(f);
+    return r;
+}
+
+static bool is_obj(const char *path)
+{
+    size_t n = strlen(path);
+    return n >= 4 && strcasecmp(path + n - 4, ".obj") == 0;
+}
+
 texres_result texres__assimp_load(texres_scene *scene, const char *path, const texres_load_options *opts)
 {
     texres_context *ctx = scene->ctx;
@@ -712,6 +788,11 @@ texres_result texres__assimp_load(texres_scene *scene, const char *path, const t
         return OOM(&L);
     memcpy(L.dir, path, nd);
     L.dir[nd] = '\0';
+    texres_result r = is_obj(path) ? obj_check(ctx, path, L.dir) : TEXRES_OK;
+    if (r != TEXRES_OK) {
+        texres__free(ctx, L.dir);
+        return r;
+    }
 
     /* Points and lines are dropped at import: no texture is seen on them. No
      * aiProcess_FlipUVs, GenUVCoords or PreTransformVertices: UVs stay as
@@ -723,7 +804,6 @@ texres_result texres__assimp_load(texres_scene *scene, const char *path, const t
     L.ai = props ? aiImportFileExWithProperties(path, flags, NULL, props) : aiImportFile(path, flags);
     if (props)
         aiReleasePropertyStore(props);
-    texres_result r;
     if (!L.ai) {
         /* assimp keeps one last-error string per process: two contexts
          * failing at the same moment may see each other's message. */
