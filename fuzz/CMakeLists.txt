@@ -42,7 +42,8 @@ foreach(t ${TEXRES_FUZZ_TARGETS})
   target_link_libraries(replay_${t} PRIVATE texres)
   add_test(NAME fuzz::${t}
     COMMAND sh -c "${TEXRES_FUZZ_LIMITS}; exec '$<TARGET_FILE:replay_${t}>' --max-seconds ${TEXRES_FUZZ_SECONDS} --mutations ${TEXRES_FUZZ_MUTANTS} '${CMAKE_CURRENT_SOURCE_DIR}/seeds/${t}' ${TEXRES_FUZZ_REPLAY_${t}}")
-  set_tests_properties(fuzz::${t} PROPERTIES TIMEOUT 600)
+  set_tests_properties(fuzz::${t} PROPERTIES TIMEOUT 600
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
   if(TEXRES_FUZZ)
     add_executable(fuzz_${t} ${TEXRES_FUZZ_SRC_${t}} fuzz_common.c)
     target_compile_options(fuzz_${t} PRIVATE ${TEXRES_WARNINGS})

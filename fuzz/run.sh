@@ -17,7 +17,7 @@ failed=""
 for t in $targets; do
     echo "== fuzz_$t for ${seconds}s"
     # -rss_limit_mb: the hardening promise is well under 4 GiB; -timeout: 10 s an input
-    "$build/fuzz/fuzz_$t" "$build/corpus/$t" -max_total_time="$seconds" -rss_limit_mb=4096 -malloc_limit_mb=2048 \
+    LSAN_OPTIONS="suppressions=$here/lsan.supp" "$build/fuzz/fuzz_$t" "$build/corpus/$t" -max_total_time="$seconds" -rss_limit_mb=4096 -malloc_limit_mb=2048 \
         -timeout=10 -max_len=262144 -print_final_stats=1 -artifact_prefix="$build/findings/$t-" \
         >"$build/findings/$t.log" 2>&1
     rc=$?
