@@ -690,37 +690,50 @@ done:
     return r;
 }
 
-/* assimp 5.2's MTL reader writes through a NULL material when a texture
- * statement (map_Kd, bump, disp, ...) comes before the first newmtl (found
- * by fuzz_obj), so such an MTL is refused before assimp reads it. Returns
- * true when the MTL at path (or, missing, assimp's fallback: the OBJ's name
- * with .mtl) is safe, or neither opens. */
+/* assimp 5.2's MTL reader writes through a NULL material when a statement
+ * comes before the first newmtl (found by fuzz_obj: map_Kd, bump, disp,
+ * and others after NUL bytes, which assimp skips), so an MTL with anything
+ * but blank lines and comments before its first newmtl is refused before
+ * assimp reads it. Returns true when the MTL at path (or, missing, assimp's
+ * fallback: the OBJ's name with .mtl; path becomes the file read) is safe,
+ * or neither opens. */
 static bool mtl_safe(char *path, size_t path_size, const char *obj_path, char *bad_line, size_t n)
 {
     FILE *f = fopen(path, "r");
-    if (!f) { /* path becomes the file read */
+    if (!f) {
         snprintf(path, path_size, "%.*smtl", (int)(strlen(obj_path) - 3), obj_path);
         f = fopen(path, "r");
     }
     if (!f)
         return true;
-    char line[512];
     bool safe = true;
-    while (fgets(line, sizeof line, f)) {
-        const char *p = line + strspn(line, " \t\r");
-        if (!strncasecmp(p, "newmtl", 6))
+    int c;
+    for (;;) {
+        c = fgetc(f);
+        while (c == ' ' || c == '\t' || c == '\r')
+            c = fgetc(f);
+        if (c == EOF)
             break;
-        if (!strncasecmp(p, "map_", 4) || !strncasecmp(p, "bump", 4) || !strncasecmp(p, "disp", 4) ||
-            !strncasecmp(p, "decal", 5) || !strncasecmp(p, "norm", 4)) {
-            snprintf(bad_line, n, "%.*s", (int)strcspn(p, "\r\n"), p);
-            safe = false;
-            break;
-        }
-        if (!strchr(line, '\n') && !feof(f)) { /* a long line: skip its rest */
-            int c;
+        if (c == '\n')
+            continue;
+        if (c == '#') {
             while ((c = fgetc(f)) != EOF && c != '\n')
                 ;
+            continue;
         }
+        /* the statement: newmtl ends the check, anything else is refused */
+        char word[64];
+        size_t k = 0;
+        while (c != EOF && c != '\n' && k + 1 < sizeof word) {
+            word[k++] = c >= 32 && c < 127 ? (char)c : '?';
+            c = fgetc(f);
+        }
+        word[k] = 0;
+        if (!strncmp(word, "newmtl", 6))
+            break;
+        snprintf(bad_line, n, "%s", word);
+        safe = false;
+        break;
     }
     fclose(f);
     return safe;
