@@ -18,6 +18,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 
 /* One distinct image: a file (resolved path) or an embedded texture. */
@@ -535,7 +536,7 @@ static texres_result add_camera(loader *L, const struct aiCamera *cam, const flo
     if (!(texres__v3_length(up) > 0))
         up = texres__v3_make(0, 1, 0);
     up = texres__v3_normalize(up);
-    texres__v3 target = texres__v3_add(p, texres__v3_normalize(dir));
+    texres__v3 target = texres__v3_add(p, texres__v3_scale(texres__v3_normalize(dir), texres__far_reach(p)));
     /* assimp documents mHorizontalFOV as a half angle, but its importers
      * (FBX, Collada, glTF 2) store the full angle; take it as full. (assimp
      * 5.2's glTF 2 importer also stores yfov * aspect rather than the true
@@ -594,7 +595,9 @@ static texres_result walk_nodes(loader *L, float (*camera_world)[16], bool *came
             }
             if (L->mesh_ids[mi] < 0)
                 continue;
-            r = texres_scene_add_instance(L->scene, L->mesh_ids[mi], world, NULL);
+            char node[96];
+            snprintf(node, sizeof node, "node %.64s", ai_str(&it.node->mName));
+            r = texres__scene_add_node_instance(L->scene, L->mesh_ids[mi], world, node, NULL);
             if (r != TEXRES_OK) {
                 r = wrap_error(L, r);
                 goto done;
@@ -687,6 +690,94 @@ done:
     return r;
 }
 
+/* assimp 5.2's MTL reader writes through a NULL material when a statement
+ * comes before the first newmtl (found by fuzz_obj: map_Kd, bump, disp,
+ * and others after NUL bytes, which assimp skips), so an MTL with anything
+ * but blank lines and comments before its first newmtl is refused before
+ * assimp reads it. Returns true when the MTL at path (or, missing, assimp's
+ * fallback: the OBJ's name with .mtl; path becomes the file read) is safe,
+ * or neither opens. */
+static bool mtl_safe(char *path, size_t path_size, const char *obj_path, char *bad_line, size_t n)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        snprintf(path, path_size, "%.*smtl", (int)(strlen(obj_path) - 3), obj_path);
+        f = fopen(path, "r");
+    }
+    if (!f)
+        return true;
+    bool safe = true;
+    int c;
+    for (;;) {
+        c = fgetc(f);
+        while (c == ' ' || c == '\t' || c == '\r')
+            c = fgetc(f);
+        if (c == EOF)
+            break;
+        if (c == '\n')
+            continue;
+        if (c == '#') {
+            while ((c = fgetc(f)) != EOF && c != '\n')
+                ;
+            continue;
+        }
+        /* the statement: newmtl ends the check, anything else is refused */
+        char word[64];
+        size_t k = 0;
+        while (c != EOF && c != '\n' && k + 1 < sizeof word) {
+            word[k++] = c >= 32 && c < 127 ? (char)c : '?';
+            c = fgetc(f);
+        }
+        word[k] = 0;
+        if (!strncmp(word, "newmtl", 6))
+            break;
+        snprintf(bad_line, n, "%s", word);
+        safe = false;
+        break;
+    }
+    fclose(f);
+    return safe;
+}
+
+/* The MTL files an OBJ names (mtllib lines; the rest of the line is one
+ * name, as assimp reads it), each checked by mtl_safe. */
+static texres_result obj_check(texres_context *ctx, const char *path, const char *dir)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return TEXRES_OK; /* assimp reports it */
+    char line[1024], mtl[1200], bad[96];
+    texres_result r = TEXRES_OK;
+    while (r == TEXRES_OK && fgets(line, sizeof line, f)) {
+        const char *p = line + strspn(line, " \t");
+        if (strncmp(p, "mtllib", 6) == 0 && (p[6] == ' ' || p[6] == '\t')) {
+            p += 6 + strspn(p + 6, " \t");
+            int len = (int)strcspn(p, "\r\n");
+            while (len > 0 && (p[len - 1] == ' ' || p[len - 1] == '\t'))
+                len--;
+            snprintf(mtl, sizeof mtl, "%s%.*s", p[0] == '/' ? "" : dir, len, p);
+            if (!mtl_safe(mtl, sizeof mtl, path, bad, sizeof bad)) {
+                size_t nd = strlen(dir);
+                r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: MTL %s: '%s' before the first newmtl", path,
+                                  strncmp(mtl, dir, nd) == 0 ? mtl + nd : mtl, bad);
+            }
+        }
+        if (!strchr(line, '\n') && !feof(f)) {
+            int c;
+            while ((c = fgetc(f)) != EOF && c != '\n')
+                ;
+        }
+    }
+    fclose(f);
+    return r;
+}
+
+static bool is_obj(const char *path)
+{
+    size_t n = strlen(path);
+    return n >= 4 && strcasecmp(path + n - 4, ".obj") == 0;
+}
+
 texres_result texres__assimp_load(texres_scene *scene, const char *path, const texres_load_options *opts)
 {
     texres_context *ctx = scene->ctx;
@@ -710,6 +801,11 @@ texres_result texres__assimp_load(texres_scene *scene, const char *path, const t
         return OOM(&L);
     memcpy(L.dir, path, nd);
     L.dir[nd] = '\0';
+    texres_result r = is_obj(path) ? obj_check(ctx, path, L.dir) : TEXRES_OK;
+    if (r != TEXRES_OK) {
+        texres__free(ctx, L.dir);
+        return r;
+    }
 
     /* Points and lines are dropped at import: no texture is seen on them. No
      * aiProcess_FlipUVs, GenUVCoords or PreTransformVertices: UVs stay as
@@ -721,7 +817,6 @@ texres_result texres__assimp_load(texres_scene *scene, const char *path, const t
     L.ai = props ? aiImportFileExWithProperties(path, flags, NULL, props) : aiImportFile(path, flags);
     if (props)
         aiReleasePropertyStore(props);
-    texres_result r;
     if (!L.ai) {
         /* assimp keeps one last-error string per process: two contexts
          * failing at the same moment may see each other's message. */

@@ -469,6 +469,11 @@ static texres_result parse_accessors(gltf *g)
     g->accessors = texres__calloc(g->ctx, (size_t)g->n_accessors + 1, sizeof *g->accessors);
     if (!g->accessors)
         return oom(g);
+    /* An accessor without a bufferView is zeros the file does not pay for:
+     * its bytes are held to a multiple of the data the file does carry. */
+    uint64_t view_bytes = 0;
+    for (int k = 0; k < g->n_views && view_bytes < ((uint64_t)1 << 50); k++)
+        view_bytes += g->views[k].length; /* each at most 2^53 */
     char what[64];
     for (int i = 0; i < g->n_accessors; i++) {
         snprintf(what, sizeof what, "accessor %d", i);
@@ -523,6 +528,7 @@ static texres_result parse_accessors(gltf *g)
             a->stride = a->elem_size;
             /* No data bounds it: zeros would be allocated for count elements. */
             if ((uint64_t)a->count * a->elem_size > g->ctx->limits.max_file_bytes ||
+                (uint64_t)a->count * a->elem_size > 64 * view_bytes + 65536 ||
                 (uint64_t)a->count > 3 * g->ctx->limits.max_triangles)
                 return gerr(g, TEXRES_ERROR_LIMIT, "%s: %u elements without a bufferView is over the limit", what,
                             a->count);
@@ -1648,7 +1654,9 @@ static texres_result emit_light(gltf *g, int i)
     texres__v3 dir = texres__m4_vector(nd->world, texres__v3_make(0, 0, -1));
     d.position[0] = pos.x, d.position[1] = pos.y, d.position[2] = pos.z;
     d.direction[0] = dir.x, d.direction[1] = dir.y, d.direction[2] = dir.z;
-    r = texres_scene_add_light(g->scene, &d, NULL);
+    char node[32];
+    snprintf(node, sizeof node, "node %d", i);
+    r = texres__scene_add_node_light(g->scene, &d, node, NULL);
     if (r != TEXRES_OK)
         return gwrap(g, r, what);
 fail:
@@ -1666,12 +1674,11 @@ static texres_result emit_node(gltf *g, int i)
             if (g->scene->instance_count >= GLTF_MAX_INSTANCES ||
                 g->scene->instance_count >= g->ctx->limits.max_triangles)
                 return gerr(g, TEXRES_ERROR_LIMIT, "more than %zu instances", g->scene->instance_count);
-            r = texres_scene_add_instance(g->scene, g->prim_mesh[k], nd->world, NULL);
-            if (r != TEXRES_OK) {
-                char what[32];
-                snprintf(what, sizeof what, "node %d", i);
+            char what[32];
+            snprintf(what, sizeof what, "node %d", i);
+            r = texres__scene_add_node_instance(g->scene, g->prim_mesh[k], nd->world, what, NULL);
+            if (r != TEXRES_OK)
                 return gwrap(g, r, what);
-            }
         }
     }
     if (nd->camera >= 0) {
@@ -1688,7 +1695,7 @@ static texres_result emit_node(gltf *g, int i)
             texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: node %d: camera with a zero scale skipped", g->path, i);
             return TEXRES_OK;
         }
-        fwd = texres__v3_normalize(fwd);
+        fwd = texres__v3_scale(texres__v3_normalize(fwd), texres__far_reach(pos));
         up = texres__v3_normalize(up);
         char label[32];
         snprintf(label, sizeof label, "camera %d", nd->camera);
