@@ -538,10 +538,14 @@ static void png_huge_chunk(void)
     texres_context_release(ctx);
     const char *s = make_scene("png", NULL, NULL, NULL, "huge.png", NULL);
     REQUIRE(s);
-    /* estimate reads headers only (fine here); bake and render decode */
+    /* the geometric estimate reads headers only (fine here); the
+     * content-aware one (the default), bake and render decode */
     char *err, args[512];
-    snprintf(args, sizeof args, "estimate '%s' --quiet", s);
+    snprintf(args, sizeof args, "estimate '%s' --quiet --mode geometric", s);
     CHECK_EQ_INT(run_cli(args, &err, NULL), 0);
+    snprintf(args, sizeof args, "estimate '%s' --quiet", s);
+    CHECK_EQ_INT(run_cli(args, &err, NULL), 1);
+    CHECK_STR(err, "texres: huge.png: bad PNG: chunk of 2147483632 bytes runs past the end of the file (truncated?)\n");
     snprintf(args, sizeof args, "bake '%s' -o baked --quiet", s);
     CHECK_EQ_INT(run_cli(args, &err, NULL), 1);
     CHECK_STR(err, "texres: huge.png: bad PNG: chunk of 2147483632 bytes runs past the end of the file (truncated?)\n");

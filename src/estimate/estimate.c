@@ -803,11 +803,15 @@ static texres_result analyze_textures(texres_estimate *est, const texres__curve_
         goto done;
     }
     for (size_t t = 0; t < nt; t++) {
-        if (job.results[t] == TEXRES_ERROR_OUT_OF_MEMORY) {
-            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s", job.errors[t]);
+        /* A broken, unreadable or oversized image fails the estimate as it
+         * fails bake and render; a format texres cannot decode (WebP, KTX2,
+         * float) is sized by geometry with a warning. */
+        texres_result rt = job.results[t];
+        if (rt != TEXRES_OK && rt != TEXRES_ERROR_UNSUPPORTED) {
+            r = texres__error(ctx, rt, "%s", job.errors[t]);
             goto done;
         }
-        if (job.results[t] != TEXRES_OK)
+        if (rt != TEXRES_OK)
             texres__log(ctx, TEXRES_LOG_WARNING, "%s; sized by geometry alone", job.errors[t]);
         else if (job.errors[t][0])
             texres__log(ctx, TEXRES_LOG_WARNING, "content cache: %s", job.errors[t]);
