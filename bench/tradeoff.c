@@ -10,7 +10,7 @@
  *
  * One line per configuration: bytes, memory ratio, predicted MSE, MSE at
  * both sample counts, converged MSE. Uses the public API only. */
-#include "texres/texres.h"
+#include "quality.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -19,30 +19,10 @@
 
 int main(int argc, char **argv)
 {
-    if (argc < 6) {
-        fprintf(stderr, "usage: tradeoff_bench SCENE WIDTH HEIGHT SPP_LO SPP_HI [CAMERA]\n");
-        return 2;
-    }
-    texres_context *ctx = NULL;
-    texres_scene *scene = NULL;
-    if (texres_context_create(NULL, &ctx) != TEXRES_OK || texres_scene_load(ctx, argv[1], NULL, &scene) != TEXRES_OK) {
-        fprintf(stderr, "tradeoff: %s\n", ctx ? texres_context_error(ctx) : "no context");
-        return 1;
-    }
-    texres_view v = {.width = atoi(argv[2]), .height = atoi(argv[3])};
-    if (argc > 6) {
-        v.kind = TEXRES_VIEW_CAMERA;
-        v.camera = atoi(argv[6]);
-    }
-    int spp[2] = {atoi(argv[4]), atoi(argv[5])};
-    texres_image ref[2] = {{0}, {0}};
-    for (int s = 0; s < 2; s++) {
-        texres_render_options ro = {.spp = spp[s], .seed = 11};
-        if (texres_render_run(scene, &v, &ro, &ref[s], NULL) != TEXRES_OK) {
-            fprintf(stderr, "tradeoff: %s\n", texres_context_error(ctx));
-            return 1;
-        }
-    }
+    quality_run q;
+    int code = quality_open(argc, argv, "tradeoff_bench", &q);
+    if (code)
+        return code;
     typedef struct config {
         const char *label;
         texres_estimate_options o;
@@ -64,8 +44,8 @@ int main(int argc, char **argv)
            "mse_lo", "mse_hi", "converged");
     for (size_t c = 0; c < sizeof cfgs / sizeof cfgs[0]; c++) {
         texres_estimate *est = NULL;
-        if (texres_estimate_run(scene, &v, 1, &cfgs[c].o, &est) != TEXRES_OK) {
-            fprintf(stderr, "tradeoff: %s\n", texres_context_error(ctx));
+        if (texres_estimate_run(q.scene, &q.view, 1, &cfgs[c].o, &est) != TEXRES_OK) {
+            fprintf(stderr, "tradeoff: %s\n", texres_context_error(q.ctx));
             return 1;
         }
         int n = texres_estimate_texture_count(est);
@@ -80,32 +60,19 @@ int main(int argc, char **argv)
         }
         texres_estimate_stats st;
         texres_estimate_get_stats(est, &st);
-        double m[2];
-        for (int s = 0; s < 2; s++) {
-            texres_render_options ro = {.spp = spp[s], .seed = 11, .texture_sizes = (const int(*)[2])sizes,
-                                        .texture_size_count = n};
-            texres_image img = {0};
-            texres_compare_result cr;
-            if (texres_render_run(scene, &v, &ro, &img, NULL) != TEXRES_OK ||
-                texres_image_compare(ctx, &ref[s], &img, 0, &cr, NULL) != TEXRES_OK) {
-                fprintf(stderr, "tradeoff: %s\n", texres_context_error(ctx));
-                return 1;
-            }
-            m[s] = cr.mse;
-            texres_image_free(ctx, &img);
+        double m[2], a = quality_mse(&q, (const int(*)[2])sizes, n, m);
+        if (a < 0) {
+            fprintf(stderr, "tradeoff: %s\n", texres_context_error(q.ctx));
+            return 1;
         }
-        double a = (spp[1] * m[1] - spp[0] * m[0]) / (spp[1] - spp[0]);
         printf("%-26s %-6s %-12s %12llu %8.2f %9.4f %9.4f %9.4f %9.4f\n", name, argc > 6 ? argv[6] : "-",
                cfgs[c].label, (unsigned long long)st.bytes_chosen,
                st.bytes_chosen ? (double)st.bytes_original / (double)st.bytes_chosen : 0.0,
-               st.analyzed ? st.predicted_mse : NAN, m[0], m[1], a < 0 ? 0 : a);
+               st.analyzed ? st.predicted_mse : NAN, m[0], m[1], a);
         fflush(stdout);
         free(sizes);
         texres_estimate_release(est);
     }
-    for (int s = 0; s < 2; s++)
-        texres_image_free(ctx, &ref[s]);
-    texres_scene_release(scene);
-    texres_context_release(ctx);
+    quality_close(&q);
     return 0;
 }

@@ -74,6 +74,15 @@ static bool parse_floats(const char *s, float *out, int n)
     return *p == 0;
 }
 
+/* Index of val in names, or -1. */
+static int choice(const char *val, const char *const *names, int n)
+{
+    for (int j = 0; j < n; j++)
+        if (!strcmp(val, names[j]))
+            return j;
+    return -1;
+}
+
 static int bad(const char *opt, const char *val, const char *want)
 {
     cli_fail(CLI_EXIT_USAGE, "%s '%s': expected %s", opt, val ? val : "", want);
@@ -178,10 +187,7 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         *(opt[3] == 'i' ? &e->min_size : &e->max_size) = (int)n;
     } else if (!strcmp(opt, "--round")) {
         static const char *const names[] = {"mip", "pow2", "mult4", "exact"};
-        int k = -1;
-        for (int j = 0; j < 4; j++)
-            if (!strcmp(val, names[j]))
-                k = j;
+        int k = choice(val, names, 4);
         if (k < 0)
             return bad(opt, val, "mip, pow2, mult4 or exact");
         e->round = (texres_round)(TEXRES_ROUND_MIP + k);
@@ -190,14 +196,11 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
             return bad(opt, val, "a number in (0, 100]");
         e->percentile = (float)f;
     } else if (!strcmp(opt, "--unseen")) {
-        if (!strcmp(val, "keep"))
-            e->unseen = TEXRES_UNSEEN_KEEP;
-        else if (!strcmp(val, "min"))
-            e->unseen = TEXRES_UNSEEN_MIN;
-        else if (!strcmp(val, "cap"))
-            e->unseen = TEXRES_UNSEEN_CAP;
-        else
+        static const char *const names[] = {"keep", "min", "cap"};
+        int k = choice(val, names, 3);
+        if (k < 0)
             return bad(opt, val, "keep, min or cap");
+        e->unseen = (texres_unseen)(TEXRES_UNSEEN_KEEP + k);
     } else if (!strcmp(opt, "--unseen-size") || !strcmp(opt, "--cap")) {
         if (!cli_parse_int(val, 1, 65536, &n))
             return bad(opt, val, "a size from 1 to 65536");
@@ -206,10 +209,7 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
             e->size_mode = TEXRES_SIZE_CAP;
     } else if (!strcmp(opt, "--mode")) {
         static const char *const names[] = {"geometric", "target", "budget", "cap"};
-        int k = -1;
-        for (int j = 0; j < 4; j++)
-            if (!strcmp(val, names[j]))
-                k = j;
+        int k = choice(val, names, 4);
         if (k < 0)
             return bad(opt, val, "target, budget, geometric or cap");
         e->size_mode = (texres_size_mode)(TEXRES_SIZE_GEOMETRIC + k);

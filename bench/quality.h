@@ -1,0 +1,79 @@
+/* Shared by the quality benchmarks (calibrate.c, tradeoff.c): the command
+ * line SCENE WIDTH HEIGHT SPP_LO SPP_HI [CAMERA], reference renders at both
+ * sample counts, and the MSE of a render with resized textures extrapolated
+ * to convergence. Public API only. */
+#ifndef TEXRES_BENCH_QUALITY_H
+#define TEXRES_BENCH_QUALITY_H
+
+#include "texres/texres.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+
+#define QUALITY_SEED 11
+
+typedef struct quality_run {
+    texres_context *ctx;
+    texres_scene *scene;
+    texres_view view;
+    int spp[2];
+    texres_image ref[2];          /* the original textures at spp[0], spp[1] */
+} quality_run;
+
+/* Loads the scene and renders the references; prints the error and returns
+ * an exit code (0: ready). */
+static inline int quality_open(int argc, char **argv, const char *tool, quality_run *q)
+{
+    if (argc < 6) {
+        fprintf(stderr, "usage: %s SCENE WIDTH HEIGHT SPP_LO SPP_HI [CAMERA]\n", tool);
+        return 2;
+    }
+    *q = (quality_run){.view = {.width = atoi(argv[2]), .height = atoi(argv[3])},
+                       .spp = {atoi(argv[4]), atoi(argv[5])}};
+    if (argc > 6) {
+        q->view.kind = TEXRES_VIEW_CAMERA;
+        q->view.camera = atoi(argv[6]);
+    }
+    if (texres_context_create(NULL, &q->ctx) != TEXRES_OK || texres_scene_load(q->ctx, argv[1], NULL, &q->scene) != TEXRES_OK)
+        goto fail;
+    for (int s = 0; s < 2; s++) {
+        texres_render_options ro = {.spp = q->spp[s], .seed = QUALITY_SEED};
+        if (texres_render_run(q->scene, &q->view, &ro, &q->ref[s], NULL) != TEXRES_OK)
+            goto fail;
+    }
+    return 0;
+fail:
+    fprintf(stderr, "%s: %s\n", tool, q->ctx ? texres_context_error(q->ctx) : "no context");
+    return 1;
+}
+
+/* MSE against the references of renders with texture t resized to
+ * sizes[t] ({0, 0}: as loaded) at both sample counts (m[0], m[1]); returns
+ * the converged MSE A of MSE(N) = A + B/N through the two, or -1 on
+ * failure. */
+static inline double quality_mse(quality_run *q, const int (*sizes)[2], int n, double m[2])
+{
+    for (int s = 0; s < 2; s++) {
+        texres_render_options ro = {.spp = q->spp[s], .seed = QUALITY_SEED, .texture_sizes = sizes,
+                                    .texture_size_count = n};
+        texres_image img = {0};
+        texres_compare_result cr;
+        if (texres_render_run(q->scene, &q->view, &ro, &img, NULL) != TEXRES_OK ||
+            texres_image_compare(q->ctx, &q->ref[s], &img, 0, &cr, NULL) != TEXRES_OK)
+            return -1;
+        m[s] = cr.mse;
+        texres_image_free(q->ctx, &img);
+    }
+    double a = (q->spp[1] * m[1] - q->spp[0] * m[0]) / (q->spp[1] - q->spp[0]);
+    return a < 0 ? 0 : a;
+}
+
+static inline void quality_close(quality_run *q)
+{
+    for (int s = 0; s < 2; s++)
+        texres_image_free(q->ctx, &q->ref[s]);
+    texres_scene_release(q->scene);
+    texres_context_release(q->ctx);
+}
+
+#endif
