@@ -813,8 +813,8 @@ static texres_result analyze_textures(texres_estimate *est, const texres__curve_
         }
         if (rt != TEXRES_OK)
             texres__log(ctx, TEXRES_LOG_WARNING, "%s; sized by geometry alone", job.errors[t]);
-        else if (job.errors[t][0])
-            texres__log(ctx, TEXRES_LOG_WARNING, "content cache: %s", job.errors[t]);
+        else if (job.errors[t][0]) /* a cache is an optimization: a folder it cannot write is no warning */
+            texres__log(ctx, TEXRES_LOG_INFO, "content cache: %s", job.errors[t]);
         est->stats.cache_hits += job.hit[t];
     }
 done:
