@@ -77,18 +77,29 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
         out[3] += ALPHA_SENSITIVITY;
 }
 
+/* Levels more of detail that a renderer profile shows above a pixel's
+ * need: point sampling under a pixel filter has no mip map to filter the
+ * bands above the need away, only the pixel filter (calibrated against
+ * Cycles on one scene, docs/estimate.md). */
+static double profile_shift(texres_renderer_profile profile) { return profile == TEXRES_RENDERER_POINT ? 0.5 : 0.0; }
+
 void texres__band_share(texres_renderer_profile profile, int k, double n, double out[2])
 {
     /* Band k holds the detail between level k and k+1. A pixel needing
      * level n = k (one level-k texel) sees it through its own footprint (box
      * x bilinear: the "seen" energy); one needing a level finer than k - 1
-     * sees it as stored; one needing k + 1 or coarser, not at all (a
-     * mip-mapped lookup filters it away). Linear between. Point sampling
-     * under a pixel filter shows half a level more: no mip map filters the
-     * detail above the pixel's need, only the pixel filter does. */
-    double x = (double)k + 1 - n + (profile == TEXRES_RENDERER_POINT ? 0.5 : 0.0);
+     * sees it magnified; one needing k + 1 or coarser, not at all (a
+     * mip-mapped lookup filters it away). Linear between. */
+    double x = (double)k + 1 - n + profile_shift(profile);
     out[0] = x >= 2 ? 1 : x > 1 ? x - 1 : 0;
     out[1] = x <= 0 ? 0 : x <= 1 ? x : 1 - out[0];
+}
+
+int texres__band_first(texres_renderer_profile profile, double n)
+{
+    /* the share is zero while k + 1 - n + shift <= 0 */
+    double k = floor(n - 1 - profile_shift(profile)) + 1;
+    return k < 0 ? 0 : k > TEXRES__CONTENT_MAX_BANDS ? TEXRES__CONTENT_MAX_BANDS : (int)k;
 }
 
 void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
@@ -122,80 +133,68 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
     out->valid = true;
 }
 
-static uint64_t item_bytes(const texres__choice *it, int lu, int lv)
+static uint64_t item_bytes(const texres__choice *it, int l)
 {
-    uint64_t w = (uint64_t)(it->ref[0] >> lu), h = (uint64_t)(it->ref[1] >> lv);
+    uint64_t w = (uint64_t)(it->ref[0] >> l), h = (uint64_t)(it->ref[1] >> l);
     return (w ? w : 1) * (h ? h : 1) * (uint64_t)it->bytes_per_texel;
 }
 
-static double item_error(const texres__choice *it, int lu, int lv)
+static double item_error(const texres__choice *it, int l)
 {
-    return it->curve ? it->curve->e[0][lu] + it->curve->e[1][lv] : 0;
+    return it->curve ? it->curve->e[0][l] + it->curve->e[1][l] : 0;
 }
 
-/* The move of item it along axis a (2: both) from its level: false when it
- * cannot move. */
-static bool item_move(const texres__choice *it, int a, double *out_de, uint64_t *out_db)
+/* The next level's cost of item it: false when it cannot move. */
+static bool item_move(const texres__choice *it, double *out_de, uint64_t *out_db)
 {
-    if (!it->curve)
+    if (!it->curve || it->blocked || it->level >= it->max_level)
         return false;
-    int lu = it->level[0] + (a != 1), lv = it->level[1] + (a != 0);
-    if (lu > it->max_level[0] || lv > it->max_level[1])
-        return false;
-    *out_de = item_error(it, lu, lv) - item_error(it, it->level[0], it->level[1]);
-    uint64_t b0 = item_bytes(it, it->level[0], it->level[1]), b1 = item_bytes(it, lu, lv);
+    *out_de = item_error(it, it->level + 1) - item_error(it, it->level);
+    uint64_t b0 = item_bytes(it, it->level), b1 = item_bytes(it, it->level + 1);
     if (b1 >= b0)
         return false;
     *out_db = b0 - b1;
     return true;
 }
 
-bool texres__choose_levels(texres__choice *items, size_t n, texres_size_mode mode, double target, uint64_t budget,
-                           bool isotropic)
+bool texres__choose_levels(texres__choice *items, size_t n, texres_size_mode mode, double target, uint64_t budget)
 {
     double err = 0;
     uint64_t bytes = 0;
     for (size_t i = 0; i < n; i++) {
-        err += item_error(&items[i], items[i].level[0], items[i].level[1]);
-        bytes += item_bytes(&items[i], items[i].level[0], items[i].level[1]);
+        err += item_error(&items[i], items[i].level);
+        bytes += item_bytes(&items[i], items[i].level);
+        items[i].blocked = false;
     }
-    for (size_t i = 0; i < n; i++)
-        items[i].blocked = 0;
-    int first_axis = isotropic ? 2 : 0, last_axis = isotropic ? 2 : 1;
     for (;;) {
         if (mode == TEXRES_SIZE_BUDGET && bytes <= budget)
             return true;
         size_t best = n;
-        int best_axis = 0;
         double best_ratio = INFINITY, best_de = 0;
         uint64_t best_db = 0;
-        for (size_t i = 0; i < n; i++)
-            for (int a = first_axis; a <= last_axis; a++) {
-                double de;
-                uint64_t db;
-                if (((items[i].blocked >> a) & 1) || !item_move(&items[i], a, &de, &db))
-                    continue;
-                if (de < 0)
-                    de = 0; /* float noise on a flat curve */
-                double ratio = de / (double)db;
-                if (ratio < best_ratio) {
-                    best_ratio = ratio;
-                    best = i;
-                    best_axis = a;
-                    best_de = de;
-                    best_db = db;
-                }
+        for (size_t i = 0; i < n; i++) {
+            double de;
+            uint64_t db;
+            if (!item_move(&items[i], &de, &db))
+                continue;
+            if (de < 0)
+                de = 0; /* float noise on a flat curve */
+            double ratio = de / (double)db;
+            if (ratio < best_ratio) {
+                best_ratio = ratio;
+                best = i;
+                best_de = de;
+                best_db = db;
             }
+        }
         if (best == n)
             return mode != TEXRES_SIZE_BUDGET;
         if (mode == TEXRES_SIZE_TARGET_MSE && err + best_de > target) {
-            /* the cheapest move overshoots; another item's may still fit */
-            items[best].blocked |= (uint8_t)(1u << best_axis);
+            /* the cheapest step overshoots; another item's may still fit */
+            items[best].blocked = true;
             continue;
         }
-        texres__choice *it = &items[best];
-        it->level[0] += best_axis != 1;
-        it->level[1] += best_axis != 0;
+        items[best].level++;
         err += best_de;
         bytes -= best_db;
     }

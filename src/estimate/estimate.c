@@ -485,7 +485,7 @@ static void add_demand(const texres__curve_plan *p, uint64_t *bw, const float uv
     size_t ti = (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0];
     for (int a = 0; a < 2; a++) {
         double n = log2((double)p->ref[a] / (d[a] * p->gain));
-        for (int k = 0; k < p->bands; k++) {
+        for (int k = texres__band_first(profile, n); k < p->bands; k++) {
             double f[2];
             texres__band_share(profile, k, n, f);
             for (int var = 0; var < 2; var++)
@@ -733,6 +733,26 @@ static uint64_t content_key(const texres__texture *t, const uint8_t *bytes, size
     return h | 1;
 }
 
+/* Decodes (or synthesizes) texture t and analyzes it into out. */
+static texres_result measure_texture(texres_context *ctx, const texres__texture *t, const texres__curve_plan *p,
+                                     texres__resize_kind kind, const uint8_t *bytes, size_t size, texres__content *out)
+{
+    const char *name = t->name ? t->name : "texture";
+    texres__pixels px = {0};
+    texres_result r = texres__texture_pixels(ctx, t, bytes, size, &px);
+    if (r != TEXRES_OK)
+        return r;
+    if (px.bytes_per_channel == 4) /* float (HDR) values have no 8-bit scale until a tone map says one */
+        r = texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: a float image has no 8-bit scale to measure", name);
+    else if (px.width != p->ref[0] || px.height != p->ref[1])
+        r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: decodes to %dx%d, its header says %dx%d", name,
+                          px.width, px.height, p->ref[0], p->ref[1]);
+    else
+        r = texres__content_analyze(ctx, &px, kind, 1, name, out);
+    texres__pixels_free(ctx, &px);
+    return r;
+}
+
 static void analyze_one(void *user, int index, int worker)
 {
     (void)worker;
@@ -746,36 +766,20 @@ static void analyze_one(void *user, int index, int worker)
     const uint8_t *bytes = NULL;
     size_t size = 0;
     uint8_t *owned = NULL;
-    texres__pixels px = {0};
-    const char *name = t->name ? t->name : "texture";
     texres_result r = TEXRES_OK;
     if (t->desc.source == TEXRES_SOURCE_IMAGE)
-        TEXRES__TRY(texres__texture_read(ctx, t, &bytes, &size, &owned));
-    uint64_t key = content_key(t, bytes, size, kind, p->ref);
-    if (job->cache && key &&
+        r = texres__texture_read(ctx, t, &bytes, &size, &owned);
+    uint64_t key = r == TEXRES_OK ? content_key(t, bytes, size, kind, p->ref) : 0;
+    if (r == TEXRES_OK && job->cache && key &&
         texres__content_cache_load(ctx, job->cache, key, p->ref[0], p->ref[1], &job->content[index]) == TEXRES_OK) {
         job->hit[index] = 1; /* nothing to decode */
-        goto fail;
+    } else if (r == TEXRES_OK && (r = measure_texture(ctx, t, p, kind, bytes, size, &job->content[index])) == TEXRES_OK &&
+               job->cache && key && texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK) {
+        snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error); /* logged, not failed */
     }
-    TEXRES__TRY(texres__texture_pixels(ctx, t, bytes, size, &px));
-    if (px.bytes_per_channel == 4) {
-        /* float (HDR) values have no 8-bit scale until a tone map says one */
-        r = texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: a float image has no 8-bit scale to measure", name);
-        goto fail;
-    }
-    if (px.width != p->ref[0] || px.height != p->ref[1]) {
-        r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: decodes to %dx%d, its header says %dx%d", name,
-                          px.width, px.height, p->ref[0], p->ref[1]);
-        goto fail;
-    }
-    TEXRES__TRY(texres__content_analyze(ctx, &px, kind, 1, name, &job->content[index]));
-    if (job->cache && key && texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK)
-        snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error); /* a warning only */
-fail:
     if (r != TEXRES_OK)
         snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error);
     job->results[index] = r;
-    texres__pixels_free(ctx, &px);
     texres__free(ctx, owned);
 }
 
@@ -824,15 +828,6 @@ done:
     return r;
 }
 
-/* Coarsest mip level of n texels that still has min(min_size, n). */
-static int max_level(int n, int min_size)
-{
-    int lo = min_size < n ? min_size : n, k = 0;
-    while ((n >> (k + 1)) >= 1 && (n >> (k + 1)) >= lo)
-        k++;
-    return k;
-}
-
 /* Sizes by the error model: curves from the demand and content, then the
  * knapsack (or the uniform cap). Textures with no curve keep the size the
  * geometric rules gave them. */
@@ -868,12 +863,12 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
             res->analyzed = 1;
             est->stats.analyzed++;
             it->curve = &est->curves[t];
-            for (int a = 0; a < 2; a++) {
-                it->ref[a] = plans[t].ref[a];
-                it->max_level[a] = max_level(plans[t].ref[a], o->min_size);
-            }
+            it->ref[0] = plans[t].ref[0];
+            it->ref[1] = plans[t].ref[1];
+            /* the coarsest level with no side under min(min_size, side) */
+            it->max_level = texres__cap_level(it->ref, 1, o->min_size);
             if (o->size_mode == TEXRES_SIZE_CAP) {
-                it->level[0] = it->level[1] = texres__cap_level(it->ref, o->cap, o->min_size);
+                it->level = texres__cap_level(it->ref, o->cap, o->min_size);
                 it->curve = NULL; /* fixed */
             }
         } else {
@@ -887,24 +882,20 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
             }
         }
     }
-    /* Both axes move together: a renderer's mip maps halve both, so a
-     * texture cut along one axis only is blurred along the other at every
-     * coarser level it reads (GlassVaseFlowers, 320x180, target 0.1: MSE
-     * 1.57 cut per axis, 0.06 with the aspect kept; docs/estimate.md). */
     if (o->size_mode != TEXRES_SIZE_CAP &&
-        !texres__choose_levels(items, nt, o->size_mode, o->target_mse, o->budget_bytes, true))
+        !texres__choose_levels(items, nt, o->size_mode, o->target_mse, o->budget_bytes))
         texres__log(ctx, TEXRES_LOG_WARNING, "estimate: the budget of %llu bytes cannot be met; every texture is at its smallest",
                     (unsigned long long)o->budget_bytes);
     for (size_t t = 0; t < nt; t++) {
         texres_texture_result *res = &est->results[t];
         const texres__choice *it = &items[t];
         const texres_texture_desc *d = &scene->textures[t].desc;
-        res->chosen[0] = it->ref[0] >> it->level[0] > 0 ? it->ref[0] >> it->level[0] : 1;
-        res->chosen[1] = it->ref[1] >> it->level[1] > 0 ? it->ref[1] >> it->level[1] : 1;
+        res->chosen[0] = it->ref[0] >> it->level > 0 ? it->ref[0] >> it->level : 1;
+        res->chosen[1] = it->ref[1] >> it->level > 0 ? it->ref[1] >> it->level : 1;
         res->bytes_chosen = texture_bytes(d, res->chosen[0], res->chosen[1]);
         res->predicted_mse = -1;
         if (est->curves[t].valid) {
-            res->predicted_mse = est->curves[t].e[0][it->level[0]] + est->curves[t].e[1][it->level[1]];
+            res->predicted_mse = est->curves[t].e[0][it->level] + est->curves[t].e[1][it->level];
             est->stats.predicted_mse += res->predicted_mse;
         }
         texres__content_free(ctx, &content[t]);

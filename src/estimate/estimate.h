@@ -80,25 +80,29 @@ void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, c
  * is lost: out[0] the share of the band's stored energy, out[1] the share
  * of its energy as a one-texel pixel shows it, for a renderer profile. */
 void texres__band_share(texres_renderer_profile profile, int k, double n, double out[2]);
+/* The first band such a sample loses any of (bands below it are all zero). */
+int texres__band_first(texres_renderer_profile profile, double n);
 
-/* Item of the content-aware choice: a texture with a curve, the levels it
- * may take along each axis, its bytes per texel; out: the chosen levels. */
+/* Item of the content-aware choice: a texture with a curve, the coarsest
+ * level it may take, its bytes per texel; out: the chosen level. Levels
+ * are of both axes at once: a renderer's mip maps halve both, so a texture
+ * cut along one axis only is blurred along the other at every coarser
+ * level it reads (docs/estimate.md). */
 typedef struct texres__choice {
     const texres__curve *curve;   /* NULL: fixed at `level` (bytes count, no error) */
     int ref[2];
-    int max_level[2];             /* coarsest level allowed per axis */
+    int max_level;
     int bytes_per_texel;
-    int level[2];                 /* in: start (0,0 for curves); out: chosen */
-    uint8_t blocked;              /* scratch: bit per axis move that overshot the target */
+    int level;                    /* in: start; out: chosen */
+    bool blocked;                 /* scratch: its next step overshot the target */
 } texres__choice;
 
 /* The knapsack over the curves (greedy on error per byte saved, one level
  * at a time): TARGET_MSE takes the least bytes whose total error is at most
  * target; BUDGET the least error within budget (false: the budget cannot be
- * met even at the coarsest levels; they are taken). isotropic: both axes
- * move together. Deterministic: ties go to the lower index, then u. */
-bool texres__choose_levels(texres__choice *items, size_t n, texres_size_mode mode, double target, uint64_t budget,
-                           bool isotropic);
+ * met even at the coarsest levels; they are taken). Deterministic: ties go
+ * to the lower index. */
+bool texres__choose_levels(texres__choice *items, size_t n, texres_size_mode mode, double target, uint64_t budget);
 
 
 struct texres_estimate {
