@@ -372,6 +372,10 @@ typedef enum texres_size_mode {
     TEXRES_SIZE_CAP,
 } texres_size_mode;
 
+/* "geometric", "target", "budget", "cap" (the CLI's --mode names; the
+ * default resolves to "target"); "" for an unknown value. */
+const char *texres_size_mode_name(texres_size_mode mode);
+
 /* How the renderer that will use the textures reconstructs them: it
  * decides how much detail finer than a pixel still shows. */
 typedef enum texres_renderer_profile {

@@ -25,6 +25,18 @@ float texres_estimate_default_bias(texres_kind kind)
     }
 }
 
+const char *texres_size_mode_name(texres_size_mode mode)
+{
+    switch (mode) {
+    case TEXRES_SIZE_GEOMETRIC: return "geometric";
+    case TEXRES_SIZE_DEFAULT:
+    case TEXRES_SIZE_TARGET_MSE: return "target";
+    case TEXRES_SIZE_BUDGET: return "budget";
+    case TEXRES_SIZE_CAP: return "cap";
+    }
+    return "";
+}
+
 texres_result texres__estimate_options_resolve(texres_context *ctx, const texres_estimate_options *in,
                                                texres_estimate_options *o)
 {

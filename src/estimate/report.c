@@ -83,8 +83,7 @@ cJSON *texres__report_build(const texres_estimate *est, const texres_report_timi
     cJSON_AddNumberToObject(opt, "percentile", tidy(o->percentile));
     cJSON_AddStringToObject(opt, "unseen",
                             o->unseen == TEXRES_UNSEEN_MIN ? "min" : o->unseen == TEXRES_UNSEEN_CAP ? "cap" : "keep");
-    static const char *const modes[] = {"", "geometric", "target", "budget", "cap"};
-    cJSON_AddStringToObject(opt, "mode", modes[o->size_mode]);
+    cJSON_AddStringToObject(opt, "mode", texres_size_mode_name(o->size_mode));
     cJSON_AddNumberToObject(opt, "target_mse", tidy(o->target_mse));
     cJSON_AddNumberToObject(opt, "budget_bytes", (double)o->budget_bytes);
     cJSON_AddNumberToObject(opt, "cap", o->cap);

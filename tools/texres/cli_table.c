@@ -33,7 +33,6 @@ void cli_print_table(const texres_estimate *est)
            st.prepass_width, st.prepass_height, st.method == TEXRES_METHOD_RASTER ? "raster" : "raytrace",
            st.filter == TEXRES_FILTER_ISOTROPIC ? "isotropic" : "anisotropic", st.views, st.views == 1 ? "" : "s",
            (unsigned long long)st.rays);
-    static const char *const modes[] = {"", "geometric", "target MSE", "budget", "cap"};
     const texres_estimate_options *o = &st.options;
     char mode[96];
     if (o->size_mode == TEXRES_SIZE_TARGET_MSE)
@@ -43,7 +42,7 @@ void cli_print_table(const texres_estimate *est)
     else if (o->size_mode == TEXRES_SIZE_CAP)
         snprintf(mode, sizeof mode, "cap %d", o->cap);
     else
-        snprintf(mode, sizeof mode, "%s", modes[o->size_mode]);
+        snprintf(mode, sizeof mode, "%s", texres_size_mode_name(o->size_mode));
     printf("sizes: %s, renderer %s; %d textures analyzed (%d from the cache)\n", mode,
            o->renderer == TEXRES_RENDERER_POINT ? "point" : "mipmap", st.analyzed, st.cache_hits);
     printf("%4s  %-32s %-24s %11s %11s %11s %10s %10s %7s %8s\n", "id", "texture", "kinds", "original", "geometric",

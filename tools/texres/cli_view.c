@@ -208,11 +208,12 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         if (opt[2] == 'c' && !e->size_mode)
             e->size_mode = TEXRES_SIZE_CAP;
     } else if (!strcmp(opt, "--mode")) {
-        static const char *const names[] = {"geometric", "target", "budget", "cap"};
-        int k = choice(val, names, 4);
-        if (k < 0)
+        int k = TEXRES_SIZE_GEOMETRIC;
+        while (k <= TEXRES_SIZE_CAP && strcmp(val, texres_size_mode_name((texres_size_mode)k)))
+            k++;
+        if (k > TEXRES_SIZE_CAP)
             return bad(opt, val, "target, budget, geometric or cap");
-        e->size_mode = (texres_size_mode)(TEXRES_SIZE_GEOMETRIC + k);
+        e->size_mode = (texres_size_mode)k;
     } else if (!strcmp(opt, "--target-mse")) {
         if (!cli_parse_float(val, 1e-9, 65000, &f))
             return bad(opt, val, "an MSE above 0 (8-bit scale)");
