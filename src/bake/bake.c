@@ -133,28 +133,6 @@ static double now_ms(void) { return texres__now_ms(); }
 
 /* ------------------------------------------------------------------ names and paths */
 
-/* Percent-encodes everything but RFC 3986 unreserved characters. */
-static char *uri_encode(texres_context *ctx, const char *s)
-{
-    size_t n = strlen(s);
-    char *p = texres__alloc(ctx, 3 * n + 1);
-    if (!p)
-        return NULL;
-    size_t o = 0;
-    for (size_t i = 0; i < n; i++) {
-        unsigned char c = (unsigned char)s[i];
-        if ((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '.' ||
-            c == '_' || c == '~') {
-            p[o++] = (char)c;
-        } else {
-            static const char hex[] = "0123456789ABCDEF";
-            p[o++] = '%', p[o++] = hex[c >> 4], p[o++] = hex[c & 15];
-        }
-    }
-    p[o] = 0;
-    return p;
-}
-
 /* The last path component of s as a file name: control characters and
  * those some file systems refuse (\\ : * ? " < > |) become '_', no leading
  * dots, at most NAME_MAX_BASE bytes (keeping the extension, never cutting a
@@ -932,7 +910,7 @@ static char *uri_literal(bake *b, const cJSON *old, const char *name, bool *chan
             return NULL;
         }
     }
-    char *enc = uri_encode(b->ctx, name);
+    char *enc = texres__uri_encode(b->ctx, name, "");
     char *q = enc ? texres__json_quote(b->ctx, enc) : NULL;
     texres__free(b->ctx, enc);
     return q;

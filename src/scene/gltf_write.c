@@ -5,6 +5,7 @@
  * (emissive strength above 1 goes to KHR_materials_emissive_strength). */
 #include "scene.h"
 #include "gltfdoc.h"
+#include "uri.h"
 #include "../image/decode.h"
 #include "../image/image.h"
 
@@ -276,27 +277,6 @@ static void write_material(writer *w, const texres__material *mat, cJSON *materi
 
 /* ------------------------------------------------------------------ images */
 
-/* Percent-encodes everything but unreserved characters and '/'. */
-static char *uri_encode(texres_context *ctx, const char *s)
-{
-    size_t n = strlen(s);
-    char *p = texres__alloc(ctx, 3 * n + 1);
-    if (!p)
-        return NULL;
-    size_t o = 0;
-    for (size_t i = 0; i < n; i++) {
-        unsigned char c = (unsigned char)s[i];
-        if ((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || strchr("-._~/", c)) {
-            p[o++] = (char)c;
-        } else {
-            static const char hex[] = "0123456789ABCDEF";
-            p[o++] = '%', p[o++] = hex[c >> 4], p[o++] = hex[c & 15];
-        }
-    }
-    p[o] = 0;
-    return p;
-}
-
 /* file relative to the folder dir (both resolved to absolute paths), or
  * NULL when either does not exist. */
 static char *relative_to(texres_context *ctx, const char *dir, const char *file)
@@ -391,7 +371,7 @@ static texres_result write_image(writer *w, int id, cJSON *images)
                     w->path, id);
     }
     if (given) {
-        char *enc = uri_encode(w->ctx, given);
+        char *enc = texres__uri_encode(w->ctx, given, "/");
         if (!enc)
             r = oom(w);
         else
@@ -603,7 +583,7 @@ texres_result texres_scene_save(texres_scene *scene, const char *path, const tex
             }
             snprintf(binname, stem + 5, "%.*s.bin", (int)stem, base);
             snprintf(binpath, dn + stem + 5, "%.*s%s", (int)dn, path, binname);
-            char *enc = uri_encode(ctx, binname);
+            char *enc = texres__uri_encode(ctx, binname, "/");
             if (enc)
                 cJSON_AddStringToObject(b, "uri", enc);
             texres__free(ctx, enc);

@@ -106,3 +106,24 @@ texres_result texres__uri_resolve(texres_context *ctx, const char *dir, const ch
     *out_path = p;
     return TEXRES_OK;
 }
+
+char *texres__uri_encode(texres_context *ctx, const char *s, const char *keep)
+{
+    size_t n = strlen(s);
+    char *p = texres__alloc(ctx, 3 * n + 1);
+    if (!p)
+        return NULL;
+    size_t o = 0;
+    for (size_t i = 0; i < n; i++) {
+        unsigned char c = (unsigned char)s[i];
+        if ((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || (c && strchr("-._~", c)) ||
+            (c && strchr(keep, c))) {
+            p[o++] = (char)c;
+        } else {
+            static const char hex[] = "0123456789ABCDEF";
+            p[o++] = '%', p[o++] = hex[c >> 4], p[o++] = hex[c & 15];
+        }
+    }
+    p[o] = 0;
+    return p;
+}

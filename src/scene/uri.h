@@ -18,4 +18,9 @@ texres_result texres__data_uri_decode(texres_context *ctx, const char *uri, uint
  * TEXRES_ERROR_UNSUPPORTED. */
 texres_result texres__uri_resolve(texres_context *ctx, const char *dir, const char *uri, char **out_path);
 
+/* s percent-encoded for a URI: everything but RFC 3986's unreserved
+ * characters and those in keep (e.g. "/" for a relative path) becomes %XX.
+ * Allocated through ctx; NULL when out of memory. */
+char *texres__uri_encode(texres_context *ctx, const char *s, const char *keep);
+
 #endif
