@@ -298,20 +298,24 @@ texres__v3 texres__m4_vector(const float m[16], texres__v3 v)
                            m[2] * v.x + m[6] * v.y + m[10] * v.z);
 }
 
-void texres__m4_normal_matrix(const float m[16], float out[9])
+double texres__m4_cofactors(const float m[16], double a[3][3], double cof[3][3])
 {
-    /* A[r][c] = m[c*4+r]; out = (A^-1)^T = cofactor(A) / det(A) */
-    double a[3][3];
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++)
             a[r][c] = m[c * 4 + r];
-    double cof[3][3];
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++) {
             int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
             cof[r][c] = a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1];
         }
-    double det = a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2];
+    return a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2];
+}
+
+void texres__m4_normal_matrix(const float m[16], float out[9])
+{
+    /* out = (A^-1)^T = cofactor(A) / det(A) */
+    double a[3][3], cof[3][3];
+    double det = texres__m4_cofactors(m, a, cof);
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++)
             out[r * 3 + c] = fabs(det) > 1e-30 ? (float)(cof[r][c] / det) : (float)a[r][c];

@@ -109,6 +109,9 @@ void texres__m4_identity(float m[16]);
 void texres__m4_mul(const float a[16], const float b[16], float out[16]); /* out = a*b; out may alias */
 texres__v3 texres__m4_point(const float m[16], texres__v3 p);
 texres__v3 texres__m4_vector(const float m[16], texres__v3 v);
+/* The 3x3 part of m as a[r][c] = m[c*4+r], its cofactors; returns its
+ * determinant. */
+double texres__m4_cofactors(const float m[16], double a[3][3], double cof[3][3]);
 /* Inverse transpose of m's 3x3 part (row-major 3x3 out), for normals; a
  * singular m gives its plain 3x3 part. */
 void texres__m4_normal_matrix(const float m[16], float out[9]);

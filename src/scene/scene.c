@@ -410,22 +410,13 @@ const char *texres__transform_problem(const float m[16], const float lo[3], cons
     for (int i = 0; i < 16; i++)
         if (!isfinite(m[i]))
             return "transform is not finite";
-    double a[3][3], len[3];
-    for (int c = 0; c < 3; c++) {
-        for (int r = 0; r < 3; r++)
-            a[r][c] = m[c * 4 + r];
+    double a[3][3], cof[3][3], len[3];
+    double det = texres__m4_cofactors(m, a, cof);
+    for (int c = 0; c < 3; c++)
         len[c] = sqrt(a[0][c] * a[0][c] + a[1][c] * a[1][c] + a[2][c] * a[2][c]);
-    }
     for (int c = 0; c < 3; c++)
         if (!(len[c] * TEXRES__SHRINK_MAX >= 1))
             return "transform has a zero or vanishing scale";
-    double cof[3][3];
-    for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++) {
-            int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
-            cof[r][c] = a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1];
-        }
-    double det = a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2];
     /* relative to the column lengths, so a uniformly small (or large) but
      * well-shaped transform is not called singular */
     if (!(fabs(det) > 1e-6 * len[0] * len[1] * len[2]))
