@@ -878,17 +878,25 @@ done:
     return rc;
 }
 
-texres_result texres__image_decode_alpha(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
-                                         int shift, texres__alpha_pixels *out)
+/* The checks both decoders start with: arguments, then the header
+ * (sizes against the limits). *name defaults to "image". */
+static texres_result probe_input(texres_context *ctx, const uint8_t *data, size_t size, const char **name,
+                                 bool have_out, texres__image_info *info)
 {
     if (!ctx)
         return TEXRES_ERROR_INVALID_ARGUMENT;
-    if (!name)
-        name = "image";
-    if (!data || !out)
-        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: no data to decode", name);
+    if (!*name)
+        *name = "image";
+    if (!data || !have_out)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: no data to decode", *name);
+    return texres__image_probe(ctx, data, size, *name, info);
+}
+
+texres_result texres__image_decode_alpha(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
+                                         int shift, texres__alpha_pixels *out)
+{
     texres__image_info info;
-    texres_result r = texres__image_probe(ctx, data, size, name, &info);
+    texres_result r = probe_input(ctx, data, size, &name, out != NULL, &info);
     if (r != TEXRES_OK)
         return r;
     if (info.format == TEXRES__IMAGE_JPEG) {
@@ -965,14 +973,8 @@ done:
 texres_result texres__image_decode(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
                                    texres__pixels *out)
 {
-    if (!ctx)
-        return TEXRES_ERROR_INVALID_ARGUMENT;
-    if (!name)
-        name = "image";
-    if (!data || !out)
-        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: no data to decode", name);
     texres__image_info info;
-    texres_result r = texres__image_probe(ctx, data, size, name, &info);
+    texres_result r = probe_input(ctx, data, size, &name, out != NULL, &info);
     if (r != TEXRES_OK)
         return r;
     switch (info.format) {
