@@ -39,11 +39,10 @@
 #include "../src/prepass/prepass.h"
 
 #include "bench.h"
+#include "bench_scene.h"
 
 #include <embree3/rtcore.h>
 #include <math.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -302,25 +301,6 @@ static int estimate_run(texres_scene *scene, const texres_view *view, timing *ou
 
 /* ---- the command line, end to end */
 
-extern char **environ;
-
-static double run_cli(const char *cli, const char *scene)
-{
-    char *argv[] = {(char *)cli, "estimate", (char *)scene, "--width", "1920", "--height", "1080", "--quiet", NULL};
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", 1, 0);
-    pid_t pid;
-    double t0 = bench_now_ms();
-    int rc = posix_spawn(&pid, cli, &fa, NULL, argv, environ);
-    posix_spawn_file_actions_destroy(&fa);
-    if (rc != 0)
-        return -1;
-    int status;
-    waitpid(pid, &status, 0);
-    return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? bench_now_ms() - t0 : -1;
-}
-
 /* ---- the table */
 
 static double med(double *v, int n) { return bench_median(v, n); }
@@ -397,47 +377,6 @@ static int measure_apis(const char *name, texres_scene *scene, const texres_view
     return 0;
 }
 
-/* Adds grid copies of every instance so the scene has n*n times the triangles. */
-static int instance_grid(texres_scene *scene, int n)
-{
-    texres_scene_stats st;
-    texres_scene_get_stats(scene, &st);
-    float size = 0;
-    for (int k = 0; k < 3; k++)
-        size = fmaxf(size, st.bounds_max[k] - st.bounds_min[k]);
-    float step = size * 1.1f;
-    int base = st.instances;
-    for (int gz = 0; gz < n; gz++)
-        for (int gx = 0; gx < n; gx++) {
-            if (!gx && !gz)
-                continue;
-            for (int i = 0; i < base; i++) {
-                int mesh;
-                float xf[16];
-                texres_scene_get_instance(scene, i, &mesh, xf);
-                xf[12] += gx * step;
-                xf[14] -= gz * step;
-                if (texres_scene_add_instance(scene, mesh, xf, NULL) != TEXRES_OK)
-                    return -1;
-            }
-        }
-    return 0;
-}
-
-/* The close view of bench/prepass: the scene (its first copy) fills the frame. */
-static texres_view close_view(const float bmin[3], const float bmax[3], int w, int h)
-{
-    float c[3], ext = 0;
-    for (int k = 0; k < 3; k++) {
-        c[k] = 0.5f * (bmin[k] + bmax[k]);
-        ext = fmaxf(ext, bmax[k] - bmin[k]);
-    }
-    float d = 0.35f * ext;
-    texres_view v = {.width = w, .height = h, .kind = TEXRES_VIEW_LOOKAT};
-    v.lookat = (texres_camera_desc){.position = {c[0], c[1] + 0.3f * d, c[2] + d}, .target = {c[0], c[1], c[2]}};
-    return v;
-}
-
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -512,11 +451,11 @@ int main(int argc, char **argv)
                 return fprintf(stderr, "texres: %s\n", texres_context_error(ctx)), 1;
             texres_scene_stats st;
             texres_scene_get_stats(scene, &st);
-            if (instance_grid(scene, n) != 0)
+            if (bench_instance_grid(scene, n) != 0)
                 return fprintf(stderr, "texres: %s\n", texres_context_error(ctx)), 1;
             snprintf(name, sizeof name, "StainedGlassLamp %dx%d close", n, n);
             for (int s = 0; s < 2; s++) {
-                texres_view view = close_view(st.bounds_min, st.bounds_max, sizes[s][0], sizes[s][1]);
+                texres_view view = bench_close_view(st.bounds_min, st.bounds_max, sizes[s][0], sizes[s][1]);
                 if (measure(name, scene, &view, runs) != 0)
                     fprintf(stderr, "texres: %s: %s\n", name, texres_context_error(ctx));
             }
@@ -547,7 +486,7 @@ int main(int argc, char **argv)
         double t[256];
         int n = 4 * runs;
         for (int r = -1; r < n; r++) {
-            double ms = run_cli(cli, path);
+            double ms = bench_run_cli(cli, path);
             if (ms < 0)
                 return fprintf(stderr, "texres: %s estimate failed\n", cli), 1;
             if (r >= 0)

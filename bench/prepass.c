@@ -12,71 +12,28 @@
 #include "texres/texres.h"
 
 #include "bench.h"
+#include "bench_scene.h"
 
 #include <math.h>
-#include <spawn.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/wait.h>
 #include <time.h>
-
-extern char **environ;
-
-/* Adds grid copies of every instance so the scene has n*n times the triangles. */
-static int instance_grid(texres_scene *scene, int n)
-{
-    texres_scene_stats st;
-    texres_scene_get_stats(scene, &st);
-    float size = 0;
-    for (int k = 0; k < 3; k++)
-        size = fmaxf(size, st.bounds_max[k] - st.bounds_min[k]);
-    float step = size * 1.1f;
-    int base = st.instances;
-    for (int gz = 0; gz < n; gz++)
-        for (int gx = 0; gx < n; gx++) {
-            if (!gx && !gz)
-                continue;
-            for (int i = 0; i < base; i++) {
-                int mesh;
-                float xf[16];
-                texres_scene_get_instance(scene, i, &mesh, xf);
-                xf[12] += gx * step;
-                xf[14] -= gz * step;
-                if (texres_scene_add_instance(scene, mesh, xf, NULL) != TEXRES_OK)
-                    return -1;
-            }
-        }
-    return 0;
-}
 
 typedef struct result {
     double estimate_ms, trace_ms, build_ms, mrays;
     uint64_t rays, hits, triangles;
 } result;
 
-/* A view close enough that the scene fills the frame: most rays hit. */
-static texres_view close_view(texres_scene *scene)
-{
-    texres_scene_stats st;
-    texres_scene_get_stats(scene, &st);
-    float c[3], ext = 0;
-    for (int k = 0; k < 3; k++) {
-        c[k] = 0.5f * (st.bounds_min[k] + st.bounds_max[k]);
-        ext = fmaxf(ext, st.bounds_max[k] - st.bounds_min[k]);
-    }
-    float d = 0.35f * ext;
-    texres_view v = {.width = 1920, .height = 1080, .kind = TEXRES_VIEW_LOOKAT};
-    v.lookat = (texres_camera_desc){.position = {c[0], c[1] + 0.3f * d, c[2] + d}, .target = {c[0], c[1], c[2]}};
-    return v;
-}
-
 static int measure(texres_scene *scene, bool close, float scale, int runs, result *out)
 {
     texres_view view = {.width = 1920, .height = 1080, .kind = TEXRES_VIEW_FRAME};
-    if (close)
-        view = close_view(scene);
+    if (close) {
+        texres_scene_stats ss;
+        texres_scene_get_stats(scene, &ss);
+        view = bench_close_view(ss.bounds_min, ss.bounds_max, 1920, 1080);
+    }
     texres_estimate_options o = {.prepass_scale = scale};
     double est_ms[64], trace[64], build[64], mr[64];
     texres_estimate_stats st = {0};
@@ -105,22 +62,6 @@ static int measure(texres_scene *scene, bool close, float scale, int runs, resul
     out->hits = st.hits;
     out->triangles = ss.triangles;
     return 0;
-}
-
-static double run_cli(const char *cli, const char *scene)
-{
-    char *argv[] = {(char *)cli, "estimate", (char *)scene, "--width", "1920", "--height", "1080", "--quiet", NULL};
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", 1, 0);
-    pid_t pid;
-    double t0 = bench_now_ms();
-    if (posix_spawn(&pid, cli, &fa, NULL, argv, environ) != 0)
-        return -1;
-    int status;
-    waitpid(pid, &status, 0);
-    posix_spawn_file_actions_destroy(&fa);
-    return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? bench_now_ms() - t0 : -1;
 }
 
 int main(int argc, char **argv)
@@ -177,7 +118,7 @@ int main(int argc, char **argv)
         char path[4096];
         snprintf(path, sizeof path, "%s/scenes/%s", shared, files[0]);
         texres_scene *scene;
-        if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK || instance_grid(scene, n) != 0) {
+        if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK || bench_instance_grid(scene, n) != 0) {
             fprintf(stderr, "texres: %s\n", texres_context_error(ctx));
             return 1;
         }
@@ -197,7 +138,7 @@ int main(int argc, char **argv)
         snprintf(path, sizeof path, "%s/scenes/%s", shared, files[0]);
         double t[64];
         for (int r = -1; r < runs; r++) {
-            double ms = run_cli(cli, path);
+            double ms = bench_run_cli(cli, path);
             if (ms < 0)
                 return fprintf(stderr, "texres: %s estimate failed\n", cli), 1;
             if (r >= 0)
