@@ -21,13 +21,19 @@ int fuzz_run_file(const char *path);
 texres_context *fuzz_context(void);
 /* A private folder (mode 0700) made once per process, removed at exit. */
 const char *fuzz_dir(void);
+/* The content-analysis cache of the run, inside fuzz_dir(): unchanged
+ * images are analyzed once, fuzzed ones never reach the user's cache. */
+const char *fuzz_cache_dir(void);
 /* Writes data to fuzz_dir()/name; returns the path (static) or NULL. */
 const char *fuzz_write(const char *name, const uint8_t *data, size_t size);
 /* Removes dir and everything in it. */
 void fuzz_remove_tree(const char *dir);
-/* A small estimate of a loaded scene (64x36 final, full pre-pass), its
+/* A small geometric estimate of a loaded scene (64x36 final, full pre-pass), its
  * results read back and its report written and removed; *out_est (if not
  * NULL) keeps the estimate for the caller to release. */
 void fuzz_estimate(texres_scene *scene, texres_estimate **out_est);
+/* Loads the scene file at path (any format texres reads) and runs
+ * fuzz_estimate on it; 0 (failures are expected outcomes). */
+int fuzz_load_estimate(const char *path);
 
 #endif

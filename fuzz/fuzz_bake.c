@@ -42,7 +42,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         goto done;
     texres_view view = {.width = 48, .height = 48, .kind = TEXRES_VIEW_LOOKAT,
                         .lookat = {.position = {0, 0, 0}, .target = {0, 0, -1}, .up = {0, 1, 0}, .yfov = 1.2f}};
-    texres_estimate_options eo = {.prepass_scale = 1};
+    texres_estimate_options eo = {.prepass_scale = 1, .cache_dir = fuzz_cache_dir()};
     if (texres_estimate_run(scene, &view, 1, &eo, &est) != TEXRES_OK)
         goto done;
     char out[512];

@@ -67,6 +67,14 @@ const char *fuzz_dir(void)
     return dir_path;
 }
 
+const char *fuzz_cache_dir(void)
+{
+    static char path[512];
+    if (!path[0])
+        snprintf(path, sizeof path, "%s/cache", fuzz_dir());
+    return path;
+}
+
 const char *fuzz_write(const char *name, const uint8_t *data, size_t size)
 {
     static char path[512];
@@ -85,7 +93,11 @@ void fuzz_estimate(texres_scene *scene, texres_estimate **out_est)
     if (out_est)
         *out_est = NULL;
     texres_view view = {.width = 64, .height = 36};
-    texres_estimate_options eo = {.prepass_scale = 1};
+    /* The scene readers and the pre-pass are what this fuzzes: geometric
+     * sizes read image headers only, so a real scene's textures are not
+     * analyzed again for every mutant of its JSON (fuzz_bake feeds fuzzed
+     * images through the content analysis). */
+    texres_estimate_options eo = {.prepass_scale = 1, .size_mode = TEXRES_SIZE_GEOMETRIC};
     texres_estimate *est = NULL;
     if (texres_estimate_run(scene, &view, 1, &eo, &est) != TEXRES_OK)
         return;
@@ -103,4 +115,15 @@ void fuzz_estimate(texres_scene *scene, texres_estimate **out_est)
         *out_est = est;
     else
         texres_estimate_release(est);
+}
+
+int fuzz_load_estimate(const char *path)
+{
+    texres_context *ctx = fuzz_context();
+    texres_scene *scene = NULL;
+    if (ctx && texres_scene_load(ctx, path, NULL, &scene) == TEXRES_OK)
+        fuzz_estimate(scene, NULL);
+    texres_scene_release(scene);
+    texres_context_release(ctx);
+    return 0;
 }

@@ -6,16 +6,7 @@
 #include <string.h>
 #include <unistd.h>
 
-int fuzz_run_file(const char *path)
-{
-    texres_context *ctx = fuzz_context();
-    texres_scene *scene = NULL;
-    if (ctx && texres_scene_load(ctx, path, NULL, &scene) == TEXRES_OK)
-        fuzz_estimate(scene, NULL);
-    texres_scene_release(scene);
-    texres_context_release(ctx);
-    return 0;
-}
+int fuzz_run_file(const char *path) { return fuzz_load_estimate(path); }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
