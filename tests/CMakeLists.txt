@@ -8,7 +8,9 @@ function(texres_test module)
   target_link_libraries(test_${module} PRIVATE texres)
   foreach(c ${ARGN})
     add_test(NAME ${module}::${c} COMMAND test_${module} ${c})
-    set_tests_properties(${module}::${c} PROPERTIES TIMEOUT 600)
+    # the content-analysis cache of the runs stays in the build folder, not the user's
+    set_tests_properties(${module}::${c} PROPERTIES TIMEOUT 600
+      ENVIRONMENT "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
   endforeach()
 endfunction()
 

@@ -6,9 +6,12 @@
 #define TEXRES_TEST_HARNESS_H
 
 #include <math.h>
+#include <stdbool.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <zlib.h>
 
 typedef struct test_case {
     const char *name;
@@ -127,5 +130,18 @@ static inline const char *test_tmpdir(void)
     }
     return test_tmpdir_path;
 }
+
+/* Writes n bytes to path; false on any failure. */
+static inline bool test_write_file(const char *path, const void *d, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    if (!f)
+        return false;
+    bool ok = fwrite(d, 1, n, f) == n;
+    return fclose(f) == 0 && ok;
+}
+
+/* CRC-32 of PNG chunks and GLB checks: zlib's. */
+static inline uint32_t test_crc32(const uint8_t *d, size_t n) { return (uint32_t)crc32(0L, d, (uInt)n); }
 
 #endif

@@ -86,14 +86,6 @@ static uint8_t *read_all(const char *path, size_t *n)
     return d;
 }
 
-static bool write_all(const char *path, const void *d, size_t n)
-{
-    FILE *f = fopen(path, "wb");
-    if (!f)
-        return false;
-    bool ok = fwrite(d, 1, n, f) == n;
-    return fclose(f) == 0 && ok;
-}
 
 /* FNV-1a over every regular file under dir (names and contents, sorted by
  * name), so any change to the folder changes it. */
@@ -515,12 +507,12 @@ static bool make_scene(const char *dir, const char *name, const made_image *imgs
         uint32_t bh[2] = {(uint32_t)bin_n, 0x004E4942u};
         memcpy(g + 20 + jp, bh, 8);
         memcpy(g + 28 + jp, bin, bin_n);
-        ok = write_all(p, g, total);
+        ok = test_write_file(p, g, total);
         free(g);
     } else {
         char bp[1024];
         snprintf(bp, sizeof bp, "%s/quad.bin", dir);
-        ok = write_all(p, json, strlen(json)) && write_all(bp, bin, bin_n);
+        ok = test_write_file(p, json, strlen(json)) && test_write_file(bp, bin, bin_n);
     }
     free(json);
     free(bin);
@@ -660,7 +652,7 @@ static void failures_leave_nothing(void)
     size_t n;
     uint8_t *d = read_all(p, &n);
     REQUIRE(d && n > 200);
-    REQUIRE(write_all(p, d, 120)); /* the header survives, the pixels do not */
+    REQUIRE(test_write_file(p, d, 120)); /* the header survives, the pixels do not */
     free(d);
     snprintf(args, sizeof args, "bake '%s/quad.gltf' -o '%s' --width 64 --height 64 --quiet 2>'%s/err.txt'", dir, out,
              tmp());
@@ -683,7 +675,7 @@ static void out_dir_rules(void)
     snprintf(out, sizeof out, "%s/rules-out", tmp());
     mkdir(out, 0777);
     snprintf(p, sizeof p, "%s/keep.txt", out);
-    REQUIRE(write_all(p, "mine", 4));
+    REQUIRE(test_write_file(p, "mine", 4));
     snprintf(args, sizeof args, "bake '%s/q.gltf' -o '%s' --quiet 2>/dev/null", dir, out);
     CHECK(run_cli(args) == 2); /* not empty: refused */
     CHECK(exists(p));

@@ -117,16 +117,6 @@ static char *base64(const uint8_t *d, size_t n)
     return s;
 }
 
-static uint32_t crc32_of(const uint8_t *p, size_t n)
-{
-    uint32_t c = 0xffffffffu;
-    for (size_t i = 0; i < n; i++) {
-        c ^= p[i];
-        for (int k = 0; k < 8; k++)
-            c = c & 1 ? (c >> 1) ^ 0xedb88320u : c >> 1;
-    }
-    return c ^ 0xffffffffu;
-}
 
 static void be32(uint8_t *p, uint32_t v)
 {
@@ -143,10 +133,10 @@ static size_t make_png(uint8_t out[45], uint32_t w, uint32_t h)
     be32(out + 16, w);
     be32(out + 20, h);
     out[24] = 8, out[25] = 2, out[26] = out[27] = out[28] = 0;
-    be32(out + 29, crc32_of(out + 12, 17));
+    be32(out + 29, test_crc32(out + 12, 17));
     be32(out + 33, 0);
     memcpy(out + 37, "IEND", 4);
-    be32(out + 41, crc32_of(out + 37, 4));
+    be32(out + 41, test_crc32(out + 37, 4));
     return 45;
 }
 

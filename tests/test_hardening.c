@@ -27,14 +27,6 @@
 
 /* ------------------------------------------------------------------ helpers */
 
-static bool write_all(const char *path, const void *d, size_t n)
-{
-    FILE *f = fopen(path, "wb");
-    if (!f)
-        return false;
-    bool ok = fwrite(d, 1, n, f) == n;
-    return fclose(f) == 0 && ok;
-}
 
 static char *read_text(const char *path)
 {
@@ -150,7 +142,7 @@ static const char *make_scene(const char *name, const char *node0, const char *m
     char binname[256], gltfname[256], json[8192];
     snprintf(binname, sizeof binname, "%s.bin", name);
     snprintf(gltfname, sizeof gltfname, "%s.gltf", name);
-    if (!write_all(path_in(binname), bin, sizeof bin))
+    if (!test_write_file(path_in(binname), bin, sizeof bin))
         return NULL;
     char material[512] = "";
     if (image)
@@ -180,23 +172,13 @@ static const char *make_scene(const char *name, const char *node0, const char *m
                                  "\"min\":[-1,-1,-3],\"max\":[1,1,-3]}",
              material, image ? ",\"material\":0" : "", cameras ? cameras : "", node0 ? "," : "", node0 ? node0 : "",
              more_nodes ? "," : "", more_nodes ? more_nodes : "", scene_nodes);
-    if (!write_all(path_in(gltfname), json, strlen(json)))
+    if (!test_write_file(path_in(gltfname), json, strlen(json)))
         return NULL;
     static char out[256];
     snprintf(out, sizeof out, "%s", gltfname);
     return out;
 }
 
-static uint32_t crc32_of(const uint8_t *d, size_t n)
-{
-    uint32_t c = 0xffffffffu;
-    for (size_t i = 0; i < n; i++) {
-        c ^= d[i];
-        for (int k = 0; k < 8; k++)
-            c = c & 1 ? (c >> 1) ^ 0xedb88320u : c >> 1;
-    }
-    return ~c;
-}
 
 static void be32(uint8_t *p, uint32_t v)
 {
@@ -219,7 +201,7 @@ static size_t make_png_huge_chunk(uint8_t out[41], uint32_t side)
     be32(out + 16, side);
     be32(out + 20, side);
     out[24] = 8, out[25] = 2, out[26] = 0, out[27] = 0, out[28] = 0;
-    be32(out + 29, crc32_of(out + 12, 17));
+    be32(out + 29, test_crc32(out + 12, 17));
     be32(out + 33, 0x7ffffff0u);
     memcpy(out + 37, "tEXt", 4);
     return 41;
@@ -496,12 +478,12 @@ static void obj_mtl_map_before_newmtl(void)
     /* found by fuzz_obj: assimp 5.2 writes through a NULL material here */
     static const char obj[] = "mtllib bad.mtl\nv 1 -1 -3\nv 1 1 -3\nv -1 1 -3\nusemtl m\nf 1 2 3\n";
     static const char mtl[] = "# made by hand\nmap_Kd tex.png\nnewmtl m\n";
-    REQUIRE(write_all(path_in("bad.obj"), obj, sizeof obj - 1));
-    REQUIRE(write_all(path_in("bad.mtl"), mtl, sizeof mtl - 1));
+    REQUIRE(test_write_file(path_in("bad.obj"), obj, sizeof obj - 1));
+    REQUIRE(test_write_file(path_in("bad.mtl"), mtl, sizeof mtl - 1));
     expect_cli_failure("bad.obj", "texres: %s: MTL bad.mtl: 'map_Kd tex.png' before the first newmtl\n");
     /* the same statement after newmtl is fine */
     static const char good[] = "newmtl m\nKd 1 1 1\n";
-    REQUIRE(write_all(path_in("bad.mtl"), good, sizeof good - 1));
+    REQUIRE(test_write_file(path_in("bad.mtl"), good, sizeof good - 1));
     char *err;
     CHECK_EQ_INT(run_cli("estimate bad.obj --quiet", &err, NULL), 0);
     remove(path_in("bad.obj"));
@@ -534,7 +516,7 @@ static void png_huge_chunk(void)
               "huge.png: bad PNG: chunk of 2147483632 bytes runs past the end of the file (truncated?)");
     /* large enough that the bake resizes it, so decodes it */
     REQUIRE(make_png_huge_chunk(png, 4096) == 41);
-    REQUIRE(write_all(path_in("huge.png"), png, 41));
+    REQUIRE(test_write_file(path_in("huge.png"), png, 41));
     texres_context_release(ctx);
     const char *s = make_scene("png", NULL, NULL, NULL, "huge.png", NULL);
     REQUIRE(s);
@@ -576,7 +558,7 @@ static void png_chunk_limit(void)
     memcpy(d + 37, "tEXt", 4);
     memset(d + 41, 0, big);
     d[41] = 'k';
-    be32(d + 41 + big, crc32_of(d + 37, big + 4));
+    be32(d + 41 + big, test_crc32(d + 37, big + 4));
     memcpy(d + 45 + big, enc + 33, n - 33);
     texres__pixels back = {0};
     CHECK_EQ_INT(texres__image_decode(ctx, d, n + big + 12, "big-text.png", &back), TEXRES_OK);
@@ -605,7 +587,7 @@ static void jpeg_truncated_big(void)
     CHECK_STR(texres_context_error(ctx), "half.jpg: bad JPEG: premature end of JPEG data (truncated)");
     CHECK_EQ_INT(decode(ctx, d, n, "whole.jpg"), TEXRES_OK);
     texres__free(ctx, d);
-    REQUIRE(write_all(path_in("big.jpg"), jpg, 301));
+    REQUIRE(test_write_file(path_in("big.jpg"), jpg, 301));
     texres_context_release(ctx);
     const char *s = make_scene("jpg", NULL, NULL, NULL, "big.jpg", NULL);
     REQUIRE(s);
@@ -662,7 +644,7 @@ static void exr_tiled_huge(void)
     CHECK_EQ_INT(decode(ctx, exr, 261, "tiled.exr"), TEXRES_ERROR_INVALID_DATA);
     CHECK_STR(texres_context_error(ctx), "tiled.exr: OpenEXR of 65536x16384 needs 1073741824 chunks, more than 261 "
                                          "bytes hold (truncated?)");
-    REQUIRE(write_all(path_in("tiled.exr"), exr, 261));
+    REQUIRE(test_write_file(path_in("tiled.exr"), exr, 261));
     texres_context_release(ctx);
     /* as an environment map */
     const char *s = make_scene("env", NULL, NULL, NULL, NULL, NULL);
@@ -714,7 +696,7 @@ static void hdr_env_bounded(void)
 {
     /* a Radiance header claiming 60000x16000 over 40 bytes */
     static const char hdr[] = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 16000 +X 60000\n\x02\x02";
-    REQUIRE(write_all(path_in("big.hdr"), hdr, sizeof hdr - 1));
+    REQUIRE(test_write_file(path_in("big.hdr"), hdr, sizeof hdr - 1));
     const char *s = make_scene("envh", NULL, NULL, NULL, NULL, NULL);
     REQUIRE(s);
     char *err, args[512];

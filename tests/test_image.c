@@ -35,16 +35,6 @@ static void put_le16(bytes *b, unsigned v) { put8(b, v), put8(b, v >> 8); }
 static void put_le32(bytes *b, uint32_t v) { put_le16(b, v & 0xffff), put_le16(b, v >> 16); }
 static void put_str(bytes *b, const char *s) { put(b, s, strlen(s) + 1); }
 
-static uint32_t crc32_of(const uint8_t *p, size_t n)
-{
-    uint32_t c = 0xffffffffu;
-    for (size_t i = 0; i < n; i++) {
-        c ^= p[i];
-        for (int k = 0; k < 8; k++)
-            c = c & 1 ? (c >> 1) ^ 0xedb88320u : c >> 1;
-    }
-    return c ^ 0xffffffffu;
-}
 
 static void png_chunk(bytes *b, const char *type, const uint8_t *data, uint32_t len)
 {
@@ -53,7 +43,7 @@ static void png_chunk(bytes *b, const char *type, const uint8_t *data, uint32_t 
     put(b, type, 4);
     if (len)
         put(b, data, len);
-    put_be32(b, crc32_of(b->d + start, len + 4));
+    put_be32(b, test_crc32(b->d + start, len + 4));
 }
 
 /* Signature, IHDR, optional tRNS, IEND: a valid PNG header (no pixels). */
