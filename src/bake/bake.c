@@ -368,15 +368,6 @@ static texres_result view_bytes(bake *b, int vi, const uint8_t **out, size_t *ou
 
 /* ------------------------------------------------------------------ planning */
 
-static texres__resize_kind kind_of(uint32_t kinds)
-{
-    if (kinds & (1u << TEXRES_KIND_NORMAL | 1u << TEXRES_KIND_CLEARCOAT_NORMAL))
-        return TEXRES__RESIZE_NORMAL;
-    const uint32_t colour = 1u << TEXRES_KIND_BASE_COLOR | 1u << TEXRES_KIND_EMISSIVE | 1u << TEXRES_KIND_SHEEN_COLOR |
-                            1u << TEXRES_KIND_SPECULAR_COLOR | 1u << TEXRES_KIND_DIFFUSE_TRANSMISSION_COLOR;
-    return (kinds & colour) ? TEXRES__RESIZE_COLOR : TEXRES__RESIZE_DATA;
-}
-
 static const char *mime_of(texres__image_format f)
 {
     switch (f) {
@@ -399,7 +390,7 @@ static texres_result plan_item(bake *b, item *it, const cJSON *jimage)
     const texres__texture *t = it->texture >= 0 ? &b->scene->textures[it->texture] : NULL;
     const texres_texture_result *res = it->texture >= 0 ? &b->est->results[it->texture] : NULL;
     it->dup_of = -1;
-    it->kind = kind_of(res ? res->kinds : 0);
+    it->kind = texres__resize_kind_of(res ? res->kinds : 0);
     if (jimage) { /* embedded images stay embedded */
         const cJSON *uri = jget(jimage, "uri");
         if (cJSON_IsString(uri) && strncmp(uri->valuestring, "data:", 5) == 0)

@@ -657,16 +657,6 @@ static float kinds_bias(uint32_t kinds, const texres_estimate_options *o)
     return isfinite(bias) ? bias : 0;
 }
 
-static texres__resize_kind resize_kind(uint32_t kinds)
-{
-    for (int k = 0; k < TEXRES_KIND_COUNT; k++)
-        if ((kinds & (1u << k)) && texres__kind_is_color((texres_kind)k))
-            return TEXRES__RESIZE_COLOR;
-    if (kinds & ((1u << TEXRES_KIND_NORMAL) | (1u << TEXRES_KIND_CLEARCOAT_NORMAL)))
-        return TEXRES__RESIZE_NORMAL;
-    return TEXRES__RESIZE_DATA;
-}
-
 /* Which textures gather demand by tile: images of known size and
  * procedural textures (at their reference size), when sizes are not
  * geometric. */
@@ -774,7 +764,7 @@ static void analyze_one(void *user, int index, int worker)
     texres_context *ctx = job->scene->ctx;
     const texres__texture *t = &job->scene->textures[index];
     const texres__curve_plan *p = &job->plans[index];
-    texres__resize_kind kind = resize_kind(texture_kinds(job->scene, index));
+    texres__resize_kind kind = texres__resize_kind_of(texture_kinds(job->scene, index));
     const uint8_t *bytes = NULL;
     size_t size = 0;
     uint8_t *owned = NULL;

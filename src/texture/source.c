@@ -350,3 +350,13 @@ bool texres__kind_is_color(texres_kind k)
     return k == TEXRES_KIND_BASE_COLOR || k == TEXRES_KIND_EMISSIVE || k == TEXRES_KIND_SHEEN_COLOR ||
            k == TEXRES_KIND_SPECULAR_COLOR || k == TEXRES_KIND_DIFFUSE_TRANSMISSION_COLOR;
 }
+
+texres__resize_kind texres__resize_kind_of(uint32_t kinds)
+{
+    if (kinds & (1u << TEXRES_KIND_NORMAL | 1u << TEXRES_KIND_CLEARCOAT_NORMAL))
+        return TEXRES__RESIZE_NORMAL;
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++)
+        if ((kinds & (1u << k)) && texres__kind_is_color((texres_kind)k))
+            return TEXRES__RESIZE_COLOR;
+    return TEXRES__RESIZE_DATA;
+}

@@ -7,7 +7,7 @@
 #define TEXRES_TEXTURE_H
 
 #include "../scene/scene.h"
-#include "../image/decode.h"
+#include "../image/resize.h"
 
 /* Side of a procedural texture with no reference size, wherever one is made
  * at "its reference size" (renderer, content analysis). */
@@ -42,5 +42,9 @@ texres_result texres__texture_pixels(texres_context *ctx, const texres__texture 
                                      texres__pixels *px);
 /* Kinds whose texels are sRGB-encoded colour (the others are data). */
 bool texres__kind_is_color(texres_kind k);
+/* How a texture used as kinds (bit per texres_kind) is resized: normal maps
+ * as unit vectors, else colour in linear light if any use is colour, else
+ * data. The bake, and the content analysis that predicts its error, agree. */
+texres__resize_kind texres__resize_kind_of(uint32_t kinds);
 
 #endif
