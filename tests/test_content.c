@@ -144,6 +144,17 @@ static texres_texture_result estimate_one(texres_scene *s, int size, texres_esti
 
 /* A flat colour has nothing to lose: the minimum size from a far view and
  * from one that needs every texel, where the geometric size keeps all. */
+/* The emission tests' options: pure emission seen head-on reaches the
+ * picture at 0.8 of the map's MSE in texres render (its display
+ * transform), not at the emissive default, which is calibrated on whole
+ * scenes (docs/estimate.md, "Sensitivities"). */
+static texres_estimate_options emission_options(double target)
+{
+    texres_estimate_options o = {.target_mse = target, .sensitivity_set = 1u << TEXRES_KIND_EMISSIVE};
+    o.sensitivity[TEXRES_KIND_EMISSIVE] = 0.8f;
+    return o;
+}
+
 static void flat_drops_to_min(void)
 {
     texres_context *ctx = make_ctx();
@@ -216,7 +227,7 @@ static void checker_keeps_resolving_level(void)
         int t = add_tex(s, checker_texture, &periods[i], 512);
         add_rect(s, -1, -1, 1, 1, 0, 1, add_mat(s, t, TEXRES_KIND_EMISSIVE));
         texres_estimate *est = NULL;
-        texres_texture_result r = estimate_one(s, 512, (texres_estimate_options){.target_mse = 2}, t, &est);
+        texres_texture_result r = estimate_one(s, 512, emission_options(2), t, &est);
         int p = periods[i];
         double e32 = 0, e2;
         if (p >= 32)
@@ -269,7 +280,7 @@ static void halving_matches_render(void)
         int t = add_tex(s, fns[i], NULL, 128);
         add_rect(s, -1, -1, 1, 1, 0, 1, add_mat(s, t, TEXRES_KIND_EMISSIVE));
         texres_estimate *est = NULL;
-        estimate_one(s, 128, (texres_estimate_options){0}, t, &est);
+        estimate_one(s, 128, emission_options(0), t, &est);
         double pred;
         REQUIRE(texres_estimate_predict(est, t, 64, 64, &pred) == TEXRES_OK);
         texres_view v = square_view(128);

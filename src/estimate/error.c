@@ -17,13 +17,13 @@ typedef struct kind_model {
 
 #define RGB 7u
 static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
-    [TEXRES_KIND_BASE_COLOR] = {RGB, 0.55f},
-    [TEXRES_KIND_METALLIC_ROUGHNESS] = {2u | 4u, 0.08f},
-    [TEXRES_KIND_NORMAL] = {RGB, 0.60f},
+    [TEXRES_KIND_BASE_COLOR] = {RGB, 0.20f},
+    [TEXRES_KIND_METALLIC_ROUGHNESS] = {2u | 4u, 0.01f},
+    [TEXRES_KIND_NORMAL] = {RGB, 0.10f},
     /* a path tracer computes occlusion itself (texres render and Cycles
      * leave the map unconnected): its resolution never shows */
     [TEXRES_KIND_OCCLUSION] = {1u, 0.0f},
-    [TEXRES_KIND_EMISSIVE] = {RGB, 0.80f},
+    [TEXRES_KIND_EMISSIVE] = {RGB, 0.20f},
     /* not calibrated yet (docs/estimate.md): below, guesses kept on the safe side */
     [TEXRES_KIND_TRANSMISSION] = {1u, 0.3f},
     [TEXRES_KIND_THICKNESS] = {2u, 0.05f},
@@ -48,57 +48,100 @@ float texres_estimate_default_sensitivity(texres_kind kind)
     return kind >= 0 && kind < TEXRES_KIND_COUNT ? KIND_MODEL[kind].sensitivity : 0.0f;
 }
 
+/* How much of a map's error reaches the shader through the material's
+ * factors, per channel: the factor multiplies the map's value, so its error
+ * too — linearly for data (roughness, metallic), and for colour through the
+ * sRGB encoding on both sides (about factor^(1/2.2) on the 8-bit scale of
+ * map and picture alike). Squared: an MSE. */
+static void factor_scale(const texres_material_desc *d, texres_kind kind, float out[4])
+{
+    const float *bc = d->base_color;
+    bool bc_set = bc[0] != 0 || bc[1] != 0 || bc[2] != 0 || bc[3] != 0;
+    for (int c = 0; c < 4; c++)
+        out[c] = 1;
+    switch (kind) {
+    case TEXRES_KIND_BASE_COLOR:
+        if (bc_set) {
+            for (int c = 0; c < 3; c++)
+                out[c] = powf(fmaxf(bc[c], 0), 2 / 2.2f);
+            out[3] = bc[3] * bc[3];
+        }
+        break;
+    case TEXRES_KIND_METALLIC_ROUGHNESS:
+        out[1] = d->roughness * d->roughness;
+        out[2] = d->metallic * d->metallic;
+        break;
+    case TEXRES_KIND_EMISSIVE:
+        for (int c = 0; c < 3; c++)
+            out[c] = powf(fmaxf(d->emissive[c], 0), 2 / 2.2f);
+        break;
+    default: break;
+    }
+}
+
 void texres__channel_weights(const texres_scene *scene, int texture, const texres_estimate_options *o, float out[4])
 {
-    uint32_t kinds = 0;
-    bool alpha = false;
+    /* per kind and channel, the largest weight over the materials using it */
+    float w[TEXRES_KIND_COUNT][4];
+    memset(w, 0, sizeof w);
     memset(out, 0, 4 * sizeof *out);
     for (size_t m = 0; m < scene->material_count; m++) {
         const texres_material_desc *d = &scene->materials[m].desc;
         for (int s = 0; s < d->slot_count; s++) {
-            if (d->slots[s].texture != texture)
+            texres_kind k = d->slots[s].kind;
+            if (d->slots[s].texture != texture || k < 0 || k >= TEXRES_KIND_COUNT)
                 continue;
-            kinds |= 1u << d->slots[s].kind;
-            alpha |= d->slots[s].kind == TEXRES_KIND_BASE_COLOR && d->alpha_mode != TEXRES_ALPHA_OPAQUE;
+            int n = 0;
+            for (int c = 0; c < 4; c++)
+                n += (KIND_MODEL[k].channels >> c) & 1;
+            float sens = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity, f[4];
+            factor_scale(d, k, f);
+            for (int c = 0; c < 4; c++)
+                if ((KIND_MODEL[k].channels >> c) & 1)
+                    w[k][c] = fmaxf(w[k][c], sens / (float)n * f[c]);
+            if (k == TEXRES_KIND_BASE_COLOR && d->alpha_mode != TEXRES_ALPHA_OPAQUE)
+                w[k][3] = fmaxf(w[k][3], ALPHA_SENSITIVITY * f[3]);
         }
     }
-    for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
-        if (!(kinds & (1u << k)))
-            continue;
-        int n = 0;
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++)
         for (int c = 0; c < 4; c++)
-            n += (KIND_MODEL[k].channels >> c) & 1;
-        float s = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity;
-        for (int c = 0; c < 4; c++)
-            if ((KIND_MODEL[k].channels >> c) & 1)
-                out[c] += s / (float)n;
-    }
-    if (alpha)
-        out[3] += ALPHA_SENSITIVITY;
+            out[c] += w[k][c];
 }
 
-/* Levels more of detail that a renderer profile shows above a pixel's
- * need: point sampling under a pixel filter has no mip map to filter the
- * bands above the need away, only the pixel filter (calibrated against
- * Cycles on one scene, docs/estimate.md). */
-static double profile_shift(texres_renderer_profile profile) { return profile == TEXRES_RENDERER_POINT ? 0.5 : 0.0; }
+/* Point sampling under a pixel filter (Cycles: no mip maps, a Blackman-Harris
+ * filter 1.5 pixels wide, whose equivalent width is about 0.75 pixel):
+ * detail finer than the pixel is only averaged by the filter, so a band
+ * whose texels are s pixels wide keeps about (s / 0.75)^2 of its energy (the
+ * variance of a mean over the filter's texels), s = 2^(x - 1). */
+#define POINT_FILTER_GAIN (1 / (0.75 * 0.75))
+/* Bands finer than this many levels below the pixel are taken as gone
+ * (under the point profile they keep less than 0.2% of their energy). */
+#define POINT_TAIL_LEVELS 4
 
 void texres__band_share(texres_renderer_profile profile, int k, double n, double out[2])
 {
-    /* Band k holds the detail between level k and k+1. A pixel needing
-     * level n = k (one level-k texel) sees it through its own footprint (box
-     * x bilinear: the "seen" energy); one needing a level finer than k - 1
-     * sees it magnified; one needing k + 1 or coarser, not at all (a
-     * mip-mapped lookup filters it away). Linear between. */
-    double x = (double)k + 1 - n + profile_shift(profile);
+    /* Band k holds the detail between level k and k+1; x = k + 1 - n. A
+     * pixel needing level n = k (one level-k texel, x = 1) sees it through
+     * its own footprint (box x bilinear: the "seen" energy); one needing a
+     * level finer than k - 1 (x >= 2) sees it magnified, linear between.
+     * Finer than the pixel (x < 1), a mip-mapped lookup filters it away,
+     * linearly down to nothing at x = 0; point sampling keeps what the pixel
+     * filter does not average out (POINT_FILTER_GAIN). */
+    double x = (double)k + 1 - n;
     out[0] = x >= 2 ? 1 : x > 1 ? x - 1 : 0;
-    out[1] = x <= 0 ? 0 : x <= 1 ? x : 1 - out[0];
+    if (x > 1)
+        out[1] = 1 - out[0];
+    else if (profile == TEXRES_RENDERER_POINT)
+        out[1] = x <= -POINT_TAIL_LEVELS ? 0 : fmin(1, POINT_FILTER_GAIN * exp2(2 * (x - 1)));
+    else
+        out[1] = x <= 0 ? 0 : x;
 }
 
 int texres__band_first(texres_renderer_profile profile, double n)
 {
-    /* the share is zero while k + 1 - n + shift <= 0 */
-    double k = floor(n - 1 - profile_shift(profile)) + 1;
+    /* the share is zero while k + 1 - n <= -tail */
+    double tail = profile == TEXRES_RENDERER_POINT ? POINT_TAIL_LEVELS : 0;
+    double k = floor(n - 1 - tail) + 1;
     return k < 0 ? 0 : k > TEXRES__CONTENT_MAX_BANDS ? TEXRES__CONTENT_MAX_BANDS : (int)k;
 }
 

@@ -463,18 +463,57 @@ static bool group_uv(const texres_scene *scene, const texres__sample *s, const t
     return false;
 }
 
+/* How much finer than its minor axis a mip-mapped anisotropic lookup reads a
+ * footprint, in levels: EXT_texture_filter_anisotropic (and texres render,
+ * src/render/texcache.c) take N = min(ceil(Pmax / Pmin), TEXRES__MAX_ANISO)
+ * taps at lod = log2(Pmax / N), Pmax and Pmin the lengths of one pixel step
+ * along x and y in texels, so the level read is up to one finer than
+ * log2(Pmin) (N = 2 when Pmax is a little above Pmin). In [0, 1). */
+static double aniso_lod_gain(const float jac[4], const float L[4], const int ref[2])
+{
+    double a = ((double)L[0] * jac[0] + (double)L[1] * jac[2]) * ref[0]; /* du/dx */
+    double b = ((double)L[0] * jac[1] + (double)L[1] * jac[3]) * ref[0]; /* du/dy */
+    double c = ((double)L[2] * jac[0] + (double)L[3] * jac[2]) * ref[1]; /* dv/dx */
+    double d = ((double)L[2] * jac[1] + (double)L[3] * jac[3]) * ref[1]; /* dv/dy */
+    double lx = sqrt(a * a + c * c), ly = sqrt(b * b + d * d);
+    double major = fmax(lx, ly), minor = fmax(fmin(lx, ly), major / TEXRES__MAX_ANISO);
+    if (!(minor > 0) || !isfinite(major))
+        return 0;
+    double n = ceil(major / minor - 1e-3);
+    n = n < 1 ? 1 : n > TEXRES__MAX_ANISO ? TEXRES__MAX_ANISO : n;
+    double g = log2(minor * n / major);
+    return g > 0 ? (g < 1 ? g : 1) : 0;
+}
+
+/* Of the finer level an anisotropic lookup reads (aniso_lod_gain), the share
+ * that survives the pixel's own filter: the jittered box over the taps
+ * averages away about half of it. Fitted with bench/calibrate.c: with it the
+ * error of a cut one and of a cut two levels below the geometric size give
+ * the same sensitivity within 1.5x (base colour and emissive of
+ * DamagedHelmet, base colour of SheenChair, FlightHelmet), against 45x with
+ * no share (the minor axis alone) and 2.5x with all of it. */
+#define TEXRES__ANISO_LOD_SHARE 0.5
+
 /* What the renderer resolves of group g at the sample (the finest over its
- * slots), texres__sample_resolved_density; false when no slot can say. */
-static bool group_resolved(const texres_scene *scene, const texres__sample *s, const tex_group *g, double out[2])
+ * slots), texres__sample_resolved_density, in pixels per UV unit; under the
+ * mip-mapped profile scaled by the lookup's own level choice. false when no
+ * slot can say. */
+static bool group_resolved(const texres_scene *scene, const texres__sample *s, const tex_group *g, const int ref[2],
+                           texres_renderer_profile profile, double out[2])
 {
     const texres__material *mat = &scene->materials[s->material];
     bool any = false;
     for (int i = 0; i < g->slot_count; i++) {
         const texres_texture_slot *sl = &mat->desc.slots[g->slots[i]];
+        const float *L = mat->slot_linear[g->slots[i]];
         double d[2];
-        if (!(s->uv_mask & (1u << sl->uv_set)) ||
-            !texres__sample_resolved_density(s->jac[sl->uv_set], mat->slot_linear[g->slots[i]], d))
+        if (!(s->uv_mask & (1u << sl->uv_set)) || !texres__sample_resolved_density(s->jac[sl->uv_set], L, d))
             continue;
+        if (profile == TEXRES_RENDERER_MIPMAP) {
+            double f = exp2(TEXRES__ANISO_LOD_SHARE * aniso_lod_gain(s->jac[sl->uv_set], L, ref));
+            d[0] *= f;
+            d[1] *= f;
+        }
         out[0] = any && out[0] > d[0] ? out[0] : d[0];
         out[1] = any && out[1] > d[1] ? out[1] : d[1];
         any = true;
@@ -528,7 +567,7 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
         float uv[2];
         double rd2[2];
         if (a->bandw && group_uv(rd->scene, s, &mg->groups[g], uv) &&
-            group_resolved(rd->scene, s, &mg->groups[g], rd2))
+            group_resolved(rd->scene, s, &mg->groups[g], rd->plans[mg->groups[g].texture].ref, rd->profile, rd2))
             add_demand(&rd->plans[mg->groups[g].texture], a->bandw, uv, rd2, w, rd->profile);
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > a->max[ax])
