@@ -47,3 +47,9 @@ for k, rs in by.items():
     for c in (r for r in rs if r[0].startswith("cap") and r[1] > 1.001):
         (won if any(t[1] >= c[1] and t[3] <= c[3] + 1e-9 for t in ts) else lost).append(c[0].split()[1])
     print("| %s | %s | %s |" % (k, ", ".join(won) or "-", ", ".join(lost) or "-"))
+print()
+pairs = [(float(r[2]), r[3]) for rs in by.values() for r in rs if r[2] != "nan" and r[3] > 0.2]
+good = sum(1 for p, m in pairs if p > 0 and 0.5 <= m / p <= 2)
+print("Predicted against measured: of the %d configurations whose measured MSE is above 0.2, %d lie within "
+      "[0.5, 2] of the prediction (measured/predicted: %s)." % (len(pairs), good,
+      ", ".join("%.2f" % (m / p if p > 0 else float("inf")) for p, m in sorted(pairs, key=lambda q: q[1]))))

@@ -18,8 +18,8 @@ typedef struct kind_model {
 #define RGB 7u
 static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
     [TEXRES_KIND_BASE_COLOR] = {RGB, 0.20f},
-    [TEXRES_KIND_METALLIC_ROUGHNESS] = {2u | 4u, 0.01f},
-    [TEXRES_KIND_NORMAL] = {RGB, 0.10f},
+    [TEXRES_KIND_METALLIC_ROUGHNESS] = {2u | 4u, 0.015f},
+    [TEXRES_KIND_NORMAL] = {RGB, 0.25f},
     /* a path tracer computes occlusion itself (texres render and Cycles
      * leave the map unconnected): its resolution never shows */
     [TEXRES_KIND_OCCLUSION] = {1u, 0.0f},
