@@ -46,6 +46,7 @@ endif()
 file(GLOB TEXRES_LIB_SOURCES CONFIGURE_DEPENDS
   src/core/*.c src/scene/*.c src/prepass/*.c src/estimate/*.c
   src/image/*.c src/texture/*.c src/bake/*.c src/render/*.c)
+list(FILTER TEXRES_LIB_SOURCES EXCLUDE REGEX "src/prepass/raster\\.c$")
 add_library(texres STATIC ${TEXRES_LIB_SOURCES})
 target_include_directories(texres PUBLIC include PRIVATE src)
 target_compile_options(texres PRIVATE ${TEXRES_WARNINGS})
@@ -53,6 +54,25 @@ target_include_directories(texres PRIVATE ${TEXRES_OPENEXR_INCLUDE})
 target_link_libraries(texres PRIVATE embree PkgConfig::CJSON PkgConfig::ASSIMP PNG::PNG ZLIB::ZLIB JPEG::JPEG
   ${TEXRES_OPENEXR} PkgConfig::STB
   PUBLIC Threads::Threads m)
+
+# The raster pre-pass (src/prepass/raster.c): OpenGL 3.3 through headless
+# EGL, entry points through libepoxy. AUTO builds it when libepoxy is there,
+# ON requires it, OFF leaves it out (--method raster then says so).
+set(TEXRES_RASTER AUTO CACHE STRING "Build the raster pre-pass backend (AUTO, ON, OFF)")
+set_property(CACHE TEXRES_RASTER PROPERTY STRINGS AUTO ON OFF)
+if(NOT TEXRES_RASTER STREQUAL "OFF")
+  if(TEXRES_RASTER STREQUAL "ON")
+    pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+  else()
+    pkg_check_modules(EPOXY IMPORTED_TARGET epoxy)
+  endif()
+  if(EPOXY_FOUND)
+    target_sources(texres PRIVATE src/prepass/raster.c)
+    target_compile_definitions(texres PRIVATE TEXRES_HAVE_RASTER=1)
+    target_link_libraries(texres PRIVATE PkgConfig::EPOXY ${CMAKE_DL_LIBS})
+  endif()
+endif()
+message(STATUS "texres: raster pre-pass ${EPOXY_FOUND} (TEXRES_RASTER=${TEXRES_RASTER})")
 
 file(GLOB TEXRES_CLI_SOURCES CONFIGURE_DEPENDS tools/texres/*.c)
 add_executable(texres_cli ${TEXRES_CLI_SOURCES})

@@ -107,10 +107,24 @@ static inline texres_view camera_view(void)
     return v;
 }
 
+/* The exit status ctest reads as "skipped" (SKIP_RETURN_CODE). */
+#define TEST_SKIPPED 77
+
+/* TEXRES_TEST_METHOD=raster runs the same cases on the raster pre-pass
+ * (tests/cases_estimate.cmake); where no EGL display can be had they are
+ * skipped, saying why. */
 static inline bool run(fixture *f, texres_estimate_options *o, texres_estimate **est)
 {
     texres_view v = camera_view();
+    const char *method = getenv("TEXRES_TEST_METHOD");
+    if (method && !strcmp(method, "raster") && o->method == TEXRES_METHOD_DEFAULT)
+        o->method = TEXRES_METHOD_RASTER;
     texres_result r = texres_estimate_run(f->scene, &v, 1, o, est);
+    if (r == TEXRES_ERROR_BACKEND && o->method == TEXRES_METHOD_RASTER &&
+        strstr(texres_context_error(f->ctx), "no EGL display")) {
+        fprintf(stderr, "SKIP: %s\n", texres_context_error(f->ctx));
+        exit(TEST_SKIPPED);
+    }
     if (r != TEXRES_OK)
         fprintf(stderr, "estimate failed: %s\n", texres_context_error(f->ctx));
     return r == TEXRES_OK;

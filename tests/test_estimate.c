@@ -368,8 +368,12 @@ static void options_rejected(void)
     CHECK(texres__estimate_options_resolve(ctx, &in, &out) != TEXRES_OK);
     in = (texres_estimate_options){.min_size = 100, .max_size = 50};
     CHECK(texres__estimate_options_resolve(ctx, &in, &out) != TEXRES_OK);
+    /* raster: accepted where built, else refused as unsupported */
     in = (texres_estimate_options){.method = TEXRES_METHOD_RASTER};
-    CHECK(texres__estimate_options_resolve(ctx, &in, &out) == TEXRES_ERROR_UNSUPPORTED);
+    CHECK(texres__estimate_options_resolve(ctx, &in, &out) ==
+          (texres_method_available(TEXRES_METHOD_RASTER) ? TEXRES_OK : TEXRES_ERROR_UNSUPPORTED));
+    in = (texres_estimate_options){.raster_mirrors = (texres_raster_mirrors)9};
+    CHECK(texres__estimate_options_resolve(ctx, &in, &out) == TEXRES_ERROR_INVALID_ARGUMENT);
     texres_context_release(ctx);
 }
 

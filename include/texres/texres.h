@@ -327,8 +327,31 @@ texres_result texres_scene_save(texres_scene *scene, const char *path, const tex
 typedef enum texres_method {
     TEXRES_METHOD_DEFAULT = 0,    /* raytrace */
     TEXRES_METHOD_RAYTRACE,
-    TEXRES_METHOD_RASTER,
+    TEXRES_METHOD_RASTER,         /* OpenGL through headless EGL (docs/raster.md) */
 } texres_method;
+
+/* Whether this build of the library holds the pre-pass backend (the raster
+ * one is left out when built without libepoxy/EGL). Built is not yet
+ * runnable: the raster backend also needs an EGL display at run time, and
+ * texres_estimate_run fails with TEXRES_ERROR_BACKEND when there is none.
+ * Thread-safe. */
+int texres_method_available(texres_method method); /* non-zero: built in */
+
+/* The raster pre-pass cannot follow reflections: what a visible mirror
+ * (the ray tracer's criterion: metallic >= 0.9, roughness below
+ * glossy_roughness, specular_depth > 0) implies for the surfaces it may
+ * show, which are all the scene's textured surfaces (the paper's
+ * heuristics, docs/raster.md). The ray tracer follows the exact chains and
+ * ignores this. */
+typedef enum texres_raster_mirrors {
+    TEXRES_RASTER_MIRRORS_DEFAULT = 0, /* footprint */
+    /* No finer than the mirror's own finest footprint on screen: a flat
+     * mirror shows what lies farther than itself. */
+    TEXRES_RASTER_MIRRORS_FOOTPRINT,
+    /* At most as large as the screen: a UV unit over max(width, height) final pixels. */
+    TEXRES_RASTER_MIRRORS_CAP,
+    TEXRES_RASTER_MIRRORS_OFF,    /* nothing: what only mirrors show is unseen */
+} texres_raster_mirrors;
 
 typedef enum texres_filter {
     TEXRES_FILTER_DEFAULT = 0,    /* anisotropic */
@@ -431,6 +454,7 @@ typedef struct texres_estimate_options {
      * mirror_roughness) they are near-specular and followed in the mirror
      * direction too, as LuxCore does, with the mirror's footprint. */
     float mirror_roughness, glossy_roughness;
+    texres_raster_mirrors raster_mirrors; /* --method raster only */
 
     /* Content-aware sizing (docs/estimate.md, "Error model"). */
     texres_size_mode size_mode;
@@ -492,6 +516,7 @@ typedef struct texres_estimate_stats {
     int prepass_width, prepass_height;
     texres_method method;
     texres_filter filter;
+    char device[96];              /* what ran the pre-pass: "embree", or the GL renderer (e.g. "llvmpipe ...") */
     int views;
     uint64_t primary_rays;        /* camera rays */
     uint64_t rays;                /* all rays traced (continuations included) */

@@ -37,6 +37,20 @@ const char *texres_size_mode_name(texres_size_mode mode)
     return "";
 }
 
+int texres_method_available(texres_method method)
+{
+    switch (method) {
+    case TEXRES_METHOD_DEFAULT:
+    case TEXRES_METHOD_RAYTRACE: return 1;
+#ifdef TEXRES_HAVE_RASTER
+    case TEXRES_METHOD_RASTER: return 1;
+#else
+    case TEXRES_METHOD_RASTER: return 0;
+#endif
+    }
+    return false;
+}
+
 texres_result texres__estimate_options_resolve(texres_context *ctx, const texres_estimate_options *in,
                                                texres_estimate_options *o)
 {
@@ -49,11 +63,17 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
                              (double)o->prepass_scale);
     if (o->method == TEXRES_METHOD_DEFAULT)
         o->method = TEXRES_METHOD_RAYTRACE;
-    if (o->method == TEXRES_METHOD_RASTER)
-        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED,
-                             "estimate: the raster pre-pass is not built yet; use --method raytrace");
-    if (o->method != TEXRES_METHOD_RAYTRACE)
+    if (o->method != TEXRES_METHOD_RAYTRACE && o->method != TEXRES_METHOD_RASTER)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown method %d", (int)o->method);
+    if (!texres_method_available(o->method))
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED,
+                             "estimate: this texres was built without the raster pre-pass (no libepoxy/EGL at "
+                             "build time); use --method raytrace");
+    if (o->raster_mirrors == TEXRES_RASTER_MIRRORS_DEFAULT)
+        o->raster_mirrors = TEXRES_RASTER_MIRRORS_FOOTPRINT;
+    if (o->raster_mirrors < TEXRES_RASTER_MIRRORS_FOOTPRINT || o->raster_mirrors > TEXRES_RASTER_MIRRORS_OFF)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown raster mirror heuristic %d",
+                             (int)o->raster_mirrors);
     if (o->filter == TEXRES_FILTER_DEFAULT)
         o->filter = TEXRES_FILTER_ANISOTROPIC;
     if (o->filter != TEXRES_FILTER_ANISOTROPIC && o->filter != TEXRES_FILTER_ISOTROPIC)
@@ -941,6 +961,10 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     texres_result r = texres__estimate_options_resolve(ctx, opts, &est->opts);
     if (r != TEXRES_OK)
         goto fail;
+#ifdef TEXRES_HAVE_RASTER
+    if (est->opts.method == TEXRES_METHOD_RASTER)
+        backend = &texres__prepass_raster;
+#endif
     if ((size_t)est->opts.levels_texture > scene->texture_count) {
         r = texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: no texture %d (the scene has %zu)",
                           est->opts.levels_texture - 1, scene->texture_count);
@@ -991,7 +1015,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
                                   .tile_size = est->opts.tile_size,
                                   .specular_depth = est->opts.specular_depth < 0 ? 0 : est->opts.specular_depth,
                                   .mirror_roughness = est->opts.mirror_roughness,
-                                  .glossy_roughness = est->opts.glossy_roughness};
+                                  .glossy_roughness = est->opts.glossy_roughness,
+                                  .raster_mirrors = est->opts.raster_mirrors};
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
     reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
@@ -1083,6 +1108,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     st->prepass_width = first_view.prepass_width;
     st->prepass_height = first_view.prepass_height;
     st->method = est->opts.method;
+    snprintf(st->device, sizeof st->device, "%s", ps.device);
     st->filter = est->opts.filter;
     st->views = view_count;
     st->primary_rays = ps.primary_rays;

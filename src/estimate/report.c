@@ -56,6 +56,13 @@ cJSON *texres__report_build(const texres_estimate *est, const texres_report_timi
     cJSON_AddNumberToObject(pre, "height", st->prepass_height);
     cJSON_AddStringToObject(pre, "method", method_name(st->method));
     cJSON_AddStringToObject(pre, "filter", filter_name(st->filter));
+    cJSON_AddStringToObject(pre, "device", st->device);
+    if (st->method == TEXRES_METHOD_RASTER) {
+        texres_raster_mirrors rm = st->options.raster_mirrors;
+        cJSON_AddStringToObject(pre, "mirrors", rm == TEXRES_RASTER_MIRRORS_CAP   ? "cap"
+                                                : rm == TEXRES_RASTER_MIRRORS_OFF ? "off"
+                                                                                  : "footprint");
+    }
     cJSON_AddNumberToObject(pre, "views", st->views);
     cJSON_AddNumberToObject(pre, "rays", (double)st->rays);
     cJSON_AddNumberToObject(pre, "hits", (double)st->hits);

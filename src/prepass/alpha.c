@@ -172,3 +172,27 @@ float texres__alpha_at(const texres__alpha_map *m, float u, float v)
     y = y < 0 ? 0 : y >= m->height ? m->height - 1 : y;
     return m->alpha[(size_t)(y >> m->shift) * (size_t)m->stride + (size_t)(x >> m->shift)] * (1.0f / 255.0f);
 }
+
+texres_result texres__alpha_maps_ensure(texres_scene *scene, int side, texres__alpha_map **maps, int *side_kept)
+{
+    if (*maps) {
+        bool finer = false;
+        for (size_t t = 0; t < scene->texture_count && !finer; t++) {
+            const texres__alpha_map *m = &(*maps)[t];
+            finer = m->alpha && texres__alpha_shift(m->width, m->height, side) < m->shift;
+        }
+        if (!finer) {
+            *side_kept = side > *side_kept ? side : *side_kept;
+            return TEXRES_OK;
+        }
+    }
+    int want = side > *side_kept ? side : *side_kept;
+    texres__alpha_map *made;
+    texres_result r = texres__alpha_maps_create(scene, want, &made);
+    if (r != TEXRES_OK)
+        return r;
+    texres__alpha_maps_release(scene, *maps);
+    *maps = made;
+    *side_kept = want;
+    return TEXRES_OK;
+}

@@ -61,12 +61,14 @@ typedef struct texres__prepass_options {
     int specular_depth;           /* >= 0: reflections/refractions followed */
     float mirror_roughness;       /* metallic surfaces below: perfect mirrors */
     float glossy_roughness;       /* metallic surfaces below: followed in the mirror direction */
+    texres_raster_mirrors raster_mirrors; /* raster: what visible mirrors imply (resolved, not DEFAULT) */
 } texres__prepass_options;
 
 typedef struct texres__prepass_stats {
     uint64_t primary_rays, rays, hits;
     uint64_t specular_rays;       /* rays spawned by reflection or refraction */
     double setup_ms;              /* set-up done inside run (alpha masks sized for the view) */
+    char device[96];              /* what ran it: "embree" or the GL renderer */
 } texres__prepass_stats;
 
 /* Specular transport of a ray and its differentials (Igehy 1999; pbrt-v4's
@@ -92,6 +94,11 @@ typedef struct texres__prepass_backend {
 } texres__prepass_backend;
 
 extern const texres__prepass_backend texres__prepass_raytrace;
+#ifdef TEXRES_HAVE_RASTER
+/* OpenGL through headless EGL (raster.c); create fails with
+ * TEXRES_ERROR_BACKEND and one line when no EGL display can be had. */
+extern const texres__prepass_backend texres__prepass_raster;
+#endif
 
 /* Alpha of MASK materials' base colour textures (alpha.c), decoded once
  * per view size: box-reduced by 2^shift per axis (texres__alpha_shift), so
@@ -112,6 +119,11 @@ typedef struct texres__alpha_map {
  * next create or the scene's release; release frees only the array. */
 texres_result texres__alpha_maps_create(texres_scene *scene, int side, texres__alpha_map **out_maps);
 void texres__alpha_maps_release(texres_scene *scene, texres__alpha_map *maps);
+/* The masks a run at pre-pass side `side` needs, in *maps (made on the
+ * first call; *side_kept the side they were reduced for): decoded again
+ * only when this view needs a finer block than the kept ones, never
+ * coarser, so the maps are the finest any earlier view needed. */
+texres_result texres__alpha_maps_ensure(texres_scene *scene, int side, texres__alpha_map **maps, int *side_kept);
 /* Drops the scene's kept masks (benchmarks: a cold scene). */
 void texres__alpha_cache_clear(texres_scene *scene);
 /* The reduction for a width x height mask seen by a pre-pass of longest

@@ -419,32 +419,10 @@ static void trace_tile(void *user, int index, int worker)
 }
 
 /* Alpha masks are reduced to what the pre-pass can resolve, which takes
- * the view: they are decoded by the first run, and again only when a later
- * view's pre-pass is large enough to need a finer block (never coarser, so
- * a run's masks are the finest any earlier view of this state needed). */
+ * the view (texres__alpha_maps_ensure). */
 static texres_result ensure_masks(rt_state *st, int side)
 {
-    const texres_scene *scene = st->scene;
-    if (st->alpha) {
-        bool finer = false;
-        for (size_t t = 0; t < scene->texture_count && !finer; t++) {
-            const texres__alpha_map *m = &st->alpha[t];
-            finer = m->alpha && texres__alpha_shift(m->width, m->height, side) < m->shift;
-        }
-        if (!finer) {
-            st->alpha_side = side > st->alpha_side ? side : st->alpha_side;
-            return TEXRES_OK;
-        }
-    }
-    int want = side > st->alpha_side ? side : st->alpha_side;
-    texres__alpha_map *maps;
-    texres_result r = texres__alpha_maps_create(st->scene, want, &maps);
-    if (r != TEXRES_OK)
-        return r;
-    texres__alpha_maps_release(st->scene, st->alpha);
-    st->alpha = maps;
-    st->alpha_side = want;
-    return TEXRES_OK;
+    return texres__alpha_maps_ensure(st->scene, side, &st->alpha, &st->alpha_side);
 }
 
 static texres_result rt_run(void *state, const texres__view_setup *view, const texres__prepass_options *opts,
@@ -458,6 +436,7 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
     if (mr != TEXRES_OK)
         return mr;
     stats->setup_ms += texres__now_ms() - t_masks;
+    snprintf(stats->device, sizeof stats->device, "embree");
     int ts = opts->tile_size < 4 ? 4 : opts->tile_size > 32 ? 32 : opts->tile_size;
     texres__prepass_options o = *opts;
     o.tile_size = ts;

@@ -53,7 +53,8 @@ typedef struct cli_view_args {
 } cli_view_args;
 
 /* Text for --help listing the options cli_parse_view_option takes. */
-extern const char cli_view_help[];
+const char *cli_view_help_text(void);
+#define cli_view_help cli_view_help_text()
 
 /* If argv[*i] is one of the shared options, consumes it (and its value),
  * advances *i past it and returns 1; returns 0 when it is not one; prints a

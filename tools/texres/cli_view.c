@@ -7,53 +7,68 @@
 #include <stdlib.h>
 #include <string.h>
 
-const char cli_view_help[] =
-    "view:\n"
-    "  --width W --height H     final render size (default 1920x1080)\n"
-    "  --camera N|all           the scene's camera N (from 0), or every camera (default: camera 0,\n"
-    "                           or frame the scene's bounds when it has none)\n"
-    "  --lookat EX,EY,EZ,TX,TY,TZ  a camera at E looking at T\n"
-    "  --up X,Y,Z               up vector for --lookat (default 0,1,0)\n"
-    "  --yfov DEG               vertical field of view for --lookat or framing (default 39.6)\n"
-    "estimate:\n"
-    "  --prepass-scale F        pre-pass = final x F, in (0, 1] (default 0.25)\n"
-    "  --method raytrace|raster pre-pass backend (default raytrace)\n"
-    "  --filter anisotropic|isotropic\n"
-    "                           per-axis demand (default), or the paper's OpenGL LOD\n"
-    "  --bias KIND=LEVELS       mip levels finer (+) or coarser (-) for a texture kind, e.g.\n"
-    "                           normal=1 (default 0; with --mode geometric, normal and\n"
-    "                           clearcoatNormal +1)\n"
-    "  --texel-scale F          texels per final pixel (default 1)\n"
-    "  --min-size N             smallest side a texture shrinks to (default 32)\n"
-    "  --max-size N             largest side of a procedural texture (default 16384)\n"
-    "  --round mip|pow2|mult4|exact\n"
-    "                           sizes as original/2^k per axis (default), powers of two,\n"
-    "                           multiples of 4, or exact\n"
-    "  --percentile P           demand percentile over pixels, (0, 100] (default 100 = max)\n"
-    "  --unseen keep|min|cap    textures no pixel sees keep their size, shrink to --min-size,\n"
-    "                           or are cut to --unseen-size (default: cap; keep with --mode geometric)\n"
-    "  --unseen-size N          the cap for unseen textures (default 128)\n"
-    "  --max-layers N           surfaces a ray passes through (BLEND, thin glass, alpha cut-outs)\n"
-    "                           (default 8)\n"
-    "  --specular-depth N       mirror reflections and glass refractions followed (default 4;\n"
-    "                           0: none)\n"
-    "  --mirror-roughness R     metallic surfaces below are perfect mirrors (default 0.02)\n"
-    "  --glossy-roughness R     ... and below this near-specular, followed too (default 0.1)\n"
-    "sizes (docs/estimate.md):\n"
-    "  --mode target|budget|geometric|cap\n"
-    "                           least memory under a predicted picture MSE (default), least\n"
-    "                           predicted MSE in a memory budget, the paper's geometric maximum\n"
-    "                           (content-blind), or every texture capped at --cap (the blind baseline)\n"
-    "  --target-mse E           predicted MSE of the final picture, 8-bit scale (default 0.25)\n"
-    "  --budget BYTES           texture memory, K/M/G suffixes (implies --mode budget)\n"
-    "  --cap N                  texels per side for --mode cap (default 1024)\n"
-    "  --renderer mipmap|point  how the final renderer reads textures: filtered mip maps\n"
-    "                           (GPU, texres render; default), or point-sampled under a pixel\n"
-    "                           filter (Blender Cycles)\n"
-    "  --sensitivity KIND=S     pixel MSE per unit map MSE for a kind (default: measured table)\n"
-    "  --cache DIR              content-analysis cache (default $XDG_CACHE_HOME/texres or\n"
-    "                           ~/.cache/texres)\n"
-    "  --no-cache               neither read nor write the cache\n";
+/* The view help, with the --method line for this build (the raster backend
+ * may be left out). */
+#define VIEW_HELP(METHOD_LINE) \
+    "view:\n" \
+    "  --width W --height H     final render size (default 1920x1080)\n" \
+    "  --camera N|all           the scene's camera N (from 0), or every camera (default: camera 0,\n" \
+    "                           or frame the scene's bounds when it has none)\n" \
+    "  --lookat EX,EY,EZ,TX,TY,TZ  a camera at E looking at T\n" \
+    "  --up X,Y,Z               up vector for --lookat (default 0,1,0)\n" \
+    "  --yfov DEG               vertical field of view for --lookat or framing (default 39.6)\n" \
+    "estimate:\n" \
+    "  --prepass-scale F        pre-pass = final x F, in (0, 1] (default 0.25)\n" \
+    METHOD_LINE \
+    "  --filter anisotropic|isotropic\n" \
+    "                           per-axis demand (default), or the paper's OpenGL LOD\n" \
+    "  --bias KIND=LEVELS       mip levels finer (+) or coarser (-) for a texture kind, e.g.\n" \
+    "                           normal=1 (default 0; with --mode geometric, normal and\n" \
+    "                           clearcoatNormal +1)\n" \
+    "  --texel-scale F          texels per final pixel (default 1)\n" \
+    "  --min-size N             smallest side a texture shrinks to (default 32)\n" \
+    "  --max-size N             largest side of a procedural texture (default 16384)\n" \
+    "  --round mip|pow2|mult4|exact\n" \
+    "                           sizes as original/2^k per axis (default), powers of two,\n" \
+    "                           multiples of 4, or exact\n" \
+    "  --percentile P           demand percentile over pixels, (0, 100] (default 100 = max)\n" \
+    "  --unseen keep|min|cap    textures no pixel sees keep their size, shrink to --min-size,\n" \
+    "                           or are cut to --unseen-size (default: cap; keep with --mode geometric)\n" \
+    "  --unseen-size N          the cap for unseen textures (default 128)\n" \
+    "  --max-layers N           surfaces a ray passes through (BLEND, thin glass, alpha cut-outs)\n" \
+    "                           (default 8)\n" \
+    "  --specular-depth N       mirror reflections and glass refractions followed (default 4;\n" \
+    "                           0: none)\n" \
+    "  --mirror-roughness R     metallic surfaces below are perfect mirrors (default 0.02)\n" \
+    "  --glossy-roughness R     ... and below this near-specular, followed too (default 0.1)\n" \
+    "sizes (docs/estimate.md):\n" \
+    "  --mode target|budget|geometric|cap\n" \
+    "                           least memory under a predicted picture MSE (default), least\n" \
+    "                           predicted MSE in a memory budget, the paper's geometric maximum\n" \
+    "                           (content-blind), or every texture capped at --cap (the blind baseline)\n" \
+    "  --target-mse E           predicted MSE of the final picture, 8-bit scale (default 0.25)\n" \
+    "  --budget BYTES           texture memory, K/M/G suffixes (implies --mode budget)\n" \
+    "  --cap N                  texels per side for --mode cap (default 1024)\n" \
+    "  --renderer mipmap|point  how the final renderer reads textures: filtered mip maps\n" \
+    "                           (GPU, texres render; default), or point-sampled under a pixel\n" \
+    "                           filter (Blender Cycles)\n" \
+    "  --sensitivity KIND=S     pixel MSE per unit map MSE for a kind (default: measured table)\n" \
+    "  --cache DIR              content-analysis cache (default $XDG_CACHE_HOME/texres or\n" \
+    "                           ~/.cache/texres)\n" \
+    "  --no-cache               neither read nor write the cache\n"
+
+static const char view_help_raster[] = VIEW_HELP(
+    "  --method raytrace|raster pre-pass backend (default raytrace; raster: OpenGL through headless EGL)\n"
+    "  --raster-mirrors footprint|cap|off\n"
+    "                           raster: surfaces a visible mirror may show get the mirror's\n"
+    "                           footprint (default), at most the screen's size, or nothing\n");
+static const char view_help_no_raster[] = VIEW_HELP(
+    "  --method raytrace        pre-pass backend (raster: not built into this texres, no EGL/libepoxy)\n");
+
+const char *cli_view_help_text(void)
+{
+    return texres_method_available(TEXRES_METHOD_RASTER) ? view_help_raster : view_help_no_raster;
+}
 
 static bool parse_floats(const char *s, float *out, int n)
 {
@@ -96,7 +111,7 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         "--width", "--height", "--camera", "--lookat", "--up", "--yfov", "--prepass-scale", "--method", "--filter",
         "--bias", "--texel-scale", "--min-size", "--max-size", "--round", "--percentile", "--unseen", "--max-layers",
         "--specular-depth", "--mirror-roughness", "--glossy-roughness", "--mode", "--target-mse", "--budget", "--cap",
-        "--unseen-size", "--renderer", "--sensitivity", "--cache",
+        "--unseen-size", "--renderer", "--sensitivity", "--cache", "--raster-mirrors",
     };
     if (!strcmp(opt, "--no-cache")) {
         e->no_cache = 1;
@@ -249,6 +264,15 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         if (!cli_parse_float(val, 1e-6, 1, &f))
             return bad(opt, val, "a roughness in (0, 1]");
         *(opt[2] == 'm' ? &e->mirror_roughness : &e->glossy_roughness) = (float)f;
+    } else if (!strcmp(opt, "--raster-mirrors")) {
+        if (!strcmp(val, "footprint"))
+            e->raster_mirrors = TEXRES_RASTER_MIRRORS_FOOTPRINT;
+        else if (!strcmp(val, "cap"))
+            e->raster_mirrors = TEXRES_RASTER_MIRRORS_CAP;
+        else if (!strcmp(val, "off"))
+            e->raster_mirrors = TEXRES_RASTER_MIRRORS_OFF;
+        else
+            return bad(opt, val, "footprint, cap or off");
     } else if (!strcmp(opt, "--max-layers")) {
         if (!cli_parse_int(val, 1, 64, &n))
             return bad(opt, val, "a number from 1 to 64");
