@@ -44,8 +44,8 @@ typedef struct rs_state {
     EGLDisplay dpy;
     EGLContext glctx;
     EGLSurface surface;           /* 1x1 pbuffer where surfaceless contexts are not supported */
-    GLuint program, gs, vs, fs, vao, pbo;
-    size_t pbo_size;
+    GLuint program, vao, pbo;
+    int frame_w, frame_h;         /* the targets' size: the largest tile so far */
     bool clip_control;            /* reversed depth in [0, 1] (GL 4.5 / ARB_clip_control) */
     int sets_per_pass;            /* <= RS_SETS, from GL_MAX_DRAW_BUFFERS */
     int groups;                   /* passes per layer */
@@ -310,27 +310,27 @@ static texres_result start_gl(rs_state *st)
 
 /* ------------------------------------------------------------ set-up */
 
-static GLuint make_target(GLenum internal, GLenum format, GLenum type)
+static GLuint make_target(GLenum internal, GLenum format, GLenum type, int w, int h)
 {
     GLuint t;
     glGenTextures(1, &t);
     glBindTexture(GL_TEXTURE_2D, t);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    glTexImage2D(GL_TEXTURE_2D, 0, (GLint)internal, RS_TILE, RS_TILE, 0, format, type, NULL);
+    glTexImage2D(GL_TEXTURE_2D, 0, (GLint)internal, w, h, 0, format, type, NULL);
     return t;
 }
 
-static bool make_targets(rs_state *st, rs_targets *t, GLuint depth)
+static bool make_targets(rs_state *st, rs_targets *t, GLuint depth, int w, int h)
 {
     int n = st->sets_per_pass;
     glGenFramebuffers(1, &t->fbo);
     glBindFramebuffer(GL_FRAMEBUFFER, t->fbo);
     GLenum bufs[1 + 2 * RS_SETS];
-    t->tex[0] = make_target(GL_RGBA32UI, GL_RGBA_INTEGER, GL_UNSIGNED_INT);
+    t->tex[0] = make_target(GL_RGBA32UI, GL_RGBA_INTEGER, GL_UNSIGNED_INT, w, h);
     for (int k = 0; k < n; k++) {
-        t->tex[1 + k] = make_target(GL_RGBA32F, GL_RGBA, GL_FLOAT);
-        t->tex[1 + n + k] = make_target(GL_RG32F, GL_RG, GL_FLOAT);
+        t->tex[1 + k] = make_target(GL_RGBA32F, GL_RGBA, GL_FLOAT, w, h);
+        t->tex[1 + n + k] = make_target(GL_RG32F, GL_RG, GL_FLOAT, w, h);
     }
     for (int a = 0; a < 1 + 2 * n; a++) {
         glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + (GLenum)a, GL_TEXTURE_2D, t->tex[a], 0);
@@ -363,6 +363,53 @@ static bool is_mirror(const texres__material *mat, const texres__prepass_options
            mat->desc.roughness < po->glossy_roughness;
 }
 
+/* The frame's targets, depth buffers and read-back buffer. */
+static void free_frame(rs_state *st)
+{
+    for (int g = 0; g < TEXRES_MAX_UV_SETS; g++) {
+        free_targets(&st->opaque[g]);
+        free_targets(&st->peel[g]);
+    }
+    GLuint depths[3] = {st->depth_opaque, st->depth_peel[0], st->depth_peel[1]};
+    for (int k = 0; k < 3; k++)
+        if (depths[k])
+            glDeleteTextures(1, &depths[k]);
+    st->depth_opaque = st->depth_peel[0] = st->depth_peel[1] = 0;
+    if (st->pbo)
+        glDeleteBuffers(1, &st->pbo);
+    st->pbo = 0;
+    st->frame_w = st->frame_h = 0;
+}
+
+/* Targets for tiles of w x h: made by the first run, again only when a
+ * later view's tiles are larger. */
+static texres_result ensure_frame(rs_state *st, int w, int h)
+{
+    if (w <= st->frame_w && h <= st->frame_h)
+        return TEXRES_OK;
+    w = w > st->frame_w ? w : st->frame_w;
+    h = h > st->frame_h ? h : st->frame_h;
+    free_frame(st);
+    st->depth_opaque = make_target(GL_DEPTH_COMPONENT32F, GL_DEPTH_COMPONENT, GL_FLOAT, w, h);
+    st->depth_peel[0] = make_target(GL_DEPTH_COMPONENT32F, GL_DEPTH_COMPONENT, GL_FLOAT, w, h);
+    st->depth_peel[1] = make_target(GL_DEPTH_COMPONENT32F, GL_DEPTH_COMPONENT, GL_FLOAT, w, h);
+    for (int g = 0; g < st->groups; g++)
+        if (!make_targets(st, &st->opaque[g], st->depth_opaque, w, h) ||
+            (st->any_transparent && !make_targets(st, &st->peel[g], st->depth_peel[0], w, h)))
+            return texres__error(st->scene->ctx, TEXRES_ERROR_BACKEND, "raster: the float render targets are not supported");
+    /* read-back: every target of every pass of one tile */
+    size_t bytes = (size_t)w * h * (16 + (size_t)st->sets_per_pass * 24) * (size_t)st->groups;
+    glGenBuffers(1, &st->pbo);
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, st->pbo);
+    glBufferData(GL_PIXEL_PACK_BUFFER, (GLsizeiptr)bytes, NULL, GL_STREAM_READ);
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+    if (glGetError() != GL_NO_ERROR)
+        return texres__error(st->scene->ctx, TEXRES_ERROR_BACKEND, "raster: out of GPU memory for %dx%d targets", w, h);
+    st->frame_w = w;
+    st->frame_h = h;
+    return TEXRES_OK;
+}
+
 static void rs_release(void *state)
 {
     rs_state *st = state;
@@ -378,15 +425,9 @@ static void rs_release(void *state)
                 glDeleteBuffers(TEXRES_MAX_UV_SETS, m->uv);
                 glDeleteBuffers(1, &m->index);
             }
-        for (int g = 0; g < TEXRES_MAX_UV_SETS; g++) {
-            free_targets(&st->opaque[g]);
-            free_targets(&st->peel[g]);
-        }
-        GLuint depths[3] = {st->depth_opaque, st->depth_peel[0], st->depth_peel[1]};
-        glDeleteTextures(3, depths);
+        free_frame(st);
         if (st->alpha_tex)
             glDeleteTextures((GLsizei)st->scene->texture_count, st->alpha_tex);
-        glDeleteBuffers(1, &st->pbo);
         glDeleteVertexArrays(1, &st->vao);
         glDeleteProgram(st->program);
         eglMakeCurrent(st->dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
@@ -495,21 +536,6 @@ static texres_result rs_create(texres_scene *scene, void **out_state)
     }
     st->groups = max_set ? (max_set + n - 1) / n : 1;
 
-    st->depth_opaque = make_target(GL_DEPTH_COMPONENT32F, GL_DEPTH_COMPONENT, GL_FLOAT);
-    st->depth_peel[0] = make_target(GL_DEPTH_COMPONENT32F, GL_DEPTH_COMPONENT, GL_FLOAT);
-    st->depth_peel[1] = make_target(GL_DEPTH_COMPONENT32F, GL_DEPTH_COMPONENT, GL_FLOAT);
-    for (int g = 0; g < st->groups; g++)
-        if (!make_targets(st, &st->opaque[g], st->depth_opaque) ||
-            (st->any_transparent && !make_targets(st, &st->peel[g], st->depth_peel[0]))) {
-            r = texres__error(ctx, TEXRES_ERROR_BACKEND, "raster: the float render targets are not supported");
-            goto fail;
-        }
-    /* read-back: every target of every pass of one tile */
-    st->pbo_size = (size_t)RS_TILE * RS_TILE * (16 + (size_t)n * 24) * (size_t)st->groups;
-    glGenBuffers(1, &st->pbo);
-    glBindBuffer(GL_PIXEL_PACK_BUFFER, st->pbo);
-    glBufferData(GL_PIXEL_PACK_BUFFER, (GLsizeiptr)st->pbo_size, NULL, GL_STREAM_READ);
-    glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
     if (glGetError() != GL_NO_ERROR) {
         r = texres__error(ctx, TEXRES_ERROR_BACKEND, "raster: out of GPU memory for the scene");
         goto fail;
@@ -661,14 +687,12 @@ static void draw_layer(rs_state *st, const texres__view_setup *view, rs_targets 
                        int tw, int th)
 {
     static const GLuint zero_u[4] = {0, 0, 0, 0};
-    static const GLfloat zero_f[4] = {0, 0, 0, 0};
     for (int g = 0; g < st->groups; g++) {
         glBindFramebuffer(GL_FRAMEBUFFER, targets[g].fbo);
         glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, depth, 0);
         glViewport(0, 0, tw, th);
+        /* only the ids: the other targets are read where an id is set */
         glClearBufferuiv(GL_COLOR, 0, zero_u);
-        for (int a = 1; a < 1 + 2 * st->sets_per_pass; a++)
-            glClearBufferfv(GL_COLOR, a, zero_f);
         if (g == 0) {
             glDepthMask(GL_TRUE);
             glClearDepth(0.0);
@@ -959,6 +983,10 @@ static texres_result rs_run(void *state, const texres__view_setup *view, const t
     glUniform1i(st->u.prev_depth, 1);
     glUniform1i(st->u.alpha, 2);
 
+    r = ensure_frame(st, view->prepass_width < RS_TILE ? view->prepass_width : RS_TILE,
+                     view->prepass_height < RS_TILE ? view->prepass_height : RS_TILE);
+    if (r != TEXRES_OK)
+        goto done;
     int tiles_x = (view->prepass_width + RS_TILE - 1) / RS_TILE, tiles_y = (view->prepass_height + RS_TILE - 1) / RS_TILE;
     int peels = st->any_transparent ? opts->max_layers : 0;
     for (int ty = 0; ty < tiles_y && r == TEXRES_OK; ty++)
