@@ -59,9 +59,11 @@ static bool collect_emit(void *user, int worker, const texres__sample *s)
     return true;
 }
 
-static bool backend_samples(fixture *f, const texres__prepass_backend *b, float scale, collect *out)
+static bool backend_samples(fixture *f, const texres__prepass_backend *b, int w, int h, float scale, collect *out)
 {
     texres_view v = camera_view();
+    v.width = w;
+    v.height = h;
     texres__view_setup vs;
     if (texres__view_resolve(f->scene, &v, scale, &vs) != TEXRES_OK)
         return false;
@@ -88,7 +90,7 @@ static bool backend_samples(fixture *f, const texres__prepass_backend *b, float 
  * fragment shader computes in float what differentials.c does in double)
  * and UVs to 1e-4; visibility differs at most along the edges (the
  * rasterizer's fill rule against the ray tracer's watertight test). */
-static void samples_match_raytrace(void)
+static void samples_match(int w, int h, float scale, size_t min_both)
 {
     fixture f = fixture_make(2);
     REQUIRE(f.scene);
@@ -98,8 +100,8 @@ static void samples_match_raytrace(void)
     float uv[4][2] = {{0, 0}, {3, 0.5f}, {3.2f, 2}, {0.1f, 1.7f}};
     add_quad(&f, c, uv, add_material(&f, b, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
     collect rt = {0}, rs = {0};
-    REQUIRE(backend_samples(&f, &texres__prepass_raytrace, 0.25f, &rt));
-    REQUIRE(backend_samples(&f, &texres__prepass_raster, 0.25f, &rs));
+    REQUIRE(backend_samples(&f, &texres__prepass_raytrace, w, h, scale, &rt));
+    REQUIRE(backend_samples(&f, &texres__prepass_raster, w, h, scale, &rs));
     REQUIRE(rt.n == rs.n);
     size_t both = 0, only = 0, bad_jac = 0, bad_uv = 0, doubled = 0;
     for (size_t i = 0; i < rt.n; i++) {
@@ -109,8 +111,8 @@ static void samples_match_raytrace(void)
             continue;
         if (!p->count || !q->count || p->material != q->material) {
             if (getenv("TEXRES_TEST_VERBOSE"))
-                fprintf(stderr, "pixel %zu,%zu: raytrace %d (material %d), raster %d (material %d)\n", i % 480,
-                        i / 480, p->count, p->material, q->count, q->material);
+                fprintf(stderr, "pixel %zu: raytrace %d (material %d), raster %d (material %d)\n", i, p->count,
+                        p->material, q->count, q->material);
             only++;
             continue;
         }
@@ -125,13 +127,58 @@ static void samples_match_raytrace(void)
     }
     fprintf(stderr, "pixels seen by both %zu, by one %zu, Jacobians off %zu, UVs off %zu\n", both, only, bad_jac,
             bad_uv);
-    CHECK(both > 10000);
+    CHECK(both > min_both);
     CHECK(only <= both / 1000); /* edges through pixel centres: fill-rule ties */
     CHECK_EQ_INT(bad_jac, 0);
     CHECK_EQ_INT(bad_uv, 0);
     CHECK_EQ_INT(doubled, 0);
     free(rt.px);
     free(rs.px);
+    fixture_free(&f);
+}
+
+static void samples_match_raytrace(void) { samples_match(W, H, 0.25f, 10000); }
+/* Portrait, a pre-pass of 630 x 980: four frame tiles of at most 512 x 512,
+ * the quads across their borders. */
+static void samples_match_raytrace_tiled(void) { samples_match(900, 1400, 0.7f, 100000); }
+
+/* Several views in one estimate, the second's tiles larger than the
+ * first's (the targets grow): each texture's density is the larger of the
+ * two views' alone, as with the ray tracer. */
+static void views_take_the_maximum(void)
+{
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int a = add_texture(&f, "a", 4096, 4096), b = add_texture(&f, "b", 4096, 4096);
+    add_screen_quad(&f, 3.0, 301.3, -400.7, 0.6, 2, 1, add_material(&f, a, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    add_screen_quad(&f, 6.0, 250.2, 300.4, 100.3, 1, 1, add_material(&f, b, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    texres_view views[2] = {camera_view(), camera_view()};
+    views[0].width = 640, views[0].height = 360;
+    views[1].lookat.position[0] = 0.8f;
+    views[1].lookat.position[2] = 1.5f;
+    texres_estimate_options o = {.prepass_scale = 0.5f, .size_mode = TEXRES_SIZE_GEOMETRIC,
+                                 .method = TEXRES_METHOD_RASTER};
+    double alone[2][2];
+    texres_estimate *est = NULL;
+    for (int v = 0; v < 2; v++) {
+        texres_result r = texres_estimate_run(f.scene, &views[v], 1, &o, &est);
+        skip_without_display(r, f.ctx);
+        REQUIRE(r == TEXRES_OK);
+        alone[v][0] = result_of(est, a).density[0];
+        alone[v][1] = result_of(est, b).density[0];
+        texres_estimate_release(est);
+    }
+    REQUIRE(texres_estimate_run(f.scene, views, 2, &o, &est) == TEXRES_OK);
+    CHECK(result_of(est, a).density[0] == fmax(alone[0][0], alone[1][0]));
+    CHECK(result_of(est, b).density[0] == fmax(alone[0][1], alone[1][1]));
+    CHECK(alone[0][0] != alone[1][0]);
+    texres_estimate_release(est);
+    /* and the ray tracer agrees on both */
+    o.method = TEXRES_METHOD_RAYTRACE;
+    REQUIRE(texres_estimate_run(f.scene, views, 2, &o, &est) == TEXRES_OK);
+    CHECK_REL(result_of(est, a).density[0], fmax(alone[0][0], alone[1][0]), 0.001);
+    CHECK_REL(result_of(est, b).density[0], fmax(alone[0][1], alone[1][1]), 0.001);
+    texres_estimate_release(est);
     fixture_free(&f);
 }
 
@@ -340,5 +387,5 @@ static void no_display_fails_cleanly(void)
     CHECK_EQ_INT(lines, 1);
 }
 
-TEST_MAIN(TEST_CASE(samples_match_raytrace), TEST_CASE(uv_sets_in_two_passes), TEST_CASE(alpha_mask_cutout),
+TEST_MAIN(TEST_CASE(samples_match_raytrace), TEST_CASE(samples_match_raytrace_tiled), TEST_CASE(views_take_the_maximum), TEST_CASE(uv_sets_in_two_passes), TEST_CASE(alpha_mask_cutout),
           TEST_CASE(mirror_heuristics), TEST_CASE(no_display_fails_cleanly))
