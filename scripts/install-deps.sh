@@ -1,11 +1,14 @@
 #!/bin/sh
 # Installs the Debian 12 packages texres builds and tests with (DESIGN.md §5).
 # Does nothing when they are all present; otherwise apt-get installs the
-# missing ones (as root, or through sudo). With --fuzz, only what `make
+# missing ones (as root, or through sudo). libepoxy-dev, libegl-dev,
+# libegl-mesa0 and libgl1-mesa-dri are the raster pre-pass's (headless EGL,
+# llvmpipe where there is no GPU; docs/raster.md). With --fuzz, only what `make
 # fuzz` adds: clang and its libFuzzer runtime.
 set -eu
 PKGS="build-essential cmake pkg-config libembree-dev libcjson-dev libassimp-dev
-libpng-dev libjpeg-dev libstb-dev libopenexr-dev"
+libpng-dev libjpeg-dev libstb-dev libopenexr-dev
+libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri"
 FUZZ=0
 [ "${1:-}" = "--fuzz" ] && FUZZ=1 && PKGS="clang libclang-rt-dev"
 missing=""
