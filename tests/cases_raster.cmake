@@ -1,6 +1,6 @@
 # The raster pre-pass (built only with libepoxy); cases skip (exit 77) where
 # no EGL display can be had, except the one that takes the display away.
-if(EPOXY_FOUND AND NOT TEXRES_RASTER STREQUAL "OFF")
+if(TEXRES_HAVE_RASTER)
   set(TEXRES_RASTER_CASES samples_match_raytrace samples_match_raytrace_tiled views_take_the_maximum uv_sets_in_two_passes alpha_mask_cutout mirror_heuristics
     no_display_fails_cleanly)
   texres_test(raster ${TEXRES_RASTER_CASES})

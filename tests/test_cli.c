@@ -72,6 +72,10 @@ static void usage_errors(void)
     CHECK_EQ_INT(run_cli("estimate", out, sizeof out, err, sizeof err), 2);
     CHECK_EQ_INT(run_cli("estimate --help", out, sizeof out, err, sizeof err), 0);
     CHECK(strstr(out, "--prepass-scale") != NULL && strstr(out, "--heatmap") != NULL);
+    /* the help says whether this build has the raster pre-pass */
+    CHECK(strstr(out, texres_method_available(TEXRES_METHOD_RASTER) ? "--raster-mirrors" : "raster: not built") != NULL);
+    CHECK_EQ_INT(run_cli("estimate x.gltf --raster-mirrors sometimes", out, sizeof out, err, sizeof err), 2);
+    CHECK(strstr(err, "--raster-mirrors") != NULL);
     CHECK_EQ_INT(run_cli("estimate x.gltf --width 0", out, sizeof out, err, sizeof err), 2);
     CHECK(strstr(err, "--width") != NULL);
     CHECK_EQ_INT(count_lines(err), 1);
@@ -227,9 +231,19 @@ static void view_options(void)
     CHECK(strstr(out, "isotropic") != NULL);
     CHECK(strstr(out, "960x540") != NULL);
     CHECK_EQ_INT(run_cli("estimate x.gltf --lookat 1,2,3", out, sizeof out, err, sizeof err), 2);
+    /* raster: runs where built (exit 1 and one line where no EGL display
+     * can be had), else refused as unsupported */
     snprintf(args, sizeof args, "estimate '%s' --method raster", d);
-    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
-    CHECK(strstr(err, "raster") != NULL);
+    int rc = run_cli(args, out, sizeof out, err, sizeof err);
+    if (!texres_method_available(TEXRES_METHOD_RASTER)) {
+        CHECK_EQ_INT(rc, 2);
+        CHECK(strstr(err, "raster") != NULL);
+    } else if (rc == 1) {
+        CHECK(strstr(err, "no EGL display") != NULL);
+    } else {
+        CHECK_EQ_INT(rc, 0);
+        CHECK(strstr(out, "(raster, anisotropic)") != NULL);
+    }
 }
 
 /* The procedural demo: estimate and bake synthesize its textures at the

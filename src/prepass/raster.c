@@ -416,8 +416,7 @@ static void rs_release(void *state)
     if (!st)
         return;
     texres_context *ctx = st->scene->ctx;
-    if (st->glctx != EGL_NO_CONTEXT && st->glctx &&
-        eglMakeCurrent(st->dpy, st->surface, st->surface, st->glctx)) {
+    if (st->glctx != EGL_NO_CONTEXT && eglMakeCurrent(st->dpy, st->surface, st->surface, st->glctx)) {
         if (st->meshes)
             for (size_t i = 0; i < st->scene->mesh_count; i++) {
                 rs_mesh *m = &st->meshes[i];
@@ -432,10 +431,10 @@ static void rs_release(void *state)
         glDeleteProgram(st->program);
         eglMakeCurrent(st->dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     }
-    if (st->dpy != EGL_NO_DISPLAY && st->dpy) {
-        if (st->glctx)
+    if (st->dpy != EGL_NO_DISPLAY) {
+        if (st->glctx != EGL_NO_CONTEXT)
             eglDestroyContext(st->dpy, st->glctx);
-        if (st->surface)
+        if (st->surface != EGL_NO_SURFACE)
             eglDestroySurface(st->dpy, st->surface);
         /* the display stays initialized: EGL displays are per process and
          * another state (another estimate) may hold the same one */
@@ -622,7 +621,7 @@ static void bind_attr(GLuint loc, GLuint buffer, int comps)
 }
 
 /* Draws the opaque (transparent == false) or the transparent instances for
- * UV-set group g. Returns whether any fragment passed (peels stop there). */
+ * UV-set group g. */
 static void draw_instances(rs_state *st, const texres__view_setup *view, int g, bool transparent)
 {
     const texres_scene *scene = st->scene;
@@ -714,7 +713,6 @@ typedef struct rs_job {
     const texres__view_setup *view;
     const texres__prepass_options *opts;
     const texres__sample_sink *sink;
-    const rs_frame *frame;
     const uint8_t *data;          /* the mapped read-back: per group ids, jac[n], uv[n] */
     int x0, y0, tw, th;
     bool peel;
@@ -778,7 +776,7 @@ static void read_row(void *user, int row, int worker)
         int layer = job->peel ? job->layer : (*cnt & 0x7f);
         bool behind_glass = !job->peel && (*cnt & 0x80);
         if (job->peel) {
-            *cnt = (uint8_t)(((*cnt & 0x7f) + 1) | (*cnt & 0x80) | (mat->desc.transmission > 0 ? 0x80 : 0));
+            *cnt = (uint8_t)(((*cnt & 0x7f) + 1) | (*cnt & 0x80) | (mat && mat->desc.transmission > 0 ? 0x80 : 0));
         } else if (layer >= job->opts->max_layers) {
             continue; /* the ray tracer stops after max_layers surfaces */
         }
@@ -999,7 +997,7 @@ static texres_result rs_run(void *state, const texres__view_setup *view, const t
             glUniformMatrix4fv(st->u.clip, 1, GL_FALSE, clip);
             glUniform2f(st->u.tile0, (float)x0, (float)y0);
             memset(count, 0, (size_t)tw * th);
-            rs_job job = {.st = st, .view = view, .opts = opts, .sink = sink, .frame = &fr, .x0 = x0, .y0 = y0,
+            rs_job job = {.st = st, .view = view, .opts = opts, .sink = sink, .x0 = x0, .y0 = y0,
                           .tw = tw, .th = th, .count = count, .mirror_min = mirror_min, .hits = hits};
             atomic_init(&job.failed, 0);
             /* opaque first: its depth bounds every peel */
