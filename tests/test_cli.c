@@ -2,6 +2,7 @@
  * one-line "texres: <file>: <what>" errors, the JSON report's fields, the
  * heatmap, and no half-written output on failure. Runs the built binary. */
 #include "harness.h"
+#include "texres/texres.h"
 
 #include <cjson/cJSON.h>
 #include <stdbool.h>
