@@ -373,8 +373,60 @@ static void options_rejected(void)
     texres_context_release(ctx);
 }
 
+/* An orthographic camera (parallel rays, origin differentials of one
+ * final pixel on the image plane): a fronto-parallel quad of side S world
+ * units with UV [0,1]^2 needs S / (2 xmag / W) texels per UV unit along u
+ * and S / (2 ymag / H) along v, whatever its distance. Exact up to float
+ * rounding (1%, as the pinhole planes). With xmag 0 the pixels are square
+ * (xmag = ymag * W / H). The camera is a scene camera, as glTF's. */
+static void orthographic_plane(void)
+{
+    const double S = 2, ymag = 1.5;
+    const double xmags[2] = {0, 4};
+    const double depths[3] = {0.5, 7, 300};
+    for (int xi = 0; xi < 2; xi++)
+        for (int di = 0; di < 3; di++) {
+            fixture f = fixture_make(0);
+            REQUIRE(f.scene);
+            int t = add_texture(&f, "ortho", 4096, 4096);
+            double z = depths[di], h = S / 2;
+            float c[4][3] = {{(float)-h, (float)-h, (float)-z}, {(float)h, (float)-h, (float)-z},
+                             {(float)h, (float)h, (float)-z}, {(float)-h, (float)h, (float)-z}};
+            float uv[4][2] = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
+            add_quad(&f, c, uv, add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+            texres_camera_desc cd = {.position = {0, 0, 0}, .target = {0, 0, -1}, .up = {0, 1, 0},
+                                     .xmag = (float)xmags[xi], .ymag = (float)ymag};
+            int cam = -1;
+            REQUIRE(texres_scene_add_camera(f.scene, &cd, &cam) == TEXRES_OK);
+            texres_view v = {.width = W, .height = H, .kind = TEXRES_VIEW_CAMERA, .camera = cam};
+            texres_estimate_options o = {.prepass_scale = 0.5f};
+            texres_estimate *est = NULL;
+            REQUIRE(texres_estimate_run(f.scene, &v, 1, &o, &est) == TEXRES_OK);
+            texres_texture_result r = result_of(est, t);
+            double xmag = xmags[xi] > 0 ? xmags[xi] : ymag * W / H;
+            CHECK(r.seen);
+            CHECK_REL(r.density[0], S / (2 * xmag / W), 0.01);
+            CHECK_REL(r.density[1], S / (2 * ymag / H), 0.01);
+            texres_estimate_stats st;
+            texres_estimate_get_stats(est, &st);
+            CHECK_NEAR(st.view_ymag, ymag, 1e-6);
+            CHECK_NEAR(st.view_xmag, xmag, 1e-4);
+            CHECK_NEAR(st.view_eye[2], 0, 1e-6); /* the camera's position, not the image plane's corner */
+            texres_estimate_release(est);
+            fixture_free(&f);
+        }
+    /* a bad magnification is refused when the camera is added */
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    texres_camera_desc bad = {.position = {0, 0, 0}, .target = {0, 0, -1}, .xmag = 1, .ymag = -1};
+    CHECK(texres_scene_add_camera(f.scene, &bad, NULL) == TEXRES_ERROR_INVALID_DATA);
+    bad.ymag = INFINITY;
+    CHECK(texres_scene_add_camera(f.scene, &bad, NULL) == TEXRES_ERROR_INVALID_DATA);
+    fixture_free(&f);
+}
+
 TEST_MAIN(TEST_CASE(fronto_quad_full_prepass), TEST_CASE(fronto_quad_default_prepass), TEST_CASE(tiled_u4_anisotropic),
           TEST_CASE(tiled_u4_isotropic), TEST_CASE(texture_transform), TEST_CASE(grazing_plane_full_prepass),
           TEST_CASE(grazing_plane_default_prepass), TEST_CASE(nearer_quad_decides), TEST_CASE(hidden_texture_unseen),
           TEST_CASE(blend_surface_passes_rays), TEST_CASE(instance_transform), TEST_CASE(deterministic_across_threads),
-          TEST_CASE(choose_rounding), TEST_CASE(density_formulas), TEST_CASE(options_rejected))
+          TEST_CASE(choose_rounding), TEST_CASE(density_formulas), TEST_CASE(options_rejected), TEST_CASE(orthographic_plane))

@@ -1218,7 +1218,7 @@ static void scene_choice(void)
 }
 
 /* Cameras in traversal order: position, -Z forward, +Y up, yfov, names;
- * orthographic skipped with a warning. */
+ * an orthographic one with its xmag/ymag (magnitudes) and no yfov. */
 static void cameras(void)
 {
     dir_open();
@@ -1231,14 +1231,14 @@ static void cameras(void)
                       "{\"camera\":2},{\"camera\":0,\"translation\":[1,0,0],\"mesh\":0}],"
                       "\"cameras\":[{\"name\":\"front\",\"type\":\"perspective\",\"perspective\":{\"yfov\":0.5,"
                       "\"znear\":0.1}},{\"type\":\"perspective\",\"perspective\":{\"yfov\":1.2,\"znear\":0.1}},"
-                      "{\"type\":\"orthographic\",\"orthographic\":{\"xmag\":1,\"ymag\":1,\"znear\":0,\"zfar\":1}}],"
+                      "{\"type\":\"orthographic\",\"orthographic\":{\"xmag\":2.5,\"ymag\":-1.5,\"znear\":0,\"zfar\":1}}],"
                       "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":2}]}]");
     write_text("cam.gltf", j);
     texres_context *ctx = make_ctx_logged();
     texres_scene *s = load_ok(ctx, in_dir("cam.gltf"), NULL);
     REQUIRE(s != NULL);
-    CHECK_EQ_INT(g_warnings, 1);
-    REQUIRE(s->camera_count == 3);
+    CHECK_EQ_INT(g_warnings, 0);
+    REQUIRE(s->camera_count == 4);
     texres_camera_desc c;
     texres_scene_get_camera(s, 0, &c);
     CHECK(strcmp(c.name, "front") == 0);
@@ -1253,6 +1253,10 @@ static void cameras(void)
     CHECK_NEAR(c.yfov, 1.2, 1e-6);
     CHECK_BOUNDS(c.position, c.target, 0, 0, 0, -1, 0, 0);
     CHECK_NEAR(c.up[0], 0, 1e-6); CHECK_NEAR(c.up[1], 1, 1e-6); CHECK_NEAR(c.up[2], 0, 1e-6);
+    CHECK_NEAR(c.xmag, 0, 0); CHECK_NEAR(c.ymag, 0, 0);
+    texres_scene_get_camera(s, 3, &c); /* node 2: orthographic at the origin */
+    CHECK_NEAR(c.xmag, 2.5, 0); CHECK_NEAR(c.ymag, 1.5, 0);
+    CHECK_BOUNDS(c.position, c.target, 0, 0, 0, 0, 0, -1);
     texres_scene_release(s);
     texres_context_release(ctx);
     free(j);

@@ -356,5 +356,39 @@ static void experiment_cli(void)
     CHECK_EQ_INT(run_cmd(cmd), 2); /* no -o */
 }
 
+/* An orthographic camera of ymag = xmag = 1 sees the 2x2 quad as the 90
+ * degree pinhole at distance 1 does, pixel for pixel (the same points, the
+ * same footprints), from any distance; a pinhole from the orthographic
+ * camera's place sees it small. With the same seed only the view-dependent
+ * GGX term differs (roughness 0.8): measured MSE 15 on the 8-bit scale,
+ * where the view shifted by half a pixel gives 241 and the far pinhole
+ * 10440; the bounds are 40 and 1000. */
+static void orthographic_view(void)
+{
+    texres_context *ctx = make_ctx(2);
+    texres_scene *scene = stripes_quad_scene(ctx);
+    REQUIRE(scene);
+    texres_view pin = quad_view(48, 48);
+    texres_view ortho = {.width = 48, .height = 48, .kind = TEXRES_VIEW_LOOKAT};
+    ortho.lookat = (texres_camera_desc){.position = {0, 0, 4}, .target = {0, 0, 3}, .xmag = 1, .ymag = 1};
+    texres_view far = quad_view(48, 48);
+    far.lookat.position[2] = 4;
+    far.lookat.target[2] = 3;
+    texres_render_options o = {.spp = 4, .seed = 3};
+    texres_image a = {0}, b = {0}, c = {0};
+    REQUIRE(texres_render_run(scene, &pin, &o, &a, NULL) == TEXRES_OK);
+    REQUIRE(texres_render_run(scene, &ortho, &o, &b, NULL) == TEXRES_OK);
+    REQUIRE(texres_render_run(scene, &far, &o, &c, NULL) == TEXRES_OK);
+    double m_ortho = mse(&a, &b), m_far = mse(&a, &c);
+    fprintf(stderr, "MSE orthographic from 5 vs pinhole from 1: %.3f; pinhole from 5: %.3f\n", m_ortho, m_far);
+    CHECK(m_ortho < 40);
+    CHECK(m_far > 1000);
+    texres_image_free(ctx, &a);
+    texres_image_free(ctx, &b);
+    texres_image_free(ctx, &c);
+    texres_scene_release(scene);
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(same_bytes_any_threads), TEST_CASE(sees_texture_resolution), TEST_CASE(environment_maps),
-          TEST_CASE(punctual_lights), TEST_CASE(render_cli), TEST_CASE(experiment_cli))
+          TEST_CASE(punctual_lights), TEST_CASE(render_cli), TEST_CASE(experiment_cli), TEST_CASE(orthographic_view))

@@ -230,13 +230,19 @@ typedef struct texres_mesh_desc {
     int material;                 /* material id, or -1 for the default material */
 } texres_mesh_desc;
 
-/* A pinhole camera looking from position at target. */
+/* A camera looking from position at target: a pinhole (yfov), or, with
+ * ymag > 0, orthographic (parallel rays from the plane through position
+ * facing target, as glTF's orthographic camera). */
 typedef struct texres_camera_desc {
     const char *name;
     float position[3];
     float target[3];              /* looked-at point */
     float up[3];                  /* all 0: 0,1,0 */
     float yfov;                   /* radians; 0: 0.6911 (39.6 degrees, glTF exporters' default) */
+    /* Orthographic: half the view's height (ymag) and width (xmag) in world
+     * units, as glTF's xmag/ymag. ymag 0: a pinhole camera. xmag 0 with
+     * ymag > 0: ymag times the render's aspect (square pixels). */
+    float xmag, ymag;
 } texres_camera_desc;
 
 typedef struct texres_scene_stats {
@@ -509,6 +515,7 @@ typedef struct texres_estimate_stats {
      * view in radians. */
     int view_camera;
     float view_eye[3], view_forward[3], view_yfov;
+    float view_xmag, view_ymag;   /* orthographic: the half-extents used; 0 for a pinhole */
     uint64_t bytes_original, bytes_chosen;
     texres_estimate_options options;  /* with every default resolved */
 } texres_estimate_stats;

@@ -1074,10 +1074,13 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     st->view_camera = views[0].kind == TEXRES_VIEW_CAMERA                          ? views[0].camera
                       : views[0].kind == TEXRES_VIEW_AUTO && scene->camera_count > 0 ? 0
                                                                                      : -1;
-    st->view_eye[0] = first_view.eye.x, st->view_eye[1] = first_view.eye.y, st->view_eye[2] = first_view.eye.z;
+    st->view_eye[0] = first_view.position.x, st->view_eye[1] = first_view.position.y;
+    st->view_eye[2] = first_view.position.z;
     st->view_forward[0] = first_view.forward.x, st->view_forward[1] = first_view.forward.y;
     st->view_forward[2] = first_view.forward.z;
     st->view_yfov = first_view.yfov;
+    st->view_xmag = first_view.xmag;
+    st->view_ymag = first_view.ymag;
     st->render_width = first_view.render_width;
     st->render_height = first_view.render_height;
     st->prepass_width = first_view.prepass_width;

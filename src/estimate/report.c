@@ -72,7 +72,14 @@ cJSON *texres__report_build(const texres_estimate *est, const texres_report_timi
     }
     cJSON_AddItemToObject(view, "eye", cJSON_CreateDoubleArray(eye, 3));
     cJSON_AddItemToObject(view, "forward", cJSON_CreateDoubleArray(fwd, 3));
-    cJSON_AddNumberToObject(view, "yfov_deg", tidy(st->view_yfov * 180.0 / M_PI));
+    if (st->view_ymag > 0) {
+        cJSON_AddStringToObject(view, "projection", "orthographic");
+        cJSON_AddNumberToObject(view, "xmag", tidy(st->view_xmag));
+        cJSON_AddNumberToObject(view, "ymag", tidy(st->view_ymag));
+    } else {
+        cJSON_AddStringToObject(view, "projection", "perspective");
+        cJSON_AddNumberToObject(view, "yfov_deg", tidy(st->view_yfov * 180.0 / M_PI));
+    }
 
     cJSON *opt = cJSON_AddObjectToObject(root, "options");
     cJSON_AddNumberToObject(opt, "prepass_scale", tidy(o->prepass_scale));

@@ -7,14 +7,19 @@
 
 #include "../scene/scene.h"
 
-/* A resolved pinhole view. A ray through final-render pixel position (fx, fy)
- * (continuous, 0..width) has origin eye and direction dir00 + fx*dx + fy*dy;
- * dx and dy are exactly one final pixel, so they are also the directions'
- * differentials. */
+/* A resolved view. A ray through final-render pixel position (fx, fy)
+ * (continuous, 0..width) has origin eye + fx*odx + fy*ody and direction
+ * dir00 + fx*dx + fy*dy. A pinhole has odx = ody = 0 (one origin); an
+ * orthographic view has dx = dy = 0 (parallel rays, eye the image plane's
+ * top-left corner). Each step is exactly one final pixel, so (odx, dx) and
+ * (ody, dy) are also the rays' origin and direction differentials. */
 typedef struct texres__view_setup {
     int render_width, render_height;
     int prepass_width, prepass_height;
     texres__v3 eye, dir00, dx, dy;
+    texres__v3 odx, ody;          /* orthographic: one final pixel on the image plane; else 0 */
+    float xmag, ymag;             /* orthographic half-extents; 0 for a pinhole */
+    texres__v3 position;          /* the camera's (the pinhole, or the image plane's centre) */
     texres__v3 forward;           /* unit */
     float yfov;
     float weight;                 /* final pixels per pre-pass sample */

@@ -113,7 +113,8 @@ typedef struct rt_tile {
 
 typedef struct rt_job {
     rt_state *st;
-    float pixel_angle;            /* one final pixel, in radians, at the image centre */
+    float pixel_angle;            /* one final pixel, in radians, at the image centre (pinhole) */
+    float pixel_width;            /* one final pixel on the image plane (orthographic) */
     const texres__view_setup *view;
     const texres__prepass_options *opts;
     const texres__sample_sink *sink;
@@ -205,7 +206,8 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
          * curved glass and mirrors), where they would ask for unbounded
          * resolution: a footprint may shrink at most TEXRES__MAX_MAGNIFICATION
          * times below a direct view at the same path length. */
-        float floor_len = job->pixel_angle * (path->length + t * texres__v3_length(d)) / TEXRES__MAX_MAGNIFICATION;
+        float floor_len = (job->pixel_width + job->pixel_angle * (path->length + t * texres__v3_length(d))) /
+                          TEXRES__MAX_MAGNIFICATION;
         for (int k = 0; k < 2; k++) {
             float l = texres__v3_length(dp[k]);
             if (l < floor_len)
@@ -369,12 +371,16 @@ static void trace_tile(void *user, int index, int worker)
             /* the pre-pass pixel's centre, in final-render pixels */
             float fx = (float)((x + 0.5) * sx), fy = (float)((y + 0.5) * sy);
             texres__v3 d = texres__v3_add(v->dir00, texres__v3_add(texres__v3_scale(v->dx, fx), texres__v3_scale(v->dy, fy)));
-            init_ray(&rays[n], v->eye, d);
+            texres__v3 o = texres__v3_add(v->eye, texres__v3_add(texres__v3_scale(v->odx, fx), texres__v3_scale(v->ody, fy)));
+            init_ray(&rays[n], o, d);
             rt_path *p = &paths[n];
             memset(p, 0, sizeof *p);
             p->pixel = (uint32_t)y * (uint32_t)v->prepass_width + (uint32_t)x;
-            /* a pinhole camera: offset rays share the origin, their directions
-             * differ by one final pixel */
+            /* offset rays one final pixel away: a pinhole's share the origin
+             * and turn (dx, dy), an orthographic camera's are parallel and
+             * shifted on the image plane (odx, ody) */
+            p->dorg[0] = v->odx;
+            p->dorg[1] = v->ody;
             p->ddir[0] = v->dx;
             p->ddir[1] = v->dy;
             n++;
@@ -461,7 +467,8 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
     int ts = opts->tile_size < 4 ? 4 : opts->tile_size > 32 ? 32 : opts->tile_size;
     texres__prepass_options o = *opts;
     o.tile_size = ts;
-    rt_job job = {.st = st, .view = view, .opts = &o, .sink = sink, .pixel_angle = texres__v3_length(view->dx)};
+    rt_job job = {.st = st, .view = view, .opts = &o, .sink = sink, .pixel_angle = texres__v3_length(view->dx),
+                  .pixel_width = texres__v3_length(view->odx)};
     job.tiles_x = (view->prepass_width + ts - 1) / ts;
     job.tiles_y = (view->prepass_height + ts - 1) / ts;
     int count = job.tiles_x * job.tiles_y;

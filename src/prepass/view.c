@@ -1,5 +1,6 @@
 /* Views: from the public texres_view (camera id, look-at or framing) to a
- * pinhole setup whose pixel steps are exactly one final-render pixel. */
+ * pinhole or orthographic setup whose pixel steps are exactly one
+ * final-render pixel. */
 #include "prepass.h"
 
 #include <math.h>
@@ -43,9 +44,27 @@ static texres_result setup_camera(const texres_scene *scene, const texres_camera
     int pw = (int)lround(w * (double)prepass_scale), ph = (int)lround(h * (double)prepass_scale);
     out->prepass_width = pw < 1 ? 1 : pw;
     out->prepass_height = ph < 1 ? 1 : ph;
-    out->eye = eye;
     out->forward = fwd;
     out->yfov = yfov;
+    out->position = eye;
+    if (cam->ymag > 0) {
+        /* parallel rays along fwd from the plane through the camera; glTF's
+         * projection maps [-xmag, xmag] x [-ymag, ymag] onto the image */
+        float ymag = cam->ymag, xmag = cam->xmag > 0 ? cam->xmag : cam->ymag * (float)w / (float)h;
+        out->xmag = xmag;
+        out->ymag = ymag;
+        out->odx = texres__v3_scale(right, 2.0f * xmag / (float)w);
+        out->ody = texres__v3_scale(cup, -2.0f * ymag / (float)h);
+        out->eye = texres__v3_add(eye, texres__v3_add(texres__v3_scale(right, -xmag), texres__v3_scale(cup, ymag)));
+        out->dir00 = fwd;
+        out->dx = out->dy = texres__v3_make(0, 0, 0);
+        out->yfov = 0;
+        out->weight = (float)((double)w * h / ((double)out->prepass_width * out->prepass_height));
+        return TEXRES_OK;
+    }
+    out->eye = eye;
+    out->odx = out->ody = texres__v3_make(0, 0, 0);
+    out->xmag = out->ymag = 0;
     out->dx = texres__v3_scale(right, 2.0f * half_w / (float)w);
     out->dy = texres__v3_scale(cup, -2.0f * half_h / (float)h);
     /* top-left corner of the image plane at distance 1 */

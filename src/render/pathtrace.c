@@ -538,12 +538,13 @@ static texres__v3 clamp_sample(texres__v3 c, float limit)
 }
 
 /* Radiance along one camera sample. */
-static texres__v3 trace(pt_tile_ctx *tc, texres__v3 o, texres__v3 d, texres__v3 ddir0, texres__v3 ddir1, uint64_t key)
+static texres__v3 trace(pt_tile_ctx *tc, texres__v3 o, texres__v3 d, const texres__v3 dorg0[2],
+                        const texres__v3 ddir0[2], uint64_t key)
 {
     const pt_state *st = tc->st;
     const texres_render_options *opts = &st->opts;
     texres__v3 L = texres__v3_make(0, 0, 0), beta = texres__v3_make(1, 1, 1);
-    texres__v3 dorg[2] = {{0, 0, 0}, {0, 0, 0}}, ddir[2] = {ddir0, ddir1};
+    texres__v3 dorg[2] = {dorg0[0], dorg0[1]}, ddir[2] = {ddir0[0], ddir0[1]};
     float last_pdf = 0;           /* 0: the last scattering was the camera or specular-only */
     int depth = 0, layers = 0;
     uint32_t event = 1;           /* dims 0..7: the camera */
@@ -667,7 +668,10 @@ static void render_tile(void *user, int index, int worker)
     pt_tile_ctx tc = {.st = st};
     int spp = st->opts.spp;
     float fp = st->opts.footprint;
-    texres__v3 ddx = texres__v3_scale(v->dx, fp), ddy = texres__v3_scale(v->dy, fp);
+    /* the camera's differentials, widened by the footprint: directions for
+     * a pinhole, origins for an orthographic view */
+    texres__v3 ddir[2] = {texres__v3_scale(v->dx, fp), texres__v3_scale(v->dy, fp)};
+    texres__v3 dorg[2] = {texres__v3_scale(v->odx, fp), texres__v3_scale(v->ody, fp)};
     for (int y = y0; y < y1; y++)
         for (int x = x0; x < x1; x++) {
             uint64_t pixel = (uint64_t)y * (uint64_t)v->render_width + (uint64_t)x;
@@ -681,7 +685,9 @@ static void render_tile(void *user, int index, int worker)
                 float jy = (float)fmod(sy + s * 0.5698402909980532, 1.0);
                 texres__v3 d = texres__v3_add(
                     v->dir00, texres__v3_add(texres__v3_scale(v->dx, (float)x + jx), texres__v3_scale(v->dy, (float)y + jy)));
-                texres__v3 c = trace(&tc, v->eye, d, ddx, ddy, key);
+                texres__v3 o = texres__v3_add(v->eye, texres__v3_add(texres__v3_scale(v->odx, (float)x + jx),
+                                                                     texres__v3_scale(v->ody, (float)y + jy)));
+                texres__v3 c = trace(&tc, o, d, dorg, ddir, key);
                 if (!isfinite(c.x) || !isfinite(c.y) || !isfinite(c.z))
                     continue; /* a numerical accident counts as black */
                 acc[0] += c.x, acc[1] += c.y, acc[2] += c.z;

@@ -63,6 +63,7 @@ typedef struct gl_node {
 typedef struct gl_camera {
     bool perspective;
     float yfov;
+    float xmag, ymag;             /* orthographic */
     const char *name;
 } gl_camera;
 
@@ -1468,7 +1469,20 @@ static texres_result parse_cameras(gltf *g)
                 return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: yfov is missing", what);
             TEXRES__TRY(j_num(g, persp, "yfov", what, 0, 1e-4, 3.1, &g->cameras[i].yfov));
             g->cameras[i].perspective = true;
-        } else if (strcmp(type, "orthographic") != 0) {
+        } else if (strcmp(type, "orthographic") == 0) {
+            if (!ortho)
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: orthographic is missing", what);
+            if (!jget(ortho, "xmag") || !jget(ortho, "ymag"))
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: xmag or ymag is missing", what);
+            TEXRES__TRY(j_num(g, ortho, "xmag", what, 0, -GLTF_BIG, GLTF_BIG, &g->cameras[i].xmag));
+            TEXRES__TRY(j_num(g, ortho, "ymag", what, 0, -GLTF_BIG, GLTF_BIG, &g->cameras[i].ymag));
+            /* the spec forbids zero and advises against negative values (a
+             * mirrored image, the same texels): the magnitude is the view */
+            g->cameras[i].xmag = fabsf(g->cameras[i].xmag);
+            g->cameras[i].ymag = fabsf(g->cameras[i].ymag);
+            if (!(g->cameras[i].xmag > 0) || !(g->cameras[i].ymag > 0))
+                return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: xmag and ymag must not be zero", what);
+        } else {
             return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: type '%.32s' is not perspective or orthographic", what,
                         type);
         }
@@ -1683,11 +1697,6 @@ static texres_result emit_node(gltf *g, int i)
     }
     if (nd->camera >= 0) {
         const gl_camera *cam = &g->cameras[nd->camera];
-        if (!cam->perspective) {
-            texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: node %d: orthographic camera %d skipped", g->path, i,
-                        nd->camera);
-            return TEXRES_OK;
-        }
         texres__v3 pos = texres__m4_point(nd->world, texres__v3_make(0, 0, 0));
         texres__v3 fwd = texres__m4_vector(nd->world, texres__v3_make(0, 0, -1));
         texres__v3 up = texres__m4_vector(nd->world, texres__v3_make(0, 1, 0));
@@ -1704,7 +1713,9 @@ static texres_result emit_node(gltf *g, int i)
             .position = {pos.x, pos.y, pos.z},
             .target = {pos.x + fwd.x, pos.y + fwd.y, pos.z + fwd.z},
             .up = {up.x, up.y, up.z},
-            .yfov = cam->yfov,
+            .yfov = cam->perspective ? cam->yfov : 0,
+            .xmag = cam->perspective ? 0 : cam->xmag,
+            .ymag = cam->perspective ? 0 : cam->ymag,
         };
         r = texres_scene_add_camera(g->scene, &cd, NULL);
         if (r != TEXRES_OK) {

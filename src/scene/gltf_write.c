@@ -403,10 +403,21 @@ static void write_camera(writer *w, const texres__camera *c, int index, cJSON *n
     cJSON_AddItemToArray(cameras, cam);
     if (d->name)
         cJSON_AddStringToObject(cam, "name", d->name);
-    cJSON_AddStringToObject(cam, "type", "perspective");
-    cJSON *per = cJSON_AddObjectToObject(cam, "perspective");
-    cJSON_AddItemToObject(per, "yfov", num(d->yfov > 0 ? d->yfov : 0.6911));
-    cJSON_AddItemToObject(per, "znear", num(0.01));
+    if (d->ymag > 0) {
+        /* xmag 0 means "from the render's aspect", which glTF cannot say:
+         * square (the file's readers take its xmag as it is) */
+        cJSON_AddStringToObject(cam, "type", "orthographic");
+        cJSON *ort = cJSON_AddObjectToObject(cam, "orthographic");
+        cJSON_AddItemToObject(ort, "xmag", num(d->xmag > 0 ? d->xmag : d->ymag));
+        cJSON_AddItemToObject(ort, "ymag", num(d->ymag));
+        cJSON_AddItemToObject(ort, "zfar", num(1e6));
+        cJSON_AddItemToObject(ort, "znear", num(0));
+    } else {
+        cJSON_AddStringToObject(cam, "type", "perspective");
+        cJSON *per = cJSON_AddObjectToObject(cam, "perspective");
+        cJSON_AddItemToObject(per, "yfov", num(d->yfov > 0 ? d->yfov : 0.6911));
+        cJSON_AddItemToObject(per, "znear", num(0.01));
+    }
     /* the node looks along its -Z: z = normalize(position - target) */
     double z[3] = {d->position[0] - d->target[0], d->position[1] - d->target[1], d->position[2] - d->target[2]};
     double up[3] = {d->up[0], d->up[1], d->up[2]};

@@ -505,6 +505,10 @@ const char *texres__camera_problem(const texres_camera_desc *d)
                 return "non-finite vector";
     if (!in_world(d->position) || !in_world(d->target))
         return "position or target is out of range (more than 1e10 from the origin)";
+    if (d->xmag != 0 || d->ymag != 0) {
+        if (!(d->ymag > 0 && d->ymag <= 1e10f) || !(d->xmag >= 0 && d->xmag <= 1e10f))
+            return "orthographic xmag/ymag must be in (0, 1e10] (xmag 0: from the aspect)";
+    }
     /* The view direction is target - position in float: it must be well
      * above the rounding of either point, or the view is noise. */
     double dd = 0, mag = 0;
