@@ -25,6 +25,8 @@ find_package(JPEG REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 find_library(TEXRES_OPENEXR NAMES OpenEXR-3_1 OpenEXR REQUIRED)
 find_path(TEXRES_OPENEXR_INCLUDE OpenEXR/ImfCRgbaFile.h REQUIRED)
+# EXT_texture_webp images (src/image/webp.c)
+pkg_check_modules(WEBP REQUIRED IMPORTED_TARGET libwebp)
 
 set(TEXRES_WARNINGS -Wall -Wextra -Wshadow -Wno-missing-field-initializers)
 if(TEXRES_WERROR)
@@ -51,7 +53,7 @@ target_include_directories(texres PUBLIC include PRIVATE src)
 target_compile_options(texres PRIVATE ${TEXRES_WARNINGS})
 target_include_directories(texres PRIVATE ${TEXRES_OPENEXR_INCLUDE})
 target_link_libraries(texres PRIVATE embree PkgConfig::CJSON PkgConfig::ASSIMP PNG::PNG ZLIB::ZLIB JPEG::JPEG
-  ${TEXRES_OPENEXR} PkgConfig::STB
+  ${TEXRES_OPENEXR} PkgConfig::STB PkgConfig::WEBP
   PUBLIC Threads::Threads m)
 
 file(GLOB TEXRES_CLI_SOURCES CONFIGURE_DEPENDS tools/texres/*.c)

@@ -12,6 +12,7 @@
 #include "texres/texres.h"
 
 #include <cjson/cJSON.h>
+#include <webp/encode.h>
 #include <dirent.h>
 #include <math.h>
 #include <stdbool.h>
@@ -847,19 +848,20 @@ static void obj_bakes_to_gltf(void)
     texres_context_release(ctx);
 }
 
-/* An image texres cannot decode (a WebP header here) is kept byte for
+/* An image texres cannot decode (a KTX2 header here) is kept byte for
  * byte, and report.json says so: chosen = original, action "kept" with the
  * reason; no size is claimed that was not written. */
 static void undecodable_kept(void)
 {
     char dir[512], out[600], args[2048], p[800];
-    snprintf(dir, sizeof dir, "%s/webp", tmp());
+    snprintf(dir, sizeof dir, "%s/ktx2", tmp());
     mkdir(dir, 0777);
     made_image imgs[1] = {{"c.png", 0}};
     REQUIRE(make_scene(dir, "w.gltf", imgs, 1, false));
-    const uint32_t bits = (256 - 1) | (uint32_t)(256 - 1) << 14;
-    uint8_t webp[25] = {'R', 'I', 'F', 'F', 17, 0, 0, 0, 'W', 'E', 'B', 'P', 'V', 'P', '8', 'L', 5, 0, 0, 0, 0x2f,
-                        (uint8_t)bits, (uint8_t)(bits >> 8), (uint8_t)(bits >> 16), (uint8_t)(bits >> 24)};
+    /* a KTX2 header of a 256x256 image (texres reads its size, cannot
+     * transcode it) under a .png name */
+    uint8_t webp[32] = {0xAB, 'K', 'T', 'X', ' ', '2', '0', 0xBB, '\r', '\n', 0x1A, '\n', 0, 0, 0, 0,
+                        1, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0};
     snprintf(p, sizeof p, "%s/c.png", dir);
     FILE *f = fopen(p, "wb");
     REQUIRE(f);
@@ -879,7 +881,7 @@ static void undecodable_kept(void)
     CHECK(cJSON_GetObjectItem(t, "bytes_chosen")->valuedouble == cJSON_GetObjectItem(t, "bytes_original")->valuedouble);
     cJSON *bk = cJSON_GetObjectItem(t, "bake");
     CHECK(bk && !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "action")), "kept"));
-    CHECK(strstr(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "reason")), "WebP") != NULL);
+    CHECK(strstr(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "reason")), "KTX2") != NULL);
     CHECK(!strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "file")), "c.png"));
     cJSON *mem = cJSON_GetObjectItem(rep, "memory");
     CHECK(cJSON_GetObjectItem(mem, "chosen_bytes")->valuedouble == cJSON_GetObjectItem(mem, "original_bytes")->valuedouble);
@@ -889,6 +891,121 @@ static void undecodable_kept(void)
     uint8_t *d = read_all(p, &n);
     CHECK(d && n == sizeof webp && !memcmp(d, webp, n));
     free(d);
+}
+
+/* A 256x256 picture as WebP, made with libwebp's simple encoder: kind 0
+ * a colour gradient with an alpha ramp (lossless), kind 1 the bumpy normal
+ * map of make_png (lossy, quality 90). */
+static bool make_webp(const char *path, int kind)
+{
+    int s = 256, c = kind == 0 ? 4 : 3;
+    uint8_t *px = malloc((size_t)s * s * 4), *enc = NULL;
+    for (int y = 0; y < s; y++)
+        for (int x = 0; x < s; x++) {
+            uint8_t *p = px + ((size_t)y * s + x) * c;
+            if (kind == 1) {
+                double a = ((x ^ y) & 1) ? 0.5 : -0.5;
+                p[0] = (uint8_t)lrint((sin(a) * 0.5 + 0.5) * 255), p[1] = 128, p[2] = (uint8_t)lrint((cos(a) * 0.5 + 0.5) * 255);
+            } else {
+                p[0] = (uint8_t)x, p[1] = (uint8_t)y, p[2] = 90, p[3] = (uint8_t)(255 - x / 2);
+            }
+        }
+    size_t n = kind == 0 ? WebPEncodeLosslessRGBA(px, s, s, s * 4, &enc) : WebPEncodeRGB(px, s, s, s * 3, 90, &enc);
+    bool ok = n > 0 && test_write_file(path, enc, n);
+    WebPFree(enc);
+    free(px);
+    return ok;
+}
+
+/* EXT_texture_webp: a lossless colour map and a lossy normal map, both
+ * WebP only (no fallback), are analyzed (no "cannot decode" warning),
+ * resized to the chosen size and written as WebP under their names,
+ * lossless still lossless and lossy still lossy; the colour map's mean
+ * (R, alpha) stays within 2 of the source's (a resize keeps the mean); the
+ * bake validates. */
+static void webp_resized(void)
+{
+    char dir[512], out[600], args[2048], p[800];
+    snprintf(dir, sizeof dir, "%s/webp", tmp());
+    mkdir(dir, 0777);
+    made_image imgs[2] = {{"c.webp", 0}, {"n.webp", 1}};
+    REQUIRE(make_scene(dir, "w.gltf", imgs, 2, false));
+    snprintf(p, sizeof p, "%s/w.gltf", dir);
+    cJSON *g = read_json(p);
+    REQUIRE(g);
+    cJSON *t;
+    cJSON_ArrayForEach(t, cJSON_GetObjectItem(g, "textures"))
+    {
+        cJSON *src = cJSON_DetachItemFromObject(t, "source");
+        cJSON_AddItemToObject(cJSON_AddObjectToObject(cJSON_AddObjectToObject(t, "extensions"), "EXT_texture_webp"),
+                              "source", src);
+    }
+    const char *ext[1] = {"EXT_texture_webp"};
+    cJSON_AddItemToObject(g, "extensionsUsed", cJSON_CreateStringArray(ext, 1));
+    cJSON_AddItemToObject(g, "extensionsRequired", cJSON_CreateStringArray(ext, 1));
+    char *js = cJSON_PrintUnformatted(g);
+    cJSON_Delete(g);
+    REQUIRE(test_write_file(p, js, strlen(js)));
+    free(js);
+    char cp[800], np[800];
+    snprintf(cp, sizeof cp, "%s/c.webp", dir);
+    snprintf(np, sizeof np, "%s/n.webp", dir);
+    REQUIRE(make_webp(cp, 0) && make_webp(np, 1));
+    snprintf(out, sizeof out, "%s/webp-out", tmp());
+    snprintf(args, sizeof args, "bake '%s/w.gltf' -o '%s' --width 64 --height 64 --quiet 2>'%s/webp.err'", dir, out,
+             tmp());
+    REQUIRE(run_cli(args) == 0);
+    snprintf(p, sizeof p, "%s/webp.err", tmp());
+    size_t n;
+    char *err = (char *)read_all(p, &n);
+    CHECK(err && !strstr(err, "decode") && !strstr(err, "WebP"));
+    if (err && *err)
+        fprintf(stderr, "bake said: %s", err);
+    free(err);
+    check_sizes_match_report(out, "w.gltf");
+    snprintf(p, sizeof p, "%s/report.json", out);
+    cJSON *rep = read_json(p);
+    REQUIRE(rep);
+    int resized = 0;
+    cJSON_ArrayForEach(t, cJSON_GetObjectItem(rep, "textures"))
+    {
+        cJSON *bk = cJSON_GetObjectItem(t, "bake");
+        REQUIRE(bk);
+        resized += !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(bk, "action")), "resized");
+        CHECK(cJSON_GetArrayItem(cJSON_GetObjectItem(t, "chosen"), 0)->valueint < 256);
+    }
+    CHECK_EQ_INT(resized, 2);
+    cJSON_Delete(rep);
+    texres_context *ctx;
+    texres_context_create(NULL, &ctx);
+    for (int k = 0; k < 2; k++) {
+        snprintf(p, sizeof p, "%s/%s", out, k ? "n.webp" : "c.webp");
+        size_t an, bn;
+        uint8_t *a = read_all(k ? np : cp, &an), *b = read_all(p, &bn);
+        REQUIRE(a && b);
+        CHECK(texres__webp_is_lossless(b, bn) == (k == 0));
+        texres__pixels pa = {0}, pb = {0};
+        REQUIRE(texres__image_decode(ctx, a, an, "in", &pa) == TEXRES_OK);
+        REQUIRE(texres__image_decode(ctx, b, bn, "out", &pb) == TEXRES_OK);
+        CHECK_EQ_INT(pb.channels, pa.channels);
+        if (k == 0) {
+            for (int c = 0; c < 4; c += 3) {
+                double ma = 0, mb = 0;
+                for (int i = 0; i < pa.width * pa.height; i++)
+                    ma += ((uint8_t *)pa.data)[i * 4 + c];
+                for (int i = 0; i < pb.width * pb.height; i++)
+                    mb += ((uint8_t *)pb.data)[i * 4 + c];
+                CHECK_NEAR(mb / (pb.width * pb.height), ma / (pa.width * pa.height), 2);
+            }
+        }
+        texres__pixels_free(ctx, &pa);
+        texres__pixels_free(ctx, &pb);
+        free(a);
+        free(b);
+    }
+    texres_context_release(ctx);
+    snprintf(p, sizeof p, "%s/w.gltf", out);
+    CHECK(validate(p) == 0);
 }
 
 /* texres_scene_save on a scene built through the API: .gltf (with .bin)
@@ -970,7 +1087,7 @@ static void scene_save_validates(void)
     texres_context_release(ctx);
 }
 
-TEST_MAIN(TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST_CASE(glb_in_glb_out),
+TEST_MAIN(TEST_CASE(webp_resized), TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST_CASE(glb_in_glb_out),
           TEST_CASE(uris_stay_inside), TEST_CASE(failures_leave_nothing), TEST_CASE(out_dir_rules),
           TEST_CASE(shared_image_written_once), TEST_CASE(fold_normal_variance),
           TEST_CASE(procedural_synthesized), TEST_CASE(conformance), TEST_CASE(obj_bakes_to_gltf),

@@ -703,6 +703,7 @@ typedef struct texres_bake_options {
     /* Non-zero: images embedded in the scene (data URIs) are written as
      * files beside it instead of embedded again. */
     int external_images;
+    int webp_quality;             /* lossy WebP sources, 1..100; 0: 90 (lossless ones stay lossless) */
 } texres_bake_options;
 
 typedef struct texres_bake_stats {
@@ -733,11 +734,12 @@ typedef struct texres_bake_stats {
  *    light with premultiplied alpha; data maps as stored; normal maps as
  *    renormalized vectors) with Lanczos3 (or Kaiser-sinc), and re-encoded in
  *    their format (PNG -> PNG at their bit depth, JPEG -> JPEG at
- *    jpeg_quality); an image whose chosen size is its original is copied
+ *    jpeg_quality, WebP -> WebP lossless or lossy as it was, lossy at
+ *    webp_quality); an image whose chosen size is its original is copied
  *    byte for byte; procedural textures are synthesized at their size.
  *  - output file names are the images' own base names (a suffix only on a
  *    collision), so whatever the URIs say every file lands inside out_dir.
- *  - an image texres cannot decode (KTX2, WebP) is kept at its size, and
+ *  - an image texres cannot decode (KTX2) is kept at its size, and
  *    est's result for it says so (chosen = original): report.json and the
  *    results never state a size that was not written.
  *  - out_dir must not exist or be empty (force: replaced). Everything is

@@ -31,6 +31,7 @@
 
 #define NAME_MAX_BASE 96
 #define DEFAULT_JPEG_QUALITY 95
+#define DEFAULT_WEBP_QUALITY 90
 
 /* Where an image's bytes go: beside the scene as a file, back into the
  * buffer view it came from, or into a data URI again. */
@@ -174,13 +175,17 @@ static void sanitize_base(const char *s, const char *fallback, char out[NAME_MAX
 /* Replaces (or adds) the extension of base so it names format. */
 static void set_extension(char base[NAME_MAX_BASE + 16], texres__image_format f)
 {
-    const char *ext = f == TEXRES__IMAGE_JPEG ? ".jpg" : f == TEXRES__IMAGE_PNG ? ".png" : NULL;
+    const char *ext = f == TEXRES__IMAGE_JPEG ? ".jpg"
+                      : f == TEXRES__IMAGE_PNG ? ".png"
+                      : f == TEXRES__IMAGE_WEBP ? ".webp"
+                                                : NULL;
     if (!ext)
         return;
     char *dot = strrchr(base, '.');
     if (dot) {
         if ((f == TEXRES__IMAGE_JPEG && (!strcasecmp(dot, ".jpg") || !strcasecmp(dot, ".jpeg"))) ||
-            (f == TEXRES__IMAGE_PNG && !strcasecmp(dot, ".png")))
+            (f == TEXRES__IMAGE_PNG && !strcasecmp(dot, ".png")) ||
+            (f == TEXRES__IMAGE_WEBP && !strcasecmp(dot, ".webp")))
             return;
     }
     strcat(base, ext);
@@ -447,7 +452,7 @@ static texres_result plan_item(bake *b, item *it, const cJSON *jimage)
     it->w = res && !b->o.reference_sizes ? res->chosen[0] : info.width;
     it->h = res && !b->o.reference_sizes ? res->chosen[1] : info.height;
     bool decodable = it->src_format == TEXRES__IMAGE_PNG || it->src_format == TEXRES__IMAGE_JPEG ||
-                     it->src_format == TEXRES__IMAGE_EXR;
+                     it->src_format == TEXRES__IMAGE_EXR || it->src_format == TEXRES__IMAGE_WEBP;
     if (r != TEXRES_OK) {
         it->action = ACT_COPY;
         it->kept = true;
@@ -458,9 +463,8 @@ static texres_result plan_item(bake *b, item *it, const cJSON *jimage)
     } else if (!decodable) {
         it->action = ACT_COPY;
         it->kept = true;
-        it->kept_why = it->src_format == TEXRES__IMAGE_KTX2   ? "texres cannot decode KTX2 images"
-                       : it->src_format == TEXRES__IMAGE_WEBP ? "texres cannot decode WebP images"
-                                                              : "texres cannot decode this format";
+        it->kept_why = it->src_format == TEXRES__IMAGE_KTX2 ? "texres cannot decode KTX2 images"
+                                                            : "texres cannot decode this format";
         texres__log(ctx, TEXRES_LOG_WARNING, "%s: %s: %s; kept at %dx%d", scene_name(b), what, it->kept_why,
                     it->orig_w, it->orig_h);
     } else {
@@ -696,6 +700,11 @@ static void process(bake *b, item *it, bool serial)
     double t2 = now_ms();
     if (it->src_format == TEXRES__IMAGE_EXR) {
         r = texres__image_encode_exr(&wctx, &dst, label, &it->out, &it->out_size);
+    } else if (it->src_format == TEXRES__IMAGE_WEBP) {
+        /* lossless stays lossless, lossy stays lossy (at webp_quality) */
+        bool lossless = texres__webp_is_lossless(file ? file : it->src, file ? size_in : it->src_size);
+        int q = b->o.webp_quality > 0 ? b->o.webp_quality : DEFAULT_WEBP_QUALITY;
+        r = texres__image_encode_webp(&wctx, &dst, lossless, q, label, &it->out, &it->out_size);
     } else if (it->src_format == TEXRES__IMAGE_JPEG) {
         int q = b->o.jpeg_quality > 0 ? b->o.jpeg_quality : DEFAULT_JPEG_QUALITY;
         r = texres__image_encode_jpeg(&wctx, &dst, q, it->kind != TEXRES__RESIZE_COLOR, label, &it->out,
@@ -1458,6 +1467,9 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
     if (opts->jpeg_quality < 0 || opts->jpeg_quality > 100)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "bake: JPEG quality %d is not in 1..100",
                              opts->jpeg_quality);
+    if (opts->webp_quality < 0 || opts->webp_quality > 100)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "bake: WebP quality %d is not in 1..100",
+                             opts->webp_quality);
     double t0 = now_ms();
     bake b0 = {.ctx = ctx, .est = est, .scene = est->scene, .o = *opts, .out_dir = opts->out_dir}, *b = &b0;
     texres_result r = TEXRES_OK;

@@ -983,7 +983,7 @@ texres_result texres__image_decode(texres_context *ctx, const uint8_t *data, siz
     case TEXRES__IMAGE_JPEG:
         return decode_jpeg(ctx, data, size, name, out);
     case TEXRES__IMAGE_WEBP:
-        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: decoding WebP is not supported", name);
+        return texres__webp_decode(ctx, data, size, name, out);
     case TEXRES__IMAGE_EXR:
         return texres__exr_decode(ctx, data, size, name, out);
     case TEXRES__IMAGE_KTX2:

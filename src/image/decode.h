@@ -26,13 +26,13 @@ texres_result texres__pixels_alloc(texres_context *ctx, texres__pixels *px, cons
 /* Frees px->data and zeroes px; NULL or empty does nothing. */
 void texres__pixels_free(texres_context *ctx, texres__pixels *px);
 
-/* Decodes an encoded PNG or JPEG image held in memory. PNG: palette and tRNS
+/* Decodes an encoded PNG, JPEG, WebP or EXR image held in memory. PNG: palette and tRNS
  * expanded to RGB(A), gray below 8 bits expanded to 8, 16-bit kept as 16-bit.
  * JPEG: gray stays 1 channel, YCbCr becomes RGB; CMYK is unsupported.
  * Colour values are returned as stored (sRGB-encoded or data), with no
  * gamma or ICC conversion. On failure *out is untouched and the context's
  * error reads "<name>: <why>": TEXRES_ERROR_INVALID_DATA for a malformed
- * image, TEXRES_ERROR_UNSUPPORTED for another format (WebP, KTX2),
+ * image, TEXRES_ERROR_UNSUPPORTED for another format (KTX2),
  * TEXRES_ERROR_LIMIT when the size breaks ctx->limits,
  * TEXRES_ERROR_OUT_OF_MEMORY. Thread-safe for distinct contexts; with one
  * context only the error message is shared. */
@@ -75,6 +75,16 @@ typedef struct texres__alpha_pixels {
 
 texres_result texres__image_decode_alpha(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
                                          int shift, texres__alpha_pixels *out);
+
+/* WebP (webp.c): a still image decoded to 8-bit RGB or RGBA (animations
+ * are unsupported); encoded from 8-bit pixels (gray expanded to RGB),
+ * lossless (exact: colour under alpha 0 kept) or lossy at quality 1..100
+ * with lossless alpha. is_lossless: the bitstream is VP8L. */
+texres_result texres__webp_decode(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
+                                  texres__pixels *out);
+bool texres__webp_is_lossless(const uint8_t *data, size_t size);
+texres_result texres__image_encode_webp(texres_context *ctx, const texres__pixels *px, bool lossless, int quality,
+                                        const char *name, uint8_t **out_data, size_t *out_size);
 
 /* OpenEXR (exr.c): decoded to float RGBA (linear, as stored); encoded from
  * float pixels as half RGBA (or RGB), ZIP-compressed. */

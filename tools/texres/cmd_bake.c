@@ -25,6 +25,7 @@ static void help(FILE *f)
             "  -o, --out OUTDIR         the folder to create (must not exist, or be empty)\n"
             "  --force                  replace OUTDIR even when it is not empty\n"
             "  --jpeg-quality Q         1..100 (default 95)\n"
+            "  --webp-quality Q         1..100 for lossy WebP images (default 90; lossless stay lossless)\n"
             "  --resize-filter lanczos3|kaiser\n"
             "                           windowed sinc used to shrink images (default lanczos3)\n"
             "  --reference-sizes        make every texture at its original (procedural: reference) size,\n"
@@ -84,6 +85,12 @@ int texres_cmd_bake(int argc, char **argv)
             if (i + 1 >= argc || !cli_parse_int(argv[i + 1], 1, 100, &q))
                 return cli_fail(CLI_EXIT_USAGE, "--jpeg-quality '%s': expected 1..100", i + 1 < argc ? argv[i + 1] : "");
             bopts.jpeg_quality = (int)q;
+            i += 2;
+        } else if (!strcmp(a, "--webp-quality")) {
+            long q;
+            if (i + 1 >= argc || !cli_parse_int(argv[i + 1], 1, 100, &q))
+                return cli_fail(CLI_EXIT_USAGE, "--webp-quality '%s': expected 1..100", i + 1 < argc ? argv[i + 1] : "");
+            bopts.webp_quality = (int)q;
             i += 2;
         } else if (!strcmp(a, "--resize-filter")) {
             const char *v = i + 1 < argc ? argv[i + 1] : "";
