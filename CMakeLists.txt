@@ -56,6 +56,29 @@ target_link_libraries(texres PRIVATE embree PkgConfig::CJSON PkgConfig::ASSIMP P
   ${TEXRES_OPENEXR} PkgConfig::STB PkgConfig::WEBP
   PUBLIC Threads::Threads m)
 
+# Compressed meshes (src/scene/draco_shim.cc, src/scene/meshopt.c), each on
+# when its Debian package is found: KHR_draco_mesh_compression through
+# libdraco (C++, behind a C interface), EXT_meshopt_compression through
+# libmeshoptimizer. Without them such files read as before (fallback data,
+# or "required extension ... is not supported").
+pkg_check_modules(DRACO QUIET IMPORTED_TARGET draco)
+option(TEXRES_DRACO "Read KHR_draco_mesh_compression (libdraco-dev)" ${DRACO_FOUND})
+if(TEXRES_DRACO)
+  enable_language(CXX)
+  set(CMAKE_CXX_STANDARD 17)
+  pkg_check_modules(DRACO REQUIRED IMPORTED_TARGET draco)
+  target_sources(texres PRIVATE src/scene/draco_shim.cc)
+  target_compile_definitions(texres PRIVATE TEXRES_HAVE_DRACO=1)
+  target_link_libraries(texres PRIVATE PkgConfig::DRACO)
+endif()
+find_package(meshoptimizer QUIET)
+option(TEXRES_MESHOPT "Read EXT_meshopt_compression (libmeshoptimizer-dev)" ${meshoptimizer_FOUND})
+if(TEXRES_MESHOPT)
+  find_package(meshoptimizer REQUIRED)
+  target_compile_definitions(texres PRIVATE TEXRES_HAVE_MESHOPT=1)
+  target_link_libraries(texres PRIVATE meshoptimizer::meshoptimizer)
+endif()
+
 file(GLOB TEXRES_CLI_SOURCES CONFIGURE_DEPENDS tools/texres/*.c)
 add_executable(texres_cli ${TEXRES_CLI_SOURCES})
 set_target_properties(texres_cli PROPERTIES OUTPUT_NAME texres RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -5,7 +5,7 @@
 # fuzz` adds: clang and its libFuzzer runtime.
 set -eu
 PKGS="build-essential cmake pkg-config libembree-dev libcjson-dev libassimp-dev
-libpng-dev libjpeg-dev libstb-dev libopenexr-dev libwebp-dev"
+libpng-dev libjpeg-dev libstb-dev libopenexr-dev libwebp-dev libdraco-dev libmeshoptimizer-dev"
 FUZZ=0
 [ "${1:-}" = "--fuzz" ] && FUZZ=1 && PKGS="clang libclang-rt-dev"
 missing=""

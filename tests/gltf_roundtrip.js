@@ -235,7 +235,6 @@ async function check(input, outdir, name) {
 const REFUSED = [
     [/Compatibility_04\.gltf$/, 1, "minVersion 2.1"],
     [/Compatibility_05\.gltf$/, 1, "required extension FAKE_materials_quantumRendering is not supported"],
-    [/glTF-Draco\//, 1, "required extension KHR_draco_mesh_compression is not supported"],
     // the shared copy lacks Textures/MetallicRoughness_Nodes.png (and _Metallic...)
     [/Positive\/Node_(Attribute|NegativeScale)\//, 1, "No such file or directory"],
     // negative models: the reason is the one they break

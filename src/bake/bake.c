@@ -938,15 +938,44 @@ static int image_view(const item *it)
     return it->image >= 0 && it->place == PLACE_VIEW ? it->view : -1;
 }
 
+/* EXT_meshopt_compression of view v when its compressed bytes are in
+ * buffer bi: the extension object, else NULL. */
+static const cJSON *meshopt_in(const bake *b, int v, int bi)
+{
+    const cJSON *mo = jget(jget(b->j_views[v], "extensions"), "EXT_meshopt_compression");
+    int mb;
+    return mo && j_index(mo, "buffer", b->n_buffers, &mb) && mb == bi ? mo : NULL;
+}
+
+/* The compressed bytes a meshopt extension points at, in buffer bi. */
+static texres_result meshopt_bytes(bake *b, const cJSON *mo, int bi, const uint8_t **out, size_t *out_size)
+{
+    texres_result r = load_buffer(b, bi);
+    if (r != TEXRES_OK)
+        return r;
+    const uint8_t *data = b->buffer_data[bi] ? b->buffer_data[bi] : b->bin;
+    size_t size = b->buffer_data[bi] ? b->buffer_size[bi] : b->bin_size;
+    const cJSON *jo = jget(mo, "byteOffset"), *jl = jget(mo, "byteLength");
+    double off = cJSON_IsNumber(jo) ? jo->valuedouble : 0, len = cJSON_IsNumber(jl) ? jl->valuedouble : -1;
+    if (!(off >= 0) || !(len >= 0) || off + len > (double)size)
+        return texres__error(b->ctx, TEXRES_ERROR_INVALID_DATA, "%s: EXT_meshopt_compression bytes are outside "
+                             "buffer %d", scene_name(b), bi);
+    *out = data + (size_t)off;
+    *out_size = (size_t)len;
+    return TEXRES_OK;
+}
+
 /* Buffer bi again, with its image views holding the new bytes: every view
- * of bi in index order, each on a 4-byte boundary (no bytes orphaned). The
+ * of bi in index order, then the EXT_meshopt_compression streams stored in
+ * bi (their extension's offsets edited like a view's), each on a 4-byte
+ * boundary (no bytes orphaned, compressed bytes copied as they are). The
  * views' offsets and lengths are edited; *out (owned) and *out_size. */
 static texres_result rebuild_buffer(bake *b, int bi, const int *view_item, uint8_t **out, size_t *out_size)
 {
     texres_context *ctx = b->ctx;
     texres_result r = TEXRES_OK;
-    size_t *offs = texres__calloc(ctx, (size_t)b->n_views + 1, sizeof *offs);
-    size_t *lens = texres__calloc(ctx, (size_t)b->n_views + 1, sizeof *lens);
+    size_t *offs = texres__calloc(ctx, 2 * (size_t)b->n_views + 1, sizeof *offs);
+    size_t *lens = texres__calloc(ctx, 2 * (size_t)b->n_views + 1, sizeof *lens);
     uint8_t *buf = NULL;
     size_t total = 0;
     if (!offs || !lens) {
@@ -955,16 +984,22 @@ static texres_result rebuild_buffer(bake *b, int bi, const int *view_item, uint8
     }
     for (int pass = 0; pass < 2; pass++) {
         total = 0;
-        for (int v = 0; v < b->n_views; v++) {
+        for (int v = 0; v < 2 * b->n_views; v++) {
             int vb;
-            if (!j_index(b->j_views[v], "buffer", b->n_buffers, &vb) || vb != bi)
+            const uint8_t *d = NULL;
+            size_t n = 0;
+            if (v >= b->n_views) {
+                const cJSON *mo = meshopt_in(b, v - b->n_views, bi);
+                if (!mo)
+                    continue;
+                TEXRES__TRY(meshopt_bytes(b, mo, bi, &d, &n));
+            } else if (!j_index(b->j_views[v], "buffer", b->n_buffers, &vb) || vb != bi) {
                 continue;
-            const uint8_t *d;
-            size_t n;
-            if (view_item[v] >= 0)
+            } else if (view_item[v] >= 0) {
                 output_bytes(&b->items[view_item[v]], &d, &n);
-            else
+            } else {
                 TEXRES__TRY(view_bytes(b, v, &d, &n));
+            }
             total = (total + 3) & ~(size_t)3;
             if (n > (size_t)0xfffffff0u - total) {
                 r = texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: buffer %d would be over 4 GiB", scene_name(b), bi);
@@ -980,11 +1015,21 @@ static texres_result rebuild_buffer(bake *b, int bi, const int *view_item, uint8
             goto fail;
         }
     }
-    for (int v = 0; v < b->n_views; v++) {
+    for (int v = 0; v < 2 * b->n_views; v++) {
         int vb;
-        if (!j_index(b->j_views[v], "buffer", b->n_buffers, &vb) || vb != bi)
+        const cJSON *obj = b->j_views[v % b->n_views];
+        int node = b->jn_views[v % b->n_views];
+        if (v >= b->n_views) {
+            if (!(obj = meshopt_in(b, v - b->n_views, bi)))
+                continue;
+            node = texres__jtext_member(&b->doc.spans, texres__jtext_member(&b->doc.spans, node, "extensions"),
+                                        "EXT_meshopt_compression");
+            if (node < 0)
+                continue;
+        } else if (!j_index(obj, "buffer", b->n_buffers, &vb) || vb != bi) {
             continue;
-        const cJSON *jo = jget(b->j_views[v], "byteOffset"), *jl = jget(b->j_views[v], "byteLength");
+        }
+        const cJSON *jo = jget(obj, "byteOffset"), *jl = jget(obj, "byteLength");
         double oo = cJSON_IsNumber(jo) ? jo->valuedouble : 0, ol = cJSON_IsNumber(jl) ? jl->valuedouble : -1;
         char so[32], sl[32];
         texres__jset set[2];
@@ -995,7 +1040,7 @@ static texres_result rebuild_buffer(bake *b, int bi, const int *view_item, uint8
             set[n++] = (texres__jset){"byteOffset", so};
         if (ol != (double)lens[v])
             set[n++] = (texres__jset){"byteLength", sl};
-        TEXRES__TRY(edit_object(b, b->jn_views[v], set, n));
+        TEXRES__TRY(edit_object(b, node, set, n));
     }
     *out = buf, *out_size = total;
     buf = NULL;
@@ -1142,6 +1187,8 @@ static texres_result write_scene(bake *b, const char *scene_file)
                 set[n] = (texres__jset){"byteLength", own[n]};
                 n++;
             }
+        } else if (!is_bin && !uri) {
+            continue; /* no data (EXT_meshopt_compression's fallback): nothing to write */
         } else if (!is_bin) {
             TEXRES__TRY(load_buffer(b, bi));
         }

@@ -9,7 +9,12 @@
  * glTF's folder, still percent-encoded); data-URI and bufferView images have
  * uri NULL and are named by the image's name or "image N". */
 #include "scene.h"
+#include "draco.h"
 #include "gltfdoc.h"
+
+#ifdef TEXRES_HAVE_MESHOPT
+#include <meshoptimizer.h>
+#endif
 #include "uri.h"
 #include "../image/image.h"
 #include "../texture/generators.h"
@@ -37,6 +42,13 @@ typedef struct gl_view {
     int buffer;
     uint64_t offset, length;
     uint32_t stride; /* 0: tightly packed */
+    /* EXT_meshopt_compression: the compressed bytes (buffer, offset,
+     * length), what they decode to (count elements of mo_stride bytes =
+     * length), and the decoded bytes once read */
+    bool meshopt;
+    int mo_buffer, mo_mode, mo_filter;
+    uint64_t mo_offset, mo_length, mo_count, mo_stride;
+    uint8_t *decoded;
 } gl_view;
 
 typedef struct gl_accessor {
@@ -308,6 +320,14 @@ static bool extension_supported(const char *name)
     };
     if (strncmp(name, "KHR_materials_", 14) == 0)
         return true; /* only textures and factors are read; any shading model is fine */
+#ifdef TEXRES_HAVE_DRACO
+    if (strcmp(name, "KHR_draco_mesh_compression") == 0)
+        return true;
+#endif
+#ifdef TEXRES_HAVE_MESHOPT
+    if (strcmp(name, "EXT_meshopt_compression") == 0)
+        return true;
+#endif
     for (size_t i = 0; i < sizeof known / sizeof known[0]; i++)
         if (strcmp(name, known[i]) == 0)
             return true;
@@ -390,6 +410,89 @@ static texres_result load_buffer(gltf *g, int bi)
     return TEXRES_OK;
 }
 
+#ifdef TEXRES_HAVE_MESHOPT
+/* EXT_meshopt_compression on a view: where the compressed bytes are and
+ * what they decode to. The decoded size is the view's byteLength; it may be
+ * at most 256 times the compressed bytes (meshoptimizer's codecs spend at
+ * least 2 bits per 16 bytes) plus 64 KiB, so a file cannot ask for memory
+ * its data does not pay for. */
+static texres_result parse_meshopt(gltf *g, const cJSON *mo, const char *what, gl_view *v)
+{
+    static const char *const modes[] = {"ATTRIBUTES", "TRIANGLES", "INDICES"};
+    static const char *const filters[] = {"NONE", "OCTAHEDRAL", "QUATERNION", "EXPONENTIAL"};
+    texres_result r = TEXRES_OK;
+    int64_t off, len, stride, count;
+    const char *mode, *filter;
+    TEXRES__TRY(j_index(g, mo, "buffer", what, true, g->n_buffers, "buffers", &v->mo_buffer));
+    TEXRES__TRY(j_int(g, mo, "byteOffset", what, false, 0, 0, (int64_t)1 << 53, &off));
+    TEXRES__TRY(j_int(g, mo, "byteLength", what, true, 0, 1, (int64_t)1 << 53, &len));
+    TEXRES__TRY(j_int(g, mo, "byteStride", what, true, 0, 1, 256, &stride));
+    TEXRES__TRY(j_int(g, mo, "count", what, true, 0, 1, (int64_t)1 << 53, &count));
+    TEXRES__TRY(j_str(g, mo, "mode", what, true, &mode));
+    TEXRES__TRY(j_str(g, mo, "filter", what, false, &filter));
+    v->mo_mode = v->mo_filter = -1;
+    for (int k = 0; k < 3; k++)
+        if (strcmp(mode, modes[k]) == 0)
+            v->mo_mode = k;
+    for (int k = 0; k < 4; k++)
+        if (!filter || strcmp(filter, filters[k]) == 0)
+            v->mo_filter = filter ? k : 0;
+    if (v->mo_mode < 0 || v->mo_filter < 0)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: EXT_meshopt_compression mode '%.32s' filter '%.32s'", what,
+                    mode, filter ? filter : "NONE");
+    bool ok = v->mo_mode == 0 ? stride % 4 == 0 : (stride == 2 || stride == 4) && (v->mo_mode != 1 || count % 3 == 0);
+    ok = ok && (v->mo_filter == 0 || v->mo_mode == 0) &&
+         (v->mo_filter != 1 || stride == 4 || stride == 8) && (v->mo_filter != 2 || stride == 8);
+    if (!ok)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: EXT_meshopt_compression byteStride %lld, count %lld do not fit "
+                    "mode %s", what, (long long)stride, (long long)count, mode);
+    if ((uint64_t)count > v->length / (uint64_t)stride || (uint64_t)count * (uint64_t)stride != v->length)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: EXT_meshopt_compression decodes to %lld x %lld bytes, "
+                    "byteLength is %llu", what, (long long)count, (long long)stride, (unsigned long long)v->length);
+    uint64_t blen = g->buffers[v->mo_buffer].byte_length;
+    if ((uint64_t)off > blen || (uint64_t)len > blen - (uint64_t)off)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: EXT_meshopt_compression bytes are past buffer %d", what,
+                    v->mo_buffer);
+    if (v->length > 256 * (uint64_t)len + 65536 || v->length > g->ctx->limits.max_file_bytes)
+        return gerr(g, TEXRES_ERROR_LIMIT, "%s: %llu bytes from %lld compressed is over the limit", what,
+                    (unsigned long long)v->length, (long long)len);
+    v->meshopt = true;
+    v->mo_offset = (uint64_t)off, v->mo_length = (uint64_t)len;
+    v->mo_count = (uint64_t)count, v->mo_stride = (uint64_t)stride;
+fail:
+    return r;
+}
+
+static texres_result meshopt_decode(gltf *g, int vi)
+{
+    gl_view *v = &g->views[vi];
+    texres_result r = load_buffer(g, v->mo_buffer);
+    if (r != TEXRES_OK)
+        return r;
+    const uint8_t *src = g->buffers[v->mo_buffer].data + v->mo_offset;
+    uint8_t *d = texres__alloc(g->ctx, (size_t)v->length + 1);
+    if (!d)
+        return oom(g);
+    size_t n = (size_t)v->mo_count, s = (size_t)v->mo_stride, len = (size_t)v->mo_length;
+    int rc = v->mo_mode == 0 ? meshopt_decodeVertexBuffer(d, n, s, src, len)
+             : v->mo_mode == 1 ? meshopt_decodeIndexBuffer(d, n, s, src, len)
+                               : meshopt_decodeIndexSequence(d, n, s, src, len);
+    if (rc != 0) {
+        texres__free(g->ctx, d);
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "bufferView %d: EXT_meshopt_compression data does not decode (%d)",
+                    vi, rc);
+    }
+    if (v->mo_filter == 1)
+        meshopt_decodeFilterOct(d, n, s);
+    else if (v->mo_filter == 2)
+        meshopt_decodeFilterQuat(d, n, s);
+    else if (v->mo_filter == 3)
+        meshopt_decodeFilterExp(d, n, s);
+    v->decoded = d;
+    return TEXRES_OK;
+}
+#endif
+
 static texres_result parse_buffers(gltf *g)
 {
     texres_result r = TEXRES_OK;
@@ -424,6 +527,13 @@ static texres_result parse_buffers(gltf *g)
         v->offset = (uint64_t)off;
         v->length = (uint64_t)len;
         v->stride = (uint32_t)stride;
+#ifdef TEXRES_HAVE_MESHOPT
+        const cJSON *ext, *mo;
+        TEXRES__TRY(j_obj(g, j, "extensions", what, &ext));
+        TEXRES__TRY(j_obj(g, ext, "EXT_meshopt_compression", what, &mo));
+        if (mo)
+            TEXRES__TRY(parse_meshopt(g, mo, what, v));
+#endif
     }
 fail:
     return r;
@@ -433,6 +543,17 @@ fail:
 static texres_result view_bytes(gltf *g, int vi, const uint8_t **out)
 {
     const gl_view *v = &g->views[vi];
+#ifdef TEXRES_HAVE_MESHOPT
+    if (v->meshopt) { /* the fallback buffer may hold nothing: never read it */
+        if (!v->decoded) {
+            texres_result mr = meshopt_decode(g, vi);
+            if (mr != TEXRES_OK)
+                return mr;
+        }
+        *out = v->decoded;
+        return TEXRES_OK;
+    }
+#endif
     texres_result r = load_buffer(g, v->buffer);
     if (r != TEXRES_OK)
         return r;
@@ -706,6 +827,65 @@ static texres_result read_attribute(gltf *g, int ai, int ncomp, uint32_t count, 
     *out = f;
     return TEXRES_OK;
 }
+
+#ifdef TEXRES_HAVE_DRACO
+/* KHR_draco_mesh_compression: the primitive's bufferView decoded once; its
+ * point count must be the POSITION accessor's count (the spec's rule, and
+ * what bounds the arrays here). */
+static texres_result draco_open(gltf *g, const cJSON *ext, const char *what, uint32_t nv, texres__draco_mesh **out,
+                                uint32_t *out_faces)
+{
+    texres_result r = TEXRES_OK;
+    int view;
+    const cJSON *attrs;
+    TEXRES__TRY(j_index(g, ext, "bufferView", what, true, g->n_views, "bufferViews", &view));
+    TEXRES__TRY(j_obj(g, ext, "attributes", what, &attrs));
+    if (!attrs)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: KHR_draco_mesh_compression has no attributes", what);
+    const uint8_t *data;
+    TEXRES__TRY(view_bytes(g, view, &data));
+    uint32_t points = 0, faces = 0;
+    const char *why = texres__draco_decode(data, (size_t)g->views[view].length, out, &points, &faces);
+    if (why)
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: bufferView %d: %s", what, view, why);
+    if (points != nv) {
+        texres__draco_release(*out);
+        *out = NULL;
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: the Draco data has %u points, the POSITION accessor %u", what,
+                    points, nv);
+    }
+    if ((uint64_t)faces > g->ctx->limits.max_triangles) {
+        texres__draco_release(*out);
+        *out = NULL;
+        return gerr(g, TEXRES_ERROR_LIMIT, "%s: %u Draco faces are over the limit", what, faces);
+    }
+    *out_faces = faces;
+fail:
+    return r;
+}
+
+/* One attribute of a Draco primitive, by the id the extension maps attr to. */
+static texres_result draco_attribute(gltf *g, const texres__draco_mesh *m, const cJSON *ext, const char *attr,
+                                     int ncomp, uint32_t count, const char *what, float **out)
+{
+    texres_result r = TEXRES_OK;
+    int64_t id;
+    TEXRES__TRY(j_int(g, jget(ext, "attributes"), attr, what, true, 0, 0, UINT32_MAX, &id));
+    size_t nf = (size_t)count * (size_t)ncomp;
+    float *f = texres__alloc(g->ctx, (nf + 1) * sizeof *f);
+    if (!f)
+        return oom(g);
+    f[nf] = 0;
+    const char *why = texres__draco_attribute(m, (uint32_t)id, ncomp, f);
+    if (why) {
+        texres__free(g->ctx, f);
+        return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: Draco %s (id %lld): %s", what, attr, (long long)id, why);
+    }
+    *out = f;
+fail:
+    return r;
+}
+#endif
 
 /* ------------------------------------------------------------------ extras.texres */
 
@@ -1198,6 +1378,9 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
 {
     texres_result r = TEXRES_OK;
     prim_data p = {0};
+#ifdef TEXRES_HAVE_DRACO
+    texres__draco_mesh *dm = NULL;
+#endif
     char what[96];
     snprintf(what, sizeof what, "mesh %d primitive %d", mi, pi);
     *out_mesh = -1;
@@ -1240,30 +1423,53 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
         g->skipped_prims++;
         goto fail;
     }
-    const cJSON *pext;
+    const cJSON *pext, *dext = NULL;
     TEXRES__TRY(j_obj(g, j, "extensions", what, &pext));
-    if (pext && jget(pext, "KHR_draco_mesh_compression") && g->accessors[pos].view < 0 &&
-        !g->accessors[pos].sparse_count) {
+    TEXRES__TRY(j_obj(g, pext, "KHR_draco_mesh_compression", what, &dext));
+#ifndef TEXRES_HAVE_DRACO
+    if (dext && g->accessors[pos].view < 0 && !g->accessors[pos].sparse_count) {
         texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %s: Draco-compressed without a fallback; skipped", g->path,
                     what);
         goto fail;
     }
+    dext = NULL; /* the fallback data */
+#endif
     uint32_t nv = g->accessors[pos].count;
     if ((uint64_t)nv + g->total_vertices > 3 * g->ctx->limits.max_triangles) {
         r = gerr(g, TEXRES_ERROR_LIMIT, "%s: the file's vertex count is over the limit", what);
         goto fail;
     }
-    TEXRES__TRY(read_attribute(g, pos, 3, nv, what, "POSITION", &p.positions));
-    if (nrm >= 0)
-        TEXRES__TRY(read_attribute(g, nrm, 3, nv, what, "NORMAL", &p.normals));
-    for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
-        if (uv[k] >= 0) {
-            char attr[16];
-            snprintf(attr, sizeof attr, "TEXCOORD_%d", k);
-            TEXRES__TRY(read_attribute(g, uv[k], 2, nv, what, attr, &p.uvs[k]));
-        }
+    uint32_t draco_faces = 0;
+    if (dext) {
+#ifdef TEXRES_HAVE_DRACO
+        /* the decoded mesh, not the fallback: the data the file is about */
+        TEXRES__TRY(draco_open(g, dext, what, nv, &dm, &draco_faces));
+        TEXRES__TRY(draco_attribute(g, dm, dext, "POSITION", 3, nv, what, &p.positions));
+        if (nrm >= 0)
+            TEXRES__TRY(draco_attribute(g, dm, dext, "NORMAL", 3, nv, what, &p.normals));
+        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+            if (uv[k] >= 0) {
+                char attr[16];
+                snprintf(attr, sizeof attr, "TEXCOORD_%d", k);
+                TEXRES__TRY(draco_attribute(g, dm, dext, attr, 2, nv, what, &p.uvs[k]));
+            }
+        mode = 4; /* Draco decodes to a triangle list */
+#endif
+    } else {
+        TEXRES__TRY(read_attribute(g, pos, 3, nv, what, "POSITION", &p.positions));
+        if (nrm >= 0)
+            TEXRES__TRY(read_attribute(g, nrm, 3, nv, what, "NORMAL", &p.normals));
+        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+            if (uv[k] >= 0) {
+                char attr[16];
+                snprintf(attr, sizeof attr, "TEXCOORD_%d", k);
+                TEXRES__TRY(read_attribute(g, uv[k], 2, nv, what, attr, &p.uvs[k]));
+            }
+    }
     uint32_t ni = nv;
-    if (index_acc >= 0) {
+    if (dext) {
+        ni = draco_faces * 3;
+    } else if (index_acc >= 0) {
         const gl_accessor *ia = &g->accessors[index_acc];
         if (ia->ncomp != 1 || ia->normalized || !(ia->ctype == 5121 || ia->ctype == 5123 || ia->ctype == 5125)) {
             r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: indices accessor %d must be unsigned byte/short/int SCALAR",
@@ -1294,7 +1500,17 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
         r = oom(g);
         goto fail;
     }
-    if (index_acc >= 0) {
+    if (dext) {
+#ifdef TEXRES_HAVE_DRACO
+        texres__draco_faces(dm, p.source_indices);
+        for (uint32_t i = 0; i < ni; i++)
+            if (p.source_indices[i] >= nv) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: Draco index %u = %u is past the %u points", what, i,
+                         p.source_indices[i], nv);
+                goto fail;
+            }
+#endif
+    } else if (index_acc >= 0) {
         TEXRES__TRY(read_accessor(g, index_acc, 1, NULL, p.source_indices));
         uint32_t restart = restart_value(g->accessors[index_acc].ctype);
         for (uint32_t i = 0; i < ni; i++)
@@ -1315,7 +1531,7 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
     /* Keep only the vertices this primitive uses: primitives often share one
      * vertex accessor, and a mesh per primitive would copy all of it each time. */
     uint32_t nu = nv;
-    if (index_acc >= 0) {
+    if (index_acc >= 0 || dext) {
         p.remap = texres__alloc(g->ctx, ((size_t)nv + 1) * sizeof *p.remap);
         if (!p.remap) {
             r = oom(g);
@@ -1394,6 +1610,9 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
     g->total_triangles += tris;
     g->total_vertices += nv; /* what was read: bounds the work, not only the memory */
 fail:
+#ifdef TEXRES_HAVE_DRACO
+    texres__draco_release(dm);
+#endif
     prim_free(g, &p);
     return r;
 }
@@ -1852,6 +2071,8 @@ fail:
     for (int i = 0; g->buffers && i < g->n_buffers; i++)
         texres__free(ctx, g->buffers[i].owned);
     texres__free(ctx, g->buffers);
+    for (int i = 0; g->views && i < g->n_views; i++)
+        texres__free(ctx, g->views[i].decoded);
     texres__free(ctx, g->views);
     texres__free(ctx, g->accessors);
     texres__free(ctx, g->texture_image);
