@@ -1,1 +1,1 @@
-texres_test(image shared_png shared_jpeg shared_exr png_layouts png_hostile jpeg_generated jpeg_hostile webp_headers exr_headers ktx2_headers unknown_format probe_file_errors probe_file_large_exif mutations)
+texres_test(image shared_png shared_jpeg shared_exr png_layouts png_hostile jpeg_generated jpeg_hostile webp_headers exr_headers ktx2_headers unknown_format probe_file_errors probe_file_large_exif mutations jpeg_exif_orientation)

@@ -2,6 +2,7 @@
  * known sizes, generated PNG/JPEG/WebP/EXR/KTX2 headers, and hostile headers
  * (every prefix of every generated header must fail cleanly). */
 #include "harness.h"
+#include "image/decode.h"
 #include "image/image.h"
 
 #include <stdint.h>
@@ -543,6 +544,80 @@ static void probe_file_large_exif(void)
     texres_context_release(ctx);
 }
 
+/* A JPEG whose picture is four flat quadrants (TL red, TR green, BL blue,
+ * BR white), with an APP1 Exif segment (built here, big- and little-endian
+ * TIFF) of orientation 1-8: the probe's size is the picture as shown (32x16,
+ * 16x32 for 5-8) and the decoded pixels are upright, each corner the stored
+ * corner the EXIF table says (within 40 of 255: JPEG at 95, 4:4:4). A
+ * malformed Exif segment (IFD past its end) reads as orientation 1. */
+static void jpeg_exif_orientation(void)
+{
+    texres_context *ctx = make_ctx();
+    REQUIRE(ctx);
+    const int W = 32, H = 16;
+    static const uint8_t col[4][3] = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255}, {255, 255, 255}}; /* TL TR BL BR */
+    uint8_t px[32 * 16 * 3];
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++)
+            memcpy(px + (y * W + x) * 3, col[(y >= H / 2) * 2 + (x >= W / 2)], 3);
+    texres__pixels in = {.width = W, .height = H, .channels = 3, .bytes_per_channel = 1, .data = px};
+    uint8_t *jpg = NULL;
+    size_t jn = 0;
+    REQUIRE(texres__image_encode_jpeg(ctx, &in, 95, true, "q.jpg", &jpg, &jn) == TEXRES_OK);
+    /* which stored corner (0 TL, 1 TR, 2 BL, 3 BR) shows at TL, TR, BL, BR */
+    static const int shown[9][4] = {{0}, {0, 1, 2, 3}, {1, 0, 3, 2}, {3, 2, 1, 0}, {2, 3, 0, 1},
+                                    {0, 2, 1, 3}, {2, 0, 3, 1}, {3, 1, 2, 0}, {1, 3, 0, 2}};
+    for (int o = 0; o <= 8; o++) { /* 0: a malformed segment */
+        bool le = o % 2 == 1;
+        uint8_t app[64];
+        size_t n = 0;
+        const uint8_t hdr[4] = {0xff, 0xe1, 0, 0};
+        memcpy(app, hdr, 4), n = 4;
+        memcpy(app + n, "Exif\0\0", 6), n += 6;
+        memcpy(app + n, le ? "II\x2a\0\x08\0\0\0" : "MM\0\x2a\0\0\0\x08", 8), n += 8;
+        if (o == 0) /* IFD0's offset past the segment */
+            app[n - (le ? 4 : 1)] = 0x70;
+        uint8_t ifd[18] = {0};
+        ifd[le ? 0 : 1] = 1;                                     /* one entry */
+        ifd[2] = le ? 0x12 : 0x01, ifd[3] = le ? 0x01 : 0x12;   /* tag 0x0112 */
+        ifd[le ? 4 : 5] = 3;                                     /* SHORT */
+        ifd[le ? 6 : 9] = 1;                                     /* count 1 */
+        ifd[le ? 10 : 11] = (uint8_t)(o ? o : 6);
+        memcpy(app + n, ifd, sizeof ifd), n += sizeof ifd;
+        app[2] = (uint8_t)((n - 2) >> 8), app[3] = (uint8_t)(n - 2);
+        size_t fn = jn + n;
+        uint8_t *f = malloc(fn);
+        memcpy(f, jpg, 2);
+        memcpy(f + 2, app, n);
+        memcpy(f + 2 + n, jpg + 2, jn - 2);
+        int eo = o ? o : 1;
+        texres__image_info info;
+        REQUIRE(texres__image_probe(ctx, f, fn, "o.jpg", &info) == TEXRES_OK);
+        CHECK_EQ_INT(info.orientation, eo);
+        int sw = eo >= 5 ? H : W, shh = eo >= 5 ? W : H;
+        CHECK_EQ_INT(info.width, sw);
+        CHECK_EQ_INT(info.height, shh);
+        texres__pixels out = {0};
+        REQUIRE(texres__image_decode(ctx, f, fn, "o.jpg", &out) == TEXRES_OK);
+        CHECK_EQ_INT(out.width, sw);
+        CHECK_EQ_INT(out.height, shh);
+        const int at[4][2] = {{2, 2}, {sw - 3, 2}, {2, shh - 3}, {sw - 3, shh - 3}};
+        for (int k = 0; k < 4; k++)
+            for (int c = 0; c < 3; c++) {
+                int v = ((uint8_t *)out.data)[((size_t)at[k][1] * sw + at[k][0]) * 3 + c];
+                if (abs(v - col[shown[eo][k]][c]) > 40) {
+                    fprintf(stderr, "orientation %d corner %d channel %d: %d, expected %d\n", o, k, c, v,
+                            col[shown[eo][k]][c]);
+                    test_failures++;
+                }
+            }
+        texres__pixels_free(ctx, &out);
+        free(f);
+    }
+    texres__free(ctx, jpg);
+    texres_context_release(ctx);
+}
+
 /* Random byte flips of each generated header: never a crash, and a
  * consistent answer (ASan and UBSan watch the reads). */
 static void mutations(void)
@@ -582,7 +657,7 @@ static void mutations(void)
     texres_context_release(ctx);
 }
 
-TEST_MAIN(TEST_CASE(shared_png), TEST_CASE(shared_jpeg), TEST_CASE(shared_exr), TEST_CASE(png_layouts),
+TEST_MAIN(TEST_CASE(jpeg_exif_orientation), TEST_CASE(shared_png), TEST_CASE(shared_jpeg), TEST_CASE(shared_exr), TEST_CASE(png_layouts),
           TEST_CASE(png_hostile), TEST_CASE(jpeg_generated), TEST_CASE(jpeg_hostile), TEST_CASE(webp_headers),
           TEST_CASE(exr_headers), TEST_CASE(ktx2_headers), TEST_CASE(unknown_format), TEST_CASE(probe_file_errors),
           TEST_CASE(probe_file_large_exif), TEST_CASE(mutations))

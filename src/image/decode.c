@@ -444,8 +444,41 @@ static int jpeg_read(jpeg_job *j, const uint8_t *data, size_t size)
     return 0;
 }
 
+/* The stored pixels turned upright by EXIF orientation o (2-8): pixel
+ * (x, y) of the picture as shown comes from stored (sx, sy). */
+static texres_result orient(texres_context *ctx, texres__pixels *px, int o, const char *name)
+{
+    int W = px->width, H = px->height, c = px->channels;
+    texres__pixels up = *px;
+    if (o >= 5)
+        up.width = H, up.height = W;
+    up.data = NULL;
+    texres_result r = texres__pixels_alloc(ctx, &up, name);
+    if (r != TEXRES_OK)
+        return r;
+    const uint8_t *s = px->data;
+    uint8_t *d = up.data;
+    for (int y = 0; y < up.height; y++)
+        for (int x = 0; x < up.width; x++) {
+            int sx, sy;
+            switch (o) {
+            case 2: sx = W - 1 - x, sy = y; break;
+            case 3: sx = W - 1 - x, sy = H - 1 - y; break;
+            case 4: sx = x, sy = H - 1 - y; break;
+            case 5: sx = y, sy = x; break;
+            case 6: sx = y, sy = H - 1 - x; break;
+            case 7: sx = W - 1 - y, sy = H - 1 - x; break;
+            default: sx = W - 1 - y, sy = x; break; /* 8 */
+            }
+            memcpy(d + ((size_t)y * up.width + x) * c, s + ((size_t)sy * W + sx) * c, (size_t)c);
+        }
+    texres__free(ctx, px->data);
+    *px = up;
+    return TEXRES_OK;
+}
+
 static texres_result decode_jpeg(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
-                                 texres__pixels *out)
+                                 int orientation, texres__pixels *out)
 {
     if (size > (size_t)0xffffffffu)
         return texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: JPEG of %zu bytes is too large", name, size);
@@ -467,6 +500,8 @@ static texres_result decode_jpeg(texres_context *ctx, const uint8_t *data, size_
             r = texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: %s", name, j->message);
         else
             r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: bad JPEG: %s", name, j->message);
+    } else if (orientation > 1 && orientation <= 8 && (r = orient(ctx, &j->px, orientation, name)) != TEXRES_OK) {
+        /* the message is set */
     } else {
         *out = j->px;
         j->px.data = NULL;
@@ -981,7 +1016,7 @@ texres_result texres__image_decode(texres_context *ctx, const uint8_t *data, siz
     case TEXRES__IMAGE_PNG:
         return decode_png(ctx, data, size, name, out);
     case TEXRES__IMAGE_JPEG:
-        return decode_jpeg(ctx, data, size, name, out);
+        return decode_jpeg(ctx, data, size, name, info.orientation, out);
     case TEXRES__IMAGE_WEBP:
         return texres__webp_decode(ctx, data, size, name, out);
     case TEXRES__IMAGE_EXR:

@@ -28,7 +28,9 @@ void texres__pixels_free(texres_context *ctx, texres__pixels *px);
 
 /* Decodes an encoded PNG, JPEG, WebP or EXR image held in memory. PNG: palette and tRNS
  * expanded to RGB(A), gray below 8 bits expanded to 8, 16-bit kept as 16-bit.
- * JPEG: gray stays 1 channel, YCbCr becomes RGB; CMYK is unsupported.
+ * JPEG: gray stays 1 channel, YCbCr becomes RGB; CMYK is unsupported; the
+ * pixels are turned upright by the EXIF orientation (APP1, 1-8), so the
+ * size is the probe's (swapped for orientations 5-8).
  * Colour values are returned as stored (sRGB-encoded or data), with no
  * gamma or ICC conversion. On failure *out is untouched and the context's
  * error reads "<name>: <why>": TEXRES_ERROR_INVALID_DATA for a malformed

@@ -51,7 +51,42 @@ static texres_result finish(probe_state *ps, texres__image_format format, uint64
     out->height = (int)h;
     out->channels = channels;
     out->bytes_per_channel = bpc;
+    out->orientation = 1;
     return TEXRES_OK;
+}
+
+int texres__exif_orientation(const uint8_t *seg, size_t n)
+{
+    /* "Exif\0\0", then a TIFF header: byte order, 42, IFD0's offset; IFD0's
+     * entries are 12 bytes: tag, type, count, value (a SHORT in its first
+     * two bytes). Everything is bounds-checked against the segment. */
+    if (n < 6 + 8 || memcmp(seg, "Exif\0\0", 6) != 0)
+        return 1;
+    const uint8_t *t = seg + 6;
+    size_t tn = n - 6;
+    bool le = t[0] == 'I' && t[1] == 'I';
+    if (!le && !(t[0] == 'M' && t[1] == 'M'))
+        return 1;
+#define EX16(p) (le ? rd_le16(p) : rd_be16(p))
+#define EX32(p) (le ? (rd_le16(p) | rd_le16((p) + 2) << 16) : rd_be32(p))
+    if (EX16(t + 2) != 42)
+        return 1;
+    uint32_t ifd = EX32(t + 4);
+    if (ifd > tn || tn - ifd < 2)
+        return 1;
+    uint32_t count = EX16(t + ifd);
+    for (uint32_t i = 0; i < count; i++) {
+        size_t e = (size_t)ifd + 2 + (size_t)i * 12;
+        if (e + 12 > tn)
+            return 1;
+        if (EX16(t + e) == 0x0112) {
+            uint32_t v = EX16(t + e + 8);
+            return EX16(t + e + 2) == 3 && EX32(t + e + 4) == 1 && v >= 1 && v <= 8 ? (int)v : 1;
+        }
+    }
+#undef EX16
+#undef EX32
+    return 1;
 }
 
 /* ------------------------------------------------------------------ PNG */
@@ -128,6 +163,8 @@ static texres_result probe_jpeg(probe_state *ps, texres__image_info *out)
     const uint8_t *d = ps->d;
     size_t size = ps->size;
     size_t p = 2; /* after SOI */
+    int orientation = 1; /* the first APP1 Exif segment's */
+    bool exif_seen = false;
     for (;;) {
         if (p >= size)
             return truncated(ps, "JPEG", p + 1);
@@ -166,7 +203,22 @@ static texres_result probe_jpeg(probe_state *ps, texres__image_info *out)
                 return texres__error(ps->ctx, TEXRES_ERROR_UNSUPPORTED, "%s: JPEG with %d components", ps->name, nc);
             if (precision != 8 && precision != 12 && precision != 16)
                 return texres__error(ps->ctx, TEXRES_ERROR_INVALID_DATA, "%s: JPEG precision %d", ps->name, precision);
-            return finish(ps, TEXRES__IMAGE_JPEG, w, h, nc, precision == 8 ? 1 : 2, out);
+            /* the size as shown: orientations 5-8 turn the picture a quarter */
+            bool turn = orientation >= 5;
+            texres_result r = finish(ps, TEXRES__IMAGE_JPEG, turn ? h : w, turn ? w : h, nc, precision == 8 ? 1 : 2, out);
+            if (r == TEXRES_OK)
+                out->orientation = orientation;
+            return r;
+        }
+        if (m == 0xe1 && !exif_seen) { /* a file probe reads on until the whole segment is in */
+            if (p + 8 > size)
+                return truncated(ps, "JPEG", p + 8);
+            if (len >= 8 && memcmp(d + p + 2, "Exif\0\0", 6) == 0) {
+                if (p + len > size)
+                    return truncated(ps, "JPEG", p + len);
+                exif_seen = true;
+                orientation = texres__exif_orientation(d + p + 2, len - 2);
+            }
         }
         p += len;
     }

@@ -19,7 +19,14 @@ typedef struct texres__image_info {
     int width, height;
     int channels;          /* as stored: 1..4 */
     int bytes_per_channel; /* 1 (8-bit), 2 (16-bit or half), 4 (float) */
+    /* JPEG: the EXIF orientation (1-8, 1 without one); width and height are
+     * the picture as shown, after it (swapped for 5-8). Else 1. */
+    int orientation;
 } texres__image_info;
+
+/* The orientation in an APP1 segment's payload (from "Exif\0\0"): 1-8, or
+ * 1 when there is none or the segment is malformed. Reads only seg[0..n). */
+int texres__exif_orientation(const uint8_t *seg, size_t n);
 
 /* Reads the header of an encoded image held in memory. name is used in
  * error messages ("<name>: <what>"). Fails with TEXRES_ERROR_INVALID_DATA on
