@@ -1056,6 +1056,9 @@ static void scene_save_validates(void)
     REQUIRE(texres_scene_add_instance(sc, mi, xf, NULL) == TEXRES_OK);
     texres_camera_desc cd = {.name = "cam", .position = {1, 2, 8}, .target = {1, 2, 0}, .yfov = 0.8f};
     REQUIRE(texres_scene_add_camera(sc, &cd, NULL) == TEXRES_OK);
+    texres_camera_desc co = {.name = "ortho", .position = {0, 9, 0}, .target = {0, 0, 0}, .up = {0, 0, -1},
+                             .xmag = 3, .ymag = 2};
+    REQUIRE(texres_scene_add_camera(sc, &co, NULL) == TEXRES_OK);
     const char *files[2] = {"s.gltf", "s.glb"};
     for (int f = 0; f < 2; f++) {
         snprintf(p, sizeof p, "%s/%s", dir, files[f]);
@@ -1068,13 +1071,16 @@ static void scene_save_validates(void)
         texres_scene_get_stats(back, &b);
         CHECK_EQ_INT(b.meshes, 1);
         CHECK_EQ_INT(b.textures, 2);
-        CHECK_EQ_INT(b.cameras, 1);
+        CHECK_EQ_INT(b.cameras, 2);
         CHECK(a.triangles == b.triangles);
         for (int k = 0; k < 3; k++)
             CHECK(fabsf(a.bounds_min[k] - b.bounds_min[k]) < 1e-6f && fabsf(a.bounds_max[k] - b.bounds_max[k]) < 1e-6f);
         texres_camera_desc cb;
         REQUIRE(texres_scene_get_camera(back, 0, &cb) == TEXRES_OK);
-        CHECK(fabsf(cb.position[2] - 8) < 1e-5f && fabsf(cb.yfov - 0.8f) < 1e-6f);
+        CHECK(fabsf(cb.position[2] - 8) < 1e-5f && fabsf(cb.yfov - 0.8f) < 1e-6f && cb.ymag == 0);
+        REQUIRE(texres_scene_get_camera(back, 1, &cb) == TEXRES_OK); /* orthographic, looking down -Y */
+        CHECK(cb.xmag == 3 && cb.ymag == 2 && fabsf(cb.position[1] - 9) < 1e-5f && cb.target[1] < cb.position[1]);
+        CHECK(fabsf(cb.up[2] + 1) < 1e-5f);
         texres_texture_desc tb;
         REQUIRE(texres_scene_get_texture(back, 1, &tb) == TEXRES_OK);
         CHECK(tb.source == TEXRES_SOURCE_PROCEDURAL && tb.generator && !strcmp(tb.generator, "noise"));
