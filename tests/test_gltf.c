@@ -743,8 +743,8 @@ static void interleaved_stride(void)
     dir_close();
 }
 
-/* Primitives sharing one vertex accessor keep only the vertices they use;
- * a Draco primitive without a fallback is skipped with a warning. */
+/* Primitives sharing one vertex accessor keep only the vertices they use.
+ * (Draco primitives: meshcomp::, whose data is real Draco.) */
 static void shared_vertices(void)
 {
     dir_open();
@@ -753,18 +753,15 @@ static void shared_vertices(void)
     const uint16_t ia[3] = {0, 1, 2}, ib[3] = {2, 3, 0};
     gb_data(b, ia, sizeof ia, 5123, 3, "SCALAR", false);
     gb_data(b, ib, sizeof ib, 5123, 3, "SCALAR", false);
-    strcat(b->accs, ",{\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"}");
     char *j = gb_json(b, NULL,
                       "\"nodes\":[{\"mesh\":0}],\"meshes\":[{\"name\":\"m\",\"primitives\":["
                       "{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1},\"indices\":3},"
-                      "{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1},\"indices\":4},"
-                      "{\"attributes\":{\"POSITION\":5},\"extensions\":{\"KHR_draco_mesh_compression\":"
-                      "{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}}}]}]");
+                      "{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1},\"indices\":4}]}]");
     write_text("sv.gltf", j);
     texres_context *ctx = make_ctx_logged();
     texres_scene *s = load_ok(ctx, in_dir("sv.gltf"), NULL);
     REQUIRE(s != NULL && s->mesh_count == 2);
-    CHECK_EQ_INT(g_warnings, 1);
+    CHECK_EQ_INT(g_warnings, 0);
     CHECK_EQ_INT(s->instance_count, 2);
     const texres__mesh *m0 = &s->meshes[0], *m1 = &s->meshes[1];
     CHECK_EQ_INT(m0->vertex_count, 3);
@@ -1279,7 +1276,7 @@ static void bad_json_text(void)
     EXPECT_FAIL_JSON("{\"scenes\":[]}", TEXRES_ERROR_INVALID_DATA);                  /* no asset */
     EXPECT_FAIL_JSON("{\"asset\":{\"version\":\"1.0\"}}", TEXRES_ERROR_UNSUPPORTED); /* glTF 1 */
     EXPECT_FAIL_JSON("{\"asset\":{\"version\":2}}", TEXRES_ERROR_INVALID_DATA);
-    EXPECT_FAIL_JSON("{\"asset\":{\"version\":\"2.0\"},\"extensionsRequired\":[\"KHR_draco_mesh_compression\"]}",
+    EXPECT_FAIL_JSON("{\"asset\":{\"version\":\"2.0\"},\"extensionsRequired\":[\"FAKE_mesh_teleportation\"]}",
                      TEXRES_ERROR_UNSUPPORTED);
     EXPECT_FAIL_JSON("{\"asset\":{\"version\":\"2.0\"},\"extensionsRequired\":[7]}", TEXRES_ERROR_INVALID_DATA);
     EXPECT_FAIL(in_dir("does-not-exist.gltf"), TEXRES_ERROR_IO);
