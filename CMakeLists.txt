@@ -25,6 +25,8 @@ find_package(JPEG REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 find_library(TEXRES_OPENEXR NAMES OpenEXR-3_1 OpenEXR REQUIRED)
 find_path(TEXRES_OPENEXR_INCLUDE OpenEXR/ImfCRgbaFile.h REQUIRED)
+# EXT_texture_webp images (src/image/webp.c)
+pkg_check_modules(WEBP REQUIRED IMPORTED_TARGET libwebp)
 
 set(TEXRES_WARNINGS -Wall -Wextra -Wshadow -Wno-missing-field-initializers)
 if(TEXRES_WERROR)
@@ -52,7 +54,7 @@ target_include_directories(texres PUBLIC include PRIVATE src)
 target_compile_options(texres PRIVATE ${TEXRES_WARNINGS})
 target_include_directories(texres PRIVATE ${TEXRES_OPENEXR_INCLUDE})
 target_link_libraries(texres PRIVATE embree PkgConfig::CJSON PkgConfig::ASSIMP PNG::PNG ZLIB::ZLIB JPEG::JPEG
-  ${TEXRES_OPENEXR} PkgConfig::STB
+  ${TEXRES_OPENEXR} PkgConfig::STB PkgConfig::WEBP
   PUBLIC Threads::Threads m)
 
 # The raster pre-pass (src/prepass/raster.c): OpenGL 3.3 through headless
@@ -75,6 +77,29 @@ if(NOT TEXRES_RASTER STREQUAL "OFF")
   endif()
 endif()
 message(STATUS "texres: raster pre-pass ${TEXRES_HAVE_RASTER} (TEXRES_RASTER=${TEXRES_RASTER})")
+
+# Compressed meshes (src/scene/draco_shim.cc, src/scene/meshopt.c), each on
+# when its Debian package is found: KHR_draco_mesh_compression through
+# libdraco (C++, behind a C interface), EXT_meshopt_compression through
+# libmeshoptimizer. Without them such files read as before (fallback data,
+# or "required extension ... is not supported").
+pkg_check_modules(DRACO QUIET IMPORTED_TARGET draco)
+option(TEXRES_DRACO "Read KHR_draco_mesh_compression (libdraco-dev)" ${DRACO_FOUND})
+if(TEXRES_DRACO)
+  enable_language(CXX)
+  set(CMAKE_CXX_STANDARD 17)
+  pkg_check_modules(DRACO REQUIRED IMPORTED_TARGET draco)
+  target_sources(texres PRIVATE src/scene/draco_shim.cc)
+  target_compile_definitions(texres PRIVATE TEXRES_HAVE_DRACO=1)
+  target_link_libraries(texres PRIVATE PkgConfig::DRACO)
+endif()
+find_package(meshoptimizer QUIET)
+option(TEXRES_MESHOPT "Read EXT_meshopt_compression (libmeshoptimizer-dev)" ${meshoptimizer_FOUND})
+if(TEXRES_MESHOPT)
+  find_package(meshoptimizer REQUIRED)
+  target_compile_definitions(texres PRIVATE TEXRES_HAVE_MESHOPT=1)
+  target_link_libraries(texres PRIVATE meshoptimizer::meshoptimizer)
+endif()
 
 file(GLOB TEXRES_CLI_SOURCES CONFIGURE_DEPENDS tools/texres/*.c)
 add_executable(texres_cli ${TEXRES_CLI_SOURCES})

@@ -230,13 +230,19 @@ typedef struct texres_mesh_desc {
     int material;                 /* material id, or -1 for the default material */
 } texres_mesh_desc;
 
-/* A pinhole camera looking from position at target. */
+/* A camera looking from position at target: a pinhole (yfov), or, with
+ * ymag > 0, orthographic (parallel rays from the plane through position
+ * facing target, as glTF's orthographic camera). */
 typedef struct texres_camera_desc {
     const char *name;
     float position[3];
     float target[3];              /* looked-at point */
     float up[3];                  /* all 0: 0,1,0 */
     float yfov;                   /* radians; 0: 0.6911 (39.6 degrees, glTF exporters' default) */
+    /* Orthographic: half the view's height (ymag) and width (xmag) in world
+     * units, as glTF's xmag/ymag. ymag 0: a pinhole camera. xmag 0 with
+     * ymag > 0: ymag times the render's aspect (square pixels). */
+    float xmag, ymag;
 } texres_camera_desc;
 
 typedef struct texres_scene_stats {
@@ -534,6 +540,7 @@ typedef struct texres_estimate_stats {
      * view in radians. */
     int view_camera;
     float view_eye[3], view_forward[3], view_yfov;
+    float view_xmag, view_ymag;   /* orthographic: the half-extents used; 0 for a pinhole */
     uint64_t bytes_original, bytes_chosen;
     texres_estimate_options options;  /* with every default resolved */
 } texres_estimate_stats;
@@ -721,6 +728,7 @@ typedef struct texres_bake_options {
     /* Non-zero: images embedded in the scene (data URIs) are written as
      * files beside it instead of embedded again. */
     int external_images;
+    int webp_quality;             /* lossy WebP sources, 1..100; 0: 90 (lossless ones stay lossless) */
 } texres_bake_options;
 
 typedef struct texres_bake_stats {
@@ -751,11 +759,12 @@ typedef struct texres_bake_stats {
  *    light with premultiplied alpha; data maps as stored; normal maps as
  *    renormalized vectors) with Lanczos3 (or Kaiser-sinc), and re-encoded in
  *    their format (PNG -> PNG at their bit depth, JPEG -> JPEG at
- *    jpeg_quality); an image whose chosen size is its original is copied
+ *    jpeg_quality, WebP -> WebP lossless or lossy as it was, lossy at
+ *    webp_quality); an image whose chosen size is its original is copied
  *    byte for byte; procedural textures are synthesized at their size.
  *  - output file names are the images' own base names (a suffix only on a
  *    collision), so whatever the URIs say every file lands inside out_dir.
- *  - an image texres cannot decode (KTX2, WebP) is kept at its size, and
+ *  - an image texres cannot decode (KTX2) is kept at its size, and
  *    est's result for it says so (chosen = original): report.json and the
  *    results never state a size that was not written.
  *  - out_dir must not exist or be empty (force: replaced). Everything is
