@@ -913,6 +913,11 @@ static texres_result rs_run(void *state, const texres__view_setup *view, const t
 {
     rs_state *st = state;
     texres_context *ctx = st->scene->ctx;
+    /* the clip matrix below is a pinhole's; parallel rays would need their own */
+    if (view->ymag > 0)
+        return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED,
+                             "raster: orthographic cameras are not supported by the raster pre-pass "
+                             "(use --method raytrace)");
     if (!eglMakeCurrent(st->dpy, st->surface, st->surface, st->glctx))
         return texres__error(ctx, TEXRES_ERROR_BACKEND, "raster: eglMakeCurrent failed");
     snprintf(stats->device, sizeof stats->device, "%s", st->device);
