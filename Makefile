@@ -9,7 +9,7 @@ JOBS       ?= $(shell nproc)
 MAKEFLAGS  += --no-print-directory
 SHARED     ?= $(abspath ../shared)
 
-.PHONY: all deps build asan test test-normal test-asan fuzz demo bench clean format
+.PHONY: all deps build asan test test-normal test-asan fuzz demo bench clean format matrix
 
 all: build
 
@@ -18,11 +18,11 @@ deps:
 	@[ -f build-tools/node_modules/gltf-validator/package.json ] || npm install --prefix build-tools --no-audit --no-fund --silent gltf-validator
 
 build: deps
-	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTEXRES_WERROR=ON >/dev/null
 	@cmake --build $(BUILD) -j $(JOBS)
 
 asan: deps
-	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DTEXRES_SANITIZE=ON >/dev/null
+	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DTEXRES_SANITIZE=ON -DTEXRES_WERROR=ON >/dev/null
 	@cmake --build $(ASAN_BUILD) -j $(JOBS)
 
 test-normal: build
@@ -54,6 +54,12 @@ demo: build
 bench: build
 	@$(BUILD)/bench/prepass_bench $(SHARED) $(BUILD)/texres
 	@$(BUILD)/bench/bake_bench $(SHARED)
+
+# Every CMake build type with gcc and with clang, -Werror, and the builds
+# without the optional dependencies (scripts/build-matrix.sh); slow.
+matrix: deps
+	@sh scripts/install-deps.sh --fuzz
+	@sh scripts/build-matrix.sh build-matrix
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD)

@@ -23,7 +23,9 @@
 #include <time.h>
 #include <unistd.h>
 
+#if defined(__GNUC__) && !defined(__clang__) /* clang has no such warning */
 #pragma GCC diagnostic ignored "-Wformat-truncation"
+#endif
 
 static int sh(const char *cmd) { return system(cmd); }
 

@@ -5,6 +5,9 @@
 #    corpus through every target;
 #  - fuzz_<t>: with libFuzzer (clang, -DTEXRES_FUZZ=ON; `make fuzz`).
 set(TEXRES_FUZZ_TARGETS gltf glb obj datauri image envmap bake)
+if(NOT TEXRES_WITH_ASSIMP)
+  list(REMOVE_ITEM TEXRES_FUZZ_TARGETS obj)
+endif()
 set(TEXRES_FUZZ_SRC_gltf fuzz_gltf.c)
 set(TEXRES_FUZZ_SRC_glb fuzz_gltf.c)
 set(TEXRES_FUZZ_DEF_glb FUZZ_GLB)

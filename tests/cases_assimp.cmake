@@ -1,1 +1,3 @@
+if(TEXRES_WITH_ASSIMP)
 texres_test(assimp obj_damaged_helmet obj_stained_glass_lamp missing_file garbage_file missing_texture gltf_nodes_camera_embedded limits demo_scene_via_assimp)
+endif()

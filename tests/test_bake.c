@@ -22,7 +22,9 @@
 
 /* Paths here live in fixed buffers far larger than the temporary folder
  * names they hold; GCC cannot see that. */
+#if defined(__GNUC__) && !defined(__clang__) /* clang has no such warning */
 #pragma GCC diagnostic ignored "-Wformat-truncation"
+#endif
 
 static char tmpdir[256];
 

@@ -26,6 +26,19 @@ extern "C" {
 #define TEXRES_VERSION_MINOR 1
 #define TEXRES_VERSION_PATCH 0
 
+/* Every public function is TEXRES_API: exported from the shared library,
+ * where everything else is hidden. */
+#if defined(__GNUC__) || defined(__clang__)
+#define TEXRES_API __attribute__((visibility("default")))
+#else
+#define TEXRES_API
+#endif
+
+/* The version of the library the program runs with, "MAJOR.MINOR.PATCH"
+ * (the macros above give the one it was compiled against). Static; never
+ * NULL; thread-safe. */
+TEXRES_API const char *texres_version(void);
+
 /* ------------------------------------------------------------------ results */
 
 typedef enum texres_result {
@@ -41,7 +54,7 @@ typedef enum texres_result {
 } texres_result;
 
 /* Static name of a result code ("ok", "invalid data", ...). Never NULL. */
-const char *texres_result_string(texres_result r);
+TEXRES_API const char *texres_result_string(texres_result r);
 
 /* ------------------------------------------------------------------ context */
 
@@ -95,13 +108,13 @@ typedef struct texres_context_options {
 } texres_context_options;
 
 /* opts may be NULL (all defaults). */
-texres_result texres_context_create(const texres_context_options *opts, texres_context **out_ctx);
+TEXRES_API texres_result texres_context_create(const texres_context_options *opts, texres_context **out_ctx);
 /* NULL does nothing. Every object made from the context must be released first. */
-void texres_context_release(texres_context *ctx);
+TEXRES_API void texres_context_release(texres_context *ctx);
 /* The last error message for this context; "" when none. Valid until the next call. */
-const char *texres_context_error(const texres_context *ctx);
+TEXRES_API const char *texres_context_error(const texres_context *ctx);
 /* Resolved worker thread count. */
-int texres_context_threads(const texres_context *ctx);
+TEXRES_API int texres_context_threads(const texres_context *ctx);
 
 /* ------------------------------------------------------------------ scene */
 
@@ -135,9 +148,9 @@ typedef enum texres_kind {
 } texres_kind;
 
 /* glTF-style name of a kind ("baseColor", "normal", ...); NULL when out of range. */
-const char *texres_kind_name(texres_kind kind);
+TEXRES_API const char *texres_kind_name(texres_kind kind);
 /* Inverse of texres_kind_name; returns -1 for an unknown name. */
-int texres_kind_from_name(const char *name);
+TEXRES_API int texres_kind_from_name(const char *name);
 
 typedef enum texres_texture_source {
     TEXRES_SOURCE_IMAGE = 0,      /* pixels come from an image file or memory */
@@ -249,26 +262,26 @@ typedef struct texres_load_options {
     int scene;                    /* 1 + glTF scene index; 0: the file's default scene */
 } texres_load_options;
 
-texres_result texres_scene_create(texres_context *ctx, texres_scene **out_scene);
+TEXRES_API texres_result texres_scene_create(texres_context *ctx, texres_scene **out_scene);
 /* Reads .gltf/.glb with texres's own reader, other formats (OBJ, FBX, ...)
  * through assimp. Image sizes come from the file headers; pixels are not
  * decoded. opts may be NULL. Errors name the file. */
-texres_result texres_scene_load(texres_context *ctx, const char *path, const texres_load_options *opts,
+TEXRES_API texres_result texres_scene_load(texres_context *ctx, const char *path, const texres_load_options *opts,
                                 texres_scene **out_scene);
-void texres_scene_release(texres_scene *scene);
+TEXRES_API void texres_scene_release(texres_scene *scene);
 
-texres_result texres_scene_add_texture(texres_scene *scene, const texres_texture_desc *desc, int *out_id);
-texres_result texres_scene_add_material(texres_scene *scene, const texres_material_desc *desc, int *out_id);
-texres_result texres_scene_add_mesh(texres_scene *scene, const texres_mesh_desc *desc, int *out_id);
+TEXRES_API texres_result texres_scene_add_texture(texres_scene *scene, const texres_texture_desc *desc, int *out_id);
+TEXRES_API texres_result texres_scene_add_material(texres_scene *scene, const texres_material_desc *desc, int *out_id);
+TEXRES_API texres_result texres_scene_add_mesh(texres_scene *scene, const texres_mesh_desc *desc, int *out_id);
 /* Places a mesh in the world. transform: column-major 4x4, NULL for identity.
  * TEXRES_ERROR_INVALID_DATA (and *out_id -1) for a transform that is not
  * finite, singular, shrinks a direction below 1e-6 or places the mesh beyond
  * 1e10 from the origin (docs/hardening.md); loaders skip such nodes with a
  * warning instead. */
-texres_result texres_scene_add_instance(texres_scene *scene, int mesh, const float transform[16], int *out_id);
+TEXRES_API texres_result texres_scene_add_instance(texres_scene *scene, int mesh, const float transform[16], int *out_id);
 /* TEXRES_ERROR_INVALID_DATA for a position or target that is not finite or
  * beyond 1e10, or a target within float rounding of the position. */
-texres_result texres_scene_add_camera(texres_scene *scene, const texres_camera_desc *desc, int *out_id);
+TEXRES_API texres_result texres_scene_add_camera(texres_scene *scene, const texres_camera_desc *desc, int *out_id);
 
 /* A KHR_lights_punctual light, in world space. Only the renderer reads lights. */
 typedef enum texres_light_type {
@@ -287,16 +300,16 @@ typedef struct texres_light_desc {
     float inner_cone, outer_cone; /* spot, radians; outer 0: pi/4 */
 } texres_light_desc;
 
-texres_result texres_scene_add_light(texres_scene *scene, const texres_light_desc *desc, int *out_id);
+TEXRES_API texres_result texres_scene_add_light(texres_scene *scene, const texres_light_desc *desc, int *out_id);
 
-void texres_scene_get_stats(const texres_scene *scene, texres_scene_stats *out_stats);
+TEXRES_API void texres_scene_get_stats(const texres_scene *scene, texres_scene_stats *out_stats);
 /* Read back what was added or loaded. Pointers stay valid while the scene lives. */
-texres_result texres_scene_get_texture(const texres_scene *scene, int id, texres_texture_desc *out_desc);
-texres_result texres_scene_get_camera(const texres_scene *scene, int id, texres_camera_desc *out_desc);
+TEXRES_API texres_result texres_scene_get_texture(const texres_scene *scene, int id, texres_texture_desc *out_desc);
+TEXRES_API texres_result texres_scene_get_camera(const texres_scene *scene, int id, texres_camera_desc *out_desc);
 /* The mesh and column-major transform of instance id. */
-texres_result texres_scene_get_instance(const texres_scene *scene, int id, int *out_mesh, float out_transform[16]);
+TEXRES_API texres_result texres_scene_get_instance(const texres_scene *scene, int id, int *out_mesh, float out_transform[16]);
 /* Path the scene was loaded from; NULL for a scene built through the API. */
-const char *texres_scene_path(const texres_scene *scene);
+TEXRES_API const char *texres_scene_path(const texres_scene *scene);
 
 /* ------------------------------------------------------------------ scene save */
 
@@ -320,7 +333,7 @@ typedef struct texres_scene_save_options {
  * reference size (its preview uri, or a 1x1 PNG in the buffer), so loading
  * the file makes it again. Files are written through a temporary name and
  * renamed. opts may be NULL. TEXRES_ERROR_IO, _OUT_OF_MEMORY, _LIMIT. */
-texres_result texres_scene_save(texres_scene *scene, const char *path, const texres_scene_save_options *opts);
+TEXRES_API texres_result texres_scene_save(texres_scene *scene, const char *path, const texres_scene_save_options *opts);
 
 /* ------------------------------------------------------------------ estimate */
 
@@ -374,7 +387,7 @@ typedef enum texres_size_mode {
 
 /* "geometric", "target", "budget", "cap" (the CLI's --mode names; the
  * default resolves to "target"); "" for an unknown value. */
-const char *texres_size_mode_name(texres_size_mode mode);
+TEXRES_API const char *texres_size_mode_name(texres_size_mode mode);
 
 /* How the renderer that will use the textures reconstructs them: it
  * decides how much detail finer than a pixel still shows. */
@@ -453,10 +466,10 @@ typedef struct texres_estimate_options {
 #define TEXRES_SPECULAR_OFF (-1)
 
 /* Default bias for a kind: +1 for normal maps (clearcoat normal too), 0 otherwise. */
-float texres_estimate_default_bias(texres_kind kind);
+TEXRES_API float texres_estimate_default_bias(texres_kind kind);
 /* The measured sensitivity of a kind (docs/estimate.md): how much a unit of
  * MSE in the map moves the MSE of the shaded pixel. */
-float texres_estimate_default_sensitivity(texres_kind kind);
+TEXRES_API float texres_estimate_default_sensitivity(texres_kind kind);
 
 typedef struct texres_estimate texres_estimate;
 
@@ -516,13 +529,13 @@ typedef struct texres_estimate_stats {
 /* Runs the pre-pass for each view and reduces the samples to a size per
  * texture. The result holds copies of what it needs from the scene except
  * the scene itself, which must outlive it. opts may be NULL. */
-texres_result texres_estimate_run(texres_scene *scene, const texres_view *views, int view_count,
+TEXRES_API texres_result texres_estimate_run(texres_scene *scene, const texres_view *views, int view_count,
                                   const texres_estimate_options *opts, texres_estimate **out_est);
-void texres_estimate_release(texres_estimate *est);
+TEXRES_API void texres_estimate_release(texres_estimate *est);
 
-int texres_estimate_texture_count(const texres_estimate *est);
-texres_result texres_estimate_get(const texres_estimate *est, int texture_id, texres_texture_result *out_result);
-void texres_estimate_get_stats(const texres_estimate *est, texres_estimate_stats *out_stats);
+TEXRES_API int texres_estimate_texture_count(const texres_estimate *est);
+TEXRES_API texres_result texres_estimate_get(const texres_estimate *est, int texture_id, texres_texture_result *out_result);
+TEXRES_API void texres_estimate_get_stats(const texres_estimate *est, texres_estimate_stats *out_stats);
 
 /* Per pre-pass pixel, the mip level the pixel could use relative to the
  * chosen size of the most demanding texture it shows: 0 = the chosen size is
@@ -534,8 +547,8 @@ void texres_estimate_get_stats(const texres_estimate *est, texres_estimate_stats
  * sizes take the next finer level), from the content analysis and the
  * demand the pre-pass saw. TEXRES_ERROR_UNSUPPORTED when the texture was
  * not analyzed (geometric mode, undecodable, unseen). */
-texres_result texres_estimate_predict(const texres_estimate *est, int id, int width, int height, double *out_mse);
-texres_result texres_estimate_get_levels(const texres_estimate *est, float *out_levels, size_t count);
+TEXRES_API texres_result texres_estimate_predict(const texres_estimate *est, int id, int width, int height, double *out_mse);
+TEXRES_API texres_result texres_estimate_get_levels(const texres_estimate *est, float *out_levels, size_t count);
 
 /* Writes the JSON report of DESIGN §4 to path (through a temporary file that
  * is renamed, so a failure leaves nothing). timing: load/total times the
@@ -543,7 +556,7 @@ texres_result texres_estimate_get_levels(const texres_estimate *est, float *out_
 typedef struct texres_report_timing {
     double load_ms, total_ms;
 } texres_report_timing;
-texres_result texres_estimate_save_report(const texres_estimate *est, const char *path,
+TEXRES_API texres_result texres_estimate_save_report(const texres_estimate *est, const char *path,
                                           const texres_report_timing *timing);
 
 /* ------------------------------------------------------------------ synthesis */
@@ -568,9 +581,9 @@ typedef struct texres_generator_info {
 
 /* Number of built-in generators; texres_generator_get(0..count-1) lists them.
  * No context needed; thread-safe. */
-int texres_generator_count(void);
+TEXRES_API int texres_generator_count(void);
 /* TEXRES_ERROR_INVALID_ARGUMENT when index is out of range. */
-texres_result texres_generator_get(int index, texres_generator_info *out_info);
+TEXRES_API texres_result texres_generator_get(int index, texres_generator_info *out_info);
 
 /* Runs built-in generator `name` at width x height: out_pixels holds
  * width*height*channels floats (caller-owned), row-major, top row first,
@@ -580,7 +593,7 @@ texres_result texres_generator_get(int index, texres_generator_info *out_info);
  * result is identical for any thread count. Fails with INVALID_ARGUMENT for
  * an unknown generator, key or bad value, LIMIT for a size over the
  * context's limits, IO/INVALID_DATA for an exemplar that cannot be read. */
-texres_result texres_synth_run(texres_context *ctx, const char *name, const texres_param *params, int param_count,
+TEXRES_API texres_result texres_synth_run(texres_context *ctx, const char *name, const texres_param *params, int param_count,
                                int width, int height, int channels, float *out_pixels);
 
 /* ------------------------------------------------------------------ images */
@@ -592,13 +605,13 @@ typedef struct texres_image {
 } texres_image;
 
 /* Writes an 8-bit PNG through a temporary file and rename. */
-texres_result texres_image_save_png(texres_context *ctx, const char *path, const texres_image *img);
+TEXRES_API texres_result texres_image_save_png(texres_context *ctx, const char *path, const texres_image *img);
 /* Reads a PNG as 8-bit (1..4 channels; 16-bit scaled down). out->pixels is
  * allocated through the context: free with texres_image_free. */
-texres_result texres_image_load_png(texres_context *ctx, const char *path, texres_image *out);
+TEXRES_API texres_result texres_image_load_png(texres_context *ctx, const char *path, texres_image *out);
 /* Frees pixels from texres_image_load_png, texres_render_run or
  * texres_image_compare and zeroes img; NULL or empty does nothing. */
-void texres_image_free(texres_context *ctx, texres_image *img);
+TEXRES_API void texres_image_free(texres_context *ctx, texres_image *img);
 
 /* Differences between two images of the same size, on their RGB channels
  * (gray is taken as R=G=B, alpha ignored), on the 8-bit scale: MSE averaged
@@ -617,7 +630,7 @@ typedef struct texres_compare_result {
 /* out_diff, if not NULL, receives an RGB picture of |a - b| per channel
  * times diff_scale (0: 8), free with texres_image_free. Fails with
  * INVALID_ARGUMENT when the sizes differ. Thread-safe for distinct contexts. */
-texres_result texres_image_compare(texres_context *ctx, const texres_image *a, const texres_image *b, float diff_scale,
+TEXRES_API texres_result texres_image_compare(texres_context *ctx, const texres_image *a, const texres_image *b, float diff_scale,
                                    texres_compare_result *out, texres_image *out_diff);
 
 /* ------------------------------------------------------------------ render */
@@ -666,7 +679,7 @@ typedef struct texres_render_stats {
  * opts may be NULL; out_stats may be NULL. Tiled over the context's
  * threads with per-pixel random numbers, so the result does not depend on
  * the thread count. Reports progress under "render". */
-texres_result texres_render_run(texres_scene *scene, const texres_view *view, const texres_render_options *opts,
+TEXRES_API texres_result texres_render_run(texres_scene *scene, const texres_view *view, const texres_render_options *opts,
                                 texres_image *out_image, texres_render_stats *out_stats);
 
 /* ------------------------------------------------------------------ bake */
@@ -742,7 +755,7 @@ typedef struct texres_bake_stats {
  * TEXRES_ERROR_INVALID_DATA, TEXRES_ERROR_INVALID_ARGUMENT (a non-empty
  * out_dir without force), TEXRES_ERROR_UNSUPPORTED (an image URI that is
  * not a file). */
-texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts, texres_bake_stats *out_stats);
+TEXRES_API texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts, texres_bake_stats *out_stats);
 
 #ifdef __cplusplus
 }

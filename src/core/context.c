@@ -36,6 +36,13 @@ static void default_log(void *user, texres_log_level level, const char *message)
     fprintf(stderr, "texres: %s%s\n", level == TEXRES_LOG_WARNING ? "warning: " : "", message);
 }
 
+#define TEXRES__STR2(x) #x
+#define TEXRES__STR(x) TEXRES__STR2(x)
+const char *texres_version(void)
+{
+    return TEXRES__STR(TEXRES_VERSION_MAJOR) "." TEXRES__STR(TEXRES_VERSION_MINOR) "." TEXRES__STR(TEXRES_VERSION_PATCH);
+}
+
 const char *texres_result_string(texres_result r)
 {
     switch (r) {

@@ -399,7 +399,7 @@ static texres_result parse_buffers(gltf *g)
     char what[64];
     for (int i = 0; i < g->n_buffers; i++) {
         snprintf(what, sizeof what, "buffer %d", i);
-        int64_t len;
+        int64_t len = 0; /* set by j_int on success; initialized for -O3's maybe-uninitialized */
         TEXRES__TRY(j_int(g, g->j_buffers[i], "byteLength", what, true, 0, 1, (int64_t)1 << 53, &len));
         TEXRES__TRY(j_str(g, g->j_buffers[i], "uri", what, false, &g->buffers[i].uri));
         g->buffers[i].byte_length = (uint64_t)len;
@@ -1032,7 +1032,7 @@ static texres_result load_materials(gltf *g)
         snprintf(what, sizeof what, "material %d", mi);
         texres_material_desc md = {0};
         const char *name, *alpha;
-        bool double_sided;
+        bool double_sided = false; /* as len in parse_buffers */
         TEXRES__TRY(j_str(g, j, "name", what, false, &name));
         const char *mname = name ? name : "unnamed";
         md.name = name;
@@ -1061,7 +1061,7 @@ static texres_result load_materials(gltf *g)
         TEXRES__TRY(j_num(g, e, "ior", what, 1.5, 0, 1000, &md.ior));
         TEXRES__TRY(j_obj(g, ext, "KHR_materials_volume", what, &e));
         TEXRES__TRY(j_num(g, e, "thicknessFactor", what, 0, 0, GLTF_BIG, &md.thickness));
-        float emissive_strength;
+        float emissive_strength = 1;
         TEXRES__TRY(j_nums(g, j, "emissiveFactor", what, 3, 0, GLTF_BIG, md.emissive));
         TEXRES__TRY(j_obj(g, ext, "KHR_materials_emissive_strength", what, &e));
         TEXRES__TRY(j_num(g, e, "emissiveStrength", what, 1, 0, GLTF_BIG, &emissive_strength));

@@ -137,7 +137,7 @@ int main(int argc, char **argv)
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help"))
         return usage(stdout), CLI_EXIT_OK;
     if (!strcmp(argv[1], "--version")) {
-        printf("texres %d.%d.%d\n", TEXRES_VERSION_MAJOR, TEXRES_VERSION_MINOR, TEXRES_VERSION_PATCH);
+        printf("texres %s\n", texres_version()); /* the library it runs with */
         return CLI_EXIT_OK;
     }
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
