@@ -4,4 +4,4 @@ texres_test(gltf shared_damaged_helmet shared_flight_helmet shared_glass_broken_
   hierarchy_trs hierarchy_matrix hierarchy_deep texture_transform material_factors texture_sources
   points_lines_skipped sparse_accessor scene_choice cameras bad_json_text bad_glb bad_buffers bad_images bad_nodes
   bad_meshes bad_materials mutations
-  no_triangles json_spans specular_glossiness)
+  no_triangles json_spans specular_glossiness memory_glb memory_resolver)

@@ -1730,6 +1730,180 @@ static void json_spans(void)
     texres_context_release(ctx);
 }
 
+/* ------------------------------------------------------------------ texres_scene_load_memory */
+
+/* The two scenes are the same: counts, bounds, transforms, cameras, every
+ * texture's description, and the estimate of one view (default sizing, so
+ * the memory scene's pixels are decoded too) texture by texture. */
+static void check_same_scene(texres_scene *a, texres_scene *b)
+{
+    texres_scene_stats sa, sb;
+    texres_scene_get_stats(a, &sa);
+    texres_scene_get_stats(b, &sb);
+    CHECK_EQ_INT(sb.meshes, sa.meshes);
+    CHECK_EQ_INT(sb.instances, sa.instances);
+    CHECK_EQ_INT(sb.materials, sa.materials);
+    CHECK_EQ_INT(sb.textures, sa.textures);
+    CHECK_EQ_INT(sb.cameras, sa.cameras);
+    CHECK(sa.textures >= 1 && sa.triangles >= 12); /* the models compared have both */
+    CHECK(sb.triangles == sa.triangles);
+    CHECK(memcmp(sa.bounds_min, sb.bounds_min, sizeof sa.bounds_min) == 0);
+    CHECK(memcmp(sa.bounds_max, sb.bounds_max, sizeof sa.bounds_max) == 0);
+    for (int i = 0; i < sa.instances && i < sb.instances; i++) {
+        int ma, mb;
+        float ta[16], tb[16];
+        REQUIRE(texres_scene_get_instance(a, i, &ma, ta) == TEXRES_OK);
+        REQUIRE(texres_scene_get_instance(b, i, &mb, tb) == TEXRES_OK);
+        CHECK(ma == mb && memcmp(ta, tb, sizeof ta) == 0);
+    }
+    for (int i = 0; i < sa.textures && i < sb.textures; i++) {
+        texres_texture_desc da, db;
+        REQUIRE(texres_scene_get_texture(a, i, &da) == TEXRES_OK);
+        REQUIRE(texres_scene_get_texture(b, i, &db) == TEXRES_OK);
+        CHECK(da.source == db.source && da.width == db.width && da.height == db.height);
+        CHECK(da.channels == db.channels && da.bytes_per_channel == db.bytes_per_channel);
+        CHECK(da.name && db.name && strcmp(da.name, db.name) == 0);
+    }
+    texres_view view = {.width = 320, .height = 240, .kind = TEXRES_VIEW_FRAME};
+    texres_estimate *ea = NULL, *eb = NULL;
+    REQUIRE(texres_estimate_run(a, &view, 1, NULL, &ea) == TEXRES_OK);
+    REQUIRE(texres_estimate_run(b, &view, 1, NULL, &eb) == TEXRES_OK);
+    REQUIRE(texres_estimate_texture_count(ea) == texres_estimate_texture_count(eb));
+    int seen = 0;
+    for (int i = 0; i < texres_estimate_texture_count(ea); i++) {
+        texres_texture_result ra, rb;
+        REQUIRE(texres_estimate_get(ea, i, &ra) == TEXRES_OK);
+        REQUIRE(texres_estimate_get(eb, i, &rb) == TEXRES_OK);
+        CHECK(ra.seen == rb.seen && ra.density[0] == rb.density[0] && ra.density[1] == rb.density[1]);
+        CHECK_EQ_INT(rb.chosen[0], ra.chosen[0]);
+        CHECK_EQ_INT(rb.chosen[1], ra.chosen[1]);
+        seen += ra.seen && ra.chosen[0] > 0;
+    }
+    CHECK(seen >= 1);
+    texres_estimate_release(ea);
+    texres_estimate_release(eb);
+}
+
+static uint8_t *read_all(const char *path, size_t *out_size)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    uint8_t *d = malloc(n > 0 ? (size_t)n : 1);
+    if (d && fread(d, 1, (size_t)n, f) != (size_t)n) {
+        free(d);
+        d = NULL;
+    }
+    fclose(f);
+    *out_size = (size_t)n;
+    return d;
+}
+
+/* A resolver over a folder: reads DIR/uri, counts the calls and releases,
+ * remembers the last URI; fail_on makes that URI fail. */
+typedef struct folder_resolver {
+    const char *dir, *fail_on;
+    int reads, releases;
+    char last[256];
+} folder_resolver;
+
+static texres_result folder_read(void *user, const char *uri, const uint8_t **out, size_t *out_size)
+{
+    folder_resolver *fr = user;
+    fr->reads++;
+    snprintf(fr->last, sizeof fr->last, "%s", uri);
+    if (fr->fail_on && strcmp(uri, fr->fail_on) == 0)
+        return TEXRES_ERROR_IO;
+    char path[1024];
+    snprintf(path, sizeof path, "%s/%s", fr->dir, uri);
+    uint8_t *d = read_all(path, out_size);
+    if (!d)
+        return TEXRES_ERROR_IO;
+    *out = d;
+    return TEXRES_OK;
+}
+
+static void folder_release(void *user, const char *uri, const uint8_t *data, size_t size)
+{
+    (void)uri, (void)size;
+    ((folder_resolver *)user)->releases++;
+    free((void *)data);
+}
+
+static void memory_glb(void)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/conformance/samples/BoxTextured/glTF-Binary/BoxTextured.glb", test_shared_dir());
+    size_t n;
+    uint8_t *bytes = read_all(path, &n);
+    REQUIRE(bytes);
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    texres_scene *from_path = NULL, *from_memory = NULL;
+    REQUIRE(texres_scene_load(ctx, path, NULL, &from_path) == TEXRES_OK);
+    REQUIRE(texres_scene_load_memory(ctx, bytes, n, "box.glb", NULL, NULL, &from_memory) == TEXRES_OK);
+    CHECK(texres_scene_path(from_memory) == NULL);
+    check_same_scene(from_path, from_memory);
+    texres_scene_release(from_memory);
+    /* a truncated GLB fails naming the document, as from a file */
+    texres_scene *bad = NULL;
+    CHECK(texres_scene_load_memory(ctx, bytes, 40, "box.glb", NULL, NULL, &bad) == TEXRES_ERROR_INVALID_DATA);
+    CHECK(bad == NULL && strncmp(texres_context_error(ctx), "box.glb: ", 9) == 0);
+    CHECK(texres_scene_load_memory(ctx, NULL, 10, "x", NULL, NULL, &bad) == TEXRES_ERROR_INVALID_ARGUMENT);
+    texres_scene_release(from_path);
+    texres_context_release(ctx);
+    free(bytes);
+}
+
+static void memory_resolver(void)
+{
+    /* external .bin and .png, names with spaces (percent-encoded URIs) */
+    static const char *const models[][2] = {{"BoxTextured", "BoxTextured.gltf"},
+                                            {"Box With Spaces", "Box With Spaces.gltf"}};
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    for (int m = 0; m < 2; m++) {
+        char dir[1024], path[1200];
+        snprintf(dir, sizeof dir, "%s/conformance/samples/%s/glTF", test_shared_dir(), models[m][0]);
+        snprintf(path, sizeof path, "%s/%s", dir, models[m][1]);
+        size_t n;
+        uint8_t *json = read_all(path, &n);
+        REQUIRE(json);
+        texres_scene *from_path = NULL, *from_memory = NULL;
+        REQUIRE(texres_scene_load(ctx, path, NULL, &from_path) == TEXRES_OK);
+        folder_resolver fr = {.dir = dir};
+        texres_resolver res = {.read = folder_read, .release = folder_release, .user = &fr};
+        REQUIRE(texres_scene_load_memory(ctx, json, n, models[m][1], &res, NULL, &from_memory) == TEXRES_OK);
+        texres_scene_stats st;
+        texres_scene_get_stats(from_path, &st);
+        CHECK(fr.reads >= 1 + st.textures); /* the buffer and every image */
+        CHECK_EQ_INT(fr.releases, fr.reads);
+        check_same_scene(from_path, from_memory);
+        texres_scene_release(from_memory);
+        from_memory = NULL;
+
+        /* no resolver: refused, naming the URI */
+        CHECK(texres_scene_load_memory(ctx, json, n, "doc", NULL, NULL, &from_memory) == TEXRES_ERROR_UNSUPPORTED);
+        CHECK(from_memory == NULL && strncmp(texres_context_error(ctx), "doc: ", 5) == 0);
+        CHECK(strstr(texres_context_error(ctx), "no resolver") != NULL);
+        /* a resolver that fails on the last URI it was asked for: its code, the URI named */
+        folder_resolver bad = {.dir = dir};
+        char last[256];
+        snprintf(last, sizeof last, "%s", fr.last);
+        bad.fail_on = last;
+        res.user = &bad;
+        CHECK(texres_scene_load_memory(ctx, json, n, "doc", &res, NULL, &from_memory) == TEXRES_ERROR_IO);
+        CHECK(from_memory == NULL && strstr(texres_context_error(ctx), last) != NULL);
+        CHECK_EQ_INT(bad.releases, bad.reads - 1);
+        texres_scene_release(from_path);
+        free(json);
+    }
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(shared_damaged_helmet), TEST_CASE(shared_flight_helmet), TEST_CASE(shared_glass_broken_window),
           TEST_CASE(shared_glass_hurricane), TEST_CASE(shared_glass_vase_flowers), TEST_CASE(shared_sheen_chair),
           TEST_CASE(shared_stained_glass_lamp), TEST_CASE(shared_toy_car), TEST_CASE(sheen_chair_slots),
@@ -1741,4 +1915,4 @@ TEST_MAIN(TEST_CASE(shared_damaged_helmet), TEST_CASE(shared_flight_helmet), TES
           TEST_CASE(bad_json_text), TEST_CASE(bad_glb), TEST_CASE(bad_buffers), TEST_CASE(bad_images),
           TEST_CASE(bad_nodes), TEST_CASE(bad_meshes), TEST_CASE(bad_materials), TEST_CASE(mutations),
           TEST_CASE(no_triangles), TEST_CASE(json_spans),
-          TEST_CASE(specular_glossiness))
+          TEST_CASE(specular_glossiness), TEST_CASE(memory_glb), TEST_CASE(memory_resolver))

@@ -268,6 +268,31 @@ TEXRES_API texres_result texres_scene_create(texres_context *ctx, texres_scene *
  * decoded. opts may be NULL. Errors name the file. */
 TEXRES_API texres_result texres_scene_load(texres_context *ctx, const char *path, const texres_load_options *opts,
                                 texres_scene **out_scene);
+
+/* Where a scene loaded from memory gets the bytes of its external URIs (a
+ * buffer's or an image's uri that is not a data: URI; percent-decoded,
+ * relative to wherever the caller keeps the document). read returns
+ * TEXRES_OK and the bytes in *out_data / *out_size, or an error code (the
+ * load then fails with a message naming the URI and the code). The bytes
+ * are copied before release (may be NULL) is called with what read gave.
+ * Called from the thread that called texres_scene_load_memory, never after
+ * it returns. */
+typedef struct texres_resolver {
+    texres_result (*read)(void *user, const char *uri, const uint8_t **out_data, size_t *out_size);
+    void (*release)(void *user, const char *uri, const uint8_t *data, size_t size);
+    void *user;
+} texres_resolver;
+
+/* Reads a glTF document held in memory: size bytes of .gltf JSON or .glb
+ * (told apart by the GLB magic), with the same reader and checks as
+ * texres_scene_load. External URIs go through resolver; with resolver NULL
+ * a document that has any is refused (TEXRES_ERROR_UNSUPPORTED). name (may
+ * be NULL: "memory") names the document in messages only; the scene has no
+ * path (texres_scene_path gives NULL) and a bake writes it as a scene made
+ * through the API. data is only read during the call. opts may be NULL. */
+TEXRES_API texres_result texres_scene_load_memory(texres_context *ctx, const void *data, size_t size, const char *name,
+                                       const texres_resolver *resolver, const texres_load_options *opts,
+                                       texres_scene **out_scene);
 TEXRES_API void texres_scene_release(texres_scene *scene);
 
 TEXRES_API texres_result texres_scene_add_texture(texres_scene *scene, const texres_texture_desc *desc, int *out_id);

@@ -867,6 +867,15 @@ static texres_result load_images(gltf *g)
             src_bytes = bytes;
             src_size = size;
             desc.name = name ? name : label;
+        } else if (uri && g->doc.memory) {
+            /* the resolver's bytes, kept as the texture's source (there is no file) */
+            size_t size;
+            TEXRES__TRY(texres__gltf_doc_external(&g->doc, uri, what, &bytes, &size));
+            pr = texres__image_probe(g->ctx, bytes, size, uri, &info);
+            src_bytes = bytes;
+            src_size = size;
+            desc.name = uri;
+            desc.uri = uri;
         } else if (uri) {
             TEXRES__TRY(resolve_uri(g, uri, what, &file));
             pr = texres__image_probe_file(g->ctx, file, &info);
@@ -1802,13 +1811,12 @@ fail:
 
 /* ------------------------------------------------------------------ entry */
 
-texres_result texres__gltf_load(texres_scene *scene, const char *path, const texres_load_options *opts)
+/* The scene of an opened document (the reader's part after the container);
+ * closes the document. */
+static texres_result load_doc(gltf *g, const texres_load_options *opts)
 {
-    texres_context *ctx = scene->ctx;
-    gltf g0 = {.ctx = ctx, .scene = scene, .path = path}, *g = &g0;
-    texres_result r = texres__gltf_doc_open(ctx, path, 0, &g->doc);
-    if (r != TEXRES_OK)
-        return r; /* the message already names the path */
+    texres_context *ctx = g->ctx;
+    texres_result r = TEXRES_OK;
     g->root = g->doc.root;
     g->dir = g->doc.dir;
     TEXRES__TRY(check_asset(g));
@@ -1860,4 +1868,23 @@ fail:
     texres__free(ctx, g->j_scenes);
     texres__gltf_doc_close(&g->doc);
     return r;
+}
+
+texres_result texres__gltf_load(texres_scene *scene, const char *path, const texres_load_options *opts)
+{
+    gltf g = {.ctx = scene->ctx, .scene = scene, .path = path};
+    texres_result r = texres__gltf_doc_open(scene->ctx, path, 0, &g.doc);
+    if (r != TEXRES_OK)
+        return r; /* the message already names the path */
+    return load_doc(&g, opts);
+}
+
+texres_result texres__gltf_load_memory(texres_scene *scene, const char *name, const void *data, size_t size,
+                                       const texres_resolver *resolver, const texres_load_options *opts)
+{
+    gltf g = {.ctx = scene->ctx, .scene = scene, .path = name};
+    texres_result r = texres__gltf_doc_open_memory(scene->ctx, name, data, size, resolver, 0, &g.doc);
+    if (r != TEXRES_OK)
+        return r;
+    return load_doc(&g, opts);
 }

@@ -101,15 +101,12 @@ static texres_result parse_glb(texres__gltf_doc *d, unsigned flags)
     return parse_json(d, b + 20, jlen, flags);
 }
 
-texres_result texres__gltf_doc_open(texres_context *ctx, const char *path, unsigned flags, texres__gltf_doc *out)
+/* The container and JSON of d->file (read or copied), d->dir from the
+ * first dn bytes of path. */
+static texres_result doc_parse(texres__gltf_doc *d, const char *path, size_t dn, unsigned flags)
 {
-    *out = (texres__gltf_doc){.ctx = ctx, .path = path};
-    texres__gltf_doc *d = out;
-    texres_result r = texres__read_file(ctx, path, &d->file, &d->file_size);
-    if (r != TEXRES_OK)
-        return r; /* the message already names the path */
-    const char *slash = strrchr(path, '/');
-    size_t dn = slash ? (size_t)(slash - path) + 1 : 0;
+    texres_result r;
+    texres_context *ctx = d->ctx;
     d->dir = texres__alloc(ctx, dn + 1);
     if (!d->dir) {
         r = derr(d, TEXRES_ERROR_OUT_OF_MEMORY, "out of memory");
@@ -127,6 +124,73 @@ fail:
     if (r != TEXRES_OK)
         texres__gltf_doc_close(d);
     return r;
+}
+
+texres_result texres__gltf_doc_open_memory(texres_context *ctx, const char *name, const void *data, size_t size,
+                                           const texres_resolver *resolver, unsigned flags, texres__gltf_doc *out)
+{
+    *out = (texres__gltf_doc){.ctx = ctx, .path = name, .memory = true, .resolver = resolver};
+    texres__gltf_doc *d = out;
+    if ((uint64_t)size > ctx->limits.max_file_bytes)
+        return derr(d, TEXRES_ERROR_LIMIT, "%zu bytes is over the limit of %llu", size,
+                    (unsigned long long)ctx->limits.max_file_bytes);
+    d->file = texres__alloc(ctx, size ? size : 1);
+    if (!d->file)
+        return derr(d, TEXRES_ERROR_OUT_OF_MEMORY, "out of memory");
+    if (size)
+        memcpy(d->file, data, size);
+    d->file_size = size;
+    return doc_parse(d, "", 0, flags);
+}
+
+texres_result texres__gltf_doc_external(texres__gltf_doc *doc, const char *uri, const char *what, uint8_t **out,
+                                        size_t *out_size)
+{
+    texres_context *ctx = doc->ctx;
+    char *file = NULL;
+    texres_result r = texres__uri_resolve(ctx, doc->dir, uri, &file); /* percent-decoded, no scheme */
+    if (r == TEXRES_OK && !doc->memory) {
+        r = texres__read_file(ctx, file, out, out_size);
+    } else if (r == TEXRES_OK && !doc->resolver) {
+        r = texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "'%.200s' is an external URI and no resolver was given",
+                          uri);
+    } else if (r == TEXRES_OK) {
+        const uint8_t *data = NULL;
+        size_t size = 0;
+        texres_result rr = doc->resolver->read(doc->resolver->user, file, &data, &size);
+        if (rr != TEXRES_OK || (!data && size))
+            r = texres__error(ctx, rr != TEXRES_OK ? rr : TEXRES_ERROR_INVALID_ARGUMENT,
+                              "the resolver failed on '%.200s' (%s)", file,
+                              texres_result_string(rr != TEXRES_OK ? rr : TEXRES_ERROR_INVALID_ARGUMENT));
+        else if ((uint64_t)size > ctx->limits.max_file_bytes)
+            r = texres__error(ctx, TEXRES_ERROR_LIMIT, "'%.200s': %zu bytes is over the limit of %llu", file, size,
+                              (unsigned long long)ctx->limits.max_file_bytes);
+        else if (!(*out = texres__alloc(ctx, size ? size : 1)))
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "out of memory");
+        else if (size)
+            memcpy(*out, data, size);
+        *out_size = size;
+        if (rr == TEXRES_OK && doc->resolver->release)
+            doc->resolver->release(doc->resolver->user, file, data, size);
+    }
+    texres__free(ctx, file);
+    if (r != TEXRES_OK) {
+        char inner[TEXRES__ERROR_MAX];
+        snprintf(inner, sizeof inner, "%s", ctx->error);
+        return derr(doc, r, "%s: %s", what, inner);
+    }
+    return TEXRES_OK;
+}
+
+texres_result texres__gltf_doc_open(texres_context *ctx, const char *path, unsigned flags, texres__gltf_doc *out)
+{
+    *out = (texres__gltf_doc){.ctx = ctx, .path = path};
+    texres__gltf_doc *d = out;
+    texres_result r = texres__read_file(ctx, path, &d->file, &d->file_size);
+    if (r != TEXRES_OK)
+        return r; /* the message already names the path */
+    const char *slash = strrchr(path, '/');
+    return doc_parse(d, path, slash ? (size_t)(slash - path) + 1 : 0, flags);
 }
 
 texres_result texres__gltf_doc_buffer(texres__gltf_doc *doc, int index, const char *uri, const char *what,
@@ -160,16 +224,9 @@ texres_result texres__gltf_doc_buffer(texres__gltf_doc *doc, int index, const ch
         *out_data = *out_owned;
         return TEXRES_OK;
     }
-    char *file = NULL;
-    r = texres__uri_resolve(doc->ctx, doc->dir, uri, &file);
-    if (r == TEXRES_OK)
-        r = texres__read_file(doc->ctx, file, out_owned, out_size);
-    texres__free(doc->ctx, file);
-    if (r != TEXRES_OK) {
-        char inner[TEXRES__ERROR_MAX];
-        snprintf(inner, sizeof inner, "%s", doc->ctx->error);
-        return derr(doc, r, "%s: %s", what, inner);
-    }
+    r = texres__gltf_doc_external(doc, uri, what, out_owned, out_size);
+    if (r != TEXRES_OK)
+        return r;
     *out_data = *out_owned;
     return TEXRES_OK;
 }

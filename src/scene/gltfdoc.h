@@ -26,6 +26,8 @@ typedef struct texres__gltf_doc {
     size_t json_len;
     struct cJSON *root;        /* an object */
     texres__jtext spans;       /* with TEXRES__GLTF_DOC_SPANS; nodes NULL otherwise */
+    bool memory;               /* opened from memory: external URIs go through resolver */
+    const texres_resolver *resolver; /* borrowed; NULL: external URIs refused */
 } texres__gltf_doc;
 
 /* Reads path and splits its container: a GLB must be version 2, with one
@@ -34,6 +36,18 @@ typedef struct texres__gltf_doc {
  * JSON must parse (a BOM is tolerated) to an object with nothing but white
  * space after it. TEXRES_ERROR_INVALID_DATA / _UNSUPPORTED / _IO. */
 texres_result texres__gltf_doc_open(texres_context *ctx, const char *path, unsigned flags, texres__gltf_doc *out);
+
+/* As texres__gltf_doc_open, for size bytes of data (copied) named name
+ * (borrowed) in messages; external URIs go through resolver (may be NULL:
+ * refused). dir is "". */
+texres_result texres__gltf_doc_open_memory(texres_context *ctx, const char *name, const void *data, size_t size,
+                                           const texres_resolver *resolver, unsigned flags, texres__gltf_doc *out);
+
+/* The bytes an external (not data:) URI names, owned by the caller (*out):
+ * the file against the document's folder or, for a document in memory,
+ * what its resolver returns (copied). Messages "<path>: <what>: <why>". */
+texres_result texres__gltf_doc_external(texres__gltf_doc *doc, const char *uri, const char *what, uint8_t **out,
+                                        size_t *out_size);
 
 /* The bytes of buffer index whose uri is uri (NULL: the GLB BIN chunk,
  * only for buffer 0): the BIN chunk (borrowed), a data URI of a buffer MIME

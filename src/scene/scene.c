@@ -101,6 +101,30 @@ texres_result texres_scene_load(texres_context *ctx, const char *path, const tex
     return TEXRES_OK;
 }
 
+texres_result texres_scene_load_memory(texres_context *ctx, const void *data, size_t size, const char *name,
+                                       const texres_resolver *resolver, const texres_load_options *opts,
+                                       texres_scene **out_scene)
+{
+    if (!ctx || (!data && size) || !out_scene)
+        return ctx ? texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "texres_scene_load_memory: NULL argument")
+                   : TEXRES_ERROR_INVALID_ARGUMENT;
+    if (resolver && !resolver->read)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "texres_scene_load_memory: resolver without read");
+    texres_load_options o = {0};
+    if (opts)
+        o = *opts;
+    texres_scene *s = NULL;
+    texres_result r = texres_scene_create(ctx, &s);
+    if (r == TEXRES_OK)
+        r = texres__gltf_load_memory(s, name && *name ? name : "memory", data, size, resolver, &o);
+    if (r != TEXRES_OK) {
+        texres_scene_release(s);
+        return r;
+    }
+    *out_scene = s;
+    return TEXRES_OK;
+}
+
 void texres_scene_release(texres_scene *s)
 {
     if (!s)

@@ -103,6 +103,9 @@ texres_result texres__scene_texture_set_source(texres_scene *scene, int id, cons
  * They report errors as "<path>: <what>" and may leave the scene partly
  * filled (the caller releases it). */
 texres_result texres__gltf_load(texres_scene *scene, const char *path, const texres_load_options *opts);
+/* The same reader on size bytes in memory named name (texres_scene_load_memory). */
+texres_result texres__gltf_load_memory(texres_scene *scene, const char *name, const void *data, size_t size,
+                                       const texres_resolver *resolver, const texres_load_options *opts);
 texres_result texres__assimp_load(texres_scene *scene, const char *path, const texres_load_options *opts);
 
 /* Largest |coordinate| of a camera, a light or a placed mesh's box, and the
