@@ -679,7 +679,7 @@ static void out_dir_rules(void)
     snprintf(p, sizeof p, "%s/keep.txt", out);
     REQUIRE(test_write_file(p, "mine", 4));
     snprintf(args, sizeof args, "bake '%s/q.gltf' -o '%s' --quiet 2>/dev/null", dir, out);
-    CHECK(run_cli(args) == 2); /* not empty: refused */
+    CHECK(run_cli(args) == 1); /* not empty: refused before any work, as an I/O condition (exit 1) */
     CHECK(exists(p));
     snprintf(args, sizeof args, "bake '%s/q.gltf' -o '%s' --force --quiet", dir, out);
     CHECK(run_cli(args) == 0);

@@ -10,6 +10,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+/* Command lines live in fixed buffers far larger than the temporary folder
+ * names they hold; GCC cannot see that. */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wformat-truncation"
+#endif
+
 /* Runs the CLI with args through the shell; stdout and stderr captured. */
 static int run_cli(const char *args, char *out, size_t outn, char *err, size_t errn)
 {
@@ -297,5 +303,279 @@ static void procedural_demo_bake(void)
     CHECK_EQ_INT((hdr[16] << 24 | hdr[17] << 16 | hdr[18] << 8 | hdr[19]), 256);
 }
 
+/* ------------------------------------------------------------------ the option grammar */
+
+#define MAX_OPTS 96
+
+typedef struct cli_opt {
+    char name[48];  /* --long-name */
+    char alias[8];  /* -o, or "" */
+    char value[48]; /* metavar, or "" for a flag */
+} cli_opt;
+
+/* The options a --help text lists, one per line: "  [-x, ]--name[ VALUE]  help". */
+static int help_options(const char *help, cli_opt *opts, int max)
+{
+    int n = 0;
+    for (const char *line = help; *line && n < max;) {
+        const char *end = strchr(line, '\n');
+        if (!end)
+            end = line + strlen(line);
+        const char *p = line;
+        if (p[0] == ' ' && p[1] == ' ' && p[2] == '-') {
+            p += 2;
+            cli_opt o = {0};
+            if (p[1] != '-') { /* -x, --name */
+                snprintf(o.alias, sizeof o.alias, "%.2s", p);
+                p += 2;
+                if (*p == ',')
+                    p++;
+                while (*p == ' ')
+                    p++;
+            }
+            size_t k = strcspn(p, " \n");
+            snprintf(o.name, sizeof o.name, "%.*s", (int)k, p);
+            p += k;
+            if (p[0] == ' ' && p[1] != ' ' && p[1] != '\n' && p[1]) {
+                p++;
+                k = strcspn(p, " \n");
+                snprintf(o.value, sizeof o.value, "%.*s", (int)k, p);
+            }
+            if (o.name[0] == '-')
+                opts[n++] = o;
+        }
+        line = *end ? end + 1 : end;
+    }
+    return n;
+}
+
+/* The grammar's names: --lower-case-words. */
+static bool good_name(const char *s)
+{
+    if (strncmp(s, "--", 2) != 0 || !(s[2] >= 'a' && s[2] <= 'z'))
+        return false;
+    for (const char *p = s + 2; *p; p++)
+        if (!((*p >= 'a' && *p <= 'z') || (*p >= '0' && *p <= '9') || (*p == '-' && p[1] && p[1] != '-')))
+            return false;
+    return true;
+}
+
+/* A value of the kind a metavar names, or NULL when the grammar does not know it. */
+static const char *example_value(const char *metavar, char *buf, size_t n, int serial)
+{
+    static const char *const table[][2] = {
+        {"W", "64"}, {"H", "48"}, {"N", "2"}, {"SIDE", "16"}, {"F", "0.5"}, {"P", "50"}, {"R", "0.05"}, {"DEG", "40"},
+        {"E", "1"}, {"S", "1"}, {"Q", "90"}, {"ID", "0"}, {"BYTES", "1M"}, {"LIST", "1"},
+        {"KIND=LEVELS", "normal=1"}, {"KIND=S", "normal=1"}, {"KEY=VALUE", "seed=1"}, {"X,Y,Z", "0,1,0"},
+        {"EX,EY,EZ,TX,TY,TZ", "0,0,5,0,0,0"}, {"N|all", "0"},
+    };
+    for (size_t i = 0; i < sizeof table / sizeof table[0]; i++)
+        if (!strcmp(metavar, table[i][0]))
+            return table[i][1];
+    const char *dot = strchr(metavar, '.');
+    if (!strcmp(metavar, "DIR") || !strcmp(metavar, "OUTDIR") || dot) { /* a path: a fresh one in the temp folder */
+        char ext[16] = "";
+        if (dot)
+            snprintf(ext, sizeof ext, "%.*s", (int)strcspn(dot, "|"), dot);
+        snprintf(buf, n, "%s/grammar-%d%s", test_tmpdir(), serial, ext);
+        return buf;
+    }
+    if (strchr(metavar, '|')) { /* choices: the first */
+        snprintf(buf, n, "%.*s", (int)strcspn(metavar, "|"), metavar);
+        return buf;
+    }
+    return NULL;
+}
+
+typedef struct cli_command {
+    char name[32];
+    const char *base;   /* arguments that make it fail on input (exit 1) or succeed (exit 0) */
+    const char *output; /* its -o argument when the option tested is not -o itself */
+    int expect;         /* exit code with base and any one valid option */
+    cli_opt opts[MAX_OPTS];
+    int nopts;
+} cli_command;
+
+static void one_line_usage_error(const char *cmd, const char *err, const char *what)
+{
+    char hint[96];
+    snprintf(hint, sizeof hint, " (try 'texres %s --help')\n", cmd);
+    char head[96];
+    snprintf(head, sizeof head, "texres: %s: ", cmd);
+    bool ok = count_lines(err) == 1 && strncmp(err, head, strlen(head)) == 0 && strlen(err) > strlen(hint) &&
+              strcmp(err + strlen(err) - strlen(hint), hint) == 0 && strstr(err, what) != NULL;
+    if (!ok)
+        fprintf(stderr, "  usage error of '%s' about '%s' is not the grammar's one line: %s", cmd, what, err);
+    CHECK(ok);
+}
+
+/* Every command's --help, every option it lists, against the grammar (the
+ * rules at the top of tools/texres/cli_args.c): names, a value for each
+ * option that takes one, a missing value and an unknown option as one line
+ * with the hint, and every option of another command that this one does not
+ * list refused rather than ignored. */
+static void grammar(void)
+{
+    static char out[65536], err[8192];
+    char missing[512], args[4096], val[512];
+    snprintf(missing, sizeof missing, "'%s/missing.gltf'", test_tmpdir());
+    REQUIRE(run_cli("--help", out, sizeof out, err, sizeof err) == 0);
+    CHECK(strstr(out, "exit status:") && strstr(out, "  1  bad input or I/O") && strstr(out, "  2  bad usage"));
+    static cli_command cmds[16];
+    int ncmds = 0;
+    static char bases[16][1024], outputs[16][600];
+    const char *c = strstr(out, "commands:\n");
+    REQUIRE(c);
+    for (c += 10; c[0] == ' ' && c[1] == ' ' && c[2] != ' ' && c[2] != '-' && ncmds < 16;) {
+        cli_command *k = &cmds[ncmds];
+        sscanf(c + 2, "%31s", k->name);
+        k->expect = 1;
+        if (!strcmp(k->name, "compare")) {
+            snprintf(bases[ncmds], sizeof bases[0], "'%s/a-missing.png' '%s/b-missing.png'", test_tmpdir(),
+                     test_tmpdir());
+        } else if (!strcmp(k->name, "synth")) {
+            snprintf(bases[ncmds], sizeof bases[0], "checker --width 8 --height 8");
+            snprintf(outputs[ncmds], sizeof outputs[0], "-o '%s/synth.png'", test_tmpdir());
+            k->expect = 0;
+        } else if (!strcmp(k->name, "demo-scene")) {
+            snprintf(bases[ncmds], sizeof bases[0], "--texture-size 8 --force");
+            snprintf(outputs[ncmds], sizeof outputs[0], "-o '%s/demo-grammar'", test_tmpdir());
+            k->expect = 0;
+        } else {
+            snprintf(bases[ncmds], sizeof bases[0], "%s", missing);
+            if (strcmp(k->name, "estimate") != 0)
+                snprintf(outputs[ncmds], sizeof outputs[0], "-o '%s/%s-out%s'", test_tmpdir(), k->name,
+                         !strcmp(k->name, "render") ? ".png" : "");
+        }
+        k->base = bases[ncmds];
+        k->output = outputs[ncmds];
+        ncmds++;
+        c = strchr(c, '\n');
+        if (!c)
+            break;
+        c++;
+    }
+    CHECK(ncmds >= 7);
+    for (int i = 0; i < ncmds; i++) {
+        cli_command *k = &cmds[i];
+        snprintf(args, sizeof args, "%s --help", k->name);
+        CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
+        CHECK(err[0] == 0);
+        CHECK(strstr(out, "exit status:") != NULL);
+        k->nopts = help_options(out, k->opts, MAX_OPTS);
+        CHECK(k->nopts >= 2);
+        bool has_output = false;
+        for (int j = 0; j < k->nopts; j++) {
+            cli_opt *o = &k->opts[j];
+            if (!good_name(o->name))
+                fprintf(stderr, "  %s: option '%s' is not --lower-case-words\n", k->name, o->name);
+            CHECK(good_name(o->name));
+            /* the short forms the grammar has: -o for --output, -q for --quiet */
+            if (o->alias[0]) {
+                bool ok = (!strcmp(o->alias, "-o") && !strcmp(o->name, "--output")) ||
+                          (!strcmp(o->alias, "-q") && !strcmp(o->name, "--quiet"));
+                if (!ok)
+                    fprintf(stderr, "  %s: short form %s of %s\n", k->name, o->alias, o->name);
+                CHECK(ok);
+            }
+            has_output |= !strcmp(o->name, "--output") && !strcmp(o->alias, "-o");
+            if (!strcmp(o->name, "--help") || !strcmp(o->name, "--list") || !strcmp(o->name, "--version"))
+                continue;
+            if (o->value[0]) { /* without its value: a usage error about it */
+                snprintf(args, sizeof args, "%s %s %s %s", k->name, k->base,
+                         !strcmp(o->name, "--output") ? "" : k->output, o->name);
+                CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
+                one_line_usage_error(k->name, err, o->name);
+            }
+            const char *v = "";
+            if (o->value[0]) {
+                v = example_value(o->value, val, sizeof val, i * 100 + j);
+                if (!v)
+                    fprintf(stderr, "  %s %s: the grammar has no value kind '%s'\n", k->name, o->name, o->value);
+                CHECK(v != NULL);
+                if (!v)
+                    continue;
+            }
+            /* with a value of its kind, it is taken: the run gets as far as the input */
+            snprintf(args, sizeof args, "%s %s %s %s '%s'", k->name, k->base,
+                     !strcmp(o->name, "--output") ? "" : k->output, o->name, v);
+            if (!o->value[0])
+                snprintf(args, sizeof args, "%s %s %s %s", k->name, k->base, k->output, o->name);
+            int rc = run_cli(args, out, sizeof out, err, sizeof err);
+            if (rc != k->expect)
+                fprintf(stderr, "  texres %s: exit %d, expected %d: %s", args, rc, k->expect, err);
+            CHECK_EQ_INT(rc, k->expect);
+            if (k->expect == 1)
+                CHECK(count_lines(err) == 1 && strstr(err, "missing") != NULL);
+        }
+        bool wants_output = strcmp(k->name, "estimate") != 0 && strcmp(k->name, "compare") != 0;
+        if (wants_output != has_output)
+            fprintf(stderr, "  %s: -o, --output %s\n", k->name, has_output ? "unexpected" : "missing");
+        CHECK(wants_output == has_output);
+        snprintf(args, sizeof args, "%s %s --no-such-option", k->name, k->base);
+        CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
+        one_line_usage_error(k->name, err, "unknown option '--no-such-option'");
+    }
+    /* an option of another command that this one does not list is refused, not ignored */
+    for (int i = 0; i < ncmds; i++)
+        for (int a = 0; a < ncmds; a++)
+            for (int j = 0; j < cmds[a].nopts; j++) {
+                const cli_opt *o = &cmds[a].opts[j];
+                bool listed = false; /* by this command, or by one before a (then already tried) */
+                for (int q = 0; q < cmds[i].nopts; q++)
+                    listed |= !strcmp(cmds[i].opts[q].name, o->name);
+                for (int b = 0; b < a && !listed; b++)
+                    for (int q = 0; q < cmds[b].nopts; q++)
+                        listed |= !strcmp(cmds[b].opts[q].name, o->name);
+                if (listed)
+                    continue;
+                snprintf(args, sizeof args, "%s %s %s %s %s", cmds[i].name, cmds[i].base, cmds[i].output, o->name,
+                         o->value[0] ? "1" : "");
+                int rc = run_cli(args, out, sizeof out, err, sizeof err);
+                if (rc != 2)
+                    fprintf(stderr, "  texres %s: exit %d, but %s does not list %s\n", args, rc, cmds[i].name,
+                            o->name);
+                CHECK_EQ_INT(rc, 2);
+                char what[96];
+                snprintf(what, sizeof what, "unknown option '%s'", o->name);
+                one_line_usage_error(cmds[i].name, err, what);
+            }
+}
+
+/* Outputs are checked before the work: an extension that is not the
+ * format written is a usage error; a folder that does not exist is exit 1;
+ * both leave nothing behind and take no time. */
+static void outputs_checked(void)
+{
+    char out[8192], err[8192], args[2048];
+    const char *scene = demo();
+    REQUIRE(scene);
+    struct {
+        const char *args;
+        int rc;
+        const char *what;
+    } cases[] = {
+        {"estimate '%s' --heatmap '%s/h.jpg'", 2, "must end in .png"},
+        {"estimate '%s' --json '%s/r.txt'", 2, "must end in .json"},
+        {"render '%s' -o '%s/r.jpg'", 2, "must end in .png"},
+        {"estimate '%s' --json '%s/nonexistent/r.json'", 1, "does not exist"},
+        {"render '%s' -o '%s/nonexistent/r.png'", 1, "does not exist"},
+        {"bake '%s' -o '%s/nonexistent/deeper'", 1, "does not exist"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        snprintf(args, sizeof args, cases[i].args, scene, test_tmpdir());
+        CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), cases[i].rc);
+        CHECK_EQ_INT(count_lines(err), 1);
+        CHECK(strstr(err, cases[i].what) != NULL);
+        CHECK(out[0] == 0); /* refused before the estimate printed anything */
+    }
+    snprintf(args, sizeof args, "synth checker --width 8 --height 8 -o '%s/s.jpg'", test_tmpdir());
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
+    snprintf(args, sizeof args, "%s/s.jpg", test_tmpdir());
+    CHECK(!exists(args));
+    snprintf(args, sizeof args, "compare a.png b.png --diff '%s/d.jpg'", test_tmpdir());
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
+}
+
 TEST_MAIN(TEST_CASE(procedural_demo_bake), TEST_CASE(usage_errors), TEST_CASE(input_errors), TEST_CASE(json_report),
-          TEST_CASE(report_not_half_written), TEST_CASE(view_options))
+          TEST_CASE(report_not_half_written), TEST_CASE(view_options), TEST_CASE(grammar), TEST_CASE(outputs_checked))

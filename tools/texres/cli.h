@@ -22,6 +22,37 @@ enum {
 #define CLI_PRINTF(a, b)
 #endif
 
+/* ------------------------------------------------ the grammar (cli_args.c)
+ * Every command follows it; its rules are at the top of cli_args.c and in
+ * docs/cli.md. A command's --help lists one option per line, as
+ *     "  -o, --output OUT.png    text"   or   "  --flag                  text",
+ * which tests/test_cli.c (cli::grammar) walks for every command. */
+
+/* The running command's name, set by main before it dispatches. */
+extern const char *cli_command;
+/* "exit status:" and the table of exit codes, for --help. */
+extern const char cli_exit_help[];
+/* A usage error: one line "texres: CMD: <message> (try 'texres CMD --help')"
+ * on stderr; returns CLI_EXIT_USAGE. */
+int cli_usage(const char *fmt, ...) CLI_PRINTF(1, 2);
+/* cli_usage("unknown option 'ARG'"). */
+int cli_unknown(const char *arg);
+/* The value after the option at argv[*i] (advancing *i to it), or NULL
+ * after a usage error when there is none. */
+const char *cli_take_value(int argc, char **argv, int *i);
+/* Index of val in names, or -1 after a usage error that lists them all. */
+int cli_choice(const char *opt, const char *val, const char *const *names, int n);
+/* Before any work: the output file path of option opt must end in ext
+ * (its format; else a usage error) and its folder must exist and be
+ * writable (else exit 1). CLI_EXIT_OK when it may be written. */
+int cli_check_output(const char *opt, const char *path, const char *ext);
+/* The same for an output folder: an existing one must be a folder, and
+ * empty unless nonempty_ok; a new one's parent (nested: its nearest
+ * existing ancestor) must be a writable folder. */
+int cli_check_output_dir(const char *opt, const char *dir, bool nested, bool nonempty_ok);
+/* 1 when dir has entries, 0 when empty, -1 when it cannot be read. */
+int cli_dir_has_entries(const char *dir);
+
 /* Prints "texres: <message>" to stderr and returns code. */
 int cli_fail(int code, const char *fmt, ...) CLI_PRINTF(2, 3);
 /* Prints "texres: <context error>" (which names the file) and returns 1. */
@@ -41,9 +72,9 @@ bool cli_parse_float(const char *s, double lo, double hi, double *out);
  * returns -1 when the value is missing. */
 int cli_option_value(int argc, char **argv, int *i, const char *const *names, size_t count, const char **out_value);
 
-/* View and estimate options shared by estimate, bake, render and experiment
- * (DESIGN §4): --width --height --camera --lookat --up --yfov and the
- * estimate flags. */
+/* View options shared by estimate, bake, render and experiment: --width
+ * --height --camera --lookat --up --yfov; and the estimate options of
+ * estimate, bake and experiment. */
 typedef struct cli_view_args {
     int width, height;
     const char *camera;          /* "N", "all" or NULL */
@@ -52,12 +83,15 @@ typedef struct cli_view_args {
     float yfov;                  /* radians, 0: default */
 } cli_view_args;
 
-/* Text for --help listing the options cli_parse_view_option takes. */
+/* Text for --help listing the options cli_parse_view_option takes: the
+ * view's, and the estimate's (with e not NULL). */
 extern const char cli_view_help[];
+extern const char cli_estimate_help[];
 
 /* If argv[*i] is one of the shared options, consumes it (and its value),
  * advances *i past it and returns 1; returns 0 when it is not one; prints a
- * usage error and returns -1 on a bad value. */
+ * usage error and returns -1 on a bad value. With e NULL (a command that
+ * does not estimate: render) the estimate options are not among them. */
 int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texres_estimate_options *e);
 
 /* The views the arguments name for this scene (camera N, all cameras,
@@ -66,7 +100,7 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
 int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_view **out_views, int *out_count);
 
 /* The end of every scene command's argument loop: an unknown option is a
- * usage error (message, then help on stderr); any other argument is the
+ * usage error (one line); any other argument is the
  * scene, of which there is one. Returns CLI_EXIT_OK when a was taken as the
  * scene, else the exit code to return. */
 int cli_scene_arg(const char *cmd, const char *a, const char **scene_path, void (*help)(FILE *));

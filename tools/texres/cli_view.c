@@ -1,5 +1,6 @@
-/* The view and estimate options every scene command shares (DESIGN §4),
- * parsed once here so estimate, bake, render and experiment agree. */
+/* The view options every scene command shares, and the estimate options of
+ * those that estimate, parsed once here so estimate, bake, render and
+ * experiment agree (the grammar: cli_args.c). */
 #include "cli.h"
 
 #include <math.h>
@@ -9,12 +10,15 @@
 
 const char cli_view_help[] =
     "view:\n"
-    "  --width W --height H     final render size (default 1920x1080)\n"
+    "  --width W                final render width (default 1920)\n"
+    "  --height H               final render height (default 1080)\n"
     "  --camera N|all           the scene's camera N (from 0), or every camera (default: camera 0,\n"
     "                           or frame the scene's bounds when it has none)\n"
     "  --lookat EX,EY,EZ,TX,TY,TZ  a camera at E looking at T\n"
     "  --up X,Y,Z               up vector for --lookat (default 0,1,0)\n"
-    "  --yfov DEG               vertical field of view for --lookat or framing (default 39.6)\n"
+    "  --yfov DEG               vertical field of view for --lookat or framing (default 39.6)\n";
+
+const char cli_estimate_help[] =
     "estimate:\n"
     "  --prepass-scale F        pre-pass = final x F, in (0, 1] (default 0.25)\n"
     "  --method raytrace|raster pre-pass backend (default raytrace)\n"
@@ -74,37 +78,37 @@ static bool parse_floats(const char *s, float *out, int n)
     return *p == 0;
 }
 
-/* Index of val in names, or -1. */
-static int choice(const char *val, const char *const *names, int n)
+static int bad(const char *opt, const char *val, const char *want)
 {
-    for (int j = 0; j < n; j++)
-        if (!strcmp(val, names[j]))
-            return j;
+    cli_usage("%s '%s': expected %s", opt, val ? val : "", want);
     return -1;
 }
 
-static int bad(const char *opt, const char *val, const char *want)
+/* A choice: its index, or -1 after the usage error listing the choices. */
+static int choice_of(const char *opt, const char *val, const char *const *names, int n)
 {
-    cli_fail(CLI_EXIT_USAGE, "%s '%s': expected %s", opt, val ? val : "", want);
-    return -1;
+    return cli_choice(opt, val, names, n);
 }
 
 int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texres_estimate_options *e)
 {
     const char *opt = argv[*i];
-    static const char *const with_value[] = {
-        "--width", "--height", "--camera", "--lookat", "--up", "--yfov", "--prepass-scale", "--method", "--filter",
-        "--bias", "--texel-scale", "--min-size", "--max-size", "--round", "--percentile", "--unseen", "--max-layers",
-        "--specular-depth", "--mirror-roughness", "--glossy-roughness", "--mode", "--target-mse", "--budget", "--cap",
-        "--unseen-size", "--renderer", "--sensitivity", "--cache",
+    static const char *const view_values[] = {"--width", "--height", "--camera", "--lookat", "--up", "--yfov"};
+    static const char *const estimate_values[] = {
+        "--prepass-scale", "--method", "--filter", "--bias", "--texel-scale", "--min-size", "--max-size", "--round",
+        "--percentile", "--unseen", "--max-layers", "--specular-depth", "--mirror-roughness", "--glossy-roughness",
+        "--mode", "--target-mse", "--budget", "--cap", "--unseen-size", "--renderer", "--sensitivity", "--cache",
     };
-    if (!strcmp(opt, "--no-cache")) {
+    if (e && !strcmp(opt, "--no-cache")) {
         e->no_cache = 1;
         (*i)++;
         return 1;
     }
     const char *val;
-    int got = cli_option_value(argc, argv, i, with_value, sizeof with_value / sizeof with_value[0], &val);
+    int got = cli_option_value(argc, argv, i, view_values, sizeof view_values / sizeof view_values[0], &val);
+    if (!got && e)
+        got = cli_option_value(argc, argv, i, estimate_values, sizeof estimate_values / sizeof estimate_values[0],
+                               &val);
     if (got <= 0)
         return got;
     long n;
@@ -136,19 +140,17 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
             return bad(opt, val, "a number in (0, 1]");
         e->prepass_scale = (float)f;
     } else if (!strcmp(opt, "--method")) {
-        if (!strcmp(val, "raytrace"))
-            e->method = TEXRES_METHOD_RAYTRACE;
-        else if (!strcmp(val, "raster"))
-            e->method = TEXRES_METHOD_RASTER;
-        else
-            return bad(opt, val, "raytrace or raster");
+        static const char *const names[] = {"raytrace", "raster"};
+        int k = choice_of(opt, val, names, 2);
+        if (k < 0)
+            return -1;
+        e->method = k ? TEXRES_METHOD_RASTER : TEXRES_METHOD_RAYTRACE;
     } else if (!strcmp(opt, "--filter")) {
-        if (!strcmp(val, "anisotropic"))
-            e->filter = TEXRES_FILTER_ANISOTROPIC;
-        else if (!strcmp(val, "isotropic"))
-            e->filter = TEXRES_FILTER_ISOTROPIC;
-        else
-            return bad(opt, val, "anisotropic or isotropic");
+        static const char *const names[] = {"anisotropic", "isotropic"};
+        int k = choice_of(opt, val, names, 2);
+        if (k < 0)
+            return -1;
+        e->filter = k ? TEXRES_FILTER_ISOTROPIC : TEXRES_FILTER_ANISOTROPIC;
     } else if (!strcmp(opt, "--bias") || !strcmp(opt, "--sensitivity")) {
         bool bias = opt[2] == 'b';
         const char *eq = strchr(val, '=');
@@ -164,7 +166,8 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
                 strncat(names, texres_kind_name((texres_kind)j), sizeof names - strlen(names) - 1);
                 strncat(names, j + 1 < TEXRES_KIND_COUNT ? ", " : "", sizeof names - strlen(names) - 1);
             }
-            return bad(opt, val, names);
+            cli_usage("%s '%s': '%s' is not one of: %s", opt, val, kind, names);
+            return -1;
         }
         if (bias) {
             if (!cli_parse_float(eq + 1, -16, 16, &f))
@@ -187,9 +190,9 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         *(opt[3] == 'i' ? &e->min_size : &e->max_size) = (int)n;
     } else if (!strcmp(opt, "--round")) {
         static const char *const names[] = {"mip", "pow2", "mult4", "exact"};
-        int k = choice(val, names, 4);
+        int k = choice_of(opt, val, names, 4);
         if (k < 0)
-            return bad(opt, val, "mip, pow2, mult4 or exact");
+            return -1;
         e->round = (texres_round)(TEXRES_ROUND_MIP + k);
     } else if (!strcmp(opt, "--percentile")) {
         if (!cli_parse_float(val, 1e-6, 100, &f))
@@ -197,9 +200,9 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         e->percentile = (float)f;
     } else if (!strcmp(opt, "--unseen")) {
         static const char *const names[] = {"keep", "min", "cap"};
-        int k = choice(val, names, 3);
+        int k = choice_of(opt, val, names, 3);
         if (k < 0)
-            return bad(opt, val, "keep, min or cap");
+            return -1;
         e->unseen = (texres_unseen)(TEXRES_UNSEEN_KEEP + k);
     } else if (!strcmp(opt, "--unseen-size") || !strcmp(opt, "--cap")) {
         if (!cli_parse_int(val, 1, 65536, &n))
@@ -212,7 +215,7 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         while (k <= TEXRES_SIZE_CAP && strcmp(val, texres_size_mode_name((texres_size_mode)k)))
             k++;
         if (k > TEXRES_SIZE_CAP)
-            return bad(opt, val, "target, budget, geometric or cap");
+            return bad(opt, val, "one of: target, budget, geometric, cap");
         e->size_mode = (texres_size_mode)k;
     } else if (!strcmp(opt, "--target-mse")) {
         if (!cli_parse_float(val, 1e-9, 65000, &f))
@@ -233,12 +236,11 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         e->budget_bytes = (uint64_t)(b * mul);
         e->size_mode = TEXRES_SIZE_BUDGET;
     } else if (!strcmp(opt, "--renderer")) {
-        if (!strcmp(val, "mipmap"))
-            e->renderer = TEXRES_RENDERER_MIPMAP;
-        else if (!strcmp(val, "point"))
-            e->renderer = TEXRES_RENDERER_POINT;
-        else
-            return bad(opt, val, "mipmap or point");
+        static const char *const names[] = {"mipmap", "point"};
+        int k = choice_of(opt, val, names, 2);
+        if (k < 0)
+            return -1;
+        e->renderer = k ? TEXRES_RENDERER_POINT : TEXRES_RENDERER_MIPMAP;
     } else if (!strcmp(opt, "--cache")) {
         e->cache_dir = val;
     } else if (!strcmp(opt, "--specular-depth")) {
@@ -321,13 +323,11 @@ int cli_option_value(int argc, char **argv, int *i, const char *const *names, si
 
 int cli_scene_arg(const char *cmd, const char *a, const char **scene_path, void (*help)(FILE *))
 {
-    if (a[0] == '-' && a[1]) {
-        cli_fail(CLI_EXIT_USAGE, "%s: unknown option '%s'", cmd, a);
-        help(stderr);
-        return CLI_EXIT_USAGE;
-    }
+    (void)cmd, (void)help;
+    if (a[0] == '-' && a[1])
+        return cli_unknown(a);
     if (*scene_path)
-        return cli_fail(CLI_EXIT_USAGE, "%s: more than one scene ('%s' and '%s')", cmd, *scene_path, a);
+        return cli_usage("more than one scene ('%s' and '%s')", *scene_path, a);
     *scene_path = a;
     return CLI_EXIT_OK;
 }

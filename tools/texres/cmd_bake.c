@@ -20,9 +20,9 @@ static void help(FILE *f)
             "image whose size is kept is copied byte for byte. OUTDIR is written into a\n"
             "temporary folder beside it and renamed at the end: a failed bake leaves nothing.\n"
             "\n"
-            "%s"
+            "%s%s"
             "bake:\n"
-            "  -o, --out OUTDIR         the folder to create (must not exist, or be empty)\n"
+            "  -o, --output OUTDIR      the folder to create (must not exist, or be empty)\n"
             "  --force                  replace OUTDIR even when it is not empty\n"
             "  --jpeg-quality Q         1..100 (default 95)\n"
             "  --resize-filter lanczos3|kaiser\n"
@@ -32,9 +32,10 @@ static void help(FILE *f)
             "  --fold-normal-variance   widen the roughness of materials whose normal map shrinks by\n"
             "                           the variance the shrinking averages away (Toksvig)\n"
             "  --external-images        write images embedded as data URIs as files instead\n"
-            "  --quiet                  no table (the summary lines still print)\n"
-            "  --help                   this text\n",
-            cli_view_help);
+            "  -q, --quiet              no table (the summary lines still print)\n"
+            "  --help                   this text\n"
+            "\n%s",
+            cli_view_help, cli_estimate_help, cli_exit_help);
 }
 
 static double now_ms(void)
@@ -62,7 +63,7 @@ int texres_cmd_bake(int argc, char **argv)
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             help(stdout);
             return CLI_EXIT_OK;
-        } else if (!strcmp(a, "-o") || !strcmp(a, "--out")) {
+        } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
             if (i + 1 >= argc || !argv[i + 1][0])
                 return cli_fail(CLI_EXIT_USAGE, "%s needs a folder", a);
             bopts.out_dir = argv[i + 1];
@@ -86,14 +87,13 @@ int texres_cmd_bake(int argc, char **argv)
             bopts.jpeg_quality = (int)q;
             i += 2;
         } else if (!strcmp(a, "--resize-filter")) {
-            const char *v = i + 1 < argc ? argv[i + 1] : "";
-            if (!strcmp(v, "lanczos3"))
-                bopts.filter = TEXRES_BAKE_FILTER_LANCZOS3;
-            else if (!strcmp(v, "kaiser"))
-                bopts.filter = TEXRES_BAKE_FILTER_KAISER;
-            else
-                return cli_fail(CLI_EXIT_USAGE, "--resize-filter '%s': expected lanczos3 or kaiser", v);
-            i += 2;
+            static const char *const names[] = {"lanczos3", "kaiser"};
+            const char *v = cli_take_value(argc, argv, &i);
+            int k = v ? cli_choice(a, v, names, 2) : -1;
+            if (k < 0)
+                return CLI_EXIT_USAGE;
+            bopts.filter = k ? TEXRES_BAKE_FILTER_KAISER : TEXRES_BAKE_FILTER_LANCZOS3;
+            i++;
         } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
             quiet = true;
             i++;
@@ -104,12 +104,13 @@ int texres_cmd_bake(int argc, char **argv)
             i++;
         }
     }
-    if (!scene_path) {
-        help(stderr);
-        return CLI_EXIT_USAGE;
-    }
+    if (!scene_path)
+        return cli_usage("no scene given");
     if (!bopts.out_dir)
-        return cli_fail(CLI_EXIT_USAGE, "bake: no output folder (-o OUTDIR)");
+        return cli_usage("no output folder (-o OUTDIR)");
+    int checked = cli_check_output_dir("--output", bopts.out_dir, false, bopts.force);
+    if (checked != CLI_EXIT_OK)
+        return checked;
 
     texres_context *ctx = NULL;
     texres_scene *scene = NULL;

@@ -14,9 +14,12 @@ static void help(FILE *f)
                "Prints MSE on the 8-bit scale (mean over pixels and RGB), PSNR in dB and SSIM\n"
                "(Wang et al. 2004: 11x11 Gaussian window, sigma 1.5, per channel, averaged).\n"
                "\n"
-               "  --json OUT.json          {\"mse\":..,\"psnr\":..,\"ssim\":..} (psnr null for identical images)\n"
-               "  --diff DIFF.png          |A - B| per channel, times --diff-scale (default 8)\n"
-               "  --help                   this text\n");
+               "  --json OUT.json          {\"mse\":..,\"psnr\":..,\"ssim\":..} (docs/report.md; psnr null for\n"
+               "                           identical images)\n"
+               "  --diff DIFF.png          |A - B| per channel, times --diff-scale\n"
+               "  --diff-scale F           the difference picture's gain (default 8)\n"
+               "  --help                   this text\n"
+               "\n%s", cli_exit_help);
 }
 
 int cli_write_compare_json(FILE *f, const texres_compare_result *r)
@@ -54,19 +57,19 @@ int texres_cmd_compare(int argc, char **argv)
             }
             i++;
         } else if (a[0] == '-' && a[1]) {
-            cli_fail(CLI_EXIT_USAGE, "compare: unknown option '%s'", a);
-            help(stderr);
-            return CLI_EXIT_USAGE;
+            return cli_unknown(a);
         } else if (npaths < 2) {
             paths[npaths++] = a;
         } else {
-            return cli_fail(CLI_EXIT_USAGE, "compare: takes two images");
+            return cli_usage("takes two images");
         }
     }
-    if (npaths != 2) {
-        help(stderr);
-        return CLI_EXIT_USAGE;
-    }
+    if (npaths != 2)
+        return cli_usage("takes two images, A.png B.png");
+    int checked = CLI_EXIT_OK;
+    if ((json && (checked = cli_check_output("--json", json, ".json")) != CLI_EXIT_OK) ||
+        (diff && (checked = cli_check_output("--diff", diff, ".png")) != CLI_EXIT_OK))
+        return checked;
     texres_context *ctx = NULL;
     texres_image a = {0}, b = {0}, d = {0};
     int code = CLI_EXIT_OK;

@@ -23,14 +23,15 @@
 #define DEMO_MAX_SIZE 16384
 
 static const char usage[] =
-    "usage: texres demo-scene DIR [--texture-size N] [--procedural] [--force]\n"
+    "usage: texres demo-scene [-o] DIR [--texture-size SIDE] [--procedural] [--force]\n"
     "\n"
     "Writes the built-in demo scene: DIR/demo.gltf, DIR/demo.bin and one\n"
     "generated NxN PNG per object in DIR/textures/. The camera is the file's\n"
     "camera (16:9). DIR is created if missing; a non-empty DIR is refused\n"
     "unless --force is given.\n"
     "\n"
-    "  --texture-size N   side of every texture in pixels (default 2048, 8..16384)\n"
+    "  -o, --output DIR   the folder to write (or DIR alone)\n"
+    "  --texture-size SIDE  side of every texture in pixels (default 2048, 8..16384)\n"
     "  --procedural       make every texture but the normal map procedural (glTF image\n"
     "                     extras.texres: a built-in generator, its parameters and N as\n"
     "                     the reference size), with a small preview PNG as its uri\n"
@@ -451,6 +452,7 @@ int texres_cmd_demo_scene(int argc, char **argv)
         const char *a = argv[i];
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             fputs(usage, stdout);
+            fprintf(stdout, "\n%s", cli_exit_help);
             return CLI_EXIT_OK;
         } else if (strcmp(a, "--texture-size") == 0) {
             if (i + 1 >= argc)
@@ -462,18 +464,26 @@ int texres_cmd_demo_scene(int argc, char **argv)
             force = true;
         } else if (strcmp(a, "--procedural") == 0) {
             procedural = true;
+        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
+            const char *v = cli_take_value(argc, argv, &i);
+            if (!v)
+                return CLI_EXIT_USAGE;
+            if (dir)
+                return cli_usage("one DIR expected, got %s and %s", dir, v);
+            dir = v;
         } else if (a[0] == '-' && a[1] != '\0') {
-            return cli_fail(CLI_EXIT_USAGE, "demo-scene: unknown option %s (see texres demo-scene --help)", a);
+            return cli_unknown(a);
         } else if (!dir) {
             dir = a;
         } else {
             return cli_fail(CLI_EXIT_USAGE, "demo-scene: one DIR expected, got %s and %s", dir, a);
         }
     }
-    if (!dir) {
-        fputs(usage, stderr);
-        return CLI_EXIT_USAGE;
-    }
+    if (!dir)
+        return cli_usage("no output folder (-o DIR)");
+    int checked = cli_check_output_dir("--output", dir, true, true);
+    if (checked != CLI_EXIT_OK)
+        return checked;
 
     struct stat st;
     if (stat(dir, &st) == 0) {

@@ -16,18 +16,19 @@ static void help(FILE *f)
             "Runs a pre-pass of SCENE (.gltf, .glb, or anything assimp reads) from the view and\n"
             "prints, per texture, the size it needs at the final resolution.\n"
             "\n"
-            "%s"
+            "%s%s"
             "output:\n"
-            "  --json OUT.json          the JSON report (DESIGN §4 fields), written to a temporary name, then renamed\n"
+            "  --json OUT.json          the JSON report (docs/report.md), written to a temporary name, then renamed\n"
             "  --heatmap OUT.png        per pre-pass pixel, how many mip levels coarser than the\n"
             "                           chosen size the pixel could take: red 0, yellow 1, green 2,\n"
             "                           cyan 3, blue 4, violet 5+; magenta where the chosen size is\n"
             "                           below the pixel's need; grey: no texture (legend in the picture)\n"
             "  --heatmap-texture ID     the heatmap of texture ID alone (default: the most demanding\n"
             "                           texture per pixel)\n"
-            "  --quiet                  no table\n"
-            "  --help                   this text\n",
-            cli_view_help);
+            "  -q, --quiet              no table\n"
+            "  --help                   this text\n"
+            "\n%s",
+            cli_view_help, cli_estimate_help, cli_exit_help);
 }
 
 static double now_ms(void)
@@ -153,7 +154,7 @@ int texres_cmd_estimate(int argc, char **argv)
         } else if (!strcmp(a, "--heatmap-texture")) {
             long id;
             if (i + 1 >= argc || !cli_parse_int(argv[i + 1], 0, 1 << 24, &id))
-                return cli_fail(CLI_EXIT_USAGE, "--heatmap-texture needs a texture id (from 0)");
+                return cli_usage("--heatmap-texture needs a texture id (from 0)");
             eopts.levels_texture = (int)id + 1;
             i += 2;
         } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
@@ -166,10 +167,12 @@ int texres_cmd_estimate(int argc, char **argv)
             i++;
         }
     }
-    if (!scene_path) {
-        help(stderr);
-        return CLI_EXIT_USAGE;
-    }
+    if (!scene_path)
+        return cli_usage("no scene given");
+    int checked = CLI_EXIT_OK;
+    if ((json && (checked = cli_check_output("--json", json, ".json")) != CLI_EXIT_OK) ||
+        (heatmap && (checked = cli_check_output("--heatmap", heatmap, ".png")) != CLI_EXIT_OK))
+        return checked;
 
     texres_context *ctx = NULL;
     texres_scene *scene = NULL;

@@ -19,20 +19,21 @@ static void help(FILE *f)
             "usage: texres experiment SCENE [view] -o DIR [options]\n"
             "\n"
             "Renders SCENE with its original textures and with the textures texres bake makes for\n"
-            "the view (same seed), at the view's size and at twice it, and writes the paper's\n"
+            "the view (same seed), at the view's size (--scales for more), and writes the paper's\n"
             "Tables 1 and 2: texture memory original/chosen/ratio, and MSE (8-bit), PSNR, SSIM.\n"
             "DIR gets reference-WxH.png, baked-WxH.png, diff-WxH.png (|difference| x 8), the\n"
             "baked scene in baked-WxH/, experiment.json and tables.md.\n"
             "\n"
-            "%s%s"
+            "%s%s%s"
             "experiment:\n"
-            "  -o DIR                   output folder (created; files in it are replaced)\n"
-            "  --scales LIST            resolution factors, e.g. 1,2 (default) or 1\n"
+            "  -o, --output DIR         output folder (created; files in it are replaced)\n"
+            "  --scales LIST            resolution factors, e.g. 1,2 (default 1)\n"
             "  --inline                 resize the textures in memory with the bake's resizer instead of\n"
             "                           baking files (automatic for scenes the bake cannot write)\n"
             "  --fold-normal-variance   bake with the Toksvig roughness fold\n"
-            "  --help                   this text\n",
-            cli_view_help, cli_render_help);
+            "  --help                   this text\n"
+            "\n%s",
+            cli_view_help, cli_estimate_help, cli_render_help, cli_exit_help);
 }
 
 typedef struct run_result {
@@ -280,7 +281,7 @@ int texres_cmd_experiment(int argc, char **argv)
     texres_estimate_options eopts = {0};
     texres_render_options ropts = {0};
     const char *scene_path = NULL, *dir = NULL;
-    int scales[4] = {1, 2}, nscales = 2, fold = 0;
+    int scales[4] = {1}, nscales = 1, fold = 0; /* one resolution unless --scales asks for more */
     bool want_inline = false;
     for (int i = 1; i < argc;) {
         int got = cli_parse_view_option(argc, argv, &i, &view, &eopts);
@@ -317,14 +318,15 @@ int texres_cmd_experiment(int argc, char **argv)
             i++;
         }
     }
-    if (!scene_path || !dir) {
-        if (scene_path)
-            cli_fail(CLI_EXIT_USAGE, "experiment: -o DIR is required");
-        help(stderr);
-        return CLI_EXIT_USAGE;
-    }
+    if (!scene_path)
+        return cli_usage("no scene given");
+    if (!dir)
+        return cli_usage("-o DIR is required");
     if (view.camera && !strcmp(view.camera, "all"))
-        return cli_fail(CLI_EXIT_USAGE, "experiment: one view at a time (--camera N, not all)");
+        return cli_usage("one view at a time (--camera N, not all)");
+    int checked = cli_check_output_dir("--output", dir, false, true);
+    if (checked != CLI_EXIT_OK)
+        return checked;
     if (mkdir(dir, 0777) != 0 && errno != EEXIST)
         return cli_fail(CLI_EXIT_INPUT, "%s: %s", dir, strerror(errno));
     texres_context *ctx = NULL;
@@ -336,6 +338,12 @@ int texres_cmd_experiment(int argc, char **argv)
     if ((code = cli_open_scene(scene_path, &view, &ctx, &scene, &views, &nviews)) != CLI_EXIT_OK)
         goto done;
 
+    /* what it will do, before the long part */
+    fprintf(stderr, "experiment: %s at", base_name(scene_path));
+    for (int k = 0; k < nscales; k++)
+        fprintf(stderr, "%s %dx%d", k ? "," : "", views[0].width * scales[k], views[0].height * scales[k]);
+    fprintf(stderr, ": estimate, %s, render with the original and the new textures (%d spp each), compare; into %s\n",
+            want_inline ? "resize in memory" : "bake", ropts.spp ? ropts.spp : 16, dir);
     for (int k = 0; k < nscales; k++) {
         texres_view v = views[0];
         v.width *= scales[k];

@@ -29,9 +29,11 @@ static void help(FILE *f)
             "8-bit sRGB PNG of the view's size.\n"
             "\n"
             "%s%s"
-            "  -o OUT.png               the picture (written to a temporary name, then renamed)\n"
-            "  --help                   this text\n",
-            cli_view_help, cli_render_help);
+            "output:\n"
+            "  -o, --output OUT.png     the picture (written to a temporary name, then renamed)\n"
+            "  --help                   this text\n"
+            "\n%s",
+            cli_view_help, cli_render_help, cli_exit_help);
 }
 
 int cli_parse_render_option(int argc, char **argv, int *i, texres_render_options *o)
@@ -75,7 +77,7 @@ int cli_parse_render_option(int argc, char **argv, int *i, texres_render_options
         else if (!strcmp(val, "nearest"))
             o->filter = TEXRES_RENDER_FILTER_NEAREST;
         else
-            return cli_fail(CLI_EXIT_USAGE, "--texture-filter '%s': expected anisotropic, trilinear or nearest", val),
+            return cli_fail(CLI_EXIT_USAGE, "--texture-filter '%s' is not one of: anisotropic, trilinear, nearest", val),
                    -1;
     } else if (!strcmp(opt, "--footprint")) {
         if (!cli_parse_float(val, 1e-3, 64, &f))
@@ -88,11 +90,10 @@ int cli_parse_render_option(int argc, char **argv, int *i, texres_render_options
 int texres_cmd_render(int argc, char **argv)
 {
     cli_view_args view = {0};
-    texres_estimate_options eopts = {0};
     texres_render_options ropts = {0};
     const char *scene_path = NULL, *out_path = NULL;
     for (int i = 1; i < argc;) {
-        int got = cli_parse_view_option(argc, argv, &i, &view, &eopts);
+        int got = cli_parse_view_option(argc, argv, &i, &view, NULL); /* render does not estimate */
         if (!got)
             got = cli_parse_render_option(argc, argv, &i, &ropts);
         if (got < 0)
@@ -115,14 +116,15 @@ int texres_cmd_render(int argc, char **argv)
             i++;
         }
     }
-    if (!scene_path || !out_path) {
-        if (scene_path)
-            cli_fail(CLI_EXIT_USAGE, "render: -o OUT.png is required");
-        help(stderr);
-        return CLI_EXIT_USAGE;
-    }
+    if (!scene_path)
+        return cli_usage("no scene given");
+    if (!out_path)
+        return cli_usage("-o OUT.png is required");
     if (view.camera && !strcmp(view.camera, "all"))
-        return cli_fail(CLI_EXIT_USAGE, "render: one view at a time (--camera N, not all)");
+        return cli_usage("one view at a time (--camera N, not all)");
+    int checked = cli_check_output("--output", out_path, ".png");
+    if (checked != CLI_EXIT_OK)
+        return checked;
     texres_context *ctx = NULL;
     texres_scene *scene = NULL;
     texres_view *views = NULL;

@@ -21,7 +21,8 @@ static const char usage[] =
     "texels is faded out rather than aliased. Every parameter has a default\n"
     "and every generator takes seed.\n"
     "\n"
-    "  --width W, --height H   output size (default 512 x 512; 1..65536)\n"
+    "  --width W               output width (default 512; 1..65536)\n"
+    "  --height H              output height (default 512; 1..65536)\n"
     "  --channels N            1 gray, 2 gray+alpha, 3 RGB (default), 4 RGBA\n"
     "  --param KEY=VALUE       a generator parameter (repeatable)\n"
     "  -o, --output OUT.png    where to write (required)\n"
@@ -70,6 +71,7 @@ int texres_cmd_synth(int argc, char **argv)
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             fputs(usage, stdout);
+            fprintf(stdout, "\n%s", cli_exit_help);
             return CLI_EXIT_OK;
         } else if (!strcmp(a, "--list")) {
             list_generators();
@@ -98,7 +100,7 @@ int texres_cmd_synth(int argc, char **argv)
                 return cli_fail(CLI_EXIT_USAGE, "synth: %s needs a path", a);
             out = argv[++i];
         } else if (a[0] == '-') {
-            return cli_fail(CLI_EXIT_USAGE, "synth: unknown option %s (see texres synth --help)", a);
+            return cli_unknown(a);
         } else if (!gen) {
             gen = a;
         } else {
@@ -106,9 +108,12 @@ int texres_cmd_synth(int argc, char **argv)
         }
     }
     if (!gen)
-        return cli_fail(CLI_EXIT_USAGE, "synth: no generator given (see texres synth --list)");
+        return cli_fail(CLI_EXIT_USAGE, "synth: no generator given (texres synth --list names them)");
     if (!out)
         return cli_fail(CLI_EXIT_USAGE, "synth: no output given (-o OUT.png)");
+    int checked = cli_check_output("--output", out, ".png");
+    if (checked != CLI_EXIT_OK)
+        return checked;
     size_t n = (size_t)width * (size_t)height * (size_t)channels;
     float *pixels = malloc(n * sizeof *pixels);
     unsigned char *bytes = malloc(n);

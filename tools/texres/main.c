@@ -13,12 +13,17 @@
 
 int cli_fail(int code, const char *fmt, ...)
 {
+    char msg[4096];
     va_list ap;
     va_start(ap, fmt);
-    fputs("texres: ", stderr);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    if (code == CLI_EXIT_USAGE) { /* the grammar's one line, with the hint (cli_args.c) */
+        size_t n = cli_command ? strlen(cli_command) : 0;
+        const char *m = n && !strncmp(msg, cli_command, n) && msg[n] == ':' && msg[n + 1] == ' ' ? msg + n + 2 : msg;
+        return cli_usage("%s", m);
+    }
+    fprintf(stderr, "texres: %s\n", msg);
     return code;
 }
 
@@ -128,12 +133,13 @@ static void usage(FILE *f)
     fprintf(f, "usage: texres COMMAND [options]   (texres COMMAND --help for its options)\n\ncommands:\n");
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         fprintf(f, "  %-12s %s\n", commands[i].name, commands[i].summary);
+    fprintf(f, "\n  --version    the library's version\n  --help       this text\n\n%s", cli_exit_help);
 }
 
 int main(int argc, char **argv)
 {
     if (argc < 2)
-        return usage(stderr), CLI_EXIT_USAGE;
+        return cli_fail(CLI_EXIT_USAGE, "no command (try 'texres --help')");
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help"))
         return usage(stdout), CLI_EXIT_OK;
     if (!strcmp(argv[1], "--version")) {
@@ -141,9 +147,9 @@ int main(int argc, char **argv)
         return CLI_EXIT_OK;
     }
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        if (!strcmp(argv[1], commands[i].name))
+        if (!strcmp(argv[1], commands[i].name)) {
+            cli_command = commands[i].name;
             return commands[i].run(argc - 1, argv + 1);
-    cli_fail(CLI_EXIT_USAGE, "unknown command '%s'", argv[1]);
-    usage(stderr);
-    return CLI_EXIT_USAGE;
+        }
+    return cli_fail(CLI_EXIT_USAGE, "unknown command '%s' (try 'texres --help')", argv[1]);
 }
