@@ -16,6 +16,7 @@ all: build
 deps:
 	@sh scripts/install-deps.sh
 	@[ -f build-tools/node_modules/gltf-validator/package.json ] || npm install --prefix build-tools --no-audit --no-fund --silent gltf-validator
+	@[ -f build-tools/node_modules/ajv-cli/package.json ] || npm install --prefix build-tools --no-audit --no-fund --silent ajv-cli@5
 
 build: deps
 	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTEXRES_WERROR=ON >/dev/null

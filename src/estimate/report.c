@@ -45,7 +45,9 @@ cJSON *texres__report_build(const texres_estimate *est, const texres_report_timi
     cJSON *root = cJSON_CreateObject();
     if (!root)
         return NULL;
-    cJSON_AddStringToObject(root, "generator", "texres " "0.1.0");
+    char generator[32];
+    snprintf(generator, sizeof generator, "texres %s", texres_version());
+    cJSON_AddStringToObject(root, "generator", generator);
     if (est->scene->path)
         cJSON_AddStringToObject(root, "scene", est->scene->path);
     cJSON *render = cJSON_AddObjectToObject(root, "render");
