@@ -5,6 +5,7 @@
 
 #include <cjson/cJSON.h>
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 static const char *method_name(texres_method m) { return m == TEXRES_METHOD_RASTER ? "raster" : "raytrace"; }
