@@ -9,7 +9,7 @@ JOBS       ?= $(shell nproc)
 MAKEFLAGS  += --no-print-directory
 SHARED     ?= $(abspath ../shared)
 
-.PHONY: all deps build asan test test-normal test-asan fuzz demo bench clean format matrix
+.PHONY: all deps build asan test test-normal test-asan fuzz demo bench clean format format-check matrix
 
 all: build
 
@@ -65,5 +65,13 @@ matrix: deps
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD)
 
+# .clang-format matches the code as it is; `format` touches only the lines
+# changed against main (BASE; git clang-format), never the whole tree;
+# `format-check` counts what it would change anywhere.
+BASE ?= main
+FORMAT_FILES = include/texres/*.h src/*/*.c src/*/*.h tools/texres/*.c tools/texres/*.h tests/*.c tests/*.h bench/*.c fuzz/*.c fuzz/*.h examples/*.c
 format:
-	clang-format -i include/texres/*.h src/*/*.c src/*/*.h tools/texres/*.c tests/*.c tests/*.h bench/*.c fuzz/*.c fuzz/*.h
+	@git clang-format --quiet $(BASE) -- '*.c' '*.h' || true
+
+format-check:
+	@clang-format --dry-run $(FORMAT_FILES) 2>&1 | grep -c 'warning:' | sed 's/$$/ places clang-format would change/'
