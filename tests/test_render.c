@@ -352,6 +352,35 @@ static void experiment_cli(void)
     fprintf(stderr, "64x36: memory ratio %.2f, MSE %.3f\n", r, m);
     CHECK(r > 2);
     CHECK(m < 20); /* 640x less memory at this size: close, not identical */
+    /* the difference picture: false colour scaled to its largest difference
+     * (some pixel has the ramp's top, red 230,30,30, when the pictures
+     * differ at all), a legend strip of 10 rows under the 36 */
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    texres_image d = {0}, ra = {0}, rb = {0};
+    snprintf(path, sizeof path, "%s/diff-64x36.png", dir);
+    REQUIRE(texres_image_load_png(ctx, path, &d) == TEXRES_OK);
+    CHECK_EQ_INT(d.width, 64);
+    CHECK_EQ_INT(d.height, 36 + 10);
+    snprintf(path, sizeof path, "%s/reference-64x36.png", dir);
+    REQUIRE(texres_image_load_png(ctx, path, &ra) == TEXRES_OK);
+    snprintf(path, sizeof path, "%s/baked-64x36.png", dir);
+    REQUIRE(texres_image_load_png(ctx, path, &rb) == TEXRES_OK);
+    int maxd = 0, hottest = 0;
+    for (int i = 0; i < 64 * 36; i++) {
+        for (int c = 0; c < 3; c++) {
+            int e = abs(ra.pixels[i * ra.channels + c] - rb.pixels[i * rb.channels + c]);
+            maxd = e > maxd ? e : maxd;
+        }
+        const uint8_t *p = d.pixels + (size_t)i * d.channels;
+        hottest += p[0] == 230 && p[1] == 30 && p[2] == 30;
+    }
+    CHECK(maxd > 0);
+    CHECK(hottest >= 1);
+    texres_image_free(ctx, &d);
+    texres_image_free(ctx, &ra);
+    texres_image_free(ctx, &rb);
+    texres_context_release(ctx);
     snprintf(cmd, sizeof cmd, "'%s' experiment '%s' 2>/dev/null", TEXRES_CLI, scene);
     CHECK_EQ_INT(run_cmd(cmd), 2); /* no -o */
 }

@@ -130,4 +130,14 @@ int texres_cmd_bake(int argc, char **argv);
 void cli_print_table(const texres_estimate *est);
 int texres_cmd_synth(int argc, char **argv);
 
+/* Pictures (cli_picture.c), 8-bit RGB pixels of width w and height h. */
+/* s in 3x5 glyphs (digits, '+', '<', '-'), white, each glyph scale^2 pixels. */
+void cli_draw_text(uint8_t *px, int w, int h, int x, int y, const char *s, int scale);
+/* The difference of a and b in false colour (black: none, red: the largest
+ * difference of any channel), with a strip under it: the colour ramp from
+ * 0 to that largest difference, in 8-bit levels, written at its end.
+ * out->pixels is malloc'ed (free()). Returns the largest difference, or -1
+ * when a and b do not match or memory runs out. */
+int cli_diff_picture(const texres_image *a, const texres_image *b, texres_image *out);
+
 #endif

@@ -60,29 +60,6 @@ static void level_colour(float l, uint8_t rgb[3])
         rgb[c] = (uint8_t)lrintf(stops[i][c] * (1 - t) + stops[i + 1][c] * t);
 }
 
-/* 3x5 glyphs for the legend: digits, '+', '<' and '-' (bit 2 = left column). */
-static const uint8_t GLYPHS[][5] = {
-    {7, 5, 5, 5, 7}, {2, 6, 2, 2, 7}, {7, 1, 7, 4, 7}, {7, 1, 7, 1, 7}, {5, 5, 7, 1, 1},
-    {7, 4, 7, 1, 7}, {7, 4, 7, 5, 7}, {7, 1, 1, 1, 1}, {7, 5, 7, 5, 7}, {7, 5, 7, 1, 7},
-    {0, 2, 7, 2, 0}, {1, 2, 4, 2, 1}, {0, 0, 7, 0, 0},
-};
-
-static void draw_text(uint8_t *px, int w, int h, int x, int y, const char *s, int scale)
-{
-    for (; *s; s++, x += 4 * scale) {
-        int g = *s >= '0' && *s <= '9' ? *s - '0' : *s == '+' ? 10 : *s == '<' ? 11 : 12;
-        for (int r = 0; r < 5; r++)
-            for (int c = 0; c < 3; c++)
-                if (GLYPHS[g][r] & (4 >> c))
-                    for (int dy = 0; dy < scale; dy++)
-                        for (int dx = 0; dx < scale; dx++) {
-                            int X = x + c * scale + dx, Y = y + r * scale + dy;
-                            if (X >= 0 && X < w && Y >= 0 && Y < h)
-                                memset(px + 3 * ((size_t)Y * w + X), 255, 3);
-                        }
-    }
-}
-
 /* A strip under the picture: a swatch per level 0..5+, '<' (the chosen size
  * is below the need) and '-' (no texture), each with its label. */
 static void draw_legend(uint8_t *px, int w, int y0, int strip)
@@ -96,7 +73,7 @@ static void draw_legend(uint8_t *px, int w, int y0, int strip)
         for (int y = y0 + 2; y < y0 + strip - 2; y++)
             for (int x = i * cell + 2; x < i * cell + cell / 2; x++)
                 memcpy(px + 3 * ((size_t)y * w + x), rgb, 3);
-        draw_text(px, w, y0 + strip, i * cell + cell / 2 + 2, y0 + (strip - 5 * scale) / 2, labels[i], scale);
+        cli_draw_text(px, w, y0 + strip, i * cell + cell / 2 + 2, y0 + (strip - 5 * scale) / 2, labels[i], scale);
     }
 }
 

@@ -21,7 +21,8 @@ static void help(FILE *f)
             "Renders SCENE with its original textures and with the textures texres bake makes for\n"
             "the view (same seed), at the view's size (--scales for more), and writes the paper's\n"
             "Tables 1 and 2: texture memory original/chosen/ratio, and MSE (8-bit), PSNR, SSIM.\n"
-            "DIR gets reference-WxH.png, baked-WxH.png, diff-WxH.png (|difference| x 8), the\n"
+            "DIR gets reference-WxH.png, baked-WxH.png, diff-WxH.png (the difference in false colour,\n"
+            "black none to red the largest, that largest written under it in 8-bit levels), the\n"
             "baked scene in baked-WxH/, experiment.json and tables.md.\n"
             "\n"
             "%s%s%s"
@@ -166,9 +167,15 @@ static int one_run(texres_context *ctx, texres_scene *scene, const texres_view *
         code = cli_fail_ctx(ctx);
         goto done;
     }
+    /* the picture people look at: false colour scaled to the largest difference */
+    texres_image_free(ctx, &diff);
+    texres_image fc = {0};
     snprintf(path, sizeof path, "%s/diff-%dx%d.png", dir, w, h);
-    if (texres_image_save_png(ctx, path, &diff) != TEXRES_OK)
+    if (cli_diff_picture(&ref, &bimg, &fc) < 0)
+        code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", path);
+    else if (texres_image_save_png(ctx, path, &fc) != TEXRES_OK)
         code = cli_fail_ctx(ctx);
+    free(fc.pixels);
 done:
     free(sizes);
     texres_image_free(ctx, &ref);
