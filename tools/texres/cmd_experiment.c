@@ -89,9 +89,12 @@ static int render_to(texres_context *ctx, texres_scene *scene, const texres_view
     return CLI_EXIT_OK;
 }
 
+/* later: the pixels of the runs still to come after this one, in units of
+ * this run's pixels; with the reference render's time it gives the time
+ * left (renders dominate, and take time in proportion to pixels). */
 static int one_run(texres_context *ctx, texres_scene *scene, const texres_view *view,
                    const texres_estimate_options *eopts, const texres_render_options *ropts, const char *dir,
-                   bool want_inline, int fold, run_result *res)
+                   bool want_inline, int fold, double later, run_result *res)
 {
     int code = CLI_EXIT_OK;
     texres_estimate *est = NULL;
@@ -155,7 +158,11 @@ static int one_run(texres_context *ctx, texres_scene *scene, const texres_view *
     snprintf(path, sizeof path, "%s/reference-%dx%d.png", dir, w, h);
     if ((code = render_to(ctx, scene, view, ropts, path, &ref, &res->ref_ms)) != CLI_EXIT_OK)
         goto done;
-    fprintf(stderr, "experiment %dx%d: render with the %s textures\n", w, h, use_inline ? "resized" : "baked");
+    {
+        double left_s = res->ref_ms * (1 + 2 * later) / 1e3;
+        fprintf(stderr, "experiment %dx%d: render with the %s textures (about %.0f s left in all)\n", w, h,
+                use_inline ? "resized" : "baked", left_s);
+    }
     snprintf(path, sizeof path, "%s/baked-%dx%d.png", dir, w, h);
     if (use_inline) {
         ro.texture_sizes = (const int(*)[2])sizes;
@@ -355,7 +362,10 @@ int texres_cmd_experiment(int argc, char **argv)
         texres_view v = views[0];
         v.width *= scales[k];
         v.height *= scales[k];
-        if ((code = one_run(ctx, scene, &v, &eopts, &ropts, dir, want_inline, fold, &runs[k])) != CLI_EXIT_OK)
+        double later = 0;
+        for (int j = k + 1; j < nscales; j++)
+            later += (double)scales[j] * scales[j] / ((double)scales[k] * scales[k]);
+        if ((code = one_run(ctx, scene, &v, &eopts, &ropts, dir, want_inline, fold, later, &runs[k])) != CLI_EXIT_OK)
             goto done;
     }
     if (!write_outputs(dir, scene_path, &eopts, &ropts, runs, nscales)) {

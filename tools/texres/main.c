@@ -70,8 +70,17 @@ static int progress_bar(void *user, const char *stage, uint64_t done, uint64_t t
         return 0;
     p->last = now;
     int width = 30, fill = total ? (int)(width * done / total) : 0;
-    fprintf(stderr, "\r%-10s [%.*s%*s] %3d%%", stage, fill, "##############################", width - fill, "",
-            total ? (int)(100 * done / total) : 0);
+    /* time left at the stage's rate so far, once there is a rate to go by */
+    char left[32] = "";
+    if (done > 0 && total > done && now - started > 1000) {
+        double s = (now - started) / 1e3 * (double)(total - done) / (double)done;
+        if (s < 100)
+            snprintf(left, sizeof left, ", %.0f s left", s);
+        else
+            snprintf(left, sizeof left, ", %d min %02d s left", (int)(s / 60), (int)s % 60);
+    }
+    fprintf(stderr, "\r%-10s [%.*s%*s] %3d%%%s\033[K", stage, fill, "##############################", width - fill, "",
+            total ? (int)(100 * done / total) : 0, left);
     fflush(stderr);
     p->shown = 1;
     return 0;
