@@ -400,7 +400,8 @@ static void camera_far(void)
     /* a look-at from the command line: a usage error, never Embree's abort */
     snprintf(args, sizeof args, "estimate '%s' --quiet --lookat 1e20,0,0,0,0,0", s);
     CHECK_EQ_INT(run_cli(args, &err, NULL), 2);
-    CHECK_STR(err, "texres: view: camera position or target is out of range (more than 1e10 from the origin)\n");
+    CHECK_STR(err, "texres: estimate: view: camera position or target is out of range (more than 1e10 from the "
+                   "origin) (try 'texres estimate --help')\n");
 }
 
 static void api_transforms(void)
