@@ -9,20 +9,21 @@ JOBS       ?= $(shell nproc)
 MAKEFLAGS  += --no-print-directory
 SHARED     ?= $(abspath ../shared)
 
-.PHONY: all deps build asan test test-normal test-asan fuzz demo bench clean format
+.PHONY: all deps build asan test test-normal test-asan fuzz demo bench clean format format-check matrix
 
 all: build
 
 deps:
 	@sh scripts/install-deps.sh
 	@[ -f build-tools/node_modules/gltf-validator/package.json ] || npm install --prefix build-tools --no-audit --no-fund --silent gltf-validator
+	@[ -f build-tools/node_modules/ajv-cli/package.json ] || npm install --prefix build-tools --no-audit --no-fund --silent ajv-cli@5
 
 build: deps
-	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTEXRES_WERROR=ON >/dev/null
 	@cmake --build $(BUILD) -j $(JOBS)
 
 asan: deps
-	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DTEXRES_SANITIZE=ON >/dev/null
+	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DTEXRES_SANITIZE=ON -DTEXRES_WERROR=ON >/dev/null
 	@cmake --build $(ASAN_BUILD) -j $(JOBS)
 
 test-normal: build
@@ -55,8 +56,22 @@ bench: build
 	@$(BUILD)/bench/prepass_bench $(SHARED) $(BUILD)/texres
 	@$(BUILD)/bench/bake_bench $(SHARED)
 
+# Every CMake build type with gcc and with clang, -Werror, and the builds
+# without the optional dependencies (scripts/build-matrix.sh); slow.
+matrix: deps
+	@sh scripts/install-deps.sh --fuzz
+	@sh scripts/build-matrix.sh build-matrix
+
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD)
 
+# .clang-format matches the code as it is; `format` touches only the lines
+# changed against main (BASE; git clang-format), never the whole tree;
+# `format-check` counts what it would change anywhere.
+BASE ?= main
+FORMAT_FILES = include/texres/*.h src/*/*.c src/*/*.h tools/texres/*.c tools/texres/*.h tests/*.c tests/*.h bench/*.c fuzz/*.c fuzz/*.h examples/*.c
 format:
-	clang-format -i include/texres/*.h src/*/*.c src/*/*.h tools/texres/*.c tests/*.c tests/*.h bench/*.c fuzz/*.c fuzz/*.h
+	@git clang-format --quiet $(BASE) -- '*.c' '*.h' || true
+
+format-check:
+	@clang-format --dry-run $(FORMAT_FILES) 2>&1 | grep -c 'warning:' | sed 's/$$/ places clang-format would change/'

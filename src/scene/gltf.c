@@ -503,7 +503,7 @@ static texres_result parse_buffers(gltf *g)
     char what[64];
     for (int i = 0; i < g->n_buffers; i++) {
         snprintf(what, sizeof what, "buffer %d", i);
-        int64_t len;
+        int64_t len = 0; /* set by j_int on success; initialized for -O3's maybe-uninitialized */
         TEXRES__TRY(j_int(g, g->j_buffers[i], "byteLength", what, true, 0, 1, (int64_t)1 << 53, &len));
         TEXRES__TRY(j_str(g, g->j_buffers[i], "uri", what, false, &g->buffers[i].uri));
         g->buffers[i].byte_length = (uint64_t)len;
@@ -1048,6 +1048,15 @@ static texres_result load_images(gltf *g)
             src_bytes = bytes;
             src_size = size;
             desc.name = name ? name : label;
+        } else if (uri && g->doc.memory) {
+            /* the resolver's bytes, kept as the texture's source (there is no file) */
+            size_t size;
+            TEXRES__TRY(texres__gltf_doc_external(&g->doc, uri, what, &bytes, &size));
+            pr = texres__image_probe(g->ctx, bytes, size, uri, &info);
+            src_bytes = bytes;
+            src_size = size;
+            desc.name = uri;
+            desc.uri = uri;
         } else if (uri) {
             TEXRES__TRY(resolve_uri(g, uri, what, &file));
             pr = texres__image_probe_file(g->ctx, file, &info);
@@ -1213,7 +1222,7 @@ static texres_result load_materials(gltf *g)
         snprintf(what, sizeof what, "material %d", mi);
         texres_material_desc md = {0};
         const char *name, *alpha;
-        bool double_sided;
+        bool double_sided = false; /* as len in parse_buffers */
         TEXRES__TRY(j_str(g, j, "name", what, false, &name));
         const char *mname = name ? name : "unnamed";
         md.name = name;
@@ -1242,7 +1251,7 @@ static texres_result load_materials(gltf *g)
         TEXRES__TRY(j_num(g, e, "ior", what, 1.5, 0, 1000, &md.ior));
         TEXRES__TRY(j_obj(g, ext, "KHR_materials_volume", what, &e));
         TEXRES__TRY(j_num(g, e, "thicknessFactor", what, 0, 0, GLTF_BIG, &md.thickness));
-        float emissive_strength;
+        float emissive_strength = 1;
         TEXRES__TRY(j_nums(g, j, "emissiveFactor", what, 3, 0, GLTF_BIG, md.emissive));
         TEXRES__TRY(j_obj(g, ext, "KHR_materials_emissive_strength", what, &e));
         TEXRES__TRY(j_num(g, e, "emissiveStrength", what, 1, 0, GLTF_BIG, &emissive_strength));
@@ -2032,13 +2041,12 @@ fail:
 
 /* ------------------------------------------------------------------ entry */
 
-texres_result texres__gltf_load(texres_scene *scene, const char *path, const texres_load_options *opts)
+/* The scene of an opened document (the reader's part after the container);
+ * closes the document. */
+static texres_result load_doc(gltf *g, const texres_load_options *opts)
 {
-    texres_context *ctx = scene->ctx;
-    gltf g0 = {.ctx = ctx, .scene = scene, .path = path}, *g = &g0;
-    texres_result r = texres__gltf_doc_open(ctx, path, 0, &g->doc);
-    if (r != TEXRES_OK)
-        return r; /* the message already names the path */
+    texres_context *ctx = g->ctx;
+    texres_result r = TEXRES_OK;
     g->root = g->doc.root;
     g->dir = g->doc.dir;
     TEXRES__TRY(check_asset(g));
@@ -2092,4 +2100,23 @@ fail:
     texres__free(ctx, g->j_scenes);
     texres__gltf_doc_close(&g->doc);
     return r;
+}
+
+texres_result texres__gltf_load(texres_scene *scene, const char *path, const texres_load_options *opts)
+{
+    gltf g = {.ctx = scene->ctx, .scene = scene, .path = path};
+    texres_result r = texres__gltf_doc_open(scene->ctx, path, 0, &g.doc);
+    if (r != TEXRES_OK)
+        return r; /* the message already names the path */
+    return load_doc(&g, opts);
+}
+
+texres_result texres__gltf_load_memory(texres_scene *scene, const char *name, const void *data, size_t size,
+                                       const texres_resolver *resolver, const texres_load_options *opts)
+{
+    gltf g = {.ctx = scene->ctx, .scene = scene, .path = name};
+    texres_result r = texres__gltf_doc_open_memory(scene->ctx, name, data, size, resolver, 0, &g.doc);
+    if (r != TEXRES_OK)
+        return r;
+    return load_doc(&g, opts);
 }

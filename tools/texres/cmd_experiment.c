@@ -19,20 +19,22 @@ static void help(FILE *f)
             "usage: texres experiment SCENE [view] -o DIR [options]\n"
             "\n"
             "Renders SCENE with its original textures and with the textures texres bake makes for\n"
-            "the view (same seed), at the view's size and at twice it, and writes the paper's\n"
+            "the view (same seed), at the view's size (--scales for more), and writes the paper's\n"
             "Tables 1 and 2: texture memory original/chosen/ratio, and MSE (8-bit), PSNR, SSIM.\n"
-            "DIR gets reference-WxH.png, baked-WxH.png, diff-WxH.png (|difference| x 8), the\n"
+            "DIR gets reference-WxH.png, baked-WxH.png, diff-WxH.png (the difference in false colour,\n"
+            "black none to red the largest, that largest written under it in 8-bit levels), the\n"
             "baked scene in baked-WxH/, experiment.json and tables.md.\n"
             "\n"
-            "%s%s"
+            "%s%s%s"
             "experiment:\n"
-            "  -o DIR                   output folder (created; files in it are replaced)\n"
-            "  --scales LIST            resolution factors, e.g. 1,2 (default) or 1\n"
+            "  -o, --output DIR         output folder (created; files in it are replaced)\n"
+            "  --scales LIST            resolution factors, e.g. 1,2 (default 1)\n"
             "  --inline                 resize the textures in memory with the bake's resizer instead of\n"
             "                           baking files (automatic for scenes the bake cannot write)\n"
             "  --fold-normal-variance   bake with the Toksvig roughness fold\n"
-            "  --help                   this text\n",
-            cli_view_help, cli_render_help);
+            "  --help                   this text\n"
+            "\n%s",
+            cli_view_help, cli_estimate_help, cli_render_help, cli_exit_help);
 }
 
 typedef struct run_result {
@@ -87,9 +89,12 @@ static int render_to(texres_context *ctx, texres_scene *scene, const texres_view
     return CLI_EXIT_OK;
 }
 
+/* later: the pixels of the runs still to come after this one, in units of
+ * this run's pixels; with the reference render's time it gives the time
+ * left (renders dominate, and take time in proportion to pixels). */
 static int one_run(texres_context *ctx, texres_scene *scene, const texres_view *view,
                    const texres_estimate_options *eopts, const texres_render_options *ropts, const char *dir,
-                   bool want_inline, int fold, run_result *res)
+                   bool want_inline, int fold, double later, run_result *res)
 {
     int code = CLI_EXIT_OK;
     texres_estimate *est = NULL;
@@ -153,7 +158,11 @@ static int one_run(texres_context *ctx, texres_scene *scene, const texres_view *
     snprintf(path, sizeof path, "%s/reference-%dx%d.png", dir, w, h);
     if ((code = render_to(ctx, scene, view, ropts, path, &ref, &res->ref_ms)) != CLI_EXIT_OK)
         goto done;
-    fprintf(stderr, "experiment %dx%d: render with the %s textures\n", w, h, use_inline ? "resized" : "baked");
+    {
+        double left_s = res->ref_ms * (1 + 2 * later) / 1e3;
+        fprintf(stderr, "experiment %dx%d: render with the %s textures (about %.0f s left in all)\n", w, h,
+                use_inline ? "resized" : "baked", left_s);
+    }
     snprintf(path, sizeof path, "%s/baked-%dx%d.png", dir, w, h);
     if (use_inline) {
         ro.texture_sizes = (const int(*)[2])sizes;
@@ -165,9 +174,15 @@ static int one_run(texres_context *ctx, texres_scene *scene, const texres_view *
         code = cli_fail_ctx(ctx);
         goto done;
     }
+    /* the picture people look at: false colour scaled to the largest difference */
+    texres_image_free(ctx, &diff);
+    texres_image fc = {0};
     snprintf(path, sizeof path, "%s/diff-%dx%d.png", dir, w, h);
-    if (texres_image_save_png(ctx, path, &diff) != TEXRES_OK)
+    if (cli_diff_picture(&ref, &bimg, &fc) < 0)
+        code = cli_fail(CLI_EXIT_INPUT, "%s: out of memory", path);
+    else if (texres_image_save_png(ctx, path, &fc) != TEXRES_OK)
         code = cli_fail_ctx(ctx);
+    free(fc.pixels);
 done:
     free(sizes);
     texres_image_free(ctx, &ref);
@@ -280,7 +295,7 @@ int texres_cmd_experiment(int argc, char **argv)
     texres_estimate_options eopts = {0};
     texres_render_options ropts = {0};
     const char *scene_path = NULL, *dir = NULL;
-    int scales[4] = {1, 2}, nscales = 2, fold = 0;
+    int scales[4] = {1}, nscales = 1, fold = 0; /* one resolution unless --scales asks for more */
     bool want_inline = false;
     for (int i = 1; i < argc;) {
         int got = cli_parse_view_option(argc, argv, &i, &view, &eopts);
@@ -317,14 +332,15 @@ int texres_cmd_experiment(int argc, char **argv)
             i++;
         }
     }
-    if (!scene_path || !dir) {
-        if (scene_path)
-            cli_fail(CLI_EXIT_USAGE, "experiment: -o DIR is required");
-        help(stderr);
-        return CLI_EXIT_USAGE;
-    }
+    if (!scene_path)
+        return cli_usage("no scene given");
+    if (!dir)
+        return cli_usage("-o DIR is required");
     if (view.camera && !strcmp(view.camera, "all"))
-        return cli_fail(CLI_EXIT_USAGE, "experiment: one view at a time (--camera N, not all)");
+        return cli_usage("one view at a time (--camera N, not all)");
+    int checked = cli_check_output_dir("--output", dir, false, true);
+    if (checked != CLI_EXIT_OK)
+        return checked;
     if (mkdir(dir, 0777) != 0 && errno != EEXIST)
         return cli_fail(CLI_EXIT_INPUT, "%s: %s", dir, strerror(errno));
     texres_context *ctx = NULL;
@@ -336,11 +352,20 @@ int texres_cmd_experiment(int argc, char **argv)
     if ((code = cli_open_scene(scene_path, &view, &ctx, &scene, &views, &nviews)) != CLI_EXIT_OK)
         goto done;
 
+    /* what it will do, before the long part */
+    fprintf(stderr, "experiment: %s at", base_name(scene_path));
+    for (int k = 0; k < nscales; k++)
+        fprintf(stderr, "%s %dx%d", k ? "," : "", views[0].width * scales[k], views[0].height * scales[k]);
+    fprintf(stderr, ": estimate, %s, render with the original and the new textures (%d spp each), compare; into %s\n",
+            want_inline ? "resize in memory" : "bake", ropts.spp ? ropts.spp : 16, dir);
     for (int k = 0; k < nscales; k++) {
         texres_view v = views[0];
         v.width *= scales[k];
         v.height *= scales[k];
-        if ((code = one_run(ctx, scene, &v, &eopts, &ropts, dir, want_inline, fold, &runs[k])) != CLI_EXIT_OK)
+        double later = 0;
+        for (int j = k + 1; j < nscales; j++)
+            later += (double)scales[j] * scales[j] / ((double)scales[k] * scales[k]);
+        if ((code = one_run(ctx, scene, &v, &eopts, &ropts, dir, want_inline, fold, later, &runs[k])) != CLI_EXIT_OK)
             goto done;
     }
     if (!write_outputs(dir, scene_path, &eopts, &ropts, runs, nscales)) {

@@ -13,12 +13,17 @@
 
 int cli_fail(int code, const char *fmt, ...)
 {
+    char msg[4096];
     va_list ap;
     va_start(ap, fmt);
-    fputs("texres: ", stderr);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    if (code == CLI_EXIT_USAGE) { /* the grammar's one line, with the hint (cli_args.c) */
+        size_t n = cli_command ? strlen(cli_command) : 0;
+        const char *m = n && !strncmp(msg, cli_command, n) && msg[n] == ':' && msg[n + 1] == ' ' ? msg + n + 2 : msg;
+        return cli_usage("%s", m);
+    }
+    fprintf(stderr, "texres: %s\n", msg);
     return code;
 }
 
@@ -65,8 +70,17 @@ static int progress_bar(void *user, const char *stage, uint64_t done, uint64_t t
         return 0;
     p->last = now;
     int width = 30, fill = total ? (int)(width * done / total) : 0;
-    fprintf(stderr, "\r%-10s [%.*s%*s] %3d%%", stage, fill, "##############################", width - fill, "",
-            total ? (int)(100 * done / total) : 0);
+    /* time left at the stage's rate so far, once there is a rate to go by */
+    char left[32] = "";
+    if (done > 0 && total > done && now - started > 1000) {
+        double s = (now - started) / 1e3 * (double)(total - done) / (double)done;
+        if (s < 100)
+            snprintf(left, sizeof left, ", %.0f s left", s);
+        else
+            snprintf(left, sizeof left, ", %d min %02d s left", (int)(s / 60), (int)s % 60);
+    }
+    fprintf(stderr, "\r%-10s [%.*s%*s] %3d%%%s\033[K", stage, fill, "##############################", width - fill, "",
+            total ? (int)(100 * done / total) : 0, left);
     fflush(stderr);
     p->shown = 1;
     return 0;
@@ -128,22 +142,23 @@ static void usage(FILE *f)
     fprintf(f, "usage: texres COMMAND [options]   (texres COMMAND --help for its options)\n\ncommands:\n");
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         fprintf(f, "  %-12s %s\n", commands[i].name, commands[i].summary);
+    fprintf(f, "\n  --version    the library's version\n  --help       this text\n\n%s", cli_exit_help);
 }
 
 int main(int argc, char **argv)
 {
     if (argc < 2)
-        return usage(stderr), CLI_EXIT_USAGE;
+        return cli_fail(CLI_EXIT_USAGE, "no command (try 'texres --help')");
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help"))
         return usage(stdout), CLI_EXIT_OK;
     if (!strcmp(argv[1], "--version")) {
-        printf("texres %d.%d.%d\n", TEXRES_VERSION_MAJOR, TEXRES_VERSION_MINOR, TEXRES_VERSION_PATCH);
+        printf("texres %s\n", texres_version()); /* the library it runs with */
         return CLI_EXIT_OK;
     }
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        if (!strcmp(argv[1], commands[i].name))
+        if (!strcmp(argv[1], commands[i].name)) {
+            cli_command = commands[i].name;
             return commands[i].run(argc - 1, argv + 1);
-    cli_fail(CLI_EXIT_USAGE, "unknown command '%s'", argv[1]);
-    usage(stderr);
-    return CLI_EXIT_USAGE;
+        }
+    return cli_fail(CLI_EXIT_USAGE, "unknown command '%s' (try 'texres --help')", argv[1]);
 }
