@@ -404,6 +404,65 @@ typedef struct texres_view {
     texres_camera_desc lookat;    /* with TEXRES_VIEW_LOOKAT (and yfov with FRAME) */
 } texres_view;
 
+/* ---- many views: animation, orbits (a shot is many frames, often several
+ * cameras; every function here fills caller-owned texres_view arrays that
+ * texres_estimate_run takes as they are) */
+
+/* The time range of the scene's animations in seconds, over every channel
+ * of every glTF animation; 0, 0 when it has none. */
+void texres_scene_get_animation_range(const texres_scene *scene, double *out_start, double *out_end);
+
+/* Scene camera id where its glTF node (with every ancestor's translation,
+ * rotation and scale channels) puts it at time seconds: LINEAR (slerp for
+ * rotations), STEP and CUBICSPLINE as glTF 2.0 defines them, each channel
+ * held at its first and last key outside its range. A camera not read from
+ * an animated file is returned as it is. */
+texres_result texres_scene_get_camera_at(const texres_scene *scene, int id, double time, texres_camera_desc *out_desc);
+
+typedef struct texres_frames_options {
+    /* frames > 0: that many times, start + (end - start) * i / (frames - 1)
+     * (one frame: start); 0: every 1/fps from start while not past end. */
+    int frames;
+    double fps;                   /* 0: 24 */
+    /* Seconds; start == end == 0: the scene's clip (texres_scene_get_animation_range). */
+    double start, end;
+} texres_frames_options;
+
+#define TEXRES_MAX_VIEWS 100000
+
+/* The sample times the options name, into out_times (capacity entries;
+ * NULL to count only); *out_count gets the count, at most
+ * TEXRES_MAX_VIEWS (TEXRES_ERROR_LIMIT above). opts NULL: defaults.
+ * INVALID_ARGUMENT for end < start, a negative frame count or fps, or a
+ * capacity too small. */
+texres_result texres_scene_frame_times(const texres_scene *scene, const texres_frames_options *opts,
+                                       double *out_times, int capacity, int *out_count);
+
+/* count views of scene camera `camera` placed at times[i]
+ * (texres_scene_get_camera_at) as TEXRES_VIEW_LOOKAT views of width x
+ * height (0: 1920 x 1080), into out_views. */
+texres_result texres_view_animation(const texres_scene *scene, int camera, const double *times, int count, int width,
+                                    int height, texres_view *out_views);
+
+typedef struct texres_orbit_options {
+    int count;                    /* views; 0: 8 */
+    /* Degrees above the horizontal plane (+Y up), from the bounds' centre:
+     * the views climb from elevation_min to elevation_max while turning by
+     * the golden angle (a spiral over the band); equal (both 0: a ring at
+     * the centre's height): evenly around. In [-89, 89]. */
+    float elevation_min, elevation_max;
+    float yfov;                   /* radians; 0: 0.6911 */
+    /* From the centre; 0: the nearest at which the bounding sphere of the
+     * scene's bounds is inside the view, plus 5%. */
+    float distance;
+    int width, height;            /* 0: 1920 x 1080 */
+} texres_orbit_options;
+
+/* opts->count (default 8) views looking at the centre of the scene's
+ * bounds from a sphere around them (a product viewer's orbit), into
+ * out_views (opts->count entries). INVALID_DATA for an empty scene. */
+texres_result texres_view_orbit(const texres_scene *scene, const texres_orbit_options *opts, texres_view *out_views);
+
 typedef struct texres_estimate_options {
     float prepass_scale;          /* pre-pass = final x scale, in (0, 1]; 0: 0.25 */
     texres_method method;

@@ -58,6 +58,8 @@ typedef struct gl_node {
     int parent, mesh, camera;
     uint32_t depth;
     float local[16], world[16];
+    bool has_matrix;
+    float t[3], q[4], s[3]; /* rest TRS (without a matrix) */
 } gl_node;
 
 typedef struct gl_camera {
@@ -1477,22 +1479,6 @@ fail:
     return r;
 }
 
-static void trs_matrix(const float t[3], const float q[4], const float s[3], float m[16])
-{
-    float x = q[0], y = q[1], z = q[2], w = q[3];
-    float rot[9] = {
-        1 - 2 * (y * y + z * z), 2 * (x * y + z * w),     2 * (x * z - y * w),
-        2 * (x * y - z * w),     1 - 2 * (x * x + z * z), 2 * (y * z + x * w),
-        2 * (x * z + y * w),     2 * (y * z - x * w),     1 - 2 * (x * x + y * y),
-    };
-    for (int c = 0; c < 3; c++) {
-        for (int row = 0; row < 3; row++)
-            m[c * 4 + row] = rot[c * 3 + row] * s[c];
-        m[c * 4 + 3] = 0;
-    }
-    m[12] = t[0], m[13] = t[1], m[14] = t[2], m[15] = 1;
-}
-
 static bool matrix_finite(const float m[16])
 {
     for (int i = 0; i < 16; i++)
@@ -1529,6 +1515,7 @@ static texres_result parse_nodes(gltf *g)
         TEXRES__TRY(j_arr(g, j, "children", what, &children));
         if (jget(j, "matrix")) {
             TEXRES__TRY(j_nums(g, j, "matrix", what, 16, -GLTF_BIG, GLTF_BIG, nd->local));
+            nd->has_matrix = true;
         } else {
             float t[3] = {0, 0, 0}, q[4] = {0, 0, 0, 1}, s[3] = {1, 1, 1};
             TEXRES__TRY(j_nums(g, j, "translation", what, 3, -GLTF_BIG, GLTF_BIG, t));
@@ -1541,7 +1528,10 @@ static texres_result parse_nodes(gltf *g)
             }
             for (int k = 0; k < 4; k++)
                 q[k] /= ql;
-            trs_matrix(t, q, s, nd->local);
+            texres__trs_matrix(t, q, s, nd->local);
+            memcpy(nd->t, t, sizeof nd->t);
+            memcpy(nd->q, q, sizeof nd->q);
+            memcpy(nd->s, s, sizeof nd->s);
         }
         if (!children)
             continue;
@@ -1688,30 +1678,21 @@ static texres_result emit_node(gltf *g, int i)
                         nd->camera);
             return TEXRES_OK;
         }
-        texres__v3 pos = texres__m4_point(nd->world, texres__v3_make(0, 0, 0));
-        texres__v3 fwd = texres__m4_vector(nd->world, texres__v3_make(0, 0, -1));
-        texres__v3 up = texres__m4_vector(nd->world, texres__v3_make(0, 1, 0));
-        if (!(texres__v3_length(fwd) > 0) || !(texres__v3_length(up) > 0)) {
+        char label[32];
+        snprintf(label, sizeof label, "camera %d", nd->camera);
+        texres_camera_desc cd;
+        if (!texres__camera_from_world(nd->world, cam->yfov, cam->name ? cam->name : label, &cd)) {
             texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: node %d: camera with a zero scale skipped", g->path, i);
             return TEXRES_OK;
         }
-        fwd = texres__v3_scale(texres__v3_normalize(fwd), texres__far_reach(pos));
-        up = texres__v3_normalize(up);
-        char label[32];
-        snprintf(label, sizeof label, "camera %d", nd->camera);
-        texres_camera_desc cd = {
-            .name = cam->name ? cam->name : label,
-            .position = {pos.x, pos.y, pos.z},
-            .target = {pos.x + fwd.x, pos.y + fwd.y, pos.z + fwd.z},
-            .up = {up.x, up.y, up.z},
-            .yfov = cam->yfov,
-        };
-        r = texres_scene_add_camera(g->scene, &cd, NULL);
+        int id;
+        r = texres_scene_add_camera(g->scene, &cd, &id);
         if (r != TEXRES_OK) {
             char what[32];
             snprintf(what, sizeof what, "node %d", i);
             return gwrap(g, r, what);
         }
+        g->scene->cameras[id].node = i; /* anim_nodes are the file's nodes */
     }
     return TEXRES_OK;
 }
@@ -1800,6 +1781,153 @@ fail:
     return r;
 }
 
+/* ------------------------------------------------------------------ animations */
+
+/* Node TRS channels of every animation (weights, that is morph targets,
+ * and pointer channels are left out: meshes keep their bind pose), with the
+ * file's nodes as anim nodes so cameras can be placed at any time. Every
+ * sampler is checked: accessor types and counts, strictly increasing
+ * finite times, finite values. */
+static texres_result parse_animations(gltf *g)
+{
+    texres_result r = TEXRES_OK;
+    cJSON **anims = NULL;
+    int na = 0;
+    char what[96];
+    TEXRES__TRY(j_table(g, "animations", &anims, &na));
+    if (na == 0)
+        goto fail;
+    texres_scene *sc = g->scene;
+    size_t total = 0;
+    for (int a = 0; a < na; a++) {
+        const cJSON *ch;
+        snprintf(what, sizeof what, "animation %d", a);
+        TEXRES__TRY(j_arr(g, anims[a], "channels", what, &ch));
+        total += ch ? (size_t)cJSON_GetArraySize(ch) : 0;
+    }
+    if (total > ((size_t)1 << 20)) {
+        r = gerr(g, TEXRES_ERROR_LIMIT, "more than %zu animation channels", (size_t)1 << 20);
+        goto fail;
+    }
+    sc->anim_nodes = texres__calloc(g->ctx, (size_t)g->n_nodes + 1, sizeof *sc->anim_nodes);
+    sc->anim_channels = texres__calloc(g->ctx, total + 1, sizeof *sc->anim_channels);
+    if (!sc->anim_nodes || !sc->anim_channels) {
+        r = oom(g);
+        goto fail;
+    }
+    sc->anim_node_count = (size_t)g->n_nodes;
+    for (int i = 0; i < g->n_nodes; i++) {
+        texres__anim_node *an = &sc->anim_nodes[i];
+        const gl_node *nd = &g->nodes[i];
+        an->parent = nd->parent;
+        an->has_matrix = nd->has_matrix;
+        memcpy(an->matrix, nd->local, sizeof an->matrix);
+        memcpy(an->t, nd->t, sizeof an->t);
+        memcpy(an->r, nd->q, sizeof an->r);
+        memcpy(an->s, nd->s, sizeof an->s);
+    }
+    bool any = false;
+    for (int a = 0; a < na; a++) {
+        const cJSON *channels, *samplers, *c;
+        snprintf(what, sizeof what, "animation %d", a);
+        TEXRES__TRY(j_arr(g, anims[a], "channels", what, &channels));
+        TEXRES__TRY(j_arr(g, anims[a], "samplers", what, &samplers));
+        int ns = samplers ? cJSON_GetArraySize(samplers) : 0, ci = 0;
+        cJSON_ArrayForEach(c, channels)
+        {
+            const cJSON *target, *smp;
+            const char *path, *interp;
+            int si, node, in, out;
+            snprintf(what, sizeof what, "animation %d channel %d", a, ci++);
+            if (!cJSON_IsObject(c)) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s must be an object", what);
+                goto fail;
+            }
+            TEXRES__TRY(j_index(g, c, "sampler", what, true, ns, "samplers", &si));
+            TEXRES__TRY(j_obj(g, c, "target", what, &target));
+            if (!target) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: target is missing", what);
+                goto fail;
+            }
+            TEXRES__TRY(j_index(g, target, "node", what, false, g->n_nodes, "nodes", &node));
+            TEXRES__TRY(j_str(g, target, "path", what, true, &path));
+            int p = !strcmp(path, "translation") ? TEXRES__ANIM_TRANSLATION
+                    : !strcmp(path, "rotation")  ? TEXRES__ANIM_ROTATION
+                    : !strcmp(path, "scale")     ? TEXRES__ANIM_SCALE
+                                                 : -1;
+            if (node < 0 || p < 0)
+                continue; /* weights (morph targets: bind pose) or an extension's pointer */
+            if (g->nodes[node].has_matrix) {
+                texres__log(g->ctx, TEXRES_LOG_WARNING, "%s: %s: node %d has a matrix, which glTF never animates; "
+                            "channel ignored", g->path, what, node);
+                continue;
+            }
+            smp = cJSON_GetArrayItem(samplers, si);
+            if (!cJSON_IsObject(smp)) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: sampler %d must be an object", what, si);
+                goto fail;
+            }
+            TEXRES__TRY(j_index(g, smp, "input", what, true, g->n_accessors, "accessors", &in));
+            TEXRES__TRY(j_index(g, smp, "output", what, true, g->n_accessors, "accessors", &out));
+            interp = "LINEAR";
+            TEXRES__TRY(j_str(g, smp, "interpolation", what, false, &interp));
+            if (!interp)
+                interp = "LINEAR";
+            int ip = !strcmp(interp, "LINEAR") ? TEXRES__INTERP_LINEAR
+                     : !strcmp(interp, "STEP") ? TEXRES__INTERP_STEP
+                     : !strcmp(interp, "CUBICSPLINE") ? TEXRES__INTERP_CUBIC
+                                                       : -1;
+            if (ip < 0) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: interpolation '%.32s' is not LINEAR, STEP or CUBICSPLINE",
+                         what, interp);
+                goto fail;
+            }
+            const gl_accessor *ai = &g->accessors[in], *ao = &g->accessors[out];
+            int ncomp = p == TEXRES__ANIM_ROTATION ? 4 : 3;
+            uint64_t want = (uint64_t)ai->count * (ip == TEXRES__INTERP_CUBIC ? 3u : 1u);
+            if (ai->ncomp != 1 || ai->count < 1 || (ip == TEXRES__INTERP_CUBIC && ai->count < 2)) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: input accessor %d must be a SCALAR of at least %d times",
+                         what, in, ip == TEXRES__INTERP_CUBIC ? 2 : 1);
+                goto fail;
+            }
+            if (ao->ncomp != ncomp || ao->count != want) {
+                r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: output accessor %d must be %llu VEC%d for %u times", what,
+                         out, (unsigned long long)want, ncomp, ai->count);
+                goto fail;
+            }
+            texres__anim_channel *ac = &sc->anim_channels[sc->anim_channel_count];
+            ac->times = texres__alloc(g->ctx, ((size_t)ai->count + 1) * sizeof(float));
+            ac->values = texres__alloc(g->ctx, ((size_t)want * (size_t)ncomp + 1) * sizeof(float));
+            sc->anim_channel_count++; /* owned by the scene from here */
+            if (!ac->times || !ac->values) {
+                r = oom(g);
+                goto fail;
+            }
+            ac->node = node;
+            ac->path = p;
+            ac->interp = ip;
+            ac->count = ai->count;
+            TEXRES__TRY(read_accessor(g, in, 1, ac->times, NULL));
+            TEXRES__TRY(read_accessor(g, out, ncomp, ac->values, NULL));
+            for (uint32_t k = 1; k < ac->count; k++)
+                if (!(ac->times[k] > ac->times[k - 1])) {
+                    r = gerr(g, TEXRES_ERROR_INVALID_DATA, "%s: input accessor %d: times are not strictly increasing "
+                             "at key %u", what, in, k);
+                    goto fail;
+                }
+            double t0 = ac->times[0], t1 = ac->times[ac->count - 1];
+            if (!any || t0 < sc->anim_start)
+                sc->anim_start = t0;
+            if (!any || t1 > sc->anim_end)
+                sc->anim_end = t1;
+            any = true;
+        }
+    }
+fail:
+    texres__free(g->ctx, anims);
+    return r;
+}
+
 /* ------------------------------------------------------------------ entry */
 
 texres_result texres__gltf_load(texres_scene *scene, const char *path, const texres_load_options *opts)
@@ -1837,6 +1965,7 @@ texres_result texres__gltf_load(texres_scene *scene, const char *path, const tex
     TEXRES__TRY(load_materials(g));
     TEXRES__TRY(load_meshes(g));
     TEXRES__TRY(load_scene(g, opts));
+    TEXRES__TRY(parse_animations(g));
 fail:
     for (int i = 0; g->buffers && i < g->n_buffers; i++)
         texres__free(ctx, g->buffers[i].owned);

@@ -128,6 +128,12 @@ void texres_scene_release(texres_scene *s)
     }
     for (size_t i = 0; i < s->camera_count; i++)
         texres__free(ctx, s->cameras[i].name);
+    for (size_t i = 0; i < s->anim_channel_count; i++) {
+        texres__free(ctx, s->anim_channels[i].times);
+        texres__free(ctx, s->anim_channels[i].values);
+    }
+    texres__free(ctx, s->anim_channels);
+    texres__free(ctx, s->anim_nodes);
     texres__free(ctx, s->textures);
     texres__free(ctx, s->materials);
     texres__free(ctx, s->meshes);
@@ -543,6 +549,7 @@ texres_result texres_scene_add_camera(texres_scene *s, const texres_camera_desc 
     if (desc->name && !c->name)
         return OOM(s);
     c->desc.name = c->name;
+    c->node = -1;
     if (out_id)
         *out_id = (int)s->camera_count;
     s->camera_count++;

@@ -65,7 +65,28 @@ typedef struct texres__instance {
 typedef struct texres__camera {
     texres_camera_desc desc;
     char *name;
+    int node;                     /* the file's node that carries it (anim_nodes), or -1 */
 } texres__camera;
+
+/* Animation (glTF): every node of the file with its parent and rest
+ * transform, and the channels that move them; a camera keeps its node, so
+ * it can be placed at any time (anim.c). Empty without animations. */
+enum { TEXRES__ANIM_TRANSLATION = 0, TEXRES__ANIM_ROTATION, TEXRES__ANIM_SCALE };
+enum { TEXRES__INTERP_LINEAR = 0, TEXRES__INTERP_STEP, TEXRES__INTERP_CUBIC };
+
+typedef struct texres__anim_node {
+    int parent;                   /* -1: a root */
+    bool has_matrix;              /* rest transform given as a matrix (glTF: then never animated) */
+    float matrix[16];             /* with has_matrix */
+    float t[3], r[4], s[3];       /* rest TRS, r a unit quaternion x,y,z,w */
+} texres__anim_node;
+
+typedef struct texres__anim_channel {
+    int node, path, interp;
+    uint32_t count;               /* keyframes, >= 1, times strictly increasing */
+    float *times;                 /* count */
+    float *values;                /* count * ncomp, or 3 * count * ncomp for CUBICSPLINE (in, value, out) */
+} texres__anim_channel;
 
 struct texres_scene {
     texres_context *ctx;
@@ -82,6 +103,11 @@ struct texres_scene {
     size_t camera_count, camera_cap;
     texres_light_desc *lights;    /* world space, defaults resolved */
     size_t light_count, light_cap;
+    texres__anim_node *anim_nodes;
+    size_t anim_node_count;
+    texres__anim_channel *anim_channels;
+    size_t anim_channel_count;
+    double anim_start, anim_end;  /* seconds: the clip over every channel (0, 0 without) */
 };
 
 /* texres_scene_add_mesh without the copies, for loaders: on success the
@@ -145,5 +171,20 @@ texres_result texres__scene_add_node_light(texres_scene *scene, const texres_lig
  * transformed, so a rotated instance counts with its box's corners); false
  * for an empty scene. */
 bool texres__scene_bounds(const texres_scene *scene, float out_min[3], float out_max[3]);
+
+/* Column-major matrix of translation t, unit quaternion q (x,y,z,w), scale s. */
+void texres__trs_matrix(const float t[3], const float q[4], const float s[3], float m[16]);
+/* The world transform of anim node `node` at time t (seconds): channels
+ * sampled as glTF says (LINEAR with slerp for rotations, STEP,
+ * CUBICSPLINE), clamped to each channel's first and last key, composed up
+ * the parent chain. */
+void texres__anim_world(const texres_scene *scene, int node, double t, float out[16]);
+/* A camera as a node's world transform places it: at the origin, looking
+ * along -Z with +Y up (the glTF reader's and the sampler's one rule);
+ * false for a transform that collapses either direction. */
+bool texres__camera_from_world(const float world[16], float yfov, const char *name, texres_camera_desc *out);
+/* Camera id placed by its node at time t, as the glTF reader places it at
+ * rest; a camera without a node is returned as it is. */
+texres_result texres__anim_camera(const texres_scene *scene, int camera, double t, texres_camera_desc *out);
 
 #endif
