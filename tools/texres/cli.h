@@ -44,12 +44,21 @@ int cli_option_value(int argc, char **argv, int *i, const char *const *names, si
 /* View and estimate options shared by estimate, bake, render and experiment
  * (DESIGN §4): --width --height --camera --lookat --up --yfov and the
  * estimate flags. */
+#define CLI_MAX_LOOKATS 256
+
 typedef struct cli_view_args {
     int width, height;
-    const char *camera;          /* "N", "all" or NULL */
+    const char *camera;          /* "N", "N,M,...", "all" or NULL */
     bool have_lookat;
-    texres_camera_desc lookat;
+    texres_camera_desc lookat;   /* the first --lookat */
+    int lookat_count;            /* --lookat may repeat: every one is a view */
+    float lookats[CLI_MAX_LOOKATS][6];
     float yfov;                  /* radians, 0: default */
+    /* animated cameras: --frames N, --fps F, --time T0:T1 */
+    bool animate;
+    texres_frames_options frames;
+    /* --orbit N views, --orbit-elevation A:B degrees */
+    texres_orbit_options orbit;
 } cli_view_args;
 
 /* Text for --help listing the options cli_parse_view_option takes. */
@@ -60,8 +69,10 @@ extern const char cli_view_help[];
  * usage error and returns -1 on a bad value. */
 int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texres_estimate_options *e);
 
-/* The views the arguments name for this scene (camera N, all cameras,
- * look-at, or the default). *out_views is malloc'ed; free() it. Prints the
+/* The views the arguments name for this scene, in this order: the cameras
+ * (--camera N, a list or all; each sampled at every frame time when
+ * animated), every --lookat, then the --orbit views; the default (the
+ * library's first camera, else framing) when none is named. *out_views is malloc'ed; free() it. Prints the
  * error and returns an exit code on failure, CLI_EXIT_OK on success. */
 int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_view **out_views, int *out_count);
 

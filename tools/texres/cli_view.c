@@ -10,11 +10,18 @@
 const char cli_view_help[] =
     "view:\n"
     "  --width W --height H     final render size (default 1920x1080)\n"
-    "  --camera N|all           the scene's camera N (from 0), or every camera (default: camera 0,\n"
-    "                           or frame the scene's bounds when it has none)\n"
-    "  --lookat EX,EY,EZ,TX,TY,TZ  a camera at E looking at T\n"
+    "  --camera N|N,M,..|all    the scene's camera N (from 0), a list, or every camera (default:\n"
+    "                           camera 0, or frame the scene's bounds when it has none)\n"
+    "  --lookat EX,EY,EZ,TX,TY,TZ  a camera at E looking at T; repeat for more views\n"
     "  --up X,Y,Z               up vector for --lookat (default 0,1,0)\n"
-    "  --yfov DEG               vertical field of view for --lookat or framing (default 39.6)\n"
+    "  --yfov DEG               vertical field of view for --lookat, --orbit or framing (default 39.6)\n"
+    "  --frames N               animated cameras (glTF animations on the camera's node or its\n"
+    "                           parents): N frames over the clip (or --time), ends included\n"
+    "  --fps F                  ... or one frame every 1/F s (default 24 when --time alone)\n"
+    "  --time T0:T1             the animation's time range in seconds (default: the whole clip)\n"
+    "  --orbit N                N more views on a sphere around the scene's bounds, looking at\n"
+    "                           their centre (a product viewer's orbit)\n"
+    "  --orbit-elevation A:B    degrees above the horizon, climbing from A to B (default 0:0, a ring)\n"
     "estimate:\n"
     "  --prepass-scale F        pre-pass = final x F, in (0, 1] (default 0.25)\n"
     "  --method raytrace|raster pre-pass backend (default raytrace)\n"
@@ -83,6 +90,28 @@ static int choice(const char *val, const char *const *names, int n)
     return -1;
 }
 
+/* Parses "N" or "N,M,..." (each in [0, 2^20]) into out (room for cap; NULL
+ * to check only); returns the count, 0 on junk. */
+static int camera_list(const char *s, long *out, int cap)
+{
+    int count = 0;
+    const char *p = s;
+    for (;;) {
+        char *end;
+        long n = strtol(p, &end, 10);
+        if (end == p || n < 0 || n > (1 << 20) || (*p < '0' || *p > '9'))
+            return 0;
+        if (out && count < cap)
+            out[count] = n;
+        count++;
+        if (*end == 0)
+            return count;
+        if (*end != ',')
+            return 0;
+        p = end + 1;
+    }
+}
+
 static int bad(const char *opt, const char *val, const char *want)
 {
     cli_fail(CLI_EXIT_USAGE, "%s '%s': expected %s", opt, val ? val : "", want);
@@ -96,7 +125,8 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         "--width", "--height", "--camera", "--lookat", "--up", "--yfov", "--prepass-scale", "--method", "--filter",
         "--bias", "--texel-scale", "--min-size", "--max-size", "--round", "--percentile", "--unseen", "--max-layers",
         "--specular-depth", "--mirror-roughness", "--glossy-roughness", "--mode", "--target-mse", "--budget", "--cap",
-        "--unseen-size", "--renderer", "--sensitivity", "--cache",
+        "--unseen-size", "--renderer", "--sensitivity", "--cache", "--frames", "--fps", "--time", "--orbit",
+        "--orbit-elevation",
     };
     if (!strcmp(opt, "--no-cache")) {
         e->no_cache = 1;
@@ -114,16 +144,50 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
             return bad(opt, val, "a size from 1 to 65536");
         *(opt[2] == 'w' ? &v->width : &v->height) = (int)n;
     } else if (!strcmp(opt, "--camera")) {
-        if (strcmp(val, "all") != 0 && !cli_parse_int(val, 0, 1 << 20, &n))
-            return bad(opt, val, "a camera number or 'all'");
+        if (strcmp(val, "all") != 0 && !camera_list(val, NULL, 0))
+            return bad(opt, val, "a camera number, a list N,M,... or 'all'");
         v->camera = val;
     } else if (!strcmp(opt, "--lookat")) {
         float q[6];
         if (!parse_floats(val, q, 6))
             return bad(opt, val, "EX,EY,EZ,TX,TY,TZ");
-        memcpy(v->lookat.position, q, 3 * sizeof(float));
-        memcpy(v->lookat.target, q + 3, 3 * sizeof(float));
+        if (v->lookat_count >= CLI_MAX_LOOKATS)
+            return bad(opt, val, "at most " "256" " --lookat views");
+        if (!v->have_lookat) {
+            memcpy(v->lookat.position, q, 3 * sizeof(float));
+            memcpy(v->lookat.target, q + 3, 3 * sizeof(float));
+        }
+        memcpy(v->lookats[v->lookat_count++], q, sizeof q);
         v->have_lookat = true;
+    } else if (!strcmp(opt, "--frames")) {
+        if (!cli_parse_int(val, 1, TEXRES_MAX_VIEWS, &n))
+            return bad(opt, val, "a frame count from 1 to 100000");
+        v->frames.frames = (int)n;
+        v->animate = true;
+    } else if (!strcmp(opt, "--fps")) {
+        if (!cli_parse_float(val, 1e-3, 1e4, &f))
+            return bad(opt, val, "frames per second in (0, 10000]");
+        v->frames.fps = f;
+        v->animate = true;
+    } else if (!strcmp(opt, "--time") || !strcmp(opt, "--orbit-elevation")) {
+        bool time = opt[2] == 't';
+        char *end;
+        double a = strtod(val, &end), b;
+        if (end == val || *end != ':' || (b = strtod(end + 1, &end), *end) || !isfinite(a) || !isfinite(b) || b < a ||
+            (!time && (a < -89 || b > 89)))
+            return bad(opt, val, time ? "T0:T1 in seconds, T0 <= T1" : "A:B in degrees, -89 <= A <= B <= 89");
+        if (time) {
+            v->frames.start = a;
+            v->frames.end = b;
+            v->animate = true;
+        } else {
+            v->orbit.elevation_min = (float)a;
+            v->orbit.elevation_max = (float)b;
+        }
+    } else if (!strcmp(opt, "--orbit")) {
+        if (!cli_parse_int(val, 1, 10000, &n))
+            return bad(opt, val, "a number of views from 1 to 10000");
+        v->orbit.count = (int)n;
     } else if (!strcmp(opt, "--up")) {
         if (!parse_floats(val, v->lookat.up, 3))
             return bad(opt, val, "X,Y,Z");
@@ -261,44 +325,105 @@ int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_vie
 {
     texres_scene_stats st;
     texres_scene_get_stats(scene, &st);
+    texres_context *ctx = NULL;
     const char *path = texres_scene_path(scene) ? texres_scene_path(scene) : "scene";
-    if (v->have_lookat && v->camera)
-        return cli_fail(CLI_EXIT_USAGE, "--lookat and --camera exclude each other");
-    int count = 1;
-    if (v->camera && !strcmp(v->camera, "all")) {
+    int w = v->width ? v->width : 1920, h = v->height ? v->height : 1080;
+    /* cameras: a list, all, or (with an animation asked for and no list) camera 0 */
+    int ncam = 0;
+    long *cams = NULL;
+    bool want_cameras = v->camera || (v->animate && !v->have_lookat && !v->orbit.count);
+    if (want_cameras) {
         if (st.cameras == 0)
-            return cli_fail(CLI_EXIT_INPUT, "%s: --camera all, but the scene has no cameras", path);
-        count = st.cameras;
-    }
-    texres_view *views = calloc((size_t)count, sizeof *views);
-    if (!views)
-        return cli_fail(CLI_EXIT_INPUT, "out of memory");
-    for (int i = 0; i < count; i++) {
-        texres_view *w = &views[i];
-        w->width = v->width ? v->width : 1920;
-        w->height = v->height ? v->height : 1080;
-        w->lookat.yfov = v->yfov;
-        if (v->have_lookat) {
-            w->kind = TEXRES_VIEW_LOOKAT;
-            w->lookat = v->lookat;
-            w->lookat.yfov = v->yfov;
-        } else if (v->camera && !strcmp(v->camera, "all")) {
-            w->kind = TEXRES_VIEW_CAMERA;
-            w->camera = i;
-        } else if (v->camera) {
-            long n = strtol(v->camera, NULL, 10);
-            if (n >= st.cameras) {
-                free(views);
-                return cli_fail(CLI_EXIT_INPUT, "%s: no camera %ld (the scene has %d)", path, n, st.cameras);
+            return cli_fail(CLI_EXIT_INPUT, "%s: %s, but the scene has no cameras", path,
+                            v->camera ? "--camera" : "--frames/--fps/--time");
+        ncam = !v->camera ? 1 : !strcmp(v->camera, "all") ? st.cameras : camera_list(v->camera, NULL, 0);
+        cams = calloc((size_t)ncam, sizeof *cams);
+        if (!cams)
+            return cli_fail(CLI_EXIT_INPUT, "out of memory");
+        for (int i = 0; i < ncam; i++)
+            cams[i] = i;
+        if (v->camera && strcmp(v->camera, "all") != 0)
+            camera_list(v->camera, cams, ncam);
+        for (int i = 0; i < ncam; i++)
+            if (cams[i] >= st.cameras) {
+                free(cams);
+                return cli_fail(CLI_EXIT_INPUT, "%s: no camera %ld (the scene has %d)", path, cams[i], st.cameras);
             }
-            w->kind = TEXRES_VIEW_CAMERA;
-            w->camera = (int)n;
-        } else {
-            w->kind = TEXRES_VIEW_AUTO; /* the library's rule: camera 0, else framing */
+    }
+    int ntimes = 1;
+    double *times = NULL;
+    if (v->animate && ncam) {
+        double t0, t1;
+        texres_scene_get_animation_range(scene, &t0, &t1);
+        if (t0 == t1 && v->frames.start == 0 && v->frames.end == 0 && v->frames.frames != 1) {
+            free(cams);
+            return cli_fail(CLI_EXIT_INPUT, "%s: --frames/--fps, but the scene has no animation (give --time)", path);
+        }
+        if (texres_scene_frame_times(scene, &v->frames, NULL, 0, &ntimes) != TEXRES_OK ||
+            !(times = calloc((size_t)ntimes, sizeof *times)) ||
+            texres_scene_frame_times(scene, &v->frames, times, ntimes, &ntimes) != TEXRES_OK) {
+            free(cams);
+            free(times);
+            return cli_fail(CLI_EXIT_USAGE, "--frames/--fps/--time name no frames (or more than %d)", TEXRES_MAX_VIEWS);
         }
     }
+    long count = (long)ncam * ntimes + v->lookat_count + v->orbit.count;
+    if (count == 0)
+        count = 1; /* the default view */
+    if (count > TEXRES_MAX_VIEWS) {
+        free(cams);
+        free(times);
+        return cli_fail(CLI_EXIT_USAGE, "%ld views, more than %d", count, TEXRES_MAX_VIEWS);
+    }
+    texres_view *views = calloc((size_t)count, sizeof *views);
+    if (!views) {
+        free(cams);
+        free(times);
+        return cli_fail(CLI_EXIT_INPUT, "out of memory");
+    }
+    int k = 0, code = CLI_EXIT_OK;
+    for (int c = 0; c < ncam && code == CLI_EXIT_OK; c++) {
+        if (times) {
+            if (texres_view_animation(scene, (int)cams[c], times, ntimes, w, h, views + k) != TEXRES_OK)
+                code = cli_fail(CLI_EXIT_INPUT, "%s: camera %ld cannot be placed at every frame", path, cams[c]);
+            for (int t = 0; t < ntimes; t++)
+                views[k + t].lookat.yfov = v->yfov ? v->yfov : views[k + t].lookat.yfov;
+            k += ntimes;
+        } else {
+            views[k++] = (texres_view){.width = w, .height = h, .kind = TEXRES_VIEW_CAMERA, .camera = (int)cams[c]};
+        }
+    }
+    for (int i = 0; i < v->lookat_count; i++) {
+        texres_view *x = &views[k++];
+        *x = (texres_view){.width = w, .height = h, .kind = TEXRES_VIEW_LOOKAT};
+        memcpy(x->lookat.position, v->lookats[i], 3 * sizeof(float));
+        memcpy(x->lookat.target, v->lookats[i] + 3, 3 * sizeof(float));
+        memcpy(x->lookat.up, v->lookat.up, sizeof x->lookat.up);
+        x->lookat.yfov = v->yfov;
+    }
+    if (v->orbit.count && code == CLI_EXIT_OK) {
+        texres_orbit_options o = v->orbit;
+        o.width = w;
+        o.height = h;
+        o.yfov = v->yfov;
+        if (texres_view_orbit(scene, &o, views + k) != TEXRES_OK)
+            code = cli_fail(CLI_EXIT_INPUT, "%s: no orbit: the scene is empty", path);
+        k += o.count;
+    }
+    if (k == 0) {
+        views[0] = (texres_view){.width = w, .height = h, .kind = TEXRES_VIEW_AUTO};
+        views[0].lookat.yfov = v->yfov; /* the library's rule: camera 0, else framing */
+        k = 1;
+    }
+    (void)ctx;
+    free(cams);
+    free(times);
+    if (code != CLI_EXIT_OK) {
+        free(views);
+        return code;
+    }
     *out_views = views;
-    *out_count = count;
+    *out_count = k;
     return CLI_EXIT_OK;
 }
 

@@ -323,8 +323,9 @@ int texres_cmd_experiment(int argc, char **argv)
         help(stderr);
         return CLI_EXIT_USAGE;
     }
-    if (view.camera && !strcmp(view.camera, "all"))
-        return cli_fail(CLI_EXIT_USAGE, "experiment: one view at a time (--camera N, not all)");
+    if ((view.camera && (!strcmp(view.camera, "all") || strchr(view.camera, ','))) || view.lookat_count > 1 ||
+        view.orbit.count || view.animate)
+        return cli_fail(CLI_EXIT_USAGE, "experiment: one view at a time (--camera N or one --lookat)");
     if (mkdir(dir, 0777) != 0 && errno != EEXIST)
         return cli_fail(CLI_EXIT_INPUT, "%s: %s", dir, strerror(errno));
     texres_context *ctx = NULL;

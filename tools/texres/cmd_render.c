@@ -121,8 +121,9 @@ int texres_cmd_render(int argc, char **argv)
         help(stderr);
         return CLI_EXIT_USAGE;
     }
-    if (view.camera && !strcmp(view.camera, "all"))
-        return cli_fail(CLI_EXIT_USAGE, "render: one view at a time (--camera N, not all)");
+    if ((view.camera && (!strcmp(view.camera, "all") || strchr(view.camera, ','))) || view.lookat_count > 1 ||
+        view.orbit.count || view.animate)
+        return cli_fail(CLI_EXIT_USAGE, "render: one view at a time (--camera N or one --lookat)");
     texres_context *ctx = NULL;
     texres_scene *scene = NULL;
     texres_view *views = NULL;
