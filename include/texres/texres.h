@@ -605,6 +605,50 @@ typedef struct texres_report_timing {
 texres_result texres_estimate_save_report(const texres_estimate *est, const char *path,
                                           const texres_report_timing *timing);
 
+/* ---- merging reports (a shot's frames estimated as separate jobs) */
+
+typedef struct texres_merge_options {
+    const char *cache_dir;        /* the content-analysis cache, as in texres_estimate_options */
+    int no_cache;
+} texres_merge_options;
+
+/* Adds up the reports at paths[0..count) (texres_estimate_save_report
+ * writes what this needs into "merge": per texture the sample counts,
+ * maxima, percentile histograms and band weights by UV tile, per view the
+ * same without tiles, and a fingerprint of the scene's geometry and
+ * materials, its image contents and the resolved options) into one
+ * estimate of scene, then chooses sizes as texres_estimate_run does: the
+ * result is the estimate of all their views in the order given, bit for
+ * bit (sizes, predicted MSE, per-view memory), without a pre-pass. The
+ * content analysis runs again (from the cache when it has it). count 1
+ * re-creates a report's estimate, e.g. to bake it (texres_bake). Fails with
+ * INVALID_ARGUMENT naming the report when fingerprints differ (another
+ * scene, other image contents or other options, against each other or
+ * against scene), INVALID_DATA for a report without merge data or with
+ * malformed data, IO when one cannot be read. opts may be NULL. Levels
+ * (keep_levels) are not kept. */
+texres_result texres_estimate_merge(texres_scene *scene, const char *const *report_paths, int count,
+                                    const texres_merge_options *opts, texres_estimate **out_est);
+
+/* Per-view results of an estimate (views in the order estimated or merged). */
+typedef struct texres_view_result {
+    int camera;                   /* scene camera, or -1 (look-at, orbit, animated, framed) */
+    float eye[3], forward[3], yfov;
+    int width, height;            /* final render */
+    /* The texture memory this view alone would need: with the estimate's
+     * sizing mode (content-aware: its band weights summed over UV tiles,
+     * each band's detail averaged over tiles by where all views' demand
+     * falls; exact for a lone view), and under the geometric rule (its own
+     * maximum demand). */
+    uint64_t bytes_chosen, bytes_geometric;
+} texres_view_result;
+
+int texres_estimate_view_count(const texres_estimate *est);
+texres_result texres_estimate_get_view(const texres_estimate *est, int view, texres_view_result *out_result);
+/* The view whose own size for texture id is the largest (ties: the larger
+ * demand, then the first): the view that decided it; -1 when no view sees it. */
+int texres_estimate_decided_by(const texres_estimate *est, int texture_id);
+
 /* ------------------------------------------------------------------ synthesis */
 
 typedef struct texres_generator_param_info {

@@ -443,6 +443,7 @@ typedef struct reducer {
     texres_filter filter;
     size_t texture_count;
     texres__accum *acc;           /* [worker * texture_count + texture] */
+    texres__view_accum *vacc;     /* the view being traced: [worker * texture_count + texture] */
     texres__sample_block *kept;   /* [worker], or NULL */
 } reducer;
 
@@ -484,8 +485,8 @@ static bool group_resolved(const texres_scene *scene, const texres__sample *s, c
 
 /* Adds a sample's demand to its tile's band weights (texres__accum.bandw).
  * UVs repeat (glTF's default sampler). */
-static void add_demand(const texres__curve_plan *p, uint64_t *bw, const float uv[2], const double d[2], uint64_t w,
-                       texres_renderer_profile profile)
+static void add_demand(const texres__curve_plan *p, uint64_t *bw, uint64_t *bsum, const float uv[2], const double d[2],
+                       uint64_t w, texres_renderer_profile profile)
 {
     int tile[2];
     for (int a = 0; a < 2; a++) {
@@ -501,9 +502,12 @@ static void add_demand(const texres__curve_plan *p, uint64_t *bw, const float uv
             double f[2];
             texres__band_share(profile, k, n, f);
             for (int var = 0; var < 2; var++)
-                if (f[var] > 0)
-                    bw[(((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var) * ntiles + ti] +=
-                        f[var] >= 1 ? w : (uint64_t)llround((double)w * f[var]);
+                if (f[var] > 0) {
+                    uint64_t q = f[var] >= 1 ? w : (uint64_t)llround((double)w * f[var]);
+                    size_t at = ((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var;
+                    bw[at * ntiles + ti] += q;
+                    bsum[at] += q; /* the view's own, over tiles */
+                }
         }
     }
 }
@@ -516,21 +520,27 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
     uint64_t w = (uint64_t)llround(s->weight * TEXRES__WEIGHT_QUANTUM);
     demand_memo memo;
     memo.done = memo.ok = 0;
+    texres__view_accum *vacc = rd->vacc + (size_t)worker * rd->texture_count;
     for (int g = 0; g < mg->count; g++) {
         texres__accum *a = &acc[mg->groups[g].texture];
+        texres__view_accum *va = &vacc[mg->groups[g].texture];
         a->samples++;
+        va->samples++;
         a->specular_samples += (s->flags & TEXRES__SAMPLE_SPECULAR) != 0;
         double d[2];
         if (!group_density(rd->scene, s, mg, &mg->groups[g], rd->filter, &memo, d))
             continue;
         a->dense_samples++;
+        va->dense_samples++;
         a->weight += w;
         float uv[2];
         double rd2[2];
         if (a->bandw && group_uv(rd->scene, s, &mg->groups[g], uv) &&
             group_resolved(rd->scene, s, &mg->groups[g], rd2))
-            add_demand(&rd->plans[mg->groups[g].texture], a->bandw, uv, rd2, w, rd->profile);
+            add_demand(&rd->plans[mg->groups[g].texture], a->bandw, va->bsum, uv, rd2, w, rd->profile);
         for (int ax = 0; ax < 2; ax++) {
+            if (d[ax] > va->max[ax])
+                va->max[ax] = d[ax];
             if (d[ax] > a->max[ax])
                 a->max[ax] = d[ax];
             if (a->hist)
@@ -585,10 +595,7 @@ static double accum_density(const texres__accum *a, int axis, double percentile)
     return a->max[axis];
 }
 
-static uint64_t texture_bytes(const texres_texture_desc *d, int w, int h)
-{
-    return (uint64_t)w * (uint64_t)h * 4u * (uint64_t)(d->bytes_per_channel ? d->bytes_per_channel : 1);
-}
+#define texture_bytes texres__texture_bytes
 
 /* Per pre-pass pixel of the first view: log2 of how much finer the chosen
  * size is than this pixel needs, minimum over what the pixel shows. */
@@ -862,6 +869,8 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
             float wt[4];
             texres__channel_weights(scene, (int)t, o, wt);
             texres__curve_make(&plans[t], acc[t].bandw, &content[t], wt, pixels, &est->curves[t]);
+            if (est->means)
+                texres__band_means_make(&plans[t], acc[t].bandw, &content[t], wt, &est->means[t]);
             res->analyzed = 1;
             est->stats.analyzed++;
             it->curve = &est->curves[t];
@@ -914,115 +923,102 @@ fail:
     return r;
 }
 
-texres_result texres_estimate_run(texres_scene *scene, const texres_view *views, int view_count,
-                                  const texres_estimate_options *opts, texres_estimate **out_est)
+/* Adds worker w's accumulators of the view just traced into its record
+ * and clears them for the next view. */
+static void view_merge(texres__view_accum *dst, texres__view_accum *src, const texres__curve_plan *p)
 {
-    if (!scene || !out_est)
-        return TEXRES_ERROR_INVALID_ARGUMENT;
-    texres_context *ctx = scene->ctx;
-    texres_view one = {0};
-    if (!views || view_count <= 0) {
-        views = &one;
-        view_count = 1;
-    }
-    double t0 = texres__now_ms();
-    texres_estimate *est = texres__calloc(ctx, 1, sizeof *est);
-    if (!est)
-        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-    est->ctx = ctx;
-    est->scene = scene;
-    texres__accum *acc = NULL;
-    texres__sample_block *kept = NULL;
-    int workers = texres_context_threads(ctx);
-    mat_groups *groups = NULL;
-    texres__curve_plan *plans = NULL;
-    void *backend_state = NULL;
-    const texres__prepass_backend *backend = &texres__prepass_raytrace;
-    texres_result r = texres__estimate_options_resolve(ctx, opts, &est->opts);
-    if (r != TEXRES_OK)
-        goto fail;
-    if ((size_t)est->opts.levels_texture > scene->texture_count) {
-        r = texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: no texture %d (the scene has %zu)",
-                          est->opts.levels_texture - 1, scene->texture_count);
-        goto fail;
-    }
+    dst->samples += src->samples;
+    dst->dense_samples += src->dense_samples;
+    for (int a = 0; a < 2; a++)
+        if (src->max[a] > dst->max[a])
+            dst->max[a] = src->max[a];
+    if (dst->bsum && src->bsum)
+        for (size_t i = 0; i < 4 * (size_t)p->bands; i++) {
+            dst->bsum[i] += src->bsum[i];
+            src->bsum[i] = 0;
+        }
+    src->samples = src->dense_samples = 0;
+    src->max[0] = src->max[1] = 0;
+}
 
+/* Allocates the per-view records and accumulators of est (view_count views). */
+static texres_result views_alloc(texres_estimate *est, size_t view_count)
+{
+    texres_context *ctx = est->ctx;
+    size_t nt = est->scene->texture_count;
+    est->view_count = view_count;
+    est->views = texres__calloc(ctx, view_count + 1, sizeof *est->views);
+    est->vacc = texres__calloc(ctx, view_count * nt + 1, sizeof *est->vacc);
+    if (!est->views || !est->vacc)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for %zu views", view_count);
+    for (size_t v = 0; v < view_count; v++)
+        for (size_t t = 0; t < nt; t++)
+            if (est->plans[t].active &&
+                !(est->vacc[v * nt + t].bsum = texres__calloc(ctx, 4 * (size_t)est->plans[t].bands, sizeof(uint64_t))))
+                return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for %zu views", view_count);
+    return TEXRES_OK;
+}
+
+texres_result texres__estimate_reduction_create(texres_estimate *est, size_t view_count)
+{
+    texres_context *ctx = est->ctx;
+    texres_scene *scene = est->scene;
     size_t nt = scene->texture_count;
-    /* accumulators: one set per worker, then row 0 receives the merge */
-    size_t nacc = (size_t)workers * nt;
-    acc = texres__calloc(ctx, nacc + 1, sizeof *acc);
-    if (est->opts.keep_levels)
-        kept = texres__calloc(ctx, (size_t)workers, sizeof *kept);
-    groups = texres__calloc(ctx, scene->material_count + 1, sizeof *groups);
+    est->acc = texres__calloc(ctx, nt + 1, sizeof *est->acc);
+    est->plans = texres__calloc(ctx, nt + 1, sizeof *est->plans);
     est->results = texres__calloc(ctx, nt + 1, sizeof *est->results);
-    if (!acc || !groups || !est->results || (est->opts.keep_levels && !kept)) {
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-        goto fail;
+    if (!est->acc || !est->plans || !est->results)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    make_plans(scene, &est->opts, est->plans);
+    for (size_t t = 0; t < nt; t++) {
+        if (est->opts.percentile < 100 && !(est->acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(uint64_t))))
+            return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        if (est->plans[t].active &&
+            !(est->acc[t].bandw = texres__calloc(ctx, texres__bandw_count(&est->plans[t]), sizeof(uint64_t))))
+            return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
     }
-    if (est->opts.percentile < 100)
-        for (size_t t = 0; t < nacc; t++) {
-            acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(uint64_t));
-            if (!acc[t].hist) {
-                r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-                goto fail;
-            }
-        }
-    build_groups(scene, groups);
-    plans = texres__calloc(ctx, nt + 1, sizeof *plans);
-    if (!plans) {
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-        goto fail;
-    }
-    make_plans(scene, &est->opts, plans);
-    for (size_t t = 0; t < nacc; t++) {
-        const texres__curve_plan *p = &plans[t % nt];
-        if (p->active && !(acc[t].bandw = texres__calloc(ctx, texres__bandw_count(p), sizeof(uint64_t)))) {
-            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
-            goto fail;
-        }
-    }
+    return views_alloc(est, view_count);
+}
 
-    double t_build = texres__now_ms();
-    r = backend->create(scene, &backend_state);
-    if (r != TEXRES_OK)
-        goto fail;
-    t_build = texres__now_ms() - t_build;
-    texres__prepass_options po = {.max_layers = est->opts.max_layers,
-                                  .tile_size = est->opts.tile_size,
-                                  .specular_depth = est->opts.specular_depth < 0 ? 0 : est->opts.specular_depth,
-                                  .mirror_roughness = est->opts.mirror_roughness,
-                                  .glossy_roughness = est->opts.glossy_roughness};
-    texres__prepass_stats ps = {0};
-    texres__view_setup first_view = {0};
-    reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
-                  .filter = est->opts.filter, .texture_count = nt, .acc = acc};
-    double pixels = 0; /* final pixels over all views */
-    texres__sample_sink sink = {.emit = reduce_sample, .user = &rd};
-    for (int v = 0; v < view_count; v++) {
-        texres__view_setup vs;
-        r = texres__view_resolve(scene, &views[v], est->opts.prepass_scale, &vs);
-        if (r != TEXRES_OK)
-            goto fail;
-        if (v == 0)
-            first_view = vs;
-        pixels += (double)vs.render_width * (double)vs.render_height;
-        rd.kept = v == 0 ? kept : NULL; /* levels: the first view only */
-        r = backend->run(backend_state, &vs, &po, &sink, &ps);
-        if (r != TEXRES_OK)
-            goto fail;
-    }
-    for (int w = 1; w < workers; w++)
+void texres__reduction_free(texres_estimate *est)
+{
+    texres_context *ctx = est->ctx;
+    size_t nt = est->scene ? est->scene->texture_count : 0;
+    if (est->acc)
         for (size_t t = 0; t < nt; t++) {
-            accum_merge(&acc[t], &acc[(size_t)w * nt + t]);
-            if (plans[t].active)
-                bandw_merge(acc[t].bandw, acc[(size_t)w * nt + t].bandw, texres__bandw_count(&plans[t]));
+            texres__free(ctx, est->acc[t].hist);
+            texres__free(ctx, est->acc[t].bandw);
         }
-    double t_prepass_end = texres__now_ms();
+    if (est->vacc)
+        for (size_t i = 0; i < est->view_count * nt; i++)
+            texres__free(ctx, est->vacc[i].bsum);
+    texres__free(ctx, est->acc);
+    texres__free(ctx, est->plans);
+    texres__free(ctx, est->views);
+    texres__free(ctx, est->vacc);
+    texres__free(ctx, est->decided);
+    texres__free(ctx, est->means);
+    est->acc = NULL;
+    est->plans = NULL;
+    est->views = NULL;
+    est->vacc = NULL;
+    est->decided = NULL;
+    est->means = NULL;
+}
 
+texres_result texres__estimate_finish(texres_estimate *est)
+{
+    texres_context *ctx = est->ctx;
+    texres_scene *scene = est->scene;
+    size_t nt = scene->texture_count;
+    texres__accum *acc = est->acc;
+    texres_result r = TEXRES_OK;
     uint64_t total_orig = 0, total_chosen = 0;
+    est->stats.under_need = 0;
     for (size_t t = 0; t < nt; t++) {
         const texres__texture *tex = &scene->textures[t];
         texres_texture_result *res = &est->results[t];
+        memset(res, 0, sizeof *res);
         res->id = (int)t;
         res->name = tex->name;
         res->source = tex->desc.source;
@@ -1053,12 +1049,143 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         res->bytes_chosen = texture_bytes(&tex->desc, res->chosen[0], res->chosen[1]);
     }
     est->result_count = nt;
-    if (est->opts.size_mode != TEXRES_SIZE_GEOMETRIC)
-        TEXRES__TRY(choose_content(est, plans, acc, pixels));
+    if (est->opts.size_mode != TEXRES_SIZE_GEOMETRIC) {
+        if (est->view_count > 1 && !(est->means = texres__calloc(ctx, nt + 1, sizeof *est->means)))
+            return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        TEXRES__TRY(choose_content(est, est->plans, acc, est->pixels));
+    }
     for (size_t t = 0; t < nt; t++) {
         total_orig += est->results[t].bytes_original;
         total_chosen += est->results[t].bytes_chosen;
     }
+    est->stats.bytes_original = total_orig;
+    est->stats.bytes_chosen = total_chosen;
+    est->stats.views = (int)est->view_count;
+    r = texres__views_finish(est);
+fail:
+    return r;
+}
+
+texres_result texres_estimate_run(texres_scene *scene, const texres_view *views, int view_count,
+                                  const texres_estimate_options *opts, texres_estimate **out_est)
+{
+    if (!scene || !out_est)
+        return TEXRES_ERROR_INVALID_ARGUMENT;
+    texres_context *ctx = scene->ctx;
+    texres_view one = {0};
+    if (!views || view_count <= 0) {
+        views = &one;
+        view_count = 1;
+    }
+    double t0 = texres__now_ms();
+    texres_estimate *est = texres__calloc(ctx, 1, sizeof *est);
+    if (!est)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    est->ctx = ctx;
+    est->scene = scene;
+    texres__accum *acc = NULL;
+    texres__view_accum *vacc = NULL;
+    texres__sample_block *kept = NULL;
+    int workers = texres_context_threads(ctx);
+    mat_groups *groups = NULL;
+    void *backend_state = NULL;
+    const texres__prepass_backend *backend = &texres__prepass_raytrace;
+    texres_result r = texres__estimate_options_resolve(ctx, opts, &est->opts);
+    if (r != TEXRES_OK)
+        goto fail;
+    if ((size_t)est->opts.levels_texture > scene->texture_count) {
+        r = texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: no texture %d (the scene has %zu)",
+                          est->opts.levels_texture - 1, scene->texture_count);
+        goto fail;
+    }
+    if (view_count > TEXRES_MAX_VIEWS) {
+        r = texres__error(ctx, TEXRES_ERROR_LIMIT, "estimate: %d views, more than %d", view_count, TEXRES_MAX_VIEWS);
+        goto fail;
+    }
+    TEXRES__TRY(texres__estimate_reduction_create(est, (size_t)view_count));
+
+    size_t nt = scene->texture_count;
+    const texres__curve_plan *plans = est->plans;
+    /* accumulators: one set per worker, then merged into est->acc */
+    size_t nacc = (size_t)workers * nt;
+    acc = texres__calloc(ctx, nacc + 1, sizeof *acc);
+    vacc = texres__calloc(ctx, nacc + 1, sizeof *vacc);
+    if (est->opts.keep_levels)
+        kept = texres__calloc(ctx, (size_t)workers, sizeof *kept);
+    groups = texres__calloc(ctx, scene->material_count + 1, sizeof *groups);
+    if (!acc || !vacc || !groups || (est->opts.keep_levels && !kept)) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto fail;
+    }
+    for (size_t t = 0; t < nacc; t++) {
+        const texres__curve_plan *p = &plans[t % nt];
+        if ((est->opts.percentile < 100 && !(acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(uint64_t)))) ||
+            (p->active && !(acc[t].bandw = texres__calloc(ctx, texres__bandw_count(p), sizeof(uint64_t)))) ||
+            (p->active && !(vacc[t].bsum = texres__calloc(ctx, 4 * (size_t)p->bands, sizeof(uint64_t))))) {
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
+            goto fail;
+        }
+    }
+    build_groups(scene, groups);
+
+    double t_build = texres__now_ms();
+    r = backend->create(scene, &backend_state);
+    if (r != TEXRES_OK)
+        goto fail;
+    t_build = texres__now_ms() - t_build;
+    texres__prepass_options po = {.max_layers = est->opts.max_layers,
+                                  .tile_size = est->opts.tile_size,
+                                  .specular_depth = est->opts.specular_depth < 0 ? 0 : est->opts.specular_depth,
+                                  .mirror_roughness = est->opts.mirror_roughness,
+                                  .glossy_roughness = est->opts.glossy_roughness};
+    texres__prepass_stats ps = {0};
+    texres__view_setup first_view = {0};
+    reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
+                  .filter = est->opts.filter, .texture_count = nt, .acc = acc, .vacc = vacc};
+    double pixels = 0; /* final pixels over all views */
+    texres__sample_sink sink = {.emit = reduce_sample, .user = &rd};
+    for (int v = 0; v < view_count; v++) {
+        texres__view_setup vs;
+        r = texres__view_resolve(scene, &views[v], est->opts.prepass_scale, &vs);
+        if (r != TEXRES_OK)
+            goto fail;
+        if (v == 0)
+            first_view = vs;
+        pixels += (double)vs.render_width * (double)vs.render_height;
+        rd.kept = v == 0 ? kept : NULL; /* levels: the first view only */
+        r = backend->run(backend_state, &vs, &po, &sink, &ps);
+        if (r != TEXRES_OK)
+            goto fail;
+        texres__view_record *rec = &est->views[v];
+        rec->camera = views[v].kind == TEXRES_VIEW_CAMERA                            ? views[v].camera
+                      : views[v].kind == TEXRES_VIEW_AUTO && scene->camera_count > 0 ? 0
+                                                                                     : -1;
+        rec->eye[0] = vs.eye.x, rec->eye[1] = vs.eye.y, rec->eye[2] = vs.eye.z;
+        rec->forward[0] = vs.forward.x, rec->forward[1] = vs.forward.y, rec->forward[2] = vs.forward.z;
+        rec->yfov = vs.yfov;
+        rec->render_width = vs.render_width;
+        rec->render_height = vs.render_height;
+        rec->prepass_width = vs.prepass_width;
+        rec->prepass_height = vs.prepass_height;
+        for (int w = 0; w < workers; w++)
+            for (size_t t = 0; t < nt; t++)
+                view_merge(&est->vacc[(size_t)v * nt + t], &vacc[(size_t)w * nt + t], &plans[t]);
+    }
+    for (int w = 0; w < workers; w++)
+        for (size_t t = 0; t < nt; t++) {
+            accum_merge(&est->acc[t], &acc[(size_t)w * nt + t]);
+            if (plans[t].active)
+                bandw_merge(est->acc[t].bandw, acc[(size_t)w * nt + t].bandw, texres__bandw_count(&plans[t]));
+        }
+    est->pixels = pixels;
+    double t_prepass_end = texres__now_ms();
+
+    texres_estimate_stats *st = &est->stats;
+    st->primary_rays = ps.primary_rays;
+    st->rays = ps.rays;
+    st->hits = ps.hits;
+    st->specular_rays = ps.specular_rays;
+    TEXRES__TRY(texres__estimate_finish(est));
 
     if (est->opts.keep_levels) {
         size_t npix = (size_t)first_view.prepass_width * (size_t)first_view.prepass_height;
@@ -1070,10 +1197,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         compute_levels(est, groups, kept, workers, npix);
     }
 
-    texres_estimate_stats *st = &est->stats;
-    st->view_camera = views[0].kind == TEXRES_VIEW_CAMERA                          ? views[0].camera
-                      : views[0].kind == TEXRES_VIEW_AUTO && scene->camera_count > 0 ? 0
-                                                                                     : -1;
+    st->view_camera = est->views[0].camera;
     st->view_eye[0] = first_view.eye.x, st->view_eye[1] = first_view.eye.y, st->view_eye[2] = first_view.eye.z;
     st->view_forward[0] = first_view.forward.x, st->view_forward[1] = first_view.forward.y;
     st->view_forward[2] = first_view.forward.z;
@@ -1084,13 +1208,6 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     st->prepass_height = first_view.prepass_height;
     st->method = est->opts.method;
     st->filter = est->opts.filter;
-    st->views = view_count;
-    st->primary_rays = ps.primary_rays;
-    st->rays = ps.rays;
-    st->hits = ps.hits;
-    st->specular_rays = ps.specular_rays;
-    st->bytes_original = total_orig;
-    st->bytes_chosen = total_chosen;
     st->options = est->opts;
     double t_end = texres__now_ms();
     st->build_ms = t_build;
@@ -1100,8 +1217,10 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
 
     backend->release(backend_state);
     free_reduction(ctx, acc, nacc, kept, workers);
+    for (size_t t = 0; t < nacc; t++)
+        texres__free(ctx, vacc[t].bsum);
+    texres__free(ctx, vacc);
     texres__free(ctx, groups);
-    texres__free(ctx, plans);
     *out_est = est;
     return TEXRES_OK;
 
@@ -1109,8 +1228,11 @@ fail:
     if (backend_state)
         backend->release(backend_state);
     free_reduction(ctx, acc, (size_t)workers * scene->texture_count, kept, workers);
+    if (vacc)
+        for (size_t t = 0; t < (size_t)workers * scene->texture_count; t++)
+            texres__free(ctx, vacc[t].bsum);
+    texres__free(ctx, vacc);
     texres__free(ctx, groups);
-    texres__free(ctx, plans);
     texres_estimate_release(est);
     return r;
 }
@@ -1120,6 +1242,7 @@ void texres_estimate_release(texres_estimate *est)
     if (!est)
         return;
     texres_context *ctx = est->ctx;
+    texres__reduction_free(est);
     texres__free(ctx, est->results);
     texres__free(ctx, est->levels);
     texres__free(ctx, est->curves);

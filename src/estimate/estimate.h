@@ -105,6 +105,31 @@ typedef struct texres__choice {
 bool texres__choose_levels(texres__choice *items, size_t n, texres_size_mode mode, double target, uint64_t budget);
 
 
+/* One view's own share of the reduction, per texture (views.c): enough for
+ * the sizes that view alone gives, and cheap for many views: no tile data,
+ * only the band weights summed over tiles. */
+typedef struct texres__view_accum {
+    uint64_t samples, dense_samples;
+    double max[2];
+    uint64_t *bsum;               /* 4 * bands: [axis][band][variant], summed over tiles; NULL when not planned */
+} texres__view_accum;
+
+/* A view as the report names it, with its own result. */
+typedef struct texres__view_record {
+    int camera;                   /* scene camera, or -1 */
+    float eye[3], forward[3], yfov;
+    int render_width, render_height, prepass_width, prepass_height;
+    uint64_t bytes_chosen;        /* the sizes this view alone gives (sizing mode of the estimate) */
+    uint64_t bytes_geometric;     /* ... under the geometric rule */
+} texres__view_record;
+
+/* Per texture, the mean detail of each band over the tiles, weighted by
+ * where all views' demand falls: [axis][band][variant] (views.c). */
+typedef struct texres__band_means {
+    bool valid;
+    double d[2][TEXRES__CONTENT_MAX_BANDS][2];
+} texres__band_means;
+
 struct texres_estimate {
     texres_context *ctx;
     texres_scene *scene;
@@ -114,7 +139,44 @@ struct texres_estimate {
     size_t result_count;
     float *levels;                /* first view, prepass_width*prepass_height */
     texres__curve *curves;        /* per texture, or NULL (geometric sizing) */
+    /* The reduction itself, kept for the report and the merge: integer sums
+     * and maxima, so reductions of parts add up to the whole exactly. */
+    texres__accum *acc;           /* per texture, merged over workers and views */
+    texres__curve_plan *plans;    /* per texture */
+    double pixels;                /* final pixels over all views */
+    size_t view_count;
+    texres__view_record *views;   /* per view */
+    texres__view_accum *vacc;     /* [view * texture_count + texture] */
+    int *decided;                 /* per texture: the view whose own demand is the largest, -1 unseen */
+    texres__band_means *means;    /* per texture (content-aware sizing), or NULL */
 };
+
+/* Sizes, memory and predicted MSE from est->acc, est->plans and est->pixels
+ * (texres_estimate_run after its pre-pass, the merge after adding reports
+ * up): the geometric sizes, the content-aware choice, then each view's own
+ * sizes (views.c). */
+texres_result texres__estimate_finish(texres_estimate *est);
+
+/* Allocates est's results and reduction (zeroed accumulators, plans from
+ * est->opts, view_count view records); est->opts must be resolved. */
+texres_result texres__estimate_reduction_create(texres_estimate *est, size_t view_count);
+
+/* Frees the reduction of an estimate (acc, plans, views). */
+void texres__reduction_free(texres_estimate *est);
+
+/* Fills m from the all-view band weights and the content (views.c). */
+void texres__band_means_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
+                             const float weights[4], texres__band_means *out);
+
+/* Every view's own sizes and memory, and the view that decided each
+ * texture (views.c); after the all-view sizes are chosen. */
+texres_result texres__views_finish(texres_estimate *est);
+
+/* Bytes a texture of desc takes at w x h (4 channels). */
+static inline uint64_t texres__texture_bytes(const texres_texture_desc *d, int w, int h)
+{
+    return (uint64_t)w * (uint64_t)h * 4u * (uint64_t)(d->bytes_per_channel ? d->bytes_per_channel : 1);
+}
 
 /* Fills every zero field with its default and clamps the rest. */
 texres_result texres__estimate_options_resolve(texres_context *ctx, const texres_estimate_options *in,
@@ -157,5 +219,9 @@ void texres__choose_size(const texres_texture_desc *tex, const double density[2]
 /* The report of texres_estimate_save_report as a cJSON tree (owned by the
  * caller, NULL when out of memory): the bake adds what it wrote. */
 struct cJSON *texres__report_build(const texres_estimate *est, const texres_report_timing *timing);
+
+/* Adds the "merge" section (merge.c) to a report: the fingerprint, the
+ * exact options and every sum of the reduction. false when out of memory. */
+bool texres__report_add_merge(const texres_estimate *est, struct cJSON *root);
 
 #endif

@@ -142,6 +142,34 @@ cJSON *texres__report_build(const texres_estimate *est, const texres_report_timi
         cJSON_AddNumberToObject(j, "bias", r->bias);
         cJSON_AddNumberToObject(j, "bytes_original", (double)r->bytes_original);
         cJSON_AddNumberToObject(j, "bytes_chosen", (double)r->bytes_chosen);
+        int by = texres_estimate_decided_by(est, (int)i);
+        if (by >= 0)
+            cJSON_AddNumberToObject(j, "decided_by", by);
+        else
+            cJSON_AddNullToObject(j, "decided_by");
+    }
+    /* per view, its own memory (docs/estimate.md, "Many views") */
+    cJSON *vs = cJSON_AddArrayToObject(root, "views");
+    for (int v = 0; v < texres_estimate_view_count(est); v++) {
+        texres_view_result vr;
+        texres_estimate_get_view(est, v, &vr);
+        cJSON *j = cJSON_CreateObject();
+        cJSON_AddItemToArray(vs, j);
+        cJSON_AddNumberToObject(j, "index", v);
+        if (vr.camera >= 0)
+            cJSON_AddNumberToObject(j, "camera", vr.camera);
+        else
+            cJSON_AddNullToObject(j, "camera");
+        double e[3], f[3];
+        for (int c = 0; c < 3; c++) {
+            e[c] = tidy(vr.eye[c]);
+            f[c] = tidy(vr.forward[c]);
+        }
+        cJSON_AddItemToObject(j, "eye", cJSON_CreateDoubleArray(e, 3));
+        cJSON_AddItemToObject(j, "forward", cJSON_CreateDoubleArray(f, 3));
+        cJSON_AddItemToObject(j, "render", pair_int(vr.width, vr.height));
+        cJSON_AddNumberToObject(j, "chosen_bytes", (double)vr.bytes_chosen);
+        cJSON_AddNumberToObject(j, "geometric_bytes", (double)vr.bytes_geometric);
     }
     cJSON *mem = cJSON_AddObjectToObject(root, "memory");
     cJSON_AddNumberToObject(mem, "original_bytes", (double)st->bytes_original);
@@ -164,6 +192,10 @@ cJSON *texres__report_build(const texres_estimate *est, const texres_report_timi
     cJSON_AddNumberToObject(tm, "analysis", tidy(st->analysis_ms));
     cJSON_AddNumberToObject(tm, "total",
                             tidy(timing && timing->total_ms > 0 ? timing->total_ms : st->prepass_ms + st->estimate_ms));
+    if (!texres__report_add_merge(est, root)) {
+        cJSON_Delete(root);
+        return NULL;
+    }
     return root;
 }
 
