@@ -82,7 +82,8 @@ int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_vie
  * scene, else the exit code to return. */
 int cli_scene_arg(const char *cmd, const char *a, const char **scene_path, void (*help)(FILE *));
 
-/* Creates the command's context, loads the scene and makes its views.
+/* Creates the command's context, loads the scene and makes its views
+ * (out_views NULL: none made; bake --report).
  * Prints the error and returns its exit code on failure; whatever was made
  * is in the outputs either way (release them: NULL is fine). */
 int cli_open_scene(const char *path, const cli_view_args *v, texres_context **out_ctx, texres_scene **out_scene,
@@ -102,6 +103,9 @@ int texres_cmd_render(int argc, char **argv);
 int texres_cmd_compare(int argc, char **argv);
 int texres_cmd_experiment(int argc, char **argv);
 int texres_cmd_bake(int argc, char **argv);
+int texres_cmd_merge(int argc, char **argv);
+/* The scene path a report names (its "scene" member) into buf; false when none. */
+bool cli_report_scene(const char *report, char *buf, size_t n);
 /* The per-texture memory table of an estimate (the paper's Table 1: original
  * and chosen size and bytes, ratio; totals), on stdout (cli_table.c). */
 void cli_print_table(const texres_estimate *est);

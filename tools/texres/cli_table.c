@@ -101,4 +101,32 @@ void cli_print_table(const texres_estimate *est)
         snprintf(total_mse, sizeof total_mse, "%.3f", st.predicted_mse);
     printf("%4s  %-93s %10s %10s %6.1fx %8s\n", "", label, before, after,
            st.bytes_chosen ? (double)st.bytes_original / (double)st.bytes_chosen : 0.0, total_mse);
+    int nv = texres_estimate_view_count(est);
+    if (nv < 2)
+        return;
+    /* each view's own memory against the memory that serves them all */
+    uint64_t most = 0, most_geo = 0;
+    int shown = 0;
+    for (int v = 0; v < nv; v++) {
+        texres_view_result vr;
+        texres_estimate_get_view(est, v, &vr);
+        most = vr.bytes_chosen > most ? vr.bytes_chosen : most;
+        most_geo = vr.bytes_geometric > most_geo ? vr.bytes_geometric : most_geo;
+        if (nv <= 12 || v < 4 || v >= nv - 2) {
+            char a[32], g[32], cam[16] = "-";
+            human_bytes(vr.bytes_chosen, a, sizeof a);
+            human_bytes(vr.bytes_geometric, g, sizeof g);
+            if (vr.camera >= 0)
+                snprintf(cam, sizeof cam, "%d", vr.camera);
+            printf("view %4d  camera %-4s eye %8.2f %8.2f %8.2f  alone: %10s (geometric %10s)\n", v, cam,
+                   (double)vr.eye[0], (double)vr.eye[1], (double)vr.eye[2], a, g);
+            shown++;
+        } else if (v == 4) {
+            printf("  ...\n");
+        }
+    }
+    char m[32], mg[32];
+    human_bytes(most, m, sizeof m);
+    human_bytes(most_geo, mg, sizeof mg);
+    printf("%d views: the largest view alone %s (geometric %s), all views %s\n", nv, m, mg, after);
 }

@@ -461,7 +461,8 @@ int cli_open_scene(const char *path, const cli_view_args *v, texres_context **ou
                    texres_view **out_views, int *out_count)
 {
     *out_scene = NULL;
-    *out_views = NULL;
+    if (out_views)
+        *out_views = NULL;
     *out_count = 0;
     if (cli_context_create(out_ctx) != TEXRES_OK) {
         *out_ctx = NULL;
@@ -469,5 +470,37 @@ int cli_open_scene(const char *path, const cli_view_args *v, texres_context **ou
     }
     if (texres_scene_load(*out_ctx, path, NULL, out_scene) != TEXRES_OK)
         return cli_fail_ctx(*out_ctx);
-    return cli_make_views(*out_scene, v, out_views, out_count);
+    return out_views ? cli_make_views(*out_scene, v, out_views, out_count) : CLI_EXIT_OK;
 }
+
+/* The scene path a report names ("scene"), copied into buf; false when none. */
+bool cli_report_scene(const char *report, char *buf, size_t n)
+{
+    FILE *f = fopen(report, "rb");
+    if (!f)
+        return false;
+    /* "scene" is among the first members the report writes */
+    char head[8192];
+    size_t got = fread(head, 1, sizeof head - 1, f);
+    fclose(f);
+    head[got] = 0;
+    const char *p = strstr(head, "\"scene\":");
+    if (!p)
+        return false;
+    p = strchr(p + 8, '"');
+    if (!p)
+        return false;
+    p++;
+    size_t k = 0;
+    for (; *p && *p != '"' && k + 1 < n; p++) {
+        if (*p == '\\') {
+            p++;
+            if (!*p || (*p != '"' && *p != '\\' && *p != '/'))
+                return false; /* an escape a path would not need */
+        }
+        buf[k++] = *p;
+    }
+    buf[k] = 0;
+    return *p == '"' && k > 0;
+}
+

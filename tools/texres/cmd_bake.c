@@ -12,6 +12,7 @@ static void help(FILE *f)
 {
     fprintf(f,
             "usage: texres bake SCENE -o OUTDIR [view] [options]\n"
+            "       texres bake [SCENE] --report REPORT.json -o OUTDIR [bake options]\n"
             "\n"
             "Runs the estimate of SCENE for the view and writes into OUTDIR the scene (a .gltf or\n"
             "a .glb as the input's own JSON with only the image entries changed; other formats\n"
@@ -19,11 +20,14 @@ static void help(FILE *f)
             "keep their format (PNG, JPEG) and their place (file, data URI, buffer view); an\n"
             "image whose size is kept is copied byte for byte. OUTDIR is written into a\n"
             "temporary folder beside it and renamed at the end: a failed bake leaves nothing.\n"
+            "With --report, the sizes come from a report (texres estimate --json or texres merge)\n"
+            "without running the pre-pass again; SCENE defaults to the one the report names.\n"
             "\n"
             "%s"
             "bake:\n"
             "  -o, --out OUTDIR         the folder to create (must not exist, or be empty)\n"
             "  --force                  replace OUTDIR even when it is not empty\n"
+            "  --report REPORT.json     sizes from a report (view and estimate options are the report's)\n"
             "  --jpeg-quality Q         1..100 (default 95)\n"
             "  --resize-filter lanczos3|kaiser\n"
             "                           windowed sinc used to shrink images (default lanczos3)\n"
@@ -50,14 +54,17 @@ int texres_cmd_bake(int argc, char **argv)
     cli_view_args view = {0};
     texres_estimate_options eopts = {0};
     texres_bake_options bopts = {0};
-    const char *scene_path = NULL;
+    const char *scene_path = NULL, *report = NULL;
     bool quiet = false;
+    int view_options = 0;
     for (int i = 1; i < argc;) {
         int got = cli_parse_view_option(argc, argv, &i, &view, &eopts);
         if (got < 0)
             return CLI_EXIT_USAGE;
-        if (got)
+        if (got) {
+            view_options++;
             continue;
+        }
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             help(stdout);
@@ -66,6 +73,11 @@ int texres_cmd_bake(int argc, char **argv)
             if (i + 1 >= argc || !argv[i + 1][0])
                 return cli_fail(CLI_EXIT_USAGE, "%s needs a folder", a);
             bopts.out_dir = argv[i + 1];
+            i += 2;
+        } else if (!strcmp(a, "--report")) {
+            if (i + 1 >= argc || !argv[i + 1][0])
+                return cli_fail(CLI_EXIT_USAGE, "%s needs a file", a);
+            report = argv[i + 1];
             i += 2;
         } else if (!strcmp(a, "--force")) {
             bopts.force = 1;
@@ -104,6 +116,14 @@ int texres_cmd_bake(int argc, char **argv)
             i++;
         }
     }
+    if (report && view_options)
+        return cli_fail(CLI_EXIT_USAGE, "bake: --report takes its views and estimate options from the report");
+    char named[4096];
+    if (!scene_path && report) {
+        if (!cli_report_scene(report, named, sizeof named))
+            return cli_fail(CLI_EXIT_INPUT, "%s: names no scene (give SCENE)", report);
+        scene_path = named;
+    }
     if (!scene_path) {
         help(stderr);
         return CLI_EXIT_USAGE;
@@ -116,11 +136,13 @@ int texres_cmd_bake(int argc, char **argv)
     texres_estimate *est = NULL;
     texres_view *views = NULL;
     int nviews = 0, code = CLI_EXIT_OK;
-    if ((code = cli_open_scene(scene_path, &view, &ctx, &scene, &views, &nviews)) != CLI_EXIT_OK)
+    if ((code = cli_open_scene(scene_path, &view, &ctx, &scene, report ? NULL : &views, &nviews)) != CLI_EXIT_OK)
         goto done;
     double t_load = now_ms() - t0;
 
-    texres_result r = texres_estimate_run(scene, views, nviews, &eopts, &est);
+    texres_merge_options mo = {.cache_dir = eopts.cache_dir, .no_cache = eopts.no_cache};
+    texres_result r = report ? texres_estimate_merge(scene, &report, 1, &mo, &est)
+                             : texres_estimate_run(scene, views, nviews, &eopts, &est);
     if (r != TEXRES_OK) {
         code = r == TEXRES_ERROR_INVALID_ARGUMENT || r == TEXRES_ERROR_UNSUPPORTED
                    ? cli_fail(CLI_EXIT_USAGE, "%s", texres_context_error(ctx))

@@ -116,6 +116,7 @@ static const struct command {
 } commands[] = {
     {"estimate", texres_cmd_estimate, "how many texels each texture needs for a view"},
     {"bake", texres_cmd_bake, "write the scene with every texture at the size the view needs"},
+    {"merge", texres_cmd_merge, "add up the reports of separate estimates (a shot's frames) into one"},
     {"demo-scene", texres_cmd_demo_scene, "write the built-in default scene"},
     {"render", texres_cmd_render, "path-trace a view of a scene into a PNG"},
     {"compare", texres_cmd_compare, "MSE, PSNR and SSIM between two PNGs"},
