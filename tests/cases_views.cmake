@@ -1,0 +1,1 @@
+texres_test(views animated_camera_matches_hand animation_checked orbit_covers_bounds merge_halves_content merge_halves_percentile merge_refuses_other_scene per_view_memory)
