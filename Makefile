@@ -54,6 +54,8 @@ demo: build
 bench: build
 	@$(BUILD)/bench/prepass_bench $(SHARED) $(BUILD)/texres
 	@$(BUILD)/bench/bake_bench $(SHARED)
+	@mkdir -p $(BUILD)/bench/views && python3 bench/showroom_flythrough.py $(SHARED)/scenes/Showroom/Showroom.gltf $(BUILD)/bench/views/flythrough.gltf
+	@$(BUILD)/bench/views_bench $(SHARED) $(BUILD)/bench/views/flythrough.gltf $(BUILD)/bench/views
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD)

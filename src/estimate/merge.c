@@ -78,27 +78,43 @@ static char *encode_u64(texres_context *ctx, const uint64_t *v, size_t n)
 
 static int b64_value(char c)
 {
-    const char *p = c ? strchr(b64, c) : NULL;
-    return p ? (int)(p - b64) : -1;
+    unsigned char u = (unsigned char)c;
+    if (u >= 'A' && u <= 'Z')
+        return u - 'A';
+    if (u >= 'a' && u <= 'z')
+        return u - 'a' + 26;
+    if (u >= '0' && u <= '9')
+        return u - '0' + 52;
+    return u == '+' ? 62 : u == '/' ? 63 : -1;
 }
 
-/* Decodes exactly n values from text into out; false on anything else. */
-static bool decode_u64(const char *text, uint64_t *out, size_t n)
+/* Where decoded values go: consecutive spans of the stream, each added
+ * into its array (zeros skipped, so sums build without a copy). */
+typedef struct span {
+    uint64_t *p;
+    size_t n;
+} span;
+
+/* Adds the values of text, exactly sum(n) of them, into the spans in order;
+ * false on anything else (then the spans may hold a part). */
+static bool decode_add(const char *text, const span *spans, int nspans)
 {
-    size_t len = strlen(text), at = 0;
+    size_t total = 0;
+    for (int i = 0; i < nspans; i++)
+        total += spans[i].n;
+    size_t at = 0, len = strlen(text);
+    int si = 0;
+    size_t base = 0; /* the stream position where span si starts */
     if (len % 4)
         return false;
     uint64_t cur = 0;
     int shift = 0, field = 0; /* field 0: a zero run, 1: a value */
     bool ended = false;
     for (size_t i = 0; i < len; i += 4) {
-        int q[4];
-        int nb = 3;
-        for (int k = 0; k < 4; k++) {
-            q[k] = text[i + k] == '=' ? 0 : b64_value(text[i + k]);
-            if (q[k] < 0)
+        int q[4], nb = 3;
+        for (int k = 0; k < 4; k++)
+            if ((q[k] = text[i + k] == '=' ? 0 : b64_value(text[i + k])) < 0)
                 return false;
-        }
         if (text[i + 3] == '=')
             nb = text[i + 2] == '=' ? 1 : 2;
         if (nb < 3 && i + 4 != len)
@@ -113,14 +129,18 @@ static bool decode_u64(const char *text, uint64_t *out, size_t n)
             if (c & 0x80)
                 continue;
             if (field == 0) {
-                if (cur > n - at)
+                if (cur > total - at)
                     return false;
-                memset(out + at, 0, (size_t)cur * sizeof *out);
                 at += (size_t)cur;
             } else if (cur) {
-                if (at >= n)
+                if (at >= total)
                     return false;
-                out[at++] = cur;
+                while (at >= base + spans[si].n) {
+                    base += spans[si].n;
+                    si++;
+                }
+                spans[si].p[at - base] += cur;
+                at++;
             } else {
                 ended = true;
             }
@@ -129,7 +149,14 @@ static bool decode_u64(const char *text, uint64_t *out, size_t n)
             shift = 0;
         }
     }
-    return shift == 0 && field == 0 && at == n;
+    return shift == 0 && field == 0 && at == total;
+}
+
+static bool decode_u64(const char *text, uint64_t *out, size_t n)
+{
+    memset(out, 0, n * sizeof *out);
+    span sp = {out, n};
+    return decode_add(text, &sp, 1);
 }
 
 static uint64_t bits(double d)
@@ -432,7 +459,16 @@ bool texres__report_add_merge(const texres_estimate *est, cJSON *root)
             n += texres__bandw_count(&est->plans[t]);
         }
         char *text = encode_u64(ctx, buf, n);
-        ok = text && cJSON_AddItemToArray(texs, cJSON_CreateString(text));
+        /* textures of one material often share their demand exactly (same
+         * UVs): the index of the first with the same data instead */
+        int same = -1;
+        const cJSON *prev = texs->child;
+        for (int k = 0; text && prev; k++, prev = prev->next)
+            if (cJSON_IsString(prev) && !strcmp(prev->valuestring, text)) {
+                same = k;
+                break;
+            }
+        ok = text && cJSON_AddItemToArray(texs, same >= 0 ? cJSON_CreateNumber(same) : cJSON_CreateString(text));
         texres__free(ctx, text);
     }
     cJSON *views = cJSON_AddArrayToObject(m, "views");
@@ -528,30 +564,32 @@ static texres_result add_report(texres_estimate *est, const report *r, uint64_t 
     est->pixels += pixels;
     const cJSON *t_item = data->child;
     for (size_t t = 0; t < nt; t++, t_item = t_item->next) {
-        size_t n = texture_words(est, t);
-        if (!cJSON_IsString(t_item) || !decode_u64(t_item->valuestring, buf, n))
-            return bad_report(ctx, r->path, "merge data: a texture's reduction is malformed");
+        const cJSON *text = t_item;
+        if (cJSON_IsNumber(t_item)) { /* the same data as an earlier texture */
+            double k = t_item->valuedouble;
+            text = k >= 0 && k < (double)t && k == floor(k) ? cJSON_GetArrayItem(data, (int)k) : NULL;
+        }
         texres__accum *a = &est->acc[t];
-        a->samples += buf[0];
-        a->specular_samples += buf[1];
-        a->dense_samples += buf[2];
-        a->weight += buf[3];
+        uint64_t head[6] = {0};
+        span sp[3] = {{head, 6}};
+        int ns = 1;
+        if (est->opts.percentile < 100)
+            sp[ns++] = (span){a->hist, 2 * (size_t)TEXRES__HIST_BINS};
+        if (est->plans[t].active)
+            sp[ns++] = (span){a->bandw, texres__bandw_count(&est->plans[t])};
+        if (!cJSON_IsString(text) || !decode_add(text->valuestring, sp, ns))
+            return bad_report(ctx, r->path, "merge data: a texture's reduction is malformed");
+        a->samples += head[0];
+        a->specular_samples += head[1];
+        a->dense_samples += head[2];
+        a->weight += head[3];
         for (int ax = 0; ax < 2; ax++) {
-            double m = from_bits(buf[4 + ax]);
+            double m = from_bits(head[4 + ax]);
             if (!(m >= 0 && m <= TEXRES__DENSITY_CAP))
                 return bad_report(ctx, r->path, "merge data: a density is out of range");
             if (m > a->max[ax])
                 a->max[ax] = m;
         }
-        size_t k = 6;
-        if (est->opts.percentile < 100) {
-            for (size_t i = 0; i < 2 * TEXRES__HIST_BINS; i++)
-                a->hist[i] += buf[k + i];
-            k += 2 * TEXRES__HIST_BINS;
-        }
-        if (est->plans[t].active)
-            for (size_t i = 0; i < texres__bandw_count(&est->plans[t]); i++)
-                a->bandw[i] += buf[k + i];
     }
     size_t vw = view_words(est);
     const cJSON *vj;

@@ -346,8 +346,9 @@ int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_vie
             camera_list(v->camera, cams, ncam);
         for (int i = 0; i < ncam; i++)
             if (cams[i] >= st.cameras) {
+                long bad_camera = cams[i];
                 free(cams);
-                return cli_fail(CLI_EXIT_INPUT, "%s: no camera %ld (the scene has %d)", path, cams[i], st.cameras);
+                return cli_fail(CLI_EXIT_INPUT, "%s: no camera %ld (the scene has %d)", path, bad_camera, st.cameras);
             }
     }
     int ntimes = 1;
