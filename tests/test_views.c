@@ -179,6 +179,99 @@ static void animation_checked(void)
     texres_context_release(ctx);
 }
 
+/* A textured 2 x 2 quad whose node moves from z = -8 (t = 0) to z = -4
+ * (t = 1), rest at z = -6, and a camera at the origin looking down -Z. */
+static bool write_moving_quad(const char *dir, char *path, size_t n)
+{
+    uint8_t px[16 * 16 * 3];
+    memset(px, 128, sizeof px);
+    texres_context *ctx;
+    if (texres_context_create(NULL, &ctx) != TEXRES_OK)
+        return false;
+    char p[512];
+    snprintf(p, sizeof p, "%s/quad.png", dir);
+    texres_image img = {.width = 16, .height = 16, .channels = 3, .pixels = px};
+    bool ok = texres_image_save_png(ctx, p, &img) == TEXRES_OK;
+    texres_context_release(ctx);
+    uint8_t bin[256];
+    size_t at = 0;
+    float pos[] = {-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0}, uv[] = {0, 1, 1, 1, 1, 0, 0, 0};
+    uint32_t idx[] = {0, 1, 2, 0, 2, 3};
+    float times[] = {0, 1}, tr[] = {0, 0, -8, 0, 0, -4};
+    put_f(bin, &at, pos, 12);
+    put_f(bin, &at, uv, 8);
+    memcpy(bin + at, idx, sizeof idx);
+    at += sizeof idx;
+    put_f(bin, &at, times, 2);
+    put_f(bin, &at, tr, 6);
+    snprintf(p, sizeof p, "%s/quad.bin", dir);
+    ok = ok && test_write_file(p, bin, at);
+    const char *json =
+        "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0,1]}],"
+        "\"nodes\":[{\"camera\":0},{\"mesh\":0,\"translation\":[0,0,-6]}],"
+        "\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":0.8,\"znear\":0.1}}],"
+        "\"images\":[{\"uri\":\"quad.png\"}],\"textures\":[{\"source\":0}],"
+        "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}],"
+        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1},\"indices\":2,\"material\":0}]}],"
+        "\"buffers\":[{\"uri\":\"quad.bin\",\"byteLength\":136}],"
+        "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48},{\"buffer\":0,\"byteOffset\":48,"
+        "\"byteLength\":32},{\"buffer\":0,\"byteOffset\":80,\"byteLength\":24},{\"buffer\":0,\"byteOffset\":104,"
+        "\"byteLength\":8},{\"buffer\":0,\"byteOffset\":112,\"byteLength\":24}],"
+        "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\",\"min\":[-1,-1,0],"
+        "\"max\":[1,1,0]},{\"bufferView\":1,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
+        "{\"bufferView\":2,\"componentType\":5125,\"count\":6,\"type\":\"SCALAR\"},"
+        "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\",\"min\":[0],\"max\":[1]},"
+        "{\"bufferView\":4,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"}],"
+        "\"animations\":[{\"samplers\":[{\"input\":3,\"output\":4}],"
+        "\"channels\":[{\"sampler\":0,\"target\":{\"node\":1,\"path\":\"translation\"}}]}]}";
+    if (at != 136)
+        return false;
+    snprintf(path, n, "%s/quad.gltf", dir);
+    return ok && test_write_file(path, json, strlen(json));
+}
+
+/* A mesh on an animated node is where its node is at the view's time. */
+static void animated_mesh_moves(void)
+{
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    char path[512];
+    REQUIRE(write_moving_quad(test_tmpdir(), path, sizeof path));
+    texres_scene *scene;
+    REQUIRE(texres_scene_load(ctx, path, NULL, &scene) == TEXRES_OK);
+    double times[3] = {0, 1, 0.5};
+    texres_view v[4];
+    REQUIRE(texres_view_animation(scene, 0, times, 3, 320, 180, v) == TEXRES_OK);
+    v[3] = (texres_view){.width = 320, .height = 180}; /* untimed: the rest pose, z = -6 */
+    const double dist[4] = {8, 4, 6, 6};
+    texres_estimate_options eo = {.size_mode = TEXRES_SIZE_GEOMETRIC, .prepass_scale = 1};
+    for (int i = 0; i < 4; i++) {
+        texres_estimate *est;
+        REQUIRE(texres_estimate_run(scene, v + i, 1, &eo, &est) == TEXRES_OK);
+        texres_texture_result r;
+        texres_estimate_get(est, 0, &r);
+        /* a fronto-parallel quad of side 2 at distance d: 180 / (d tan(0.4)) texels per UV unit */
+        double want = 180 / (dist[i] * tan(0.4));
+        CHECK_REL(r.density[0], want, 0.02);
+        CHECK_REL(r.density[1], want, 0.02);
+        texres_estimate_release(est);
+    }
+    /* all four in one run, in an order that moves the quad back and forth:
+     * the union is the nearest, and each view's own demand is its own */
+    texres_estimate *est;
+    REQUIRE(texres_estimate_run(scene, v, 4, &eo, &est) == TEXRES_OK);
+    texres_texture_result r;
+    texres_estimate_get(est, 0, &r);
+    CHECK_REL(r.density[0], 180 / (4 * tan(0.4)), 0.02);
+    CHECK_EQ_INT(texres_estimate_decided_by(est, 0), 1);
+    texres_view_result vr;
+    REQUIRE(texres_estimate_get_view(est, 0, &vr) == TEXRES_OK);
+    CHECK_EQ_INT(vr.timed, 1);
+    texres_estimate_release(est);
+    texres_scene_release(scene);
+    texres_context_release(ctx);
+}
+
 /* ---- orbits */
 
 static void orbit_covers_bounds(void)
@@ -447,6 +540,6 @@ static void per_view_memory(void)
     texres_context_release(ctx);
 }
 
-TEST_MAIN(TEST_CASE(animated_camera_matches_hand), TEST_CASE(animation_checked), TEST_CASE(orbit_covers_bounds),
+TEST_MAIN(TEST_CASE(animated_camera_matches_hand), TEST_CASE(animation_checked), TEST_CASE(animated_mesh_moves), TEST_CASE(orbit_covers_bounds),
           TEST_CASE(merge_halves_content), TEST_CASE(merge_halves_percentile), TEST_CASE(merge_refuses_other_scene),
           TEST_CASE(per_view_memory))

@@ -402,6 +402,12 @@ typedef struct texres_view {
     texres_view_kind kind;
     int camera;                   /* scene camera id with TEXRES_VIEW_CAMERA */
     texres_camera_desc lookat;    /* with TEXRES_VIEW_LOOKAT (and yfov with FRAME) */
+    /* timed non-zero: meshes are placed where the scene's animations put
+     * their nodes at `time` seconds (node translation, rotation and scale;
+     * skins and morph targets as their bind pose); 0: at rest. The
+     * estimate reads it; the renderer places meshes at rest. */
+    int timed;
+    double time;
 } texres_view;
 
 /* ---- many views: animation, orbits (a shot is many frames, often several
@@ -440,7 +446,8 @@ texres_result texres_scene_frame_times(const texres_scene *scene, const texres_f
 
 /* count views of scene camera `camera` placed at times[i]
  * (texres_scene_get_camera_at) as TEXRES_VIEW_LOOKAT views of width x
- * height (0: 1920 x 1080), into out_views. */
+ * height (0: 1920 x 1080), timed at times[i] (animated meshes move with
+ * them), into out_views. */
 texres_result texres_view_animation(const texres_scene *scene, int camera, const double *times, int count, int width,
                                     int height, texres_view *out_views);
 
@@ -635,6 +642,8 @@ typedef struct texres_view_result {
     int camera;                   /* scene camera, or -1 (look-at, orbit, animated, framed) */
     float eye[3], forward[3], yfov;
     int width, height;            /* final render */
+    int timed;                    /* as the view was given: meshes placed at `time` */
+    double time;
     /* The texture memory this view alone would need: with the estimate's
      * sizing mode (content-aware: its band weights summed over UV tiles,
      * each band's detail averaged over tiles by where all views' demand

@@ -1086,6 +1086,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     texres__accum *acc = NULL;
     texres__view_accum *vacc = NULL;
     texres__sample_block *kept = NULL;
+    float *pose = NULL;                /* per instance, for timed views */
     int workers = texres_context_threads(ctx);
     mat_groups *groups = NULL;
     void *backend_state = NULL;
@@ -1144,11 +1145,26 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
                   .filter = est->opts.filter, .texture_count = nt, .acc = acc, .vacc = vacc};
     double pixels = 0; /* final pixels over all views */
     texres__sample_sink sink = {.emit = reduce_sample, .user = &rd};
+    bool posed = false; /* instances away from their rest transforms */
     for (int v = 0; v < view_count; v++) {
         texres__view_setup vs;
         r = texres__view_resolve(scene, &views[v], est->opts.prepass_scale, &vs);
         if (r != TEXRES_OK)
             goto fail;
+        /* animated meshes: placed at the view's time (docs/estimate.md) */
+        if (views[v].timed && scene->anim_channel_count && backend->pose) {
+            if (!pose && !(pose = texres__calloc(ctx, 16 * scene->instance_count + 1, sizeof(float)))) {
+                r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+                goto fail;
+            }
+            bool moves = texres__anim_instances(scene, views[v].time, pose);
+            if (moves || posed)
+                TEXRES__TRY(backend->pose(backend_state, moves ? pose : NULL));
+            posed = moves;
+        } else if (posed) {
+            TEXRES__TRY(backend->pose(backend_state, NULL));
+            posed = false;
+        }
         if (v == 0)
             first_view = vs;
         pixels += (double)vs.render_width * (double)vs.render_height;
@@ -1163,6 +1179,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         rec->eye[0] = vs.eye.x, rec->eye[1] = vs.eye.y, rec->eye[2] = vs.eye.z;
         rec->forward[0] = vs.forward.x, rec->forward[1] = vs.forward.y, rec->forward[2] = vs.forward.z;
         rec->yfov = vs.yfov;
+        rec->timed = views[v].timed != 0;
+        rec->time = views[v].time;
         rec->render_width = vs.render_width;
         rec->render_height = vs.render_height;
         rec->prepass_width = vs.prepass_width;
@@ -1221,6 +1239,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         texres__free(ctx, vacc[t].bsum);
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
+    texres__free(ctx, pose);
     *out_est = est;
     return TEXRES_OK;
 
@@ -1233,6 +1252,7 @@ fail:
             texres__free(ctx, vacc[t].bsum);
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
+    texres__free(ctx, pose);
     texres_estimate_release(est);
     return r;
 }

@@ -117,6 +117,8 @@ typedef struct texres__view_accum {
 /* A view as the report names it, with its own result. */
 typedef struct texres__view_record {
     int camera;                   /* scene camera, or -1 */
+    int timed;                    /* the view's time placed animated meshes */
+    double time;
     float eye[3], forward[3], yfov;
     int render_width, render_height, prepass_width, prepass_height;
     uint64_t bytes_chosen;        /* the sizes this view alone gives (sizing mode of the estimate) */

@@ -480,6 +480,8 @@ bool texres__report_add_merge(const texres_estimate *est, cJSON *root)
         cJSON_AddItemToObject(j, "eye", floats3(rec->eye));
         cJSON_AddItemToObject(j, "forward", floats3(rec->forward));
         cJSON_AddNumberToObject(j, "yfov", rec->yfov);
+        if (rec->timed)
+            cJSON_AddNumberToObject(j, "time", rec->time);
         int sz[4] = {rec->render_width, rec->render_height, rec->prepass_width, rec->prepass_height};
         cJSON_AddItemToObject(j, "sizes", cJSON_CreateIntArray(sz, 4));
         size_t n = 0;
@@ -605,6 +607,7 @@ static texres_result add_report(texres_estimate *est, const report *r, uint64_t 
             !cJSON_IsString(d) || !decode_u64(d->valuestring, buf, vw))
             return bad_report(ctx, r->path, "merge data: a view is malformed");
         rec->yfov = (float)yfov;
+        rec->timed = num(vj, "time", &rec->time);
         for (int c = 0; c < 3; c++) {
             const cJSON *e = cJSON_GetArrayItem(eye, c), *f = cJSON_GetArrayItem(fwd, c);
             if (!cJSON_IsNumber(e) || !cJSON_IsNumber(f))

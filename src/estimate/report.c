@@ -168,6 +168,10 @@ cJSON *texres__report_build(const texres_estimate *est, const texres_report_timi
         cJSON_AddItemToObject(j, "eye", cJSON_CreateDoubleArray(e, 3));
         cJSON_AddItemToObject(j, "forward", cJSON_CreateDoubleArray(f, 3));
         cJSON_AddItemToObject(j, "render", pair_int(vr.width, vr.height));
+        if (vr.timed)
+            cJSON_AddNumberToObject(j, "time", vr.time);
+        else
+            cJSON_AddNullToObject(j, "time");
         cJSON_AddNumberToObject(j, "chosen_bytes", (double)vr.bytes_chosen);
         cJSON_AddNumberToObject(j, "geometric_bytes", (double)vr.bytes_geometric);
     }

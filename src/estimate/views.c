@@ -156,7 +156,8 @@ texres_result texres_estimate_get_view(const texres_estimate *est, int view, tex
     if (!est || !out || view < 0 || (size_t)view >= est->view_count)
         return TEXRES_ERROR_INVALID_ARGUMENT;
     const texres__view_record *v = &est->views[view];
-    *out = (texres_view_result){.camera = v->camera, .yfov = v->yfov, .width = v->render_width,
+    *out = (texres_view_result){.camera = v->camera, .timed = v->timed, .time = v->time, .yfov = v->yfov,
+                                .width = v->render_width,
                                 .height = v->render_height, .bytes_chosen = v->bytes_chosen,
                                 .bytes_geometric = v->bytes_geometric};
     memcpy(out->eye, v->eye, sizeof out->eye);

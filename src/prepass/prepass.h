@@ -89,6 +89,9 @@ typedef struct texres__prepass_backend {
     texres_result (*run)(void *state, const texres__view_setup *view, const texres__prepass_options *opts,
                          const texres__sample_sink *sink, texres__prepass_stats *stats);
     void (*release)(void *state);
+    /* Places every instance at transforms (16 floats each; NULL: at rest)
+     * for the views that follow (animated meshes). */
+    texres_result (*pose)(void *state, const float *transforms);
 } texres__prepass_backend;
 
 extern const texres__prepass_backend texres__prepass_raytrace;

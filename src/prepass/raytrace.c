@@ -190,9 +190,10 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
         /* nothing to record and nowhere to go: an opaque, untextured stop */
         return true;
     }
-    texres__v3 p0 = point_of(in->transform, m->positions, tri[0]);
-    texres__v3 p1 = point_of(in->transform, m->positions, tri[1]);
-    texres__v3 p2 = point_of(in->transform, m->positions, tri[2]);
+    const float *xf = st->rt.transforms + 16 * (size_t)rh->hit.instID[0]; /* where the view placed it */
+    texres__v3 p0 = point_of(xf, m->positions, tri[0]);
+    texres__v3 p1 = point_of(xf, m->positions, tri[1]);
+    texres__v3 p2 = point_of(xf, m->positions, tri[2]);
     texres__v3 ng = texres__v3_cross(texres__v3_sub(p1, p0), texres__v3_sub(p2, p0));
     texres__v3 d = texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z);
     float t = rh->ray.tfar;
@@ -486,9 +487,16 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
     return r;
 }
 
+static texres_result rt_pose(void *state, const float *transforms)
+{
+    rt_state *st = state;
+    return texres__rt_scene_pose(st->scene->ctx, &st->rt, st->scene, transforms);
+}
+
 const texres__prepass_backend texres__prepass_raytrace = {
     .name = "raytrace",
     .create = rt_create,
     .run = rt_run,
+    .pose = rt_pose,
     .release = rt_release,
 };

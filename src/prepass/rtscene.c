@@ -88,10 +88,12 @@ texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum 
     out->mesh_count = scene->mesh_count;
     out->mesh_scenes = texres__calloc(ctx, scene->mesh_count + 1, sizeof *out->mesh_scenes);
     out->normal_matrices = texres__calloc(ctx, 9 * scene->instance_count + 1, sizeof(float));
+    out->transforms = texres__calloc(ctx, 16 * scene->instance_count + 1, sizeof(float));
+    out->instance_count = scene->instance_count;
     blas_job job = {.scene = scene, .out = out, .prepare = prepare, .user = user, .quality = quality, .flags = flags};
     job.order = texres__calloc(ctx, scene->mesh_count + 1, sizeof *job.order);
     job.failed = texres__calloc(ctx, scene->mesh_count + 1, sizeof *job.failed);
-    if (!out->mesh_scenes || !out->normal_matrices || !job.order || !job.failed) {
+    if (!out->mesh_scenes || !out->normal_matrices || !out->transforms || !job.order || !job.failed) {
         texres__free(ctx, job.order);
         texres__free(ctx, job.failed);
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", who);
@@ -125,6 +127,7 @@ texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum 
     for (size_t i = 0; i < scene->instance_count; i++) {
         texres__instance *in = &scene->instances[i];
         texres__m4_normal_matrix(in->transform, out->normal_matrices + 9 * i);
+        memcpy(out->transforms + 16 * i, in->transform, 16 * sizeof(float));
         RTCScene ms = out->mesh_scenes[in->mesh];
         if (!ms)
             continue;
@@ -152,7 +155,33 @@ void texres__rt_scene_release(texres_context *ctx, texres__rt_scene *rs)
             rtcReleaseScene(rs->mesh_scenes[i]);
     texres__free(ctx, rs->mesh_scenes);
     texres__free(ctx, rs->normal_matrices);
+    texres__free(ctx, rs->transforms);
     if (rs->device)
         rtcReleaseDevice(rs->device);
     memset(rs, 0, sizeof *rs);
+}
+
+texres_result texres__rt_scene_pose(texres_context *ctx, texres__rt_scene *rs, const texres_scene *scene,
+                                    const float *transforms)
+{
+    bool moved = false;
+    for (size_t i = 0; i < rs->instance_count; i++) {
+        const float *m = transforms ? transforms + 16 * i : scene->instances[i].transform;
+        float *cur = rs->transforms + 16 * i;
+        if (!memcmp(cur, m, 16 * sizeof *m))
+            continue;
+        memcpy(cur, m, 16 * sizeof *m);
+        texres__m4_normal_matrix(m, rs->normal_matrices + 9 * i);
+        if (!rs->mesh_scenes[scene->instances[i].mesh])
+            continue;
+        RTCGeometry g = rtcGetGeometry(rs->top, (unsigned)i);
+        rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, m);
+        rtcCommitGeometry(g);
+        moved = true;
+    }
+    if (moved)
+        rtcCommitScene(rs->top);
+    if (rtcGetDeviceError(rs->device) != RTC_ERROR_NONE)
+        return failed(ctx, rs->device, "raytrace", "move the instances");
+    return TEXRES_OK;
 }

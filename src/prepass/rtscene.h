@@ -15,6 +15,8 @@ typedef struct texres__rt_scene {
     RTCScene *mesh_scenes;        /* per mesh; NULL for a mesh without triangles */
     size_t mesh_count;
     float *normal_matrices;       /* per instance: inverse transpose of the 3x3 part, row-major */
+    float *transforms;            /* per instance: where it is placed now (16 floats, column-major) */
+    size_t instance_count;
 } texres__rt_scene;
 
 /* Called for each mesh's triangle geometry before it is committed, to set
@@ -34,5 +36,10 @@ texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum 
                                      enum RTCSceneFlags flags, texres__rt_geometry_fn prepare, void *user,
                                      texres__rt_scene *out);
 void texres__rt_scene_release(texres_context *ctx, texres__rt_scene *rs);
+/* Places every instance at transforms[16 i] (NULL: the scene's own, at
+ * rest) and commits the top-level scene again; only instances that moved are
+ * touched. Not while rays are traced. */
+texres_result texres__rt_scene_pose(texres_context *ctx, texres__rt_scene *rs, const texres_scene *scene,
+                                    const float *transforms);
 
 #endif

@@ -188,3 +188,44 @@ texres_result texres__anim_camera(const texres_scene *scene, int camera, double 
                              "collapses or leaves the valid range", scene->path ? scene->path : "scene", camera, t);
     return TEXRES_OK;
 }
+
+/* Whether a channel moves node i or one of its ancestors. */
+static bool node_moves(const texres_scene *scene, int i, const bool *animated)
+{
+    for (int depth = 0; i >= 0 && depth < (1 << 20); i = scene->anim_nodes[i].parent, depth++)
+        if (animated[i])
+            return true;
+    return false;
+}
+
+bool texres__anim_instances(const texres_scene *scene, double t, float *out)
+{
+    if (!scene->anim_channel_count || !scene->anim_node_count)
+        return false;
+    bool *animated = texres__calloc(scene->ctx, scene->anim_node_count + 1, sizeof *animated);
+    if (!animated)
+        return false;
+    for (size_t c = 0; c < scene->anim_channel_count; c++)
+        animated[scene->anim_channels[c].node] = true;
+    bool any = false;
+    for (size_t i = 0; i < scene->instance_count; i++) {
+        const texres__instance *in = &scene->instances[i];
+        float *m = out + 16 * i;
+        memcpy(m, in->transform, 16 * sizeof *m);
+        if (in->node < 0 || (size_t)in->node >= scene->anim_node_count || !node_moves(scene, in->node, animated))
+            continue;
+        float w[16];
+        texres__anim_world(scene, in->node, t, w);
+        const texres__mesh *mesh = &scene->meshes[in->mesh];
+        const char *why = texres__transform_problem(w, mesh->bounds_min, mesh->bounds_max);
+        if (why) {
+            texres__log(scene->ctx, TEXRES_LOG_WARNING, "%s: node %d at time %g: %s; kept at rest",
+                        scene->path ? scene->path : "scene", in->node, t, why);
+            continue;
+        }
+        memcpy(m, w, sizeof w);
+        any = true;
+    }
+    texres__free(scene->ctx, animated);
+    return any;
+}

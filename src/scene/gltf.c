@@ -1666,9 +1666,12 @@ static texres_result emit_node(gltf *g, int i)
                 return gerr(g, TEXRES_ERROR_LIMIT, "more than %zu instances", g->scene->instance_count);
             char what[32];
             snprintf(what, sizeof what, "node %d", i);
-            r = texres__scene_add_node_instance(g->scene, g->prim_mesh[k], nd->world, what, NULL);
+            int id = -1;
+            r = texres__scene_add_node_instance(g->scene, g->prim_mesh[k], nd->world, what, &id);
             if (r != TEXRES_OK)
                 return gwrap(g, r, what);
+            if (id >= 0)
+                g->scene->instances[id].node = i; /* anim_nodes are the file's nodes */
         }
     }
     if (nd->camera >= 0) {

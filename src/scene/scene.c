@@ -473,6 +473,7 @@ static texres_result add_instance(texres_scene *s, int mesh, const float transfo
         return OOM(s);
     texres__instance *in = &s->instances[s->instance_count];
     in->mesh = mesh;
+    in->node = -1;
     memcpy(in->transform, transform ? transform : identity, sizeof in->transform);
     if (out_id)
         *out_id = (int)s->instance_count;

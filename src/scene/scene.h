@@ -59,7 +59,8 @@ typedef struct texres__mesh {
 
 typedef struct texres__instance {
     int mesh;
-    float transform[16];          /* column-major, object to world */
+    float transform[16];          /* column-major, object to world (at rest) */
+    int node;                     /* the file's node that places it (anim_nodes), or -1 */
 } texres__instance;
 
 typedef struct texres__camera {
@@ -179,6 +180,12 @@ void texres__trs_matrix(const float t[3], const float q[4], const float s[3], fl
  * CUBICSPLINE), clamped to each channel's first and last key, composed up
  * the parent chain. */
 void texres__anim_world(const texres_scene *scene, int node, double t, float out[16]);
+/* Every instance's transform at time t (16 floats each, into out): the
+ * world transform of its node with the animation applied, or its rest
+ * transform when its node does not move. false when nothing moves at all
+ * (out untouched); an instance whose animated transform cannot place it
+ * (texres__transform_problem) keeps its rest transform, with a warning. */
+bool texres__anim_instances(const texres_scene *scene, double t, float *out);
 /* A camera as a node's world transform places it: at the origin, looking
  * along -Z with +Y up (the glTF reader's and the sampler's one rule);
  * false for a transform that collapses either direction. */

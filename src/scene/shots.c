@@ -67,7 +67,7 @@ texres_result texres_view_animation(const texres_scene *scene, int camera, const
     if (!scene || (count > 0 && (!times || !out)) || count < 0)
         return TEXRES_ERROR_INVALID_ARGUMENT;
     for (int i = 0; i < count; i++) {
-        texres_view v = {.width = width, .height = height, .kind = TEXRES_VIEW_LOOKAT};
+        texres_view v = {.width = width, .height = height, .kind = TEXRES_VIEW_LOOKAT, .timed = 1, .time = times[i]};
         texres_result r = texres_scene_get_camera_at(scene, camera, times[i], &v.lookat);
         if (r != TEXRES_OK)
             return r;
