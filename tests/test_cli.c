@@ -232,6 +232,83 @@ static void view_options(void)
     CHECK(strstr(err, "raster") != NULL);
 }
 
+/* The part of a report from "textures" to "memory" (sizes, MSE, decided_by). */
+static bool report_textures(const char *path, char *out, size_t n)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return false;
+    static char buf[1 << 22];
+    size_t k = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[k] = 0;
+    char *a = strstr(buf, "\"textures\":"), *b = a ? strstr(a, "\"memory\":") : NULL;
+    if (!b || (size_t)(b - a) >= n)
+        return false;
+    memcpy(out, a, (size_t)(b - a));
+    out[b - a] = 0;
+    return true;
+}
+
+/* Two views estimated apart and merged give the report of both at once;
+ * the merged report bakes without a pre-pass; bad reports and view options
+ * are refused with one line. */
+static void merge_and_bake_report(void)
+{
+    const char *d = demo();
+    REQUIRE(d);
+    const char *t = test_tmpdir();
+    char out[65536], err[8192], args[4096];
+    const char *va = "--lookat 0,1.6,6,0,1,0", *vb = "--lookat 2,1.2,3,0,1,-2";
+    snprintf(args, sizeof args, "estimate '%s' --width 320 --height 180 %s --json '%s/ma.json' -q", d, va, t);
+    REQUIRE(run_cli(args, out, sizeof out, err, sizeof err) == 0);
+    snprintf(args, sizeof args, "estimate '%s' --width 320 --height 180 %s --json '%s/mb.json' -q", d, vb, t);
+    REQUIRE(run_cli(args, out, sizeof out, err, sizeof err) == 0);
+    snprintf(args, sizeof args, "estimate '%s' --width 320 --height 180 %s %s --json '%s/mab.json' -q", d, va, vb, t);
+    REQUIRE(run_cli(args, out, sizeof out, err, sizeof err) == 0);
+    snprintf(args, sizeof args, "merge '%s/ma.json' '%s/mb.json' -o '%s/merged.json'", t, t, t);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
+    CHECK(strstr(out, "2 views") != NULL);
+    static char x[1 << 20], y[1 << 20];
+    char p1[600], p2[600];
+    snprintf(p1, sizeof p1, "%s/mab.json", t);
+    snprintf(p2, sizeof p2, "%s/merged.json", t);
+    REQUIRE(report_textures(p1, x, sizeof x) && report_textures(p2, y, sizeof y));
+    CHECK(strcmp(x, y) == 0);
+    CHECK(strstr(y, "\"decided_by\":") != NULL);
+    snprintf(args, sizeof args, "bake --report '%s/merged.json' -o '%s/from-report' --quiet", t, t);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
+    snprintf(p1, sizeof p1, "%s/from-report/report.json", t);
+    CHECK(exists(p1));
+    /* refusals: other options, not a report, no output, view options with --report */
+    snprintf(args, sizeof args, "estimate '%s' --width 320 --height 180 %s --min-size 64 --json '%s/mc.json' -q", d, vb, t);
+    REQUIRE(run_cli(args, out, sizeof out, err, sizeof err) == 0);
+    snprintf(args, sizeof args, "merge '%s/ma.json' '%s/mc.json' -o '%s/bad.json'", t, t, t);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 1);
+    CHECK(strstr(err, "mc.json: made with other options") != NULL);
+    CHECK_EQ_INT(count_lines(err), 1);
+    snprintf(p1, sizeof p1, "%s/bad.json", t);
+    CHECK(!exists(p1));
+    snprintf(args, sizeof args, "merge '%s' -o '%s/bad.json' --scene '%s'", d, t, d);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 1);
+    CHECK_EQ_INT(count_lines(err), 1);
+    snprintf(args, sizeof args, "merge '%s/ma.json'", t);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
+    snprintf(args, sizeof args, "bake --report '%s/merged.json' -o '%s/x' --camera 0", t, t);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
+    snprintf(args, sizeof args, "estimate '%s' --orbit 3 --orbit-elevation 50:10", d);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
+    snprintf(args, sizeof args, "estimate '%s' --camera 0,x", d);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
+    snprintf(args, sizeof args, "estimate '%s' --camera 0,7", d);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 1);
+    snprintf(args, sizeof args, "estimate '%s' --frames 4", d);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 1); /* no animation in the file */
+    snprintf(args, sizeof args, "estimate '%s' --width 160 --height 90 --orbit 3 --camera 0 --mode geometric", d);
+    CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
+    CHECK(strstr(out, "4 views") != NULL);
+}
+
 /* The procedural demo: estimate and bake synthesize its textures at the
  * chosen sizes; --reference-sizes makes them at the reference size. */
 static void procedural_demo_bake(void)
@@ -298,4 +375,4 @@ static void procedural_demo_bake(void)
 }
 
 TEST_MAIN(TEST_CASE(procedural_demo_bake), TEST_CASE(usage_errors), TEST_CASE(input_errors), TEST_CASE(json_report),
-          TEST_CASE(report_not_half_written), TEST_CASE(view_options))
+          TEST_CASE(report_not_half_written), TEST_CASE(view_options), TEST_CASE(merge_and_bake_report))
