@@ -55,6 +55,8 @@ demo: build
 bench: build
 	@$(BUILD)/bench/prepass_bench $(SHARED) $(BUILD)/texres
 	@$(BUILD)/bench/bake_bench $(SHARED)
+	@mkdir -p $(BUILD)/bench/views && python3 bench/showroom_flythrough.py $(SHARED)/scenes/Showroom/Showroom.gltf $(BUILD)/bench/views/flythrough.gltf
+	@$(BUILD)/bench/views_bench $(SHARED) $(BUILD)/bench/views/flythrough.gltf $(BUILD)/bench/views
 
 # Every CMake build type with gcc and with clang, -Werror, and the builds
 # without the optional dependencies (scripts/build-matrix.sh); slow.

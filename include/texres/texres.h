@@ -469,7 +469,73 @@ typedef struct texres_view {
     texres_view_kind kind;
     int camera;                   /* scene camera id with TEXRES_VIEW_CAMERA */
     texres_camera_desc lookat;    /* with TEXRES_VIEW_LOOKAT (and yfov with FRAME) */
+    /* timed non-zero: meshes are placed where the scene's animations put
+     * their nodes at `time` seconds (node translation, rotation and scale;
+     * skins and morph targets as their bind pose); 0: at rest. The
+     * estimate reads it; the renderer places meshes at rest. */
+    int timed;
+    double time;
 } texres_view;
+
+/* ---- many views: animation, orbits (a shot is many frames, often several
+ * cameras; every function here fills caller-owned texres_view arrays that
+ * texres_estimate_run takes as they are) */
+
+/* The time range of the scene's animations in seconds, over every channel
+ * of every glTF animation; 0, 0 when it has none. */
+void texres_scene_get_animation_range(const texres_scene *scene, double *out_start, double *out_end);
+
+/* Scene camera id where its glTF node (with every ancestor's translation,
+ * rotation and scale channels) puts it at time seconds: LINEAR (slerp for
+ * rotations), STEP and CUBICSPLINE as glTF 2.0 defines them, each channel
+ * held at its first and last key outside its range. A camera not read from
+ * an animated file is returned as it is. */
+texres_result texres_scene_get_camera_at(const texres_scene *scene, int id, double time, texres_camera_desc *out_desc);
+
+typedef struct texres_frames_options {
+    /* frames > 0: that many times, start + (end - start) * i / (frames - 1)
+     * (one frame: start); 0: every 1/fps from start while not past end. */
+    int frames;
+    double fps;                   /* 0: 24 */
+    /* Seconds; start == end == 0: the scene's clip (texres_scene_get_animation_range). */
+    double start, end;
+} texres_frames_options;
+
+#define TEXRES_MAX_VIEWS 100000
+
+/* The sample times the options name, into out_times (capacity entries;
+ * NULL to count only); *out_count gets the count, at most
+ * TEXRES_MAX_VIEWS (TEXRES_ERROR_LIMIT above). opts NULL: defaults.
+ * INVALID_ARGUMENT for end < start, a negative frame count or fps, or a
+ * capacity too small. */
+texres_result texres_scene_frame_times(const texres_scene *scene, const texres_frames_options *opts,
+                                       double *out_times, int capacity, int *out_count);
+
+/* count views of scene camera `camera` placed at times[i]
+ * (texres_scene_get_camera_at) as TEXRES_VIEW_LOOKAT views of width x
+ * height (0: 1920 x 1080), timed at times[i] (animated meshes move with
+ * them), into out_views. */
+texres_result texres_view_animation(const texres_scene *scene, int camera, const double *times, int count, int width,
+                                    int height, texres_view *out_views);
+
+typedef struct texres_orbit_options {
+    int count;                    /* views; 0: 8 */
+    /* Degrees above the horizontal plane (+Y up), from the bounds' centre:
+     * the views climb from elevation_min to elevation_max while turning by
+     * the golden angle (a spiral over the band); equal (both 0: a ring at
+     * the centre's height): evenly around. In [-89, 89]. */
+    float elevation_min, elevation_max;
+    float yfov;                   /* radians; 0: 0.6911 */
+    /* From the centre; 0: the nearest at which the bounding sphere of the
+     * scene's bounds is inside the view, plus 5%. */
+    float distance;
+    int width, height;            /* 0: 1920 x 1080 */
+} texres_orbit_options;
+
+/* opts->count (default 8) views looking at the centre of the scene's
+ * bounds from a sphere around them (a product viewer's orbit), into
+ * out_views (opts->count entries). INVALID_DATA for an empty scene. */
+texres_result texres_view_orbit(const texres_scene *scene, const texres_orbit_options *opts, texres_view *out_views);
 
 typedef struct texres_estimate_options {
     float prepass_scale;          /* pre-pass = final x scale, in (0, 1]; 0: 0.25 */
@@ -615,6 +681,52 @@ typedef struct texres_report_timing {
 } texres_report_timing;
 TEXRES_API texres_result texres_estimate_save_report(const texres_estimate *est, const char *path,
                                           const texres_report_timing *timing);
+
+/* ---- merging reports (a shot's frames estimated as separate jobs) */
+
+typedef struct texres_merge_options {
+    const char *cache_dir;        /* the content-analysis cache, as in texres_estimate_options */
+    int no_cache;
+} texres_merge_options;
+
+/* Adds up the reports at paths[0..count) (texres_estimate_save_report
+ * writes what this needs into "merge": per texture the sample counts,
+ * maxima, percentile histograms and band weights by UV tile, per view the
+ * same without tiles, and a fingerprint of the scene's geometry and
+ * materials, its image contents and the resolved options) into one
+ * estimate of scene, then chooses sizes as texres_estimate_run does: the
+ * result is the estimate of all their views in the order given, bit for
+ * bit (sizes, predicted MSE, per-view memory), without a pre-pass. The
+ * content analysis runs again (from the cache when it has it). count 1
+ * re-creates a report's estimate, e.g. to bake it (texres_bake). Fails with
+ * INVALID_ARGUMENT naming the report when fingerprints differ (another
+ * scene, other image contents or other options, against each other or
+ * against scene), INVALID_DATA for a report without merge data or with
+ * malformed data, IO when one cannot be read. opts may be NULL. Levels
+ * (keep_levels) are not kept. */
+texres_result texres_estimate_merge(texres_scene *scene, const char *const *report_paths, int count,
+                                    const texres_merge_options *opts, texres_estimate **out_est);
+
+/* Per-view results of an estimate (views in the order estimated or merged). */
+typedef struct texres_view_result {
+    int camera;                   /* scene camera, or -1 (look-at, orbit, animated, framed) */
+    float eye[3], forward[3], yfov;
+    int width, height;            /* final render */
+    int timed;                    /* as the view was given: meshes placed at `time` */
+    double time;
+    /* The texture memory this view alone would need: with the estimate's
+     * sizing mode (content-aware: its band weights summed over UV tiles,
+     * each band's detail averaged over tiles by where all views' demand
+     * falls; exact for a lone view), and under the geometric rule (its own
+     * maximum demand). */
+    uint64_t bytes_chosen, bytes_geometric;
+} texres_view_result;
+
+int texres_estimate_view_count(const texres_estimate *est);
+texres_result texres_estimate_get_view(const texres_estimate *est, int view, texres_view_result *out_result);
+/* The view whose own size for texture id is the largest (ties: the larger
+ * demand, then the first): the view that decided it; -1 when no view sees it. */
+int texres_estimate_decided_by(const texres_estimate *est, int texture_id);
 
 /* ------------------------------------------------------------------ synthesis */
 

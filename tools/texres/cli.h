@@ -73,14 +73,23 @@ bool cli_parse_float(const char *s, double lo, double hi, double *out);
 int cli_option_value(int argc, char **argv, int *i, const char *const *names, size_t count, const char **out_value);
 
 /* View options shared by estimate, bake, render and experiment: --width
- * --height --camera --lookat --up --yfov; and the estimate options of
- * estimate, bake and experiment. */
+ * --height --camera --lookat --up --yfov and the many-view ones; and the
+ * estimate options of estimate, bake and experiment. */
+#define CLI_MAX_LOOKATS 256
+
 typedef struct cli_view_args {
     int width, height;
-    const char *camera;          /* "N", "all" or NULL */
+    const char *camera;          /* "N", "N,M,...", "all" or NULL */
     bool have_lookat;
-    texres_camera_desc lookat;
+    texres_camera_desc lookat;   /* the first --lookat */
+    int lookat_count;            /* --lookat may repeat: every one is a view */
+    float lookats[CLI_MAX_LOOKATS][6];
     float yfov;                  /* radians, 0: default */
+    /* animated cameras: --frames N, --fps F, --time T0:T1 */
+    bool animate;
+    texres_frames_options frames;
+    /* --orbit N views, --orbit-elevation A:B degrees */
+    texres_orbit_options orbit;
 } cli_view_args;
 
 /* Text for --help listing the options cli_parse_view_option takes: the
@@ -96,8 +105,10 @@ const char *cli_estimate_help_text(void);
  * does not estimate: render) the estimate options are not among them. */
 int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texres_estimate_options *e);
 
-/* The views the arguments name for this scene (camera N, all cameras,
- * look-at, or the default). *out_views is malloc'ed; free() it. Prints the
+/* The views the arguments name for this scene, in this order: the cameras
+ * (--camera N, a list or all; each sampled at every frame time when
+ * animated), every --lookat, then the --orbit views; the default (the
+ * library's first camera, else framing) when none is named. *out_views is malloc'ed; free() it. Prints the
  * error and returns an exit code on failure, CLI_EXIT_OK on success. */
 int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_view **out_views, int *out_count);
 
@@ -107,7 +118,8 @@ int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_vie
  * scene, else the exit code to return. */
 int cli_scene_arg(const char *cmd, const char *a, const char **scene_path, void (*help)(FILE *));
 
-/* Creates the command's context, loads the scene and makes its views.
+/* Creates the command's context, loads the scene and makes its views
+ * (out_views NULL: none made; bake --report).
  * Prints the error and returns its exit code on failure; whatever was made
  * is in the outputs either way (release them: NULL is fine). */
 int cli_open_scene(const char *path, const cli_view_args *v, texres_context **out_ctx, texres_scene **out_scene,
@@ -127,6 +139,9 @@ int texres_cmd_render(int argc, char **argv);
 int texres_cmd_compare(int argc, char **argv);
 int texres_cmd_experiment(int argc, char **argv);
 int texres_cmd_bake(int argc, char **argv);
+int texres_cmd_merge(int argc, char **argv);
+/* The scene path a report names (its "scene" member) into buf; false when none. */
+bool cli_report_scene(const char *report, char *buf, size_t n);
 /* The per-texture memory table of an estimate (the paper's Table 1: original
  * and chosen size and bytes, ratio; totals), on stdout (cli_table.c). */
 void cli_print_table(const texres_estimate *est);

@@ -336,8 +336,9 @@ int texres_cmd_experiment(int argc, char **argv)
         return cli_usage("no scene given");
     if (!dir)
         return cli_usage("-o DIR is required");
-    if (view.camera && !strcmp(view.camera, "all"))
-        return cli_usage("one view at a time (--camera N, not all)");
+    if ((view.camera && (!strcmp(view.camera, "all") || strchr(view.camera, ','))) || view.lookat_count > 1 ||
+        view.orbit.count || view.animate)
+        return cli_usage("one view at a time (--camera N or one --lookat)");
     int checked = cli_check_output_dir("--output", dir, false, true);
     if (checked != CLI_EXIT_OK)
         return checked;
