@@ -483,14 +483,15 @@ typedef struct texres_view {
 
 /* The time range of the scene's animations in seconds, over every channel
  * of every glTF animation; 0, 0 when it has none. */
-void texres_scene_get_animation_range(const texres_scene *scene, double *out_start, double *out_end);
+TEXRES_API void texres_scene_get_animation_range(const texres_scene *scene, double *out_start, double *out_end);
 
 /* Scene camera id where its glTF node (with every ancestor's translation,
  * rotation and scale channels) puts it at time seconds: LINEAR (slerp for
  * rotations), STEP and CUBICSPLINE as glTF 2.0 defines them, each channel
  * held at its first and last key outside its range. A camera not read from
  * an animated file is returned as it is. */
-texres_result texres_scene_get_camera_at(const texres_scene *scene, int id, double time, texres_camera_desc *out_desc);
+TEXRES_API texres_result texres_scene_get_camera_at(const texres_scene *scene, int id, double time,
+                                                    texres_camera_desc *out_desc);
 
 typedef struct texres_frames_options {
     /* frames > 0: that many times, start + (end - start) * i / (frames - 1)
@@ -508,15 +509,15 @@ typedef struct texres_frames_options {
  * TEXRES_MAX_VIEWS (TEXRES_ERROR_LIMIT above). opts NULL: defaults.
  * INVALID_ARGUMENT for end < start, a negative frame count or fps, or a
  * capacity too small. */
-texres_result texres_scene_frame_times(const texres_scene *scene, const texres_frames_options *opts,
-                                       double *out_times, int capacity, int *out_count);
+TEXRES_API texres_result texres_scene_frame_times(const texres_scene *scene, const texres_frames_options *opts,
+                                                  double *out_times, int capacity, int *out_count);
 
 /* count views of scene camera `camera` placed at times[i]
  * (texres_scene_get_camera_at) as TEXRES_VIEW_LOOKAT views of width x
  * height (0: 1920 x 1080), timed at times[i] (animated meshes move with
  * them), into out_views. */
-texres_result texres_view_animation(const texres_scene *scene, int camera, const double *times, int count, int width,
-                                    int height, texres_view *out_views);
+TEXRES_API texres_result texres_view_animation(const texres_scene *scene, int camera, const double *times, int count,
+                                               int width, int height, texres_view *out_views);
 
 typedef struct texres_orbit_options {
     int count;                    /* views; 0: 8 */
@@ -535,7 +536,8 @@ typedef struct texres_orbit_options {
 /* opts->count (default 8) views looking at the centre of the scene's
  * bounds from a sphere around them (a product viewer's orbit), into
  * out_views (opts->count entries). INVALID_DATA for an empty scene. */
-texres_result texres_view_orbit(const texres_scene *scene, const texres_orbit_options *opts, texres_view *out_views);
+TEXRES_API texres_result texres_view_orbit(const texres_scene *scene, const texres_orbit_options *opts,
+                                           texres_view *out_views);
 
 typedef struct texres_estimate_options {
     float prepass_scale;          /* pre-pass = final x scale, in (0, 1]; 0: 0.25 */
@@ -704,8 +706,8 @@ typedef struct texres_merge_options {
  * against scene), INVALID_DATA for a report without merge data or with
  * malformed data, IO when one cannot be read. opts may be NULL. Levels
  * (keep_levels) are not kept. */
-texres_result texres_estimate_merge(texres_scene *scene, const char *const *report_paths, int count,
-                                    const texres_merge_options *opts, texres_estimate **out_est);
+TEXRES_API texres_result texres_estimate_merge(texres_scene *scene, const char *const *report_paths, int count,
+                                               const texres_merge_options *opts, texres_estimate **out_est);
 
 /* Per-view results of an estimate (views in the order estimated or merged). */
 typedef struct texres_view_result {
@@ -722,11 +724,11 @@ typedef struct texres_view_result {
     uint64_t bytes_chosen, bytes_geometric;
 } texres_view_result;
 
-int texres_estimate_view_count(const texres_estimate *est);
-texres_result texres_estimate_get_view(const texres_estimate *est, int view, texres_view_result *out_result);
+TEXRES_API int texres_estimate_view_count(const texres_estimate *est);
+TEXRES_API texres_result texres_estimate_get_view(const texres_estimate *est, int view, texres_view_result *out_result);
 /* The view whose own size for texture id is the largest (ties: the larger
  * demand, then the first): the view that decided it; -1 when no view sees it. */
-int texres_estimate_decided_by(const texres_estimate *est, int texture_id);
+TEXRES_API int texres_estimate_decided_by(const texres_estimate *est, int texture_id);
 
 /* ------------------------------------------------------------------ synthesis */
 
