@@ -93,25 +93,48 @@ static inline void tile_range(int t, int tiles, int n, int *lo, int *hi)
 #define MAG_SIDE (1.0f / 6)
 #define MAG_MID (2.0f / 3)
 
-/* Row yy (wrapped) of the band's difference into diff_out, and filtered
- * horizontally by SEEN_* into seen_out and by MAG_* into mag_out. */
-static void band_row(int yy, int axis, const uint8_t *a, int w, int h, const uint8_t *half, int hw, const tap *taps,
-                     float *diff_out, float *seen_out, float *mag_out)
+/* Row yy (wrapped) of the band's difference into diff_out (RGBA), and
+ * filtered horizontally by SEEN_* into seen_out and by MAG_* into mag_out.
+ * a and half have C = 3 or 4 channels of 8 bits (RGB as RGBA8 with alpha
+ * 255 would give an alpha difference of exactly 0). The axis is decided
+ * once per row: along u each texel has its own tap, along v the row shares
+ * one. */
+static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, const uint8_t *half, int hw,
+                     const tap *taps, float *restrict diff_out, float *restrict seen_out, float *restrict mag_out)
 {
     int y = wrap(yy, h);
-    for (int x = 0; x < w; x++) {
-        const tap *t = &taps[axis == 0 ? x : y];
-        const uint8_t *e0 = axis == 0 ? half + ((size_t)y * (size_t)hw + (size_t)t->p) * 4
-                                      : half + ((size_t)t->p * (size_t)hw + (size_t)x) * 4;
-        const uint8_t *e1 = axis == 0 ? half + ((size_t)y * (size_t)hw + (size_t)t->q) * 4
-                                      : half + ((size_t)t->q * (size_t)hw + (size_t)x) * 4;
-        const uint8_t *o = a + ((size_t)y * (size_t)w + (size_t)x) * 4;
-        for (int ch = 0; ch < 4; ch++)
-            diff_out[(size_t)x * 4 + ch] = (float)o[ch] - ((float)e0[ch] + t->f * (float)(e1[ch] - e0[ch]));
+    const uint8_t *o = a + (size_t)y * (size_t)w * (size_t)C;
+    if (axis == 0) {
+        const uint8_t *hr = half + (size_t)y * (size_t)hw * (size_t)C;
+        for (int x = 0; x < w; x++, o += C) {
+            const tap *t = &taps[x];
+            const uint8_t *e0 = hr + (size_t)t->p * (size_t)C, *e1 = hr + (size_t)t->q * (size_t)C;
+            float *d = diff_out + (size_t)x * 4;
+            for (int ch = 0; ch < C; ch++)
+                d[ch] = (float)o[ch] - ((float)e0[ch] + t->f * (float)(e1[ch] - e0[ch]));
+            if (C == 3)
+                d[3] = 0;
+        }
+    } else {
+        const tap *t = &taps[y];
+        const uint8_t *e0 = half + (size_t)t->p * (size_t)hw * (size_t)C,
+                      *e1 = half + (size_t)t->q * (size_t)hw * (size_t)C;
+        float f = t->f;
+        if (C == 4) {
+            for (size_t i = 0; i < (size_t)w * 4; i++)
+                diff_out[i] = (float)o[i] - ((float)e0[i] + f * (float)(e1[i] - e0[i]));
+        } else {
+            for (int x = 0; x < w; x++, o += 3, e0 += 3, e1 += 3) {
+                float *d = diff_out + (size_t)x * 4;
+                for (int ch = 0; ch < 3; ch++)
+                    d[ch] = (float)o[ch] - ((float)e0[ch] + f * (float)(e1[ch] - e0[ch]));
+                d[3] = 0;
+            }
+        }
     }
     for (int x = 0; x < w; x++) {
-        const float *l = diff_out + (size_t)wrap(x - 1, w) * 4, *m = diff_out + (size_t)x * 4,
-                    *r = diff_out + (size_t)wrap(x + 1, w) * 4;
+        int xl = x > 0 ? x - 1 : w - 1, xr = x + 1 < w ? x + 1 : 0;
+        const float *l = diff_out + (size_t)xl * 4, *m = diff_out + (size_t)x * 4, *r = diff_out + (size_t)xr * 4;
         for (int ch = 0; ch < 4; ch++) {
             seen_out[(size_t)x * 4 + ch] = SEEN_MID * m[ch] + SEEN_SIDE * (l[ch] + r[ch]);
             mag_out[(size_t)x * 4 + ch] = MAG_MID * m[ch] + MAG_SIDE * (l[ch] + r[ch]);
@@ -126,7 +149,7 @@ static void band_row(int yy, int axis, const uint8_t *a, int w, int h, const uin
  * SEEN_* in both axes); both wrap. Each tile averages the texels whose
  * index range it covers (at coarse levels, the one texel under it).
  * scratch: 11 rows of w x 4 floats. */
-static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int w, int h, const uint8_t *half,
+static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int C, int w, int h, const uint8_t *half,
                          tap *taps, float *scratch)
 {
     int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
@@ -140,16 +163,18 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
                 memset(c->d + texres__content_index(c, k, axis, v, tu, tv), 0, 4 * sizeof(float));
     /* rows y-1, y, y+1 live in slots (y mod 3) */
 #define SLOT(buf, yy) ((buf) + (size_t)wrap((yy), 3) * rw)
-    band_row(-1, axis, a, w, h, half, hw, taps, SLOT(diff, -1), SLOT(seen, -1), SLOT(mag, -1));
-    band_row(0, axis, a, w, h, half, hw, taps, SLOT(diff, 0), SLOT(seen, 0), SLOT(mag, 0));
+    band_row(-1, axis, a, C, w, h, half, hw, taps, SLOT(diff, -1), SLOT(seen, -1), SLOT(mag, -1));
+    band_row(0, axis, a, C, w, h, half, hw, taps, SLOT(diff, 0), SLOT(seen, 0), SLOT(mag, 0));
     for (int y = 0; y < h; y++) {
-        band_row(y + 1, axis, a, w, h, half, hw, taps, SLOT(diff, y + 1), SLOT(seen, y + 1), SLOT(mag, y + 1));
-        const float *su = SLOT(seen, y - 1), *sm = SLOT(seen, y), *sd = SLOT(seen, y + 1);
-        const float *mu = SLOT(mag, y - 1), *mm = SLOT(mag, y), *md = SLOT(mag, y + 1), *d = SLOT(diff, y);
+        band_row(y + 1, axis, a, C, w, h, half, hw, taps, SLOT(diff, y + 1), SLOT(seen, y + 1), SLOT(mag, y + 1));
+        const float *restrict su = SLOT(seen, y - 1), *restrict sm = SLOT(seen, y), *restrict sd = SLOT(seen, y + 1);
+        const float *restrict mu = SLOT(mag, y - 1), *restrict mm = SLOT(mag, y), *restrict md = SLOT(mag, y + 1),
+                    *restrict d = SLOT(diff, y);
+        float *restrict es = e_seen, *restrict em = e_mag;
         for (size_t i = 0; i < rw; i++) {
             float f = SEEN_MID * sm[i] + SEEN_SIDE * (su[i] + sd[i]);
-            e_seen[i] = f * f;
-            e_mag[i] = d[i] * (MAG_MID * mm[i] + MAG_SIDE * (mu[i] + md[i]));
+            es[i] = f * f;
+            em[i] = d[i] * (MAG_MID * mm[i] + MAG_SIDE * (mu[i] + md[i]));
         }
         for (int tv = 0; tv < c->tiles[1]; tv++) {
             int y0, y1;
@@ -161,11 +186,18 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
                 tile_range(tu, c->tiles[0], w, &x0, &x1);
                 float *o0 = c->d + texres__content_index(c, k, axis, 0, tu, tv);
                 float *o1 = c->d + texres__content_index(c, k, axis, 1, tu, tv);
+                /* in locals (the same sums in the same order), which the
+                 * compiler cannot keep o0 and o1 in: they might alias e_* */
+                float s0[4], s1[4];
+                for (int ch = 0; ch < 4; ch++)
+                    s0[ch] = o0[ch], s1[ch] = o1[ch];
                 for (int x = x0; x < x1; x++)
                     for (int ch = 0; ch < 4; ch++) {
-                        o0[ch] += e_mag[(size_t)x * 4 + ch];
-                        o1[ch] += e_seen[(size_t)x * 4 + ch];
+                        s0[ch] += e_mag[(size_t)x * 4 + ch];
+                        s1[ch] += e_seen[(size_t)x * 4 + ch];
                     }
+                for (int ch = 0; ch < 4; ch++)
+                    o0[ch] = s0[ch], o1[ch] = s1[ch];
             }
         }
     }
@@ -204,15 +236,20 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     for (int k = 0; k < c.bands; k++) {
         int w = cur->width, h = cur->height;
         bool last = k + 1 == c.bands;
-        if (!(a8 = texres__pixels_to_rgba8(ctx, cur)))
+        /* 8-bit RGB and RGBA are read as they are; others as RGBA8 copies */
+        bool direct = cur->bytes_per_channel == 1 && cur->channels >= 3;
+        int C = direct ? cur->channels : 4;
+        const uint8_t *av = cur->data;
+        if (!direct && !(av = a8 = texres__pixels_to_rgba8(ctx, cur)))
             goto oom;
         for (int axis = 0; axis < 2; axis++) {
             if ((axis == 0 ? w : h) < 2)
                 continue; /* nothing to halve: the band is zero */
             TEXRES__TRY(texres__resize(ctx, cur, axis == 0 ? w >> 1 : w, axis == 1 ? h >> 1 : h, &ro, name, &half));
-            if (!(h8 = texres__pixels_to_rgba8(ctx, &half)))
+            const uint8_t *hv = half.data;
+            if (!direct && !(hv = h8 = texres__pixels_to_rgba8(ctx, &half)))
                 goto oom;
-            measure_band(&c, k, axis, a8, w, h, h8, taps, scratch);
+            measure_band(&c, k, axis, av, C, w, h, hv, taps, scratch);
             texres__free(ctx, h8);
             h8 = NULL;
             if (axis == 0 && !last) {

@@ -11,6 +11,9 @@
 #include <math.h>
 #include <stdatomic.h>
 #include <string.h>
+#if defined(__SSE__) || defined(_M_X64)
+#include <xmmintrin.h>
+#endif
 
 /* Box prefilter: only when the ratio is at least this, and leaving at least
  * BOX_RESIDUAL for the windowed sinc, so that the box's passband droop
@@ -54,14 +57,18 @@ float texres__toksvig_roughness(float roughness, float len)
 #define L2S_STEPS 4096
 typedef struct tables {
     float s2l_8[256];
+    float unorm_8[256], snorm_8[256]; /* v / 255 and 2 v / 255 - 1, as load() and convert_row compute them */
     float l2s[L2S_STEPS + 2];
     float *s2l_16; /* 65536 entries, only for 16-bit colour */
 } tables;
 
 static void tables_init(tables *t)
 {
-    for (int i = 0; i < 256; i++)
+    for (int i = 0; i < 256; i++) {
         t->s2l_8[i] = texres__srgb_to_linear((float)i / 255.0f);
+        t->unorm_8[i] = (float)i * (1.0f / 255.0f);
+        t->snorm_8[i] = 2.0f * t->unorm_8[i] - 1.0f;
+    }
     for (int i = 0; i <= L2S_STEPS; i++)
         t->l2s[i] = texres__linear_to_srgb((float)i / L2S_STEPS);
     t->l2s[L2S_STEPS + 1] = t->l2s[L2S_STEPS];
@@ -209,7 +216,9 @@ typedef struct job {
     int bx, by;         /* box factors */
     int mid_w, mid_h;   /* after the box */
     axis ax, ay;
-    float *mid;         /* mid_h rows x dst width x C, after the horizontal pass */
+    bool same_x, same_y; /* an axis left as it is: its pass is skipped */
+    int chunk_rows;      /* output rows per task */
+    int ring_rows;       /* intermediate rows a task keeps: the most taps of an output row */
     atomic_int failed;
 } job;
 
@@ -236,6 +245,25 @@ static void convert_row(const job *j, int y, float *out)
     texres__resize_kind kind = j->o->kind;
     if (kind == TEXRES__RESIZE_NORMAL && C < 3)
         kind = TEXRES__RESIZE_DATA;
+    if (s->bytes_per_channel == 1 && kind != TEXRES__RESIZE_NORMAL) {
+        /* 8-bit, the common case: the same values through tables, without
+         * a branch per value */
+        const uint8_t *p = (const uint8_t *)s->data + base;
+        size_t n = (size_t)W * (size_t)C;
+        const float *lut = kind == TEXRES__RESIZE_COLOR ? j->t->s2l_8 : j->t->unorm_8;
+        if (kind == TEXRES__RESIZE_DATA || j->alpha < 0) {
+            for (size_t i = 0; i < n; i++)
+                out[i] = lut[p[i]];
+            return;
+        }
+        int A = j->alpha;
+        for (int x = 0; x < W; x++, p += C, out += C) {
+            float a = j->t->unorm_8[p[A]];
+            for (int c = 0; c < C; c++)
+                out[c] = c == A ? a : lut[p[c]] * a;
+        }
+        return;
+    }
     if (kind == TEXRES__RESIZE_DATA || (kind == TEXRES__RESIZE_COLOR && s->bytes_per_channel == 4 && j->alpha < 0)) {
         for (size_t i = 0; i < (size_t)W * (size_t)C; i++)
             out[i] = load(s, base + i);
@@ -270,8 +298,12 @@ static void convert_row(const job *j, int y, float *out)
         size_t i = base + (size_t)x * (size_t)C;
         float *o = out + (size_t)x * (size_t)C;
         float v[3];
-        for (int c = 0; c < 3; c++)
-            v[c] = s->bytes_per_channel == 4 ? load(s, i + (size_t)c) : 2.0f * load(s, i + (size_t)c) - 1.0f;
+        if (s->bytes_per_channel == 1)
+            for (int c = 0; c < 3; c++)
+                v[c] = j->t->snorm_8[((const uint8_t *)s->data)[i + (size_t)c]];
+        else
+            for (int c = 0; c < 3; c++)
+                v[c] = s->bytes_per_channel == 4 ? load(s, i + (size_t)c) : 2.0f * load(s, i + (size_t)c) - 1.0f;
         float len = sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
         if (len > 1e-6f) {
             for (int c = 0; c < 3; c++)
@@ -284,12 +316,22 @@ static void convert_row(const job *j, int y, float *out)
     }
 }
 
-/* One intermediate row: bx*by source texels box-averaged, then filtered
- * horizontally into j->mid row my. row and acc: scratch of W*C floats. */
-static void horizontal_row(job *j, int my, float *row, float *acc)
+static void finish_row(const job *j, int y, float *v);
+
+/* Intermediate row my: bx*by source texels box-averaged, then filtered
+ * horizontally into out (dst width x C floats), and with same_y finished
+ * as output row my. row and acc: scratch of W*C floats. */
+static void horizontal_row(const job *j, int my, float *row, float *acc, float *out)
 {
     int C = j->C, W = j->src->width;
     size_t n = (size_t)W * (size_t)C;
+    int w = j->dst->width;
+    if (j->same_x) {
+        /* one tap of weight 1 gives each value back (a -0 aside, which the
+         * vertical pass's sum from +0 makes +0 as before); never with same_y */
+        convert_row(j, my, out);
+        return;
+    }
     const float *in;
     if (j->by == 1 && j->bx == 1) {
         convert_row(j, my, row);
@@ -312,8 +354,6 @@ static void horizontal_row(job *j, int my, float *row, float *acc)
             }
         in = acc;
     }
-    int w = j->dst->width;
-    float *out = j->mid + (size_t)my * (size_t)w * (size_t)C;
     const axis *a = &j->ax;
     for (int x = 0; x < w; x++) {
         const float *wt = a->weights + a->offset[x];
@@ -343,32 +383,28 @@ static void horizontal_row(job *j, int my, float *row, float *acc)
         for (int c = 0; c < C; c++)
             out[(size_t)x * (size_t)C + (size_t)c] = s[c];
     }
-}
-
-static void horizontal_band(void *user, int band, int worker)
-{
-    (void)worker;
-    job *j = user;
-    size_t n = (size_t)j->src->width * (size_t)j->C;
-    float *row = texres__alloc(j->ctx, n * sizeof *row), *acc = texres__alloc(j->ctx, n * sizeof *acc);
-    if (!row || !acc) {
-        atomic_store(&j->failed, 1);
-    } else {
-        int y0 = band * BAND_ROWS, y1 = y0 + BAND_ROWS < j->mid_h ? y0 + BAND_ROWS : j->mid_h;
-        for (int y = y0; y < y1; y++)
-            horizontal_row(j, y, row, acc);
-    }
-    texres__free(j->ctx, row);
-    texres__free(j->ctx, acc);
+    if (j->same_y) /* one tap of weight 1 on a sum from +0 is that sum, exactly */
+        finish_row(j, my, out);
 }
 
 static inline float clamp01(float v) { return v < 0 ? 0 : v > 1 ? 1 : v; }
+
+/* lrintf(clamp01(v) * 255), inlined: glibc's lrintf is a call, and SSE's
+ * conversion rounds the same way (to nearest even, the default mode). */
+static inline uint8_t quantize8(float v)
+{
+#if defined(__SSE__) || defined(_M_X64)
+    return (uint8_t)_mm_cvt_ss2si(_mm_set_ss(clamp01(v) * 255.0f));
+#else
+    return (uint8_t)lrintf(clamp01(v) * 255.0f);
+#endif
+}
 
 static inline void store(texres__pixels *px, size_t i, float v)
 {
     switch (px->bytes_per_channel) {
     case 1:
-        ((uint8_t *)px->data)[i] = (uint8_t)lrintf(clamp01(v) * 255.0f);
+        ((uint8_t *)px->data)[i] = quantize8(v);
         break;
     case 2:
         ((uint16_t *)px->data)[i] = (uint16_t)lrintf(clamp01(v) * 65535.0f);
@@ -409,6 +445,18 @@ static void finish_row(const job *j, int y, float *v)
         return;
     }
     bool srgb = kind == TEXRES__RESIZE_COLOR && d->bytes_per_channel != 4;
+    if (d->bytes_per_channel == 1 && (kind == TEXRES__RESIZE_DATA || (srgb && j->alpha < 0))) {
+        /* 8-bit without alpha: the loop below without its branches */
+        uint8_t *o = (uint8_t *)d->data + base;
+        size_t n = (size_t)w * (size_t)C;
+        if (srgb)
+            for (size_t i = 0; i < n; i++)
+                o[i] = quantize8(l2s_fast(j->t, v[i]));
+        else
+            for (size_t i = 0; i < n; i++)
+                o[i] = quantize8(v[i]);
+        return;
+    }
     for (int x = 0; x < w; x++) {
         float *p = v + (size_t)x * (size_t)C;
         if (kind == TEXRES__RESIZE_COLOR && j->alpha >= 0) {
@@ -427,31 +475,55 @@ static void finish_row(const job *j, int y, float *v)
     }
 }
 
-static void vertical_band(void *user, int band, int worker)
+/* Output rows [chunk * chunk_rows, +chunk_rows): each intermediate row is
+ * made when the first output row needs it and kept in a ring of ring_rows
+ * until none does (the rows a 16-row band of the whole intermediate image
+ * would give, without that image); a chunk's first rows repeat the few its
+ * neighbour made. With same_y the rows go straight out. */
+static void resize_chunk(void *user, int chunk, int worker)
 {
     (void)worker;
     job *j = user;
-    int C = j->C, w = j->dst->width;
-    size_t n = (size_t)w * (size_t)C;
-    float *acc = texres__alloc(j->ctx, n * sizeof *acc);
-    if (!acc) {
+    int C = j->C, w = j->dst->width, H = j->dst->height;
+    size_t n = (size_t)w * (size_t)C, sn = (size_t)j->src->width * (size_t)C;
+    int y0 = chunk * j->chunk_rows, y1 = y0 + j->chunk_rows < H ? y0 + j->chunk_rows : H;
+    int cap = j->same_y ? 1 : j->ring_rows;
+    float *row = texres__alloc(j->ctx, sn * sizeof *row), *acc = texres__alloc(j->ctx, sn * sizeof *acc);
+    float *ring = texres__alloc(j->ctx, (size_t)cap * n * sizeof *ring), *sum = texres__alloc(j->ctx, n * sizeof *sum);
+    if (!row || !acc || !ring || !sum) {
         atomic_store(&j->failed, 1);
-        return;
+        goto done;
     }
-    int y0 = band * BAND_ROWS, y1 = y0 + BAND_ROWS < j->dst->height ? y0 + BAND_ROWS : j->dst->height;
+    if (j->same_y) {
+        for (int y = y0; y < y1; y++)
+            horizontal_row(j, y, row, acc, ring);
+        goto done;
+    }
     const axis *a = &j->ay;
+    int lo = 0, hi = 0; /* the ring holds intermediate rows [lo, hi), row r in slot r % cap */
     for (int y = y0; y < y1; y++) {
-        memset(acc, 0, n * sizeof *acc);
+        int s = a->start[y], e = s + a->count[y];
+        if (y == y0 || s < lo || hi - s > cap || e - s > cap)
+            lo = hi = s;
+        else
+            lo = s;
+        for (; hi < e; hi++)
+            horizontal_row(j, hi, row, acc, ring + (size_t)(hi % cap) * n);
+        memset(sum, 0, n * sizeof *sum);
         const float *wt = a->weights + a->offset[y];
         for (int k = 0; k < a->count[y]; k++) {
-            const float *row = j->mid + (size_t)(a->start[y] + k) * n;
+            const float *r = ring + (size_t)((s + k) % cap) * n;
             float wk = wt[k];
             for (size_t i = 0; i < n; i++)
-                acc[i] += row[i] * wk;
+                sum[i] += r[i] * wk;
         }
-        finish_row(j, y, acc);
+        finish_row(j, y, sum);
     }
+done:
+    texres__free(j->ctx, row);
     texres__free(j->ctx, acc);
+    texres__free(j->ctx, ring);
+    texres__free(j->ctx, sum);
 }
 
 static void run(job *j, int count, texres__task_fn fn, const char *stage)
@@ -462,6 +534,18 @@ static void run(job *j, int count, texres__task_fn fn, const char *stage)
     } else {
         texres__parallel_for(j->ctx, count, fn, j, stage);
     }
+}
+
+/* Whether a keeps every input as it is (same size, no box: one tap of
+ * weight 1 per output), so that its pass can be skipped. */
+static bool axis_identity(const axis *a, int in_size)
+{
+    if (a->out_size != in_size)
+        return false;
+    for (int i = 0; i < in_size; i++)
+        if (a->count[i] != 1 || a->start[i] != i || a->weights[a->offset[i]] != 1.0f)
+            return false;
+    return true;
 }
 
 /* Largest factor k <= kmax that divides n. */
@@ -518,16 +602,28 @@ texres_result texres__resize(texres_context *ctx, const texres__pixels *src, int
     j.mid_h = src->height / j.by;
     if (!axis_make(ctx, &j.ax, j.mid_w, width, o->filter) || !axis_make(ctx, &j.ay, j.mid_h, height, o->filter))
         goto oom;
-    size_t mid_n;
-    if (!texres__mul_ok((size_t)j.mid_h, (size_t)width * (size_t)j.C, &mid_n))
+    /* An axis the resize leaves alone (the analysis's one-axis halvings)
+     * costs neither a pass nor, vertically, the intermediate image. */
+    j.same_y = j.by == 1 && axis_identity(&j.ay, j.mid_h);
+    j.same_x = !j.same_y && j.bx == 1 && axis_identity(&j.ax, j.mid_w);
+    size_t ring_n;
+    j.ring_rows = 1;
+    for (int y = 0; y < height; y++)
+        if (j.ay.count[y] > j.ring_rows)
+            j.ring_rows = j.ay.count[y];
+    if (!texres__mul_ok((size_t)j.ring_rows, (size_t)width * (size_t)j.C, &ring_n) ||
+        !texres__mul_ok(ring_n, sizeof(float), &ring_n))
         goto oom;
-    j.mid = texres__alloc(ctx, mid_n * sizeof *j.mid);
-    if (!j.mid)
-        goto oom;
-    run(&j, (j.mid_h + BAND_ROWS - 1) / BAND_ROWS, horizontal_band, "resize");
-    if (atomic_load(&j.failed))
-        goto oom;
-    run(&j, (height + BAND_ROWS - 1) / BAND_ROWS, vertical_band, "resize");
+    /* serial: one task, each intermediate row made once; else a few tasks
+     * per thread, whose first rows are made twice */
+    int tasks = o->serial ? 1 : 4 * texres_context_threads(ctx);
+    int bands = (height + BAND_ROWS - 1) / BAND_ROWS;
+    if (tasks > bands)
+        tasks = bands;
+    if (tasks < 1)
+        tasks = 1;
+    j.chunk_rows = (height + tasks - 1) / tasks;
+    run(&j, (height + j.chunk_rows - 1) / j.chunk_rows, resize_chunk, "resize");
     if (atomic_load(&j.failed))
         goto oom;
     r = TEXRES_OK;
@@ -537,7 +633,6 @@ texres_result texres__resize(texres_context *ctx, const texres__pixels *src, int
 oom:
     r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory resizing to %dx%d", name, width, height);
 done:
-    texres__free(ctx, j.mid);
     axis_free(ctx, &j.ax);
     axis_free(ctx, &j.ay);
     if (t)
