@@ -11,6 +11,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#if defined(__SSE__) || defined(_M_X64)
+#include <xmmintrin.h>
+/* A texel's four channels as one SSE vector: the same operations per
+ * channel as the scalar code, so the same bits, four at a time (-O2 does
+ * not vectorize these loops itself). */
+#define CONTENT_SSE 1
+#endif
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
 #define CACHE_VERSION 5u
@@ -135,10 +142,18 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
     for (int x = 0; x < w; x++) {
         int xl = x > 0 ? x - 1 : w - 1, xr = x + 1 < w ? x + 1 : 0;
         const float *l = diff_out + (size_t)xl * 4, *m = diff_out + (size_t)x * 4, *r = diff_out + (size_t)xr * 4;
+#ifdef CONTENT_SSE
+        __m128 m4 = _mm_loadu_ps(m), lr = _mm_add_ps(_mm_loadu_ps(l), _mm_loadu_ps(r));
+        _mm_storeu_ps(seen_out + (size_t)x * 4,
+                      _mm_add_ps(_mm_mul_ps(_mm_set1_ps(SEEN_MID), m4), _mm_mul_ps(_mm_set1_ps(SEEN_SIDE), lr)));
+        _mm_storeu_ps(mag_out + (size_t)x * 4,
+                      _mm_add_ps(_mm_mul_ps(_mm_set1_ps(MAG_MID), m4), _mm_mul_ps(_mm_set1_ps(MAG_SIDE), lr)));
+#else
         for (int ch = 0; ch < 4; ch++) {
             seen_out[(size_t)x * 4 + ch] = SEEN_MID * m[ch] + SEEN_SIDE * (l[ch] + r[ch]);
             mag_out[(size_t)x * 4 + ch] = MAG_MID * m[ch] + MAG_SIDE * (l[ch] + r[ch]);
         }
+#endif
     }
 }
 
@@ -171,11 +186,22 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
         const float *restrict mu = SLOT(mag, y - 1), *restrict mm = SLOT(mag, y), *restrict md = SLOT(mag, y + 1),
                     *restrict d = SLOT(diff, y);
         float *restrict es = e_seen, *restrict em = e_mag;
+#ifdef CONTENT_SSE
+        for (size_t i = 0; i < rw; i += 4) {
+            __m128 f = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(SEEN_MID), _mm_loadu_ps(sm + i)),
+                                  _mm_mul_ps(_mm_set1_ps(SEEN_SIDE), _mm_add_ps(_mm_loadu_ps(su + i), _mm_loadu_ps(sd + i))));
+            __m128 g = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(MAG_MID), _mm_loadu_ps(mm + i)),
+                                  _mm_mul_ps(_mm_set1_ps(MAG_SIDE), _mm_add_ps(_mm_loadu_ps(mu + i), _mm_loadu_ps(md + i))));
+            _mm_storeu_ps(es + i, _mm_mul_ps(f, f));
+            _mm_storeu_ps(em + i, _mm_mul_ps(_mm_loadu_ps(d + i), g));
+        }
+#else
         for (size_t i = 0; i < rw; i++) {
             float f = SEEN_MID * sm[i] + SEEN_SIDE * (su[i] + sd[i]);
             es[i] = f * f;
             em[i] = d[i] * (MAG_MID * mm[i] + MAG_SIDE * (mu[i] + md[i]));
         }
+#endif
         for (int tv = 0; tv < c->tiles[1]; tv++) {
             int y0, y1;
             tile_range(tv, c->tiles[1], h, &y0, &y1);
@@ -188,6 +214,15 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
                 float *o1 = c->d + texres__content_index(c, k, axis, 1, tu, tv);
                 /* in locals (the same sums in the same order), which the
                  * compiler cannot keep o0 and o1 in: they might alias e_* */
+#ifdef CONTENT_SSE
+                __m128 s0 = _mm_loadu_ps(o0), s1 = _mm_loadu_ps(o1);
+                for (int x = x0; x < x1; x++) {
+                    s0 = _mm_add_ps(s0, _mm_loadu_ps(e_mag + (size_t)x * 4));
+                    s1 = _mm_add_ps(s1, _mm_loadu_ps(e_seen + (size_t)x * 4));
+                }
+                _mm_storeu_ps(o0, s0);
+                _mm_storeu_ps(o1, s1);
+#else
                 float s0[4], s1[4];
                 for (int ch = 0; ch < 4; ch++)
                     s0[ch] = o0[ch], s1[ch] = o1[ch];
@@ -198,6 +233,7 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
                     }
                 for (int ch = 0; ch < 4; ch++)
                     o0[ch] = s0[ch], o1[ch] = s1[ch];
+#endif
             }
         }
     }

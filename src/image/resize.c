@@ -475,6 +475,20 @@ static void finish_row(const job *j, int y, float *v)
     }
 }
 
+/* acc[i] += r[i] * wk, four at a time where SSE is there: the same
+ * product and sum per value, so the same bits (-O2 leaves it scalar). */
+static void add_scaled(float *restrict acc, const float *restrict r, float wk, size_t n)
+{
+    size_t i = 0;
+#if defined(__SSE__) || defined(_M_X64)
+    __m128 w4 = _mm_set1_ps(wk);
+    for (; i + 4 <= n; i += 4)
+        _mm_storeu_ps(acc + i, _mm_add_ps(_mm_loadu_ps(acc + i), _mm_mul_ps(_mm_loadu_ps(r + i), w4)));
+#endif
+    for (; i < n; i++)
+        acc[i] += r[i] * wk;
+}
+
 /* Output rows [chunk * chunk_rows, +chunk_rows): each intermediate row is
  * made when the first output row needs it and kept in a ring of ring_rows
  * until none does (the rows a 16-row band of the whole intermediate image
@@ -511,12 +525,8 @@ static void resize_chunk(void *user, int chunk, int worker)
             horizontal_row(j, hi, row, acc, ring + (size_t)(hi % cap) * n);
         memset(sum, 0, n * sizeof *sum);
         const float *wt = a->weights + a->offset[y];
-        for (int k = 0; k < a->count[y]; k++) {
-            const float *r = ring + (size_t)((s + k) % cap) * n;
-            float wk = wt[k];
-            for (size_t i = 0; i < n; i++)
-                sum[i] += r[i] * wk;
-        }
+        for (int k = 0; k < a->count[y]; k++)
+            add_scaled(sum, ring + (size_t)((s + k) % cap) * n, wt[k], n);
         finish_row(j, y, sum);
     }
 done:
