@@ -2,7 +2,11 @@
  * tile, channel and axis (content.h), and its on-disk cache. Each level is
  * made from the one above with the bake's resize; a band is measured by
  * halving the level along one axis and reading it back bilinearly (with
- * repeat, as a renderer's REPEAT sampler does), on RGBA8 values. */
+ * repeat, as a renderer's REPEAT sampler does), on 8-bit RGBA values (8-bit
+ * RGB read as it is, with alpha 255). Peak memory per call: the source,
+ * one level's half along u with the next level, or its half along v (1.75x
+ * the source), plus RGBA8 copies for gray or 16-bit sources and O(width)
+ * rows. */
 #include "content.h"
 
 #include <errno.h>
@@ -157,7 +161,7 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
     }
 }
 
-/* Band `axis` of level a (RGBA8, w x h) against half (RGBA8, halved along
+/* Band `axis` of level a (w x h, C channels) against half (halved along
  * axis) read back bilinearly, into c's tiles for band k: variant 0 the
  * energy of the difference as a magnified (bilinear) texture shows it,
  * variant 1 as a pixel of one texel shows it (the difference filtered by

@@ -1,10 +1,12 @@
 /* Separable resizing: source rows are converted to float (linear light and
  * premultiplied for colour, unit vectors for normals), optionally box-summed
  * by an integer factor that divides the size exactly, filtered horizontally
- * into an intermediate of (rows x output width), then vertically into the
- * output, where values are converted back and quantized.
+ * into intermediate rows (of output width, kept in a small ring, never a
+ * whole image), then vertically into the output, where values are converted
+ * back and quantized. An axis left at its size skips its pass.
  * Invariant: every output value depends only on the input and the sizes —
- * rows are split into bands that never share an accumulator, so any thread
+ * output rows are split into chunks that never share an accumulator, and an
+ * intermediate row is the same whichever chunk makes it, so any thread
  * count gives the same bytes. */
 #include "resize.h"
 
