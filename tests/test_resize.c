@@ -416,6 +416,45 @@ static void resize_same_size_is_identity(void)
     texres_context_release(ctx);
 }
 
+/* A resize along one axis only (its other axis skips its pass) gives the
+ * transpose of the same resize along the other axis, to the bit, with and
+ * without the box prefilter: the same sums in the same order either way. */
+static void resize_one_axis_is_transpose(void)
+{
+    texres_context *ctx = make_ctx(2);
+    static const int sizes[2][2] = {{512, 32}, {64, 24}}; /* 16x with the box, 2.67x without */
+    for (int si = 0; si < 2; si++) {
+        int n = sizes[si][0], m = sizes[si][1];
+        texres__pixels tall = make_pixels(ctx, 8, n, 2, 1), wide = make_pixels(ctx, n, 8, 2, 1);
+        uint32_t seed = 5;
+        for (int y = 0; y < n; y++)
+            for (int x = 0; x < 8; x++)
+                for (int c = 0; c < 2; c++) {
+                    uint8_t v = (uint8_t)rng_next(&seed);
+                    ((uint8_t *)tall.data)[((size_t)y * 8 + (size_t)x) * 2 + (size_t)c] = v;
+                    ((uint8_t *)wide.data)[((size_t)x * (size_t)n + (size_t)y) * 2 + (size_t)c] = v;
+                }
+        for (int kind = 0; kind < 2; kind++) {
+            texres__resize_options o = {.kind = kind ? TEXRES__RESIZE_DATA : TEXRES__RESIZE_COLOR};
+            texres__pixels a = {0}, b = {0};
+            REQUIRE(texres__resize(ctx, &tall, 8, m, &o, "tall", &a) == TEXRES_OK);
+            REQUIRE(texres__resize(ctx, &wide, m, 8, &o, "wide", &b) == TEXRES_OK);
+            int same = 1;
+            for (int y = 0; y < m; y++)
+                for (int x = 0; x < 8; x++)
+                    for (int c = 0; c < 2; c++)
+                        same &= ((uint8_t *)a.data)[((size_t)y * 8 + (size_t)x) * 2 + (size_t)c] ==
+                                ((uint8_t *)b.data)[((size_t)x * (size_t)m + (size_t)y) * 2 + (size_t)c];
+            CHECK(same);
+            texres__pixels_free(ctx, &a);
+            texres__pixels_free(ctx, &b);
+        }
+        texres__pixels_free(ctx, &tall);
+        texres__pixels_free(ctx, &wide);
+    }
+    texres_context_release(ctx);
+}
+
 static void toksvig_roughness(void)
 {
     CHECK_NEAR(texres__toksvig_roughness(0.5f, 1.0f), 0.5, 1e-6);
@@ -434,4 +473,4 @@ TEST_MAIN(TEST_CASE(decode_png_roundtrip_8_and_16), TEST_CASE(decode_jpeg_roundt
           TEST_CASE(resize_premultiplied_alpha), TEST_CASE(resize_linear_ramp_data),
           TEST_CASE(resize_normals_unit_length), TEST_CASE(resize_same_bytes_any_threads),
           TEST_CASE(resize_box_prefilter_close_to_exact), TEST_CASE(resize_same_size_is_identity),
-          TEST_CASE(toksvig_roughness))
+          TEST_CASE(resize_one_axis_is_transpose), TEST_CASE(toksvig_roughness))

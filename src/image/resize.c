@@ -617,7 +617,7 @@ texres_result texres__resize(texres_context *ctx, const texres__pixels *src, int
     /* An axis the resize leaves alone (the analysis's one-axis halvings)
      * costs neither a pass nor, vertically, the intermediate image. */
     j.same_y = j.by == 1 && axis_identity(&j.ay, j.mid_h);
-    j.same_x = !j.same_y && j.bx == 1 && axis_identity(&j.ax, j.mid_w);
+    j.same_x = !j.same_y && j.bx == 1 && j.by == 1 && axis_identity(&j.ax, j.mid_w); /* not under a vertical box */
     size_t ring_n;
     j.ring_rows = 1;
     for (int y = 0; y < height; y++)
