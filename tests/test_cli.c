@@ -459,13 +459,14 @@ static const char *example_value(const char *metavar, char *buf, size_t n, int s
         {"W", "64"}, {"H", "48"}, {"N", "2"}, {"SIDE", "16"}, {"F", "0.5"}, {"P", "50"}, {"R", "0.05"}, {"DEG", "40"},
         {"E", "1"}, {"S", "1"}, {"Q", "90"}, {"ID", "0"}, {"BYTES", "1M"}, {"LIST", "1"},
         {"KIND=LEVELS", "normal=1"}, {"KIND=S", "normal=1"}, {"KEY=VALUE", "seed=1"}, {"X,Y,Z", "0,1,0"},
-        {"EX,EY,EZ,TX,TY,TZ", "0,0,5,0,0,0"}, {"N|all", "0"},
+        {"EX,EY,EZ,TX,TY,TZ", "0,0,5,0,0,0"}, {"N|all", "0"}, {"N|N,M,..|all", "0"}, {"T0:T1", "0:1"},
+        {"A:B", "0:30"},
     };
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++)
         if (!strcmp(metavar, table[i][0]))
             return table[i][1];
     const char *dot = strchr(metavar, '.');
-    if (!strcmp(metavar, "DIR") || !strcmp(metavar, "OUTDIR") || dot) { /* a path: a fresh one in the temp folder */
+    if (!strcmp(metavar, "DIR") || !strcmp(metavar, "OUTDIR") || !strcmp(metavar, "SCENE") || dot) { /* a path: a fresh one in the temp folder */
         char ext[16] = "";
         if (dot)
             snprintf(ext, sizeof ext, "%.*s", (int)strcspn(dot, "|"), dot);
@@ -537,7 +538,7 @@ static void grammar(void)
             snprintf(bases[ncmds], sizeof bases[0], "%s", missing);
             if (strcmp(k->name, "estimate") != 0)
                 snprintf(outputs[ncmds], sizeof outputs[0], "-o '%s/%s-out%s'", test_tmpdir(), k->name,
-                         !strcmp(k->name, "render") ? ".png" : "");
+                         !strcmp(k->name, "render") ? ".png" : !strcmp(k->name, "merge") ? ".json" : "");
         }
         k->base = bases[ncmds];
         k->output = outputs[ncmds];

@@ -85,6 +85,7 @@ typedef struct cli_view_args {
     int lookat_count;            /* --lookat may repeat: every one is a view */
     float lookats[CLI_MAX_LOOKATS][6];
     float yfov;                  /* radians, 0: default */
+    bool single;                 /* set by a command of one view: the many-view options are not its */
     /* animated cameras: --frames N, --fps F, --time T0:T1 */
     bool animate;
     texres_frames_options frames;
@@ -96,6 +97,9 @@ typedef struct cli_view_args {
  * view's, and the estimate's (with e not NULL; its --method lines say
  * whether this build has the raster backend). */
 extern const char cli_view_help[];
+/* The many-view options (--frames --fps --time --orbit --orbit-elevation),
+ * for commands that take more than one view (estimate, bake). */
+extern const char cli_views_help[];
 const char *cli_estimate_help_text(void);
 #define cli_estimate_help cli_estimate_help_text()
 

@@ -16,7 +16,10 @@ const char cli_view_help[] =
     "                           camera 0, or frame the scene's bounds when it has none)\n"
     "  --lookat EX,EY,EZ,TX,TY,TZ  a camera at E looking at T; repeat for more views\n"
     "  --up X,Y,Z               up vector for --lookat (default 0,1,0)\n"
-    "  --yfov DEG               vertical field of view for --lookat, --orbit or framing (default 39.6)\n"
+    "  --yfov DEG               vertical field of view for --lookat, --orbit or framing (default 39.6)\n";
+
+const char cli_views_help[] =
+    "many views (one texture set for all of them):\n"
     "  --frames N               animated cameras (glTF animations on the camera's node or its\n"
     "                           parents): N frames over the clip (or --time), ends included\n"
     "  --fps F                  ... or one frame every 1/F s (default 24 when --time alone)\n"
@@ -137,6 +140,11 @@ static int choice_of(const char *opt, const char *val, const char *const *names,
 int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texres_estimate_options *e)
 {
     const char *opt = argv[*i];
+    /* commands of one view (render, experiment) do not take the many-view options */
+    static const char *const many[] = {"--frames", "--fps", "--time", "--orbit", "--orbit-elevation"};
+    for (size_t k = 0; v->single && k < sizeof many / sizeof many[0]; k++)
+        if (!strcmp(opt, many[k]))
+            return 0;
     static const char *const view_values[] = {"--width", "--height", "--camera", "--lookat", "--up", "--yfov",
                                               "--frames", "--fps", "--time", "--orbit", "--orbit-elevation"};
     static const char *const estimate_values[] = {

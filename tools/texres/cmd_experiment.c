@@ -291,7 +291,7 @@ static bool parse_scales(const char *s, int *out, int *n)
 
 int texres_cmd_experiment(int argc, char **argv)
 {
-    cli_view_args view = {0};
+    cli_view_args view = {.single = true};
     texres_estimate_options eopts = {0};
     texres_render_options ropts = {0};
     const char *scene_path = NULL, *dir = NULL;

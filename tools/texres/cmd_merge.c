@@ -3,6 +3,7 @@
  * reports carry (texres_estimate_merge), without a pre-pass. */
 #include "cli.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,12 +22,14 @@ static void help(FILE *f)
             "texres bake --report OUT.json.\n"
             "\n"
             "options:\n"
-            "  -o, --out OUT.json       the merged report (written through a temporary name)\n"
+            "  -o, --output OUT.json    the merged report (written through a temporary name)\n"
             "  --scene SCENE            the scene (default: the path the first report names)\n"
             "  --cache DIR              content-analysis cache (default $XDG_CACHE_HOME/texres)\n"
             "  --no-cache               neither read nor write the cache\n"
             "  --quiet                  no table\n"
-            "  --help                   this text\n");
+            "  --help                   this text\n"
+            "\n%s",
+            cli_exit_help);
 }
 
 int texres_cmd_merge(int argc, char **argv)
@@ -44,13 +47,14 @@ int texres_cmd_merge(int argc, char **argv)
             help(stdout);
             free(inputs);
             return CLI_EXIT_OK;
-        } else if (!strcmp(a, "-o") || !strcmp(a, "--out") || !strcmp(a, "--scene") || !strcmp(a, "--cache")) {
-            if (i + 1 >= argc || !argv[i + 1][0]) {
+        } else if (!strcmp(a, "-o") || !strcmp(a, "--output") || !strcmp(a, "--scene") || !strcmp(a, "--cache")) {
+            const char *v = cli_take_value(argc, argv, &i);
+            if (!v) {
                 free(inputs);
-                return cli_fail(CLI_EXIT_USAGE, "%s needs a value", a);
+                return CLI_EXIT_USAGE;
             }
-            *(a[1] == 'o' || a[2] == 'o' ? &out : a[2] == 's' ? &scene_path : &mo.cache_dir) = argv[i + 1];
-            i += 2;
+            *(a[1] == 'o' || a[2] == 'o' ? &out : a[2] == 's' ? &scene_path : &mo.cache_dir) = v;
+            i++;
         } else if (!strcmp(a, "--no-cache")) {
             mo.no_cache = 1;
             i++;
@@ -58,21 +62,31 @@ int texres_cmd_merge(int argc, char **argv)
             quiet = true;
             i++;
         } else if (a[0] == '-' && a[1]) {
-            cli_fail(CLI_EXIT_USAGE, "merge: unknown option '%s'", a);
-            help(stderr);
             free(inputs);
-            return CLI_EXIT_USAGE;
+            return cli_unknown(a);
         } else {
             inputs[n++] = a;
             i++;
         }
     }
     if (n == 0 || !out) {
-        if (n)
-            cli_fail(CLI_EXIT_USAGE, "merge: -o OUT.json is required");
-        help(stderr);
         free(inputs);
-        return CLI_EXIT_USAGE;
+        return cli_usage(n ? "-o OUT.json is required" : "no report given");
+    }
+    int checked = cli_check_output("--output", out, ".json");
+    if (checked != CLI_EXIT_OK) {
+        free(inputs);
+        return checked;
+    }
+    /* the reports first: a missing one is the error to name, not the scene */
+    for (int k = 0; k < n; k++) {
+        FILE *f = fopen(inputs[k], "rb");
+        if (!f) {
+            code = cli_fail(CLI_EXIT_INPUT, "%s: %s", inputs[k], strerror(errno));
+            free(inputs);
+            return code;
+        }
+        fclose(f);
     }
     char named[4096];
     if (!scene_path) {

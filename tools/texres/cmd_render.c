@@ -89,7 +89,7 @@ int cli_parse_render_option(int argc, char **argv, int *i, texres_render_options
 
 int texres_cmd_render(int argc, char **argv)
 {
-    cli_view_args view = {0};
+    cli_view_args view = {.single = true};
     texres_render_options ropts = {0};
     const char *scene_path = NULL, *out_path = NULL;
     for (int i = 1; i < argc;) {
