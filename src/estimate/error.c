@@ -145,6 +145,26 @@ int texres__band_first(texres_renderer_profile profile, double n)
     return k < 0 ? 0 : k > TEXRES__CONTENT_MAX_BANDS ? TEXRES__CONTENT_MAX_BANDS : (int)k;
 }
 
+double texres__band_sum(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
+                        const float wt[4], int a, int k, int var, double *out_weight)
+{
+    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
+    const uint64_t *w = bandw + (((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var) * ntiles;
+    double band = 0, weight = 0;
+    for (int tv = 0; tv < p->tiles[1]; tv++)
+        for (int tu = 0; tu < p->tiles[0]; tu++) {
+            uint64_t q = w[(size_t)tv * (size_t)p->tiles[0] + (size_t)tu];
+            if (!q)
+                continue;
+            const float *d = c->d + texres__content_index(c, k, a, var, tu, tv);
+            band += (double)q * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
+            weight += (double)q;
+        }
+    if (out_weight)
+        *out_weight = weight;
+    return band;
+}
+
 void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
                         const float wt[4], double pixels, texres__curve *out)
 {
@@ -152,23 +172,13 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
     out->bands = p->bands;
     out->ref[0] = p->ref[0];
     out->ref[1] = p->ref[1];
-    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
     double norm = 1.0 / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
     for (int a = 0; a < 2; a++) {
         double cum = 0;
         for (int k = 0; k < p->bands; k++) {
             double band = 0;
-            for (int var = 0; var < 2; var++) {
-                const uint64_t *w = bandw + (((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var) * ntiles;
-                for (int tv = 0; tv < p->tiles[1]; tv++)
-                    for (int tu = 0; tu < p->tiles[0]; tu++) {
-                        uint64_t q = w[(size_t)tv * (size_t)p->tiles[0] + (size_t)tu];
-                        if (!q)
-                            continue;
-                        const float *d = c->d + texres__content_index(c, k, a, var, tu, tv);
-                        band += (double)q * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
-                    }
-            }
+            for (int var = 0; var < 2; var++)
+                band += texres__band_sum(p, bandw, c, wt, a, k, var, NULL);
             cum += band * norm;
             out->e[a][k + 1] = cum;
         }

@@ -73,6 +73,11 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
 /* Fills curve from the demand (bandw, merged) and the content: the sum over
  * tiles and bands below l of weight x detail, per final pixel of all views
  * (pixels). */
+/* Band k of axis a, variant var (0 magnified, 1 seen) over the tiles: the
+ * sum of each tile's band weight times its detail weighed by channel (wt);
+ * *out_weight (may be NULL) gets the sum of the weights. */
+double texres__band_sum(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
+                        const float wt[4], int a, int k, int var, double *out_weight);
 void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float weights[4], double pixels, texres__curve *out);
 

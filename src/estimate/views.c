@@ -13,21 +13,10 @@ void texres__band_means_make(const texres__curve_plan *p, const uint64_t *bandw,
                              const float wt[4], texres__band_means *out)
 {
     memset(out, 0, sizeof *out);
-    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
     for (int a = 0; a < 2; a++)
         for (int k = 0; k < p->bands && k < TEXRES__CONTENT_MAX_BANDS; k++)
             for (int var = 0; var < 2; var++) {
-                const uint64_t *w = bandw + (((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var) * ntiles;
-                double band = 0, count = 0;
-                for (int tv = 0; tv < p->tiles[1]; tv++)
-                    for (int tu = 0; tu < p->tiles[0]; tu++) {
-                        uint64_t q = w[(size_t)tv * (size_t)p->tiles[0] + (size_t)tu];
-                        if (!q)
-                            continue;
-                        const float *d = c->d + texres__content_index(c, k, a, var, tu, tv);
-                        band += (double)q * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
-                        count += (double)q;
-                    }
+                double count, band = texres__band_sum(p, bandw, c, wt, a, k, var, &count);
                 out->d[a][k][var] = count > 0 ? band / count : 0;
             }
     out->valid = true;
