@@ -132,6 +132,30 @@ static inline const char *test_tmpdir(void)
 }
 
 /* Writes n bytes to path; false on any failure. */
+/* The whole file at path, malloc'ed with a NUL after its n bytes (text reads
+ * as a string); NULL (and *n 0) when it cannot be read. */
+static inline uint8_t *test_read_file(const char *path, size_t *n)
+{
+    *n = 0;
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    long len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    uint8_t *d = len >= 0 ? malloc((size_t)len + 1) : NULL;
+    if (d && fread(d, 1, (size_t)len, f) != (size_t)len) {
+        free(d);
+        d = NULL;
+    }
+    fclose(f);
+    if (d) {
+        d[len] = 0;
+        *n = (size_t)len;
+    }
+    return d;
+}
+
 static inline bool test_write_file(const char *path, const void *d, size_t n)
 {
     FILE *f = fopen(path, "wb");

@@ -68,27 +68,6 @@ static int run_cli(const char *args)
     return sh(cmd);
 }
 
-static uint8_t *read_all(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    uint8_t *d = malloc((size_t)len + 1);
-    if (d && fread(d, 1, (size_t)len, f) != (size_t)len) {
-        free(d);
-        d = NULL;
-    }
-    fclose(f);
-    if (d) {
-        d[len] = 0;
-        *n = (size_t)len;
-    }
-    return d;
-}
-
 
 /* FNV-1a over every regular file under dir (names and contents, sorted by
  * name), so any change to the folder changes it. */
@@ -100,13 +79,13 @@ static uint64_t hash_tree(const char *dir)
     if (sh(cmd) != 0)
         return 0;
     size_t n;
-    char *names = (char *)read_all(list, &n);
+    char *names = (char *)test_read_file(list, &n);
     uint64_t h = 1469598103934665603ull;
     for (char *line = strtok(names, "\n"); line; line = strtok(NULL, "\n")) {
         char path[2048];
         snprintf(path, sizeof path, "%s/%s", dir, line);
         size_t m = 0;
-        uint8_t *d = read_all(path, &m);
+        uint8_t *d = test_read_file(path, &m);
         for (const char *p = line; *p; p++)
             h = (h ^ (uint8_t)*p) * 1099511628211ull;
         for (size_t i = 0; d && i < m; i++)
@@ -137,7 +116,7 @@ static int validate(const char *file)
 static cJSON *read_json(const char *path)
 {
     size_t n;
-    char *d = (char *)read_all(path, &n);
+    char *d = (char *)test_read_file(path, &n);
     cJSON *j = d ? cJSON_ParseWithLength(d, n) : NULL;
     free(d);
     return j;
@@ -147,7 +126,7 @@ static cJSON *read_json(const char *path)
 static cJSON *read_glb_json(const char *path, size_t *bin_len)
 {
     size_t n;
-    uint8_t *d = read_all(path, &n);
+    uint8_t *d = test_read_file(path, &n);
     if (!d || n < 28)
         return free(d), NULL;
 #define LE32(p) ((uint32_t)(p)[0] | (uint32_t)(p)[1] << 8 | (uint32_t)(p)[2] << 16 | (uint32_t)(p)[3] << 24)
@@ -198,7 +177,7 @@ static void check_sizes_match_report(const char *out, const char *name)
             ip[l + 1] = 0;
         }
         size_t n;
-        uint8_t *d = read_all(ip, &n);
+        uint8_t *d = test_read_file(ip, &n);
         REQUIRE(d);
         texres_context *ctx;
         texres_context_create(NULL, &ctx);
@@ -238,7 +217,7 @@ static int count_byte_copies(const char *scene_dir, const char *out, const char 
         snprintf(a, sizeof a, "%s/%s", scene_dir, src_uri);
         snprintf(b, sizeof b, "%s/%s", out, uri);
         size_t na, nb;
-        uint8_t *da = read_all(a, &na), *db = read_all(b, &nb);
+        uint8_t *da = test_read_file(a, &na), *db = test_read_file(b, &nb);
         CHECK(da && db && na == nb && memcmp(da, db, na) == 0);
         free(da);
         free(db);
@@ -327,7 +306,7 @@ static bool make_png(const char *path, int kind, int size, uint8_t **out, size_t
     free(px);
     texres_context_release(ctx);
     if (ok && out)
-        *out = read_all(path, out_n);
+        *out = test_read_file(path, out_n);
     return ok;
 }
 
@@ -653,7 +632,7 @@ static void failures_leave_nothing(void)
     /* an image whose header is fine but whose data is not: found while decoding */
     snprintf(p, sizeof p, "%s/colour.png", dir);
     size_t n;
-    uint8_t *d = read_all(p, &n);
+    uint8_t *d = test_read_file(p, &n);
     REQUIRE(d && n > 200);
     REQUIRE(test_write_file(p, d, 120)); /* the header survives, the pixels do not */
     free(d);
@@ -663,7 +642,7 @@ static void failures_leave_nothing(void)
     CHECK(!exists(out));
     CHECK(sh(cmd) != 0);
     snprintf(p, sizeof p, "%s/err.txt", tmp());
-    char *err = (char *)read_all(p, &n);
+    char *err = (char *)test_read_file(p, &n);
     CHECK(err && strncmp(err, "texres: ", 8) == 0 && strstr(err, "colour.png"));
     free(err);
 }
@@ -890,7 +869,7 @@ static void undecodable_kept(void)
     cJSON_Delete(rep);
     snprintf(p, sizeof p, "%s/c.png", out);
     size_t n;
-    uint8_t *d = read_all(p, &n);
+    uint8_t *d = test_read_file(p, &n);
     CHECK(d && n == sizeof webp && !memcmp(d, webp, n));
     free(d);
 }
@@ -959,7 +938,7 @@ static void webp_resized(void)
     REQUIRE(run_cli(args) == 0);
     snprintf(p, sizeof p, "%s/webp.err", tmp());
     size_t n;
-    char *err = (char *)read_all(p, &n);
+    char *err = (char *)test_read_file(p, &n);
     CHECK(err && !strstr(err, "decode") && !strstr(err, "WebP"));
     if (err && *err)
         fprintf(stderr, "bake said: %s", err);
@@ -983,7 +962,7 @@ static void webp_resized(void)
     for (int k = 0; k < 2; k++) {
         snprintf(p, sizeof p, "%s/%s", out, k ? "n.webp" : "c.webp");
         size_t an, bn;
-        uint8_t *a = read_all(k ? np : cp, &an), *b = read_all(p, &bn);
+        uint8_t *a = test_read_file(k ? np : cp, &an), *b = test_read_file(p, &bn);
         REQUIRE(a && b);
         CHECK(texres__webp_is_lossless(b, bn) == (k == 0));
         texres__pixels pa = {0}, pb = {0};

@@ -1785,24 +1785,6 @@ static void check_same_scene(texres_scene *a, texres_scene *b)
     texres_estimate_release(eb);
 }
 
-static uint8_t *read_all(const char *path, size_t *out_size)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    uint8_t *d = malloc(n > 0 ? (size_t)n : 1);
-    if (d && fread(d, 1, (size_t)n, f) != (size_t)n) {
-        free(d);
-        d = NULL;
-    }
-    fclose(f);
-    *out_size = (size_t)n;
-    return d;
-}
-
 /* A resolver over a folder: reads DIR/uri, counts the calls and releases,
  * remembers the last URI; fail_on makes that URI fail. */
 typedef struct folder_resolver {
@@ -1820,7 +1802,7 @@ static texres_result folder_read(void *user, const char *uri, const uint8_t **ou
         return TEXRES_ERROR_IO;
     char path[1024];
     snprintf(path, sizeof path, "%s/%s", fr->dir, uri);
-    uint8_t *d = read_all(path, out_size);
+    uint8_t *d = test_read_file(path, out_size);
     if (!d)
         return TEXRES_ERROR_IO;
     *out = d;
@@ -1839,7 +1821,7 @@ static void memory_glb(void)
     char path[1024];
     snprintf(path, sizeof path, "%s/conformance/samples/BoxTextured/glTF-Binary/BoxTextured.glb", test_shared_dir());
     size_t n;
-    uint8_t *bytes = read_all(path, &n);
+    uint8_t *bytes = test_read_file(path, &n);
     REQUIRE(bytes);
     texres_context *ctx;
     REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
@@ -1871,7 +1853,7 @@ static void memory_resolver(void)
         snprintf(dir, sizeof dir, "%s/conformance/samples/%s/glTF", test_shared_dir(), models[m][0]);
         snprintf(path, sizeof path, "%s/%s", dir, models[m][1]);
         size_t n;
-        uint8_t *json = read_all(path, &n);
+        uint8_t *json = test_read_file(path, &n);
         REQUIRE(json);
         texres_scene *from_path = NULL, *from_memory = NULL;
         REQUIRE(texres_scene_load(ctx, path, NULL, &from_path) == TEXRES_OK);

@@ -28,25 +28,6 @@ static texres_context *make_ctx(void)
     return ctx;
 }
 
-static uint8_t *read_all(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    uint8_t *d = malloc((size_t)len + 1);
-    if (d && fread(d, 1, (size_t)len, f) != (size_t)len) {
-        free(d);
-        d = NULL;
-    }
-    fclose(f);
-    if (d)
-        *n = (size_t)len;
-    return d;
-}
-
 static int sh(const char *cmd)
 {
     int st = system(cmd);
@@ -127,7 +108,7 @@ static void draco_corrupt(void)
     REQUIRE(sh(cmd) == 0);
     snprintf(p, sizeof p, "%s/Box.bin", dir);
     size_t n;
-    uint8_t *d = read_all(p, &n);
+    uint8_t *d = test_read_file(p, &n);
     REQUIRE(d && n > 16);
     memset(d, 0, n);
     REQUIRE(test_write_file(p, d, n));
@@ -215,7 +196,7 @@ static bool grid_write(const grid *g, const char *dir, const char *name, bool gl
         if (!ok)
             return false;
         if (glb) {
-            uint8_t *d = read_all(p, &png_n);
+            uint8_t *d = test_read_file(p, &png_n);
             if (!d || png_n > 300000)
                 return false;
             off[3] = n;
@@ -364,14 +345,14 @@ static void meshopt_hostile(void)
         if (c == 0) { /* the index stream's header byte (0xe1) broken */
             char bp[1024];
             snprintf(bp, sizeof bp, "%s/c.bin", dir);
-            uint8_t *d = read_all(bp, &n);
+            uint8_t *d = test_read_file(bp, &n);
             REQUIRE(d);
             size_t at = ((g.comp_n[0] + 3) & ~(size_t)3) + ((g.comp_n[1] + 3) & ~(size_t)3);
             d[at] = 0x00;
             REQUIRE(test_write_file(bp, d, n));
             free(d);
         } else {
-            char *j = (char *)read_all(p, &n);
+            char *j = (char *)test_read_file(p, &n);
             REQUIRE(j);
             cJSON *root = cJSON_ParseWithLength(j, n);
             REQUIRE(root);
@@ -440,7 +421,7 @@ static void meshopt_bake_keeps_streams(void)
         CHECK(s->mesh_count == 1);
         /* the streams, where the (edited) extension says they are now */
         size_t n;
-        uint8_t *d = read_all(p, &n);
+        uint8_t *d = test_read_file(p, &n);
         REQUIRE(d);
         const uint8_t *bin = d;
         const char *json = (const char *)d;
@@ -452,7 +433,7 @@ static void meshopt_bake_keeps_streams(void)
         } else {
             char bp[1024];
             snprintf(bp, sizeof bp, "%s/c.bin", out);
-            bin = read_all(bp, &n);
+            bin = test_read_file(bp, &n);
             REQUIRE(bin);
         }
         cJSON *root = cJSON_ParseWithLength(json, jn);
