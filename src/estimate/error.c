@@ -165,8 +165,8 @@ double texres__band_sum(const texres__curve_plan *p, const uint64_t *bandw, cons
     return band;
 }
 
-void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
-                        const float wt[4], double pixels, texres__curve *out)
+void texres__curve_from_bands(const texres__curve_plan *p, const double band[2][TEXRES__CONTENT_MAX_BANDS][2],
+                              double pixels, texres__curve *out)
 {
     memset(out, 0, sizeof *out);
     out->bands = p->bands;
@@ -175,15 +175,23 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
     double norm = 1.0 / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
     for (int a = 0; a < 2; a++) {
         double cum = 0;
-        for (int k = 0; k < p->bands; k++) {
-            double band = 0;
-            for (int var = 0; var < 2; var++)
-                band += texres__band_sum(p, bandw, c, wt, a, k, var, NULL);
-            cum += band * norm;
+        for (int k = 0; k < p->bands && k < TEXRES__CONTENT_MAX_BANDS; k++) {
+            cum += (band[a][k][0] + band[a][k][1]) * norm;
             out->e[a][k + 1] = cum;
         }
     }
     out->valid = true;
+}
+
+void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
+                        const float wt[4], double pixels, texres__curve *out)
+{
+    double band[2][TEXRES__CONTENT_MAX_BANDS][2];
+    for (int a = 0; a < 2; a++)
+        for (int k = 0; k < p->bands && k < TEXRES__CONTENT_MAX_BANDS; k++)
+            for (int var = 0; var < 2; var++)
+                band[a][k][var] = texres__band_sum(p, bandw, c, wt, a, k, var, NULL);
+    texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])band, pixels, out);
 }
 
 static uint64_t item_bytes(const texres__choice *it, int l)

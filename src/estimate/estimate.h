@@ -78,6 +78,10 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
  * *out_weight (may be NULL) gets the sum of the weights. */
 double texres__band_sum(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float wt[4], int a, int k, int var, double *out_weight);
+/* The curve from each band's weighted detail, band[a][k][var] in weight
+ * quanta (as texres__band_sum gives it), over pixels final pixels. */
+void texres__curve_from_bands(const texres__curve_plan *plan, const double band[2][TEXRES__CONTENT_MAX_BANDS][2],
+                              double pixels, texres__curve *out);
 void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float weights[4], double pixels, texres__curve *out);
 

@@ -26,21 +26,13 @@ void texres__band_means_make(const texres__curve_plan *p, const uint64_t *bandw,
 static void view_curve(const texres__curve_plan *p, const uint64_t *bsum, const texres__band_means *m, double pixels,
                        texres__curve *out)
 {
-    memset(out, 0, sizeof *out);
-    out->bands = p->bands;
-    out->ref[0] = p->ref[0];
-    out->ref[1] = p->ref[1];
-    double norm = 1.0 / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
-    for (int a = 0; a < 2; a++) {
-        double cum = 0;
-        for (int k = 0; k < p->bands; k++) {
+    double band[2][TEXRES__CONTENT_MAX_BANDS][2];
+    for (int a = 0; a < 2; a++)
+        for (int k = 0; k < p->bands && k < TEXRES__CONTENT_MAX_BANDS; k++)
             for (int var = 0; var < 2; var++)
-                cum += (double)bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var] * m->d[a][k][var] *
-                       norm;
-            out->e[a][k + 1] = cum;
-        }
-    }
-    out->valid = true;
+                band[a][k][var] =
+                    (double)bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var] * m->d[a][k][var];
+    texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])band, pixels, out);
 }
 
 texres_result texres__views_finish(texres_estimate *est)
