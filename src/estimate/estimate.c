@@ -174,14 +174,22 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
     return TEXRES_OK;
 }
 
+/* The sample's UV Jacobian through the slot's UV transform (chain rule:
+ * u' = L0 u + L1 v, v' = L2 u + L3 v): out = du'/dx, du'/dy, dv'/dx, dv'/dy. */
+static inline void slot_jacobian(const float jac[4], const float L[4], double out[4])
+{
+    out[0] = (double)L[0] * jac[0] + (double)L[1] * jac[2];
+    out[1] = (double)L[0] * jac[1] + (double)L[1] * jac[3];
+    out[2] = (double)L[2] * jac[0] + (double)L[3] * jac[2];
+    out[3] = (double)L[2] * jac[1] + (double)L[3] * jac[3];
+}
+
 bool texres__sample_density(const float jac[4], const float L[4], texres_filter filter, const double ref[2],
                             double out[2])
 {
-    /* Chain rule through the slot's UV transform: u' = L0 u + L1 v, v' = L2 u + L3 v. */
-    double ux = (double)L[0] * jac[0] + (double)L[1] * jac[2];
-    double uy = (double)L[0] * jac[1] + (double)L[1] * jac[3];
-    double vx = (double)L[2] * jac[0] + (double)L[3] * jac[2];
-    double vy = (double)L[2] * jac[1] + (double)L[3] * jac[3];
+    double J[4];
+    slot_jacobian(jac, L, J);
+    double ux = J[0], uy = J[1], vx = J[2], vy = J[3];
     if (filter == TEXRES_FILTER_ISOTROPIC) {
         /* OpenGL 4.6 §8.14: rho = max(|d(texel)/dx|, |d(texel)/dy|) against
          * the reference size; needed = ref / rho along both axes. */
@@ -207,10 +215,9 @@ bool texres__sample_density(const float jac[4], const float L[4], texres_filter 
 
 bool texres__sample_resolved_density(const float jac[4], const float L[4], double out[2])
 {
-    double a = (double)L[0] * jac[0] + (double)L[1] * jac[2]; /* du/dx */
-    double b = (double)L[0] * jac[1] + (double)L[1] * jac[3]; /* du/dy */
-    double c = (double)L[2] * jac[0] + (double)L[3] * jac[2]; /* dv/dx */
-    double d = (double)L[2] * jac[1] + (double)L[3] * jac[3]; /* dv/dy */
+    double J[4];
+    slot_jacobian(jac, L, J);
+    double a = J[0], b = J[1], c = J[2], d = J[3]; /* du/dx, du/dy, dv/dx, dv/dy */
     /* J = [a b; c d] maps a pixel step to a UV step. Its singular values
      * s1 >= s2 are the footprint's major and minor axes; an anisotropic
      * filter resolves the minor one, up to TEXRES__MAX_ANISO times finer
@@ -492,10 +499,10 @@ static bool group_uv(const texres_scene *scene, const texres__sample *s, const t
  * log2(Pmin) (N = 2 when Pmax is a little above Pmin). In [0, 1). */
 static double aniso_lod_gain(const float jac[4], const float L[4], const int ref[2])
 {
-    double a = ((double)L[0] * jac[0] + (double)L[1] * jac[2]) * ref[0]; /* du/dx */
-    double b = ((double)L[0] * jac[1] + (double)L[1] * jac[3]) * ref[0]; /* du/dy */
-    double c = ((double)L[2] * jac[0] + (double)L[3] * jac[2]) * ref[1]; /* dv/dx */
-    double d = ((double)L[2] * jac[1] + (double)L[3] * jac[3]) * ref[1]; /* dv/dy */
+    double J[4];
+    slot_jacobian(jac, L, J);
+    /* in texels */
+    double a = J[0] * ref[0], b = J[1] * ref[0], c = J[2] * ref[1], d = J[3] * ref[1];
     double lx = sqrt(a * a + c * c), ly = sqrt(b * b + d * d);
     double major = fmax(lx, ly), minor = fmax(fmin(lx, ly), major / TEXRES__MAX_ANISO);
     if (!(minor > 0) || !isfinite(major))
