@@ -706,9 +706,12 @@ static void process(bake *b, item *it, bool serial)
         int q = b->o.webp_quality > 0 ? b->o.webp_quality : DEFAULT_WEBP_QUALITY;
         r = texres__image_encode_webp(&wctx, &dst, lossless, q, label, &it->out, &it->out_size);
     } else if (it->src_format == TEXRES__IMAGE_JPEG) {
+        /* 4:4:4 for every map: a shrunk image has detail at its own size in
+         * chroma too, and 4:2:0 halved it again (DamagedHelmet in Cycles, every
+         * map at 512 square: MSE 0.59 with 4:2:0 colour maps, 0.40 with 4:4:4,
+         * 0.39 written losslessly; the colour files 18% larger) */
         int q = b->o.jpeg_quality > 0 ? b->o.jpeg_quality : DEFAULT_JPEG_QUALITY;
-        r = texres__image_encode_jpeg(&wctx, &dst, q, it->kind != TEXRES__RESIZE_COLOR, label, &it->out,
-                                      &it->out_size);
+        r = texres__image_encode_jpeg(&wctx, &dst, q, true, label, &it->out, &it->out_size);
     } else {
         r = texres__image_encode_png(&wctx, &dst, label, &it->out, &it->out_size);
         if (r == TEXRES_OK && it->action == ACT_RESIZE)
