@@ -23,7 +23,8 @@ int main(int argc, char **argv)
     if (code)
         return code;
     texres_estimate *est = NULL;
-    texres_estimate_options eo = {.sensitivity_set = (1u << TEXRES_KIND_COUNT) - 1};
+    texres_estimate_options eo = {.sensitivity_set = (1u << TEXRES_KIND_COUNT) - 1,
+                                  .renderer = TEXRES_RENDERER_MIPMAP}; /* texres render's */
     for (int k = 0; k < TEXRES_KIND_COUNT; k++)
         eo.sensitivity[k] = 1;
     if (texres_estimate_run(q.scene, &q.view, 1, &eo, &est) != TEXRES_OK) {

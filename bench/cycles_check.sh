@@ -1,56 +1,81 @@
 #!/bin/sh
-# Cross-check of the error model in Blender Cycles (bench/README.md): for each scene, the
-# original against texres's bakes (default mipmap profile and --renderer point) and uniform
-# caps, rendered by bench/quality_blender.py at W x H and two sample counts with the same seed;
-# the converged MSE is extrapolated from MSE(N) = A + B/N, and set beside the predicted MSE of
-# the point profile (Cycles point-samples its textures).
-#   bench/cycles_check.sh [BUILD] [SHARED] [WORK] [W] [H] [SPP_LO] [SPP_HI] [SCENE...]
+# Cross-check of the error model in Blender Cycles (bench/README.md): for each view, the
+# original scene against texres's bakes and uniform caps, rendered by bench/quality_blender.py
+# at W x H and two sample counts with the same seed (the full render and its diffuse-colour
+# pass); each converged MSE is extrapolated from MSE(N) = A + B/N and set beside the bake's
+# predicted MSE (report.json's quality.predicted_mse).
+#   bench/cycles_check.sh [BUILD] [SHARED] [WORK] [W] [H] [SPP_LO] [SPP_HI] [VIEW...]
+# VIEW: a scene folder of SHARED/scenes, or SCENE:CAMERA (default: every shared scene, Showroom
+# with both cameras). CONFIGS (environment) lists the bakes, each one of:
+#   default            texres bake with no option
+#   mipmap | point     --renderer mipmap | point
+#   tE                 --target-mse E (default profile)
+#   capN               --mode cap --cap N
+# (default "default mipmap cap512 cap256"). One line per view and bake:
+#   scene camera config saved predicted full_lo full_hi full diffcol_lo diffcol_hi diffcol
 set -e
 BUILD=$(cd "${1:-build}" && pwd); SHARED=$(cd "${2:-../shared}" && pwd); WORK=${3:-/tmp/texres-cycles}
 W=${4:-320}; H=${5:-180}; LO=${6:-128}; HI=${7:-512}
 shift 7 2>/dev/null || shift $#
-SCENES=${*:-"SheenChair DamagedHelmet"}
+VIEWS=${*:-"DamagedHelmet FlightHelmet512 GlassBrokenWindow GlassHurricaneCandleHolder GlassVaseFlowers SheenChair
+            StainedGlassLamp ToyCar Showroom:0 Showroom:1"}
+CONFIGS=${CONFIGS:-"default mipmap cap512 cap256"}
 T=$BUILD/texres
 PY=$(cd "$(dirname "$0")" && pwd)/quality_blender.py
-J=python3; [ -x /usr/bin/python3 ] && J=/usr/bin/python3
+J=python3; [ -x /usr/bin/python3 ] && J=/usr/bin/python3  # Debian's, with numpy for Blender's importer
 mkdir -p "$WORK"
-printf '%-14s %-10s %9s %10s %9s %9s %10s\n' scene config saved predicted "mse_$LO" "mse_$HI" converged
-for s in $SCENES; do
-    orig=$(ls "$SHARED/scenes/$s/glTF/"*.gltf | head -1)
-    for cfg in mipmap point cap512 cap256; do
+
+mse() { # mse A.png B.png
+    "$T" compare "$1" "$2" --json "$WORK/cmp.json" >/dev/null
+    $J -c "import json; print(json.load(open('$WORK/cmp.json'))['mse'])"
+}
+
+printf '%-26s %-6s %-10s %9s %9s %9s %9s %9s %9s %9s %9s\n' scene camera config saved predicted \
+    "full_$LO" "full_$HI" full "diff_$LO" "diff_$HI" diffcol
+for v in $VIEWS; do
+    s=${v%%:*}; cam=; [ "$s" != "$v" ] && cam=${v#*:}
+    orig=$(ls "$SHARED/scenes/$s/"*.gltf "$SHARED/scenes/$s/glTF/"*.gltf 2>/dev/null | head -1)
+    tag=$s${cam:+-cam$cam}
+    camopt=; [ -n "$cam" ] && camopt="--camera $cam"
+    for cfg in $CONFIGS; do
         case $cfg in
-            mipmap) opt="" ;;
-            point) opt="--renderer point" ;;
-            cap*) opt="--mode cap --cap ${cfg#cap} --renderer point" ;;
+            default) opt="" ;;
+            mipmap|point) opt="--renderer $cfg" ;;
+            t*) opt="--target-mse ${cfg#t}" ;;
+            cap*) opt="--mode cap --cap ${cfg#cap}" ;;
+            *) echo "cycles_check: unknown config $cfg" >&2; exit 2 ;;
         esac
-        rm -rf "$WORK/$s-$cfg"
+        rm -rf "$WORK/$tag-$cfg"
         # shellcheck disable=SC2086
-        "$T" bake "$orig" -o "$WORK/$s-$cfg" --width "$W" --height "$H" $opt --quiet
+        "$T" bake "$orig" -o "$WORK/$tag-$cfg" --width "$W" --height "$H" $camopt $opt --quiet >/dev/null
     done
-    # the view the estimate framed, for Blender
+    # the view the estimate used, for Blender
+    first=$(echo $CONFIGS | cut -d' ' -f1)
     set -- $($J -c "
-import json; v = json.load(open('$WORK/$s-mipmap/report.json'))['view']; e = v['eye']; f = v['forward']
+import json; v = json.load(open('$WORK/$tag-$first/report.json'))['view']; e = v['eye']; f = v['forward']
 print(','.join(map(str, e)), ','.join(str(e[i] + f[i]) for i in range(3)), v['yfov_deg'])")
     E=$1; TG=$2; FOV=$3
     for spp in $LO $HI; do
-        for cfg in orig mipmap point cap512 cap256; do
-            if [ $cfg = orig ]; then f=$orig; else f=$(ls "$WORK/$s-$cfg/"*.gltf | head -1); fi
-            [ -f "$WORK/$s-$cfg-$spp.png" ] && [ $cfg = orig ] && continue
-            blender -b -P "$PY" -- "$f" "$WORK/$s-$cfg-$spp.png" "$W" "$H" "$spp" "$E" "$TG" "$FOV" >/dev/null 2>&1
+        for cfg in orig $CONFIGS; do
+            if [ $cfg = orig ]; then f=$orig; else f=$(ls "$WORK/$tag-$cfg/"*.gltf | head -1); fi
+            out=$WORK/$tag-$cfg-$spp.png
+            [ $cfg = orig ] && [ -f "$out" ] && [ -f "$WORK/$tag-$cfg-$spp-diffcol.png" ] && continue
+            blender -b -P "$PY" -- "$f" "$out" "$W" "$H" "$spp" "$E" "$TG" "$FOV" >/dev/null 2>&1
         done
     done
-    for cfg in mipmap point cap512 cap256; do
-        "$T" compare "$WORK/$s-orig-$LO.png" "$WORK/$s-$cfg-$LO.png" --json "$WORK/cmp.json" >/dev/null
-        m1=$($J -c "import json; print(json.load(open('$WORK/cmp.json'))['mse'])")
-        "$T" compare "$WORK/$s-orig-$HI.png" "$WORK/$s-$cfg-$HI.png" --json "$WORK/cmp.json" >/dev/null
-        m2=$($J -c "import json; print(json.load(open('$WORK/cmp.json'))['mse'])")
+    for cfg in $CONFIGS; do
+        f1=$(mse "$WORK/$tag-orig-$LO.png" "$WORK/$tag-$cfg-$LO.png")
+        f2=$(mse "$WORK/$tag-orig-$HI.png" "$WORK/$tag-$cfg-$HI.png")
+        d1=$(mse "$WORK/$tag-orig-$LO-diffcol.png" "$WORK/$tag-$cfg-$LO-diffcol.png")
+        d2=$(mse "$WORK/$tag-orig-$HI-diffcol.png" "$WORK/$tag-$cfg-$HI-diffcol.png")
         $J -c "
 import json
-r = json.load(open('$WORK/$s-$cfg/report.json'))
+r = json.load(open('$WORK/$tag-$cfg/report.json'))
 m = r['memory']; q = r.get('quality', {})
-lo, hi, a, b = $m1, $m2, $LO, $HI
-conv = (b * hi - a * lo) / (b - a)
-print('%-14s %-10s %8.1fx %10.3f %9.3f %9.3f %10.3f' % ('$s', '$cfg', m['original_bytes'] / m['chosen_bytes'],
-      q.get('predicted_mse', float('nan')), lo, hi, conv))"
+a, b = $LO, $HI
+conv = lambda lo, hi: (b * hi - a * lo) / (b - a)
+print('%-26s %-6s %-10s %8.1fx %9.3f %9.3f %9.3f %9.3f %9.3f %9.3f %9.3f' % ('$s', '${cam:--}', '$cfg',
+      m['original_bytes'] / m['chosen_bytes'], q.get('predicted_mse', float('nan')),
+      $f1, $f2, conv($f1, $f2), $d1, $d2, conv($d1, $d2)))"
     done
 done

@@ -5,9 +5,12 @@ blender -b -P bench/quality_blender.py -- SCENE.gltf OUT.png W H SPP EX,EY,EZ TX
 Imports the glTF, places a camera at E looking at T (glTF's Y-up coordinates,
 converted to Blender's Z-up), lights the scene with ENV (or a grey world),
 and renders with Cycles on the CPU, seed 0, no denoising, the 'Standard'
-view transform (plain sRGB), into an 8-bit PNG. Run it on the original and
+view transform (plain sRGB), into an 8-bit PNG; the same render's diffuse-colour
+pass (the base colour the camera paths see, less metal and transmission, as
+Cycles' DiffCol) into OUT-diffcol.png, sRGB-encoded the same way. Run it on the original and
 on the baked scene and compare the two with texres compare.
 """
+import os
 import sys
 
 import numpy
@@ -70,4 +73,22 @@ sc.render.image_settings.file_format = "PNG"
 sc.render.image_settings.color_mode = "RGB"
 sc.render.image_settings.color_depth = "8"
 sc.render.filepath = out_path
+# the diffuse-colour pass beside the full render, through the compositor
+sc.view_layers[0].use_pass_diffuse_color = True
+sc.use_nodes = True
+tree = sc.node_tree
+for n in list(tree.nodes):
+    tree.nodes.remove(n)
+layers = tree.nodes.new("CompositorNodeRLayers")
+tree.links.new(layers.outputs["Image"], tree.nodes.new("CompositorNodeComposite").inputs["Image"])
+diffcol = tree.nodes.new("CompositorNodeOutputFile")
+diffcol.base_path = os.path.dirname(os.path.abspath(out_path))
+diffcol.format.file_format = "PNG"
+diffcol.format.color_mode = "RGB"
+diffcol.format.color_depth = "8"
+stem = os.path.splitext(os.path.basename(out_path))[0] + "-diffcol"
+diffcol.file_slots[0].path = stem + "#"
+tree.links.new(layers.outputs["DiffCol"], diffcol.inputs[0])
 bpy.ops.render.render(write_still=True)
+written = os.path.join(diffcol.base_path, "%s%d.png" % (stem, sc.frame_current))
+os.replace(written, os.path.join(diffcol.base_path, stem + ".png"))

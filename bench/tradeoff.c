@@ -8,6 +8,10 @@
  *
  *   tradeoff_bench SCENE WIDTH HEIGHT SPP_LO SPP_HI [CAMERA]
  *
+ * TRADEOFF_CONFIGS (environment), e.g. "target 0.25,target 1,cap 256",
+ * runs only the configurations named. Every estimate uses the mipmap
+ * profile, the one texres render stands for.
+ *
  * One line per configuration: bytes, memory ratio, predicted MSE, MSE at
  * both sample counts, converged MSE. Uses the public API only. */
 #include "quality.h"
@@ -16,6 +20,16 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* Whether list (labels separated by commas) names label. */
+static int config_named(const char *list, const char *label)
+{
+    size_t n = strlen(label);
+    for (const char *p = list; p; p = strchr(p, ',') ? strchr(p, ',') + 1 : NULL)
+        if (strncmp(p, label, n) == 0 && (p[n] == ',' || p[n] == '\0'))
+            return 1;
+    return 0;
+}
 
 int main(int argc, char **argv)
 {
@@ -38,11 +52,15 @@ int main(int argc, char **argv)
         {"cap 256", {.size_mode = TEXRES_SIZE_CAP, .cap = 256}},
         {"cap 128", {.size_mode = TEXRES_SIZE_CAP, .cap = 128}},
     };
+    const char *only = getenv("TRADEOFF_CONFIGS");
     const char *name = strrchr(argv[1], '/');
     name = name ? name + 1 : argv[1];
     printf("%-26s %-6s %-12s %12s %8s %9s %9s %9s %9s\n", "scene", "camera", "config", "bytes", "ratio", "predicted",
            "mse_lo", "mse_hi", "converged");
     for (size_t c = 0; c < sizeof cfgs / sizeof cfgs[0]; c++) {
+        if (only && !config_named(only, cfgs[c].label))
+            continue;
+        cfgs[c].o.renderer = TEXRES_RENDERER_MIPMAP;
         texres_estimate *est = NULL;
         if (texres_estimate_run(q.scene, &q.view, 1, &cfgs[c].o, &est) != TEXRES_OK) {
             fprintf(stderr, "tradeoff: %s\n", texres_context_error(q.ctx));

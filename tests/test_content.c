@@ -147,10 +147,12 @@ static texres_texture_result estimate_one(texres_scene *s, int size, texres_esti
 /* The emission tests' options: pure emission seen head-on reaches the
  * picture at 0.8 of the map's MSE in texres render (its display
  * transform), not at the emissive default, which is calibrated on whole
- * scenes (docs/estimate.md, "Sensitivities"). */
+ * scenes (docs/estimate.md, "Sensitivities"); and through texres render's
+ * own profile, mipmap. */
 static texres_estimate_options emission_options(double target)
 {
-    texres_estimate_options o = {.target_mse = target, .sensitivity_set = 1u << TEXRES_KIND_EMISSIVE};
+    texres_estimate_options o = {.target_mse = target, .sensitivity_set = 1u << TEXRES_KIND_EMISSIVE,
+                                 .renderer = TEXRES_RENDERER_MIPMAP};
     o.sensitivity[TEXRES_KIND_EMISSIVE] = 0.8f;
     return o;
 }
@@ -180,8 +182,7 @@ static void flat_drops_to_min(void)
  * detail that filters leak across u = 0.5 and, repeating, u = 1) at 512 x
  * 256 texels per UV unit; a small one the detailed half at 128 (u) x 64
  * (v). The geometric size follows the big rectangle; the content-aware one
- * the small rectangle alone (its finer axis: cuts keep the aspect), under
- * any target. */
+ * the small rectangle alone, under any target. */
 static void island_decides(void)
 {
     texres_context *ctx = make_ctx();
@@ -195,8 +196,6 @@ static void island_decides(void)
     add_rect(s, 0.5f, 0.5f, 1, 1, 0, 0.5f, m);     /* 64 x 64 px over u 0..0.5 */
     int ta = add_tex(alone, noise_texture, &half, 1024);
     add_rect(alone, 0.5f, 0.5f, 1, 1, 0, 0.5f, add_mat(alone, ta, TEXRES_KIND_BASE_COLOR));
-    texres_estimate_options o = {.target_mse = 1e-3};
-    texres_texture_result r = estimate_one(s, 256, o, t, NULL);
     texres_estimate_options g = {.size_mode = TEXRES_SIZE_GEOMETRIC};
     texres_texture_result ra = estimate_one(alone, 256, g, ta, NULL);
     texres_texture_result rg = estimate_one(s, 256, g, t, NULL);
@@ -204,9 +203,25 @@ static void island_decides(void)
     CHECK_EQ_INT(rg.chosen[1], 256);
     CHECK_EQ_INT(ra.chosen[0], 128);
     CHECK_EQ_INT(ra.chosen[1], 64);
-    /* content-aware steps keep the aspect: the island's finer axis decides */
-    CHECK_EQ_INT(r.chosen[0], 128);
-    CHECK_EQ_INT(r.chosen[1], 128);
+    /* Under either renderer profile the flat rectangle adds nothing: the
+     * size is the island's alone. The mipmap profile filters away what is
+     * finer than the island's pixels, so its finer axis decides (cuts keep
+     * the aspect); point sampling keeps part of that detail, more at so
+     * low a target. */
+    static const texres_renderer_profile profiles[] = {TEXRES_RENDERER_MIPMAP, TEXRES_RENDERER_POINT};
+    for (int i = 0; i < 2; i++) {
+        texres_estimate_options o = {.target_mse = 1e-3, .renderer = profiles[i]};
+        texres_texture_result r = estimate_one(s, 256, o, t, NULL);
+        texres_texture_result rc = estimate_one(alone, 256, o, ta, NULL);
+        CHECK_EQ_INT(r.chosen[0], rc.chosen[0]);
+        CHECK_EQ_INT(r.chosen[1], rc.chosen[1]);
+        if (profiles[i] == TEXRES_RENDERER_MIPMAP) {
+            CHECK_EQ_INT(r.chosen[0], 128);
+            CHECK_EQ_INT(r.chosen[1], 128);
+        } else {
+            CHECK(r.chosen[0] >= 128 && r.chosen[1] >= 128);
+        }
+    }
     texres_scene_release(s);
     texres_scene_release(alone);
     texres_context_release(ctx);

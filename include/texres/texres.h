@@ -446,7 +446,7 @@ TEXRES_API const char *texres_size_mode_name(texres_size_mode mode);
 /* How the renderer that will use the textures reconstructs them: it
  * decides how much detail finer than a pixel still shows. */
 typedef enum texres_renderer_profile {
-    TEXRES_RENDERER_DEFAULT = 0,  /* mipmap */
+    TEXRES_RENDERER_DEFAULT = 0,  /* point: the safe side for both kinds */
     /* Filtered lookups at the pixel's footprint (texres render, GPU
      * trilinear/anisotropic, OIIO/Arnold/RenderMan texture systems). */
     TEXRES_RENDERER_MIPMAP,

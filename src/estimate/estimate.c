@@ -133,7 +133,7 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
     if (o->size_mode == TEXRES_SIZE_BUDGET && o->budget_bytes == 0)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: a budget of 0 bytes");
     if (o->renderer == TEXRES_RENDERER_DEFAULT)
-        o->renderer = TEXRES_RENDERER_MIPMAP;
+        o->renderer = TEXRES_RENDERER_POINT;
     if (o->renderer != TEXRES_RENDERER_MIPMAP && o->renderer != TEXRES_RENDERER_POINT)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown renderer profile %d",
                              (int)o->renderer);

@@ -63,9 +63,10 @@ const char cli_views_help[] =
     "  --target-mse E           predicted MSE of the final picture, 8-bit scale (default 0.25)\n" \
     "  --budget BYTES           texture memory, K/M/G suffixes (implies --mode budget)\n" \
     "  --cap N                  texels per side for --mode cap (default 1024)\n" \
-    "  --renderer mipmap|point  how the final renderer reads textures: filtered mip maps\n" \
-    "                           (GPU, texres render; default), or point-sampled under a pixel\n" \
-    "                           filter (Blender Cycles)\n" \
+    "  --renderer point|mipmap  how the final renderer reads textures: point-sampled under a\n" \
+    "                           pixel filter (Blender Cycles, most path tracers; default, the\n" \
+    "                           safe side for both), or filtered mip maps (GPU rasterizers,\n" \
+    "                           texture caches, texres render)\n" \
     "  --sensitivity KIND=S     pixel MSE per unit map MSE for a kind (default: measured table)\n" \
     "  --cache DIR              content-analysis cache (default $XDG_CACHE_HOME/texres or\n" \
     "                           ~/.cache/texres)\n" \
@@ -324,11 +325,11 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         e->budget_bytes = (uint64_t)(b * mul);
         e->size_mode = TEXRES_SIZE_BUDGET;
     } else if (!strcmp(opt, "--renderer")) {
-        static const char *const names[] = {"mipmap", "point"};
+        static const char *const names[] = {"point", "mipmap"};
         int k = choice_of(opt, val, names, 2);
         if (k < 0)
             return -1;
-        e->renderer = k ? TEXRES_RENDERER_POINT : TEXRES_RENDERER_MIPMAP;
+        e->renderer = k ? TEXRES_RENDERER_MIPMAP : TEXRES_RENDERER_POINT;
     } else if (!strcmp(opt, "--cache")) {
         e->cache_dir = val;
     } else if (!strcmp(opt, "--specular-depth")) {
