@@ -42,6 +42,14 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
 };
 /* A base colour's alpha where the material masks or blends: coverage. */
 #define ALPHA_SENSITIVITY 0.3f
+/* Metallic on a transmissive material, per unit of its channel's MSE: it
+ * switches the surface between clear glass and an opaque mirror, a far
+ * larger step than between a dielectric and a metal of the same colour
+ * (KIND_MODEL's 0.015 for both channels, 0.0075 each). Measured in Cycles
+ * on GlassBrokenWindow, whose glass marks its crack edges metallic: its
+ * metallic-roughness map cut to 256 squared costs 1.1 where 0.043 was
+ * predicted (bench/calibrate_cycles.sh; texres render shows none of it). */
+#define TRANSMISSIVE_METALLIC_SENSITIVITY 0.2f
 
 float texres_estimate_default_sensitivity(texres_kind kind)
 {
@@ -101,6 +109,9 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
                     w[k][c] = fmaxf(w[k][c], sens / (float)n * f[c]);
             if (k == TEXRES_KIND_BASE_COLOR && d->alpha_mode != TEXRES_ALPHA_OPAQUE)
                 w[k][3] = fmaxf(w[k][3], ALPHA_SENSITIVITY * f[3]);
+            if (k == TEXRES_KIND_METALLIC_ROUGHNESS && d->transmission > 0) /* scaled as the kind's own */
+                w[k][2] = fmaxf(w[k][2], TRANSMISSIVE_METALLIC_SENSITIVITY * sens / KIND_MODEL[k].sensitivity *
+                                             d->transmission * d->transmission * f[2]);
         }
     }
     for (int k = 0; k < TEXRES_KIND_COUNT; k++)
