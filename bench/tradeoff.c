@@ -9,8 +9,9 @@
  *   tradeoff_bench SCENE WIDTH HEIGHT SPP_LO SPP_HI [CAMERA]
  *
  * TRADEOFF_CONFIGS (environment), e.g. "target 0.25,target 1,cap 256",
- * runs only the configurations named. Every estimate uses the mipmap
- * profile, the one texres render stands for.
+ * runs only the configurations named. Every estimate uses texres
+ * render's model: the mipmap profile, and sensitivity 0 for the kinds
+ * texres render does not read (thickness, clearcoat, sheen, ...).
  *
  * One line per configuration: bytes, memory ratio, predicted MSE, MSE at
  * both sample counts, converged MSE. Uses the public API only. */
@@ -20,6 +21,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* The kinds texres render reads (src/render/texcache.c). */
+static int rendered_kind(texres_kind k)
+{
+    return k == TEXRES_KIND_BASE_COLOR || k == TEXRES_KIND_METALLIC_ROUGHNESS || k == TEXRES_KIND_NORMAL ||
+           k == TEXRES_KIND_EMISSIVE || k == TEXRES_KIND_TRANSMISSION;
+}
 
 /* Whether list (labels separated by commas) names label. */
 static int config_named(const char *list, const char *label)
@@ -60,7 +68,14 @@ int main(int argc, char **argv)
     for (size_t c = 0; c < sizeof cfgs / sizeof cfgs[0]; c++) {
         if (only && !config_named(only, cfgs[c].label))
             continue;
+        /* texres render's own model: its profile, and nothing for the kinds it
+         * does not render (their textures' cuts cannot show in it; they are
+         * checked in Cycles, bench/cycles_check.sh) */
         cfgs[c].o.renderer = TEXRES_RENDERER_MIPMAP;
+        for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
+            cfgs[c].o.sensitivity[k] = rendered_kind((texres_kind)k) ? texres_estimate_default_sensitivity((texres_kind)k) : 0;
+            cfgs[c].o.sensitivity_set |= 1u << k;
+        }
         texres_estimate *est = NULL;
         if (texres_estimate_run(q.scene, &q.view, 1, &cfgs[c].o, &est) != TEXRES_OK) {
             fprintf(stderr, "tradeoff: %s\n", texres_context_error(q.ctx));
