@@ -675,7 +675,7 @@ TEXRES_API void texres_estimate_get_stats(const texres_estimate *est, texres_est
 TEXRES_API texres_result texres_estimate_predict(const texres_estimate *est, int id, int width, int height, double *out_mse);
 TEXRES_API texres_result texres_estimate_get_levels(const texres_estimate *est, float *out_levels, size_t count);
 
-/* Writes the JSON report of DESIGN §4 to path (through a temporary file that
+/* Writes the JSON report (docs/report.md) to path (through a temporary file that
  * is renamed, so a failure leaves nothing). timing: load/total times the
  * library does not see, in ms, or NULL. */
 typedef struct texres_report_timing {
@@ -766,6 +766,35 @@ TEXRES_API texres_result texres_generator_get(int index, texres_generator_info *
  * context's limits, IO/INVALID_DATA for an exemplar that cannot be read. */
 TEXRES_API texres_result texres_synth_run(texres_context *ctx, const char *name, const texres_param *params, int param_count,
                                int width, int height, int channels, float *out_pixels);
+
+/* ------------------------------------------------------------------ defaults */
+
+/* What a zeroed field of an options struct resolves to, as the library
+ * resolves it (the generators' parameters carry theirs in
+ * texres_generator_param_info, the same way): the one source the CLI's
+ * --help and the docs take defaults from; a run's resolved values are in
+ * its report (texres_estimate_stats.options). */
+typedef struct texres_option_info {
+    /* "<struct>.<field>": "context" texres_context_options, "limits",
+     * "view" texres_view, "camera" texres_camera_desc, "frames", "orbit",
+     * "estimate" texres_estimate_options, "geometric" the estimate's
+     * fields that resolve otherwise with size_mode TEXRES_SIZE_GEOMETRIC,
+     * "render", "bake", "compare" (texres_image_compare's diff_scale);
+     * per-kind fields add the kind: "estimate.sensitivity.normal". */
+    const char *name;
+    const char *help;             /* one line: unit or meaning */
+    /* Numbers as "%g" prints them ("0.25", "1920"), enum values by their
+     * CLI names ("raytrace", "target"), lists as "0,1,0". */
+    char default_value[64];
+} texres_option_info;
+
+/* Number of entries; texres_option_get(0..count-1) lists them. No context
+ * needed; thread-safe. */
+TEXRES_API int texres_option_count(void);
+/* TEXRES_ERROR_INVALID_ARGUMENT when index is out of range. */
+TEXRES_API texres_result texres_option_get(int index, texres_option_info *out_info);
+/* The entry called name; TEXRES_ERROR_INVALID_ARGUMENT when there is none. */
+TEXRES_API texres_result texres_option_find(const char *name, texres_option_info *out_info);
 
 /* ------------------------------------------------------------------ images */
 

@@ -30,8 +30,6 @@
 #include <unistd.h>
 
 #define NAME_MAX_BASE 96
-#define DEFAULT_JPEG_QUALITY 95
-#define DEFAULT_WEBP_QUALITY 90
 
 /* Where an image's bytes go: beside the scene as a file, back into the
  * buffer view it came from, or into a data URI again. */
@@ -703,10 +701,10 @@ static void process(bake *b, item *it, bool serial)
     } else if (it->src_format == TEXRES__IMAGE_WEBP) {
         /* lossless stays lossless, lossy stays lossy (at webp_quality) */
         bool lossless = texres__webp_is_lossless(file ? file : it->src, file ? size_in : it->src_size);
-        int q = b->o.webp_quality > 0 ? b->o.webp_quality : DEFAULT_WEBP_QUALITY;
+        int q = b->o.webp_quality > 0 ? b->o.webp_quality : TEXRES__DEFAULT_WEBP_QUALITY;
         r = texres__image_encode_webp(&wctx, &dst, lossless, q, label, &it->out, &it->out_size);
     } else if (it->src_format == TEXRES__IMAGE_JPEG) {
-        int q = b->o.jpeg_quality > 0 ? b->o.jpeg_quality : DEFAULT_JPEG_QUALITY;
+        int q = b->o.jpeg_quality > 0 ? b->o.jpeg_quality : TEXRES__DEFAULT_JPEG_QUALITY;
         r = texres__image_encode_jpeg(&wctx, &dst, q, it->kind != TEXRES__RESIZE_COLOR, label, &it->out,
                                       &it->out_size);
     } else {

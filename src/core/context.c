@@ -90,18 +90,23 @@ texres_result texres_context_create(const texres_context_options *opts, texres_c
     if (ctx->threads > 256)
         ctx->threads = 256;
     ctx->limits = o.limits;
-    if (!ctx->limits.max_file_bytes)
-        ctx->limits.max_file_bytes = (uint64_t)4 << 30;
-    if (!ctx->limits.max_image_side)
-        ctx->limits.max_image_side = 65536;
-    if (!ctx->limits.max_image_texels)
-        ctx->limits.max_image_texels = (uint64_t)1 << 30;
-    if (!ctx->limits.max_triangles)
-        ctx->limits.max_triangles = (uint64_t)1 << 28;
-    if (!ctx->limits.max_node_depth)
-        ctx->limits.max_node_depth = 1024;
+    texres__limits_resolve(&ctx->limits);
     *out_ctx = ctx;
     return TEXRES_OK;
+}
+
+void texres__limits_resolve(texres_limits *l)
+{
+    if (!l->max_file_bytes)
+        l->max_file_bytes = (uint64_t)4 << 30;
+    if (!l->max_image_side)
+        l->max_image_side = 65536;
+    if (!l->max_image_texels)
+        l->max_image_texels = (uint64_t)1 << 30;
+    if (!l->max_triangles)
+        l->max_triangles = (uint64_t)1 << 28;
+    if (!l->max_node_depth)
+        l->max_node_depth = 1024;
 }
 
 void texres_context_release(texres_context *ctx)

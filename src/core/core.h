@@ -13,6 +13,18 @@
 
 #define TEXRES__ERROR_MAX 1024
 
+/* Defaults that more than one file resolves a zero to. Every default a
+ * zeroed option field resolves to is reported by texres_option_get
+ * (src/core/defaults.c), which the CLI's --help and the docs read. */
+#define TEXRES__DEFAULT_WIDTH 1920
+#define TEXRES__DEFAULT_HEIGHT 1080
+#define TEXRES__DEFAULT_YFOV 0.6911f /* 39.6 degrees, glTF exporters' default */
+#define TEXRES__DEFAULT_ORBIT_COUNT 8
+#define TEXRES__DEFAULT_FPS 24
+#define TEXRES__DEFAULT_JPEG_QUALITY 95
+#define TEXRES__DEFAULT_WEBP_QUALITY 90
+#define TEXRES__DEFAULT_DIFF_SCALE 8
+
 struct texres_context {
     texres_allocator allocator;
     texres_log_fn log;
@@ -46,6 +58,9 @@ texres_result texres__error(texres_context *ctx, texres_result code, const char 
 void texres__log(texres_context *ctx, texres_log_level level, const char *fmt, ...) TEXRES__PRINTF(3, 4);
 /* Non-zero when the user asked to cancel. Call from the calling thread only. */
 int texres__progress(texres_context *ctx, const char *stage, uint64_t done, uint64_t total);
+
+/* Zero fields of limits to their defaults (texres_context_create). */
+void texres__limits_resolve(texres_limits *limits);
 
 /* Allocation through the context. NULL on failure (the caller reports it). */
 void *texres__alloc(texres_context *ctx, size_t size);

@@ -132,7 +132,7 @@ texres_result texres_image_compare(texres_context *ctx, const texres_image *a, c
         texres__free(ctx, planes);
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "compare: out of memory");
     }
-    float scale = diff_scale > 0 ? diff_scale : 8;
+    float scale = diff_scale > 0 ? diff_scale : TEXRES__DEFAULT_DIFF_SCALE;
     texres_compare_result r = {.width = w, .height = h};
     size_t differing = 0;
     for (size_t i = 0; i < n; i++) {

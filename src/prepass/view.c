@@ -5,8 +5,6 @@
 
 #include <math.h>
 
-#define DEFAULT_YFOV 0.6911f
-
 static texres_result setup_camera(const texres_scene *scene, const texres_camera_desc *cam, int w, int h,
                                   float prepass_scale, texres__view_setup *out)
 {
@@ -16,7 +14,7 @@ static texres_result setup_camera(const texres_scene *scene, const texres_camera
     texres__v3 up = texres__v3_make(cam->up[0], cam->up[1], cam->up[2]);
     if (up.x == 0 && up.y == 0 && up.z == 0)
         up = texres__v3_make(0, 1, 0);
-    float yfov = cam->yfov > 0 ? cam->yfov : DEFAULT_YFOV;
+    float yfov = cam->yfov > 0 ? cam->yfov : TEXRES__DEFAULT_YFOV;
     if (!(yfov > 1e-4f && yfov < 3.1f))
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "view: field of view %g rad is out of range",
                              (double)yfov);
@@ -83,7 +81,7 @@ static texres_result frame_bounds(const texres_scene *scene, float yfov, int w, 
         return texres__error(scene->ctx, TEXRES_ERROR_INVALID_DATA, "%s: scene is empty, nothing to frame",
                              scene->path ? scene->path : "scene");
     if (!(yfov > 0))
-        yfov = DEFAULT_YFOV;
+        yfov = TEXRES__DEFAULT_YFOV;
     texres__v3 c = texres__v3_make((lo[0] + hi[0]) * 0.5f, (lo[1] + hi[1]) * 0.5f, (lo[2] + hi[2]) * 0.5f);
     texres__v3 back = texres__v3_normalize(texres__v3_make(0, 0.3f, 1)); /* from the target to the eye */
     texres__v3 right = texres__v3_normalize(texres__v3_cross(texres__v3_make(0, 1, 0), back));
@@ -116,7 +114,7 @@ texres_result texres__view_resolve(const texres_scene *scene, const texres_view 
                                    texres__view_setup *out)
 {
     texres_context *ctx = scene->ctx;
-    int w = view->width ? view->width : 1920, h = view->height ? view->height : 1080;
+    int w = view->width ? view->width : TEXRES__DEFAULT_WIDTH, h = view->height ? view->height : TEXRES__DEFAULT_HEIGHT;
     if (w < 1 || h < 1 || w > 65536 || h > 65536)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "view: render size %dx%d is out of range", w, h);
     texres_camera_desc cam = {0};

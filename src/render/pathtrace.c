@@ -706,6 +706,19 @@ static uint8_t encode_srgb8(float v)
     return (uint8_t)lrintf(s * 255.0f);
 }
 
+void texres__render_options_resolve(texres_render_options *o)
+{
+    o->spp = o->spp ? o->spp : 16;
+    o->max_depth = o->max_depth ? o->max_depth : 6;
+    o->env_intensity = o->env_intensity > 0 ? o->env_intensity : 1;
+    o->exposure = o->exposure > 0 ? o->exposure : 1;
+    o->clamp_indirect = o->clamp_indirect == 0 ? 10 : o->clamp_indirect;
+    o->footprint = o->footprint > 0 ? o->footprint : 1;
+    o->tile_size = o->tile_size ? (o->tile_size < 4 ? 4 : o->tile_size) : 16;
+    if (o->filter == TEXRES_RENDER_FILTER_DEFAULT)
+        o->filter = TEXRES_RENDER_FILTER_ANISOTROPIC;
+}
+
 texres_result texres_render_run(texres_scene *scene, const texres_view *view, const texres_render_options *opts,
                                 texres_image *out_image, texres_render_stats *out_stats)
 {
@@ -722,15 +735,7 @@ texres_result texres_render_run(texres_scene *scene, const texres_view *view, co
         (unsigned)o.filter > TEXRES_RENDER_FILTER_NEAREST || o.texture_size_count < 0 ||
         (o.texture_size_count > 0 && !o.texture_sizes))
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "render: options out of range");
-    o.spp = o.spp ? o.spp : 16;
-    o.max_depth = o.max_depth ? o.max_depth : 6;
-    o.env_intensity = o.env_intensity > 0 ? o.env_intensity : 1;
-    o.exposure = o.exposure > 0 ? o.exposure : 1;
-    o.clamp_indirect = o.clamp_indirect == 0 ? 10 : o.clamp_indirect;
-    o.footprint = o.footprint > 0 ? o.footprint : 1;
-    o.tile_size = o.tile_size ? (o.tile_size < 4 ? 4 : o.tile_size) : 16;
-    if (o.filter == TEXRES_RENDER_FILTER_DEFAULT)
-        o.filter = TEXRES_RENDER_FILTER_ANISOTROPIC;
+    texres__render_options_resolve(&o);
     st.opts = o;
     texres_result r = texres__view_resolve(scene, view, 1.0f, &st.view);
     if (r != TEXRES_OK)

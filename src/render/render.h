@@ -37,6 +37,10 @@ typedef struct texres__texcache {
 texres_result texres__texcache_create(texres_scene *scene, const texres_render_options *opts, texres__texcache *out);
 void texres__texcache_release(texres_context *ctx, texres__texcache *c);
 
+/* Zero fields of o to their defaults (texres_render_run, texres_option_get);
+ * o has been checked. */
+void texres__render_options_resolve(texres_render_options *o);
+
 /* Filtered lookup of texture id at (u, v) (repeating) for a footprint of
  * jac = du/dx, du/dy, dv/dx, dv/dy (UV units per footprint step); out gets
  * RGBA, linear for colour textures. */

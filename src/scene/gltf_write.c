@@ -415,7 +415,7 @@ static void write_camera(writer *w, const texres__camera *c, int index, cJSON *n
     } else {
         cJSON_AddStringToObject(cam, "type", "perspective");
         cJSON *per = cJSON_AddObjectToObject(cam, "perspective");
-        cJSON_AddItemToObject(per, "yfov", num(d->yfov > 0 ? d->yfov : 0.6911));
+        cJSON_AddItemToObject(per, "yfov", num(d->yfov > 0 ? d->yfov : TEXRES__DEFAULT_YFOV));
         cJSON_AddItemToObject(per, "znear", num(0.01));
     }
     /* the node looks along its -Z: z = normalize(position - target) */

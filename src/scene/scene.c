@@ -561,7 +561,7 @@ texres_result texres_scene_add_camera(texres_scene *s, const texres_camera_desc 
         return texres__error(s->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "camera: NULL description");
     texres_camera_desc d = *desc;
     if (d.yfov == 0)
-        d.yfov = 0.6911f;
+        d.yfov = TEXRES__DEFAULT_YFOV;
     if (d.up[0] == 0 && d.up[1] == 0 && d.up[2] == 0)
         d.up[1] = 1;
     const char *why = texres__camera_problem(&d);

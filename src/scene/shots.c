@@ -5,8 +5,6 @@
 
 #include <math.h>
 
-#define DEFAULT_YFOV 0.6911f
-
 void texres_scene_get_animation_range(const texres_scene *scene, double *out_start, double *out_end)
 {
     double a = 0, b = 0;
@@ -44,7 +42,7 @@ texres_result texres_scene_frame_times(const texres_scene *scene, const texres_f
     if (o.frames < 0 || !(o.fps >= 0) || !isfinite(o.fps))
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "frames: %d frames at %g fps", o.frames, o.fps);
     if (o.fps == 0)
-        o.fps = 24;
+        o.fps = TEXRES__DEFAULT_FPS;
     double n = o.frames > 0 ? o.frames : floor((o.end - o.start) * o.fps * (1 + 1e-12)) + 1;
     if (!(n <= TEXRES_MAX_VIEWS))
         return texres__error(ctx, TEXRES_ERROR_LIMIT, "frames: %.0f frames, more than %d", n, TEXRES_MAX_VIEWS);
@@ -83,10 +81,10 @@ texres_result texres_view_orbit(const texres_scene *scene, const texres_orbit_op
     texres_context *ctx = scene->ctx;
     texres_orbit_options o = opts ? *opts : (texres_orbit_options){0};
     if (o.count == 0)
-        o.count = 8;
+        o.count = TEXRES__DEFAULT_ORBIT_COUNT;
     if (o.yfov == 0)
-        o.yfov = DEFAULT_YFOV;
-    int w = o.width ? o.width : 1920, h = o.height ? o.height : 1080;
+        o.yfov = TEXRES__DEFAULT_YFOV;
+    int w = o.width ? o.width : TEXRES__DEFAULT_WIDTH, h = o.height ? o.height : TEXRES__DEFAULT_HEIGHT;
     if (o.count < 0 || o.count > TEXRES_MAX_VIEWS || !(o.elevation_min >= -89 && o.elevation_min <= 89) ||
         !(o.elevation_max >= -89 && o.elevation_max <= 89) || o.elevation_max < o.elevation_min ||
         !(o.yfov > 1e-4f && o.yfov < 3.1f) || !(o.distance >= 0) || !isfinite(o.distance) || w < 1 || h < 1)

@@ -30,6 +30,13 @@ enum {
 
 /* The running command's name, set by main before it dispatches. */
 extern const char *cli_command;
+/* Prints a --help text: printf's fmt, then every "{name}" replaced by the
+ * library's default of option name (texres_option_find: "{estimate.cap}"),
+ * "{name:deg}" by a radian default in degrees (other braces, JSON's, print
+ * as they are). Defaults are never typed
+ * into help texts (cli::defaults checks). An unknown name prints as
+ * "{?name}". */
+void cli_help(FILE *f, const char *fmt, ...) CLI_PRINTF(2, 3);
 /* "exit status:" and the table of exit codes, for --help. */
 extern const char cli_exit_help[];
 /* A usage error: one line "texres: CMD: <message> (try 'texres CMD --help')"

@@ -30,6 +30,42 @@ const char cli_exit_help[] =
     "  2  bad usage: an unknown option, a bad or missing value (\"texres: <command>: <what>\n"
     "     (try 'texres <command> --help')\")\n";
 
+void cli_help(FILE *f, const char *fmt, ...)
+{
+    static char text[65536]; /* the CLI is one thread; the longest help is under 8 KiB */
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    for (const char *p = text; *p;) {
+        const char *open = strchr(p, '{'), *close = open ? strchr(open, '}') : NULL;
+        if (!close) {
+            fputs(p, f);
+            break;
+        }
+        size_t k = (size_t)(close - open - 1);
+        if (k == 0 || k >= 96 || strspn(open + 1, "abcdefghijklmnopqrstuvwxyz0123456789_.:") != k) {
+            fwrite(p, 1, (size_t)(open - p) + 1, f); /* a brace of the text itself (JSON) */
+            p = open + 1;
+            continue;
+        }
+        fwrite(p, 1, (size_t)(open - p), f);
+        char name[96];
+        snprintf(name, sizeof name, "%.*s", (int)k, open + 1);
+        char *suffix = strchr(name, ':');
+        if (suffix)
+            *suffix++ = 0;
+        texres_option_info o;
+        if (texres_option_find(name, &o) != TEXRES_OK)
+            fprintf(f, "{?%s}", name);
+        else if (suffix && !strcmp(suffix, "deg"))
+            fprintf(f, "%.1f", strtod(o.default_value, NULL) * 180.0 / 3.14159265358979323846);
+        else
+            fputs(o.default_value, f);
+        p = close + 1;
+    }
+}
+
 int cli_usage(const char *fmt, ...)
 {
     va_list ap;

@@ -10,72 +10,75 @@
 
 const char cli_view_help[] =
     "view:\n"
-    "  --width W                final render width (default 1920)\n"
-    "  --height H               final render height (default 1080)\n"
+    "  --width W                final render width (default {view.width})\n"
+    "  --height H               final render height (default {view.height})\n"
     "  --camera N|N,M,..|all    the scene's camera N (from 0), a list, or every camera (default:\n"
     "                           camera 0, or frame the scene's bounds when it has none)\n"
     "  --lookat EX,EY,EZ,TX,TY,TZ  a camera at E looking at T; repeat for more views\n"
-    "  --up X,Y,Z               up vector for --lookat (default 0,1,0)\n"
-    "  --yfov DEG               vertical field of view for --lookat, --orbit or framing (default 39.6)\n";
+    "  --up X,Y,Z               up vector for --lookat (default {camera.up})\n"
+    "  --yfov DEG               vertical field of view for --lookat, --orbit or framing (default {camera.yfov:deg})\n";
 
 const char cli_views_help[] =
     "many views (one texture set for all of them):\n"
     "  --frames N               animated cameras (glTF animations on the camera's node or its\n"
     "                           parents): N frames over the clip (or --time), ends included\n"
-    "  --fps F                  ... or one frame every 1/F s (default 24 when --time alone)\n"
+    "  --fps F                  ... or one frame every 1/F s (default {frames.fps} when --time alone)\n"
     "  --time T0:T1             the animation's time range in seconds (default: the whole clip)\n"
     "  --orbit N                N more views on a sphere around the scene's bounds, looking at\n"
     "                           their centre (a product viewer's orbit)\n"
-    "  --orbit-elevation A:B    degrees above the horizon, climbing from A to B (default 0:0, a ring)\n";
+    "  --orbit-elevation A:B    degrees above the horizon, climbing from A to B (default {orbit.elevation_min}:{orbit.elevation_max}, a ring)\n";
 
 /* The estimate's help, with the --method lines for this build (the raster
  * backend may be left out). */
 #define ESTIMATE_HELP(METHOD_LINE) \
     "estimate:\n" \
-    "  --prepass-scale F        pre-pass = final x F, in (0, 1] (default 0.25)\n" \
+    "  --prepass-scale F        pre-pass = final x F, in (0, 1] (default {estimate.prepass_scale})\n" \
     METHOD_LINE \
     "  --filter anisotropic|isotropic\n" \
-    "                           per-axis demand (default), or the paper's OpenGL LOD\n" \
+    "                           per-axis demand (anisotropic), or the paper's OpenGL LOD\n" \
+    "                           (default {estimate.filter})\n" \
     "  --bias KIND=LEVELS       mip levels finer (+) or coarser (-) for a texture kind, e.g.\n" \
-    "                           normal=1 (default 0; with --mode geometric, normal and\n" \
-    "                           clearcoatNormal +1)\n" \
-    "  --texel-scale F          texels per final pixel (default 1)\n" \
-    "  --min-size N             smallest side a texture shrinks to (default 32)\n" \
-    "  --max-size N             largest side of a procedural texture (default 16384)\n" \
+    "                           normal=1 (default {estimate.bias}; with --mode geometric\n" \
+    "                           {geometric.bias})\n" \
+    "  --texel-scale F          texels per final pixel (default {estimate.texel_scale})\n" \
+    "  --min-size N             smallest side a texture shrinks to (default {estimate.min_size})\n" \
+    "  --max-size N             largest side of a procedural texture (default {estimate.max_size})\n" \
     "  --round mip|pow2|mult4|exact\n" \
-    "                           sizes as original/2^k per axis (default), powers of two,\n" \
-    "                           multiples of 4, or exact\n" \
-    "  --percentile P           demand percentile over pixels, (0, 100] (default 100 = max)\n" \
+    "                           sizes as original/2^k per axis (mip), powers of two,\n" \
+    "                           multiples of 4, or exact (default {estimate.round})\n" \
+    "  --percentile P           demand percentile over pixels, (0, 100] (default {estimate.percentile}; 100 = max)\n" \
     "  --unseen keep|min|cap    textures no pixel sees keep their size, shrink to --min-size,\n" \
-    "                           or are cut to --unseen-size (default: cap; keep with --mode geometric)\n" \
-    "  --unseen-size N          the cap for unseen textures (default 128)\n" \
+    "                           or are cut to --unseen-size (default {estimate.unseen}; {geometric.unseen} with --mode geometric)\n" \
+    "  --unseen-size N          the cap for unseen textures (default {estimate.unseen_size})\n" \
     "  --max-layers N           surfaces a ray passes through (BLEND, thin glass, alpha cut-outs)\n" \
-    "                           (default 8)\n" \
-    "  --specular-depth N       mirror reflections and glass refractions followed (default 4;\n" \
-    "                           0: none)\n" \
-    "  --mirror-roughness R     metallic surfaces below are perfect mirrors (default 0.02)\n" \
-    "  --glossy-roughness R     ... and below this near-specular, followed too (default 0.1)\n" \
+    "                           (default {estimate.max_layers})\n" \
+    "  --specular-depth N       mirror reflections and glass refractions followed (default\n" \
+    "                           {estimate.specular_depth}; 0: none)\n" \
+    "  --mirror-roughness R     metallic surfaces below are perfect mirrors (default {estimate.mirror_roughness})\n" \
+    "  --glossy-roughness R     ... and below this near-specular, followed too (default {estimate.glossy_roughness})\n" \
     "sizes (docs/estimate.md):\n" \
     "  --mode target|budget|geometric|cap\n" \
-    "                           least memory under a predicted picture MSE (default), least\n" \
+    "                           least memory under a predicted picture MSE (target), least\n" \
     "                           predicted MSE in a memory budget, the paper's geometric maximum\n" \
     "                           (content-blind), or every texture capped at --cap (the blind baseline)\n" \
-    "  --target-mse E           predicted MSE of the final picture, 8-bit scale (default 0.25)\n" \
+    "                           (default {estimate.size_mode})\n" \
+    "  --target-mse E           predicted MSE of the final picture, 8-bit scale (default {estimate.target_mse})\n" \
     "  --budget BYTES           texture memory, K/M/G suffixes (implies --mode budget)\n" \
-    "  --cap N                  texels per side for --mode cap (default 1024)\n" \
+    "  --cap N                  texels per side for --mode cap (default {estimate.cap})\n" \
     "  --renderer mipmap|point  how the final renderer reads textures: filtered mip maps\n" \
-    "                           (GPU, texres render; default), or point-sampled under a pixel\n" \
-    "                           filter (Blender Cycles)\n" \
+    "                           (GPU, texres render), or point-sampled under a pixel filter\n" \
+    "                           (Blender Cycles) (default {estimate.renderer})\n" \
     "  --sensitivity KIND=S     pixel MSE per unit map MSE for a kind (default: measured table)\n" \
-    "  --cache DIR              content-analysis cache (default $XDG_CACHE_HOME/texres or\n" \
-    "                           ~/.cache/texres)\n" \
+    "  --cache DIR              content-analysis cache (default\n" \
+    "                           {estimate.cache_dir})\n" \
     "  --no-cache               neither read nor write the cache\n"
 
 static const char estimate_help_raster[] = ESTIMATE_HELP(
-    "  --method raytrace|raster pre-pass backend (default raytrace; raster: OpenGL through headless EGL)\n"
+    "  --method raytrace|raster pre-pass backend (default {estimate.method}; raster: OpenGL through headless EGL)\n"
     "  --raster-mirrors footprint|cap|off\n"
     "                           raster: surfaces a visible mirror may show get the mirror's\n"
-    "                           footprint (default), at most the screen's size, or nothing\n");
+    "                           footprint, at most the screen's size, or nothing (default\n"
+    "                           {estimate.raster_mirrors})\n");
 static const char estimate_help_no_raster[] = ESTIMATE_HELP(
     "  --method raytrace        pre-pass backend (raster: not built into this texres, no EGL/libepoxy)\n");
 

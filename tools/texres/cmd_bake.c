@@ -10,7 +10,7 @@
 
 static void help(FILE *f)
 {
-    fprintf(f,
+    cli_help(f,
             "usage: texres bake SCENE -o OUTDIR [view] [options]\n"
             "       texres bake [SCENE] --report REPORT.json -o OUTDIR [bake options]\n"
             "\n"
@@ -28,10 +28,10 @@ static void help(FILE *f)
             "  -o, --output OUTDIR      the folder to create (must not exist, or be empty)\n"
             "  --force                  replace OUTDIR even when it is not empty\n"
             "  --report REPORT.json     sizes from a report (view and estimate options are the report's)\n"
-            "  --jpeg-quality Q         1..100 (default 95)\n"
-            "  --webp-quality Q         1..100 for lossy WebP images (default 90; lossless stay lossless)\n"
+            "  --jpeg-quality Q         1..100 (default {bake.jpeg_quality})\n"
+            "  --webp-quality Q         1..100 for lossy WebP images (default {bake.webp_quality}; lossless stay lossless)\n"
             "  --resize-filter lanczos3|kaiser\n"
-            "                           windowed sinc used to shrink images (default lanczos3)\n"
+            "                           windowed sinc used to shrink images (default {bake.filter})\n"
             "  --reference-sizes        make every texture at its original (procedural: reference) size,\n"
             "                           as without texres: the baseline to compare memory and time with\n"
             "  --fold-normal-variance   widen the roughness of materials whose normal map shrinks by\n"

@@ -9,7 +9,7 @@
 
 static void help(FILE *f)
 {
-    fprintf(f, "usage: texres compare A.png B.png [--json OUT.json] [--diff DIFF.png] [--diff-scale F]\n"
+    cli_help(f, "usage: texres compare A.png B.png [--json OUT.json] [--diff DIFF.png] [--diff-scale F]\n"
                "\n"
                "Prints MSE on the 8-bit scale (mean over pixels and RGB), PSNR in dB and SSIM\n"
                "(Wang et al. 2004: 11x11 Gaussian window, sigma 1.5, per channel, averaged).\n"
@@ -17,7 +17,7 @@ static void help(FILE *f)
                "  --json OUT.json          {\"mse\":..,\"psnr\":..,\"ssim\":..} (docs/report.md; psnr null for\n"
                "                           identical images)\n"
                "  --diff DIFF.png          |A - B| per channel, times --diff-scale\n"
-               "  --diff-scale F           the difference picture's gain (default 8)\n"
+               "  --diff-scale F           the difference picture's gain (default {compare.diff_scale})\n"
                "  --help                   this text\n"
                "\n%s", cli_exit_help);
 }

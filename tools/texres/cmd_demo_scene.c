@@ -22,6 +22,7 @@
 #define DEMO_DEFAULT_SIZE 2048
 #define DEMO_MAX_SIZE 16384
 
+/* printf format: DEMO_DEFAULT_SIZE, DEMO_MAX_SIZE */
 static const char usage[] =
     "usage: texres demo-scene [-o] DIR [--texture-size SIDE] [--procedural] [--force]\n"
     "\n"
@@ -31,7 +32,7 @@ static const char usage[] =
     "unless --force is given.\n"
     "\n"
     "  -o, --output DIR   the folder to write (or DIR alone)\n"
-    "  --texture-size SIDE  side of every texture in pixels (default 2048, 8..16384)\n"
+    "  --texture-size SIDE  side of every texture in pixels (default %d, 8..%d)\n"
     "  --procedural       make every texture but the normal map procedural (glTF image\n"
     "                     extras.texres: a built-in generator, its parameters and N as\n"
     "                     the reference size), with a small preview PNG as its uri\n"
@@ -451,7 +452,7 @@ int texres_cmd_demo_scene(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            fputs(usage, stdout);
+            cli_help(stdout, usage, DEMO_DEFAULT_SIZE, DEMO_MAX_SIZE);
             fprintf(stdout, "\n%s", cli_exit_help);
             return CLI_EXIT_OK;
         } else if (strcmp(a, "--texture-size") == 0) {

@@ -10,7 +10,7 @@
 
 static void help(FILE *f)
 {
-    fprintf(f,
+    cli_help(f,
             "usage: texres estimate SCENE [view] [options] [--json OUT.json] [--heatmap OUT.png]\n"
             "\n"
             "Runs a pre-pass of SCENE (.gltf, .glb, or anything assimp reads) from the view and\n"

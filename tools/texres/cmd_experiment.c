@@ -13,9 +13,12 @@
 #include <string.h>
 #include <sys/stat.h>
 
+/* the factor of the one resolution rendered unless --scales asks for more */
+#define DEFAULT_SCALE 1
+
 static void help(FILE *f)
 {
-    fprintf(f,
+    cli_help(f,
             "usage: texres experiment SCENE [view] -o DIR [options]\n"
             "\n"
             "Renders SCENE with its original textures and with the textures texres bake makes for\n"
@@ -28,13 +31,13 @@ static void help(FILE *f)
             "%s%s%s"
             "experiment:\n"
             "  -o, --output DIR         output folder (created; files in it are replaced)\n"
-            "  --scales LIST            resolution factors, e.g. 1,2 (default 1)\n"
+            "  --scales LIST            resolution factors, e.g. 1,2 (default %d)\n"
             "  --inline                 resize the textures in memory with the bake's resizer instead of\n"
             "                           baking files (automatic for scenes the bake cannot write)\n"
             "  --fold-normal-variance   bake with the Toksvig roughness fold\n"
             "  --help                   this text\n"
             "\n%s",
-            cli_view_help, cli_estimate_help, cli_render_help, cli_exit_help);
+            cli_view_help, cli_estimate_help, cli_render_help, DEFAULT_SCALE, cli_exit_help);
 }
 
 typedef struct run_result {
@@ -295,7 +298,7 @@ int texres_cmd_experiment(int argc, char **argv)
     texres_estimate_options eopts = {0};
     texres_render_options ropts = {0};
     const char *scene_path = NULL, *dir = NULL;
-    int scales[4] = {1}, nscales = 1, fold = 0; /* one resolution unless --scales asks for more */
+    int scales[4] = {DEFAULT_SCALE}, nscales = 1, fold = 0;
     bool want_inline = false;
     for (int i = 1; i < argc;) {
         int got = cli_parse_view_option(argc, argv, &i, &view, &eopts);

@@ -10,7 +10,7 @@
 
 static void help(FILE *f)
 {
-    fprintf(f,
+    cli_help(f,
             "usage: texres merge A.json B.json ... -o OUT.json [--scene SCENE] [options]\n"
             "\n"
             "Adds up the reports of estimates of one scene made separately (texres estimate --json,\n"
@@ -24,7 +24,8 @@ static void help(FILE *f)
             "options:\n"
             "  -o, --output OUT.json    the merged report (written through a temporary name)\n"
             "  --scene SCENE            the scene (default: the path the first report names)\n"
-            "  --cache DIR              content-analysis cache (default $XDG_CACHE_HOME/texres)\n"
+            "  --cache DIR              content-analysis cache (default\n"
+            "                           {estimate.cache_dir})\n"
             "  --no-cache               neither read nor write the cache\n"
             "  --quiet                  no table\n"
             "  --help                   this text\n"

@@ -8,20 +8,20 @@
 
 const char cli_render_help[] =
     "render:\n"
-    "  --spp N                  samples per pixel (default 16)\n"
-    "  --seed S                 random seed (default 0); same inputs and seed: same bytes\n"
-    "  --env MAP.exr|MAP.hdr    lat-long environment map (default: a built-in sky)\n"
-    "  --env-intensity F        environment multiplier (default 1)\n"
-    "  --exposure F             linear multiplier before sRGB encoding (default 1)\n"
-    "  --max-depth N            surface bounces (default 6)\n"
-    "  --clamp F                largest indirect sample value, 0: none (default 10)\n"
+    "  --spp N                  samples per pixel (default {render.spp})\n"
+    "  --seed S                 random seed (default {render.seed}); same inputs and seed: same bytes\n"
+    "  --env MAP.exr|MAP.hdr    lat-long environment map (default: {render.env_map})\n"
+    "  --env-intensity F        environment multiplier (default {render.env_intensity})\n"
+    "  --exposure F             linear multiplier before sRGB encoding (default {render.exposure})\n"
+    "  --max-depth N            surface bounces (default {render.max_depth})\n"
+    "  --clamp F                largest indirect sample value, 0: none (default {render.clamp_indirect})\n"
     "  --texture-filter anisotropic|trilinear|nearest\n"
-    "                           texture lookups (default anisotropic, up to 16 taps)\n"
-    "  --footprint F            texture footprint in pixels (default 1)\n";
+    "                           texture lookups (default {render.filter}; anisotropic: up to 16 taps)\n"
+    "  --footprint F            texture footprint in pixels (default {render.footprint})\n";
 
 static void help(FILE *f)
 {
-    fprintf(f,
+    cli_help(f,
             "usage: texres render SCENE -o OUT.png [view] [options]\n"
             "\n"
             "Path-traces SCENE from the view (glTF metallic-roughness materials, punctual lights,\n"

@@ -11,6 +11,9 @@
 
 #define SYNTH_MAX_PARAMS 64
 
+#define SYNTH_DEFAULT_SIDE 512
+
+/* printf format: SYNTH_DEFAULT_SIDE twice */
 static const char usage[] =
     "usage: texres synth GENERATOR --width W --height H [--param KEY=VALUE]... -o OUT.png\n"
     "       texres synth --list\n"
@@ -21,8 +24,8 @@ static const char usage[] =
     "texels is faded out rather than aliased. Every parameter has a default\n"
     "and every generator takes seed.\n"
     "\n"
-    "  --width W               output width (default 512; 1..65536)\n"
-    "  --height H              output height (default 512; 1..65536)\n"
+    "  --width W               output width (default %d; 1..65536)\n"
+    "  --height H              output height (default %d; 1..65536)\n"
     "  --channels N            1 gray, 2 gray+alpha, 3 RGB (default), 4 RGBA\n"
     "  --param KEY=VALUE       a generator parameter (repeatable)\n"
     "  -o, --output OUT.png    where to write (required)\n"
@@ -64,13 +67,13 @@ static unsigned char to_byte(float v)
 int texres_cmd_synth(int argc, char **argv)
 {
     const char *gen = NULL, *out = NULL;
-    long width = 512, height = 512, channels = 3;
+    long width = SYNTH_DEFAULT_SIDE, height = SYNTH_DEFAULT_SIDE, channels = 3;
     texres_param params[SYNTH_MAX_PARAMS];
     int nparams = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(usage, stdout);
+            cli_help(stdout, usage, SYNTH_DEFAULT_SIDE, SYNTH_DEFAULT_SIDE);
             fprintf(stdout, "\n%s", cli_exit_help);
             return CLI_EXIT_OK;
         } else if (!strcmp(a, "--list")) {
