@@ -1,5 +1,5 @@
 #!/bin/sh
-# Installs the Debian 12 packages texres builds and tests with (DESIGN.md §5).
+# Installs the Debian 12 packages texres builds and tests with (README.md, "Layout").
 # Does nothing when they are all present; otherwise apt-get installs the
 # missing ones (as root, or through sudo). libepoxy-dev, libegl-dev,
 # libegl-mesa0 and libgl1-mesa-dri are the raster pre-pass's (headless EGL,

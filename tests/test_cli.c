@@ -670,6 +670,167 @@ static void outputs_checked(void)
     CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 2);
 }
 
+/* ------------------------------------------------------------------ defaults */
+
+/* Which library option (texres_option_find) a CLI option's default is. */
+static const char *const default_of[][2] = {
+    {"--width", "view.width"}, {"--height", "view.height"}, {"--up", "camera.up"}, {"--yfov", "camera.yfov"},
+    {"--fps", "frames.fps"}, {"--orbit-elevation", "orbit.elevation_min"},
+    {"--prepass-scale", "estimate.prepass_scale"}, {"--method", "estimate.method"},
+    {"--raster-mirrors", "estimate.raster_mirrors"}, {"--filter", "estimate.filter"}, {"--bias", "estimate.bias"},
+    {"--texel-scale", "estimate.texel_scale"}, {"--min-size", "estimate.min_size"},
+    {"--max-size", "estimate.max_size"}, {"--round", "estimate.round"}, {"--percentile", "estimate.percentile"},
+    {"--unseen", "estimate.unseen"}, {"--unseen-size", "estimate.unseen_size"},
+    {"--max-layers", "estimate.max_layers"}, {"--specular-depth", "estimate.specular_depth"},
+    {"--mirror-roughness", "estimate.mirror_roughness"}, {"--glossy-roughness", "estimate.glossy_roughness"},
+    {"--mode", "estimate.size_mode"}, {"--target-mse", "estimate.target_mse"}, {"--cap", "estimate.cap"},
+    {"--renderer", "estimate.renderer"}, {"--cache", "estimate.cache_dir"}, {"--spp", "render.spp"},
+    {"--seed", "render.seed"}, {"--env", "render.env_map"}, {"--env-intensity", "render.env_intensity"},
+    {"--exposure", "render.exposure"}, {"--max-depth", "render.max_depth"}, {"--clamp", "render.clamp_indirect"},
+    {"--texture-filter", "render.filter"}, {"--footprint", "render.footprint"},
+    {"--jpeg-quality", "bake.jpeg_quality"}, {"--webp-quality", "bake.webp_quality"},
+    {"--resize-filter", "bake.filter"}, {"--diff-scale", "compare.diff_scale"},
+};
+/* The CLI's own defaults (no library field behind them), each printed from
+ * the constant its parser uses. */
+static const char *const cli_own[][2] = {
+    {"synth", "--width"}, {"synth", "--height"}, {"demo-scene", "--texture-size"}, {"experiment", "--scales"},
+};
+
+/* Every default a --help shows is the library's: for each option of each
+ * command whose text says "(default X", X is what texres_option_find gives
+ * for the field behind it (view.width for --width, ...); an option with a
+ * number as its default and no field behind it is one of the CLI's own
+ * (cli_own). And no help text in tools/texres types a default in: each is
+ * formatted in ({name} through cli_help, or a constant). */
+static void defaults(void)
+{
+    static char out[65536], err[8192];
+    char args[256];
+    REQUIRE(texres_option_count() > 40);
+    texres_option_info info;
+    for (size_t i = 0; i < sizeof default_of / sizeof default_of[0]; i++) {
+        bool found = texres_option_find(default_of[i][1], &info) == TEXRES_OK;
+        if (!found)
+            fprintf(stderr, "  no library default %s\n", default_of[i][1]);
+        CHECK(found);
+    }
+    CHECK(texres_option_find("no.such", &info) == TEXRES_ERROR_INVALID_ARGUMENT);
+    REQUIRE(run_cli("--help", out, sizeof out, err, sizeof err) == 0);
+    static char names[16][32];
+    int ncmds = 0;
+    const char *c = strstr(out, "commands:\n");
+    REQUIRE(c);
+    for (c += 10; c[0] == ' ' && c[1] == ' ' && c[2] != ' ' && c[2] != '-' && ncmds < 16; ncmds++) {
+        sscanf(c + 2, "%31s", names[ncmds]);
+        if (!(c = strchr(c, '\n')))
+            break;
+        c++;
+    }
+    bool seen[sizeof default_of / sizeof default_of[0]] = {0};
+    int compared = 0;
+    for (int k = 0; k < ncmds; k++) {
+        snprintf(args, sizeof args, "%s --help", names[k]);
+        CHECK_EQ_INT(run_cli(args, out, sizeof out, err, sizeof err), 0);
+        CHECK(strchr(out, '{') == NULL || strstr(out, "{\"")); /* every {name} was replaced */
+        CHECK(strstr(out, "{?") == NULL);
+        for (const char *line = out; *line;) {
+            /* an option line and its continuation lines, joined */
+            const char *end = strchr(line, '\n');
+            if (!end)
+                end = line + strlen(line);
+            char text[1024] = "", opt[48] = "";
+            if (line[0] == ' ' && line[1] == ' ' && line[2] == '-') {
+                const char *p = line + 2;
+                if (p[1] != '-')
+                    p += 4; /* "-o, " */
+                snprintf(opt, sizeof opt, "%.*s", (int)strcspn(p, " \n"), p);
+                snprintf(text, sizeof text, "%.*s", (int)(end - line), line);
+                while (*end && !strncmp(end + 1, "                           ", 27) && end[28] != '-') {
+                    const char *next = end + 1, *e2 = strchr(next, '\n');
+                    if (!e2)
+                        e2 = next + strlen(next);
+                    size_t at = strlen(text);
+                    snprintf(text + at, sizeof text - at, " %.*s", (int)(e2 - next - 27), next + 27);
+                    end = e2;
+                }
+            }
+            line = *end ? end + 1 : end;
+            const char *d = opt[0] ? strstr(text, "(default") : NULL;
+            if (!d)
+                continue;
+            d += 8;
+            if (*d == ':')
+                d++;
+            if (*d == ' ')
+                d++;
+            int m = -1;
+            for (size_t i = 0; i < sizeof default_of / sizeof default_of[0]; i++)
+                if (!strcmp(opt, default_of[i][0]))
+                    m = (int)i;
+            bool own = false;
+            for (size_t i = 0; i < sizeof cli_own / sizeof cli_own[0]; i++)
+                own |= !strcmp(names[k], cli_own[i][0]) && !strcmp(opt, cli_own[i][1]);
+            if (own)
+                continue;
+            if (m < 0) {
+                /* no field behind it: a description ("the whole clip"), never a number */
+                if (*d >= '0' && *d <= '9')
+                    fprintf(stderr, "  %s %s: default '%.20s' is not the library's\n", names[k], opt, d);
+                CHECK(!(*d >= '0' && *d <= '9'));
+                continue;
+            }
+            seen[m] = true;
+            compared++;
+            REQUIRE(texres_option_find(default_of[m][1], &info) == TEXRES_OK);
+            char want[96];
+            if (!strcmp(opt, "--yfov"))
+                snprintf(want, sizeof want, "%.1f", strtod(info.default_value, NULL) * 180 / M_PI);
+            else
+                snprintf(want, sizeof want, "%s", info.default_value);
+            bool ok = !strncmp(d, want, strlen(want)) && strchr(" ;),:", d[strlen(want)]);
+            if (!ok)
+                fprintf(stderr, "  %s %s: --help says default '%.30s', the library %s = '%s'\n", names[k], opt, d,
+                        default_of[m][1], want);
+            CHECK(ok);
+            /* the geometric mode's other defaults are printed beside */
+            const char *geo = !strcmp(opt, "--bias") ? "geometric.bias" : !strcmp(opt, "--unseen") ? "geometric.unseen" : NULL;
+            if (geo) {
+                REQUIRE(texres_option_find(geo, &info) == TEXRES_OK);
+                CHECK(strstr(d, info.default_value) != NULL);
+            }
+        }
+    }
+    CHECK(compared > 40);
+    for (size_t i = 0; i < sizeof default_of / sizeof default_of[0]; i++) {
+        if (!seen[i])
+            fprintf(stderr, "  %s: no --help shows its default\n", default_of[i][0]);
+        CHECK(seen[i]);
+    }
+    /* the sources: "default" followed by a number is a typed-in default */
+    static const char *const files[] = {"cli_args.c", "cli_view.c", "cmd_bake.c", "cmd_compare.c",
+                                        "cmd_demo_scene.c", "cmd_estimate.c", "cmd_experiment.c", "cmd_merge.c",
+                                        "cmd_render.c", "cmd_synth.c", "main.c"};
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
+        char p[512];
+        snprintf(p, sizeof p, "%s/tools/texres/%s", TEXRES_SOURCE_DIR, files[i]);
+        size_t n;
+        char *s = (char *)test_read_file(p, &n);
+        REQUIRE(s);
+        for (const char *q = s; (q = strstr(q, "default")); q += 7) {
+            const char *v = q + 7;
+            while (*v == ' ' || *v == ':')
+                v++;
+            bool typed = *v >= '0' && *v <= '9';
+            if (typed)
+                fprintf(stderr, "  tools/texres/%s: a typed-in default: '%.30s'\n", files[i], q);
+            CHECK(!typed);
+        }
+        free(s);
+    }
+}
+
 TEST_MAIN(TEST_CASE(procedural_demo_bake), TEST_CASE(usage_errors), TEST_CASE(input_errors), TEST_CASE(json_report),
           TEST_CASE(report_not_half_written), TEST_CASE(view_options), TEST_CASE(grammar), TEST_CASE(outputs_checked),
+          TEST_CASE(defaults),
           TEST_CASE(merge_and_bake_report))

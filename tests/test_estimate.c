@@ -4,7 +4,7 @@
  * final render 1920x1080. One final pixel at depth z spans q*z world units,
  * q = 2*tan(20 deg)/1080. A fronto-parallel quad of side P*q*z at depth z
  * covers P x P final pixels, so with UV [0,1]^2 it needs P texels per UV
- * unit on both axes (DESIGN §2).
+ * unit on both axes (docs/estimate.md, "Demand per sample").
  *
  * Tolerances: the differentials are analytic for a one-final-pixel step, so
  * on planes seen head-on the answer is exact up to float rounding: 1% is

@@ -53,7 +53,7 @@ static float *downsample(const float *src, int w, int h, int c, int f)
     return dst;
 }
 
-/* MSE on the 8-bit scale, as DESIGN §4 measures images. */
+/* MSE on the 8-bit scale, as texres_image_compare measures images. */
 static double mse255(const float *a, const float *b, size_t n)
 {
     double s = 0;

@@ -43,7 +43,7 @@ struct texres_context {
 #define TEXRES__PRINTF(a, b)
 #endif
 
-/* In a function with `texres_result r` and a `fail:` label (STYLE §8):
+/* In a function with `texres_result r` and a `fail:` label (one exit):
  * runs x, jumps to fail unless it returned TEXRES_OK. */
 #define TEXRES__TRY(x)                                                                                                 \
     do {                                                                                                               \

@@ -1,4 +1,4 @@
-/* Private content analysis (DESIGN §7): for one texture, the detail each mip
+/* Private content analysis (docs/estimate.md, the error model): for one texture, the detail each mip
  * band adds, per UV tile, per channel and per axis, measured on the 8-bit
  * values a renderer reads; and its cache on disk, keyed by a hash of the
  * source's bytes, so that estimating a scene again decodes nothing.

@@ -1,4 +1,4 @@
-/* Private estimate stage: per-sample texel demand (DESIGN §2), the
+/* Private estimate stage: per-sample texel demand (docs/estimate.md), the
  * per-texture reduction (maximum or weighted percentile), and the choice of
  * a size (bias, texel scale, clamping, rounding). The pure functions here
  * are what the tests check against closed-form answers. */

@@ -1,4 +1,4 @@
-/* The JSON report of an estimate (DESIGN §4), written with cJSON through a
+/* The JSON report of an estimate (docs/report.md), written with cJSON through a
  * temporary file and rename. Field names are the contract with pipelines:
  * add fields, never rename them. */
 #include "estimate.h"
