@@ -9,7 +9,7 @@ JOBS       ?= $(shell nproc)
 MAKEFLAGS  += --no-print-directory
 SHARED     ?= $(abspath ../shared)
 
-.PHONY: all deps build asan test test-normal test-asan fuzz demo bench clean format format-check matrix
+.PHONY: all deps build asan test test-normal test-asan fuzz demo bench clean format format-check matrix docs
 
 all: build
 
@@ -51,6 +51,13 @@ demo: build
 	@echo "== the naive way: every texture at its reference size"
 	@$(BUILD)/texres bake $(BUILD)/demo/scene/demo.gltf -o $(BUILD)/demo/reference --reference-sizes --quiet
 	@echo "report: $(BUILD)/demo/report.json  heatmap: $(BUILD)/demo/heatmap.png  scene: $(BUILD)/demo/baked/demo.gltf"
+
+# The generated parts of the docs: docs/report.md from the JSON schemas, and
+# the blocks of program output in README.md and docs/*.md (the tests
+# report::doc and docs::samples fail when they are stale).
+docs: build
+	@node scripts/report_doc.js
+	@sh scripts/doc_samples.sh $(BUILD)/texres
 
 bench: build
 	@$(BUILD)/bench/prepass_bench $(SHARED) $(BUILD)/texres

@@ -1,5 +1,5 @@
 // docs::defaults: every default README.md and docs/*.md state for an option
-// ("`--name ...` (default 0.25)", "`--name`, default 8") is the one the
+// ("`--name ...` (default 0.25)", "`--name`, default 8", "`--name` (8)") is the one the
 // command's --help prints, which is the library's (cli::defaults checks
 // that). Only numbers are compared; words ("the whole clip") are not.
 // Usage: node tests/docs_defaults.js TEXRES_BINARY SOURCE_DIR
@@ -40,6 +40,20 @@ const docs = ['README.md', ...fs.readdirSync(path.join(src, 'docs')).filter((f) 
 let checked = 0, failed = 0;
 for (const doc of docs) {
     const text = fs.readFileSync(path.join(src, doc), 'utf8');
+    const compare = (opt, value, at) => {
+        const want = defaults.get(opt);
+        if (!want)
+            return;
+        checked++;
+        if (!want.has(value.replace(/[.:,]$/, ''))) {
+            const line = text.slice(0, at).split('\n').length;
+            console.error(`${doc}:${line}: ${opt} default ${value}, but --help says ${[...want].join(' / ')}`);
+            failed++;
+        }
+    };
+    // "`--name ...` (N)": the value alone in parentheses after the option
+    for (const p of text.matchAll(/`(--[a-z0-9-]+)[^`]*`\s+\((\d[\d.,:]*)\)/g))
+        compare(p[1], p[2], p.index);
     const re = /default:?\s+/g;
     let m;
     while ((m = re.exec(text))) {
@@ -48,15 +62,7 @@ for (const doc of docs) {
         const v = number.exec(text.slice(m.index + m[0].length));
         if (!opts.length || !v)
             continue;
-        const opt = opts[opts.length - 1][1], want = defaults.get(opt);
-        if (!want)
-            continue;
-        checked++;
-        if (!want.has(v[0].replace(/[.:,]$/, ''))) {
-            const line = text.slice(0, m.index).split('\n').length;
-            console.error(`${doc}:${line}: ${opt} default ${v[0]}, but --help says ${[...want].join(' / ')}`);
-            failed++;
-        }
+        compare(opts[opts.length - 1][1], v[0], m.index);
     }
 }
 if (checked < 5) {
