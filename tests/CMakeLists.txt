@@ -2,8 +2,10 @@
 function(texres_test module)
   add_executable(test_${module} test_${module}.c ${TEXRES_TEST_EXTRA_${module}})
   target_compile_options(test_${module} PRIVATE ${TEXRES_WARNINGS})
+  # TEXRES_TEST_WITH_<NAME> 0/1: what the build has, for the cases that need it
   target_compile_definitions(test_${module} PRIVATE TEXRES_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    TEXRES_CLI="$<TARGET_FILE:texres_cli>")
+    TEXRES_CLI="$<TARGET_FILE:texres_cli>" TEXRES_TEST_WITH_WEBP=$<BOOL:${TEXRES_WITH_WEBP}>
+    TEXRES_TEST_WITH_OPENEXR=$<BOOL:${TEXRES_WITH_OPENEXR}> TEXRES_TEST_WITH_ASSIMP=$<BOOL:${TEXRES_WITH_ASSIMP}>)
   target_include_directories(test_${module} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(test_${module} PRIVATE texres)
   foreach(c ${ARGN})

@@ -12,7 +12,9 @@
 #include "texres/texres.h"
 
 #include <cjson/cJSON.h>
+#if TEXRES_TEST_WITH_WEBP
 #include <webp/encode.h>
+#endif
 #include <dirent.h>
 #include <math.h>
 #include <stdbool.h>
@@ -874,6 +876,7 @@ static void undecodable_kept(void)
     free(d);
 }
 
+#if TEXRES_TEST_WITH_WEBP
 /* A 256x256 picture as WebP, made with libwebp's simple encoder: kind 0
  * a colour gradient with an alpha ramp (lossless), kind 1 the bumpy normal
  * map of make_png (lossy, quality 90). */
@@ -988,6 +991,7 @@ static void webp_resized(void)
     snprintf(p, sizeof p, "%s/w.gltf", out);
     CHECK(validate(p) == 0);
 }
+#endif
 
 /* texres_scene_save on a scene built through the API: .gltf (with .bin)
  * and .glb both validate, and read back with the same meshes, triangles,
@@ -1074,7 +1078,13 @@ static void scene_save_validates(void)
     texres_context_release(ctx);
 }
 
-TEST_MAIN(TEST_CASE(webp_resized), TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST_CASE(glb_in_glb_out),
+#if TEXRES_TEST_WITH_WEBP
+#define WEBP_CASES TEST_CASE(webp_resized),
+#else
+#define WEBP_CASES
+#endif
+
+TEST_MAIN(WEBP_CASES TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST_CASE(glb_in_glb_out),
           TEST_CASE(uris_stay_inside), TEST_CASE(failures_leave_nothing), TEST_CASE(out_dir_rules),
           TEST_CASE(shared_image_written_once), TEST_CASE(fold_normal_variance),
           TEST_CASE(procedural_synthesized), TEST_CASE(conformance), TEST_CASE(obj_bakes_to_gltf),

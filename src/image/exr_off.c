@@ -8,7 +8,7 @@ texres_result texres__exr_decode(texres_context *ctx, const uint8_t *data, size_
 {
     (void)data, (void)size, (void)out;
     return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED,
-                         "%s: OpenEXR is not built in (TEXRES_WITH_OPENEXR=OFF)", name);
+                         "%s: built without OpenEXR (TEXRES_WITH_OPENEXR=OFF)", name);
 }
 
 texres_result texres__image_encode_exr(texres_context *ctx, const texres__pixels *px, const char *name,
@@ -16,5 +16,5 @@ texres_result texres__image_encode_exr(texres_context *ctx, const texres__pixels
 {
     (void)px, (void)out_data, (void)out_size;
     return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED,
-                         "%s: OpenEXR is not built in (TEXRES_WITH_OPENEXR=OFF)", name);
+                         "%s: built without OpenEXR (TEXRES_WITH_OPENEXR=OFF)", name);
 }

@@ -7,5 +7,5 @@ texres_result texres__assimp_load(texres_scene *scene, const char *path, const t
 {
     (void)opts;
     return texres__error(scene->ctx, TEXRES_ERROR_UNSUPPORTED,
-                         "%s: only glTF is read (texres was built without assimp, TEXRES_WITH_ASSIMP=OFF)", path);
+                         "%s: built without assimp, only glTF is read (TEXRES_WITH_ASSIMP=OFF)", path);
 }
