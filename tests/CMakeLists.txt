@@ -11,7 +11,8 @@ function(texres_test module)
   foreach(c ${ARGN})
     add_test(NAME ${module}::${c} COMMAND test_${module} ${c})
     # the content-analysis cache of the runs stays in the build folder, not the user's
-    set_tests_properties(${module}::${c} PROPERTIES TIMEOUT 600
+    # exit 77: skipped, the case says why (SKIP_UNLESS in harness.h)
+    set_tests_properties(${module}::${c} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
       ENVIRONMENT "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
   endforeach()
 endfunction()

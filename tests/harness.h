@@ -61,22 +61,38 @@ static int test_failures;
         }                                                                                                              \
     } while (0)
 
+static int test_skipped;
+
+/* Ends the case as skipped when this build lacks what it needs (an
+ * optional dependency: the TEXRES_TEST_WITH_* macros), saying why; ctest
+ * shows it as skipped (exit 77, SKIP_RETURN_CODE in tests/CMakeLists.txt). */
+#define SKIP_UNLESS(cond, why)                                                                                         \
+    do {                                                                                                               \
+        if (!(cond)) {                                                                                                 \
+            fprintf(stderr, "skipped: %s\n", why);                                                                     \
+            test_skipped++;                                                                                            \
+            return;                                                                                                    \
+        }                                                                                                              \
+    } while (0)
+
 static inline int test_run(int argc, char **argv, const test_case *cases, int n)
 {
-    int ran = 0;
+    int ran = 0, skipped = 0;
     for (int i = 0; i < n; i++) {
         if (argc > 1 && strcmp(argv[1], cases[i].name) != 0)
             continue;
-        int before = test_failures;
+        int before = test_failures, before_skip = test_skipped;
         cases[i].fn();
-        fprintf(stderr, "%s %s\n", test_failures == before ? "ok  " : "FAIL", cases[i].name);
+        bool skip = test_skipped != before_skip && test_failures == before;
+        fprintf(stderr, "%s %s\n", skip ? "skip" : test_failures == before ? "ok  " : "FAIL", cases[i].name);
         ran++;
+        skipped += skip;
     }
     if (!ran) {
         fprintf(stderr, "no test case named %s\n", argc > 1 ? argv[1] : "(any)");
         return 2;
     }
-    return test_failures ? 1 : 0;
+    return test_failures ? 1 : skipped == ran ? 77 : 0;
 }
 
 #define TEST_MAIN(...)                                                                                                 \

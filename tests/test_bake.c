@@ -801,6 +801,7 @@ static void conformance(void)
  * have the sizes report.json gives, and it loads back with them. */
 static void obj_bakes_to_gltf(void)
 {
+    SKIP_UNLESS(TEXRES_TEST_WITH_ASSIMP, "built without assimp (TEXRES_WITH_ASSIMP=OFF)");
     char args[2048], p[1024];
     snprintf(p, sizeof p, "%s/scenes/obj/DamagedHelmet/DamagedHelmet.obj", test_shared_dir());
     REQUIRE(exists(p));

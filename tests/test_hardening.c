@@ -476,6 +476,7 @@ static void huge_accessor(void)
 
 static void obj_mtl_map_before_newmtl(void)
 {
+    SKIP_UNLESS(TEXRES_TEST_WITH_ASSIMP, "built without assimp (TEXRES_WITH_ASSIMP=OFF)");
     /* found by fuzz_obj: assimp 5.2 writes through a NULL material here */
     static const char obj[] = "mtllib bad.mtl\nv 1 -1 -3\nv 1 1 -3\nv -1 1 -3\nusemtl m\nf 1 2 3\n";
     static const char mtl[] = "# made by hand\nmap_Kd tex.png\nnewmtl m\n";
@@ -607,6 +608,7 @@ static void jpeg_truncated_big(void)
 
 static void exr_offset_overflow(void)
 {
+    SKIP_UNLESS(TEXRES_TEST_WITH_OPENEXR, "built without OpenEXR (TEXRES_WITH_OPENEXR=OFF)");
     texres_context *ctx = make_ctx();
     REQUIRE(ctx);
     /* OpenEXR takes windows inside (-2^30, 2^30 - 1) */
@@ -638,6 +640,7 @@ static void exr_offset_overflow(void)
 
 static void exr_tiled_huge(void)
 {
+    SKIP_UNLESS(TEXRES_TEST_WITH_OPENEXR, "built without OpenEXR (TEXRES_WITH_OPENEXR=OFF)");
     texres_context *ctx = make_ctx();
     REQUIRE(ctx);
     uint8_t exr[261];
@@ -662,6 +665,7 @@ static void exr_tiled_huge(void)
  * message names one. */
 static void exr_no_temp_files(void)
 {
+    SKIP_UNLESS(TEXRES_TEST_WITH_OPENEXR, "built without OpenEXR (TEXRES_WITH_OPENEXR=OFF)");
     char tmp[600];
     snprintf(tmp, sizeof tmp, "%s/tmpdir", test_tmpdir());
     REQUIRE(mkdir(tmp, 0700) == 0);

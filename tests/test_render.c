@@ -191,7 +191,13 @@ static void environment_maps(void)
     snprintf(exr, sizeof exr, "%s/hdri/studio.exr", test_shared_dir());
     if (access(exr, R_OK) == 0) {
         o = (texres_render_options){.spp = 1, .env_map = exr};
-        REQUIRE(texres_render_run(scene, &v, &o, &img, NULL) == TEXRES_OK);
+        texres_result r = texres_render_run(scene, &v, &o, &img, NULL);
+        if (TEXRES_TEST_WITH_OPENEXR) {
+            REQUIRE(r == TEXRES_OK);
+        } else { /* refused by name, saying what the build lacks */
+            CHECK(r == TEXRES_ERROR_UNSUPPORTED);
+            CHECK(strstr(texres_context_error(ctx), "studio.exr: built without OpenEXR") != NULL);
+        }
         texres_image_free(ctx, &img);
     } else {
         fprintf(stderr, "skipped: %s not found\n", exr);

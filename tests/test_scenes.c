@@ -15,6 +15,7 @@ typedef struct scene_case {
 
 static void check_scene(const scene_case *sc)
 {
+    SKIP_UNLESS(TEXRES_TEST_WITH_ASSIMP || !strstr(sc->path, ".obj"), "built without assimp (TEXRES_WITH_ASSIMP=OFF)");
     char path[4096];
     snprintf(path, sizeof path, "%s/scenes/%s", test_shared_dir(), sc->path);
     texres_context *ctx;
@@ -103,6 +104,7 @@ SCENE_TEST(obj_stained_glass_lamp, "obj/StainedGlassLamp/StainedGlassLamp.obj", 
  * converters may differ in vertex order, so sampling may differ slightly). */
 static void obj_matches_gltf(void)
 {
+    SKIP_UNLESS(TEXRES_TEST_WITH_ASSIMP, "built without assimp (TEXRES_WITH_ASSIMP=OFF)");
     double dens[2][2] = {{0}};
     const char *files[2] = {"DamagedHelmet/glTF/DamagedHelmet.gltf", "obj/DamagedHelmet/DamagedHelmet.obj"};
     for (int f = 0; f < 2; f++) {

@@ -871,7 +871,7 @@ static texres_result draco_attribute(gltf *g, const texres__draco_mesh *m, const
                                      int ncomp, uint32_t count, const char *what, float **out)
 {
     texres_result r = TEXRES_OK;
-    int64_t id;
+    int64_t id = 0; /* set by j_int (required); gcc -O3 cannot see it */
     TEXRES__TRY(j_int(g, jget(ext, "attributes"), attr, what, true, 0, 0, UINT32_MAX, &id));
     size_t nf = (size_t)count * (size_t)ncomp;
     float *f = texres__alloc(g->ctx, (nf + 1) * sizeof *f);

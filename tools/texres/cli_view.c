@@ -73,14 +73,15 @@ const char cli_views_help[] =
     "                           {estimate.cache_dir})\n" \
     "  --no-cache               neither read nor write the cache\n"
 
-static const char estimate_help_raster[] = ESTIMATE_HELP(
-    "  --method raytrace|raster pre-pass backend (default {estimate.method}; raster: OpenGL through headless EGL)\n"
-    "  --raster-mirrors footprint|cap|off\n"
-    "                           raster: surfaces a visible mirror may show get the mirror's\n"
-    "                           footprint, at most the screen's size, or nothing (default\n"
-    "                           {estimate.raster_mirrors})\n");
-static const char estimate_help_no_raster[] = ESTIMATE_HELP(
-    "  --method raytrace        pre-pass backend (raster: not built into this texres, no EGL/libepoxy)\n");
+#define METHOD_HELP(RASTER) \
+    "  --method raytrace|raster pre-pass backend (default {estimate.method}; raster: " RASTER ")\n" \
+    "  --raster-mirrors footprint|cap|off\n" \
+    "                           raster: surfaces a visible mirror may show get the mirror's\n" \
+    "                           footprint, at most the screen's size, or nothing (default\n" \
+    "                           {estimate.raster_mirrors})\n"
+static const char estimate_help_raster[] = ESTIMATE_HELP(METHOD_HELP("OpenGL through headless EGL"));
+static const char estimate_help_no_raster[] =
+    ESTIMATE_HELP(METHOD_HELP("not built into this texres, no EGL/libepoxy"));
 
 const char *cli_estimate_help_text(void)
 {
