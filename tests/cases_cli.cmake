@@ -1,1 +1,1 @@
-texres_test(cli usage_errors input_errors json_report report_not_half_written view_options merge_and_bake_report procedural_demo_bake grammar outputs_checked defaults)
+texres_test(cli usage_errors input_errors json_report report_not_half_written view_options merge_and_bake_report procedural_demo_bake grammar outputs_checked defaults header_defaults)

@@ -830,7 +830,55 @@ static void defaults(void)
     }
 }
 
+/* The defaults texres.h's comments state, each as the text that must be
+ * there with the library's value in place of %s: a default changed in the
+ * library and not in the header fails here. */
+static const char *const header_default[][2] = {
+    {"limits.max_image_side", "max_image_side;     /* default %s texels */"},
+    {"limits.max_node_depth", "max_node_depth;     /* default %s */"},
+    {"camera.yfov", "float yfov;                   /* radians; 0: %s (39.6 degrees"},
+    {"view.width", "/* final render; 0: %s x "}, {"view.height", " x %s */\n    texres_view_kind kind;"},
+    {"frames.fps", "double fps;                   /* 0: %s */"},
+    {"orbit.count", "int count;                    /* views; 0: %s */"},
+    {"estimate.prepass_scale", "in (0, 1]; 0: %s */"}, {"estimate.texel_scale", "texels per final pixel; 0: %s */"},
+    {"estimate.min_size", "int min_size;                 /* 0: %s;"},
+    {"estimate.max_size", "procedural textures' cap; 0: %s */"},
+    {"estimate.percentile", "in (0, 100]; 0: %s = max */"}, {"estimate.max_layers", "(BLEND); 0: %s */"},
+    {"estimate.tile_size", "pre-pass tile side in pixels; 0: %s */"},
+    {"estimate.specular_depth", "glass followed per path; 0: %s;"},
+    {"estimate.mirror_roughness", "are perfect mirrors (0: %s);"}, {"estimate.glossy_roughness", "glossy_roughness (0: %s,"},
+    {"estimate.target_mse", "8-bit scale; 0: %s (docs/estimate.md)"},
+    {"estimate.cap", "TEXRES_SIZE_CAP: texels per side; 0: %s */"},
+    {"estimate.unseen_size", "TEXRES_UNSEEN_CAP: texels per side; 0: %s */"},
+    {"render.spp", "samples per pixel; 0: %s */"}, {"render.max_depth", "surface bounces; 0: %s */"},
+    {"render.env_intensity", "float env_intensity;          /* 0: %s */"},
+    {"render.exposure", "before sRGB encoding; 0: %s */"}, {"render.clamp_indirect", "sample value; 0: %s (as Cycles)"},
+    {"render.footprint", "final pixels;\n     * 0: %s (a texture"}, {"render.tile_size", "int tile_size;                /* 0: %s */"},
+    {"bake.jpeg_quality", "1..100; 0: %s */"}, {"bake.webp_quality", "1..100; 0: %s (lossless"},
+    {"compare.diff_scale", "times diff_scale (0: %s)"},
+};
+
+/* texres.h's comments give the library's defaults (header_default). */
+static void header_defaults(void)
+{
+    char p[512];
+    snprintf(p, sizeof p, "%s/include/texres/texres.h", TEXRES_SOURCE_DIR);
+    size_t n;
+    char *h = (char *)test_read_file(p, &n);
+    REQUIRE(h);
+    for (size_t i = 0; i < sizeof header_default / sizeof header_default[0]; i++) {
+        texres_option_info info;
+        REQUIRE(texres_option_find(header_default[i][0], &info) == TEXRES_OK);
+        char want[256];
+        snprintf(want, sizeof want, header_default[i][1], info.default_value);
+        if (!strstr(h, want))
+            fprintf(stderr, "  texres.h does not say the default of %s: no '%s'\n", header_default[i][0], want);
+        CHECK(strstr(h, want) != NULL);
+    }
+    free(h);
+}
+
 TEST_MAIN(TEST_CASE(procedural_demo_bake), TEST_CASE(usage_errors), TEST_CASE(input_errors), TEST_CASE(json_report),
           TEST_CASE(report_not_half_written), TEST_CASE(view_options), TEST_CASE(grammar), TEST_CASE(outputs_checked),
-          TEST_CASE(defaults),
+          TEST_CASE(defaults), TEST_CASE(header_defaults),
           TEST_CASE(merge_and_bake_report))
