@@ -19,7 +19,9 @@
 #include <meshoptimizer.h>
 #endif
 
+#if defined(__GNUC__) && !defined(__clang__) /* clang has no such warning */
 #pragma GCC diagnostic ignored "-Wformat-truncation"
+#endif
 
 static texres_context *make_ctx(void)
 {
