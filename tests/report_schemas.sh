@@ -1,6 +1,6 @@
 #!/bin/sh
-# report::schemas — the JSON every command writes (estimate --json, a bake's
-# report.json, experiment.json, compare --json), made by real runs on a small
+# report::schemas — the JSON every command writes (estimate --json, merge's
+# report, a bake's report.json, experiment.json, compare --json), made by real runs on a small
 # demo scene, validated against docs/schema/*.schema.json with ajv (npm
 # ajv-cli, installed by `make deps`; a missing validator fails, never skips).
 # A report of one kind against the schema of another must fail, so the
@@ -25,6 +25,9 @@ export CI=1
 "$cli" estimate "$tmp/demo/demo.gltf" --width 320 --height 180 -q --json "$tmp/estimate.json" || fail "estimate failed"
 "$cli" estimate "$tmp/demo/demo.gltf" --width 320 --height 180 -q --mode geometric --lookat 0,2,6,0,0,0 \
     --json "$tmp/estimate-geometric.json" || fail "estimate --mode geometric failed"
+"$cli" estimate "$tmp/demo/demo.gltf" --width 320 --height 180 -q --lookat 0,2,6,0,0,0 \
+    --json "$tmp/estimate-lookat.json" || fail "estimate --lookat failed"
+"$cli" merge "$tmp/estimate.json" "$tmp/estimate-lookat.json" -o "$tmp/merged.json" --quiet || fail "merge failed"
 "$cli" bake "$tmp/demo/demo.gltf" -o "$tmp/baked" --width 320 --height 180 -q >/dev/null || fail "bake failed"
 "$cli" experiment "$tmp/demo/demo.gltf" -o "$tmp/exp" --width 64 --height 36 --spp 2 --scales 1,2 >/dev/null 2>&1 ||
     fail "experiment failed"
@@ -34,6 +37,7 @@ export CI=1
     fail "compare (identical) failed"
 
 for pair in "estimate.schema.json $tmp/estimate.json" "estimate.schema.json $tmp/estimate-geometric.json" \
+    "estimate.schema.json $tmp/merged.json" \
     "compare.schema.json $tmp/compare.json" "compare.schema.json $tmp/compare-same.json"; do
     # shellcheck disable=SC2086
     set -- $pair
@@ -49,4 +53,4 @@ if valid estimate.schema.json "$tmp/compare.json"; then fail "estimate schema to
 # an undocumented field is refused (every field is in docs/report.md and the schema)
 sed 's/"generator":/"undocumented": 1, "generator":/' "$tmp/estimate.json" >"$tmp/extra.json"
 if valid estimate.schema.json "$tmp/extra.json"; then fail "estimate schema took an undocumented field"; fi
-echo "report::schemas: 7 outputs valid"
+echo "report::schemas: 8 outputs valid"
