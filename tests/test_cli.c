@@ -674,27 +674,54 @@ static void outputs_checked(void)
 
 /* Which library option (texres_option_find) a CLI option's default is. */
 static const char *const default_of[][2] = {
-    {"--width", "view.width"}, {"--height", "view.height"}, {"--up", "camera.up"}, {"--yfov", "camera.yfov"},
-    {"--fps", "frames.fps"}, {"--orbit-elevation", "orbit.elevation_min"},
-    {"--prepass-scale", "estimate.prepass_scale"}, {"--method", "estimate.method"},
-    {"--raster-mirrors", "estimate.raster_mirrors"}, {"--filter", "estimate.filter"}, {"--bias", "estimate.bias"},
-    {"--texel-scale", "estimate.texel_scale"}, {"--min-size", "estimate.min_size"},
-    {"--max-size", "estimate.max_size"}, {"--round", "estimate.round"}, {"--percentile", "estimate.percentile"},
-    {"--unseen", "estimate.unseen"}, {"--unseen-size", "estimate.unseen_size"},
-    {"--max-layers", "estimate.max_layers"}, {"--specular-depth", "estimate.specular_depth"},
-    {"--mirror-roughness", "estimate.mirror_roughness"}, {"--glossy-roughness", "estimate.glossy_roughness"},
-    {"--mode", "estimate.size_mode"}, {"--target-mse", "estimate.target_mse"}, {"--cap", "estimate.cap"},
-    {"--renderer", "estimate.renderer"}, {"--cache", "estimate.cache_dir"}, {"--spp", "render.spp"},
-    {"--seed", "render.seed"}, {"--env", "render.env_map"}, {"--env-intensity", "render.env_intensity"},
-    {"--exposure", "render.exposure"}, {"--max-depth", "render.max_depth"}, {"--clamp", "render.clamp_indirect"},
-    {"--texture-filter", "render.filter"}, {"--footprint", "render.footprint"},
-    {"--jpeg-quality", "bake.jpeg_quality"}, {"--webp-quality", "bake.webp_quality"},
-    {"--resize-filter", "bake.filter"}, {"--diff-scale", "compare.diff_scale"},
+    {"--width", "view.width"},
+    {"--height", "view.height"},
+    {"--up", "camera.up"},
+    {"--yfov", "camera.yfov"},
+    {"--fps", "frames.fps"},
+    {"--orbit-elevation", "orbit.elevation_min"},
+    {"--prepass-scale", "estimate.prepass_scale"},
+    {"--method", "estimate.method"},
+    {"--raster-mirrors", "estimate.raster_mirrors"},
+    {"--filter", "estimate.filter"},
+    {"--bias", "estimate.bias"},
+    {"--texel-scale", "estimate.texel_scale"},
+    {"--min-size", "estimate.min_size"},
+    {"--max-size", "estimate.max_size"},
+    {"--round", "estimate.round"},
+    {"--percentile", "estimate.percentile"},
+    {"--unseen", "estimate.unseen"},
+    {"--unseen-size", "estimate.unseen_size"},
+    {"--max-layers", "estimate.max_layers"},
+    {"--specular-depth", "estimate.specular_depth"},
+    {"--mirror-roughness", "estimate.mirror_roughness"},
+    {"--glossy-roughness", "estimate.glossy_roughness"},
+    {"--mode", "estimate.size_mode"},
+    {"--target-mse", "estimate.target_mse"},
+    {"--cap", "estimate.cap"},
+    {"--renderer", "estimate.renderer"},
+    {"--cache", "estimate.cache_dir"},
+    {"--spp", "render.spp"},
+    {"--seed", "render.seed"},
+    {"--env", "render.env_map"},
+    {"--env-intensity", "render.env_intensity"},
+    {"--exposure", "render.exposure"},
+    {"--max-depth", "render.max_depth"},
+    {"--clamp", "render.clamp_indirect"},
+    {"--texture-filter", "render.filter"},
+    {"--footprint", "render.footprint"},
+    {"--jpeg-quality", "bake.jpeg_quality"},
+    {"--webp-quality", "bake.webp_quality"},
+    {"--resize-filter", "bake.filter"},
+    {"--diff-scale", "compare.diff_scale"},
 };
 /* The CLI's own defaults (no library field behind them), each printed from
  * the constant its parser uses. */
 static const char *const cli_own[][2] = {
-    {"synth", "--width"}, {"synth", "--height"}, {"demo-scene", "--texture-size"}, {"experiment", "--scales"},
+    {"synth", "--width"},
+    {"synth", "--height"},
+    {"demo-scene", "--texture-size"},
+    {"experiment", "--scales"},
 };
 
 /* Every default a --help shows is the library's: for each option of each
@@ -794,7 +821,9 @@ static void defaults(void)
                         default_of[m][1], want);
             CHECK(ok);
             /* the geometric mode's other defaults are printed beside */
-            const char *geo = !strcmp(opt, "--bias") ? "geometric.bias" : !strcmp(opt, "--unseen") ? "geometric.unseen" : NULL;
+            const char *geo = !strcmp(opt, "--bias")     ? "geometric.bias"
+                              : !strcmp(opt, "--unseen") ? "geometric.unseen"
+                                                         : NULL;
             if (geo) {
                 REQUIRE(texres_option_find(geo, &info) == TEXRES_OK);
                 CHECK(strstr(d, info.default_value) != NULL);
@@ -808,9 +837,10 @@ static void defaults(void)
         CHECK(seen[i]);
     }
     /* the sources: "default" followed by a number is a typed-in default */
-    static const char *const files[] = {"cli_args.c", "cli_view.c", "cmd_bake.c", "cmd_compare.c",
-                                        "cmd_demo_scene.c", "cmd_estimate.c", "cmd_experiment.c", "cmd_merge.c",
-                                        "cmd_render.c", "cmd_synth.c", "main.c"};
+    static const char *const files[] = {
+        "cli_args.c",     "cli_view.c",       "cmd_bake.c",  "cmd_compare.c", "cmd_demo_scene.c",
+        "cmd_estimate.c", "cmd_experiment.c", "cmd_merge.c", "cmd_render.c",  "cmd_synth.c",
+        "main.c"};
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
         char p[512];
         snprintf(p, sizeof p, "%s/tools/texres/%s", TEXRES_SOURCE_DIR, files[i]);
@@ -837,24 +867,32 @@ static const char *const header_default[][2] = {
     {"limits.max_image_side", "max_image_side;     /* default %s texels */"},
     {"limits.max_node_depth", "max_node_depth;     /* default %s */"},
     {"camera.yfov", "float yfov;                   /* radians; 0: %s (39.6 degrees"},
-    {"view.width", "/* final render; 0: %s x "}, {"view.height", " x %s */\n    texres_view_kind kind;"},
+    {"view.width", "/* final render; 0: %s x "},
+    {"view.height", " x %s */\n    texres_view_kind kind;"},
     {"frames.fps", "double fps;                   /* 0: %s */"},
     {"orbit.count", "int count;                    /* views; 0: %s */"},
-    {"estimate.prepass_scale", "in (0, 1]; 0: %s */"}, {"estimate.texel_scale", "texels per final pixel; 0: %s */"},
+    {"estimate.prepass_scale", "in (0, 1]; 0: %s */"},
+    {"estimate.texel_scale", "texels per final pixel; 0: %s */"},
     {"estimate.min_size", "int min_size;                 /* 0: %s;"},
     {"estimate.max_size", "procedural textures' cap; 0: %s */"},
-    {"estimate.percentile", "in (0, 100]; 0: %s = max */"}, {"estimate.max_layers", "(BLEND); 0: %s */"},
+    {"estimate.percentile", "in (0, 100]; 0: %s = max */"},
+    {"estimate.max_layers", "(BLEND); 0: %s */"},
     {"estimate.tile_size", "pre-pass tile side in pixels; 0: %s */"},
     {"estimate.specular_depth", "glass followed per path; 0: %s;"},
-    {"estimate.mirror_roughness", "are perfect mirrors (0: %s);"}, {"estimate.glossy_roughness", "glossy_roughness (0: %s,"},
+    {"estimate.mirror_roughness", "are perfect mirrors (0: %s);"},
+    {"estimate.glossy_roughness", "glossy_roughness (0: %s,"},
     {"estimate.target_mse", "8-bit scale; 0: %s (docs/estimate.md)"},
     {"estimate.cap", "TEXRES_SIZE_CAP: texels per side; 0: %s */"},
     {"estimate.unseen_size", "TEXRES_UNSEEN_CAP: texels per side; 0: %s */"},
-    {"render.spp", "samples per pixel; 0: %s */"}, {"render.max_depth", "surface bounces; 0: %s */"},
+    {"render.spp", "samples per pixel; 0: %s */"},
+    {"render.max_depth", "surface bounces; 0: %s */"},
     {"render.env_intensity", "float env_intensity;          /* 0: %s */"},
-    {"render.exposure", "before sRGB encoding; 0: %s */"}, {"render.clamp_indirect", "sample value; 0: %s (as Cycles)"},
-    {"render.footprint", "final pixels;\n     * 0: %s (a texture"}, {"render.tile_size", "int tile_size;                /* 0: %s */"},
-    {"bake.jpeg_quality", "1..100; 0: %s */"}, {"bake.webp_quality", "1..100; 0: %s (lossless"},
+    {"render.exposure", "before sRGB encoding; 0: %s */"},
+    {"render.clamp_indirect", "sample value; 0: %s (as Cycles)"},
+    {"render.footprint", "final pixels;\n     * 0: %s (a texture"},
+    {"render.tile_size", "int tile_size;                /* 0: %s */"},
+    {"bake.jpeg_quality", "1..100; 0: %s */"},
+    {"bake.webp_quality", "1..100; 0: %s (lossless"},
     {"compare.diff_scale", "times diff_scale (0: %s)"},
 };
 
@@ -880,5 +918,4 @@ static void header_defaults(void)
 
 TEST_MAIN(TEST_CASE(procedural_demo_bake), TEST_CASE(usage_errors), TEST_CASE(input_errors), TEST_CASE(json_report),
           TEST_CASE(report_not_half_written), TEST_CASE(view_options), TEST_CASE(grammar), TEST_CASE(outputs_checked),
-          TEST_CASE(defaults), TEST_CASE(header_defaults),
-          TEST_CASE(merge_and_bake_report))
+          TEST_CASE(defaults), TEST_CASE(header_defaults), TEST_CASE(merge_and_bake_report))

@@ -3,9 +3,9 @@
  * zeroed struct, formatted when asked, so the table cannot disagree with
  * what a run uses. No state: every call builds the table again (a few
  * microseconds). */
-#include "core.h"
 #include "../estimate/estimate.h"
 #include "../render/render.h"
+#include "core.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -122,7 +122,8 @@ static void build(table *t)
     put(t, "estimate.cap", "texels per side, size_mode cap", "%d", e.cap);
     put(t, "estimate.unseen_size", "texels per side, unseen cap", "%d", e.unseen_size);
     put(t, "estimate.renderer", "renderer profile", "%s", renderer_name(e.renderer));
-    put(t, "estimate.sensitivity", "pixel MSE per unit map MSE", "measured per kind (texres_estimate_default_sensitivity)");
+    put(t, "estimate.sensitivity", "pixel MSE per unit map MSE",
+        "measured per kind (texres_estimate_default_sensitivity)");
     put(t, "estimate.cache_dir", "content-analysis cache", "$XDG_CACHE_HOME/texres, else ~/.cache/texres");
     /* What size_mode geometric resolves otherwise. */
     bias_text(&g, bias, sizeof bias);
