@@ -38,7 +38,7 @@ const char cli_views_help[] =
     "                           per-axis demand (anisotropic), or the paper's OpenGL LOD\n" \
     "                           (default {estimate.filter})\n" \
     "  --bias KIND=LEVELS       mip levels finer (+) or coarser (-) for a texture kind, e.g.\n" \
-    "                           normal=1 (default {estimate.bias}; with --mode geometric\n" \
+    "                           normal=1 (default {estimate.bias}; with --mode geometric:\n" \
     "                           {geometric.bias})\n" \
     "  --texel-scale F          texels per final pixel (default {estimate.texel_scale})\n" \
     "  --min-size N             smallest side a texture shrinks to (default {estimate.min_size})\n" \
