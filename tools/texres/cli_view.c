@@ -65,9 +65,10 @@ const char cli_views_help[] =
     "  --target-mse E           predicted MSE of the final picture, 8-bit scale (default {estimate.target_mse})\n" \
     "  --budget BYTES           texture memory, K/M/G suffixes (implies --mode budget)\n" \
     "  --cap N                  texels per side for --mode cap (default {estimate.cap})\n" \
-    "  --renderer mipmap|point  how the final renderer reads textures: filtered mip maps\n" \
-    "                           (GPU, texres render), or point-sampled under a pixel filter\n" \
-    "                           (Blender Cycles) (default {estimate.renderer})\n" \
+    "  --renderer point|mipmap  how the final renderer reads textures: point-sampled under a\n" \
+    "                           pixel filter (Blender Cycles, most path tracers; the safe side\n" \
+    "                           for both), or filtered mip maps (GPU rasterizers, texture\n" \
+    "                           caches, texres render) (default {estimate.renderer})\n" \
     "  --sensitivity KIND=S     pixel MSE per unit map MSE for a kind (default: measured table)\n" \
     "  --cache DIR              content-analysis cache (default\n" \
     "                           {estimate.cache_dir})\n" \
@@ -328,11 +329,11 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         e->budget_bytes = (uint64_t)(b * mul);
         e->size_mode = TEXRES_SIZE_BUDGET;
     } else if (!strcmp(opt, "--renderer")) {
-        static const char *const names[] = {"mipmap", "point"};
+        static const char *const names[] = {"point", "mipmap"};
         int k = choice_of(opt, val, names, 2);
         if (k < 0)
             return -1;
-        e->renderer = k ? TEXRES_RENDERER_POINT : TEXRES_RENDERER_MIPMAP;
+        e->renderer = k ? TEXRES_RENDERER_MIPMAP : TEXRES_RENDERER_POINT;
     } else if (!strcmp(opt, "--cache")) {
         e->cache_dir = val;
     } else if (!strcmp(opt, "--specular-depth")) {
