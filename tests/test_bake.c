@@ -731,7 +731,8 @@ static void fold_normal_variance(void)
     REQUIRE(make_scene(dir, "f.gltf", imgs, 3, false));
     for (int fold = 0; fold < 2; fold++) {
         snprintf(out, sizeof out, "%s/fold-out-%d", tmp(), fold);
-        snprintf(args, sizeof args, "bake '%s/f.gltf' -o '%s' --width 64 --height 64 --quiet %s", dir, out,
+        /* the mipmap profile: the normal map must shrink at 64x64 for there to be a fold */
+        snprintf(args, sizeof args, "bake '%s/f.gltf' -o '%s' --width 64 --height 64 --renderer mipmap --quiet %s", dir, out,
                  fold ? "--fold-normal-variance" : "");
         REQUIRE(run_cli(args) == 0);
         snprintf(p, sizeof p, "%s/f.gltf", out);
@@ -937,7 +938,8 @@ static void webp_resized(void)
     snprintf(np, sizeof np, "%s/n.webp", dir);
     REQUIRE(make_webp(cp, 0) && make_webp(np, 1));
     snprintf(out, sizeof out, "%s/webp-out", tmp());
-    snprintf(args, sizeof args, "bake '%s/w.gltf' -o '%s' --width 64 --height 64 --quiet 2>'%s/webp.err'", dir, out,
+    /* the mipmap profile: both maps must shrink at 64x64 to be re-encoded */
+    snprintf(args, sizeof args, "bake '%s/w.gltf' -o '%s' --width 64 --height 64 --renderer mipmap --quiet 2>'%s/webp.err'", dir, out,
              tmp());
     REQUIRE(run_cli(args) == 0);
     snprintf(p, sizeof p, "%s/webp.err", tmp());
