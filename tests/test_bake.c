@@ -12,7 +12,9 @@
 #include "texres/texres.h"
 
 #include <cjson/cJSON.h>
+#if TEXRES_TEST_WITH_WEBP
 #include <webp/encode.h>
+#endif
 #include <dirent.h>
 #include <math.h>
 #include <stdbool.h>
@@ -729,7 +731,8 @@ static void fold_normal_variance(void)
     REQUIRE(make_scene(dir, "f.gltf", imgs, 3, false));
     for (int fold = 0; fold < 2; fold++) {
         snprintf(out, sizeof out, "%s/fold-out-%d", tmp(), fold);
-        snprintf(args, sizeof args, "bake '%s/f.gltf' -o '%s' --width 64 --height 64 --quiet %s", dir, out,
+        /* the mipmap profile: the normal map must shrink at 64x64 for there to be a fold */
+        snprintf(args, sizeof args, "bake '%s/f.gltf' -o '%s' --width 64 --height 64 --renderer mipmap --quiet %s", dir, out,
                  fold ? "--fold-normal-variance" : "");
         REQUIRE(run_cli(args) == 0);
         snprintf(p, sizeof p, "%s/f.gltf", out);
@@ -799,6 +802,7 @@ static void conformance(void)
  * have the sizes report.json gives, and it loads back with them. */
 static void obj_bakes_to_gltf(void)
 {
+    SKIP_UNLESS(TEXRES_TEST_WITH_ASSIMP, "built without assimp (TEXRES_WITH_ASSIMP=OFF)");
     char args[2048], p[1024];
     snprintf(p, sizeof p, "%s/scenes/obj/DamagedHelmet/DamagedHelmet.obj", test_shared_dir());
     REQUIRE(exists(p));
@@ -874,6 +878,7 @@ static void undecodable_kept(void)
     free(d);
 }
 
+#if TEXRES_TEST_WITH_WEBP
 /* A 256x256 picture as WebP, made with libwebp's simple encoder: kind 0
  * a colour gradient with an alpha ramp (lossless), kind 1 the bumpy normal
  * map of make_png (lossy, quality 90). */
@@ -933,7 +938,8 @@ static void webp_resized(void)
     snprintf(np, sizeof np, "%s/n.webp", dir);
     REQUIRE(make_webp(cp, 0) && make_webp(np, 1));
     snprintf(out, sizeof out, "%s/webp-out", tmp());
-    snprintf(args, sizeof args, "bake '%s/w.gltf' -o '%s' --width 64 --height 64 --quiet 2>'%s/webp.err'", dir, out,
+    /* the mipmap profile: both maps must shrink at 64x64 to be re-encoded */
+    snprintf(args, sizeof args, "bake '%s/w.gltf' -o '%s' --width 64 --height 64 --renderer mipmap --quiet 2>'%s/webp.err'", dir, out,
              tmp());
     REQUIRE(run_cli(args) == 0);
     snprintf(p, sizeof p, "%s/webp.err", tmp());
@@ -988,6 +994,7 @@ static void webp_resized(void)
     snprintf(p, sizeof p, "%s/w.gltf", out);
     CHECK(validate(p) == 0);
 }
+#endif
 
 /* texres_scene_save on a scene built through the API: .gltf (with .bin)
  * and .glb both validate, and read back with the same meshes, triangles,
@@ -1074,7 +1081,13 @@ static void scene_save_validates(void)
     texres_context_release(ctx);
 }
 
-TEST_MAIN(TEST_CASE(webp_resized), TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST_CASE(glb_in_glb_out),
+#if TEXRES_TEST_WITH_WEBP
+#define WEBP_CASES TEST_CASE(webp_resized),
+#else
+#define WEBP_CASES
+#endif
+
+TEST_MAIN(WEBP_CASES TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_lamp), TEST_CASE(glb_in_glb_out),
           TEST_CASE(uris_stay_inside), TEST_CASE(failures_leave_nothing), TEST_CASE(out_dir_rules),
           TEST_CASE(shared_image_written_once), TEST_CASE(fold_normal_variance),
           TEST_CASE(procedural_synthesized), TEST_CASE(conformance), TEST_CASE(obj_bakes_to_gltf),

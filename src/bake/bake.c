@@ -30,8 +30,6 @@
 #include <unistd.h>
 
 #define NAME_MAX_BASE 96
-#define DEFAULT_JPEG_QUALITY 95
-#define DEFAULT_WEBP_QUALITY 90
 
 /* Where an image's bytes go: beside the scene as a file, back into the
  * buffer view it came from, or into a data URI again. */
@@ -703,14 +701,14 @@ static void process(bake *b, item *it, bool serial)
     } else if (it->src_format == TEXRES__IMAGE_WEBP) {
         /* lossless stays lossless, lossy stays lossy (at webp_quality) */
         bool lossless = texres__webp_is_lossless(file ? file : it->src, file ? size_in : it->src_size);
-        int q = b->o.webp_quality > 0 ? b->o.webp_quality : DEFAULT_WEBP_QUALITY;
+        int q = b->o.webp_quality > 0 ? b->o.webp_quality : TEXRES__DEFAULT_WEBP_QUALITY;
         r = texres__image_encode_webp(&wctx, &dst, lossless, q, label, &it->out, &it->out_size);
     } else if (it->src_format == TEXRES__IMAGE_JPEG) {
         /* 4:4:4 for every map: a shrunk image has detail at its own size in
          * chroma too, and 4:2:0 halved it again (DamagedHelmet in Cycles, every
          * map at 512 square: MSE 0.59 with 4:2:0 colour maps, 0.40 with 4:4:4,
          * 0.39 written losslessly; the colour files 18% larger) */
-        int q = b->o.jpeg_quality > 0 ? b->o.jpeg_quality : DEFAULT_JPEG_QUALITY;
+        int q = b->o.jpeg_quality > 0 ? b->o.jpeg_quality : TEXRES__DEFAULT_JPEG_QUALITY;
         r = texres__image_encode_jpeg(&wctx, &dst, q, true, label, &it->out, &it->out_size);
     } else {
         r = texres__image_encode_png(&wctx, &dst, label, &it->out, &it->out_size);
