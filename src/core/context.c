@@ -150,6 +150,11 @@ void *texres__calloc(texres_context *ctx, size_t count, size_t size)
     size_t total;
     if (!texres__mul_ok(count, size, &total))
         return NULL;
+    /* malloc's own calloc knows which pages are fresh from the kernel (zero
+     * already): large arrays of which only a few pages are ever written
+     * (the demand by tile) then cost neither a memset nor page faults */
+    if (ctx->allocator.alloc == default_alloc)
+        return calloc(total ? total : 1, 1);
     void *p = texres__alloc(ctx, total);
     if (p)
         memset(p, 0, total);

@@ -9,12 +9,10 @@
  * rows. */
 #include "content.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #if defined(__SSE__) || defined(_M_X64)
 #include <xmmintrin.h>
 /* A texel's four channels as one SSE vector: the same operations per
@@ -46,7 +44,10 @@ void texres__content_free(texres_context *ctx, texres__content *c)
 {
     if (!c)
         return;
-    texres__free(ctx, c->d);
+    if (c->map.data)
+        texres__cache_close(&c->map); /* d points into the mapping */
+    else
+        texres__free(ctx, c->d);
     memset(c, 0, sizeof *c);
 }
 
@@ -329,110 +330,42 @@ fail:
     return r;
 }
 
-uint64_t texres__hash64(const void *data, size_t size, uint64_t seed)
-{
-    /* 64-bit multiply-xorshift over 8-byte words (a splitmix finalizer per
-     * word), then the tail and the length. */
-    const uint8_t *p = data;
-    uint64_t h = seed ^ 0x9e3779b97f4a7c15ull;
-    size_t i = 0;
-    for (; i + 8 <= size; i += 8) {
-        uint64_t w;
-        memcpy(&w, p + i, 8);
-        w *= 0xbf58476d1ce4e5b9ull;
-        w ^= w >> 31;
-        h = (h ^ w) * 0x94d049bb133111ebull;
-        h ^= h >> 29;
-    }
-    uint64_t t = 0;
-    for (size_t k = 0; i + k < size; k++)
-        t |= (uint64_t)p[i + k] << (8 * k);
-    h = (h ^ t ^ ((uint64_t)size << 1)) * 0xbf58476d1ce4e5b9ull;
-    h ^= h >> 31;
-    h *= 0x94d049bb133111ebull;
-    return h ^ (h >> 32);
-}
-
 typedef struct cache_header {
     uint32_t magic, version;
     int32_t width, height, bands, tiles[2], pad;
     uint64_t key;
 } cache_header;
 
-static void cache_path(const char *dir, uint64_t key, char *out, size_t n)
-{
-    snprintf(out, n, "%s/content-%016llx.bin", dir, (unsigned long long)key);
-}
-
 texres_result texres__content_cache_load(texres_context *ctx, const char *dir, uint64_t key, int w, int h,
                                          texres__content *out)
 {
-    char path[4096];
-    cache_path(dir, key, path, sizeof path);
+    (void)ctx;
     memset(out, 0, sizeof *out);
-    FILE *f = fopen(path, "rb");
-    if (!f)
+    texres__content c = {.width = w, .height = h};
+    texres__content_layout(w, h, c.tiles, &c.bands);
+    size_t n = (size_t)c.bands * 4 * (size_t)c.tiles[0] * (size_t)c.tiles[1] * 4;
+    texres__cache_map m;
+    if (!texres__cache_open(dir, "content", key, sizeof(cache_header) + n * sizeof(float), &m))
         return TEXRES_ERROR_IO;
     cache_header hd;
-    texres__content c = {0};
-    texres_result r = TEXRES_ERROR_IO;
-    if (fread(&hd, sizeof hd, 1, f) != 1 || hd.magic != CACHE_MAGIC || hd.version != CACHE_VERSION || hd.key != key ||
-        hd.width != w || hd.height != h)
-        goto done;
-    c.width = w;
-    c.height = h;
-    texres__content_layout(w, h, c.tiles, &c.bands);
-    if (hd.bands != c.bands || hd.tiles[0] != c.tiles[0] || hd.tiles[1] != c.tiles[1])
-        goto done;
-    if (content_alloc(ctx, &c, "cache") != TEXRES_OK)
-        goto done;
-    size_t n = (size_t)c.bands * 4 * (size_t)c.tiles[0] * (size_t)c.tiles[1] * 4;
-    if (fread(c.d, sizeof(float), n, f) != n || fgetc(f) != EOF) {
-        texres__content_free(ctx, &c);
-        goto done;
+    memcpy(&hd, m.data, sizeof hd);
+    if (hd.magic != CACHE_MAGIC || hd.version != CACHE_VERSION || hd.key != key || hd.width != w || hd.height != h ||
+        hd.bands != c.bands || hd.tiles[0] != c.tiles[0] || hd.tiles[1] != c.tiles[1]) {
+        texres__cache_close(&m);
+        return TEXRES_ERROR_IO;
     }
+    /* read in place: the mapping's pages are the page cache's, so a warm
+     * read copies nothing (the header keeps the floats 16-byte aligned) */
+    c.map = m;
+    c.d = (float *)(m.data + sizeof hd);
     *out = c;
-    r = TEXRES_OK;
-done:
-    fclose(f);
-    return r;
-}
-
-/* mkdir -p, for the cache folder only. */
-static bool make_dirs(const char *dir)
-{
-    char p[4096];
-    size_t n = strlen(dir);
-    if (n == 0 || n >= sizeof p)
-        return false;
-    memcpy(p, dir, n + 1);
-    for (size_t i = 1; i <= n; i++)
-        if (p[i] == '/' || p[i] == 0) {
-            char c = p[i];
-            p[i] = 0;
-            if (mkdir(p, 0755) != 0 && errno != EEXIST)
-                return false;
-            p[i] = c;
-        }
-    return true;
+    return TEXRES_OK;
 }
 
 texres_result texres__content_cache_save(texres_context *ctx, const char *dir, uint64_t key, const texres__content *c)
 {
-    if (!make_dirs(dir))
-        return texres__error(ctx, TEXRES_ERROR_IO, "%s: cannot make the cache folder: %s", dir, strerror(errno));
     size_t n = (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
-    size_t bytes = sizeof(cache_header) + n * sizeof(float);
-    uint8_t *buf = texres__alloc(ctx, bytes);
-    if (!buf)
-        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "cache: out of memory");
     cache_header hd = {.magic = CACHE_MAGIC, .version = CACHE_VERSION, .width = c->width, .height = c->height,
                        .bands = c->bands, .tiles = {c->tiles[0], c->tiles[1]}, .key = key};
-    memcpy(buf, &hd, sizeof hd);
-    memcpy(buf + sizeof hd, c->d, n * sizeof(float));
-    char path[4096];
-    cache_path(dir, key, path, sizeof path);
-    texres_result r = texres__write_file_atomic(ctx, path, buf, bytes);
-    texres__free(ctx, buf);
-    return r;
+    return texres__cache_put(ctx, dir, "content", key, &hd, sizeof hd, c->d, n * sizeof(float));
 }

@@ -9,6 +9,7 @@
 #ifndef TEXRES_ESTIMATE_CONTENT_H
 #define TEXRES_ESTIMATE_CONTENT_H
 
+#include "../core/cache.h"
 #include "../image/resize.h"
 
 /* At least this many top-level texels per tile side, and at most this many
@@ -27,6 +28,7 @@ typedef struct texres__content {
      * shows it (box x bilinear); zero along an axis that is one texel
      * wide at that level. */
     float *d;
+    texres__cache_map map;        /* read from the cache: d points into it (read-only) */
 } texres__content;
 
 /* Tile grid and band count for a texture of w x h (both > 0): what the
@@ -45,9 +47,6 @@ static inline size_t texres__content_index(const texres__content *c, int band, i
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
                                       int serial, const char *name, texres__content *out);
 void texres__content_free(texres_context *ctx, texres__content *c);
-
-/* 64-bit hash of bytes (not cryptographic: a cache key beside the size). */
-uint64_t texres__hash64(const void *data, size_t size, uint64_t seed);
 
 /* Cache file for a key in dir: TEXRES_OK and *out filled, or
  * TEXRES_ERROR_IO when absent or unreadable (then *out is empty). A file

@@ -601,9 +601,15 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
         a->weight += w;
         float uv[2];
         double rd2[2];
-        if (a->bandw && group_uv(rd->scene, s, &mg->groups[g], uv) &&
-            group_resolved(rd->scene, s, &mg->groups[g], rd->plans[mg->groups[g].texture].ref, rd->profile, rd2))
-            add_demand(&rd->plans[mg->groups[g].texture], a->bandw, va->bsum, uv, rd2, w, rd->profile);
+        const texres__curve_plan *plan = &rd->plans[mg->groups[g].texture];
+        if (plan->active && group_uv(rd->scene, s, &mg->groups[g], uv) &&
+            group_resolved(rd->scene, s, &mg->groups[g], plan->ref, rd->profile, rd2)) {
+            /* made by the first sample that needs it: a worker holds the
+             * tiles of only the textures it saw */
+            if (!a->bandw && !(a->bandw = texres__calloc(rd->scene->ctx, texres__bandw_count(plan), sizeof(uint64_t))))
+                return false;
+            add_demand(plan, a->bandw, va->bsum, uv, rd2, w, rd->profile);
+        }
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > va->max[ax])
                 va->max[ax] = d[ax];
@@ -787,15 +793,14 @@ typedef struct analysis_job {
     uint8_t *hit;                 /* read from the cache */
 } analysis_job;
 
-/* The cache key of texture t made as kind: its bytes (images), its
+/* The cache key of texture t made as kind: its bytes' digest (images), its
  * generator, parameters and size (built-in procedural), its command; 0
  * for a callback, which cannot be named. */
-static uint64_t content_key(const texres__texture *t, const uint8_t *bytes, size_t size, texres__resize_kind kind,
-                            const int ref[2])
+static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__resize_kind kind, const int ref[2])
 {
     uint64_t seed = (uint64_t)kind * 0x100000001b3ull + (uint64_t)ref[0] * 65537u + (uint64_t)ref[1];
     if (t->desc.source == TEXRES_SOURCE_IMAGE)
-        return texres__hash64(bytes, size, seed) | 1;
+        return texres__hash64(&digest, sizeof digest, seed) | 1;
     if (t->desc.source == TEXRES_SOURCE_COMMAND && t->command)
         return texres__hash64(t->command, strlen(t->command), seed ^ 0xc0ffee) | 1;
     if (t->desc.synthesize || !t->generator)
@@ -841,15 +846,21 @@ static void analyze_one(void *user, int index, int worker)
     const uint8_t *bytes = NULL;
     size_t size = 0;
     uint8_t *owned = NULL;
+    uint64_t digest = 0;
     texres_result r = TEXRES_OK;
+    /* with a cache, an unchanged file's digest is known without reading it */
     if (t->desc.source == TEXRES_SOURCE_IMAGE)
-        r = texres__texture_read(ctx, t, &bytes, &size, &owned);
-    uint64_t key = r == TEXRES_OK ? content_key(t, bytes, size, kind, p->ref) : 0;
-    if (r == TEXRES_OK && job->cache && key &&
-        texres__content_cache_load(ctx, job->cache, key, p->ref[0], p->ref[1], &job->content[index]) == TEXRES_OK) {
+        r = job->cache ? texres__texture_digest(ctx, t, job->cache, &digest, &bytes, &size, &owned)
+                       : texres__texture_read(ctx, t, &bytes, &size, &owned);
+    uint64_t key = r == TEXRES_OK && job->cache ? content_key(t, digest, kind, p->ref) : 0;
+    if (key && texres__content_cache_load(ctx, job->cache, key, p->ref[0], p->ref[1], &job->content[index]) == TEXRES_OK) {
         job->hit[index] = 1; /* nothing to decode */
-    } else if (r == TEXRES_OK && (r = measure_texture(ctx, t, p, kind, bytes, size, &job->content[index])) == TEXRES_OK &&
-               job->cache && key && texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK) {
+    } else if (r == TEXRES_OK && t->desc.source == TEXRES_SOURCE_IMAGE && !bytes) {
+        r = texres__texture_read(ctx, t, &bytes, &size, &owned); /* digest known, analysis not */
+    }
+    if (r == TEXRES_OK && !job->hit[index] &&
+        (r = measure_texture(ctx, t, p, kind, bytes, size, &job->content[index])) == TEXRES_OK && key &&
+        texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK) {
         snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error); /* logged, not failed */
     }
     if (r != TEXRES_OK)
@@ -1191,7 +1202,6 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     for (size_t t = 0; t < nacc; t++) {
         const texres__curve_plan *p = &plans[t % nt];
         if ((est->opts.percentile < 100 && !(acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(uint64_t)))) ||
-            (p->active && !(acc[t].bandw = texres__calloc(ctx, texres__bandw_count(p), sizeof(uint64_t)))) ||
             (p->active && !(vacc[t].bsum = texres__calloc(ctx, 4 * (size_t)p->bands, sizeof(uint64_t))))) {
             r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
             goto fail;
@@ -1204,12 +1214,15 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     if (r != TEXRES_OK)
         goto fail;
     t_build = texres__now_ms() - t_build;
+    char mask_buf[4096];
+    const char *mask_cache = cache_folder(&est->opts, mask_buf, sizeof mask_buf); /* masks share the folder */
     texres__prepass_options po = {.max_layers = est->opts.max_layers,
                                   .tile_size = est->opts.tile_size,
                                   .specular_depth = est->opts.specular_depth < 0 ? 0 : est->opts.specular_depth,
                                   .mirror_roughness = est->opts.mirror_roughness,
                                   .glossy_roughness = est->opts.glossy_roughness,
-                                  .raster_mirrors = est->opts.raster_mirrors};
+                                  .raster_mirrors = est->opts.raster_mirrors,
+                                  .cache_dir = mask_cache};
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
     reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
@@ -1269,7 +1282,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     for (int w = 0; w < workers; w++)
         for (size_t t = 0; t < nt; t++) {
             accum_merge(&est->acc[t], &acc[(size_t)w * nt + t]);
-            if (plans[t].active)
+            if (plans[t].active && acc[(size_t)w * nt + t].bandw)
                 bandw_merge(est->acc[t].bandw, acc[(size_t)w * nt + t].bandw, texres__bandw_count(&plans[t]));
         }
     est->pixels = pixels;

@@ -2,9 +2,14 @@
  * MASK material, so a ray can go on through the cut-out parts (leaves,
  * grilles). Each mask is decoded once, alpha only and box-reduced while it
  * is read, to the finest size the pre-pass can tell apart (see
- * texres__alpha_shift); the reduction never depends on the thread count. */
+ * texres__alpha_shift), and kept in the disk cache beside the content
+ * analysis, keyed by the image bytes' digest and the reduction: a later
+ * process reads the very bytes the decode gave. The reduction never depends
+ * on the thread count. */
 #include "prepass.h"
+#include "../core/cache.h"
 #include "../image/decode.h"
+#include "../texture/texture.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -23,22 +28,96 @@ static bool texture_masked(const texres_scene *scene, int t)
     return false;
 }
 
-static texres_result decode_texture(texres_context *ctx, const texres__texture *t, int shift,
+#define MASK_MAGIC 0x4d525854u /* "TXRM" */
+#define MASK_VERSION 1u
+
+/* A cached mask: this header, then stride * rows alpha bytes (none when
+ * opaque). Every field is checked against what the decode would give. */
+typedef struct mask_header {
+    uint32_t magic, version;
+    uint64_t key;
+    int32_t width, height, shift, stride, rows, opaque;
+} mask_header;
+
+static uint64_t mask_key(uint64_t digest, int shift)
+{
+    return texres__hash64(&digest, sizeof digest, 0x6d61736bull + (uint64_t)shift) | 1;
+}
+
+/* The cached decode of a width x height mask at shift, or false. */
+static bool mask_cache_read(texres_context *ctx, const char *dir, uint64_t key, int width, int height, int shift,
+                            texres__alpha_pixels *out)
+{
+    int stride = ((width - 1) >> shift) + 1, rows = ((height - 1) >> shift) + 1;
+    size_t bytes = (size_t)stride * (size_t)rows;
+    texres__cache_map m;
+    bool opaque = false;
+    if (!texres__cache_open(dir, "mask", key, sizeof(mask_header) + bytes, &m)) {
+        if (!texres__cache_open(dir, "mask", key, sizeof(mask_header), &m))
+            return false;
+        opaque = true;
+    }
+    mask_header h;
+    memcpy(&h, m.data, sizeof h);
+    bool ok = h.magic == MASK_MAGIC && h.version == MASK_VERSION && h.key == key && h.width == width &&
+              h.height == height && h.shift == shift && h.stride == stride && h.rows == rows && h.opaque == opaque;
+    uint8_t *alpha = NULL;
+    if (ok && !opaque && (alpha = texres__alloc(ctx, bytes)) != NULL)
+        memcpy(alpha, m.data + sizeof h, bytes);
+    texres__cache_close(&m);
+    if (!ok || (!opaque && !alpha))
+        return false;
+    *out = (texres__alpha_pixels){.width = stride, .height = rows, .src_width = width, .src_height = height,
+                                  .alpha = alpha};
+    return true;
+}
+
+static void mask_cache_write(texres_context *ctx, const char *dir, uint64_t key, int shift,
+                             const texres__alpha_pixels *ap)
+{
+    if (ap->src_width <= 0 || ap->src_height <= 0)
+        return;
+    int stride = ((ap->src_width - 1) >> shift) + 1, rows = ((ap->src_height - 1) >> shift) + 1;
+    if (ap->alpha && (ap->width != stride || ap->height != rows))
+        return; /* not the layout a reader expects: keep nothing */
+    mask_header h = {.magic = MASK_MAGIC, .version = MASK_VERSION, .key = key, .width = ap->src_width,
+                     .height = ap->src_height, .shift = shift, .stride = stride, .rows = rows,
+                     .opaque = ap->alpha == NULL};
+    size_t bytes = ap->alpha ? (size_t)stride * (size_t)rows : 0;
+    if (texres__cache_put(ctx, dir, "mask", key, &h, sizeof h, ap->alpha, bytes) != TEXRES_OK)
+        texres__log(ctx, TEXRES_LOG_INFO, "mask cache: %s", ctx->error); /* an optimization: no warning */
+}
+
+/* The mask of t at shift: from the cache (dir, may be NULL) when it holds
+ * it, else decoded (and then kept there). */
+static texres_result decode_texture(texres_context *ctx, const texres__texture *t, const char *dir, int shift,
                                     texres__alpha_pixels *out)
 {
-    const char *name = t->name ? t->name : "image";
-    if (t->encoded)
-        return texres__image_decode_alpha(ctx, t->encoded, t->encoded_size, name, shift, out);
-    const char *path = t->path ? t->path : t->uri;
-    if (!path)
+    const char *name = t->name ? t->name : t->path ? t->path : t->uri ? t->uri : "image";
+    if (!t->encoded && !t->path && !t->uri)
         return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: no pixels to read the alpha mask from", name);
-    uint8_t *data;
-    size_t size;
-    texres_result r = texres__read_file(ctx, path, &data, &size);
-    if (r != TEXRES_OK)
+    const uint8_t *data = NULL;
+    size_t size = 0;
+    uint8_t *owned = NULL;
+    uint64_t key = 0, digest;
+    texres_result r;
+    if (dir) {
+        r = texres__texture_digest(ctx, t, dir, &digest, &data, &size, &owned);
+        if (r != TEXRES_OK)
+            return r;
+        key = mask_key(digest, shift);
+        if (t->desc.width > 0 && t->desc.height > 0 &&
+            mask_cache_read(ctx, dir, key, t->desc.width, t->desc.height, shift, out)) {
+            texres__free(ctx, owned);
+            return TEXRES_OK;
+        }
+    }
+    if (!data && (r = texres__texture_read(ctx, t, &data, &size, &owned)) != TEXRES_OK)
         return r;
-    r = texres__image_decode_alpha(ctx, data, size, path, shift, out);
-    texres__free(ctx, data);
+    r = texres__image_decode_alpha(ctx, data, size, t->encoded ? name : t->path ? t->path : t->uri, shift, out);
+    texres__free(ctx, owned);
+    if (r == TEXRES_OK && key)
+        mask_cache_write(ctx, dir, key, shift, out);
     return r;
 }
 
@@ -54,6 +133,7 @@ typedef struct mask_job {
     texres_scene *scene;
     texres__alpha_map *maps;
     int side;                     /* the pre-pass's longest side */
+    const char *cache;            /* the disk cache's folder, or NULL */
     int *textures;                /* the masked textures to decode */
     texres_result *results;
     char (*errors)[TEXRES__ERROR_MAX];
@@ -84,7 +164,7 @@ static void decode_mask(void *user, int index, int worker)
     texres__texture *tex = &job->scene->textures[t];
     int shift = texres__alpha_shift(tex->desc.width, tex->desc.height, job->side);
     texres__alpha_pixels ap = {0};
-    r = decode_texture(ctx, tex, shift, &ap);
+    r = decode_texture(ctx, tex, job->cache, shift, &ap);
     if (r == TEXRES_OK) {
         /* workers write distinct textures' caches */
         texres__free(ctx, tex->mask.alpha);
@@ -98,12 +178,13 @@ static void decode_mask(void *user, int index, int worker)
     texres_context_release(ctx);
 }
 
-texres_result texres__alpha_maps_create(texres_scene *scene, int side, texres__alpha_map **out_maps)
+texres_result texres__alpha_maps_create(texres_scene *scene, int side, const char *cache_dir,
+                                        texres__alpha_map **out_maps)
 {
     texres_context *ctx = scene->ctx;
     size_t nt = scene->texture_count;
     texres__alpha_map *maps = texres__calloc(ctx, nt + 1, sizeof *maps);
-    mask_job job = {.scene = scene, .maps = maps, .side = side};
+    mask_job job = {.scene = scene, .maps = maps, .side = side, .cache = cache_dir};
     job.textures = texres__calloc(ctx, nt + 1, sizeof *job.textures);
     job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
     job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
@@ -173,7 +254,8 @@ float texres__alpha_at(const texres__alpha_map *m, float u, float v)
     return m->alpha[(size_t)(y >> m->shift) * (size_t)m->stride + (size_t)(x >> m->shift)] * (1.0f / 255.0f);
 }
 
-texres_result texres__alpha_maps_ensure(texres_scene *scene, int side, texres__alpha_map **maps, int *side_kept)
+texres_result texres__alpha_maps_ensure(texres_scene *scene, int side, const char *cache_dir, texres__alpha_map **maps,
+                                        int *side_kept)
 {
     if (*maps) {
         bool finer = false;
@@ -188,7 +270,7 @@ texres_result texres__alpha_maps_ensure(texres_scene *scene, int side, texres__a
     }
     int want = side > *side_kept ? side : *side_kept;
     texres__alpha_map *made;
-    texres_result r = texres__alpha_maps_create(scene, want, &made);
+    texres_result r = texres__alpha_maps_create(scene, want, cache_dir, &made);
     if (r != TEXRES_OK)
         return r;
     texres__alpha_maps_release(scene, *maps);

@@ -67,6 +67,7 @@ typedef struct texres__prepass_options {
     float mirror_roughness;       /* metallic surfaces below: perfect mirrors */
     float glossy_roughness;       /* metallic surfaces below: followed in the mirror direction */
     texres_raster_mirrors raster_mirrors; /* raster: what visible mirrors imply (resolved, not DEFAULT) */
+    const char *cache_dir;        /* disk cache for the alpha masks (alpha.c), or NULL: decode every time */
 } texres__prepass_options;
 
 typedef struct texres__prepass_stats {
@@ -123,15 +124,20 @@ typedef struct texres__alpha_map {
 /* side: the pre-pass's longest side in pixels. The pixels live in the
  * scene's per-texture cache (texres__mask_cache), so a later estimate at
  * the same reduction decodes nothing; a mask needed at another reduction is
- * decoded again and replaces the kept one. The maps stay valid until the
- * next create or the scene's release; release frees only the array. */
-texres_result texres__alpha_maps_create(texres_scene *scene, int side, texres__alpha_map **out_maps);
+ * decoded again and replaces the kept one. cache_dir (NULL: none): the disk
+ * cache (core/cache.h) they are read from, byte for byte what the decode
+ * gives, or written to after a decode, so a later process decodes nothing
+ * either. The maps stay valid until the next create or the scene's
+ * release; release frees only the array. */
+texres_result texres__alpha_maps_create(texres_scene *scene, int side, const char *cache_dir,
+                                        texres__alpha_map **out_maps);
 void texres__alpha_maps_release(texres_scene *scene, texres__alpha_map *maps);
 /* The masks a run at pre-pass side `side` needs, in *maps (made on the
  * first call; *side_kept the side they were reduced for): decoded again
  * only when this view needs a finer block than the kept ones, never
  * coarser, so the maps are the finest any earlier view needed. */
-texres_result texres__alpha_maps_ensure(texres_scene *scene, int side, texres__alpha_map **maps, int *side_kept);
+texres_result texres__alpha_maps_ensure(texres_scene *scene, int side, const char *cache_dir, texres__alpha_map **maps,
+                                        int *side_kept);
 /* Drops the scene's kept masks (benchmarks: a cold scene). */
 void texres__alpha_cache_clear(texres_scene *scene);
 /* The reduction for a width x height mask seen by a pre-pass of longest

@@ -549,10 +549,10 @@ fail:
 
 /* Alpha textures for the view's masks (texres__alpha_maps_ensure decides
  * when they are decoded again). */
-static texres_result ensure_alpha(rs_state *st, int side)
+static texres_result ensure_alpha(rs_state *st, int side, const char *cache_dir)
 {
     texres__alpha_map *before = st->alpha;
-    texres_result r = texres__alpha_maps_ensure(st->scene, side, &st->alpha, &st->alpha_side);
+    texres_result r = texres__alpha_maps_ensure(st->scene, side, cache_dir, &st->alpha, &st->alpha_side);
     if (r != TEXRES_OK || (st->alpha == before && st->alpha_tex))
         return r;
     size_t nt = st->scene->texture_count;
@@ -933,7 +933,8 @@ static texres_result rs_run(void *state, const texres__view_setup *view, const t
     for (int w = 0; w < workers; w++)
         mirror_min[w] = INFINITY;
     double t_masks = texres__now_ms();
-    r = ensure_alpha(st, view->prepass_width > view->prepass_height ? view->prepass_width : view->prepass_height);
+    r = ensure_alpha(st, view->prepass_width > view->prepass_height ? view->prepass_width : view->prepass_height,
+                     opts->cache_dir);
     if (r != TEXRES_OK)
         goto done;
     stats->setup_ms += texres__now_ms() - t_masks;

@@ -5,6 +5,7 @@
  * substituted value is ever interpreted by a shell. */
 #include "texture.h"
 #include "generators.h"
+#include "../core/cache.h"
 #include "../image/png.h"
 
 #include <errno.h>
@@ -313,6 +314,26 @@ texres_result texres__texture_read(texres_context *ctx, const texres__texture *t
     texres_result r = texres__read_file(ctx, path, out_owned, out_size);
     *out_data = *out_owned;
     return r;
+}
+
+texres_result texres__texture_digest(texres_context *ctx, const texres__texture *t, const char *dir,
+                                     uint64_t *out_digest, const uint8_t **out_data, size_t *out_size,
+                                     uint8_t **out_owned)
+{
+    *out_data = NULL;
+    *out_size = 0;
+    *out_owned = NULL;
+    const char *path = t->encoded ? NULL : t->path ? t->path : t->uri;
+    texres__file_id id = {0};
+    if (path && dir && texres__cache_digest_get(dir, path, out_digest, &id))
+        return TEXRES_OK;
+    texres_result r = texres__texture_read(ctx, t, out_data, out_size, out_owned);
+    if (r != TEXRES_OK)
+        return r;
+    *out_digest = texres__hash64(*out_data, *out_size, 0);
+    if (path && dir)
+        texres__cache_digest_put(dir, path, &id, *out_digest);
+    return TEXRES_OK;
 }
 
 texres_result texres__texture_pixels(texres_context *ctx, const texres__texture *t, const uint8_t *data, size_t size,

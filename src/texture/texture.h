@@ -34,6 +34,15 @@ void texres__texture_free_params(texres_context *ctx, texres__texture *t);
  * whole (*out_owned, free with texres__free; NULL when embedded). */
 texres_result texres__texture_read(texres_context *ctx, const texres__texture *t, const uint8_t **out_data,
                                    size_t *out_size, uint8_t **out_owned);
+/* The digest of image texture t's encoded bytes (texres__hash64, seed 0),
+ * by which the disk cache keys what it keeps of them. With a cache folder
+ * (dir not NULL) a file's digest comes from the folder's index when the
+ * file is unchanged (nothing read: *out_data NULL); otherwise the bytes are
+ * read as texres__texture_read gives them (the caller frees *out_owned),
+ * hashed, and remembered in the index. */
+texres_result texres__texture_digest(texres_context *ctx, const texres__texture *t, const char *dir,
+                                     uint64_t *out_digest, const uint8_t **out_data, size_t *out_size,
+                                     uint8_t **out_owned);
 /* t's pixels at its own size: an image decoded from data/size (its bytes,
  * texres__texture_read), a procedural or command texture synthesized at its
  * reference size (TEXRES__DEFAULT_REFERENCE when unknown; data unused) as
