@@ -8,6 +8,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -236,6 +238,37 @@ texres_result texres__read_file(texres_context *ctx, const char *path, uint8_t *
     *out_data = data;
     *out_size = size;
     return TEXRES_OK;
+}
+
+texres_result texres__map_file(texres_context *ctx, const char *path, const uint8_t **out_data, size_t *out_size)
+{
+    int fd = open(path, O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+        return texres__error(ctx, TEXRES_ERROR_IO, "%s: %s", path, strerror(errno));
+    struct stat st;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size <= 0) {
+        close(fd);
+        return texres__error(ctx, TEXRES_ERROR_IO, "%s: not a regular file with bytes to map", path);
+    }
+    if ((uint64_t)st.st_size > ctx->limits.max_file_bytes || (uint64_t)st.st_size > SIZE_MAX) {
+        close(fd);
+        return texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: file of %lld bytes is over the %llu-byte limit", path,
+                             (long long)st.st_size, (unsigned long long)ctx->limits.max_file_bytes);
+    }
+    void *p = mmap(NULL, (size_t)st.st_size, PROT_READ, MAP_PRIVATE, fd, 0);
+    int e = errno;
+    close(fd);
+    if (p == MAP_FAILED)
+        return texres__error(ctx, TEXRES_ERROR_IO, "%s: cannot map: %s", path, strerror(e));
+    *out_data = p;
+    *out_size = (size_t)st.st_size;
+    return TEXRES_OK;
+}
+
+void texres__unmap_file(const uint8_t *data, size_t size)
+{
+    if (data && size)
+        munmap((void *)data, size);
 }
 
 texres_result texres__write_file_atomic(texres_context *ctx, const char *path, const void *data, size_t size)

@@ -77,6 +77,13 @@ int texres__parallel_for(texres_context *ctx, int count, texres__task_fn fn, voi
 /* Reads a whole file (at most limits.max_file_bytes). On failure sets the
  * context's error "<path>: <reason>" and returns its code. */
 texres_result texres__read_file(texres_context *ctx, const char *path, uint8_t **out_data, size_t *out_size);
+/* Maps a whole regular file read-only (1 to limits.max_file_bytes bytes):
+ * the page cache's pages, nothing copied, faulted in as they are read.
+ * Unmap with texres__unmap_file. Errors as texres__read_file (an empty
+ * file is TEXRES_ERROR_IO: read it instead). The file must not be truncated
+ * while mapped (it is an input the caller only reads). */
+texres_result texres__map_file(texres_context *ctx, const char *path, const uint8_t **out_data, size_t *out_size);
+void texres__unmap_file(const uint8_t *data, size_t size);
 /* Writes data to path through "<path>.tmp.<pid>" and rename(). */
 texres_result texres__write_file_atomic(texres_context *ctx, const char *path, const void *data, size_t size);
 

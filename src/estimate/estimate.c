@@ -1036,7 +1036,7 @@ static texres_result views_alloc(texres_estimate *est, size_t view_count)
     return TEXRES_OK;
 }
 
-texres_result texres__estimate_reduction_create(texres_estimate *est, size_t view_count)
+texres_result texres__estimate_reduction_create(texres_estimate *est, size_t view_count, bool lazy_demand)
 {
     texres_context *ctx = est->ctx;
     texres_scene *scene = est->scene;
@@ -1050,7 +1050,7 @@ texres_result texres__estimate_reduction_create(texres_estimate *est, size_t vie
     for (size_t t = 0; t < nt; t++) {
         if (est->opts.percentile < 100 && !(est->acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(uint64_t))))
             return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-        if (est->plans[t].active &&
+        if (est->plans[t].active && !lazy_demand &&
             !(est->acc[t].bandw = texres__calloc(ctx, texres__bandw_count(&est->plans[t]), sizeof(uint64_t))))
             return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
     }
@@ -1184,7 +1184,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         r = texres__error(ctx, TEXRES_ERROR_LIMIT, "estimate: %d views, more than %d", view_count, TEXRES_MAX_VIEWS);
         goto fail;
     }
-    TEXRES__TRY(texres__estimate_reduction_create(est, (size_t)view_count));
+    TEXRES__TRY(texres__estimate_reduction_create(est, (size_t)view_count, true));
 
     size_t nt = scene->texture_count;
     const texres__curve_plan *plans = est->plans;
@@ -1281,9 +1281,25 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     }
     for (int w = 0; w < workers; w++)
         for (size_t t = 0; t < nt; t++) {
-            accum_merge(&est->acc[t], &acc[(size_t)w * nt + t]);
-            if (plans[t].active && acc[(size_t)w * nt + t].bandw)
-                bandw_merge(est->acc[t].bandw, acc[(size_t)w * nt + t].bandw, texres__bandw_count(&plans[t]));
+            texres__accum *src = &acc[(size_t)w * nt + t];
+            accum_merge(&est->acc[t], src);
+            if (!plans[t].active || !src->bandw)
+                continue;
+            if (est->acc[t].bandw) {
+                bandw_merge(est->acc[t].bandw, src->bandw, texres__bandw_count(&plans[t]));
+            } else { /* the first worker's tiles become the sum: no copy */
+                est->acc[t].bandw = src->bandw;
+                src->bandw = NULL;
+            }
+        }
+    /* a texture seen without demand by tile has all-zero tiles (those no
+     * sample saw stay NULL: nothing reads them but the merge state, which
+     * writes zeros) */
+    for (size_t t = 0; t < nt; t++)
+        if (plans[t].active && !est->acc[t].bandw && est->acc[t].dense_samples > 0 &&
+            !(est->acc[t].bandw = texres__calloc(ctx, texres__bandw_count(&plans[t]), sizeof(uint64_t)))) {
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
+            goto fail;
         }
     est->pixels = pixels;
     double t_prepass_end = texres__now_ms();

@@ -169,8 +169,10 @@ struct texres_estimate {
 texres_result texres__estimate_finish(texres_estimate *est);
 
 /* Allocates est's results and reduction (zeroed accumulators, plans from
- * est->opts, view_count view records); est->opts must be resolved. */
-texres_result texres__estimate_reduction_create(texres_estimate *est, size_t view_count);
+ * est->opts, view_count view records); est->opts must be resolved.
+ * lazy_demand: leave every acc[t].bandw NULL for the caller to fill (the
+ * pre-pass adopts its workers' arrays instead of adding them to zeros). */
+texres_result texres__estimate_reduction_create(texres_estimate *est, size_t view_count, bool lazy_demand);
 
 /* Frees the reduction of an estimate (acc, plans, views). */
 void texres__reduction_free(texres_estimate *est);

@@ -455,7 +455,10 @@ bool texres__report_add_merge(const texres_estimate *est, cJSON *root)
             n += 2 * TEXRES__HIST_BINS;
         }
         if (est->plans[t].active) {
-            memcpy(buf + n, a->bandw, texres__bandw_count(&est->plans[t]) * sizeof *buf);
+            if (a->bandw)
+                memcpy(buf + n, a->bandw, texres__bandw_count(&est->plans[t]) * sizeof *buf);
+            else /* no sample saw it */
+                memset(buf + n, 0, texres__bandw_count(&est->plans[t]) * sizeof *buf);
             n += texres__bandw_count(&est->plans[t]);
         }
         char *text = encode_u64(ctx, buf, n);
@@ -704,7 +707,7 @@ texres_result texres_estimate_merge(texres_scene *scene, const char *const *path
                               fp_field(&reps[0], keys[k]), h[k]);
             goto fail;
         }
-    TEXRES__TRY(texres__estimate_reduction_create(est, views));
+    TEXRES__TRY(texres__estimate_reduction_create(est, views, false));
     size_t words = view_words(est);
     for (size_t t = 0; t < scene->texture_count; t++)
         words = texture_words(est, t) > words ? texture_words(est, t) : words;

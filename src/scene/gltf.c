@@ -36,6 +36,7 @@ typedef struct gl_buffer {
     const char *uri; /* NULL: the GLB BIN chunk */
     const uint8_t *data; /* NULL until loaded */
     uint8_t *owned;
+    size_t mapped;   /* bytes of data mapped from its file (0: not mapped) */
 } gl_buffer;
 
 typedef struct gl_view {
@@ -402,8 +403,20 @@ static texres_result load_buffer(gltf *g, int bi)
     snprintf(what, sizeof what, "buffer %d", bi);
     const uint8_t *data;
     size_t size;
-    texres_result r = texres__gltf_doc_buffer(&g->doc, bi, b->uri, what, &b->owned, &data, &size);
-    if (r != TEXRES_OK)
+    texres_result r = TEXRES_ERROR_IO;
+    /* an external file is mapped, not read: the accessors are copied out
+     * of the page cache's pages directly (a scene's .bin is most of its
+     * bytes); anything that cannot be mapped is read as before */
+    if (b->uri && strncmp(b->uri, "data:", 5) != 0 && !g->doc.memory && b->byte_length > 0) {
+        char *file = NULL;
+        if (texres__uri_resolve(g->ctx, g->doc.dir, b->uri, &file) == TEXRES_OK &&
+            texres__map_file(g->ctx, file, &data, &size) == TEXRES_OK) {
+            b->mapped = size;
+            r = TEXRES_OK;
+        }
+        texres__free(g->ctx, file);
+    }
+    if (r != TEXRES_OK && (r = texres__gltf_doc_buffer(&g->doc, bi, b->uri, what, &b->owned, &data, &size)) != TEXRES_OK)
         return r;
     if (size < b->byte_length)
         return gerr(g, TEXRES_ERROR_INVALID_DATA, "%s holds %zu bytes, byteLength says %llu", what, size,
@@ -2209,8 +2222,11 @@ static texres_result load_doc(gltf *g, const texres_load_options *opts)
     TEXRES__TRY(load_scene(g, opts));
     TEXRES__TRY(parse_animations(g));
 fail:
-    for (int i = 0; g->buffers && i < g->n_buffers; i++)
+    for (int i = 0; g->buffers && i < g->n_buffers; i++) {
         texres__free(ctx, g->buffers[i].owned);
+        if (g->buffers[i].mapped)
+            texres__unmap_file(g->buffers[i].data, g->buffers[i].mapped);
+    }
     texres__free(ctx, g->buffers);
     for (int i = 0; g->views && i < g->n_views; i++)
         texres__free(ctx, g->views[i].decoded);
