@@ -1,1 +1,2 @@
-texres_test(specular alpha_mask_opens planar_mirror rough_metal_is_no_mirror thin_glass_pane thick_slab convex_mirror_shading_normals)
+texres_test(specular alpha_mask_opens planar_mirror rough_metal_is_no_mirror thin_glass_pane thick_slab convex_mirror_shading_normals
+  mask_cache_hit_same mask_cache_corrupt_ignored mask_no_cache_writes_nothing)

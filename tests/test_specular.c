@@ -192,5 +192,175 @@ static void alpha_mask_opens(void)
     rmdir(dir);
 }
 
+/* ---- the alpha masks' disk cache (src/prepass/alpha.c) */
+
+enum { CMW = 1024, CMH = 512 };
+
+/* A mask PNG with a diagonal cut-out and soft edges, so its reduced blocks
+ * hold values between 0 and 255 (a wrong block shows in the samples). */
+static bool write_mask_png(texres_context *ctx, const char *png)
+{
+    static uint8_t px[CMW * CMH * 4];
+    for (int y = 0; y < CMH; y++)
+        for (int x = 0; x < CMW; x++) {
+            uint8_t *p = px + (y * CMW + x) * 4;
+            int d = 2 * x - 3 * y - 160;
+            p[0] = p[1] = p[2] = 180;
+            p[3] = (uint8_t)(d < -8 ? 0 : d > 8 ? 255 : (d + 8) * 15);
+        }
+    texres_image img = {.width = CMW, .height = CMH, .channels = 4, .pixels = px};
+    return texres_image_save_png(ctx, png, &img) == TEXRES_OK;
+}
+
+typedef struct mask_run {
+    bool ok;
+    uint64_t mask_samples, back_samples;
+    int masks, masks_cached;
+} mask_run;
+
+/* The masked quad in front of a textured one, in a new scene (nothing kept
+ * in memory from an earlier run), estimated with o. */
+static mask_run run_masked(const char *png, texres_estimate_options o)
+{
+    mask_run m = {0};
+    fixture f = fixture_make(0);
+    if (!f.scene)
+        return m;
+    texres_texture_desc md = {.source = TEXRES_SOURCE_IMAGE, .name = "mask", .uri = png, .width = CMW, .height = CMH};
+    int mask_tex = -1, back = add_texture(&f, "behind", 2048, 2048);
+    if (texres_scene_add_texture(f.scene, &md, &mask_tex) == TEXRES_OK) {
+        add_screen_quad(&f, 6.0, 200, 0, 0, 1, 1, add_material(&f, back, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+        add_screen_quad(&f, 2.0, 300, 0, 0, 1, 1,
+                        add_material(&f, mask_tex, TEXRES_KIND_BASE_COLOR, NULL, 0, TEXRES_ALPHA_MASK));
+        o.prepass_scale = 0.25f; /* a 480x270 pre-pass: the mask reduced to 512x256 blocks */
+        texres_estimate *est = NULL;
+        if (run(&f, &o, &est)) {
+            texres_estimate_stats st;
+            texres_estimate_get_stats(est, &st);
+            m = (mask_run){.ok = true, .mask_samples = result_of(est, mask_tex).samples,
+                           .back_samples = result_of(est, back).samples, .masks = st.masks,
+                           .masks_cached = st.masks_cached};
+        }
+        texres_estimate_release(est);
+    }
+    fixture_free(&f);
+    return m;
+}
+
+/* Names of the mask entries in dir (up to 8), their count. */
+static int mask_entries(const char *dir, char names[8][512])
+{
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "ls '%s' 2>/dev/null | grep '^mask-.*\\.bin$'", dir);
+    FILE *p = popen(cmd, "r");
+    int n = 0;
+    char line[256];
+    while (p && n < 8 && fgets(line, sizeof line, p)) {
+        line[strcspn(line, "\n")] = 0;
+        snprintf(names[n++], 512, "%s/%s", dir, line);
+    }
+    if (p)
+        pclose(p);
+    return n;
+}
+
+static bool same_masks(mask_run a, mask_run b)
+{
+    return a.ok && b.ok && a.mask_samples == b.mask_samples && a.back_samples == b.back_samples;
+}
+
+/* A cache hit gives the masks a decode gives: the same samples, exactly,
+ * with no cache, writing it, and reading it. */
+static void mask_cache_hit_same(void)
+{
+    char png[512], cache[512];
+    snprintf(png, sizeof png, "%s/mask.png", test_tmpdir());
+    snprintf(cache, sizeof cache, "%s/cache-hit", test_tmpdir());
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene && write_mask_png(f.ctx, png));
+    fixture_free(&f);
+    mask_run plain = run_masked(png, (texres_estimate_options){.no_cache = 1});
+    REQUIRE(plain.ok);
+    CHECK(plain.mask_samples > 1000 && plain.back_samples > 1000); /* both seen: the cut-out opens */
+    CHECK_EQ_INT(plain.masks, 1);
+    CHECK_EQ_INT(plain.masks_cached, 0);
+    mask_run cold = run_masked(png, (texres_estimate_options){.cache_dir = cache});
+    char names[8][512];
+    CHECK_EQ_INT(mask_entries(cache, names), 1);
+    mask_run warm = run_masked(png, (texres_estimate_options){.cache_dir = cache});
+    CHECK(same_masks(plain, cold));
+    CHECK(same_masks(plain, warm));
+    CHECK_EQ_INT(cold.masks_cached, 0);
+    CHECK_EQ_INT(warm.masks, 1);
+    CHECK_EQ_INT(warm.masks_cached, 1);
+}
+
+/* A damaged entry (a flipped byte in the alpha, a wrong header, a cut file)
+ * is ignored: the mask is decoded again, the samples do not change, and the
+ * entry is written anew (the next run hits it). */
+static void mask_cache_corrupt_ignored(void)
+{
+    char png[512], cache[512];
+    snprintf(png, sizeof png, "%s/mask-c.png", test_tmpdir());
+    snprintf(cache, sizeof cache, "%s/cache-corrupt", test_tmpdir());
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene && write_mask_png(f.ctx, png));
+    fixture_free(&f);
+    mask_run ref = run_masked(png, (texres_estimate_options){.cache_dir = cache});
+    REQUIRE(ref.ok);
+    char names[8][512];
+    REQUIRE(mask_entries(cache, names) == 1);
+    for (int damage = 0; damage < 3; damage++) {
+        size_t n = 0;
+        uint8_t *d = test_read_file(names[0], &n);
+        REQUIRE(d && n > 64);
+        if (damage == 0)
+            d[n - 100] ^= 0x40; /* one alpha byte */
+        else if (damage == 1)
+            d[16] ^= 1; /* the width in the header */
+        else
+            n -= 1; /* cut short */
+        FILE *o = fopen(names[0], "wb");
+        REQUIRE(o);
+        CHECK(fwrite(d, 1, n, o) == n);
+        fclose(o);
+        free(d);
+        mask_run bad = run_masked(png, (texres_estimate_options){.cache_dir = cache});
+        CHECK(same_masks(ref, bad));
+        CHECK_EQ_INT(bad.masks_cached, 0);
+        mask_run again = run_masked(png, (texres_estimate_options){.cache_dir = cache});
+        CHECK(same_masks(ref, again));
+        CHECK_EQ_INT(again.masks_cached, 1);
+    }
+}
+
+/* --no-cache neither reads nor writes: the named folder and the default
+ * one ($XDG_CACHE_HOME/texres) stay empty. */
+static void mask_no_cache_writes_nothing(void)
+{
+    char png[512], cache[512], xdg[512], cmd[1200];
+    snprintf(png, sizeof png, "%s/mask-n.png", test_tmpdir());
+    snprintf(cache, sizeof cache, "%s/cache-none", test_tmpdir());
+    snprintf(xdg, sizeof xdg, "%s/xdg", test_tmpdir());
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene && write_mask_png(f.ctx, png));
+    fixture_free(&f);
+    REQUIRE(setenv("XDG_CACHE_HOME", xdg, 1) == 0);
+    mask_run m = run_masked(png, (texres_estimate_options){.no_cache = 1, .cache_dir = cache});
+    mask_run d = run_masked(png, (texres_estimate_options){.no_cache = 1});
+    CHECK(m.ok && d.ok);
+    CHECK_EQ_INT(m.masks, 1);
+    CHECK_EQ_INT(m.masks_cached, 0);
+    snprintf(cmd, sizeof cmd, "test -z \"$(ls -A '%s' '%s' 2>/dev/null)\"", cache, xdg);
+    CHECK(system(cmd) == 0);
+    /* the same run with the default cache does write there */
+    mask_run w = run_masked(png, (texres_estimate_options){0});
+    CHECK(same_masks(m, w));
+    char names[8][512], where[600];
+    snprintf(where, sizeof where, "%s/texres", xdg);
+    CHECK_EQ_INT(mask_entries(where, names), 1);
+}
+
 TEST_MAIN(TEST_CASE(alpha_mask_opens), TEST_CASE(planar_mirror), TEST_CASE(rough_metal_is_no_mirror), TEST_CASE(thin_glass_pane),
-          TEST_CASE(thick_slab), TEST_CASE(convex_mirror_shading_normals))
+          TEST_CASE(thick_slab), TEST_CASE(convex_mirror_shading_normals), TEST_CASE(mask_cache_hit_same),
+          TEST_CASE(mask_cache_corrupt_ignored), TEST_CASE(mask_no_cache_writes_nothing))

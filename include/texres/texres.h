@@ -634,6 +634,8 @@ typedef struct texres_estimate_stats {
     uint64_t rays;                /* all rays traced (continuations included) */
     uint64_t hits;                /* surface samples recorded */
     uint64_t specular_rays;       /* rays spawned by reflection or refraction */
+    int masks;                    /* alpha masks made for the pre-pass (none when the scene kept them) */
+    int masks_cached;             /* of them, read from the disk cache (--cache) instead of decoded */
     double build_ms;              /* of prepass_ms: the backend's set-up (BVH build; alpha masks are
                                    * decoded by the first view's run, in prepass_ms but not here) */
     double prepass_ms, estimate_ms;

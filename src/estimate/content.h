@@ -48,9 +48,10 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
                                       int serial, const char *name, texres__content *out);
 void texres__content_free(texres_context *ctx, texres__content *c);
 
-/* Cache file for a key in dir: TEXRES_OK and *out filled, or
- * TEXRES_ERROR_IO when absent or unreadable (then *out is empty). A file
- * that does not match w x h is ignored. */
+/* Cache file for a key in dir: TEXRES_OK and *out filled (d read-only,
+ * mapped), or TEXRES_ERROR_IO when absent or unreadable (then *out is
+ * empty). A file whose size, header (key, w x h, layout) or checksum does
+ * not match is ignored. */
 texres_result texres__content_cache_load(texres_context *ctx, const char *dir, uint64_t key, int w, int h,
                                          texres__content *out);
 /* Writes c under key (the folder is made if missing); failures are

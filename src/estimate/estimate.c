@@ -1309,6 +1309,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     st->rays = ps.rays;
     st->hits = ps.hits;
     st->specular_rays = ps.specular_rays;
+    st->masks = ps.masks_decoded + ps.masks_cached;
+    st->masks_cached = ps.masks_cached;
     TEXRES__TRY(texres__estimate_finish(est));
 
     if (est->opts.keep_levels) {

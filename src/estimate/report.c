@@ -70,6 +70,8 @@ cJSON *texres__report_build(const texres_estimate *est, const texres_report_timi
     cJSON_AddNumberToObject(pre, "rays", (double)st->rays);
     cJSON_AddNumberToObject(pre, "hits", (double)st->hits);
     cJSON_AddNumberToObject(pre, "specular_rays", (double)st->specular_rays);
+    cJSON_AddNumberToObject(pre, "masks", st->masks);
+    cJSON_AddNumberToObject(pre, "masks_cached", st->masks_cached);
     cJSON *view = cJSON_AddObjectToObject(root, "view");
     if (st->view_camera >= 0)
         cJSON_AddNumberToObject(view, "camera", st->view_camera);

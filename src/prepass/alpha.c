@@ -37,6 +37,7 @@ typedef struct mask_header {
     uint32_t magic, version;
     uint64_t key;
     int32_t width, height, shift, stride, rows, opaque;
+    uint64_t sum;                 /* texres__hash64 of the alpha bytes, seeded by key */
 } mask_header;
 
 static uint64_t mask_key(uint64_t digest, int shift)
@@ -61,6 +62,7 @@ static bool mask_cache_read(texres_context *ctx, const char *dir, uint64_t key, 
     memcpy(&h, m.data, sizeof h);
     bool ok = h.magic == MASK_MAGIC && h.version == MASK_VERSION && h.key == key && h.width == width &&
               h.height == height && h.shift == shift && h.stride == stride && h.rows == rows && h.opaque == opaque;
+    ok = ok && h.sum == (opaque ? key : texres__hash64(m.data + sizeof h, bytes, key)); /* a damaged entry: decode */
     uint8_t *alpha = NULL;
     if (ok && !opaque && (alpha = texres__alloc(ctx, bytes)) != NULL)
         memcpy(alpha, m.data + sizeof h, bytes);
@@ -84,6 +86,7 @@ static void mask_cache_write(texres_context *ctx, const char *dir, uint64_t key,
                      .height = ap->src_height, .shift = shift, .stride = stride, .rows = rows,
                      .opaque = ap->alpha == NULL};
     size_t bytes = ap->alpha ? (size_t)stride * (size_t)rows : 0;
+    h.sum = ap->alpha ? texres__hash64(ap->alpha, bytes, key) : key;
     if (texres__cache_put(ctx, dir, "mask", key, &h, sizeof h, ap->alpha, bytes) != TEXRES_OK)
         texres__log(ctx, TEXRES_LOG_INFO, "mask cache: %s", ctx->error); /* an optimization: no warning */
 }
@@ -91,8 +94,9 @@ static void mask_cache_write(texres_context *ctx, const char *dir, uint64_t key,
 /* The mask of t at shift: from the cache (dir, may be NULL) when it holds
  * it, else decoded (and then kept there). */
 static texres_result decode_texture(texres_context *ctx, const texres__texture *t, const char *dir, int shift,
-                                    texres__alpha_pixels *out)
+                                    texres__alpha_pixels *out, bool *out_cached)
 {
+    *out_cached = false;
     const char *name = t->name ? t->name : t->path ? t->path : t->uri ? t->uri : "image";
     if (!t->encoded && !t->path && !t->uri)
         return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED, "%s: no pixels to read the alpha mask from", name);
@@ -109,6 +113,7 @@ static texres_result decode_texture(texres_context *ctx, const texres__texture *
         if (t->desc.width > 0 && t->desc.height > 0 &&
             mask_cache_read(ctx, dir, key, t->desc.width, t->desc.height, shift, out)) {
             texres__free(ctx, owned);
+            *out_cached = true;
             return TEXRES_OK;
         }
     }
@@ -136,6 +141,7 @@ typedef struct mask_job {
     const char *cache;            /* the disk cache's folder, or NULL */
     int *textures;                /* the masked textures to decode */
     texres_result *results;
+    bool *cached;                 /* read from the disk cache */
     char (*errors)[TEXRES__ERROR_MAX];
 } mask_job;
 
@@ -164,7 +170,7 @@ static void decode_mask(void *user, int index, int worker)
     texres__texture *tex = &job->scene->textures[t];
     int shift = texres__alpha_shift(tex->desc.width, tex->desc.height, job->side);
     texres__alpha_pixels ap = {0};
-    r = decode_texture(ctx, tex, job->cache, shift, &ap);
+    r = decode_texture(ctx, tex, job->cache, shift, &ap, &job->cached[index]);
     if (r == TEXRES_OK) {
         /* workers write distinct textures' caches */
         texres__free(ctx, tex->mask.alpha);
@@ -179,7 +185,7 @@ static void decode_mask(void *user, int index, int worker)
 }
 
 texres_result texres__alpha_maps_create(texres_scene *scene, int side, const char *cache_dir,
-                                        texres__alpha_map **out_maps)
+                                        texres__alpha_map **out_maps, int counts[2])
 {
     texres_context *ctx = scene->ctx;
     size_t nt = scene->texture_count;
@@ -188,7 +194,9 @@ texres_result texres__alpha_maps_create(texres_scene *scene, int side, const cha
     job.textures = texres__calloc(ctx, nt + 1, sizeof *job.textures);
     job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
     job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
-    if (!maps || !job.textures || !job.results || !job.errors) {
+    job.cached = texres__calloc(ctx, nt + 1, sizeof *job.cached);
+    if (!maps || !job.textures || !job.results || !job.errors || !job.cached) {
+        texres__free(ctx, job.cached);
         texres__free(ctx, job.textures);
         texres__free(ctx, job.results);
         texres__free(ctx, job.errors);
@@ -217,7 +225,10 @@ texres_result texres__alpha_maps_create(texres_scene *scene, int side, const cha
              * renderer without the image would: say so, and go on. */
             texres__log(ctx, TEXRES_LOG_WARNING, "%s; its surfaces are treated as opaque", job.errors[i]);
         }
+        if (counts && job.results[i] == TEXRES_OK)
+            counts[job.cached[i] ? 1 : 0]++;
     }
+    texres__free(ctx, job.cached);
     texres__free(ctx, job.textures);
     texres__free(ctx, job.results);
     texres__free(ctx, job.errors);
@@ -255,7 +266,7 @@ float texres__alpha_at(const texres__alpha_map *m, float u, float v)
 }
 
 texres_result texres__alpha_maps_ensure(texres_scene *scene, int side, const char *cache_dir, texres__alpha_map **maps,
-                                        int *side_kept)
+                                        int *side_kept, int counts[2])
 {
     if (*maps) {
         bool finer = false;
@@ -270,7 +281,7 @@ texres_result texres__alpha_maps_ensure(texres_scene *scene, int side, const cha
     }
     int want = side > *side_kept ? side : *side_kept;
     texres__alpha_map *made;
-    texres_result r = texres__alpha_maps_create(scene, want, cache_dir, &made);
+    texres_result r = texres__alpha_maps_create(scene, want, cache_dir, &made, counts);
     if (r != TEXRES_OK)
         return r;
     texres__alpha_maps_release(scene, *maps);

@@ -74,6 +74,7 @@ typedef struct texres__prepass_stats {
     uint64_t primary_rays, rays, hits;
     uint64_t specular_rays;       /* rays spawned by reflection or refraction */
     double setup_ms;              /* set-up done inside run (alpha masks sized for the view) */
+    int masks_decoded, masks_cached; /* alpha masks made by run: decoded, read from the disk cache */
     char device[96];              /* what ran it: "embree" or the GL renderer */
 } texres__prepass_stats;
 
@@ -128,16 +129,17 @@ typedef struct texres__alpha_map {
  * cache (core/cache.h) they are read from, byte for byte what the decode
  * gives, or written to after a decode, so a later process decodes nothing
  * either. The maps stay valid until the next create or the scene's
- * release; release frees only the array. */
+ * release; release frees only the array. counts (may be NULL): adds the
+ * masks decoded to [0], those read from the disk cache to [1]. */
 texres_result texres__alpha_maps_create(texres_scene *scene, int side, const char *cache_dir,
-                                        texres__alpha_map **out_maps);
+                                        texres__alpha_map **out_maps, int counts[2]);
 void texres__alpha_maps_release(texres_scene *scene, texres__alpha_map *maps);
 /* The masks a run at pre-pass side `side` needs, in *maps (made on the
  * first call; *side_kept the side they were reduced for): decoded again
  * only when this view needs a finer block than the kept ones, never
  * coarser, so the maps are the finest any earlier view needed. */
 texres_result texres__alpha_maps_ensure(texres_scene *scene, int side, const char *cache_dir, texres__alpha_map **maps,
-                                        int *side_kept);
+                                        int *side_kept, int counts[2]);
 /* Drops the scene's kept masks (benchmarks: a cold scene). */
 void texres__alpha_cache_clear(texres_scene *scene);
 /* The reduction for a width x height mask seen by a pre-pass of longest

@@ -549,10 +549,13 @@ fail:
 
 /* Alpha textures for the view's masks (texres__alpha_maps_ensure decides
  * when they are decoded again). */
-static texres_result ensure_alpha(rs_state *st, int side, const char *cache_dir)
+static texres_result ensure_alpha(rs_state *st, int side, const char *cache_dir, texres__prepass_stats *stats)
 {
     texres__alpha_map *before = st->alpha;
-    texres_result r = texres__alpha_maps_ensure(st->scene, side, cache_dir, &st->alpha, &st->alpha_side);
+    int counts[2] = {0, 0};
+    texres_result r = texres__alpha_maps_ensure(st->scene, side, cache_dir, &st->alpha, &st->alpha_side, counts);
+    stats->masks_decoded += counts[0];
+    stats->masks_cached += counts[1];
     if (r != TEXRES_OK || (st->alpha == before && st->alpha_tex))
         return r;
     size_t nt = st->scene->texture_count;
@@ -934,7 +937,7 @@ static texres_result rs_run(void *state, const texres__view_setup *view, const t
         mirror_min[w] = INFINITY;
     double t_masks = texres__now_ms();
     r = ensure_alpha(st, view->prepass_width > view->prepass_height ? view->prepass_width : view->prepass_height,
-                     opts->cache_dir);
+                     opts->cache_dir, stats);
     if (r != TEXRES_OK)
         goto done;
     stats->setup_ms += texres__now_ms() - t_masks;

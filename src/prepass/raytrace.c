@@ -427,9 +427,13 @@ static void trace_tile(void *user, int index, int worker)
 
 /* Alpha masks are reduced to what the pre-pass can resolve, which takes
  * the view (texres__alpha_maps_ensure). */
-static texres_result ensure_masks(rt_state *st, int side, const char *cache_dir)
+static texres_result ensure_masks(rt_state *st, int side, const char *cache_dir, texres__prepass_stats *stats)
 {
-    return texres__alpha_maps_ensure(st->scene, side, cache_dir, &st->alpha, &st->alpha_side);
+    int counts[2] = {0, 0};
+    texres_result r = texres__alpha_maps_ensure(st->scene, side, cache_dir, &st->alpha, &st->alpha_side, counts);
+    stats->masks_decoded += counts[0];
+    stats->masks_cached += counts[1];
+    return r;
 }
 
 static texres_result rt_run(void *state, const texres__view_setup *view, const texres__prepass_options *opts,
@@ -439,7 +443,8 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
     texres_context *ctx = st->scene->ctx;
     double t_masks = texres__now_ms();
     texres_result mr = ensure_masks(
-        st, view->prepass_width > view->prepass_height ? view->prepass_width : view->prepass_height, opts->cache_dir);
+        st, view->prepass_width > view->prepass_height ? view->prepass_width : view->prepass_height, opts->cache_dir,
+        stats);
     if (mr != TEXRES_OK)
         return mr;
     stats->setup_ms += texres__now_ms() - t_masks;
