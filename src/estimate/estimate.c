@@ -765,8 +765,7 @@ static void make_plans(const texres_scene *scene, const texres_estimate_options 
     }
 }
 
-/* The cache folder the options name (NULL: none). */
-static const char *cache_folder(const texres_estimate_options *o, char *buf, size_t n)
+const char *texres__cache_folder(const texres_estimate_options *o, char *buf, size_t n)
 {
     if (o->no_cache)
         return NULL;
@@ -780,6 +779,17 @@ static const char *cache_folder(const texres_estimate_options *o, char *buf, siz
     else
         return NULL;
     return buf;
+}
+
+texres_result texres__estimate_cache_set(texres_estimate *est)
+{
+    char buf[4096];
+    const char *dir = texres__cache_folder(&est->opts, buf, sizeof buf);
+    texres__free(est->ctx, est->cache);
+    est->cache = NULL;
+    if (dir && !(est->cache = texres__strdup(est->ctx, dir)))
+        return texres__error(est->ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    return TEXRES_OK;
 }
 
 typedef struct analysis_job {
@@ -877,9 +887,8 @@ static texres_result analyze_textures(texres_estimate *est, const texres__curve_
 {
     texres_context *ctx = est->ctx;
     size_t nt = est->scene->texture_count;
-    char buf[4096];
-    analysis_job job = {.scene = est->scene, .plans = plans, .wanted = wanted,
-                        .cache = cache_folder(&est->opts, buf, sizeof buf), .content = content};
+    analysis_job job = {.scene = est->scene, .plans = plans, .wanted = wanted, .cache = est->cache,
+                        .content = content};
     job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
     job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
     job.hit = texres__calloc(ctx, nt + 1, 1);
@@ -1169,6 +1178,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     void *backend_state = NULL;
     const texres__prepass_backend *backend = &texres__prepass_raytrace;
     texres_result r = texres__estimate_options_resolve(ctx, opts, &est->opts);
+    if (r == TEXRES_OK)
+        r = texres__estimate_cache_set(est);
     if (r != TEXRES_OK)
         goto fail;
 #ifdef TEXRES_HAVE_RASTER
@@ -1214,15 +1225,13 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     if (r != TEXRES_OK)
         goto fail;
     t_build = texres__now_ms() - t_build;
-    char mask_buf[4096];
-    const char *mask_cache = cache_folder(&est->opts, mask_buf, sizeof mask_buf); /* masks share the folder */
     texres__prepass_options po = {.max_layers = est->opts.max_layers,
                                   .tile_size = est->opts.tile_size,
                                   .specular_depth = est->opts.specular_depth < 0 ? 0 : est->opts.specular_depth,
                                   .mirror_roughness = est->opts.mirror_roughness,
                                   .glossy_roughness = est->opts.glossy_roughness,
                                   .raster_mirrors = est->opts.raster_mirrors,
-                                  .cache_dir = mask_cache};
+                                  .cache_dir = est->cache}; /* masks share the folder */
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
     reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
@@ -1378,6 +1387,7 @@ void texres_estimate_release(texres_estimate *est)
     texres__free(ctx, est->results);
     texres__free(ctx, est->levels);
     texres__free(ctx, est->curves);
+    texres__free(ctx, est->cache);
     texres__free(ctx, est);
 }
 

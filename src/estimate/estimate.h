@@ -160,7 +160,15 @@ struct texres_estimate {
     texres__view_accum *vacc;     /* [view * texture_count + texture] */
     int *decided;                 /* per texture: the view whose own demand is the largest, -1 unseen */
     texres__band_means *means;    /* per texture (content-aware sizing), or NULL */
+    char *cache;                  /* the disk cache folder of the run (owned; NULL: none) */
 };
+
+/* The disk cache folder the options name (--cache, else the XDG cache
+ * folder), in buf or the options' string; NULL with no_cache or no home. */
+const char *texres__cache_folder(const texres_estimate_options *o, char *buf, size_t n);
+/* Sets est->cache from est->opts (resolved): a copy, so that the report
+ * written later does not depend on the caller's string. */
+texres_result texres__estimate_cache_set(texres_estimate *est);
 
 /* Sizes, memory and predicted MSE from est->acc, est->plans and est->pixels
  * (texres_estimate_run after its pre-pass, the merge after adding reports

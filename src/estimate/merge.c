@@ -15,7 +15,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MERGE_VERSION 1
+/* 2: the images' fingerprint chains their digests (texres__texture_digest),
+ * which the disk cache knows without reading the files */
+#define MERGE_VERSION 2
 
 /* ---- uint64 arrays as text: LEB128 varints of (zero run, value) pairs, in base64 */
 
@@ -218,9 +220,10 @@ static uint64_t scene_hash(const texres_scene *s)
     return h;
 }
 
-/* The textures' contents: image bytes (as the content cache keys them),
- * generators with their parameters, commands; sizes. */
-static texres_result images_hash(texres_context *ctx, const texres_scene *s, uint64_t *out)
+/* The textures' contents: image bytes' digests (as the disk cache keys
+ * them; from its index, without reading the files, when dir is a cache
+ * folder), generators with their parameters, commands; sizes. */
+static texres_result images_hash(texres_context *ctx, const texres_scene *s, const char *dir, uint64_t *out)
 {
     uint64_t h = hash_i((int64_t)s->texture_count, 0x1a6e5);
     for (size_t i = 0; i < s->texture_count; i++) {
@@ -231,8 +234,9 @@ static texres_result images_hash(texres_context *ctx, const texres_scene *s, uin
             const uint8_t *data;
             size_t size;
             uint8_t *owned = NULL;
-            if (texres__texture_read(ctx, t, &data, &size, &owned) == TEXRES_OK) {
-                h = texres__hash64(data, size, h);
+            uint64_t digest;
+            if (texres__texture_digest(ctx, t, dir, &digest, &data, &size, &owned) == TEXRES_OK) {
+                h = texres__hash64(&digest, sizeof digest, h);
                 texres__free(ctx, owned);
             } else {
                 h = hash_s("unreadable", h); /* the same on every machine that cannot read it either */
@@ -416,7 +420,7 @@ bool texres__report_add_merge(const texres_estimate *est, cJSON *root)
         return false;
     cJSON_AddNumberToObject(m, "version", MERGE_VERSION);
     uint64_t ih = 0;
-    images_hash(ctx, scene, &ih);
+    images_hash(ctx, scene, est->cache, &ih);
     char h[17];
     cJSON *fp = cJSON_AddObjectToObject(m, "fingerprint");
     hex(scene_hash(scene), h);
@@ -694,10 +698,11 @@ texres_result texres_estimate_merge(texres_scene *scene, const char *const *path
         o.no_cache = mopts->no_cache;
     }
     TEXRES__TRY(texres__estimate_options_resolve(ctx, &o, &est->opts));
+    TEXRES__TRY(texres__estimate_cache_set(est));
     uint64_t ih;
     char h[3][17];
     hex(scene_hash(scene), h[0]);
-    images_hash(ctx, scene, &ih);
+    images_hash(ctx, scene, est->cache, &ih);
     hex(ih, h[1]);
     hex(options_hash(&est->opts), h[2]);
     for (int k = 0; k < 3; k++)

@@ -450,7 +450,12 @@ texres_result texres__image_probe(texres_context *ctx, const uint8_t *data, size
     return r;
 }
 
-#define PROBE_FIRST_READ ((size_t)1 << 20)
+/* Headers are small (PNG's IHDR is in the first 33 bytes; a JPEG's SOF
+ * follows its EXIF/XMP segments, mostly within a few KiB): the first read
+ * is 64 KiB, and the loop below reads more only when a parser says its
+ * header runs past what it was given. (1 MiB before: a scene of 68 images
+ * read 50 MB to find their sizes.) */
+#define PROBE_FIRST_READ ((size_t)1 << 16)
 
 texres_result texres__image_probe_file(texres_context *ctx, const char *path, texres__image_info *out)
 {
