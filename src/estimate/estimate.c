@@ -549,8 +549,35 @@ static bool group_resolved(const texres_scene *scene, const texres__sample *s, c
     return any;
 }
 
-/* Adds a sample's demand to its tile's band weights (texres__accum.bandw).
- * UVs repeat (glTF's default sampler). */
+/* A worker's demand by tile is gathered in difference form along the bands
+ * for variant 0: row (axis, band k, variant 0) holds the value of band k
+ * minus that of band k-1, so a sample that loses every band from k on whole
+ * (most of them, at a far sample) adds once, at k, instead of to each
+ * band, and a share of band k alone adds at k and subtracts at k+1.
+ * demand_fold turns the rows into the values (running sums over k) before
+ * anything reads them. The sums are of integers modulo 2^64, so the result
+ * is exactly what adding to every band gives. The view's sums over tiles
+ * (bsum) have the same form. */
+static void demand_fold(const texres__curve_plan *p, uint64_t *bw)
+{
+    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
+    for (int a = 0; a < 2; a++)
+        for (int k = 1; k < p->bands; k++) {
+            uint64_t *cur = bw + (((size_t)a * (size_t)p->bands + (size_t)k) * 2) * ntiles, *prev = cur - 2 * ntiles;
+            for (size_t i = 0; i < ntiles; i++)
+                cur[i] += prev[i];
+        }
+}
+
+static void bsum_fold(const texres__curve_plan *p, uint64_t *bsum)
+{
+    for (int a = 0; a < 2; a++)
+        for (int k = 1; k < p->bands; k++)
+            bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2] += bsum[((size_t)a * (size_t)p->bands + (size_t)k - 1) * 2];
+}
+
+/* Adds a sample's demand to its tile's band weights (bw, in the difference
+ * form of demand_fold). UVs repeat (glTF's default sampler). */
 static void add_demand(const texres__curve_plan *p, uint64_t *bw, uint64_t *bsum, const float uv[2], const double d[2],
                        uint64_t w, texres_renderer_profile profile)
 {
@@ -567,12 +594,23 @@ static void add_demand(const texres__curve_plan *p, uint64_t *bw, uint64_t *bsum
         for (int k = texres__band_first(profile, n); k < p->bands; k++) {
             double f[2];
             texres__band_share(profile, k, n, f);
+            size_t at = ((size_t)a * (size_t)p->bands + (size_t)k) * 2;
+            if (f[0] >= 1 && f[1] <= 0) {
+                /* this band and every one after it lost whole (the share
+                 * only grows with k): once, for all of them */
+                bw[at * ntiles + ti] += w;
+                bsum[at] += w; /* the view's own, over tiles */
+                break;
+            }
             for (int var = 0; var < 2; var++)
                 if (f[var] > 0) {
                     uint64_t q = f[var] >= 1 ? w : (uint64_t)llround((double)w * f[var]);
-                    size_t at = ((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var;
-                    bw[at * ntiles + ti] += q;
-                    bsum[at] += q; /* the view's own, over tiles */
+                    bw[(at + (size_t)var) * ntiles + ti] += q;
+                    bsum[at + (size_t)var] += q;
+                    if (var == 0 && k + 1 < p->bands) { /* band k alone */
+                        bw[(at + 2) * ntiles + ti] -= q;
+                        bsum[at + 2] -= q;
+                    }
                 }
         }
     }
@@ -1018,6 +1056,8 @@ static void view_merge(texres__view_accum *dst, texres__view_accum *src, const t
     for (int a = 0; a < 2; a++)
         if (src->max[a] > dst->max[a])
             dst->max[a] = src->max[a];
+    if (src->bsum)
+        bsum_fold(p, src->bsum);
     if (dst->bsum && src->bsum)
         for (size_t i = 0; i < 4 * (size_t)p->bands; i++) {
             dst->bsum[i] += src->bsum[i];
@@ -1294,6 +1334,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
             accum_merge(&est->acc[t], src);
             if (!plans[t].active || !src->bandw)
                 continue;
+            demand_fold(&plans[t], src->bandw);
             if (est->acc[t].bandw) {
                 bandw_merge(est->acc[t].bandw, src->bandw, texres__bandw_count(&plans[t]));
             } else { /* the first worker's tiles become the sum: no copy */
