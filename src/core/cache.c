@@ -40,6 +40,27 @@ uint64_t texres__hash64(const void *data, size_t size, uint64_t seed)
     return h ^ (h >> 32);
 }
 
+uint64_t texres__checksum64(const void *data, size_t size, uint64_t seed)
+{
+    /* four independent lanes of texres__hash64's word mix over 32-byte
+     * blocks (the multiplies of one lane do not wait for another's), then
+     * the lanes and the tail folded by texres__hash64 */
+    const uint8_t *p = data;
+    uint64_t h[4] = {seed ^ 0x9e3779b97f4a7c15ull, seed ^ 0xc2b2ae3d27d4eb4full, seed ^ 0x165667b19e3779f9ull,
+                     seed ^ 0x27d4eb2f165667c5ull};
+    size_t i = 0;
+    for (; i + 32 <= size; i += 32)
+        for (int l = 0; l < 4; l++) {
+            uint64_t w;
+            memcpy(&w, p + i + 8 * (size_t)l, 8);
+            w *= 0xbf58476d1ce4e5b9ull;
+            w ^= w >> 31;
+            h[l] = (h[l] ^ w) * 0x94d049bb133111ebull;
+            h[l] ^= h[l] >> 29;
+        }
+    return texres__hash64(p + i, size - i, texres__hash64(h, sizeof h, (uint64_t)size));
+}
+
 static bool cache_path(const char *dir, const char *prefix, uint64_t key, char *out, size_t n)
 {
     int k = snprintf(out, n, "%s/%s-%016llx.bin", dir, prefix, (unsigned long long)key);

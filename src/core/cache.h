@@ -13,6 +13,10 @@
 /* 64-bit hash of bytes (not cryptographic: a cache key beside the size). */
 uint64_t texres__hash64(const void *data, size_t size, uint64_t seed);
 
+/* A checksum of bytes (cache payloads): as strong as texres__hash64 per
+ * word, about four times faster (independent lanes), other values. */
+uint64_t texres__checksum64(const void *data, size_t size, uint64_t seed);
+
 /* A cache file mapped read-only (the page cache's pages, no copy). */
 typedef struct texres__cache_map {
     const uint8_t *data;

@@ -22,7 +22,7 @@
 #endif
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
-#define CACHE_VERSION 6u
+#define CACHE_VERSION 7u
 
 static int tiles_for(int n)
 {
@@ -334,7 +334,7 @@ typedef struct cache_header {
     uint32_t magic, version;
     int32_t width, height, bands, tiles[2], pad;
     uint64_t key;
-    uint64_t sum;                 /* texres__hash64 of the floats, seeded by key: a damaged entry is a miss */
+    uint64_t sum;                 /* texres__checksum64 of the floats, seeded by key: a damaged entry is a miss */
     uint64_t pad2;                /* keeps the floats 16-byte aligned */
 } cache_header;
 
@@ -353,7 +353,7 @@ texres_result texres__content_cache_load(texres_context *ctx, const char *dir, u
     memcpy(&hd, m.data, sizeof hd);
     if (hd.magic != CACHE_MAGIC || hd.version != CACHE_VERSION || hd.key != key || hd.width != w || hd.height != h ||
         hd.bands != c.bands || hd.tiles[0] != c.tiles[0] || hd.tiles[1] != c.tiles[1] ||
-        hd.sum != texres__hash64(m.data + sizeof hd, n * sizeof(float), key)) {
+        hd.sum != texres__checksum64(m.data + sizeof hd, n * sizeof(float), key)) {
         texres__cache_close(&m);
         return TEXRES_ERROR_IO;
     }
@@ -370,6 +370,6 @@ texres_result texres__content_cache_save(texres_context *ctx, const char *dir, u
     size_t n = (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
     cache_header hd = {.magic = CACHE_MAGIC, .version = CACHE_VERSION, .width = c->width, .height = c->height,
                        .bands = c->bands, .tiles = {c->tiles[0], c->tiles[1]}, .key = key,
-                       .sum = texres__hash64(c->d, n * sizeof(float), key)};
+                       .sum = texres__checksum64(c->d, n * sizeof(float), key)};
     return texres__cache_put(ctx, dir, "content", key, &hd, sizeof hd, c->d, n * sizeof(float));
 }

@@ -358,6 +358,10 @@ typedef struct mat_groups {
     /* per slot, the first slot with the same UV set and transform: their
      * anisotropic demand is the same, so a sample computes it once */
     uint8_t same_as[TEXRES_MAX_SLOTS];
+    /* per group, the first group whose demand by tile is the same step for
+     * step (one slot each, same UV set, transform and offset, same plan):
+     * a sample computes its steps once (link_groups); itself when none */
+    uint8_t like[TEXRES_MAX_SLOTS];
 } mat_groups;
 
 /* Per-sample memo of the anisotropic demand by slot (see same_as). */
@@ -462,6 +466,54 @@ static int hist_bin(double d)
 /* What the sink needs while the pre-pass runs: per worker, one accumulator
  * per texture (merged after the pass), and the first view's samples when
  * levels are kept. */
+/* Groups of a material whose demand by tile a sample adds identically
+ * (mat_groups.like). */
+static void link_groups(const texres_scene *scene, const texres__curve_plan *plans, mat_groups *groups)
+{
+    for (size_t m = 0; m < scene->material_count; m++) {
+        const texres__material *mat = &scene->materials[m];
+        mat_groups *mg = &groups[m];
+        for (int g = 0; g < mg->count; g++) {
+            mg->like[g] = (uint8_t)g;
+            const tex_group *a = &mg->groups[g];
+            const texres__curve_plan *pa = &plans[a->texture];
+            if (a->slot_count != 1 || !pa->active)
+                continue;
+            const texres_texture_slot *sa = &mat->desc.slots[a->slots[0]];
+            for (int h = 0; h < g; h++) {
+                const tex_group *b = &mg->groups[h];
+                const texres__curve_plan *pb = &plans[b->texture];
+                const texres_texture_slot *sb = &mat->desc.slots[b->slots[0]];
+                if (b->slot_count == 1 && pb->active && sa->uv_set == sb->uv_set &&
+                    !memcmp(mat->slot_linear[a->slots[0]], mat->slot_linear[b->slots[0]], sizeof(float[4])) &&
+                    sa->offset[0] == sb->offset[0] && sa->offset[1] == sb->offset[1] && pa->ref[0] == pb->ref[0] &&
+                    pa->ref[1] == pb->ref[1] && pa->tiles[0] == pb->tiles[0] && pa->tiles[1] == pb->tiles[1] &&
+                    pa->bands == pb->bands && pa->gain == pb->gain) {
+                    mg->like[g] = (uint8_t)h;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/* One addition of a sample's demand: q (modulo 2^64) at word `bw` of the
+ * demand by tile and word `bsum` of the view's sums. */
+typedef struct demand_step {
+    size_t bw;
+    uint32_t bsum;
+    uint64_t q;
+} demand_step;
+
+/* At most three steps per band and axis (variant 0, its difference, variant
+ * 1), one for the whole bands. */
+#define DEMAND_MAX_STEPS (2 * (3 * TEXRES__CONTENT_MAX_BANDS + 1))
+
+typedef struct demand_steps {
+    int count;
+    demand_step s[DEMAND_MAX_STEPS];
+} demand_steps;
+
 typedef struct reducer {
     const texres_scene *scene;
     const mat_groups *groups;
@@ -472,6 +524,7 @@ typedef struct reducer {
     texres__accum *acc;           /* [worker * texture_count + texture] */
     texres__view_accum *vacc;     /* the view being traced: [worker * texture_count + texture] */
     texres__sample_block *kept;   /* [worker], or NULL */
+    demand_steps *steps;          /* [worker * TEXRES_MAX_SLOTS + group]: the sample's, by group */
 } reducer;
 
 /* Texture coordinates of group g at the sample, after its first slot's
@@ -576,10 +629,10 @@ static void bsum_fold(const texres__curve_plan *p, uint64_t *bsum)
             bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2] += bsum[((size_t)a * (size_t)p->bands + (size_t)k - 1) * 2];
 }
 
-/* Adds a sample's demand to its tile's band weights (bw, in the difference
- * form of demand_fold). UVs repeat (glTF's default sampler). */
-static void add_demand(const texres__curve_plan *p, uint64_t *bw, uint64_t *bsum, const float uv[2], const double d[2],
-                       uint64_t w, texres_renderer_profile profile)
+/* A sample's demand on its tile's band weights (in the difference form of
+ * demand_fold), as steps. UVs repeat (glTF's default sampler). */
+static void demand_make(const texres__curve_plan *p, const float uv[2], const double d[2], uint64_t w,
+                        texres_renderer_profile profile, demand_steps *out)
 {
     int tile[2];
     for (int a = 0; a < 2; a++) {
@@ -589,6 +642,8 @@ static void add_demand(const texres__curve_plan *p, uint64_t *bw, uint64_t *bsum
     }
     size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
     size_t ti = (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0];
+    int n_out = 0;
+#define STEP(at_, q_) (out->s[n_out++] = (demand_step){.bw = (at_)*ntiles + ti, .bsum = (uint32_t)(at_), .q = (q_)})
     for (int a = 0; a < 2; a++) {
         double n = log2((double)p->ref[a] / (d[a] * p->gain));
         for (int k = texres__band_first(profile, n); k < p->bands; k++) {
@@ -598,21 +653,27 @@ static void add_demand(const texres__curve_plan *p, uint64_t *bw, uint64_t *bsum
             if (f[0] >= 1 && f[1] <= 0) {
                 /* this band and every one after it lost whole (the share
                  * only grows with k): once, for all of them */
-                bw[at * ntiles + ti] += w;
-                bsum[at] += w; /* the view's own, over tiles */
+                STEP(at, w);
                 break;
             }
             for (int var = 0; var < 2; var++)
                 if (f[var] > 0) {
                     uint64_t q = f[var] >= 1 ? w : (uint64_t)llround((double)w * f[var]);
-                    bw[(at + (size_t)var) * ntiles + ti] += q;
-                    bsum[at + (size_t)var] += q;
-                    if (var == 0 && k + 1 < p->bands) { /* band k alone */
-                        bw[(at + 2) * ntiles + ti] -= q;
-                        bsum[at + 2] -= q;
-                    }
+                    STEP(at + (size_t)var, q);
+                    if (var == 0 && k + 1 < p->bands)
+                        STEP(at + 2, (uint64_t)0 - q); /* band k alone */
                 }
         }
+    }
+#undef STEP
+    out->count = n_out;
+}
+
+static void demand_add(uint64_t *bw, uint64_t *bsum, const demand_steps *st)
+{
+    for (int i = 0; i < st->count; i++) {
+        bw[st->s[i].bw] += st->s[i].q;
+        bsum[st->s[i].bsum] += st->s[i].q; /* the view's own, over tiles */
     }
 }
 
@@ -624,6 +685,7 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
     uint64_t w = (uint64_t)llround(s->weight * TEXRES__WEIGHT_QUANTUM);
     demand_memo memo;
     memo.done = memo.ok = 0;
+    uint32_t made = 0; /* groups whose steps this sample made */
     texres__view_accum *vacc = rd->vacc + (size_t)worker * rd->texture_count;
     for (int g = 0; g < mg->count; g++) {
         texres__accum *a = &acc[mg->groups[g].texture];
@@ -640,13 +702,23 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
         float uv[2];
         double rd2[2];
         const texres__curve_plan *plan = &rd->plans[mg->groups[g].texture];
-        if (plan->active && group_uv(rd->scene, s, &mg->groups[g], uv) &&
-            group_resolved(rd->scene, s, &mg->groups[g], plan->ref, rd->profile, rd2)) {
+        demand_steps *steps = rd->steps + (size_t)worker * TEXRES_MAX_SLOTS;
+        int like = mg->like[g];
+        const demand_steps *st = NULL;
+        if (like != g) {
+            st = made & (1u << like) ? &steps[like] : NULL; /* the same steps as an earlier group's */
+        } else if (plan->active && group_uv(rd->scene, s, &mg->groups[g], uv) &&
+                   group_resolved(rd->scene, s, &mg->groups[g], plan->ref, rd->profile, rd2)) {
+            demand_make(plan, uv, rd2, w, rd->profile, &steps[g]);
+            made |= 1u << g;
+            st = &steps[g];
+        }
+        if (st) {
             /* made by the first sample that needs it: a worker holds the
              * tiles of only the textures it saw */
             if (!a->bandw && !(a->bandw = texres__calloc(rd->scene->ctx, texres__bandw_count(plan), sizeof(uint64_t))))
                 return false;
-            add_demand(plan, a->bandw, va->bsum, uv, rd2, w, rd->profile);
+            demand_add(a->bandw, va->bsum, st);
         }
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > va->max[ax])
@@ -1215,6 +1287,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     float *pose = NULL;                /* per instance, for timed views */
     int workers = texres_context_threads(ctx);
     mat_groups *groups = NULL;
+    demand_steps *steps = NULL;        /* per worker and group: a sample's demand */
     void *backend_state = NULL;
     const texres__prepass_backend *backend = &texres__prepass_raytrace;
     texres_result r = texres__estimate_options_resolve(ctx, opts, &est->opts);
@@ -1246,7 +1319,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     if (est->opts.keep_levels)
         kept = texres__calloc(ctx, (size_t)workers, sizeof *kept);
     groups = texres__calloc(ctx, scene->material_count + 1, sizeof *groups);
-    if (!acc || !vacc || !groups || (est->opts.keep_levels && !kept)) {
+    steps = texres__alloc(ctx, (size_t)workers * TEXRES_MAX_SLOTS * sizeof *steps);
+    if (!acc || !vacc || !groups || !steps || (est->opts.keep_levels && !kept)) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto fail;
     }
@@ -1259,6 +1333,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         }
     }
     build_groups(scene, groups);
+    link_groups(scene, plans, groups);
 
     double t_build = texres__now_ms();
     r = backend->create(scene, &backend_state);
@@ -1275,7 +1350,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
     reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
-                  .filter = est->opts.filter, .texture_count = nt, .acc = acc, .vacc = vacc};
+                  .filter = est->opts.filter, .texture_count = nt, .acc = acc, .vacc = vacc, .steps = steps};
     double pixels = 0; /* final pixels over all views */
     texres__sample_sink sink = {.emit = reduce_sample, .user = &rd};
     bool posed = false; /* instances away from their rest transforms */
@@ -1401,6 +1476,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         texres__free(ctx, vacc[t].bsum);
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
+    texres__free(ctx, steps);
     texres__free(ctx, pose);
     *out_est = est;
     return TEXRES_OK;
@@ -1414,6 +1490,7 @@ fail:
             texres__free(ctx, vacc[t].bsum);
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
+    texres__free(ctx, steps);
     texres__free(ctx, pose);
     texres_estimate_release(est);
     return r;

@@ -29,7 +29,7 @@ static bool texture_masked(const texres_scene *scene, int t)
 }
 
 #define MASK_MAGIC 0x4d525854u /* "TXRM" */
-#define MASK_VERSION 1u
+#define MASK_VERSION 2u
 
 /* A cached mask: this header, then stride * rows alpha bytes (none when
  * opaque). Every field is checked against what the decode would give. */
@@ -37,7 +37,7 @@ typedef struct mask_header {
     uint32_t magic, version;
     uint64_t key;
     int32_t width, height, shift, stride, rows, opaque;
-    uint64_t sum;                 /* texres__hash64 of the alpha bytes, seeded by key */
+    uint64_t sum;                 /* texres__checksum64 of the alpha bytes, seeded by key */
 } mask_header;
 
 static uint64_t mask_key(uint64_t digest, int shift)
@@ -62,7 +62,7 @@ static bool mask_cache_read(texres_context *ctx, const char *dir, uint64_t key, 
     memcpy(&h, m.data, sizeof h);
     bool ok = h.magic == MASK_MAGIC && h.version == MASK_VERSION && h.key == key && h.width == width &&
               h.height == height && h.shift == shift && h.stride == stride && h.rows == rows && h.opaque == opaque;
-    ok = ok && h.sum == (opaque ? key : texres__hash64(m.data + sizeof h, bytes, key)); /* a damaged entry: decode */
+    ok = ok && h.sum == (opaque ? key : texres__checksum64(m.data + sizeof h, bytes, key)); /* a damaged entry: decode */
     uint8_t *alpha = NULL;
     if (ok && !opaque && (alpha = texres__alloc(ctx, bytes)) != NULL)
         memcpy(alpha, m.data + sizeof h, bytes);
@@ -86,7 +86,7 @@ static void mask_cache_write(texres_context *ctx, const char *dir, uint64_t key,
                      .height = ap->src_height, .shift = shift, .stride = stride, .rows = rows,
                      .opaque = ap->alpha == NULL};
     size_t bytes = ap->alpha ? (size_t)stride * (size_t)rows : 0;
-    h.sum = ap->alpha ? texres__hash64(ap->alpha, bytes, key) : key;
+    h.sum = ap->alpha ? texres__checksum64(ap->alpha, bytes, key) : key;
     if (texres__cache_put(ctx, dir, "mask", key, &h, sizeof h, ap->alpha, bytes) != TEXRES_OK)
         texres__log(ctx, TEXRES_LOG_INFO, "mask cache: %s", ctx->error); /* an optimization: no warning */
 }
