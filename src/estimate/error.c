@@ -108,43 +108,6 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
             out[c] += w[k][c];
 }
 
-/* Point sampling under a pixel filter (Cycles: no mip maps, a Blackman-Harris
- * filter 1.5 pixels wide, whose equivalent width is about 0.75 pixel):
- * detail finer than the pixel is only averaged by the filter, so a band
- * whose texels are s pixels wide keeps about (s / 0.75)^2 of its energy (the
- * variance of a mean over the filter's texels), s = 2^(x - 1). */
-#define POINT_FILTER_GAIN (1 / (0.75 * 0.75))
-/* Bands finer than this many levels below the pixel are taken as gone
- * (under the point profile they keep less than 0.2% of their energy). */
-#define POINT_TAIL_LEVELS 4
-
-void texres__band_share(texres_renderer_profile profile, int k, double n, double out[2])
-{
-    /* Band k holds the detail between level k and k+1; x = k + 1 - n. A
-     * pixel needing level n = k (one level-k texel, x = 1) sees it through
-     * its own footprint (box x bilinear: the "seen" energy); one needing a
-     * level finer than k - 1 (x >= 2) sees it magnified, linear between.
-     * Finer than the pixel (x < 1), a mip-mapped lookup filters it away,
-     * linearly down to nothing at x = 0; point sampling keeps what the pixel
-     * filter does not average out (POINT_FILTER_GAIN). */
-    double x = (double)k + 1 - n;
-    out[0] = x >= 2 ? 1 : x > 1 ? x - 1 : 0;
-    if (x > 1)
-        out[1] = 1 - out[0];
-    else if (profile == TEXRES_RENDERER_POINT)
-        out[1] = x <= -POINT_TAIL_LEVELS ? 0 : fmin(1, POINT_FILTER_GAIN * exp2(2 * (x - 1)));
-    else
-        out[1] = x <= 0 ? 0 : x;
-}
-
-int texres__band_first(texres_renderer_profile profile, double n)
-{
-    /* the share is zero while k + 1 - n <= -tail */
-    double tail = profile == TEXRES_RENDERER_POINT ? POINT_TAIL_LEVELS : 0;
-    double k = floor(n - 1 - tail) + 1;
-    return k < 0 ? 0 : k > TEXRES__CONTENT_MAX_BANDS ? TEXRES__CONTENT_MAX_BANDS : (int)k;
-}
-
 double texres__band_sum(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
                         const float wt[4], int a, int k, int var, double *out_weight)
 {

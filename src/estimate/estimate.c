@@ -629,6 +629,18 @@ static void bsum_fold(const texres__curve_plan *p, uint64_t *bsum)
             bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2] += bsum[((size_t)a * (size_t)p->bands + (size_t)k - 1) * 2];
 }
 
+/* llround(w * f) for f in (0, 1) and w < 2^52, without the libm call: the
+ * product is below 2^52, so its fraction is exact and half rounds up as
+ * llround rounds it (away from zero). */
+static inline uint64_t round_share(uint64_t w, double f)
+{
+    double x = (double)w * f;
+    if (!(x < 4503599627370496.0)) /* 2^52 */
+        return (uint64_t)llround(x);
+    uint64_t t = (uint64_t)x;
+    return t + (x - (double)t >= 0.5);
+}
+
 /* A sample's demand on its tile's band weights (in the difference form of
  * demand_fold), as steps. UVs repeat (glTF's default sampler). */
 static void demand_make(const texres__curve_plan *p, const float uv[2], const double d[2], uint64_t w,
@@ -658,7 +670,7 @@ static void demand_make(const texres__curve_plan *p, const float uv[2], const do
             }
             for (int var = 0; var < 2; var++)
                 if (f[var] > 0) {
-                    uint64_t q = f[var] >= 1 ? w : (uint64_t)llround((double)w * f[var]);
+                    uint64_t q = f[var] >= 1 ? w : round_share(w, f[var]);
                     STEP(at + (size_t)var, q);
                     if (var == 0 && k + 1 < p->bands)
                         STEP(at + 2, (uint64_t)0 - q); /* band k alone */

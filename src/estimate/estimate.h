@@ -8,6 +8,8 @@
 #include "../prepass/prepass.h"
 #include "content.h"
 
+#include <math.h>
+
 /* Demand above this (texels per UV unit) is treated as this: it only comes
  * from UV derivatives that vanish, and no texture is that large. */
 #define TEXRES__DENSITY_CAP 16777216.0
@@ -87,10 +89,46 @@ void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, c
 
 /* How a sample needing level n (fractional, per axis) sees band k when it
  * is lost: out[0] the share of the band's stored energy, out[1] the share
- * of its energy as a one-texel pixel shows it, for a renderer profile. */
-void texres__band_share(texres_renderer_profile profile, int k, double n, double out[2]);
-/* The first band such a sample loses any of (bands below it are all zero). */
-int texres__band_first(texres_renderer_profile profile, double n);
+ * of its energy as a one-texel pixel shows it, for a renderer profile;
+ * texres__band_first: the first band such a sample loses any of (bands
+ * below it are all zero). Inline: they run per sample, texture and band. */
+/* Point sampling under a pixel filter (Cycles: no mip maps, a Blackman-Harris
+ * filter 1.5 pixels wide, whose equivalent width is about 0.75 pixel):
+ * detail finer than the pixel is only averaged by the filter, so a band
+ * whose texels are s pixels wide keeps about (s / 0.75)^2 of its energy (the
+ * variance of a mean over the filter's texels), s = 2^(x - 1). */
+#define TEXRES__POINT_FILTER_GAIN (1 / (0.75 * 0.75))
+/* Bands finer than this many levels below the pixel are taken as gone
+ * (under the point profile they keep less than 0.2% of their energy). */
+#define TEXRES__POINT_TAIL_LEVELS 4
+
+static inline void texres__band_share(texres_renderer_profile profile, int k, double n, double out[2])
+{
+    /* Band k holds the detail between level k and k+1; x = k + 1 - n. A
+     * pixel needing level n = k (one level-k texel, x = 1) sees it through
+     * its own footprint (box x bilinear: the "seen" energy); one needing a
+     * level finer than k - 1 (x >= 2) sees it magnified, linear between.
+     * Finer than the pixel (x < 1), a mip-mapped lookup filters it away,
+     * linearly down to nothing at x = 0; point sampling keeps what the pixel
+     * filter does not average out (TEXRES__POINT_FILTER_GAIN). */
+    double x = (double)k + 1 - n;
+    out[0] = x >= 2 ? 1 : x > 1 ? x - 1 : 0;
+    if (x > 1)
+        out[1] = 1 - out[0];
+    else if (profile == TEXRES_RENDERER_POINT)
+        out[1] = x <= -TEXRES__POINT_TAIL_LEVELS ? 0 : fmin(1, TEXRES__POINT_FILTER_GAIN * exp2(2 * (x - 1)));
+    else
+        out[1] = x <= 0 ? 0 : x;
+}
+
+static inline int texres__band_first(texres_renderer_profile profile, double n)
+{
+    /* the share is zero while k + 1 - n <= -tail */
+    double tail = profile == TEXRES_RENDERER_POINT ? TEXRES__POINT_TAIL_LEVELS : 0;
+    double k = floor(n - 1 - tail) + 1;
+    return k < 0 ? 0 : k > TEXRES__CONTENT_MAX_BANDS ? TEXRES__CONTENT_MAX_BANDS : (int)k;
+}
+
 
 /* Item of the content-aware choice: a texture with a curve, the coarsest
  * level it may take, its bytes per texel; out: the chosen level. Levels
