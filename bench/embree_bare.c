@@ -14,8 +14,10 @@
  * texres: the raytrace backend alone (create + run into a sink that only
  * counts), to split its BVH build, alpha-mask decoding and tracing; and
  * texres_estimate_run with pre-pass scale 1 on the same view, cold (the
- * scene's kept alpha masks dropped first, as in a fresh process) and warm
- * (run again on the same scene: masks kept, BVH built again). The time
+ * scene's kept alpha masks dropped first, as in a fresh process: they are
+ * read from the default disk cache, filled by the warm-up) and warm (run
+ * again on the same scene: masks kept, BVH built again). The backend alone
+ * reads its masks from the same cache. The time
  * ratios are estimate pre-pass ms (set-up included) over bare build +
  * trace; the Mrays/s ratio is bare over the warm estimate's rays per
  * second of pre-pass less BVH build (the reduction is in it).
@@ -36,6 +38,7 @@
  * file cache is warm) and then 4N runs, median, min and max. */
 #include "texres/texres.h"
 
+#include "../src/estimate/estimate.h"
 #include "../src/prepass/prepass.h"
 
 #include "bench.h"
@@ -253,11 +256,13 @@ static int default_prepass_options(texres_scene *scene, texres__prepass_options 
     texres_estimate_stats es;
     texres_estimate_get_stats(est, &es);
     texres_estimate_release(est);
+    static char cache[4096]; /* the default disk cache, as the estimate's masks use it */
     *out = (texres__prepass_options){.max_layers = es.options.max_layers,
                                      .tile_size = es.options.tile_size,
                                      .specular_depth = es.options.specular_depth,
                                      .mirror_roughness = es.options.mirror_roughness,
-                                     .glossy_roughness = es.options.glossy_roughness};
+                                     .glossy_roughness = es.options.glossy_roughness,
+                                     .cache_dir = texres__cache_folder(&es.options, cache, sizeof cache)};
     return 0;
 }
 

@@ -141,9 +141,45 @@ static bool run_mode(bench *b, const char *scene, int mode, int run, sample *out
     return true;
 }
 
-/* The default estimate and bake of the scene in this process (warm cache):
- * the bake's decode + resize, summed over its threads, and what it resized. */
+/* The default estimate and bake of the scene (warm cache), in a child
+ * process (so this one stays small: a spawned process's peak RSS counts
+ * its parent's until it execs): the bake's decode + resize, summed over its
+ * threads, and what it resized. */
+static bool bake_in_process(bench *b, const char *scene, double *out_ms, int *out_resized);
+
 static bool bake_decodes(bench *b, const char *scene, double *out_ms, int *out_resized)
+{
+    int fd[2];
+    if (pipe(fd) != 0)
+        return false;
+    fflush(stdout);
+    pid_t pid = fork();
+    if (pid < 0)
+        return false;
+    if (pid == 0) {
+        close(fd[0]);
+        struct {
+            double ms;
+            int resized, ok;
+        } res = {0};
+        res.ok = bake_in_process(b, scene, &res.ms, &res.resized);
+        _exit(write(fd[1], &res, sizeof res) == (ssize_t)sizeof res ? 0 : 1);
+    }
+    close(fd[1]);
+    struct {
+        double ms;
+        int resized, ok;
+    } res = {0};
+    bool got = read(fd[0], &res, sizeof res) == (ssize_t)sizeof res;
+    close(fd[0]);
+    int status;
+    waitpid(pid, &status, 0);
+    *out_ms = res.ms;
+    *out_resized = res.resized;
+    return got && res.ok;
+}
+
+static bool bake_in_process(bench *b, const char *scene, double *out_ms, int *out_resized)
 {
     texres_context *ctx = NULL;
     texres_scene *sc = NULL;
