@@ -67,8 +67,8 @@ const char cli_views_help[] =
     "                           (GPU, texres render; default), or point-sampled under a pixel\n" \
     "                           filter (Blender Cycles)\n" \
     "  --sensitivity KIND=S     pixel MSE per unit map MSE for a kind (default: measured table)\n" \
-    "  --cache DIR              content-analysis cache (default $XDG_CACHE_HOME/texres or\n" \
-    "                           ~/.cache/texres)\n" \
+    "  --cache DIR              content-analysis and alpha-mask cache (default\n" \
+    "                           $XDG_CACHE_HOME/texres or ~/.cache/texres)\n" \
     "  --no-cache               neither read nor write the cache\n"
 
 static const char estimate_help_raster[] = ESTIMATE_HELP(
