@@ -358,6 +358,10 @@ typedef struct mat_groups {
     /* per slot, the first slot with the same UV set and transform: their
      * anisotropic demand is the same, so a sample computes it once */
     uint8_t same_as[TEXRES_MAX_SLOTS];
+    /* per group, the first group whose demand by tile is the same step for
+     * step (one slot each, same UV set, transform and offset, same plan):
+     * a sample computes its steps once (link_groups); itself when none */
+    uint8_t like[TEXRES_MAX_SLOTS];
 } mat_groups;
 
 /* Per-sample memo of the anisotropic demand by slot (see same_as). */
@@ -462,6 +466,54 @@ static int hist_bin(double d)
 /* What the sink needs while the pre-pass runs: per worker, one accumulator
  * per texture (merged after the pass), and the first view's samples when
  * levels are kept. */
+/* Groups of a material whose demand by tile a sample adds identically
+ * (mat_groups.like). */
+static void link_groups(const texres_scene *scene, const texres__curve_plan *plans, mat_groups *groups)
+{
+    for (size_t m = 0; m < scene->material_count; m++) {
+        const texres__material *mat = &scene->materials[m];
+        mat_groups *mg = &groups[m];
+        for (int g = 0; g < mg->count; g++) {
+            mg->like[g] = (uint8_t)g;
+            const tex_group *a = &mg->groups[g];
+            const texres__curve_plan *pa = &plans[a->texture];
+            if (a->slot_count != 1 || !pa->active)
+                continue;
+            const texres_texture_slot *sa = &mat->desc.slots[a->slots[0]];
+            for (int h = 0; h < g; h++) {
+                const tex_group *b = &mg->groups[h];
+                const texres__curve_plan *pb = &plans[b->texture];
+                const texres_texture_slot *sb = &mat->desc.slots[b->slots[0]];
+                if (b->slot_count == 1 && pb->active && sa->uv_set == sb->uv_set &&
+                    !memcmp(mat->slot_linear[a->slots[0]], mat->slot_linear[b->slots[0]], sizeof(float[4])) &&
+                    sa->offset[0] == sb->offset[0] && sa->offset[1] == sb->offset[1] && pa->ref[0] == pb->ref[0] &&
+                    pa->ref[1] == pb->ref[1] && pa->tiles[0] == pb->tiles[0] && pa->tiles[1] == pb->tiles[1] &&
+                    pa->bands == pb->bands && pa->gain == pb->gain) {
+                    mg->like[g] = (uint8_t)h;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/* One addition of a sample's demand: q (modulo 2^64) at word `bw` of the
+ * demand by tile and word `bsum` of the view's sums. */
+typedef struct demand_step {
+    size_t bw;
+    uint32_t bsum;
+    uint64_t q;
+} demand_step;
+
+/* At most three steps per band and axis (variant 0, its difference, variant
+ * 1), one for the whole bands. */
+#define DEMAND_MAX_STEPS (2 * (3 * TEXRES__CONTENT_MAX_BANDS + 1))
+
+typedef struct demand_steps {
+    int count;
+    demand_step s[DEMAND_MAX_STEPS];
+} demand_steps;
+
 typedef struct reducer {
     const texres_scene *scene;
     const mat_groups *groups;
@@ -472,6 +524,7 @@ typedef struct reducer {
     texres__accum *acc;           /* [worker * texture_count + texture] */
     texres__view_accum *vacc;     /* the view being traced: [worker * texture_count + texture] */
     texres__sample_block *kept;   /* [worker], or NULL */
+    demand_steps *steps;          /* [worker * TEXRES_MAX_SLOTS + group]: the sample's, by group */
 } reducer;
 
 /* Texture coordinates of group g at the sample, after its first slot's
@@ -549,10 +602,49 @@ static bool group_resolved(const texres_scene *scene, const texres__sample *s, c
     return any;
 }
 
-/* Adds a sample's demand to its tile's band weights (texres__accum.bandw).
- * UVs repeat (glTF's default sampler). */
-static void add_demand(const texres__curve_plan *p, uint64_t *bw, uint64_t *bsum, const float uv[2], const double d[2],
-                       uint64_t w, texres_renderer_profile profile)
+/* A worker's demand by tile is gathered in difference form along the bands
+ * for variant 0: row (axis, band k, variant 0) holds the value of band k
+ * minus that of band k-1, so a sample that loses every band from k on whole
+ * (most of them, at a far sample) adds once, at k, instead of to each
+ * band, and a share of band k alone adds at k and subtracts at k+1.
+ * demand_fold turns the rows into the values (running sums over k) before
+ * anything reads them. The sums are of integers modulo 2^64, so the result
+ * is exactly what adding to every band gives. The view's sums over tiles
+ * (bsum) have the same form. */
+static void demand_fold(const texres__curve_plan *p, uint64_t *bw)
+{
+    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
+    for (int a = 0; a < 2; a++)
+        for (int k = 1; k < p->bands; k++) {
+            uint64_t *cur = bw + (((size_t)a * (size_t)p->bands + (size_t)k) * 2) * ntiles, *prev = cur - 2 * ntiles;
+            for (size_t i = 0; i < ntiles; i++)
+                cur[i] += prev[i];
+        }
+}
+
+static void bsum_fold(const texres__curve_plan *p, uint64_t *bsum)
+{
+    for (int a = 0; a < 2; a++)
+        for (int k = 1; k < p->bands; k++)
+            bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2] += bsum[((size_t)a * (size_t)p->bands + (size_t)k - 1) * 2];
+}
+
+/* llround(w * f) for f in (0, 1) and w < 2^52, without the libm call: the
+ * product is below 2^52, so its fraction is exact and half rounds up as
+ * llround rounds it (away from zero). */
+static inline uint64_t round_share(uint64_t w, double f)
+{
+    double x = (double)w * f;
+    if (!(x < 4503599627370496.0)) /* 2^52 */
+        return (uint64_t)llround(x);
+    uint64_t t = (uint64_t)x;
+    return t + (x - (double)t >= 0.5);
+}
+
+/* A sample's demand on its tile's band weights (in the difference form of
+ * demand_fold), as steps. UVs repeat (glTF's default sampler). */
+static void demand_make(const texres__curve_plan *p, const float uv[2], const double d[2], uint64_t w,
+                        texres_renderer_profile profile, demand_steps *out)
 {
     int tile[2];
     for (int a = 0; a < 2; a++) {
@@ -562,19 +654,38 @@ static void add_demand(const texres__curve_plan *p, uint64_t *bw, uint64_t *bsum
     }
     size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
     size_t ti = (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0];
+    int n_out = 0;
+#define STEP(at_, q_) (out->s[n_out++] = (demand_step){.bw = (at_)*ntiles + ti, .bsum = (uint32_t)(at_), .q = (q_)})
     for (int a = 0; a < 2; a++) {
         double n = log2((double)p->ref[a] / (d[a] * p->gain));
         for (int k = texres__band_first(profile, n); k < p->bands; k++) {
             double f[2];
             texres__band_share(profile, k, n, f);
+            size_t at = ((size_t)a * (size_t)p->bands + (size_t)k) * 2;
+            if (f[0] >= 1 && f[1] <= 0) {
+                /* this band and every one after it lost whole (the share
+                 * only grows with k): once, for all of them */
+                STEP(at, w);
+                break;
+            }
             for (int var = 0; var < 2; var++)
                 if (f[var] > 0) {
-                    uint64_t q = f[var] >= 1 ? w : (uint64_t)llround((double)w * f[var]);
-                    size_t at = ((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var;
-                    bw[at * ntiles + ti] += q;
-                    bsum[at] += q; /* the view's own, over tiles */
+                    uint64_t q = f[var] >= 1 ? w : round_share(w, f[var]);
+                    STEP(at + (size_t)var, q);
+                    if (var == 0 && k + 1 < p->bands)
+                        STEP(at + 2, (uint64_t)0 - q); /* band k alone */
                 }
         }
+    }
+#undef STEP
+    out->count = n_out;
+}
+
+static void demand_add(uint64_t *bw, uint64_t *bsum, const demand_steps *st)
+{
+    for (int i = 0; i < st->count; i++) {
+        bw[st->s[i].bw] += st->s[i].q;
+        bsum[st->s[i].bsum] += st->s[i].q; /* the view's own, over tiles */
     }
 }
 
@@ -586,6 +697,7 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
     uint64_t w = (uint64_t)llround(s->weight * TEXRES__WEIGHT_QUANTUM);
     demand_memo memo;
     memo.done = memo.ok = 0;
+    uint32_t made = 0; /* groups whose steps this sample made */
     texres__view_accum *vacc = rd->vacc + (size_t)worker * rd->texture_count;
     for (int g = 0; g < mg->count; g++) {
         texres__accum *a = &acc[mg->groups[g].texture];
@@ -601,9 +713,25 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
         a->weight += w;
         float uv[2];
         double rd2[2];
-        if (a->bandw && group_uv(rd->scene, s, &mg->groups[g], uv) &&
-            group_resolved(rd->scene, s, &mg->groups[g], rd->plans[mg->groups[g].texture].ref, rd->profile, rd2))
-            add_demand(&rd->plans[mg->groups[g].texture], a->bandw, va->bsum, uv, rd2, w, rd->profile);
+        const texres__curve_plan *plan = &rd->plans[mg->groups[g].texture];
+        demand_steps *steps = rd->steps + (size_t)worker * TEXRES_MAX_SLOTS;
+        int like = mg->like[g];
+        const demand_steps *st = NULL;
+        if (like != g) {
+            st = made & (1u << like) ? &steps[like] : NULL; /* the same steps as an earlier group's */
+        } else if (plan->active && group_uv(rd->scene, s, &mg->groups[g], uv) &&
+                   group_resolved(rd->scene, s, &mg->groups[g], plan->ref, rd->profile, rd2)) {
+            demand_make(plan, uv, rd2, w, rd->profile, &steps[g]);
+            made |= 1u << g;
+            st = &steps[g];
+        }
+        if (st) {
+            /* made by the first sample that needs it: a worker holds the
+             * tiles of only the textures it saw */
+            if (!a->bandw && !(a->bandw = texres__calloc(rd->scene->ctx, texres__bandw_count(plan), sizeof(uint64_t))))
+                return false;
+            demand_add(a->bandw, va->bsum, st);
+        }
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > va->max[ax])
                 va->max[ax] = d[ax];
@@ -759,8 +887,7 @@ static void make_plans(const texres_scene *scene, const texres_estimate_options 
     }
 }
 
-/* The cache folder the options name (NULL: none). */
-static const char *cache_folder(const texres_estimate_options *o, char *buf, size_t n)
+const char *texres__cache_folder(const texres_estimate_options *o, char *buf, size_t n)
 {
     if (o->no_cache)
         return NULL;
@@ -776,6 +903,17 @@ static const char *cache_folder(const texres_estimate_options *o, char *buf, siz
     return buf;
 }
 
+texres_result texres__estimate_cache_set(texres_estimate *est)
+{
+    char buf[4096];
+    const char *dir = texres__cache_folder(&est->opts, buf, sizeof buf);
+    texres__free(est->ctx, est->cache);
+    est->cache = NULL;
+    if (dir && !(est->cache = texres__strdup(est->ctx, dir)))
+        return texres__error(est->ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    return TEXRES_OK;
+}
+
 typedef struct analysis_job {
     texres_scene *scene;
     const texres__curve_plan *plans;
@@ -787,15 +925,14 @@ typedef struct analysis_job {
     uint8_t *hit;                 /* read from the cache */
 } analysis_job;
 
-/* The cache key of texture t made as kind: its bytes (images), its
+/* The cache key of texture t made as kind: its bytes' digest (images), its
  * generator, parameters and size (built-in procedural), its command; 0
  * for a callback, which cannot be named. */
-static uint64_t content_key(const texres__texture *t, const uint8_t *bytes, size_t size, texres__resize_kind kind,
-                            const int ref[2])
+static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__resize_kind kind, const int ref[2])
 {
     uint64_t seed = (uint64_t)kind * 0x100000001b3ull + (uint64_t)ref[0] * 65537u + (uint64_t)ref[1];
     if (t->desc.source == TEXRES_SOURCE_IMAGE)
-        return texres__hash64(bytes, size, seed) | 1;
+        return texres__hash64(&digest, sizeof digest, seed) | 1;
     if (t->desc.source == TEXRES_SOURCE_COMMAND && t->command)
         return texres__hash64(t->command, strlen(t->command), seed ^ 0xc0ffee) | 1;
     if (t->desc.synthesize || !t->generator)
@@ -841,15 +978,21 @@ static void analyze_one(void *user, int index, int worker)
     const uint8_t *bytes = NULL;
     size_t size = 0;
     uint8_t *owned = NULL;
+    uint64_t digest = 0;
     texres_result r = TEXRES_OK;
+    /* with a cache, an unchanged file's digest is known without reading it */
     if (t->desc.source == TEXRES_SOURCE_IMAGE)
-        r = texres__texture_read(ctx, t, &bytes, &size, &owned);
-    uint64_t key = r == TEXRES_OK ? content_key(t, bytes, size, kind, p->ref) : 0;
-    if (r == TEXRES_OK && job->cache && key &&
-        texres__content_cache_load(ctx, job->cache, key, p->ref[0], p->ref[1], &job->content[index]) == TEXRES_OK) {
+        r = job->cache ? texres__texture_digest(ctx, t, job->cache, &digest, &bytes, &size, &owned)
+                       : texres__texture_read(ctx, t, &bytes, &size, &owned);
+    uint64_t key = r == TEXRES_OK && job->cache ? content_key(t, digest, kind, p->ref) : 0;
+    if (key && texres__content_cache_load(ctx, job->cache, key, p->ref[0], p->ref[1], &job->content[index]) == TEXRES_OK) {
         job->hit[index] = 1; /* nothing to decode */
-    } else if (r == TEXRES_OK && (r = measure_texture(ctx, t, p, kind, bytes, size, &job->content[index])) == TEXRES_OK &&
-               job->cache && key && texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK) {
+    } else if (r == TEXRES_OK && t->desc.source == TEXRES_SOURCE_IMAGE && !bytes) {
+        r = texres__texture_read(ctx, t, &bytes, &size, &owned); /* digest known, analysis not */
+    }
+    if (r == TEXRES_OK && !job->hit[index] &&
+        (r = measure_texture(ctx, t, p, kind, bytes, size, &job->content[index])) == TEXRES_OK && key &&
+        texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK) {
         snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error); /* logged, not failed */
     }
     if (r != TEXRES_OK)
@@ -866,9 +1009,8 @@ static texres_result analyze_textures(texres_estimate *est, const texres__curve_
 {
     texres_context *ctx = est->ctx;
     size_t nt = est->scene->texture_count;
-    char buf[4096];
-    analysis_job job = {.scene = est->scene, .plans = plans, .wanted = wanted,
-                        .cache = cache_folder(&est->opts, buf, sizeof buf), .content = content};
+    analysis_job job = {.scene = est->scene, .plans = plans, .wanted = wanted, .cache = est->cache,
+                        .content = content};
     job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
     job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
     job.hit = texres__calloc(ctx, nt + 1, 1);
@@ -998,6 +1140,8 @@ static void view_merge(texres__view_accum *dst, texres__view_accum *src, const t
     for (int a = 0; a < 2; a++)
         if (src->max[a] > dst->max[a])
             dst->max[a] = src->max[a];
+    if (src->bsum)
+        bsum_fold(p, src->bsum);
     if (dst->bsum && src->bsum)
         for (size_t i = 0; i < 4 * (size_t)p->bands; i++) {
             dst->bsum[i] += src->bsum[i];
@@ -1025,7 +1169,7 @@ static texres_result views_alloc(texres_estimate *est, size_t view_count)
     return TEXRES_OK;
 }
 
-texres_result texres__estimate_reduction_create(texres_estimate *est, size_t view_count)
+texres_result texres__estimate_reduction_create(texres_estimate *est, size_t view_count, bool lazy_demand)
 {
     texres_context *ctx = est->ctx;
     texres_scene *scene = est->scene;
@@ -1039,7 +1183,7 @@ texres_result texres__estimate_reduction_create(texres_estimate *est, size_t vie
     for (size_t t = 0; t < nt; t++) {
         if (est->opts.percentile < 100 && !(est->acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(uint64_t))))
             return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-        if (est->plans[t].active &&
+        if (est->plans[t].active && !lazy_demand &&
             !(est->acc[t].bandw = texres__calloc(ctx, texres__bandw_count(&est->plans[t]), sizeof(uint64_t))))
             return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
     }
@@ -1155,9 +1299,12 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     float *pose = NULL;                /* per instance, for timed views */
     int workers = texres_context_threads(ctx);
     mat_groups *groups = NULL;
+    demand_steps *steps = NULL;        /* per worker and group: a sample's demand */
     void *backend_state = NULL;
     const texres__prepass_backend *backend = &texres__prepass_raytrace;
     texres_result r = texres__estimate_options_resolve(ctx, opts, &est->opts);
+    if (r == TEXRES_OK)
+        r = texres__estimate_cache_set(est);
     if (r != TEXRES_OK)
         goto fail;
 #ifdef TEXRES_HAVE_RASTER
@@ -1173,7 +1320,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         r = texres__error(ctx, TEXRES_ERROR_LIMIT, "estimate: %d views, more than %d", view_count, TEXRES_MAX_VIEWS);
         goto fail;
     }
-    TEXRES__TRY(texres__estimate_reduction_create(est, (size_t)view_count));
+    TEXRES__TRY(texres__estimate_reduction_create(est, (size_t)view_count, true));
 
     size_t nt = scene->texture_count;
     const texres__curve_plan *plans = est->plans;
@@ -1184,20 +1331,21 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     if (est->opts.keep_levels)
         kept = texres__calloc(ctx, (size_t)workers, sizeof *kept);
     groups = texres__calloc(ctx, scene->material_count + 1, sizeof *groups);
-    if (!acc || !vacc || !groups || (est->opts.keep_levels && !kept)) {
+    steps = texres__alloc(ctx, (size_t)workers * TEXRES_MAX_SLOTS * sizeof *steps);
+    if (!acc || !vacc || !groups || !steps || (est->opts.keep_levels && !kept)) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto fail;
     }
     for (size_t t = 0; t < nacc; t++) {
         const texres__curve_plan *p = &plans[t % nt];
         if ((est->opts.percentile < 100 && !(acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(uint64_t)))) ||
-            (p->active && !(acc[t].bandw = texres__calloc(ctx, texres__bandw_count(p), sizeof(uint64_t)))) ||
             (p->active && !(vacc[t].bsum = texres__calloc(ctx, 4 * (size_t)p->bands, sizeof(uint64_t))))) {
             r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
             goto fail;
         }
     }
     build_groups(scene, groups);
+    link_groups(scene, plans, groups);
 
     double t_build = texres__now_ms();
     r = backend->create(scene, &backend_state);
@@ -1209,11 +1357,12 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
                                   .specular_depth = est->opts.specular_depth < 0 ? 0 : est->opts.specular_depth,
                                   .mirror_roughness = est->opts.mirror_roughness,
                                   .glossy_roughness = est->opts.glossy_roughness,
-                                  .raster_mirrors = est->opts.raster_mirrors};
+                                  .raster_mirrors = est->opts.raster_mirrors,
+                                  .cache_dir = est->cache}; /* masks share the folder */
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
     reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
-                  .filter = est->opts.filter, .texture_count = nt, .acc = acc, .vacc = vacc};
+                  .filter = est->opts.filter, .texture_count = nt, .acc = acc, .vacc = vacc, .steps = steps};
     double pixels = 0; /* final pixels over all views */
     texres__sample_sink sink = {.emit = reduce_sample, .user = &rd};
     bool posed = false; /* instances away from their rest transforms */
@@ -1268,9 +1417,26 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     }
     for (int w = 0; w < workers; w++)
         for (size_t t = 0; t < nt; t++) {
-            accum_merge(&est->acc[t], &acc[(size_t)w * nt + t]);
-            if (plans[t].active)
-                bandw_merge(est->acc[t].bandw, acc[(size_t)w * nt + t].bandw, texres__bandw_count(&plans[t]));
+            texres__accum *src = &acc[(size_t)w * nt + t];
+            accum_merge(&est->acc[t], src);
+            if (!plans[t].active || !src->bandw)
+                continue;
+            demand_fold(&plans[t], src->bandw);
+            if (est->acc[t].bandw) {
+                bandw_merge(est->acc[t].bandw, src->bandw, texres__bandw_count(&plans[t]));
+            } else { /* the first worker's tiles become the sum: no copy */
+                est->acc[t].bandw = src->bandw;
+                src->bandw = NULL;
+            }
+        }
+    /* a texture seen without demand by tile has all-zero tiles (those no
+     * sample saw stay NULL: nothing reads them but the merge state, which
+     * writes zeros) */
+    for (size_t t = 0; t < nt; t++)
+        if (plans[t].active && !est->acc[t].bandw && est->acc[t].dense_samples > 0 &&
+            !(est->acc[t].bandw = texres__calloc(ctx, texres__bandw_count(&plans[t]), sizeof(uint64_t)))) {
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
+            goto fail;
         }
     est->pixels = pixels;
     double t_prepass_end = texres__now_ms();
@@ -1280,6 +1446,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     st->rays = ps.rays;
     st->hits = ps.hits;
     st->specular_rays = ps.specular_rays;
+    st->masks = ps.masks_decoded + ps.masks_cached;
+    st->masks_cached = ps.masks_cached;
     TEXRES__TRY(texres__estimate_finish(est));
 
     if (est->opts.keep_levels) {
@@ -1320,6 +1488,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         texres__free(ctx, vacc[t].bsum);
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
+    texres__free(ctx, steps);
     texres__free(ctx, pose);
     *out_est = est;
     return TEXRES_OK;
@@ -1333,6 +1502,7 @@ fail:
             texres__free(ctx, vacc[t].bsum);
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
+    texres__free(ctx, steps);
     texres__free(ctx, pose);
     texres_estimate_release(est);
     return r;
@@ -1347,6 +1517,7 @@ void texres_estimate_release(texres_estimate *est)
     texres__free(ctx, est->results);
     texres__free(ctx, est->levels);
     texres__free(ctx, est->curves);
+    texres__free(ctx, est->cache);
     texres__free(ctx, est);
 }
 

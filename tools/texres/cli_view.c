@@ -70,7 +70,7 @@ const char cli_views_help[] =
     "                           for both), or filtered mip maps (GPU rasterizers, texture\n" \
     "                           caches, texres render) (default {estimate.renderer})\n" \
     "  --sensitivity KIND=S     pixel MSE per unit map MSE for a kind (default: measured table)\n" \
-    "  --cache DIR              content-analysis cache (default\n" \
+    "  --cache DIR              content-analysis and alpha-mask cache (default\n" \
     "                           {estimate.cache_dir})\n" \
     "  --no-cache               neither read nor write the cache\n"
 
