@@ -37,7 +37,7 @@ test: test-normal test-asan
 # libFuzzer targets (fuzz/README.md), each run for FUZZ_SECONDS; needs clang.
 fuzz: deps
 	@sh scripts/install-deps.sh --fuzz
-	@CC=clang cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTEXRES_FUZZ=ON -DTEXRES_WERROR=OFF >/dev/null
+	@CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTEXRES_FUZZ=ON -DTEXRES_WERROR=OFF >/dev/null
 	@cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_targets
 	@sh fuzz/run.sh $(FUZZ_BUILD) $(SHARED) $(FUZZ_SECONDS)
 

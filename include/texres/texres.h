@@ -92,7 +92,24 @@ typedef struct texres_limits {
     uint64_t max_image_texels;   /* default 2^30 texels (w*h) */
     uint64_t max_triangles;      /* default 2^28 */
     uint32_t max_node_depth;     /* default 1024 */
+    /* The run-wide memory budget: the decoded pixels and the geometry the
+     * context's objects hold at once, reserved from header sizes before
+     * anything is decoded or allocated (docs/hardening.md). Default: half of
+     * the physical memory, and of RLIMIT_AS / RLIMIT_DATA when they are set,
+     * at least 256 MiB and at most 64 GiB. A file that would go over it is
+     * TEXRES_ERROR_LIMIT, "<file>: <what> needs N MiB, over the --max-memory
+     * budget of M MiB". */
+    uint64_t max_memory;
 } texres_limits;
+
+/* Called when the library is about to create a temporary file or folder
+ * (created = 1; a folder when is_folder) and when it is gone or renamed into
+ * place (created = 0), so a program can remove the temporaries it has if it is
+ * killed (the CLI does on SIGINT, SIGTERM and SIGHUP). A temporary lives
+ * beside its output as "<output>.tmp.<random>", made with O_EXCL, and is
+ * announced before it exists. path is valid during the call only; may be
+ * called from any thread. */
+typedef void (*texres_temp_fn)(void *user, const char *path, int is_folder, int created);
 
 typedef struct texres_context_options {
     texres_allocator allocator;
@@ -105,6 +122,12 @@ typedef struct texres_context_options {
     void *progress_user;
     int threads;                  /* 0: all cores */
     texres_limits limits;
+    /* Non-zero: an image whose file ends before its pixels do (PNG, JPEG,
+     * WebP, OpenEXR) decodes with a warning naming it, the missing pixels
+     * black (libjpeg's grey for JPEG); 0: it is an error (TEXRES_ERROR_INVALID_DATA). */
+    int allow_truncated;
+    texres_temp_fn temp;          /* NULL: not told */
+    void *temp_user;
 } texres_context_options;
 
 /* opts may be NULL (all defaults). */
@@ -115,6 +138,9 @@ TEXRES_API void texres_context_release(texres_context *ctx);
 TEXRES_API const char *texres_context_error(const texres_context *ctx);
 /* Resolved worker thread count. */
 TEXRES_API int texres_context_threads(const texres_context *ctx);
+/* The resolved memory budget (limits.max_memory) and the most of it that was
+ * reserved at once so far, in bytes; either pointer may be NULL. Thread-safe. */
+TEXRES_API void texres_context_get_memory(const texres_context *ctx, uint64_t *out_budget, uint64_t *out_peak);
 
 /* ------------------------------------------------------------------ scene */
 

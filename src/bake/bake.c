@@ -757,15 +757,39 @@ static texres_result run_phase(bake *b, int phase)
     if (n == 0)
         return TEXRES_OK;
     int threads = b->ctx->threads;
-    if (n < threads) { /* few images: one at a time, each resized on every thread */
-        for (int i = 0; i < n; i++) {
-            process(b, &b->items[b->order[i]], false);
-            if (texres__progress(b->ctx, "bake", (uint64_t)i + 1, (uint64_t)n))
-                return texres__error(b->ctx, TEXRES_ERROR_CANCELLED, "bake: cancelled");
-        }
-    } else if (texres__parallel_for(b->ctx, n, process_task, b, "bake")) {
-        return texres__error(b->ctx, TEXRES_ERROR_CANCELLED, "bake: cancelled");
+    /* the memory budget: what each image holds at once (decoded, resized,
+     * the normal lengths a fold reads), as many side by side as it holds */
+    texres__budget_item *need = texres__calloc(b->ctx, (size_t)n, sizeof *need);
+    if (!need)
+        return oom(b);
+    for (int i = 0; i < n; i++) {
+        const item *it = &b->items[b->order[i]];
+        uint64_t px = it->src_format == TEXRES__IMAGE_EXR ? 16 : 8; /* 4 channels, up to 16 bits (EXR: float) */
+        uint64_t in = it->action == ACT_SYNTH ? texres__pixel_bytes((uint64_t)it->w, (uint64_t)it->h, 4, 4)
+                                              : texres__pixel_bytes((uint64_t)it->orig_w, (uint64_t)it->orig_h, 1, px);
+        uint64_t out = texres__pixel_bytes((uint64_t)it->w, (uint64_t)it->h, 1, px + (it->want_length ? 4 : 0));
+        need[i].bytes = in + out < in ? UINT64_MAX : in + out;
+        need[i].file = it->src_path ? it->src_path : it->name;
+        snprintf(need[i].what, sizeof need[i].what, "baking %dx%d into %dx%d", it->orig_w, it->orig_h, it->w, it->h);
     }
+    int workers = n < threads ? 1 : threads;
+    uint64_t reserved = 0;
+    texres_result r = texres__budget_reserve_items(b->ctx, need, n, &workers, &reserved);
+    texres__free(b->ctx, need);
+    if (r != TEXRES_OK)
+        return r;
+    int cancelled = 0;
+    if (n < threads || workers == 1) { /* few images: one at a time, each resized on every thread */
+        for (int i = 0; i < n && !cancelled; i++) {
+            process(b, &b->items[b->order[i]], false);
+            cancelled = texres__progress(b->ctx, "bake", (uint64_t)i + 1, (uint64_t)n);
+        }
+    } else {
+        cancelled = texres__parallel_for_n(b->ctx, n, workers, process_task, b, "bake");
+    }
+    texres__budget_release(b->ctx, reserved);
+    if (cancelled)
+        return texres__error(b->ctx, TEXRES_ERROR_CANCELLED, "bake: cancelled");
     for (int i = 0; i < b->n_items; i++) /* the first failure in item order, whatever the threads did */
         if (b->items[i].r != TEXRES_OK)
             return texres__error(b->ctx, b->items[i].r, "%s", b->items[i].error);
@@ -1595,25 +1619,9 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
     plan_duplicates(b);
     give_back_kept_sizes(b);
 
-    /* the temporary folder beside the output */
-    {
-        size_t n = strlen(b->out_dir) + 32;
-        b->tmp_dir = texres__alloc(ctx, n);
-        if (!b->tmp_dir) {
-            r = oom(b);
-            goto fail;
-        }
-        snprintf(b->tmp_dir, n, "%s.tmp.%ld", b->out_dir, (long)getpid());
-        size_t len = strlen(b->tmp_dir);
-        while (len > 1 && b->tmp_dir[len - 1] == '/') /* "out/" -> "out.tmp.N", not "out/.tmp.N" */
-            b->tmp_dir[--len] = 0;
-        if (mkdir(b->tmp_dir, 0777) != 0) {
-            r = texres__error(ctx, TEXRES_ERROR_IO, "%s: cannot create a temporary folder beside it: %s", b->out_dir,
-                              strerror(errno));
-            goto fail;
-        }
-        tmp_made = true;
-    }
+    /* the temporary folder beside the output, "<out>.tmp.<random>" */
+    TEXRES__TRY(texres__temp_folder(ctx, b->out_dir, &b->tmp_dir));
+    tmp_made = true;
     char scene_file[NAME_MAX_BASE + 16] = "";
     if (gltf) {
         sanitize_base(spath, b->glb ? "scene.glb" : "scene.gltf", scene_file);
@@ -1659,6 +1667,7 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
     TEXRES__TRY(write_report(b, gltf || spath ? scene_file : NULL));
     TEXRES__TRY(commit_dir(b));
     tmp_made = false;
+    texres__temp_gone(ctx, b->tmp_dir, true);
 
     if (out_stats) {
         texres_bake_stats s = {0};
@@ -1688,8 +1697,10 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
         *out_stats = s;
     }
 fail:
-    if (tmp_made)
+    if (tmp_made) {
         remove_tree(b->tmp_dir);
+        texres__temp_gone(ctx, b->tmp_dir, true);
+    }
     bake_free(b);
     return r;
 }

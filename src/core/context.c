@@ -1,16 +1,40 @@
-/* The context: allocator, logger, progress, thread count, limits and the last
- * error message. Invariant: every allocation of the library goes through
- * texres__alloc/realloc/free of the context it belongs to. */
+/* The context: allocator, logger, progress, thread count, limits, the memory
+ * budget, temporary files and the last error message. Invariants: every
+ * allocation of the library goes through texres__alloc/realloc/free of the
+ * context it belongs to; the budget's count never goes over its limit. */
 #include "core.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <stdatomic.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/random.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
+
+#define MIB ((uint64_t)1 << 20)
+
+/* Half of the physical memory, and of the address-space and data limits
+ * when set (under `ulimit -v 4G` the budget is 2 GiB), in [256 MiB, 64 GiB]. */
+static uint64_t default_budget(void)
+{
+    long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    uint64_t b = pages > 0 && page > 0 ? (uint64_t)pages * (uint64_t)page / 2 : (uint64_t)4 << 30;
+    static const int which[2] = {RLIMIT_AS, RLIMIT_DATA};
+    for (int i = 0; i < 2; i++) {
+        struct rlimit rl;
+        if (getrlimit(which[i], &rl) == 0 && rl.rlim_cur != RLIM_INFINITY && (uint64_t)rl.rlim_cur / 2 < b)
+            b = (uint64_t)rl.rlim_cur / 2;
+    }
+    if (b > (uint64_t)64 << 30)
+        b = (uint64_t)64 << 30;
+    return b < 256 * MIB ? 256 * MIB : b;
+}
 
 static void *default_alloc(void *user, size_t size)
 {
@@ -100,6 +124,15 @@ texres_result texres_context_create(const texres_context_options *opts, texres_c
         ctx->limits.max_triangles = (uint64_t)1 << 28;
     if (!ctx->limits.max_node_depth)
         ctx->limits.max_node_depth = 1024;
+    if (!ctx->limits.max_memory)
+        ctx->limits.max_memory = default_budget();
+    ctx->budget = &ctx->budget_own;
+    ctx->budget_own.limit = ctx->limits.max_memory;
+    atomic_init(&ctx->budget_own.used, 0);
+    atomic_init(&ctx->budget_own.peak, 0);
+    ctx->allow_truncated = o.allow_truncated != 0;
+    ctx->temp = o.temp;
+    ctx->temp_user = o.temp_user;
     *out_ctx = ctx;
     return TEXRES_OK;
 }
@@ -114,6 +147,214 @@ void texres_context_release(texres_context *ctx)
 const char *texres_context_error(const texres_context *ctx) { return ctx ? ctx->error : ""; }
 
 int texres_context_threads(const texres_context *ctx) { return ctx ? ctx->threads : 1; }
+
+void texres_context_get_memory(const texres_context *ctx, uint64_t *out_budget, uint64_t *out_peak)
+{
+    if (out_budget)
+        *out_budget = ctx ? ctx->budget->limit : 0;
+    if (out_peak)
+        *out_peak = ctx ? atomic_load(&ctx->budget->peak) : 0;
+}
+
+uint64_t texres__pixel_bytes(uint64_t w, uint64_t h, uint64_t c, uint64_t b)
+{
+    uint64_t f[4] = {w, h, c, b}, n = 1;
+    for (int i = 0; i < 4; i++) {
+        if (f[i] && n > UINT64_MAX / f[i])
+            return UINT64_MAX;
+        n *= f[i];
+    }
+    return n;
+}
+
+/* bytes in MiB: whole when it is, else to a tenth (up: round > 0, down: < 0) */
+static const char *mib(char buf[32], uint64_t bytes, int round)
+{
+    if (bytes % MIB == 0 || bytes >= 100 * MIB) {
+        uint64_t m = bytes / MIB + (round > 0 && bytes % MIB != 0);
+        snprintf(buf, 32, "%llu", (unsigned long long)m);
+    } else {
+        uint64_t tenth = MIB / 10, t = bytes / tenth + (round > 0 && bytes % tenth != 0);
+        snprintf(buf, 32, "%llu.%llu", (unsigned long long)(t / 10), (unsigned long long)(t % 10));
+    }
+    return buf;
+}
+
+static texres_result over_budget(texres_context *ctx, uint64_t bytes, uint64_t used, const char *file,
+                                 const char *fmt, va_list ap)
+{
+    char what[256], a[32], b[32], c[32], held[64] = "";
+    vsnprintf(what, sizeof what, fmt, ap);
+    if (used)
+        snprintf(held, sizeof held, " (%s MiB of it reserved already)", mib(c, used, 1));
+    return texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: %s needs %s MiB, over the --max-memory budget of %s MiB%s",
+                         file ? file : "input", what, mib(a, bytes, 1), mib(b, ctx->budget->limit, -1), held);
+}
+
+texres_result texres__budget_reserve(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)
+{
+    texres__budget *b = ctx->budget;
+    uint64_t used = atomic_load(&b->used);
+    do {
+        if (bytes > b->limit || used > b->limit - bytes) {
+            va_list ap;
+            va_start(ap, fmt);
+            texres_result r = over_budget(ctx, bytes, used, file, fmt, ap);
+            va_end(ap);
+            return r;
+        }
+    } while (!atomic_compare_exchange_weak(&b->used, &used, used + bytes));
+    uint64_t now = used + bytes, peak = atomic_load(&b->peak);
+    while (now > peak && !atomic_compare_exchange_weak(&b->peak, &peak, now))
+        ;
+    return TEXRES_OK;
+}
+
+texres_result texres__budget_check(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)
+{
+    texres__budget *b = ctx->budget;
+    uint64_t used = atomic_load(&b->used);
+    if (bytes <= b->limit && used <= b->limit - bytes)
+        return TEXRES_OK;
+    va_list ap;
+    va_start(ap, fmt);
+    texres_result r = over_budget(ctx, bytes, used, file, fmt, ap);
+    va_end(ap);
+    return r;
+}
+
+void texres__budget_release(texres_context *ctx, uint64_t bytes)
+{
+    if (bytes)
+        atomic_fetch_sub(&ctx->budget->used, bytes);
+}
+
+texres_result texres__budget_reserve_items(texres_context *ctx, const texres__budget_item *items, int count,
+                                           int *workers, uint64_t *out_reserved)
+{
+    *out_reserved = 0;
+    if (count <= 0)
+        return TEXRES_OK;
+    texres__budget *b = ctx->budget;
+    uint64_t used = atomic_load(&b->used), room = used < b->limit ? b->limit - used : 0;
+    int largest = 0;
+    for (int i = 0; i < count; i++) {
+        if (items[i].bytes > room) /* the first that cannot run even alone */
+            return texres__budget_reserve(ctx, items[i].bytes, items[i].file, "%s", items[i].what);
+        if (items[i].bytes > items[largest].bytes)
+            largest = i;
+    }
+    /* the k largest, k = *workers down to 1 (a selection: counts are small) */
+    int k = *workers < count ? *workers : count;
+    if (k < 1)
+        k = 1;
+    uint64_t big[256] = {0};
+    if (k > 256)
+        k = 256;
+    for (int i = 0; i < count; i++) {
+        uint64_t v = items[i].bytes;
+        for (int j = 0; j < k; j++)
+            if (v > big[j]) {
+                uint64_t t = big[j];
+                big[j] = v;
+                v = t;
+            }
+    }
+    for (; k >= 1; k--) {
+        uint64_t sum = 0;
+        for (int j = 0; j < k; j++)
+            sum = sum + big[j] < sum ? UINT64_MAX : sum + big[j];
+        if (sum <= room)
+            break;
+    }
+    uint64_t sum = 0;
+    for (int j = 0; j < k; j++)
+        sum += big[j];
+    /* fails only when another thread took the room since: named by the largest */
+    texres_result r = texres__budget_reserve(ctx, sum, items[largest].file, "%s", items[largest].what);
+    if (r == TEXRES_OK) {
+        *workers = k;
+        *out_reserved = sum;
+    }
+    return r;
+}
+
+/* 12 letters and digits from getrandom (the clock and pid mixed in where it fails). */
+static void random_name(char out[13])
+{
+    static const char abc[] = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+    uint8_t r[12];
+    if (getrandom(r, sizeof r, GRND_NONBLOCK) != (ssize_t)sizeof r) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        uint64_t x = (uint64_t)ts.tv_nsec * 0x9E3779B97F4A7C15ull ^ (uint64_t)ts.tv_sec ^ (uint64_t)getpid() << 32;
+        for (int i = 0; i < 12; i++) {
+            x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+            r[i] = (uint8_t)x;
+        }
+    }
+    for (int i = 0; i < 12; i++)
+        out[i] = abc[r[i] % (sizeof abc - 1)];
+    out[12] = 0;
+}
+
+/* "<path>.tmp.<random>" (trailing slashes of path dropped), or NULL. */
+static char *temp_name(texres_context *ctx, const char *path)
+{
+    size_t len = strlen(path);
+    while (len > 1 && path[len - 1] == '/') /* "out/" -> "out.tmp.X", not "out/.tmp.X" */
+        len--;
+    char *tmp = texres__alloc(ctx, len + 32);
+    if (!tmp)
+        return NULL;
+    char rnd[13];
+    random_name(rnd);
+    snprintf(tmp, len + 32, "%.*s.tmp.%s", (int)len, path, rnd);
+    return tmp;
+}
+
+static texres_result temp_make(texres_context *ctx, const char *path, bool folder, char **out_tmp, int *out_fd)
+{
+    for (int tries = 0; tries < 16; tries++) {
+        char *tmp = temp_name(ctx, path);
+        if (!tmp)
+            return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", path);
+        if (ctx->temp) /* announced first: a signal between the two leaves nothing behind */
+            ctx->temp(ctx->temp_user, tmp, folder, 1);
+        int fd = folder ? mkdir(tmp, 0777) : open(tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd >= 0) {
+            *out_tmp = tmp;
+            if (out_fd)
+                *out_fd = fd;
+            return TEXRES_OK;
+        }
+        int e = errno;
+        if (ctx->temp)
+            ctx->temp(ctx->temp_user, tmp, folder, 0);
+        texres__free(ctx, tmp);
+        if (e != EEXIST)
+            return texres__error(ctx, TEXRES_ERROR_IO, folder ? "%s: cannot create a temporary folder beside it: %s"
+                                                                : "%s: %s",
+                                 path, strerror(e));
+    }
+    return texres__error(ctx, TEXRES_ERROR_IO, "%s: no free temporary name beside it", path);
+}
+
+texres_result texres__temp_file(texres_context *ctx, const char *path, char **out_tmp, int *out_fd)
+{
+    return temp_make(ctx, path, false, out_tmp, out_fd);
+}
+
+texres_result texres__temp_folder(texres_context *ctx, const char *path, char **out_tmp)
+{
+    return temp_make(ctx, path, true, out_tmp, NULL);
+}
+
+void texres__temp_gone(texres_context *ctx, const char *tmp, bool is_folder)
+{
+    if (ctx->temp && tmp)
+        ctx->temp(ctx->temp_user, tmp, is_folder, 0);
+}
 
 texres_result texres__error(texres_context *ctx, texres_result code, const char *fmt, ...)
 {
@@ -235,16 +476,19 @@ texres_result texres__read_file(texres_context *ctx, const char *path, uint8_t *
 
 texres_result texres__write_file_atomic(texres_context *ctx, const char *path, const void *data, size_t size)
 {
-    size_t n = strlen(path) + 32;
-    char *tmp = texres__alloc(ctx, n);
-    if (!tmp)
-        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", path);
-    snprintf(tmp, n, "%s.tmp.%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "wb");
-    if (!f) {
-        texres_result r = texres__error(ctx, TEXRES_ERROR_IO, "%s: %s", path, strerror(errno));
-        texres__free(ctx, tmp);
+    char *tmp;
+    int fd;
+    texres_result r = texres__temp_file(ctx, path, &tmp, &fd);
+    if (r != TEXRES_OK)
         return r;
+    FILE *f = fdopen(fd, "wb");
+    if (!f) {
+        int e = errno;
+        close(fd);
+        remove(tmp);
+        texres__temp_gone(ctx, tmp, false);
+        texres__free(ctx, tmp);
+        return texres__error(ctx, TEXRES_ERROR_IO, "%s: %s", path, strerror(e));
     }
     size_t put = fwrite(data, 1, size, f);
     int bad = put != size || fflush(f) != 0;
@@ -252,9 +496,11 @@ texres_result texres__write_file_atomic(texres_context *ctx, const char *path, c
     if (bad || rename(tmp, path) != 0) {
         int e = errno;
         remove(tmp);
+        texres__temp_gone(ctx, tmp, false);
         texres__free(ctx, tmp);
         return texres__error(ctx, TEXRES_ERROR_IO, "%s: write failed: %s", path, strerror(e));
     }
+    texres__temp_gone(ctx, tmp, false);
     texres__free(ctx, tmp);
     return TEXRES_OK;
 }

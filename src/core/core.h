@@ -13,6 +13,14 @@
 
 #define TEXRES__ERROR_MAX 1024
 
+/* The run-wide memory budget (limits.max_memory): bytes reserved now and at
+ * most so far. One per context made by texres_context_create; a copy of a
+ * context (a worker's, for its own error message) shares its original's. */
+typedef struct texres__budget {
+    uint64_t limit;
+    _Atomic uint64_t used, peak;
+} texres__budget;
+
 struct texres_context {
     texres_allocator allocator;
     texres_log_fn log;
@@ -22,6 +30,11 @@ struct texres_context {
     void *progress_user;
     int threads;
     texres_limits limits;
+    bool allow_truncated;
+    texres_temp_fn temp;
+    void *temp_user;
+    texres__budget *budget; /* &budget_own of the context this one was copied from */
+    texres__budget budget_own;
     char error[TEXRES__ERROR_MAX];
 };
 
@@ -73,11 +86,53 @@ bool texres__grow(texres_context *ctx, void **data, size_t *cap, size_t need, si
  * non-zero when progress asked to cancel (remaining items are skipped). */
 typedef void (*texres__task_fn)(void *user, int index, int worker);
 int texres__parallel_for(texres_context *ctx, int count, texres__task_fn fn, void *user, const char *stage);
+/* The same on at most threads threads (1..texres_context_threads; others: all),
+ * for stages the memory budget lets run fewer images at a time. */
+int texres__parallel_for_n(texres_context *ctx, int count, int threads, texres__task_fn fn, void *user,
+                           const char *stage);
+
+/* ---- the memory budget (docs/hardening.md). Reservations are made from
+ * header sizes before anything is decoded or allocated, on the calling thread
+ * of a stage so that which file goes over it never depends on the threads.
+ * Reserves bytes, or fails (TEXRES_ERROR_LIMIT) with "<file>: <what> needs N
+ * MiB, over the --max-memory budget of M MiB", what formatted from fmt. */
+texres_result texres__budget_reserve(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)
+    TEXRES__PRINTF(4, 5);
+/* The same check without reserving (for memory held only briefly). */
+texres_result texres__budget_check(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)
+    TEXRES__PRINTF(4, 5);
+void texres__budget_release(texres_context *ctx, uint64_t bytes);
+/* Bytes of w x h pixels of c channels of b bytes, saturating (no overflow). */
+uint64_t texres__pixel_bytes(uint64_t w, uint64_t h, uint64_t c, uint64_t b);
+
+/* What one item of a stage that decodes items side by side holds at once. */
+typedef struct texres__budget_item {
+    uint64_t bytes;
+    const char *file;
+    char what[96];
+} texres__budget_item;
+/* Reserves what count items run *workers at a time can hold at once (the sum
+ * of the *workers largest), lowering *workers until that fits; fails, naming
+ * the first item in order that does not fit alone, when none can run. The
+ * amount reserved goes to *out_reserved (release it after the stage). */
+texres_result texres__budget_reserve_items(texres_context *ctx, const texres__budget_item *items, int count,
+                                           int *workers, uint64_t *out_reserved);
+
+/* ---- temporary files: "<path>.tmp.<12 random letters>", beside the output,
+ * created with O_EXCL (never in a shared /tmp under a guessable name),
+ * announced to the context's temp callback before they exist. */
+/* Creates a temporary file for path: its name into *out_tmp (free with
+ * texres__free), an fd open for writing into *out_fd. */
+texres_result texres__temp_file(texres_context *ctx, const char *path, char **out_tmp, int *out_fd);
+/* Creates a temporary folder for path (trailing slashes dropped). */
+texres_result texres__temp_folder(texres_context *ctx, const char *path, char **out_tmp);
+/* Tells the callback a temporary is gone (removed or renamed into place). */
+void texres__temp_gone(texres_context *ctx, const char *tmp, bool is_folder);
 
 /* Reads a whole file (at most limits.max_file_bytes). On failure sets the
  * context's error "<path>: <reason>" and returns its code. */
 texres_result texres__read_file(texres_context *ctx, const char *path, uint8_t **out_data, size_t *out_size);
-/* Writes data to path through "<path>.tmp.<pid>" and rename(). */
+/* Writes data to path through a temporary beside it (texres__temp_file) and rename(). */
 texres_result texres__write_file_atomic(texres_context *ctx, const char *path, const void *data, size_t size);
 
 /* Monotonic clock in milliseconds. */

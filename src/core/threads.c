@@ -42,14 +42,22 @@ static void *worker_main(void *arg)
 
 int texres__parallel_for(texres_context *ctx, int count, texres__task_fn fn, void *user, const char *stage)
 {
+    return texres__parallel_for_n(ctx, count, ctx->threads, fn, user, stage);
+}
+
+int texres__parallel_for_n(texres_context *ctx, int count, int threads, texres__task_fn fn, void *user,
+                           const char *stage)
+{
     if (count <= 0)
         return 0;
+    if (threads < 1 || threads > ctx->threads)
+        threads = ctx->threads;
     pool_job job = {.fn = fn, .user = user, .count = count};
     atomic_init(&job.next, 0);
     atomic_init(&job.done, 0);
     atomic_init(&job.cancel, 0);
 
-    int nthreads = ctx->threads < count ? ctx->threads : count;
+    int nthreads = threads < count ? threads : count;
     pthread_t tids[256];
     pool_worker workers[256];
     int started = 0;

@@ -877,7 +877,24 @@ static texres_result analyze_textures(texres_estimate *est, const texres__curve_
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
-    if (texres__parallel_for(ctx, (int)nt, analyze_one, &job, "analysis")) {
+    /* the memory budget: as many images decoded side by side as it holds */
+    texres__budget_item *items = texres__calloc(ctx, nt + 1, sizeof *items);
+    if (!items) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto done;
+    }
+    int n_items = 0, workers = ctx->threads;
+    for (size_t t = 0; t < nt; t++)
+        if (wanted[t])
+            texres__texture_budget_item(&est->scene->textures[t], &items[n_items++]);
+    uint64_t reserved = 0;
+    r = texres__budget_reserve_items(ctx, items, n_items, &workers, &reserved);
+    texres__free(ctx, items);
+    if (r != TEXRES_OK)
+        goto done;
+    int cancelled = texres__parallel_for_n(ctx, (int)nt, workers, analyze_one, &job, "analysis");
+    texres__budget_release(ctx, reserved);
+    if (cancelled) {
         r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "estimate: cancelled");
         goto done;
     }

@@ -27,6 +27,7 @@ typedef struct texres__texcache {
     texres__rtex *tex;            /* one per scene texture */
     size_t count;
     uint64_t bytes;
+    uint64_t reserved;            /* from the memory budget, for the pyramids */
     float srgb_lut[256];          /* sRGB byte -> linear */
 } texres__texcache;
 

@@ -153,9 +153,38 @@ texres_result texres__texcache_create(texres_scene *scene, const texres_render_o
                 normal[sl->texture] = true;
         }
     }
+    /* the memory budget: every pyramid (RGBA8, 4/3 of its base) for the whole
+     * render, in texture order, then the decodes as many side by side as fit */
+    texres__budget_item *items = texres__calloc(ctx, c.count + 1, sizeof *items);
+    if (!items) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "render: out of memory for textures");
+        goto done;
+    }
+    int n_items = 0, workers = ctx->threads;
+    for (size_t i = 0; i < c.count && r == TEXRES_OK; i++) {
+        if (!wanted[i])
+            continue;
+        const texres__texture *t = &scene->textures[i];
+        texres__texture_budget_item(t, &items[n_items]);
+        int w = t->desc.width > 0 ? t->desc.width : 1, h = t->desc.height > 0 ? t->desc.height : 1;
+        if (i < (size_t)opts->texture_size_count && opts->texture_sizes[i][0] > 0 && opts->texture_sizes[i][1] > 0)
+            w = opts->texture_sizes[i][0], h = opts->texture_sizes[i][1];
+        uint64_t pyramid = texres__pixel_bytes((uint64_t)w, (uint64_t)h, 4, 1) / 3 * 4 + 64;
+        r = texres__budget_reserve(ctx, pyramid, items[n_items].file, "its %dx%d mip pyramid", w, h);
+        if (r == TEXRES_OK)
+            c.reserved += pyramid;
+        n_items++;
+    }
+    uint64_t transient = 0;
+    if (r == TEXRES_OK)
+        r = texres__budget_reserve_items(ctx, items, n_items, &workers, &transient);
+    texres__free(ctx, items);
+    if (r != TEXRES_OK)
+        goto done;
     load_job job = {.scene = scene, .opts = opts, .normal = normal, .cache = &c, .wanted = wanted,
                     .results = results, .errors = errors};
-    texres__parallel_for(ctx, (int)c.count, load_texture, &job, "textures");
+    texres__parallel_for_n(ctx, (int)c.count, workers, load_texture, &job, "textures");
+    texres__budget_release(ctx, transient);
     for (size_t i = 0; i < c.count; i++) {
         if (results[i] == TEXRES_ERROR_OUT_OF_MEMORY) {
             r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "render: out of memory for texture %zu", i);
@@ -194,7 +223,11 @@ done:
 
 void texres__texcache_release(texres_context *ctx, texres__texcache *c)
 {
-    if (!c || !c->tex)
+    if (!c)
+        return;
+    texres__budget_release(ctx, c->reserved);
+    c->reserved = 0;
+    if (!c->tex)
         return;
     for (size_t i = 0; i < c->count; i++)
         for (int l = 0; l < c->tex[i].levels; l++)

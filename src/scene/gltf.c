@@ -656,6 +656,9 @@ static texres_result parse_accessors(gltf *g)
                 (uint64_t)a->count > 3 * g->ctx->limits.max_triangles)
                 return gerr(g, TEXRES_ERROR_LIMIT, "%s: %u elements without a bufferView is over the limit", what,
                             a->count);
+            /* and what reading it would take (floats) to the memory budget */
+            TEXRES__TRY(texres__budget_check(g->ctx, (uint64_t)a->count * (uint64_t)a->ncomp * 4, g->path,
+                                             "%s (%u elements without a bufferView)", what, a->count));
         }
         const cJSON *sp;
         TEXRES__TRY(j_obj(g, j, "sparse", what, &sp));
@@ -817,6 +820,10 @@ static texres_result read_attribute(gltf *g, int ai, int ncomp, uint32_t count, 
                     a->count, count);
     /* read_accessor writes every element: only the padding float needs zeroing */
     size_t nf = (size_t)count * (size_t)ncomp;
+    texres_result rb = texres__budget_check(g->ctx, ((uint64_t)nf + 1) * 4, g->path, "%s: %s accessor %d (%u elements)",
+                                            what, attr, ai, count);
+    if (rb != TEXRES_OK)
+        return rb;
     float *f = texres__alloc(g->ctx, (nf + 1) * sizeof *f);
     if (!f)
         return oom(g);
@@ -1501,6 +1508,8 @@ static texres_result load_primitive(gltf *g, int mi, int pi, const char *mesh_na
         goto fail;
     }
     /* every element is written below; the padding one is zeroed */
+    TEXRES__TRY(texres__budget_check(g->ctx, ((uint64_t)ni + 1 + (uint64_t)tris * 3 + 1) * 4, g->path,
+                                     "%s (%u indices)", what, ni));
     p.source_indices = texres__alloc(g->ctx, ((size_t)ni + 1) * sizeof *p.source_indices);
     p.indices = texres__alloc(g->ctx, ((size_t)tris * 3 + 1) * sizeof *p.indices);
     if (p.source_indices)

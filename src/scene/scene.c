@@ -130,6 +130,7 @@ void texres_scene_release(texres_scene *s)
     if (!s)
         return;
     texres_context *ctx = s->ctx;
+    texres__budget_release(ctx, s->geometry_reserved);
     for (size_t i = 0; i < s->texture_count; i++) {
         texres__free(ctx, s->textures[i].name);
         texres__free(ctx, s->textures[i].uri);
@@ -366,9 +367,24 @@ static texres_result add_mesh(texres_scene *s, const texres_mesh_desc *desc, boo
     for (size_t i = 0; i < (size_t)desc->vertex_count * 3; i++)
         if (!isfinite(desc->positions[i]))
             return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: non-finite vertex position", nm);
+    /* the memory budget: the arrays the scene keeps, reserved until it is released */
+    uint64_t nvu = desc->vertex_count + 1ull, geometry = ((uint64_t)desc->index_count + 3) * 4 + nvu * 12;
+    if (desc->normals)
+        geometry += nvu * 12;
+    for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+        if (desc->uvs[k])
+            geometry += nvu * 8;
+    texres_result rb = texres__budget_reserve(ctx, geometry, s->path ? s->path : "scene",
+                                              "%s (%u vertices, %u triangles)", nm, desc->vertex_count,
+                                              desc->index_count / 3);
+    if (rb != TEXRES_OK)
+        return rb;
     if (s->mesh_count >= INT32_MAX ||
-        !texres__grow(ctx, (void **)&s->meshes, &s->mesh_cap, s->mesh_count + 1, sizeof *s->meshes))
+        !texres__grow(ctx, (void **)&s->meshes, &s->mesh_cap, s->mesh_count + 1, sizeof *s->meshes)) {
+        texres__budget_release(ctx, geometry);
         return OOM(s);
+    }
+    s->geometry_reserved += geometry;
     texres__mesh *m = &s->meshes[s->mesh_count];
     memset(m, 0, sizeof *m);
     size_t nv = desc->vertex_count;

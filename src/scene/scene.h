@@ -91,6 +91,7 @@ typedef struct texres__anim_channel {
 
 struct texres_scene {
     texres_context *ctx;
+    uint64_t geometry_reserved;   /* from the context's memory budget, for the meshes */
     char *path;                   /* loaded from, or NULL */
     texres__texture *textures;
     size_t texture_count, texture_cap;

@@ -298,6 +298,17 @@ texres_result texres__texture_synthesize(texres_context *ctx, const texres__text
 
 /* ------------------------------------------------------------------ pixels */
 
+void texres__texture_budget_item(const texres__texture *t, texres__budget_item *out)
+{
+    bool image = t->desc.source == TEXRES_SOURCE_IMAGE;
+    int w = t->desc.width > 0 ? t->desc.width : image ? 1 : TEXRES__DEFAULT_REFERENCE,
+        h = t->desc.height > 0 ? t->desc.height : image ? 1 : TEXRES__DEFAULT_REFERENCE;
+    int b = image && t->desc.bytes_per_channel <= 1 ? 1 : 4;
+    out->bytes = texres__pixel_bytes((uint64_t)w, (uint64_t)h, 4, (uint64_t)b);
+    out->file = tname(&t->desc);
+    snprintf(out->what, sizeof out->what, "decoding its %dx%d pixels", w, h);
+}
+
 texres_result texres__texture_read(texres_context *ctx, const texres__texture *t, const uint8_t **out_data,
                                    size_t *out_size, uint8_t **out_owned)
 {

@@ -32,6 +32,12 @@ void texres__texture_free_params(texres_context *ctx, texres__texture *t);
 
 /* The encoded bytes of image texture t: its embedded copy, or its file read
  * whole (*out_owned, free with texres__free; NULL when embedded). */
+/* What decoding t holds at most, for the memory budget, from its header's
+ * size: 4 channels of 1 byte (8-bit images) or of 4 (16-bit and float: an
+ * OpenEXR decodes to float RGBA); procedural textures at their reference
+ * size, as float RGBA. The file its decode errors name, and a description. */
+void texres__texture_budget_item(const texres__texture *t, texres__budget_item *out);
+
 texres_result texres__texture_read(texres_context *ctx, const texres__texture *t, const uint8_t **out_data,
                                    size_t *out_size, uint8_t **out_owned);
 /* t's pixels at its own size: an image decoded from data/size (its bytes,

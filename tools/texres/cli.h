@@ -59,8 +59,16 @@ int cli_fail(int code, const char *fmt, ...) CLI_PRINTF(2, 3);
 int cli_fail_ctx(const texres_context *ctx);
 
 /* A context for a subcommand: warnings on stderr, a progress bar on stderr
- * when it is a terminal (and CI is unset). */
+ * when it is a terminal (and CI is unset), the input options, and its
+ * temporary files removed if the process gets SIGINT, SIGTERM or SIGHUP
+ * (handlers installed on the first call). */
 texres_result cli_context_create(texres_context **out_ctx);
+
+/* The input options of the commands that read images (estimate, bake,
+ * render, experiment): --max-memory and --allow-truncated, kept for every
+ * context cli_context_create makes. Returns as cli_parse_view_option. */
+extern const char cli_input_help[];
+int cli_parse_input_option(int argc, char **argv, int *i);
 
 /* Number parsing; false on junk or out of range. */
 bool cli_parse_int(const char *s, long lo, long hi, long *out);

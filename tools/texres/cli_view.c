@@ -139,6 +139,9 @@ static int choice_of(const char *opt, const char *val, const char *const *names,
 
 int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texres_estimate_options *e)
 {
+    int in = cli_parse_input_option(argc, argv, i);
+    if (in)
+        return in;
     const char *opt = argv[*i];
     /* commands of one view (render, experiment) do not take the many-view options */
     static const char *const many[] = {"--frames", "--fps", "--time", "--orbit", "--orbit-elevation"};

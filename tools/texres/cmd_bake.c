@@ -23,7 +23,7 @@ static void help(FILE *f)
             "With --report, the sizes come from a report (texres estimate --json or texres merge)\n"
             "without running the pre-pass again; SCENE defaults to the one the report names.\n"
             "\n"
-            "%s%s%s"
+            "%s%s%s%s"
             "bake:\n"
             "  -o, --output OUTDIR      the folder to create (must not exist, or be empty)\n"
             "  --force                  replace OUTDIR even when it is not empty\n"
@@ -40,7 +40,7 @@ static void help(FILE *f)
             "  -q, --quiet              no table (the summary lines still print)\n"
             "  --help                   this text\n"
             "\n%s",
-            cli_view_help, cli_views_help, cli_estimate_help, cli_exit_help);
+            cli_view_help, cli_input_help, cli_views_help, cli_estimate_help, cli_exit_help);
 }
 
 static double now_ms(void)

@@ -16,7 +16,7 @@ static void help(FILE *f)
             "Runs a pre-pass of SCENE (.gltf, .glb, or anything assimp reads) from the view and\n"
             "prints, per texture, the size it needs at the final resolution.\n"
             "\n"
-            "%s%s%s"
+            "%s%s%s%s"
             "output:\n"
             "  --json OUT.json          the JSON report (docs/report.md), written to a temporary name, then renamed\n"
             "  --heatmap OUT.png        per pre-pass pixel, how many mip levels coarser than the\n"
@@ -28,7 +28,7 @@ static void help(FILE *f)
             "  -q, --quiet              no table\n"
             "  --help                   this text\n"
             "\n%s",
-            cli_view_help, cli_views_help, cli_estimate_help, cli_exit_help);
+            cli_view_help, cli_input_help, cli_views_help, cli_estimate_help, cli_exit_help);
 }
 
 static double now_ms(void)

@@ -25,7 +25,7 @@ static void help(FILE *f)
             "black none to red the largest, that largest written under it in 8-bit levels), the\n"
             "baked scene in baked-WxH/, experiment.json and tables.md.\n"
             "\n"
-            "%s%s%s"
+            "%s%s%s%s"
             "experiment:\n"
             "  -o, --output DIR         output folder (created; files in it are replaced)\n"
             "  --scales LIST            resolution factors, e.g. 1,2 (default 1)\n"
@@ -34,7 +34,7 @@ static void help(FILE *f)
             "  --fold-normal-variance   bake with the Toksvig roughness fold\n"
             "  --help                   this text\n"
             "\n%s",
-            cli_view_help, cli_estimate_help, cli_render_help, cli_exit_help);
+            cli_view_help, cli_input_help, cli_estimate_help, cli_render_help, cli_exit_help);
 }
 
 typedef struct run_result {

@@ -28,12 +28,12 @@ static void help(FILE *f)
             "an environment map; mip-mapped textures filtered by ray differentials) into an\n"
             "8-bit sRGB PNG of the view's size.\n"
             "\n"
-            "%s%s"
+            "%s%s%s"
             "output:\n"
             "  -o, --output OUT.png     the picture (written to a temporary name, then renamed)\n"
             "  --help                   this text\n"
             "\n%s",
-            cli_view_help, cli_render_help, cli_exit_help);
+            cli_view_help, cli_input_help, cli_render_help, cli_exit_help);
 }
 
 int cli_parse_render_option(int argc, char **argv, int *i, texres_render_options *o)

@@ -1,13 +1,21 @@
 /* texres — the command-line tool. Dispatches to one file per subcommand and
  * holds the helpers they share; like every subcommand it uses only the
- * public API. */
+ * public API. Also the process's own state: the input options every context
+ * is made with, and the registry of temporary files that SIGINT, SIGTERM and
+ * SIGHUP remove before the process dies of the signal. */
 #include "cli.h"
 
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
 #include <math.h>
+#include <signal.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/syscall.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -86,8 +94,158 @@ static int progress_bar(void *user, const char *stage, uint64_t done, uint64_t t
     return 0;
 }
 
+/* ------------------------------------------------ temporaries and signals
+ * Slots of fixed size, so the handler touches no allocator and no lock:
+ * a slot is claimed by an atomic exchange of its state (0 free, 1 being
+ * written, 2 a file, 3 a folder) and its path written before it is published. */
+#define TEMP_SLOTS 256
+#define TEMP_PATH 4096
+static char temp_paths[TEMP_SLOTS][TEMP_PATH];
+static _Atomic int temp_state[TEMP_SLOTS];
+
+static void temp_event(void *user, const char *path, int is_folder, int created)
+{
+    (void)user;
+    size_t n = strlen(path);
+    if (n >= TEMP_PATH)
+        return; /* too long to keep: removed on every path but a signal */
+    for (int i = 0; i < TEMP_SLOTS; i++) {
+        int want = created ? 0 : (is_folder ? 3 : 2);
+        if (atomic_load(&temp_state[i]) != want || (!created && strcmp(temp_paths[i], path) != 0))
+            continue;
+        if (created) {
+            int free_slot = 0;
+            if (!atomic_compare_exchange_strong(&temp_state[i], &free_slot, 1))
+                continue;
+            memcpy(temp_paths[i], path, n + 1);
+            atomic_store(&temp_state[i], is_folder ? 3 : 2);
+        } else {
+            atomic_store(&temp_state[i], 0);
+        }
+        return;
+    }
+}
+
+/* The entries of a temporary folder (flat: the bake writes no subfolders),
+ * then the folder, with system calls only: getdents64 is what readdir runs. */
+static void remove_folder(const char *path)
+{
+    int fd = open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd >= 0) {
+        char buf[8192];
+        long got;
+        while ((got = syscall(SYS_getdents64, fd, buf, sizeof buf)) > 0)
+            for (long off = 0; off < got;) {
+                const char *name = buf + off + 19; /* d_ino 8, d_off 8, d_reclen 2, d_type 1 */
+                unsigned short reclen;
+                memcpy(&reclen, buf + off + 16, sizeof reclen);
+                if (strcmp(name, ".") != 0 && strcmp(name, "..") != 0)
+                    unlinkat(fd, name, 0);
+                off += reclen;
+            }
+        close(fd);
+    }
+    rmdir(path);
+}
+
+static void on_signal(int sig)
+{
+    for (int pass = 2; pass <= 3; pass++) /* files, then folders */
+        for (int i = 0; i < TEMP_SLOTS; i++)
+            if (atomic_load(&temp_state[i]) == pass) {
+                if (pass == 2)
+                    unlink(temp_paths[i]);
+                else
+                    remove_folder(temp_paths[i]);
+            }
+    /* die of the signal itself, so the parent sees it */
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+static void install_signal_handlers(void)
+{
+    static bool done;
+    if (done)
+        return;
+    done = true;
+    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP};
+    for (size_t k = 0; k < sizeof sigs / sizeof sigs[0]; k++) {
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_signal;
+        sigfillset(&sa.sa_mask); /* one handler at a time */
+        struct sigaction old;
+        if (sigaction(sigs[k], NULL, &old) == 0 && old.sa_handler == SIG_IGN)
+            continue; /* nohup's SIGHUP stays ignored */
+        sigaction(sigs[k], &sa, NULL);
+    }
+}
+
+/* ------------------------------------------------ input options */
+
+static struct {
+    uint64_t max_memory;
+    bool allow_truncated;
+} cli_input;
+
+const char cli_input_help[] =
+    "input:\n"
+    "  --max-memory BYTES       budget of decoded pixels and geometry for the whole run, checked\n"
+    "                           from headers before decoding; K, M, G suffixes (default: half of\n"
+    "                           the physical memory and of ulimit -v, 256M to 64G)\n"
+    "  --allow-truncated        decode an image whose file ends early, with a warning naming it\n"
+    "                           (default: an error)\n";
+
+/* "123", "64K", "512M", "4G" (powers of 1024); false on junk or overflow. */
+static bool parse_bytes(const char *s, uint64_t *out)
+{
+    if (!s || *s < '0' || *s > '9')
+        return false;
+    char *end;
+    errno = 0;
+    unsigned long long v = strtoull(s, &end, 10);
+    if (errno)
+        return false;
+    int shift = 0;
+    if (*end == 'K' || *end == 'k')
+        shift = 10, end++;
+    else if (*end == 'M' || *end == 'm')
+        shift = 20, end++;
+    else if (*end == 'G' || *end == 'g')
+        shift = 30, end++;
+    if (*end || (shift && v > (UINT64_MAX >> shift)))
+        return false;
+    *out = (uint64_t)v << shift;
+    return true;
+}
+
+int cli_parse_input_option(int argc, char **argv, int *i)
+{
+    const char *a = argv[*i];
+    if (!strcmp(a, "--allow-truncated")) {
+        cli_input.allow_truncated = true;
+        *i += 1;
+        return 1;
+    }
+    if (strcmp(a, "--max-memory") != 0)
+        return 0;
+    const char *v = cli_take_value(argc, argv, i);
+    if (!v)
+        return -1;
+    uint64_t b;
+    if (!parse_bytes(v, &b) || b < ((uint64_t)1 << 20)) {
+        cli_usage("--max-memory '%s' is not a size of at least 1M (BYTES, or with K, M or G)", v);
+        return -1;
+    }
+    cli_input.max_memory = b;
+    *i += 1;
+    return 1;
+}
+
 texres_result cli_context_create(texres_context **out_ctx)
 {
+    install_signal_handlers();
     static progress_state progress;
     const char *ci = getenv("CI");
     bool tty = isatty(2) && !(ci && *ci);
@@ -95,6 +253,9 @@ texres_result cli_context_create(texres_context **out_ctx)
         .log_level = TEXRES_LOG_WARNING,
         .progress = tty ? progress_bar : NULL,
         .progress_user = &progress,
+        .limits = {.max_memory = cli_input.max_memory},
+        .allow_truncated = cli_input.allow_truncated,
+        .temp = temp_event,
     };
     return texres_context_create(&o, out_ctx);
 }
