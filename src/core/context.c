@@ -185,7 +185,7 @@ static texres_result over_budget(texres_context *ctx, uint64_t bytes, uint64_t u
 {
     char what[256], a[32], b[32], c[32], held[64] = "";
     vsnprintf(what, sizeof what, fmt, ap);
-    if (used)
+    if (used && bytes <= ctx->budget->limit) /* what tips it over: say what is held */
         snprintf(held, sizeof held, " (%s MiB of it reserved already)", mib(c, used, 1));
     return texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: %s needs %s MiB, over the --max-memory budget of %s MiB%s",
                          file ? file : "input", what, mib(a, bytes, 1), mib(b, ctx->budget->limit, -1), held);

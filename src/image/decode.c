@@ -114,7 +114,7 @@ typedef struct png_job {
     texres__pixels px;
     png_bytep *rows;
     uint32_t chunk_length; /* of the last chunk header read */
-    bool out_of_memory, over_limit;
+    bool out_of_memory, over_limit, truncated;
     char message[256];
 } png_job;
 
@@ -157,8 +157,10 @@ static void png_on_free(png_structp png, png_voidp ptr)
 static void png_on_read(png_structp png, png_bytep out, size_t n)
 {
     png_job *j = png_get_io_ptr(png);
-    if (n > j->src_size - j->src_pos)
+    if (n > j->src_size - j->src_pos) {
+        j->truncated = true;
         png_error(png, "truncated PNG data");
+    }
     memcpy(out, j->src + j->src_pos, n);
     j->src_pos += n;
     if (n == 8) /* a chunk header: length, type */
@@ -187,8 +189,14 @@ static bool little_endian(void)
 /* 0 on success, -1 after a libpng error or a refused size. */
 static int png_read(png_job *j)
 {
-    if (setjmp(png_jmpbuf(j->png)))
+    if (setjmp(png_jmpbuf(j->png))) {
+        /* cut short after its pixels were allocated: the rows it has, the rest black */
+        if (j->truncated && j->ctx->allow_truncated && j->px.data && j->rows) {
+            texres__log(j->ctx, TEXRES_LOG_WARNING, "%s: truncated PNG: the missing pixels are black", j->name);
+            return 0;
+        }
         return -1;
+    }
     png_set_read_fn(j->png, j, png_on_read);
     png_set_user_limits(j->png, PNG_UINT_31_MAX, PNG_UINT_31_MAX);
     png_set_chunk_malloc_max(j->png, PNG_CHUNK_MAX);
@@ -235,7 +243,7 @@ static int png_read(png_job *j)
         snprintf(j->message, sizeof j->message, "image too large");
         return -1;
     }
-    j->px.data = texres__alloc(j->ctx, total);
+    j->px.data = j->ctx->allow_truncated ? texres__calloc(j->ctx, 1, total) : texres__alloc(j->ctx, total);
     j->rows = texres__calloc(j->ctx, h, sizeof *j->rows);
     if (!j->px.data || !j->rows) {
         j->out_of_memory = true;
@@ -349,7 +357,7 @@ typedef struct jpeg_job {
     struct jpeg_destination_mgr dest;
     membuf out;
     texres__pixels px;
-    bool over_limit, unsupported, out_of_memory;
+    bool over_limit, unsupported, out_of_memory, truncated_said;
     char message[JMSG_LENGTH_MAX + 64];
 } jpeg_job;
 
@@ -366,6 +374,12 @@ static void jpeg_on_message(j_common_ptr cinfo, int level)
 {
     jpeg_job *j = (jpeg_job *)cinfo->err;
     if (level < 0 && cinfo->err->msg_code == JWRN_JPEG_EOF) { /* truncated: an error, not a warning */
+        if (j->ctx->allow_truncated) {
+            if (!j->truncated_said)
+                texres__log(j->ctx, TEXRES_LOG_WARNING, "%s: truncated JPEG: the missing part is grey", j->name);
+            j->truncated_said = true;
+            return; /* libjpeg goes on as if the data ended there */
+        }
         snprintf(j->message, sizeof j->message, "premature end of JPEG data (truncated)");
         longjmp(j->jump, 1);
     }
@@ -945,10 +959,12 @@ texres_result texres__image_decode_alpha(texres_context *ctx, const uint8_t *dat
         int d = png_alpha_direct(ctx, data, size, name, shift, &red, message, sizeof message);
         if (d == -2)
             return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory", name);
-        if (d == -1)
+        if (d == -1 && !ctx->allow_truncated)
             return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: bad PNG: %s", name, message);
         if (d == 0)
             goto done;
+        if (d == -1) /* with --allow-truncated: the full decode, which keeps the rows a cut file has */
+            goto whole;
     }
     if (info.format == TEXRES__IMAGE_PNG) {
         png_alpha_job a = {.base = {.ctx = ctx, .name = name, .src = data, .src_size = size}, .shift = shift};
@@ -982,6 +998,7 @@ texres_result texres__image_decode_alpha(texres_context *ctx, const uint8_t *dat
             goto done;
     }
     /* Everything else (interlaced PNG, EXR): the full decode, then the alpha. */
+whole:;
     texres__pixels px = {0};
     r = texres__image_decode(ctx, data, size, name, &px);
     if (r == TEXRES_OK && !(px.channels == 2 || px.channels == 4)) {

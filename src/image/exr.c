@@ -231,8 +231,20 @@ texres_result texres__exr_decode(texres_context *ctx, const uint8_t *data, size_
                                                      (uintptr_t)sizeof *buf);
     if (!ImfInputSetFrameBuffer(in, base, 1, (size_t)w) || !ImfInputReadPixels(in, y0, y1)) {
         exr_message(path, name, msg, sizeof msg);
-        r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: OpenEXR: %s", name, msg);
-        goto done;
+        if (!ctx->allow_truncated || !strstr(msg, "end of file")) {
+            r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: OpenEXR: %s", name, msg);
+            goto done;
+        }
+        /* cut short: opened again (a failed read leaves its line buffers
+         * failing), then line by line, keeping the lines there are (buf is
+         * zeroed: the rest black) */
+        ImfCloseInputFile(in);
+        in = ImfOpenInputFile(path);
+        long long got = 0;
+        if (in && ImfInputSetFrameBuffer(in, base, 1, (size_t)w))
+            for (long long y = y0; y <= y1; y++)
+                got += ImfInputReadPixels(in, (int)y, (int)y) != 0;
+        texres__log(ctx, TEXRES_LOG_WARNING, "%s: truncated OpenEXR: %lld of %lld lines, the rest black", name, got, h);
     }
     float *f = px.data;
     for (size_t i = 0; i < (size_t)(w * h); i++) {

@@ -28,6 +28,30 @@ texres_result texres__webp_decode(texres_context *ctx, const uint8_t *data, size
     size_t stride = (size_t)px.width * (size_t)px.channels, total = stride * (size_t)px.height;
     uint8_t *ok = f.has_alpha ? WebPDecodeRGBAInto(data, size, px.data, total, (int)stride)
                               : WebPDecodeRGBInto(data, size, px.data, total, (int)stride);
+    if (!ok && ctx->allow_truncated) {
+        /* the incremental decoder keeps the rows a file cut short has, and
+         * says whether it ran out of data (SUSPENDED) or found it bad */
+        memset(px.data, 0, total);
+        WebPDecoderConfig cfg;
+        if (WebPInitDecoderConfig(&cfg)) {
+            cfg.output.colorspace = f.has_alpha ? MODE_RGBA : MODE_RGB;
+            cfg.output.is_external_memory = 1;
+            cfg.output.u.RGBA.rgba = px.data;
+            cfg.output.u.RGBA.stride = (int)stride;
+            cfg.output.u.RGBA.size = total;
+            WebPIDecoder *dec = WebPIDecode(NULL, 0, &cfg);
+            VP8StatusCode ist = dec ? WebPIUpdate(dec, data, size) : VP8_STATUS_OUT_OF_MEMORY;
+            int rows = 0;
+            if (ist == VP8_STATUS_SUSPENDED && !WebPIDecGetRGB(dec, &rows, NULL, NULL, NULL))
+                rows = 0;
+            WebPIDelete(dec);
+            if (ist == VP8_STATUS_SUSPENDED) {
+                texres__log(ctx, TEXRES_LOG_WARNING, "%s: truncated WebP: %d of %d rows, the rest black", name, rows,
+                            px.height);
+                ok = px.data;
+            }
+        }
+    }
     if (!ok) {
         texres__pixels_free(ctx, &px);
         return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: bad WebP: its pixel data does not decode", name);
