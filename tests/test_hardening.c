@@ -12,6 +12,7 @@
 #include "scene/scene.h"
 
 #include <dirent.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <sys/stat.h>
@@ -707,7 +708,242 @@ static void hdr_env_bounded(void)
     CHECK(!exists(path_in("out.png")));
 }
 
+/* ------------------------------------------------------------------ the memory budget */
+
+/* A w x h PNG of one colour (a few KiB however large) at name. */
+static bool write_flat_png(const char *name, int w, int h, size_t cut)
+{
+    texres_context *ctx = make_ctx();
+    if (!ctx)
+        return false;
+    texres__pixels px = {.width = w, .height = h, .channels = 3, .bytes_per_channel = 1};
+    bool ok = texres__pixels_alloc(ctx, &px, "p") == TEXRES_OK;
+    uint8_t *d = NULL;
+    size_t n = 0;
+    if (ok) {
+        for (size_t i = 0; i < (size_t)w * h * 3; i++)
+            ((uint8_t *)px.data)[i] = (uint8_t)(i % 3 == 0 ? 200 : 60);
+        ok = texres__image_encode_png(ctx, &px, "p", &d, &n) == TEXRES_OK;
+    }
+    if (ok)
+        ok = test_write_file(path_in(name), d, cut && cut < n ? cut : n);
+    texres__free(ctx, d);
+    texres__pixels_free(ctx, &px);
+    texres_context_release(ctx);
+    return ok;
+}
+
+/* Runs one command on scene: exactly `expect` on stderr (%s: the scene),
+ * exit 1, no output left, within 10 s. */
+static void expect_one_failure(const char *fmt, const char *scene, const char *expect)
+{
+    char args[1024], want[2048];
+    snprintf(args, sizeof args, fmt, scene);
+    snprintf(want, sizeof want, expect, scene);
+    char kept[4096];
+    snprintf(kept, sizeof kept, "%s", listing(test_tmpdir()));
+    char *err;
+    double s;
+    int code = run_cli(args, &err, &s);
+    if (code != 1 || strcmp(err, want) != 0)
+        fprintf(stderr, "texres %s\n", args);
+    CHECK_EQ_INT(code, 1);
+    CHECK_STR(err, want);
+    CHECK(s < 10);
+    CHECK_STR(listing(test_tmpdir()), kept);
+}
+
+static void memory_budget(void)
+{
+    REQUIRE(write_flat_png("big.png", 2048, 2048, 0));
+    const char *s = make_scene("budget", NULL, NULL, NULL, "big.png", NULL);
+    REQUIRE(s);
+    char scene_name[256];
+    snprintf(scene_name, sizeof scene_name, "%s", s);
+    s = scene_name;
+    /* the estimate's content analysis: 4 bytes a pixel, from the header */
+    expect_one_failure("estimate '%s' --quiet --json out.json --max-memory 8M", s,
+                       "texres: big.png: decoding its 2048x2048 pixels needs 16 MiB, over the --max-memory budget of "
+                       "8 MiB\n");
+    expect_one_failure("bake '%s' -o baked --quiet --max-memory 8M", s,
+                       "texres: big.png: decoding its 2048x2048 pixels needs 16 MiB, over the --max-memory budget of "
+                       "8 MiB\n");
+    /* past the estimate, the bake's own: the decoded image and its resized copy, up to 16 bits */
+    expect_one_failure("bake '%s' -o baked --quiet --width 64 --height 64 --max-memory 24M", s,
+                       "texres: big.png: baking 2048x2048 into 32x32 needs 32.1 MiB, over the --max-memory budget of "
+                       "24 MiB\n");
+    /* the render keeps every mip pyramid (RGBA8, 4/3) */
+    expect_one_failure("render '%s' -o out.png --spp 1 --width 32 --height 32 --max-memory 16M", s,
+                       "texres: big.png: its 2048x2048 mip pyramid needs 21.4 MiB, over the --max-memory budget of "
+                       "16 MiB\n");
+    /* and within the budget, the same runs work */
+    char *err, args[512];
+    snprintf(args, sizeof args, "bake '%s' -o baked --quiet --max-memory 100M", s);
+    CHECK_EQ_INT(run_cli(args, &err, NULL), 0);
+    CHECK(exists(path_in("baked")));
+    snprintf(args, sizeof args, "estimate '%s' --max-memory 1K", s);
+    CHECK_EQ_INT(run_cli(args, &err, NULL), 2);
+    CHECK_STR(err, "texres: estimate: --max-memory '1K' is not a size of at least 1M (BYTES, or with K, M or G) (try "
+                   "'texres estimate --help')\n");
+
+    /* geometry: an accessor without a bufferView, and the meshes a scene keeps */
+    texres_context *ctx = NULL;
+    texres_context_options o = {.threads = 1, .limits = {.max_memory = 40000}};
+    REQUIRE(texres_context_create(&o, &ctx) == TEXRES_OK);
+    uint64_t budget = 0, peak = 1;
+    texres_context_get_memory(ctx, &budget, &peak);
+    CHECK(budget == 40000 && peak == 0);
+    const char *acc = make_scene("budget_acc", NULL, NULL, NULL, NULL,
+                                 "{\"componentType\":5126,\"count\":5000,\"type\":\"VEC3\"}");
+    REQUIRE(acc);
+    texres_scene *scene = NULL;
+    CHECK_EQ_INT(texres_scene_load(ctx, path_in(acc), NULL, &scene), TEXRES_ERROR_LIMIT);
+    char expect[1024];
+    snprintf(expect, sizeof expect,
+             "%s: accessor 0 (5000 elements without a bufferView) needs 0.1 MiB, over the --max-memory budget of "
+             "0.0 MiB",
+             path_in(acc));
+    CHECK_STR(texres_context_error(ctx), expect);
+    texres_context_release(ctx);
+    o.limits.max_memory = 0; /* the default: half the machine or of ulimit -v */
+    REQUIRE(texres_context_create(&o, &ctx) == TEXRES_OK);
+    texres_context_get_memory(ctx, &budget, NULL);
+    CHECK(budget >= ((uint64_t)256 << 20) && budget <= ((uint64_t)64 << 30));
+    REQUIRE(texres_scene_load(ctx, path_in(s), NULL, &scene) == TEXRES_OK);
+    texres_context_get_memory(ctx, NULL, &peak);
+    CHECK(peak > 0 && peak < 4096); /* the quad's arrays */
+    texres_scene_release(scene);
+    texres_context_release(ctx);
+}
+
+/* ------------------------------------------------------------------ truncated images */
+
+static void truncated_images(void)
+{
+    REQUIRE(write_flat_png("whole.png", 256, 256, 0));
+    texres_context *ctx = make_ctx();
+    REQUIRE(ctx);
+    size_t n = 0;
+    uint8_t *d = make_jpeg(ctx, 256, 256, &n);
+    REQUIRE(d);
+    REQUIRE(test_write_file(path_in("cut.jpg"), d, n / 2));
+    texres__free(ctx, d);
+    texres_context_release(ctx);
+    /* noise, so that half the file is half the rows */
+    {
+        texres_context *c2 = make_ctx();
+        REQUIRE(c2);
+        texres__pixels px = {.width = 256, .height = 256, .channels = 3, .bytes_per_channel = 1};
+        REQUIRE(texres__pixels_alloc(c2, &px, "p") == TEXRES_OK);
+        uint32_t r = 7;
+        for (size_t i = 0; i < 256 * 256 * 3; i++)
+            ((uint8_t *)px.data)[i] = (uint8_t)((r = r * 1664525u + 1013904223u) >> 24);
+        uint8_t *p = NULL;
+        REQUIRE(texres__image_encode_png(c2, &px, "p", &p, &n) == TEXRES_OK);
+        REQUIRE(test_write_file(path_in("cut.png"), p, n / 2));
+        texres__free(c2, p);
+        texres__pixels_free(c2, &px);
+        texres_context_release(c2);
+    }
+    static const char *const images[2] = {"cut.png", "cut.jpg"};
+    static const char *const errors[2] = {"texres: cut.png: bad PNG: truncated PNG data\n",
+                                          "texres: cut.jpg: bad JPEG: premature end of JPEG data (truncated)\n"};
+    static const char *const warnings[2] = {"texres: warning: cut.png: truncated PNG: the missing pixels are black\n",
+                                            "texres: warning: cut.jpg: truncated JPEG: the missing part is grey\n"};
+    for (int k = 0; k < 2; k++) {
+        char name[32];
+        snprintf(name, sizeof name, "trunc%d", k);
+        const char *s = make_scene(name, NULL, NULL, NULL, images[k], NULL);
+        REQUIRE(s);
+        /* an error by default, for every command that decodes */
+        expect_one_failure("estimate '%s' --quiet --json out.json --no-cache", s, errors[k]);
+        expect_one_failure("bake '%s' -o baked --quiet --no-cache --width 64 --height 64", s, errors[k]);
+        expect_one_failure("render '%s' -o out.png --spp 1 --width 32 --height 32", s, errors[k]);
+        /* accepted with a warning naming it under --allow-truncated */
+        char *err, args[512];
+        snprintf(args, sizeof args, "estimate '%s' --quiet --json out.json --no-cache --allow-truncated", s);
+        CHECK_EQ_INT(run_cli(args, &err, NULL), 0);
+        CHECK_STR(err, warnings[k]);
+        CHECK(exists(path_in("out.json")));
+        snprintf(args, sizeof args, "bake '%s' -o baked --quiet --no-cache --width 64 --height 64 --allow-truncated", s);
+        CHECK_EQ_INT(run_cli(args, &err, NULL), 0);
+        CHECK(strstr(err, warnings[k] + 8) != NULL);
+        CHECK(exists(path_in("baked")));
+        snprintf(args, sizeof args, "render '%s' -o out.png --spp 1 --width 32 --height 32 --allow-truncated", s);
+        CHECK_EQ_INT(run_cli(args, &err, NULL), 0);
+        CHECK(strstr(err, warnings[k] + 8) != NULL);
+        CHECK(exists(path_in("out.png")));
+        remove(path_in("out.json"));
+        remove(path_in("out.png"));
+        test_remove_tree(path_in("baked"));
+    }
+}
+
+/* ------------------------------------------------------------------ signals */
+
+/* Starts `texres <args>` in the test folder, sends sig once the folder holds
+ * a name with ".tmp." (or after `after` seconds), and returns its wait status. */
+static int run_and_signal(const char *args, int sig, double after)
+{
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "cd '%s' && CI=true exec '%s' %s >/dev/null 2>err.txt", test_tmpdir(), TEXRES_CLI, args);
+    pid_t pid = fork();
+    if (pid == 0) {
+        execl("/bin/sh", "sh", "-c", cmd, (char *)NULL);
+        _exit(127);
+    }
+    if (pid < 0)
+        return -1;
+    struct timespec t0, t;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (;;) {
+        clock_gettime(CLOCK_MONOTONIC, &t);
+        double s = (double)(t.tv_sec - t0.tv_sec) + (double)(t.tv_nsec - t0.tv_nsec) * 1e-9;
+        if ((after > 0 && s >= after) || (after <= 0 && strstr(listing(test_tmpdir()), ".tmp.")) || s > 60)
+            break;
+        int st;
+        if (waitpid(pid, &st, WNOHANG) == pid)
+            return st; /* finished first */
+        struct timespec nap = {0, 2000000};
+        nanosleep(&nap, NULL);
+    }
+    kill(pid, sig);
+    int st = 0;
+    waitpid(pid, &st, 0);
+    return st;
+}
+
+static void signal_cleanup(void)
+{
+    REQUIRE(write_flat_png("large.png", 4096, 4096, 0));
+    const char *s = make_scene("sig", NULL, NULL, NULL, "large.png", NULL);
+    REQUIRE(s);
+    char kept[4096];
+    snprintf(kept, sizeof kept, "%s", listing(test_tmpdir()));
+    static const int sigs[3] = {SIGTERM, SIGINT, SIGHUP};
+    char args[512];
+    snprintf(args, sizeof args, "bake '%s' -o baked --quiet --width 256 --height 256", s);
+    for (int k = 0; k < 3; k++) {
+        /* caught with its temporary folder half written */
+        int st = run_and_signal(args, sigs[k], 0);
+        CHECK(WIFSIGNALED(st) && WTERMSIG(st) == sigs[k]);
+        CHECK_STR(listing(test_tmpdir()), kept);
+    }
+    /* estimate --json: whenever it is killed, no temporary is left and it
+     * dies of the signal (or had finished) */
+    snprintf(args, sizeof args, "estimate '%s' --quiet --json out.json --width 256 --height 256", s);
+    for (int k = 0; k < 6; k++) {
+        int st = run_and_signal(args, SIGTERM, 0.05 + 0.1 * k);
+        CHECK((WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM) || (WIFEXITED(st) && WEXITSTATUS(st) == 0));
+        CHECK(strstr(listing(test_tmpdir()), ".tmp.") == NULL);
+        if (WIFSIGNALED(st))
+            CHECK(!exists(path_in("out.json")));
+        remove(path_in("out.json"));
+    }
+}
+
 TEST_MAIN(TEST_CASE(zero_scale_node), TEST_CASE(singular_matrix), TEST_CASE(camera_far), TEST_CASE(api_transforms),
           TEST_CASE(huge_accessor), TEST_CASE(obj_mtl_map_before_newmtl), TEST_CASE(png_huge_chunk), TEST_CASE(png_chunk_limit),
           TEST_CASE(jpeg_truncated_big), TEST_CASE(exr_offset_overflow), TEST_CASE(exr_tiled_huge),
-          TEST_CASE(exr_no_temp_files), TEST_CASE(hdr_env_bounded))
+          TEST_CASE(exr_no_temp_files), TEST_CASE(hdr_env_bounded),
+          TEST_CASE(memory_budget), TEST_CASE(truncated_images), TEST_CASE(signal_cleanup))

@@ -378,6 +378,7 @@ static void jpeg_on_message(j_common_ptr cinfo, int level)
             if (!j->truncated_said)
                 texres__log(j->ctx, TEXRES_LOG_WARNING, "%s: truncated JPEG: the missing part is grey", j->name);
             j->truncated_said = true;
+            cinfo->err->num_warnings++; /* the corrupt-data warnings that follow are this one */
             return; /* libjpeg goes on as if the data ended there */
         }
         snprintf(j->message, sizeof j->message, "premature end of JPEG data (truncated)");
