@@ -595,12 +595,19 @@ static void jpeg_truncated_big(void)
     REQUIRE(s);
     char *err, args[512];
     double secs;
-    snprintf(args, sizeof args, "bake '%s' -o baked --quiet", s);
+    /* the run's memory budget stops it first (the default under ulimit -v 4 GiB is 2 GiB) */
+    snprintf(args, sizeof args, "bake '%s' -o baked --quiet --max-memory 2G", s);
+    CHECK_EQ_INT(run_cli(args, &err, &secs), 1);
+    CHECK_STR(err, "texres: big.jpg: decoding its 32768x32768 pixels needs 4096 MiB, over the --max-memory budget of "
+                   "2048 MiB\n");
+    CHECK(!exists(path_in("baked")));
+    /* past a budget that would hold it, the decoder's check of the header against the file */
+    snprintf(args, sizeof args, "bake '%s' -o baked --quiet --max-memory 8G", s);
     CHECK_EQ_INT(run_cli(args, &err, &secs), 1);
     CHECK_STR(err, "texres: big.jpg: bad JPEG: 32768x32768 pixels cannot come from 301 bytes (truncated?)\n");
     CHECK(secs < 10);
     CHECK(!exists(path_in("baked")));
-    snprintf(args, sizeof args, "render '%s' -o out.png --spp 1 --width 32 --height 32", s);
+    snprintf(args, sizeof args, "render '%s' -o out.png --spp 1 --width 32 --height 32 --max-memory 24G", s);
     CHECK_EQ_INT(run_cli(args, &err, &secs), 1);
     CHECK(strstr(err, "big.jpg: bad JPEG: 32768x32768 pixels cannot come from 301 bytes (truncated?)") != NULL);
     CHECK(!exists(path_in("out.png")));
