@@ -19,6 +19,8 @@ int fuzz_run_file(const char *path);
 /* A context for one input: one thread, no log output, limits small enough
  * that a run stays far below libFuzzer's memory limit (2 GiB). */
 texres_context *fuzz_context(void);
+/* The same, with images cut short accepted (allow_truncated) when non-zero. */
+texres_context *fuzz_context_truncated(int allow_truncated);
 /* A private folder (mode 0700) made once per process, removed at exit. */
 const char *fuzz_dir(void);
 /* The content-analysis cache of the run, inside fuzz_dir(): unchanged

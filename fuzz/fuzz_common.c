@@ -14,9 +14,12 @@ static void quiet(void *user, texres_log_level level, const char *message)
     (void)user, (void)level, (void)message;
 }
 
-texres_context *fuzz_context(void)
+texres_context *fuzz_context(void) { return fuzz_context_truncated(0); }
+
+texres_context *fuzz_context_truncated(int allow_truncated)
 {
     texres_context_options o = {
+        .allow_truncated = allow_truncated,
         .log = quiet,
         .log_level = TEXRES_LOG_DEBUG, /* formatted, then dropped: the formatting is code under test */
         .threads = 1,
@@ -24,7 +27,8 @@ texres_context *fuzz_context(void)
                    .max_image_side = 8192,
                    .max_image_texels = 1u << 24,
                    .max_triangles = 1u << 20,
-                   .max_node_depth = 64},
+                   .max_node_depth = 64,
+                   .max_memory = 256u << 20}, /* the budget's refusals are code under test too */
     };
     texres_context *ctx = NULL;
     return texres_context_create(&o, &ctx) == TEXRES_OK ? ctx : NULL;

@@ -1,12 +1,14 @@
 /* Every image probe (PNG, JPEG, WebP, OpenEXR, KTX2) and decoder (PNG,
- * JPEG, OpenEXR), on bytes in memory as the bake and the renderer hand them. */
+ * JPEG, WebP, OpenEXR), on bytes in memory as the bake and the renderer hand
+ * them, with truncated images refused or accepted. */
 #include "fuzz.h"
 #include "image/decode.h"
 #include "image/image.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    texres_context *ctx = fuzz_context();
+    /* the last byte's low bit: images cut short accepted (--allow-truncated) or refused */
+    texres_context *ctx = fuzz_context_truncated(size && (data[size - 1] & 1));
     if (!ctx)
         return 0;
     texres__image_info info;
