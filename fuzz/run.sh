@@ -4,6 +4,9 @@
 # leak-*, timeout-*, oom-*) in BUILD/findings. Fails when any target found
 # something.
 #   fuzz/run.sh BUILD SHARED SECONDS [TARGET...]
+# FUZZ_TIMEOUT (default 10) is libFuzzer's -timeout, in wall seconds: raise it
+# for long runs niced on a busy machine, where a starved process can take 10 s
+# of wall time over an input that needs 0.2 s of CPU.
 set -u
 build=$1
 shared=$2
@@ -18,7 +21,7 @@ for t in $targets; do
     echo "== fuzz_$t for ${seconds}s"
     # -rss_limit_mb: the hardening promise is well under 4 GiB; -timeout: 10 s an input
     LSAN_OPTIONS="suppressions=$here/lsan.supp" "$build/fuzz/fuzz_$t" "$build/corpus/$t" -max_total_time="$seconds" -rss_limit_mb=4096 -malloc_limit_mb=2048 \
-        -timeout=10 -max_len=262144 -print_final_stats=1 -artifact_prefix="$build/findings/$t-" \
+        -timeout="${FUZZ_TIMEOUT:-10}" -max_len=262144 -print_final_stats=1 -artifact_prefix="$build/findings/$t-" \
         >"$build/findings/$t.log" 2>&1
     rc=$?
     tail -n 12 "$build/findings/$t.log" | grep -E '^(#|stat::|==|SUMMARY|Done)' | tail -n 4

@@ -130,8 +130,11 @@ static void temp_event(void *user, const char *path, int is_folder, int created)
  * then the folder, with system calls only: getdents64 is what readdir runs. */
 static void remove_folder(const char *path)
 {
-    int fd = open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (fd >= 0) {
+    /* again while another thread still puts a file in it */
+    for (int tries = 0; tries < 4 && rmdir(path) != 0 && errno == ENOTEMPTY; tries++) {
+        int fd = open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+        if (fd < 0)
+            break;
         char buf[8192];
         long got;
         while ((got = syscall(SYS_getdents64, fd, buf, sizeof buf)) > 0)
@@ -145,7 +148,6 @@ static void remove_folder(const char *path)
             }
         close(fd);
     }
-    rmdir(path);
 }
 
 static void on_signal(int sig)
