@@ -756,7 +756,11 @@ static void expect_one_failure(const char *fmt, const char *scene, const char *e
         fprintf(stderr, "texres %s\n", args);
     CHECK_EQ_INT(code, 1);
     CHECK_STR(err, want);
+#if !defined(__SANITIZE_ADDRESS__) /* the 10 s promise is the normal build's */
     CHECK(s < 10);
+#else
+    (void)s;
+#endif
     CHECK_STR(listing(test_tmpdir()), kept);
 }
 
@@ -943,8 +947,16 @@ static void signal_cleanup(void)
         int st = run_and_signal(args, SIGTERM, 0.05 + 0.1 * k);
         CHECK((WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM) || (WIFEXITED(st) && WEXITSTATUS(st) == 0));
         CHECK(strstr(listing(test_tmpdir()), ".tmp.") == NULL);
-        if (WIFSIGNALED(st))
-            CHECK(!exists(path_in("out.json")));
+        /* a report is there whole (renamed into place) or not at all: killed
+         * after the rename, the run still leaves the finished file */
+        size_t n = 0;
+        uint8_t *j = test_read_file(path_in("out.json"), &n);
+        if (j) {
+            while (n && (j[n - 1] == '\n' || j[n - 1] == ' '))
+                n--;
+            CHECK(j[0] == '{' && n && j[n - 1] == '}');
+            free(j);
+        }
         remove(path_in("out.json"));
     }
 }
