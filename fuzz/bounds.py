@@ -5,13 +5,16 @@ on every input of the conformance set and of the fuzz corpora under
 highest peak RSS, each with its input, against the memory budget the runs
 state (the --max-memory default: half of the 4 GiB address space).
 
-    python3 fuzz/bounds.py TEXRES SHARED [CORPUS_DIR] [--jobs N]
+    python3 fuzz/bounds.py TEXRES SHARED [CORPUS_DIR] [--jobs=N] [--wall=S] [--per-target=N]
 
 Scenes (.gltf, .glb, .obj of SHARED/conformance and SHARED/scenes/obj; the
 gltf, glb and obj corpora) run `estimate`, `bake` and `render`; images (the
 image and bake corpora, the conformance set's images) run the three on a quad
 textured with them; environment maps (the envmap corpus) run `render --env`.
-Exits 1 when a run crashed (a signal), went over 10 s or over the budget."""
+Exits 1 when a run crashed (a signal), went over 10 s or over the budget.
+On a loaded machine wall time says little: --wall=S kills a run only after S
+seconds of wall time (default 10) and the 10 s limit is then held to its CPU
+time (user + system, all threads), which is reported beside it."""
 import os
 import shutil
 import signal
@@ -68,8 +71,12 @@ def limits():
     resource.setrlimit(resource.RLIMIT_AS, (VMEM, VMEM))
 
 
+WALL_S = LIMIT_S
+PER_TARGET = 0  # --per-target=N: an even sample of N inputs of each corpus (0: all)
+
+
 def run(cmd, cwd):
-    """(seconds, peak RSS bytes, exit code or -signal, timed out)"""
+    """(wall seconds, CPU seconds, peak RSS bytes, exit code or -signal, timed out)"""
     err = open(os.path.join(cwd, "stderr.txt"), "wb")
     env = dict(os.environ, CI="true")
     t0 = time.monotonic()
@@ -80,7 +87,7 @@ def run(cmd, cwd):
         pid, status, ru = os.wait4(p.pid, os.WNOHANG)
         if pid:
             break
-        if time.monotonic() - t0 > LIMIT_S and not timed_out:
+        if time.monotonic() - t0 > WALL_S and not timed_out:
             timed_out = True
             os.killpg(p.pid, signal.SIGKILL)
         time.sleep(0.005)
@@ -88,7 +95,7 @@ def run(cmd, cwd):
     err.close()
     secs = time.monotonic() - t0
     code = os.WEXITSTATUS(status) if os.WIFEXITED(status) else -os.WTERMSIG(status)
-    return secs, ru.ru_maxrss * 1024, code, timed_out
+    return secs, ru.ru_utime + ru.ru_stime, ru.ru_maxrss * 1024, code, timed_out
 
 
 def commands(texres, kind, path, work):
@@ -133,7 +140,10 @@ def inputs(shared, corpus):
             folder = os.path.join(corpus, target)
             if not os.path.isdir(folder):
                 continue
-            for f in sorted(os.listdir(folder)):
+            names = sorted(os.listdir(folder))
+            if PER_TARGET and len(names) > PER_TARGET:  # an even sample
+                names = names[::(len(names) + PER_TARGET - 1) // PER_TARGET]
+            for f in names:
                 p = os.path.join(folder, f)
                 if kind == "scene" and target in ("gltf", "glb", "obj"):
                     # a corpus entry is bytes: named so the CLI reads it as its format
@@ -144,11 +154,16 @@ def inputs(shared, corpus):
 
 
 def main():
-    args = [a for a in sys.argv[1:] if not a.startswith("--jobs")]
+    global WALL_S, PER_TARGET
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
     jobs = 2
     for a in sys.argv[1:]:
-        if a.startswith("--jobs"):
+        if a.startswith("--jobs="):
             jobs = int(a.split("=")[1])
+        if a.startswith("--wall="):
+            WALL_S = float(a.split("=")[1])
+        if a.startswith("--per-target="):
+            PER_TARGET = int(a.split("=")[1])
     if len(args) < 2:
         print(__doc__)
         return 2
@@ -157,13 +172,14 @@ def main():
     todo = inputs(shared, corpus)
     lock = threading.Lock()
     worst_t = (0, None, None)
+    worst_c = (0, None, None)
     worst_m = (0, None, None)
     bad = []
     counts = {}
     started = time.monotonic()
 
     def one(item):
-        nonlocal worst_t, worst_m
+        nonlocal worst_t, worst_c, worst_m
         kind, path = item
         work = tempfile.mkdtemp(prefix="texres-bounds-")
         try:
@@ -173,15 +189,18 @@ def main():
                 shutil.copyfile(path, p)
                 kind, path = "scene", p
             for label, argv in commands(texres, kind, path, work):
-                secs, rss, code, timed_out = run(argv, work)
+                secs, cpu, rss, code, timed_out = run(argv, work)
                 with lock:
                     counts[label] = counts.get(label, 0) + 1
                     if secs > worst_t[0]:
                         worst_t = (secs, label, item[1])
+                    if cpu > worst_c[0]:
+                        worst_c = (cpu, label, item[1])
                     if rss > worst_m[0]:
                         worst_m = (rss, label, item[1])
-                    if timed_out or code < 0 or rss > BUDGET:
-                        why = "over 10 s" if timed_out else "signal %d" % -code if code < 0 else "RSS over the budget"
+                    slow = timed_out or (secs > LIMIT_S if WALL_S <= LIMIT_S else cpu > LIMIT_S)
+                    if slow or code < 0 or rss > BUDGET:
+                        why = "over 10 s" if slow else "signal %d" % -code if code < 0 else "RSS over the budget"
                         bad.append("%s %s: %s" % (label, item[1], why))
                 for leftover in ("out.json", "out.png", "baked"):
                     p = os.path.join(work, leftover)
@@ -198,7 +217,8 @@ def main():
     print("bounds: %d inputs, %d runs (%s) in %.0f s, ulimit -v %d MiB, budget %d MiB" %
           (len(todo), total, ", ".join("%s %d" % kv for kv in sorted(counts.items())),
            time.monotonic() - started, VMEM >> 20, BUDGET >> 20))
-    print("worst time: %.2f s (%s %s)" % worst_t)
+    print("worst time: %.2f s wall (%s %s)" % worst_t)
+    print("worst CPU:  %.2f s (%s %s)" % worst_c)
     print("peak RSS:   %.0f MiB (%s %s)" % (worst_m[0] / 2**20, worst_m[1], worst_m[2]))
     for b in bad:
         print("FAIL", b)
