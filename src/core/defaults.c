@@ -81,6 +81,8 @@ static void build(table *t)
     put(t, "limits.max_image_texels", "texels (width x height)", "%llu", (unsigned long long)lim.max_image_texels);
     put(t, "limits.max_triangles", "triangles over all meshes", "%llu", (unsigned long long)lim.max_triangles);
     put(t, "limits.max_node_depth", "glTF node nesting", "%u", lim.max_node_depth);
+    put(t, "limits.max_memory", "bytes of decoded pixels and geometry in a run (half of this machine's memory)",
+        "%llu", (unsigned long long)lim.max_memory);
 
     put(t, "view.width", "final render width, pixels", "%d", TEXRES__DEFAULT_WIDTH);
     put(t, "view.height", "final render height, pixels", "%d", TEXRES__DEFAULT_HEIGHT);
