@@ -18,3 +18,4 @@ for cam in 0 1; do
 done
 PY=python3; [ -x /usr/bin/python3 ] && PY=/usr/bin/python3  # Debian's, with python3-matplotlib
 "$PY" bench/tradeoff_plot.py "$OUT" "${OUT%.txt}"
+"$PY" bench/prediction_plot.py "${OUT%.txt}_scatter.png" "texres render ${W}x$H=tradeoff:$OUT"

@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """Plots of bench/tradeoff.sh's table (Debian: python3-matplotlib).
 
-  tradeoff_plot.py TABLE PREFIX  ->  PREFIX_scatter.png, PREFIX_curves.png
+  tradeoff_plot.py TABLE PREFIX  ->  PREFIX_curves.png
 
-scatter: predicted against converged measured MSE, every configuration
-(log-log, the [0.5, 2] band shaded); curves: per scene and view, memory
-saved against converged MSE, texres's targets against uniform caps."""
+Per scene and view, memory saved against converged MSE, texres's targets
+against uniform caps (the scatter of predicted against measured is
+bench/prediction_plot.py's)."""
 import sys
 from collections import defaultdict
 
@@ -25,28 +25,6 @@ for line in open(sys.argv[1]):
     b, ratio, pred, lo, hi, conv = p[-6:]
     rows.append((f"{scene} cam {cam}" if cam != "-" else scene, label, int(b), float(ratio),
                  float(pred) if pred != "nan" else None, float(conv)))
-
-fig, ax = plt.subplots(figsize=(6, 6))
-xs, ys = [], []
-for s, label, b, r, pred, conv in rows:
-    if pred is None or pred <= 0 or conv <= 0:
-        continue
-    xs.append(pred)
-    ys.append(conv)
-    ax.scatter(pred, conv, s=14, c="tab:blue" if label.startswith("target") else "tab:orange")
-lo, hi = 1e-3, 1e3
-ax.fill_between([lo, hi], [lo / 2, hi / 2], [lo * 2, hi * 2], color="0.9")
-ax.plot([lo, hi], [lo, hi], "k-", lw=0.8)
-ax.axhline(0.2, color="0.5", lw=0.6, ls="--")
-ax.set_xscale("log")
-ax.set_yscale("log")
-ax.set_xlim(lo, hi)
-ax.set_ylim(lo, hi)
-ax.set_xlabel("predicted MSE (8-bit)")
-ax.set_ylabel("measured MSE, converged (texres render)")
-ax.set_title("predicted vs measured (blue: texres targets, orange: uniform caps)")
-fig.tight_layout()
-fig.savefig(sys.argv[2] + "_scatter.png", dpi=110)
 
 by = defaultdict(list)
 for row in rows:
