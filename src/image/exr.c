@@ -212,6 +212,14 @@ texres_result texres__exr_decode(texres_context *ctx, const uint8_t *data, size_
     int x0, y0, x1, y1;
     ImfHeaderDataWindow(ImfInputHeader(in), &x0, &y0, &x1, &y1);
     long long w = (long long)x1 - x0 + 1, h = (long long)y1 - y0 + 1;
+    /* the size every other stage took from the probe (a header with two
+     * readings, such as a repeated attribute, is refused; found by fuzz_image) */
+    texres__image_info probed;
+    if (texres__image_probe(ctx, data, size, name, &probed) != TEXRES_OK || probed.width != w || probed.height != h) {
+        r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: OpenEXR reads a %lldx%lld data window where its header says %dx%d",
+                          name, w, h, probed.width, probed.height);
+        goto done;
+    }
     if (w < 1 || h < 1 || w > ctx->limits.max_image_side || h > ctx->limits.max_image_side ||
         (uint64_t)(w * h) > ctx->limits.max_image_texels) {
         r = texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: %lldx%lld is over the image limits", name, w, h);
