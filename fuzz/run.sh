@@ -6,7 +6,9 @@
 #   fuzz/run.sh BUILD SHARED SECONDS [TARGET...]
 # FUZZ_TIMEOUT (default 10) is libFuzzer's -timeout, in wall seconds: raise it
 # for long runs niced on a busy machine, where a starved process can take 10 s
-# of wall time over an input that needs 0.2 s of CPU.
+# of wall time over an input that needs 0.2 s of CPU. FUZZ_SEED (default 0:
+# random) is libFuzzer's -seed: CI fixes it, so that a landing is not failed
+# by the luck of one run's mutations (the long runs keep random seeds).
 set -u
 build=$1
 shared=$2
@@ -20,7 +22,7 @@ failed=""
 for t in $targets; do
     echo "== fuzz_$t for ${seconds}s"
     # -rss_limit_mb: the hardening promise is well under 4 GiB; -timeout: 10 s an input
-    LSAN_OPTIONS="suppressions=$here/lsan.supp" "$build/fuzz/fuzz_$t" "$build/corpus/$t" -max_total_time="$seconds" -rss_limit_mb=4096 -malloc_limit_mb=2048 \
+    LSAN_OPTIONS="suppressions=$here/lsan.supp" "$build/fuzz/fuzz_$t" "$build/corpus/$t" -max_total_time="$seconds" -seed="${FUZZ_SEED:-0}" -rss_limit_mb=4096 -malloc_limit_mb=2048 \
         -timeout="${FUZZ_TIMEOUT:-10}" -max_len=262144 -print_final_stats=1 -artifact_prefix="$build/findings/$t-" \
         >"$build/findings/$t.log" 2>&1
     rc=$?
