@@ -42,14 +42,15 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
 };
 /* A base colour's alpha where the material masks or blends: coverage. */
 #define ALPHA_SENSITIVITY 0.3f
-/* Metallic on a transmissive material, per unit of its channel's MSE: it
- * switches the surface between clear glass and an opaque mirror, a far
- * larger step than between a dielectric and a metal of the same colour
- * (KIND_MODEL's 0.015 for both channels, 0.0075 each). Measured in Cycles
- * on GlassBrokenWindow, whose glass marks its crack edges metallic: its
- * metallic-roughness map cut to 256 squared costs 1.1 where 0.043 was
- * predicted (bench/calibrate_cycles.sh; texres render shows none of it). */
-#define TRANSMISSIVE_METALLIC_SENSITIVITY 0.2f
+/* Metallic on a transmissive material weighs 0.2 per unit of its channel's
+ * MSE (times transmission squared) against KIND_MODEL's 0.0075 (0.015 over
+ * two channels) on opaque ones: it switches the surface between clear glass
+ * and an opaque mirror, a far larger step than between a dielectric and a
+ * metal of one colour. Measured in Cycles on GlassBrokenWindow, whose glass
+ * marks its crack edges metallic: its metallic-roughness map cut to 256
+ * squared costs 1.1 where 0.043 was predicted (bench/calibrate_cycles.sh;
+ * texres render shows none of it). */
+#define TRANSMISSIVE_METALLIC_GAIN (0.2f / 0.0075f)
 
 float texres_estimate_default_sensitivity(texres_kind kind)
 {
@@ -60,7 +61,8 @@ float texres_estimate_default_sensitivity(texres_kind kind)
  * factors, per channel: the factor multiplies the map's value, so its error
  * too — linearly for data (roughness, metallic), and for colour through the
  * sRGB encoding on both sides (about factor^(1/2.2) on the 8-bit scale of
- * map and picture alike). Squared: an MSE. */
+ * map and picture alike). Squared: an MSE. Transmission makes metallic
+ * weigh more (TRANSMISSIVE_METALLIC_GAIN). */
 static void factor_scale(const texres_material_desc *d, texres_kind kind, float out[4])
 {
     const float *bc = d->base_color;
@@ -77,7 +79,8 @@ static void factor_scale(const texres_material_desc *d, texres_kind kind, float 
         break;
     case TEXRES_KIND_METALLIC_ROUGHNESS:
         out[1] = d->roughness * d->roughness;
-        out[2] = d->metallic * d->metallic;
+        out[2] = d->metallic * d->metallic *
+                 fmaxf(1, TRANSMISSIVE_METALLIC_GAIN * d->transmission * d->transmission);
         break;
     case TEXRES_KIND_EMISSIVE:
         for (int c = 0; c < 3; c++)
@@ -109,9 +112,6 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
                     w[k][c] = fmaxf(w[k][c], sens / (float)n * f[c]);
             if (k == TEXRES_KIND_BASE_COLOR && d->alpha_mode != TEXRES_ALPHA_OPAQUE)
                 w[k][3] = fmaxf(w[k][3], ALPHA_SENSITIVITY * f[3]);
-            if (k == TEXRES_KIND_METALLIC_ROUGHNESS && d->transmission > 0) /* scaled as the kind's own */
-                w[k][2] = fmaxf(w[k][2], TRANSMISSIVE_METALLIC_SENSITIVITY * sens / KIND_MODEL[k].sensitivity *
-                                             d->transmission * d->transmission * f[2]);
         }
     }
     for (int k = 0; k < TEXRES_KIND_COUNT; k++)
