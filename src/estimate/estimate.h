@@ -72,9 +72,6 @@ typedef struct texres__curve {
  * (alpha of a base colour counts where masked or blended). */
 void texres__channel_weights(const texres_scene *scene, int texture, const texres_estimate_options *o, float out[4]);
 
-/* Fills curve from the demand (bandw, merged) and the content: the sum over
- * tiles and bands below l of weight x detail, per final pixel of all views
- * (pixels). */
 /* Band k of axis a, variant var (0 magnified, 1 seen) over the tiles: the
  * sum of each tile's band weight times its detail weighed by channel (wt);
  * *out_weight (may be NULL) gets the sum of the weights. */
@@ -84,6 +81,9 @@ double texres__band_sum(const texres__curve_plan *plan, const uint64_t *bandw, c
  * quanta (as texres__band_sum gives it), over pixels final pixels. */
 void texres__curve_from_bands(const texres__curve_plan *plan, const double band[2][TEXRES__CONTENT_MAX_BANDS][2],
                               double pixels, texres__curve *out);
+/* Fills curve from the demand (bandw, merged) and the content: the sum over
+ * tiles and bands below l of weight x detail, per final pixel of all views
+ * (pixels). */
 void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float weights[4], double pixels, texres__curve *out);
 
@@ -128,7 +128,6 @@ static inline int texres__band_first(texres_renderer_profile profile, double n)
     double k = floor(n - 1 - tail) + 1;
     return k < 0 ? 0 : k > TEXRES__CONTENT_MAX_BANDS ? TEXRES__CONTENT_MAX_BANDS : (int)k;
 }
-
 
 /* Item of the content-aware choice: a texture with a curve, the coarsest
  * level it may take, its bytes per texel; out: the chosen level. Levels
