@@ -22,13 +22,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The kinds texres render reads (src/render/texcache.c). */
-static int rendered_kind(texres_kind k)
-{
-    return k == TEXRES_KIND_BASE_COLOR || k == TEXRES_KIND_METALLIC_ROUGHNESS || k == TEXRES_KIND_NORMAL ||
-           k == TEXRES_KIND_EMISSIVE || k == TEXRES_KIND_TRANSMISSION;
-}
-
 /* Whether list (labels separated by commas) names label. */
 static int config_named(const char *list, const char *label)
 {
@@ -73,7 +66,8 @@ int main(int argc, char **argv)
          * checked in Cycles, bench/cycles_check.sh) */
         cfgs[c].o.renderer = TEXRES_RENDERER_MIPMAP;
         for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
-            cfgs[c].o.sensitivity[k] = rendered_kind((texres_kind)k) ? texres_estimate_default_sensitivity((texres_kind)k) : 0;
+            texres_kind kind = (texres_kind)k;
+            cfgs[c].o.sensitivity[k] = texres_render_reads_kind(kind) ? texres_estimate_default_sensitivity(kind) : 0;
             cfgs[c].o.sensitivity_set |= 1u << k;
         }
         texres_estimate *est = NULL;

@@ -909,6 +909,10 @@ typedef struct texres_render_stats {
  * the thread count. Reports progress under "render". */
 TEXRES_API texres_result texres_render_run(texres_scene *scene, const texres_view *view, const texres_render_options *opts,
                                 texres_image *out_image, texres_render_stats *out_stats);
+/* Non-zero when texres_render_run reads textures of this kind (base colour,
+ * metallic-roughness, normal, emissive, transmission): the cut of any other
+ * kind's texture cannot show in its pictures. */
+TEXRES_API int texres_render_reads_kind(texres_kind kind);
 
 /* ------------------------------------------------------------------ bake */
 

@@ -11,7 +11,7 @@
 #include <stdio.h>
 #include <string.h>
 
-static bool kind_used(texres_kind k)
+int texres_render_reads_kind(texres_kind k)
 {
     return k == TEXRES_KIND_BASE_COLOR || k == TEXRES_KIND_METALLIC_ROUGHNESS || k == TEXRES_KIND_NORMAL ||
            k == TEXRES_KIND_EMISSIVE || k == TEXRES_KIND_TRANSMISSION;
@@ -144,7 +144,7 @@ texres_result texres__texcache_create(texres_scene *scene, const texres_render_o
         const texres_material_desc *d = &scene->materials[m].desc;
         for (int s = 0; s < d->slot_count; s++) {
             const texres_texture_slot *sl = &d->slots[s];
-            if (sl->texture < 0 || !kind_used(sl->kind))
+            if (sl->texture < 0 || !texres_render_reads_kind(sl->kind))
                 continue;
             wanted[sl->texture] = true;
             if (texres__kind_is_color(sl->kind))
