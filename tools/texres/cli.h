@@ -80,6 +80,8 @@ int cli_parse_input_option(int argc, char **argv, int *i);
 /* Number parsing; false on junk or out of range. */
 bool cli_parse_int(const char *s, long lo, long hi, long *out);
 bool cli_parse_float(const char *s, double lo, double hi, double *out);
+/* "512", "64K", "1.5G": bytes, with an optional K, M or G (powers of 1024). */
+bool cli_parse_bytes(const char *s, uint64_t *out);
 
 /* If argv[*i] is one of the count names (options that take a value), sets
  * *out_value to the argument after it, advances *i past both and returns 1;

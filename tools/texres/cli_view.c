@@ -318,18 +318,10 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
             return bad(opt, val, "an MSE above 0 (8-bit scale)");
         e->target_mse = f;
     } else if (!strcmp(opt, "--budget")) {
-        char *end;
-        double b = strtod(val, &end);
-        double mul = 1;
-        if (*end == 'K' || *end == 'k')
-            mul = 1024, end++;
-        else if (*end == 'M' || *end == 'm')
-            mul = 1048576, end++;
-        else if (*end == 'G' || *end == 'g')
-            mul = 1073741824, end++;
-        if (end == val || *end || !(b > 0) || !(b * mul < 1.8e19))
+        uint64_t b;
+        if (!cli_parse_bytes(val, &b) || b == 0)
             return bad(opt, val, "bytes above 0, with an optional K, M or G suffix");
-        e->budget_bytes = (uint64_t)(b * mul);
+        e->budget_bytes = b;
         e->size_mode = TEXRES_SIZE_BUDGET;
     } else if (!strcmp(opt, "--renderer")) {
         static const char *const names[] = {"point", "mipmap"};

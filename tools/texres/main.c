@@ -199,29 +199,6 @@ const char cli_input_help[] =
     "  --allow-truncated        decode an image whose file ends early, with a warning naming it\n"
     "                           (default: an error)\n";
 
-/* "123", "64K", "512M", "4G" (powers of 1024); false on junk or overflow. */
-static bool parse_bytes(const char *s, uint64_t *out)
-{
-    if (!s || *s < '0' || *s > '9')
-        return false;
-    char *end;
-    errno = 0;
-    unsigned long long v = strtoull(s, &end, 10);
-    if (errno)
-        return false;
-    int shift = 0;
-    if (*end == 'K' || *end == 'k')
-        shift = 10, end++;
-    else if (*end == 'M' || *end == 'm')
-        shift = 20, end++;
-    else if (*end == 'G' || *end == 'g')
-        shift = 30, end++;
-    if (*end || (shift && v > (UINT64_MAX >> shift)))
-        return false;
-    *out = (uint64_t)v << shift;
-    return true;
-}
-
 int cli_parse_input_option(int argc, char **argv, int *i)
 {
     const char *a = argv[*i];
@@ -236,7 +213,7 @@ int cli_parse_input_option(int argc, char **argv, int *i)
     if (!v)
         return -1;
     uint64_t b;
-    if (!parse_bytes(v, &b) || b < ((uint64_t)1 << 20)) {
+    if (!cli_parse_bytes(v, &b) || b < ((uint64_t)1 << 20)) {
         cli_usage("--max-memory '%s' is not a size of at least 1M (BYTES, or with K, M or G)", v);
         return -1;
     }
@@ -283,6 +260,24 @@ bool cli_parse_float(const char *s, double lo, double hi, double *out)
     if (*end || !isfinite(v) || v < lo || v > hi)
         return false;
     *out = v;
+    return true;
+}
+
+bool cli_parse_bytes(const char *s, uint64_t *out)
+{
+    if (!s || *s < '0' || *s > '9' || strpbrk(s, "xX")) /* decimal only: strtod reads hex too */
+        return false;
+    char *end;
+    double v = strtod(s, &end), mul = 1;
+    if (*end == 'K' || *end == 'k')
+        mul = 1024, end++;
+    else if (*end == 'M' || *end == 'm')
+        mul = 1048576, end++;
+    else if (*end == 'G' || *end == 'g')
+        mul = 1073741824, end++;
+    if (*end || !(v * mul < 1.8e19)) /* below 2^64; NaN fails too */
+        return false;
+    *out = (uint64_t)(v * mul);
     return true;
 }
 
