@@ -103,26 +103,32 @@ static const char *listing(const char *dir)
 /* Runs estimate, bake and render on scene (in the test folder); each must
  * print exactly `expect` (with %s standing for the scene's name) on stderr,
  * exit 1, leave no output and finish within 10 s. */
+/* Runs texres with args: exactly want on stderr, exit 1, no output left
+ * behind; returns the seconds it took. */
+static double check_failure(const char *args, const char *want)
+{
+    char kept[4096];
+    snprintf(kept, sizeof kept, "%s", listing(test_tmpdir()));
+    char *err;
+    double s;
+    int code = run_cli(args, &err, &s);
+    if (code != 1 || strcmp(err, want) != 0)
+        fprintf(stderr, "texres %s\n", args);
+    CHECK_EQ_INT(code, 1);
+    CHECK_STR(err, want);
+    CHECK_STR(listing(test_tmpdir()), kept);
+    return s;
+}
+
 static void expect_cli_failure(const char *scene, const char *expect)
 {
     static const char *const cmds[3] = {"estimate '%s' --quiet --json out.json --heatmap out.png",
                                         "bake '%s' -o baked --quiet", "render '%s' -o out.png --spp 1"};
     char want[2048], args[1024];
     snprintf(want, sizeof want, expect, scene, scene);
-    const char *before = listing(test_tmpdir());
-    char kept[4096];
-    snprintf(kept, sizeof kept, "%s", before);
     for (int c = 0; c < 3; c++) {
         snprintf(args, sizeof args, cmds[c], scene);
-        char *err;
-        double s;
-        int code = run_cli(args, &err, &s);
-        if (code != 1 || strcmp(err, want) != 0)
-            fprintf(stderr, "texres %s\n", args);
-        CHECK_EQ_INT(code, 1);
-        CHECK_STR(err, want);
-        CHECK(s < 10);
-        CHECK_STR(listing(test_tmpdir()), kept);
+        CHECK(check_failure(args, want) < 10);
     }
 }
 
@@ -751,21 +757,12 @@ static void expect_one_failure(const char *fmt, const char *scene, const char *e
     char args[1024], want[2048];
     snprintf(args, sizeof args, fmt, scene);
     snprintf(want, sizeof want, expect, scene);
-    char kept[4096];
-    snprintf(kept, sizeof kept, "%s", listing(test_tmpdir()));
-    char *err;
-    double s;
-    int code = run_cli(args, &err, &s);
-    if (code != 1 || strcmp(err, want) != 0)
-        fprintf(stderr, "texres %s\n", args);
-    CHECK_EQ_INT(code, 1);
-    CHECK_STR(err, want);
+    double s = check_failure(args, want);
 #if !defined(__SANITIZE_ADDRESS__) /* the 10 s promise is the normal build's */
     CHECK(s < 10);
 #else
     (void)s;
 #endif
-    CHECK_STR(listing(test_tmpdir()), kept);
 }
 
 static void memory_budget(void)

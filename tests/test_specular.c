@@ -269,16 +269,23 @@ static bool same_masks(mask_run a, mask_run b)
     return a.ok && b.ok && a.mask_samples == b.mask_samples && a.back_samples == b.back_samples;
 }
 
+/* The mask image "<tmp>/mask-<tag>.png" written, and the cache folder
+ * "<tmp>/cache-<tag>" named, for one test. */
+static void mask_files(const char *tag, char png[512], char cache[512])
+{
+    snprintf(png, 512, "%s/mask-%s.png", test_tmpdir(), tag);
+    snprintf(cache, 512, "%s/cache-%s", test_tmpdir(), tag);
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene && write_mask_png(f.ctx, png));
+    fixture_free(&f);
+}
+
 /* A cache hit gives the masks a decode gives: the same samples, exactly,
  * with no cache, writing it, and reading it. */
 static void mask_cache_hit_same(void)
 {
     char png[512], cache[512];
-    snprintf(png, sizeof png, "%s/mask.png", test_tmpdir());
-    snprintf(cache, sizeof cache, "%s/cache-hit", test_tmpdir());
-    fixture f = fixture_make(0);
-    REQUIRE(f.scene && write_mask_png(f.ctx, png));
-    fixture_free(&f);
+    mask_files("hit", png, cache);
     mask_run plain = run_masked(png, (texres_estimate_options){.no_cache = 1});
     REQUIRE(plain.ok);
     CHECK(plain.mask_samples > 1000 && plain.back_samples > 1000); /* both seen: the cut-out opens */
@@ -301,11 +308,7 @@ static void mask_cache_hit_same(void)
 static void mask_cache_corrupt_ignored(void)
 {
     char png[512], cache[512];
-    snprintf(png, sizeof png, "%s/mask-c.png", test_tmpdir());
-    snprintf(cache, sizeof cache, "%s/cache-corrupt", test_tmpdir());
-    fixture f = fixture_make(0);
-    REQUIRE(f.scene && write_mask_png(f.ctx, png));
-    fixture_free(&f);
+    mask_files("corrupt", png, cache);
     mask_run ref = run_masked(png, (texres_estimate_options){.cache_dir = cache});
     REQUIRE(ref.ok);
     char names[8][512];
@@ -339,12 +342,8 @@ static void mask_cache_corrupt_ignored(void)
 static void mask_no_cache_writes_nothing(void)
 {
     char png[512], cache[512], xdg[512], cmd[1200];
-    snprintf(png, sizeof png, "%s/mask-n.png", test_tmpdir());
-    snprintf(cache, sizeof cache, "%s/cache-none", test_tmpdir());
+    mask_files("none", png, cache);
     snprintf(xdg, sizeof xdg, "%s/xdg", test_tmpdir());
-    fixture f = fixture_make(0);
-    REQUIRE(f.scene && write_mask_png(f.ctx, png));
-    fixture_free(&f);
     REQUIRE(setenv("XDG_CACHE_HOME", xdg, 1) == 0);
     mask_run m = run_masked(png, (texres_estimate_options){.no_cache = 1, .cache_dir = cache});
     mask_run d = run_masked(png, (texres_estimate_options){.no_cache = 1});
