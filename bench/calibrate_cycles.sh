@@ -13,24 +13,19 @@ BUILD=$(cd "${1:-build}" && pwd); SHARED=$(cd "${2:-../shared}" && pwd); WORK=${
 W=${4:-320}; H=${5:-180}; LO=${6:-128}; HI=${7:-512}; VIEW=$8; KINDS=$9
 shift 9
 T=$BUILD/texres
-PY=$(cd "$(dirname "$0")" && pwd)/quality_blender.py
-J=python3; [ -x /usr/bin/python3 ] && J=/usr/bin/python3
+. "$(dirname "$0")/cycles_common.sh"
 # occlusion keeps its default, 0: Cycles leaves the map unconnected, so it may be cut freely
 ALL="baseColor metallicRoughness normal emissive transmission thickness clearcoat clearcoatRoughness
      clearcoatNormal sheenColor sheenRoughness specular specularColor iridescence iridescenceThickness anisotropy
      diffuseTransmission diffuseTransmissionColor"
 s=${VIEW%%:*}; cam=; [ "$s" != "$VIEW" ] && cam=${VIEW#*:}
-orig=$(ls "$SHARED/scenes/$s/"*.gltf "$SHARED/scenes/$s/glTF/"*.gltf 2>/dev/null | head -1)
+orig=$(scene_file "$SHARED" "$s")
 tag=$s${cam:+-cam$cam}
 sens=
 for k in $ALL; do
     case ",$KINDS," in *",$k,"*) sens="$sens --sensitivity $k=1" ;; *) sens="$sens --sensitivity $k=1000" ;; esac
 done
 mkdir -p "$WORK"
-mse() {
-    "$T" compare "$1" "$2" --json "$WORK/cmp.json" >/dev/null
-    $J -c "import json; print(json.load(open('$WORK/cmp.json'))['mse'])"
-}
 printf '%-26s %-22s %6s %9s %9s %9s %9s %11s\n' scene kinds target predicted "mse_$LO" "mse_$HI" converged sensitivity
 for e in "$@"; do
     out=$WORK/$tag-cal-$(echo "$KINDS" | tr , -)-$e
@@ -38,9 +33,7 @@ for e in "$@"; do
     # shellcheck disable=SC2086
     "$T" bake "$orig" -o "$out" --width "$W" --height "$H" ${cam:+--camera $cam} --renderer point --target-mse "$e" \
         $sens --quiet >/dev/null
-    set -- $($J -c "
-import json; v = json.load(open('$out/report.json'))['view']; e = v['eye']; f = v['forward']
-print(','.join(map(str, e)), ','.join(str(e[i] + f[i]) for i in range(3)), v['yfov_deg'])")
+    set -- $(report_view "$out/report.json")
     for spp in $LO $HI; do
         [ -f "$WORK/$tag-orig-$spp.png" ] ||
             blender -b -P "$PY" -- "$orig" "$WORK/$tag-orig-$spp.png" "$W" "$H" "$spp" "$1" "$2" "$3" >/dev/null 2>&1

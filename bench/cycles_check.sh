@@ -21,20 +21,14 @@ VIEWS=${*:-"DamagedHelmet FlightHelmet512 GlassBrokenWindow GlassHurricaneCandle
             StainedGlassLamp ToyCar Showroom:0 Showroom:1"}
 CONFIGS=${CONFIGS:-"default mipmap cap512 cap256"}
 T=$BUILD/texres
-PY=$(cd "$(dirname "$0")" && pwd)/quality_blender.py
-J=python3; [ -x /usr/bin/python3 ] && J=/usr/bin/python3  # Debian's, with numpy for Blender's importer
+. "$(dirname "$0")/cycles_common.sh"
 mkdir -p "$WORK"
-
-mse() { # mse A.png B.png
-    "$T" compare "$1" "$2" --json "$WORK/cmp.json" >/dev/null
-    $J -c "import json; print(json.load(open('$WORK/cmp.json'))['mse'])"
-}
 
 printf '%-26s %-6s %-10s %9s %9s %9s %9s %9s %9s %9s %9s\n' scene camera config saved predicted \
     "full_$LO" "full_$HI" full "diff_$LO" "diff_$HI" diffcol
 for v in $VIEWS; do
     s=${v%%:*}; cam=; [ "$s" != "$v" ] && cam=${v#*:}
-    orig=$(ls "$SHARED/scenes/$s/"*.gltf "$SHARED/scenes/$s/glTF/"*.gltf 2>/dev/null | head -1)
+    orig=$(scene_file "$SHARED" "$s")
     tag=$s${cam:+-cam$cam}
     camopt=; [ -n "$cam" ] && camopt="--camera $cam"
     for cfg in $CONFIGS; do
@@ -51,9 +45,7 @@ for v in $VIEWS; do
     done
     # the view the estimate used, for Blender
     first=$(echo $CONFIGS | cut -d' ' -f1)
-    set -- $($J -c "
-import json; v = json.load(open('$WORK/$tag-$first/report.json'))['view']; e = v['eye']; f = v['forward']
-print(','.join(map(str, e)), ','.join(str(e[i] + f[i]) for i in range(3)), v['yfov_deg'])")
+    set -- $(report_view "$WORK/$tag-$first/report.json")
     E=$1; TG=$2; FOV=$3
     for spp in $LO $HI; do
         for cfg in orig $CONFIGS; do
