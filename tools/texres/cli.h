@@ -37,6 +37,9 @@ extern const char *cli_command;
  * into help texts (cli::defaults checks). An unknown name prints as
  * "{?name}". */
 void cli_help(FILE *f, const char *fmt, ...) CLI_PRINTF(2, 3);
+/* The library's default of an option field as a number (texres_option_find:
+ * "view.width", "render.spp"); 0 for an unknown name or one that is not. */
+double cli_default(const char *name);
 /* "exit status:" and the table of exit codes, for --help. */
 extern const char cli_exit_help[];
 /* A usage error: one line "texres: CMD: <message> (try 'texres CMD --help')"

@@ -66,6 +66,12 @@ void cli_help(FILE *f, const char *fmt, ...)
     }
 }
 
+double cli_default(const char *name)
+{
+    texres_option_info o;
+    return texres_option_find(name, &o) == TEXRES_OK ? strtod(o.default_value, NULL) : 0;
+}
+
 int cli_usage(const char *fmt, ...)
 {
     va_list ap;

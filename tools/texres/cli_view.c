@@ -361,7 +361,8 @@ int cli_make_views(const texres_scene *scene, const cli_view_args *v, texres_vie
     texres_scene_get_stats(scene, &st);
     texres_context *ctx = NULL;
     const char *path = texres_scene_path(scene) ? texres_scene_path(scene) : "scene";
-    int w = v->width ? v->width : 1920, h = v->height ? v->height : 1080;
+    int w = v->width ? v->width : (int)cli_default("view.width");
+    int h = v->height ? v->height : (int)cli_default("view.height");
     /* cameras: a list, all, or (with an animation asked for and no list) camera 0 */
     int ncam = 0;
     long *cams = NULL;

@@ -223,8 +223,9 @@ static bool write_outputs(const char *dir, const char *scene_path, const texres_
     fprintf(f, "{\"scene\":");
     json_string(f, scene_path);
     fprintf(f, ",\"filter\":\"%s\",\"texel_scale\":%g,\"render\":{\"spp\":%d,\"seed\":%u,\"env\":",
-            eo->filter == TEXRES_FILTER_ISOTROPIC ? "isotropic" : "anisotropic", eo->texel_scale > 0 ? eo->texel_scale : 1.0,
-            ro->spp ? ro->spp : 16, ro->seed);
+            eo->filter == TEXRES_FILTER_ISOTROPIC ? "isotropic" : "anisotropic",
+            eo->texel_scale > 0 ? eo->texel_scale : cli_default("estimate.texel_scale"),
+            ro->spp ? ro->spp : (int)cli_default("render.spp"), ro->seed);
     if (ro->env_map)
         json_string(f, ro->env_map);
     else
@@ -361,7 +362,7 @@ int texres_cmd_experiment(int argc, char **argv)
     for (int k = 0; k < nscales; k++)
         fprintf(stderr, "%s %dx%d", k ? "," : "", views[0].width * scales[k], views[0].height * scales[k]);
     fprintf(stderr, ": estimate, %s, render with the original and the new textures (%d spp each), compare; into %s\n",
-            want_inline ? "resize in memory" : "bake", ropts.spp ? ropts.spp : 16, dir);
+            want_inline ? "resize in memory" : "bake", ropts.spp ? ropts.spp : (int)cli_default("render.spp"), dir);
     for (int k = 0; k < nscales; k++) {
         texres_view v = views[0];
         v.width *= scales[k];
