@@ -362,12 +362,37 @@ typedef struct mat_groups {
      * step (one slot each, same UV set, transform and offset, same plan):
      * a sample computes its steps once (link_groups); itself when none */
     uint8_t like[TEXRES_MAX_SLOTS];
+    /* per group, the demand class its steps add to (demand_class) */
+    uint32_t cls[TEXRES_MAX_SLOTS];
 } mat_groups;
 
-/* Per-sample memo of the anisotropic demand by slot (see same_as). */
+/* The demand by tile of groups that add the same steps (mat_groups.like)
+ * is gathered once per worker, into a class's words, and added to each
+ * member texture's after the pre-pass. Class t below the texture count is
+ * texture t's own (its groups that share steps with none); then one class
+ * per group of a material that others follow, its members that group's
+ * texture and its followers'. Members share a plan. */
+typedef struct demand_class {
+    int count;
+    int members[TEXRES_MAX_SLOTS];
+} demand_class;
+
+/* A worker's words of one class: the demand by tile over every view (made
+ * by the first sample that needs it, so a worker holds the tiles of only
+ * the classes it saw) and the view's sums over tiles (bsum), emptied into
+ * the members' view records at the end of each view. */
+typedef struct class_accum {
+    uint64_t *bw, *bsum;
+} class_accum;
+
+/* Per-sample memo by slot (see same_as) of what depends on the slot's UV set
+ * and transform alone: the anisotropic demand (d) and the density the
+ * renderer resolves (r, texres__sample_resolved_density). */
 typedef struct demand_memo {
     uint32_t done, ok;            /* bit per slot */
+    uint32_t rdone, rok;
     double d[TEXRES_MAX_SLOTS][2];
+    double r[TEXRES_MAX_SLOTS][2];
 } demand_memo;
 
 static void build_groups(const texres_scene *scene, mat_groups *out)
@@ -463,13 +488,16 @@ static int hist_bin(double d)
     return (int)b;
 }
 
-/* What the sink needs while the pre-pass runs: per worker, one accumulator
- * per texture (merged after the pass), and the first view's samples when
- * levels are kept. */
 /* Groups of a material whose demand by tile a sample adds identically
- * (mat_groups.like). */
-static void link_groups(const texres_scene *scene, const texres__curve_plan *plans, mat_groups *groups)
+ * (mat_groups.like), and the classes they gather into (classes: room for
+ * texture_count + material_count * TEXRES_MAX_SLOTS); returns the number
+ * of classes. */
+static size_t link_groups(const texres_scene *scene, const texres__curve_plan *plans, mat_groups *groups,
+                          demand_class *classes)
 {
+    size_t nc = scene->texture_count;
+    for (size_t t = 0; t < nc; t++)
+        classes[t] = (demand_class){.count = 1, .members = {(int)t}};
     for (size_t m = 0; m < scene->material_count; m++) {
         const texres__material *mat = &scene->materials[m];
         mat_groups *mg = &groups[m];
@@ -488,13 +516,43 @@ static void link_groups(const texres_scene *scene, const texres__curve_plan *pla
                     !memcmp(mat->slot_linear[a->slots[0]], mat->slot_linear[b->slots[0]], sizeof(float[4])) &&
                     sa->offset[0] == sb->offset[0] && sa->offset[1] == sb->offset[1] && pa->ref[0] == pb->ref[0] &&
                     pa->ref[1] == pb->ref[1] && pa->tiles[0] == pb->tiles[0] && pa->tiles[1] == pb->tiles[1] &&
-                    pa->bands == pb->bands && pa->gain == pb->gain) {
-                    mg->like[g] = (uint8_t)h;
+                    pa->bands == pb->bands && pa->gain == pb->gain && /* and group_density's isotropic reference: */
+                    scene->textures[a->texture].desc.width == scene->textures[b->texture].desc.width &&
+                    scene->textures[a->texture].desc.height == scene->textures[b->texture].desc.height) {
+                    mg->like[g] = (uint8_t)h; /* the first match leads: its own like is itself */
                     break;
                 }
             }
         }
+        for (int g = 0; g < mg->count; g++) {
+            mg->cls[g] = (uint32_t)mg->groups[g].texture;
+            if (mg->like[g] != g) {
+                int h = mg->like[g];
+                if (mg->cls[h] < scene->texture_count) { /* h's first follower: a class of its own */
+                    classes[nc] = (demand_class){.count = 1, .members = {mg->groups[h].texture}};
+                    mg->cls[h] = (uint32_t)nc++;
+                }
+                demand_class *c = &classes[mg->cls[h]];
+                c->members[c->count++] = mg->groups[g].texture;
+                mg->cls[g] = mg->cls[h];
+            }
+        }
     }
+    return nc;
+}
+
+/* The workers write their accumulators at every sample: what two workers
+ * write never shares a cache line (or the pair of lines Intel's adjacent-line
+ * prefetcher fetches together), or each write waits for the line to come
+ * back from the other core. A worker's accumulators are TEXRES__WORKER_STRIDE
+ * elements apart (padding of at least 128 bytes), and its own arrays end
+ * in 128 bytes that nothing writes. */
+#define TEXRES__WORKER_PAD 128
+#define TEXRES__WORKER_STRIDE(n, type) ((n) + (TEXRES__WORKER_PAD + sizeof(type) - 1) / sizeof(type))
+
+static uint64_t *worker_calloc(texres_context *ctx, size_t n)
+{
+    return texres__calloc(ctx, n + TEXRES__WORKER_PAD / sizeof(uint64_t), sizeof(uint64_t));
 }
 
 /* One addition of a sample's demand: q (modulo 2^64) at word `bw` of the
@@ -520,11 +578,13 @@ typedef struct reducer {
     const texres__curve_plan *plans; /* per texture */
     texres_renderer_profile profile;
     texres_filter filter;
-    size_t texture_count;
-    texres__accum *acc;           /* [worker * texture_count + texture] */
-    texres__view_accum *vacc;     /* the view being traced: [worker * texture_count + texture] */
+    size_t stride;                /* a worker's accumulators: TEXRES__WORKER_STRIDE(texture count) */
+    texres__accum *acc;           /* [worker * stride + texture] */
+    texres__view_accum *vacc;     /* the view being traced: [worker * stride + texture] */
     texres__sample_block *kept;   /* [worker], or NULL */
     demand_steps *steps;          /* [worker * TEXRES_MAX_SLOTS + group]: the sample's, by group */
+    size_t class_stride;          /* TEXRES__WORKER_STRIDE(class count) */
+    class_accum *cacc;            /* [worker * class_stride + class] */
 } reducer;
 
 /* Texture coordinates of group g at the sample, after its first slot's
@@ -579,17 +639,25 @@ static double aniso_lod_gain(const float jac[4], const float L[4], const int ref
  * slots), texres__sample_resolved_density, in pixels per UV unit; under the
  * mip-mapped profile scaled by the lookup's own level choice. false when no
  * slot can say. */
-static bool group_resolved(const texres_scene *scene, const texres__sample *s, const tex_group *g, const int ref[2],
-                           texres_renderer_profile profile, double out[2])
+static bool group_resolved(const texres_scene *scene, const texres__sample *s, const mat_groups *mg, const tex_group *g,
+                           const int ref[2], texres_renderer_profile profile, demand_memo *memo, double out[2])
 {
     const texres__material *mat = &scene->materials[s->material];
     bool any = false;
     for (int i = 0; i < g->slot_count; i++) {
         const texres_texture_slot *sl = &mat->desc.slots[g->slots[i]];
         const float *L = mat->slot_linear[g->slots[i]];
-        double d[2];
-        if (!(s->uv_mask & (1u << sl->uv_set)) || !texres__sample_resolved_density(s->jac[sl->uv_set], L, d))
+        if (!(s->uv_mask & (1u << sl->uv_set)))
             continue;
+        int k = mg->same_as[g->slots[i]];
+        if (!(memo->rdone & (1u << k))) {
+            memo->rdone |= 1u << k;
+            if (texres__sample_resolved_density(s->jac[sl->uv_set], L, memo->r[k]))
+                memo->rok |= 1u << k;
+        }
+        if (!(memo->rok & (1u << k)))
+            continue;
+        double d[2] = {memo->r[k][0], memo->r[k][1]};
         if (profile == TEXRES_RENDERER_MIPMAP) {
             double f = exp2(TEXRES__ANISO_LOD_SHARE * aniso_lod_gain(s->jac[sl->uv_set], L, ref));
             d[0] *= f;
@@ -602,23 +670,33 @@ static bool group_resolved(const texres_scene *scene, const texres__sample *s, c
     return any;
 }
 
-/* A worker's demand by tile is gathered in difference form along the bands
- * for variant 0: row (axis, band k, variant 0) holds the value of band k
- * minus that of band k-1, so a sample that loses every band from k on whole
- * (most of them, at a far sample) adds once, at k, instead of to each
- * band, and a share of band k alone adds at k and subtracts at k+1.
- * demand_fold turns the rows into the values (running sums over k) before
- * anything reads them. The sums are of integers modulo 2^64, so the result
- * is exactly what adding to every band gives. The view's sums over tiles
- * (bsum) have the same form. */
-static void demand_fold(const texres__curve_plan *p, uint64_t *bw)
+/* A worker's demand by tile is gathered tile by tile, [tile][axis][band]
+ * [variant]: a sample's steps fall in one tile's 4 * bands words, not in
+ * rows 8 * tiles bytes apart (which, at 4 KiB multiples, all fall in the
+ * same set of the L1 cache). It is in difference form along the bands for
+ * variant 0: word (axis, band k, variant 0) holds the value of band k minus
+ * that of band k-1, so a sample that loses every band from k on whole (most
+ * of them, at a far sample) adds once, at k, instead of to each band, and a
+ * share of band k alone adds at k and subtracts at k+1. demand_gather adds
+ * a worker's words into the estimate's layout ([axis][band][variant][tile],
+ * texres__curve_plan), turning the differences into values (running sums
+ * over k). The sums are of integers modulo 2^64, so the result is exactly
+ * what adding to every band gives. The view's sums over tiles (bsum) have
+ * the same difference form. */
+static void demand_gather(const texres__curve_plan *p, uint64_t *const *dst, int ndst, const uint64_t *src)
 {
-    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
-    for (int a = 0; a < 2; a++)
-        for (int k = 1; k < p->bands; k++) {
-            uint64_t *cur = bw + (((size_t)a * (size_t)p->bands + (size_t)k) * 2) * ntiles, *prev = cur - 2 * ntiles;
-            for (size_t i = 0; i < ntiles; i++)
-                cur[i] += prev[i];
+    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1], rows = 4 * (size_t)p->bands;
+    for (size_t i = 0; i < ntiles; i++, src += rows)
+        for (int a = 0; a < 2; a++) {
+            uint64_t run = 0;
+            for (int k = 0; k < p->bands; k++) {
+                size_t at = ((size_t)a * (size_t)p->bands + (size_t)k) * 2;
+                run += src[at];
+                for (int j = 0; j < ndst; j++) {
+                    dst[j][at * ntiles + i] += run;
+                    dst[j][(at + 1) * ntiles + i] += src[at + 1];
+                }
+            }
         }
 }
 
@@ -629,38 +707,44 @@ static void bsum_fold(const texres__curve_plan *p, uint64_t *bsum)
             bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2] += bsum[((size_t)a * (size_t)p->bands + (size_t)k - 1) * 2];
 }
 
-/* llround(w * f) for f in (0, 1) and w < 2^52, without the libm call: the
+/* llround(w * f) for f in (0, 1), without the libm call for w < 2^52: the
  * product is below 2^52, so its fraction is exact and half rounds up as
  * llround rounds it (away from zero). */
 static inline uint64_t round_share(uint64_t w, double f)
 {
-    double x = (double)w * f;
-    if (!(x < 4503599627370496.0)) /* 2^52 */
-        return (uint64_t)llround(x);
-    uint64_t t = (uint64_t)x;
-    return t + (x - (double)t >= 0.5);
+    if (w < (uint64_t)1 << 52) {
+        /* signed conversions: one instruction each, unsigned take several */
+        double x = (double)(int64_t)w * f;
+        int64_t t = (int64_t)x;
+        return (uint64_t)t + (x - (double)t >= 0.5);
+    }
+    return (uint64_t)llround((double)w * f);
 }
 
-/* A sample's demand on its tile's band weights (in the difference form of
- * demand_fold), as steps. UVs repeat (glTF's default sampler). */
+/* A sample's demand on its tile's band weights (in a worker's layout,
+ * demand_gather), as steps. UVs repeat (glTF's default sampler). */
 static void demand_make(const texres__curve_plan *p, const float uv[2], const double d[2], uint64_t w,
                         texres_renderer_profile profile, demand_steps *out)
 {
     int tile[2];
     for (int a = 0; a < 2; a++) {
-        double f = (double)uv[a] - floor((double)uv[a]);
+        /* floor(u) without the libm call where u fits an integer */
+        double u = uv[a], fl = u > -1e9 && u < 1e9 ? (double)(int64_t)u : floor(u);
+        fl -= fl > u;
+        double f = u - fl;
         int t = (int)(f * p->tiles[a]);
         tile[a] = t >= 0 && t < p->tiles[a] ? t : t >= p->tiles[a] ? p->tiles[a] - 1 : 0;
     }
-    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
-    size_t ti = (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0];
+    size_t base = ((size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0]) * 4 * (size_t)p->bands;
     int n_out = 0;
-#define STEP(at_, q_) (out->s[n_out++] = (demand_step){.bw = (at_)*ntiles + ti, .bsum = (uint32_t)(at_), .q = (q_)})
+#define STEP(at_, q_) (out->s[n_out++] = (demand_step){.bw = base + (at_), .bsum = (uint32_t)(at_), .q = (q_)})
     for (int a = 0; a < 2; a++) {
         double n = log2((double)p->ref[a] / (d[a] * p->gain));
-        for (int k = texres__band_first(profile, n); k < p->bands; k++) {
+        int k0 = texres__band_first(profile, n);
+        double pt = profile == TEXRES_RENDERER_POINT ? TEXRES__POINT_FILTER_GAIN * exp2(2 * ((double)k0 - n)) : 0;
+        for (int k = k0; k < p->bands; k++, pt *= 4) {
             double f[2];
-            texres__band_share(profile, k, n, f);
+            texres__band_share(profile, (double)k + 1 - n, pt, f);
             size_t at = ((size_t)a * (size_t)p->bands + (size_t)k) * 2;
             if (f[0] >= 1 && f[1] <= 0) {
                 /* this band and every one after it lost whole (the share
@@ -681,24 +765,24 @@ static void demand_make(const texres__curve_plan *p, const float uv[2], const do
     out->count = n_out;
 }
 
-static void demand_add(uint64_t *bw, uint64_t *bsum, const demand_steps *st)
+static void demand_add(class_accum *ca, const demand_steps *st)
 {
     for (int i = 0; i < st->count; i++) {
-        bw[st->s[i].bw] += st->s[i].q;
-        bsum[st->s[i].bsum] += st->s[i].q; /* the view's own, over tiles */
+        ca->bw[st->s[i].bw] += st->s[i].q;
+        ca->bsum[st->s[i].bsum] += st->s[i].q; /* the view's own, over tiles */
     }
 }
 
 static bool reduce_sample(void *user, int worker, const texres__sample *s)
 {
     reducer *rd = user;
-    texres__accum *acc = rd->acc + (size_t)worker * rd->texture_count;
+    texres__accum *acc = rd->acc + (size_t)worker * rd->stride;
     const mat_groups *mg = &rd->groups[s->material];
     uint64_t w = (uint64_t)llround(s->weight * TEXRES__WEIGHT_QUANTUM);
     demand_memo memo;
-    memo.done = memo.ok = 0;
+    memo.done = memo.ok = memo.rdone = memo.rok = 0;
     uint32_t made = 0; /* groups whose steps this sample made */
-    texres__view_accum *vacc = rd->vacc + (size_t)worker * rd->texture_count;
+    texres__view_accum *vacc = rd->vacc + (size_t)worker * rd->stride;
     for (int g = 0; g < mg->count; g++) {
         texres__accum *a = &acc[mg->groups[g].texture];
         texres__view_accum *va = &vacc[mg->groups[g].texture];
@@ -720,17 +804,16 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
         if (like != g) {
             st = made & (1u << like) ? &steps[like] : NULL; /* the same steps as an earlier group's */
         } else if (plan->active && group_uv(rd->scene, s, &mg->groups[g], uv) &&
-                   group_resolved(rd->scene, s, &mg->groups[g], plan->ref, rd->profile, rd2)) {
+                   group_resolved(rd->scene, s, mg, &mg->groups[g], plan->ref, rd->profile, &memo, rd2)) {
             demand_make(plan, uv, rd2, w, rd->profile, &steps[g]);
             made |= 1u << g;
             st = &steps[g];
         }
-        if (st) {
-            /* made by the first sample that needs it: a worker holds the
-             * tiles of only the textures it saw */
-            if (!a->bandw && !(a->bandw = texres__calloc(rd->scene->ctx, texres__bandw_count(plan), sizeof(uint64_t))))
+        if (st && like == g) { /* once for the class's members */
+            class_accum *ca = &rd->cacc[(size_t)worker * rd->class_stride + mg->cls[g]];
+            if (!ca->bw && !(ca->bw = worker_calloc(rd->scene->ctx, texres__bandw_count(plan))))
                 return false;
-            demand_add(a->bandw, va->bsum, st);
+            demand_add(ca, st);
         }
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > va->max[ax])
@@ -763,12 +846,6 @@ static void accum_merge(texres__accum *dst, const texres__accum *src)
     if (dst->hist && src->hist)
         for (int b = 0; b < 2 * TEXRES__HIST_BINS; b++)
             dst->hist[b] += src->hist[b];
-}
-
-static void bandw_merge(uint64_t *dst, const uint64_t *src, size_t n)
-{
-    for (size_t i = 0; i < n; i++)
-        dst[i] += src[i];
 }
 
 /* The density below which `percentile` of the pixels' demand lies. */
@@ -834,6 +911,16 @@ static void free_reduction(texres_context *ctx, texres__accum *acc, size_t nacc,
         for (int w = 0; w < workers; w++)
             texres__free(ctx, kept[w].data);
     texres__free(ctx, kept);
+}
+
+static void free_classes(texres_context *ctx, class_accum *cacc, size_t n)
+{
+    if (cacc)
+        for (size_t i = 0; i < n; i++) {
+            texres__free(ctx, cacc[i].bw);
+            texres__free(ctx, cacc[i].bsum);
+        }
+    texres__free(ctx, cacc);
 }
 
 /* ---- content-aware sizing: plans, analysis, choice */
@@ -1150,22 +1237,30 @@ fail:
 
 /* Adds worker w's accumulators of the view just traced into its record
  * and clears them for the next view. */
-static void view_merge(texres__view_accum *dst, texres__view_accum *src, const texres__curve_plan *p)
+static void view_merge(texres__view_accum *dst, texres__view_accum *src)
 {
     dst->samples += src->samples;
     dst->dense_samples += src->dense_samples;
     for (int a = 0; a < 2; a++)
         if (src->max[a] > dst->max[a])
             dst->max[a] = src->max[a];
-    if (src->bsum)
-        bsum_fold(p, src->bsum);
-    if (dst->bsum && src->bsum)
-        for (size_t i = 0; i < 4 * (size_t)p->bands; i++) {
-            dst->bsum[i] += src->bsum[i];
-            src->bsum[i] = 0;
-        }
     src->samples = src->dense_samples = 0;
     src->max[0] = src->max[1] = 0;
+}
+
+/* Empties a worker's view sums of class c into its members' records of
+ * the view (dst: the view's records by texture). */
+static void view_sums_merge(texres__view_accum *dst, class_accum *ca, const demand_class *c, const texres__curve_plan *plans)
+{
+    const texres__curve_plan *p = &plans[c->members[0]];
+    if (!ca->bsum)
+        return;
+    bsum_fold(p, ca->bsum);
+    for (int j = 0; j < c->count; j++)
+        if (dst[c->members[j]].bsum)
+            for (size_t i = 0; i < 4 * (size_t)p->bands; i++)
+                dst[c->members[j]].bsum[i] += ca->bsum[i];
+    memset(ca->bsum, 0, 4 * (size_t)p->bands * sizeof *ca->bsum);
 }
 
 /* Allocates the per-view records and accumulators of est (view_count views). */
@@ -1312,10 +1407,14 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     est->scene = scene;
     texres__accum *acc = NULL;
     texres__view_accum *vacc = NULL;
+    size_t nacc = 0;                   /* workers * stride */
     texres__sample_block *kept = NULL;
     float *pose = NULL;                /* per instance, for timed views */
     int workers = texres_context_threads(ctx);
     mat_groups *groups = NULL;
+    demand_class *classes = NULL;
+    class_accum *cacc = NULL;          /* per worker and class */
+    size_t ncacc = 0;                  /* workers * class stride */
     demand_steps *steps = NULL;        /* per worker and group: a sample's demand */
     void *backend_state = NULL;
     const texres__prepass_backend *backend = &texres__prepass_raytrace;
@@ -1342,27 +1441,39 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     size_t nt = scene->texture_count;
     const texres__curve_plan *plans = est->plans;
     /* accumulators: one set per worker, then merged into est->acc */
-    size_t nacc = (size_t)workers * nt;
-    acc = texres__calloc(ctx, nacc + 1, sizeof *acc);
-    vacc = texres__calloc(ctx, nacc + 1, sizeof *vacc);
+    size_t stride = TEXRES__WORKER_STRIDE(nt, texres__accum);
+    if (stride < TEXRES__WORKER_STRIDE(nt, texres__view_accum))
+        stride = TEXRES__WORKER_STRIDE(nt, texres__view_accum);
+    nacc = (size_t)workers * stride;
+    acc = texres__calloc(ctx, nacc, sizeof *acc);
+    vacc = texres__calloc(ctx, nacc, sizeof *vacc);
     if (est->opts.keep_levels)
         kept = texres__calloc(ctx, (size_t)workers, sizeof *kept);
     groups = texres__calloc(ctx, scene->material_count + 1, sizeof *groups);
+    classes = texres__calloc(ctx, nt + scene->material_count * TEXRES_MAX_SLOTS + 1, sizeof *classes);
     steps = texres__alloc(ctx, (size_t)workers * TEXRES_MAX_SLOTS * sizeof *steps);
-    if (!acc || !vacc || !groups || !steps || (est->opts.keep_levels && !kept)) {
+    if (!acc || !vacc || !groups || !classes || !steps || (est->opts.keep_levels && !kept)) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto fail;
     }
-    for (size_t t = 0; t < nacc; t++) {
-        const texres__curve_plan *p = &plans[t % nt];
-        if ((est->opts.percentile < 100 && !(acc[t].hist = texres__calloc(ctx, 2 * TEXRES__HIST_BINS, sizeof(uint64_t)))) ||
-            (p->active && !(vacc[t].bsum = texres__calloc(ctx, 4 * (size_t)p->bands, sizeof(uint64_t))))) {
-            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
-            goto fail;
+    build_groups(scene, groups);
+    size_t nclass = link_groups(scene, plans, groups, classes);
+    size_t class_stride = TEXRES__WORKER_STRIDE(nclass, class_accum);
+    ncacc = (size_t)workers * class_stride;
+    if (!(cacc = texres__calloc(ctx, ncacc, sizeof *cacc))) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto fail;
+    }
+    for (int w = 0; w < workers; w++) {
+        for (size_t t = 0; t < nt && est->opts.percentile < 100; t++)
+            if (!(acc[(size_t)w * stride + t].hist = worker_calloc(ctx, 2 * TEXRES__HIST_BINS)))
+                goto oom_tiles;
+        for (size_t c = 0; c < nclass; c++) {
+            const texres__curve_plan *p = &plans[classes[c].members[0]];
+            if (p->active && !(cacc[(size_t)w * class_stride + c].bsum = worker_calloc(ctx, 4 * (size_t)p->bands)))
+                goto oom_tiles;
         }
     }
-    build_groups(scene, groups);
-    link_groups(scene, plans, groups);
 
     double t_build = texres__now_ms();
     r = backend->create(scene, &backend_state);
@@ -1379,7 +1490,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
     reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
-                  .filter = est->opts.filter, .texture_count = nt, .acc = acc, .vacc = vacc, .steps = steps};
+                  .filter = est->opts.filter, .stride = stride, .acc = acc, .vacc = vacc, .steps = steps,
+                  .class_stride = class_stride, .cacc = cacc};
     double pixels = 0; /* final pixels over all views */
     texres__sample_sink sink = {.emit = reduce_sample, .user = &rd};
     bool posed = false; /* instances away from their rest transforms */
@@ -1430,22 +1542,30 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         rec->prepass_height = vs.prepass_height;
         for (int w = 0; w < workers; w++)
             for (size_t t = 0; t < nt; t++)
-                view_merge(&est->vacc[(size_t)v * nt + t], &vacc[(size_t)w * nt + t], &plans[t]);
+                view_merge(&est->vacc[(size_t)v * nt + t], &vacc[(size_t)w * stride + t]);
+        for (size_t i = 0; i < ncacc; i++)
+            view_sums_merge(&est->vacc[(size_t)v * nt], &cacc[i], &classes[i % class_stride], plans);
     }
     for (int w = 0; w < workers; w++)
-        for (size_t t = 0; t < nt; t++) {
-            texres__accum *src = &acc[(size_t)w * nt + t];
-            accum_merge(&est->acc[t], src);
-            if (!plans[t].active || !src->bandw)
-                continue;
-            demand_fold(&plans[t], src->bandw);
-            if (est->acc[t].bandw) {
-                bandw_merge(est->acc[t].bandw, src->bandw, texres__bandw_count(&plans[t]));
-            } else { /* the first worker's tiles become the sum: no copy */
-                est->acc[t].bandw = src->bandw;
-                src->bandw = NULL;
+        for (size_t t = 0; t < nt; t++)
+            accum_merge(&est->acc[t], &acc[(size_t)w * stride + t]);
+    for (size_t i = 0; i < ncacc; i++) {
+        if (!cacc[i].bw)
+            continue;
+        const demand_class *c = &classes[i % class_stride];
+        uint64_t *dst[TEXRES_MAX_SLOTS];
+        for (int j = 0; j < c->count; j++) {
+            texres__accum *a = &est->acc[c->members[j]];
+            if (!a->bandw && !(a->bandw = texres__calloc(ctx, texres__bandw_count(&plans[c->members[j]]), sizeof(uint64_t)))) {
+                r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
+                goto fail;
             }
+            dst[j] = a->bandw;
         }
+        demand_gather(&plans[c->members[0]], dst, c->count, cacc[i].bw);
+        texres__free(ctx, cacc[i].bw);
+        cacc[i].bw = NULL;
+    }
     /* a texture seen without demand by tile has all-zero tiles (those no
      * sample saw stay NULL: nothing reads them but the merge state, which
      * writes zeros) */
@@ -1501,24 +1621,26 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
 
     backend->release(backend_state);
     free_reduction(ctx, acc, nacc, kept, workers);
-    for (size_t t = 0; t < nacc; t++)
-        texres__free(ctx, vacc[t].bsum);
+    free_classes(ctx, cacc, ncacc);
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
+    texres__free(ctx, classes);
     texres__free(ctx, steps);
     texres__free(ctx, pose);
     *out_est = est;
     return TEXRES_OK;
 
+oom_tiles:
+    r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
+
 fail:
     if (backend_state)
         backend->release(backend_state);
-    free_reduction(ctx, acc, (size_t)workers * scene->texture_count, kept, workers);
-    if (vacc)
-        for (size_t t = 0; t < (size_t)workers * scene->texture_count; t++)
-            texres__free(ctx, vacc[t].bsum);
+    free_reduction(ctx, acc, nacc, kept, workers);
+    free_classes(ctx, cacc, ncacc);
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
+    texres__free(ctx, classes);
     texres__free(ctx, steps);
     texres__free(ctx, pose);
     texres_estimate_release(est);

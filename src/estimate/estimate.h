@@ -102,7 +102,11 @@ void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, c
  * (under the point profile they keep less than 0.2% of their energy). */
 #define TEXRES__POINT_TAIL_LEVELS 4
 
-static inline void texres__band_share(texres_renderer_profile profile, int k, double n, double out[2])
+/* pt: TEXRES__POINT_FILTER_GAIN * exp2(2 * (x - 1)), the point profile's
+ * share finer than the pixel before its cap, given by the caller: a loop
+ * over k steps it (x one more, pt four times), where exp2 at each band was
+ * the reduction's largest cost. */
+static inline void texres__band_share(texres_renderer_profile profile, double x, double pt, double out[2])
 {
     /* Band k holds the detail between level k and k+1; x = k + 1 - n. A
      * pixel needing level n = k (one level-k texel, x = 1) sees it through
@@ -111,12 +115,11 @@ static inline void texres__band_share(texres_renderer_profile profile, int k, do
      * Finer than the pixel (x < 1), a mip-mapped lookup filters it away,
      * linearly down to nothing at x = 0; point sampling keeps what the pixel
      * filter does not average out (TEXRES__POINT_FILTER_GAIN). */
-    double x = (double)k + 1 - n;
     out[0] = x >= 2 ? 1 : x > 1 ? x - 1 : 0;
     if (x > 1)
         out[1] = 1 - out[0];
     else if (profile == TEXRES_RENDERER_POINT)
-        out[1] = x <= -TEXRES__POINT_TAIL_LEVELS ? 0 : fmin(1, TEXRES__POINT_FILTER_GAIN * exp2(2 * (x - 1)));
+        out[1] = x <= -TEXRES__POINT_TAIL_LEVELS ? 0 : pt < 1 ? pt : 1;
     else
         out[1] = x <= 0 ? 0 : x;
 }
@@ -125,8 +128,12 @@ static inline int texres__band_first(texres_renderer_profile profile, double n)
 {
     /* the share is zero while k + 1 - n <= -tail */
     double tail = profile == TEXRES_RENDERER_POINT ? TEXRES__POINT_TAIL_LEVELS : 0;
-    double k = floor(n - 1 - tail) + 1;
-    return k < 0 ? 0 : k > TEXRES__CONTENT_MAX_BANDS ? TEXRES__CONTENT_MAX_BANDS : (int)k;
+    double y = n - 1 - tail; /* k = floor(y) + 1, clamped; (int) is floor for y >= 0, without libm */
+    if (!(y >= 0))
+        return 0;
+    if (y >= TEXRES__CONTENT_MAX_BANDS - 1)
+        return TEXRES__CONTENT_MAX_BANDS;
+    return (int)y + 1;
 }
 
 /* Item of the content-aware choice: a texture with a curve, the coarsest
@@ -216,7 +223,7 @@ texres_result texres__estimate_finish(texres_estimate *est);
 /* Allocates est's results and reduction (zeroed accumulators, plans from
  * est->opts, view_count view records); est->opts must be resolved.
  * lazy_demand: leave every acc[t].bandw NULL for the caller to fill (the
- * pre-pass adopts its workers' arrays instead of adding them to zeros). */
+ * pre-pass makes only those of the textures its workers saw). */
 texres_result texres__estimate_reduction_create(texres_estimate *est, size_t view_count, bool lazy_demand);
 
 /* Frees the reduction of an estimate (acc, plans, views). */
