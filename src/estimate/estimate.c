@@ -739,9 +739,10 @@ static void demand_make(const texres__curve_plan *p, const float uv[2], const do
     int n_out = 0;
 #define STEP(at_, q_) (out->s[n_out++] = (demand_step){.bw = base + (at_), .bsum = (uint32_t)(at_), .q = (q_)})
     for (int a = 0; a < 2; a++) {
-        double n = log2((double)p->ref[a] / (d[a] * p->gain));
+        double r = d[a] * p->gain / (double)p->ref[a], n = -log2(r);
         int k0 = texres__band_first(profile, n);
-        double pt = profile == TEXRES_RENDERER_POINT ? TEXRES__POINT_FILTER_GAIN * exp2(2 * ((double)k0 - n)) : 0;
+        /* exp2(2 (k0 - n)) = r^2 4^k0 */
+        double pt = profile == TEXRES_RENDERER_POINT ? TEXRES__POINT_FILTER_GAIN * r * r * (double)((uint64_t)1 << (2 * k0)) : 0;
         for (int k = k0; k < p->bands; k++, pt *= 4) {
             double f[2];
             texres__band_share(profile, (double)k + 1 - n, pt, f);
