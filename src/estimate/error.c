@@ -122,12 +122,12 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
 double texres__band_sum(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
                         const float wt[4], int a, int k, int var, double *out_weight)
 {
-    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
-    const uint64_t *w = bandw + (((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var) * ntiles;
+    const uint64_t *w = bandw + texres__bandw_index(p, 0, a, k, var);
+    size_t step = texres__bandw_index(p, 1, 0, 0, 0);
     double band = 0, weight = 0;
     for (int tv = 0; tv < p->tiles[1]; tv++)
         for (int tu = 0; tu < p->tiles[0]; tu++) {
-            uint64_t q = w[(size_t)tv * (size_t)p->tiles[0] + (size_t)tu];
+            uint64_t q = w[((size_t)tv * (size_t)p->tiles[0] + (size_t)tu) * step];
             if (!q)
                 continue;
             const float *d = c->d + texres__content_index(c, k, a, var, tu, tv);

@@ -670,33 +670,23 @@ static bool group_resolved(const texres_scene *scene, const texres__sample *s, c
     return any;
 }
 
-/* A worker's demand by tile is gathered tile by tile, [tile][axis][band]
- * [variant]: a sample's steps fall in one tile's 4 * bands words, not in
- * rows 8 * tiles bytes apart (which, at 4 KiB multiples, all fall in the
- * same set of the L1 cache). It is in difference form along the bands for
- * variant 0: word (axis, band k, variant 0) holds the value of band k minus
- * that of band k-1, so a sample that loses every band from k on whole (most
- * of them, at a far sample) adds once, at k, instead of to each band, and a
- * share of band k alone adds at k and subtracts at k+1. demand_gather adds
- * a worker's words into the estimate's layout ([axis][band][variant][tile],
- * texres__curve_plan), turning the differences into values (running sums
- * over k). The sums are of integers modulo 2^64, so the result is exactly
- * what adding to every band gives. The view's sums over tiles (bsum) have
- * the same difference form. */
-static void demand_gather(const texres__curve_plan *p, uint64_t *const *dst, int ndst, const uint64_t *src)
+/* A worker's demand by tile is in difference form along the bands for
+ * variant 0: word (tile, axis, band k, variant 0) holds the value of band k
+ * minus that of band k-1, so a sample that loses every band from k on whole
+ * (most of them, at a far sample) adds once, at k, instead of to each band,
+ * and a share of band k alone adds at k and subtracts at k+1. demand_fold
+ * turns the words into the values (running sums over k) before anything
+ * reads them. The sums are of integers modulo 2^64, so the result is
+ * exactly what adding to every band gives. The view's sums over tiles
+ * (bsum) have the same form. */
+static void demand_fold(const texres__curve_plan *p, uint64_t *bw)
 {
-    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1], rows = 4 * (size_t)p->bands;
-    for (size_t i = 0; i < ntiles; i++, src += rows)
+    size_t ntiles = (size_t)p->tiles[0] * (size_t)p->tiles[1];
+    for (size_t i = 0; i < ntiles; i++)
         for (int a = 0; a < 2; a++) {
-            uint64_t run = 0;
-            for (int k = 0; k < p->bands; k++) {
-                size_t at = ((size_t)a * (size_t)p->bands + (size_t)k) * 2;
-                run += src[at];
-                for (int j = 0; j < ndst; j++) {
-                    dst[j][at * ntiles + i] += run;
-                    dst[j][(at + 1) * ntiles + i] += src[at + 1];
-                }
-            }
+            uint64_t *w = bw + texres__bandw_index(p, i, a, 0, 0);
+            for (int k = 1; k < p->bands; k++)
+                w[2 * k] += w[2 * (k - 1)];
         }
 }
 
@@ -721,8 +711,8 @@ static inline uint64_t round_share(uint64_t w, double f)
     return (uint64_t)llround((double)w * f);
 }
 
-/* A sample's demand on its tile's band weights (in a worker's layout,
- * demand_gather), as steps. UVs repeat (glTF's default sampler). */
+/* A sample's demand on its tile's band weights (in the difference form of
+ * demand_fold), as steps. UVs repeat (glTF's default sampler). */
 static void demand_make(const texres__curve_plan *p, const float uv[2], const double d[2], uint64_t w,
                         texres_renderer_profile profile, demand_steps *out)
 {
@@ -735,7 +725,7 @@ static void demand_make(const texres__curve_plan *p, const float uv[2], const do
         int t = (int)(f * p->tiles[a]);
         tile[a] = t >= 0 && t < p->tiles[a] ? t : t >= p->tiles[a] ? p->tiles[a] - 1 : 0;
     }
-    size_t base = ((size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0]) * 4 * (size_t)p->bands;
+    size_t base = texres__bandw_index(p, (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0], 0, 0, 0);
     int n_out = 0;
 #define STEP(at_, q_) (out->s[n_out++] = (demand_step){.bw = base + (at_), .bsum = (uint32_t)(at_), .q = (q_)})
     for (int a = 0; a < 2; a++) {
@@ -1554,16 +1544,22 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         if (!cacc[i].bw)
             continue;
         const demand_class *c = &classes[i % class_stride];
-        uint64_t *dst[TEXRES_MAX_SLOTS];
+        size_t n = texres__bandw_count(&plans[c->members[0]]);
+        demand_fold(&plans[c->members[0]], cacc[i].bw);
         for (int j = 0; j < c->count; j++) {
-            texres__accum *a = &est->acc[c->members[j]];
-            if (!a->bandw && !(a->bandw = texres__calloc(ctx, texres__bandw_count(&plans[c->members[j]]), sizeof(uint64_t)))) {
-                r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory for the demand by tile");
-                goto fail;
+            uint64_t **dst = &est->acc[c->members[j]].bandw;
+            if (*dst) {
+                for (size_t k = 0; k < n; k++)
+                    (*dst)[k] += cacc[i].bw[k];
+            } else if (j == c->count - 1) { /* the last needs no copy: the worker's words become the sum */
+                *dst = cacc[i].bw;
+                cacc[i].bw = NULL;
+            } else if ((*dst = texres__alloc(ctx, n * sizeof **dst))) {
+                memcpy(*dst, cacc[i].bw, n * sizeof **dst);
+            } else {
+                goto oom_tiles;
             }
-            dst[j] = a->bandw;
         }
-        demand_gather(&plans[c->members[0]], dst, c->count, cacc[i].bw);
         texres__free(ctx, cacc[i].bw);
         cacc[i].bw = NULL;
     }

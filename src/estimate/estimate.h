@@ -40,7 +40,8 @@ typedef struct texres__accum {
      * band k, variant and tile, the final pixels (quanta) that lose band k
      * when the texture is served coarser than level k, split by how they
      * see it (texres__band_share): variant 0 as stored, variant 1 as a pixel
-     * of one level-k texel shows it. [axis][band][variant][tile]. */
+     * of one level-k texel shows it. [tile][axis][band][variant]
+     * (texres__bandw_index): a sample adds to one tile's words. */
     uint64_t *bandw;
 } texres__accum;
 
@@ -55,6 +56,12 @@ typedef struct texres__curve_plan {
 static inline size_t texres__bandw_count(const texres__curve_plan *p)
 {
     return 4 * (size_t)p->bands * (size_t)p->tiles[0] * (size_t)p->tiles[1];
+}
+
+/* Word of tile (tile index tv * tiles[0] + tu), axis a, band k, variant var. */
+static inline size_t texres__bandw_index(const texres__curve_plan *p, size_t tile, int a, int k, int var)
+{
+    return tile * 4 * (size_t)p->bands + ((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var;
 }
 
 /* A texture's predicted MSE of the final picture when served at level l
