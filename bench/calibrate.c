@@ -8,8 +8,10 @@
  * rendered with them and with the originals at two sample counts with the
  * same seed, and the converged MSE is extrapolated from MSE(N) = A + B/N.
  * The error model's prediction for the same sizes with sensitivity 1 gives
- * sensitivity = A / prediction. Prints one line per (kind, levels). Uses the
- * public API only. */
+ * sensitivity = A / prediction. Prints one line per (kind, levels); for
+ * base colour also the part of the prediction that is its alpha (the
+ * material masks or blends: ALPHA_SENSITIVITY in src/estimate/error.c,
+ * which the kind's sensitivity does not scale). Uses the public API only. */
 #include "quality.h"
 
 #include <stdio.h>
@@ -27,7 +29,13 @@ int main(int argc, char **argv)
                                   .renderer = TEXRES_RENDERER_MIPMAP}; /* texres render's */
     for (int k = 0; k < TEXRES_KIND_COUNT; k++)
         eo.sensitivity[k] = 1;
-    if (texres_estimate_run(q.scene, &q.view, 1, &eo, &est) != TEXRES_OK) {
+    /* the same with base colour's sensitivity 0: what is left of its
+     * prediction is the alpha's */
+    texres_estimate *est_alpha = NULL;
+    texres_estimate_options ao = eo;
+    ao.sensitivity[TEXRES_KIND_BASE_COLOR] = 0;
+    if (texres_estimate_run(q.scene, &q.view, 1, &eo, &est) != TEXRES_OK ||
+        texres_estimate_run(q.scene, &q.view, 1, &ao, &est_alpha) != TEXRES_OK) {
         fprintf(stderr, "calibrate: %s\n", texres_context_error(q.ctx));
         return 1;
     }
@@ -35,11 +43,11 @@ int main(int argc, char **argv)
     int(*sizes)[2] = calloc((size_t)n + 1, sizeof *sizes);
     static const texres_kind kinds[] = {TEXRES_KIND_BASE_COLOR, TEXRES_KIND_METALLIC_ROUGHNESS, TEXRES_KIND_NORMAL,
                                         TEXRES_KIND_EMISSIVE, TEXRES_KIND_TRANSMISSION};
-    printf("%-28s %-18s %6s %4s %11s %11s %11s %11s %8s\n", "scene", "kind", "tex", "lvl", "pred(s=1)", "mse_lo",
-           "mse_hi", "converged", "sens");
+    printf("%-28s %-18s %6s %4s %11s %11s %11s %11s %8s %11s\n", "scene", "kind", "tex", "lvl", "pred(s=1)", "mse_lo",
+           "mse_hi", "converged", "sens", "of it alpha");
     for (size_t ki = 0; ki < sizeof kinds / sizeof kinds[0]; ki++)
         for (int lv = 1; lv <= 2; lv++) {
-            double pred = 0;
+            double pred = 0, pred_alpha = 0;
             int count = 0;
             memset(sizes, 0, (size_t)n * sizeof *sizes);
             for (int t = 0; t < n; t++) {
@@ -56,18 +64,21 @@ int main(int argc, char **argv)
                 sizes[t][0] = w;
                 sizes[t][1] = h;
                 pred += p;
+                if (kinds[ki] == TEXRES_KIND_BASE_COLOR && texres_estimate_predict(est_alpha, t, w, h, &p) == TEXRES_OK)
+                    pred_alpha += p;
                 count++;
             }
             if (!count)
                 continue;
             double m[2], a = quality_mse(&q, (const int(*)[2])sizes, n, m);
             const char *name = strrchr(argv[1], '/');
-            printf("%-28s %-18s %6d %4d %11.4f %11.4f %11.4f %11.4f %8.3f\n", name ? name + 1 : argv[1],
-                   texres_kind_name(kinds[ki]), count, lv, pred, m[0], m[1], a, pred > 0 ? a / pred : 0.0);
+            printf("%-28s %-18s %6d %4d %11.4f %11.4f %11.4f %11.4f %8.3f %11.4f\n", name ? name + 1 : argv[1],
+                   texres_kind_name(kinds[ki]), count, lv, pred, m[0], m[1], a, pred > 0 ? a / pred : 0.0, pred_alpha);
             fflush(stdout);
         }
     free(sizes);
     texres_estimate_release(est);
+    texres_estimate_release(est_alpha);
     quality_close(&q);
     return 0;
 }

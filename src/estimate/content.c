@@ -170,7 +170,7 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
  * index range it covers (at coarse levels, the one texel under it).
  * scratch: 11 rows of w x 4 floats. */
 static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int C, int w, int h, const uint8_t *half,
-                         tap *taps, float *scratch)
+                         bool coverage, tap *taps, float *scratch)
 {
     int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
     make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
@@ -207,6 +207,16 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
             em[i] = d[i] * (MAG_MID * mm[i] + MAG_SIDE * (mu[i] + md[i]));
         }
 #endif
+        if (coverage && C == 4) {
+            const uint8_t *row = a + (size_t)y * (size_t)w * 4;
+            for (int x = 0; x < w; x++) {
+                float cov = row[(size_t)x * 4 + 3] * (1.0f / 255), c2 = cov * cov;
+                for (int ch = 0; ch < 3; ch++) {
+                    es[(size_t)x * 4 + ch] *= c2;
+                    em[(size_t)x * 4 + ch] *= c2;
+                }
+            }
+        }
         for (int tv = 0; tv < c->tiles[1]; tv++) {
             int y0, y1;
             tile_range(tv, c->tiles[1], h, &y0, &y1);
@@ -260,7 +270,7 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
 }
 
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
-                                      int serial, const char *name, texres__content *out)
+                                      int serial, bool coverage, const char *name, texres__content *out)
 {
     texres__content c = {.width = px->width, .height = px->height};
     texres__content_layout(px->width, px->height, c.tiles, &c.bands);
@@ -290,7 +300,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
             const uint8_t *hv = half.data;
             if (!direct && !(hv = h8 = texres__pixels_to_rgba8(ctx, &half)))
                 goto oom;
-            measure_band(&c, k, axis, av, C, w, h, hv, taps, scratch);
+            measure_band(&c, k, axis, av, C, w, h, hv, coverage, taps, scratch);
             texres__free(ctx, h8);
             h8 = NULL;
             if (axis == 0 && !last) {

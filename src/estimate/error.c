@@ -40,8 +40,16 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
     [TEXRES_KIND_DIFFUSE_TRANSMISSION] = {8u, 0.1f},
     [TEXRES_KIND_DIFFUSE_TRANSMISSION_COLOR] = {RGB, 0.1f},
 };
-/* A base colour's alpha where the material masks or blends: coverage. */
+/* A base colour's alpha where the material blends: coverage. Where it masks,
+ * the renderer thresholds the alpha at the cutoff, and a blurred edge
+ * thresholds back to nearly the same edge: only detail finer than the cut
+ * (thin cracks, wires) is lost, far less than the alpha's MSE says. Measured
+ * with bench/calibrate.c (its "of it alpha" column, texres render, 320x180,
+ * base colour cut 1 and 2 levels below geometric, RGB and alpha fitted
+ * together): 0.07 on StainedGlassLamp's grills and stained glass, under 0.01
+ * on GlassBrokenWindow's cracked glass and GlassVaseFlowers' petals. */
 #define ALPHA_SENSITIVITY 0.3f
+#define MASK_ALPHA_SENSITIVITY 0.05f
 /* Metallic on a transmissive material weighs 0.2 per unit of its channel's
  * MSE (times transmission squared) against KIND_MODEL's 0.0075 (0.015 over
  * two channels) on opaque ones: it switches the surface between clear glass
@@ -111,7 +119,7 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
                 if ((KIND_MODEL[k].channels >> c) & 1)
                     w[k][c] = fmaxf(w[k][c], sens / (float)n * f[c]);
             if (k == TEXRES_KIND_BASE_COLOR && d->alpha_mode != TEXRES_ALPHA_OPAQUE)
-                w[k][3] = fmaxf(w[k][3], ALPHA_SENSITIVITY * f[3]);
+                w[k][3] = fmaxf(w[k][3], (d->alpha_mode == TEXRES_ALPHA_MASK ? MASK_ALPHA_SENSITIVITY : ALPHA_SENSITIVITY) * f[3]);
         }
     }
     for (int k = 0; k < TEXRES_KIND_COUNT; k++)

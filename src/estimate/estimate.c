@@ -1006,9 +1006,29 @@ typedef struct analysis_job {
 /* The cache key of texture t made as kind: its bytes' digest (images), its
  * generator, parameters and size (built-in procedural), its command; 0
  * for a callback, which cannot be named. */
-static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__resize_kind kind, const int ref[2])
+/* Whether texture t is only ever a base colour of materials that mask or
+ * blend (texres__content_analyze's coverage). */
+static bool texture_coverage(const texres_scene *scene, int t)
 {
-    uint64_t seed = (uint64_t)kind * 0x100000001b3ull + (uint64_t)ref[0] * 65537u + (uint64_t)ref[1];
+    bool used = false;
+    for (size_t m = 0; m < scene->material_count; m++) {
+        const texres_material_desc *d = &scene->materials[m].desc;
+        for (int s = 0; s < d->slot_count; s++) {
+            if (d->slots[s].texture != t)
+                continue;
+            if (d->slots[s].kind != TEXRES_KIND_BASE_COLOR || d->alpha_mode == TEXRES_ALPHA_OPAQUE)
+                return false;
+            used = true;
+        }
+    }
+    return used;
+}
+
+static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__resize_kind kind, bool coverage,
+                            const int ref[2])
+{
+    uint64_t seed = (uint64_t)kind * 0x100000001b3ull + (uint64_t)ref[0] * 65537u + (uint64_t)ref[1] +
+                    (coverage ? 0x5bd1e995ull << 20 : 0);
     if (t->desc.source == TEXRES_SOURCE_IMAGE)
         return texres__hash64(&digest, sizeof digest, seed) | 1;
     if (t->desc.source == TEXRES_SOURCE_COMMAND && t->command)
@@ -1025,7 +1045,8 @@ static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__r
 
 /* Decodes (or synthesizes) texture t and analyzes it into out. */
 static texres_result measure_texture(texres_context *ctx, const texres__texture *t, const texres__curve_plan *p,
-                                     texres__resize_kind kind, const uint8_t *bytes, size_t size, texres__content *out)
+                                     texres__resize_kind kind, bool coverage, const uint8_t *bytes, size_t size,
+                                     texres__content *out)
 {
     const char *name = t->name ? t->name : "texture";
     texres__pixels px = {0};
@@ -1038,7 +1059,7 @@ static texres_result measure_texture(texres_context *ctx, const texres__texture 
         r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: decodes to %dx%d, its header says %dx%d", name,
                           px.width, px.height, p->ref[0], p->ref[1]);
     else
-        r = texres__content_analyze(ctx, &px, kind, 1, name, out);
+        r = texres__content_analyze(ctx, &px, kind, 1, coverage, name, out);
     texres__pixels_free(ctx, &px);
     return r;
 }
@@ -1053,6 +1074,7 @@ static void analyze_one(void *user, int index, int worker)
     const texres__texture *t = &job->scene->textures[index];
     const texres__curve_plan *p = &job->plans[index];
     texres__resize_kind kind = texres__resize_kind_of(texture_kinds(job->scene, index));
+    bool coverage = texture_coverage(job->scene, index);
     const uint8_t *bytes = NULL;
     size_t size = 0;
     uint8_t *owned = NULL;
@@ -1062,14 +1084,14 @@ static void analyze_one(void *user, int index, int worker)
     if (t->desc.source == TEXRES_SOURCE_IMAGE)
         r = job->cache ? texres__texture_digest(ctx, t, job->cache, &digest, &bytes, &size, &owned)
                        : texres__texture_read(ctx, t, &bytes, &size, &owned);
-    uint64_t key = r == TEXRES_OK && job->cache ? content_key(t, digest, kind, p->ref) : 0;
+    uint64_t key = r == TEXRES_OK && job->cache ? content_key(t, digest, kind, coverage, p->ref) : 0;
     if (key && texres__content_cache_load(ctx, job->cache, key, p->ref[0], p->ref[1], &job->content[index]) == TEXRES_OK) {
         job->hit[index] = 1; /* nothing to decode */
     } else if (r == TEXRES_OK && t->desc.source == TEXRES_SOURCE_IMAGE && !bytes) {
         r = texres__texture_read(ctx, t, &bytes, &size, &owned); /* digest known, analysis not */
     }
     if (r == TEXRES_OK && !job->hit[index] &&
-        (r = measure_texture(ctx, t, p, kind, bytes, size, &job->content[index])) == TEXRES_OK && key &&
+        (r = measure_texture(ctx, t, p, kind, coverage, bytes, size, &job->content[index])) == TEXRES_OK && key &&
         texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK) {
         snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error); /* logged, not failed */
     }
