@@ -826,6 +826,54 @@ static void memory_budget(void)
     CHECK(peak > 0 && peak < 4096); /* the quad's arrays */
     texres_scene_release(scene);
     texres_context_release(ctx);
+
+    /* Embree's BVH, through its memory monitor: a budget the mesh's arrays
+     * fit (6 MiB for a grid of 400 x 400 vertices) and its BVH does not
+     * fails the build in one line; with room for it, the BVH is counted */
+    enum { GV = 400 };
+    float *pos = malloc((size_t)GV * GV * 3 * sizeof *pos);
+    uint32_t *idx = malloc((size_t)(GV - 1) * (GV - 1) * 6 * sizeof *idx);
+    REQUIRE(pos && idx);
+    size_t ni = 0;
+    for (int y = 0; y < GV; y++)
+        for (int x = 0; x < GV; x++) {
+            float *p = pos + ((size_t)y * GV + (size_t)x) * 3;
+            p[0] = (float)x / GV - 0.5f, p[1] = (float)y / GV - 0.5f, p[2] = 0.001f * (float)((x * 7 + y * 3) % 5);
+            if (x + 1 < GV && y + 1 < GV) {
+                uint32_t a = (uint32_t)(y * GV + x), b = a + 1, c = a + GV, d = c + 1;
+                uint32_t t[6] = {a, b, d, a, d, c};
+                memcpy(idx + ni, t, sizeof t);
+                ni += 6;
+            }
+        }
+    texres_mesh_desc md = {.name = "grid", .vertex_count = GV * GV, .positions = pos, .index_count = (uint32_t)ni,
+                           .indices = idx, .material = -1};
+    texres_estimate_options eo = {.size_mode = TEXRES_SIZE_GEOMETRIC};
+    for (int room = 0; room < 2; room++) {
+        o.limits.max_memory = room ? (uint64_t)256 << 20 : (uint64_t)8 << 20;
+        REQUIRE(texres_context_create(&o, &ctx) == TEXRES_OK);
+        REQUIRE(texres_scene_create(ctx, &scene) == TEXRES_OK);
+        int mesh = -1;
+        REQUIRE(texres_scene_add_mesh(scene, &md, &mesh) == TEXRES_OK);
+        REQUIRE(texres_scene_add_instance(scene, mesh, NULL, NULL) == TEXRES_OK);
+        texres_estimate *est = NULL;
+        texres_result r = texres_estimate_run(scene, NULL, 0, &eo, &est);
+        texres_context_get_memory(ctx, NULL, &peak);
+        if (!room) {
+            CHECK_EQ_INT(r, TEXRES_ERROR_LIMIT);
+            const char *e = texres_context_error(ctx);
+            CHECK(strncmp(e, "raytrace: its BVH (318402 triangles) needs ", 43) == 0 &&
+                  strstr(e, " MiB, over the --max-memory budget of 8 MiB ("));
+        } else {
+            CHECK_EQ_INT(r, TEXRES_OK);
+            CHECK(peak > ((uint64_t)12 << 20)); /* the arrays and the BVH */
+        }
+        texres_estimate_release(est);
+        texres_scene_release(scene);
+        texres_context_release(ctx);
+    }
+    free(pos);
+    free(idx);
 }
 
 /* ------------------------------------------------------------------ truncated images */

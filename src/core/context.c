@@ -197,23 +197,29 @@ static texres_result over_budget(texres_context *ctx, uint64_t bytes, uint64_t u
                          file ? file : "input", what, mib(a, bytes, 1), mib(b, ctx->budget->limit, -1), held);
 }
 
-texres_result texres__budget_reserve(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)
+bool texres__budget_take(texres_context *ctx, uint64_t bytes)
 {
     texres__budget *b = ctx->budget;
     uint64_t used = atomic_load(&b->used);
     do {
-        if (bytes > b->limit || used > b->limit - bytes) {
-            va_list ap;
-            va_start(ap, fmt);
-            texres_result r = over_budget(ctx, bytes, used, file, fmt, ap);
-            va_end(ap);
-            return r;
-        }
+        if (bytes > b->limit || used > b->limit - bytes)
+            return false;
     } while (!atomic_compare_exchange_weak(&b->used, &used, used + bytes));
     uint64_t now = used + bytes, peak = atomic_load(&b->peak);
     while (now > peak && !atomic_compare_exchange_weak(&b->peak, &peak, now))
         ;
-    return TEXRES_OK;
+    return true;
+}
+
+texres_result texres__budget_reserve(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)
+{
+    if (texres__budget_take(ctx, bytes))
+        return TEXRES_OK;
+    va_list ap;
+    va_start(ap, fmt);
+    texres_result r = over_budget(ctx, bytes, atomic_load(&ctx->budget->used), file, fmt, ap);
+    va_end(ap);
+    return r;
 }
 
 texres_result texres__budget_check(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)

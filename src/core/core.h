@@ -113,6 +113,9 @@ int texres__parallel_for_n(texres_context *ctx, int count, int threads, texres__
  * MiB, over the --max-memory budget of M MiB", what formatted from fmt. */
 texres_result texres__budget_reserve(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)
     TEXRES__PRINTF(4, 5);
+/* Reserves bytes when they fit, silently (false: they do not); safe from
+ * any thread (Embree's memory monitor). */
+bool texres__budget_take(texres_context *ctx, uint64_t bytes);
 /* The same check without reserving (for memory held only briefly). */
 texres_result texres__budget_check(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)
     TEXRES__PRINTF(4, 5);

@@ -3,13 +3,43 @@
  * 16-byte vertex loads need, so its buffers are shared, not copied. */
 #include "rtscene.h"
 
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 static void device_error(void *user, enum RTCError code, const char *str)
 {
-    texres__log(user, TEXRES_LOG_ERROR, "embree: error %d: %s", (int)code, str ? str : "");
+    const texres__rt_scene *rs = user;
+    if (code == RTC_ERROR_OUT_OF_MEMORY && atomic_load(&rs->refused))
+        return; /* our budget's refusal: reported once, by over_budget */
+    texres__log(rs->ctx, TEXRES_LOG_ERROR, "embree: error %d: %s", (int)code, str ? str : "");
+}
+
+/* Embree's memory monitor: allocations (bytes > 0, asked before they are
+ * made) are reserved in the budget or refused, which fails the call that
+ * made them with RTC_ERROR_OUT_OF_MEMORY; frees (and allocations undone)
+ * give back. Called from Embree's threads. */
+static bool device_memory(void *user, ssize_t bytes, bool post)
+{
+    (void)post;
+    texres__rt_scene *rs = user;
+    if (bytes >= 0) {
+        if (!texres__budget_take(rs->ctx, (uint64_t)bytes)) {
+            uint64_t none = 0;
+            atomic_compare_exchange_strong(&rs->refused, &none, (uint64_t)bytes);
+            return false;
+        }
+        atomic_fetch_add(&rs->held, (uint64_t)bytes);
+        return true;
+    }
+    uint64_t give = (uint64_t)-(bytes + 1) + 1, held = atomic_load(&rs->held);
+    do
+        if (give > held)
+            give = held;
+    while (!atomic_compare_exchange_weak(&rs->held, &held, held - give));
+    texres__budget_release(rs->ctx, give);
+    return true;
 }
 
 static texres_result failed(texres_context *ctx, RTCDevice device, const char *who, const char *what)
@@ -17,6 +47,24 @@ static texres_result failed(texres_context *ctx, RTCDevice device, const char *w
     enum RTCError e = rtcGetDeviceError(device);
     return texres__error(ctx, e == RTC_ERROR_OUT_OF_MEMORY ? TEXRES_ERROR_OUT_OF_MEMORY : TEXRES_ERROR_BACKEND,
                          "%s: embree failed to %s (error %d)", who, what, (int)e);
+}
+
+/* The build stopped at a request of Embree's over the budget: the standard
+ * message, for what it held and asked for. */
+static texres_result over_budget(texres_context *ctx, const texres_scene *scene, texres__rt_scene *rs,
+                                 const char *who)
+{
+    uint64_t triangles = 0;
+    for (size_t i = 0; i < scene->mesh_count; i++)
+        triangles += scene->meshes[i].triangle_count;
+    /* what it held is given back now (its frees then give back nothing), so
+     * that the message's "reserved already" is the rest of the run's */
+    uint64_t held = atomic_exchange(&rs->held, 0);
+    texres__budget_release(ctx, held);
+    texres_result r = texres__budget_check(ctx, held + atomic_load(&rs->refused),
+                                           scene->path ? scene->path : who, "its BVH (%llu triangles)",
+                                           (unsigned long long)triangles);
+    return r != TEXRES_OK ? r : texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: the BVH went over the --max-memory budget", who);
 }
 
 typedef struct blas_job {
@@ -84,7 +132,9 @@ texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum 
     out->device = rtcNewDevice(config);
     if (!out->device)
         return failed(ctx, NULL, who, "create a device");
-    rtcSetDeviceErrorFunction(out->device, device_error, ctx);
+    out->ctx = ctx;
+    rtcSetDeviceErrorFunction(out->device, device_error, out);
+    rtcSetDeviceMemoryMonitorFunction(out->device, device_memory, out);
     out->mesh_count = scene->mesh_count;
     out->mesh_scenes = texres__calloc(ctx, scene->mesh_count + 1, sizeof *out->mesh_scenes);
     out->normal_matrices = texres__calloc(ctx, 9 * scene->instance_count + 1, sizeof(float));
@@ -119,6 +169,8 @@ texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum 
         mesh_failed |= job.failed[job.order[k]] != 0;
     texres__free(ctx, job.order);
     texres__free(ctx, job.failed);
+    if (atomic_load(&out->refused)) /* (a mesh's commit fails on its worker's thread, where its error stays) */
+        return over_budget(ctx, scene, out, who);
     if (mesh_failed)
         return failed(ctx, out->device, who, "create a mesh");
     out->top = rtcNewScene(out->device);
@@ -141,6 +193,8 @@ texres_result texres__rt_scene_build(texres_scene *scene, const char *who, enum 
         rtcReleaseGeometry(g);
     }
     rtcCommitScene(out->top);
+    if (atomic_load(&out->refused))
+        return over_budget(ctx, scene, out, who);
     if (rtcGetDeviceError(out->device) != RTC_ERROR_NONE)
         return failed(ctx, out->device, who, "build the BVH");
     return TEXRES_OK;
@@ -158,6 +212,8 @@ void texres__rt_scene_release(texres_context *ctx, texres__rt_scene *rs)
     texres__free(ctx, rs->transforms);
     if (rs->device)
         rtcReleaseDevice(rs->device);
+    if (rs->ctx) /* what the monitor was not told back */
+        texres__budget_release(rs->ctx, atomic_load(&rs->held));
     memset(rs, 0, sizeof *rs);
 }
 

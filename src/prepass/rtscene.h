@@ -17,13 +17,18 @@ typedef struct texres__rt_scene {
     float *normal_matrices;       /* per instance: inverse transpose of the 3x3 part, row-major */
     float *transforms;            /* per instance: where it is placed now (16 floats, column-major) */
     size_t instance_count;
+    /* Embree's own memory (the BVHs), in the context's budget through the
+     * device's memory monitor: what it holds, and the first request refused */
+    texres_context *ctx;
+    _Atomic uint64_t held, refused;
 } texres__rt_scene;
 
 /* Called for each mesh's triangle geometry before it is committed, to set
  * user data or filter functions. */
 typedef void (*texres__rt_geometry_fn)(void *user, RTCGeometry geometry, size_t mesh);
 
-/* Builds out for scene on the context's threads: the meshes' BVHs side by
+/* Builds out for scene on the context's threads (Embree's allocations held
+ * to the context's memory budget): the meshes' BVHs side by
  * side (prepare is called on worker threads, once per mesh, and may be
  * NULL), then the instances'. quality and flags: Embree's build quality
  * and scene flags for the meshes (LOW with RTC_SCENE_FLAG_COMPACT: a fast
