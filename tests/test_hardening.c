@@ -788,6 +788,21 @@ static void memory_budget(void)
     expect_one_failure("render '%s' -o out.png --spp 1 --width 32 --height 32 --max-memory 16M", s,
                        "texres: big.png: its 2048x2048 mip pyramid needs 21.4 MiB, over the --max-memory budget of "
                        "16 MiB\n");
+    /* an environment map: 32 bytes a texel from its header, before decoding */
+    {
+        FILE *f = fopen(path_in("env.hdr"), "wb");
+        REQUIRE(f);
+        fprintf(f, "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 512 +X 1024\n");
+        static const uint8_t px[4] = {128, 128, 128, 129};
+        for (int i = 0; i < 1024 * 512; i++)
+            fwrite(px, 1, 4, f);
+        fclose(f);
+    }
+    const char *plain = make_scene("budget_env", NULL, NULL, NULL, NULL, NULL);
+    REQUIRE(plain);
+    expect_one_failure("render '%s' -o out.png --spp 1 --width 16 --height 16 --env env.hdr --max-memory 8M", plain,
+                       "texres: env.hdr: the 1024x512 environment map needs 16 MiB, over the --max-memory budget of "
+                       "8 MiB\n");
     /* and within the budget, the same runs work */
     char *err, args[512];
     snprintf(args, sizeof args, "bake '%s' -o baked --quiet --max-memory 100M", s);

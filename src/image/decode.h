@@ -89,7 +89,10 @@ texres_result texres__image_encode_webp(texres_context *ctx, const texres__pixel
                                         const char *name, uint8_t **out_data, size_t *out_size);
 
 /* OpenEXR (exr.c): decoded to float RGBA (linear, as stored); encoded from
- * float pixels as half RGBA (or RGB), ZIP-compressed. */
+ * float pixels as half RGBA (or RGB), ZIP-compressed. texres__exr_check is
+ * the decode's first step alone: the header held to the limits and to what
+ * the file's length can hold, nothing allocated. */
+texres_result texres__exr_check(texres_context *ctx, const uint8_t *data, size_t size, const char *name);
 texres_result texres__exr_decode(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
                                  texres__pixels *out);
 texres_result texres__image_encode_exr(texres_context *ctx, const texres__pixels *px, const char *name,

@@ -5,7 +5,7 @@
  * opened by OpenEXR as /proc/self/fd/N): nothing another process can find,
  * nothing left behind if the process is killed, and no message names it.
  * Before OpenEXR sees a file, its header is held to the context's limits and
- * to what the file's length can hold (exr_check), so a small hostile file
+ * to what the file's length can hold (texres__exr_check), so a small hostile file
  * cannot make OpenEXR allocate or read gigabytes. Pixels are float RGBA,
  * linear, as EXR stores them; written back as half RGBA, ZIP-compressed. */
 #include "decode.h"
@@ -39,7 +39,7 @@ static int exr_lines_per_chunk(int compression)
  * the data window, tiles, compression and chunk count. The file must be
  * able to hold its chunk offset table and a header per chunk, and (but for
  * DWA) its pixels at EXR_RATIO_MAX. */
-static texres_result exr_check(texres_context *ctx, const uint8_t *d, size_t size, const char *name)
+texres_result texres__exr_check(texres_context *ctx, const uint8_t *d, size_t size, const char *name)
 {
     texres__image_info info;
     texres_result r = texres__image_probe(ctx, d, size, name, &info);
@@ -192,7 +192,7 @@ static void temp_remove(char *path, int fd, bool named)
 texres_result texres__exr_decode(texres_context *ctx, const uint8_t *data, size_t size, const char *name,
                                  texres__pixels *out)
 {
-    texres_result r = exr_check(ctx, data, size, name);
+    texres_result r = texres__exr_check(ctx, data, size, name);
     if (r != TEXRES_OK)
         return r;
     char path[256], msg[512];

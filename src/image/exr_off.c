@@ -11,6 +11,13 @@ texres_result texres__exr_decode(texres_context *ctx, const uint8_t *data, size_
                          "%s: built without OpenEXR (TEXRES_WITH_OPENEXR=OFF)", name);
 }
 
+texres_result texres__exr_check(texres_context *ctx, const uint8_t *data, size_t size, const char *name)
+{
+    (void)data, (void)size;
+    return texres__error(ctx, TEXRES_ERROR_UNSUPPORTED,
+                         "%s: built without OpenEXR (TEXRES_WITH_OPENEXR=OFF)", name);
+}
+
 texres_result texres__image_encode_exr(texres_context *ctx, const texres__pixels *px, const char *name,
                                        uint8_t **out_data, size_t *out_size)
 {

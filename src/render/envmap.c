@@ -24,6 +24,21 @@ static bool alloc_rgb(texres_context *ctx, texres__envmap *env, int w, int h)
     return env->rgb != NULL;
 }
 
+/* What a w x h map holds at most at once, reserved from its header before it
+ * is decoded and kept until it is released: the decoder's floats (RGBA for
+ * EXR, RGB for HDR; 16 bytes a texel at most), the map's RGB (12) and the
+ * sampling tables (4). */
+#define ENV_BYTES_PER_TEXEL 32
+
+static texres_result reserve(texres_context *ctx, texres__envmap *env, const char *path, int w, int h)
+{
+    uint64_t n = texres__pixel_bytes((uint64_t)w, (uint64_t)h, 1, ENV_BYTES_PER_TEXEL);
+    texres_result r = texres__budget_reserve(ctx, n, path, "the %dx%d environment map", w, h);
+    if (r == TEXRES_OK)
+        env->reserved = n;
+    return r;
+}
+
 /* Through the bake's bounded OpenEXR decoder (image/exr.c: header held to
  * the limits and the file's length, no temporary file left anywhere),
  * which decodes every compression; luminance-chroma files come back as RGB. */
@@ -32,8 +47,12 @@ static texres_result load_exr(texres_context *ctx, const char *path, texres__env
     uint8_t *data = NULL;
     size_t size = 0;
     texres__pixels px = {0};
+    texres__image_info info;
     texres_result r = texres__read_file(ctx, path, &data, &size);
-    if (r == TEXRES_OK)
+    /* what the file's length can hold first, then what it costs */
+    if (r == TEXRES_OK && (r = texres__exr_check(ctx, data, size, path)) == TEXRES_OK &&
+        (r = texres__image_probe(ctx, data, size, path, &info)) == TEXRES_OK &&
+        (r = reserve(ctx, out, path, info.width, info.height)) == TEXRES_OK)
         r = texres__exr_decode(ctx, data, size, path, &px);
     texres__free(ctx, data);
     if (r != TEXRES_OK)
@@ -79,6 +98,10 @@ static texres_result load_hdr(texres_context *ctx, const char *path, texres__env
         texres__free(ctx, file);
         return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: %dx%d pixels cannot come from %zu bytes (truncated?)",
                              path, w, h, size);
+    }
+    if ((r = reserve(ctx, out, path, w, h)) != TEXRES_OK) {
+        texres__free(ctx, file);
+        return r;
     }
     int n;
     float *data = stbi_loadf_from_memory(file, (int)size, &w, &h, &n, 3);
@@ -194,6 +217,7 @@ void texres__envmap_release(texres_context *ctx, texres__envmap *env)
 {
     if (!env)
         return;
+    texres__budget_release(ctx, env->reserved);
     texres__free(ctx, env->rgb);
     texres__free(ctx, env->cdf_rows);
     texres__free(ctx, env->cdf_cols);

@@ -57,6 +57,7 @@ typedef struct texres__envmap {
     float *cdf_cols;              /* height * (width + 1): conditional per row */
     float *func_rows;             /* height: row sums (unnormalized) */
     double total;                 /* integral of the sampling function over [0,1]^2 */
+    uint64_t reserved;            /* of the memory budget, until released */
 } texres__envmap;
 
 /* Reads a lat-long .exr (OpenEXR's RGBA interface: any compression,
