@@ -359,7 +359,8 @@ typedef struct mat_groups {
      * anisotropic demand is the same, so a sample computes it once */
     uint8_t same_as[TEXRES_MAX_SLOTS];
     /* per group, the first group whose demand by tile is the same step for
-     * step (one slot each, same UV set, transform and offset, same plan):
+     * step (every slot with one UV set, transform and offset, the same for both;
+     * the same plan):
      * a sample computes its steps once (link_groups); itself when none */
     uint8_t like[TEXRES_MAX_SLOTS];
     /* per group, the demand class its steps add to (demand_class) */
@@ -488,6 +489,21 @@ static int hist_bin(double d)
     return (int)b;
 }
 
+/* Whether every slot of group g reads the texture through the same UV set,
+ * transform and offset (an ORM texture's occlusion and metallic-roughness
+ * slots, mostly): then the group's steps are its first slot's. */
+static bool group_uniform(const texres__material *mat, const tex_group *g)
+{
+    const texres_texture_slot *s0 = &mat->desc.slots[g->slots[0]];
+    for (int i = 1; i < g->slot_count; i++) {
+        const texres_texture_slot *si = &mat->desc.slots[g->slots[i]];
+        if (si->uv_set != s0->uv_set || si->offset[0] != s0->offset[0] || si->offset[1] != s0->offset[1] ||
+            memcmp(mat->slot_linear[g->slots[i]], mat->slot_linear[g->slots[0]], sizeof(float[4])))
+            return false;
+    }
+    return true;
+}
+
 /* Groups of a material whose demand by tile a sample adds identically
  * (mat_groups.like), and the classes they gather into (classes: room for
  * texture_count + material_count * TEXRES_MAX_SLOTS); returns the number
@@ -505,14 +521,14 @@ static size_t link_groups(const texres_scene *scene, const texres__curve_plan *p
             mg->like[g] = (uint8_t)g;
             const tex_group *a = &mg->groups[g];
             const texres__curve_plan *pa = &plans[a->texture];
-            if (a->slot_count != 1 || !pa->active)
+            if (!pa->active || !group_uniform(mat, a))
                 continue;
             const texres_texture_slot *sa = &mat->desc.slots[a->slots[0]];
             for (int h = 0; h < g; h++) {
                 const tex_group *b = &mg->groups[h];
                 const texres__curve_plan *pb = &plans[b->texture];
                 const texres_texture_slot *sb = &mat->desc.slots[b->slots[0]];
-                if (b->slot_count == 1 && pb->active && sa->uv_set == sb->uv_set &&
+                if (pb->active && group_uniform(mat, b) && sa->uv_set == sb->uv_set &&
                     !memcmp(mat->slot_linear[a->slots[0]], mat->slot_linear[b->slots[0]], sizeof(float[4])) &&
                     sa->offset[0] == sb->offset[0] && sa->offset[1] == sb->offset[1] && pa->ref[0] == pb->ref[0] &&
                     pa->ref[1] == pb->ref[1] && pa->tiles[0] == pb->tiles[0] && pa->tiles[1] == pb->tiles[1] &&
