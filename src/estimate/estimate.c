@@ -1281,9 +1281,9 @@ static void view_merge(texres__view_accum *dst, texres__view_accum *src)
  * the view (dst: the view's records by texture). */
 static void view_sums_merge(texres__view_accum *dst, class_accum *ca, const demand_class *c, const texres__curve_plan *plans)
 {
-    const texres__curve_plan *p = &plans[c->members[0]];
     if (!ca->bsum)
         return;
+    const texres__curve_plan *p = &plans[c->members[0]];
     bsum_fold(p, ca->bsum);
     for (int j = 0; j < c->count; j++)
         if (dst[c->members[j]].bsum)
@@ -1573,7 +1573,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
             for (size_t t = 0; t < nt; t++)
                 view_merge(&est->vacc[(size_t)v * nt + t], &vacc[(size_t)w * stride + t]);
         for (size_t i = 0; i < ncacc; i++)
-            view_sums_merge(&est->vacc[(size_t)v * nt], &cacc[i], &classes[i % class_stride], plans);
+            if (i % class_stride < nclass)
+                view_sums_merge(&est->vacc[(size_t)v * nt], &cacc[i], &classes[i % class_stride], plans);
     }
     for (int w = 0; w < workers; w++)
         for (size_t t = 0; t < nt; t++)
