@@ -497,6 +497,16 @@ static void obj_mtl_map_before_newmtl(void)
     CHECK_EQ_INT(run_cli("estimate bad.obj --quiet", &err, NULL), 0);
     remove(path_in("bad.obj"));
     remove(path_in("bad.mtl"));
+    /* found by fuzz_obj: a NUL ends a statement for assimp, so the mtllib
+     * after one is read (a missing name falls back to the OBJ's own .mtl),
+     * and assimp crashed on that MTL's map_d with no name */
+    static const char nul_obj[] = "v 1 -1 -3\n/\0mtllib 4942155\n";
+    static const char nul_mtl[] = "map_d\ng\n";
+    REQUIRE(test_write_file(path_in("nul.obj"), nul_obj, sizeof nul_obj - 1));
+    REQUIRE(test_write_file(path_in("nul.mtl"), nul_mtl, sizeof nul_mtl - 1));
+    expect_cli_failure("nul.obj", "texres: %s: MTL nul.mtl: 'map_d' before the first newmtl\n");
+    remove(path_in("nul.obj"));
+    remove(path_in("nul.mtl"));
 }
 
 /* ------------------------------------------------------------------ images */

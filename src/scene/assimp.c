@@ -739,35 +739,57 @@ static bool mtl_safe(char *path, size_t path_size, const char *obj_path, char *b
     return safe;
 }
 
-/* The MTL files an OBJ names (mtllib lines; the rest of the line is one
- * name, as assimp reads it), each checked by mtl_safe. */
+/* One mtllib statement (p: the text after "mtllib"), checked by mtl_safe. */
+static texres_result mtllib_check(texres_context *ctx, const char *path, const char *dir, const char *p, size_t n)
+{
+    char mtl[1200], bad[96];
+    size_t skip = 0;
+    while (skip < n && (p[skip] == ' ' || p[skip] == '\t'))
+        skip++;
+    p += skip, n -= skip;
+    size_t len = 0;
+    while (len < n && p[len] != '\r' && p[len] != '\n')
+        len++;
+    while (len > 0 && (p[len - 1] == ' ' || p[len - 1] == '\t'))
+        len--;
+    if (len > 1024)
+        len = 1024;
+    snprintf(mtl, sizeof mtl, "%s%.*s", len && p[0] == '/' ? "" : dir, (int)len, p);
+    if (mtl_safe(mtl, sizeof mtl, path, bad, sizeof bad))
+        return TEXRES_OK;
+    size_t nd = strlen(dir);
+    return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: MTL %s: '%s' before the first newmtl", path,
+                         strncmp(mtl, dir, nd) == 0 ? mtl + nd : mtl, bad);
+}
+
+/* The MTL files an OBJ names (mtllib statements; the rest of the statement
+ * is one name, as assimp reads it), each checked by mtl_safe. A NUL byte
+ * ends a statement for assimp as a newline does (found by fuzz_obj:
+ * "/<NUL>mtllib x" names an MTL), so statements are split at both. */
 static texres_result obj_check(texres_context *ctx, const char *path, const char *dir)
 {
     FILE *f = fopen(path, "r");
     if (!f)
         return TEXRES_OK; /* assimp reports it */
-    char line[1024], mtl[1200], bad[96];
+    char *line = NULL;
+    size_t cap = 0;
+    ssize_t got;
     texres_result r = TEXRES_OK;
-    while (r == TEXRES_OK && fgets(line, sizeof line, f)) {
-        const char *p = line + strspn(line, " \t");
-        if (strncmp(p, "mtllib", 6) == 0 && (p[6] == ' ' || p[6] == '\t')) {
-            p += 6 + strspn(p + 6, " \t");
-            int len = (int)strcspn(p, "\r\n");
-            while (len > 0 && (p[len - 1] == ' ' || p[len - 1] == '\t'))
-                len--;
-            snprintf(mtl, sizeof mtl, "%s%.*s", p[0] == '/' ? "" : dir, len, p);
-            if (!mtl_safe(mtl, sizeof mtl, path, bad, sizeof bad)) {
-                size_t nd = strlen(dir);
-                r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: MTL %s: '%s' before the first newmtl", path,
-                                  strncmp(mtl, dir, nd) == 0 ? mtl + nd : mtl, bad);
-            }
-        }
-        if (!strchr(line, '\n') && !feof(f)) {
-            int c;
-            while ((c = fgetc(f)) != EOF && c != '\n')
-                ;
+    while (r == TEXRES_OK && (got = getline(&line, &cap, f)) > 0) {
+        for (size_t at = 0; r == TEXRES_OK && at < (size_t)got;) {
+            size_t end = at;
+            while (end < (size_t)got && line[end] != '\0')
+                end++;
+            const char *p = line + at;
+            size_t n = end - at;
+            while (n && (*p == ' ' || *p == '\t'))
+                p++, n--;
+            if (n > 6 && strncmp(p, "mtllib", 6) == 0 && (p[6] == ' ' || p[6] == '\t'))
+                r = mtllib_check(ctx, path, dir, p + 6, n - 6);
+            at = end + 1;
         }
     }
+    free(line);
     fclose(f);
     return r;
 }
