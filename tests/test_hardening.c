@@ -887,7 +887,7 @@ static void memory_budget(void)
         if (!room) {
             CHECK_EQ_INT(r, TEXRES_ERROR_LIMIT);
             const char *e = texres_context_error(ctx);
-            CHECK(strncmp(e, "raytrace: its BVH (318402 triangles) needs ", 43) == 0 &&
+            CHECK(strncmp(e, "raytrace: its BVH (318402 triangles, ", 37) == 0 && strstr(e, " MiB built) needs ") &&
                   strstr(e, " MiB, over the --max-memory budget of 8 MiB ("));
         } else {
             CHECK_EQ_INT(r, TEXRES_OK);

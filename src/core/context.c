@@ -211,6 +211,16 @@ bool texres__budget_take(texres_context *ctx, uint64_t bytes)
     return true;
 }
 
+texres_result texres__budget_refused(texres_context *ctx, uint64_t bytes, uint64_t used, const char *file,
+                                     const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    texres_result r = over_budget(ctx, bytes, used, file, fmt, ap);
+    va_end(ap);
+    return r;
+}
+
 texres_result texres__budget_reserve(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)
 {
     if (texres__budget_take(ctx, bytes))

@@ -116,6 +116,10 @@ texres_result texres__budget_reserve(texres_context *ctx, uint64_t bytes, const 
 /* Reserves bytes when they fit, silently (false: they do not); safe from
  * any thread (Embree's memory monitor). */
 bool texres__budget_take(texres_context *ctx, uint64_t bytes);
+/* The budget's error for a request of bytes refused while used were
+ * reserved (for a refusal found on another thread, reported later). */
+texres_result texres__budget_refused(texres_context *ctx, uint64_t bytes, uint64_t used, const char *file,
+                                     const char *fmt, ...) TEXRES__PRINTF(5, 6);
 /* The same check without reserving (for memory held only briefly). */
 texres_result texres__budget_check(texres_context *ctx, uint64_t bytes, const char *file, const char *fmt, ...)
     TEXRES__PRINTF(4, 5);

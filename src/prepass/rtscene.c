@@ -27,7 +27,10 @@ static bool device_memory(void *user, ssize_t bytes, bool post)
     if (bytes >= 0) {
         if (!texres__budget_take(rs->ctx, (uint64_t)bytes)) {
             uint64_t none = 0;
-            atomic_compare_exchange_strong(&rs->refused, &none, (uint64_t)bytes);
+            if (atomic_compare_exchange_strong(&rs->refused, &none, (uint64_t)bytes)) { /* the first refusal */
+                rs->refused_held = atomic_load(&rs->held);
+                rs->refused_used = atomic_load(&rs->ctx->budget->used);
+            }
             return false;
         }
         atomic_fetch_add(&rs->held, (uint64_t)bytes);
@@ -50,21 +53,17 @@ static texres_result failed(texres_context *ctx, RTCDevice device, const char *w
 }
 
 /* The build stopped at a request of Embree's over the budget: the standard
- * message, for what it held and asked for. */
-static texres_result over_budget(texres_context *ctx, const texres_scene *scene, texres__rt_scene *rs,
+ * message, with the numbers of the first refusal. */
+static texres_result over_budget(texres_context *ctx, const texres_scene *scene, const texres__rt_scene *rs,
                                  const char *who)
 {
     uint64_t triangles = 0;
     for (size_t i = 0; i < scene->mesh_count; i++)
         triangles += scene->meshes[i].triangle_count;
-    /* what it held is given back now (its frees then give back nothing), so
-     * that the message's "reserved already" is the rest of the run's */
-    uint64_t held = atomic_exchange(&rs->held, 0);
-    texres__budget_release(ctx, held);
-    texres_result r = texres__budget_check(ctx, held + atomic_load(&rs->refused),
-                                           scene->path ? scene->path : who, "its BVH (%llu triangles)",
-                                           (unsigned long long)triangles);
-    return r != TEXRES_OK ? r : texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: the BVH went over the --max-memory budget", who);
+    char held[32];
+    snprintf(held, sizeof held, "%.1f", (double)rs->refused_held / (1 << 20));
+    return texres__budget_refused(ctx, atomic_load(&rs->refused), rs->refused_used, scene->path ? scene->path : who,
+                                  "its BVH (%llu triangles, %s MiB built)", (unsigned long long)triangles, held);
 }
 
 typedef struct blas_job {

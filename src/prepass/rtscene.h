@@ -21,6 +21,7 @@ typedef struct texres__rt_scene {
      * device's memory monitor: what it holds, and the first request refused */
     texres_context *ctx;
     _Atomic uint64_t held, refused;
+    uint64_t refused_held, refused_used; /* at the refusal: what it held, what the budget had reserved */
 } texres__rt_scene;
 
 /* Called for each mesh's triangle geometry before it is committed, to set
