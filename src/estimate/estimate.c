@@ -600,7 +600,6 @@ typedef struct reducer {
     texres__accum *acc;           /* [worker * stride + texture] */
     texres__view_accum *vacc;     /* the view being traced: [worker * stride + texture] */
     texres__sample_block *kept;   /* [worker], or NULL */
-    demand_steps *steps;          /* [worker * TEXRES_MAX_SLOTS + group]: the sample's, by group */
     size_t class_stride;          /* TEXRES__WORKER_STRIDE(class count) */
     class_accum *cacc;            /* [worker * class_stride + class] */
 } reducer;
@@ -790,7 +789,6 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
     uint64_t w = (uint64_t)llround(s->weight * TEXRES__WEIGHT_QUANTUM);
     demand_memo memo;
     memo.done = memo.ok = memo.rdone = memo.rok = 0;
-    uint32_t made = 0; /* groups whose steps this sample made */
     texres__view_accum *vacc = rd->vacc + (size_t)worker * rd->stride;
     for (int g = 0; g < mg->count; g++) {
         texres__accum *a = &acc[mg->groups[g].texture];
@@ -807,22 +805,16 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
         float uv[2];
         double rd2[2];
         const texres__curve_plan *plan = &rd->plans[mg->groups[g].texture];
-        demand_steps *steps = rd->steps + (size_t)worker * TEXRES_MAX_SLOTS;
-        int like = mg->like[g];
-        const demand_steps *st = NULL;
-        if (like != g) {
-            st = made & (1u << like) ? &steps[like] : NULL; /* the same steps as an earlier group's */
-        } else if (plan->active && group_uv(rd->scene, s, &mg->groups[g], uv) &&
-                   group_resolved(rd->scene, s, mg, &mg->groups[g], plan->ref, rd->profile, &memo, rd2)) {
-            demand_make(plan, uv, rd2, w, rd->profile, &steps[g]);
-            made |= 1u << g;
-            st = &steps[g];
-        }
-        if (st && like == g) { /* once for the class's members */
+        /* a group that follows another (mat_groups.like) has its steps added
+         * by its leader, into their class */
+        if (mg->like[g] == g && plan->active && group_uv(rd->scene, s, &mg->groups[g], uv) &&
+            group_resolved(rd->scene, s, mg, &mg->groups[g], plan->ref, rd->profile, &memo, rd2)) {
             class_accum *ca = &rd->cacc[(size_t)worker * rd->class_stride + mg->cls[g]];
             if (!ca->bw && !(ca->bw = worker_calloc(rd->scene->ctx, texres__bandw_count(plan))))
                 return false;
-            demand_add(ca, st);
+            demand_steps st;
+            demand_make(plan, uv, rd2, w, rd->profile, &st);
+            demand_add(ca, &st);
         }
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > va->max[ax])
@@ -1446,7 +1438,6 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     demand_class *classes = NULL;
     class_accum *cacc = NULL;          /* per worker and class */
     size_t ncacc = 0;                  /* workers * class stride */
-    demand_steps *steps = NULL;        /* per worker and group: a sample's demand */
     void *backend_state = NULL;
     const texres__prepass_backend *backend = &texres__prepass_raytrace;
     texres_result r = texres__estimate_options_resolve(ctx, opts, &est->opts);
@@ -1482,8 +1473,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         kept = texres__calloc(ctx, (size_t)workers, sizeof *kept);
     groups = texres__calloc(ctx, scene->material_count + 1, sizeof *groups);
     classes = texres__calloc(ctx, nt + scene->material_count * TEXRES_MAX_SLOTS + 1, sizeof *classes);
-    steps = texres__alloc(ctx, (size_t)workers * TEXRES_MAX_SLOTS * sizeof *steps);
-    if (!acc || !vacc || !groups || !classes || !steps || (est->opts.keep_levels && !kept)) {
+    if (!acc || !vacc || !groups || !classes || (est->opts.keep_levels && !kept)) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto fail;
     }
@@ -1521,7 +1511,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
     reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
-                  .filter = est->opts.filter, .stride = stride, .acc = acc, .vacc = vacc, .steps = steps,
+                  .filter = est->opts.filter, .stride = stride, .acc = acc, .vacc = vacc,
                   .class_stride = class_stride, .cacc = cacc};
     double pixels = 0; /* final pixels over all views */
     texres__sample_sink sink = {.emit = reduce_sample, .user = &rd};
@@ -1574,36 +1564,38 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         for (int w = 0; w < workers; w++)
             for (size_t t = 0; t < nt; t++)
                 view_merge(&est->vacc[(size_t)v * nt + t], &vacc[(size_t)w * stride + t]);
-        for (size_t i = 0; i < ncacc; i++)
-            if (i % class_stride < nclass)
-                view_sums_merge(&est->vacc[(size_t)v * nt], &cacc[i], &classes[i % class_stride], plans);
+        for (int w = 0; w < workers; w++)
+            for (size_t c = 0; c < nclass; c++)
+                view_sums_merge(&est->vacc[(size_t)v * nt], &cacc[(size_t)w * class_stride + c], &classes[c], plans);
     }
     for (int w = 0; w < workers; w++)
         for (size_t t = 0; t < nt; t++)
             accum_merge(&est->acc[t], &acc[(size_t)w * stride + t]);
-    for (size_t i = 0; i < ncacc; i++) {
-        if (!cacc[i].bw)
-            continue;
-        const demand_class *c = &classes[i % class_stride];
-        size_t n = texres__bandw_count(&plans[c->members[0]]);
-        demand_fold(&plans[c->members[0]], cacc[i].bw);
-        for (int j = 0; j < c->count; j++) {
-            uint64_t **dst = &est->acc[c->members[j]].bandw;
-            if (*dst) {
-                for (size_t k = 0; k < n; k++)
-                    (*dst)[k] += cacc[i].bw[k];
-            } else if (j == c->count - 1) { /* the last needs no copy: the worker's words become the sum */
-                *dst = cacc[i].bw;
-                cacc[i].bw = NULL;
-            } else if ((*dst = texres__alloc(ctx, n * sizeof **dst))) {
-                memcpy(*dst, cacc[i].bw, n * sizeof **dst);
-            } else {
-                goto oom_tiles;
+    for (int w = 0; w < workers; w++)
+        for (size_t ci = 0; ci < nclass; ci++) {
+            const demand_class *c = &classes[ci];
+            uint64_t **src = &cacc[(size_t)w * class_stride + ci].bw;
+            if (!*src)
+                continue;
+            size_t n = texres__bandw_count(&plans[c->members[0]]);
+            demand_fold(&plans[c->members[0]], *src);
+            for (int j = 0; j < c->count; j++) {
+                uint64_t **dst = &est->acc[c->members[j]].bandw;
+                if (*dst) {
+                    for (size_t k = 0; k < n; k++)
+                        (*dst)[k] += (*src)[k];
+                } else if (j == c->count - 1) { /* the last needs no copy: the worker's words become the sum */
+                    *dst = *src;
+                    *src = NULL;
+                } else if ((*dst = texres__alloc(ctx, n * sizeof **dst))) {
+                    memcpy(*dst, *src, n * sizeof **dst);
+                } else {
+                    goto oom_tiles;
+                }
             }
+            texres__free(ctx, *src);
+            *src = NULL;
         }
-        texres__free(ctx, cacc[i].bw);
-        cacc[i].bw = NULL;
-    }
     /* a texture seen without demand by tile has all-zero tiles (those no
      * sample saw stay NULL: nothing reads them but the merge state, which
      * writes zeros) */
@@ -1663,7 +1655,6 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
     texres__free(ctx, classes);
-    texres__free(ctx, steps);
     texres__free(ctx, pose);
     *out_est = est;
     return TEXRES_OK;
@@ -1679,7 +1670,6 @@ fail:
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
     texres__free(ctx, classes);
-    texres__free(ctx, steps);
     texres__free(ctx, pose);
     texres_estimate_release(est);
     return r;
