@@ -735,10 +735,7 @@ static void demand_make(const texres__curve_plan *p, const float uv[2], const do
 {
     int tile[2];
     for (int a = 0; a < 2; a++) {
-        /* floor(u) without the libm call where u fits an integer */
-        double u = uv[a], fl = u > -1e9 && u < 1e9 ? (double)(int64_t)u : floor(u);
-        fl -= fl > u;
-        double f = u - fl;
+        double f = (double)uv[a] - floor((double)uv[a]);
         int t = (int)(f * p->tiles[a]);
         tile[a] = t >= 0 && t < p->tiles[a] ? t : t >= p->tiles[a] ? p->tiles[a] - 1 : 0;
     }

@@ -135,12 +135,8 @@ static inline int texres__band_first(texres_renderer_profile profile, double n)
 {
     /* the share is zero while k + 1 - n <= -tail */
     double tail = profile == TEXRES_RENDERER_POINT ? TEXRES__POINT_TAIL_LEVELS : 0;
-    double y = n - 1 - tail; /* k = floor(y) + 1, clamped; (int) is floor for y >= 0, without libm */
-    if (!(y >= 0))
-        return 0;
-    if (y >= TEXRES__CONTENT_MAX_BANDS - 1)
-        return TEXRES__CONTENT_MAX_BANDS;
-    return (int)y + 1;
+    double k = floor(n - 1 - tail) + 1;
+    return k < 0 ? 0 : k > TEXRES__CONTENT_MAX_BANDS ? TEXRES__CONTENT_MAX_BANDS : (int)k;
 }
 
 /* Item of the content-aware choice: a texture with a curve, the coarsest
