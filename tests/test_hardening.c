@@ -505,6 +505,10 @@ static void obj_mtl_map_before_newmtl(void)
     REQUIRE(test_write_file(path_in("nul.obj"), nul_obj, sizeof nul_obj - 1));
     REQUIRE(test_write_file(path_in("nul.mtl"), nul_mtl, sizeof nul_mtl - 1));
     expect_cli_failure("nul.obj", "texres: %s: MTL nul.mtl: 'map_d' before the first newmtl\n");
+    /* the name as assimp reads it: blanks around it and a CR dropped */
+    static const char crlf_obj[] = "v 1 -1 -3\r\n  mtllib \t nul.mtl \t\r\n";
+    REQUIRE(test_write_file(path_in("nul.obj"), crlf_obj, sizeof crlf_obj - 1));
+    expect_cli_failure("nul.obj", "texres: %s: MTL nul.mtl: 'map_d' before the first newmtl\n");
     remove(path_in("nul.obj"));
     remove(path_in("nul.mtl"));
 }

@@ -739,57 +739,64 @@ static bool mtl_safe(char *path, size_t path_size, const char *obj_path, char *b
     return safe;
 }
 
-/* One mtllib statement (p: the text after "mtllib"), checked by mtl_safe. */
-static texres_result mtllib_check(texres_context *ctx, const char *path, const char *dir, const char *p, size_t n)
-{
-    char mtl[1200], bad[96];
-    size_t skip = 0;
-    while (skip < n && (p[skip] == ' ' || p[skip] == '\t'))
-        skip++;
-    p += skip, n -= skip;
-    size_t len = 0;
-    while (len < n && p[len] != '\r' && p[len] != '\n')
-        len++;
-    while (len > 0 && (p[len - 1] == ' ' || p[len - 1] == '\t'))
-        len--;
-    if (len > 1024)
-        len = 1024;
-    snprintf(mtl, sizeof mtl, "%s%.*s", len && p[0] == '/' ? "" : dir, (int)len, p);
-    if (mtl_safe(mtl, sizeof mtl, path, bad, sizeof bad))
-        return TEXRES_OK;
-    size_t nd = strlen(dir);
-    return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: MTL %s: '%s' before the first newmtl", path,
-                         strncmp(mtl, dir, nd) == 0 ? mtl + nd : mtl, bad);
-}
-
 /* The MTL files an OBJ names (mtllib statements; the rest of the statement
  * is one name, as assimp reads it), each checked by mtl_safe. A NUL byte
  * ends a statement for assimp as a newline does (found by fuzz_obj:
- * "/<NUL>mtllib x" names an MTL), so statements are split at both. */
+ * "/<NUL>mtllib x" names an MTL), so statements end at both. Read a byte at
+ * a time into a bounded name: a line of any length costs no memory. */
 static texres_result obj_check(texres_context *ctx, const char *path, const char *dir)
 {
     FILE *f = fopen(path, "r");
     if (!f)
         return TEXRES_OK; /* assimp reports it */
-    char *line = NULL;
-    size_t cap = 0;
-    ssize_t got;
+    static const char key[] = "mtllib";
+    enum { START, KEY, NAME, SKIP } state = START;
+    char name[1025], mtl[1200], bad[96];
+    size_t at = 0; /* into key, then into name */
     texres_result r = TEXRES_OK;
-    while (r == TEXRES_OK && (got = getline(&line, &cap, f)) > 0) {
-        for (size_t at = 0; r == TEXRES_OK && at < (size_t)got;) {
-            size_t end = at;
-            while (end < (size_t)got && line[end] != '\0')
-                end++;
-            const char *p = line + at;
-            size_t n = end - at;
-            while (n && (*p == ' ' || *p == '\t'))
-                p++, n--;
-            if (n > 6 && strncmp(p, "mtllib", 6) == 0 && (p[6] == ' ' || p[6] == '\t'))
-                r = mtllib_check(ctx, path, dir, p + 6, n - 6);
-            at = end + 1;
+    for (int c = 0; r == TEXRES_OK && c != EOF;) {
+        c = getc_unlocked(f); /* this thread's own FILE */
+        bool end = c == EOF || c == '\n' || c == '\0';
+        if (state == NAME && (end || c == '\r')) {
+            while (at > 0 && (name[at - 1] == ' ' || name[at - 1] == '\t'))
+                at--;
+            name[at] = 0;
+            snprintf(mtl, sizeof mtl, "%s%s", name[0] == '/' ? "" : dir, name);
+            if (!mtl_safe(mtl, sizeof mtl, path, bad, sizeof bad)) {
+                size_t nd = strlen(dir);
+                r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: MTL %s: '%s' before the first newmtl", path,
+                                  strncmp(mtl, dir, nd) == 0 ? mtl + nd : mtl, bad);
+            }
+            state = SKIP;
+        }
+        if (end) {
+            state = START;
+            at = 0;
+            continue;
+        }
+        switch (state) {
+        case START:
+            if (c == ' ' || c == '\t')
+                break;
+            state = c == key[0] ? KEY : SKIP;
+            at = 1;
+            break;
+        case KEY:
+            if (at < sizeof key - 1) {
+                state = c == key[at] ? KEY : SKIP;
+                at++;
+            } else {
+                state = c == ' ' || c == '\t' ? NAME : SKIP;
+                at = 0;
+            }
+            break;
+        case NAME:
+            if ((at > 0 || (c != ' ' && c != '\t')) && at < sizeof name - 1)
+                name[at++] = (char)c;
+            break;
+        case SKIP: break;
         }
     }
-    free(line);
     fclose(f);
     return r;
 }
