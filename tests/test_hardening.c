@@ -481,36 +481,42 @@ static void huge_accessor(void)
 
 /* ------------------------------------------------------------------ assimp */
 
+/* Writes the OBJ o and the MTL m (sizes given: NULs inside) and expects
+ * the CLI's line for o: m's statement `bad` before its first newmtl. */
+static void expect_obj_failure(const char *o, const char *obj, size_t no, const char *m, const char *mtl, size_t nm,
+                               const char *bad)
+{
+    char want[256];
+    REQUIRE(test_write_file(path_in(o), obj, no));
+    REQUIRE(test_write_file(path_in(m), mtl, nm));
+    snprintf(want, sizeof want, "texres: %%s: MTL %s: '%s' before the first newmtl\n", m, bad);
+    expect_cli_failure(o, want);
+}
+
 static void obj_mtl_map_before_newmtl(void)
 {
     SKIP_UNLESS(TEXRES_TEST_WITH_ASSIMP, "built without assimp (TEXRES_WITH_ASSIMP=OFF)");
     /* found by fuzz_obj: assimp 5.2 writes through a NULL material here */
     static const char obj[] = "mtllib bad.mtl\nv 1 -1 -3\nv 1 1 -3\nv -1 1 -3\nusemtl m\nf 1 2 3\n";
     static const char mtl[] = "# made by hand\nmap_Kd tex.png\nnewmtl m\n";
-    REQUIRE(test_write_file(path_in("bad.obj"), obj, sizeof obj - 1));
-    REQUIRE(test_write_file(path_in("bad.mtl"), mtl, sizeof mtl - 1));
-    expect_cli_failure("bad.obj", "texres: %s: MTL bad.mtl: 'map_Kd tex.png' before the first newmtl\n");
+    expect_obj_failure("bad.obj", obj, sizeof obj - 1, "bad.mtl", mtl, sizeof mtl - 1, "map_Kd tex.png");
     /* the same statement after newmtl is fine */
     static const char good[] = "newmtl m\nKd 1 1 1\n";
     REQUIRE(test_write_file(path_in("bad.mtl"), good, sizeof good - 1));
     char *err;
     CHECK_EQ_INT(run_cli("estimate bad.obj --quiet", &err, NULL), 0);
-    remove(path_in("bad.obj"));
-    remove(path_in("bad.mtl"));
     /* found by fuzz_obj: a NUL ends a statement for assimp, so the mtllib
      * after one is read (a missing name falls back to the OBJ's own .mtl),
      * and assimp crashed on that MTL's map_d with no name */
-    static const char nul_obj[] = "v 1 -1 -3\n/\0mtllib 4942155\n";
-    static const char nul_mtl[] = "map_d\ng\n";
-    REQUIRE(test_write_file(path_in("nul.obj"), nul_obj, sizeof nul_obj - 1));
-    REQUIRE(test_write_file(path_in("nul.mtl"), nul_mtl, sizeof nul_mtl - 1));
-    expect_cli_failure("nul.obj", "texres: %s: MTL nul.mtl: 'map_d' before the first newmtl\n");
-    /* the name as assimp reads it: blanks around it and a CR dropped */
-    static const char crlf_obj[] = "v 1 -1 -3\r\n  mtllib \t nul.mtl \t\r\n";
-    REQUIRE(test_write_file(path_in("nul.obj"), crlf_obj, sizeof crlf_obj - 1));
-    expect_cli_failure("nul.obj", "texres: %s: MTL nul.mtl: 'map_d' before the first newmtl\n");
-    remove(path_in("nul.obj"));
-    remove(path_in("nul.mtl"));
+    static const char nul_obj[] = "v 1 -1 -3\n/\0mtllib 4942155\n", nul_mtl[] = "map_d\ng\n";
+    expect_obj_failure("nul.obj", nul_obj, sizeof nul_obj - 1, "nul.mtl", nul_mtl, sizeof nul_mtl - 1, "map_d");
+    /* the name as assimp reads it: blanks around it and a CR dropped (another
+     * name than the OBJ's, so that the fallback cannot find it) */
+    static const char crlf_obj[] = "v 1 -1 -3\r\n  mtllib \t lib.mtl \t\r\n";
+    expect_obj_failure("crlf.obj", crlf_obj, sizeof crlf_obj - 1, "lib.mtl", nul_mtl, sizeof nul_mtl - 1, "map_d");
+    static const char *const made[] = {"bad.obj", "bad.mtl", "nul.obj", "nul.mtl", "crlf.obj", "lib.mtl"};
+    for (size_t i = 0; i < sizeof made / sizeof made[0]; i++)
+        remove(path_in(made[i]));
 }
 
 /* ------------------------------------------------------------------ images */
