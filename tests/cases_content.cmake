@@ -1,2 +1,2 @@
 texres_test(content flat_drops_to_min island_decides checker_keeps_resolving_level halving_matches_render
-  budget_and_cache)
+  budget_and_cache srgb_bias_matches_interpolation)

@@ -388,5 +388,76 @@ static void budget_and_cache(void)
     texres_context_release(ctx);
 }
 
+static double srgb_decode(double s)
+{
+    return s <= 0.04045 ? s / 12.92 : pow((s + 0.055) / 1.055, 2.4);
+}
+
+static double srgb_encode(double l)
+{
+    return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1 / 2.4) - 0.055;
+}
+
+/* The analysis's bias of level 0 against the mean shift measured by
+ * integrating a renderer's lookups directly: bilinear interpolation of the
+ * 8-bit sRGB texels as stored, decoded after (as Blender Cycles reads byte
+ * images), 16 x 16 points per texel cell, against the texels' own mean in
+ * linear light, both turned into 8-bit sRGB. Within 10% on noise of three
+ * contrasts and brightnesses; zero on a flat texture; and the channel means
+ * are the texels' means. */
+static void srgb_bias_matches_interpolation(void)
+{
+    texres_context *ctx = make_ctx();
+    const int n = 64;
+    const double lo[3] = {0.3, 0.05, 0.5}, amp[3] = {0.4, 0.15, 0.1};
+    for (int flat = 0; flat < 2; flat++) {
+        texres__pixels px = {.width = n, .height = n, .channels = 3, .bytes_per_channel = 1};
+        REQUIRE(texres__pixels_alloc(ctx, &px, "t") == TEXRES_OK);
+        uint8_t *p = px.data;
+        uint32_t seed = 7;
+        for (int i = 0; i < n * n; i++)
+            for (int c = 0; c < 3; c++)
+                p[i * 3 + c] = (uint8_t)lrint(255 * (lo[c] + (flat ? 0.5 : (lcg(&seed) & 255) / 255.0) * amp[c]));
+        texres__content ca = {0};
+        REQUIRE(texres__content_analyze(ctx, &px, TEXRES__RESIZE_COLOR, 1, false, "t", &ca) == TEXRES_OK);
+        for (int c = 0; c < 3; c++) {
+            double mean = 0, lin = 0, interp = 0;
+            for (int i = 0; i < n * n; i++) {
+                mean += p[i * 3 + c] / 255.0;
+                lin += srgb_decode(p[i * 3 + c] / 255.0);
+            }
+            mean /= n * n;
+            lin /= n * n;
+            for (int y = 0; y < n; y++)
+                for (int x = 0; x < n; x++) {
+                    double t00 = p[(y * n + x) * 3 + c], t10 = p[(y * n + (x + 1) % n) * 3 + c],
+                           t01 = p[(((y + 1) % n) * n + x) * 3 + c], t11 = p[(((y + 1) % n) * n + (x + 1) % n) * 3 + c];
+                    for (int j = 0; j < 16; j++)
+                        for (int i = 0; i < 16; i++) {
+                            double fx = (i + 0.5) / 16, fy = (j + 0.5) / 16;
+                            double v = (t00 * (1 - fx) + t10 * fx) * (1 - fy) + (t01 * (1 - fx) + t11 * fx) * fy;
+                            interp += srgb_decode(v / 255);
+                        }
+                }
+            interp /= (double)n * n * 256;
+            double measured = 255 * (srgb_encode(lin) - srgb_encode(interp)), predicted = 0;
+            for (int tv = 0; tv < ca.tiles[1]; tv++)
+                for (int tu = 0; tu < ca.tiles[0]; tu++)
+                    predicted += ca.bias[texres__content_bias_index(&ca, 0, tu, tv) + (size_t)c];
+            predicted /= ca.tiles[0] * ca.tiles[1];
+            CHECK_NEAR(ca.mean[c], mean, 0.02); /* the coarsest level's: the linear mean, encoded */
+            if (flat) {
+                CHECK_NEAR(predicted, 0, 1e-6);
+            } else {
+                CHECK(measured > 0.05);
+                CHECK_NEAR(predicted / measured, 1, 0.1);
+            }
+        }
+        texres__content_free(ctx, &ca);
+        texres__pixels_free(ctx, &px);
+    }
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
-          TEST_CASE(halving_matches_render), TEST_CASE(budget_and_cache))
+          TEST_CASE(halving_matches_render), TEST_CASE(budget_and_cache), TEST_CASE(srgb_bias_matches_interpolation))

@@ -22,7 +22,7 @@
 #endif
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
-#define CACHE_VERSION 7u
+#define CACHE_VERSION 8u
 
 static int tiles_for(int n)
 {
@@ -51,10 +51,34 @@ void texres__content_free(texres_context *ctx, texres__content *c)
     memset(c, 0, sizeof *c);
 }
 
+/* Floats of c's bands, and of its cache payload: the bands, the bias by
+ * level, then the four means. */
+static size_t band_floats(const texres__content *c)
+{
+    return (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+}
+
+static size_t payload_floats(const texres__content *c)
+{
+    return band_floats(c) + ((size_t)c->bands + 1) * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4 + 4;
+}
+
+/* The channel means of w x h texels of C = 3 or 4 8-bit channels. */
+static void channel_means(const uint8_t *a, int C, int w, int h, float out[4])
+{
+    double s[4] = {0, 0, 0, 0};
+    size_t n = (size_t)w * (size_t)h;
+    for (size_t i = 0; i < n; i++)
+        for (int ch = 0; ch < C; ch++)
+            s[ch] += a[i * (size_t)C + (size_t)ch];
+    for (int ch = 0; ch < 4; ch++)
+        out[ch] = ch < C ? (float)(s[ch] / (255.0 * (double)n)) : 1.0f;
+}
+
 static texres_result content_alloc(texres_context *ctx, texres__content *c, const char *name)
 {
-    size_t n = (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
-    c->d = texres__calloc(ctx, n + 1, sizeof(float));
+    c->d = texres__calloc(ctx, payload_floats(c), sizeof(float));
+    c->bias = c->d ? c->d + band_floats(c) : NULL;
     return c->d ? TEXRES_OK : texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
 }
 
@@ -269,6 +293,69 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
     }
 }
 
+/* The sRGB decode's first and second derivatives (per unit of the encoded
+ * value). */
+static double srgb_decode_d1(double s)
+{
+    return s <= 0.04045 ? 1 / 12.92 : 2.4 / 1.055 * pow((s + 0.055) / 1.055, 1.4);
+}
+
+static double srgb_decode_d2(double s)
+{
+    return s <= 0.04045 ? 0 : 2.4 * 1.4 / (1.055 * 1.055) * pow((s + 0.055) / 1.055, 0.4);
+}
+
+/* The bias of level k (a: w x h, C channels of 8-bit sRGB) into c->bias:
+ * interpolating a cell's four texels in sRGB and decoding after loses, on
+ * the cell's mean, decode''(mean) / 2 times the weighted variance of the
+ * corners under the bilinear weights, integrated over the cell (Jensen's
+ * gap to second order), against decoding first: with corners a b / c d,
+ * (a^2 + b^2 + c^2 + d^2) / 4 - t'Mt, M the integrals of the weights'
+ * products (1/9 a corner with itself, 1/18 an edge's two, 1/36 a
+ * diagonal's). Each texel is the top-left corner of one cell (wrapped);
+ * the loss is averaged over the tile and turned into 8-bit sRGB at the
+ * tile's mean (255 x loss / decode'(mean)). coverage: weighed by alpha
+ * squared, as the bands are. */
+static void measure_bias(texres__content *c, int k, const uint8_t *a, int C, int w, int h, bool coverage)
+{
+    float lin[256], half_d2[1021];
+    for (int i = 0; i < 256; i++)
+        lin[i] = texres__srgb_to_linear(i / 255.0f);
+    for (int i = 0; i < 1021; i++)
+        half_d2[i] = (float)(srgb_decode_d2(i / 1020.0) / (2.0 * 255.0 * 255.0));
+    for (int tv = 0; tv < c->tiles[1]; tv++) {
+        int y0, y1;
+        tile_range(tv, c->tiles[1], h, &y0, &y1);
+        for (int tu = 0; tu < c->tiles[0]; tu++) {
+            int x0, x1;
+            tile_range(tu, c->tiles[0], w, &x0, &x1);
+            double loss[3] = {0, 0, 0}, mean[3] = {0, 0, 0};
+            for (int y = y0; y < y1; y++) {
+                const uint8_t *row = a + (size_t)wrap(y, h) * (size_t)w * (size_t)C,
+                              *down = a + (size_t)wrap(y + 1, h) * (size_t)w * (size_t)C;
+                for (int x = x0; x < x1; x++) {
+                    size_t x_0 = (size_t)wrap(x, w) * (size_t)C, x_1 = (size_t)wrap(x + 1, w) * (size_t)C;
+                    float cov = coverage && C == 4 ? row[x_0 + 3] * (1.0f / 255) : 1;
+                    for (int ch = 0; ch < 3; ch++) {
+                        int ta = row[x_0 + (size_t)ch], tb = row[x_1 + (size_t)ch], tc = down[x_0 + (size_t)ch],
+                            td = down[x_1 + (size_t)ch];
+                        /* 36 x the variance, exact in integers (0 on a flat cell) */
+                        int var36 = 5 * (ta * ta + tb * tb + tc * tc + td * td) -
+                                    4 * (ta * tb + tc * td + ta * tc + tb * td) - 2 * (ta * td + tb * tc);
+                        loss[ch] += cov * cov * half_d2[ta + tb + tc + td] * (float)var36 * (1.0f / 36);
+                        mean[ch] += lin[ta];
+                    }
+                }
+            }
+            double n = (double)(y1 - y0) * (double)(x1 - x0);
+            float *out = c->bias + texres__content_bias_index(c, k, tu, tv);
+            for (int ch = 0; ch < 3; ch++)
+                out[ch] = (float)(255 * (loss[ch] / n) / srgb_decode_d1(texres__linear_to_srgb((float)(mean[ch] / n))));
+            out[3] = 0;
+        }
+    }
+}
+
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
                                       int serial, bool coverage, const char *name, texres__content *out)
 {
@@ -293,6 +380,10 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         const uint8_t *av = cur->data;
         if (!direct && !(av = a8 = texres__pixels_to_rgba8(ctx, cur)))
             goto oom;
+        if (last)
+            channel_means(av, C, w, h, c.mean);
+        if (kind == TEXRES__RESIZE_COLOR)
+            measure_bias(&c, k, av, C, w, h, coverage);
         for (int axis = 0; axis < 2; axis++) {
             if ((axis == 0 ? w : h) < 2)
                 continue; /* nothing to halve: the band is zero */
@@ -321,6 +412,14 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
             cur = &level;
         }
     }
+    if (c.bands == 0) { /* one texel */
+        if (!(a8 = texres__pixels_to_rgba8(ctx, px)))
+            goto oom;
+        channel_means(a8, 4, 1, 1, c.mean);
+        texres__free(ctx, a8);
+        a8 = NULL;
+    }
+    memcpy(c.d + payload_floats(&c) - 4, c.mean, sizeof c.mean);
     texres__pixels_free(ctx, &level);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);
@@ -355,7 +454,7 @@ texres_result texres__content_cache_load(texres_context *ctx, const char *dir, u
     memset(out, 0, sizeof *out);
     texres__content c = {.width = w, .height = h};
     texres__content_layout(w, h, c.tiles, &c.bands);
-    size_t n = (size_t)c.bands * 4 * (size_t)c.tiles[0] * (size_t)c.tiles[1] * 4;
+    size_t n = payload_floats(&c);
     texres__cache_map m;
     if (!texres__cache_open(dir, "content", key, sizeof(cache_header) + n * sizeof(float), &m))
         return TEXRES_ERROR_IO;
@@ -371,13 +470,15 @@ texres_result texres__content_cache_load(texres_context *ctx, const char *dir, u
      * read copies nothing (the header keeps the floats 16-byte aligned) */
     c.map = m;
     c.d = (float *)(m.data + sizeof hd);
+    c.bias = c.d + band_floats(&c);
+    memcpy(c.mean, c.d + n - 4, sizeof c.mean);
     *out = c;
     return TEXRES_OK;
 }
 
 texres_result texres__content_cache_save(texres_context *ctx, const char *dir, uint64_t key, const texres__content *c)
 {
-    size_t n = (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+    size_t n = payload_floats(c);
     cache_header hd = {.magic = CACHE_MAGIC, .version = CACHE_VERSION, .width = c->width, .height = c->height,
                        .bands = c->bands, .tiles = {c->tiles[0], c->tiles[1]}, .key = key,
                        .sum = texres__checksum64(c->d, n * sizeof(float), key)};

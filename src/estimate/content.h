@@ -28,12 +28,30 @@ typedef struct texres__content {
      * shows it (box x bilinear); zero along an axis that is one texel
      * wide at that level. */
     float *d;
+    /* sRGB colour only (zero otherwise): [level 0..bands][tile v][tile u][channel
+     * RGBA], the shift of the tile's mean, on the 8-bit sRGB scale, that a
+     * renderer interpolating level l's 8-bit sRGB texels as stored and
+     * decoding after (Blender Cycles) makes: interpolation before the
+     * convex decode darkens, the more the more neighbours differ, so a
+     * smaller texture renders darker on average although its linear mean is
+     * the original's. Points into d's storage. */
+    float *bias;
+    /* each channel's mean over the texture, 8-bit value / 255 as the renderer
+     * reads it (colour sRGB-encoded: the mean of its linear light, encoded),
+     * from the pyramid's coarsest level: what the error model needs of other
+     * maps (a normal map's highlights widen with its material's roughness) */
+    float mean[4];
     texres__cache_map map;        /* read from the cache: d points into it (read-only) */
 } texres__content;
 
 /* Tile grid and band count for a texture of w x h (both > 0): what the
  * analysis will have, so demand can be gathered before it is made. */
 void texres__content_layout(int w, int h, int out_tiles[2], int *out_bands);
+
+static inline size_t texres__content_bias_index(const texres__content *c, int level, int tu, int tv)
+{
+    return (((size_t)level * (size_t)c->tiles[1] + (size_t)tv) * (size_t)c->tiles[0] + (size_t)tu) * 4;
+}
 
 static inline size_t texres__content_index(const texres__content *c, int band, int axis, int variant, int tu, int tv)
 {

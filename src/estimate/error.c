@@ -60,9 +60,37 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
  * texres render shows none of it). */
 #define TRANSMISSIVE_METALLIC_GAIN (0.2f / 0.0075f)
 
+/* A normal map's sensitivity falls as its material's roughness rises: a
+ * rough lobe averages the normal's detail over a wide cone. Measured with
+ * bench/calibrate.c (texres render, normal maps cut 1 and 2 levels below
+ * geometric) against the mean roughness of the normal-mapped materials
+ * (roughnessFactor x the metallic-roughness map's mean G): Showroom's
+ * grills and hardware (0.2) 0.44-0.54, DamagedHelmet (0.37) 0.15-0.55,
+ * FlightHelmet (0.49) 0.03-0.08, SheenChair (0.8) 0.04-0.12, ToyCar (0.27)
+ * 0.03-0.12, GlassBrokenWindow's glass (0) 0.25-0.44: about 0.08 /
+ * roughness. So the kind's sensitivity (KIND_MODEL's or the caller's) is
+ * the one at roughness NORMAL_ROUGHNESS, scaled by NORMAL_ROUGHNESS /
+ * roughness within [NORMAL_MIN_GAIN, NORMAL_MAX_GAIN]. */
+#define NORMAL_ROUGHNESS 0.32f
+#define NORMAL_MIN_GAIN 0.2f
+#define NORMAL_MAX_GAIN 2.0f
 float texres_estimate_default_sensitivity(texres_kind kind)
 {
     return kind >= 0 && kind < TEXRES_KIND_COUNT ? KIND_MODEL[kind].sensitivity : 0.0f;
+}
+
+/* A material's mean roughness: its factor times its metallic-roughness
+ * map's mean G where the map was analyzed (content may be NULL). */
+static float material_roughness(const texres_material_desc *d, const texres__content *content, size_t n_textures)
+{
+    float r = d->roughness;
+    for (int s = 0; s < d->slot_count; s++) {
+        int t = d->slots[s].texture;
+        if (d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS && content && t >= 0 && (size_t)t < n_textures &&
+            content[t].d)
+            r *= content[t].mean[1];
+    }
+    return r;
 }
 
 /* How much of a map's error reaches the shader through the material's
@@ -98,7 +126,8 @@ static void factor_scale(const texres_material_desc *d, texres_kind kind, float 
     }
 }
 
-void texres__channel_weights(const texres_scene *scene, int texture, const texres_estimate_options *o, float out[4])
+void texres__channel_weights(const texres_scene *scene, const texres__content *content, int texture,
+                             const texres_estimate_options *o, float out[4])
 {
     /* per kind and channel, the largest weight over the materials using it */
     float w[TEXRES_KIND_COUNT][4];
@@ -114,6 +143,10 @@ void texres__channel_weights(const texres_scene *scene, int texture, const texre
             for (int c = 0; c < 4; c++)
                 n += (KIND_MODEL[k].channels >> c) & 1;
             float sens = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity, f[4];
+            if (k == TEXRES_KIND_NORMAL) {
+                float rough = material_roughness(d, content, scene->texture_count);
+                sens *= fminf(NORMAL_MAX_GAIN, fmaxf(NORMAL_MIN_GAIN, NORMAL_ROUGHNESS / fmaxf(rough, 1e-3f)));
+            }
             factor_scale(d, k, f);
             for (int c = 0; c < 4; c++)
                 if ((KIND_MODEL[k].channels >> c) & 1)
@@ -165,8 +198,36 @@ void texres__curve_from_bands(const texres__curve_plan *p, const double band[2][
     out->valid = true;
 }
 
+double texres__bias_sum(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
+                        const float wt[4], int l, double *out_weight)
+{
+    double sum = 0, weight = 0;
+    if (c->bias && p->bands > 0 && l > 0 && l <= p->bands)
+        for (int tv = 0; tv < p->tiles[1]; tv++)
+            for (int tu = 0; tu < p->tiles[0]; tu++) {
+                size_t tile = (size_t)tv * (size_t)p->tiles[0] + (size_t)tu;
+                uint64_t q = 0;
+                for (int a = 0; a < 2; a++) {
+                    const uint64_t *w = bandw + texres__bandw_index(p, tile, a, p->bands - 1, 0);
+                    q = w[0] + w[1] > q ? w[0] + w[1] : q;
+                }
+                if (!q)
+                    continue;
+                const float *b0 = c->bias + texres__content_bias_index(c, 0, tu, tv),
+                            *bl = c->bias + texres__content_bias_index(c, l, tu, tv);
+                double e = 0;
+                for (int ch = 0; ch < 4; ch++)
+                    e += wt[ch] * (double)(bl[ch] - b0[ch]) * (double)(bl[ch] - b0[ch]);
+                sum += (double)q * e;
+                weight += (double)q;
+            }
+    if (out_weight)
+        *out_weight = weight;
+    return sum;
+}
+
 void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
-                        const float wt[4], double pixels, texres__curve *out)
+                        const float wt[4], texres_renderer_profile profile, double pixels, texres__curve *out)
 {
     double band[2][TEXRES__CONTENT_MAX_BANDS][2];
     for (int a = 0; a < 2; a++)
@@ -174,6 +235,9 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
             for (int var = 0; var < 2; var++)
                 band[a][k][var] = texres__band_sum(p, bandw, c, wt, a, k, var, NULL);
     texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])band, pixels, out);
+    if (profile == TEXRES_RENDERER_POINT)
+        for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++)
+            out->dc[l] = texres__bias_sum(p, bandw, c, wt, l, NULL) / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
 }
 
 static uint64_t item_bytes(const texres__choice *it, int l)
@@ -184,7 +248,7 @@ static uint64_t item_bytes(const texres__choice *it, int l)
 
 static double item_error(const texres__choice *it, int l)
 {
-    return it->curve ? it->curve->e[0][l] + it->curve->e[1][l] : 0;
+    return it->curve ? texres__curve_error(it->curve, l, l) : 0;
 }
 
 /* The next level's cost of item it: false when it cannot move. */

@@ -1199,10 +1199,10 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         it->bytes_per_texel = 4 * (d->bytes_per_channel ? d->bytes_per_channel : 1);
         if (wanted[t] && content[t].d) {
             float wt[4];
-            texres__channel_weights(scene, (int)t, o, wt);
-            texres__curve_make(&plans[t], acc[t].bandw, &content[t], wt, pixels, &est->curves[t]);
+            texres__channel_weights(scene, content, (int)t, o, wt);
+            texres__curve_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, pixels, &est->curves[t]);
             if (est->means)
-                texres__band_means_make(&plans[t], acc[t].bandw, &content[t], wt, &est->means[t]);
+                texres__band_means_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, &est->means[t]);
             res->analyzed = 1;
             est->stats.analyzed++;
             it->curve = &est->curves[t];
@@ -1238,7 +1238,7 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         res->bytes_chosen = texture_bytes(d, res->chosen[0], res->chosen[1]);
         res->predicted_mse = -1;
         if (est->curves[t].valid) {
-            res->predicted_mse = est->curves[t].e[0][it->level] + est->curves[t].e[1][it->level];
+            res->predicted_mse = texres__curve_error(&est->curves[t], it->level, it->level);
             est->stats.predicted_mse += res->predicted_mse;
         }
         texres__content_free(ctx, &content[t]);
@@ -1710,15 +1710,14 @@ texres_result texres_estimate_predict(const texres_estimate *est, int id, int wi
     if (!c || !c->valid)
         return texres__error(est->ctx, TEXRES_ERROR_UNSUPPORTED, "predict: texture %d was not analyzed", id);
     const int want[2] = {width, height};
-    double e = 0;
+    int l[2];
     for (int a = 0; a < 2; a++) {
         /* the coarsest level that still holds the size (a finer one otherwise) */
-        int k = 0;
-        while (k < c->bands && (c->ref[a] >> (k + 1)) >= want[a])
-            k++;
-        e += c->e[a][k];
+        l[a] = 0;
+        while (l[a] < c->bands && (c->ref[a] >> (l[a] + 1)) >= want[a])
+            l[a]++;
     }
-    *out_mse = e;
+    *out_mse = texres__curve_error(c, l[0], l[1]);
     return TEXRES_OK;
 }
 

@@ -66,18 +66,29 @@ static inline size_t texres__bandw_index(const texres__curve_plan *p, size_t til
 
 /* A texture's predicted MSE of the final picture when served at level l
  * along each axis: e[0][lu] + e[1][lv] (bands along u and v add, being
- * nearly orthogonal). e[a][0] = 0. */
+ * nearly orthogonal), plus dc[max(lu, lv)], the square of the mean's shift
+ * under the point profile (texres__content's bias). e[a][0] = dc[0] = 0. */
 typedef struct texres__curve {
     bool valid;
     int bands;
     int ref[2];                   /* level 0 */
     double e[2][TEXRES__CONTENT_MAX_BANDS + 1];
+    double dc[TEXRES__CONTENT_MAX_BANDS + 1];
 } texres__curve;
+
+static inline double texres__curve_error(const texres__curve *c, int lu, int lv)
+{
+    return c->e[0][lu] + c->e[1][lv] + c->dc[lu > lv ? lu : lv];
+}
 
 /* Weight of each RGBA channel of a texture's bands in the shaded pixel's
  * MSE: the sum over its kinds of sensitivity x the kind's channel share
- * (alpha of a base colour counts where masked or blended). */
-void texres__channel_weights(const texres_scene *scene, int texture, const texres_estimate_options *o, float out[4]);
+ * (alpha of a base colour counts where masked or blended). content (per
+ * texture, may be NULL; entries with no d are skipped) gives the means of
+ * the other maps of its materials: a normal map weighs by its material's
+ * roughness. */
+void texres__channel_weights(const texres_scene *scene, const texres__content *content, int texture,
+                             const texres_estimate_options *o, float out[4]);
 
 /* Band k of axis a, variant var (0 magnified, 1 seen) over the tiles: the
  * sum of each tile's band weight times its detail weighed by channel (wt);
@@ -88,11 +99,18 @@ double texres__band_sum(const texres__curve_plan *plan, const uint64_t *bandw, c
  * quanta (as texres__band_sum gives it), over pixels final pixels. */
 void texres__curve_from_bands(const texres__curve_plan *plan, const double band[2][TEXRES__CONTENT_MAX_BANDS][2],
                               double pixels, texres__curve *out);
+/* The mean's shift of level l (texres__content's bias) against level 0,
+ * squared and weighed by channel (wt), summed over the tiles with each
+ * tile's final pixels (quanta; the coarsest band's weight, which every
+ * sample finer than the whole texture adds to); *out_weight (may be NULL)
+ * gets the sum of the tiles' weights. Zero for a texture with no bias. */
+double texres__bias_sum(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
+                        const float wt[4], int l, double *out_weight);
 /* Fills curve from the demand (bandw, merged) and the content: the sum over
  * tiles and bands below l of weight x detail, per final pixel of all views
- * (pixels). */
+ * (pixels); under the point profile, the bias too. */
 void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
-                        const float weights[4], double pixels, texres__curve *out);
+                        const float weights[4], texres_renderer_profile profile, double pixels, texres__curve *out);
 
 /* How a sample needing level n (fractional, per axis) sees band k when it
  * is lost: out[0] the share of the band's stored energy, out[1] the share
@@ -186,6 +204,7 @@ typedef struct texres__view_record {
 typedef struct texres__band_means {
     bool valid;
     double d[2][TEXRES__CONTENT_MAX_BANDS][2];
+    double dc[TEXRES__CONTENT_MAX_BANDS + 1]; /* texres__bias_sum per unit of weight */
 } texres__band_means;
 
 struct texres_estimate {
@@ -234,7 +253,7 @@ void texres__reduction_free(texres_estimate *est);
 
 /* Fills m from the all-view band weights and the content (views.c). */
 void texres__band_means_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
-                             const float weights[4], texres__band_means *out);
+                             const float weights[4], texres_renderer_profile profile, texres__band_means *out);
 
 /* Every view's own sizes and memory, and the view that decided each
  * texture (views.c); after the all-view sizes are chosen. */

@@ -10,7 +10,7 @@
 #include <string.h>
 
 void texres__band_means_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
-                             const float wt[4], texres__band_means *out)
+                             const float wt[4], texres_renderer_profile profile, texres__band_means *out)
 {
     memset(out, 0, sizeof *out);
     for (int a = 0; a < 2; a++)
@@ -19,6 +19,11 @@ void texres__band_means_make(const texres__curve_plan *p, const uint64_t *bandw,
                 double count, band = texres__band_sum(p, bandw, c, wt, a, k, var, &count);
                 out->d[a][k][var] = count > 0 ? band / count : 0;
             }
+    if (profile == TEXRES_RENDERER_POINT)
+        for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++) {
+            double count, e = texres__bias_sum(p, bandw, c, wt, l, &count);
+            out->dc[l] = count > 0 ? e / count : 0;
+        }
     out->valid = true;
 }
 
@@ -33,6 +38,15 @@ static void view_curve(const texres__curve_plan *p, const uint64_t *bsum, const 
                 band[a][k][var] =
                     (double)bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var] * m->d[a][k][var];
     texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])band, pixels, out);
+    /* the view's tile weights, as texres__bias_sum takes them, summed */
+    double w = 0;
+    if (p->bands > 0)
+        for (int a = 0; a < 2; a++) {
+            const uint64_t *q = bsum + ((size_t)a * (size_t)p->bands + (size_t)p->bands - 1) * 2;
+            w = fmax(w, (double)(q[0] + q[1]));
+        }
+    for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++)
+        out->dc[l] = w * m->dc[l] / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
 }
 
 texres_result texres__views_finish(texres_estimate *est)
