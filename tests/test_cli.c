@@ -700,6 +700,7 @@ static const char *const default_of[][2] = {
     {"--target-mse", "estimate.target_mse"},
     {"--cap", "estimate.cap"},
     {"--renderer", "estimate.renderer"},
+    {"--size-steps", "estimate.size_steps"},
     {"--cache", "estimate.cache_dir"},
     {"--spp", "render.spp"},
     {"--seed", "render.seed"},

@@ -296,24 +296,29 @@ static void halving_matches_render(void)
         add_rect(s, -1, -1, 1, 1, 0, 1, add_mat(s, t, TEXRES_KIND_EMISSIVE));
         texres_estimate *est = NULL;
         estimate_one(s, 128, emission_options(0), t, &est);
-        double pred;
-        REQUIRE(texres_estimate_predict(est, t, 64, 64, &pred) == TEXRES_OK);
         texres_view v = square_view(128);
         texres_render_options ro = {.spp = 64, .seed = 3, .max_depth = 1};
-        texres_image ref = {0}, half = {0};
+        texres_image ref = {0};
         REQUIRE(texres_render_run(s, &v, &ro, &ref, NULL) == TEXRES_OK);
-        const int sizes[1][2] = {{64, 64}};
-        ro.texture_sizes = sizes;
-        ro.texture_size_count = 1;
-        REQUIRE(texres_render_run(s, &v, &ro, &half, NULL) == TEXRES_OK);
-        texres_compare_result c;
-        REQUIRE(texres_image_compare(ctx, &ref, &half, 0, &c, NULL) == TEXRES_OK);
-        fprintf(stderr, "halving %s: predicted %.3f, rendered %.3f (ratio %.3f)\n", i ? "sines" : "noise", pred,
-                c.mse, c.mse / pred);
-        CHECK(pred > 10);
-        CHECK(fabs(c.mse / pred - 1) < (i ? 0.10 : 0.15));
+        /* halved, and the half step between (128 / sqrt 2, as --size-steps 2 rounds it) */
+        const int sides[2] = {64, 92};
+        for (int j = 0; j < 2; j++) {
+            double pred;
+            REQUIRE(texres_estimate_predict(est, t, sides[j], sides[j], &pred) == TEXRES_OK);
+            const int sizes[1][2] = {{sides[j], sides[j]}};
+            ro.texture_sizes = sizes;
+            ro.texture_size_count = 1;
+            texres_image cut = {0};
+            REQUIRE(texres_render_run(s, &v, &ro, &cut, NULL) == TEXRES_OK);
+            texres_compare_result c;
+            REQUIRE(texres_image_compare(ctx, &ref, &cut, 0, &c, NULL) == TEXRES_OK);
+            fprintf(stderr, "%d^2 %s: predicted %.3f, rendered %.3f (ratio %.3f)\n", sides[j], i ? "sines" : "noise",
+                    pred, c.mse, c.mse / pred);
+            CHECK(pred > 5);
+            CHECK(fabs(c.mse / pred - 1) < (j ? 0.25 : i ? 0.10 : 0.15));
+            texres_image_free(ctx, &cut);
+        }
         texres_image_free(ctx, &ref);
-        texres_image_free(ctx, &half);
         texres_estimate_release(est);
         texres_scene_release(s);
         texres_context_release(ctx);

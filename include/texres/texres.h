@@ -610,6 +610,11 @@ typedef struct texres_estimate_options {
      * else ~/.cache/texres; no_cache: neither read nor written. */
     const char *cache_dir;
     int no_cache;
+    /* Steps of the content-aware sizes (target, budget) per octave: 1, mip
+     * levels of the original (side / 2^k); 2, also the sizes halfway (the
+     * finer side / sqrt(2), a multiple of 4 from 8 texels up: half the
+     * texels of the level above). 0: 2. */
+    int size_steps;
 } texres_estimate_options;
 
 #define TEXRES_SPECULAR_OFF (-1)

@@ -331,10 +331,10 @@ static void measure_bias(texres__content *c, int k, const uint8_t *a, int C, int
             tile_range(tu, c->tiles[0], w, &x0, &x1);
             double loss[3] = {0, 0, 0}, mean[3] = {0, 0, 0};
             for (int y = y0; y < y1; y++) {
-                const uint8_t *row = a + (size_t)wrap(y, h) * (size_t)w * (size_t)C,
-                              *down = a + (size_t)wrap(y + 1, h) * (size_t)w * (size_t)C;
+                const uint8_t *row = a + (size_t)y * (size_t)w * (size_t)C,
+                              *down = a + (size_t)(y + 1 < h ? y + 1 : 0) * (size_t)w * (size_t)C;
                 for (int x = x0; x < x1; x++) {
-                    size_t x_0 = (size_t)wrap(x, w) * (size_t)C, x_1 = (size_t)wrap(x + 1, w) * (size_t)C;
+                    size_t x_0 = (size_t)x * (size_t)C, x_1 = x + 1 < w ? x_0 + (size_t)C : 0;
                     float cov = coverage && C == 4 ? row[x_0 + 3] * (1.0f / 255) : 1;
                     for (int ch = 0; ch < 3; ch++) {
                         int ta = row[x_0 + (size_t)ch], tb = row[x_1 + (size_t)ch], tc = down[x_0 + (size_t)ch],

@@ -74,23 +74,49 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
 #define NORMAL_ROUGHNESS 0.32f
 #define NORMAL_MIN_GAIN 0.2f
 #define NORMAL_MAX_GAIN 2.0f
+/* Metallic makes a surface's diffuse colour black, so a blurred metallic
+ * edge shows in the diffuse-colour (albedo) pass, which denoisers take as
+ * their guide, as the base colour under it: in 8-bit sRGB the pass moves
+ * by srgb'(v) b dm, b the base colour in linear light and v = b/2 its
+ * value mid-edge, a sensitivity of ALBEDO_METALLIC_SLOPE b^0.833 per unit
+ * MSE of the metallic channel. The full render hardly sees it (a metal of
+ * the same colour reflects about what the dielectric diffuses: KIND_MODEL's
+ * 0.0075), so the channel weighs at least ALBEDO_PASS times the pass's
+ * sensitivity (scaled as the kind's sensitivity is to its default).
+ * Measured in Cycles (bench/cycles_check.sh, 320x180): DamagedHelmet's
+ * metallic-roughness map at 256 squared instead of 512 costs the diffuse-
+ * colour pass 2.2 more and the full render 0.02. */
+#define ALBEDO_METALLIC_SLOPE 0.434f
+#define ALBEDO_PASS 0.15f
+
 float texres_estimate_default_sensitivity(texres_kind kind)
 {
     return kind >= 0 && kind < TEXRES_KIND_COUNT ? KIND_MODEL[kind].sensitivity : 0.0f;
 }
 
-/* A material's mean roughness: its factor times its metallic-roughness
- * map's mean G where the map was analyzed (content may be NULL). */
-static float material_roughness(const texres_material_desc *d, const texres__content *content, size_t n_textures)
+/* What a material's maps are like on average: its mean roughness and its
+ * mean base colour in linear light (factors times their maps' means where
+ * the maps were analyzed; content may be NULL). */
+static void material_means(const texres_material_desc *d, const texres__content *content, size_t n_textures,
+                           float *out_roughness, float *out_base)
 {
-    float r = d->roughness;
+    const float *bc = d->base_color;
+    bool bc_set = bc[0] != 0 || bc[1] != 0 || bc[2] != 0 || bc[3] != 0;
+    float base[3];
+    for (int c = 0; c < 3; c++)
+        base[c] = bc_set ? bc[c] : 1;
+    *out_roughness = d->roughness;
     for (int s = 0; s < d->slot_count; s++) {
         int t = d->slots[s].texture;
-        if (d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS && content && t >= 0 && (size_t)t < n_textures &&
-            content[t].d)
-            r *= content[t].mean[1];
+        if (!content || t < 0 || (size_t)t >= n_textures || !content[t].d)
+            continue;
+        if (d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS)
+            *out_roughness *= content[t].mean[1];
+        else if (d->slots[s].kind == TEXRES_KIND_BASE_COLOR)
+            for (int c = 0; c < 3; c++)
+                base[c] *= texres__srgb_to_linear(content[t].mean[c]);
     }
-    return r;
+    *out_base = (base[0] + base[1] + base[2]) / 3;
 }
 
 /* How much of a map's error reaches the shader through the material's
@@ -142,15 +168,18 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
             int n = 0;
             for (int c = 0; c < 4; c++)
                 n += (KIND_MODEL[k].channels >> c) & 1;
-            float sens = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity, f[4];
-            if (k == TEXRES_KIND_NORMAL) {
-                float rough = material_roughness(d, content, scene->texture_count);
+            float sens = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity, f[4],
+                  rough, base;
+            material_means(d, content, scene->texture_count, &rough, &base);
+            if (k == TEXRES_KIND_NORMAL)
                 sens *= fminf(NORMAL_MAX_GAIN, fmaxf(NORMAL_MIN_GAIN, NORMAL_ROUGHNESS / fmaxf(rough, 1e-3f)));
-            }
             factor_scale(d, k, f);
             for (int c = 0; c < 4; c++)
                 if ((KIND_MODEL[k].channels >> c) & 1)
                     w[k][c] = fmaxf(w[k][c], sens / (float)n * f[c]);
+            if (k == TEXRES_KIND_METALLIC_ROUGHNESS)
+                w[k][2] = fmaxf(w[k][2], sens / KIND_MODEL[k].sensitivity * ALBEDO_PASS * ALBEDO_METALLIC_SLOPE *
+                                             powf(base, 0.833f) * d->metallic * d->metallic);
             if (k == TEXRES_KIND_BASE_COLOR && d->alpha_mode != TEXRES_ALPHA_OPAQUE)
                 w[k][3] = fmaxf(w[k][3], (d->alpha_mode == TEXRES_ALPHA_MASK ? MASK_ALPHA_SENSITIVITY : ALPHA_SENSITIVITY) * f[3]);
         }
@@ -240,37 +269,38 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
             out->dc[l] = texres__bias_sum(p, bandw, c, wt, l, NULL) / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
 }
 
-static uint64_t item_bytes(const texres__choice *it, int l)
+static uint64_t item_bytes(const texres__choice *it, int l, int steps)
 {
-    uint64_t w = (uint64_t)(it->ref[0] >> l), h = (uint64_t)(it->ref[1] >> l);
-    return (w ? w : 1) * (h ? h : 1) * (uint64_t)it->bytes_per_texel;
+    return (uint64_t)texres__step_side(it->ref[0], l, steps) * (uint64_t)texres__step_side(it->ref[1], l, steps) *
+           (uint64_t)it->bytes_per_texel;
 }
 
-static double item_error(const texres__choice *it, int l)
+static double item_error(const texres__choice *it, int l, int steps)
 {
-    return it->curve ? texres__curve_error(it->curve, l, l) : 0;
+    return it->curve ? texres__curve_error_at(it->curve, l, steps) : 0;
 }
 
 /* The next level's cost of item it: false when it cannot move. */
-static bool item_move(const texres__choice *it, double *out_de, uint64_t *out_db)
+static bool item_move(const texres__choice *it, int steps, double *out_de, uint64_t *out_db)
 {
     if (!it->curve || it->blocked || it->level >= it->max_level)
         return false;
-    *out_de = item_error(it, it->level + 1) - item_error(it, it->level);
-    uint64_t b0 = item_bytes(it, it->level), b1 = item_bytes(it, it->level + 1);
+    *out_de = item_error(it, it->level + 1, steps) - item_error(it, it->level, steps);
+    uint64_t b0 = item_bytes(it, it->level, steps), b1 = item_bytes(it, it->level + 1, steps);
     if (b1 >= b0)
         return false;
     *out_db = b0 - b1;
     return true;
 }
 
-bool texres__choose_levels(texres__choice *items, size_t n, texres_size_mode mode, double target, uint64_t budget)
+bool texres__choose_levels(texres__choice *items, size_t n, int steps, texres_size_mode mode, double target,
+                           uint64_t budget)
 {
     double err = 0;
     uint64_t bytes = 0;
     for (size_t i = 0; i < n; i++) {
-        err += item_error(&items[i], items[i].level);
-        bytes += item_bytes(&items[i], items[i].level);
+        err += item_error(&items[i], items[i].level, steps);
+        bytes += item_bytes(&items[i], items[i].level, steps);
         items[i].blocked = false;
     }
     for (;;) {
@@ -282,7 +312,7 @@ bool texres__choose_levels(texres__choice *items, size_t n, texres_size_mode mod
         for (size_t i = 0; i < n; i++) {
             double de;
             uint64_t db;
-            if (!item_move(&items[i], &de, &db))
+            if (!item_move(&items[i], steps, &de, &db))
                 continue;
             if (de < 0)
                 de = 0; /* float noise on a flat curve */

@@ -127,6 +127,10 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
                              o->unseen_size, o->cap);
     if (o->target_mse == 0)
         o->target_mse = 0.25;
+    if (o->size_steps == 0)
+        o->size_steps = 2;
+    if (o->size_steps != 1 && o->size_steps != 2)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: size steps %d is not 1 or 2", o->size_steps);
     if (!(o->target_mse > 0 && o->target_mse < 65025))
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: target MSE %g is not in (0, 65025)",
                              o->target_mse);
@@ -1179,6 +1183,8 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
     const texres_scene *scene = est->scene;
     const texres_estimate_options *o = &est->opts;
     size_t nt = scene->texture_count;
+    /* cap mode's sizes are mip levels, as gltf-transform's resize makes them */
+    int steps = o->size_mode == TEXRES_SIZE_CAP ? 1 : o->size_steps;
     double t0 = texres__now_ms();
     texres__content *content = texres__calloc(ctx, nt + 1, sizeof *content);
     bool *wanted = texres__calloc(ctx, nt + 1, sizeof *wanted);
@@ -1209,9 +1215,9 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
             it->ref[0] = plans[t].ref[0];
             it->ref[1] = plans[t].ref[1];
             /* the coarsest level with no side under min(min_size, side) */
-            it->max_level = texres__cap_level(it->ref, 1, o->min_size);
+            it->max_level = texres__cap_level(it->ref, 1, o->min_size) * steps;
             if (o->size_mode == TEXRES_SIZE_CAP) {
-                it->level = texres__cap_level(it->ref, o->cap, o->min_size);
+                it->level = texres__cap_level(it->ref, o->cap, o->min_size) * steps;
                 it->curve = NULL; /* fixed */
             }
         } else {
@@ -1226,19 +1232,19 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         }
     }
     if (o->size_mode != TEXRES_SIZE_CAP &&
-        !texres__choose_levels(items, nt, o->size_mode, o->target_mse, o->budget_bytes))
+        !texres__choose_levels(items, nt, steps, o->size_mode, o->target_mse, o->budget_bytes))
         texres__log(ctx, TEXRES_LOG_WARNING, "estimate: the budget of %llu bytes cannot be met; every texture is at its smallest",
                     (unsigned long long)o->budget_bytes);
     for (size_t t = 0; t < nt; t++) {
         texres_texture_result *res = &est->results[t];
         const texres__choice *it = &items[t];
         const texres_texture_desc *d = &scene->textures[t].desc;
-        res->chosen[0] = it->ref[0] >> it->level > 0 ? it->ref[0] >> it->level : 1;
-        res->chosen[1] = it->ref[1] >> it->level > 0 ? it->ref[1] >> it->level : 1;
+        res->chosen[0] = texres__step_side(it->ref[0], it->level, steps);
+        res->chosen[1] = texres__step_side(it->ref[1], it->level, steps);
         res->bytes_chosen = texture_bytes(d, res->chosen[0], res->chosen[1]);
         res->predicted_mse = -1;
         if (est->curves[t].valid) {
-            res->predicted_mse = texres__curve_error(&est->curves[t], it->level, it->level);
+            res->predicted_mse = texres__curve_error_at(&est->curves[t], it->level, steps);
             est->stats.predicted_mse += res->predicted_mse;
         }
         texres__content_free(ctx, &content[t]);
@@ -1702,6 +1708,15 @@ void texres_estimate_get_stats(const texres_estimate *est, texres_estimate_stats
     *out = est->stats;
 }
 
+/* v at fractional level f in [0, n]: linear between the two levels. */
+static double lerp_level(const double *v, int n, double f)
+{
+    int l = (int)f;
+    if (l >= n)
+        return v[n];
+    return v[l] + (f - l) * (v[l + 1] - v[l]);
+}
+
 texres_result texres_estimate_predict(const texres_estimate *est, int id, int width, int height, double *out_mse)
 {
     if (!est || !out_mse || id < 0 || (size_t)id >= est->result_count || width < 1 || height < 1)
@@ -1709,15 +1724,15 @@ texres_result texres_estimate_predict(const texres_estimate *est, int id, int wi
     const texres__curve *c = est->curves ? &est->curves[id] : NULL;
     if (!c || !c->valid)
         return texres__error(est->ctx, TEXRES_ERROR_UNSUPPORTED, "predict: texture %d was not analyzed", id);
+    /* the size's level, fractional between two mip levels (each band's loss
+     * spread evenly over its octave, as texres__curve_error_at takes it) */
     const int want[2] = {width, height};
-    int l[2];
+    double f[2], e = 0;
     for (int a = 0; a < 2; a++) {
-        /* the coarsest level that still holds the size (a finer one otherwise) */
-        l[a] = 0;
-        while (l[a] < c->bands && (c->ref[a] >> (l[a] + 1)) >= want[a])
-            l[a]++;
+        f[a] = want[a] >= c->ref[a] ? 0 : fmin(log2((double)c->ref[a] / want[a]), c->bands);
+        e += lerp_level(c->e[a], c->bands, f[a]);
     }
-    *out_mse = texres__curve_error(c, l[0], l[1]);
+    *out_mse = e + lerp_level(c->dc, c->bands, fmax(f[0], f[1]));
     return TEXRES_OK;
 }
 

@@ -86,7 +86,7 @@ static inline double texres__curve_error(const texres__curve *c, int lu, int lv)
  * (alpha of a base colour counts where masked or blended). content (per
  * texture, may be NULL; entries with no d are skipped) gives the means of
  * the other maps of its materials: a normal map weighs by its material's
- * roughness. */
+ * roughness, a metallic channel by the base colour under it. */
 void texres__channel_weights(const texres_scene *scene, const texres__content *content, int texture,
                              const texres_estimate_options *o, float out[4]);
 
@@ -162,6 +162,33 @@ static inline int texres__band_first(texres_renderer_profile profile, double n)
  * are of both axes at once: a renderer's mip maps halve both, so a texture
  * cut along one axis only is blurred along the other at every coarser
  * level it reads (docs/estimate.md). */
+/* A texture's sides at `level` steps of 1 / steps octave below ref (steps
+ * 1 or 2): ref >> l at a whole level l; between two (steps 2, an odd level),
+ * the finer side times 1/sqrt(2), in multiples of 4 from 8 texels up (the
+ * block size of GPU texture compression). Never under 1. */
+static inline int texres__step_side(int ref, int level, int steps)
+{
+    int s = ref >> (level / steps);
+    if (steps == 2 && (level & 1)) {
+        double v = s * 0.70710678118654752;
+        s = v >= 8 ? 4 * (int)lround(v / 4) : (int)lround(v);
+    }
+    return s > 0 ? s : 1;
+}
+
+/* A curve's error at `level` steps of 1 / steps octave: between two whole
+ * levels, their mean (a band's loss is taken as spread evenly over its
+ * octave). */
+static inline double texres__curve_error_at(const texres__curve *c, int level, int steps)
+{
+    int l = level / steps;
+    double e = texres__curve_error(c, l, l);
+    if (steps == 2 && (level & 1) && l < c->bands)
+        e = 0.5 * (e + texres__curve_error(c, l + 1, l + 1));
+    return e;
+}
+
+/* A texture in the knapsack; levels in steps of 1 / steps octave. */
 typedef struct texres__choice {
     const texres__curve *curve;   /* NULL: fixed at `level` (bytes count, no error) */
     int ref[2];
@@ -176,7 +203,8 @@ typedef struct texres__choice {
  * target; BUDGET the least error within budget (false: the budget cannot be
  * met even at the coarsest levels; they are taken). Deterministic: ties go
  * to the lower index. */
-bool texres__choose_levels(texres__choice *items, size_t n, texres_size_mode mode, double target, uint64_t budget);
+bool texres__choose_levels(texres__choice *items, size_t n, int steps, texres_size_mode mode, double target,
+                           uint64_t budget);
 
 
 /* One view's own share of the reduction, per texture (views.c): enough for

@@ -17,7 +17,7 @@
 
 /* 2: the images' fingerprint chains their digests (texres__texture_digest),
  * which the disk cache knows without reading the files */
-#define MERGE_VERSION 3
+#define MERGE_VERSION 4
 
 /* ---- uint64 arrays as text: LEB128 varints of (zero run, value) pairs, in base64 */
 
@@ -282,6 +282,7 @@ static cJSON *options_json(const texres_estimate_options *o)
     cJSON_AddNumberToObject(j, "cap", o->cap);
     cJSON_AddNumberToObject(j, "unseen_size", o->unseen_size);
     cJSON_AddNumberToObject(j, "renderer", o->renderer);
+    cJSON_AddNumberToObject(j, "size_steps", o->size_steps);
     double b[TEXRES_KIND_COUNT], sn[TEXRES_KIND_COUNT];
     for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
         b[k] = o->bias[k];
@@ -341,6 +342,7 @@ static bool options_parse(const cJSON *j, texres_estimate_options *o)
     I("cap", cap, 1, 65536);
     I("unseen_size", unseen_size, 1, 65536);
     I("renderer", renderer, 0, 8);
+    I("size_steps", size_steps, 1, 2);
 #undef F
 #undef I
     if (!num(j, "target_mse", &o->target_mse))

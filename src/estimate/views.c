@@ -69,6 +69,7 @@ texres_result texres__views_finish(texres_estimate *est)
     for (size_t t = 0; t < nt; t++)
         est->decided[t] = -1;
     bool content = o->size_mode != TEXRES_SIZE_GEOMETRIC;
+    int steps = o->size_mode == TEXRES_SIZE_CAP ? 1 : o->size_steps;
     for (size_t v = 0; v < nv; v++) {
         const texres__view_accum *va = est->vacc + v * nt;
         texres__view_record *rec = &est->views[v];
@@ -94,7 +95,7 @@ texres_result texres__views_finish(texres_estimate *est)
             if (curve || (nv == 1 && res->analyzed)) {
                 it->ref[0] = est->plans[t].ref[0];
                 it->ref[1] = est->plans[t].ref[1];
-                it->max_level = texres__cap_level(it->ref, 1, o->min_size);
+                it->max_level = texres__cap_level(it->ref, 1, o->min_size) * steps;
                 if (nv == 1) {
                     it->curve = &est->curves[t]; /* a lone view: the estimate's own curve */
                 } else {
@@ -102,7 +103,7 @@ texres_result texres__views_finish(texres_estimate *est)
                     it->curve = &curves[t];
                 }
                 if (o->size_mode == TEXRES_SIZE_CAP) {
-                    it->level = texres__cap_level(it->ref, o->cap, o->min_size);
+                    it->level = texres__cap_level(it->ref, o->cap, o->min_size) * steps;
                     it->curve = NULL;
                 }
             } else if (o->size_mode == TEXRES_SIZE_CAP && d->source == TEXRES_SOURCE_IMAGE && res->original[0] > 0) {
@@ -112,11 +113,11 @@ texres_result texres__views_finish(texres_estimate *est)
             }
         }
         if (content && o->size_mode != TEXRES_SIZE_CAP)
-            texres__choose_levels(items, nt, o->size_mode, o->target_mse, o->budget_bytes);
+            texres__choose_levels(items, nt, steps, o->size_mode, o->target_mse, o->budget_bytes);
         for (size_t t = 0; t < nt; t++) {
             const texres__choice *it = &items[t];
-            uint64_t w = it->ref[0] >> it->level > 0 ? (uint64_t)(it->ref[0] >> it->level) : 1;
-            uint64_t h = it->ref[1] >> it->level > 0 ? (uint64_t)(it->ref[1] >> it->level) : 1;
+            uint64_t w = (uint64_t)texres__step_side(it->ref[0], it->level, steps);
+            uint64_t h = (uint64_t)texres__step_side(it->ref[1], it->level, steps);
             rec->bytes_chosen += w * h * (uint64_t)it->bytes_per_texel;
             /* decided by: the view whose own size is the largest; ties to the
              * larger demand, then the first */

@@ -65,6 +65,9 @@ const char cli_views_help[] =
     "  --target-mse E           predicted MSE of the final picture, 8-bit scale (default {estimate.target_mse})\n" \
     "  --budget BYTES           texture memory, K/M/G suffixes (implies --mode budget)\n" \
     "  --cap N                  texels per side for --mode cap (default {estimate.cap})\n" \
+    "  --size-steps 1|2         sizes per octave for target and budget: 1, mip levels of the\n" \
+    "                           original only; 2, also halfway (side / sqrt 2, half the texels)\n" \
+    "                           (default {estimate.size_steps})\n" \
     "  --renderer point|mipmap  how the final renderer reads textures: point-sampled under a\n" \
     "                           pixel filter (Blender Cycles, most path tracers; the safe side\n" \
     "                           for both), or filtered mip maps (GPU rasterizers, texture\n" \
@@ -159,7 +162,7 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         "--prepass-scale", "--method", "--filter", "--bias", "--texel-scale", "--min-size", "--max-size", "--round",
         "--percentile", "--unseen", "--max-layers", "--specular-depth", "--mirror-roughness", "--glossy-roughness",
         "--mode", "--target-mse", "--budget", "--cap", "--unseen-size", "--renderer", "--sensitivity", "--cache",
-        "--raster-mirrors",
+        "--raster-mirrors", "--size-steps",
     };
     if (e && !strcmp(opt, "--no-cache")) {
         e->no_cache = 1;
@@ -329,6 +332,10 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         if (k < 0)
             return -1;
         e->renderer = k ? TEXRES_RENDERER_MIPMAP : TEXRES_RENDERER_POINT;
+    } else if (!strcmp(opt, "--size-steps")) {
+        if (!cli_parse_int(val, 1, 2, &n))
+            return bad(opt, val, "1 or 2");
+        e->size_steps = (int)n;
     } else if (!strcmp(opt, "--cache")) {
         e->cache_dir = val;
     } else if (!strcmp(opt, "--specular-depth")) {
