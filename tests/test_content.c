@@ -8,6 +8,7 @@
 #include "harness.h"
 
 #include "estimate/content.h"
+#include "estimate/estimate.h"
 #include "texres/texres.h"
 
 #include <math.h>
@@ -464,5 +465,57 @@ static void srgb_bias_matches_interpolation(void)
     texres_context_release(ctx);
 }
 
+/* The channel weights follow the materials' other maps (docs/estimate.md,
+ * "Sensitivities", "The diffuse-colour pass"): a normal map weighs 0.25 x
+ * 0.32 / roughness within [0.2, 2], roughness the factor times the
+ * metallic-roughness map's mean G; a metallic channel at least a quarter of
+ * 0.434 b^0.833, b the base colour factor times its map's mean in linear
+ * light, else its opaque default 0.015 / 2. */
+static void weights_follow_materials(void)
+{
+    texres_context *ctx = make_ctx();
+    const float rough_mean[3] = {0.1f, 0.5f, 1.0f}, normal_gain[3] = {2.0f, 0.64f, 0.32f};
+    const float base_factor[2] = {1.0f, 0.01f};
+    for (int r = 0; r < 3; r++)
+        for (int b = 0; b < 2; b++) {
+            texres_scene *s = NULL;
+            REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+            int tn = add_tex(s, flat_texture, NULL, 64), tmr = add_tex(s, flat_texture, NULL, 32),
+                tbc = add_tex(s, flat_texture, NULL, 16);
+            REQUIRE(tn != tmr && tmr != tbc && tn != tbc);
+            texres_material_desc m = {.metallic = 1, .roughness = 1, .slot_count = 3};
+            for (int c = 0; c < 4; c++)
+                m.base_color[c] = c < 3 ? base_factor[b] : 1;
+            m.slots[0] = (texres_texture_slot){.texture = tn, .kind = TEXRES_KIND_NORMAL};
+            m.slots[1] = (texres_texture_slot){.texture = tmr, .kind = TEXRES_KIND_METALLIC_ROUGHNESS};
+            m.slots[2] = (texres_texture_slot){.texture = tbc, .kind = TEXRES_KIND_BASE_COLOR};
+            int mat = -1;
+            REQUIRE(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
+            float dummy = 0;
+            texres__content content[3] = {{.d = &dummy}, {.d = &dummy}, {.d = &dummy}};
+            content[tmr].mean[1] = rough_mean[r];
+            for (int c = 0; c < 3; c++)
+                content[tbc].mean[c] = 0.5f; /* sRGB 0.5: 0.214 in linear light */
+            texres_estimate_options o = {0};
+            float wn[4], wmr[4];
+            texres__channel_weights(s, content, tn, &o, wn);
+            texres__channel_weights(s, content, tmr, &o, wmr);
+            for (int c = 0; c < 3; c++)
+                CHECK_REL(wn[c], 0.25 * normal_gain[r] / 3, 1e-5);
+            CHECK_NEAR(wn[3], 0, 0);
+            double lin = 0.2140411, pass = 0.25 * 0.434 * pow(lin * base_factor[b], 0.833);
+            CHECK_REL(wmr[2], fmax(pass, 0.0075), 1e-4);
+            CHECK_REL(wmr[1], 0.0075, 1e-5);
+            /* the caller's sensitivity scales the whole kind */
+            o.sensitivity_set = 1u << TEXRES_KIND_NORMAL;
+            o.sensitivity[TEXRES_KIND_NORMAL] = 1;
+            texres__channel_weights(s, content, tn, &o, wn);
+            CHECK_REL(wn[0], normal_gain[r] / 3, 1e-5);
+            texres_scene_release(s);
+        }
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
-          TEST_CASE(halving_matches_render), TEST_CASE(budget_and_cache), TEST_CASE(srgb_bias_matches_interpolation))
+          TEST_CASE(halving_matches_render), TEST_CASE(budget_and_cache), TEST_CASE(srgb_bias_matches_interpolation),
+          TEST_CASE(weights_follow_materials))

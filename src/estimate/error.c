@@ -87,7 +87,7 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
  * metallic-roughness map at 256 squared instead of 512 costs the diffuse-
  * colour pass 2.2 more and the full render 0.02. */
 #define ALBEDO_METALLIC_SLOPE 0.434f
-#define ALBEDO_PASS 0.15f
+#define ALBEDO_PASS 0.25f
 
 float texres_estimate_default_sensitivity(texres_kind kind)
 {
