@@ -425,7 +425,7 @@ static void srgb_bias_matches_interpolation(void)
             for (int c = 0; c < 3; c++)
                 p[i * 3 + c] = (uint8_t)lrint(255 * (lo[c] + (flat ? 0.5 : (lcg(&seed) & 255) / 255.0) * amp[c]));
         texres__content ca = {0};
-        REQUIRE(texres__content_analyze(ctx, &px, TEXRES__RESIZE_COLOR, 1, false, "t", &ca) == TEXRES_OK);
+        REQUIRE(texres__content_analyze(ctx, &px, TEXRES__RESIZE_COLOR, 1, 0, "t", &ca) == TEXRES_OK);
         for (int c = 0; c < 3; c++) {
             double mean = 0, lin = 0, interp = 0;
             for (int i = 0; i < n * n; i++) {

@@ -194,7 +194,7 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
  * index range it covers (at coarse levels, the one texel under it).
  * scratch: 11 rows of w x 4 floats. */
 static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int C, int w, int h, const uint8_t *half,
-                         bool coverage, tap *taps, float *scratch)
+                         float coverage, tap *taps, float *scratch)
 {
     int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
     make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
@@ -231,10 +231,10 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
             em[i] = d[i] * (MAG_MID * mm[i] + MAG_SIDE * (mu[i] + md[i]));
         }
 #endif
-        if (coverage && C == 4) {
+        if (coverage > 0 && C == 4) {
             const uint8_t *row = a + (size_t)y * (size_t)w * 4;
             for (int x = 0; x < w; x++) {
-                float cov = row[(size_t)x * 4 + 3] * (1.0f / 255), c2 = cov * cov;
+                float cov = fminf(1, row[(size_t)x * 4 + 3] * (1.0f / 255) / coverage), c2 = cov * cov;
                 for (int ch = 0; ch < 3; ch++) {
                     es[(size_t)x * 4 + ch] *= c2;
                     em[(size_t)x * 4 + ch] *= c2;
@@ -314,9 +314,9 @@ static double srgb_decode_d2(double s)
  * products (1/9 a corner with itself, 1/18 an edge's two, 1/36 a
  * diagonal's). Each texel is the top-left corner of one cell (wrapped);
  * the loss is averaged over the tile and turned into 8-bit sRGB at the
- * tile's mean (255 x loss / decode'(mean)). coverage: weighed by alpha
- * squared, as the bands are. */
-static void measure_bias(texres__content *c, int k, const uint8_t *a, int C, int w, int h, bool coverage)
+ * tile's mean (255 x loss / decode'(mean)). coverage: weighed as the bands
+ * are. */
+static void measure_bias(texres__content *c, int k, const uint8_t *a, int C, int w, int h, float coverage)
 {
     float lin[256], half_d2[1021];
     for (int i = 0; i < 256; i++)
@@ -335,7 +335,7 @@ static void measure_bias(texres__content *c, int k, const uint8_t *a, int C, int
                               *down = a + (size_t)(y + 1 < h ? y + 1 : 0) * (size_t)w * (size_t)C;
                 for (int x = x0; x < x1; x++) {
                     size_t x_0 = (size_t)x * (size_t)C, x_1 = x + 1 < w ? x_0 + (size_t)C : 0;
-                    float cov = coverage && C == 4 ? row[x_0 + 3] * (1.0f / 255) : 1;
+                    float cov = coverage > 0 && C == 4 ? fminf(1, row[x_0 + 3] * (1.0f / 255) / coverage) : 1;
                     for (int ch = 0; ch < 3; ch++) {
                         int ta = row[x_0 + (size_t)ch], tb = row[x_1 + (size_t)ch], tc = down[x_0 + (size_t)ch],
                             td = down[x_1 + (size_t)ch];
@@ -357,7 +357,7 @@ static void measure_bias(texres__content *c, int k, const uint8_t *a, int C, int
 }
 
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
-                                      int serial, bool coverage, const char *name, texres__content *out)
+                                      int serial, float coverage, const char *name, texres__content *out)
 {
     texres__content c = {.width = px->width, .height = px->height};
     texres__content_layout(px->width, px->height, c.tiles, &c.bands);

@@ -62,12 +62,14 @@ static inline size_t texres__content_index(const texres__content *c, int band, i
 
 /* Measures px (any layout) as resize kind `kind`. serial: resize on the
  * calling thread only (for callers that run one texture per worker).
- * coverage: the colour is seen only where the alpha covers (a base colour of
- * masked or blended materials alone): the RGB detail of each texel is
- * weighed by its alpha squared (the error of the colour premultiplied), so
- * what the mask cuts away costs nothing. */
+ * coverage > 0: the colour is seen only where the alpha covers (a base
+ * colour of masked or blended materials alone), whole from alpha =
+ * coverage up: the RGB detail of each texel is weighed by min(1, alpha /
+ * coverage) squared — 1 for a blend (the error of the colour premultiplied),
+ * the alpha cutoff for a mask (a texel at the cutoff is seen whole once the
+ * renderer thresholds) — so that what the alpha cuts away costs nothing. */
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
-                                      int serial, bool coverage, const char *name, texres__content *out);
+                                      int serial, float coverage, const char *name, texres__content *out);
 void texres__content_free(texres_context *ctx, texres__content *c);
 
 /* Cache file for a key in dir: TEXRES_OK and *out filled (d read-only,

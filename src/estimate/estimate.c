@@ -1018,28 +1018,34 @@ typedef struct analysis_job {
  * generator, parameters and size (built-in procedural), its command; 0
  * for a callback, which cannot be named. */
 /* Whether texture t is only ever a base colour of materials that mask or
- * blend (texres__content_analyze's coverage). */
-static bool texture_coverage(const texres_scene *scene, int t)
+ * blend, and from which alpha its colour is seen whole
+ * (texres__content_analyze's coverage): 1 where a material blends, its
+ * alpha cutoff where it masks, the smallest over its materials; 0 when
+ * some use sees the colour whatever the alpha. */
+static float texture_coverage(const texres_scene *scene, int t)
 {
-    bool used = false;
+    float coverage = 0;
     for (size_t m = 0; m < scene->material_count; m++) {
         const texres_material_desc *d = &scene->materials[m].desc;
         for (int s = 0; s < d->slot_count; s++) {
             if (d->slots[s].texture != t)
                 continue;
             if (d->slots[s].kind != TEXRES_KIND_BASE_COLOR || d->alpha_mode == TEXRES_ALPHA_OPAQUE)
-                return false;
-            used = true;
+                return 0;
+            float from = d->alpha_mode == TEXRES_ALPHA_MASK ? (d->alpha_cutoff > 0 ? d->alpha_cutoff : 0.5f) : 1;
+            coverage = coverage > 0 ? fminf(coverage, from) : from;
         }
     }
-    return used;
+    return coverage > 0 ? fminf(coverage, 1) : 0;
 }
 
-static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__resize_kind kind, bool coverage,
+static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__resize_kind kind, float coverage,
                             const int ref[2])
 {
+    uint32_t cov;
+    memcpy(&cov, &coverage, sizeof cov);
     uint64_t seed = (uint64_t)kind * 0x100000001b3ull + (uint64_t)ref[0] * 65537u + (uint64_t)ref[1] +
-                    (coverage ? 0x5bd1e995ull << 20 : 0);
+                    ((uint64_t)cov << 20);
     if (t->desc.source == TEXRES_SOURCE_IMAGE)
         return texres__hash64(&digest, sizeof digest, seed) | 1;
     if (t->desc.source == TEXRES_SOURCE_COMMAND && t->command)
@@ -1056,7 +1062,7 @@ static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__r
 
 /* Decodes (or synthesizes) texture t and analyzes it into out. */
 static texres_result measure_texture(texres_context *ctx, const texres__texture *t, const texres__curve_plan *p,
-                                     texres__resize_kind kind, bool coverage, const uint8_t *bytes, size_t size,
+                                     texres__resize_kind kind, float coverage, const uint8_t *bytes, size_t size,
                                      texres__content *out)
 {
     const char *name = t->name ? t->name : "texture";
@@ -1085,7 +1091,7 @@ static void analyze_one(void *user, int index, int worker)
     const texres__texture *t = &job->scene->textures[index];
     const texres__curve_plan *p = &job->plans[index];
     texres__resize_kind kind = texres__resize_kind_of(texture_kinds(job->scene, index));
-    bool coverage = texture_coverage(job->scene, index);
+    float coverage = texture_coverage(job->scene, index);
     const uint8_t *bytes = NULL;
     size_t size = 0;
     uint8_t *owned = NULL;
