@@ -40,8 +40,12 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
     [TEXRES_KIND_DIFFUSE_TRANSMISSION] = {8u, 0.1f},
     [TEXRES_KIND_DIFFUSE_TRANSMISSION_COLOR] = {RGB, 0.1f},
 };
-/* A base colour's alpha where the material blends: coverage. Where it masks,
- * the renderer thresholds the alpha at the cutoff, and a blurred edge
+/* A base colour's alpha where the material blends: coverage; and where it
+ * masks under the point profile, as path tracers take a masked alpha as
+ * stochastic coverage too (texres__mask_thresholded; Cycles measured:
+ * GlassVaseFlowers' base colour cut alone to 180 squared costs 0.90 at
+ * 320x180). Where it masks under mipmap, the renderer thresholds the alpha
+ * at the cutoff, and a blurred edge
  * thresholds back to nearly the same edge: only detail finer than the cut
  * (thin cracks, wires) is lost, far less than the alpha's MSE says. Measured
  * with bench/calibrate.c (its "of it alpha" column, texres render, 320x180,
@@ -181,7 +185,10 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
                 w[k][2] = fmaxf(w[k][2], sens / KIND_MODEL[k].sensitivity * ALBEDO_PASS * ALBEDO_METALLIC_SLOPE *
                                              powf(base, 0.833f) * d->metallic * d->metallic);
             if (k == TEXRES_KIND_BASE_COLOR && d->alpha_mode != TEXRES_ALPHA_OPAQUE)
-                w[k][3] = fmaxf(w[k][3], (d->alpha_mode == TEXRES_ALPHA_MASK ? MASK_ALPHA_SENSITIVITY : ALPHA_SENSITIVITY) * f[3]);
+                w[k][3] = fmaxf(w[k][3], (d->alpha_mode == TEXRES_ALPHA_MASK && texres__mask_thresholded(o->renderer)
+                                              ? MASK_ALPHA_SENSITIVITY
+                                              : ALPHA_SENSITIVITY) *
+                                             f[3]);
         }
     }
     for (int k = 0; k < TEXRES_KIND_COUNT; k++)

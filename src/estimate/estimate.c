@@ -1005,6 +1005,7 @@ texres_result texres__estimate_cache_set(texres_estimate *est)
 
 typedef struct analysis_job {
     texres_scene *scene;
+    texres_renderer_profile renderer;
     const texres__curve_plan *plans;
     const bool *wanted;
     const char *cache;            /* folder or NULL */
@@ -1019,10 +1020,12 @@ typedef struct analysis_job {
  * for a callback, which cannot be named. */
 /* Whether texture t is only ever a base colour of materials that mask or
  * blend, and from which alpha its colour is seen whole
- * (texres__content_analyze's coverage): 1 where a material blends, its
- * alpha cutoff where it masks, the smallest over its materials; 0 when
- * some use sees the colour whatever the alpha. */
-static float texture_coverage(const texres_scene *scene, int t)
+ * (texres__content_analyze's coverage): 1 where a material blends, and
+ * where it masks under the point profile (path tracers take alpha as
+ * stochastic coverage: texres__mask_thresholded); its alpha cutoff where
+ * it masks under mipmap; the smallest over its materials; 0 when some use
+ * sees the colour whatever the alpha. */
+static float texture_coverage(const texres_scene *scene, texres_renderer_profile renderer, int t)
 {
     float coverage = 0;
     for (size_t m = 0; m < scene->material_count; m++) {
@@ -1032,7 +1035,9 @@ static float texture_coverage(const texres_scene *scene, int t)
                 continue;
             if (d->slots[s].kind != TEXRES_KIND_BASE_COLOR || d->alpha_mode == TEXRES_ALPHA_OPAQUE)
                 return 0;
-            float from = d->alpha_mode == TEXRES_ALPHA_MASK ? (d->alpha_cutoff > 0 ? d->alpha_cutoff : 0.5f) : 1;
+            float from = d->alpha_mode == TEXRES_ALPHA_MASK && texres__mask_thresholded(renderer)
+                             ? (d->alpha_cutoff > 0 ? d->alpha_cutoff : 0.5f)
+                             : 1;
             coverage = coverage > 0 ? fminf(coverage, from) : from;
         }
     }
@@ -1091,7 +1096,7 @@ static void analyze_one(void *user, int index, int worker)
     const texres__texture *t = &job->scene->textures[index];
     const texres__curve_plan *p = &job->plans[index];
     texres__resize_kind kind = texres__resize_kind_of(texture_kinds(job->scene, index));
-    float coverage = texture_coverage(job->scene, index);
+    float coverage = texture_coverage(job->scene, job->renderer, index);
     const uint8_t *bytes = NULL;
     size_t size = 0;
     uint8_t *owned = NULL;
@@ -1126,8 +1131,8 @@ static texres_result analyze_textures(texres_estimate *est, const texres__curve_
 {
     texres_context *ctx = est->ctx;
     size_t nt = est->scene->texture_count;
-    analysis_job job = {.scene = est->scene, .plans = plans, .wanted = wanted, .cache = est->cache,
-                        .content = content};
+    analysis_job job = {.scene = est->scene, .renderer = est->opts.renderer, .plans = plans, .wanted = wanted,
+                        .cache = est->cache, .content = content};
     job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
     job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
     job.hit = texres__calloc(ctx, nt + 1, 1);

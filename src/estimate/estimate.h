@@ -81,6 +81,15 @@ static inline double texres__curve_error(const texres__curve *c, int lu, int lv)
     return c->e[0][lu] + c->e[1][lv] + c->dc[lu > lv ? lu : lv];
 }
 
+/* Whether a renderer of this profile thresholds a MASK material's alpha at
+ * its cutoff, as glTF says (rasterizers: mipmap), or takes the alpha as
+ * stochastic coverage, as a blend (path tracers: point; pbrt-v4, and Cycles
+ * through Blender 3.4's glTF importer, which sets only EEVEE's alpha clip). */
+static inline bool texres__mask_thresholded(texres_renderer_profile renderer)
+{
+    return renderer == TEXRES_RENDERER_MIPMAP;
+}
+
 /* Weight of each RGBA channel of a texture's bands in the shaded pixel's
  * MSE: the sum over its kinds of sensitivity x the kind's channel share
  * (alpha of a base colour counts where masked or blended). content (per
