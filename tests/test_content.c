@@ -470,7 +470,8 @@ static void srgb_bias_matches_interpolation(void)
  * 0.32 / roughness within [0.2, 2], roughness the factor times the
  * metallic-roughness map's mean G; a metallic channel at least a quarter of
  * 0.434 b^0.833, b the base colour factor times its map's mean in linear
- * light, else its opaque default 0.015 / 2. */
+ * light, else its opaque default 0.015 / 2; a masked alpha 0.05 where the
+ * renderer thresholds it (mipmap), 0.3 where it is coverage (point). */
 static void weights_follow_materials(void)
 {
     texres_context *ctx = make_ctx();
@@ -513,6 +514,25 @@ static void weights_follow_materials(void)
             CHECK_REL(wn[0], normal_gain[r] / 3, 1e-5);
             texres_scene_release(s);
         }
+    /* a masked base colour's alpha: thresholded under mipmap (0.05), a
+     * stochastic coverage, as a blend, under point (0.3) */
+    texres_scene *s = NULL;
+    REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+    int tbc = add_tex(s, flat_texture, NULL, 64);
+    texres_material_desc m = {.alpha_mode = TEXRES_ALPHA_MASK, .metallic = 0, .roughness = 1, .slot_count = 1};
+    m.slots[0] = (texres_texture_slot){.texture = tbc, .kind = TEXRES_KIND_BASE_COLOR};
+    int mat = -1;
+    REQUIRE(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
+    const texres_renderer_profile profiles[2] = {TEXRES_RENDERER_MIPMAP, TEXRES_RENDERER_POINT};
+    const double alpha_weight[2] = {0.05, 0.3};
+    for (int i = 0; i < 2; i++) {
+        texres_estimate_options o = {.renderer = profiles[i]};
+        float w[4];
+        texres__channel_weights(s, NULL, tbc, &o, w);
+        CHECK_REL(w[3], alpha_weight[i], 1e-5);
+        CHECK_REL(w[0], 0.2 / 3, 1e-5);
+    }
+    texres_scene_release(s);
     texres_context_release(ctx);
 }
 
