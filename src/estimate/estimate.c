@@ -1015,9 +1015,6 @@ typedef struct analysis_job {
     uint8_t *hit;                 /* read from the cache */
 } analysis_job;
 
-/* The cache key of texture t made as kind: its bytes' digest (images), its
- * generator, parameters and size (built-in procedural), its command; 0
- * for a callback, which cannot be named. */
 /* Whether texture t is only ever a base colour of materials that mask or
  * blend, and from which alpha its colour is seen whole
  * (texres__content_analyze's coverage): 1 where a material blends, and
@@ -1044,6 +1041,9 @@ static float texture_coverage(const texres_scene *scene, texres_renderer_profile
     return coverage > 0 ? fminf(coverage, 1) : 0;
 }
 
+/* The cache key of texture t made as kind with coverage: its bytes'
+ * digest (images), its generator, parameters and size (built-in
+ * procedural), its command; 0 for a callback, which cannot be named. */
 static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__resize_kind kind, float coverage,
                             const int ref[2])
 {
