@@ -316,13 +316,23 @@ static double srgb_decode_d2(double s)
  * the loss is averaged over the tile and turned into 8-bit sRGB at the
  * tile's mean (255 x loss / decode'(mean)). coverage: weighed as the bands
  * are. */
-static void measure_bias(texres__content *c, int k, const uint8_t *a, int C, int w, int h, float coverage)
+typedef struct bias_tables {
+    float lin[256];               /* an 8-bit sRGB value decoded */
+    float half_d2[1021];          /* by the sum of four 8-bit values: decode''(their mean) / 2, per 8-bit unit squared */
+} bias_tables;
+
+static void bias_tables_make(bias_tables *t)
 {
-    float lin[256], half_d2[1021];
     for (int i = 0; i < 256; i++)
-        lin[i] = texres__srgb_to_linear(i / 255.0f);
+        t->lin[i] = texres__srgb_to_linear(i / 255.0f);
     for (int i = 0; i < 1021; i++)
-        half_d2[i] = (float)(srgb_decode_d2(i / 1020.0) / (2.0 * 255.0 * 255.0));
+        t->half_d2[i] = (float)(srgb_decode_d2(i / 1020.0) / (2.0 * 255.0 * 255.0));
+}
+
+static void measure_bias(texres__content *c, const bias_tables *bt, int k, const uint8_t *a, int C, int w, int h,
+                         float coverage)
+{
+    const float *lin = bt->lin, *half_d2 = bt->half_d2;
     for (int tv = 0; tv < c->tiles[1]; tv++) {
         int y0, y1;
         tile_range(tv, c->tiles[1], h, &y0, &y1);
@@ -371,6 +381,9 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     if (!taps || !scratch)
         goto oom;
     TEXRES__TRY(content_alloc(ctx, &c, name));
+    bias_tables bt;
+    if (kind == TEXRES__RESIZE_COLOR)
+        bias_tables_make(&bt);
     for (int k = 0; k < c.bands; k++) {
         int w = cur->width, h = cur->height;
         bool last = k + 1 == c.bands;
@@ -383,7 +396,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         if (last)
             channel_means(av, C, w, h, c.mean);
         if (kind == TEXRES__RESIZE_COLOR)
-            measure_bias(&c, k, av, C, w, h, coverage);
+            measure_bias(&c, &bt, k, av, C, w, h, coverage);
         for (int axis = 0; axis < 2; axis++) {
             if ((axis == 0 ? w : h) < 2)
                 continue; /* nothing to halve: the band is zero */

@@ -99,16 +99,13 @@ float texres_estimate_default_sensitivity(texres_kind kind)
 }
 
 /* What a material's maps are like on average: its mean roughness and its
- * mean base colour in linear light (factors times their maps' means where
- * the maps were analyzed; content may be NULL). */
+ * mean base colour in linear light (factors, which the scene defaults,
+ * times their maps' means where the maps were analyzed; content may be
+ * NULL). */
 static void material_means(const texres_material_desc *d, const texres__content *content, size_t n_textures,
                            float *out_roughness, float *out_base)
 {
-    const float *bc = d->base_color;
-    bool bc_set = bc[0] != 0 || bc[1] != 0 || bc[2] != 0 || bc[3] != 0;
-    float base[3];
-    for (int c = 0; c < 3; c++)
-        base[c] = bc_set ? bc[c] : 1;
+    float base[3] = {d->base_color[0], d->base_color[1], d->base_color[2]};
     *out_roughness = d->roughness;
     for (int s = 0; s < d->slot_count; s++) {
         int t = d->slots[s].texture;
@@ -173,8 +170,9 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
             for (int c = 0; c < 4; c++)
                 n += (KIND_MODEL[k].channels >> c) & 1;
             float sens = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity, f[4],
-                  rough, base;
-            material_means(d, content, scene->texture_count, &rough, &base);
+                  rough = 0, base = 0;
+            if (k == TEXRES_KIND_NORMAL || k == TEXRES_KIND_METALLIC_ROUGHNESS)
+                material_means(d, content, scene->texture_count, &rough, &base);
             if (k == TEXRES_KIND_NORMAL)
                 sens *= fminf(NORMAL_MAX_GAIN, fmaxf(NORMAL_MIN_GAIN, NORMAL_ROUGHNESS / fmaxf(rough, 1e-3f)));
             factor_scale(d, k, f);
@@ -242,11 +240,7 @@ double texres__bias_sum(const texres__curve_plan *p, const uint64_t *bandw, cons
         for (int tv = 0; tv < p->tiles[1]; tv++)
             for (int tu = 0; tu < p->tiles[0]; tu++) {
                 size_t tile = (size_t)tv * (size_t)p->tiles[0] + (size_t)tu;
-                uint64_t q = 0;
-                for (int a = 0; a < 2; a++) {
-                    const uint64_t *w = bandw + texres__bandw_index(p, tile, a, p->bands - 1, 0);
-                    q = w[0] + w[1] > q ? w[0] + w[1] : q;
-                }
+                uint64_t q = texres__seen_weight(p, bandw + texres__bandw_index(p, tile, 0, 0, 0));
                 if (!q)
                     continue;
                 const float *b0 = c->bias + texres__content_bias_index(c, 0, tu, tv),
@@ -284,7 +278,7 @@ static uint64_t item_bytes(const texres__choice *it, int l, int steps)
 
 static double item_error(const texres__choice *it, int l, int steps)
 {
-    return it->curve ? texres__curve_error_at(it->curve, l, steps) : 0;
+    return it->curve ? texres__curve_error(it->curve, (double)l / steps, (double)l / steps) : 0;
 }
 
 /* The next level's cost of item it: false when it cannot move. */

@@ -1032,9 +1032,8 @@ static float texture_coverage(const texres_scene *scene, texres_renderer_profile
                 continue;
             if (d->slots[s].kind != TEXRES_KIND_BASE_COLOR || d->alpha_mode == TEXRES_ALPHA_OPAQUE)
                 return 0;
-            float from = d->alpha_mode == TEXRES_ALPHA_MASK && texres__mask_thresholded(renderer)
-                             ? (d->alpha_cutoff > 0 ? d->alpha_cutoff : 0.5f)
-                             : 1;
+            /* the scene defaults the cutoff */
+            float from = d->alpha_mode == TEXRES_ALPHA_MASK && texres__mask_thresholded(renderer) ? d->alpha_cutoff : 1;
             coverage = coverage > 0 ? fminf(coverage, from) : from;
         }
     }
@@ -1255,7 +1254,7 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         res->bytes_chosen = texture_bytes(d, res->chosen[0], res->chosen[1]);
         res->predicted_mse = -1;
         if (est->curves[t].valid) {
-            res->predicted_mse = texres__curve_error_at(&est->curves[t], it->level, steps);
+            res->predicted_mse = texres__curve_error(&est->curves[t], (double)it->level / steps, (double)it->level / steps);
             est->stats.predicted_mse += res->predicted_mse;
         }
         texres__content_free(ctx, &content[t]);
@@ -1719,15 +1718,6 @@ void texres_estimate_get_stats(const texres_estimate *est, texres_estimate_stats
     *out = est->stats;
 }
 
-/* v at fractional level f in [0, n]: linear between the two levels. */
-static double lerp_level(const double *v, int n, double f)
-{
-    int l = (int)f;
-    if (l >= n)
-        return v[n];
-    return v[l] + (f - l) * (v[l + 1] - v[l]);
-}
-
 texres_result texres_estimate_predict(const texres_estimate *est, int id, int width, int height, double *out_mse)
 {
     if (!est || !out_mse || id < 0 || (size_t)id >= est->result_count || width < 1 || height < 1)
@@ -1735,15 +1725,12 @@ texres_result texres_estimate_predict(const texres_estimate *est, int id, int wi
     const texres__curve *c = est->curves ? &est->curves[id] : NULL;
     if (!c || !c->valid)
         return texres__error(est->ctx, TEXRES_ERROR_UNSUPPORTED, "predict: texture %d was not analyzed", id);
-    /* the size's level, fractional between two mip levels (each band's loss
-     * spread evenly over its octave, as texres__curve_error_at takes it) */
+    /* the size's level, fractional between two mip levels */
     const int want[2] = {width, height};
-    double f[2], e = 0;
-    for (int a = 0; a < 2; a++) {
+    double f[2];
+    for (int a = 0; a < 2; a++)
         f[a] = want[a] >= c->ref[a] ? 0 : fmin(log2((double)c->ref[a] / want[a]), c->bands);
-        e += lerp_level(c->e[a], c->bands, f[a]);
-    }
-    *out_mse = e + lerp_level(c->dc, c->bands, fmax(f[0], f[1]));
+    *out_mse = texres__curve_error(c, f[0], f[1]);
     return TEXRES_OK;
 }
 

@@ -76,9 +76,19 @@ typedef struct texres__curve {
     double dc[TEXRES__CONTENT_MAX_BANDS + 1];
 } texres__curve;
 
-static inline double texres__curve_error(const texres__curve *c, int lu, int lv)
+/* v at fractional level f in [0, n]: linear between the two whole levels
+ * (a band's loss taken as spread evenly over its octave). */
+static inline double texres__level_lerp(const double *v, int n, double f)
 {
-    return c->e[0][lu] + c->e[1][lv] + c->dc[lu > lv ? lu : lv];
+    int l = (int)f;
+    return l >= n ? v[n] : v[l] + (f - l) * (v[l + 1] - v[l]);
+}
+
+/* The curve's error at fractional levels fu, fv (in [0, bands]). */
+static inline double texres__curve_error(const texres__curve *c, double fu, double fv)
+{
+    return texres__level_lerp(c->e[0], c->bands, fu) + texres__level_lerp(c->e[1], c->bands, fv) +
+           texres__level_lerp(c->dc, c->bands, fu > fv ? fu : fv);
 }
 
 /* Whether a renderer of this profile thresholds a MASK material's alpha at
@@ -108,10 +118,23 @@ double texres__band_sum(const texres__curve_plan *plan, const uint64_t *bandw, c
  * quanta (as texres__band_sum gives it), over pixels final pixels. */
 void texres__curve_from_bands(const texres__curve_plan *plan, const double band[2][TEXRES__CONTENT_MAX_BANDS][2],
                               double pixels, texres__curve *out);
+/* The final pixels (quanta) of a tile's demand words w ([axis][band][variant],
+ * one tile's, or a view's summed over the tiles) that see the texture at
+ * all, as the mean's shift costs them: the coarsest band's weight, which
+ * every sample finer than the whole texture adds to, the larger axis's. */
+static inline uint64_t texres__seen_weight(const texres__curve_plan *p, const uint64_t *w)
+{
+    uint64_t q = 0;
+    for (int a = 0; p->bands > 0 && a < 2; a++) {
+        const uint64_t *b = w + ((size_t)a * (size_t)p->bands + (size_t)p->bands - 1) * 2;
+        q = b[0] + b[1] > q ? b[0] + b[1] : q;
+    }
+    return q;
+}
+
 /* The mean's shift of level l (texres__content's bias) against level 0,
  * squared and weighed by channel (wt), summed over the tiles with each
- * tile's final pixels (quanta; the coarsest band's weight, which every
- * sample finer than the whole texture adds to); *out_weight (may be NULL)
+ * tile's texres__seen_weight; *out_weight (may be NULL)
  * gets the sum of the tiles' weights. Zero for a texture with no bias. */
 double texres__bias_sum(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float wt[4], int l, double *out_weight);
@@ -166,11 +189,6 @@ static inline int texres__band_first(texres_renderer_profile profile, double n)
     return k < 0 ? 0 : k > TEXRES__CONTENT_MAX_BANDS ? TEXRES__CONTENT_MAX_BANDS : (int)k;
 }
 
-/* Item of the content-aware choice: a texture with a curve, the coarsest
- * level it may take, its bytes per texel; out: the chosen level. Levels
- * are of both axes at once: a renderer's mip maps halve both, so a texture
- * cut along one axis only is blurred along the other at every coarser
- * level it reads (docs/estimate.md). */
 /* A texture's sides at `level` steps of 1 / steps octave below ref (steps
  * 1 or 2): ref >> l at a whole level l; between two (steps 2, an odd level),
  * the finer side times 1/sqrt(2), in multiples of 4 from 8 texels up (the
@@ -185,19 +203,11 @@ static inline int texres__step_side(int ref, int level, int steps)
     return s > 0 ? s : 1;
 }
 
-/* A curve's error at `level` steps of 1 / steps octave: between two whole
- * levels, their mean (a band's loss is taken as spread evenly over its
- * octave). */
-static inline double texres__curve_error_at(const texres__curve *c, int level, int steps)
-{
-    int l = level / steps;
-    double e = texres__curve_error(c, l, l);
-    if (steps == 2 && (level & 1) && l < c->bands)
-        e = 0.5 * (e + texres__curve_error(c, l + 1, l + 1));
-    return e;
-}
-
-/* A texture in the knapsack; levels in steps of 1 / steps octave. */
+/* Item of the content-aware choice: a texture with a curve, the coarsest
+ * level it may take, its bytes per texel; out: the chosen level. Levels
+ * are in steps of 1 / steps octave (texres__step_side), of both axes at once: a renderer's mip maps halve both, so a texture
+ * cut along one axis only is blurred along the other at every coarser
+ * level it reads (docs/estimate.md). */
 typedef struct texres__choice {
     const texres__curve *curve;   /* NULL: fixed at `level` (bytes count, no error) */
     int ref[2];

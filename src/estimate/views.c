@@ -38,13 +38,7 @@ static void view_curve(const texres__curve_plan *p, const uint64_t *bsum, const 
                 band[a][k][var] =
                     (double)bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var] * m->d[a][k][var];
     texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])band, pixels, out);
-    /* the view's tile weights, as texres__bias_sum takes them, summed */
-    double w = 0;
-    if (p->bands > 0)
-        for (int a = 0; a < 2; a++) {
-            const uint64_t *q = bsum + ((size_t)a * (size_t)p->bands + (size_t)p->bands - 1) * 2;
-            w = fmax(w, (double)(q[0] + q[1]));
-        }
+    double w = (double)texres__seen_weight(p, bsum);
     for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++)
         out->dc[l] = w * m->dc[l] / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
 }
