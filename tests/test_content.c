@@ -9,6 +9,8 @@
 
 #include "estimate/content.h"
 #include "estimate/estimate.h"
+#include "scene/scene.h"
+#include "texture/texture.h"
 #include "texres/texres.h"
 
 #include <math.h>
@@ -465,6 +467,171 @@ static void srgb_bias_matches_interpolation(void)
     texres_context_release(ctx);
 }
 
+/* Where maps multiply (docs/estimate.md, "Maps that multiply"): a base
+ * colour bright exactly where its metallic map is 1 (a gilded inlay) has a
+ * diffuse colour A (1 - M) darker than its maps' means say, so serving
+ * either map smaller brightens the diffuse colour. The analysis's shift of
+ * the diffuse colour's mean (texres__content's product, 8-bit sRGB) must
+ * match a direct computation from the bake's own resize within 15%: the
+ * maps resized with texres__resize, read at their texels' nearest on the
+ * finer grid, the mean of lin(A) (1 - M) encoded, against the original's.
+ * With the metallic map at half the base colour's size, the base colour's
+ * first halving hides no covariance (each 2 x 2 block lies in one metallic
+ * texel): its shift must be 0. */
+static int inlay_bit(int x, int y, int size)
+{
+    /* discs of radius 2.5 texels of 64 on a grid of 8, sampled at the
+     * centres of the metallic map's texels */
+    double s = 64.0 / size, px = (x / (int)s + 0.5) * s, py = (y / (int)s + 0.5) * s;
+    double dx = fmod(px, 8) - 4, dy = fmod(py, 8) - 4;
+    return dx * dx + dy * dy < 2.5 * 2.5;
+}
+
+static int inlay_size;
+static int inlay_base(void *user, int w, int h, int channels, float *out)
+{
+    (void)user;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++)
+            for (int c = 0; c < channels; c++)
+                out[((size_t)y * w + x) * channels + c] =
+                    c == 3 ? 1.0f : inlay_bit(x, y, inlay_size) ? 0.85f - 0.1f * c : 0.45f + 0.05f * c;
+    return 0;
+}
+
+static int inlay_metal(void *user, int w, int h, int channels, float *out)
+{
+    (void)user;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++)
+            for (int c = 0; c < channels; c++)
+                out[((size_t)y * w + x) * channels + c] =
+                    c == 2 ? (float)inlay_bit(x * (64 / w), y * (64 / h), inlay_size) : c == 1 ? 0.5f : 1.0f;
+    return 0;
+}
+
+/* Texel (x, y) of an n x n grid read from t (nt x nt, RGBA8, channel c)
+ * bilinearly with repeat, as a renderer magnifies it; colour in linear
+ * light. */
+static double inlay_read(const uint8_t *t, int nt, int n, int x, int y, int c, int color)
+{
+    double fx = (x + 0.5) * nt / n - 0.5, fy = (y + 0.5) * nt / n - 0.5, v = 0;
+    int x0 = (int)floor(fx), y0 = (int)floor(fy);
+    for (int j = 0; j < 2; j++)
+        for (int i = 0; i < 2; i++) {
+            double w = (i ? fx - x0 : 1 - (fx - x0)) * (j ? fy - y0 : 1 - (fy - y0));
+            double q = t[((((y0 + j) % nt + nt) % nt) * nt + ((x0 + i) % nt + nt) % nt) * 4 + c] / 255.0;
+            v += w * (color ? srgb_decode(q) : q);
+        }
+    return v;
+}
+
+/* Means over the original base colour's grid (64 squared) of lin(A),
+ * M and lin(A) M, base a and metallic m read bilinearly. */
+static void inlay_means(const uint8_t *a, int na, const uint8_t *m, int nm, int c, double out[3])
+{
+    const int n = 64;
+    out[0] = out[1] = out[2] = 0;
+    for (int y = 0; y < n; y++)
+        for (int x = 0; x < n; x++) {
+            double la = inlay_read(a, na, n, x, y, c, 1), lm = inlay_read(m, nm, n, x, y, 2, 0);
+            out[0] += la / (n * n);
+            out[1] += lm / (n * n);
+            out[2] += la * lm / (n * n);
+        }
+}
+
+static uint8_t *inlay_pixels(texres_context *ctx, const texres__texture *t, int size, texres__resize_kind kind)
+{
+    texres__pixels px = {0}, r = {0};
+    texres__resize_options ro = {.kind = kind, .serial = 1};
+    uint8_t *p = NULL;
+    if (texres__texture_pixels(ctx, t, NULL, 0, &px) == TEXRES_OK &&
+        texres__resize(ctx, &px, size, size, &ro, "t", &r) == TEXRES_OK)
+        p = texres__pixels_to_rgba8(ctx, &r);
+    texres__pixels_free(ctx, &px);
+    texres__pixels_free(ctx, &r);
+    return p;
+}
+
+static double product_shift(const texres__content *c, int level, int ch)
+{
+    double s = 0;
+    for (int tv = 0; tv < c->tiles[1]; tv++)
+        for (int tu = 0; tu < c->tiles[0]; tu++)
+            s += c->product[texres__content_bias_index(c, level, tu, tv) + (size_t)ch] -
+                 c->product[texres__content_bias_index(c, 0, tu, tv) + (size_t)ch];
+    return s / (c->tiles[0] * c->tiles[1]);
+}
+
+static void product_shift_matches_resize(void)
+{
+    texres_context *ctx = make_ctx();
+    for (int half = 0; half < 2; half++) {
+        inlay_size = half ? 32 : 64;
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int ta = add_tex(s, inlay_base, NULL, 64), tm = add_tex(s, inlay_metal, NULL, inlay_size);
+        texres_material_desc md = {.metallic = 1, .roughness = 1, .slot_count = 2};
+        for (int c = 0; c < 4; c++)
+            md.base_color[c] = 1;
+        md.slots[0] = (texres_texture_slot){.texture = ta, .kind = TEXRES_KIND_BASE_COLOR};
+        md.slots[1] = (texres_texture_slot){.texture = tm, .kind = TEXRES_KIND_METALLIC_ROUGHNESS};
+        int mat = -1;
+        REQUIRE(texres_scene_add_material(s, &md, &mat) == TEXRES_OK);
+        texres__curve_plan plans[2] = {{0}};
+        texres__content content[2] = {{0}};
+        uint64_t keys[2] = {0, 0};
+        const texres__resize_kind kinds[2] = {TEXRES__RESIZE_COLOR, TEXRES__RESIZE_DATA};
+        for (int t = 0; t < 2; t++) {
+            texres__pixels px = {0};
+            plans[t].active = true;
+            plans[t].ref[0] = plans[t].ref[1] = t ? inlay_size : 64;
+            texres__content_layout(plans[t].ref[0], plans[t].ref[1], plans[t].tiles, &plans[t].bands);
+            REQUIRE(texres__texture_pixels(ctx, &s->textures[t], NULL, 0, &px) == TEXRES_OK);
+            REQUIRE(texres__content_analyze(ctx, &px, kinds[t], 1, 0, "t", &content[t]) == TEXRES_OK);
+            texres__pixels_free(ctx, &px);
+        }
+        texres_estimate est = {.ctx = ctx, .scene = s};
+        const float primary[2] = {1, 1};
+        REQUIRE(texres__product_shifts(&est, plans, keys, primary, content) == TEXRES_OK);
+        REQUIRE(content[0].product && content[1].product);
+        uint8_t *a0 = inlay_pixels(ctx, &s->textures[ta], 64, TEXRES__RESIZE_COLOR),
+                *m0 = inlay_pixels(ctx, &s->textures[tm], inlay_size, TEXRES__RESIZE_DATA);
+        REQUIRE(a0 && m0);
+        /* the base colour cut 1 and 2 levels, the metallic map 1 */
+        const int cut_tex[3] = {0, 0, 1}, cut_level[3] = {1, 2, 1};
+        for (int k = 0; k < 3; k++) {
+            int t = cut_tex[k], n = plans[t].ref[0] >> cut_level[k];
+            uint8_t *cut = inlay_pixels(ctx, &s->textures[t], n, kinds[t]);
+            REQUIRE(cut);
+            for (int c = 0; c < 3; c++) {
+                /* the diffuse colour A (1 - M) moves with each map's own
+                 * mean (its bands' and bias's part of the error) and with
+                 * the covariance the cut hides, the part modelled here */
+                double o[3], q[3];
+                inlay_means(a0, 64, m0, inlay_size, c, o);
+                if (t == 0)
+                    inlay_means(cut, n, m0, inlay_size, c, q);
+                else
+                    inlay_means(a0, 64, cut, n, c, q);
+                double pass = o[0] - o[2], hidden = (o[2] - o[0] * o[1]) - (q[2] - q[0] * q[1]),
+                       measured = 255 * (srgb_encode(pass + hidden) - srgb_encode(pass)),
+                       predicted = product_shift(&content[t], cut_level[k], c);
+                CHECK(measured > 1); /* brighter by levels, not noise */
+                CHECK_NEAR(predicted / measured, 1, 0.1);
+            }
+            texres__free(ctx, cut);
+        }
+        texres__free(ctx, a0);
+        texres__free(ctx, m0);
+        for (int t = 0; t < 2; t++)
+            texres__content_free(ctx, &content[t]);
+        texres_scene_release(s);
+    }
+    texres_context_release(ctx);
+}
+
 /* The channel weights follow the materials' other maps (docs/estimate.md,
  * "Sensitivities", "The diffuse-colour pass"): a normal map weighs 0.25 x
  * 0.32 / roughness within [0.2, 2], roughness the factor times the
@@ -538,4 +705,4 @@ static void weights_follow_materials(void)
 
 TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
           TEST_CASE(halving_matches_render), TEST_CASE(budget_and_cache), TEST_CASE(srgb_bias_matches_interpolation),
-          TEST_CASE(weights_follow_materials))
+          TEST_CASE(weights_follow_materials), TEST_CASE(product_shift_matches_resize))

@@ -48,6 +48,7 @@ void texres__content_free(texres_context *ctx, texres__content *c)
         texres__cache_close(&c->map); /* d points into the mapping */
     else
         texres__free(ctx, c->d);
+    texres__free(ctx, c->product);
     memset(c, 0, sizeof *c);
 }
 
@@ -113,14 +114,6 @@ static void make_taps(tap *t, int n, int hn)
  * docs/estimate.md), the texel-scale band shows a little less. */
 #define SEEN_SIDE 0.13f
 #define SEEN_MID (1 - 2 * SEEN_SIDE)
-
-static inline void tile_range(int t, int tiles, int n, int *lo, int *hi)
-{
-    *lo = (int)((int64_t)t * n / tiles);
-    *hi = (int)((int64_t)(t + 1) * n / tiles);
-    if (*hi <= *lo)
-        *hi = *lo + 1;
-}
 
 /* A magnified texel is read bilinearly: the mean square of the bilinear
  * surface between texel centres is sum d (K * d) with K = [1/6, 2/3, 1/6]
@@ -243,12 +236,12 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
         }
         for (int tv = 0; tv < c->tiles[1]; tv++) {
             int y0, y1;
-            tile_range(tv, c->tiles[1], h, &y0, &y1);
+            texres__tile_range(tv, c->tiles[1], h, &y0, &y1);
             if (y < y0 || y >= y1)
                 continue;
             for (int tu = 0; tu < c->tiles[0]; tu++) {
                 int x0, x1;
-                tile_range(tu, c->tiles[0], w, &x0, &x1);
+                texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
                 float *o0 = c->d + texres__content_index(c, k, axis, 0, tu, tv);
                 float *o1 = c->d + texres__content_index(c, k, axis, 1, tu, tv);
                 /* in locals (the same sums in the same order), which the
@@ -279,10 +272,10 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
 #undef SLOT
     for (int tv = 0; tv < c->tiles[1]; tv++) {
         int y0, y1;
-        tile_range(tv, c->tiles[1], h, &y0, &y1);
+        texres__tile_range(tv, c->tiles[1], h, &y0, &y1);
         for (int tu = 0; tu < c->tiles[0]; tu++) {
             int x0, x1;
-            tile_range(tu, c->tiles[0], w, &x0, &x1);
+            texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
             float cnt = (float)(y1 - y0) * (float)(x1 - x0);
             for (int v = 0; v < 2; v++) {
                 float *o = c->d + texres__content_index(c, k, axis, v, tu, tv);
@@ -293,13 +286,12 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
     }
 }
 
-/* The sRGB decode's first and second derivatives (per unit of the encoded
- * value). */
-static double srgb_decode_d1(double s)
+double texres__srgb_decode_d1(double s)
 {
     return s <= 0.04045 ? 1 / 12.92 : 2.4 / 1.055 * pow((s + 0.055) / 1.055, 1.4);
 }
 
+/* The sRGB decode's second derivative (per unit of the encoded value). */
 static double srgb_decode_d2(double s)
 {
     return s <= 0.04045 ? 0 : 2.4 * 1.4 / (1.055 * 1.055) * pow((s + 0.055) / 1.055, 0.4);
@@ -335,10 +327,10 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
     const float *lin = bt->lin, *half_d2 = bt->half_d2;
     for (int tv = 0; tv < c->tiles[1]; tv++) {
         int y0, y1;
-        tile_range(tv, c->tiles[1], h, &y0, &y1);
+        texres__tile_range(tv, c->tiles[1], h, &y0, &y1);
         for (int tu = 0; tu < c->tiles[0]; tu++) {
             int x0, x1;
-            tile_range(tu, c->tiles[0], w, &x0, &x1);
+            texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
             double loss[3] = {0, 0, 0}, mean[3] = {0, 0, 0};
             for (int y = y0; y < y1; y++) {
                 const uint8_t *row = a + (size_t)y * (size_t)w * (size_t)C,
@@ -360,7 +352,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
             double n = (double)(y1 - y0) * (double)(x1 - x0);
             float *out = c->bias + texres__content_bias_index(c, k, tu, tv);
             for (int ch = 0; ch < 3; ch++)
-                out[ch] = (float)(255 * (loss[ch] / n) / srgb_decode_d1(texres__linear_to_srgb((float)(mean[ch] / n))));
+                out[ch] = (float)(255 * (loss[ch] / n) / texres__srgb_decode_d1(texres__linear_to_srgb((float)(mean[ch] / n))));
             out[3] = 0;
         }
     }

@@ -36,6 +36,13 @@ typedef struct texres__content {
      * smaller texture renders darker on average although its linear mean is
      * the original's. Points into d's storage. */
     float *bias;
+    /* Where the material multiplies this map with another into its diffuse
+     * colour (texres__product_shifts; NULL otherwise): [level][tile v][tile
+     * u][channel RGBA], laid out as bias, the shift of the tile's mean
+     * diffuse colour on the 8-bit sRGB scale when this map alone is served
+     * at level l. Owned (made per estimate, never cached). */
+    float *product;
+    float product_share;          /* of the texture's pixels, those where the pass sees it (camera rays' own hits) */
     /* each channel's mean over the texture, 8-bit value / 255 as the renderer
      * reads it (colour sRGB-encoded: the mean of its linear light, encoded),
      * from the pyramid's coarsest level: what the error model needs of other
@@ -47,6 +54,19 @@ typedef struct texres__content {
 /* Tile grid and band count for a texture of w x h (both > 0): what the
  * analysis will have, so demand can be gathered before it is made. */
 void texres__content_layout(int w, int h, int out_tiles[2], int *out_bands);
+
+/* Texels [*lo, *hi) of n that tile t of tiles covers (at least one: at a
+ * level coarser than the grid, the texel under the tile). */
+static inline void texres__tile_range(int t, int tiles, int n, int *lo, int *hi)
+{
+    *lo = (int)((int64_t)t * n / tiles);
+    *hi = (int)((int64_t)(t + 1) * n / tiles);
+    if (*hi <= *lo)
+        *hi = *lo + 1;
+}
+
+/* The sRGB decode's slope per unit of the encoded value, at s in [0, 1]. */
+double texres__srgb_decode_d1(double s);
 
 static inline size_t texres__content_bias_index(const texres__content *c, int level, int tu, int tv)
 {

@@ -92,6 +92,20 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
  * colour pass 2.2 more and the full render 0.02. */
 #define ALBEDO_METALLIC_SLOPE 0.434f
 #define ALBEDO_PASS 0.25f
+/* A shift of the diffuse colour where maps multiply (product.c) weighs as
+ * the diffuse-colour pass sees it, per channel of its mean, on the pixels
+ * camera rays hit directly (the pass's; the full render hardly sees it),
+ * times PRODUCT_GAIN. Measured in Cycles (bench/cycles_check.sh, 320x180):
+ * StainedGlassLamp's default bake before this term (stained glass 1 level,
+ * base 2.5-3 levels down) shifts that pass's mean by 4-5 levels where the
+ * glass and the gilded base are, which the maps' own bands predict nothing
+ * of (the pass's MSE 3.7, the full render's 0.1). The tiles' mean shift
+ * over-states what the pixels show: five of its maps cut one level alone
+ * (glass base colour, metallic, transmission; base colour and metallic of
+ * the base) cost the pass 0.033-2.3, 1.9-7.5 times (geometric mean 3.9)
+ * less than the shift with no gain predicts, so the gain is 1/4. */
+#define PRODUCT_GAIN 0.25f
+#define PRODUCT_WEIGHT (ALBEDO_PASS / 3 * PRODUCT_GAIN)
 
 float texres_estimate_default_sensitivity(texres_kind kind)
 {
@@ -236,18 +250,20 @@ double texres__bias_sum(const texres__curve_plan *p, const uint64_t *bandw, cons
                         const float wt[4], int l, double *out_weight)
 {
     double sum = 0, weight = 0;
-    if (c->bias && p->bands > 0 && l > 0 && l <= p->bands)
+    if ((c->bias || c->product) && p->bands > 0 && l > 0 && l <= p->bands)
         for (int tv = 0; tv < p->tiles[1]; tv++)
             for (int tu = 0; tu < p->tiles[0]; tu++) {
                 size_t tile = (size_t)tv * (size_t)p->tiles[0] + (size_t)tu;
                 uint64_t q = texres__seen_weight(p, bandw + texres__bandw_index(p, tile, 0, 0, 0));
                 if (!q)
                     continue;
-                const float *b0 = c->bias + texres__content_bias_index(c, 0, tu, tv),
-                            *bl = c->bias + texres__content_bias_index(c, l, tu, tv);
+                size_t i0 = texres__content_bias_index(c, 0, tu, tv), il = texres__content_bias_index(c, l, tu, tv);
                 double e = 0;
-                for (int ch = 0; ch < 4; ch++)
-                    e += wt[ch] * (double)(bl[ch] - b0[ch]) * (double)(bl[ch] - b0[ch]);
+                for (int ch = 0; c->bias && ch < 4; ch++)
+                    e += wt[ch] * (double)(c->bias[il + ch] - c->bias[i0 + ch]) * (c->bias[il + ch] - c->bias[i0 + ch]);
+                for (int ch = 0; c->product && ch < 3; ch++)
+                    e += PRODUCT_WEIGHT * c->product_share * (double)(c->product[il + ch] - c->product[i0 + ch]) *
+                         (c->product[il + ch] - c->product[i0 + ch]);
                 sum += (double)q * e;
                 weight += (double)q;
             }

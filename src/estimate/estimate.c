@@ -1013,6 +1013,7 @@ typedef struct analysis_job {
     texres_result *results;
     char (*errors)[TEXRES__ERROR_MAX];
     uint8_t *hit;                 /* read from the cache */
+    uint64_t *keys;               /* per texture: its content key, 0 for none */
 } analysis_job;
 
 /* Whether texture t is only ever a base colour of materials that mask or
@@ -1106,6 +1107,7 @@ static void analyze_one(void *user, int index, int worker)
         r = job->cache ? texres__texture_digest(ctx, t, job->cache, &digest, &bytes, &size, &owned)
                        : texres__texture_read(ctx, t, &bytes, &size, &owned);
     uint64_t key = r == TEXRES_OK && job->cache ? content_key(t, digest, kind, coverage, p->ref) : 0;
+    job->keys[index] = key;
     if (key && texres__content_cache_load(ctx, job->cache, key, p->ref[0], p->ref[1], &job->content[index]) == TEXRES_OK) {
         job->hit[index] = 1; /* nothing to decode */
     } else if (r == TEXRES_OK && t->desc.source == TEXRES_SOURCE_IMAGE && !bytes) {
@@ -1126,12 +1128,12 @@ static void analyze_one(void *user, int index, int worker)
  * texture per worker), into content[]. A texture that cannot be analyzed
  * is left empty, with a warning: geometry sizes it. */
 static texres_result analyze_textures(texres_estimate *est, const texres__curve_plan *plans, const bool *wanted,
-                                      texres__content *content)
+                                      texres__content *content, uint64_t *keys)
 {
     texres_context *ctx = est->ctx;
     size_t nt = est->scene->texture_count;
     analysis_job job = {.scene = est->scene, .renderer = est->opts.renderer, .plans = plans, .wanted = wanted,
-                        .cache = est->cache, .content = content};
+                        .cache = est->cache, .content = content, .keys = keys};
     job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
     job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
     job.hit = texres__calloc(ctx, nt + 1, 1);
@@ -1199,15 +1201,22 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
     texres__content *content = texres__calloc(ctx, nt + 1, sizeof *content);
     bool *wanted = texres__calloc(ctx, nt + 1, sizeof *wanted);
     texres__choice *items = texres__calloc(ctx, nt + 1, sizeof *items);
+    uint64_t *keys = texres__calloc(ctx, nt + 1, sizeof *keys);
+    float *primary = texres__calloc(ctx, nt + 1, sizeof *primary);
     est->curves = texres__calloc(ctx, nt + 1, sizeof *est->curves);
     texres_result r = TEXRES_OK;
-    if (!content || !wanted || !items || !est->curves) {
+    if (!content || !wanted || !items || !keys || !primary || !est->curves) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
     for (size_t t = 0; t < nt; t++)
         wanted[t] = plans[t].active && acc[t].dense_samples > 0;
-    TEXRES__TRY(analyze_textures(est, plans, wanted, content));
+    TEXRES__TRY(analyze_textures(est, plans, wanted, content, keys));
+    if (o->renderer == TEXRES_RENDERER_POINT && o->size_mode != TEXRES_SIZE_CAP) {
+        for (size_t t = 0; t < nt; t++)
+            primary[t] = acc[t].samples ? 1 - (float)acc[t].specular_samples / (float)acc[t].samples : 1;
+        TEXRES__TRY(texres__product_shifts(est, plans, keys, primary, content));
+    }
     for (size_t t = 0; t < nt; t++) {
         texres_texture_result *res = &est->results[t];
         texres__choice *it = &items[t];
@@ -1267,6 +1276,8 @@ fail:
     texres__free(ctx, content);
     texres__free(ctx, wanted);
     texres__free(ctx, items);
+    texres__free(ctx, keys);
+    texres__free(ctx, primary);
     est->stats.analysis_ms = texres__now_ms() - t0;
     return r;
 }

@@ -133,11 +133,23 @@ static inline uint64_t texres__seen_weight(const texres__curve_plan *p, const ui
 }
 
 /* The mean's shift of level l (texres__content's bias) against level 0,
- * squared and weighed by channel (wt), summed over the tiles with each
- * tile's texres__seen_weight; *out_weight (may be NULL)
- * gets the sum of the tiles' weights. Zero for a texture with no bias. */
+ * squared and weighed by channel (wt), plus the diffuse colour's shift
+ * (its product) squared and weighed as the diffuse-colour pass is, summed
+ * over the tiles with each tile's texres__seen_weight; *out_weight (may be
+ * NULL) gets the sum of the tiles' weights. Zero for a texture with
+ * neither. */
 double texres__bias_sum(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float wt[4], int l, double *out_weight);
+/* Under the point profile, each analyzed texture's product shifts
+ * (texres__content's product) from the maps its materials multiply it
+ * with into their diffuse colour (product.c): each distinct set of maps
+ * measured once, from the cache under keys (per texture: its content key,
+ * 0 for none) or decoded; primary (per texture) the share of its samples
+ * that camera rays hit directly, where the diffuse-colour pass sees it. A
+ * set that cannot be measured is left out with a warning; only running
+ * out of memory or a cancel fails. */
+texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const uint64_t *keys,
+                                     const float *primary, texres__content *content);
 /* Fills curve from the demand (bandw, merged) and the content: the sum over
  * tiles and bands below l of weight x detail, per final pixel of all views
  * (pixels); under the point profile, the bias too. */

@@ -1,0 +1,737 @@
+/* Maps that multiply (docs/estimate.md, "Maps that multiply"): a
+ * material's diffuse colour is its base colour a times (1 - f_m m) times
+ * (1 - f_t t), m the metallic map's blue and t the transmission map's red
+ * (f their factors). Where the maps are correlated (a gilded inlay both
+ * bright and metallic; a stained glass whose lead is metal and whose glass
+ * is clear) a cell's mean product is not the product of its means, so
+ * serving one map at a coarser level shifts the mean diffuse colour by the
+ * covariance that level hides, a shift no pixel filter averages away.
+ *
+ * Per material's set of such maps, the analysis reads them on the grid of
+ * their largest size and measures, per UV tile and per level of each map's
+ * own pyramid (the bake's resize), the covariance of that map (its factor
+ * applied) and the product of the others that the level hides. It is
+ * cached under the maps' content keys and factors. The estimate turns it
+ * into each map's shift of the tile's mean diffuse colour on the 8-bit
+ * sRGB scale (texres__content's product), which the point profile's curve
+ * adds as it adds the sRGB bias. */
+#include "content.h"
+#include "estimate.h"
+
+#include "../texture/texture.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define PRODUCT_MAGIC 0x50525854u /* "TXRP" */
+#define PRODUCT_VERSION 2u
+
+/* The sides of a product: the base colour, the metallic and the
+ * transmission map. */
+enum { SIDE_BASE, SIDE_METAL, SIDE_CLEAR, SIDES };
+
+/* A material's diffuse product: per side its texture (-1: none, the
+ * factor alone) and, for the data sides, the channel read and the factor
+ * (the side's value is 1 - factor x channel). */
+typedef struct product_maps {
+    int tex[SIDES], ch[SIDES];
+    float factor[SIDES];
+} product_maps;
+
+/* One product's measure on the grid of its maps' largest size (its
+ * layout's tiles): cut[side][level][tile v][tile u][RGB, 0], the hidden
+ * covariance of that side's value served at that level alone and the
+ * product of the others, cov(v_l, r) - cov(v, r), per channel of the
+ * diffuse colour (level 0 and absent sides: none); pass [tile v][tile
+ * u][RGB, 0], the tile's mean diffuse colour (base colour factor 1). */
+typedef struct product_stats {
+    int width, height, tiles[2], levels[SIDES];
+    float *cut[SIDES], *pass;
+    float *owned;
+    texres__cache_map map;
+} product_stats;
+
+static size_t tile_floats(const product_stats *s)
+{
+    return (size_t)s->tiles[0] * (size_t)s->tiles[1] * 4;
+}
+
+static size_t stats_floats(const product_stats *s)
+{
+    return ((size_t)s->levels[0] + (size_t)s->levels[1] + (size_t)s->levels[2] + 1) * tile_floats(s);
+}
+
+/* The layout for maps whose level 0 sizes are ref[side] (0 x 0: absent). */
+static void stats_layout(product_stats *s, const int ref[SIDES][2])
+{
+    int bands, t[2];
+    s->width = s->height = 1;
+    for (int side = 0; side < SIDES; side++) {
+        s->width = ref[side][0] > s->width ? ref[side][0] : s->width;
+        s->height = ref[side][1] > s->height ? ref[side][1] : s->height;
+        s->levels[side] = 0;
+        if (ref[side][0] > 0) {
+            texres__content_layout(ref[side][0], ref[side][1], t, &bands);
+            s->levels[side] = bands + 1;
+        }
+    }
+    texres__content_layout(s->width, s->height, s->tiles, &bands);
+}
+
+static void stats_bind(product_stats *s, float *f)
+{
+    for (int side = 0; side < SIDES; side++) {
+        s->cut[side] = f;
+        f += (size_t)s->levels[side] * tile_floats(s);
+    }
+    s->pass = f;
+}
+
+static void stats_free(texres_context *ctx, product_stats *s)
+{
+    if (s->map.data)
+        texres__cache_close(&s->map);
+    texres__free(ctx, s->owned);
+    memset(s, 0, sizeof *s);
+}
+
+typedef struct cache_header {
+    uint32_t magic, version;
+    int32_t width, height, tiles[2], levels[SIDES], pad[3];
+    uint64_t key, sum;            /* 64 bytes: the floats stay 16-byte aligned */
+} cache_header;
+
+static bool stats_load(const char *dir, uint64_t key, const int ref[SIDES][2], product_stats *out)
+{
+    product_stats s = {0};
+    stats_layout(&s, ref);
+    size_t n = stats_floats(&s);
+    texres__cache_map m;
+    if (!texres__cache_open(dir, "product", key, sizeof(cache_header) + n * sizeof(float), &m))
+        return false;
+    cache_header hd;
+    memcpy(&hd, m.data, sizeof hd);
+    bool ok = hd.magic == PRODUCT_MAGIC && hd.version == PRODUCT_VERSION && hd.key == key && hd.width == s.width &&
+              hd.height == s.height && hd.tiles[0] == s.tiles[0] && hd.tiles[1] == s.tiles[1];
+    for (int side = 0; side < SIDES; side++)
+        ok = ok && hd.levels[side] == s.levels[side];
+    if (!ok || hd.sum != texres__checksum64(m.data + sizeof hd, n * sizeof(float), key)) {
+        texres__cache_close(&m);
+        return false;
+    }
+    s.map = m;
+    stats_bind(&s, (float *)(m.data + sizeof hd));
+    *out = s;
+    return true;
+}
+
+static texres_result stats_save(texres_context *ctx, const char *dir, uint64_t key, const product_stats *s)
+{
+    size_t n = stats_floats(s);
+    cache_header hd = {.magic = PRODUCT_MAGIC, .version = PRODUCT_VERSION, .width = s->width, .height = s->height,
+                       .tiles = {s->tiles[0], s->tiles[1]}, .key = key,
+                       .sum = texres__checksum64(s->owned, n * sizeof(float), key)};
+    for (int side = 0; side < SIDES; side++)
+        hd.levels[side] = s->levels[side];
+    return texres__cache_put(ctx, dir, "product", key, &hd, sizeof hd, s->owned, n * sizeof(float));
+}
+
+/* A map as 8-bit RGBA texels. */
+typedef struct texels {
+    uint8_t *p;
+    int w, h;
+} texels;
+
+static inline int wrap(int i, int n)
+{
+    i %= n;
+    return i < 0 ? i + n : i;
+}
+
+/* A map read bilinearly (repeat) onto the rows of a grid of gw x gh
+ * cells, as a renderer magnifies it: per cell n = 3 values from channels
+ * 0..2 or n = 1 from channel ch, each 8-bit value through table. Rows are
+ * made one at a time: vertical taps into vrow, then horizontal. */
+typedef struct reader {
+    const texels *t;
+    const float *table;
+    int ch, n, gw, gh;
+    int *x0, *x1;
+    float *fx, *vrow, *out;       /* out: gw * n */
+} reader;
+
+static bool reader_make(texres_context *ctx, reader *r, const texels *t, const float *table, int ch, int n, int gw,
+                        int gh)
+{
+    *r = (reader){.t = t, .table = table, .ch = ch, .n = n, .gw = gw, .gh = gh};
+    r->x0 = texres__calloc(ctx, (size_t)gw, sizeof *r->x0);
+    r->x1 = texres__calloc(ctx, (size_t)gw, sizeof *r->x1);
+    r->fx = texres__calloc(ctx, (size_t)gw, sizeof *r->fx);
+    r->vrow = texres__calloc(ctx, (size_t)t->w * (size_t)n, sizeof *r->vrow);
+    r->out = texres__calloc(ctx, (size_t)gw * (size_t)n, sizeof *r->out);
+    if (!r->x0 || !r->x1 || !r->fx || !r->vrow || !r->out)
+        return false;
+    for (int x = 0; x < gw; x++) {
+        double f = (x + 0.5) * t->w / gw - 0.5;
+        int i = (int)floor(f);
+        r->fx[x] = (float)(f - i);
+        r->x0[x] = wrap(i, t->w);
+        r->x1[x] = wrap(i + 1, t->w);
+    }
+    return true;
+}
+
+static void reader_free(texres_context *ctx, reader *r)
+{
+    texres__free(ctx, r->x0);
+    texres__free(ctx, r->x1);
+    texres__free(ctx, r->fx);
+    texres__free(ctx, r->vrow);
+    texres__free(ctx, r->out);
+    memset(r, 0, sizeof *r);
+}
+
+static const float *reader_row(reader *r, int y)
+{
+    const texels *t = r->t;
+    double f = (y + 0.5) * t->h / r->gh - 0.5;
+    int i = (int)floor(f), n = r->n, c0 = n == 1 ? r->ch : 0;
+    float wy = (float)(f - i);
+    const uint8_t *ra = t->p + (size_t)wrap(i, t->h) * (size_t)t->w * 4 + (size_t)c0,
+                  *rb = t->p + (size_t)wrap(i + 1, t->h) * (size_t)t->w * 4 + (size_t)c0;
+    for (int x = 0; x < t->w; x++)
+        for (int c = 0; c < n; c++) {
+            float p = r->table[ra[x * 4 + c]], q = r->table[rb[x * 4 + c]];
+            r->vrow[x * n + c] = p + wy * (q - p);
+        }
+    for (int x = 0; x < r->gw; x++) {
+        const float *p = r->vrow + (size_t)r->x0[x] * (size_t)n, *q = r->vrow + (size_t)r->x1[x] * (size_t)n;
+        for (int c = 0; c < n; c++)
+            r->out[x * n + c] = p[c] + r->fx[x] * (q[c] - p[c]);
+    }
+    return r->out;
+}
+
+/* A grid cell: per side, the product of the other sides' values (RGB
+ * where the base colour is among them), at R_BASE (1 float), R_METAL and
+ * R_CLEAR (3 each); then the diffuse colour (3) and, at level 0 only, the
+ * sides' own values (V_*). */
+enum { R_BASE = 0, R_METAL = 1, R_CLEAR = 4, PASS = 7, CELL = 10, V_BASE = 10, V_METAL = 13, V_CLEAR = 14, CELL0 = 15 };
+static const int R_AT[SIDES] = {R_BASE, R_METAL, R_CLEAR}, V_AT[SIDES] = {V_BASE, V_METAL, V_CLEAR};
+
+/* The product's grid: level 0 read from the maps (readers onto it; an
+ * absent side is its constant 1 - factor), and a box pyramid of its cells
+ * from level 1 on. */
+typedef struct grid {
+    int levels;
+    int w[TEXRES__CONTENT_MAX_BANDS + 1], h[TEXRES__CONTENT_MAX_BANDS + 1];
+    reader side[SIDES];
+    float constant[SIDES];        /* an absent side's value */
+    float *row0;                  /* w[0] * CELL0: level 0's current row */
+    float *cell[TEXRES__CONTENT_MAX_BANDS + 1]; /* CELL floats a cell; level 0: NULL */
+} grid;
+
+/* Row y of level g (CELL floats a cell; CELL0 at level 0, rebuilt on each
+ * call). */
+static const float *grid_row(grid *gr, int g, int y)
+{
+    if (g > 0)
+        return gr->cell[g] + (size_t)y * (size_t)gr->w[g] * CELL;
+    const float *v[SIDES];
+    for (int side = 0; side < SIDES; side++)
+        v[side] = gr->side[side].t ? reader_row(&gr->side[side], y) : NULL;
+    for (int x = 0; x < gr->w[0]; x++) {
+        float *o = gr->row0 + (size_t)x * CELL0, m = v[1] ? v[1][x] : gr->constant[1],
+              t = v[2] ? v[2][x] : gr->constant[2];
+        for (int c = 0; c < 3; c++)
+            o[V_BASE + c] = v[0][x * 3 + c];
+        o[V_METAL] = m;
+        o[V_CLEAR] = t;
+        o[R_BASE] = m * t;
+        for (int c = 0; c < 3; c++) {
+            o[R_METAL + c] = o[V_BASE + c] * t;
+            o[R_CLEAR + c] = o[V_BASE + c] * m;
+            o[PASS + c] = o[V_BASE + c] * m * t;
+        }
+    }
+    return gr->row0;
+}
+
+static bool grid_make(texres_context *ctx, int W, int H, const texels *maps, const product_maps *pm,
+                      float tables[SIDES][256], grid *gr)
+{
+    memset(gr, 0, sizeof *gr);
+    gr->w[0] = W;
+    gr->h[0] = H;
+    gr->levels = 1;
+    for (int side = 0; side < SIDES; side++) {
+        gr->constant[side] = 1 - pm->factor[side];
+        if (pm->tex[side] >= 0 && !reader_make(ctx, &gr->side[side], &maps[side], tables[side], pm->ch[side],
+                                               side == SIDE_BASE ? 3 : 1, W, H))
+            return false;
+    }
+    if (!(gr->row0 = texres__calloc(ctx, (size_t)W * CELL0, sizeof(float))))
+        return false;
+    while ((gr->w[gr->levels - 1] > 1 || gr->h[gr->levels - 1] > 1) && gr->levels <= TEXRES__CONTENT_MAX_BANDS) {
+        int g = gr->levels, pw = gr->w[g - 1], ph = gr->h[g - 1], stride = g == 1 ? CELL0 : CELL;
+        gr->w[g] = pw > 1 ? pw >> 1 : 1;
+        gr->h[g] = ph > 1 ? ph >> 1 : 1;
+        float *cells = gr->cell[g] = texres__calloc(ctx, (size_t)gr->w[g] * (size_t)gr->h[g] * CELL, sizeof(float));
+        if (!cells)
+            return false;
+        for (int y = 0; y < gr->h[g]; y++)
+            for (int dy = 0; dy < 2; dy++) {
+                const float *src = grid_row(gr, g - 1, 2 * y + dy < ph ? 2 * y + dy : ph - 1);
+                float *o = cells + (size_t)y * (size_t)gr->w[g] * CELL;
+                for (int x = 0; x < gr->w[g]; x++)
+                    for (int dx = 0; dx < 2; dx++) {
+                        const float *v = src + (size_t)(2 * x + dx < pw ? 2 * x + dx : pw - 1) * (size_t)stride;
+                        for (int c = 0; c < CELL; c++)
+                            o[(size_t)x * CELL + (size_t)c] += 0.25f * v[c];
+                    }
+            }
+        gr->levels++;
+    }
+    return true;
+}
+
+static void grid_free(texres_context *ctx, grid *gr)
+{
+    for (int side = 0; side < SIDES; side++)
+        reader_free(ctx, &gr->side[side]);
+    texres__free(ctx, gr->row0);
+    for (int g = 0; g <= TEXRES__CONTENT_MAX_BANDS; g++)
+        texres__free(ctx, gr->cell[g]);
+}
+
+/* Row y's tiles of a grid level of n rows: tiles [*lo, *hi) of the
+ * layout's (tiles finer than the level share its rows). */
+static void row_tiles(int y, int tiles, int n, int *lo, int *hi)
+{
+    *lo = *hi = 0;
+    for (int t = 0; t < tiles; t++) {
+        int y0, y1;
+        texres__tile_range(t, tiles, n, &y0, &y1);
+        if (y >= y0 && y < y1) {
+            if (*hi == *lo)
+                *lo = t;
+            *hi = t + 1;
+        }
+    }
+}
+
+/* Per tile of s's layout, sums over grid level g's cells of a side's
+ * value v (rd, read onto that level; NULL: level 0's own), the others'
+ * product r and v r, per channel, into acc (tiles x 9); then the tile's
+ * covariance cov(v, r) per channel into cov (tiles x 3). */
+static void tile_cov(const product_stats *s, grid *gr, int g, int side, reader *rd, double *acc, double *cov)
+{
+    int gw = gr->w[g], gh = gr->h[g], stride = g == 0 ? CELL0 : CELL;
+    size_t T = (size_t)s->tiles[0] * (size_t)s->tiles[1];
+    memset(acc, 0, T * 9 * sizeof *acc);
+    for (int y = 0; y < gh; y++) {
+        const float *cells = grid_row(gr, g, y), *vals = rd ? reader_row(rd, y) : NULL;
+        int t0, t1;
+        row_tiles(y, s->tiles[1], gh, &t0, &t1);
+        for (int tv = t0; tv < t1; tv++)
+            for (int tu = 0; tu < s->tiles[0]; tu++) {
+                int x0, x1;
+                texres__tile_range(tu, s->tiles[0], gw, &x0, &x1);
+                double *o = acc + ((size_t)tv * (size_t)s->tiles[0] + (size_t)tu) * 9;
+                for (int x = x0; x < x1; x++) {
+                    const float *cell = cells + (size_t)x * (size_t)stride;
+                    for (int c = 0; c < 3; c++) {
+                        int cv = side == SIDE_BASE ? c : 0, cr = side == SIDE_BASE ? 0 : c;
+                        double v = vals ? vals[x * (side == SIDE_BASE ? 3 : 1) + cv] : cell[V_AT[side] + cv],
+                               r = cell[R_AT[side] + cr];
+                        o[c] += v;
+                        o[3 + c] += r;
+                        o[6 + c] += v * r;
+                    }
+                }
+            }
+    }
+    for (int tv = 0; tv < s->tiles[1]; tv++) {
+        int y0, y1;
+        texres__tile_range(tv, s->tiles[1], gh, &y0, &y1);
+        for (int tu = 0; tu < s->tiles[0]; tu++) {
+            int x0, x1;
+            texres__tile_range(tu, s->tiles[0], gw, &x0, &x1);
+            double n = (double)(y1 - y0) * (double)(x1 - x0);
+            size_t tile = (size_t)tv * (size_t)s->tiles[0] + (size_t)tu;
+            const double *o = acc + tile * 9;
+            for (int c = 0; c < 3; c++)
+                cov[tile * 3 + (size_t)c] = o[6 + c] / n - o[c] / n * (o[3 + c] / n);
+        }
+    }
+}
+
+/* px as 8-bit RGBA texels (a copy). */
+static bool to_texels(texres_context *ctx, const texres__pixels *px, texels *out)
+{
+    *out = (texels){.p = texres__pixels_to_rgba8(ctx, px), .w = px->width, .h = px->height};
+    return out->p != NULL;
+}
+
+/* Measures the product of px[side] (base colour sRGB; the others data;
+ * width 0: absent). Holds the maps as RGBA8, the grid's box pyramid from
+ * its second level (40 bytes a cell), one side's level and the next. */
+static texres_result stats_measure(texres_context *ctx, const texres__pixels *px, const product_maps *pm,
+                                   const char *name, product_stats *out)
+{
+    product_stats s = {0};
+    int ref[SIDES][2];
+    for (int side = 0; side < SIDES; side++) {
+        ref[side][0] = px[side].width;
+        ref[side][1] = px[side].height;
+    }
+    stats_layout(&s, ref);
+    size_t T = (size_t)s.tiles[0] * (size_t)s.tiles[1];
+    texels maps[SIDES] = {{0}}, lv = {0};
+    texres__pixels level = {0}, next = {0};
+    grid gr = {0};
+    reader rd = {0};
+    float tables[SIDES][256];
+    for (int i = 0; i < 256; i++) {
+        tables[SIDE_BASE][i] = texres__srgb_to_linear(i / 255.0f);
+        for (int side = 1; side < SIDES; side++)
+            tables[side][i] = 1 - pm->factor[side] * (i / 255.0f);
+    }
+    double *ref_cov = texres__calloc(ctx, T * 3 * SIDES, sizeof *ref_cov), *acc = texres__calloc(ctx, T * 9, sizeof *acc),
+           *cov = texres__calloc(ctx, T * 3, sizeof *cov);
+    texres_result r = TEXRES_ERROR_OUT_OF_MEMORY;
+    if (!ref_cov || !acc || !cov || !(s.owned = texres__calloc(ctx, stats_floats(&s), sizeof(float))))
+        goto fail;
+    for (int side = 0; side < SIDES; side++)
+        if (px[side].width > 0 && !to_texels(ctx, &px[side], &maps[side]))
+            goto fail;
+    if (!grid_make(ctx, s.width, s.height, maps, pm, tables, &gr))
+        goto fail;
+    stats_bind(&s, s.owned);
+    /* the tiles' diffuse colour: v r on the base side is the whole product */
+    tile_cov(&s, &gr, 0, SIDE_BASE, NULL, acc, ref_cov);
+    for (size_t t = 0; t < T; t++)
+        for (int c = 0; c < 3; c++) {
+            int y0, y1, x0, x1;
+            texres__tile_range((int)(t / (size_t)s.tiles[0]), s.tiles[1], s.height, &y0, &y1);
+            texres__tile_range((int)(t % (size_t)s.tiles[0]), s.tiles[0], s.width, &x0, &x1);
+            s.pass[t * 4 + (size_t)c] = (float)(acc[t * 9 + 6 + (size_t)c] / ((double)(y1 - y0) * (double)(x1 - x0)));
+        }
+    for (int side = 1; side < SIDES; side++)
+        if (s.levels[side])
+            tile_cov(&s, &gr, 0, side, NULL, acc, ref_cov + T * 3 * (size_t)side);
+    /* each side's pyramid, made as the content analysis makes it, each level
+     * read back on the grid level two finer than its texels (the others'
+     * finer detail averages out against it) */
+    for (int side = 0; side < SIDES; side++) {
+        texres__resize_options ro = {.kind = side == SIDE_BASE ? TEXRES__RESIZE_COLOR : TEXRES__RESIZE_DATA,
+                                     .serial = 1};
+        const texres__pixels *cur = &px[side];
+        for (int l = 1; l < s.levels[side]; l++) {
+            int w = cur->width > 1 ? cur->width >> 1 : 1, h = cur->height > 1 ? cur->height >> 1 : 1;
+            if ((r = texres__resize(ctx, cur, w, h, &ro, name, &next)) != TEXRES_OK)
+                goto fail;
+            texres__pixels_free(ctx, &level);
+            level = next;
+            next = (texres__pixels){0};
+            cur = &level;
+            texres__free(ctx, lv.p);
+            r = TEXRES_ERROR_OUT_OF_MEMORY;
+            double texel = (double)s.width / px[side].width * (double)(1 << l);
+            int g = 0;
+            while (g + 1 < gr.levels && (double)(8 << g) <= texel)
+                g++;
+            if (!to_texels(ctx, cur, &lv) ||
+                !reader_make(ctx, &rd, &lv, tables[side], pm->ch[side], side == SIDE_BASE ? 3 : 1, gr.w[g], gr.h[g]))
+                goto fail;
+            tile_cov(&s, &gr, g, side, &rd, acc, cov);
+            reader_free(ctx, &rd);
+            for (size_t t = 0; t < T; t++)
+                for (int c = 0; c < 3; c++)
+                    s.cut[side][((size_t)l * T + t) * 4 + (size_t)c] =
+                        (float)(cov[t * 3 + (size_t)c] - ref_cov[T * 3 * (size_t)side + t * 3 + (size_t)c]);
+        }
+        texres__pixels_free(ctx, &level);
+    }
+    r = TEXRES_OK;
+fail:
+    texres__free(ctx, ref_cov);
+    texres__free(ctx, acc);
+    texres__free(ctx, cov);
+    for (int side = 0; side < SIDES; side++)
+        texres__free(ctx, maps[side].p);
+    texres__free(ctx, lv.p);
+    reader_free(ctx, &rd);
+    texres__pixels_free(ctx, &level);
+    texres__pixels_free(ctx, &next);
+    grid_free(ctx, &gr);
+    if (r != TEXRES_OK) {
+        texres__free(ctx, s.owned);
+        return r == TEXRES_ERROR_OUT_OF_MEMORY
+                   ? texres__error(ctx, r, "%s: out of memory for its product analysis", name)
+                   : r;
+    }
+    *out = s;
+    return TEXRES_OK;
+}
+
+/* A material's use of a product, and its base colour factor. */
+typedef struct product_use {
+    product_maps maps;
+    int material, stats;
+    float base[3];
+} product_use;
+
+typedef struct product_job {
+    const texres_scene *scene;
+    const texres__curve_plan *plans;
+    const product_use *uses;      /* the first use of each distinct product, per stats index */
+    const uint64_t *keys;
+    const char *cache;
+    product_stats *stats;
+    texres_result *results;
+    char (*errors)[TEXRES__ERROR_MAX];
+} product_job;
+
+static uint64_t product_key(const product_maps *pm, const uint64_t *keys)
+{
+    uint64_t k[SIDES * 2];
+    for (int side = 0; side < SIDES; side++) {
+        uint32_t f;
+        memcpy(&f, &pm->factor[side], sizeof f);
+        if (pm->tex[side] >= 0 && !keys[pm->tex[side]])
+            return 0; /* a map with no key: not cached */
+        k[side * 2] = pm->tex[side] >= 0 ? keys[pm->tex[side]] : 0;
+        k[side * 2 + 1] = (uint64_t)f << 8 | (uint64_t)pm->ch[side];
+    }
+    return texres__hash64(k, sizeof k, 0x70726f64u) | 1;
+}
+
+static void measure_product(void *user, int index, int worker)
+{
+    (void)worker;
+    product_job *job = user;
+    const product_maps *pm = &job->uses[index].maps;
+    texres_context *ctx = job->scene->ctx;
+    const texres__texture *base = &job->scene->textures[pm->tex[SIDE_BASE]];
+    const char *name = base->name ? base->name : "texture";
+    int ref[SIDES][2] = {{0}};
+    for (int side = 0; side < SIDES; side++)
+        if (pm->tex[side] >= 0)
+            memcpy(ref[side], job->plans[pm->tex[side]].ref, sizeof ref[side]);
+    uint64_t key = job->cache ? product_key(pm, job->keys) : 0;
+    if (key && stats_load(job->cache, key, ref, &job->stats[index]))
+        return;
+    texres__pixels px[SIDES] = {{0}};
+    texres_result r = TEXRES_OK;
+    for (int side = 0; side < SIDES && r == TEXRES_OK; side++) {
+        if (pm->tex[side] < 0)
+            continue;
+        const texres__texture *t = &job->scene->textures[pm->tex[side]];
+        const uint8_t *bytes = NULL;
+        size_t size = 0;
+        uint8_t *owned = NULL;
+        if (t->desc.source == TEXRES_SOURCE_IMAGE)
+            r = texres__texture_read(ctx, t, &bytes, &size, &owned);
+        if (r == TEXRES_OK)
+            r = texres__texture_pixels(ctx, t, bytes, size, &px[side]);
+        texres__free(ctx, owned);
+        if (r == TEXRES_OK && (px[side].width != ref[side][0] || px[side].height != ref[side][1]))
+            r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: decodes to another size than its header's",
+                              t->name ? t->name : "texture");
+    }
+    if (r == TEXRES_OK)
+        r = stats_measure(ctx, px, pm, name, &job->stats[index]);
+    if (r == TEXRES_OK && key)
+        (void)stats_save(ctx, job->cache, key, &job->stats[index]); /* a cache is an optimization */
+    if (r != TEXRES_OK)
+        snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error);
+    job->results[index] = r;
+    for (int side = 0; side < SIDES; side++)
+        texres__pixels_free(ctx, &px[side]);
+}
+
+static bool same_uv(const texres_texture_slot *s, const texres_texture_slot *t)
+{
+    return s->uv_set == t->uv_set && s->offset[0] == t->offset[0] && s->offset[1] == t->offset[1] &&
+           s->rotation == t->rotation && s->scale[0] == t->scale[0] && s->scale[1] == t->scale[1];
+}
+
+/* Material m's diffuse product into *out: false when it has none to
+ * measure (no analyzed base colour map, or no analyzed metallic or
+ * transmission map read through the same UVs with a factor above 0). */
+static bool material_product(const texres_scene *scene, const texres__content *content, int m, product_use *out)
+{
+    const texres_material_desc *d = &scene->materials[m].desc;
+    const texres_texture_slot *slot[SIDES] = {NULL, NULL, NULL};
+    for (int s = 0; s < d->slot_count; s++) {
+        const texres_texture_slot *sl = &d->slots[s];
+        if (sl->texture < 0 || (size_t)sl->texture >= scene->texture_count || !content[sl->texture].d)
+            continue;
+        if (sl->kind == TEXRES_KIND_BASE_COLOR)
+            slot[SIDE_BASE] = sl;
+        else if (sl->kind == TEXRES_KIND_METALLIC_ROUGHNESS)
+            slot[SIDE_METAL] = sl;
+        else if (sl->kind == TEXRES_KIND_TRANSMISSION)
+            slot[SIDE_CLEAR] = sl;
+    }
+    if (!slot[SIDE_BASE])
+        return false;
+    *out = (product_use){.maps = {.tex = {slot[SIDE_BASE]->texture, -1, -1}, .ch = {0, 2, 0},
+                                  .factor = {0, d->metallic, d->transmission}},
+                         .material = m, .base = {d->base_color[0], d->base_color[1], d->base_color[2]}};
+    bool any = false;
+    for (int side = 1; side < SIDES; side++) {
+        const texres_texture_slot *sl = slot[side];
+        if (!sl || out->maps.factor[side] <= 0 || sl->texture == slot[SIDE_BASE]->texture || !same_uv(slot[SIDE_BASE], sl))
+            continue;
+        out->maps.tex[side] = sl->texture;
+        any = true;
+    }
+    return any;
+}
+
+/* Adds use u's shift of its map on side `side` (plan px) into acc ([level
+ * 0..bands][tile][RGBA] of px's layout). */
+static void add_shift(const product_use *u, const product_stats *s, int side, const texres__curve_plan *px, float *acc)
+{
+    int T = s->tiles[0] * s->tiles[1];
+    size_t xt = (size_t)px->tiles[0] * (size_t)px->tiles[1];
+    /* the product's tiles are as fine as the map's or finer: each falls in one */
+    float n_in = (float)T / (float)xt;
+    for (int l = 1; l <= px->bands && l < s->levels[side]; l++) {
+        float *o = acc + (size_t)l * xt * 4;
+        for (int tv = 0; tv < s->tiles[1]; tv++)
+            for (int tu = 0; tu < s->tiles[0]; tu++) {
+                size_t tile = (size_t)tv * (size_t)s->tiles[0] + (size_t)tu;
+                size_t xtile = (size_t)(tv * px->tiles[1] / s->tiles[1]) * (size_t)px->tiles[0] +
+                               (size_t)(tu * px->tiles[0] / s->tiles[0]);
+                const float *cut = s->cut[side] + ((size_t)l * (size_t)T + tile) * 4, *pass = s->pass + tile * 4;
+                for (int c = 0; c < 3; c++) {
+                    double p0 = (double)u->base[c] * pass[c], p1 = p0 + (double)u->base[c] * cut[c];
+                    p0 = p0 < 0 ? 0 : p0 > 1 ? 1 : p0;
+                    p1 = p1 < 0 ? 0 : p1 > 1 ? 1 : p1;
+                    o[xtile * 4 + (size_t)c] +=
+                        255 * (texres__linear_to_srgb((float)p1) - texres__linear_to_srgb((float)p0)) / n_in;
+                }
+            }
+    }
+}
+
+static bool same_maps(const product_maps *a, const product_maps *b)
+{
+    for (int side = 0; side < SIDES; side++)
+        if (a->tex[side] != b->tex[side] || a->ch[side] != b->ch[side] || a->factor[side] != b->factor[side])
+            return false;
+    return true;
+}
+
+texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const uint64_t *keys,
+                                     const float *primary, texres__content *content)
+{
+    texres_context *ctx = est->ctx;
+    const texres_scene *scene = est->scene;
+    size_t nm = scene->material_count;
+    product_use *uses = texres__calloc(ctx, nm + 1, sizeof *uses), *first = texres__calloc(ctx, nm + 1, sizeof *first);
+    product_job job = {.scene = scene, .plans = plans, .uses = first, .keys = keys, .cache = est->cache};
+    texres_result r = TEXRES_OK;
+    int n_uses = 0, n_stats = 0;
+    if (!uses || !first) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto done;
+    }
+    for (size_t m = 0; m < nm; m++)
+        if (material_product(scene, content, (int)m, &uses[n_uses])) {
+            int j = 0;
+            while (j < n_stats && !same_maps(&first[j].maps, &uses[n_uses].maps))
+                j++;
+            if (j == n_stats)
+                first[n_stats++] = uses[n_uses];
+            uses[n_uses++].stats = j;
+        }
+    if (!n_stats)
+        goto done;
+    job.stats = texres__calloc(ctx, (size_t)n_stats, sizeof *job.stats);
+    job.results = texres__calloc(ctx, (size_t)n_stats, sizeof *job.results);
+    job.errors = texres__calloc(ctx, (size_t)n_stats, sizeof *job.errors);
+    texres__budget_item *items = texres__calloc(ctx, (size_t)n_stats, sizeof *items);
+    if (!job.stats || !job.results || !job.errors || !items) {
+        texres__free(ctx, items);
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto done;
+    }
+    /* each product holds its maps decoded and as RGBA8, the grid's box
+     * pyramid (40 bytes a cell, a third of the grid) and a level and the
+     * next (the larger map's half, twice) */
+    for (int i = 0; i < n_stats; i++) {
+        uint64_t w = 1, h = 1;
+        items[i].bytes = 0;
+        for (int side = SIDES - 1; side >= 0; side--) {
+            int t = first[i].maps.tex[side];
+            if (t < 0)
+                continue;
+            texres__budget_item ib;
+            texres__texture_budget_item(&scene->textures[t], &ib);
+            uint64_t bytes = items[i].bytes + ib.bytes + texres__pixel_bytes((uint64_t)plans[t].ref[0], (uint64_t)plans[t].ref[1], 4, 1);
+            items[i] = ib; /* the base colour's file names it, last */
+            items[i].bytes = bytes;
+            w = (uint64_t)plans[t].ref[0] > w ? (uint64_t)plans[t].ref[0] : w;
+            h = (uint64_t)plans[t].ref[1] > h ? (uint64_t)plans[t].ref[1] : h;
+        }
+        items[i].bytes += texres__pixel_bytes(w / 2 + 1, h / 2 + 1, CELL, 4 * 4 / 3 + 1) +
+                          texres__pixel_bytes(w / 2 + 1, h / 2 + 1, 4, 4);
+    }
+    int workers = ctx->threads;
+    uint64_t reserved = 0;
+    r = texres__budget_reserve_items(ctx, items, n_stats, &workers, &reserved);
+    texres__free(ctx, items);
+    if (r != TEXRES_OK)
+        goto done;
+    int cancelled = texres__parallel_for_n(ctx, n_stats, workers, measure_product, &job, "products");
+    texres__budget_release(ctx, reserved);
+    if (cancelled) {
+        r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "estimate: cancelled");
+        goto done;
+    }
+    for (int i = 0; i < n_stats; i++)
+        if (job.results[i] != TEXRES_OK) /* the maps' own analyses stand */
+            texres__log(ctx, TEXRES_LOG_WARNING, "%s; its product with other maps is not modelled", job.errors[i]);
+    /* Per material, each of its maps gets its own shift; over materials,
+     * each tile keeps the larger (other pixels). */
+    for (int i = 0; i < n_uses; i++) {
+        const product_use *u = &uses[i];
+        if (job.results[u->stats] != TEXRES_OK)
+            continue;
+        for (int side = 0; side < SIDES; side++) {
+            int t = u->maps.tex[side];
+            if (t < 0)
+                continue;
+            const texres__curve_plan *px = &plans[t];
+            size_t n = ((size_t)px->bands + 1) * (size_t)px->tiles[0] * (size_t)px->tiles[1] * 4;
+            float *acc = texres__calloc(ctx, n, sizeof *acc);
+            texres__content *c = &content[t];
+            c->product_share = primary[t];
+            if (!acc || (!c->product && !(c->product = texres__calloc(ctx, n, sizeof *c->product)))) {
+                texres__free(ctx, acc);
+                r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+                goto done;
+            }
+            add_shift(u, &job.stats[u->stats], side, px, acc);
+            for (size_t e = 0; e < n; e++)
+                if (fabsf(acc[e]) > fabsf(c->product[e]))
+                    c->product[e] = acc[e];
+            texres__free(ctx, acc);
+        }
+    }
+done:
+    if (job.stats)
+        for (int i = 0; i < n_stats; i++)
+            stats_free(ctx, &job.stats[i]);
+    texres__free(ctx, job.stats);
+    texres__free(ctx, job.results);
+    texres__free(ctx, job.errors);
+    texres__free(ctx, uses);
+    texres__free(ctx, first);
+    return r;
+}
