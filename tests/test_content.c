@@ -472,22 +472,26 @@ static void srgb_bias_matches_interpolation(void)
  * diffuse colour A (1 - M) darker than its maps' means say, so serving
  * either map smaller brightens the diffuse colour. The analysis's shift of
  * the diffuse colour's mean (texres__content's product, 8-bit sRGB) must
- * match a direct computation from the bake's own resize within 15%: the
- * maps resized with texres__resize, read at their texels' nearest on the
- * finer grid, the mean of lin(A) (1 - M) encoded, against the original's.
- * With the metallic map at half the base colour's size, the base colour's
- * first halving hides no covariance (each 2 x 2 block lies in one metallic
- * texel): its shift must be 0. */
-static int inlay_bit(int x, int y, int size)
+ * match a direct computation from the bake's own resize within 10%: the
+ * maps resized with texres__resize and read bilinearly on the original
+ * base colour's grid, the covariance of the cut map with the product of
+ * the others against the original's, through the encoding at the mean
+ * diffuse colour (the base colour's third level is read against the
+ * others' box pyramid: an approximation, within the same 10%). Cases: the
+ * metallic map at the base colour's size; at half of it (its levels map
+ * onto the base colour's one finer); with a transmission map too, whose
+ * clear discs, tinted in the base colour, sit between the metal ones (the
+ * diffuse colour A (1 - M) (1 - T), as a stained glass's lead and glass). */
+static int inlay_bit(int x, int y, int size, double shift)
 {
-    /* discs of radius 2.5 texels of 64 on a grid of 8, sampled at the
-     * centres of the metallic map's texels */
-    double s = 64.0 / size, px = (x / (int)s + 0.5) * s, py = (y / (int)s + 0.5) * s;
-    double dx = fmod(px, 8) - 4, dy = fmod(py, 8) - 4;
-    return dx * dx + dy * dy < 2.5 * 2.5;
+    /* discs of radius 10 texels of 64 on a grid of 32 (moved by shift),
+     * sampled at the centres of the metallic map's texels */
+    double s = 64.0 / size, px = (x / (int)s + 0.5) * s + shift, py = (y / (int)s + 0.5) * s + shift;
+    double dx = fmod(px, 32) - 16, dy = fmod(py, 32) - 16;
+    return dx * dx + dy * dy < 10 * 10;
 }
 
-static int inlay_size;
+static int inlay_size, inlay_glass; /* the metallic map's size; clear discs, tinted */
 static int inlay_base(void *user, int w, int h, int channels, float *out)
 {
     (void)user;
@@ -495,7 +499,10 @@ static int inlay_base(void *user, int w, int h, int channels, float *out)
         for (int x = 0; x < w; x++)
             for (int c = 0; c < channels; c++)
                 out[((size_t)y * w + x) * channels + c] =
-                    c == 3 ? 1.0f : inlay_bit(x, y, inlay_size) ? 0.85f - 0.1f * c : 0.45f + 0.05f * c;
+                    c == 3                              ? 1.0f
+                    : inlay_bit(x, y, inlay_size, 0)    ? 0.85f - 0.1f * c
+                    : inlay_glass && inlay_bit(x, y, 64, 16) ? 0.3f + 0.2f * c
+                                                        : 0.45f + 0.05f * c;
     return 0;
 }
 
@@ -506,7 +513,17 @@ static int inlay_metal(void *user, int w, int h, int channels, float *out)
         for (int x = 0; x < w; x++)
             for (int c = 0; c < channels; c++)
                 out[((size_t)y * w + x) * channels + c] =
-                    c == 2 ? (float)inlay_bit(x * (64 / w), y * (64 / h), inlay_size) : c == 1 ? 0.5f : 1.0f;
+                    c == 2 ? (float)inlay_bit(x * (64 / w), y * (64 / h), inlay_size, 0) : c == 1 ? 0.5f : 1.0f;
+    return 0;
+}
+
+static int inlay_clear(void *user, int w, int h, int channels, float *out)
+{
+    (void)user;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++)
+            for (int c = 0; c < channels; c++)
+                out[((size_t)y * w + x) * channels + c] = c == 0 ? (float)inlay_bit(x, y, 64, 16) : 1.0f;
     return 0;
 }
 
@@ -526,19 +543,27 @@ static double inlay_read(const uint8_t *t, int nt, int n, int x, int y, int c, i
     return v;
 }
 
-/* Means over the original base colour's grid (64 squared) of lin(A),
- * M and lin(A) M, base a and metallic m read bilinearly. */
-static void inlay_means(const uint8_t *a, int na, const uint8_t *m, int nm, int c, double out[3])
+/* Over the original base colour's grid (64 squared), maps t[i] (n[i]
+ * squared; base colour, metallic, transmission or NULL) read bilinearly:
+ * the mean diffuse colour A (1 - M) (1 - T) of channel c (*pass) and the
+ * covariance of side's value (A, 1 - M or 1 - T) with the others'
+ * product. */
+static double inlay_cov(uint8_t *const t[3], const int n[3], int side, int c, double *pass)
 {
-    const int n = 64;
-    out[0] = out[1] = out[2] = 0;
-    for (int y = 0; y < n; y++)
-        for (int x = 0; x < n; x++) {
-            double la = inlay_read(a, na, n, x, y, c, 1), lm = inlay_read(m, nm, n, x, y, 2, 0);
-            out[0] += la / (n * n);
-            out[1] += lm / (n * n);
-            out[2] += la * lm / (n * n);
+    const int g = 64, ch[3] = {c, 2, 0};
+    double sv = 0, sr = 0, svr = 0;
+    for (int y = 0; y < g; y++)
+        for (int x = 0; x < g; x++) {
+            double v[3];
+            for (int i = 0; i < 3; i++)
+                v[i] = !t[i] ? 1 : i ? 1 - inlay_read(t[i], n[i], g, x, y, ch[i], 0) : inlay_read(t[i], n[i], g, x, y, c, 1);
+            double r = v[(side + 1) % 3] * v[(side + 2) % 3];
+            sv += v[side];
+            sr += r;
+            svr += v[side] * r;
         }
+    *pass = svr / (g * g);
+    return svr / (g * g) - sv / (g * g) * (sr / (g * g));
 }
 
 static uint8_t *inlay_pixels(texres_context *ctx, const texres__texture *t, int size, texres__resize_kind kind)
@@ -567,66 +592,76 @@ static double product_shift(const texres__content *c, int level, int ch)
 static void product_shift_matches_resize(void)
 {
     texres_context *ctx = make_ctx();
-    for (int half = 0; half < 2; half++) {
-        inlay_size = half ? 32 : 64;
+    for (int variant = 0; variant < 3; variant++) {
+        inlay_size = variant == 1 ? 32 : 64;
+        inlay_glass = variant == 2;
+        int nt = variant == 2 ? 3 : 2;
         texres_scene *s = NULL;
         REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
-        int ta = add_tex(s, inlay_base, NULL, 64), tm = add_tex(s, inlay_metal, NULL, inlay_size);
-        texres_material_desc md = {.metallic = 1, .roughness = 1, .slot_count = 2};
+        int tex[3] = {add_tex(s, inlay_base, NULL, 64), add_tex(s, inlay_metal, NULL, inlay_size), -1};
+        texres_material_desc md = {.metallic = 1, .roughness = 1, .slot_count = nt};
         for (int c = 0; c < 4; c++)
             md.base_color[c] = 1;
-        md.slots[0] = (texres_texture_slot){.texture = ta, .kind = TEXRES_KIND_BASE_COLOR};
-        md.slots[1] = (texres_texture_slot){.texture = tm, .kind = TEXRES_KIND_METALLIC_ROUGHNESS};
+        md.slots[0] = (texres_texture_slot){.texture = tex[0], .kind = TEXRES_KIND_BASE_COLOR};
+        md.slots[1] = (texres_texture_slot){.texture = tex[1], .kind = TEXRES_KIND_METALLIC_ROUGHNESS};
+        if (nt == 3) {
+            tex[2] = add_tex(s, inlay_clear, NULL, 64);
+            md.transmission = 1;
+            md.slots[2] = (texres_texture_slot){.texture = tex[2], .kind = TEXRES_KIND_TRANSMISSION};
+        }
         int mat = -1;
         REQUIRE(texres_scene_add_material(s, &md, &mat) == TEXRES_OK);
-        texres__curve_plan plans[2] = {{0}};
-        texres__content content[2] = {{0}};
-        uint64_t keys[2] = {0, 0};
-        const texres__resize_kind kinds[2] = {TEXRES__RESIZE_COLOR, TEXRES__RESIZE_DATA};
-        for (int t = 0; t < 2; t++) {
+        texres__curve_plan plans[3] = {{0}};
+        texres__content content[3] = {{0}};
+        uint64_t keys[3] = {0, 0, 0};
+        const float share[3] = {1, 1, 1};
+        const texres__resize_kind kinds[3] = {TEXRES__RESIZE_COLOR, TEXRES__RESIZE_DATA, TEXRES__RESIZE_DATA};
+        uint8_t *orig[3] = {NULL, NULL, NULL};
+        int size[3];
+        for (int t = 0; t < nt; t++) {
             texres__pixels px = {0};
             plans[t].active = true;
-            plans[t].ref[0] = plans[t].ref[1] = t ? inlay_size : 64;
+            size[t] = plans[t].ref[0] = plans[t].ref[1] = t == 1 ? inlay_size : 64;
             texres__content_layout(plans[t].ref[0], plans[t].ref[1], plans[t].tiles, &plans[t].bands);
-            REQUIRE(texres__texture_pixels(ctx, &s->textures[t], NULL, 0, &px) == TEXRES_OK);
+            REQUIRE(texres__texture_pixels(ctx, &s->textures[tex[t]], NULL, 0, &px) == TEXRES_OK);
             REQUIRE(texres__content_analyze(ctx, &px, kinds[t], 1, 0, "t", &content[t]) == TEXRES_OK);
             texres__pixels_free(ctx, &px);
+            REQUIRE((orig[t] = inlay_pixels(ctx, &s->textures[tex[t]], size[t], kinds[t])));
         }
         texres_estimate est = {.ctx = ctx, .scene = s};
-        const float primary[2] = {1, 1};
-        REQUIRE(texres__product_shifts(&est, plans, keys, primary, content) == TEXRES_OK);
-        REQUIRE(content[0].product && content[1].product);
-        uint8_t *a0 = inlay_pixels(ctx, &s->textures[ta], 64, TEXRES__RESIZE_COLOR),
-                *m0 = inlay_pixels(ctx, &s->textures[tm], inlay_size, TEXRES__RESIZE_DATA);
-        REQUIRE(a0 && m0);
-        /* the base colour cut 1 and 2 levels, the metallic map 1 */
-        const int cut_tex[3] = {0, 0, 1}, cut_level[3] = {1, 2, 1};
-        for (int k = 0; k < 3; k++) {
-            int t = cut_tex[k], n = plans[t].ref[0] >> cut_level[k];
-            uint8_t *cut = inlay_pixels(ctx, &s->textures[t], n, kinds[t]);
+        REQUIRE(texres__product_shifts(&est, plans, keys, share, content) == TEXRES_OK);
+        /* the base colour cut 1, 2 and 3 levels (from 3 on, the others are
+         * read from the grid's box pyramid), the metallic and the
+         * transmission map 1 */
+        const int cut_tex[5] = {0, 0, 0, 1, 2}, cut_level[5] = {1, 2, 3, 1, 1};
+        for (int k = 0; k < 5; k++) {
+            int t = cut_tex[k], n = size[t] >> cut_level[k];
+            if (t >= nt)
+                continue;
+            REQUIRE(content[t].product);
+            uint8_t *maps[3] = {orig[0], orig[1], orig[2]}, *cut = inlay_pixels(ctx, &s->textures[tex[t]], n, kinds[t]);
+            int sizes[3] = {size[0], size[1], size[2]};
             REQUIRE(cut);
+            maps[t] = cut;
+            sizes[t] = n;
+            double largest = 0;
             for (int c = 0; c < 3; c++) {
-                /* the diffuse colour A (1 - M) moves with each map's own
-                 * mean (its bands' and bias's part of the error) and with
-                 * the covariance the cut hides, the part modelled here */
-                double o[3], q[3];
-                inlay_means(a0, 64, m0, inlay_size, c, o);
-                if (t == 0)
-                    inlay_means(cut, n, m0, inlay_size, c, q);
-                else
-                    inlay_means(a0, 64, cut, n, c, q);
-                double pass = o[0] - o[2], hidden = (o[2] - o[0] * o[1]) - (q[2] - q[0] * q[1]),
+                /* the diffuse colour moves with each map's own mean (its
+                 * bands' and bias's part of the error) and with the
+                 * covariance the cut hides, the part modelled here */
+                double pass, cut_pass, hidden = inlay_cov(maps, sizes, t, c, &cut_pass) - inlay_cov(orig, size, t, c, &pass),
                        measured = 255 * (srgb_encode(pass + hidden) - srgb_encode(pass)),
                        predicted = product_shift(&content[t], cut_level[k], c);
-                CHECK(measured > 1); /* brighter by levels, not noise */
-                CHECK_NEAR(predicted / measured, 1, 0.1);
+                CHECK(fabs(predicted - measured) <= 0.1 * fabs(measured) + 0.02);
+                largest = fmax(largest, fabs(measured));
             }
+            CHECK(largest > 1); /* a shift of levels, not noise */
             texres__free(ctx, cut);
         }
-        texres__free(ctx, a0);
-        texres__free(ctx, m0);
-        for (int t = 0; t < 2; t++)
+        for (int t = 0; t < nt; t++) {
+            texres__free(ctx, orig[t]);
             texres__content_free(ctx, &content[t]);
+        }
         texres_scene_release(s);
     }
     texres_context_release(ctx);

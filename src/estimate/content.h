@@ -42,7 +42,7 @@ typedef struct texres__content {
      * diffuse colour on the 8-bit sRGB scale when this map alone is served
      * at level l. Owned (made per estimate, never cached). */
     float *product;
-    float product_share;          /* of the texture's pixels, those where the pass sees it (camera rays' own hits) */
+    float product_share;          /* how much of the product's shift the diffuse-colour pass shows (estimate.c) */
     /* each channel's mean over the texture, 8-bit value / 255 as the renderer
      * reads it (colour sRGB-encoded: the mean of its linear light, encoded),
      * from the pyramid's coarsest level: what the error model needs of other

@@ -93,19 +93,15 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
 #define ALBEDO_METALLIC_SLOPE 0.434f
 #define ALBEDO_PASS 0.25f
 /* A shift of the diffuse colour where maps multiply (product.c) weighs as
- * the diffuse-colour pass sees it, per channel of its mean, on the pixels
- * camera rays hit directly (the pass's; the full render hardly sees it),
- * times PRODUCT_GAIN. Measured in Cycles (bench/cycles_check.sh, 320x180):
- * StainedGlassLamp's default bake before this term (stained glass 1 level,
- * base 2.5-3 levels down) shifts that pass's mean by 4-5 levels where the
- * glass and the gilded base are, which the maps' own bands predict nothing
- * of (the pass's MSE 3.7, the full render's 0.1). The tiles' mean shift
- * over-states what the pixels show: five of its maps cut one level alone
- * (glass base colour, metallic, transmission; base colour and metallic of
- * the base) cost the pass 0.033-2.3, 1.9-7.5 times (geometric mean 3.9)
- * less than the shift with no gain predicts, so the gain is 1/4. */
-#define PRODUCT_GAIN 0.25f
-#define PRODUCT_WEIGHT (ALBEDO_PASS / 3 * PRODUCT_GAIN)
+ * the diffuse-colour pass sees it, per channel of its mean, times the
+ * share of the texture's pixels where the pass shows it (texres__content's
+ * product_share; the full render hardly sees it). Measured in Cycles
+ * (bench/cycles_check.sh, 320x180): StainedGlassLamp's default bake before
+ * this term (stained glass 1 level, base 2.5-3 levels down) shifts that
+ * pass's mean by 4-5 levels where the glass and the gilded base are, which
+ * the maps' own bands predict nothing of (the pass's MSE 3.7, the full
+ * render's 0.1). */
+#define PRODUCT_WEIGHT (ALBEDO_PASS / 3)
 
 float texres_estimate_default_sensitivity(texres_kind kind)
 {

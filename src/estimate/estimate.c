@@ -1185,6 +1185,29 @@ done:
     return r;
 }
 
+/* How much of a texture's product shift (product.c: the shift of a
+ * tile's mean diffuse colour) the diffuse-colour pass shows: on its
+ * samples' camera rays' own hits (the pass shows the first hit only),
+ * times (texels per pixel / texels per tile)^(2/3) within 1. A pixel that
+ * covers a tile averages its metal and dielectric in linear light before
+ * the encoding, as the tile's mean shift assumes; one that resolves them
+ * encodes each apart, and the shift shows at their edges only. Fitted in
+ * Cycles (320x180) on StainedGlassLamp, where five maps cut one level
+ * alone show 1/7.5 to 1/1.9 of the tile's shift, at 6 and 10 texels a
+ * pixel in tiles of 64 and 45 (the model: 0.21 and 0.37), and on
+ * Showroom's second camera, whose far lamp (32 texels a pixel) showed it
+ * near whole. */
+static float product_share(const texres__curve_plan *p, const texres__accum *a, const double density[2])
+{
+    if (!a->samples || p->tiles[0] < 1 || p->tiles[1] < 1)
+        return 1;
+    double texels = 1, tile = sqrt((double)p->ref[0] / p->tiles[0] * ((double)p->ref[1] / p->tiles[1]));
+    for (int ax = 0; ax < 2; ax++)
+        texels *= p->ref[ax] / fmax(density[ax] * p->gain, 1);
+    double f = pow(sqrt(texels) / tile, 2.0 / 3);
+    return (float)((1 - (double)a->specular_samples / (double)a->samples) * (f < 1 ? f : 1));
+}
+
 /* Sizes by the error model: curves from the demand and content, then the
  * knapsack (or the uniform cap). Textures with no curve keep the size the
  * geometric rules gave them. */
@@ -1202,10 +1225,10 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
     bool *wanted = texres__calloc(ctx, nt + 1, sizeof *wanted);
     texres__choice *items = texres__calloc(ctx, nt + 1, sizeof *items);
     uint64_t *keys = texres__calloc(ctx, nt + 1, sizeof *keys);
-    float *primary = texres__calloc(ctx, nt + 1, sizeof *primary);
+    float *share = texres__calloc(ctx, nt + 1, sizeof *share);
     est->curves = texres__calloc(ctx, nt + 1, sizeof *est->curves);
     texres_result r = TEXRES_OK;
-    if (!content || !wanted || !items || !keys || !primary || !est->curves) {
+    if (!content || !wanted || !items || !keys || !share || !est->curves) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
@@ -1214,8 +1237,8 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
     TEXRES__TRY(analyze_textures(est, plans, wanted, content, keys));
     if (o->renderer == TEXRES_RENDERER_POINT && o->size_mode != TEXRES_SIZE_CAP) {
         for (size_t t = 0; t < nt; t++)
-            primary[t] = acc[t].samples ? 1 - (float)acc[t].specular_samples / (float)acc[t].samples : 1;
-        TEXRES__TRY(texres__product_shifts(est, plans, keys, primary, content));
+            share[t] = product_share(&plans[t], &acc[t], est->results[t].density);
+        TEXRES__TRY(texres__product_shifts(est, plans, keys, share, content));
     }
     for (size_t t = 0; t < nt; t++) {
         texres_texture_result *res = &est->results[t];
@@ -1277,7 +1300,7 @@ fail:
     texres__free(ctx, wanted);
     texres__free(ctx, items);
     texres__free(ctx, keys);
-    texres__free(ctx, primary);
+    texres__free(ctx, share);
     est->stats.analysis_ms = texres__now_ms() - t0;
     return r;
 }

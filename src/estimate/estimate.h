@@ -144,12 +144,12 @@ double texres__bias_sum(const texres__curve_plan *plan, const uint64_t *bandw, c
  * (texres__content's product) from the maps its materials multiply it
  * with into their diffuse colour (product.c): each distinct set of maps
  * measured once, from the cache under keys (per texture: its content key,
- * 0 for none) or decoded; primary (per texture) the share of its samples
- * that camera rays hit directly, where the diffuse-colour pass sees it. A
+ * 0 for none) or decoded; share (per texture) how much of its shift the
+ * diffuse-colour pass shows (texres__content's product_share). A
  * set that cannot be measured is left out with a warning; only running
  * out of memory or a cancel fails. */
 texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const uint64_t *keys,
-                                     const float *primary, texres__content *content);
+                                     const float *share, texres__content *content);
 /* Fills curve from the demand (bandw, merged) and the content: the sum over
  * tiles and bands below l of weight x detail, per final pixel of all views
  * (pixels); under the point profile, the bias too. */

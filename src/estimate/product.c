@@ -52,10 +52,7 @@ typedef struct product_stats {
     texres__cache_map map;
 } product_stats;
 
-static size_t tile_floats(const product_stats *s)
-{
-    return (size_t)s->tiles[0] * (size_t)s->tiles[1] * 4;
-}
+static size_t tile_floats(const product_stats *s) { return (size_t)s->tiles[0] * (size_t)s->tiles[1] * 4; }
 
 static size_t stats_floats(const product_stats *s)
 {
@@ -99,7 +96,7 @@ static void stats_free(texres_context *ctx, product_stats *s)
 typedef struct cache_header {
     uint32_t magic, version;
     int32_t width, height, tiles[2], levels[SIDES], pad[3];
-    uint64_t key, sum;            /* 64 bytes: the floats stay 16-byte aligned */
+    uint64_t key, sum; /* 64 bytes: the floats stay 16-byte aligned */
 } cache_header;
 
 static bool stats_load(const char *dir, uint64_t key, const int ref[SIDES][2], product_stats *out)
@@ -129,18 +126,24 @@ static bool stats_load(const char *dir, uint64_t key, const int ref[SIDES][2], p
 static texres_result stats_save(texres_context *ctx, const char *dir, uint64_t key, const product_stats *s)
 {
     size_t n = stats_floats(s);
-    cache_header hd = {.magic = PRODUCT_MAGIC, .version = PRODUCT_VERSION, .width = s->width, .height = s->height,
-                       .tiles = {s->tiles[0], s->tiles[1]}, .key = key,
+    cache_header hd = {.magic = PRODUCT_MAGIC,
+                       .version = PRODUCT_VERSION,
+                       .width = s->width,
+                       .height = s->height,
+                       .tiles = {s->tiles[0], s->tiles[1]},
+                       .key = key,
                        .sum = texres__checksum64(s->owned, n * sizeof(float), key)};
     for (int side = 0; side < SIDES; side++)
         hd.levels[side] = s->levels[side];
     return texres__cache_put(ctx, dir, "product", key, &hd, sizeof hd, s->owned, n * sizeof(float));
 }
 
-/* A map as 8-bit RGBA texels. */
+/* A map's 8-bit texels, C = 3 or 4 channels: its decoded pixels, or an
+ * RGBA8 copy of others (owned). */
 typedef struct texels {
-    uint8_t *p;
-    int w, h;
+    const uint8_t *p;
+    uint8_t *owned;
+    int w, h, C;
 } texels;
 
 static inline int wrap(int i, int n)
@@ -158,7 +161,7 @@ typedef struct reader {
     const float *table;
     int ch, n, gw, gh;
     int *x0, *x1;
-    float *fx, *vrow, *out;       /* out: gw * n */
+    float *fx, *vrow, *out; /* out: gw * n */
 } reader;
 
 static bool reader_make(texres_context *ctx, reader *r, const texels *t, const float *table, int ch, int n, int gw,
@@ -198,11 +201,12 @@ static const float *reader_row(reader *r, int y)
     double f = (y + 0.5) * t->h / r->gh - 0.5;
     int i = (int)floor(f), n = r->n, c0 = n == 1 ? r->ch : 0;
     float wy = (float)(f - i);
-    const uint8_t *ra = t->p + (size_t)wrap(i, t->h) * (size_t)t->w * 4 + (size_t)c0,
-                  *rb = t->p + (size_t)wrap(i + 1, t->h) * (size_t)t->w * 4 + (size_t)c0;
+    size_t C = (size_t)t->C;
+    const uint8_t *ra = t->p + (size_t)wrap(i, t->h) * (size_t)t->w * C + (size_t)c0,
+                  *rb = t->p + (size_t)wrap(i + 1, t->h) * (size_t)t->w * C + (size_t)c0;
     for (int x = 0; x < t->w; x++)
         for (int c = 0; c < n; c++) {
-            float p = r->table[ra[x * 4 + c]], q = r->table[rb[x * 4 + c]];
+            float p = r->table[ra[(size_t)x * C + (size_t)c]], q = r->table[rb[(size_t)x * C + (size_t)c]];
             r->vrow[x * n + c] = p + wy * (q - p);
         }
     for (int x = 0; x < r->gw; x++) {
@@ -215,9 +219,8 @@ static const float *reader_row(reader *r, int y)
 
 /* A grid cell: per side, the product of the other sides' values (RGB
  * where the base colour is among them), at R_BASE (1 float), R_METAL and
- * R_CLEAR (3 each); then the diffuse colour (3) and, at level 0 only, the
- * sides' own values (V_*). */
-enum { R_BASE = 0, R_METAL = 1, R_CLEAR = 4, PASS = 7, CELL = 10, V_BASE = 10, V_METAL = 13, V_CLEAR = 14, CELL0 = 15 };
+ * R_CLEAR (3 each); at level 0 only, then the sides' own values (V_*). */
+enum { R_BASE = 0, R_METAL = 1, R_CLEAR = 4, CELL = 7, V_BASE = 7, V_METAL = 10, V_CLEAR = 11, CELL0 = 12 };
 static const int R_AT[SIDES] = {R_BASE, R_METAL, R_CLEAR}, V_AT[SIDES] = {V_BASE, V_METAL, V_CLEAR};
 
 /* The product's grid: level 0 read from the maps (readers onto it; an
@@ -227,8 +230,8 @@ typedef struct grid {
     int levels;
     int w[TEXRES__CONTENT_MAX_BANDS + 1], h[TEXRES__CONTENT_MAX_BANDS + 1];
     reader side[SIDES];
-    float constant[SIDES];        /* an absent side's value */
-    float *row0;                  /* w[0] * CELL0: level 0's current row */
+    float constant[SIDES];                      /* an absent side's value */
+    float *row0;                                /* w[0] * CELL0: level 0's current row */
     float *cell[TEXRES__CONTENT_MAX_BANDS + 1]; /* CELL floats a cell; level 0: NULL */
 } grid;
 
@@ -252,7 +255,6 @@ static const float *grid_row(grid *gr, int g, int y)
         for (int c = 0; c < 3; c++) {
             o[R_METAL + c] = o[V_BASE + c] * t;
             o[R_CLEAR + c] = o[V_BASE + c] * m;
-            o[PASS + c] = o[V_BASE + c] * m * t;
         }
     }
     return gr->row0;
@@ -367,16 +369,21 @@ static void tile_cov(const product_stats *s, grid *gr, int g, int side, reader *
     }
 }
 
-/* px as 8-bit RGBA texels (a copy). */
+/* px's 8-bit texels: 8-bit RGB and RGBA as they are, others as RGBA8. */
 static bool to_texels(texres_context *ctx, const texres__pixels *px, texels *out)
 {
-    *out = (texels){.p = texres__pixels_to_rgba8(ctx, px), .w = px->width, .h = px->height};
+    *out = (texels){.p = px->data, .w = px->width, .h = px->height, .C = px->channels};
+    if (px->bytes_per_channel == 1 && px->channels >= 3)
+        return true;
+    out->p = out->owned = texres__pixels_to_rgba8(ctx, px);
+    out->C = 4;
     return out->p != NULL;
 }
 
 /* Measures the product of px[side] (base colour sRGB; the others data;
- * width 0: absent). Holds the maps as RGBA8, the grid's box pyramid from
- * its second level (40 bytes a cell), one side's level and the next. */
+ * width 0: absent). Holds the maps' texels (RGBA8 copies of those not
+ * 8-bit RGB or RGBA), the grid's box pyramid from its second level (28
+ * bytes a cell) and one side's level and the next. */
 static texres_result stats_measure(texres_context *ctx, const texres__pixels *px, const product_maps *pm,
                                    const char *name, product_stats *out)
 {
@@ -398,8 +405,8 @@ static texres_result stats_measure(texres_context *ctx, const texres__pixels *px
         for (int side = 1; side < SIDES; side++)
             tables[side][i] = 1 - pm->factor[side] * (i / 255.0f);
     }
-    double *ref_cov = texres__calloc(ctx, T * 3 * SIDES, sizeof *ref_cov), *acc = texres__calloc(ctx, T * 9, sizeof *acc),
-           *cov = texres__calloc(ctx, T * 3, sizeof *cov);
+    double *ref_cov = texres__calloc(ctx, T * 3 * SIDES, sizeof *ref_cov),
+           *acc = texres__calloc(ctx, T * 9, sizeof *acc), *cov = texres__calloc(ctx, T * 3, sizeof *cov);
     texres_result r = TEXRES_ERROR_OUT_OF_MEMORY;
     if (!ref_cov || !acc || !cov || !(s.owned = texres__calloc(ctx, stats_floats(&s), sizeof(float))))
         goto fail;
@@ -436,7 +443,7 @@ static texres_result stats_measure(texres_context *ctx, const texres__pixels *px
             level = next;
             next = (texres__pixels){0};
             cur = &level;
-            texres__free(ctx, lv.p);
+            texres__free(ctx, lv.owned);
             r = TEXRES_ERROR_OUT_OF_MEMORY;
             double texel = (double)s.width / px[side].width * (double)(1 << l);
             int g = 0;
@@ -460,8 +467,8 @@ fail:
     texres__free(ctx, acc);
     texres__free(ctx, cov);
     for (int side = 0; side < SIDES; side++)
-        texres__free(ctx, maps[side].p);
-    texres__free(ctx, lv.p);
+        texres__free(ctx, maps[side].owned);
+    texres__free(ctx, lv.owned);
     reader_free(ctx, &rd);
     texres__pixels_free(ctx, &level);
     texres__pixels_free(ctx, &next);
@@ -486,7 +493,7 @@ typedef struct product_use {
 typedef struct product_job {
     const texres_scene *scene;
     const texres__curve_plan *plans;
-    const product_use *uses;      /* the first use of each distinct product, per stats index */
+    const product_use *uses; /* the first use of each distinct product, per stats index */
     const uint64_t *keys;
     const char *cache;
     product_stats *stats;
@@ -578,13 +585,16 @@ static bool material_product(const texres_scene *scene, const texres__content *c
     }
     if (!slot[SIDE_BASE])
         return false;
-    *out = (product_use){.maps = {.tex = {slot[SIDE_BASE]->texture, -1, -1}, .ch = {0, 2, 0},
+    *out = (product_use){.maps = {.tex = {slot[SIDE_BASE]->texture, -1, -1},
+                                  .ch = {0, 2, 0},
                                   .factor = {0, d->metallic, d->transmission}},
-                         .material = m, .base = {d->base_color[0], d->base_color[1], d->base_color[2]}};
+                         .material = m,
+                         .base = {d->base_color[0], d->base_color[1], d->base_color[2]}};
     bool any = false;
     for (int side = 1; side < SIDES; side++) {
         const texres_texture_slot *sl = slot[side];
-        if (!sl || out->maps.factor[side] <= 0 || sl->texture == slot[SIDE_BASE]->texture || !same_uv(slot[SIDE_BASE], sl))
+        if (!sl || out->maps.factor[side] <= 0 || sl->texture == slot[SIDE_BASE]->texture ||
+            !same_uv(slot[SIDE_BASE], sl))
             continue;
         out->maps.tex[side] = sl->texture;
         any = true;
@@ -628,7 +638,7 @@ static bool same_maps(const product_maps *a, const product_maps *b)
 }
 
 texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const uint64_t *keys,
-                                     const float *primary, texres__content *content)
+                                     const float *share, texres__content *content)
 {
     texres_context *ctx = est->ctx;
     const texres_scene *scene = est->scene;
@@ -661,9 +671,9 @@ texres_result texres__product_shifts(texres_estimate *est, const texres__curve_p
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
-    /* each product holds its maps decoded and as RGBA8, the grid's box
-     * pyramid (40 bytes a cell, a third of the grid) and a level and the
-     * next (the larger map's half, twice) */
+    /* each product holds its maps decoded and (at most) as RGBA8, the
+     * grid's box pyramid (28 bytes a cell, a third of the grid) and a level
+     * and the next (the larger map's half, twice) */
     for (int i = 0; i < n_stats; i++) {
         uint64_t w = 1, h = 1;
         items[i].bytes = 0;
@@ -673,7 +683,8 @@ texres_result texres__product_shifts(texres_estimate *est, const texres__curve_p
                 continue;
             texres__budget_item ib;
             texres__texture_budget_item(&scene->textures[t], &ib);
-            uint64_t bytes = items[i].bytes + ib.bytes + texres__pixel_bytes((uint64_t)plans[t].ref[0], (uint64_t)plans[t].ref[1], 4, 1);
+            uint64_t bytes = items[i].bytes + ib.bytes +
+                             texres__pixel_bytes((uint64_t)plans[t].ref[0], (uint64_t)plans[t].ref[1], 4, 1);
             items[i] = ib; /* the base colour's file names it, last */
             items[i].bytes = bytes;
             w = (uint64_t)plans[t].ref[0] > w ? (uint64_t)plans[t].ref[0] : w;
@@ -711,7 +722,7 @@ texres_result texres__product_shifts(texres_estimate *est, const texres__curve_p
             size_t n = ((size_t)px->bands + 1) * (size_t)px->tiles[0] * (size_t)px->tiles[1] * 4;
             float *acc = texres__calloc(ctx, n, sizeof *acc);
             texres__content *c = &content[t];
-            c->product_share = primary[t];
+            c->product_share = share[t];
             if (!acc || (!c->product && !(c->product = texres__calloc(ctx, n, sizeof *c->product)))) {
                 texres__free(ctx, acc);
                 r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
