@@ -204,6 +204,12 @@ static const float *reader_row(reader *r, int y)
     size_t C = (size_t)t->C;
     const uint8_t *ra = t->p + (size_t)wrap(i, t->h) * (size_t)t->w * C + (size_t)c0,
                   *rb = t->p + (size_t)wrap(i + 1, t->h) * (size_t)t->w * C + (size_t)c0;
+    if (t->w == r->gw && t->h == r->gh) { /* the grid's own texels: no taps */
+        for (int x = 0; x < t->w; x++)
+            for (int c = 0; c < n; c++)
+                r->out[x * n + c] = r->table[ra[(size_t)x * C + (size_t)c]];
+        return r->out;
+    }
     for (int x = 0; x < t->w; x++)
         for (int c = 0; c < n; c++) {
             float p = r->table[ra[(size_t)x * C + (size_t)c]], q = r->table[rb[(size_t)x * C + (size_t)c]];
@@ -323,36 +329,48 @@ static void row_tiles(int y, int tiles, int n, int *lo, int *hi)
     }
 }
 
-/* Per tile of s's layout, sums over grid level g's cells of a side's
- * value v (rd, read onto that level; NULL: level 0's own), the others'
- * product r and v r, per channel, into acc (tiles x 9); then the tile's
- * covariance cov(v, r) per channel into cov (tiles x 3). */
-static void tile_cov(const product_stats *s, grid *gr, int g, int side, reader *rd, double *acc, double *cov)
+/* One covariance a pass over a grid level measures: per tile of the
+ * layout, cov(v, r) per channel into cov (tiles x 3), v the side's value
+ * (rd: a level read onto the grid level; NULL: level 0's own), r the
+ * others' product; acc: tiles x 9 doubles of scratch (sums of v, r, v r). */
+typedef struct cov_job {
+    int side;
+    reader *rd;
+    double *acc, *cov;
+} cov_job;
+
+/* The jobs over grid level g, in one pass over its rows. */
+static void tile_covs(const product_stats *s, grid *gr, int g, cov_job *jobs, int n_jobs)
 {
     int gw = gr->w[g], gh = gr->h[g], stride = g == 0 ? CELL0 : CELL;
     size_t T = (size_t)s->tiles[0] * (size_t)s->tiles[1];
-    memset(acc, 0, T * 9 * sizeof *acc);
+    for (int j = 0; j < n_jobs; j++)
+        memset(jobs[j].acc, 0, T * 9 * sizeof *jobs[j].acc);
     for (int y = 0; y < gh; y++) {
-        const float *cells = grid_row(gr, g, y), *vals = rd ? reader_row(rd, y) : NULL;
+        const float *cells = grid_row(gr, g, y);
         int t0, t1;
         row_tiles(y, s->tiles[1], gh, &t0, &t1);
-        for (int tv = t0; tv < t1; tv++)
-            for (int tu = 0; tu < s->tiles[0]; tu++) {
-                int x0, x1;
-                texres__tile_range(tu, s->tiles[0], gw, &x0, &x1);
-                double *o = acc + ((size_t)tv * (size_t)s->tiles[0] + (size_t)tu) * 9;
-                for (int x = x0; x < x1; x++) {
-                    const float *cell = cells + (size_t)x * (size_t)stride;
-                    for (int c = 0; c < 3; c++) {
-                        int cv = side == SIDE_BASE ? c : 0, cr = side == SIDE_BASE ? 0 : c;
-                        double v = vals ? vals[x * (side == SIDE_BASE ? 3 : 1) + cv] : cell[V_AT[side] + cv],
-                               r = cell[R_AT[side] + cr];
-                        o[c] += v;
-                        o[3 + c] += r;
-                        o[6 + c] += v * r;
+        for (int j = 0; j < n_jobs; j++) {
+            int side = jobs[j].side, nv = side == SIDE_BASE ? 3 : 1;
+            const float *vals = jobs[j].rd ? reader_row(jobs[j].rd, y) : NULL;
+            for (int tv = t0; tv < t1; tv++)
+                for (int tu = 0; tu < s->tiles[0]; tu++) {
+                    int x0, x1;
+                    texres__tile_range(tu, s->tiles[0], gw, &x0, &x1);
+                    double *o = jobs[j].acc + ((size_t)tv * (size_t)s->tiles[0] + (size_t)tu) * 9;
+                    for (int x = x0; x < x1; x++) {
+                        const float *cell = cells + (size_t)x * (size_t)stride,
+                                    *v = vals ? vals + (size_t)x * (size_t)nv : cell + V_AT[side],
+                                    *r = cell + R_AT[side];
+                        for (int c = 0; c < 3; c++) {
+                            double vc = v[nv == 3 ? c : 0], rc = r[nv == 3 ? 0 : c];
+                            o[c] += vc;
+                            o[3 + c] += rc;
+                            o[6 + c] += vc * rc;
+                        }
                     }
                 }
-            }
+        }
     }
     for (int tv = 0; tv < s->tiles[1]; tv++) {
         int y0, y1;
@@ -362,9 +380,11 @@ static void tile_cov(const product_stats *s, grid *gr, int g, int side, reader *
             texres__tile_range(tu, s->tiles[0], gw, &x0, &x1);
             double n = (double)(y1 - y0) * (double)(x1 - x0);
             size_t tile = (size_t)tv * (size_t)s->tiles[0] + (size_t)tu;
-            const double *o = acc + tile * 9;
-            for (int c = 0; c < 3; c++)
-                cov[tile * 3 + (size_t)c] = o[6 + c] / n - o[c] / n * (o[3 + c] / n);
+            for (int j = 0; j < n_jobs; j++) {
+                const double *o = jobs[j].acc + tile * 9;
+                for (int c = 0; c < 3; c++)
+                    jobs[j].cov[tile * 3 + (size_t)c] = o[6 + c] / n - o[c] / n * (o[3 + c] / n);
+            }
         }
     }
 }
@@ -380,10 +400,25 @@ static bool to_texels(texres_context *ctx, const texres__pixels *px, texels *out
     return out->p != NULL;
 }
 
+/* The grid level on which a level l >= 1 of a side whose level 0 is w0
+ * texels wide is read: two finer than its texels (the others' finer detail
+ * averages out against it). */
+static int cut_grid(const grid *gr, int W, int w0, int l)
+{
+    double texel = (double)W / w0 * (double)(1 << l);
+    int g = 0;
+    while (g + 1 < gr->levels && (double)(8 << g) <= texel)
+        g++;
+    return g;
+}
+
+#define MAX_LEVELS (TEXRES__CONTENT_MAX_BANDS + 1)
+
 /* Measures the product of px[side] (base colour sRGB; the others data;
  * width 0: absent). Holds the maps' texels (RGBA8 copies of those not
- * 8-bit RGB or RGBA), the grid's box pyramid from its second level (28
- * bytes a cell) and one side's level and the next. */
+ * 8-bit RGB or RGBA), every side's pyramid (a third of the map more), the
+ * grid's box pyramid from its second level (28 bytes a cell), and one pass
+ * over each grid level measures every covariance read there. */
 static texres_result stats_measure(texres_context *ctx, const texres__pixels *px, const product_maps *pm,
                                    const char *name, product_stats *out)
 {
@@ -395,20 +430,26 @@ static texres_result stats_measure(texres_context *ctx, const texres__pixels *px
     }
     stats_layout(&s, ref);
     size_t T = (size_t)s.tiles[0] * (size_t)s.tiles[1];
-    texels maps[SIDES] = {{0}}, lv = {0};
-    texres__pixels level = {0}, next = {0};
+    texels maps[SIDES] = {{0}}, lt[SIDES][MAX_LEVELS];
+    texres__pixels lev[SIDES][MAX_LEVELS];
+    reader rd[SIDES][MAX_LEVELS];
+    cov_job jobs[SIDES * MAX_LEVELS];
+    memset(lt, 0, sizeof lt);
+    memset(lev, 0, sizeof lev);
+    memset(rd, 0, sizeof rd);
     grid gr = {0};
-    reader rd = {0};
     float tables[SIDES][256];
     for (int i = 0; i < 256; i++) {
         tables[SIDE_BASE][i] = texres__srgb_to_linear(i / 255.0f);
         for (int side = 1; side < SIDES; side++)
             tables[side][i] = 1 - pm->factor[side] * (i / 255.0f);
     }
-    double *ref_cov = texres__calloc(ctx, T * 3 * SIDES, sizeof *ref_cov),
-           *acc = texres__calloc(ctx, T * 9, sizeof *acc), *cov = texres__calloc(ctx, T * 3, sizeof *cov);
+    /* per side and level: the covariance and its scratch (level 0: the
+     * original's) */
+    double *mem = texres__calloc(ctx, (size_t)SIDES * MAX_LEVELS * T * 12, sizeof *mem);
     texres_result r = TEXRES_ERROR_OUT_OF_MEMORY;
-    if (!ref_cov || !acc || !cov || !(s.owned = texres__calloc(ctx, stats_floats(&s), sizeof(float))))
+#define COV(side, l) (mem + ((size_t)(side)*MAX_LEVELS + (size_t)(l)) * T * 12)
+    if (!mem || !(s.owned = texres__calloc(ctx, stats_floats(&s), sizeof(float))))
         goto fail;
     for (int side = 0; side < SIDES; side++)
         if (px[side].width > 0 && !to_texels(ctx, &px[side], &maps[side]))
@@ -416,62 +457,71 @@ static texres_result stats_measure(texres_context *ctx, const texres__pixels *px
     if (!grid_make(ctx, s.width, s.height, maps, pm, tables, &gr))
         goto fail;
     stats_bind(&s, s.owned);
-    /* the tiles' diffuse colour: v r on the base side is the whole product */
-    tile_cov(&s, &gr, 0, SIDE_BASE, NULL, acc, ref_cov);
-    for (size_t t = 0; t < T; t++)
-        for (int c = 0; c < 3; c++) {
-            int y0, y1, x0, x1;
-            texres__tile_range((int)(t / (size_t)s.tiles[0]), s.tiles[1], s.height, &y0, &y1);
-            texres__tile_range((int)(t % (size_t)s.tiles[0]), s.tiles[0], s.width, &x0, &x1);
-            s.pass[t * 4 + (size_t)c] = (float)(acc[t * 9 + 6 + (size_t)c] / ((double)(y1 - y0) * (double)(x1 - x0)));
-        }
-    for (int side = 1; side < SIDES; side++)
-        if (s.levels[side])
-            tile_cov(&s, &gr, 0, side, NULL, acc, ref_cov + T * 3 * (size_t)side);
-    /* each side's pyramid, made as the content analysis makes it, each level
-     * read back on the grid level two finer than its texels (the others'
-     * finer detail averages out against it) */
+    /* each side's pyramid, made as the content analysis makes it */
     for (int side = 0; side < SIDES; side++) {
         texres__resize_options ro = {.kind = side == SIDE_BASE ? TEXRES__RESIZE_COLOR : TEXRES__RESIZE_DATA,
                                      .serial = 1};
-        const texres__pixels *cur = &px[side];
         for (int l = 1; l < s.levels[side]; l++) {
+            const texres__pixels *cur = l == 1 ? &px[side] : &lev[side][l - 1];
             int w = cur->width > 1 ? cur->width >> 1 : 1, h = cur->height > 1 ? cur->height >> 1 : 1;
-            if ((r = texres__resize(ctx, cur, w, h, &ro, name, &next)) != TEXRES_OK)
+            if ((r = texres__resize(ctx, cur, w, h, &ro, name, &lev[side][l])) != TEXRES_OK)
                 goto fail;
-            texres__pixels_free(ctx, &level);
-            level = next;
-            next = (texres__pixels){0};
-            cur = &level;
-            texres__free(ctx, lv.owned);
             r = TEXRES_ERROR_OUT_OF_MEMORY;
-            double texel = (double)s.width / px[side].width * (double)(1 << l);
-            int g = 0;
-            while (g + 1 < gr.levels && (double)(8 << g) <= texel)
-                g++;
-            if (!to_texels(ctx, cur, &lv) ||
-                !reader_make(ctx, &rd, &lv, tables[side], pm->ch[side], side == SIDE_BASE ? 3 : 1, gr.w[g], gr.h[g]))
+            if (!to_texels(ctx, &lev[side][l], &lt[side][l]))
                 goto fail;
-            tile_cov(&s, &gr, g, side, &rd, acc, cov);
-            reader_free(ctx, &rd);
-            for (size_t t = 0; t < T; t++)
-                for (int c = 0; c < 3; c++)
-                    s.cut[side][((size_t)l * T + t) * 4 + (size_t)c] =
-                        (float)(cov[t * 3 + (size_t)c] - ref_cov[T * 3 * (size_t)side + t * 3 + (size_t)c]);
         }
-        texres__pixels_free(ctx, &level);
     }
+    /* per grid level, one pass: the original's covariances at level 0,
+     * and every side's levels read there */
+    for (int g = 0; g < gr.levels; g++) {
+        int n = 0;
+        for (int side = 0; side < SIDES; side++) {
+            if (!s.levels[side])
+                continue;
+            if (g == 0)
+                jobs[n++] = (cov_job){.side = side, .acc = COV(side, 0) + T * 3, .cov = COV(side, 0)};
+            for (int l = 1; l < s.levels[side]; l++) {
+                if (cut_grid(&gr, s.width, px[side].width, l) != g)
+                    continue;
+                if (!reader_make(ctx, &rd[side][l], &lt[side][l], tables[side], pm->ch[side], side == SIDE_BASE ? 3 : 1,
+                                 gr.w[g], gr.h[g]))
+                    goto fail;
+                jobs[n++] = (cov_job){
+                    .side = side, .rd = &rd[side][l], .acc = COV(side, l) + T * 3, .cov = COV(side, l)};
+            }
+        }
+        if (n)
+            tile_covs(&s, &gr, g, jobs, n);
+        for (int j = 0; j < n; j++)
+            if (jobs[j].rd)
+                reader_free(ctx, jobs[j].rd);
+    }
+    for (size_t t = 0; t < T; t++) {
+        int y0, y1, x0, x1;
+        texres__tile_range((int)(t / (size_t)s.tiles[0]), s.tiles[1], s.height, &y0, &y1);
+        texres__tile_range((int)(t % (size_t)s.tiles[0]), s.tiles[0], s.width, &x0, &x1);
+        /* v r on the base side is the whole product: the diffuse colour */
+        const double *sums = COV(SIDE_BASE, 0) + T * 3 + t * 9;
+        for (int c = 0; c < 3; c++)
+            s.pass[t * 4 + (size_t)c] = (float)(sums[6 + c] / ((double)(y1 - y0) * (double)(x1 - x0)));
+        for (int side = 0; side < SIDES; side++)
+            for (int l = 1; l < s.levels[side]; l++)
+                for (int c = 0; c < 3; c++)
+                    s.cut[side][((size_t)l * T + t) * 4 + (size_t)c] = (float)(COV(side, l)[t * 3 + (size_t)c] -
+                                                                               COV(side, 0)[t * 3 + (size_t)c]);
+    }
+#undef COV
     r = TEXRES_OK;
 fail:
-    texres__free(ctx, ref_cov);
-    texres__free(ctx, acc);
-    texres__free(ctx, cov);
-    for (int side = 0; side < SIDES; side++)
+    texres__free(ctx, mem);
+    for (int side = 0; side < SIDES; side++) {
         texres__free(ctx, maps[side].owned);
-    texres__free(ctx, lv.owned);
-    reader_free(ctx, &rd);
-    texres__pixels_free(ctx, &level);
-    texres__pixels_free(ctx, &next);
+        for (int l = 0; l < MAX_LEVELS; l++) {
+            reader_free(ctx, &rd[side][l]);
+            texres__free(ctx, lt[side][l].owned);
+            texres__pixels_free(ctx, &lev[side][l]);
+        }
+    }
     grid_free(ctx, &gr);
     if (r != TEXRES_OK) {
         texres__free(ctx, s.owned);
