@@ -286,12 +286,13 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
     }
 }
 
-double texres__srgb_decode_d1(double s)
+/* The sRGB decode's first and second derivatives (per unit of the encoded
+ * value). */
+static double srgb_decode_d1(double s)
 {
     return s <= 0.04045 ? 1 / 12.92 : 2.4 / 1.055 * pow((s + 0.055) / 1.055, 1.4);
 }
 
-/* The sRGB decode's second derivative (per unit of the encoded value). */
 static double srgb_decode_d2(double s)
 {
     return s <= 0.04045 ? 0 : 2.4 * 1.4 / (1.055 * 1.055) * pow((s + 0.055) / 1.055, 0.4);
@@ -352,7 +353,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
             double n = (double)(y1 - y0) * (double)(x1 - x0);
             float *out = c->bias + texres__content_bias_index(c, k, tu, tv);
             for (int ch = 0; ch < 3; ch++)
-                out[ch] = (float)(255 * (loss[ch] / n) / texres__srgb_decode_d1(texres__linear_to_srgb((float)(mean[ch] / n))));
+                out[ch] = (float)(255 * (loss[ch] / n) / srgb_decode_d1(texres__linear_to_srgb((float)(mean[ch] / n))));
             out[3] = 0;
         }
     }

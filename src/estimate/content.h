@@ -65,9 +65,6 @@ static inline void texres__tile_range(int t, int tiles, int n, int *lo, int *hi)
         *hi = *lo + 1;
 }
 
-/* The sRGB decode's slope per unit of the encoded value, at s in [0, 1]. */
-double texres__srgb_decode_d1(double s);
-
 static inline size_t texres__content_bias_index(const texres__content *c, int level, int tu, int tv)
 {
     return (((size_t)level * (size_t)c->tiles[1] + (size_t)tv) * (size_t)c->tiles[0] + (size_t)tu) * 4;
