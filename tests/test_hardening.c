@@ -354,6 +354,42 @@ static size_t make_exr_tiled_huge(uint8_t out[261])
     return (size_t)(p - out) <= 261 ? 261 : 0;
 }
 
+/* A scan-line EXR whose header gives its data window twice, 16776712x6
+ * and then 8x1 (a fuzz finding's shape): the probe takes the last copy, a
+ * small image, while OpenEXR allocated its compressor's line buffer from
+ * the other (2 GiB) before finding them apart. */
+static size_t make_exr_repeated_window(uint8_t out[256])
+{
+    uint8_t *p = out;
+    memset(out, 0, 256);
+    le32(p, 20000630), p += 4;
+    le32(p, 2), p += 4;
+#define ATTR(name, type, len)                                                                                          \
+    memcpy(p, name, strlen(name) + 1), p += strlen(name) + 1;                                                          \
+    memcpy(p, type, strlen(type) + 1), p += strlen(type) + 1;                                                          \
+    le32(p, len), p += 4
+    ATTR("channels", "chlist", 19);
+    memcpy(p, "R", 2), p += 2;
+    le32(p, 1), p += 4; /* HALF */
+    p += 4;             /* pLinear, reserved */
+    le32(p, 1), p += 4;
+    le32(p, 1), p += 4;
+    *p++ = 0;
+    ATTR("compression", "compression", 1);
+    *p++ = 3; /* ZIP, 16 lines a chunk */
+    ATTR("dataWindow", "box2i", 16);
+    le32(p, 0), le32(p + 4, 0), le32(p + 8, 16776711), le32(p + 12, 5), p += 16;
+    ATTR("displayWindow", "box2i", 16);
+    le32(p, 0), le32(p + 4, 0), le32(p + 8, 7), le32(p + 12, 0), p += 16;
+    ATTR("lineOrder", "lineOrder", 1);
+    *p++ = 0;
+    ATTR("dataWindow", "box2i", 16);
+    le32(p, 0), le32(p + 4, 0), le32(p + 8, 7), le32(p + 12, 0), p += 16;
+#undef ATTR
+    *p++ = 0; /* end of header; the rest is zeros */
+    return (size_t)(p - out) <= 256 ? 256 : 0;
+}
+
 /* ------------------------------------------------------------------ scene */
 
 static void zero_scale_node(void)
@@ -693,6 +729,18 @@ static void exr_tiled_huge(void)
     CHECK_STR(err, "texres: tiled.exr: OpenEXR of 65536x16384 needs 1073741824 chunks, more than 261 bytes hold "
                    "(truncated?)\n");
     CHECK(!exists(path_in("out.png")));
+}
+
+static void exr_repeated_window(void)
+{
+    SKIP_UNLESS(TEXRES_TEST_WITH_OPENEXR, "built without OpenEXR (TEXRES_WITH_OPENEXR=OFF)");
+    texres_context *ctx = make_ctx();
+    REQUIRE(ctx);
+    uint8_t exr[256];
+    REQUIRE(make_exr_repeated_window(exr) == 256);
+    CHECK_EQ_INT(decode(ctx, exr, 256, "repeat.exr"), TEXRES_ERROR_INVALID_DATA);
+    CHECK_STR(texres_context_error(ctx), "repeat.exr: OpenEXR header repeats its dataWindow");
+    texres_context_release(ctx);
 }
 
 /* No temporary file is made where others can see it, none is left, and no
@@ -1047,6 +1095,6 @@ static void signal_cleanup(void)
 
 TEST_MAIN(TEST_CASE(zero_scale_node), TEST_CASE(singular_matrix), TEST_CASE(camera_far), TEST_CASE(api_transforms),
           TEST_CASE(huge_accessor), TEST_CASE(obj_mtl_map_before_newmtl), TEST_CASE(png_huge_chunk), TEST_CASE(png_chunk_limit),
-          TEST_CASE(jpeg_truncated_big), TEST_CASE(exr_offset_overflow), TEST_CASE(exr_tiled_huge),
+          TEST_CASE(jpeg_truncated_big), TEST_CASE(exr_offset_overflow), TEST_CASE(exr_tiled_huge), TEST_CASE(exr_repeated_window),
           TEST_CASE(exr_no_temp_files), TEST_CASE(hdr_env_bounded),
           TEST_CASE(memory_budget), TEST_CASE(truncated_images), TEST_CASE(signal_cleanup))
