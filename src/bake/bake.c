@@ -475,12 +475,6 @@ fail:
     return r;
 }
 
-static bool same_transform(const texres_texture_slot *a, const texres_texture_slot *b)
-{
-    return a->uv_set == b->uv_set && a->offset[0] == b->offset[0] && a->offset[1] == b->offset[1] &&
-           a->rotation == b->rotation && a->scale[0] == b->scale[0] && a->scale[1] == b->scale[1];
-}
-
 /* --fold-normal-variance: for every material with a normal map and a
  * metallic-roughness texture on the same UVs, the roughness texture reads
  * the normal map's lost length. */
@@ -506,7 +500,7 @@ static texres_result plan_folds(bake *b, const int *item_of_texture)
         item *n = &b->items[ni], *rit = &b->items[ri];
         if (n->action != ACT_RESIZE || n->kind != TEXRES__RESIZE_NORMAL)
             continue; /* a normal map kept at its size loses nothing */
-        if (!same_transform(ns, rs)) {
+        if (!texres__slot_same_uv(ns, rs)) {
             texres__log(b->ctx, TEXRES_LOG_WARNING,
                         "%s: material %zu: normal and roughness maps use different UVs; roughness not widened",
                         scene_name(b), m);

@@ -83,27 +83,14 @@ static texres_result content_alloc(texres_context *ctx, texres__content *c, cons
     return c->d ? TEXRES_OK : texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
 }
 
-static inline int wrap(int i, int n)
-{
-    i %= n;
-    return i < 0 ? i + n : i;
-}
-
-/* Where texel i of n reads the half-size axis of hn texels back: between
- * texels p and q (wrapped) at fraction f, as bilinear magnification does. */
-typedef struct tap {
-    int p, q;
-    float f;
-} tap;
-
-static void make_taps(tap *t, int n, int hn)
+void texres__make_taps(texres__tap *t, int n, int hn)
 {
     for (int i = 0; i < n; i++) {
         float s = ((float)i + 0.5f) * (float)hn / (float)n - 0.5f;
         int s0 = (int)floorf(s);
         t[i].f = s - (float)s0;
-        t[i].p = wrap(s0, hn);
-        t[i].q = wrap(s0 + 1, hn);
+        t[i].p = texres__wrap(s0, hn);
+        t[i].q = texres__wrap(s0 + 1, hn);
     }
 }
 
@@ -129,14 +116,14 @@ static void make_taps(tap *t, int n, int hn)
  * once per row: along u each texel has its own tap, along v the row shares
  * one. */
 static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, const uint8_t *half, int hw,
-                     const tap *taps, float *restrict diff_out, float *restrict seen_out, float *restrict mag_out)
+                     const texres__tap *taps, float *restrict diff_out, float *restrict seen_out, float *restrict mag_out)
 {
-    int y = wrap(yy, h);
+    int y = texres__wrap(yy, h);
     const uint8_t *o = a + (size_t)y * (size_t)w * (size_t)C;
     if (axis == 0) {
         const uint8_t *hr = half + (size_t)y * (size_t)hw * (size_t)C;
         for (int x = 0; x < w; x++, o += C) {
-            const tap *t = &taps[x];
+            const texres__tap *t = &taps[x];
             const uint8_t *e0 = hr + (size_t)t->p * (size_t)C, *e1 = hr + (size_t)t->q * (size_t)C;
             float *d = diff_out + (size_t)x * 4;
             for (int ch = 0; ch < C; ch++)
@@ -145,7 +132,7 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
                 d[3] = 0;
         }
     } else {
-        const tap *t = &taps[y];
+        const texres__tap *t = &taps[y];
         const uint8_t *e0 = half + (size_t)t->p * (size_t)hw * (size_t)C,
                       *e1 = half + (size_t)t->q * (size_t)hw * (size_t)C;
         float f = t->f;
@@ -187,10 +174,10 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
  * index range it covers (at coarse levels, the one texel under it).
  * scratch: 11 rows of w x 4 floats. */
 static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int C, int w, int h, const uint8_t *half,
-                         float coverage, tap *taps, float *scratch)
+                         float coverage, texres__tap *taps, float *scratch)
 {
     int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
-    make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
+    texres__make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
     size_t rw = (size_t)w * 4;
     float *diff = scratch, *seen = scratch + 3 * rw, *mag = scratch + 6 * rw, *e_seen = scratch + 9 * rw,
           *e_mag = scratch + 10 * rw;
@@ -199,7 +186,7 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
             for (int v = 0; v < 2; v++)
                 memset(c->d + texres__content_index(c, k, axis, v, tu, tv), 0, 4 * sizeof(float));
     /* rows y-1, y, y+1 live in slots (y mod 3) */
-#define SLOT(buf, yy) ((buf) + (size_t)wrap((yy), 3) * rw)
+#define SLOT(buf, yy) ((buf) + (size_t)texres__wrap((yy), 3) * rw)
     band_row(-1, axis, a, C, w, h, half, hw, taps, SLOT(diff, -1), SLOT(seen, -1), SLOT(mag, -1));
     band_row(0, axis, a, C, w, h, half, hw, taps, SLOT(diff, 0), SLOT(seen, 0), SLOT(mag, 0));
     for (int y = 0; y < h; y++) {
@@ -369,7 +356,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     uint8_t *a8 = NULL, *h8 = NULL;
     const texres__pixels *cur = px;
     texres_result r;
-    tap *taps = texres__calloc(ctx, (size_t)(px->width > px->height ? px->width : px->height), sizeof *taps);
+    texres__tap *taps = texres__calloc(ctx, (size_t)(px->width > px->height ? px->width : px->height), sizeof *taps);
     float *scratch = texres__calloc(ctx, (size_t)px->width * 4 * 11, sizeof *scratch);
     if (!taps || !scratch)
         goto oom;

@@ -55,6 +55,21 @@ typedef struct texres__content {
  * analysis will have, so demand can be gathered before it is made. */
 void texres__content_layout(int w, int h, int out_tiles[2], int *out_bands);
 
+static inline int texres__wrap(int i, int n)
+{
+    i %= n;
+    return i < 0 ? i + n : i;
+}
+
+/* Where texel i of n reads an axis of hn texels back (UVs repeating):
+ * between texels p and q (wrapped) at fraction f, as bilinear
+ * magnification does. */
+typedef struct texres__tap {
+    int p, q;
+    float f;
+} texres__tap;
+void texres__make_taps(texres__tap *t, int n, int hn);
+
 /* Texels [*lo, *hi) of n that tile t of tiles covers (at least one: at a
  * level coarser than the grid, the texel under the tile). */
 static inline void texres__tile_range(int t, int tiles, int n, int *lo, int *hi)

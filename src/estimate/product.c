@@ -25,7 +25,7 @@
 #include <string.h>
 
 #define PRODUCT_MAGIC 0x50525854u /* "TXRP" */
-#define PRODUCT_VERSION 2u
+#define PRODUCT_VERSION 3u
 
 /* The sides of a product: the base colour, the metallic and the
  * transmission map. */
@@ -146,12 +146,6 @@ typedef struct texels {
     int w, h, C;
 } texels;
 
-static inline int wrap(int i, int n)
-{
-    i %= n;
-    return i < 0 ? i + n : i;
-}
-
 /* A map read bilinearly (repeat) onto the rows of a grid of gw x gh
  * cells, as a renderer magnifies it: per cell n = 3 values from channels
  * 0..2 or n = 1 from channel ch, each 8-bit value through table. Rows are
@@ -160,36 +154,29 @@ typedef struct reader {
     const texels *t;
     const float *table;
     int ch, n, gw, gh;
-    int *x0, *x1;
-    float *fx, *vrow, *out; /* out: gw * n */
+    texres__tap *xt, *yt; /* per grid column and row */
+    float *vrow, *out;    /* out: gw * n */
 } reader;
 
 static bool reader_make(texres_context *ctx, reader *r, const texels *t, const float *table, int ch, int n, int gw,
                         int gh)
 {
     *r = (reader){.t = t, .table = table, .ch = ch, .n = n, .gw = gw, .gh = gh};
-    r->x0 = texres__calloc(ctx, (size_t)gw, sizeof *r->x0);
-    r->x1 = texres__calloc(ctx, (size_t)gw, sizeof *r->x1);
-    r->fx = texres__calloc(ctx, (size_t)gw, sizeof *r->fx);
+    r->xt = texres__calloc(ctx, (size_t)gw, sizeof *r->xt);
+    r->yt = texres__calloc(ctx, (size_t)gh, sizeof *r->yt);
     r->vrow = texres__calloc(ctx, (size_t)t->w * (size_t)n, sizeof *r->vrow);
     r->out = texres__calloc(ctx, (size_t)gw * (size_t)n, sizeof *r->out);
-    if (!r->x0 || !r->x1 || !r->fx || !r->vrow || !r->out)
+    if (!r->xt || !r->yt || !r->vrow || !r->out)
         return false;
-    for (int x = 0; x < gw; x++) {
-        double f = (x + 0.5) * t->w / gw - 0.5;
-        int i = (int)floor(f);
-        r->fx[x] = (float)(f - i);
-        r->x0[x] = wrap(i, t->w);
-        r->x1[x] = wrap(i + 1, t->w);
-    }
+    texres__make_taps(r->xt, gw, t->w);
+    texres__make_taps(r->yt, gh, t->h);
     return true;
 }
 
 static void reader_free(texres_context *ctx, reader *r)
 {
-    texres__free(ctx, r->x0);
-    texres__free(ctx, r->x1);
-    texres__free(ctx, r->fx);
+    texres__free(ctx, r->xt);
+    texres__free(ctx, r->yt);
     texres__free(ctx, r->vrow);
     texres__free(ctx, r->out);
     memset(r, 0, sizeof *r);
@@ -198,12 +185,11 @@ static void reader_free(texres_context *ctx, reader *r)
 static const float *reader_row(reader *r, int y)
 {
     const texels *t = r->t;
-    double f = (y + 0.5) * t->h / r->gh - 0.5;
-    int i = (int)floor(f), n = r->n, c0 = n == 1 ? r->ch : 0;
-    float wy = (float)(f - i);
+    const texres__tap *ty = &r->yt[y];
+    int n = r->n, c0 = n == 1 ? r->ch : 0;
     size_t C = (size_t)t->C;
-    const uint8_t *ra = t->p + (size_t)wrap(i, t->h) * (size_t)t->w * C + (size_t)c0,
-                  *rb = t->p + (size_t)wrap(i + 1, t->h) * (size_t)t->w * C + (size_t)c0;
+    const uint8_t *ra = t->p + (size_t)ty->p * (size_t)t->w * C + (size_t)c0,
+                  *rb = t->p + (size_t)ty->q * (size_t)t->w * C + (size_t)c0;
     if (t->w == r->gw && t->h == r->gh) { /* the grid's own texels: no taps */
         for (int x = 0; x < t->w; x++)
             for (int c = 0; c < n; c++)
@@ -213,12 +199,13 @@ static const float *reader_row(reader *r, int y)
     for (int x = 0; x < t->w; x++)
         for (int c = 0; c < n; c++) {
             float p = r->table[ra[(size_t)x * C + (size_t)c]], q = r->table[rb[(size_t)x * C + (size_t)c]];
-            r->vrow[x * n + c] = p + wy * (q - p);
+            r->vrow[x * n + c] = p + ty->f * (q - p);
         }
     for (int x = 0; x < r->gw; x++) {
-        const float *p = r->vrow + (size_t)r->x0[x] * (size_t)n, *q = r->vrow + (size_t)r->x1[x] * (size_t)n;
+        const texres__tap *tx = &r->xt[x];
+        const float *p = r->vrow + (size_t)tx->p * (size_t)n, *q = r->vrow + (size_t)tx->q * (size_t)n;
         for (int c = 0; c < n; c++)
-            r->out[x * n + c] = p[c] + r->fx[x] * (q[c] - p[c]);
+            r->out[x * n + c] = p[c] + tx->f * (q[c] - p[c]);
     }
     return r->out;
 }
@@ -609,12 +596,6 @@ static void measure_product(void *user, int index, int worker)
         texres__pixels_free(ctx, &px[side]);
 }
 
-static bool same_uv(const texres_texture_slot *s, const texres_texture_slot *t)
-{
-    return s->uv_set == t->uv_set && s->offset[0] == t->offset[0] && s->offset[1] == t->offset[1] &&
-           s->rotation == t->rotation && s->scale[0] == t->scale[0] && s->scale[1] == t->scale[1];
-}
-
 /* Material m's diffuse product into *out: false when it has none to
  * measure (no analyzed base colour map, or no analyzed metallic or
  * transmission map read through the same UVs with a factor above 0). */
@@ -644,7 +625,7 @@ static bool material_product(const texres_scene *scene, const texres__content *c
     for (int side = 1; side < SIDES; side++) {
         const texres_texture_slot *sl = slot[side];
         if (!sl || out->maps.factor[side] <= 0 || sl->texture == slot[SIDE_BASE]->texture ||
-            !same_uv(slot[SIDE_BASE], sl))
+            !texres__slot_same_uv(slot[SIDE_BASE], sl))
             continue;
         out->maps.tex[side] = sl->texture;
         any = true;

@@ -150,6 +150,14 @@ const char *texres__transform_problem(const float transform[16], const float lo[
  * enough from its position for float precision; else why not. */
 const char *texres__camera_problem(const texres_camera_desc *camera);
 
+/* Whether two slots read their texture through the same UVs (set and
+ * KHR_texture_transform), so that their texels line up. */
+static inline bool texres__slot_same_uv(const texres_texture_slot *a, const texres_texture_slot *b)
+{
+    return a->uv_set == b->uv_set && a->offset[0] == b->offset[0] && a->offset[1] == b->offset[1] &&
+           a->rotation == b->rotation && a->scale[0] == b->scale[0] && a->scale[1] == b->scale[1];
+}
+
 /* How far from a camera at p a loader puts its target: 1, or 1e-3 of p's
  * distance from the origin when that is more, so that a far camera's view
  * direction survives float rounding (texres__camera_problem). */
