@@ -320,36 +320,52 @@ static uint8_t *make_exr_offset(texres_context *ctx, int32_t x0, int32_t y0, siz
     return d;
 }
 
-/* 261 bytes: a tiled EXR header of 65536x16384 in 1x1 tiles (2^30 chunks)
- * and no data. */
-static size_t make_exr_tiled_huge(uint8_t out[261])
+/* EXR header pieces: an attribute's name, type and length at *p; a box2i
+ * window of w x h from the origin. */
+static void exr_put_attr(uint8_t **p, const char *name, const char *type, uint32_t len)
+{
+    memcpy(*p, name, strlen(name) + 1), *p += strlen(name) + 1;
+    memcpy(*p, type, strlen(type) + 1), *p += strlen(type) + 1;
+    le32(*p, len), *p += 4;
+}
+
+static void exr_window(uint8_t **p, const char *name, uint32_t w, uint32_t h)
+{
+    exr_put_attr(p, name, "box2i", 16);
+    le32(*p, 0), le32(*p + 4, 0), le32(*p + 8, w - 1), le32(*p + 12, h - 1), *p += 16;
+}
+
+/* The magic, the version's flags, one HALF channel R and a compression:
+ * where the next attribute goes. */
+static uint8_t *exr_start(uint8_t *out, uint32_t flags, uint8_t compression)
 {
     uint8_t *p = out;
-    memset(out, 0, 261);
     le32(p, 20000630), p += 4;
-    le32(p, 2 | 0x200), p += 4;
-#define ATTR(name, type, len)                                                                                          \
-    memcpy(p, name, strlen(name) + 1), p += strlen(name) + 1;                                                          \
-    memcpy(p, type, strlen(type) + 1), p += strlen(type) + 1;                                                          \
-    le32(p, len), p += 4
-    ATTR("channels", "chlist", 19);
+    le32(p, 2 | flags), p += 4;
+    exr_put_attr(&p, "channels", "chlist", 19);
     memcpy(p, "R", 2), p += 2;
     le32(p, 1), p += 4; /* HALF */
     p += 4;             /* pLinear, reserved */
     le32(p, 1), p += 4;
     le32(p, 1), p += 4;
     *p++ = 0;
-    ATTR("compression", "compression", 1);
+    exr_put_attr(&p, "compression", "compression", 1);
+    *p++ = compression;
+    return p;
+}
+
+/* 261 bytes: a tiled EXR header of 65536x16384 in 1x1 tiles (2^30 chunks)
+ * and no data. */
+static size_t make_exr_tiled_huge(uint8_t out[261])
+{
+    memset(out, 0, 261);
+    uint8_t *p = exr_start(out, 0x200, 0);
+    exr_window(&p, "dataWindow", 65536, 16384);
+    exr_window(&p, "displayWindow", 65536, 16384);
+    exr_put_attr(&p, "lineOrder", "lineOrder", 1);
     *p++ = 0;
-    ATTR("dataWindow", "box2i", 16);
-    le32(p, 0), le32(p + 4, 0), le32(p + 8, 65535), le32(p + 12, 16383), p += 16;
-    ATTR("displayWindow", "box2i", 16);
-    le32(p, 0), le32(p + 4, 0), le32(p + 8, 65535), le32(p + 12, 16383), p += 16;
-    ATTR("lineOrder", "lineOrder", 1);
-    *p++ = 0;
-    ATTR("tiles", "tiledesc", 9);
+    exr_put_attr(&p, "tiles", "tiledesc", 9);
     le32(p, 1), le32(p + 4, 1), p[8] = 0, p += 9;
-#undef ATTR
     *p++ = 0; /* end of header; the rest is zeros (offsets of nothing) */
     return (size_t)(p - out) <= 261 ? 261 : 0;
 }
@@ -360,32 +376,13 @@ static size_t make_exr_tiled_huge(uint8_t out[261])
  * the other (2 GiB) before finding them apart. */
 static size_t make_exr_repeated_window(uint8_t out[256])
 {
-    uint8_t *p = out;
     memset(out, 0, 256);
-    le32(p, 20000630), p += 4;
-    le32(p, 2), p += 4;
-#define ATTR(name, type, len)                                                                                          \
-    memcpy(p, name, strlen(name) + 1), p += strlen(name) + 1;                                                          \
-    memcpy(p, type, strlen(type) + 1), p += strlen(type) + 1;                                                          \
-    le32(p, len), p += 4
-    ATTR("channels", "chlist", 19);
-    memcpy(p, "R", 2), p += 2;
-    le32(p, 1), p += 4; /* HALF */
-    p += 4;             /* pLinear, reserved */
-    le32(p, 1), p += 4;
-    le32(p, 1), p += 4;
+    uint8_t *p = exr_start(out, 0, 3); /* ZIP, 16 lines a chunk */
+    exr_window(&p, "dataWindow", 16776712, 6);
+    exr_window(&p, "displayWindow", 8, 1);
+    exr_put_attr(&p, "lineOrder", "lineOrder", 1);
     *p++ = 0;
-    ATTR("compression", "compression", 1);
-    *p++ = 3; /* ZIP, 16 lines a chunk */
-    ATTR("dataWindow", "box2i", 16);
-    le32(p, 0), le32(p + 4, 0), le32(p + 8, 16776711), le32(p + 12, 5), p += 16;
-    ATTR("displayWindow", "box2i", 16);
-    le32(p, 0), le32(p + 4, 0), le32(p + 8, 7), le32(p + 12, 0), p += 16;
-    ATTR("lineOrder", "lineOrder", 1);
-    *p++ = 0;
-    ATTR("dataWindow", "box2i", 16);
-    le32(p, 0), le32(p + 4, 0), le32(p + 8, 7), le32(p + 12, 0), p += 16;
-#undef ATTR
+    exr_window(&p, "dataWindow", 8, 1);
     *p++ = 0; /* end of header; the rest is zeros */
     return (size_t)(p - out) <= 256 ? 256 : 0;
 }

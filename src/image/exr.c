@@ -52,7 +52,6 @@ texres_result texres__exr_check(texres_context *ctx, const uint8_t *d, size_t si
     int64_t x0 = 0, y0 = 0, x1 = -1, y1 = -1;
     uint32_t tw = 0, th = 0;
     int compression = 0, mode = 0;
-    unsigned seen = 0; /* dataWindow, compression, tiles: OpenEXR takes an attribute's last copy */
     size_t p = 8;
     while (p < size && d[p]) {
         const char *aname = (const char *)(d + p);
@@ -68,14 +67,6 @@ texres_result texres__exr_check(texres_context *ctx, const uint8_t *d, size_t si
         if (alen > size - q)
             break;
         const uint8_t *v = d + q;
-        static const char *const once[3] = {"dataWindow", "compression", "tiles"};
-        for (unsigned i = 0; i < 3; i++)
-            if (!strcmp(aname, once[i])) {
-                if (seen & (1u << i)) /* a header the probe and OpenEXR might read apart */
-                    return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: OpenEXR header repeats its %s", name,
-                                         once[i]);
-                seen |= 1u << i;
-            }
         if (!strcmp(aname, "dataWindow") && alen == 16) {
             x0 = (int32_t)rd32(v), y0 = (int32_t)rd32(v + 4), x1 = (int32_t)rd32(v + 8), y1 = (int32_t)rd32(v + 12);
         } else if (!strcmp(aname, "compression") && alen >= 1) {
@@ -86,14 +77,9 @@ texres_result texres__exr_check(texres_context *ctx, const uint8_t *d, size_t si
         }
         p = q + alen;
     }
-    if (x1 < x0 || y1 < y0)
-        return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: OpenEXR data window is empty", name);
+    /* the probe checked the window, which the header holds once, against
+     * the limits */
     uint64_t w = (uint64_t)(x1 - x0 + 1), h = (uint64_t)(y1 - y0 + 1);
-    /* the window OpenEXR allocates from (the probe's too, as the header
-     * has each attribute once) */
-    if (w > ctx->limits.max_image_side || h > ctx->limits.max_image_side || w * h > ctx->limits.max_image_texels)
-        return texres__error(ctx, TEXRES_ERROR_LIMIT, "%s: OpenEXR of %llux%llu is over the image limits", name,
-                             (unsigned long long)w, (unsigned long long)h);
     if (exr_lines_per_chunk(compression) == 0)
         return texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: OpenEXR compression %d is unknown", name,
                              compression);

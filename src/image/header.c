@@ -301,6 +301,7 @@ static texres_result probe_exr(probe_state *ps, texres__image_info *out)
     bool have_window = false;
     int64_t x0 = 0, y0 = 0, x1 = -1, y1 = -1;
     int channels = 0, bpc = 0;
+    unsigned seen = 0;
     size_t p = 8;
     for (;;) {
         if (p >= size)
@@ -331,6 +332,17 @@ static texres_result probe_exr(probe_state *ps, texres__image_info *out)
         if (alen > size - q)
             return truncated(ps, "OpenEXR", q + alen);
         const uint8_t *v = d + q;
+        /* What OpenEXR sizes its buffers from, once: it takes an
+         * attribute's last copy, so a repeat could show it another image
+         * than the one checked here (and in texres__exr_check). */
+        static const char *const once[4] = {"dataWindow", "channels", "compression", "tiles"};
+        for (unsigned i = 0; i < 4; i++)
+            if (strcmp(aname, once[i]) == 0) {
+                if (seen & (1u << i))
+                    return texres__error(ps->ctx, TEXRES_ERROR_INVALID_DATA, "%s: OpenEXR header repeats its %s",
+                                         ps->name, once[i]);
+                seen |= 1u << i;
+            }
         if (strcmp(aname, "dataWindow") == 0) {
             if (strcmp(atype, "box2i") != 0 || alen != 16)
                 return texres__error(ps->ctx, TEXRES_ERROR_INVALID_DATA, "%s: OpenEXR dataWindow is not a box2i",
