@@ -25,7 +25,7 @@
 #include <string.h>
 
 #define PRODUCT_MAGIC 0x50525854u /* "TXRP" */
-#define PRODUCT_VERSION 3u
+#define PRODUCT_VERSION 4u
 
 /* The sides of a product: the base colour, the metallic and the
  * transmission map. */
@@ -224,7 +224,7 @@ typedef struct grid {
     int w[TEXRES__CONTENT_MAX_BANDS + 1], h[TEXRES__CONTENT_MAX_BANDS + 1];
     reader side[SIDES];
     float constant[SIDES];                      /* an absent side's value */
-    float *row0;                                /* w[0] * CELL0: level 0's current row */
+    float *row0, *row1;                         /* w[0] * CELL0: level 0's current row, a copy of the one before */
     float *cell[TEXRES__CONTENT_MAX_BANDS + 1]; /* CELL floats a cell; level 0: NULL */
 } grid;
 
@@ -266,7 +266,8 @@ static bool grid_make(texres_context *ctx, int W, int H, const texels *maps, con
                                                side == SIDE_BASE ? 3 : 1, W, H))
             return false;
     }
-    if (!(gr->row0 = texres__calloc(ctx, (size_t)W * CELL0, sizeof(float))))
+    if (!(gr->row0 = texres__calloc(ctx, (size_t)W * CELL0, sizeof(float))) ||
+        !(gr->row1 = texres__calloc(ctx, (size_t)W * CELL0, sizeof(float))))
         return false;
     while ((gr->w[gr->levels - 1] > 1 || gr->h[gr->levels - 1] > 1) && gr->levels <= TEXRES__CONTENT_MAX_BANDS) {
         int g = gr->levels, pw = gr->w[g - 1], ph = gr->h[g - 1], stride = g == 1 ? CELL0 : CELL;
@@ -275,17 +276,23 @@ static bool grid_make(texres_context *ctx, int W, int H, const texels *maps, con
         float *cells = gr->cell[g] = texres__calloc(ctx, (size_t)gr->w[g] * (size_t)gr->h[g] * CELL, sizeof(float));
         if (!cells)
             return false;
-        for (int y = 0; y < gr->h[g]; y++)
-            for (int dy = 0; dy < 2; dy++) {
-                const float *src = grid_row(gr, g - 1, 2 * y + dy < ph ? 2 * y + dy : ph - 1);
-                float *o = cells + (size_t)y * (size_t)gr->w[g] * CELL;
-                for (int x = 0; x < gr->w[g]; x++)
-                    for (int dx = 0; dx < 2; dx++) {
-                        const float *v = src + (size_t)(2 * x + dx < pw ? 2 * x + dx : pw - 1) * (size_t)stride;
-                        for (int c = 0; c < CELL; c++)
-                            o[(size_t)x * CELL + (size_t)c] += 0.25f * v[c];
-                    }
+        for (int y = 0; y < gr->h[g]; y++) {
+            /* level 0's rows are made one at a time into row0: the first
+             * is kept in row1 */
+            const float *a = grid_row(gr, g - 1, 2 * y);
+            if (g == 1) {
+                memcpy(gr->row1, a, (size_t)pw * CELL0 * sizeof(float));
+                a = gr->row1;
             }
+            const float *b = grid_row(gr, g - 1, 2 * y + 1 < ph ? 2 * y + 1 : ph - 1);
+            float *o = cells + (size_t)y * (size_t)gr->w[g] * CELL;
+            for (int x = 0; x < gr->w[g]; x++, o += CELL) {
+                size_t x0 = (size_t)(2 * x) * (size_t)stride,
+                       x1 = (size_t)(2 * x + 1 < pw ? 2 * x + 1 : pw - 1) * (size_t)stride;
+                for (int c = 0; c < CELL; c++)
+                    o[c] = 0.25f * ((a[x0 + (size_t)c] + a[x1 + (size_t)c]) + (b[x0 + (size_t)c] + b[x1 + (size_t)c]));
+            }
+        }
         gr->levels++;
     }
     return true;
@@ -296,6 +303,7 @@ static void grid_free(texres_context *ctx, grid *gr)
     for (int side = 0; side < SIDES; side++)
         reader_free(ctx, &gr->side[side]);
     texres__free(ctx, gr->row0);
+    texres__free(ctx, gr->row1);
     for (int g = 0; g <= TEXRES__CONTENT_MAX_BANDS; g++)
         texres__free(ctx, gr->cell[g]);
 }
@@ -338,24 +346,36 @@ static void tile_covs(const product_stats *s, grid *gr, int g, cov_job *jobs, in
         int t0, t1;
         row_tiles(y, s->tiles[1], gh, &t0, &t1);
         for (int j = 0; j < n_jobs; j++) {
-            int side = jobs[j].side, nv = side == SIDE_BASE ? 3 : 1;
+            int side = jobs[j].side;
             const float *vals = jobs[j].rd ? reader_row(jobs[j].rd, y) : NULL;
             for (int tv = t0; tv < t1; tv++)
                 for (int tu = 0; tu < s->tiles[0]; tu++) {
                     int x0, x1;
                     texres__tile_range(tu, s->tiles[0], gw, &x0, &x1);
                     double *o = jobs[j].acc + ((size_t)tv * (size_t)s->tiles[0] + (size_t)tu) * 9;
-                    for (int x = x0; x < x1; x++) {
-                        const float *cell = cells + (size_t)x * (size_t)stride,
-                                    *v = vals ? vals + (size_t)x * (size_t)nv : cell + V_AT[side],
-                                    *r = cell + R_AT[side];
-                        for (int c = 0; c < 3; c++) {
-                            double vc = v[nv == 3 ? c : 0], rc = r[nv == 3 ? 0 : c];
-                            o[c] += vc;
-                            o[3 + c] += rc;
-                            o[6 + c] += vc * rc;
+                    /* the sums in locals (o might alias the rows): v, r and
+                     * v r, three channels of the one that has them */
+                    double v0 = 0, v1 = 0, v2 = 0, r0 = 0, r1 = 0, r2 = 0, p0 = 0, p1 = 0, p2 = 0;
+                    if (side == SIDE_BASE) { /* v RGB, r one value */
+                        for (int x = x0; x < x1; x++) {
+                            const float *cell = cells + (size_t)x * (size_t)stride,
+                                        *v = vals ? vals + (size_t)x * 3 : cell + V_BASE;
+                            double r = cell[R_BASE];
+                            v0 += v[0], v1 += v[1], v2 += v[2], r0 += r;
+                            p0 += v[0] * r, p1 += v[1] * r, p2 += v[2] * r;
                         }
+                        r1 = r2 = r0;
+                    } else { /* v one value, r RGB */
+                        for (int x = x0; x < x1; x++) {
+                            const float *cell = cells + (size_t)x * (size_t)stride, *r = cell + R_AT[side];
+                            double v = vals ? vals[x] : cell[V_AT[side]];
+                            v0 += v, r0 += r[0], r1 += r[1], r2 += r[2];
+                            p0 += v * r[0], p1 += v * r[1], p2 += v * r[2];
+                        }
+                        v1 = v2 = v0;
                     }
+                    o[0] += v0, o[1] += v1, o[2] += v2, o[3] += r0, o[4] += r1, o[5] += r2;
+                    o[6] += p0, o[7] += p1, o[8] += p2;
                 }
         }
     }
@@ -630,7 +650,13 @@ static bool material_product(const texres_scene *scene, const texres__content *c
         out->maps.tex[side] = sl->texture;
         any = true;
     }
-    return any;
+    /* a factor alone at 1 (clear glass with no transmission map, a pure
+     * metal) or a black base colour factor: the diffuse colour is 0
+     * whatever the maps, and no level shifts it */
+    for (int side = 1; side < SIDES; side++)
+        if (out->maps.tex[side] < 0 && out->maps.factor[side] >= 1)
+            return false;
+    return any && (out->base[0] > 0 || out->base[1] > 0 || out->base[2] > 0);
 }
 
 /* Adds use u's shift of its map on side `side` (plan px) into acc ([level
