@@ -146,8 +146,9 @@ static void json_report(void)
     REQUIRE(render && pre);
     CHECK_EQ_INT(cJSON_GetObjectItem(render, "width")->valueint, 1280);
     CHECK_EQ_INT(cJSON_GetObjectItem(render, "height")->valueint, 720);
-    CHECK_EQ_INT(cJSON_GetObjectItem(pre, "width")->valueint, 320);
-    CHECK_EQ_INT(cJSON_GetObjectItem(pre, "height")->valueint, 180);
+    /* the default pre-pass: a quarter per axis (320 x 180), raised to 480 x 270 pixels */
+    CHECK_EQ_INT(cJSON_GetObjectItem(pre, "width")->valueint, 480);
+    CHECK_EQ_INT(cJSON_GetObjectItem(pre, "height")->valueint, 270);
     CHECK(!strcmp(cJSON_GetObjectItem(pre, "method")->valuestring, "raytrace"));
     CHECK(!strcmp(cJSON_GetObjectItem(pre, "filter")->valuestring, "anisotropic"));
     cJSON *texs = cJSON_GetObjectItem(root, "textures");
@@ -190,16 +191,16 @@ static void json_report(void)
         CHECK(cJSON_IsNumber(cJSON_GetObjectItem(tm, tfields[k])));
     cJSON_Delete(root);
 
-    /* the heatmap is a PNG of the pre-pass size, plus its legend strip (14
-     * rows under 200): check its IHDR */
+    /* the heatmap is a PNG of the pre-pass size, plus its legend strip (28
+     * rows from 200 up): check its IHDR */
     f = fopen(heat, "rb");
     REQUIRE(f);
     uint8_t hdr[24];
     CHECK(fread(hdr, 1, 24, f) == 24);
     fclose(f);
     CHECK(!memcmp(hdr, "\x89PNG", 4));
-    CHECK_EQ_INT((hdr[16] << 24 | hdr[17] << 16 | hdr[18] << 8 | hdr[19]), 320);
-    CHECK_EQ_INT((hdr[20] << 24 | hdr[21] << 16 | hdr[22] << 8 | hdr[23]), 180 + 14);
+    CHECK_EQ_INT((hdr[16] << 24 | hdr[17] << 16 | hdr[18] << 8 | hdr[19]), 480);
+    CHECK_EQ_INT((hdr[20] << 24 | hdr[21] << 16 | hdr[22] << 8 | hdr[23]), 270 + 28);
 }
 
 /* A report into a folder that does not exist fails cleanly and leaves no

@@ -429,8 +429,42 @@ static void orthographic_plane(void)
     fixture_free(&f);
 }
 
+/* The default pre-pass: a quarter of the final size per axis, raised to
+ * 480 x 270 pixels (the final size when that is smaller), each view its
+ * own; an explicit scale is taken as it is. */
+static void default_prepass_size(void)
+{
+    static const struct {
+        int w, h;
+        float scale;
+        int pw, ph;
+    } cases[] = {
+        {1920, 1080, 0, 480, 270}, {3840, 2160, 0, 960, 540}, {1280, 720, 0, 480, 270},
+        {320, 180, 0, 320, 180},   {100, 1000, 0, 100, 1000}, {320, 180, 0.25f, 80, 45},
+    };
+    fixture f = fixture_make(0);
+    REQUIRE(f.scene);
+    int t = add_texture(&f, "quad", 256, 256);
+    add_screen_quad(&f, 3.0, 256, 0, 0, 1, 1, add_material(&f, t, TEXRES_KIND_BASE_COLOR, NULL, 0, 0));
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        texres_view v = camera_view();
+        v.width = cases[i].w;
+        v.height = cases[i].h;
+        texres_estimate_options o = {.prepass_scale = cases[i].scale, .size_mode = TEXRES_SIZE_GEOMETRIC};
+        texres_estimate *est = NULL;
+        REQUIRE(texres_estimate_run(f.scene, &v, 1, &o, &est) == TEXRES_OK);
+        texres_estimate_stats st;
+        texres_estimate_get_stats(est, &st);
+        CHECK_EQ_INT(st.prepass_width, cases[i].pw);
+        CHECK_EQ_INT(st.prepass_height, cases[i].ph);
+        texres_estimate_release(est);
+    }
+    fixture_free(&f);
+}
+
 TEST_MAIN(TEST_CASE(fronto_quad_full_prepass), TEST_CASE(fronto_quad_default_prepass), TEST_CASE(tiled_u4_anisotropic),
           TEST_CASE(tiled_u4_isotropic), TEST_CASE(texture_transform), TEST_CASE(grazing_plane_full_prepass),
           TEST_CASE(grazing_plane_default_prepass), TEST_CASE(nearer_quad_decides), TEST_CASE(hidden_texture_unseen),
           TEST_CASE(blend_surface_passes_rays), TEST_CASE(instance_transform), TEST_CASE(deterministic_across_threads),
-          TEST_CASE(choose_rounding), TEST_CASE(density_formulas), TEST_CASE(options_rejected), TEST_CASE(orthographic_plane))
+          TEST_CASE(choose_rounding), TEST_CASE(density_formulas), TEST_CASE(options_rejected), TEST_CASE(orthographic_plane),
+          TEST_CASE(default_prepass_size))

@@ -566,7 +566,11 @@ TEXRES_API texres_result texres_view_orbit(const texres_scene *scene, const texr
                                            texres_view *out_views);
 
 typedef struct texres_estimate_options {
-    float prepass_scale;          /* pre-pass = final x scale, in (0, 1]; 0: 0.25 */
+    /* Pre-pass = final x scale, per axis: by default a quarter, but never
+     * so few pixels that a small object gets only a handful of samples
+     * (per view: 480 x 270 of 1920 x 1080, all of 320 x 180). Scale
+     * in (0, 1]; 0: 0.25, at least 480x270 pixels or the final size */
+    float prepass_scale;
     texres_method method;
     texres_filter filter;
     /* Per-kind bias in mip levels, positive = finer (each +1 doubles the

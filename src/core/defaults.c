@@ -100,7 +100,8 @@ static void build(table *t)
     if (texres__estimate_options_resolve(&ctx, &zero, &e) != TEXRES_OK ||
         texres__estimate_options_resolve(&ctx, &geo, &g) != TEXRES_OK)
         return; /* an empty table: the tests fail on it */
-    put(t, "estimate.prepass_scale", "pre-pass size over final size, per axis", "%g", (double)e.prepass_scale);
+    put(t, "estimate.prepass_scale", "pre-pass size over final size, per axis", "%g, at least %dx%d pixels or the final size",
+        TEXRES__PREPASS_SCALE, TEXRES__PREPASS_MIN_WIDTH, TEXRES__PREPASS_MIN_HEIGHT);
     put(t, "estimate.method", "pre-pass backend", "%s", method_name(e.method));
     put(t, "estimate.filter", "texture filter the demand assumes", "%s", filter_name(e.filter));
     char bias[64];

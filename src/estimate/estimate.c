@@ -56,9 +56,8 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
 {
     texres_estimate_options z = {0};
     *o = in ? *in : z;
-    if (o->prepass_scale == 0)
-        o->prepass_scale = 0.25f;
-    if (!(o->prepass_scale > 0 && o->prepass_scale <= 1))
+    /* 0 stays: each view's own default (texres__view_resolve) */
+    if (!(o->prepass_scale >= 0 && o->prepass_scale <= 1))
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: prepass scale %g is not in (0, 1]",
                              (double)o->prepass_scale);
     if (o->method == TEXRES_METHOD_DEFAULT)

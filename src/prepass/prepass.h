@@ -149,7 +149,18 @@ int texres__alpha_shift(int width, int height, int side);
 /* Alpha in [0, 1] at (u, v), nearest block, repeating. */
 float texres__alpha_at(const texres__alpha_map *m, float u, float v);
 
-/* Fills setup from a public view: camera choice, framing, pre-pass size. */
+/* The default pre-pass (prepass_scale 0): a quarter of the final size per
+ * axis, raised to at least TEXRES__PREPASS_MIN_PIXELS (the final size when
+ * that is smaller). A quarter leaves a small object a handful of samples:
+ * at 320 x 180, Showroom's Suzanne (20 pixels wide) got 13, none on its
+ * eyes, so the content analysis saw no demand where its detail is. */
+#define TEXRES__PREPASS_SCALE 0.25
+#define TEXRES__PREPASS_MIN_WIDTH 480
+#define TEXRES__PREPASS_MIN_HEIGHT 270
+#define TEXRES__PREPASS_MIN_PIXELS ((double)TEXRES__PREPASS_MIN_WIDTH * TEXRES__PREPASS_MIN_HEIGHT)
+
+/* Fills setup from a public view: camera choice, framing, pre-pass size
+ * (prepass_scale 0: the default above). */
 texres_result texres__view_resolve(const texres_scene *scene, const texres_view *view, float prepass_scale,
                                    texres__view_setup *out);
 

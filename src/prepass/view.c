@@ -39,7 +39,10 @@ static texres_result setup_camera(const texres_scene *scene, const texres_camera
     float half_w = half_h * (float)w / (float)h;
     out->render_width = w;
     out->render_height = h;
-    int pw = (int)lround(w * (double)prepass_scale), ph = (int)lround(h * (double)prepass_scale);
+    double scale = prepass_scale;
+    if (scale == 0)
+        scale = fmin(1, fmax(TEXRES__PREPASS_SCALE, sqrt(TEXRES__PREPASS_MIN_PIXELS / ((double)w * (double)h))));
+    int pw = (int)lround(w * scale), ph = (int)lround(h * scale);
     out->prepass_width = pw < 1 ? 1 : pw;
     out->prepass_height = ph < 1 ? 1 : ph;
     out->forward = fwd;
