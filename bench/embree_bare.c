@@ -11,6 +11,15 @@
  * in 32x32 tiles on the same thread pool, nothing else: no differentials,
  * no shading, no alpha, no continuation rays.
  *
+ * Bare replay: the same bare BVH, built again, tracing exactly the rays
+ * texres traced (logged from the backend's warm-up run: camera rays, then
+ * each round's continuations through alpha cut-outs, BLEND layers, mirrors
+ * and glass), batch by batch with the same rtcIntersect1M flags: the
+ * issue's "same ray count", where the camera rays alone leave out the
+ * specular paths that glass scenes are made of. Its ratio is texres's
+ * pre-pass over bare build + replay: what texres adds to Embree's own work
+ * on its own rays.
+ *
  * texres: the raytrace backend alone (create + run into a sink that only
  * counts), to split its BVH build, alpha-mask decoding and tracing; and
  * texres_estimate_run with pre-pass scale 1 on the same view, cold (the
@@ -237,6 +246,110 @@ static int bare_run(texres_scene *scene, const texres__view_setup *v, int api, t
     return rc;
 }
 
+/* ---- bare Embree on texres's own rays: every batch the backend handed to
+ * Embree (camera rays, then each round's continuations: alpha cut-outs,
+ * BLEND layers, reflections and refractions), logged once, then traced
+ * again on the bare BVH with the same flags, nothing else */
+
+typedef struct ray_batch {
+    size_t off;
+    unsigned n;
+    int round;
+} ray_batch;
+
+typedef struct ray_log {
+    struct RTCRayHit *rays;
+    size_t n, cap;
+    ray_batch *batch;
+    size_t batches, batch_cap;
+} ray_log;
+
+#define LOG_WORKERS 64
+
+static void log_rays(void *user, int worker, int round, const void *rays, unsigned n)
+{
+    ray_log *l = &((ray_log *)user)[worker % LOG_WORKERS];
+    if (l->n + n > l->cap) {
+        size_t cap = (l->n + n) * 2;
+        struct RTCRayHit *p = realloc(l->rays, cap * sizeof *p);
+        if (!p)
+            return; /* a short log: the replay says so (its ray count) */
+        l->rays = p, l->cap = cap;
+    }
+    if (l->batches == l->batch_cap) {
+        size_t cap = l->batch_cap ? l->batch_cap * 2 : 256;
+        ray_batch *b = realloc(l->batch, cap * sizeof *b);
+        if (!b)
+            return;
+        l->batch = b, l->batch_cap = cap;
+    }
+    memcpy(l->rays + l->n, rays, n * sizeof *l->rays);
+    l->batch[l->batches++] = (ray_batch){.off = l->n, .n = n, .round = round};
+    l->n += n;
+}
+
+static void log_free(ray_log *logs)
+{
+    for (int w = 0; w < LOG_WORKERS; w++) {
+        free(logs[w].rays);
+        free(logs[w].batch);
+    }
+    memset(logs, 0, LOG_WORKERS * sizeof *logs);
+}
+
+typedef struct replay_job {
+    const bare *b;
+    const ray_log *logs;
+    const int *first;             /* per worker log, its first batch's index over all logs */
+    atomic_uint_fast64_t hits;
+} replay_job;
+
+static void replay_batch(void *user, int index, int worker)
+{
+    (void)worker;
+    replay_job *job = user;
+    int w = 0;
+    while (w + 1 < LOG_WORKERS && job->first[w + 1] <= index)
+        w++;
+    const ray_log *l = &job->logs[w];
+    const ray_batch *bt = &l->batch[index - job->first[w]];
+    static _Thread_local struct RTCRayHit rays[32 * 32];
+    unsigned n = bt->n < 32 * 32 ? bt->n : 32 * 32;
+    memcpy(rays, l->rays + bt->off, n * sizeof *rays);
+    struct RTCIntersectContext ictx;
+    rtcInitIntersectContext(&ictx);
+    ictx.flags = bt->round == 0 ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    rtcIntersect1M(job->b->top, &ictx, rays, n, sizeof *rays);
+    uint64_t hits = 0;
+    for (unsigned i = 0; i < n; i++)
+        hits += rays[i].hit.geomID != RTC_INVALID_GEOMETRY_ID;
+    atomic_fetch_add(&job->hits, hits);
+}
+
+static int replay_run(texres_scene *scene, const ray_log *logs, timing *out)
+{
+    int first[LOG_WORKERS], total = 0;
+    uint64_t rays = 0;
+    for (int w = 0; w < LOG_WORKERS; w++) {
+        first[w] = total;
+        total += (int)logs[w].batches;
+        rays += logs[w].n;
+    }
+    bare b;
+    double t0 = bench_now_ms();
+    int rc = bare_build(scene, &b);
+    double t1 = bench_now_ms();
+    replay_job job = {.b = &b, .logs = logs, .first = first};
+    atomic_init(&job.hits, 0);
+    if (rc == 0)
+        texres__parallel_for(scene->ctx, total, replay_batch, &job, NULL);
+    double t2 = bench_now_ms();
+    bare_release(&b);
+    *out = (timing){.setup_ms = t1 - t0, .trace_ms = t2 - t1, .total_ms = t2 - t0, .rays = rays,
+                    .hits = atomic_load(&job.hits)};
+    return rc;
+}
+
 /* ---- texres: the raytrace backend alone, into a sink that only counts */
 
 static bool count_sample(void *user, int worker, const texres__sample *s)
@@ -267,12 +380,16 @@ static int default_prepass_options(texres_scene *scene, texres__prepass_options 
 }
 
 static int backend_run(texres_scene *scene, const texres__view_setup *v, const texres__prepass_options *popts,
-                       timing *out)
+                       ray_log *logs, timing *out)
 {
     const texres__prepass_backend *be = &texres__prepass_raytrace;
     uint64_t counts[64 * 8] = {0};
     texres__sample_sink sink = {.emit = count_sample, .user = counts};
     texres__prepass_options po = *popts;
+    if (logs) {
+        po.ray_log = log_rays;
+        po.ray_log_user = logs;
+    }
     texres__prepass_stats ps = {0};
     void *state = NULL;
     double t0 = bench_now_ms();
@@ -316,24 +433,33 @@ static int measure(const char *name, texres_scene *scene, const texres_view *vie
     texres__prepass_options po;
     if (texres__view_resolve(scene, view, 1.0f, &vs) != TEXRES_OK || default_prepass_options(scene, &po) != 0)
         return -1;
-    enum { BS, BT, BTOT, BM, XS, XM, XT, ECOLD, EWARM, EBUILD, NCOL };
+    enum { BS, BT, BTOT, BM, RTOT, XS, XM, XT, ECOLD, EWARM, EBUILD, NCOL };
     double col[NCOL][64];
-    timing b = {0}, bm = {0}, x = {0}, e = {0}, w = {0};
-    for (int r = -1; r < runs; r++) {
-        /* cold: the scene's kept alpha masks dropped first, as in a fresh process */
+    timing b = {0}, bm = {0}, rp = {0}, x = {0}, e = {0}, w = {0};
+    static ray_log logs[LOG_WORKERS];
+    int rc = 0;
+    for (int r = -1; r < runs && rc == 0; r++) {
+        /* cold: the scene's kept alpha masks dropped first, as in a fresh
+         * process; the warm-up's backend run logs the rays to replay */
         texres__alpha_cache_clear(scene);
         if (bare_run(scene, &vs, 0, &b) != 0 || bare_run(scene, &vs, 1, &bm) != 0 ||
-            backend_run(scene, &vs, &po, &x) != 0)
-            return -1;
+            backend_run(scene, &vs, &po, r < 0 ? logs : NULL, &x) != 0 || replay_run(scene, logs, &rp) != 0)
+            rc = -1;
+        if (rc != 0)
+            break;
         texres__alpha_cache_clear(scene);
         if (estimate_run(scene, view, &e) != 0 || estimate_run(scene, view, &w) != 0)
-            return -1;
-        if (r < 0)
+            rc = -1;
+        if (r < 0 || rc != 0)
             continue;
         col[BS][r] = b.setup_ms, col[BT][r] = b.trace_ms, col[BTOT][r] = b.total_ms, col[BM][r] = bm.trace_ms;
+        col[RTOT][r] = rp.total_ms;
         col[XS][r] = x.setup_ms - x.masks_ms, col[XM][r] = x.masks_ms, col[XT][r] = x.trace_ms;
         col[ECOLD][r] = e.total_ms, col[EWARM][r] = w.total_ms, col[EBUILD][r] = w.setup_ms;
     }
+    log_free(logs);
+    if (rc != 0)
+        return rc;
     double m[NCOL];
     for (int c = 0; c < NCOL; c++)
         m[c] = med(col[c], runs);
@@ -344,11 +470,11 @@ static int measure(const char *name, texres_scene *scene, const texres_view *vie
      * are kept), so the reduction into the estimate's sink is in it */
     double e_mrays = (double)e.rays / ((m[EWARM] - m[EBUILD]) * 1e3);
     printf("| %s | %dx%d | %llu | %llu / %llu | %.1f + %.1f = %.1f | %.1f + %.1f + %.1f | %.1f | %.1f | **%.2f** | "
-           "**%.2f** | %.1f / %.1f / %.1f | **%.2f** | %.2f |\n",
+           "**%.2f** | %.1f / %.1f / %.1f | **%.2f** | %.2f | %llu: %.1f | **%.2f** / **%.2f** |\n",
            name, vs.prepass_width, vs.prepass_height, (unsigned long long)ss.triangles, (unsigned long long)b.rays,
            (unsigned long long)e.rays, m[BS], m[BT], m[BTOT], m[XS], m[XM], m[XT], m[ECOLD], m[EWARM],
            m[ECOLD] / m[BTOT], m[EWARM] / m[BTOT], bare_mrays, bare_m_mrays, e_mrays, bare_mrays / e_mrays,
-           bare_m_mrays / e_mrays);
+           bare_m_mrays / e_mrays, (unsigned long long)rp.rays, m[RTOT], m[ECOLD] / m[RTOT], m[EWARM] / m[RTOT]);
     fflush(stdout);
     return 0;
 }
@@ -426,8 +552,9 @@ int main(int argc, char **argv)
            texres_context_threads(ctx), runs);
     printf("| scene | pre-pass | triangles | rays bare / texres | bare build + trace ms | texres BVH + masks + "
            "trace ms | texres pre-pass ms cold | warm | ratio cold | ratio warm | Mrays/s bare 1 / bare 1M / "
-           "texres | Mrays/s ratio (bare 1) | (bare 1M) |\n");
-    printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+           "texres | Mrays/s ratio (bare 1) | (bare 1M) | texres's rays replayed: build + trace ms | ratio "
+           "cold / warm (replay) |\n");
+    printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (size_t f = 0; f < sizeof files / sizeof *files && !apis; f++) {
         char path[4096], name[256];
         snprintf(path, sizeof path, "%s/scenes/%s", shared, files[f]);

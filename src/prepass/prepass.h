@@ -68,6 +68,11 @@ typedef struct texres__prepass_options {
     float glossy_roughness;       /* metallic surfaces below: followed in the mirror direction */
     texres_raster_mirrors raster_mirrors; /* raster: what visible mirrors imply (resolved, not DEFAULT) */
     const char *cache_dir;        /* disk cache for the alpha masks (alpha.c), or NULL: decode every time */
+    /* bench/embree_bare's replay of the very rays traced (raytrace only):
+     * each batch as it is handed to Embree, n struct RTCRayHit (round 0:
+     * camera rays), on worker threads; NULL: none. */
+    void (*ray_log)(void *user, int worker, int round, const void *rays, unsigned n);
+    void *ray_log_user;
 } texres__prepass_options;
 
 typedef struct texres__prepass_stats {

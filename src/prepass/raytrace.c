@@ -392,6 +392,8 @@ static void trace_tile(void *user, int index, int worker)
     for (int round = 0; n > 0 && round < max_rounds; round++) {
         rtcInitIntersectContext(&ictx);
         ictx.flags = round == 0 ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+        if (job->opts->ray_log)
+            job->opts->ray_log(job->opts->ray_log_user, worker, round, rays, n);
         rtcIntersect1M(job->st->rt.top, &ictx, rays, n, sizeof(struct RTCRayHit));
         tile->stats.rays += n;
         unsigned kept = 0;
