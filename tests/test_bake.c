@@ -852,7 +852,7 @@ static void undecodable_kept(void)
     REQUIRE(f);
     CHECK(fwrite(webp, 1, sizeof webp, f) == sizeof webp);
     fclose(f);
-    snprintf(out, sizeof out, "%s/webp-out", tmp());
+    snprintf(out, sizeof out, "%s/ktx2-out", tmp()); /* its own: the WebP case bakes into webp-out */
     snprintf(args, sizeof args, "bake '%s/w.gltf' -o '%s' --width 64 --height 64 --quiet 2>/dev/null", dir, out);
     REQUIRE(run_cli(args) == 0);
     snprintf(p, sizeof p, "%s/report.json", out);
