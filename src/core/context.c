@@ -570,14 +570,6 @@ double texres__now_ms(void)
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
 }
 
-float texres__v3_length(texres__v3 a) { return sqrtf(texres__v3_dot(a, a)); }
-
-texres__v3 texres__v3_normalize(texres__v3 a)
-{
-    float l = texres__v3_length(a);
-    return l > 0 ? texres__v3_scale(a, 1.0f / l) : a;
-}
-
 void texres__m4_identity(float m[16])
 {
     memset(m, 0, 16 * sizeof(float));

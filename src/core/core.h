@@ -6,6 +6,7 @@
 
 #include "texres/texres.h"
 
+#include <math.h>
 #include <stdarg.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -185,8 +186,13 @@ static inline texres__v3 texres__v3_cross(texres__v3 a, texres__v3 b)
 {
     return texres__v3_make(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
-float texres__v3_length(texres__v3 a);
-texres__v3 texres__v3_normalize(texres__v3 a);
+/* inline: the pre-pass takes several per hit */
+static inline float texres__v3_length(texres__v3 a) { return sqrtf(texres__v3_dot(a, a)); }
+static inline texres__v3 texres__v3_normalize(texres__v3 a)
+{
+    float l = texres__v3_length(a);
+    return l > 0 ? texres__v3_scale(a, 1.0f / l) : a;
+}
 
 /* Column-major 4x4 (glTF): m[col*4+row]. */
 void texres__m4_identity(float m[16]);
