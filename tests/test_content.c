@@ -738,6 +738,51 @@ static void weights_follow_materials(void)
     texres_context_release(ctx);
 }
 
+/* A normal map's detail finer than the pixel still moves a glossy opaque
+ * surface's highlight under the point profile (error.c, the lobe share):
+ * 0.43 at mean roughness 0.37 and below, falling with roughness^4, none on
+ * glass, none under mipmap. Seen at 4 texels a pixel, halving a noisy
+ * 256-squared normal map costs a glossy metal several times what it costs
+ * the same map on clear glass (the same channel weights: transmission does
+ * not change them), and exactly as much under mipmap. */
+static void normal_lobe(void)
+{
+    texres_context *ctx = make_ctx();
+    const float rough[4] = {0.1f, 0.37f, 0.74f, 0.37f}, transmission[4] = {0, 0, 0, 1};
+    const double share[4] = {0.43, 0.43, 0.43 / 16, 0};
+    double half[2][2]; /* [opaque, glass][mipmap, point] */
+    for (int i = 0; i < 4; i++) {
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int tn = add_tex(s, noise_texture, NULL, 256);
+        texres_material_desc m = {
+            .metallic = 1, .roughness = rough[i], .transmission = transmission[i], .slot_count = 1};
+        for (int c = 0; c < 4; c++)
+            m.base_color[c] = 1;
+        m.slots[0] = (texres_texture_slot){.texture = tn, .kind = TEXRES_KIND_NORMAL};
+        int mat = -1;
+        REQUIRE(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
+        CHECK_NEAR(texres__lobe_share(s, NULL, tn, TEXRES_RENDERER_POINT), share[i], 1e-4 * share[i]);
+        CHECK(texres__lobe_share(s, NULL, tn, TEXRES_RENDERER_MIPMAP) == 0);
+        if (i == 1 || i == 3) {
+            add_rect(s, -1, -1, 1, 1, 0, 1, mat);
+            for (int p = 0; p < 2; p++) {
+                texres_estimate_options o = {.renderer = p ? TEXRES_RENDERER_POINT : TEXRES_RENDERER_MIPMAP};
+                texres_estimate *est = NULL;
+                texres_texture_result r = estimate_one(s, 64, o, tn, &est);
+                CHECK(r.analyzed);
+                REQUIRE(texres_estimate_predict(est, tn, 128, 128, &half[i == 3][p]) == TEXRES_OK);
+                texres_estimate_release(est);
+            }
+        }
+        texres_scene_release(s);
+    }
+    CHECK(half[1][1] > 0);
+    CHECK(half[0][1] > 4 * half[1][1]);
+    CHECK_REL(half[0][0], half[1][0], 1e-6);
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
           TEST_CASE(halving_matches_render), TEST_CASE(budget_and_cache), TEST_CASE(srgb_bias_matches_interpolation),
-          TEST_CASE(weights_follow_materials), TEST_CASE(product_shift_matches_resize))
+          TEST_CASE(weights_follow_materials), TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe))

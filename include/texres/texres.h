@@ -600,7 +600,7 @@ typedef struct texres_estimate_options {
 
     /* Content-aware sizing (docs/estimate.md, "Error model"). */
     texres_size_mode size_mode;
-    double target_mse;            /* whole picture, 8-bit scale; 0: 0.25 (docs/estimate.md) */
+    double target_mse;            /* whole picture, 8-bit scale; 0: 0.4 (docs/estimate.md) */
     uint64_t budget_bytes;        /* TEXRES_SIZE_BUDGET: texture bytes as the report counts them */
     int cap;                      /* TEXRES_SIZE_CAP: texels per side; 0: 1024 */
     int unseen_size;              /* TEXRES_UNSEEN_CAP: texels per side; 0: 128 */

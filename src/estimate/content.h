@@ -43,6 +43,10 @@ typedef struct texres__content {
      * at level l. Owned (made per estimate, never cached). */
     float *product;
     float product_share;          /* how much of the product's shift the diffuse-colour pass shows (estimate.c) */
+    /* A normal map under the point profile (0 otherwise): how much of the
+     * normal detail a level drops shows however fine it is (error.c,
+     * NORMAL_LOBE_SHARE): set per estimate, never cached. */
+    float lobe_share;
     /* each channel's mean over the texture, 8-bit value / 255 as the renderer
      * reads it (colour sRGB-encoded: the mean of its linear light, encoded),
      * from the pyramid's coarsest level: what the error model needs of other

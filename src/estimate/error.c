@@ -130,6 +130,43 @@ static void material_means(const texres_material_desc *d, const texres__content 
     *out_base = (base[0] + base[1] + base[2]) / 3;
 }
 
+/* A normal map's detail finer than the pixel does not average away as a
+ * colour's does: a pixel that point-samples its texels averages the
+ * shading over their normals, which widens the highlight (Toksvig's lobe:
+ * alpha^2 + sigma^2, alpha = roughness^2), so the normal detail a level
+ * drops changes the pixel's mean however fine it is, where the point
+ * profile's bands fade it out 4^(x - 1) below the pixel. Under the point
+ * profile each level's curve adds the share below times the weighted
+ * energy of every band it drops, beside the sRGB bias's DC term; the share
+ * falls as sigma^2 / alpha^2 does, with roughness^4, and with
+ * transmission (glass shows its normal detail as refraction; most over the
+ * materials using the map). Measured in Cycles (320x180): DamagedHelmet's
+ * normal map (2048 squared, about 11 texels a pixel, mean roughness 0.37)
+ * at 512 squared costs the full render 0.19 where the bands predicted
+ * 0.012 (its target-0.1 bake, 0.254, with that map restored: 0.061). */
+#define NORMAL_LOBE_SHARE 0.43f
+#define NORMAL_LOBE_ROUGHNESS 0.37f
+
+float texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
+                         texres_renderer_profile profile)
+{
+    float share = 0;
+    for (size_t m = 0; profile == TEXRES_RENDERER_POINT && m < scene->material_count; m++) {
+        const texres_material_desc *d = &scene->materials[m].desc;
+        for (int s = 0; s < d->slot_count; s++) {
+            if (d->slots[s].texture != texture || d->slots[s].kind != TEXRES_KIND_NORMAL)
+                continue;
+            float rough, base;
+            material_means(d, content, scene->texture_count, &rough, &base);
+            /* glass shows its normal detail as refraction, not as a lobe */
+            float q = NORMAL_LOBE_ROUGHNESS / fmaxf(rough, 1e-3f),
+                  g = NORMAL_LOBE_SHARE * fminf(1, q * q * q * q) * (1 - fminf(1, fmaxf(d->transmission, 0)));
+            share = fmaxf(share, g);
+        }
+    }
+    return share;
+}
+
 /* How much of a map's error reaches the shader through the material's
  * factors, per channel: the factor multiplies the map's value, so its error
  * too — linearly for data (roughness, metallic), and for colour through the
@@ -246,7 +283,7 @@ double texres__bias_sum(const texres__curve_plan *p, const uint64_t *bandw, cons
                         const float wt[4], int l, double *out_weight)
 {
     double sum = 0, weight = 0;
-    if ((c->bias || c->product) && p->bands > 0 && l > 0 && l <= p->bands)
+    if ((c->bias || c->product || c->lobe_share > 0) && p->bands > 0 && l > 0 && l <= p->bands)
         for (int tv = 0; tv < p->tiles[1]; tv++)
             for (int tu = 0; tu < p->tiles[0]; tu++) {
                 size_t tile = (size_t)tv * (size_t)p->tiles[0] + (size_t)tu;
@@ -260,6 +297,11 @@ double texres__bias_sum(const texres__curve_plan *p, const uint64_t *bandw, cons
                 for (int ch = 0; c->product && ch < 3; ch++)
                     e += PRODUCT_WEIGHT * c->product_share * (double)(c->product[il + ch] - c->product[i0 + ch]) *
                          (c->product[il + ch] - c->product[i0 + ch]);
+                for (int k = 0; c->lobe_share > 0 && k < l; k++) /* the normal detail of bands 0..l-1 */
+                    for (int a = 0; a < 2; a++) {
+                        const float *d = c->d + texres__content_index(c, k, a, 0, tu, tv);
+                        e += c->lobe_share * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
+                    }
                 sum += (double)q * e;
                 weight += (double)q;
             }

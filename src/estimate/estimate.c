@@ -125,7 +125,7 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unseen size %d / cap %d are out of range",
                              o->unseen_size, o->cap);
     if (o->target_mse == 0)
-        o->target_mse = 0.25;
+        o->target_mse = 0.4; /* docs/estimate.md, "The default target" */
     if (o->size_steps == 0)
         o->size_steps = 2;
     if (o->size_steps != 1 && o->size_steps != 2)
@@ -1238,6 +1238,9 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         for (size_t t = 0; t < nt; t++)
             share[t] = product_share(&plans[t], &acc[t], est->results[t].density);
         TEXRES__TRY(texres__product_shifts(est, plans, keys, share, content));
+        for (size_t t = 0; t < nt; t++)
+            if (content[t].d)
+                content[t].lobe_share = texres__lobe_share(scene, content, (int)t, o->renderer);
     }
     for (size_t t = 0; t < nt; t++) {
         texres_texture_result *res = &est->results[t];

@@ -108,6 +108,10 @@ static inline bool texres__mask_thresholded(texres_renderer_profile renderer)
  * roughness, a metallic channel by the base colour under it. */
 void texres__channel_weights(const texres_scene *scene, const texres__content *content, int texture,
                              const texres_estimate_options *o, float out[4]);
+/* texres__content's lobe_share for a texture: a normal map's under the
+ * point profile, else 0. */
+float texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
+                         texres_renderer_profile profile);
 
 /* Band k of axis a, variant var (0 magnified, 1 seen) over the tiles: the
  * sum of each tile's band weight times its detail weighed by channel (wt);
