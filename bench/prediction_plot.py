@@ -3,8 +3,10 @@
 
   prediction_plot.py OUT.png LABEL=KIND:TABLE ...
 
-KIND is `tradeoff` (bench/tradeoff.sh's table: texres render) or `cycles`
-(bench/cycles_check.sh's table: Blender Cycles, full render). Every row with a
+KIND is `tradeoff` (bench/tradeoff.sh's table: texres render), `cycles`
+(bench/cycles_check.sh's table: Blender Cycles, full render) or `cyclespass`
+(the same table, full render + 1/4 of the diffuse-colour pass: what the point
+profile's prediction stands for). Every row with a
 prediction is a point (log-log, the [0.5, 2] band shaded); printed per run: how
 many of the rows whose measured MSE is above 0.2 lie within [0.5, 2]."""
 import sys
@@ -25,6 +27,8 @@ def rows(kind, path):
                 pred, meas = float(p[-4]), float(p[-1])
             else:  # cycles: scene camera config saved predicted full_lo full_hi full diff_lo diff_hi diffcol
                 pred, meas = float(p[4]), float(p[7])
+                if kind == "cyclespass":
+                    meas += 0.25 * float(p[10])
         except ValueError:
             continue
         if pred == pred and pred > 0 and meas > 0:  # not NaN
