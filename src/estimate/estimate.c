@@ -58,7 +58,7 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
     *o = in ? *in : z;
     /* 0 stays: each view's own default (texres__view_resolve) */
     if (!(o->prepass_scale >= 0 && o->prepass_scale <= 1))
-        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: prepass scale %g is not in (0, 1]",
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: prepass scale %g is not in (0, 1] (0: the default)",
                              (double)o->prepass_scale);
     if (o->method == TEXRES_METHOD_DEFAULT)
         o->method = TEXRES_METHOD_RAYTRACE;
@@ -1238,9 +1238,6 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         for (size_t t = 0; t < nt; t++)
             share[t] = product_share(&plans[t], &acc[t], est->results[t].density);
         TEXRES__TRY(texres__product_shifts(est, plans, keys, share, content));
-        for (size_t t = 0; t < nt; t++)
-            if (content[t].d)
-                content[t].lobe_share = texres__lobe_share(scene, content, (int)t, o->renderer);
     }
     for (size_t t = 0; t < nt; t++) {
         texres_texture_result *res = &est->results[t];
@@ -1250,6 +1247,7 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         if (wanted[t] && content[t].d) {
             float wt[4];
             texres__channel_weights(scene, content, (int)t, o, wt);
+            content[t].lobe_share = texres__lobe_share(scene, content, (int)t, o->renderer);
             texres__curve_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, pixels, &est->curves[t]);
             if (est->means)
                 texres__band_means_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, &est->means[t]);

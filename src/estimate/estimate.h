@@ -138,10 +138,11 @@ static inline uint64_t texres__seen_weight(const texres__curve_plan *p, const ui
 
 /* The mean's shift of level l (texres__content's bias) against level 0,
  * squared and weighed by channel (wt), plus the diffuse colour's shift
- * (its product) squared and weighed as the diffuse-colour pass is, summed
+ * (its product) squared and weighed as the diffuse-colour pass is, plus a
+ * normal map's lobe (its lobe_share times bands 0..l-1 weighed by wt), summed
  * over the tiles with each tile's texres__seen_weight; *out_weight (may be
  * NULL) gets the sum of the tiles' weights. Zero for a texture with
- * neither. */
+ * none of them. */
 double texres__bias_sum(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float wt[4], int l, double *out_weight);
 /* Under the point profile, each analyzed texture's product shifts
