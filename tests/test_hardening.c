@@ -335,22 +335,33 @@ static void exr_window(uint8_t **p, const char *name, uint32_t w, uint32_t h)
     le32(*p, 0), le32(*p + 4, 0), le32(*p + 8, w - 1), le32(*p + 12, h - 1), *p += 16;
 }
 
-/* The magic, the version's flags, one HALF channel R and a compression:
- * where the next attribute goes. */
+/* One HALF channel R; a compression. */
+static void exr_channels(uint8_t **p)
+{
+    exr_put_attr(p, "channels", "chlist", 19);
+    memcpy(*p, "R", 2), *p += 2;
+    le32(*p, 1), *p += 4; /* HALF */
+    *p += 4;              /* pLinear, reserved */
+    le32(*p, 1), *p += 4;
+    le32(*p, 1), *p += 4;
+    *(*p)++ = 0;
+}
+
+static void exr_compression(uint8_t **p, uint8_t compression)
+{
+    exr_put_attr(p, "compression", "compression", 1);
+    *(*p)++ = compression;
+}
+
+/* The magic, the version's flags, the channels and a compression: where
+ * the next attribute goes. */
 static uint8_t *exr_start(uint8_t *out, uint32_t flags, uint8_t compression)
 {
     uint8_t *p = out;
     le32(p, 20000630), p += 4;
     le32(p, 2 | flags), p += 4;
-    exr_put_attr(&p, "channels", "chlist", 19);
-    memcpy(p, "R", 2), p += 2;
-    le32(p, 1), p += 4; /* HALF */
-    p += 4;             /* pLinear, reserved */
-    le32(p, 1), p += 4;
-    le32(p, 1), p += 4;
-    *p++ = 0;
-    exr_put_attr(&p, "compression", "compression", 1);
-    *p++ = compression;
+    exr_channels(&p);
+    exr_compression(&p, compression);
     return p;
 }
 
@@ -370,19 +381,31 @@ static size_t make_exr_tiled_huge(uint8_t out[261])
     return (size_t)(p - out) <= 261 ? 261 : 0;
 }
 
-/* A scan-line EXR whose header gives its data window twice, 16776712x6
- * and then 8x1 (a fuzz finding's shape): the probe takes the last copy, a
- * small image, while OpenEXR allocated its compressor's line buffer from
- * the other (2 GiB) before finding them apart. */
-static size_t make_exr_repeated_window(uint8_t out[256])
+/* An EXR whose header gives one of the attributes OpenEXR sizes its
+ * buffers from twice. "dataWindow" is a fuzz finding's shape, 16776712x6
+ * and then 8x1: the probe took the last copy, a small image, while
+ * OpenEXR allocated its compressor's line buffer from the other (2 GiB)
+ * before finding them apart. */
+static size_t make_exr_repeated(uint8_t out[256], const char *attr)
 {
     memset(out, 0, 256);
-    uint8_t *p = exr_start(out, 0, 3); /* ZIP, 16 lines a chunk */
-    exr_window(&p, "dataWindow", 16776712, 6);
+    bool tiled = !strcmp(attr, "tiles");
+    uint8_t *p = exr_start(out, tiled ? 0x200 : 0, 3); /* ZIP, 16 lines a chunk */
+    bool window = !strcmp(attr, "dataWindow");
+    exr_window(&p, "dataWindow", window ? 16776712 : 8, window ? 6 : 1);
     exr_window(&p, "displayWindow", 8, 1);
     exr_put_attr(&p, "lineOrder", "lineOrder", 1);
     *p++ = 0;
-    exr_window(&p, "dataWindow", 8, 1);
+    for (int copy = 0; tiled && copy < 2; copy++) {
+        exr_put_attr(&p, "tiles", "tiledesc", 9);
+        le32(p, 8), le32(p + 4, 1), p[8] = 0, p += 9;
+    }
+    if (window)
+        exr_window(&p, "dataWindow", 8, 1);
+    else if (!strcmp(attr, "channels"))
+        exr_channels(&p);
+    else if (!strcmp(attr, "compression"))
+        exr_compression(&p, 0);
     *p++ = 0; /* end of header; the rest is zeros */
     return (size_t)(p - out) <= 256 ? 256 : 0;
 }
@@ -728,15 +751,22 @@ static void exr_tiled_huge(void)
     CHECK(!exists(path_in("out.png")));
 }
 
+/* Each attribute OpenEXR sizes its buffers from, given twice: refused
+ * by name before OpenEXR reads the header. */
 static void exr_repeated_window(void)
 {
     SKIP_UNLESS(TEXRES_TEST_WITH_OPENEXR, "built without OpenEXR (TEXRES_WITH_OPENEXR=OFF)");
     texres_context *ctx = make_ctx();
     REQUIRE(ctx);
-    uint8_t exr[256];
-    REQUIRE(make_exr_repeated_window(exr) == 256);
-    CHECK_EQ_INT(decode(ctx, exr, 256, "repeat.exr"), TEXRES_ERROR_INVALID_DATA);
-    CHECK_STR(texres_context_error(ctx), "repeat.exr: OpenEXR header repeats its dataWindow");
+    static const char *const attrs[4] = {"dataWindow", "channels", "compression", "tiles"};
+    for (int i = 0; i < 4; i++) {
+        uint8_t exr[256];
+        REQUIRE(make_exr_repeated(exr, attrs[i]) == 256);
+        CHECK_EQ_INT(decode(ctx, exr, 256, "repeat.exr"), TEXRES_ERROR_INVALID_DATA);
+        char want[96];
+        snprintf(want, sizeof want, "repeat.exr: OpenEXR header repeats its %s", attrs[i]);
+        CHECK_STR(texres_context_error(ctx), want);
+    }
     texres_context_release(ctx);
 }
 
