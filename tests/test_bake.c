@@ -9,6 +9,7 @@
 #include "harness.h"
 
 #include "image/decode.h"
+#include "image/resize.h"
 #include "texres/texres.h"
 
 #include <cjson/cJSON.h>
@@ -996,6 +997,67 @@ static void webp_resized(void)
 }
 #endif
 
+/* The MSE of the JPEG file a bake wrote (at out/name) against the bake's
+ * own resize of the source image (dir/name) to the written size, per
+ * channel (RGB). */
+static void written_jpeg_mse(texres_context *ctx, const char *dir, const char *out, const char *name,
+                             texres__resize_kind kind, double mse[3])
+{
+    char p[1200];
+    texres__pixels src = {0}, got = {0}, want = {0};
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    REQUIRE(texres__image_decode_file(ctx, p, &src) == TEXRES_OK);
+    snprintf(p, sizeof p, "%s/%s", out, name);
+    REQUIRE(texres__image_decode_file(ctx, p, &got) == TEXRES_OK);
+    texres__resize_options ro = {.kind = kind};
+    REQUIRE(texres__resize(ctx, &src, got.width, got.height, &ro, name, &want) == TEXRES_OK);
+    REQUIRE(got.channels == 3 && want.channels == 3 && got.bytes_per_channel == 1);
+    size_t n = (size_t)got.width * (size_t)got.height;
+    for (int c = 0; c < 3; c++) {
+        double s = 0;
+        for (size_t i = 0; i < n; i++) {
+            double d = (double)((uint8_t *)got.data)[i * 3 + c] - ((uint8_t *)want.data)[i * 3 + c];
+            s += d * d;
+        }
+        mse[c] = s / (double)n;
+    }
+    texres__pixels_free(ctx, &src);
+    texres__pixels_free(ctx, &got);
+    texres__pixels_free(ctx, &want);
+}
+
+/* Maps that are not colour are written at JPEG quality 100 (perceptual
+ * quantization put MSE 11 on DamagedHelmet's metallic channel at 724
+ * squared, more than its resize loses: docs/bake.md), colour maps at 95;
+ * --jpeg-data-quality sets the first. Measured against the bake's own
+ * resize of each source at the written size (cap 256: every map is
+ * resized). */
+static void jpeg_data_quality(void)
+{
+    char dir[1024], out[2][1100], args[4096];
+    snprintf(dir, sizeof dir, "%s/scenes/DamagedHelmet/glTF", test_shared_dir());
+    const char *opt[2] = {"", "--jpeg-data-quality 95"};
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    double mr[2][3], albedo[3];
+    for (int k = 0; k < 2; k++) {
+        snprintf(out[k], sizeof out[k], "%s/jpegq-%d", tmp(), k);
+        snprintf(args, sizeof args, "bake '%s/DamagedHelmet.gltf' -o '%s' --width 320 --height 180 --mode cap --cap 256 %s --quiet",
+                 dir, out[k], opt[k]);
+        REQUIRE(run_cli(args) == 0);
+        written_jpeg_mse(ctx, dir, out[k], "Default_metalRoughness.jpg", TEXRES__RESIZE_DATA, mr[k]);
+    }
+    written_jpeg_mse(ctx, dir, out[0], "Default_albedo.jpg", TEXRES__RESIZE_COLOR, albedo);
+    fprintf(stderr, "metallic-roughness G, B MSE: %.2f %.2f at 100, %.2f %.2f at 95; base colour RGB %.2f %.2f %.2f at 95\n",
+            mr[0][1], mr[0][2], mr[1][1], mr[1][2], albedo[0], albedo[1], albedo[2]);
+    for (int c = 1; c < 3; c++) {
+        CHECK(mr[0][c] < 1.5);          /* libjpeg at 100, 4:4:4: about 0.3-0.8 */
+        CHECK(mr[1][c] > 3 * mr[0][c]); /* and 95 costs far more */
+    }
+    CHECK(albedo[1] > 3 * mr[0][1]); /* colour stays at 95 */
+    texres_context_release(ctx);
+}
+
 /* texres_scene_save on a scene built through the API: .gltf (with .bin)
  * and .glb both validate, and read back with the same meshes, triangles,
  * bounds, instance transform, camera, texture slots (UV set, transform,
@@ -1091,4 +1153,4 @@ TEST_MAIN(WEBP_CASES TEST_CASE(shared_scenes_validate), TEST_CASE(stained_glass_
           TEST_CASE(uris_stay_inside), TEST_CASE(failures_leave_nothing), TEST_CASE(out_dir_rules),
           TEST_CASE(shared_image_written_once), TEST_CASE(fold_normal_variance),
           TEST_CASE(procedural_synthesized), TEST_CASE(conformance), TEST_CASE(obj_bakes_to_gltf),
-          TEST_CASE(scene_save_validates), TEST_CASE(undecodable_kept))
+          TEST_CASE(scene_save_validates), TEST_CASE(undecodable_kept), TEST_CASE(jpeg_data_quality))

@@ -713,6 +713,7 @@ static const char *const default_of[][2] = {
     {"--texture-filter", "render.filter"},
     {"--footprint", "render.footprint"},
     {"--jpeg-quality", "bake.jpeg_quality"},
+    {"--jpeg-data-quality", "bake.jpeg_data_quality"},
     {"--webp-quality", "bake.webp_quality"},
     {"--resize-filter", "bake.filter"},
     {"--diff-scale", "compare.diff_scale"},
@@ -894,6 +895,7 @@ static const char *const header_default[][2] = {
     {"render.footprint", "final pixels;\n     * 0: %s (a texture"},
     {"render.tile_size", "int tile_size;                /* 0: %s */"},
     {"bake.jpeg_quality", "1..100; 0: %s */"},
+    {"bake.jpeg_data_quality", "1..100; 0: %s */"},
     {"bake.webp_quality", "1..100; 0: %s (lossless"},
     {"compare.diff_scale", "times diff_scale (0: %s)"},
 };

@@ -934,7 +934,8 @@ typedef enum texres_bake_filter {
 typedef struct texres_bake_options {
     const char *out_dir;          /* required: the folder to create */
     int force;                    /* non-zero: replace out_dir even when it is not empty */
-    int jpeg_quality;             /* 1..100; 0: 95 */
+    int jpeg_quality;             /* colour maps (base colour, emissive, ...): 1..100; 0: 95 */
+    int jpeg_data_quality;        /* the other maps (metallic-roughness, normal, occlusion, ...): 1..100; 0: 100 */
     texres_bake_filter filter;
     /* Non-zero: the normal length a shrunk normal map loses (a spread of
      * normals averaged away) widens the roughness of the metallic-roughness

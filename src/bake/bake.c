@@ -702,7 +702,9 @@ static void process(bake *b, item *it, bool serial)
          * chroma too, and 4:2:0 halved it again (DamagedHelmet in Cycles, every
          * map at 512 square: MSE 0.59 with 4:2:0 colour maps, 0.40 with 4:4:4,
          * 0.39 written losslessly; the colour files 18% larger) */
-        int q = b->o.jpeg_quality > 0 ? b->o.jpeg_quality : TEXRES__DEFAULT_JPEG_QUALITY;
+        int q = it->kind == TEXRES__RESIZE_COLOR
+                    ? (b->o.jpeg_quality > 0 ? b->o.jpeg_quality : TEXRES__DEFAULT_JPEG_QUALITY)
+                    : (b->o.jpeg_data_quality > 0 ? b->o.jpeg_data_quality : TEXRES__DEFAULT_JPEG_DATA_QUALITY);
         r = texres__image_encode_jpeg(&wctx, &dst, q, true, label, &it->out, &it->out_size);
     } else {
         r = texres__image_encode_png(&wctx, &dst, label, &it->out, &it->out_size);
@@ -1533,6 +1535,9 @@ texres_result texres_bake(texres_estimate *est, const texres_bake_options *opts,
     if (opts->jpeg_quality < 0 || opts->jpeg_quality > 100)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "bake: JPEG quality %d is not in 1..100",
                              opts->jpeg_quality);
+    if (opts->jpeg_data_quality < 0 || opts->jpeg_data_quality > 100)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "bake: JPEG data quality %d is not in 1..100",
+                             opts->jpeg_data_quality);
     if (opts->webp_quality < 0 || opts->webp_quality > 100)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "bake: WebP quality %d is not in 1..100",
                              opts->webp_quality);

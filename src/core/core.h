@@ -23,6 +23,9 @@
 #define TEXRES__DEFAULT_ORBIT_COUNT 8
 #define TEXRES__DEFAULT_FPS 24
 #define TEXRES__DEFAULT_JPEG_QUALITY 95
+/* Maps that are not colour (metallic-roughness, normals, occlusion, ...):
+ * JPEG's perceptual quantization is for colour (docs/bake.md). */
+#define TEXRES__DEFAULT_JPEG_DATA_QUALITY 100
 #define TEXRES__DEFAULT_WEBP_QUALITY 90
 #define TEXRES__DEFAULT_DIFF_SCALE 8
 

@@ -147,7 +147,8 @@ static void build(table *t)
     put(t, "render.footprint", "texture footprint, final pixels", "%g", (double)r.footprint);
     put(t, "render.tile_size", "pixels per tile side", "%d", r.tile_size);
 
-    put(t, "bake.jpeg_quality", "JPEG quality, 1..100", "%d", TEXRES__DEFAULT_JPEG_QUALITY);
+    put(t, "bake.jpeg_quality", "JPEG quality of colour maps, 1..100", "%d", TEXRES__DEFAULT_JPEG_QUALITY);
+    put(t, "bake.jpeg_data_quality", "JPEG quality of the other maps, 1..100", "%d", TEXRES__DEFAULT_JPEG_DATA_QUALITY);
     put(t, "bake.webp_quality", "lossy WebP quality, 1..100", "%d", TEXRES__DEFAULT_WEBP_QUALITY);
     put(t, "bake.filter", "resize filter", "lanczos3");
     put(t, "compare.diff_scale", "gain of the difference picture", "%d", TEXRES__DEFAULT_DIFF_SCALE);

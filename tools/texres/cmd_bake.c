@@ -28,7 +28,9 @@ static void help(FILE *f)
             "  -o, --output OUTDIR      the folder to create (must not exist, or be empty)\n"
             "  --force                  replace OUTDIR even when it is not empty\n"
             "  --report REPORT.json     sizes from a report (view and estimate options are the report's)\n"
-            "  --jpeg-quality Q         1..100 (default {bake.jpeg_quality})\n"
+            "  --jpeg-quality Q         colour maps (base colour, emissive, ...), 1..100 (default {bake.jpeg_quality})\n"
+            "  --jpeg-data-quality Q    the other maps (metallic-roughness, normal, occlusion, ...), 1..100\n"
+            "                           (default {bake.jpeg_data_quality})\n"
             "  --webp-quality Q         1..100 for lossy WebP images (default {bake.webp_quality}; lossless stay lossless)\n"
             "  --resize-filter lanczos3|kaiser\n"
             "                           windowed sinc used to shrink images (default {bake.filter})\n"
@@ -98,6 +100,13 @@ int texres_cmd_bake(int argc, char **argv)
             if (i + 1 >= argc || !cli_parse_int(argv[i + 1], 1, 100, &q))
                 return cli_fail(CLI_EXIT_USAGE, "--jpeg-quality '%s': expected 1..100", i + 1 < argc ? argv[i + 1] : "");
             bopts.jpeg_quality = (int)q;
+            i += 2;
+        } else if (!strcmp(a, "--jpeg-data-quality")) {
+            long q;
+            if (i + 1 >= argc || !cli_parse_int(argv[i + 1], 1, 100, &q))
+                return cli_fail(CLI_EXIT_USAGE, "--jpeg-data-quality '%s': expected 1..100",
+                                i + 1 < argc ? argv[i + 1] : "");
+            bopts.jpeg_data_quality = (int)q;
             i += 2;
         } else if (!strcmp(a, "--webp-quality")) {
             long q;
