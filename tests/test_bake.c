@@ -885,7 +885,7 @@ static void undecodable_kept(void)
  * map of make_png (lossy, quality 90). */
 static bool make_webp(const char *path, int kind)
 {
-    int s = 256, c = kind == 0 ? 4 : 3;
+    int s = 256, c = kind == 0 ? 4 : 3; /* 0: lossless colour with alpha, 1: lossy normal map, 2: lossy colour */
     uint8_t *px = malloc((size_t)s * s * 4), *enc = NULL;
     for (int y = 0; y < s; y++)
         for (int x = 0; x < s; x++) {
@@ -894,7 +894,9 @@ static bool make_webp(const char *path, int kind)
                 double a = ((x ^ y) & 1) ? 0.5 : -0.5;
                 p[0] = (uint8_t)lrint((sin(a) * 0.5 + 0.5) * 255), p[1] = 128, p[2] = (uint8_t)lrint((cos(a) * 0.5 + 0.5) * 255);
             } else {
-                p[0] = (uint8_t)x, p[1] = (uint8_t)y, p[2] = 90, p[3] = (uint8_t)(255 - x / 2);
+                p[0] = (uint8_t)x, p[1] = (uint8_t)y, p[2] = 90;
+                if (c == 4)
+                    p[3] = (uint8_t)(255 - x / 2);
             }
         }
     size_t n = kind == 0 ? WebPEncodeLosslessRGBA(px, s, s, s * 4, &enc) : WebPEncodeRGB(px, s, s, s * 3, 90, &enc);
@@ -907,7 +909,8 @@ static bool make_webp(const char *path, int kind)
 /* EXT_texture_webp: a lossless colour map and a lossy normal map, both
  * WebP only (no fallback), are analyzed (no "cannot decode" warning),
  * resized to the chosen size and written as WebP under their names,
- * lossless still lossless and lossy still lossy; the colour map's mean
+ * lossless still lossless, the lossy normal map lossless (a data map), and
+ * the colour map made lossy is written lossy; the colour map's mean
  * (R, alpha) stays within 2 of the source's (a resize keeps the mean); the
  * bake validates. */
 static void webp_resized(void)
@@ -971,7 +974,7 @@ static void webp_resized(void)
         size_t an, bn;
         uint8_t *a = test_read_file(k ? np : cp, &an), *b = test_read_file(p, &bn);
         REQUIRE(a && b);
-        CHECK(texres__webp_is_lossless(b, bn) == (k == 0));
+        CHECK(texres__webp_is_lossless(b, bn)); /* c lossless as it was; n a normal map, written lossless */
         texres__pixels pa = {0}, pb = {0};
         REQUIRE(texres__image_decode(ctx, a, an, "in", &pa) == TEXRES_OK);
         REQUIRE(texres__image_decode(ctx, b, bn, "out", &pb) == TEXRES_OK);
@@ -994,6 +997,16 @@ static void webp_resized(void)
     texres_context_release(ctx);
     snprintf(p, sizeof p, "%s/w.gltf", out);
     CHECK(validate(p) == 0);
+    REQUIRE(make_webp(cp, 2));
+    snprintf(out, sizeof out, "%s/webp-out-lossy", tmp());
+    snprintf(args, sizeof args, "bake '%s/w.gltf' -o '%s' --width 64 --height 64 --renderer mipmap --quiet", dir, out);
+    REQUIRE(run_cli(args) == 0);
+    snprintf(p, sizeof p, "%s/c.webp", out);
+    size_t cn;
+    uint8_t *cb = test_read_file(p, &cn);
+    REQUIRE(cb);
+    CHECK(!texres__webp_is_lossless(cb, cn));
+    free(cb);
 }
 #endif
 

@@ -693,8 +693,12 @@ static void process(bake *b, item *it, bool serial)
     if (it->src_format == TEXRES__IMAGE_EXR) {
         r = texres__image_encode_exr(&wctx, &dst, label, &it->out, &it->out_size);
     } else if (it->src_format == TEXRES__IMAGE_WEBP) {
-        /* lossless stays lossless, lossy stays lossy (at webp_quality) */
-        bool lossless = texres__webp_is_lossless(file ? file : it->src, file ? size_in : it->src_size);
+        /* lossless stays lossless; lossy colour stays lossy (at
+         * webp_quality); a lossy data map is written lossless: VP8 is 4:2:0
+         * only, which mixes a data map's unrelated channels (as JPEG's
+         * chroma subsampling would, above) */
+        bool lossless = it->kind != TEXRES__RESIZE_COLOR ||
+                        texres__webp_is_lossless(file ? file : it->src, file ? size_in : it->src_size);
         int q = b->o.webp_quality > 0 ? b->o.webp_quality : TEXRES__DEFAULT_WEBP_QUALITY;
         r = texres__image_encode_webp(&wctx, &dst, lossless, q, label, &it->out, &it->out_size);
     } else if (it->src_format == TEXRES__IMAGE_JPEG) {
