@@ -24,6 +24,8 @@ def rows(kind, path):
             continue
         try:
             if kind == "tradeoff":
+                if p[2] == "default":
+                    continue  # predicted for the point profile, not for texres render
                 pred, meas = float(p[-4]), float(p[-1])
             else:  # cycles: scene camera config saved predicted full_lo full_hi full diff_lo diff_hi diffcol
                 pred, meas = float(p[4]), float(p[7])

@@ -9,9 +9,11 @@
  *   tradeoff_bench SCENE WIDTH HEIGHT SPP_LO SPP_HI [CAMERA]
  *
  * TRADEOFF_CONFIGS (environment), e.g. "target 0.25,target 1,cap 256",
- * runs only the configurations named. Every estimate uses texres
- * render's model: the mipmap profile, and sensitivity 0 for the kinds
- * texres render does not read (thickness, clearcoat, sheen, ...).
+ * runs only the configurations named. Every estimate but "default" uses
+ * texres render's model: the mipmap profile, and sensitivity 0 for the
+ * kinds texres render does not read (thickness, clearcoat, sheen, ...);
+ * "default" is the estimate with no option (`texres bake` as a user runs
+ * it: the point profile, target 0.4), judged in texres render.
  *
  * One line per configuration: bytes, memory ratio, predicted MSE, MSE at
  * both sample counts, converged MSE. Uses the public API only. */
@@ -41,8 +43,10 @@ int main(int argc, char **argv)
     typedef struct config {
         const char *label;
         texres_estimate_options o;
+        int as_is;                /* the options as they are, not texres render's model */
     } config;
     config cfgs[] = {
+        {"default", {0}, 1},
         {"target 0.1", {.target_mse = 0.1}},
         {"target 0.25", {.target_mse = 0.25}},
         {"target 0.5", {.target_mse = 0.5}},
@@ -64,11 +68,13 @@ int main(int argc, char **argv)
         /* texres render's own model: its profile, and nothing for the kinds it
          * does not render (their textures' cuts cannot show in it; they are
          * checked in Cycles, bench/cycles_check.sh) */
-        cfgs[c].o.renderer = TEXRES_RENDERER_MIPMAP;
-        for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
-            texres_kind kind = (texres_kind)k;
-            cfgs[c].o.sensitivity[k] = texres_render_reads_kind(kind) ? texres_estimate_default_sensitivity(kind) : 0;
-            cfgs[c].o.sensitivity_set |= 1u << k;
+        if (!cfgs[c].as_is) {
+            cfgs[c].o.renderer = TEXRES_RENDERER_MIPMAP;
+            for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
+                texres_kind kind = (texres_kind)k;
+                cfgs[c].o.sensitivity[k] = texres_render_reads_kind(kind) ? texres_estimate_default_sensitivity(kind) : 0;
+                cfgs[c].o.sensitivity_set |= 1u << k;
+            }
         }
         texres_estimate *est = NULL;
         if (texres_estimate_run(q.scene, &q.view, 1, &cfgs[c].o, &est) != TEXRES_OK) {
