@@ -1,7 +1,8 @@
-/* Shared by the quality benchmarks (calibrate.c, tradeoff.c): the command
- * line SCENE WIDTH HEIGHT SPP_LO SPP_HI [CAMERA], reference renders at both
- * sample counts, and the MSE of a render with resized textures extrapolated
- * to convergence. Public API only. */
+/* Shared by the quality benchmarks (calibrate.c, tradeoff.c,
+ * texture_cost.c): the command line SCENE WIDTH HEIGHT SPP_LO SPP_HI
+ * [CAMERA], reference renders at both sample counts, and the MSE of a
+ * render with resized textures extrapolated to convergence. Public API
+ * only. */
 #ifndef TEXRES_BENCH_QUALITY_H
 #define TEXRES_BENCH_QUALITY_H
 
@@ -17,6 +18,7 @@ typedef struct quality_run {
     texres_scene *scene;
     texres_view view;
     int spp[2];
+    texres_render_filter filter;  /* every render's lookups (QUALITY_FILTER: its number; default anisotropic) */
     texres_image ref[2];          /* the original textures at spp[0], spp[1] */
 } quality_run;
 
@@ -30,6 +32,8 @@ static inline int quality_open(int argc, char **argv, const char *tool, quality_
     }
     *q = (quality_run){.view = {.width = atoi(argv[2]), .height = atoi(argv[3])},
                        .spp = {atoi(argv[4]), atoi(argv[5])}};
+    if (getenv("QUALITY_FILTER"))
+        q->filter = (texres_render_filter)atoi(getenv("QUALITY_FILTER"));
     if (argc > 6) {
         q->view.kind = TEXRES_VIEW_CAMERA;
         q->view.camera = atoi(argv[6]);
@@ -37,7 +41,7 @@ static inline int quality_open(int argc, char **argv, const char *tool, quality_
     if (texres_context_create(NULL, &q->ctx) != TEXRES_OK || texres_scene_load(q->ctx, argv[1], NULL, &q->scene) != TEXRES_OK)
         goto fail;
     for (int s = 0; s < 2; s++) {
-        texres_render_options ro = {.spp = q->spp[s], .seed = QUALITY_SEED};
+        texres_render_options ro = {.spp = q->spp[s], .seed = QUALITY_SEED, .filter = q->filter};
         if (texres_render_run(q->scene, &q->view, &ro, &q->ref[s], NULL) != TEXRES_OK)
             goto fail;
     }
@@ -54,7 +58,7 @@ fail:
 static inline double quality_mse(quality_run *q, const int (*sizes)[2], int n, double m[2])
 {
     for (int s = 0; s < 2; s++) {
-        texres_render_options ro = {.spp = q->spp[s], .seed = QUALITY_SEED, .texture_sizes = sizes,
+        texres_render_options ro = {.spp = q->spp[s], .seed = QUALITY_SEED, .filter = q->filter, .texture_sizes = sizes,
                                     .texture_size_count = n};
         texres_image img = {0};
         texres_compare_result cr;

@@ -1,0 +1,80 @@
+/* What one texture's size costs the picture, measured (bench/README.md,
+ * "Seventh pass"): the content-aware estimate of a view under texres
+ * render's model (as tradeoff.c), then the view rendered in texres render
+ * with the chosen sizes and with one texture at a time set to another size,
+ * each against the original textures (same seed, converged from two sample
+ * counts), beside the estimate's prediction for that texture at both sizes.
+ *
+ *   texture_cost_bench SCENE WIDTH HEIGHT SPP_LO SPP_HI CAMERA TARGET ID[=WxH]...
+ *
+ * ID alone: the texture at its original size. QUALITY_FILTER=2 renders with
+ * trilinear lookups instead of anisotropic ones. Public API only. */
+#include "quality.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+
+int main(int argc, char **argv)
+{
+    if (argc < 9) {
+        fprintf(stderr, "usage: texture_cost_bench SCENE WIDTH HEIGHT SPP_LO SPP_HI CAMERA TARGET ID[=WxH]...\n");
+        return 2;
+    }
+    quality_run q;
+    int code = quality_open(7, argv, "texture_cost_bench", &q);
+    if (code)
+        return code;
+    texres_estimate_options o = {.target_mse = atof(argv[7]), .renderer = TEXRES_RENDERER_MIPMAP};
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
+        texres_kind kind = (texres_kind)k;
+        o.sensitivity[k] = texres_render_reads_kind(kind) ? texres_estimate_default_sensitivity(kind) : 0;
+        o.sensitivity_set |= 1u << k;
+    }
+    texres_estimate *est = NULL;
+    if (texres_estimate_run(q.scene, &q.view, 1, &o, &est) != TEXRES_OK) {
+        fprintf(stderr, "texture_cost: %s\n", texres_context_error(q.ctx));
+        return 1;
+    }
+    int n = texres_estimate_texture_count(est);
+    int(*sizes)[2] = calloc((size_t)n + 1, sizeof *sizes);
+    for (int t = 0; t < n; t++) {
+        texres_texture_result r;
+        texres_estimate_get(est, t, &r);
+        if (r.source == TEXRES_SOURCE_IMAGE && r.original[0] > 0) {
+            sizes[t][0] = r.chosen[0];
+            sizes[t][1] = r.chosen[1];
+        }
+    }
+    texres_estimate_stats st;
+    texres_estimate_get_stats(est, &st);
+    double m[2], a = quality_mse(&q, (const int(*)[2])sizes, n, m);
+    printf("chosen sizes: predicted %.4f, measured %.4f (%.4f at %d spp, %.4f at %d)\n", st.predicted_mse, a, m[0],
+           q.spp[0], m[1], q.spp[1]);
+    for (int i = 8; i < argc; i++) {
+        int t = atoi(argv[i]), w = 0, h = 0;
+        sscanf(argv[i], "%*d=%dx%d", &w, &h);
+        if (t < 0 || t >= n) {
+            fprintf(stderr, "texture_cost: no texture %d\n", t);
+            return 2;
+        }
+        texres_texture_result r;
+        texres_estimate_get(est, t, &r);
+        int keep[2] = {sizes[t][0], sizes[t][1]};
+        double p0 = 0, p1 = 0;
+        texres_estimate_predict(est, t, keep[0], keep[1], &p0);
+        texres_estimate_predict(est, t, w ? w : r.original[0], h ? h : r.original[1], &p1);
+        sizes[t][0] = w; /* 0: as loaded */
+        sizes[t][1] = h;
+        a = quality_mse(&q, (const int(*)[2])sizes, n, m);
+        printf("%d %s: %dx%d -> %dx%d: measured %.4f (%.4f, %.4f); predicted for it %.4f -> %.4f\n", t,
+               r.name ? r.name : "?", keep[0], keep[1], w ? w : r.original[0], h ? h : r.original[1], a, m[0], m[1],
+               p0, p1);
+        fflush(stdout);
+        sizes[t][0] = keep[0];
+        sizes[t][1] = keep[1];
+    }
+    free(sizes);
+    texres_estimate_release(est);
+    quality_close(&q);
+    return 0;
+}
