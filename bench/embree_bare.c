@@ -1,7 +1,7 @@
 /* bench/embree_bare: texres's pre-pass against bare Embree on the same
  * scene, view and ray count, in one run, with the ratio.
  *
- *     embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid] [--apis] [--cli TEXRES]
+ *     embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid] [--apis] [--cli TEXRES] [--hash]
  *
  * Bare Embree: the meshes of the scene as texres loads them, one BLAS per
  * mesh and one instance per scene instance in a top-level BVH (what a
@@ -41,6 +41,12 @@
  * With --apis: bare Embree's ray APIs against each other (rtcIntersect1 per
  * ray, rtcIntersect1M per tile as texres does, rtcIntersect16 per 4x4
  * pixels), trace only, 1920x1080, instead of the main table.
+ *
+ * With --hash: no timings; a hash of every sample the raytrace backend
+ * makes (its fields bit for bit, summed over samples so the workers' order
+ * does not count) per scene and view (the default view and a close one, at
+ * both sizes), to check that a change to the pre-pass leaves its samples
+ * exactly as they were.
  *
  * With --cli: `TEXRES estimate Showroom.gltf --width 1920 --height 1080
  * --quiet` (default settings), process start to exit, one warm-up (so the
@@ -359,6 +365,45 @@ static bool count_sample(void *user, int worker, const texres__sample *s)
     return true;
 }
 
+/* --hash: every sample the backend makes, hashed field by field (only the
+ * fields its masks say are valid) and summed over samples, so the sum does
+ * not depend on the order the workers emit them in. Two builds that make
+ * the same samples, bit for bit, print the same sums. */
+typedef struct sample_hash {
+    uint64_t sum, count;
+    uint64_t pad[6]; /* a cache line per worker */
+} sample_hash;
+
+static uint64_t hash_bytes(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ b[i]) * 0x100000001b3ull; /* FNV-1a */
+    return h;
+}
+
+static bool hash_sample(void *user, int worker, const texres__sample *s)
+{
+    uint64_t h = 0xcbf29ce484222325ull;
+    h = hash_bytes(h, &s->pixel, sizeof s->pixel);
+    h = hash_bytes(h, &s->material, sizeof s->material);
+    h = hash_bytes(h, &s->weight, sizeof s->weight);
+    h = hash_bytes(h, &s->uv_mask, 1);
+    h = hash_bytes(h, &s->uv_at_mask, 1);
+    h = hash_bytes(h, &s->layer, 1);
+    h = hash_bytes(h, &s->flags, 1);
+    for (int k = 0; k < TEXRES_MAX_UV_SETS; k++) {
+        if (s->uv_mask & (1u << k))
+            h = hash_bytes(h, s->jac[k], sizeof s->jac[k]);
+        if (s->uv_at_mask & (1u << k))
+            h = hash_bytes(h, s->uv[k], sizeof s->uv[k]);
+    }
+    sample_hash *sh = &((sample_hash *)user)[worker];
+    sh->sum += h ^ (h >> 29);
+    sh->count++;
+    return true;
+}
+
 /* The pre-pass options texres_estimate_run uses by default. */
 static int default_prepass_options(texres_scene *scene, texres__prepass_options *out)
 {
@@ -402,6 +447,35 @@ static int backend_run(texres_scene *scene, const texres__view_setup *v, const t
     *out = (timing){.setup_ms = t1 - t0 + ps.setup_ms, .trace_ms = t2 - t1 - ps.setup_ms, .total_ms = t2 - t0,
                     .masks_ms = ps.setup_ms, .rays = ps.rays, .hits = ps.hits};
     return r == TEXRES_OK ? 0 : -1;
+}
+
+/* --hash: the backend's samples of one view, hashed (hash_sample). */
+static int hash_run(const char *name, texres_scene *scene, const texres_view *view)
+{
+    texres__view_setup vs;
+    texres__prepass_options po;
+    if (texres__view_resolve(scene, view, 1.0f, &vs) != TEXRES_OK || default_prepass_options(scene, &po) != 0)
+        return -1;
+    const texres__prepass_backend *be = &texres__prepass_raytrace;
+    static sample_hash sums[64];
+    memset(sums, 0, sizeof sums);
+    texres__sample_sink sink = {.emit = hash_sample, .user = sums};
+    texres__prepass_stats ps = {0};
+    void *state = NULL;
+    texres_result r = be->create(scene, &state);
+    if (r == TEXRES_OK)
+        r = be->run(state, &vs, &po, &sink, &ps);
+    be->release(state);
+    if (r != TEXRES_OK)
+        return -1;
+    uint64_t sum = 0, count = 0;
+    for (int w = 0; w < 64; w++)
+        sum += sums[w].sum, count += sums[w].count;
+    printf("%s %dx%d samples %llu rays %llu hits %llu specular %llu hash %016llx\n", name, vs.prepass_width,
+           vs.prepass_height, (unsigned long long)count, (unsigned long long)ps.rays, (unsigned long long)ps.hits,
+           (unsigned long long)ps.specular_rays, (unsigned long long)sum);
+    fflush(stdout);
+    return 0;
 }
 
 static int estimate_run(texres_scene *scene, const texres_view *view, timing *out)
@@ -511,11 +585,12 @@ static int measure_apis(const char *name, texres_scene *scene, const texres_view
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid]\n");
+        fprintf(stderr, "usage: embree_bare_bench SHARED_DIR [--runs N] [--only NAME] [--grid] [--apis] [--cli TEXRES] "
+                        "[--hash]\n");
         return 2;
     }
     const char *shared = argv[1], *only = NULL, *cli = NULL;
-    bool apis = false;
+    bool apis = false, hash = false;
     int runs = 7;
     bool grid = false;
     for (int i = 2; i < argc; i++) {
@@ -529,6 +604,8 @@ int main(int argc, char **argv)
             cli = argv[++i];
         else if (!strcmp(argv[i], "--apis"))
             apis = true;
+        else if (!strcmp(argv[i], "--hash"))
+            hash = true;
     }
     if (runs < 1 || runs > 64)
         runs = 7;
@@ -547,6 +624,36 @@ int main(int argc, char **argv)
     texres_context *ctx;
     if (texres_context_create(NULL, &ctx) != TEXRES_OK)
         return 1;
+    if (hash) {
+        /* each scene's default view and, to reach the close-up paths, the
+         * same scene from a third of the distance */
+        for (size_t f = 0; f < sizeof files / sizeof *files; f++) {
+            char path[4096], name[256];
+            snprintf(path, sizeof path, "%s/scenes/%s", shared, files[f]);
+            snprintf(name, sizeof name, "%s", files[f]);
+            *strchr(name, '/') = 0;
+            if (only && strcmp(only, name))
+                continue;
+            texres_scene *scene;
+            if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK) {
+                fprintf(stderr, "texres: %s\n", texres_context_error(ctx));
+                continue;
+            }
+            texres_scene_stats st;
+            texres_scene_get_stats(scene, &st);
+            for (int s = 0; s < 2; s++) {
+                texres_view view = {.width = sizes[s][0], .height = sizes[s][1]};
+                texres_view close = bench_close_view(st.bounds_min, st.bounds_max, sizes[s][0], sizes[s][1]);
+                char cname[300];
+                snprintf(cname, sizeof cname, "%s-close", name);
+                if (hash_run(name, scene, &view) != 0 || hash_run(cname, scene, &close) != 0)
+                    fprintf(stderr, "texres: %s: %s\n", name, texres_context_error(ctx));
+            }
+            texres_scene_release(scene);
+        }
+        texres_context_release(ctx);
+        return 0;
+    }
     printf("# bare Embree against the texres pre-pass: %d threads, pre-pass scale 1, median of %d runs after 1 "
            "warm-up\n\n",
            texres_context_threads(ctx), runs);
