@@ -3,6 +3,7 @@
  * pixel step transferred analytically to each hit's plane and carried
  * through mirrors and glass. Samples go straight to the estimate's sink;
  * which samples are made does not depend on the thread count. */
+#include "differentials.h"
 #include "prepass.h"
 #include "rtscene.h"
 
@@ -111,6 +112,22 @@ typedef struct rt_tile {
     texres__prepass_stats stats;
 } rt_tile;
 
+/* What a hit on a mesh asks for, from its material: decided once per run,
+ * not per hit. */
+enum {
+    RT_HIT_RECORD = 1,   /* textured: a sample */
+    RT_HIT_PASS = 2,     /* seen through (BLEND, thin glass): the ray goes on */
+    RT_HIT_THIN = 4,     /* thin glass: passing makes the path specular */
+    RT_HIT_SPECULAR = 8, /* a mirror or thick glass, not seen through: a bounce */
+    RT_HIT_THICK = 16,   /* thick glass: refracted */
+};
+
+typedef struct rt_mesh_info {
+    uint8_t what;    /* RT_*; 0: an opaque, untextured stop */
+    uint8_t uv_sets; /* the UV sets its material's slots use that the mesh has */
+    float ior;
+} rt_mesh_info;
+
 typedef struct rt_job {
     rt_state *st;
     float pixel_angle;            /* one final pixel, in radians, at the image centre (pinhole) */
@@ -120,6 +137,7 @@ typedef struct rt_job {
     const texres__sample_sink *sink;
     int tiles_x, tiles_y;
     rt_tile *tiles;
+    const struct rt_mesh_info *mesh_info; /* per mesh */
     atomic_int failed;
 } rt_job;
 
@@ -172,101 +190,206 @@ static bool masked_out(const rt_state *st, const texres__mesh *m, const texres__
     return alpha < mat->desc.alpha_cutoff;
 }
 
-/* Handles the hit at the front of rh: records a sample for a textured
- * surface, and decides whether and how the path goes on. On RT_BOUNCE, rh
- * and path are rewritten as the new ray. false when out of memory. */
-static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *path, rt_next *next)
+/* Hits are shaded in runs of RT_BATCH rays: first the differentials of
+ * every hit of the run that needs them, four at a time in structure-of-
+ * arrays form (differentials.h's texres__transfer4, texres__plane_deltas4:
+ * the scalar functions' bits), then each hit in ray order. */
+enum { RT_BATCH = 64 };
+
+typedef struct rt_batch {
+    /* in: the triangle's edges in world space, the ray, its offsets */
+    float e1[3][RT_BATCH], e2[3][RT_BATCH], d[3][RT_BATCH], t[RT_BATCH];
+    float dorg[2][3][RT_BATCH], ddir[2][3][RT_BATCH];
+    /* out: the geometric normal (unnormalized), the offsets' hits minus the
+     * hit (dp), barycentric steps (ab) and whether they are valid */
+    float ng[3][RT_BATCH], dp[2][3][RT_BATCH], ab[4][RT_BATCH];
+    int32_t ok[RT_BATCH];
+    uint16_t ray[RT_BATCH];  /* the run's ray of each entry */
+    uint8_t entry[RT_BATCH]; /* per ray of the run: its entry, or 0xff: none */
+} rt_batch;
+
+/* Whether a hit needs its differentials: for its sample, or for a bounce. */
+static inline bool wants_diff(rt_mesh_info mi, const rt_path *path, const texres__prepass_options *po)
+{
+    return (mi.what & RT_HIT_RECORD) || ((mi.what & RT_HIT_SPECULAR) && path->depth < po->specular_depth);
+}
+
+static inline texres__f4 load4(const float *a)
+{
+    texres__f4 v;
+    memcpy(&v, a, sizeof v);
+    return v;
+}
+
+static inline void store4(float *a, texres__f4 v) { memcpy(a, &v, sizeof v); }
+
+static inline texres__v3x4 load3x4(float a[3][RT_BATCH], int j)
+{
+    return (texres__v3x4){load4(&a[0][j]), load4(&a[1][j]), load4(&a[2][j])};
+}
+
+static inline void store3x4(float a[3][RT_BATCH], int j, texres__v3x4 v)
+{
+    store4(&a[0][j], v.x), store4(&a[1][j], v.y), store4(&a[2][j], v.z);
+}
+
+static inline texres__v3 get3(float a[3][RT_BATCH], int j) { return texres__v3_make(a[0][j], a[1][j], a[2][j]); }
+
+static inline void put3(float a[3][RT_BATCH], int j, texres__v3 v) { a[0][j] = v.x, a[1][j] = v.y, a[2][j] = v.z; }
+
+/* The differentials of rays [r0, r1)'s hits that need them, into b. */
+static void batch_diff(const rt_job *job, const struct RTCRayHit *rays, const rt_path *paths, unsigned r0, unsigned r1,
+                       rt_batch *b)
 {
     const rt_state *st = job->st;
     const texres_scene *scene = st->scene;
-    const texres__prepass_options *po = job->opts;
-    const texres__instance *in = &scene->instances[rh->hit.instID[0]];
-    const texres__mesh *m = &scene->meshes[in->mesh];
-    const texres__material *mat = m->material >= 0 ? &scene->materials[m->material] : NULL;
-    *next = RT_STOP;
-
-    const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
-    if (!mat || (!mat->uv_set_mask && mat->desc.alpha_mode != TEXRES_ALPHA_BLEND && !(mat->desc.transmission > 0) &&
-                 !(mat->desc.metallic >= 0.9f && mat->desc.roughness < po->glossy_roughness))) {
-        /* nothing to record and nowhere to go: an opaque, untextured stop */
-        return true;
+    int nb = 0;
+    for (unsigned i = r0; i < r1; i++) {
+        const struct RTCRayHit *rh = &rays[i];
+        b->entry[i - r0] = 0xff;
+        if (rh->hit.geomID == RTC_INVALID_GEOMETRY_ID)
+            continue;
+        const unsigned inst = rh->hit.instID[0];
+        const uint32_t mesh = scene->instances[inst].mesh;
+        if (!wants_diff(job->mesh_info[mesh], &paths[i], job->opts))
+            continue;
+        const texres__mesh *m = &scene->meshes[mesh];
+        const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
+        const float *xf = st->rt.transforms + 16 * (size_t)inst; /* where the view placed it */
+        texres__v3 p0 = point_of(xf, m->positions, tri[0]);
+        texres__v3 p1 = point_of(xf, m->positions, tri[1]);
+        texres__v3 p2 = point_of(xf, m->positions, tri[2]);
+        put3(b->e1, nb, texres__v3_sub(p1, p0));
+        put3(b->e2, nb, texres__v3_sub(p2, p0));
+        put3(b->d, nb, texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z));
+        b->t[nb] = rh->ray.tfar;
+        for (int k = 0; k < 2; k++) {
+            put3(b->dorg[k], nb, paths[i].dorg[k]);
+            put3(b->ddir[k], nb, paths[i].ddir[k]);
+        }
+        b->ray[nb] = (uint16_t)i;
+        b->entry[i - r0] = (uint8_t)nb++;
     }
-    const float *xf = st->rt.transforms + 16 * (size_t)rh->hit.instID[0]; /* where the view placed it */
-    texres__v3 p0 = point_of(xf, m->positions, tri[0]);
-    texres__v3 p1 = point_of(xf, m->positions, tri[1]);
-    texres__v3 p2 = point_of(xf, m->positions, tri[2]);
-    texres__v3 ng = texres__v3_cross(texres__v3_sub(p1, p0), texres__v3_sub(p2, p0));
-    texres__v3 d = texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z);
-    float t = rh->ray.tfar;
-    texres__v3 dp[2];
-    float ab[4];
-    bool diff_ok = texres__transfer(d, t, ng, path->dorg[0], path->ddir[0], &dp[0]) &&
-                   texres__transfer(d, t, ng, path->dorg[1], path->ddir[1], &dp[1]);
-    if (diff_ok && path->specular) {
+    if (!nb)
+        return;
+    for (int j = nb; j % 4; j++) { /* the last vector's spare lanes: zeros, whatever they give is unused */
+        texres__v3 z = texres__v3_make(0, 0, 0);
+        put3(b->e1, j, z), put3(b->e2, j, z), put3(b->d, j, z);
+        b->t[j] = 0;
+        for (int k = 0; k < 2; k++)
+            put3(b->dorg[k], j, z), put3(b->ddir[k], j, z);
+    }
+    for (int j = 0; j < nb; j += 4) {
+        texres__v3x4 ng, dp[2];
+        texres__v3x4 dorg[2] = {load3x4(b->dorg[0], j), load3x4(b->dorg[1], j)};
+        texres__v3x4 ddir[2] = {load3x4(b->ddir[0], j), load3x4(b->ddir[1], j)};
+        texres__i4 ok = texres__transfer_pair4(load3x4(b->e1, j), load3x4(b->e2, j), load3x4(b->d, j), load4(&b->t[j]),
+                                               dorg, ddir, &ng, dp);
+        store3x4(b->ng, j, ng);
+        store3x4(b->dp[0], j, dp[0]);
+        store3x4(b->dp[1], j, dp[1]);
+        memcpy(&b->ok[j], &ok, sizeof ok);
+    }
+    for (int j = 0; j < nb; j++) {
+        const rt_path *path = &paths[b->ray[j]];
+        if (!b->ok[j] || !path->specular)
+            continue;
         /* First-order differentials collapse at caustics (focal points of
          * curved glass and mirrors), where they would ask for unbounded
          * resolution: a footprint may shrink at most TEXRES__MAX_MAGNIFICATION
          * times below a direct view at the same path length. */
-        float floor_len = (job->pixel_width + job->pixel_angle * (path->length + t * texres__v3_length(d))) /
+        float dl = texres__v3_length(get3(b->d, j));
+        float floor_len = (job->pixel_width + job->pixel_angle * (path->length + b->t[j] * dl)) /
                           TEXRES__MAX_MAGNIFICATION;
         for (int k = 0; k < 2; k++) {
-            float l = texres__v3_length(dp[k]);
-            if (l < floor_len)
-                dp[k] = l > 0 ? texres__v3_scale(dp[k], floor_len / l) : dp[k];
+            texres__v3 dp = get3(b->dp[k], j);
+            float l = texres__v3_length(dp);
+            if (l < floor_len && l > 0)
+                put3(b->dp[k], j, texres__v3_scale(dp, floor_len / l));
         }
     }
-    diff_ok = diff_ok && texres__plane_deltas(p0, p1, p2, dp[0], dp[1], ab);
+    for (int j = 0; j < nb; j += 4) {
+        texres__f4 ab[4];
+        texres__i4 ok;
+        memcpy(&ok, &b->ok[j], sizeof ok);
+        ok &= texres__plane_deltas4(load3x4(b->e1, j), load3x4(b->e2, j), load3x4(b->dp[0], j), load3x4(b->dp[1], j),
+                                    ab);
+        for (int c = 0; c < 4; c++)
+            store4(&b->ab[c][j], ab[c]);
+        memcpy(&b->ok[j], &ok, sizeof ok);
+    }
+}
 
-    if (mat && mat->uv_set_mask) {
+/* Handles the hit at the front of rh: records a sample for a textured
+ * surface, and decides whether and how the path goes on. j: its entry in
+ * b (batch_diff), or 0xff when it needs no differentials. On RT_BOUNCE, rh
+ * and path are rewritten as the new ray. false when out of memory. */
+static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *path, rt_batch *b, int j, rt_next *next)
+{
+    const rt_state *st = job->st;
+    const texres_scene *scene = st->scene;
+    const texres__prepass_options *po = job->opts;
+    const unsigned inst = rh->hit.instID[0];
+    const uint32_t mesh = scene->instances[inst].mesh;
+    const rt_mesh_info mi = job->mesh_info[mesh];
+    *next = RT_STOP;
+    if (j == 0xff) {
+        /* untextured, and seen through or a stop: no differentials needed */
+        if ((mi.what & RT_HIT_PASS) && path->layer + 1 < po->max_layers) {
+            path->layer++;
+            path->specular |= (mi.what & RT_HIT_THIN) != 0;
+            *next = RT_PASS;
+        }
+        return true;
+    }
+    bool specular = (mi.what & RT_HIT_SPECULAR) && path->depth < po->specular_depth;
+    const texres__mesh *m = &scene->meshes[mesh];
+    const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
+    texres__v3 ng = get3(b->ng, j);
+    texres__v3 d = texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z);
+    float t = rh->ray.tfar;
+    texres__v3 dp[2] = {get3(b->dp[0], j), get3(b->dp[1], j)};
+    const float ab[4] = {b->ab[0][j], b->ab[1][j], b->ab[2][j], b->ab[3][j]};
+    bool diff_ok = b->ok[j] != 0;
+
+    if (mi.what & RT_HIT_RECORD) {
         texres__sample sample, *s = &sample;
         memset(s, 0, sizeof *s);
         s->pixel = path->pixel;
         s->material = m->material;
         s->weight = job->view->weight;
         s->layer = path->layer;
+        s->uv_at_mask = mi.uv_sets;
         if (path->specular)
             s->flags |= TEXRES__SAMPLE_SPECULAR;
-        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++) {
-            if (!(mat->uv_set_mask & (1u << k)) || !m->uvs[k])
-                continue;
-            /* where on the texture: the content analysis weighs its tiles by this */
+        /* where on the texture: the content analysis weighs its tiles by this */
+        float bu = rh->hit.u, bv = rh->hit.v, bw = 1 - bu - bv;
+        for (unsigned sets = mi.uv_sets; sets; sets &= sets - 1) {
+            int k = __builtin_ctz(sets);
             const float *T = m->uvs[k];
-            float bu = rh->hit.u, bv = rh->hit.v, bw = 1 - bu - bv;
+            const float *t0 = T + tri[0] * 2, *t1 = T + tri[1] * 2, *t2 = T + tri[2] * 2;
             for (int c = 0; c < 2; c++)
-                s->uv[k][c] = bw * T[tri[0] * 2 + c] + bu * T[tri[1] * 2 + c] + bv * T[tri[2] * 2 + c];
-            s->uv_at_mask |= (uint8_t)(1u << k);
+                s->uv[k][c] = bw * t0[c] + bu * t1[c] + bv * t2[c];
+            if (diff_ok && texres__uv_jacobian(ab, t0, t1, t2, s->jac[k]))
+                s->uv_mask |= (uint8_t)(1u << k);
         }
-        if (diff_ok) {
+        if (diff_ok)
             s->flags |= TEXRES__SAMPLE_DIFF_OK;
-            for (int k = 0; k < TEXRES_MAX_UV_SETS; k++) {
-                if (!(mat->uv_set_mask & (1u << k)) || !m->uvs[k])
-                    continue;
-                const float *T = m->uvs[k];
-                if (texres__uv_from_deltas(ab, T + tri[0] * 2, T + tri[1] * 2, T + tri[2] * 2, s->jac[k]))
-                    s->uv_mask |= (uint8_t)(1u << k);
-            }
-        }
         if (!job->sink->emit(job->sink->user, worker, s))
             return false;
     }
-    if (!mat)
-        return true;
-    const texres_material_desc *md = &mat->desc;
-    bool thick = md->transmission > 0 && md->thickness > 0;
-    bool thin_glass = md->transmission > 0 && !thick;
-    bool mirror = !(md->transmission > 0) && md->metallic >= 0.9f && md->roughness < po->glossy_roughness;
 
-    if (md->alpha_mode == TEXRES_ALPHA_BLEND || thin_glass) {
+    if (mi.what & RT_HIT_PASS) {
         /* Seen through: the same ray goes on. A thin-walled glass sheet bends
          * a ray in and out by the same angle, so it goes on straight too. */
         if (path->layer + 1 < po->max_layers) {
             path->layer++;
-            path->specular |= thin_glass;
+            path->specular |= (mi.what & RT_HIT_THIN) != 0;
             *next = RT_PASS;
         }
         return true;
     }
-    if (!(thick || mirror) || path->depth >= po->specular_depth || !diff_ok)
+    if (!specular || !diff_ok)
         return true;
 
     /* Specular: a new ray from the hit. Directions and their differentials
@@ -279,23 +402,25 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
     /* Shading normal and its derivatives from the barycentric steps. */
     texres__v3 n, dnrm[2];
     bool back = texres__v3_dot(d, ng) > 0;
+    texres__v3 ngu = texres__v3_normalize(ng);
     if (m->normals) {
-        const float *nm = st->rt.normal_matrices + 9 * (size_t)rh->hit.instID[0];
+        const float *nm = st->rt.normal_matrices + 9 * (size_t)inst;
         texres__v3 n0 = texres__m3_apply(nm, load3(m->normals, tri[0]));
         texres__v3 n1 = texres__m3_apply(nm, load3(m->normals, tri[1]));
         texres__v3 n2 = texres__m3_apply(nm, load3(m->normals, tri[2]));
-        texres__v3 e1 = texres__v3_sub(n1, n0), e2 = texres__v3_sub(n2, n0);
-        texres__v3 N = texres__v3_add(n0, texres__v3_add(texres__v3_scale(e1, rh->hit.u), texres__v3_scale(e2, rh->hit.v)));
+        texres__v3 ne1 = texres__v3_sub(n1, n0), ne2 = texres__v3_sub(n2, n0);
+        texres__v3 N = texres__v3_add(
+            n0, texres__v3_add(texres__v3_scale(ne1, rh->hit.u), texres__v3_scale(ne2, rh->hit.v)));
         float nl = texres__v3_length(N);
         if (!(nl > 0))
             return true;
         n = texres__v3_scale(N, 1 / nl);
         for (int k = 0; k < 2; k++) {
-            texres__v3 dN = texres__v3_add(texres__v3_scale(e1, ab[2 * k]), texres__v3_scale(e2, ab[2 * k + 1]));
+            texres__v3 dN = texres__v3_add(texres__v3_scale(ne1, ab[2 * k]), texres__v3_scale(ne2, ab[2 * k + 1]));
             dnrm[k] = texres__v3_scale(texres__v3_sub(dN, texres__v3_scale(n, texres__v3_dot(n, dN))), 1 / nl);
         }
     } else {
-        n = texres__v3_normalize(ng);
+        n = ngu;
         dnrm[0] = dnrm[1] = texres__v3_make(0, 0, 0);
     }
     if (back) { /* face the incoming ray */
@@ -304,21 +429,20 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
         dnrm[1] = texres__v3_scale(dnrm[1], -1);
     }
     if (texres__v3_dot(dn_dir, n) >= 0) /* shading normal turned away: treat as geometric */
-        n = texres__v3_normalize(back ? texres__v3_scale(ng, -1) : ng);
+        n = back ? texres__v3_normalize(texres__v3_scale(ng, -1)) : ngu;
 
     texres__v3 r, dr[2];
     bool refracted = false;
-    if (thick) {
+    if (mi.what & RT_HIT_THICK) {
         /* Entering through a front face, leaving through a back face. */
-        float eta = back ? md->ior : 1.0f / md->ior;
-        refracted = texres__refract(dn_dir, ddn, n, dnrm, eta, &r, dr);
+        float eta = back ? mi.ior : 1.0f / mi.ior;
+        refracted = texres__refract_inline(dn_dir, ddn, n, dnrm, eta, &r, dr);
     }
     if (!refracted)
-        texres__reflect(dn_dir, ddn, n, dnrm, &r, dr); /* mirror, or total internal reflection */
+        texres__reflect_inline(dn_dir, ddn, n, dnrm, &r, dr); /* mirror, or total internal reflection */
 
     texres__v3 p = texres__v3_add(texres__v3_make(rh->ray.org_x, rh->ray.org_y, rh->ray.org_z), texres__v3_scale(d, t));
     /* Start the new ray just off the surface on its outgoing side. */
-    texres__v3 ngu = texres__v3_normalize(ng);
     float side = (texres__v3_dot(r, ngu) > 0) ? 1.0f : -1.0f;
     float scale = fmaxf(fmaxf(fabsf(p.x), fabsf(p.y)), fmaxf(fabsf(p.z), 1.0f));
     p = texres__v3_add(p, texres__v3_scale(ngu, side * 1e-4f * scale));
@@ -365,6 +489,7 @@ static void trace_tile(void *user, int index, int worker)
     int y1 = y0 + ts < v->prepass_height ? y0 + ts : v->prepass_height;
     struct RTCRayHit rays[MAX_TILE_RAYS];
     rt_path paths[MAX_TILE_RAYS];
+    rt_batch batch;
     double sx = (double)v->render_width / v->prepass_width, sy = (double)v->render_height / v->prepass_height;
     unsigned n = 0;
     for (int y = y0; y < y1; y++)
@@ -398,13 +523,15 @@ static void trace_tile(void *user, int index, int worker)
         tile->stats.rays += n;
         unsigned kept = 0;
         for (unsigned i = 0; i < n; i++) {
+            if (i % RT_BATCH == 0)
+                batch_diff(job, rays, paths, i, i + RT_BATCH < n ? i + RT_BATCH : n, &batch);
             struct RTCRayHit *rh = &rays[i];
             if (rh->hit.geomID == RTC_INVALID_GEOMETRY_ID)
                 continue;
             tile->stats.hits++;
             rt_next next;
             float t = rh->ray.tfar;
-            if (!shade_hit(job, worker, rh, &paths[i], &next)) {
+            if (!shade_hit(job, worker, rh, &paths[i], &batch, batch.entry[i % RT_BATCH], &next)) {
                 atomic_store(&job->failed, 1);
                 return;
             }
@@ -424,6 +551,29 @@ static void trace_tile(void *user, int index, int worker)
             kept++;
         }
         n = kept;
+    }
+}
+
+static void mesh_info(const texres_scene *scene, const texres__prepass_options *po, rt_mesh_info *out)
+{
+    for (size_t i = 0; i < scene->mesh_count; i++) {
+        const texres__mesh *m = &scene->meshes[i];
+        rt_mesh_info *mi = &out[i];
+        if (m->material < 0)
+            continue; /* the default material: untextured, opaque */
+        const texres__material *mat = &scene->materials[m->material];
+        const texres_material_desc *md = &mat->desc;
+        bool thick = md->transmission > 0 && md->thickness > 0;
+        bool thin_glass = md->transmission > 0 && !thick;
+        bool mirror = !(md->transmission > 0) && md->metallic >= 0.9f && md->roughness < po->glossy_roughness;
+        bool pass = md->alpha_mode == TEXRES_ALPHA_BLEND || thin_glass;
+        mi->what = (uint8_t)((mat->uv_set_mask ? RT_HIT_RECORD : 0) | (pass ? RT_HIT_PASS : 0) |
+                             (thin_glass ? RT_HIT_THIN : 0) | (!pass && (thick || mirror) ? RT_HIT_SPECULAR : 0) |
+                             (thick ? RT_HIT_THICK : 0));
+        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+            if ((mat->uv_set_mask & (1u << k)) && m->uvs[k])
+                mi->uv_sets |= (uint8_t)(1u << k);
+        mi->ior = md->ior;
     }
 }
 
@@ -456,13 +606,20 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
     o.tile_size = ts;
     rt_job job = {.st = st, .view = view, .opts = &o, .sink = sink, .pixel_angle = texres__v3_length(view->dx),
                   .pixel_width = texres__v3_length(view->odx)};
+    rt_mesh_info *info = texres__calloc(ctx, st->scene->mesh_count + 1, sizeof *info);
+    if (!info)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
+    mesh_info(st->scene, opts, info);
+    job.mesh_info = info;
     job.tiles_x = (view->prepass_width + ts - 1) / ts;
     job.tiles_y = (view->prepass_height + ts - 1) / ts;
     int count = job.tiles_x * job.tiles_y;
     atomic_init(&job.failed, 0);
     job.tiles = texres__calloc(ctx, (size_t)count, sizeof *job.tiles);
-    if (!job.tiles)
+    if (!job.tiles) {
+        texres__free(ctx, info);
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
+    }
     int cancelled = texres__parallel_for(ctx, count, trace_tile, &job, "prepass");
     texres_result r = TEXRES_OK;
     if (cancelled)
@@ -477,6 +634,7 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
         stats->specular_rays += t->stats.specular_rays;
     }
     texres__free(ctx, job.tiles);
+    texres__free(ctx, info);
     return r;
 }
 
