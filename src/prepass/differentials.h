@@ -143,6 +143,75 @@ static inline texres__i4 texres__mask4(texres__l4 m) { return __builtin_convertv
 /* x - x is 0 for a finite x, NaN for an infinite one or a NaN */
 static inline texres__i4 texres__finite4(texres__f4 a) { return (a - a) == 0; }
 
+/* Lane by lane: m ? a : b (m's lanes all ones or zeros). */
+static inline texres__f4 texres__select4(texres__i4 m, texres__f4 a, texres__f4 b)
+{
+    return (texres__f4)((m & (texres__i4)a) | (~m & (texres__i4)b));
+}
+static inline texres__v3x4 texres__select3x4(texres__i4 m, texres__v3x4 a, texres__v3x4 b)
+{
+    return (texres__v3x4){texres__select4(m, a.x, b.x), texres__select4(m, a.y, b.y), texres__select4(m, a.z, b.z)};
+}
+static inline texres__v3x4 texres__add3x4(texres__v3x4 a, texres__v3x4 b)
+{
+    return (texres__v3x4){a.x + b.x, a.y + b.y, a.z + b.z};
+}
+static inline texres__v3x4 texres__sub3x4(texres__v3x4 a, texres__v3x4 b)
+{
+    return (texres__v3x4){a.x - b.x, a.y - b.y, a.z - b.z};
+}
+static inline texres__v3x4 texres__scale3x4(texres__v3x4 a, texres__f4 s)
+{
+    return (texres__v3x4){a.x * s, a.y * s, a.z * s};
+}
+/* sqrtf per lane: the scalar square root's bits (and no vector intrinsic) */
+static inline texres__f4 texres__sqrt4(texres__f4 a)
+{
+    return (texres__f4){sqrtf(a[0]), sqrtf(a[1]), sqrtf(a[2]), sqrtf(a[3])};
+}
+/* texres__v3_normalize */
+static inline texres__v3x4 texres__normalize3x4(texres__v3x4 a)
+{
+    texres__f4 l = texres__sqrt4(texres__dot4(a, a));
+    return texres__select3x4(l > 0, texres__scale3x4(a, 1.0f / l), a);
+}
+
+/* texres__reflect_inline of four rays. */
+static inline void texres__reflect4(texres__v3x4 d, const texres__v3x4 dd[2], texres__v3x4 n, const texres__v3x4 dn[2],
+                                    texres__v3x4 *out_r, texres__v3x4 out_dr[2])
+{
+    texres__f4 dn0 = texres__dot4(d, n);
+    *out_r = texres__sub3x4(d, texres__scale3x4(n, 2 * dn0));
+    for (int k = 0; k < 2; k++) {
+        texres__f4 ddn = texres__dot4(dd[k], n) + texres__dot4(d, dn[k]);
+        out_dr[k] = texres__sub3x4(
+            dd[k], texres__scale3x4(texres__add3x4(texres__scale3x4(dn[k], dn0), texres__scale3x4(n, ddn)),
+                                    (texres__f4){2, 2, 2, 2}));
+    }
+}
+
+/* texres__refract_inline of four rays: lanes of total internal reflection
+ * are 0 in the mask returned (their out_t, out_dt are not meaningful). */
+static inline texres__i4 texres__refract4(texres__v3x4 d, const texres__v3x4 dd[2], texres__v3x4 n,
+                                          const texres__v3x4 dn[2], texres__f4 eta, texres__v3x4 *out_t,
+                                          texres__v3x4 out_dt[2])
+{
+    texres__f4 cos_i = -texres__dot4(d, n);
+    texres__f4 sin2_t = eta * eta * (1 - cos_i * cos_i);
+    texres__i4 ok = ~(sin2_t >= 1);
+    texres__f4 cos_t = texres__sqrt4(1 - sin2_t);
+    texres__f4 mu = eta * cos_i - cos_t;
+    *out_t = texres__add3x4(texres__scale3x4(d, eta), texres__scale3x4(n, mu));
+    texres__f4 g = eta - eta * eta * cos_i / cos_t;
+    for (int k = 0; k < 2; k++) {
+        texres__f4 dcos_i = -(texres__dot4(dd[k], n) + texres__dot4(d, dn[k]));
+        texres__f4 dmu = g * dcos_i;
+        out_dt[k] = texres__add3x4(texres__scale3x4(dd[k], eta),
+                                   texres__add3x4(texres__scale3x4(dn[k], mu), texres__scale3x4(n, dmu)));
+    }
+    return ok;
+}
+
 /* texres__transfer of four rays' offsets (dorg, ddir) to their hits; lanes
  * where it fails are 0 in the mask returned (their dp is not meaningful). */
 static inline texres__i4 texres__transfer4(texres__v3x4 d, texres__f4 t, texres__v3x4 n, texres__d4 nd, texres__f4 nn,

@@ -208,6 +208,21 @@ typedef struct rt_batch {
     uint8_t entry[RT_BATCH]; /* per ray of the run: its entry, or 0xff: none */
 } rt_batch;
 
+/* The bounces of a run of rays, shaded four at a time after the run
+ * (batch_bounce): what shade_hit found for each, and where its new ray
+ * goes. */
+typedef struct rt_bounce {
+    float d[3][RT_BATCH], dl[RT_BATCH], t[RT_BATCH], org[3][RT_BATCH]; /* the ray, |d| */
+    float ng[3][RT_BATCH], ab[4][RT_BATCH], ddir[2][3][RT_BATCH];
+    /* the interpolated shading normal N (unnormalized), |N| and the normals'
+     * edges; with no normals N = ng, ne1 = ne2 = 0 and smooth = 0 */
+    float N[3][RT_BATCH], nl[RT_BATCH], ne1[3][RT_BATCH], ne2[3][RT_BATCH];
+    int32_t smooth[RT_BATCH], back[RT_BATCH], thick[RT_BATCH];
+    float eta[RT_BATCH];
+    uint16_t dst[RT_BATCH]; /* the new ray's place in the tile's rays */
+    int count;
+} rt_bounce;
+
 /* Whether a hit needs its differentials: for its sample, or for a bounce. */
 static inline bool wants_diff(rt_mesh_info mi, const rt_path *path, const texres__prepass_options *po)
 {
@@ -322,9 +337,13 @@ static void batch_diff(const rt_job *job, const struct RTCRayHit *rays, const rt
 
 /* Handles the hit at the front of rh: records a sample for a textured
  * surface, and decides whether and how the path goes on. j: its entry in
- * b (batch_diff), or 0xff when it needs no differentials. On RT_BOUNCE, rh
- * and path are rewritten as the new ray. false when out of memory. */
-static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *path, rt_batch *b, int j, rt_next *next)
+ * b (batch_diff), or 0xff when it needs no differentials. On RT_BOUNCE,
+ * path is the new ray's but for its direction's differentials, and the
+ * bounce is added to bb: batch_bounce makes the new ray's direction, origin
+ * and differentials once it knows where it goes. false when out of
+ * memory. */
+static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *path, rt_batch *b, int j, rt_bounce *bb,
+                      rt_next *next)
 {
     const rt_state *st = job->st;
     const texres_scene *scene = st->scene;
@@ -392,17 +411,9 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
     if (!specular || !diff_ok)
         return true;
 
-    /* Specular: a new ray from the hit. Directions and their differentials
-     * are normalized first (the camera's are not). */
-    float dl = texres__v3_length(d);
-    texres__v3 dn_dir = texres__v3_scale(d, 1 / dl), ddn[2];
-    for (int k = 0; k < 2; k++)
-        ddn[k] = texres__v3_scale(
-            texres__v3_sub(path->ddir[k], texres__v3_scale(dn_dir, texres__v3_dot(dn_dir, path->ddir[k]))), 1 / dl);
-    /* Shading normal and its derivatives from the barycentric steps. */
-    texres__v3 n, dnrm[2];
-    bool back = texres__v3_dot(d, ng) > 0;
-    texres__v3 ngu = texres__v3_normalize(ng);
+    /* Specular: a new ray from the hit, made by batch_bounce once the run is
+     * shaded; here what it needs, and whether there is one. */
+    int e = bb->count;
     if (m->normals) {
         const float *nm = st->rt.normal_matrices + 9 * (size_t)inst;
         texres__v3 n0 = texres__m3_apply(nm, load3(m->normals, tri[0]));
@@ -414,50 +425,131 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
         float nl = texres__v3_length(N);
         if (!(nl > 0))
             return true;
-        n = texres__v3_scale(N, 1 / nl);
-        for (int k = 0; k < 2; k++) {
-            texres__v3 dN = texres__v3_add(texres__v3_scale(ne1, ab[2 * k]), texres__v3_scale(ne2, ab[2 * k + 1]));
-            dnrm[k] = texres__v3_scale(texres__v3_sub(dN, texres__v3_scale(n, texres__v3_dot(n, dN))), 1 / nl);
-        }
+        put3(bb->N, e, N), put3(bb->ne1, e, ne1), put3(bb->ne2, e, ne2);
+        bb->nl[e] = nl;
+        bb->smooth[e] = -1;
     } else {
-        n = ngu;
-        dnrm[0] = dnrm[1] = texres__v3_make(0, 0, 0);
+        texres__v3 z = texres__v3_make(0, 0, 0);
+        put3(bb->N, e, ng), put3(bb->ne1, e, z), put3(bb->ne2, e, z);
+        bb->nl[e] = 1;
+        bb->smooth[e] = 0;
     }
-    if (back) { /* face the incoming ray */
-        n = texres__v3_scale(n, -1);
-        dnrm[0] = texres__v3_scale(dnrm[0], -1);
-        dnrm[1] = texres__v3_scale(dnrm[1], -1);
-    }
-    if (texres__v3_dot(dn_dir, n) >= 0) /* shading normal turned away: treat as geometric */
-        n = back ? texres__v3_normalize(texres__v3_scale(ng, -1)) : ngu;
-
-    texres__v3 r, dr[2];
-    bool refracted = false;
-    if (mi.what & RT_HIT_THICK) {
-        /* Entering through a front face, leaving through a back face. */
-        float eta = back ? mi.ior : 1.0f / mi.ior;
-        refracted = texres__refract_inline(dn_dir, ddn, n, dnrm, eta, &r, dr);
-    }
-    if (!refracted)
-        texres__reflect_inline(dn_dir, ddn, n, dnrm, &r, dr); /* mirror, or total internal reflection */
-
-    texres__v3 p = texres__v3_add(texres__v3_make(rh->ray.org_x, rh->ray.org_y, rh->ray.org_z), texres__v3_scale(d, t));
-    /* Start the new ray just off the surface on its outgoing side. */
-    float side = (texres__v3_dot(r, ngu) > 0) ? 1.0f : -1.0f;
-    float scale = fmaxf(fmaxf(fabsf(p.x), fabsf(p.y)), fmaxf(fabsf(p.z), 1.0f));
-    p = texres__v3_add(p, texres__v3_scale(ngu, side * 1e-4f * scale));
-    rh->ray.org_x = p.x, rh->ray.org_y = p.y, rh->ray.org_z = p.z;
-    rh->ray.dir_x = r.x, rh->ray.dir_y = r.y, rh->ray.dir_z = r.z;
-    rh->ray.tnear = 0;
+    bool back = texres__v3_dot(d, ng) > 0;
+    bb->back[e] = back ? -1 : 0;
+    bb->thick[e] = (mi.what & RT_HIT_THICK) ? -1 : 0;
+    /* Entering through a front face, leaving through a back face. */
+    bb->eta[e] = back ? mi.ior : 1.0f / mi.ior;
+    float dl = texres__v3_length(d);
+    put3(bb->d, e, d);
+    bb->dl[e] = dl;
+    bb->t[e] = t;
+    put3(bb->org, e, texres__v3_make(rh->ray.org_x, rh->ray.org_y, rh->ray.org_z));
+    put3(bb->ng, e, ng);
+    for (int c = 0; c < 4; c++)
+        bb->ab[c][e] = ab[c];
+    put3(bb->ddir[0], e, path->ddir[0]);
+    put3(bb->ddir[1], e, path->ddir[1]);
+    bb->count++;
     path->dorg[0] = dp[0];
     path->dorg[1] = dp[1];
-    path->ddir[0] = dr[0];
-    path->ddir[1] = dr[1];
     path->length += t * dl;
     path->depth++;
     path->specular = 1;
     *next = RT_BOUNCE;
     return true;
+}
+
+/* fmaxf per lane: of a and b the larger, the other where one is a NaN */
+static inline texres__f4 fmax4(texres__f4 a, texres__f4 b)
+{
+    texres__f4 r = texres__select4(b > a, b, a);
+    return texres__select4(a != a, b, r);
+}
+
+static inline texres__f4 fabs4(texres__f4 a)
+{
+    return (texres__f4)((texres__i4)a & (texres__i4){0x7fffffff, 0x7fffffff, 0x7fffffff, 0x7fffffff});
+}
+
+/* The new rays of the bounces in bb (shade_hit's scalar arithmetic, four at
+ * a time): the reflection or refraction of each with its differentials,
+ * into rays[dst] and paths[dst]. */
+static void batch_bounce(rt_bounce *bb, struct RTCRayHit *rays, rt_path *paths)
+{
+    int nb = bb->count;
+    if (!nb)
+        return;
+    for (int j = nb; j % 4; j++) { /* spare lanes: copies of the first, unused */
+        for (int c = 0; c < 3; c++) {
+            bb->d[c][j] = bb->d[c][0], bb->org[c][j] = bb->org[c][0], bb->ng[c][j] = bb->ng[c][0];
+            bb->N[c][j] = bb->N[c][0], bb->ne1[c][j] = bb->ne1[c][0], bb->ne2[c][j] = bb->ne2[c][0];
+            bb->ddir[0][c][j] = bb->ddir[0][c][0], bb->ddir[1][c][j] = bb->ddir[1][c][0];
+        }
+        for (int c = 0; c < 4; c++)
+            bb->ab[c][j] = bb->ab[c][0];
+        bb->dl[j] = bb->dl[0], bb->t[j] = bb->t[0], bb->nl[j] = bb->nl[0], bb->eta[j] = bb->eta[0];
+        bb->smooth[j] = bb->smooth[0], bb->back[j] = bb->back[0], bb->thick[j] = bb->thick[0];
+    }
+    for (int j = 0; j < nb; j += 4) {
+        texres__v3x4 d = load3x4(bb->d, j), ng = load3x4(bb->ng, j);
+        texres__f4 dl = load4(&bb->dl[j]), inv_dl = 1 / dl;
+        texres__i4 smooth, back, thick;
+        memcpy(&smooth, &bb->smooth[j], sizeof smooth);
+        memcpy(&back, &bb->back[j], sizeof back);
+        memcpy(&thick, &bb->thick[j], sizeof thick);
+        /* Directions and their differentials are normalized first (the
+         * camera's are not). */
+        texres__v3x4 dn_dir = texres__scale3x4(d, inv_dl), ddn[2];
+        for (int k = 0; k < 2; k++) {
+            texres__v3x4 dd = load3x4(bb->ddir[k], j);
+            ddn[k] = texres__scale3x4(texres__sub3x4(dd, texres__scale3x4(dn_dir, texres__dot4(dn_dir, dd))), inv_dl);
+        }
+        /* Shading normal and its derivatives from the barycentric steps. */
+        texres__v3x4 ngu = texres__normalize3x4(ng);
+        texres__f4 inv_nl = 1 / load4(&bb->nl[j]);
+        texres__v3x4 n = texres__select3x4(smooth, texres__scale3x4(load3x4(bb->N, j), inv_nl), ngu), dnrm[2];
+        texres__v3x4 ne1 = load3x4(bb->ne1, j), ne2 = load3x4(bb->ne2, j);
+        texres__v3x4 zero = {{0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}};
+        for (int k = 0; k < 2; k++) {
+            texres__v3x4 dN = texres__add3x4(texres__scale3x4(ne1, load4(&bb->ab[2 * k][j])),
+                                             texres__scale3x4(ne2, load4(&bb->ab[2 * k + 1][j])));
+            dnrm[k] = texres__select3x4(
+                smooth, texres__scale3x4(texres__sub3x4(dN, texres__scale3x4(n, texres__dot4(n, dN))), inv_nl), zero);
+        }
+        /* face the incoming ray */
+        texres__f4 minus1 = {-1, -1, -1, -1};
+        n = texres__select3x4(back, texres__scale3x4(n, minus1), n);
+        for (int k = 0; k < 2; k++)
+            dnrm[k] = texres__select3x4(back, texres__scale3x4(dnrm[k], minus1), dnrm[k]);
+        /* shading normal turned away: treat as geometric */
+        texres__i4 away = texres__dot4(dn_dir, n) >= 0;
+        texres__v3x4 ngeo = texres__select3x4(back, texres__normalize3x4(texres__scale3x4(ng, minus1)), ngu);
+        n = texres__select3x4(away, ngeo, n);
+
+        texres__v3x4 rt, drt[2], rr, drr[2];
+        texres__i4 refracted = thick & texres__refract4(dn_dir, ddn, n, dnrm, load4(&bb->eta[j]), &rt, drt);
+        /* mirror, or total internal reflection */
+        texres__reflect4(dn_dir, ddn, n, dnrm, &rr, drr);
+        texres__v3x4 r = texres__select3x4(refracted, rt, rr);
+        texres__v3x4 dr[2] = {texres__select3x4(refracted, drt[0], drr[0]),
+                              texres__select3x4(refracted, drt[1], drr[1])};
+
+        texres__v3x4 p = texres__add3x4(load3x4(bb->org, j), texres__scale3x4(d, load4(&bb->t[j])));
+        /* Start the new ray just off the surface on its outgoing side. */
+        texres__f4 side = texres__select4(texres__dot4(r, ngu) > 0, (texres__f4){1, 1, 1, 1}, minus1);
+        texres__f4 scale = fmax4(fmax4(fabs4(p.x), fabs4(p.y)), fmax4(fabs4(p.z), (texres__f4){1, 1, 1, 1}));
+        p = texres__add3x4(p, texres__scale3x4(ngu, side * 1e-4f * scale));
+        for (int l = 0; l < 4 && j + l < nb; l++) {
+            struct RTCRayHit *rh = &rays[bb->dst[j + l]];
+            rt_path *path = &paths[bb->dst[j + l]];
+            rh->ray.org_x = p.x[l], rh->ray.org_y = p.y[l], rh->ray.org_z = p.z[l];
+            rh->ray.dir_x = r.x[l], rh->ray.dir_y = r.y[l], rh->ray.dir_z = r.z[l];
+            rh->ray.tnear = 0;
+            for (int k = 0; k < 2; k++)
+                path->ddir[k] = texres__v3_make(dr[k].x[l], dr[k].y[l], dr[k].z[l]);
+        }
+    }
+    bb->count = 0;
 }
 
 static void init_ray(struct RTCRayHit *rh, texres__v3 o, texres__v3 d)
@@ -490,6 +582,8 @@ static void trace_tile(void *user, int index, int worker)
     struct RTCRayHit rays[MAX_TILE_RAYS];
     rt_path paths[MAX_TILE_RAYS];
     rt_batch batch;
+    rt_bounce bounce;
+    bounce.count = 0;
     double sx = (double)v->render_width / v->prepass_width, sy = (double)v->render_height / v->prepass_height;
     unsigned n = 0;
     for (int y = y0; y < y1; y++)
@@ -523,24 +617,28 @@ static void trace_tile(void *user, int index, int worker)
         tile->stats.rays += n;
         unsigned kept = 0;
         for (unsigned i = 0; i < n; i++) {
-            if (i % RT_BATCH == 0)
+            if (i % RT_BATCH == 0) {
+                batch_bounce(&bounce, rays, paths); /* the last run's */
                 batch_diff(job, rays, paths, i, i + RT_BATCH < n ? i + RT_BATCH : n, &batch);
+            }
             struct RTCRayHit *rh = &rays[i];
             if (rh->hit.geomID == RTC_INVALID_GEOMETRY_ID)
                 continue;
             tile->stats.hits++;
             rt_next next;
             float t = rh->ray.tfar;
-            if (!shade_hit(job, worker, rh, &paths[i], &batch, batch.entry[i % RT_BATCH], &next)) {
+            if (!shade_hit(job, worker, rh, &paths[i], &batch, batch.entry[i % RT_BATCH], &bounce, &next)) {
                 atomic_store(&job->failed, 1);
                 return;
             }
             if (next == RT_STOP)
                 continue;
-            if (next == RT_PASS)
+            if (next == RT_PASS) {
                 rh->ray.tnear = t + 1e-5f * (t > 1 ? t : 1);
-            else
+            } else {
                 tile->stats.specular_rays++;
+                bounce.dst[bounce.count - 1] = (uint16_t)kept;
+            }
             rh->ray.tfar = INFINITY;
             rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
             rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
@@ -550,6 +648,7 @@ static void trace_tile(void *user, int index, int worker)
             }
             kept++;
         }
+        batch_bounce(&bounce, rays, paths);
         n = kept;
     }
 }
