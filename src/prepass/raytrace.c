@@ -138,6 +138,7 @@ typedef struct rt_job {
     int tiles_x, tiles_y;
     rt_tile *tiles;
     const struct rt_mesh_info *mesh_info; /* per mesh */
+    const float *normal_columns;          /* per instance: its normal matrix's columns, 4 floats each (the 4th 0) */
     atomic_int failed;
 } rt_job;
 
@@ -158,16 +159,6 @@ typedef enum rt_next {
     RT_PASS,                      /* go on along the same ray */
     RT_BOUNCE,                    /* a new ray from the hit (reflection/refraction) */
 } rt_next;
-
-static texres__v3 load3(const float *a, uint32_t i) { return texres__v3_make(a[i * 3], a[i * 3 + 1], a[i * 3 + 2]); }
-
-/* texres__m4_point's arithmetic, inlined: three of these per hit. */
-static inline texres__v3 point_of(const float m[16], const float *a, uint32_t i)
-{
-    float x = a[i * 3], y = a[i * 3 + 1], z = a[i * 3 + 2];
-    return texres__v3_make(m[0] * x + m[4] * y + m[8] * z + m[12], m[1] * x + m[5] * y + m[9] * z + m[13],
-                           m[2] * x + m[6] * y + m[10] * z + m[14]);
-}
 
 /* Whether the base colour alpha at the hit is under the material's cutoff. */
 static bool masked_out(const rt_state *st, const texres__mesh *m, const texres__material *mat, const uint32_t *tri,
@@ -271,11 +262,16 @@ static void batch_diff(const rt_job *job, const struct RTCRayHit *rays, const rt
         const texres__mesh *m = &scene->meshes[mesh];
         const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
         const float *xf = st->rt.transforms + 16 * (size_t)inst; /* where the view placed it */
-        texres__v3 p0 = point_of(xf, m->positions, tri[0]);
-        texres__v3 p1 = point_of(xf, m->positions, tri[1]);
-        texres__v3 p2 = point_of(xf, m->positions, tri[2]);
-        put3(b->e1, nb, texres__v3_sub(p1, p0));
-        put3(b->e2, nb, texres__v3_sub(p2, p0));
+        /* texres__m4_point's sums, the matrix's columns in the lanes */
+        texres__f4 c0 = load4(xf), c1 = load4(xf + 4), c2 = load4(xf + 8), c3 = load4(xf + 12);
+        texres__f4 p[3];
+        for (int v = 0; v < 3; v++) {
+            const float *a = m->positions + 3 * (size_t)tri[v];
+            p[v] = c0 * a[0] + c1 * a[1] + c2 * a[2] + c3;
+        }
+        texres__f4 e1 = p[1] - p[0], e2 = p[2] - p[0];
+        for (int c = 0; c < 3; c++)
+            b->e1[c][nb] = e1[c], b->e2[c][nb] = e2[c];
         put3(b->d, nb, texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z));
         b->t[nb] = rh->ray.tfar;
         for (int k = 0; k < 2; k++) {
@@ -415,17 +411,20 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
      * shaded; here what it needs, and whether there is one. */
     int e = bb->count;
     if (m->normals) {
-        const float *nm = st->rt.normal_matrices + 9 * (size_t)inst;
-        texres__v3 n0 = texres__m3_apply(nm, load3(m->normals, tri[0]));
-        texres__v3 n1 = texres__m3_apply(nm, load3(m->normals, tri[1]));
-        texres__v3 n2 = texres__m3_apply(nm, load3(m->normals, tri[2]));
-        texres__v3 ne1 = texres__v3_sub(n1, n0), ne2 = texres__v3_sub(n2, n0);
-        texres__v3 N = texres__v3_add(
-            n0, texres__v3_add(texres__v3_scale(ne1, rh->hit.u), texres__v3_scale(ne2, rh->hit.v)));
-        float nl = texres__v3_length(N);
+        /* texres__m3_apply's sums, the normal matrix's columns in the lanes */
+        const float *nc = job->normal_columns + 12 * (size_t)inst;
+        texres__f4 c0 = load4(nc), c1 = load4(nc + 4), c2 = load4(nc + 8), nv[3];
+        for (int v = 0; v < 3; v++) {
+            const float *a = m->normals + 3 * (size_t)tri[v];
+            nv[v] = c0 * a[0] + c1 * a[1] + c2 * a[2];
+        }
+        texres__f4 ne1 = nv[1] - nv[0], ne2 = nv[2] - nv[0];
+        texres__f4 N = nv[0] + (ne1 * rh->hit.u + ne2 * rh->hit.v);
+        float nl = sqrtf(N[0] * N[0] + N[1] * N[1] + N[2] * N[2]);
         if (!(nl > 0))
             return true;
-        put3(bb->N, e, N), put3(bb->ne1, e, ne1), put3(bb->ne2, e, ne2);
+        for (int c = 0; c < 3; c++)
+            bb->N[c][e] = N[c], bb->ne1[c][e] = ne1[c], bb->ne2[c][e] = ne2[c];
         bb->nl[e] = nl;
         bb->smooth[e] = -1;
     } else {
@@ -710,6 +709,17 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
     mesh_info(st->scene, opts, info);
     job.mesh_info = info;
+    size_t ni = st->rt.instance_count;
+    float *cols = texres__calloc(ctx, 12 * ni + 1, sizeof *cols);
+    if (!cols) {
+        texres__free(ctx, info);
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
+    }
+    for (size_t i = 0; i < ni; i++)
+        for (int c = 0; c < 3; c++)
+            for (int r = 0; r < 3; r++)
+                cols[12 * i + 4 * c + r] = st->rt.normal_matrices[9 * i + 3 * r + c]; /* row-major */
+    job.normal_columns = cols;
     job.tiles_x = (view->prepass_width + ts - 1) / ts;
     job.tiles_y = (view->prepass_height + ts - 1) / ts;
     int count = job.tiles_x * job.tiles_y;
@@ -717,6 +727,7 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
     job.tiles = texres__calloc(ctx, (size_t)count, sizeof *job.tiles);
     if (!job.tiles) {
         texres__free(ctx, info);
+        texres__free(ctx, cols);
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
     }
     int cancelled = texres__parallel_for(ctx, count, trace_tile, &job, "prepass");
@@ -734,6 +745,7 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
     }
     texres__free(ctx, job.tiles);
     texres__free(ctx, info);
+    texres__free(ctx, cols);
     return r;
 }
 
