@@ -3,6 +3,7 @@
  * pixel step transferred analytically to each hit's plane and carried
  * through mirrors and glass. Samples go straight to the estimate's sink;
  * which samples are made does not depend on the thread count. */
+#include "differentials.h"
 #include "prepass.h"
 #include "rtscene.h"
 
@@ -111,6 +112,22 @@ typedef struct rt_tile {
     texres__prepass_stats stats;
 } rt_tile;
 
+/* What a hit on a mesh asks for, from its material: decided once per run,
+ * not per hit. */
+enum {
+    RT_HIT_RECORD = 1,   /* textured: a sample */
+    RT_HIT_PASS = 2,     /* seen through (BLEND, thin glass): the ray goes on */
+    RT_HIT_THIN = 4,     /* thin glass: passing makes the path specular */
+    RT_HIT_SPECULAR = 8, /* a mirror or thick glass, not seen through: a bounce */
+    RT_HIT_THICK = 16,   /* thick glass: refracted */
+};
+
+typedef struct rt_mesh_info {
+    uint8_t what;    /* RT_*; 0: an opaque, untextured stop */
+    uint8_t uv_sets; /* the UV sets its material's slots use that the mesh has */
+    float ior;
+} rt_mesh_info;
+
 typedef struct rt_job {
     rt_state *st;
     float pixel_angle;            /* one final pixel, in radians, at the image centre (pinhole) */
@@ -120,6 +137,8 @@ typedef struct rt_job {
     const texres__sample_sink *sink;
     int tiles_x, tiles_y;
     rt_tile *tiles;
+    const struct rt_mesh_info *mesh_info; /* per mesh */
+    const float *normal_columns;          /* per instance: its normal matrix's columns, 4 floats each (the 4th 0) */
     atomic_int failed;
 } rt_job;
 
@@ -140,16 +159,6 @@ typedef enum rt_next {
     RT_PASS,                      /* go on along the same ray */
     RT_BOUNCE,                    /* a new ray from the hit (reflection/refraction) */
 } rt_next;
-
-static texres__v3 load3(const float *a, uint32_t i) { return texres__v3_make(a[i * 3], a[i * 3 + 1], a[i * 3 + 2]); }
-
-/* texres__m4_point's arithmetic, inlined: three of these per hit. */
-static inline texres__v3 point_of(const float m[16], const float *a, uint32_t i)
-{
-    float x = a[i * 3], y = a[i * 3 + 1], z = a[i * 3 + 2];
-    return texres__v3_make(m[0] * x + m[4] * y + m[8] * z + m[12], m[1] * x + m[5] * y + m[9] * z + m[13],
-                           m[2] * x + m[6] * y + m[10] * z + m[14]);
-}
 
 /* Whether the base colour alpha at the hit is under the material's cutoff. */
 static bool masked_out(const rt_state *st, const texres__mesh *m, const texres__material *mat, const uint32_t *tri,
@@ -172,168 +181,374 @@ static bool masked_out(const rt_state *st, const texres__mesh *m, const texres__
     return alpha < mat->desc.alpha_cutoff;
 }
 
-/* Handles the hit at the front of rh: records a sample for a textured
- * surface, and decides whether and how the path goes on. On RT_BOUNCE, rh
- * and path are rewritten as the new ray. false when out of memory. */
-static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *path, rt_next *next)
+/* Hits are shaded in runs of RT_BATCH rays: first the differentials of
+ * every hit of the run that needs them, four at a time in structure-of-
+ * arrays form (differentials.h's texres__transfer4, texres__plane_deltas4:
+ * the scalar functions' bits), then each hit in ray order. */
+enum { RT_BATCH = 64 };
+
+typedef struct rt_batch {
+    /* in: the triangle's edges in world space, the ray, its offsets */
+    float e1[3][RT_BATCH], e2[3][RT_BATCH], d[3][RT_BATCH], t[RT_BATCH];
+    float dorg[2][3][RT_BATCH], ddir[2][3][RT_BATCH];
+    /* out: the geometric normal (unnormalized), the offsets' hits minus the
+     * hit (dp), barycentric steps (ab) and whether they are valid */
+    float ng[3][RT_BATCH], dp[2][3][RT_BATCH], ab[4][RT_BATCH];
+    int32_t ok[RT_BATCH];
+    uint16_t ray[RT_BATCH];  /* the run's ray of each entry */
+    uint8_t entry[RT_BATCH]; /* per ray of the run: its entry, or 0xff: none */
+} rt_batch;
+
+/* The bounces of a run of rays, shaded four at a time after the run
+ * (batch_bounce): what shade_hit found for each, and where its new ray
+ * goes. */
+typedef struct rt_bounce {
+    float d[3][RT_BATCH], dl[RT_BATCH], t[RT_BATCH], org[3][RT_BATCH]; /* the ray, |d| */
+    float ng[3][RT_BATCH], ab[4][RT_BATCH], ddir[2][3][RT_BATCH];
+    /* the interpolated shading normal N (unnormalized), |N| and the normals'
+     * edges; with no normals N = ng, ne1 = ne2 = 0 and smooth = 0 */
+    float N[3][RT_BATCH], nl[RT_BATCH], ne1[3][RT_BATCH], ne2[3][RT_BATCH];
+    int32_t smooth[RT_BATCH], back[RT_BATCH], thick[RT_BATCH];
+    float eta[RT_BATCH];
+    uint16_t dst[RT_BATCH]; /* the new ray's place in the tile's rays */
+    int count;
+} rt_bounce;
+
+/* Whether a hit needs its differentials: for its sample, or for a bounce. */
+static inline bool wants_diff(rt_mesh_info mi, const rt_path *path, const texres__prepass_options *po)
+{
+    return (mi.what & RT_HIT_RECORD) || ((mi.what & RT_HIT_SPECULAR) && path->depth < po->specular_depth);
+}
+
+static inline texres__f4 load4(const float *a)
+{
+    texres__f4 v;
+    memcpy(&v, a, sizeof v);
+    return v;
+}
+
+static inline void store4(float *a, texres__f4 v) { memcpy(a, &v, sizeof v); }
+
+static inline texres__v3x4 load3x4(float a[3][RT_BATCH], int j)
+{
+    return (texres__v3x4){load4(&a[0][j]), load4(&a[1][j]), load4(&a[2][j])};
+}
+
+static inline void store3x4(float a[3][RT_BATCH], int j, texres__v3x4 v)
+{
+    store4(&a[0][j], v.x), store4(&a[1][j], v.y), store4(&a[2][j], v.z);
+}
+
+static inline texres__v3 get3(float a[3][RT_BATCH], int j) { return texres__v3_make(a[0][j], a[1][j], a[2][j]); }
+
+static inline void put3(float a[3][RT_BATCH], int j, texres__v3 v) { a[0][j] = v.x, a[1][j] = v.y, a[2][j] = v.z; }
+
+/* The differentials of rays [r0, r1)'s hits that need them, into b. */
+static void batch_diff(const rt_job *job, const struct RTCRayHit *rays, const rt_path *paths, unsigned r0, unsigned r1,
+                       rt_batch *b)
 {
     const rt_state *st = job->st;
     const texres_scene *scene = st->scene;
-    const texres__prepass_options *po = job->opts;
-    const texres__instance *in = &scene->instances[rh->hit.instID[0]];
-    const texres__mesh *m = &scene->meshes[in->mesh];
-    const texres__material *mat = m->material >= 0 ? &scene->materials[m->material] : NULL;
-    *next = RT_STOP;
-
-    const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
-    if (!mat || (!mat->uv_set_mask && mat->desc.alpha_mode != TEXRES_ALPHA_BLEND && !(mat->desc.transmission > 0) &&
-                 !(mat->desc.metallic >= 0.9f && mat->desc.roughness < po->glossy_roughness))) {
-        /* nothing to record and nowhere to go: an opaque, untextured stop */
-        return true;
+    int nb = 0;
+    for (unsigned i = r0; i < r1; i++) {
+        const struct RTCRayHit *rh = &rays[i];
+        b->entry[i - r0] = 0xff;
+        if (rh->hit.geomID == RTC_INVALID_GEOMETRY_ID)
+            continue;
+        const unsigned inst = rh->hit.instID[0];
+        const uint32_t mesh = scene->instances[inst].mesh;
+        if (!wants_diff(job->mesh_info[mesh], &paths[i], job->opts))
+            continue;
+        const texres__mesh *m = &scene->meshes[mesh];
+        const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
+        const float *xf = st->rt.transforms + 16 * (size_t)inst; /* where the view placed it */
+        /* texres__m4_point's sums, the matrix's columns in the lanes */
+        texres__f4 c0 = load4(xf), c1 = load4(xf + 4), c2 = load4(xf + 8), c3 = load4(xf + 12);
+        texres__f4 p[3];
+        for (int v = 0; v < 3; v++) {
+            const float *a = m->positions + 3 * (size_t)tri[v];
+            p[v] = c0 * a[0] + c1 * a[1] + c2 * a[2] + c3;
+        }
+        texres__f4 e1 = p[1] - p[0], e2 = p[2] - p[0];
+        for (int c = 0; c < 3; c++)
+            b->e1[c][nb] = e1[c], b->e2[c][nb] = e2[c];
+        put3(b->d, nb, texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z));
+        b->t[nb] = rh->ray.tfar;
+        for (int k = 0; k < 2; k++) {
+            put3(b->dorg[k], nb, paths[i].dorg[k]);
+            put3(b->ddir[k], nb, paths[i].ddir[k]);
+        }
+        b->ray[nb] = (uint16_t)i;
+        b->entry[i - r0] = (uint8_t)nb++;
     }
-    const float *xf = st->rt.transforms + 16 * (size_t)rh->hit.instID[0]; /* where the view placed it */
-    texres__v3 p0 = point_of(xf, m->positions, tri[0]);
-    texres__v3 p1 = point_of(xf, m->positions, tri[1]);
-    texres__v3 p2 = point_of(xf, m->positions, tri[2]);
-    texres__v3 ng = texres__v3_cross(texres__v3_sub(p1, p0), texres__v3_sub(p2, p0));
-    texres__v3 d = texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z);
-    float t = rh->ray.tfar;
-    texres__v3 dp[2];
-    float ab[4];
-    bool diff_ok = texres__transfer(d, t, ng, path->dorg[0], path->ddir[0], &dp[0]) &&
-                   texres__transfer(d, t, ng, path->dorg[1], path->ddir[1], &dp[1]);
-    if (diff_ok && path->specular) {
+    if (!nb)
+        return;
+    for (int j = nb; j % 4; j++) { /* the last vector's spare lanes: zeros, whatever they give is unused */
+        texres__v3 z = texres__v3_make(0, 0, 0);
+        put3(b->e1, j, z), put3(b->e2, j, z), put3(b->d, j, z);
+        b->t[j] = 0;
+        for (int k = 0; k < 2; k++)
+            put3(b->dorg[k], j, z), put3(b->ddir[k], j, z);
+    }
+    for (int j = 0; j < nb; j += 4) {
+        texres__v3x4 ng, dp[2];
+        texres__v3x4 dorg[2] = {load3x4(b->dorg[0], j), load3x4(b->dorg[1], j)};
+        texres__v3x4 ddir[2] = {load3x4(b->ddir[0], j), load3x4(b->ddir[1], j)};
+        texres__i4 ok = texres__transfer_pair4(load3x4(b->e1, j), load3x4(b->e2, j), load3x4(b->d, j), load4(&b->t[j]),
+                                               dorg, ddir, &ng, dp);
+        store3x4(b->ng, j, ng);
+        store3x4(b->dp[0], j, dp[0]);
+        store3x4(b->dp[1], j, dp[1]);
+        memcpy(&b->ok[j], &ok, sizeof ok);
+    }
+    for (int j = 0; j < nb; j++) {
+        const rt_path *path = &paths[b->ray[j]];
+        if (!b->ok[j] || !path->specular)
+            continue;
         /* First-order differentials collapse at caustics (focal points of
          * curved glass and mirrors), where they would ask for unbounded
          * resolution: a footprint may shrink at most TEXRES__MAX_MAGNIFICATION
          * times below a direct view at the same path length. */
-        float floor_len = (job->pixel_width + job->pixel_angle * (path->length + t * texres__v3_length(d))) /
+        float dl = texres__v3_length(get3(b->d, j));
+        float floor_len = (job->pixel_width + job->pixel_angle * (path->length + b->t[j] * dl)) /
                           TEXRES__MAX_MAGNIFICATION;
         for (int k = 0; k < 2; k++) {
-            float l = texres__v3_length(dp[k]);
-            if (l < floor_len)
-                dp[k] = l > 0 ? texres__v3_scale(dp[k], floor_len / l) : dp[k];
+            texres__v3 dp = get3(b->dp[k], j);
+            float l = texres__v3_length(dp);
+            if (l < floor_len && l > 0)
+                put3(b->dp[k], j, texres__v3_scale(dp, floor_len / l));
         }
     }
-    diff_ok = diff_ok && texres__plane_deltas(p0, p1, p2, dp[0], dp[1], ab);
+    for (int j = 0; j < nb; j += 4) {
+        texres__f4 ab[4];
+        texres__i4 ok;
+        memcpy(&ok, &b->ok[j], sizeof ok);
+        ok &= texres__plane_deltas4(load3x4(b->e1, j), load3x4(b->e2, j), load3x4(b->dp[0], j), load3x4(b->dp[1], j),
+                                    ab);
+        for (int c = 0; c < 4; c++)
+            store4(&b->ab[c][j], ab[c]);
+        memcpy(&b->ok[j], &ok, sizeof ok);
+    }
+}
 
-    if (mat && mat->uv_set_mask) {
+/* Handles the hit at the front of rh: records a sample for a textured
+ * surface, and decides whether and how the path goes on. j: its entry in
+ * b (batch_diff), or 0xff when it needs no differentials. On RT_BOUNCE,
+ * path is the new ray's but for its direction's differentials, and the
+ * bounce is added to bb: batch_bounce makes the new ray's direction, origin
+ * and differentials once it knows where it goes. false when out of
+ * memory. */
+static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *path, rt_batch *b, int j, rt_bounce *bb,
+                      rt_next *next)
+{
+    const rt_state *st = job->st;
+    const texres_scene *scene = st->scene;
+    const texres__prepass_options *po = job->opts;
+    const unsigned inst = rh->hit.instID[0];
+    const uint32_t mesh = scene->instances[inst].mesh;
+    const rt_mesh_info mi = job->mesh_info[mesh];
+    *next = RT_STOP;
+    if (j == 0xff) {
+        /* untextured, and seen through or a stop: no differentials needed */
+        if ((mi.what & RT_HIT_PASS) && path->layer + 1 < po->max_layers) {
+            path->layer++;
+            path->specular |= (mi.what & RT_HIT_THIN) != 0;
+            *next = RT_PASS;
+        }
+        return true;
+    }
+    bool specular = (mi.what & RT_HIT_SPECULAR) && path->depth < po->specular_depth;
+    const texres__mesh *m = &scene->meshes[mesh];
+    const uint32_t *tri = m->indices + 3 * (size_t)rh->hit.primID;
+    texres__v3 ng = get3(b->ng, j);
+    texres__v3 d = texres__v3_make(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z);
+    float t = rh->ray.tfar;
+    texres__v3 dp[2] = {get3(b->dp[0], j), get3(b->dp[1], j)};
+    const float ab[4] = {b->ab[0][j], b->ab[1][j], b->ab[2][j], b->ab[3][j]};
+    bool diff_ok = b->ok[j] != 0;
+
+    if (mi.what & RT_HIT_RECORD) {
         texres__sample sample, *s = &sample;
         memset(s, 0, sizeof *s);
         s->pixel = path->pixel;
         s->material = m->material;
         s->weight = job->view->weight;
         s->layer = path->layer;
+        s->uv_at_mask = mi.uv_sets;
         if (path->specular)
             s->flags |= TEXRES__SAMPLE_SPECULAR;
-        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++) {
-            if (!(mat->uv_set_mask & (1u << k)) || !m->uvs[k])
-                continue;
-            /* where on the texture: the content analysis weighs its tiles by this */
+        /* where on the texture: the content analysis weighs its tiles by this */
+        float bu = rh->hit.u, bv = rh->hit.v, bw = 1 - bu - bv;
+        for (unsigned sets = mi.uv_sets; sets; sets &= sets - 1) {
+            int k = __builtin_ctz(sets);
             const float *T = m->uvs[k];
-            float bu = rh->hit.u, bv = rh->hit.v, bw = 1 - bu - bv;
+            const float *t0 = T + tri[0] * 2, *t1 = T + tri[1] * 2, *t2 = T + tri[2] * 2;
             for (int c = 0; c < 2; c++)
-                s->uv[k][c] = bw * T[tri[0] * 2 + c] + bu * T[tri[1] * 2 + c] + bv * T[tri[2] * 2 + c];
-            s->uv_at_mask |= (uint8_t)(1u << k);
+                s->uv[k][c] = bw * t0[c] + bu * t1[c] + bv * t2[c];
+            if (diff_ok && texres__uv_jacobian(ab, t0, t1, t2, s->jac[k]))
+                s->uv_mask |= (uint8_t)(1u << k);
         }
-        if (diff_ok) {
+        if (diff_ok)
             s->flags |= TEXRES__SAMPLE_DIFF_OK;
-            for (int k = 0; k < TEXRES_MAX_UV_SETS; k++) {
-                if (!(mat->uv_set_mask & (1u << k)) || !m->uvs[k])
-                    continue;
-                const float *T = m->uvs[k];
-                if (texres__uv_from_deltas(ab, T + tri[0] * 2, T + tri[1] * 2, T + tri[2] * 2, s->jac[k]))
-                    s->uv_mask |= (uint8_t)(1u << k);
-            }
-        }
         if (!job->sink->emit(job->sink->user, worker, s))
             return false;
     }
-    if (!mat)
-        return true;
-    const texres_material_desc *md = &mat->desc;
-    bool thick = md->transmission > 0 && md->thickness > 0;
-    bool thin_glass = md->transmission > 0 && !thick;
-    bool mirror = !(md->transmission > 0) && md->metallic >= 0.9f && md->roughness < po->glossy_roughness;
 
-    if (md->alpha_mode == TEXRES_ALPHA_BLEND || thin_glass) {
+    if (mi.what & RT_HIT_PASS) {
         /* Seen through: the same ray goes on. A thin-walled glass sheet bends
          * a ray in and out by the same angle, so it goes on straight too. */
         if (path->layer + 1 < po->max_layers) {
             path->layer++;
-            path->specular |= thin_glass;
+            path->specular |= (mi.what & RT_HIT_THIN) != 0;
             *next = RT_PASS;
         }
         return true;
     }
-    if (!(thick || mirror) || path->depth >= po->specular_depth || !diff_ok)
+    if (!specular || !diff_ok)
         return true;
 
-    /* Specular: a new ray from the hit. Directions and their differentials
-     * are normalized first (the camera's are not). */
-    float dl = texres__v3_length(d);
-    texres__v3 dn_dir = texres__v3_scale(d, 1 / dl), ddn[2];
-    for (int k = 0; k < 2; k++)
-        ddn[k] = texres__v3_scale(
-            texres__v3_sub(path->ddir[k], texres__v3_scale(dn_dir, texres__v3_dot(dn_dir, path->ddir[k]))), 1 / dl);
-    /* Shading normal and its derivatives from the barycentric steps. */
-    texres__v3 n, dnrm[2];
-    bool back = texres__v3_dot(d, ng) > 0;
+    /* Specular: a new ray from the hit, made by batch_bounce once the run is
+     * shaded; here what it needs, and whether there is one. */
+    int e = bb->count;
     if (m->normals) {
-        const float *nm = st->rt.normal_matrices + 9 * (size_t)rh->hit.instID[0];
-        texres__v3 n0 = texres__m3_apply(nm, load3(m->normals, tri[0]));
-        texres__v3 n1 = texres__m3_apply(nm, load3(m->normals, tri[1]));
-        texres__v3 n2 = texres__m3_apply(nm, load3(m->normals, tri[2]));
-        texres__v3 e1 = texres__v3_sub(n1, n0), e2 = texres__v3_sub(n2, n0);
-        texres__v3 N = texres__v3_add(n0, texres__v3_add(texres__v3_scale(e1, rh->hit.u), texres__v3_scale(e2, rh->hit.v)));
-        float nl = texres__v3_length(N);
+        /* texres__m3_apply's sums, the normal matrix's columns in the lanes */
+        const float *nc = job->normal_columns + 12 * (size_t)inst;
+        texres__f4 c0 = load4(nc), c1 = load4(nc + 4), c2 = load4(nc + 8), nv[3];
+        for (int v = 0; v < 3; v++) {
+            const float *a = m->normals + 3 * (size_t)tri[v];
+            nv[v] = c0 * a[0] + c1 * a[1] + c2 * a[2];
+        }
+        texres__f4 ne1 = nv[1] - nv[0], ne2 = nv[2] - nv[0];
+        texres__f4 N = nv[0] + (ne1 * rh->hit.u + ne2 * rh->hit.v);
+        float nl = sqrtf(N[0] * N[0] + N[1] * N[1] + N[2] * N[2]);
         if (!(nl > 0))
             return true;
-        n = texres__v3_scale(N, 1 / nl);
-        for (int k = 0; k < 2; k++) {
-            texres__v3 dN = texres__v3_add(texres__v3_scale(e1, ab[2 * k]), texres__v3_scale(e2, ab[2 * k + 1]));
-            dnrm[k] = texres__v3_scale(texres__v3_sub(dN, texres__v3_scale(n, texres__v3_dot(n, dN))), 1 / nl);
-        }
+        for (int c = 0; c < 3; c++)
+            bb->N[c][e] = N[c], bb->ne1[c][e] = ne1[c], bb->ne2[c][e] = ne2[c];
+        bb->nl[e] = nl;
+        bb->smooth[e] = -1;
     } else {
-        n = texres__v3_normalize(ng);
-        dnrm[0] = dnrm[1] = texres__v3_make(0, 0, 0);
+        texres__v3 z = texres__v3_make(0, 0, 0);
+        put3(bb->N, e, ng), put3(bb->ne1, e, z), put3(bb->ne2, e, z);
+        bb->nl[e] = 1;
+        bb->smooth[e] = 0;
     }
-    if (back) { /* face the incoming ray */
-        n = texres__v3_scale(n, -1);
-        dnrm[0] = texres__v3_scale(dnrm[0], -1);
-        dnrm[1] = texres__v3_scale(dnrm[1], -1);
-    }
-    if (texres__v3_dot(dn_dir, n) >= 0) /* shading normal turned away: treat as geometric */
-        n = texres__v3_normalize(back ? texres__v3_scale(ng, -1) : ng);
-
-    texres__v3 r, dr[2];
-    bool refracted = false;
-    if (thick) {
-        /* Entering through a front face, leaving through a back face. */
-        float eta = back ? md->ior : 1.0f / md->ior;
-        refracted = texres__refract(dn_dir, ddn, n, dnrm, eta, &r, dr);
-    }
-    if (!refracted)
-        texres__reflect(dn_dir, ddn, n, dnrm, &r, dr); /* mirror, or total internal reflection */
-
-    texres__v3 p = texres__v3_add(texres__v3_make(rh->ray.org_x, rh->ray.org_y, rh->ray.org_z), texres__v3_scale(d, t));
-    /* Start the new ray just off the surface on its outgoing side. */
-    texres__v3 ngu = texres__v3_normalize(ng);
-    float side = (texres__v3_dot(r, ngu) > 0) ? 1.0f : -1.0f;
-    float scale = fmaxf(fmaxf(fabsf(p.x), fabsf(p.y)), fmaxf(fabsf(p.z), 1.0f));
-    p = texres__v3_add(p, texres__v3_scale(ngu, side * 1e-4f * scale));
-    rh->ray.org_x = p.x, rh->ray.org_y = p.y, rh->ray.org_z = p.z;
-    rh->ray.dir_x = r.x, rh->ray.dir_y = r.y, rh->ray.dir_z = r.z;
-    rh->ray.tnear = 0;
+    bool back = texres__v3_dot(d, ng) > 0;
+    bb->back[e] = back ? -1 : 0;
+    bb->thick[e] = (mi.what & RT_HIT_THICK) ? -1 : 0;
+    /* Entering through a front face, leaving through a back face. */
+    bb->eta[e] = back ? mi.ior : 1.0f / mi.ior;
+    float dl = texres__v3_length(d);
+    put3(bb->d, e, d);
+    bb->dl[e] = dl;
+    bb->t[e] = t;
+    put3(bb->org, e, texres__v3_make(rh->ray.org_x, rh->ray.org_y, rh->ray.org_z));
+    put3(bb->ng, e, ng);
+    for (int c = 0; c < 4; c++)
+        bb->ab[c][e] = ab[c];
+    put3(bb->ddir[0], e, path->ddir[0]);
+    put3(bb->ddir[1], e, path->ddir[1]);
+    bb->count++;
     path->dorg[0] = dp[0];
     path->dorg[1] = dp[1];
-    path->ddir[0] = dr[0];
-    path->ddir[1] = dr[1];
     path->length += t * dl;
     path->depth++;
     path->specular = 1;
     *next = RT_BOUNCE;
     return true;
+}
+
+/* fmaxf per lane: of a and b the larger, the other where one is a NaN */
+static inline texres__f4 fmax4(texres__f4 a, texres__f4 b)
+{
+    texres__f4 r = texres__select4(b > a, b, a);
+    return texres__select4(a != a, b, r);
+}
+
+static inline texres__f4 fabs4(texres__f4 a)
+{
+    return (texres__f4)((texres__i4)a & (texres__i4){0x7fffffff, 0x7fffffff, 0x7fffffff, 0x7fffffff});
+}
+
+/* The new rays of the bounces in bb (shade_hit's scalar arithmetic, four at
+ * a time): the reflection or refraction of each with its differentials,
+ * into rays[dst] and paths[dst]. */
+static void batch_bounce(rt_bounce *bb, struct RTCRayHit *rays, rt_path *paths)
+{
+    int nb = bb->count;
+    if (!nb)
+        return;
+    for (int j = nb; j % 4; j++) { /* spare lanes: copies of the first, unused */
+        for (int c = 0; c < 3; c++) {
+            bb->d[c][j] = bb->d[c][0], bb->org[c][j] = bb->org[c][0], bb->ng[c][j] = bb->ng[c][0];
+            bb->N[c][j] = bb->N[c][0], bb->ne1[c][j] = bb->ne1[c][0], bb->ne2[c][j] = bb->ne2[c][0];
+            bb->ddir[0][c][j] = bb->ddir[0][c][0], bb->ddir[1][c][j] = bb->ddir[1][c][0];
+        }
+        for (int c = 0; c < 4; c++)
+            bb->ab[c][j] = bb->ab[c][0];
+        bb->dl[j] = bb->dl[0], bb->t[j] = bb->t[0], bb->nl[j] = bb->nl[0], bb->eta[j] = bb->eta[0];
+        bb->smooth[j] = bb->smooth[0], bb->back[j] = bb->back[0], bb->thick[j] = bb->thick[0];
+    }
+    for (int j = 0; j < nb; j += 4) {
+        texres__v3x4 d = load3x4(bb->d, j), ng = load3x4(bb->ng, j);
+        texres__f4 dl = load4(&bb->dl[j]), inv_dl = 1 / dl;
+        texres__i4 smooth, back, thick;
+        memcpy(&smooth, &bb->smooth[j], sizeof smooth);
+        memcpy(&back, &bb->back[j], sizeof back);
+        memcpy(&thick, &bb->thick[j], sizeof thick);
+        /* Directions and their differentials are normalized first (the
+         * camera's are not). */
+        texres__v3x4 dn_dir = texres__scale3x4(d, inv_dl), ddn[2];
+        for (int k = 0; k < 2; k++) {
+            texres__v3x4 dd = load3x4(bb->ddir[k], j);
+            ddn[k] = texres__scale3x4(texres__sub3x4(dd, texres__scale3x4(dn_dir, texres__dot4(dn_dir, dd))), inv_dl);
+        }
+        /* Shading normal and its derivatives from the barycentric steps. */
+        texres__v3x4 ngu = texres__normalize3x4(ng);
+        texres__f4 inv_nl = 1 / load4(&bb->nl[j]);
+        texres__v3x4 n = texres__select3x4(smooth, texres__scale3x4(load3x4(bb->N, j), inv_nl), ngu), dnrm[2];
+        texres__v3x4 ne1 = load3x4(bb->ne1, j), ne2 = load3x4(bb->ne2, j);
+        texres__v3x4 zero = {{0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}};
+        for (int k = 0; k < 2; k++) {
+            texres__v3x4 dN = texres__add3x4(texres__scale3x4(ne1, load4(&bb->ab[2 * k][j])),
+                                             texres__scale3x4(ne2, load4(&bb->ab[2 * k + 1][j])));
+            dnrm[k] = texres__select3x4(
+                smooth, texres__scale3x4(texres__sub3x4(dN, texres__scale3x4(n, texres__dot4(n, dN))), inv_nl), zero);
+        }
+        /* face the incoming ray */
+        texres__f4 minus1 = {-1, -1, -1, -1};
+        n = texres__select3x4(back, texres__scale3x4(n, minus1), n);
+        for (int k = 0; k < 2; k++)
+            dnrm[k] = texres__select3x4(back, texres__scale3x4(dnrm[k], minus1), dnrm[k]);
+        /* shading normal turned away: treat as geometric */
+        texres__i4 away = texres__dot4(dn_dir, n) >= 0;
+        texres__v3x4 ngeo = texres__select3x4(back, texres__normalize3x4(texres__scale3x4(ng, minus1)), ngu);
+        n = texres__select3x4(away, ngeo, n);
+
+        texres__v3x4 rt, drt[2], rr, drr[2];
+        texres__i4 refracted = thick & texres__refract4(dn_dir, ddn, n, dnrm, load4(&bb->eta[j]), &rt, drt);
+        /* mirror, or total internal reflection */
+        texres__reflect4(dn_dir, ddn, n, dnrm, &rr, drr);
+        texres__v3x4 r = texres__select3x4(refracted, rt, rr);
+        texres__v3x4 dr[2] = {texres__select3x4(refracted, drt[0], drr[0]),
+                              texres__select3x4(refracted, drt[1], drr[1])};
+
+        texres__v3x4 p = texres__add3x4(load3x4(bb->org, j), texres__scale3x4(d, load4(&bb->t[j])));
+        /* Start the new ray just off the surface on its outgoing side. */
+        texres__f4 side = texres__select4(texres__dot4(r, ngu) > 0, (texres__f4){1, 1, 1, 1}, minus1);
+        texres__f4 scale = fmax4(fmax4(fabs4(p.x), fabs4(p.y)), fmax4(fabs4(p.z), (texres__f4){1, 1, 1, 1}));
+        p = texres__add3x4(p, texres__scale3x4(ngu, side * 1e-4f * scale));
+        for (int l = 0; l < 4 && j + l < nb; l++) {
+            struct RTCRayHit *rh = &rays[bb->dst[j + l]];
+            rt_path *path = &paths[bb->dst[j + l]];
+            rh->ray.org_x = p.x[l], rh->ray.org_y = p.y[l], rh->ray.org_z = p.z[l];
+            rh->ray.dir_x = r.x[l], rh->ray.dir_y = r.y[l], rh->ray.dir_z = r.z[l];
+            rh->ray.tnear = 0;
+            for (int k = 0; k < 2; k++)
+                path->ddir[k] = texres__v3_make(dr[k].x[l], dr[k].y[l], dr[k].z[l]);
+        }
+    }
+    bb->count = 0;
 }
 
 static void init_ray(struct RTCRayHit *rh, texres__v3 o, texres__v3 d)
@@ -365,6 +580,9 @@ static void trace_tile(void *user, int index, int worker)
     int y1 = y0 + ts < v->prepass_height ? y0 + ts : v->prepass_height;
     struct RTCRayHit rays[MAX_TILE_RAYS];
     rt_path paths[MAX_TILE_RAYS];
+    rt_batch batch;
+    rt_bounce bounce;
+    bounce.count = 0;
     double sx = (double)v->render_width / v->prepass_width, sy = (double)v->render_height / v->prepass_height;
     unsigned n = 0;
     for (int y = y0; y < y1; y++)
@@ -398,22 +616,28 @@ static void trace_tile(void *user, int index, int worker)
         tile->stats.rays += n;
         unsigned kept = 0;
         for (unsigned i = 0; i < n; i++) {
+            if (i % RT_BATCH == 0) {
+                batch_bounce(&bounce, rays, paths); /* the last run's */
+                batch_diff(job, rays, paths, i, i + RT_BATCH < n ? i + RT_BATCH : n, &batch);
+            }
             struct RTCRayHit *rh = &rays[i];
             if (rh->hit.geomID == RTC_INVALID_GEOMETRY_ID)
                 continue;
             tile->stats.hits++;
             rt_next next;
             float t = rh->ray.tfar;
-            if (!shade_hit(job, worker, rh, &paths[i], &next)) {
+            if (!shade_hit(job, worker, rh, &paths[i], &batch, batch.entry[i % RT_BATCH], &bounce, &next)) {
                 atomic_store(&job->failed, 1);
                 return;
             }
             if (next == RT_STOP)
                 continue;
-            if (next == RT_PASS)
+            if (next == RT_PASS) {
                 rh->ray.tnear = t + 1e-5f * (t > 1 ? t : 1);
-            else
+            } else {
                 tile->stats.specular_rays++;
+                bounce.dst[bounce.count - 1] = (uint16_t)kept;
+            }
             rh->ray.tfar = INFINITY;
             rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
             rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
@@ -423,7 +647,31 @@ static void trace_tile(void *user, int index, int worker)
             }
             kept++;
         }
+        batch_bounce(&bounce, rays, paths);
         n = kept;
+    }
+}
+
+static void mesh_info(const texres_scene *scene, const texres__prepass_options *po, rt_mesh_info *out)
+{
+    for (size_t i = 0; i < scene->mesh_count; i++) {
+        const texres__mesh *m = &scene->meshes[i];
+        rt_mesh_info *mi = &out[i];
+        if (m->material < 0)
+            continue; /* the default material: untextured, opaque */
+        const texres__material *mat = &scene->materials[m->material];
+        const texres_material_desc *md = &mat->desc;
+        bool thick = md->transmission > 0 && md->thickness > 0;
+        bool thin_glass = md->transmission > 0 && !thick;
+        bool mirror = !(md->transmission > 0) && md->metallic >= 0.9f && md->roughness < po->glossy_roughness;
+        bool pass = md->alpha_mode == TEXRES_ALPHA_BLEND || thin_glass;
+        mi->what = (uint8_t)((mat->uv_set_mask ? RT_HIT_RECORD : 0) | (pass ? RT_HIT_PASS : 0) |
+                             (thin_glass ? RT_HIT_THIN : 0) | (!pass && (thick || mirror) ? RT_HIT_SPECULAR : 0) |
+                             (thick ? RT_HIT_THICK : 0));
+        for (int k = 0; k < TEXRES_MAX_UV_SETS; k++)
+            if ((mat->uv_set_mask & (1u << k)) && m->uvs[k])
+                mi->uv_sets |= (uint8_t)(1u << k);
+        mi->ior = md->ior;
     }
 }
 
@@ -456,13 +704,32 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
     o.tile_size = ts;
     rt_job job = {.st = st, .view = view, .opts = &o, .sink = sink, .pixel_angle = texres__v3_length(view->dx),
                   .pixel_width = texres__v3_length(view->odx)};
+    rt_mesh_info *info = texres__calloc(ctx, st->scene->mesh_count + 1, sizeof *info);
+    if (!info)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
+    mesh_info(st->scene, opts, info);
+    job.mesh_info = info;
+    size_t ni = st->rt.instance_count;
+    float *cols = texres__calloc(ctx, 12 * ni + 1, sizeof *cols);
+    if (!cols) {
+        texres__free(ctx, info);
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
+    }
+    for (size_t i = 0; i < ni; i++)
+        for (int c = 0; c < 3; c++)
+            for (int r = 0; r < 3; r++)
+                cols[12 * i + 4 * c + r] = st->rt.normal_matrices[9 * i + 3 * r + c]; /* row-major */
+    job.normal_columns = cols;
     job.tiles_x = (view->prepass_width + ts - 1) / ts;
     job.tiles_y = (view->prepass_height + ts - 1) / ts;
     int count = job.tiles_x * job.tiles_y;
     atomic_init(&job.failed, 0);
     job.tiles = texres__calloc(ctx, (size_t)count, sizeof *job.tiles);
-    if (!job.tiles)
+    if (!job.tiles) {
+        texres__free(ctx, info);
+        texres__free(ctx, cols);
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "raytrace: out of memory");
+    }
     int cancelled = texres__parallel_for(ctx, count, trace_tile, &job, "prepass");
     texres_result r = TEXRES_OK;
     if (cancelled)
@@ -477,6 +744,8 @@ static texres_result rt_run(void *state, const texres__view_setup *view, const t
         stats->specular_rays += t->stats.specular_rays;
     }
     texres__free(ctx, job.tiles);
+    texres__free(ctx, info);
+    texres__free(ctx, cols);
     return r;
 }
 
