@@ -5,20 +5,21 @@
  * repeat, as a renderer's REPEAT sampler does), on 8-bit RGBA values (8-bit
  * RGB read as it is, with alpha 255). Peak memory per call: the source,
  * one level's half along u with the next level, or its half along v (1.75x
- * the source), plus RGBA8 copies for gray or 16-bit sources and O(width)
- * rows. */
+ * the source, in one buffer made once, 7/16 of the source's after level 0),
+ * plus RGBA8 copies for gray or 16-bit sources and O(width) rows. */
 #include "content.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#if defined(__SSE__) || defined(_M_X64)
+#if (defined(__SSE__) || defined(_M_X64)) && !defined(TEXRES_CONTENT_SCALAR) /* tests/simd_ref.c: the scalar code */
 #include <xmmintrin.h>
 /* A texel's four channels as one SSE vector: the same operations per
  * channel as the scalar code, so the same bits, four at a time (-O2 does
  * not vectorize these loops itself). */
 #define CONTENT_SSE 1
+#include <emmintrin.h>
 #endif
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
@@ -115,11 +116,62 @@ void texres__make_taps(texres__tap *t, int n, int hn)
  * 255 would give an alpha difference of exactly 0). The axis is decided
  * once per row: along u each texel has its own tap, along v the row shares
  * one. */
+#ifdef CONTENT_SSE
+/* A texel's C = 3 or 4 bytes as four 32-bit lanes: one 4-byte read unless
+ * that would pass end (the last texel of a 3-channel image); with C = 3 the
+ * fourth lane is the next texel's first byte, for the caller to drop. */
+static inline __m128i texel_u8(const uint8_t *p, int C, const uint8_t *end)
+{
+    int32_t b;
+    if (C == 4 || end - p >= 4)
+        memcpy(&b, p, 4);
+    else
+        b = (int32_t)p[0] | (int32_t)p[1] << 8 | (int32_t)p[2] << 16;
+    __m128i z = _mm_setzero_si128();
+    return _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(b), z), z);
+}
+
+/* o - (e0 + f * (e1 - e0)) per lane, as the scalar code (the byte
+ * difference in integers, then converted). */
+static inline __m128 texel_diff(__m128i o, __m128i e0, __m128i e1, __m128 f)
+{
+    return _mm_sub_ps(_mm_cvtepi32_ps(o),
+                      _mm_add_ps(_mm_cvtepi32_ps(e0), _mm_mul_ps(f, _mm_cvtepi32_ps(_mm_sub_epi32(e1, e0)))));
+}
+#endif
+
 static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, const uint8_t *half, int hw,
                      const texres__tap *taps, float *restrict diff_out, float *restrict seen_out, float *restrict mag_out)
 {
     int y = texres__wrap(yy, h);
     const uint8_t *o = a + (size_t)y * (size_t)w * (size_t)C;
+#ifdef CONTENT_SSE
+    {
+        const uint8_t *a_end = a + (size_t)w * (size_t)h * (size_t)C;
+        const uint8_t *h_end = half + (size_t)hw * (size_t)(axis == 0 ? h : (h >> 1 > 0 ? h >> 1 : 1)) * (size_t)C;
+        /* lane 3 of an RGB texel: the difference of an alpha of 255, 0 */
+        const __m128 keep = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, C == 4 ? -1 : 0));
+        if (axis == 0) {
+            const uint8_t *hr = half + (size_t)y * (size_t)hw * (size_t)C;
+            for (int x = 0; x < w; x++, o += C) {
+                const texres__tap *t = &taps[x];
+                __m128i e0 = texel_u8(hr + (size_t)t->p * (size_t)C, C, h_end),
+                        e1 = texel_u8(hr + (size_t)t->q * (size_t)C, C, h_end);
+                _mm_storeu_ps(diff_out + (size_t)x * 4,
+                              _mm_and_ps(keep, texel_diff(texel_u8(o, C, a_end), e0, e1, _mm_set1_ps(t->f))));
+            }
+        } else {
+            const texres__tap *t = &taps[y];
+            const uint8_t *e0 = half + (size_t)t->p * (size_t)hw * (size_t)C,
+                          *e1 = half + (size_t)t->q * (size_t)hw * (size_t)C;
+            __m128 f = _mm_set1_ps(t->f);
+            for (int x = 0; x < w; x++, o += C, e0 += C, e1 += C)
+                _mm_storeu_ps(diff_out + (size_t)x * 4,
+                              _mm_and_ps(keep, texel_diff(texel_u8(o, C, a_end), texel_u8(e0, C, h_end),
+                                                          texel_u8(e1, C, h_end), f)));
+        }
+    }
+#else
     if (axis == 0) {
         const uint8_t *hr = half + (size_t)y * (size_t)hw * (size_t)C;
         for (int x = 0; x < w; x++, o += C) {
@@ -148,6 +200,7 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
             }
         }
     }
+#endif
     for (int x = 0; x < w; x++) {
         int xl = x > 0 ? x - 1 : w - 1, xr = x + 1 < w ? x + 1 : 0;
         const float *l = diff_out + (size_t)xl * 4, *m = diff_out + (size_t)x * 4, *r = diff_out + (size_t)xr * 4;
@@ -346,19 +399,51 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
     }
 }
 
+/* Where the pyramid's images go, in one buffer allocated once: at level k
+ * (w x h) each half at offset 0 and level k+1 after the larger half. Level
+ * k itself lies after level k-1's larger half, at least twice the bytes of
+ * everything level k writes (each half plus level k+1 is at most 3/4 of
+ * level k, level k at most 1/2 of level k-1's larger half), so nothing
+ * overwrites what is still read. Returns level k's offset for level k+1
+ * and the buffer's bytes over all levels; texel = bytes per texel. */
+static size_t next_offset(int w, int h, size_t texel)
+{
+    size_t u = w >= 2 ? (size_t)(w >> 1) * (size_t)h : 0, v = h >= 2 ? (size_t)w * (size_t)(h >> 1) : 0;
+    return (u > v ? u : v) * texel;
+}
+
+static size_t pyramid_bytes(int w, int h, int bands, size_t texel)
+{
+    size_t most = 0;
+    for (int k = 0; k < bands; k++) {
+        int nw = w >> 1 > 0 ? w >> 1 : 1, nh = h >> 1 > 0 ? h >> 1 : 1;
+        size_t need = next_offset(w, h, texel) + (k + 1 < bands ? (size_t)nw * (size_t)nh * texel : 0);
+        if (need > most)
+            most = need;
+        w = nw, h = nh;
+    }
+    return most;
+}
+
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
                                       int serial, float coverage, const char *name, texres__content *out)
 {
     texres__content c = {.width = px->width, .height = px->height};
     texres__content_layout(px->width, px->height, c.tiles, &c.bands);
     texres__resize_options ro = {.kind = kind, .serial = serial};
-    texres__pixels level = {0}, half = {0}, next = {0};
-    uint8_t *a8 = NULL, *h8 = NULL;
+    /* every level and half in one buffer (pyramid_bytes), so that the
+     * levels cost one allocation and one set of page faults */
+    texres__pixels level = {0};
+    uint8_t *a8 = NULL, *h8 = NULL, *buf = NULL;
     const texres__pixels *cur = px;
+    texres__resizer *rz = NULL;
     texres_result r;
+    size_t texel = (size_t)px->channels * (size_t)px->bytes_per_channel; /* the levels' bytes are under px's */
     texres__tap *taps = texres__calloc(ctx, (size_t)(px->width > px->height ? px->width : px->height), sizeof *taps);
     float *scratch = texres__calloc(ctx, (size_t)px->width * 4 * 11, sizeof *scratch);
-    if (!taps || !scratch)
+    size_t buf_n = pyramid_bytes(px->width, px->height, c.bands, texel);
+    if (!taps || !scratch || (buf_n && !(buf = texres__alloc(ctx, buf_n))) ||
+        texres__resizer_create(ctx, &rz) != TEXRES_OK)
         goto oom;
     TEXRES__TRY(content_alloc(ctx, &c, name));
     bias_tables bt;
@@ -371,6 +456,17 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         bool direct = cur->bytes_per_channel == 1 && cur->channels >= 3;
         int C = direct ? cur->channels : 4;
         const uint8_t *av = cur->data;
+        texres__pixels half = {.channels = px->channels,
+                               .bytes_per_channel = px->bytes_per_channel,
+                               .format = px->format,
+                               .data = buf},
+                       next = {.width = w >> 1 > 0 ? w >> 1 : 1,
+                               .height = h >> 1 > 0 ? h >> 1 : 1,
+                               .channels = px->channels,
+                               .bytes_per_channel = px->bytes_per_channel,
+                               .format = px->format,
+                               .data = buf + next_offset(w, h, texel)};
+        bool made = false;
         if (!direct && !(av = a8 = texres__pixels_to_rgba8(ctx, cur)))
             goto oom;
         if (last)
@@ -380,7 +476,9 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         for (int axis = 0; axis < 2; axis++) {
             if ((axis == 0 ? w : h) < 2)
                 continue; /* nothing to halve: the band is zero */
-            TEXRES__TRY(texres__resize(ctx, cur, axis == 0 ? w >> 1 : w, axis == 1 ? h >> 1 : h, &ro, name, &half));
+            half.width = axis == 0 ? w >> 1 : w;
+            half.height = axis == 1 ? h >> 1 : h;
+            TEXRES__TRY(texres__resizer_run(rz, cur, &half, &ro, name));
             const uint8_t *hv = half.data;
             if (!direct && !(hv = h8 = texres__pixels_to_rgba8(ctx, &half)))
                 goto oom;
@@ -390,19 +488,29 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
             if (axis == 0 && !last) {
                 /* the next level from the u-halved one: the same separable
                  * filter, on half the input */
-                TEXRES__TRY(texres__resize(ctx, &half, w >> 1, h >> 1 > 0 ? h >> 1 : 1, &ro, name, &next));
+                TEXRES__TRY(texres__resizer_run(rz, &half, &next, &ro, name));
+                made = true;
             }
-            texres__pixels_free(ctx, &half);
         }
         texres__free(ctx, a8);
         a8 = NULL;
         if (!last) {
-            if (!next.data) /* one texel wide: only v halves */
-                TEXRES__TRY(texres__resize(ctx, cur, 1, h >> 1 > 0 ? h >> 1 : 1, &ro, name, &next));
-            texres__pixels_free(ctx, &level);
+            if (!made) /* one texel wide: only v halves */
+                TEXRES__TRY(texres__resizer_run(rz, cur, &next, &ro, name));
             level = next;
-            next = (texres__pixels){0};
             cur = &level;
+            size_t rest = pyramid_bytes(next.width, next.height, c.bands - k - 1, texel),
+                   lb = (size_t)next.width * (size_t)next.height * texel;
+            if (k == 0 && rest + lb < buf_n) {
+                /* the other levels need 7/16 of level 0's buffer: level 1
+                 * moves behind what they write, and the rest goes back (as
+                 * the old per-level images did; a failed shrink keeps all) */
+                memmove(buf + rest, next.data, lb);
+                uint8_t *nb = texres__realloc(ctx, buf, rest + lb);
+                if (nb)
+                    buf = nb;
+                level.data = buf + rest;
+            }
         }
     }
     if (c.bands == 0) { /* one texel */
@@ -413,7 +521,8 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         a8 = NULL;
     }
     memcpy(c.d + payload_floats(&c) - 4, c.mean, sizeof c.mean);
-    texres__pixels_free(ctx, &level);
+    texres__resizer_release(rz);
+    texres__free(ctx, buf);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);
     *out = c;
@@ -421,13 +530,12 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
 oom:
     r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
 fail:
+    texres__resizer_release(rz);
+    texres__free(ctx, buf);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);
     texres__free(ctx, a8);
     texres__free(ctx, h8);
-    texres__pixels_free(ctx, &half);
-    texres__pixels_free(ctx, &next);
-    texres__pixels_free(ctx, &level);
     texres__content_free(ctx, &c);
     return r;
 }

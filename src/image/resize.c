@@ -16,6 +16,13 @@
 #if defined(__SSE__) || defined(_M_X64)
 #include <xmmintrin.h>
 #endif
+#if (defined(__SSE2__) || defined(_M_X64)) && !defined(TEXRES_RESIZE_SCALAR) /* tests/simd_ref.c: the scalar code */
+#include <emmintrin.h>
+/* Four values (or four texels) at a time: each lane does the operations of
+ * the scalar code in the same order, and SSE's add, mul, div, sqrt, min/max
+ * and conversions round as the scalar ones do, so the bits are the same. */
+#define RESIZE_SSE2 1
+#endif
 
 /* Box prefilter: only when the ratio is at least this, and leaving at least
  * BOX_RESIDUAL for the windowed sinc, so that the box's passband droop
@@ -87,6 +94,44 @@ static inline float l2s_fast(const tables *t, float v)
     float w = f - (float)i;
     return t->l2s[i] + (t->l2s[i + 1] - t->l2s[i]) * w;
 }
+
+#ifdef RESIZE_SSE2
+/* l2s_fast of four values (the table reads one at a time: SSE2 has no
+ * gather); lanes out of (0, 1) read entry 0 and are replaced after. */
+static inline __m128 l2s_fast4(const tables *t, __m128 v)
+{
+    const __m128 one = _mm_set1_ps(1);
+    __m128 pos = _mm_cmpgt_ps(v, _mm_setzero_ps()), big = _mm_cmpge_ps(v, one);
+    __m128 f = _mm_mul_ps(_mm_and_ps(v, _mm_andnot_ps(big, pos)), _mm_set1_ps((float)L2S_STEPS));
+    __m128i fi = _mm_cvttps_epi32(f);
+    __m128 w = _mm_sub_ps(f, _mm_cvtepi32_ps(fi));
+    int i[4];
+    _mm_storeu_si128((__m128i *)i, fi);
+    const float *l = t->l2s;
+    __m128 t0 = _mm_setr_ps(l[i[0]], l[i[1]], l[i[2]], l[i[3]]);
+    __m128 t1 = _mm_setr_ps(l[i[0] + 1], l[i[1] + 1], l[i[2] + 1], l[i[3] + 1]);
+    __m128 r = _mm_and_ps(pos, _mm_add_ps(t0, _mm_mul_ps(_mm_sub_ps(t1, t0), w)));
+    return _mm_or_ps(_mm_andnot_ps(big, r), _mm_and_ps(big, one));
+}
+
+/* quantize8 of four values as 32-bit integers: clamp01 as min(1, v) then
+ * max(0, v), which keep a NaN and -0 as the comparisons of clamp01 do. */
+static inline __m128i quantize8_4(__m128 v)
+{
+    __m128 c = _mm_max_ps(_mm_setzero_ps(), _mm_min_ps(_mm_set1_ps(1), v));
+    return _mm_cvtps_epi32(_mm_mul_ps(c, _mm_set1_ps(255.0f)));
+}
+
+/* Four quantized values to four bytes (0..255 stay, the 0x80000000 of a
+ * NaN saturates to 0, as the scalar cast truncates it to 0). */
+static inline void store4_u8(uint8_t *o, __m128i q)
+{
+    q = _mm_packs_epi32(q, q);
+    q = _mm_packus_epi16(q, q);
+    int32_t b = _mm_cvtsi128_si32(q);
+    memcpy(o, &b, 4);
+}
+#endif
 
 /* ------------------------------------------------------------------ kernels */
 
@@ -221,6 +266,7 @@ typedef struct job {
     bool same_x, same_y; /* an axis left as it is: its pass is skipped */
     int chunk_rows;      /* output rows per task */
     int ring_rows;       /* intermediate rows a task keeps: the most taps of an output row */
+    float *scratch;      /* serial: the resizer's scratch for the one task (row, acc, ring, sum); else NULL */
     atomic_int failed;
 } job;
 
@@ -296,7 +342,34 @@ static void convert_row(const job *j, int y, float *out)
         return;
     }
     /* normals */
-    for (int x = 0; x < W; x++) {
+    int x0 = 0;
+#ifdef RESIZE_SSE2
+    if (s->bytes_per_channel == 1) {
+        const uint8_t *p = (const uint8_t *)s->data + base;
+        const float *sn = j->t->snorm_8, *un = j->t->unorm_8;
+        const __m128 eps = _mm_set1_ps(1e-6f), one = _mm_set1_ps(1);
+        size_t c1 = (size_t)C, c2 = 2 * c1, c3 = 3 * c1;
+        for (; x0 + 4 <= W; x0 += 4, p += 4 * c1) {
+            __m128 v0 = _mm_setr_ps(sn[p[0]], sn[p[c1]], sn[p[c2]], sn[p[c3]]);
+            __m128 v1 = _mm_setr_ps(sn[p[1]], sn[p[c1 + 1]], sn[p[c2 + 1]], sn[p[c3 + 1]]);
+            __m128 v2 = _mm_setr_ps(sn[p[2]], sn[p[c1 + 2]], sn[p[c2 + 2]], sn[p[c3 + 2]]);
+            __m128 len = _mm_sqrt_ps(
+                _mm_add_ps(_mm_add_ps(_mm_mul_ps(v0, v0), _mm_mul_ps(v1, v1)), _mm_mul_ps(v2, v2)));
+            __m128 ok = _mm_cmpgt_ps(len, eps);
+            float o0[4], o1[4], o2[4];
+            _mm_storeu_ps(o0, _mm_and_ps(ok, _mm_div_ps(v0, len)));
+            _mm_storeu_ps(o1, _mm_and_ps(ok, _mm_div_ps(v1, len)));
+            _mm_storeu_ps(o2, _mm_or_ps(_mm_and_ps(ok, _mm_div_ps(v2, len)), _mm_andnot_ps(ok, one)));
+            float *o = out + (size_t)x0 * c1;
+            for (int k = 0; k < 4; k++, o += C) {
+                o[0] = o0[k], o[1] = o1[k], o[2] = o2[k];
+                if (C == 4)
+                    o[3] = un[p[(size_t)k * c1 + 3]];
+            }
+        }
+    }
+#endif
+    for (int x = x0; x < W; x++) {
         size_t i = base + (size_t)x * (size_t)C;
         float *o = out + (size_t)x * (size_t)C;
         float v[3];
@@ -362,6 +435,17 @@ static void horizontal_row(const job *j, int my, float *row, float *acc, float *
         const float *p = in + (size_t)a->start[x] * (size_t)C;
         int cnt = a->count[x];
         float s[4] = {0, 0, 0, 0};
+#ifdef RESIZE_SSE2
+        if (C >= 3) {
+            /* a texel per vector; with C = 3 the fourth lane reads the next
+             * texel (or the row's padding) and is dropped */
+            __m128 s4 = _mm_setzero_ps();
+            for (int k = 0; k < cnt; k++, p += C)
+                s4 = _mm_add_ps(s4, _mm_mul_ps(_mm_loadu_ps(p), _mm_set1_ps(wt[k])));
+            _mm_storeu_ps(s, s4);
+            cnt = 0;
+        }
+#endif
         switch (C) {
         case 4:
             for (int k = 0; k < cnt; k++, p += 4) {
@@ -427,7 +511,39 @@ static void finish_row(const job *j, int y, float *v)
     if (kind == TEXRES__RESIZE_NORMAL && C < 3)
         kind = TEXRES__RESIZE_DATA;
     if (kind == TEXRES__RESIZE_NORMAL) {
-        for (int x = 0; x < w; x++) {
+        int x0 = 0;
+#ifdef RESIZE_SSE2
+        if (d->bytes_per_channel == 1) {
+            uint8_t *o = (uint8_t *)d->data + base;
+            float *nl = j->o->out_normal_length ? j->o->out_normal_length + (size_t)y * (size_t)w : NULL;
+            const __m128 eps = _mm_set1_ps(1e-6f), one = _mm_set1_ps(1), h = _mm_set1_ps(0.5f);
+            size_t c1 = (size_t)C, c2 = 2 * c1, c3 = 3 * c1;
+            for (; x0 + 4 <= w; x0 += 4) {
+                const float *p = v + (size_t)x0 * c1;
+                __m128 p0 = _mm_setr_ps(p[0], p[c1], p[c2], p[c3]);
+                __m128 p1 = _mm_setr_ps(p[1], p[c1 + 1], p[c2 + 1], p[c3 + 1]);
+                __m128 p2 = _mm_setr_ps(p[2], p[c1 + 2], p[c2 + 2], p[c3 + 2]);
+                __m128 len = _mm_sqrt_ps(
+                    _mm_add_ps(_mm_add_ps(_mm_mul_ps(p0, p0), _mm_mul_ps(p1, p1)), _mm_mul_ps(p2, p2)));
+                if (nl)
+                    _mm_storeu_ps(nl + x0, _mm_min_ps(one, len)); /* len > 1 ? 1 : len */
+                __m128 ok = _mm_cmpgt_ps(len, eps);
+                __m128 q0 = _mm_and_ps(ok, _mm_div_ps(p0, len)), q1 = _mm_and_ps(ok, _mm_div_ps(p1, len));
+                __m128 q2 = _mm_or_ps(_mm_and_ps(ok, _mm_div_ps(p2, len)), _mm_andnot_ps(ok, one));
+                int b0[4], b1[4], b2[4];
+                _mm_storeu_si128((__m128i *)b0, quantize8_4(_mm_add_ps(_mm_mul_ps(q0, h), h)));
+                _mm_storeu_si128((__m128i *)b1, quantize8_4(_mm_add_ps(_mm_mul_ps(q1, h), h)));
+                _mm_storeu_si128((__m128i *)b2, quantize8_4(_mm_add_ps(_mm_mul_ps(q2, h), h)));
+                uint8_t *ox = o + (size_t)x0 * c1;
+                for (int k = 0; k < 4; k++, ox += C) {
+                    ox[0] = (uint8_t)b0[k], ox[1] = (uint8_t)b1[k], ox[2] = (uint8_t)b2[k];
+                    if (C == 4)
+                        ox[3] = quantize8(p[(size_t)k * c1 + 3]);
+                }
+            }
+        }
+#endif
+        for (int x = x0; x < w; x++) {
             float *p = v + (size_t)x * (size_t)C;
             float len = sqrtf(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
             if (j->o->out_normal_length)
@@ -450,16 +566,41 @@ static void finish_row(const job *j, int y, float *v)
     if (d->bytes_per_channel == 1 && (kind == TEXRES__RESIZE_DATA || (srgb && j->alpha < 0))) {
         /* 8-bit without alpha: the loop below without its branches */
         uint8_t *o = (uint8_t *)d->data + base;
-        size_t n = (size_t)w * (size_t)C;
+        size_t n = (size_t)w * (size_t)C, i = 0;
+#ifdef RESIZE_SSE2
         if (srgb)
-            for (size_t i = 0; i < n; i++)
+            for (; i + 4 <= n; i += 4)
+                store4_u8(o + i, quantize8_4(l2s_fast4(j->t, _mm_loadu_ps(v + i))));
+        else
+            for (; i + 4 <= n; i += 4)
+                store4_u8(o + i, quantize8_4(_mm_loadu_ps(v + i)));
+#endif
+        if (srgb)
+            for (; i < n; i++)
                 o[i] = quantize8(l2s_fast(j->t, v[i]));
         else
-            for (size_t i = 0; i < n; i++)
+            for (; i < n; i++)
                 o[i] = quantize8(v[i]);
         return;
     }
-    for (int x = 0; x < w; x++) {
+    int x0 = 0;
+#ifdef RESIZE_SSE2
+    if (d->bytes_per_channel == 1 && srgb && C == 4 && j->alpha == 3) {
+        /* 8-bit RGBA colour, a texel per vector: unpremultiplied (alpha
+         * times 1, itself), RGB encoded, alpha as it is */
+        uint8_t *o = (uint8_t *)d->data + base;
+        const __m128 amask = _mm_castsi128_ps(_mm_setr_epi32(0, 0, 0, -1));
+        for (; x0 < w; x0++) {
+            const float *p = v + (size_t)x0 * 4;
+            float a = p[3];
+            float inv = a > 1.0f / 65536.0f ? 1.0f / a : 0.0f;
+            __m128 m = _mm_mul_ps(_mm_loadu_ps(p), _mm_setr_ps(inv, inv, inv, 1.0f));
+            __m128 e = _mm_or_ps(_mm_andnot_ps(amask, l2s_fast4(j->t, m)), _mm_and_ps(amask, _mm_loadu_ps(p)));
+            store4_u8(o + (size_t)x0 * 4, quantize8_4(e));
+        }
+    }
+#endif
+    for (int x = x0; x < w; x++) {
         float *p = v + (size_t)x * (size_t)C;
         if (kind == TEXRES__RESIZE_COLOR && j->alpha >= 0) {
             float a = p[j->alpha];
@@ -504,12 +645,22 @@ static void resize_chunk(void *user, int chunk, int worker)
     size_t n = (size_t)w * (size_t)C, sn = (size_t)j->src->width * (size_t)C;
     int y0 = chunk * j->chunk_rows, y1 = y0 + j->chunk_rows < H ? y0 + j->chunk_rows : H;
     int cap = j->same_y ? 1 : j->ring_rows;
-    float *row = texres__alloc(j->ctx, sn * sizeof *row), *acc = texres__alloc(j->ctx, sn * sizeof *acc);
-    float *ring = texres__alloc(j->ctx, (size_t)cap * n * sizeof *ring), *sum = texres__alloc(j->ctx, n * sizeof *sum);
+    /* row and acc get a texel of zeros after the end, which the horizontal
+     * pass's vector loads of the last texel read (and drop) */
+    bool own = !j->scratch;
+    float *row, *acc, *ring, *sum;
+    if (own) {
+        row = texres__alloc(j->ctx, (sn + 4) * sizeof *row), acc = texres__alloc(j->ctx, (sn + 4) * sizeof *acc);
+        ring = texres__alloc(j->ctx, (size_t)cap * n * sizeof *ring), sum = texres__alloc(j->ctx, n * sizeof *sum);
+    } else {
+        row = j->scratch, acc = row + sn + 4, ring = acc + sn + 4, sum = ring + (size_t)cap * n;
+    }
     if (!row || !acc || !ring || !sum) {
         atomic_store(&j->failed, 1);
         goto done;
     }
+    memset(row + sn, 0, 4 * sizeof *row);
+    memset(acc + sn, 0, 4 * sizeof *acc);
     if (j->same_y) {
         for (int y = y0; y < y1; y++)
             horizontal_row(j, y, row, acc, ring);
@@ -532,10 +683,12 @@ static void resize_chunk(void *user, int chunk, int worker)
         finish_row(j, y, sum);
     }
 done:
-    texres__free(j->ctx, row);
-    texres__free(j->ctx, acc);
-    texres__free(j->ctx, ring);
-    texres__free(j->ctx, sum);
+    if (own) {
+        texres__free(j->ctx, row);
+        texres__free(j->ctx, acc);
+        texres__free(j->ctx, ring);
+        texres__free(j->ctx, sum);
+    }
 }
 
 static void run(job *j, int count, texres__task_fn fn, const char *stage)
@@ -572,6 +725,120 @@ static int box_factor(int n, double ratio, int no_box)
     return 1;
 }
 
+struct texres__resizer {
+    texres_context *ctx;
+    tables t;       /* s2l_16 made on the first 16-bit colour image */
+    float *scratch; /* serial runs: row, acc, ring and sum of the one task, grown as needed */
+    size_t scratch_n;
+};
+
+texres_result texres__resizer_create(texres_context *ctx, texres__resizer **out)
+{
+    *out = NULL;
+    texres__resizer *rz = texres__calloc(ctx, 1, sizeof *rz);
+    if (!rz)
+        return TEXRES_ERROR_OUT_OF_MEMORY;
+    rz->ctx = ctx;
+    tables_init(&rz->t);
+    rz->t.s2l_16 = NULL;
+    *out = rz;
+    return TEXRES_OK;
+}
+
+void texres__resizer_release(texres__resizer *rz)
+{
+    if (!rz)
+        return;
+    texres__free(rz->ctx, rz->t.s2l_16);
+    texres__free(rz->ctx, rz->scratch);
+    texres__free(rz->ctx, rz);
+}
+
+/* The resize of src into dst (allocated, of src's layout); false when out
+ * of memory. */
+static bool resize_run(texres__resizer *rz, const texres__pixels *src, texres__pixels *dst,
+                       const texres__resize_options *o)
+{
+    texres_context *ctx = rz->ctx;
+    int width = dst->width, height = dst->height;
+    job j = {.ctx = ctx, .src = src, .dst = dst, .o = o, .t = &rz->t, .C = src->channels};
+    bool ok = false;
+    atomic_init(&j.failed, 0);
+    j.alpha = o->kind == TEXRES__RESIZE_COLOR && (j.C == 2 || j.C == 4) ? j.C - 1 : -1;
+    if (o->kind == TEXRES__RESIZE_COLOR && src->bytes_per_channel == 2 && !rz->t.s2l_16) {
+        float *s2l = texres__alloc(ctx, 65536 * sizeof *s2l);
+        if (!s2l)
+            return false;
+        for (int i = 0; i < 65536; i++)
+            s2l[i] = texres__srgb_to_linear((float)i / 65535.0f);
+        rz->t.s2l_16 = s2l;
+    }
+    j.bx = box_factor(src->width, (double)src->width / width, o->no_box);
+    j.by = box_factor(src->height, (double)src->height / height, o->no_box);
+    j.mid_w = src->width / j.bx;
+    j.mid_h = src->height / j.by;
+    if (!axis_make(ctx, &j.ax, j.mid_w, width, o->filter) || !axis_make(ctx, &j.ay, j.mid_h, height, o->filter))
+        goto done;
+    /* An axis the resize leaves alone (the analysis's one-axis halvings)
+     * costs neither a pass nor, vertically, the intermediate image. */
+    j.same_y = j.by == 1 && axis_identity(&j.ay, j.mid_h);
+    j.same_x = !j.same_y && j.bx == 1 && j.by == 1 && axis_identity(&j.ax, j.mid_w); /* not under a vertical box */
+    size_t ring_n;
+    j.ring_rows = 1;
+    for (int y = 0; y < height; y++)
+        if (j.ay.count[y] > j.ring_rows)
+            j.ring_rows = j.ay.count[y];
+    if (!texres__mul_ok((size_t)j.ring_rows, (size_t)width * (size_t)j.C, &ring_n) ||
+        !texres__mul_ok(ring_n, sizeof(float), &ring_n))
+        goto done;
+    /* serial: one task, each intermediate row made once, in the resizer's
+     * scratch; else a few tasks per thread, whose first rows are made twice */
+    int tasks = o->serial ? 1 : 4 * texres_context_threads(ctx);
+    int bands = (height + BAND_ROWS - 1) / BAND_ROWS;
+    if (tasks > bands)
+        tasks = bands;
+    if (tasks < 1)
+        tasks = 1;
+    if (o->serial) {
+        /* row and acc (source width + 4 each), the ring, sum (as resize_chunk lays them out) */
+        size_t sn = (size_t)src->width * (size_t)j.C, n = (size_t)width * (size_t)j.C;
+        size_t cap = j.same_y ? 1 : (size_t)j.ring_rows, need = 2 * (sn + 4) + cap * n + n;
+        if (need > rz->scratch_n) {
+            float *sc = texres__calloc(ctx, need, sizeof *sc);
+            if (!sc)
+                goto done;
+            texres__free(ctx, rz->scratch);
+            rz->scratch = sc;
+            rz->scratch_n = need;
+        }
+        j.scratch = rz->scratch;
+    }
+    j.chunk_rows = (height + tasks - 1) / tasks;
+    run(&j, (height + j.chunk_rows - 1) / j.chunk_rows, resize_chunk, "resize");
+    ok = !atomic_load(&j.failed);
+done:
+    axis_free(ctx, &j.ax);
+    axis_free(ctx, &j.ay);
+    return ok;
+}
+
+texres_result texres__resizer_run(texres__resizer *rz, const texres__pixels *src, texres__pixels *dst,
+                                  const texres__resize_options *opts, const char *name)
+{
+    static const texres__resize_options defaults = {0};
+    if (!name)
+        name = "image";
+    if (!rz || !src || !src->data || !dst || !dst->data || src->width < 1 || src->height < 1 || src->channels < 1 ||
+        src->channels > 4 || dst->width < 1 || dst->height < 1 || dst->channels != src->channels ||
+        dst->bytes_per_channel != src->bytes_per_channel)
+        return rz ? texres__error(rz->ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: nothing to resize", name)
+                  : TEXRES_ERROR_INVALID_ARGUMENT;
+    if (!resize_run(rz, src, dst, opts ? opts : &defaults))
+        return texres__error(rz->ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory resizing to %dx%d", name,
+                             dst->width, dst->height);
+    return TEXRES_OK;
+}
+
 texres_result texres__resize(texres_context *ctx, const texres__pixels *src, int width, int height,
                              const texres__resize_options *opts, const char *name, texres__pixels *out)
 {
@@ -593,63 +860,13 @@ texres_result texres__resize(texres_context *ctx, const texres__pixels *src, int
     texres_result r = texres__pixels_alloc(ctx, &dst, name);
     if (r != TEXRES_OK)
         return r;
-    tables *t = texres__alloc(ctx, sizeof *t);
-    job j = {.ctx = ctx, .src = src, .dst = &dst, .o = o, .t = t, .C = src->channels};
-    atomic_init(&j.failed, 0);
-    if (!t)
-        goto oom;
-    tables_init(t);
-    t->s2l_16 = NULL;
-    j.alpha = o->kind == TEXRES__RESIZE_COLOR && (j.C == 2 || j.C == 4) ? j.C - 1 : -1;
-    if (o->kind == TEXRES__RESIZE_COLOR && src->bytes_per_channel == 2) {
-        t->s2l_16 = texres__alloc(ctx, 65536 * sizeof *t->s2l_16);
-        if (!t->s2l_16)
-            goto oom;
-        for (int i = 0; i < 65536; i++)
-            t->s2l_16[i] = texres__srgb_to_linear((float)i / 65535.0f);
+    texres__resizer *rz = NULL;
+    if (texres__resizer_create(ctx, &rz) != TEXRES_OK || !resize_run(rz, src, &dst, o)) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory resizing to %dx%d", name, width, height);
+        texres__pixels_free(ctx, &dst);
+    } else {
+        *out = dst;
     }
-    j.bx = box_factor(src->width, (double)src->width / width, o->no_box);
-    j.by = box_factor(src->height, (double)src->height / height, o->no_box);
-    j.mid_w = src->width / j.bx;
-    j.mid_h = src->height / j.by;
-    if (!axis_make(ctx, &j.ax, j.mid_w, width, o->filter) || !axis_make(ctx, &j.ay, j.mid_h, height, o->filter))
-        goto oom;
-    /* An axis the resize leaves alone (the analysis's one-axis halvings)
-     * costs neither a pass nor, vertically, the intermediate image. */
-    j.same_y = j.by == 1 && axis_identity(&j.ay, j.mid_h);
-    j.same_x = !j.same_y && j.bx == 1 && j.by == 1 && axis_identity(&j.ax, j.mid_w); /* not under a vertical box */
-    size_t ring_n;
-    j.ring_rows = 1;
-    for (int y = 0; y < height; y++)
-        if (j.ay.count[y] > j.ring_rows)
-            j.ring_rows = j.ay.count[y];
-    if (!texres__mul_ok((size_t)j.ring_rows, (size_t)width * (size_t)j.C, &ring_n) ||
-        !texres__mul_ok(ring_n, sizeof(float), &ring_n))
-        goto oom;
-    /* serial: one task, each intermediate row made once; else a few tasks
-     * per thread, whose first rows are made twice */
-    int tasks = o->serial ? 1 : 4 * texres_context_threads(ctx);
-    int bands = (height + BAND_ROWS - 1) / BAND_ROWS;
-    if (tasks > bands)
-        tasks = bands;
-    if (tasks < 1)
-        tasks = 1;
-    j.chunk_rows = (height + tasks - 1) / tasks;
-    run(&j, (height + j.chunk_rows - 1) / j.chunk_rows, resize_chunk, "resize");
-    if (atomic_load(&j.failed))
-        goto oom;
-    r = TEXRES_OK;
-    *out = dst;
-    dst.data = NULL;
-    goto done;
-oom:
-    r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory resizing to %dx%d", name, width, height);
-done:
-    axis_free(ctx, &j.ax);
-    axis_free(ctx, &j.ay);
-    if (t)
-        texres__free(ctx, t->s2l_16);
-    texres__free(ctx, t);
-    texres__pixels_free(ctx, &dst);
+    texres__resizer_release(rz);
     return r;
 }

@@ -51,6 +51,22 @@ typedef struct texres__resize_options {
 texres_result texres__resize(texres_context *ctx, const texres__pixels *src, int width, int height,
                              const texres__resize_options *opts, const char *name, texres__pixels *out);
 
+/* A resizer: the conversion tables made once, and with opts->serial the
+ * scratch rows kept, for many resizes into pixels the caller owns (the
+ * content analysis's pyramid). One thread at a time; release(NULL) does
+ * nothing. create fails only for TEXRES_ERROR_OUT_OF_MEMORY. */
+typedef struct texres__resizer texres__resizer;
+texres_result texres__resizer_create(texres_context *ctx, texres__resizer **out);
+void texres__resizer_release(texres__resizer *rz);
+
+/* Resizes src to dst->width x dst->height into dst->data, which the caller
+ * allocated for that size in src's channels and sample type (dst->format is
+ * left as it is): the same bytes texres__resize gives. Errors name `name`:
+ * TEXRES_ERROR_INVALID_ARGUMENT for mismatched pixels, or
+ * TEXRES_ERROR_OUT_OF_MEMORY. */
+texres_result texres__resizer_run(texres__resizer *rz, const texres__pixels *src, texres__pixels *dst,
+                                  const texres__resize_options *opts, const char *name);
+
 /* Toksvig (2005): a filtered mean normal of length len in (0, 1] stands for
  * a normal spread of variance s2 = (1 - len) / len; that slope variance is
  * added to the GGX alpha^2 of the surface: alpha'^2 = alpha^2 + 2 s2

@@ -1,0 +1,2 @@
+set(TEXRES_TEST_EXTRA_simd simd_ref.c simd_ref_content.c)
+texres_test(simd resize_matches_scalar resizer_reuse_matches_resize content_matches_scalar)
