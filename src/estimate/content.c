@@ -249,6 +249,48 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
                     *restrict d = SLOT(diff, y);
         float *restrict es = e_seen, *restrict em = e_mag;
 #ifdef CONTENT_SSE
+        if (w >= c->tiles[0] && h >= c->tiles[1]) {
+            /* the tiles partition the row (and each row is in one tile
+             * row): each texel's energies go straight into its tile's sums,
+             * in the order the loops below give them, without the rows
+             * e_seen and e_mag; coverage multiplies alpha by 1, itself */
+            int tv = 0, y0, y1;
+            for (;; tv++) {
+                texres__tile_range(tv, c->tiles[1], h, &y0, &y1);
+                if (y < y1)
+                    break;
+            }
+            const uint8_t *row = a + (size_t)y * (size_t)w * 4;
+            bool cov_on = coverage > 0 && C == 4;
+            for (int tu = 0; tu < c->tiles[0]; tu++) {
+                int x0, x1;
+                texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
+                float *o0 = c->d + texres__content_index(c, k, axis, 0, tu, tv);
+                float *o1 = c->d + texres__content_index(c, k, axis, 1, tu, tv);
+                __m128 s0 = _mm_loadu_ps(o0), s1 = _mm_loadu_ps(o1);
+                for (int x = x0; x < x1; x++) {
+                    size_t i = (size_t)x * 4;
+                    __m128 f = _mm_add_ps(
+                        _mm_mul_ps(_mm_set1_ps(SEEN_MID), _mm_loadu_ps(sm + i)),
+                        _mm_mul_ps(_mm_set1_ps(SEEN_SIDE), _mm_add_ps(_mm_loadu_ps(su + i), _mm_loadu_ps(sd + i))));
+                    __m128 g = _mm_add_ps(
+                        _mm_mul_ps(_mm_set1_ps(MAG_MID), _mm_loadu_ps(mm + i)),
+                        _mm_mul_ps(_mm_set1_ps(MAG_SIDE), _mm_add_ps(_mm_loadu_ps(mu + i), _mm_loadu_ps(md + i))));
+                    __m128 e_s = _mm_mul_ps(f, f), e_m = _mm_mul_ps(_mm_loadu_ps(d + i), g);
+                    if (cov_on) {
+                        float cov = fminf(1, row[i + 3] * (1.0f / 255) / coverage), c2 = cov * cov;
+                        __m128 cv = _mm_setr_ps(c2, c2, c2, 1.0f);
+                        e_s = _mm_mul_ps(e_s, cv);
+                        e_m = _mm_mul_ps(e_m, cv);
+                    }
+                    s0 = _mm_add_ps(s0, e_m);
+                    s1 = _mm_add_ps(s1, e_s);
+                }
+                _mm_storeu_ps(o0, s0);
+                _mm_storeu_ps(o1, s1);
+            }
+            continue;
+        }
         for (size_t i = 0; i < rw; i += 4) {
             __m128 f = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(SEEN_MID), _mm_loadu_ps(sm + i)),
                                   _mm_mul_ps(_mm_set1_ps(SEEN_SIDE), _mm_add_ps(_mm_loadu_ps(su + i), _mm_loadu_ps(sd + i))));
@@ -373,6 +415,53 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
             double loss[3] = {0, 0, 0}, mean[3] = {0, 0, 0};
+#ifdef CONTENT_SSE
+            /* a cell's three channels in lanes (the fourth dropped): the
+             * integer variance in floats is exact (every term under 2^24),
+             * then the same float products, and the same double sums per
+             * channel in the same order */
+            const uint8_t *end = a + (size_t)w * (size_t)h * (size_t)C;
+            const __m128 k5 = _mm_set1_ps(5), k4 = _mm_set1_ps(4), k2 = _mm_set1_ps(2), inv36 = _mm_set1_ps(1.0f / 36);
+            __m128d l01 = _mm_setzero_pd(), l23 = l01, m01 = l01, m23 = l01;
+            for (int y = y0; y < y1; y++) {
+                const uint8_t *row = a + (size_t)y * (size_t)w * (size_t)C,
+                              *down = a + (size_t)(y + 1 < h ? y + 1 : 0) * (size_t)w * (size_t)C;
+                for (int x = x0; x < x1; x++) {
+                    size_t x_0 = (size_t)x * (size_t)C, x_1 = x + 1 < w ? x_0 + (size_t)C : 0;
+                    float cov = coverage > 0 && C == 4 ? fminf(1, row[x_0 + 3] * (1.0f / 255) / coverage) : 1;
+                    __m128i ia = texel_u8(row + x_0, C, end), ib = texel_u8(row + x_1, C, end),
+                            ic = texel_u8(down + x_0, C, end), id = texel_u8(down + x_1, C, end);
+                    __m128 ta = _mm_cvtepi32_ps(ia), tb = _mm_cvtepi32_ps(ib), tc = _mm_cvtepi32_ps(ic),
+                           td = _mm_cvtepi32_ps(id);
+                    __m128 sq = _mm_add_ps(
+                        _mm_add_ps(_mm_add_ps(_mm_mul_ps(ta, ta), _mm_mul_ps(tb, tb)), _mm_mul_ps(tc, tc)),
+                        _mm_mul_ps(td, td));
+                    __m128 side = _mm_add_ps(
+                        _mm_add_ps(_mm_add_ps(_mm_mul_ps(ta, tb), _mm_mul_ps(tc, td)), _mm_mul_ps(ta, tc)),
+                        _mm_mul_ps(tb, td));
+                    __m128 diag = _mm_add_ps(_mm_mul_ps(ta, td), _mm_mul_ps(tb, tc));
+                    __m128 var36 = _mm_sub_ps(_mm_sub_ps(_mm_mul_ps(k5, sq), _mm_mul_ps(k4, side)),
+                                              _mm_mul_ps(k2, diag));
+                    int si[4], ai[4];
+                    _mm_storeu_si128((__m128i *)si, _mm_add_epi32(_mm_add_epi32(ia, ib), _mm_add_epi32(ic, id)));
+                    _mm_storeu_si128((__m128i *)ai, ia);
+                    __m128 hd = _mm_setr_ps(half_d2[si[0]], half_d2[si[1]], half_d2[si[2]], 0);
+                    __m128 t = _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(_mm_set1_ps(cov * cov), hd), var36), inv36);
+                    __m128 ln = _mm_setr_ps(lin[ai[0]], lin[ai[1]], lin[ai[2]], 0);
+                    l01 = _mm_add_pd(l01, _mm_cvtps_pd(t));
+                    l23 = _mm_add_pd(l23, _mm_cvtps_pd(_mm_movehl_ps(t, t)));
+                    m01 = _mm_add_pd(m01, _mm_cvtps_pd(ln));
+                    m23 = _mm_add_pd(m23, _mm_cvtps_pd(_mm_movehl_ps(ln, ln)));
+                }
+            }
+            double l4[4], m4[4];
+            _mm_storeu_pd(l4, l01);
+            _mm_storeu_pd(l4 + 2, l23);
+            _mm_storeu_pd(m4, m01);
+            _mm_storeu_pd(m4 + 2, m23);
+            for (int ch = 0; ch < 3; ch++)
+                loss[ch] = l4[ch], mean[ch] = m4[ch];
+#else
             for (int y = y0; y < y1; y++) {
                 const uint8_t *row = a + (size_t)y * (size_t)w * (size_t)C,
                               *down = a + (size_t)(y + 1 < h ? y + 1 : 0) * (size_t)w * (size_t)C;
@@ -390,6 +479,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                     }
                 }
             }
+#endif
             double n = (double)(y1 - y0) * (double)(x1 - x0);
             float *out = c->bias + texres__content_bias_index(c, k, tu, tv);
             for (int ch = 0; ch < 3; ch++)

@@ -431,6 +431,36 @@ static void horizontal_row(const job *j, int my, float *row, float *acc, float *
     }
     const axis *a = &j->ax;
     for (int x = 0; x < w; x++) {
+#ifdef RESIZE_SSE2
+        if (C >= 3 && x + 4 <= w && a->count[x] == a->count[x + 1] && a->count[x] == a->count[x + 2] &&
+            a->count[x] == a->count[x + 3]) {
+            /* four outputs of as many taps at once: four independent sums
+             * (one alone waits on its adds), each in its own order */
+            const float *w0 = a->weights + a->offset[x], *w1 = a->weights + a->offset[x + 1],
+                        *w2 = a->weights + a->offset[x + 2], *w3 = a->weights + a->offset[x + 3];
+            const float *p0 = in + (size_t)a->start[x] * (size_t)C, *p1 = in + (size_t)a->start[x + 1] * (size_t)C,
+                        *p2 = in + (size_t)a->start[x + 2] * (size_t)C, *p3 = in + (size_t)a->start[x + 3] * (size_t)C;
+            __m128 s0 = _mm_setzero_ps(), s1 = s0, s2 = s0, s3 = s0;
+            for (int k = 0, cnt = a->count[x]; k < cnt; k++) {
+                size_t o = (size_t)k * (size_t)C;
+                s0 = _mm_add_ps(s0, _mm_mul_ps(_mm_loadu_ps(p0 + o), _mm_set1_ps(w0[k])));
+                s1 = _mm_add_ps(s1, _mm_mul_ps(_mm_loadu_ps(p1 + o), _mm_set1_ps(w1[k])));
+                s2 = _mm_add_ps(s2, _mm_mul_ps(_mm_loadu_ps(p2 + o), _mm_set1_ps(w2[k])));
+                s3 = _mm_add_ps(s3, _mm_mul_ps(_mm_loadu_ps(p3 + o), _mm_set1_ps(w3[k])));
+            }
+            float r[16];
+            _mm_storeu_ps(r, s0);
+            _mm_storeu_ps(r + 4, s1);
+            _mm_storeu_ps(r + 8, s2);
+            _mm_storeu_ps(r + 12, s3);
+            float *ox = out + (size_t)x * (size_t)C;
+            for (int i = 0; i < 4; i++, ox += C)
+                for (int c = 0; c < C; c++)
+                    ox[c] = r[4 * i + c];
+            x += 3;
+            continue;
+        }
+#endif
         const float *wt = a->weights + a->offset[x];
         const float *p = in + (size_t)a->start[x] * (size_t)C;
         int cnt = a->count[x];
@@ -632,6 +662,38 @@ static void add_scaled(float *restrict acc, const float *restrict r, float wk, s
         acc[i] += r[i] * wk;
 }
 
+#ifdef RESIZE_SSE2
+#define VERTICAL_MAX_TAPS 64
+/* sum[i] = 0 + rows[0][i] * wt[0] + rows[1][i] * wt[1] + ..., in that
+ * order (add_scaled's sums, tap by tap), sixteen values at a time in
+ * registers instead of through sum once per tap. */
+static void vertical_sum(float *restrict sum, const float *const *rows, const float *wt, int cnt, size_t n)
+{
+    size_t i = 0;
+    for (; i + 16 <= n; i += 16) {
+        __m128 s0 = _mm_setzero_ps(), s1 = s0, s2 = s0, s3 = s0;
+        for (int k = 0; k < cnt; k++) {
+            const float *r = rows[k] + i;
+            __m128 w4 = _mm_set1_ps(wt[k]);
+            s0 = _mm_add_ps(s0, _mm_mul_ps(_mm_loadu_ps(r), w4));
+            s1 = _mm_add_ps(s1, _mm_mul_ps(_mm_loadu_ps(r + 4), w4));
+            s2 = _mm_add_ps(s2, _mm_mul_ps(_mm_loadu_ps(r + 8), w4));
+            s3 = _mm_add_ps(s3, _mm_mul_ps(_mm_loadu_ps(r + 12), w4));
+        }
+        _mm_storeu_ps(sum + i, s0);
+        _mm_storeu_ps(sum + i + 4, s1);
+        _mm_storeu_ps(sum + i + 8, s2);
+        _mm_storeu_ps(sum + i + 12, s3);
+    }
+    for (; i < n; i++) {
+        float v = 0;
+        for (int k = 0; k < cnt; k++)
+            v += rows[k][i] * wt[k];
+        sum[i] = v;
+    }
+}
+#endif
+
 /* Output rows [chunk * chunk_rows, +chunk_rows): each intermediate row is
  * made when the first output row needs it and kept in a ring of ring_rows
  * until none does (the rows a 16-row band of the whole intermediate image
@@ -676,8 +738,18 @@ static void resize_chunk(void *user, int chunk, int worker)
             lo = s;
         for (; hi < e; hi++)
             horizontal_row(j, hi, row, acc, ring + (size_t)(hi % cap) * n);
-        memset(sum, 0, n * sizeof *sum);
         const float *wt = a->weights + a->offset[y];
+#ifdef RESIZE_SSE2
+        if (a->count[y] <= VERTICAL_MAX_TAPS) {
+            const float *rows[VERTICAL_MAX_TAPS];
+            for (int k = 0; k < a->count[y]; k++)
+                rows[k] = ring + (size_t)((s + k) % cap) * n;
+            vertical_sum(sum, rows, wt, a->count[y], n);
+            finish_row(j, y, sum);
+            continue;
+        }
+#endif
+        memset(sum, 0, n * sizeof *sum);
         for (int k = 0; k < a->count[y]; k++)
             add_scaled(sum, ring + (size_t)((s + k) % cap) * n, wt[k], n);
         finish_row(j, y, sum);
