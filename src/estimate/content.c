@@ -509,12 +509,13 @@ static size_t next_offset(int w, int h, size_t texel)
 /* The pyramid buffer is written once through, every analysis a fresh one:
  * in 4 KiB pages that is one fault per page (on a VM, about as dear as the
  * resize that fills it); huge pages, where the kernel gives them on
- * request, fault once per 2 MiB. A hint only: the bytes are the same. */
+ * request, fault once per 2 MiB (for buffers that can hold one). A hint
+ * only: the bytes are the same. */
 static void advise_huge_pages(void *p, size_t n)
 {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
     long page = sysconf(_SC_PAGESIZE);
-    if (page <= 0 || n < ((size_t)4 << 20))
+    if (page <= 0 || n < ((size_t)2 << 20))
         return;
     uintptr_t a = ((uintptr_t)p + (uintptr_t)page - 1) & ~((uintptr_t)page - 1),
               e = ((uintptr_t)p + n) & ~((uintptr_t)page - 1);

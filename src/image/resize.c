@@ -305,6 +305,15 @@ static void convert_row(const job *j, int y, float *out)
             return;
         }
         int A = j->alpha;
+#ifdef RESIZE_SSE2
+        if (C == 4) {
+            /* a texel per vector: alpha as 1 x alpha, itself */
+            for (int x = 0; x < W; x++, p += 4, out += 4)
+                _mm_storeu_ps(out, _mm_mul_ps(_mm_setr_ps(lut[p[0]], lut[p[1]], lut[p[2]], 1.0f),
+                                              _mm_set1_ps(j->t->unorm_8[p[3]])));
+            return;
+        }
+#endif
         for (int x = 0; x < W; x++, p += C, out += C) {
             float a = j->t->unorm_8[p[A]];
             for (int c = 0; c < C; c++)
