@@ -5,20 +5,25 @@
  * repeat, as a renderer's REPEAT sampler does), on 8-bit RGBA values (8-bit
  * RGB read as it is, with alpha 255). Peak memory per call: the source,
  * one level's half along u with the next level, or its half along v (1.75x
- * the source), plus RGBA8 copies for gray or 16-bit sources and O(width)
- * rows. */
+ * the source, in one buffer made once, 7/16 of the source's after level 0),
+ * plus RGBA8 copies for gray or 16-bit sources and O(width) rows. */
 #include "content.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#if defined(__SSE__) || defined(_M_X64)
+#if defined(__linux__)
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
+#if (defined(__SSE__) || defined(_M_X64)) && !defined(TEXRES_CONTENT_SCALAR) /* tests/simd_ref.c: the scalar code */
 #include <xmmintrin.h>
 /* A texel's four channels as one SSE vector: the same operations per
  * channel as the scalar code, so the same bits, four at a time (-O2 does
  * not vectorize these loops itself). */
 #define CONTENT_SSE 1
+#include <emmintrin.h>
 #endif
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
@@ -115,11 +120,62 @@ void texres__make_taps(texres__tap *t, int n, int hn)
  * 255 would give an alpha difference of exactly 0). The axis is decided
  * once per row: along u each texel has its own tap, along v the row shares
  * one. */
+#ifdef CONTENT_SSE
+/* A texel's C = 3 or 4 bytes as four 32-bit lanes: one 4-byte read unless
+ * that would pass end (the last texel of a 3-channel image); with C = 3 the
+ * fourth lane is the next texel's first byte, for the caller to drop. */
+static inline __m128i texel_u8(const uint8_t *p, int C, const uint8_t *end)
+{
+    int32_t b;
+    if (C == 4 || end - p >= 4)
+        memcpy(&b, p, 4);
+    else
+        b = (int32_t)p[0] | (int32_t)p[1] << 8 | (int32_t)p[2] << 16;
+    __m128i z = _mm_setzero_si128();
+    return _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(b), z), z);
+}
+
+/* o - (e0 + f * (e1 - e0)) per lane, as the scalar code (the byte
+ * difference in integers, then converted). */
+static inline __m128 texel_diff(__m128i o, __m128i e0, __m128i e1, __m128 f)
+{
+    return _mm_sub_ps(_mm_cvtepi32_ps(o),
+                      _mm_add_ps(_mm_cvtepi32_ps(e0), _mm_mul_ps(f, _mm_cvtepi32_ps(_mm_sub_epi32(e1, e0)))));
+}
+#endif
+
 static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, const uint8_t *half, int hw,
                      const texres__tap *taps, float *restrict diff_out, float *restrict seen_out, float *restrict mag_out)
 {
     int y = texres__wrap(yy, h);
     const uint8_t *o = a + (size_t)y * (size_t)w * (size_t)C;
+#ifdef CONTENT_SSE
+    {
+        const uint8_t *a_end = a + (size_t)w * (size_t)h * (size_t)C;
+        const uint8_t *h_end = half + (size_t)hw * (size_t)(axis == 0 ? h : (h >> 1 > 0 ? h >> 1 : 1)) * (size_t)C;
+        /* lane 3 of an RGB texel: the difference of an alpha of 255, 0 */
+        const __m128 keep = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, C == 4 ? -1 : 0));
+        if (axis == 0) {
+            const uint8_t *hr = half + (size_t)y * (size_t)hw * (size_t)C;
+            for (int x = 0; x < w; x++, o += C) {
+                const texres__tap *t = &taps[x];
+                __m128i e0 = texel_u8(hr + (size_t)t->p * (size_t)C, C, h_end),
+                        e1 = texel_u8(hr + (size_t)t->q * (size_t)C, C, h_end);
+                _mm_storeu_ps(diff_out + (size_t)x * 4,
+                              _mm_and_ps(keep, texel_diff(texel_u8(o, C, a_end), e0, e1, _mm_set1_ps(t->f))));
+            }
+        } else {
+            const texres__tap *t = &taps[y];
+            const uint8_t *e0 = half + (size_t)t->p * (size_t)hw * (size_t)C,
+                          *e1 = half + (size_t)t->q * (size_t)hw * (size_t)C;
+            __m128 f = _mm_set1_ps(t->f);
+            for (int x = 0; x < w; x++, o += C, e0 += C, e1 += C)
+                _mm_storeu_ps(diff_out + (size_t)x * 4,
+                              _mm_and_ps(keep, texel_diff(texel_u8(o, C, a_end), texel_u8(e0, C, h_end),
+                                                          texel_u8(e1, C, h_end), f)));
+        }
+    }
+#else
     if (axis == 0) {
         const uint8_t *hr = half + (size_t)y * (size_t)hw * (size_t)C;
         for (int x = 0; x < w; x++, o += C) {
@@ -148,6 +204,7 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
             }
         }
     }
+#endif
     for (int x = 0; x < w; x++) {
         int xl = x > 0 ? x - 1 : w - 1, xr = x + 1 < w ? x + 1 : 0;
         const float *l = diff_out + (size_t)xl * 4, *m = diff_out + (size_t)x * 4, *r = diff_out + (size_t)xr * 4;
@@ -196,6 +253,48 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
                     *restrict d = SLOT(diff, y);
         float *restrict es = e_seen, *restrict em = e_mag;
 #ifdef CONTENT_SSE
+        if (w >= c->tiles[0] && h >= c->tiles[1]) {
+            /* the tiles partition the row (and each row is in one tile
+             * row): each texel's energies go straight into its tile's sums,
+             * in the order the loops below give them, without the rows
+             * e_seen and e_mag; coverage multiplies alpha by 1, itself */
+            int tv = 0, y0, y1;
+            for (;; tv++) {
+                texres__tile_range(tv, c->tiles[1], h, &y0, &y1);
+                if (y < y1)
+                    break;
+            }
+            const uint8_t *row = a + (size_t)y * (size_t)w * 4;
+            bool cov_on = coverage > 0 && C == 4;
+            for (int tu = 0; tu < c->tiles[0]; tu++) {
+                int x0, x1;
+                texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
+                float *o0 = c->d + texres__content_index(c, k, axis, 0, tu, tv);
+                float *o1 = c->d + texres__content_index(c, k, axis, 1, tu, tv);
+                __m128 s0 = _mm_loadu_ps(o0), s1 = _mm_loadu_ps(o1);
+                for (int x = x0; x < x1; x++) {
+                    size_t i = (size_t)x * 4;
+                    __m128 f = _mm_add_ps(
+                        _mm_mul_ps(_mm_set1_ps(SEEN_MID), _mm_loadu_ps(sm + i)),
+                        _mm_mul_ps(_mm_set1_ps(SEEN_SIDE), _mm_add_ps(_mm_loadu_ps(su + i), _mm_loadu_ps(sd + i))));
+                    __m128 g = _mm_add_ps(
+                        _mm_mul_ps(_mm_set1_ps(MAG_MID), _mm_loadu_ps(mm + i)),
+                        _mm_mul_ps(_mm_set1_ps(MAG_SIDE), _mm_add_ps(_mm_loadu_ps(mu + i), _mm_loadu_ps(md + i))));
+                    __m128 e_s = _mm_mul_ps(f, f), e_m = _mm_mul_ps(_mm_loadu_ps(d + i), g);
+                    if (cov_on) {
+                        float cov = fminf(1, row[i + 3] * (1.0f / 255) / coverage), c2 = cov * cov;
+                        __m128 cv = _mm_setr_ps(c2, c2, c2, 1.0f);
+                        e_s = _mm_mul_ps(e_s, cv);
+                        e_m = _mm_mul_ps(e_m, cv);
+                    }
+                    s0 = _mm_add_ps(s0, e_m);
+                    s1 = _mm_add_ps(s1, e_s);
+                }
+                _mm_storeu_ps(o0, s0);
+                _mm_storeu_ps(o1, s1);
+            }
+            continue;
+        }
         for (size_t i = 0; i < rw; i += 4) {
             __m128 f = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(SEEN_MID), _mm_loadu_ps(sm + i)),
                                   _mm_mul_ps(_mm_set1_ps(SEEN_SIDE), _mm_add_ps(_mm_loadu_ps(su + i), _mm_loadu_ps(sd + i))));
@@ -320,6 +419,53 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
             double loss[3] = {0, 0, 0}, mean[3] = {0, 0, 0};
+#ifdef CONTENT_SSE
+            /* a cell's three channels in lanes (the fourth dropped): the
+             * integer variance in floats is exact (every term under 2^24),
+             * then the same float products, and the same double sums per
+             * channel in the same order */
+            const uint8_t *end = a + (size_t)w * (size_t)h * (size_t)C;
+            const __m128 k5 = _mm_set1_ps(5), k4 = _mm_set1_ps(4), k2 = _mm_set1_ps(2), inv36 = _mm_set1_ps(1.0f / 36);
+            __m128d l01 = _mm_setzero_pd(), l23 = l01, m01 = l01, m23 = l01;
+            for (int y = y0; y < y1; y++) {
+                const uint8_t *row = a + (size_t)y * (size_t)w * (size_t)C,
+                              *down = a + (size_t)(y + 1 < h ? y + 1 : 0) * (size_t)w * (size_t)C;
+                for (int x = x0; x < x1; x++) {
+                    size_t x_0 = (size_t)x * (size_t)C, x_1 = x + 1 < w ? x_0 + (size_t)C : 0;
+                    float cov = coverage > 0 && C == 4 ? fminf(1, row[x_0 + 3] * (1.0f / 255) / coverage) : 1;
+                    __m128i ia = texel_u8(row + x_0, C, end), ib = texel_u8(row + x_1, C, end),
+                            ic = texel_u8(down + x_0, C, end), id = texel_u8(down + x_1, C, end);
+                    __m128 ta = _mm_cvtepi32_ps(ia), tb = _mm_cvtepi32_ps(ib), tc = _mm_cvtepi32_ps(ic),
+                           td = _mm_cvtepi32_ps(id);
+                    __m128 sq = _mm_add_ps(
+                        _mm_add_ps(_mm_add_ps(_mm_mul_ps(ta, ta), _mm_mul_ps(tb, tb)), _mm_mul_ps(tc, tc)),
+                        _mm_mul_ps(td, td));
+                    __m128 side = _mm_add_ps(
+                        _mm_add_ps(_mm_add_ps(_mm_mul_ps(ta, tb), _mm_mul_ps(tc, td)), _mm_mul_ps(ta, tc)),
+                        _mm_mul_ps(tb, td));
+                    __m128 diag = _mm_add_ps(_mm_mul_ps(ta, td), _mm_mul_ps(tb, tc));
+                    __m128 var36 = _mm_sub_ps(_mm_sub_ps(_mm_mul_ps(k5, sq), _mm_mul_ps(k4, side)),
+                                              _mm_mul_ps(k2, diag));
+                    int si[4], ai[4];
+                    _mm_storeu_si128((__m128i *)si, _mm_add_epi32(_mm_add_epi32(ia, ib), _mm_add_epi32(ic, id)));
+                    _mm_storeu_si128((__m128i *)ai, ia);
+                    __m128 hd = _mm_setr_ps(half_d2[si[0]], half_d2[si[1]], half_d2[si[2]], 0);
+                    __m128 t = _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(_mm_set1_ps(cov * cov), hd), var36), inv36);
+                    __m128 ln = _mm_setr_ps(lin[ai[0]], lin[ai[1]], lin[ai[2]], 0);
+                    l01 = _mm_add_pd(l01, _mm_cvtps_pd(t));
+                    l23 = _mm_add_pd(l23, _mm_cvtps_pd(_mm_movehl_ps(t, t)));
+                    m01 = _mm_add_pd(m01, _mm_cvtps_pd(ln));
+                    m23 = _mm_add_pd(m23, _mm_cvtps_pd(_mm_movehl_ps(ln, ln)));
+                }
+            }
+            double l4[4], m4[4];
+            _mm_storeu_pd(l4, l01);
+            _mm_storeu_pd(l4 + 2, l23);
+            _mm_storeu_pd(m4, m01);
+            _mm_storeu_pd(m4 + 2, m23);
+            for (int ch = 0; ch < 3; ch++)
+                loss[ch] = l4[ch], mean[ch] = m4[ch];
+#else
             for (int y = y0; y < y1; y++) {
                 const uint8_t *row = a + (size_t)y * (size_t)w * (size_t)C,
                               *down = a + (size_t)(y + 1 < h ? y + 1 : 0) * (size_t)w * (size_t)C;
@@ -337,6 +483,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                     }
                 }
             }
+#endif
             double n = (double)(y1 - y0) * (double)(x1 - x0);
             float *out = c->bias + texres__content_bias_index(c, k, tu, tv);
             for (int ch = 0; ch < 3; ch++)
@@ -346,20 +493,73 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
     }
 }
 
+/* Where the pyramid's images go, in one buffer allocated once: at level k
+ * (w x h) each half at offset 0 and level k+1 after the larger half. Level
+ * k itself lies after level k-1's larger half, at least twice the bytes of
+ * everything level k writes (each half plus level k+1 is at most 3/4 of
+ * level k, level k at most 1/2 of level k-1's larger half), so nothing
+ * overwrites what is still read. Returns level k's offset for level k+1
+ * and the buffer's bytes over all levels; texel = bytes per texel. */
+static size_t next_offset(int w, int h, size_t texel)
+{
+    size_t u = w >= 2 ? (size_t)(w >> 1) * (size_t)h : 0, v = h >= 2 ? (size_t)w * (size_t)(h >> 1) : 0;
+    return (u > v ? u : v) * texel;
+}
+
+/* The pyramid buffer is written once through, every analysis a fresh one:
+ * in 4 KiB pages that is one fault per page (on a VM, about as dear as the
+ * resize that fills it); huge pages, where the kernel gives them on
+ * request, fault once per 2 MiB (for buffers that can hold one). A hint
+ * only: the bytes are the same. */
+static void advise_huge_pages(void *p, size_t n)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    long page = sysconf(_SC_PAGESIZE);
+    if (page <= 0 || n < ((size_t)2 << 20))
+        return;
+    uintptr_t a = ((uintptr_t)p + (uintptr_t)page - 1) & ~((uintptr_t)page - 1),
+              e = ((uintptr_t)p + n) & ~((uintptr_t)page - 1);
+    if (e > a)
+        (void)madvise((void *)a, e - a, MADV_HUGEPAGE);
+#else
+    (void)p, (void)n;
+#endif
+}
+
+static size_t pyramid_bytes(int w, int h, int bands, size_t texel)
+{
+    size_t most = 0;
+    for (int k = 0; k < bands; k++) {
+        int nw = w >> 1 > 0 ? w >> 1 : 1, nh = h >> 1 > 0 ? h >> 1 : 1;
+        size_t need = next_offset(w, h, texel) + (k + 1 < bands ? (size_t)nw * (size_t)nh * texel : 0);
+        if (need > most)
+            most = need;
+        w = nw, h = nh;
+    }
+    return most;
+}
+
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
                                       int serial, float coverage, const char *name, texres__content *out)
 {
     texres__content c = {.width = px->width, .height = px->height};
     texres__content_layout(px->width, px->height, c.tiles, &c.bands);
     texres__resize_options ro = {.kind = kind, .serial = serial};
-    texres__pixels level = {0}, half = {0}, next = {0};
-    uint8_t *a8 = NULL, *h8 = NULL;
+    /* every level and half in one buffer (pyramid_bytes), so that the
+     * levels cost one allocation and one set of page faults */
+    texres__pixels level = {0};
+    uint8_t *a8 = NULL, *h8 = NULL, *buf = NULL;
     const texres__pixels *cur = px;
+    texres__resizer *rz = NULL;
     texres_result r;
+    size_t texel = (size_t)px->channels * (size_t)px->bytes_per_channel; /* the levels' bytes are under px's */
     texres__tap *taps = texres__calloc(ctx, (size_t)(px->width > px->height ? px->width : px->height), sizeof *taps);
     float *scratch = texres__calloc(ctx, (size_t)px->width * 4 * 11, sizeof *scratch);
-    if (!taps || !scratch)
+    size_t buf_n = pyramid_bytes(px->width, px->height, c.bands, texel);
+    if (!taps || !scratch || (buf_n && !(buf = texres__alloc(ctx, buf_n))) ||
+        texres__resizer_create(ctx, &rz) != TEXRES_OK)
         goto oom;
+    advise_huge_pages(buf, buf_n);
     TEXRES__TRY(content_alloc(ctx, &c, name));
     bias_tables bt;
     if (kind == TEXRES__RESIZE_COLOR)
@@ -371,6 +571,17 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         bool direct = cur->bytes_per_channel == 1 && cur->channels >= 3;
         int C = direct ? cur->channels : 4;
         const uint8_t *av = cur->data;
+        texres__pixels half = {.channels = px->channels,
+                               .bytes_per_channel = px->bytes_per_channel,
+                               .format = px->format,
+                               .data = buf},
+                       next = {.width = w >> 1 > 0 ? w >> 1 : 1,
+                               .height = h >> 1 > 0 ? h >> 1 : 1,
+                               .channels = px->channels,
+                               .bytes_per_channel = px->bytes_per_channel,
+                               .format = px->format,
+                               .data = buf + next_offset(w, h, texel)};
+        bool made = false;
         if (!direct && !(av = a8 = texres__pixels_to_rgba8(ctx, cur)))
             goto oom;
         if (last)
@@ -380,7 +591,9 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         for (int axis = 0; axis < 2; axis++) {
             if ((axis == 0 ? w : h) < 2)
                 continue; /* nothing to halve: the band is zero */
-            TEXRES__TRY(texres__resize(ctx, cur, axis == 0 ? w >> 1 : w, axis == 1 ? h >> 1 : h, &ro, name, &half));
+            half.width = axis == 0 ? w >> 1 : w;
+            half.height = axis == 1 ? h >> 1 : h;
+            TEXRES__TRY(texres__resizer_run(rz, cur, &half, &ro, name));
             const uint8_t *hv = half.data;
             if (!direct && !(hv = h8 = texres__pixels_to_rgba8(ctx, &half)))
                 goto oom;
@@ -390,19 +603,29 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
             if (axis == 0 && !last) {
                 /* the next level from the u-halved one: the same separable
                  * filter, on half the input */
-                TEXRES__TRY(texres__resize(ctx, &half, w >> 1, h >> 1 > 0 ? h >> 1 : 1, &ro, name, &next));
+                TEXRES__TRY(texres__resizer_run(rz, &half, &next, &ro, name));
+                made = true;
             }
-            texres__pixels_free(ctx, &half);
         }
         texres__free(ctx, a8);
         a8 = NULL;
         if (!last) {
-            if (!next.data) /* one texel wide: only v halves */
-                TEXRES__TRY(texres__resize(ctx, cur, 1, h >> 1 > 0 ? h >> 1 : 1, &ro, name, &next));
-            texres__pixels_free(ctx, &level);
+            if (!made) /* one texel wide: only v halves */
+                TEXRES__TRY(texres__resizer_run(rz, cur, &next, &ro, name));
             level = next;
-            next = (texres__pixels){0};
             cur = &level;
+            size_t rest = pyramid_bytes(next.width, next.height, c.bands - k - 1, texel),
+                   lb = (size_t)next.width * (size_t)next.height * texel;
+            if (k == 0 && rest + lb < buf_n) {
+                /* the other levels need 7/16 of level 0's buffer: level 1
+                 * moves behind what they write, and the rest goes back (as
+                 * the old per-level images did; a failed shrink keeps all) */
+                memmove(buf + rest, next.data, lb);
+                uint8_t *nb = texres__realloc(ctx, buf, rest + lb);
+                if (nb)
+                    buf = nb;
+                level.data = buf + rest;
+            }
         }
     }
     if (c.bands == 0) { /* one texel */
@@ -413,7 +636,8 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         a8 = NULL;
     }
     memcpy(c.d + payload_floats(&c) - 4, c.mean, sizeof c.mean);
-    texres__pixels_free(ctx, &level);
+    texres__resizer_release(rz);
+    texres__free(ctx, buf);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);
     *out = c;
@@ -421,13 +645,12 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
 oom:
     r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
 fail:
+    texres__resizer_release(rz);
+    texres__free(ctx, buf);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);
     texres__free(ctx, a8);
     texres__free(ctx, h8);
-    texres__pixels_free(ctx, &half);
-    texres__pixels_free(ctx, &next);
-    texres__pixels_free(ctx, &level);
     texres__content_free(ctx, &c);
     return r;
 }
