@@ -124,7 +124,11 @@ static inline bool texres__refract_inline(texres__v3 d, const texres__v3 dd[2], 
  * for the rest of it) that passing them between functions built with and
  * without AVX would differ. They are passed only between these static
  * functions, inlined, in one file. */
-#if defined(__GNUC__) && !defined(__clang__)
+#if defined(__clang__)
+#if __has_warning("-Wpsabi") /* clang warns at each use */
+#pragma clang diagnostic ignored "-Wpsabi"
+#endif
+#elif defined(__GNUC__)
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
 typedef float texres__f4 __attribute__((vector_size(16)));
