@@ -1,3 +1,3 @@
 texres_test(hardening zero_scale_node singular_matrix camera_far api_transforms huge_accessor obj_mtl_map_before_newmtl png_huge_chunk
-  png_chunk_limit jpeg_truncated_big exr_offset_overflow exr_tiled_huge exr_repeated_window exr_no_temp_files hdr_env_bounded
+  png_chunk_limit jpeg_truncated_big exr_offset_overflow exr_tiled_huge exr_repeated_window exr_attribute_sizes exr_no_temp_files hdr_env_bounded
   memory_budget truncated_images signal_cleanup)

@@ -770,6 +770,38 @@ static void exr_repeated_window(void)
     texres_context_release(ctx);
 }
 
+/* An attribute whose declared size is not what OpenEXR reads for its type
+ * is refused: OpenEXR reads a channel list to its terminator, and would
+ * read the rest of the header from another offset than the checks did (a
+ * fuzzed env map, fuzz/seeds/envmap/chlist-size.exr, made it allocate 2 GB).
+ * A valid file's channel list declared one byte longer, and a box2i one
+ * byte shorter. */
+static void exr_attribute_sizes(void)
+{
+    SKIP_UNLESS(TEXRES_TEST_WITH_OPENEXR, "built without OpenEXR (TEXRES_WITH_OPENEXR=OFF)");
+    texres_context *ctx = make_ctx();
+    REQUIRE(ctx);
+    static const char *const attrs[2] = {"channels", "displayWindow"};
+    for (int i = 0; i < 2; i++) {
+        size_t n = 0;
+        uint8_t *d = make_exr(ctx, 16, 16, &n);
+        REQUIRE(d);
+        CHECK_EQ_INT(decode(ctx, d, n, "good.exr"), TEXRES_OK);
+        size_t k = strlen(attrs[i]) + 1, at = 8;
+        while (at + k <= n && memcmp(d + at, attrs[i], k) != 0)
+            at++;
+        REQUIRE(at + k <= n);
+        uint8_t *a = d + at;
+        uint8_t *len = a + strlen(attrs[i]) + 1;
+        len += strlen((const char *)len) + 1; /* the type */
+        len[0] = (uint8_t)(len[0] + (i == 0 ? 1 : -1));
+        CHECK_EQ_INT(decode(ctx, d, n, "sized.exr"), TEXRES_ERROR_INVALID_DATA);
+        CHECK(strstr(texres_context_error(ctx), "not its type's size") != NULL);
+        texres__free(ctx, d);
+    }
+    texres_context_release(ctx);
+}
+
 /* No temporary file is made where others can see it, none is left, and no
  * message names one. */
 static void exr_no_temp_files(void)
@@ -1123,5 +1155,5 @@ static void signal_cleanup(void)
 TEST_MAIN(TEST_CASE(zero_scale_node), TEST_CASE(singular_matrix), TEST_CASE(camera_far), TEST_CASE(api_transforms),
           TEST_CASE(huge_accessor), TEST_CASE(obj_mtl_map_before_newmtl), TEST_CASE(png_huge_chunk), TEST_CASE(png_chunk_limit),
           TEST_CASE(jpeg_truncated_big), TEST_CASE(exr_offset_overflow), TEST_CASE(exr_tiled_huge), TEST_CASE(exr_repeated_window),
-          TEST_CASE(exr_no_temp_files), TEST_CASE(hdr_env_bounded),
+          TEST_CASE(exr_attribute_sizes), TEST_CASE(exr_no_temp_files), TEST_CASE(hdr_env_bounded),
           TEST_CASE(memory_budget), TEST_CASE(truncated_images), TEST_CASE(signal_cleanup))

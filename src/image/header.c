@@ -288,6 +288,42 @@ static long exr_strlen(const uint8_t *p, size_t avail, size_t max)
     return -2;
 }
 
+/* Whether an attribute's declared size is the size OpenEXR reads for its
+ * type. OpenEXR reads a known type by its content, not by the size the
+ * header declares: a channel list up to its terminator, a preview by its
+ * width and height, the fixed types by their size. Where the two differ it
+ * reads the rest of the header from another offset than this walk, and can
+ * see another dataWindow than the one checked (a fuzzed header made it
+ * allocate 2 GB for its compressor). Types it does not know, strings and
+ * vectors are read by the declared size. */
+static bool exr_attr_size_ok(const char *atype, const uint8_t *v, uint32_t alen)
+{
+    static const struct {
+        const char *type;
+        uint32_t size;
+    } fixed[] = {{"box2i", 16}, {"box2f", 16}, {"compression", 1}, {"lineOrder", 1}, {"envmap", 1},
+                 {"deepImageState", 1}, {"int", 4}, {"float", 4}, {"double", 8}, {"v2i", 8}, {"v2f", 8},
+                 {"v2d", 16}, {"v3i", 12}, {"v3f", 12}, {"v3d", 24}, {"m33f", 36}, {"m33d", 72}, {"m44f", 64},
+                 {"m44d", 128}, {"rational", 8}, {"timecode", 8}, {"keycode", 28}, {"chromaticities", 32},
+                 {"tiledesc", 9}};
+    for (size_t i = 0; i < sizeof fixed / sizeof fixed[0]; i++)
+        if (strcmp(atype, fixed[i].type) == 0)
+            return alen == fixed[i].size;
+    if (strcmp(atype, "preview") == 0)
+        return alen >= 8 && (uint64_t)rd_le32(v) * rd_le32(v + 4) * 4 == (uint64_t)alen - 8;
+    if (strcmp(atype, "chlist") == 0) { /* entries of a name, its NUL and 16 bytes, then a NUL: the last byte */
+        size_t r = 0;
+        while (r < alen && v[r] != 0) {
+            long cl = exr_strlen(v + r, alen - r, 255);
+            if (cl < 0)
+                return false;
+            r += (size_t)cl + 1 + 16;
+        }
+        return r + 1 == alen;
+    }
+    return true;
+}
+
 static texres_result probe_exr(probe_state *ps, texres__image_info *out)
 {
     const uint8_t *d = ps->d;
@@ -332,6 +368,10 @@ static texres_result probe_exr(probe_state *ps, texres__image_info *out)
         if (alen > size - q)
             return truncated(ps, "OpenEXR", q + alen);
         const uint8_t *v = d + q;
+        if (!exr_attr_size_ok(atype, v, alen))
+            return texres__error(ps->ctx, TEXRES_ERROR_INVALID_DATA,
+                                 "%s: OpenEXR attribute '%s' (%s) of %u bytes, not its type's size", ps->name, aname,
+                                 atype, alen);
         /* What OpenEXR sizes its buffers from, once: it takes an
          * attribute's last copy, so a repeat could show it another image
          * than the one checked here (and in texres__exr_check). */
