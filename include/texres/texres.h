@@ -951,7 +951,9 @@ typedef struct texres_bake_options {
     /* Non-zero: images embedded in the scene (data URIs) are written as
      * files beside it instead of embedded again. */
     int external_images;
-    int webp_quality;             /* lossy WebP sources, 1..100; 0: 90 (lossless ones stay lossless) */
+    /* lossy WebP colour maps, 1..100; 0: 90 (lossless ones stay lossless,
+     * lossy data maps become lossless) */
+    int webp_quality;
 } texres_bake_options;
 
 typedef struct texres_bake_stats {
@@ -982,8 +984,9 @@ typedef struct texres_bake_stats {
  *    light with premultiplied alpha; data maps as stored; normal maps as
  *    renormalized vectors) with Lanczos3 (or Kaiser-sinc), and re-encoded in
  *    their format (PNG -> PNG at their bit depth, JPEG -> JPEG at
- *    jpeg_quality, WebP -> WebP lossless or lossy as it was, lossy at
- *    webp_quality); an image whose chosen size is its original is copied
+ *    jpeg_quality for colour maps and jpeg_data_quality for the others,
+ *    WebP -> WebP lossless or lossy as it was, lossy at webp_quality, but a
+ *    lossy data map lossless); an image whose chosen size is its original is copied
  *    byte for byte; procedural textures are synthesized at their size.
  *  - output file names are the images' own base names (a suffix only on a
  *    collision), so whatever the URIs say every file lands inside out_dir.
