@@ -582,6 +582,25 @@ static int measure_apis(const char *name, texres_scene *scene, const texres_view
     return 0;
 }
 
+/* Scene files[f] of shared, unless only names another: its name (the
+ * folder) into name, the scene into *out; false when skipped or failed
+ * (a failure is printed). */
+static bool open_scene(texres_context *ctx, const char *shared, const char *file, const char *only, char name[256],
+                       texres_scene **out)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/scenes/%s", shared, file);
+    snprintf(name, 256, "%s", file);
+    *strchr(name, '/') = 0;
+    if (only && strcmp(only, name))
+        return false;
+    if (texres_scene_load(ctx, path, NULL, out) != TEXRES_OK) {
+        fprintf(stderr, "texres: %s\n", texres_context_error(ctx));
+        return false;
+    }
+    return true;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -628,17 +647,10 @@ int main(int argc, char **argv)
         /* each scene's default view and, to reach the close-up paths, the
          * same scene from a third of the distance */
         for (size_t f = 0; f < sizeof files / sizeof *files; f++) {
-            char path[4096], name[256];
-            snprintf(path, sizeof path, "%s/scenes/%s", shared, files[f]);
-            snprintf(name, sizeof name, "%s", files[f]);
-            *strchr(name, '/') = 0;
-            if (only && strcmp(only, name))
-                continue;
+            char name[256];
             texres_scene *scene;
-            if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK) {
-                fprintf(stderr, "texres: %s\n", texres_context_error(ctx));
+            if (!open_scene(ctx, shared, files[f], only, name, &scene))
                 continue;
-            }
             texres_scene_stats st;
             texres_scene_get_stats(scene, &st);
             for (int s = 0; s < 2; s++) {
@@ -663,17 +675,10 @@ int main(int argc, char **argv)
            "cold / warm (replay) |\n");
     printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (size_t f = 0; f < sizeof files / sizeof *files && !apis; f++) {
-        char path[4096], name[256];
-        snprintf(path, sizeof path, "%s/scenes/%s", shared, files[f]);
-        snprintf(name, sizeof name, "%s", files[f]);
-        *strchr(name, '/') = 0;
-        if (only && strcmp(only, name))
-            continue;
+        char name[256];
         texres_scene *scene;
-        if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK) {
-            fprintf(stderr, "texres: %s\n", texres_context_error(ctx));
+        if (!open_scene(ctx, shared, files[f], only, name, &scene))
             continue;
-        }
         for (int s = 0; s < 2; s++) {
             texres_view view = {.width = sizes[s][0], .height = sizes[s][1]};
             if (measure(name, scene, &view, runs) != 0)
@@ -704,14 +709,9 @@ int main(int argc, char **argv)
         printf("\n| scene | pre-pass | rtcIntersect1 ms | rtcIntersect1M ms | rtcIntersect16 ms | hits |\n");
         printf("|---|---|---:|---:|---:|---|\n");
         for (size_t f = 0; f < sizeof files / sizeof *files; f++) {
-            char path[4096], name[256];
-            snprintf(path, sizeof path, "%s/scenes/%s", shared, files[f]);
-            snprintf(name, sizeof name, "%s", files[f]);
-            *strchr(name, '/') = 0;
-            if (only && strcmp(only, name))
-                continue;
+            char name[256];
             texres_scene *scene;
-            if (texres_scene_load(ctx, path, NULL, &scene) != TEXRES_OK)
+            if (!open_scene(ctx, shared, files[f], only, name, &scene))
                 continue;
             texres_view view = {.width = 1920, .height = 1080};
             if (measure_apis(name, scene, &view, runs) != 0)

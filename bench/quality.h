@@ -72,6 +72,37 @@ static inline double quality_mse(quality_run *q, const int (*sizes)[2], int n, d
     return a < 0 ? 0 : a;
 }
 
+/* texres render's own model in o: its profile, and nothing for the kinds
+ * it does not render (their textures' cuts cannot show in it; they are
+ * checked in Cycles, bench/cycles_check.sh). */
+static inline void quality_render_model(texres_estimate_options *o)
+{
+    o->renderer = TEXRES_RENDERER_MIPMAP;
+    for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
+        texres_kind kind = (texres_kind)k;
+        o->sensitivity[k] = texres_render_reads_kind(kind) ? texres_estimate_default_sensitivity(kind) : 0;
+        o->sensitivity_set |= 1u << k;
+    }
+}
+
+/* The estimate's chosen size per image texture ({0, 0} for the others: as
+ * loaded), for quality_mse; *out_n: the texture count. Free with free(). */
+static inline int (*quality_chosen_sizes(const texres_estimate *est, int *out_n))[2]
+{
+    int n = texres_estimate_texture_count(est);
+    int(*sizes)[2] = calloc((size_t)n + 1, sizeof *sizes);
+    for (int t = 0; sizes && t < n; t++) {
+        texres_texture_result r;
+        texres_estimate_get(est, t, &r);
+        if (r.source == TEXRES_SOURCE_IMAGE && r.original[0] > 0) {
+            sizes[t][0] = r.chosen[0];
+            sizes[t][1] = r.chosen[1];
+        }
+    }
+    *out_n = n;
+    return sizes;
+}
+
 static inline void quality_close(quality_run *q)
 {
     for (int s = 0; s < 2; s++)

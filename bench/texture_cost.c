@@ -24,27 +24,15 @@ int main(int argc, char **argv)
     int code = quality_open(7, argv, "texture_cost_bench", &q);
     if (code)
         return code;
-    texres_estimate_options o = {.target_mse = atof(argv[7]), .renderer = TEXRES_RENDERER_MIPMAP};
-    for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
-        texres_kind kind = (texres_kind)k;
-        o.sensitivity[k] = texres_render_reads_kind(kind) ? texres_estimate_default_sensitivity(kind) : 0;
-        o.sensitivity_set |= 1u << k;
-    }
+    texres_estimate_options o = {.target_mse = atof(argv[7])};
+    quality_render_model(&o);
     texres_estimate *est = NULL;
     if (texres_estimate_run(q.scene, &q.view, 1, &o, &est) != TEXRES_OK) {
         fprintf(stderr, "texture_cost: %s\n", texres_context_error(q.ctx));
         return 1;
     }
-    int n = texres_estimate_texture_count(est);
-    int(*sizes)[2] = calloc((size_t)n + 1, sizeof *sizes);
-    for (int t = 0; t < n; t++) {
-        texres_texture_result r;
-        texres_estimate_get(est, t, &r);
-        if (r.source == TEXRES_SOURCE_IMAGE && r.original[0] > 0) {
-            sizes[t][0] = r.chosen[0];
-            sizes[t][1] = r.chosen[1];
-        }
-    }
+    int n;
+    int(*sizes)[2] = quality_chosen_sizes(est, &n);
     texres_estimate_stats st;
     texres_estimate_get_stats(est, &st);
     double m[2], a = quality_mse(&q, (const int(*)[2])sizes, n, m);

@@ -65,32 +65,15 @@ int main(int argc, char **argv)
     for (size_t c = 0; c < sizeof cfgs / sizeof cfgs[0]; c++) {
         if (only && !config_named(only, cfgs[c].label))
             continue;
-        /* texres render's own model: its profile, and nothing for the kinds it
-         * does not render (their textures' cuts cannot show in it; they are
-         * checked in Cycles, bench/cycles_check.sh) */
-        if (!cfgs[c].as_is) {
-            cfgs[c].o.renderer = TEXRES_RENDERER_MIPMAP;
-            for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
-                texres_kind kind = (texres_kind)k;
-                cfgs[c].o.sensitivity[k] = texres_render_reads_kind(kind) ? texres_estimate_default_sensitivity(kind) : 0;
-                cfgs[c].o.sensitivity_set |= 1u << k;
-            }
-        }
+        if (!cfgs[c].as_is)
+            quality_render_model(&cfgs[c].o);
         texres_estimate *est = NULL;
         if (texres_estimate_run(q.scene, &q.view, 1, &cfgs[c].o, &est) != TEXRES_OK) {
             fprintf(stderr, "tradeoff: %s\n", texres_context_error(q.ctx));
             return 1;
         }
-        int n = texres_estimate_texture_count(est);
-        int(*sizes)[2] = calloc((size_t)n + 1, sizeof *sizes);
-        for (int t = 0; t < n; t++) {
-            texres_texture_result r;
-            texres_estimate_get(est, t, &r);
-            if (r.source == TEXRES_SOURCE_IMAGE && r.original[0] > 0) {
-                sizes[t][0] = r.chosen[0];
-                sizes[t][1] = r.chosen[1];
-            }
-        }
+        int n;
+        int(*sizes)[2] = quality_chosen_sizes(est, &n);
         texres_estimate_stats st;
         texres_estimate_get_stats(est, &st);
         double m[2], a = quality_mse(&q, (const int(*)[2])sizes, n, m);
