@@ -576,23 +576,6 @@ static uint64_t *worker_calloc(texres_context *ctx, size_t n)
     return texres__calloc(ctx, n + TEXRES__WORKER_PAD / sizeof(uint64_t), sizeof(uint64_t));
 }
 
-/* One addition of a sample's demand: q (modulo 2^64) at word `bw` of the
- * demand by tile and word `bsum` of the view's sums. */
-typedef struct demand_step {
-    size_t bw;
-    uint32_t bsum;
-    uint64_t q;
-} demand_step;
-
-/* At most three steps per band and axis (variant 0, its difference, variant
- * 1), one for the whole bands. */
-#define DEMAND_MAX_STEPS (2 * (3 * TEXRES__CONTENT_MAX_BANDS + 1))
-
-typedef struct demand_steps {
-    int count;
-    demand_step s[DEMAND_MAX_STEPS];
-} demand_steps;
-
 typedef struct reducer {
     const texres_scene *scene;
     const mat_groups *groups;
@@ -717,24 +700,44 @@ static void bsum_fold(const texres__curve_plan *p, uint64_t *bsum)
             bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2] += bsum[((size_t)a * (size_t)p->bands + (size_t)k - 1) * 2];
 }
 
-/* llround(w * f) for f in (0, 1), without the libm call for w < 2^52: the
- * product is below 2^52, so its fraction is exact and half rounds up as
- * llround rounds it (away from zero). */
+/* llround(x) for x in [0, 2^52), without the libm call: there the fraction
+ * x - trunc(x) is exact and half rounds up, as llround rounds it (away from
+ * zero). */
+static inline uint64_t round_small(double x)
+{
+    /* signed conversions: one instruction each, unsigned take several */
+    int64_t t = (int64_t)x;
+    return (uint64_t)t + (x - (double)t >= 0.5);
+}
+
+/* llround(x): a sample's weight in quanta. */
+static inline uint64_t round_quanta(double x) { return x >= 0 && x < 0x1p52 ? round_small(x) : (uint64_t)llround(x); }
+
+/* llround(w * f) for f in (0, 1). */
 static inline uint64_t round_share(uint64_t w, double f)
 {
-    if (w < (uint64_t)1 << 52) {
-        /* signed conversions: one instruction each, unsigned take several */
-        double x = (double)(int64_t)w * f;
-        int64_t t = (int64_t)x;
-        return (uint64_t)t + (x - (double)t >= 0.5);
-    }
+    if (w < (uint64_t)1 << 52)
+        return round_small((double)(int64_t)w * f); /* the product is below 2^52 */
     return (uint64_t)llround((double)w * f);
 }
 
-/* A sample's demand on its tile's band weights (in the difference form of
- * demand_fold), as steps. UVs repeat (glTF's default sampler). */
-static void demand_make(const texres__curve_plan *p, const float uv[2], const double d[2], uint64_t w,
-                        texres_renderer_profile profile, demand_steps *out)
+/* q (modulo 2^64) at word `at` of a tile's demand (bw) and of the view's sums
+ * over tiles (bsum). */
+static inline void demand_put(uint64_t *bw, uint64_t *bsum, size_t at, uint64_t q)
+{
+    bw[at] += q;
+    bsum[at] += q;
+}
+
+/* Adds a sample's demand to its tile's band weights in ca (in the difference
+ * form of demand_fold). UVs repeat (glTF's default sampler). The shares are
+ * those of estimate.h's band share, its cases taken once per range of
+ * bands: finer than the pixel (x <= 1) only variant 1 is lost, then one band
+ * in part (1 < x < 2), then every band after it whole. The point profile's
+ * share finer than the pixel, pt, is stepped along (x one more, pt four
+ * times): exp2 at each band was once the reduction's largest cost. */
+static void demand_add(class_accum *ca, const texres__curve_plan *p, const float uv[2], const double d[2], uint64_t w,
+                       texres_renderer_profile profile)
 {
     int tile[2];
     for (int a = 0; a < 2; a++) {
@@ -742,42 +745,46 @@ static void demand_make(const texres__curve_plan *p, const float uv[2], const do
         int t = (int)(f * p->tiles[a]);
         tile[a] = t >= 0 && t < p->tiles[a] ? t : t >= p->tiles[a] ? p->tiles[a] - 1 : 0;
     }
-    size_t base = texres__bandw_index(p, (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0], 0, 0, 0);
-    int n_out = 0;
-#define STEP(at_, q_) (out->s[n_out++] = (demand_step){.bw = base + (at_), .bsum = (uint32_t)(at_), .q = (q_)})
+    uint64_t *bw = ca->bw + texres__bandw_index(p, (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0], 0, 0, 0);
+    uint64_t *bsum = ca->bsum;
     for (int a = 0; a < 2; a++) {
         double r = d[a] * p->gain / (double)p->ref[a], n = -log2(r);
-        int k0 = texres__band_first(profile, n);
-        /* exp2(2 (k0 - n)) = r^2 4^k0 */
-        double pt = profile == TEXRES_RENDERER_POINT ? TEXRES__POINT_FILTER_GAIN * r * r * (double)((uint64_t)1 << (2 * k0)) : 0;
-        for (int k = k0; k < p->bands; k++, pt *= 4) {
-            double f[2];
-            texres__band_share(profile, (double)k + 1 - n, pt, f);
-            size_t at = ((size_t)a * (size_t)p->bands + (size_t)k) * 2;
-            if (f[0] >= 1 && f[1] <= 0) {
-                /* this band and every one after it lost whole (the share
-                 * only grows with k): once, for all of them */
-                STEP(at, w);
-                break;
+        int k = texres__band_first(profile, n);
+        size_t at = (size_t)a * (size_t)p->bands * 2 + (size_t)k * 2;
+        if (profile == TEXRES_RENDERER_POINT) {
+            /* exp2(2 (k - n)) = r^2 4^k */
+            double pt = TEXRES__POINT_FILTER_GAIN * r * r * (double)((uint64_t)1 << (2 * k));
+            for (; k < p->bands && (double)k + 1 - n <= 1; k++, at += 2, pt *= 4) {
+                double x = (double)k + 1 - n;
+                double f1 = x <= -TEXRES__POINT_TAIL_LEVELS ? 0 : pt < 1 ? pt : 1;
+                if (f1 > 0)
+                    demand_put(bw, bsum, at + 1, f1 >= 1 ? w : round_share(w, f1));
             }
-            for (int var = 0; var < 2; var++)
-                if (f[var] > 0) {
-                    uint64_t q = f[var] >= 1 ? w : round_share(w, f[var]);
-                    STEP(at + (size_t)var, q);
-                    if (var == 0 && k + 1 < p->bands)
-                        STEP(at + 2, (uint64_t)0 - q); /* band k alone */
-                }
+        } else {
+            for (; k < p->bands && (double)k + 1 - n <= 1; k++, at += 2) {
+                double x = (double)k + 1 - n;
+                if (x > 0)
+                    demand_put(bw, bsum, at + 1, x >= 1 ? w : round_share(w, x));
+            }
         }
-    }
-#undef STEP
-    out->count = n_out;
-}
-
-static void demand_add(class_accum *ca, const demand_steps *st)
-{
-    for (int i = 0; i < st->count; i++) {
-        ca->bw[st->s[i].bw] += st->s[i].q;
-        ca->bsum[st->s[i].bsum] += st->s[i].q; /* the view's own, over tiles */
+        if (k >= p->bands)
+            continue;
+        double x = (double)k + 1 - n;
+        if (x < 2) { /* band k lost in part */
+            double f0 = x - 1, f1 = 1 - f0;
+            uint64_t q = f0 >= 1 ? w : round_share(w, f0);
+            demand_put(bw, bsum, at, q);
+            if (k + 1 < p->bands)
+                demand_put(bw, bsum, at + 2, (uint64_t)0 - q); /* band k alone */
+            if (f1 > 0)
+                demand_put(bw, bsum, at + 1, f1 >= 1 ? w : round_share(w, f1));
+            if (++k >= p->bands)
+                continue;
+            at += 2;
+        }
+        /* this band and every one after it lost whole (the share only
+         * grows with k): once, for all of them */
+        demand_put(bw, bsum, at, w);
     }
 }
 
@@ -786,7 +793,7 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
     reducer *rd = user;
     texres__accum *acc = rd->acc + (size_t)worker * rd->stride;
     const mat_groups *mg = &rd->groups[s->material];
-    uint64_t w = (uint64_t)llround(s->weight * TEXRES__WEIGHT_QUANTUM);
+    uint64_t w = round_quanta(s->weight * TEXRES__WEIGHT_QUANTUM);
     demand_memo memo;
     memo.done = memo.ok = memo.rdone = memo.rok = 0;
     texres__view_accum *vacc = rd->vacc + (size_t)worker * rd->stride;
@@ -812,9 +819,7 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
             class_accum *ca = &rd->cacc[(size_t)worker * rd->class_stride + mg->cls[g]];
             if (!ca->bw && !(ca->bw = worker_calloc(rd->scene->ctx, texres__bandw_count(plan))))
                 return false;
-            demand_steps st;
-            demand_make(plan, uv, rd2, w, rd->profile, &st);
-            demand_add(ca, &st);
+            demand_add(ca, plan, uv, rd2, w, rd->profile);
         }
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > va->max[ax])

@@ -162,10 +162,20 @@ void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, c
                         const float weights[4], texres_renderer_profile profile, double pixels, texres__curve *out);
 
 /* How a sample needing level n (fractional, per axis) sees band k when it
- * is lost: out[0] the share of the band's stored energy, out[1] the share
- * of its energy as a one-texel pixel shows it, for a renderer profile;
- * texres__band_first: the first band such a sample loses any of (bands
- * below it are all zero). Inline: they run per sample, texture and band. */
+ * is lost, x = k + 1 - n (band k holds the detail between level k and k+1):
+ * variant 0, the share of the band's stored energy, is 0 up to x = 1, x - 1
+ * up to x = 2, then 1; variant 1, the share of its energy as a one-texel
+ * pixel shows it, is 2 - x between 1 and 2 (1 - variant 0), 0 from x = 2,
+ * and below x = 1 the profile's. A pixel needing level n = k (one level-k
+ * texel, x = 1) sees the band through its own footprint (box x bilinear:
+ * the "seen" energy); one needing a level finer than k - 1 (x >= 2) sees it
+ * magnified, linear between. Finer than the pixel (x < 1), a mip-mapped
+ * lookup filters it away, linearly down to nothing at x = 0; point sampling
+ * keeps what the pixel filter does not average out, min(1,
+ * TEXRES__POINT_FILTER_GAIN * exp2(2 (x - 1))), nothing from x =
+ * -TEXRES__POINT_TAIL_LEVELS. The reduction's demand_add (estimate.c)
+ * applies it per sample, texture and band. texres__band_first: the first
+ * band such a sample loses any of (bands below it are all zero). */
 /* Point sampling under a pixel filter (Cycles: no mip maps, a Blackman-Harris
  * filter 1.5 pixels wide, whose equivalent width is about 0.75 pixel):
  * detail finer than the pixel is only averaged by the filter, so a band
@@ -175,28 +185,6 @@ void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, c
 /* Bands finer than this many levels below the pixel are taken as gone
  * (under the point profile they keep less than 0.2% of their energy). */
 #define TEXRES__POINT_TAIL_LEVELS 4
-
-/* pt: TEXRES__POINT_FILTER_GAIN * exp2(2 * (x - 1)), the point profile's
- * share finer than the pixel before its cap, given by the caller: a loop
- * over k steps it (x one more, pt four times), where exp2 at each band was
- * the reduction's largest cost. */
-static inline void texres__band_share(texres_renderer_profile profile, double x, double pt, double out[2])
-{
-    /* Band k holds the detail between level k and k+1; x = k + 1 - n. A
-     * pixel needing level n = k (one level-k texel, x = 1) sees it through
-     * its own footprint (box x bilinear: the "seen" energy); one needing a
-     * level finer than k - 1 (x >= 2) sees it magnified, linear between.
-     * Finer than the pixel (x < 1), a mip-mapped lookup filters it away,
-     * linearly down to nothing at x = 0; point sampling keeps what the pixel
-     * filter does not average out (TEXRES__POINT_FILTER_GAIN). */
-    out[0] = x >= 2 ? 1 : x > 1 ? x - 1 : 0;
-    if (x > 1)
-        out[1] = 1 - out[0];
-    else if (profile == TEXRES_RENDERER_POINT)
-        out[1] = x <= -TEXRES__POINT_TAIL_LEVELS ? 0 : pt < 1 ? pt : 1;
-    else
-        out[1] = x <= 0 ? 0 : x;
-}
 
 static inline int texres__band_first(texres_renderer_profile profile, double n)
 {
