@@ -11,9 +11,13 @@
  * sensitivity = A / prediction. Prints one line per (kind, levels); for
  * base colour also the part of the prediction that is its alpha (the
  * material masks or blends: ALPHA_SENSITIVITY in src/estimate/error.c,
- * which the kind's sensitivity does not scale). Uses the public API only. */
+ * which the kind's sensitivity does not scale). Environment:
+ * CALIBRATE_FROM=0 adds the cut to the geometric size itself;
+ * CALIBRATE_PREDICT=1 prints the predictions alone (no render). Uses the
+ * public API only. */
 #include "quality.h"
 
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -45,8 +49,13 @@ int main(int argc, char **argv)
                                         TEXRES_KIND_EMISSIVE, TEXRES_KIND_TRANSMISSION};
     printf("%-28s %-18s %6s %4s %11s %11s %11s %11s %8s %11s\n", "scene", "kind", "tex", "lvl", "pred(s=1)", "mse_lo",
            "mse_hi", "converged", "sens", "of it alpha");
+    /* CALIBRATE_FROM=0: also at the geometric size itself (what the lookup
+     * reads finer than the footprint); CALIBRATE_PREDICT=1: the predictions
+     * alone, no render (a changed model against renders already measured) */
+    int from = getenv("CALIBRATE_FROM") ? atoi(getenv("CALIBRATE_FROM")) : 1;
+    bool predict_only = getenv("CALIBRATE_PREDICT") && atoi(getenv("CALIBRATE_PREDICT"));
     for (size_t ki = 0; ki < sizeof kinds / sizeof kinds[0]; ki++)
-        for (int lv = 1; lv <= 2; lv++) {
+        for (int lv = from < 0 ? 0 : from; lv <= 2; lv++) {
             double pred = 0, pred_alpha = 0;
             int count = 0;
             memset(sizes, 0, (size_t)n * sizeof *sizes);
@@ -70,7 +79,7 @@ int main(int argc, char **argv)
             }
             if (!count)
                 continue;
-            double m[2], a = quality_mse(&q, (const int(*)[2])sizes, n, m);
+            double m[2] = {0, 0}, a = predict_only ? 0 : quality_mse(&q, (const int(*)[2])sizes, n, m);
             const char *name = strrchr(argv[1], '/');
             printf("%-28s %-18s %6d %4d %11.4f %11.4f %11.4f %11.4f %8.3f %11.4f\n", name ? name + 1 : argv[1],
                    texres_kind_name(kinds[ki]), count, lv, pred, m[0], m[1], a, pred > 0 ? a / pred : 0.0, pred_alpha);

@@ -629,24 +629,18 @@ static double aniso_lod_gain(const float jac[4], const float L[4], const int ref
     return g > 0 ? (g < 1 ? g : 1) : 0;
 }
 
-/* Of the finer level an anisotropic lookup reads (aniso_lod_gain), the share
- * that survives the pixel's own filter: the jittered box over the taps
- * averages away about half of it. Fitted with bench/calibrate.c: with it the
- * error of a cut one and of a cut two levels below the geometric size give
- * the same sensitivity within 1.5x (base colour and emissive of
- * DamagedHelmet, base colour of SheenChair, FlightHelmet), against 45x with
- * no share (the minor axis alone) and 2.5x with all of it. */
-#define TEXRES__ANISO_LOD_SHARE 0.5
-
 /* What the renderer resolves of group g at the sample (the finest over its
  * slots), texres__sample_resolved_density, in pixels per UV unit; under the
- * mip-mapped profile scaled by the lookup's own level choice. false when no
- * slot can say. */
+ * mip-mapped profile also how much finer its lookup reads (aniso_lod_gain,
+ * the largest over the slots) in *gain, 0 otherwise. false when no slot can
+ * say. */
 static bool group_resolved(const texres_scene *scene, const texres__sample *s, const mat_groups *mg, const tex_group *g,
-                           const int ref[2], texres_renderer_profile profile, demand_memo *memo, double out[2])
+                           const int ref[2], texres_renderer_profile profile, demand_memo *memo, double out[2],
+                           double *gain)
 {
     const texres__material *mat = &scene->materials[s->material];
     bool any = false;
+    *gain = 0;
     for (int i = 0; i < g->slot_count; i++) {
         const texres_texture_slot *sl = &mat->desc.slots[g->slots[i]];
         const float *L = mat->slot_linear[g->slots[i]];
@@ -660,11 +654,10 @@ static bool group_resolved(const texres_scene *scene, const texres__sample *s, c
         }
         if (!(memo->rok & (1u << k)))
             continue;
-        double d[2] = {memo->r[k][0], memo->r[k][1]};
+        const double *d = memo->r[k];
         if (profile == TEXRES_RENDERER_MIPMAP) {
-            double f = exp2(TEXRES__ANISO_LOD_SHARE * aniso_lod_gain(s->jac[sl->uv_set], L, ref));
-            d[0] *= f;
-            d[1] *= f;
+            double lg = aniso_lod_gain(s->jac[sl->uv_set], L, ref);
+            *gain = lg > *gain ? lg : *gain;
         }
         out[0] = any && out[0] > d[0] ? out[0] : d[0];
         out[1] = any && out[1] > d[1] ? out[1] : d[1];
@@ -731,13 +724,14 @@ static inline void demand_put(uint64_t *bw, uint64_t *bsum, size_t at, uint64_t 
 
 /* Adds a sample's demand to its tile's band weights in ca (in the difference
  * form of demand_fold). UVs repeat (glTF's default sampler). The shares are
- * those of estimate.h's band share, its cases taken once per range of
- * bands: finer than the pixel (x <= 1) only variant 1 is lost, then one band
- * in part (1 < x < 2), then every band after it whole. The point profile's
- * share finer than the pixel, pt, is stepped along (x one more, pt four
- * times): exp2 at each band was once the reduction's largest cost. */
+ * estimate.h's band share's, its cases taken once per range of bands: finer
+ * than the pixel (x <= 1) only variant 1 is lost, then one band in part (1 <
+ * x < 2), then every band after it whole. gain: how many levels finer than
+ * the sample's need a mip-mapped lookup reads (aniso_lod_gain). The pixel
+ * filter's share finer than the pixel, pt, is stepped along (x one more, pt
+ * four times): exp2 at each band was once the reduction's largest cost. */
 static void demand_add(class_accum *ca, const texres__curve_plan *p, const float uv[2], const double d[2], uint64_t w,
-                       texres_renderer_profile profile)
+                       texres_renderer_profile profile, double gain)
 {
     int tile[2];
     for (int a = 0; a < 2; a++) {
@@ -751,9 +745,9 @@ static void demand_add(class_accum *ca, const texres__curve_plan *p, const float
         double r = d[a] * p->gain / (double)p->ref[a], n = -log2(r);
         int k = texres__band_first(profile, n);
         size_t at = (size_t)a * (size_t)p->bands * 2 + (size_t)k * 2;
+        /* exp2(2 (k - n)) = r^2 4^k */
+        double pt = TEXRES__POINT_FILTER_GAIN * r * r * (double)((uint64_t)1 << (2 * k));
         if (profile == TEXRES_RENDERER_POINT) {
-            /* exp2(2 (k - n)) = r^2 4^k */
-            double pt = TEXRES__POINT_FILTER_GAIN * r * r * (double)((uint64_t)1 << (2 * k));
             for (; k < p->bands && (double)k + 1 - n <= 1; k++, at += 2, pt *= 4) {
                 double x = (double)k + 1 - n;
                 double f1 = x <= -TEXRES__POINT_TAIL_LEVELS ? 0 : pt < 1 ? pt : 1;
@@ -761,10 +755,11 @@ static void demand_add(class_accum *ca, const texres__curve_plan *p, const float
                     demand_put(bw, bsum, at + 1, f1 >= 1 ? w : round_share(w, f1));
             }
         } else {
-            for (; k < p->bands && (double)k + 1 - n <= 1; k++, at += 2) {
-                double x = (double)k + 1 - n;
-                if (x > 0)
-                    demand_put(bw, bsum, at + 1, x >= 1 ? w : round_share(w, x));
+            for (; k < p->bands && (double)k + 1 - n <= 1; k++, at += 2, pt *= 4) {
+                double x = (double)k + 1 - n, amp = x + gain;
+                double f1 = (amp < 1 ? amp : 1) * (pt < 1 ? pt : 1);
+                if (f1 > 0)
+                    demand_put(bw, bsum, at + 1, f1 >= 1 ? w : round_share(w, f1));
             }
         }
         if (k >= p->bands)
@@ -810,16 +805,16 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
         va->dense_samples++;
         a->weight += w;
         float uv[2];
-        double rd2[2];
+        double rd2[2], gain;
         const texres__curve_plan *plan = &rd->plans[mg->groups[g].texture];
         /* a group that follows another (mat_groups.like) has its steps added
          * by its leader, into their class */
         if (mg->like[g] == g && plan->active && group_uv(rd->scene, s, &mg->groups[g], uv) &&
-            group_resolved(rd->scene, s, mg, &mg->groups[g], plan->ref, rd->profile, &memo, rd2)) {
+            group_resolved(rd->scene, s, mg, &mg->groups[g], plan->ref, rd->profile, &memo, rd2, &gain)) {
             class_accum *ca = &rd->cacc[(size_t)worker * rd->class_stride + mg->cls[g]];
             if (!ca->bw && !(ca->bw = worker_calloc(rd->scene->ctx, texres__bandw_count(plan))))
                 return false;
-            demand_add(ca, plan, uv, rd2, w, rd->profile);
+            demand_add(ca, plan, uv, rd2, w, rd->profile, gain);
         }
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > va->max[ax])

@@ -169,13 +169,23 @@ void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, c
  * and below x = 1 the profile's. A pixel needing level n = k (one level-k
  * texel, x = 1) sees the band through its own footprint (box x bilinear:
  * the "seen" energy); one needing a level finer than k - 1 (x >= 2) sees it
- * magnified, linear between. Finer than the pixel (x < 1), a mip-mapped
- * lookup filters it away, linearly down to nothing at x = 0; point sampling
- * keeps what the pixel filter does not average out, min(1,
- * TEXRES__POINT_FILTER_GAIN * exp2(2 (x - 1))), nothing from x =
- * -TEXRES__POINT_TAIL_LEVELS. The reduction's demand_add (estimate.c)
- * applies it per sample, texture and band. texres__band_first: the first
- * band such a sample loses any of (bands below it are all zero). */
+ * magnified, linear between. Finer than the pixel (x < 1), both profiles
+ * keep what the pixel filter does not average out, p(x) = min(1,
+ * TEXRES__POINT_FILTER_GAIN * exp2(2 (x - 1))). Point sampling reads every
+ * level, so that is its share (nothing from x = -TEXRES__POINT_TAIL_LEVELS).
+ * A mip-mapped lookup reads the level its footprint asks for, g levels
+ * finer where an anisotropic lookup takes taps at a finer level (g in [0,
+ * 1): estimate.c's aniso_lod_gain) and trilinearly: the finest band it
+ * reads is weighed by its trilinear weight, min(1, x + g) from x = -g, so
+ * its share is min(1, x + g) p(x). (Fitted with bench/calibrate.c: that
+ * weight taken linearly, as the trilinear blend weighs amplitudes, keeps the
+ * sensitivities that cuts one and two levels below the geometric size gave
+ * and makes a cut to the geometric size itself agree with them; squared, or
+ * with texres render's box filter gain 1 for p, the shape fits as well but
+ * every sensitivity is 1.2-1.5x higher.) The reduction's demand_add
+ * (estimate.c) applies it per sample, texture and band.
+ * texres__band_first: the first band such a sample can lose any of (bands
+ * below it are all zero). */
 /* Point sampling under a pixel filter (Cycles: no mip maps, a Blackman-Harris
  * filter 1.5 pixels wide, whose equivalent width is about 0.75 pixel):
  * detail finer than the pixel is only averaged by the filter, so a band
@@ -188,8 +198,8 @@ void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, c
 
 static inline int texres__band_first(texres_renderer_profile profile, double n)
 {
-    /* the share is zero while k + 1 - n <= -tail */
-    double tail = profile == TEXRES_RENDERER_POINT ? TEXRES__POINT_TAIL_LEVELS : 0;
+    /* the share is zero while k + 1 - n <= -tail (mip-mapped: -g > -1) */
+    double tail = profile == TEXRES_RENDERER_POINT ? TEXRES__POINT_TAIL_LEVELS : 1;
     double k = floor(n - 1 - tail) + 1;
     return k < 0 ? 0 : k > TEXRES__CONTENT_MAX_BANDS ? TEXRES__CONTENT_MAX_BANDS : (int)k;
 }

@@ -17,7 +17,7 @@
 
 /* 2: the images' fingerprint chains their digests (texres__texture_digest),
  * which the disk cache knows without reading the files */
-#define MERGE_VERSION 4
+#define MERGE_VERSION 5
 
 /* ---- uint64 arrays as text: LEB128 varints of (zero run, value) pairs, in base64 */
 
