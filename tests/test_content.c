@@ -3,8 +3,10 @@
  * texture whose detail lies in one UV island is sized by that island's
  * demand alone; a smooth checkerboard keeps the level that still resolves
  * its period; the predicted error of halving an image matches the MSE of
- * texres render with the halved texture on a fronto-parallel view; the
- * cache gives the same answer without decoding; budgets are met. */
+ * texres render with the halved texture on a fronto-parallel view, and so
+ * does the loss at the geometric size where an anisotropic lookup reads a
+ * level finer; the cache gives the same answer without decoding; budgets
+ * are met. */
 #include "harness.h"
 
 #include "estimate/content.h"
@@ -325,6 +327,60 @@ static void halving_matches_render(void)
         texres_estimate_release(est);
         texres_scene_release(s);
         texres_context_release(ctx);
+    }
+}
+
+/* Emission at its geometric size, seen through texres render's anisotropic
+ * lookup. Isotropic (two texels a pixel both ways) the lookup reads the
+ * level the size keeps, and nothing is lost; with u stretched by 1.25 the
+ * footprint is a little longer one way, the lookup takes N = 2 taps a level
+ * finer (EXT_texture_filter_anisotropic's rule), and the original's finer
+ * level shows where the cut texture has none. The mipmap profile predicts
+ * that loss within [0.5, 2] of the render for band-limited detail (sines),
+ * and over-predicts per-texel white noise, which the pixel's box averages
+ * more than the profile's filter term (fitted on real textures) says:
+ * within 4x. */
+static void aniso_lookup_at_geometric_size(void)
+{
+    texres_synthesize_fn fns[2] = {sines_texture, noise_texture};
+    for (int f = 0; f < 2; f++) {
+        double pred[2], mse[2];
+        const float u1[2] = {1, 1.25f};
+        for (int i = 0; i < 2; i++) {
+            texres_context *ctx = make_ctx();
+            texres_scene *s = NULL;
+            REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+            int t = add_tex(s, fns[f], NULL, 256);
+            add_rect(s, -1, -1, 1, 1, 0, u1[i], add_mat(s, t, TEXRES_KIND_EMISSIVE));
+            texres_estimate *est = NULL;
+            texres_texture_result r = estimate_one(s, 128, emission_options(0), t, &est);
+            CHECK_EQ_INT(r.geometric[0], 128);
+            CHECK_EQ_INT(r.geometric[1], 128);
+            REQUIRE(texres_estimate_predict(est, t, 128, 128, &pred[i]) == TEXRES_OK);
+            texres_view v = square_view(128);
+            texres_render_options ro = {.spp = 64, .seed = 3, .max_depth = 1};
+            texres_image ref = {0}, cut = {0};
+            REQUIRE(texres_render_run(s, &v, &ro, &ref, NULL) == TEXRES_OK);
+            const int sizes[1][2] = {{128, 128}};
+            ro.texture_sizes = sizes;
+            ro.texture_size_count = 1;
+            REQUIRE(texres_render_run(s, &v, &ro, &cut, NULL) == TEXRES_OK);
+            texres_compare_result c;
+            REQUIRE(texres_image_compare(ctx, &ref, &cut, 0, &c, NULL) == TEXRES_OK);
+            mse[i] = c.mse;
+            fprintf(stderr, "%s, u over [0, %.2f], 128^2: predicted %.3f, rendered %.3f\n", f ? "noise" : "sines",
+                    u1[i], pred[i], mse[i]);
+            texres_image_free(ctx, &ref);
+            texres_image_free(ctx, &cut);
+            texres_estimate_release(est);
+            texres_scene_release(s);
+            texres_context_release(ctx);
+        }
+        CHECK(mse[1] > 1);             /* the finer level shows */
+        CHECK(mse[0] < 0.05 * mse[1]); /* isotropic: nothing read finer */
+        CHECK(pred[0] < 0.05 * pred[1]);
+        double ratio = mse[1] / pred[1];
+        CHECK(ratio >= (f ? 0.25 : 0.5) && ratio <= 2);
     }
 }
 
@@ -784,5 +840,6 @@ static void normal_lobe(void)
 }
 
 TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
-          TEST_CASE(halving_matches_render), TEST_CASE(budget_and_cache), TEST_CASE(srgb_bias_matches_interpolation),
-          TEST_CASE(weights_follow_materials), TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe))
+          TEST_CASE(halving_matches_render), TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
+          TEST_CASE(srgb_bias_matches_interpolation), TEST_CASE(weights_follow_materials),
+          TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe))
