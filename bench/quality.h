@@ -8,6 +8,7 @@
 
 #include "texres/texres.h"
 
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -62,11 +63,12 @@ static inline double quality_mse(quality_run *q, const int (*sizes)[2], int n, d
                                     .texture_size_count = n};
         texres_image img = {0};
         texres_compare_result cr;
-        if (texres_render_run(q->scene, &q->view, &ro, &img, NULL) != TEXRES_OK ||
-            texres_image_compare(q->ctx, &q->ref[s], &img, 0, &cr, NULL) != TEXRES_OK)
+        bool ok = texres_render_run(q->scene, &q->view, &ro, &img, NULL) == TEXRES_OK &&
+                  texres_image_compare(q->ctx, &q->ref[s], &img, 0, &cr, NULL) == TEXRES_OK;
+        texres_image_free(q->ctx, &img);
+        if (!ok)
             return -1;
         m[s] = cr.mse;
-        texres_image_free(q->ctx, &img);
     }
     double a = (q->spp[1] * m[1] - q->spp[0] * m[0]) / (q->spp[1] - q->spp[0]);
     return a < 0 ? 0 : a;
@@ -101,6 +103,42 @@ static inline int (*quality_chosen_sizes(const texres_estimate *est, int *out_n)
     }
     *out_n = n;
     return sizes;
+}
+
+/* An estimate and what its chosen sizes measure in texres render. */
+typedef struct quality_estimate {
+    texres_estimate *est;
+    int (*sizes)[2]; /* quality_chosen_sizes */
+    int n;           /* textures */
+    texres_estimate_stats st;
+    double m[2], mse; /* quality_mse: at both sample counts, converged */
+} quality_estimate;
+
+/* Runs the estimate of o on q's view and measures its chosen sizes into
+ * *out (free with quality_estimate_free); false with the error printed
+ * under tool. */
+static inline bool quality_estimate_measure(quality_run *q, const texres_estimate_options *o, const char *tool,
+                                            quality_estimate *out)
+{
+    *out = (quality_estimate){0};
+    if (texres_estimate_run(q->scene, &q->view, 1, o, &out->est) != TEXRES_OK ||
+        !(out->sizes = quality_chosen_sizes(out->est, &out->n))) {
+        fprintf(stderr, "%s: %s\n", tool, out->est ? "out of memory" : texres_context_error(q->ctx));
+        return false;
+    }
+    texres_estimate_get_stats(out->est, &out->st);
+    if ((out->mse = quality_mse(q, (const int(*)[2])out->sizes, out->n, out->m)) < 0) {
+        fprintf(stderr, "%s: %s\n", tool, texres_context_error(q->ctx));
+        return false;
+    }
+    return true;
+}
+
+static inline void quality_estimate_free(quality_estimate *e)
+{
+    free(e->sizes);
+    texres_estimate_release(e->est);
+    *e = (quality_estimate){0};
 }
 
 static inline void quality_close(quality_run *q)

@@ -26,18 +26,13 @@ int main(int argc, char **argv)
         return code;
     texres_estimate_options o = {.target_mse = atof(argv[7])};
     quality_render_model(&o);
-    texres_estimate *est = NULL;
-    if (texres_estimate_run(q.scene, &q.view, 1, &o, &est) != TEXRES_OK) {
-        fprintf(stderr, "texture_cost: %s\n", texres_context_error(q.ctx));
+    quality_estimate e;
+    if (!quality_estimate_measure(&q, &o, "texture_cost", &e))
         return 1;
-    }
-    int n;
-    int(*sizes)[2] = quality_chosen_sizes(est, &n);
-    texres_estimate_stats st;
-    texres_estimate_get_stats(est, &st);
-    double m[2], a = quality_mse(&q, (const int(*)[2])sizes, n, m);
-    printf("chosen sizes: predicted %.4f, measured %.4f (%.4f at %d spp, %.4f at %d)\n", st.predicted_mse, a, m[0],
-           q.spp[0], m[1], q.spp[1]);
+    texres_estimate *est = e.est;
+    int(*sizes)[2] = e.sizes, n = e.n;
+    printf("chosen sizes: predicted %.4f, measured %.4f (%.4f at %d spp, %.4f at %d)\n", e.st.predicted_mse, e.mse,
+           e.m[0], q.spp[0], e.m[1], q.spp[1]);
     for (int i = 8; i < argc; i++) {
         int t = atoi(argv[i]), w = 0, h = 0;
         sscanf(argv[i], "%*d=%dx%d", &w, &h);
@@ -53,7 +48,11 @@ int main(int argc, char **argv)
         texres_estimate_predict(est, t, w ? w : r.original[0], h ? h : r.original[1], &p1);
         sizes[t][0] = w; /* 0: as loaded */
         sizes[t][1] = h;
-        a = quality_mse(&q, (const int(*)[2])sizes, n, m);
+        double m[2], a = quality_mse(&q, (const int(*)[2])sizes, n, m);
+        if (a < 0) {
+            fprintf(stderr, "texture_cost: %s\n", texres_context_error(q.ctx));
+            return 1;
+        }
         printf("%d %s: %dx%d -> %dx%d: measured %.4f (%.4f, %.4f); predicted for it %.4f -> %.4f\n", t,
                r.name ? r.name : "?", keep[0], keep[1], w ? w : r.original[0], h ? h : r.original[1], a, m[0], m[1],
                p0, p1);
@@ -61,8 +60,7 @@ int main(int argc, char **argv)
         sizes[t][0] = keep[0];
         sizes[t][1] = keep[1];
     }
-    free(sizes);
-    texres_estimate_release(est);
+    quality_estimate_free(&e);
     quality_close(&q);
     return 0;
 }

@@ -67,27 +67,16 @@ int main(int argc, char **argv)
             continue;
         if (!cfgs[c].as_is)
             quality_render_model(&cfgs[c].o);
-        texres_estimate *est = NULL;
-        if (texres_estimate_run(q.scene, &q.view, 1, &cfgs[c].o, &est) != TEXRES_OK) {
-            fprintf(stderr, "tradeoff: %s\n", texres_context_error(q.ctx));
+        quality_estimate e;
+        if (!quality_estimate_measure(&q, &cfgs[c].o, "tradeoff", &e))
             return 1;
-        }
-        int n;
-        int(*sizes)[2] = quality_chosen_sizes(est, &n);
-        texres_estimate_stats st;
-        texres_estimate_get_stats(est, &st);
-        double m[2], a = quality_mse(&q, (const int(*)[2])sizes, n, m);
-        if (a < 0) {
-            fprintf(stderr, "tradeoff: %s\n", texres_context_error(q.ctx));
-            return 1;
-        }
-        printf("%-26s %-6s %-12s %12llu %8.2f %9.4f %9.4f %9.4f %9.4f\n", name, argc > 6 ? argv[6] : "-",
-               cfgs[c].label, (unsigned long long)st.bytes_chosen,
-               st.bytes_chosen ? (double)st.bytes_original / (double)st.bytes_chosen : 0.0,
-               st.analyzed ? st.predicted_mse : NAN, m[0], m[1], a);
+        const texres_estimate_stats *st = &e.st;
+        printf("%-26s %-6s %-12s %12llu %8.2f %9.4f %9.4f %9.4f %9.4f\n", name, argc > 6 ? argv[6] : "-", cfgs[c].label,
+               (unsigned long long)st->bytes_chosen,
+               st->bytes_chosen ? (double)st->bytes_original / (double)st->bytes_chosen : 0.0,
+               st->analyzed ? st->predicted_mse : NAN, e.m[0], e.m[1], e.mse);
         fflush(stdout);
-        free(sizes);
-        texres_estimate_release(est);
+        quality_estimate_free(&e);
     }
     quality_close(&q);
     return 0;

@@ -13,6 +13,8 @@
 #include <string.h>
 #include <zlib.h>
 
+#include "texres/texres.h"
+
 typedef struct test_case {
     const char *name;
     void (*fn)(void);
@@ -102,6 +104,17 @@ static inline int test_run(int argc, char **argv, const test_case *cases, int n)
         return test_run(argc, argv, cases_, (int)(sizeof cases_ / sizeof cases_[0]));                                  \
     }
 #define TEST_CASE(fn) {#fn, fn}
+
+/* A context with that many worker threads (0: one per core); aborts when
+ * none can be made. */
+static inline texres_context *test_context(int threads)
+{
+    texres_context_options o = {.threads = threads};
+    texres_context *ctx = NULL;
+    if (texres_context_create(&o, &ctx) != TEXRES_OK)
+        abort();
+    return ctx;
+}
 
 /* Where ../shared is: $TEXRES_SHARED, else ../shared from the source tree. */
 static inline const char *test_shared_dir(void)

@@ -11,15 +11,6 @@
 #include <stdint.h>
 #include <unistd.h>
 
-static texres_context *make_ctx(int threads)
-{
-    texres_context *ctx = NULL;
-    texres_context_options o = {.threads = threads};
-    if (texres_context_create(&o, &ctx) != TEXRES_OK)
-        abort();
-    return ctx;
-}
-
 /* A stochastic exemplar with structure at several scales: stones (Worley
  * borders) with mottled surfaces, 3 channels. */
 static float *make_exemplar(texres_context *ctx, int s)
@@ -98,7 +89,7 @@ static double histogram_distance(const float *a, size_t na, const float *b, size
  * and random patches with no search are far worse: the test can fail. */
 static void seams(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     float *ex = make_exemplar(ctx, EX);
     double ex_mse = neighbour_mse(ex, NULL, EX, EX, 3, NULL);
     float *out = malloc((size_t)OUT * OUT * 3 * sizeof *out);
@@ -130,7 +121,7 @@ static void seams(void)
  * re-coloured darker) is far off. */
 static void histogram(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     float *ex = make_exemplar(ctx, EX);
     float *out = malloc((size_t)OUT * OUT * 3 * sizeof *out);
     texres__quilt_options o = {.patch = 32, .overlap = 8, .tolerance = 0.1, .seed = 2};
@@ -154,7 +145,7 @@ static void deterministic(void)
     int counts[] = {1, 2, 5};
     size_t n = (size_t)160 * 96 * 3;
     for (int t = 0; t < 3; t++) {
-        texres_context *ctx = make_ctx(counts[t]);
+        texres_context *ctx = test_context(counts[t]);
         float *ex = make_exemplar(ctx, 64);
         float *out = malloc(n * sizeof *out);
         texres__quilt_options o = {.patch = 20, .overlap = 5, .tolerance = 0.2, .seed = 9};
@@ -182,7 +173,7 @@ static void deterministic(void)
  * (built-in) exemplar works with no parameters. */
 static void generator(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     char dir[] = "/tmp/texres-quilt-XXXXXX", path[64];
     REQUIRE(mkdtemp(dir));
     snprintf(path, sizeof path, "%s/ex.png", dir);
@@ -215,7 +206,7 @@ static void generator(void)
  * the exemplar, an overlap over half the patch: all clamped, not errors. */
 static void small_sizes(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     float *ex = make_exemplar(ctx, 24);
     float out[5 * 3 * 3];
     texres__quilt_options o = {.patch = 64, .overlap = 40, .tolerance = 0.1};

@@ -15,15 +15,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-static texres_context *make_ctx(int threads)
-{
-    texres_context_options o = {.threads = threads};
-    texres_context *ctx = NULL;
-    if (texres_context_create(&o, &ctx) != TEXRES_OK)
-        abort();
-    return ctx;
-}
-
 /* Stripes of 7 to 41 cycles per texture: under the picture's Nyquist
  * limit (48 cycles over 96 pixels) and a half-size texture's (64), above an
  * eighth's (16). Plus a little per-texel noise. */
@@ -88,7 +79,7 @@ static double mse(const texres_image *a, const texres_image *b)
 static void same_bytes_any_threads(void)
 {
     texres_image ref = {0};
-    texres_context *c1 = make_ctx(1);
+    texres_context *c1 = test_context(1);
     texres_scene *s1 = stripes_quad_scene(c1);
     REQUIRE(s1);
     texres_view v = quad_view(40, 30);
@@ -98,7 +89,7 @@ static void same_bytes_any_threads(void)
     CHECK_EQ_INT(ref.height, 30);
     CHECK_EQ_INT(ref.channels, 3);
     for (int threads = 2; threads <= 3; threads++) {
-        texres_context *cn = make_ctx(threads);
+        texres_context *cn = test_context(threads);
         texres_scene *sn = stripes_quad_scene(cn);
         texres_image img = {0};
         texres_render_options on = o;
@@ -121,7 +112,7 @@ static void same_bytes_any_threads(void)
 
 static void sees_texture_resolution(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     texres_scene *scene = stripes_quad_scene(ctx);
     REQUIRE(scene);
     texres_view v = quad_view(96, 96); /* 256 texels over 96 pixels */
@@ -169,7 +160,7 @@ static void write_hdr(const char *path, int w, int h, uint8_t m, uint8_t e)
 
 static void environment_maps(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     texres_scene *scene = NULL;
     REQUIRE(texres_scene_create(ctx, &scene) == TEXRES_OK);
     char hdr[512];
@@ -272,7 +263,7 @@ static void punctual_lights(void)
         char path[512];
         snprintf(path, sizeof path, "%s/light%d.gltf", test_tmpdir(), k);
         write_light_gltf(path, lights[k]);
-        texres_context *ctx = make_ctx(2);
+        texres_context *ctx = test_context(2);
         texres_scene *scene = NULL;
         REQUIRE(texres_scene_load(ctx, path, NULL, &scene) == TEXRES_OK);
         texres_view v = {.width = 16, .height = 16};
@@ -309,7 +300,7 @@ static void render_cli(void)
     snprintf(cmd, sizeof cmd, "CI=1 '%s' render '%s' -o '%s' --width 12 --height 10 --spp 1 --seed 3 2>/dev/null",
              TEXRES_CLI, scene, out);
     CHECK_EQ_INT(run_cmd(cmd), 0);
-    texres_context *ctx = make_ctx(1);
+    texres_context *ctx = test_context(1);
     texres_image img = {0};
     CHECK(texres_image_load_png(ctx, out, &img) == TEXRES_OK);
     CHECK_EQ_INT(img.width, 12);
@@ -400,7 +391,7 @@ static void experiment_cli(void)
  * 10440; the bounds are 40 and 1000. */
 static void orthographic_view(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     texres_scene *scene = stripes_quad_scene(ctx);
     REQUIRE(scene);
     texres_view pin = quad_view(48, 48);

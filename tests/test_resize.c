@@ -11,15 +11,6 @@
 
 #include <stdint.h>
 
-static texres_context *make_ctx(int threads)
-{
-    texres_context *ctx = NULL;
-    texres_context_options o = {.threads = threads};
-    if (texres_context_create(&o, &ctx) != TEXRES_OK)
-        abort();
-    return ctx;
-}
-
 static texres__pixels make_pixels(texres_context *ctx, int w, int h, int ch, int bpc)
 {
     texres__pixels px = {.width = w, .height = h, .channels = ch, .bytes_per_channel = bpc};
@@ -50,7 +41,7 @@ static double sample(const texres__pixels *px, int x, int y, int c)
 
 static void decode_png_roundtrip_8_and_16(void)
 {
-    texres_context *ctx = make_ctx(1);
+    texres_context *ctx = test_context(1);
     for (int bpc = 1; bpc <= 2; bpc++) {
         for (int ch = 1; ch <= 4; ch++) {
             texres__pixels px = make_pixels(ctx, 37, 11, ch, bpc);
@@ -81,7 +72,7 @@ static void decode_png_roundtrip_8_and_16(void)
 
 static void decode_jpeg_roundtrip(void)
 {
-    texres_context *ctx = make_ctx(1);
+    texres_context *ctx = test_context(1);
     for (int ch = 1; ch <= 3; ch += 2) {
         texres__pixels px = make_pixels(ctx, 64, 48, ch, 1);
         for (int y = 0; y < 48; y++)
@@ -113,7 +104,7 @@ static void decode_jpeg_roundtrip(void)
 
 static void decode_shared_textures(void)
 {
-    texres_context *ctx = make_ctx(1);
+    texres_context *ctx = test_context(1);
     char path[1024];
     snprintf(path, sizeof path, "%s/scenes/DamagedHelmet/glTF/Default_albedo.jpg", test_shared_dir());
     texres__pixels px = {0};
@@ -136,7 +127,7 @@ static void decode_limits_before_allocation(void)
     texres_context *ctx = NULL;
     texres_context_options o = {.threads = 1, .limits = {.max_image_side = 16}};
     REQUIRE(texres_context_create(&o, &ctx) == TEXRES_OK);
-    texres_context *big = make_ctx(1);
+    texres_context *big = test_context(1);
     texres__pixels px = make_pixels(big, 32, 8, 3, 1);
     memset(px.data, 100, sample_count(&px));
     uint8_t *enc = NULL;
@@ -157,7 +148,7 @@ static void decode_limits_before_allocation(void)
 
 static void decode_malformed(void)
 {
-    texres_context *ctx = make_ctx(1);
+    texres_context *ctx = test_context(1);
     texres__pixels px = make_pixels(ctx, 40, 40, 3, 1);
     for (size_t i = 0; i < sample_count(&px); i++)
         ((uint8_t *)px.data)[i] = (uint8_t)(i * 31);
@@ -199,7 +190,7 @@ static uint32_t rng_next(uint32_t *s)
 
 static void resize_constant_stays_constant(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     static const texres__resize_kind kinds[3] = {TEXRES__RESIZE_COLOR, TEXRES__RESIZE_DATA, TEXRES__RESIZE_NORMAL};
     for (int k = 0; k < 3; k++) {
         texres__pixels px = make_pixels(ctx, 200, 120, 4, 1);
@@ -238,7 +229,7 @@ static void resize_constant_stays_constant(void)
 
 static void resize_colour_in_linear_light(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     texres__pixels px = make_pixels(ctx, 64, 64, 3, 1);
     for (int y = 0; y < 64; y++)
         for (int x = 0; x < 64; x++)
@@ -263,7 +254,7 @@ static void resize_colour_in_linear_light(void)
 
 static void resize_premultiplied_alpha(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     texres__pixels px = make_pixels(ctx, 64, 64, 4, 1);
     for (int y = 0; y < 64; y++)
         for (int x = 0; x < 64; x++) {
@@ -287,7 +278,7 @@ static void resize_premultiplied_alpha(void)
 
 static void resize_linear_ramp_data(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     texres__pixels px = make_pixels(ctx, 512, 40, 1, 4);
     for (int y = 0; y < 40; y++)
         for (int x = 0; x < 512; x++)
@@ -312,7 +303,7 @@ static void resize_linear_ramp_data(void)
 
 static void resize_normals_unit_length(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     texres__pixels px = make_pixels(ctx, 128, 128, 3, 1);
     uint32_t seed = 7;
     for (int y = 0; y < 128; y++)
@@ -347,7 +338,7 @@ static void resize_normals_unit_length(void)
 static void resize_same_bytes_any_threads(void)
 {
     texres__pixels ref = {0};
-    texres_context *c1 = make_ctx(1);
+    texres_context *c1 = test_context(1);
     texres__pixels px = make_pixels(c1, 301, 257, 4, 1);
     uint32_t seed = 3;
     for (size_t i = 0; i < sample_count(&px); i++)
@@ -355,7 +346,7 @@ static void resize_same_bytes_any_threads(void)
     texres__resize_options o = {.kind = TEXRES__RESIZE_COLOR};
     REQUIRE(texres__resize(c1, &px, 75, 64, &o, "t", &ref) == TEXRES_OK);
     for (int threads = 2; threads <= 5; threads += 3) {
-        texres_context *cn = make_ctx(threads);
+        texres_context *cn = test_context(threads);
         texres__pixels out = {0};
         REQUIRE(texres__resize(cn, &px, 75, 64, &o, "t", &out) == TEXRES_OK);
         CHECK(memcmp(out.data, ref.data, sample_count(&ref)) == 0);
@@ -374,7 +365,7 @@ static void resize_same_bytes_any_threads(void)
 
 static void resize_box_prefilter_close_to_exact(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     int W = 1024;
     texres__pixels px = make_pixels(ctx, W, W, 1, 4);
     for (int y = 0; y < W; y++)
@@ -401,7 +392,7 @@ static void resize_box_prefilter_close_to_exact(void)
 
 static void resize_same_size_is_identity(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     texres__pixels px = make_pixels(ctx, 33, 20, 3, 2);
     uint32_t seed = 11;
     for (size_t i = 0; i < sample_count(&px); i++)
@@ -421,7 +412,7 @@ static void resize_same_size_is_identity(void)
  * without the box prefilter: the same sums in the same order either way. */
 static void resize_one_axis_is_transpose(void)
 {
-    texres_context *ctx = make_ctx(2);
+    texres_context *ctx = test_context(2);
     static const int sizes[2][2] = {{512, 32}, {64, 24}}; /* 16x with the box, 2.67x without */
     for (int si = 0; si < 2; si++) {
         int n = sizes[si][0], m = sizes[si][1];

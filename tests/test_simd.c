@@ -10,15 +10,6 @@
 #include <math.h>
 #include <stdint.h>
 
-static texres_context *make_ctx(int threads)
-{
-    texres_context *ctx = NULL;
-    texres_context_options o = {.threads = threads};
-    if (texres_context_create(&o, &ctx) != TEXRES_OK)
-        abort();
-    return ctx;
-}
-
 static uint32_t rng_next(uint32_t *s)
 {
     *s = *s * 1664525u + 1013904223u;
@@ -71,7 +62,7 @@ static void resize_matches_scalar(void)
     static const int bpcs[] = {1, 2, 4};
     int cases = 0;
     for (int threads = 1; threads <= 2; threads++) {
-        texres_context *ctx = make_ctx(threads);
+        texres_context *ctx = test_context(threads);
         for (int kind = 0; kind < 3; kind++)
             for (int ch = 1; ch <= 4; ch++)
                 for (int b = 0; b < 3; b++)
@@ -104,7 +95,7 @@ static void resize_matches_scalar(void)
  * (its scratch grown and reused), into the caller's pixels. */
 static void resizer_reuse_matches_resize(void)
 {
-    texres_context *ctx = make_ctx(1);
+    texres_context *ctx = test_context(1);
     texres__resizer *rz = NULL;
     REQUIRE(texres__resizer_create(ctx, &rz) == TEXRES_OK);
     static const int sizes[][4] = {{80, 40, 40, 40}, {40, 40, 40, 20}, {9, 5, 4, 5}, {80, 40, 80, 20}, {7, 9, 3, 2}};
@@ -136,7 +127,7 @@ static void resizer_reuse_matches_resize(void)
 
 static void content_matches_scalar(void)
 {
-    texres_context *ctx = make_ctx(1);
+    texres_context *ctx = test_context(1);
     static const int sizes[][2] = {{64, 64}, {70, 33}, {33, 70}, {1, 40}, {40, 1}, {2, 2}, {1, 1}, {3, 2}, {128, 16}};
     static const int layouts[][2] = {{3, 1}, {4, 1}, {1, 1}, {2, 1}, {4, 2}, {3, 4}};
     for (int kind = 0; kind < 3; kind++)

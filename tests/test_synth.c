@@ -13,15 +13,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-static texres_context *make_ctx(int threads)
-{
-    texres_context *ctx = NULL;
-    texres_context_options o = {.threads = threads};
-    if (texres_context_create(&o, &ctx) != TEXRES_OK)
-        abort();
-    return ctx;
-}
-
 static float *synth(texres_context *ctx, const char *gen, const texres_param *p, int n, int w, int h, int c)
 {
     float *px = malloc((size_t)w * h * c * sizeof *px);
@@ -73,7 +64,7 @@ static const char *const implicit[] = {"noise", "turbulence", "marble", "wood", 
  * runs; every generator takes seed. */
 static void registry(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     int n = texres_generator_count();
     CHECK(n >= 8);
     for (int i = 0; i < n; i++) {
@@ -104,7 +95,7 @@ static void registry(void)
  * in the large one, which bounds the difference. */
 static void same_pattern_two_sizes(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     for (int g = 0; g < NIMPLICIT; g++) {
         float *big = synth(ctx, implicit[g], NULL, 0, 1024, 1024, 3);
         float *small = synth(ctx, implicit[g], NULL, 0, 256, 256, 3);
@@ -131,7 +122,7 @@ static void same_pattern_two_sizes(void)
  * small bricks. */
 static void band_limit(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     struct {
         const char *gen;
         texres_param p[3];
@@ -171,7 +162,7 @@ static void threads_deterministic(void)
         int w = 200, h = 136; /* not multiples of the tile size */
         float *first = NULL;
         for (size_t t = 0; t < sizeof counts / sizeof counts[0]; t++) {
-            texres_context *ctx = make_ctx(counts[t]);
+            texres_context *ctx = test_context(counts[t]);
             texres_param seed = {"seed", "12345"};
             float *px = synth(ctx, g.name, &seed, 1, w, h, 4);
             REQUIRE(px);
@@ -194,7 +185,7 @@ static void threads_deterministic(void)
  * but its wrap is a square boundary: a full step by design.) */
 static void periodic(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     const char *gens[] = {"noise", "turbulence", "cellular", "bricks"};
     for (size_t g = 0; g < sizeof gens / sizeof gens[0]; g++) {
         int w = 256;
@@ -220,7 +211,7 @@ static void periodic(void)
 /* Bad names, keys and values are INVALID_ARGUMENT with the key named. */
 static void parameter_errors(void)
 {
-    texres_context *ctx = make_ctx(1);
+    texres_context *ctx = test_context(1);
     float px[16 * 16 * 4];
     CHECK(texres_synth_run(ctx, "nosuch", NULL, 0, 16, 16, 3, px) == TEXRES_ERROR_INVALID_ARGUMENT);
     CHECK(strstr(texres_context_error(ctx), "nosuch") != NULL);
@@ -242,7 +233,7 @@ static void parameter_errors(void)
 /* 1 channel is the luma of the RGB result, 2 adds alpha 1, 4 is RGB + 1. */
 static void channels(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     int w = 48, h = 32;
     float *rgb = synth(ctx, "bricks", NULL, 0, w, h, 3);
     float *g1 = synth(ctx, "bricks", NULL, 0, w, h, 1);
@@ -283,7 +274,7 @@ static void gltf_extras(void)
     mkdir(dir, 0755);
     snprintf(path, sizeof path, "%s/proc.gltf", dir);
     snprintf(ex, sizeof ex, "%s/stone.png", dir);
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     /* An exemplar for the quilt image, from the checker generator. */
     {
         float *px = synth(ctx, "cellular", NULL, 0, 64, 64, 3);
@@ -384,7 +375,7 @@ static int failing(void *user, int w, int h, int c, float *out)
  * each needs is checked when it is added. */
 static void api_sources(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     texres_scene *scene;
     REQUIRE(texres_scene_create(ctx, &scene) == TEXRES_OK);
     float k = 0.5f;
@@ -430,7 +421,7 @@ static void api_sources(void)
  * else runs. Failing commands and wrong sizes are errors. */
 static void command_source(void)
 {
-    texres_context *ctx = make_ctx(0);
+    texres_context *ctx = test_context(0);
     texres_scene *scene;
     REQUIRE(texres_scene_create(ctx, &scene) == TEXRES_OK);
     char tmpl[1024], marker[400];
@@ -507,7 +498,7 @@ static void cli(void)
     snprintf(png, sizeof png, "%s/wood.png", test_tmpdir());
     snprintf(args, sizeof args, "synth wood --width 70 --height 30 --param rings=4 --param seed=2 -o '%s'", png);
     CHECK_EQ_INT(run(args), 0);
-    texres_context *ctx = make_ctx(1);
+    texres_context *ctx = test_context(1);
     texres_image img = {0};
     CHECK(texres__png_load(ctx, png, &img) == TEXRES_OK);
     CHECK_EQ_INT(img.width, 70);
