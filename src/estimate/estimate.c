@@ -792,15 +792,28 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
     demand_memo memo;
     memo.done = memo.ok = memo.rdone = memo.rok = 0;
     texres__view_accum *vacc = rd->vacc + (size_t)worker * rd->stride;
+    /* per group, its density (dok: bit g when it has one): a group that
+     * follows another (mat_groups.like: one UV set, transform and texture
+     * size for both) has its leader's */
+    double dg[TEXRES_MAX_SLOTS][2];
+    uint32_t dok = 0;
     for (int g = 0; g < mg->count; g++) {
         texres__accum *a = &acc[mg->groups[g].texture];
         texres__view_accum *va = &vacc[mg->groups[g].texture];
         a->samples++;
         va->samples++;
         a->specular_samples += (s->flags & TEXRES__SAMPLE_SPECULAR) != 0;
-        double d[2];
-        if (!group_density(rd->scene, s, mg, &mg->groups[g], rd->filter, &memo, d))
+        double *d = dg[g];
+        int h = mg->like[g];
+        if (h != g) {
+            if (!(dok & (1u << h)))
+                continue;
+            d[0] = dg[h][0];
+            d[1] = dg[h][1];
+        } else if (!group_density(rd->scene, s, mg, &mg->groups[g], rd->filter, &memo, d)) {
             continue;
+        }
+        dok |= 1u << g;
         a->dense_samples++;
         va->dense_samples++;
         a->weight += w;
