@@ -839,7 +839,99 @@ static void normal_lobe(void)
     texres_context_release(ctx);
 }
 
+/* Delta lights (error.c, texres__light_sensitivity): a normal map's extra
+ * sensitivity at a point is weight x 1.5 x (255 srgb'(L) g)^2 / 127.5^2
+ * (weight: LIGHT_GAIN at the default sensitivity), L the GGX highlight E F
+ * D / (4 n.wo) of a white metal (no diffuse, no ambient) and g its slope
+ * against the half-vector's angle, at most L / 0.07 (LIGHT_TILT: a tilt
+ * wider than the lobe moves it no further than its height); checked here
+ * against a numeric derivative of D, at tilts across the lobe, on both
+ * sides of the cap. */
+static double ggx_d(double a2, double c)
+{
+    double k = c * c * (a2 - 1) + 1;
+    return a2 / (M_PI * k * k);
+}
+
+static void light_slope_matches_difference(void)
+{
+    texres_context *ctx = make_ctx();
+    texres_scene *s = NULL;
+    REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+    texres_light_desc L = {
+        .type = TEXRES_LIGHT_DIRECTIONAL, .color = {1, 1, 1}, .intensity = 0.02f, .direction = {0, 0, -1}};
+    REQUIRE(texres_scene_add_light(s, &L, NULL) == TEXRES_OK);
+    texres__light_surface lm = {.alpha = 0.05f, .f0 = 1, .diffuse = 0};
+    const float p[3] = {0, 0, 0}, wo[3] = {0, 0, 1};
+    int capped = 0;
+    for (int i = 1; i <= 6; i++) {
+        /* the normal tilted by theta about y: the half-vector (wi = wo = z)
+         * is theta off the normal */
+        double th = 0.005 * i, a2 = (double)lm.alpha * lm.alpha, e = 1e-6;
+        float n[3] = {(float)sin(th), 0, (float)cos(th)};
+        double cv = cos(th), scale = 0.02 / (4 * cv); /* E F / (4 n.wo), F = 1 */
+        double level = scale * ggx_d(a2, cos(th));
+        double slope = scale * (ggx_d(a2, cos(th - e)) - ggx_d(a2, cos(th + e))) / (2 * e);
+        double srgb = level <= 0.0031308 ? 12.92 : 1.055 / 2.4 * pow(level, 1 / 2.4 - 1);
+        double g = fmin(slope, level / 0.07);
+        double want = 1.5 * pow(255 * srgb * g, 2) / (127.5 * 127.5);
+        capped += slope > level / 0.07;
+        REQUIRE(level < 1);
+        CHECK_REL(texres__light_sensitivity(s, &lm, 1, p, n, wo), want, 5e-3); /* n in float */
+    }
+    CHECK(capped > 0 && capped < 6);
+    /* lit from behind: nothing */
+    float n[3] = {0, 0, -1};
+    CHECK(texres__light_sensitivity(s, &lm, 1, p, n, wo) == 0);
+    texres_scene_release(s);
+    texres_context_release(ctx);
+}
+
+/* Seen head-on, lit from the camera by a sun whose highlight the view
+ * holds (below the clamp), a glossy metal's normal map at half size costs
+ * more than twice what it costs unlit (3.7); lit from behind the surface, exactly what it costs unlit; a base
+ * colour in the same material costs the same in all three. */
+static void light_weighs_normals(void)
+{
+    texres_context *ctx = make_ctx();
+    double cost[3][2]; /* [unlit, lit, lit from behind][normal, base colour] */
+    for (int i = 0; i < 3; i++) {
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int tn = add_tex(s, noise_texture, NULL, 256), tb = add_tex(s, noise_texture, NULL, 128);
+        texres_material_desc m = {.metallic = 1, .roughness = 0.37f, .slot_count = 2};
+        for (int c = 0; c < 4; c++)
+            m.base_color[c] = 1;
+        m.slots[0] = (texres_texture_slot){.texture = tn, .kind = TEXRES_KIND_NORMAL};
+        m.slots[1] = (texres_texture_slot){.texture = tb, .kind = TEXRES_KIND_BASE_COLOR};
+        int mat = -1;
+        REQUIRE(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
+        add_rect(s, -1, -1, 1, 1, 0, 1, mat);
+        if (i > 0) {
+            texres_light_desc L = {.type = TEXRES_LIGHT_DIRECTIONAL,
+                                   .color = {1, 1, 1},
+                                   .intensity = 0.2f,
+                                   .direction = {0, 0, i == 1 ? -1.0f : 1.0f}};
+            REQUIRE(texres_scene_add_light(s, &L, NULL) == TEXRES_OK);
+        }
+        texres_estimate_options o = {.renderer = TEXRES_RENDERER_MIPMAP};
+        texres_estimate *est = NULL;
+        texres_texture_result r = estimate_one(s, 256, o, tn, &est);
+        CHECK(r.analyzed);
+        REQUIRE(texres_estimate_predict(est, tn, 128, 128, &cost[i][0]) == TEXRES_OK);
+        REQUIRE(texres_estimate_predict(est, tb, 64, 64, &cost[i][1]) == TEXRES_OK);
+        texres_estimate_release(est);
+        texres_scene_release(s);
+    }
+    CHECK(cost[0][0] > 0);
+    CHECK(cost[1][0] > 2 * cost[0][0]); /* 3.7 */
+    CHECK(cost[2][0] == cost[0][0]);
+    CHECK(cost[1][1] == cost[0][1] && cost[2][1] == cost[0][1]);
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
           TEST_CASE(halving_matches_render), TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
           TEST_CASE(srgb_bias_matches_interpolation), TEST_CASE(weights_follow_materials),
-          TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe))
+          TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(light_slope_matches_difference),
+          TEST_CASE(light_weighs_normals))

@@ -27,7 +27,7 @@
 #endif
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
-#define CACHE_VERSION 8u
+#define CACHE_VERSION 9u
 
 static int tiles_for(int n)
 {
@@ -64,9 +64,21 @@ static size_t band_floats(const texres__content *c)
     return (size_t)c->bands * 4 * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
 }
 
+static size_t bias_floats(const texres__content *c)
+{
+    return ((size_t)c->bands + 1) * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4;
+}
+
+/* d's storage: the bands, the bias, the tiles' means, the mean */
 static size_t payload_floats(const texres__content *c)
 {
-    return band_floats(c) + ((size_t)c->bands + 1) * (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4 + 4;
+    return band_floats(c) + bias_floats(c) + (size_t)c->tiles[0] * (size_t)c->tiles[1] * 4 + 4;
+}
+
+static void bind_payload(texres__content *c)
+{
+    c->bias = c->d + band_floats(c);
+    c->tile_mean = c->bias + bias_floats(c);
 }
 
 /* The channel means of w x h texels of C = 3 or 4 8-bit channels. */
@@ -81,10 +93,34 @@ static void channel_means(const uint8_t *a, int C, int w, int h, float out[4])
         out[ch] = ch < C ? (float)(s[ch] / (255.0 * (double)n)) : 1.0f;
 }
 
+/* Each tile's mean of level 0 (a, C channels) into c->tile_mean, as
+ * channel_means makes the texture's. */
+static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h)
+{
+    for (int tv = 0; tv < c->tiles[1]; tv++) {
+        int y0, y1;
+        texres__tile_range(tv, c->tiles[1], h, &y0, &y1);
+        for (int tu = 0; tu < c->tiles[0]; tu++) {
+            int x0, x1;
+            texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
+            double sum[4] = {0, 0, 0, 0};
+            for (int y = y0; y < y1; y++)
+                for (int x = x0; x < x1; x++)
+                    for (int ch = 0; ch < C; ch++)
+                        sum[ch] += a[((size_t)y * (size_t)w + (size_t)x) * (size_t)C + (size_t)ch];
+            float *o = c->tile_mean + ((size_t)tv * (size_t)c->tiles[0] + (size_t)tu) * 4;
+            double n = 255.0 * (double)(y1 - y0) * (double)(x1 - x0);
+            for (int ch = 0; ch < 4; ch++)
+                o[ch] = ch < C ? (float)(sum[ch] / n) : 1.0f;
+        }
+    }
+}
+
 static texres_result content_alloc(texres_context *ctx, texres__content *c, const char *name)
 {
     c->d = texres__calloc(ctx, payload_floats(c), sizeof(float));
-    c->bias = c->d ? c->d + band_floats(c) : NULL;
+    if (c->d)
+        bind_payload(c);
     return c->d ? TEXRES_OK : texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
 }
 
@@ -586,6 +622,8 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
             goto oom;
         if (last)
             channel_means(av, C, w, h, c.mean);
+        if (k == 0)
+            tile_means(&c, av, C, w, h);
         if (kind == TEXRES__RESIZE_COLOR)
             measure_bias(&c, &bt, k, av, C, w, h, coverage);
         for (int axis = 0; axis < 2; axis++) {
@@ -632,6 +670,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         if (!(a8 = texres__pixels_to_rgba8(ctx, px)))
             goto oom;
         channel_means(a8, 4, 1, 1, c.mean);
+        tile_means(&c, a8, 4, 1, 1);
         texres__free(ctx, a8);
         a8 = NULL;
     }
@@ -686,7 +725,7 @@ texres_result texres__content_cache_load(texres_context *ctx, const char *dir, u
      * read copies nothing (the header keeps the floats 16-byte aligned) */
     c.map = m;
     c.d = (float *)(m.data + sizeof hd);
-    c.bias = c.d + band_floats(&c);
+    bind_payload(&c);
     memcpy(c.mean, c.d + n - 4, sizeof c.mean);
     *out = c;
     return TEXRES_OK;

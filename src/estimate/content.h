@@ -36,6 +36,11 @@ typedef struct texres__content {
      * smaller texture renders darker on average although its linear mean is
      * the original's. Points into d's storage. */
     float *bias;
+    /* [tile v][tile u][channel RGBA]: each tile's mean over level 0, 8-bit
+     * value / 255 as the renderer reads it (what delta lights' highlights
+     * need of a material's roughness and colour where a sample lands).
+     * Points into d's storage. */
+    float *tile_mean;
     /* Where the material multiplies this map with another into its diffuse
      * colour (texres__product_shifts; NULL otherwise): [level][tile v][tile
      * u][channel RGBA], laid out as bias, the shift of the tile's mean

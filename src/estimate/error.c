@@ -113,21 +113,161 @@ float texres_estimate_default_sensitivity(texres_kind kind)
  * times their maps' means where the maps were analyzed; content may be
  * NULL). */
 static void material_means(const texres_material_desc *d, const texres__content *content, size_t n_textures,
-                           float *out_roughness, float *out_base)
+                           float *out_roughness, float *out_base, float *out_metallic)
 {
-    float base[3] = {d->base_color[0], d->base_color[1], d->base_color[2]};
+    float base[3] = {d->base_color[0], d->base_color[1], d->base_color[2]}, metallic = d->metallic;
     *out_roughness = d->roughness;
     for (int s = 0; s < d->slot_count; s++) {
         int t = d->slots[s].texture;
         if (!content || t < 0 || (size_t)t >= n_textures || !content[t].d)
             continue;
-        if (d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS)
+        if (d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS) {
             *out_roughness *= content[t].mean[1];
-        else if (d->slots[s].kind == TEXRES_KIND_BASE_COLOR)
+            metallic *= content[t].mean[2];
+        } else if (d->slots[s].kind == TEXRES_KIND_BASE_COLOR)
             for (int c = 0; c < 3; c++)
                 base[c] *= texres__srgb_to_linear(content[t].mean[c]);
     }
     *out_base = (base[0] + base[1] + base[2]) / 3;
+    if (out_metallic)
+        *out_metallic = metallic;
+}
+
+static float normal_gain(float roughness)
+{
+    return fminf(NORMAL_MAX_GAIN, fmaxf(NORMAL_MIN_GAIN, NORMAL_ROUGHNESS / fmaxf(roughness, 1e-3f)));
+}
+
+/* Delta lights (KHR_lights_punctual) make highlights that a normal map's
+ * detail moves far more than the environment light that KIND_MODEL was
+ * measured under: Showroom's normal maps, with its sun, measured 3.7 and
+ * 1.4 times the prediction at 1 and 2 levels below geometric on its first
+ * camera, 1.9 and 0.96 on its second (texres render 640x360), and about
+ * the table's 0.25 with the sun removed. So a sample lit by such lights
+ * weighs its normal maps' demand by 1 + s / s_env
+ * (texres__light_sensitivity): s from the slope of the shaded pixel
+ * against a tilt of its normal, on the 8-bit sRGB scale, under GGX (at
+ * most the highlight's height over LIGHT_TILT: a tilt wider than the lobe
+ * moves it no further) and Lambert, for the surface under the sample (its
+ * tile's roughness, metallic and colour), the environment's share of the
+ * pixel LIGHT_AMBIENT times its diffuse colour; no shadows (the pre-pass
+ * traces none). LIGHT_GAIN is fitted on DamagedHelmet under a sun and
+ * Showroom's second camera (docs/estimate.md, "Delta lights";
+ * bench/README.md, "Ninth pass"). */
+#define LIGHT_AMBIENT 1.0f
+#define LIGHT_GAIN 0.15f
+#define LIGHT_TILT 0.07
+
+bool texres__light_material(const texres_scene *scene, const texres__content *content, int material,
+                            const texres_estimate_options *o, texres__light_material_params *out)
+{
+    const texres_material_desc *d = &scene->materials[material].desc;
+    memset(out, 0, sizeof *out);
+    if (!scene->light_count)
+        return false;
+    bool normal = false;
+    for (int s = 0; s < d->slot_count; s++)
+        normal |= d->slots[s].kind == TEXRES_KIND_NORMAL && d->slots[s].texture >= 0;
+    float sens = (o->sensitivity_set & (1u << TEXRES_KIND_NORMAL)) ? o->sensitivity[TEXRES_KIND_NORMAL]
+                                                                   : KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity;
+    if (!normal || !(sens > 0))
+        return false;
+    float rough, base;
+    material_means(d, content, scene->texture_count, &rough, &base, NULL);
+    /* the light term scales as the kind's sensitivity does */
+    out->weight = LIGHT_GAIN * sens / KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity;
+    out->s_env = KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity * normal_gain(rough);
+    out->mr = out->base = -1;
+    for (int s = 0; s < d->slot_count; s++) {
+        int t = d->slots[s].texture;
+        if (t < 0 || (size_t)t >= scene->texture_count || !content || !content[t].d)
+            continue;
+        if (d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS)
+            out->mr = t;
+        else if (d->slots[s].kind == TEXRES_KIND_BASE_COLOR)
+            out->base = t;
+    }
+    return true;
+}
+
+void texres__light_surface_make(const texres_material_desc *d, const float *mr, const float *base,
+                                texres__light_surface *out)
+{
+    /* the colours' means over RGB (one decode, not three: a sample's cost) */
+    float rough = d->roughness * (mr ? mr[1] : 1), metallic = d->metallic * (mr ? mr[2] : 1),
+          b = (d->base_color[0] + d->base_color[1] + d->base_color[2]) / 3 *
+              (base ? texres__srgb_to_linear((base[0] + base[1] + base[2]) / 3) : 1);
+    rough = fminf(fmaxf(rough, 0.02f), 1); /* texres render's floor */
+    metallic = fminf(fmaxf(metallic, 0), 1);
+    out->alpha = rough * rough;
+    out->f0 = 0.04f * (1 - metallic) + b * metallic;
+    out->diffuse = b * (1 - metallic) * (1 - fminf(fmaxf(d->transmission, 0), 1));
+}
+
+static double srgb_slope(double v) { return v <= 0.0031308 ? 12.92 : 1.055 / 2.4 * pow(v, 1 / 2.4 - 1); }
+
+double texres__light_sensitivity(const texres_scene *scene, const texres__light_surface *lm, double weight,
+                                 const float p[3], const float n[3], const float wo[3])
+{
+    const double PI = 3.14159265358979323846;
+    double level = lm->diffuse * LIGHT_AMBIENT, g2 = 0, a2 = (double)lm->alpha * lm->alpha;
+    double cv = n[0] * wo[0] + n[1] * wo[1] + n[2] * wo[2];
+    if (!(cv > 0))
+        return 0;
+    cv = cv > 0.05 ? cv : 0.05;
+    for (size_t i = 0; i < scene->light_count; i++) {
+        const texres_light_desc *L = &scene->lights[i];
+        double wi[3], fall = 1;
+        if (L->type == TEXRES_LIGHT_DIRECTIONAL) {
+            for (int c = 0; c < 3; c++)
+                wi[c] = -L->direction[c];
+        } else {
+            double to[3] = {L->position[0] - p[0], L->position[1] - p[1], L->position[2] - p[2]};
+            double dist = sqrt(to[0] * to[0] + to[1] * to[1] + to[2] * to[2]);
+            if (!(dist > 0))
+                continue;
+            for (int c = 0; c < 3; c++)
+                wi[c] = to[c] / dist;
+            fall = 1 / (dist * dist);
+            if (L->range > 0) { /* glTF's recommended window, as texres render */
+                double r = dist / L->range, w = 1 - r * r * r * r;
+                fall *= w > 0 ? w * w : 0;
+            }
+            if (L->type == TEXRES_LIGHT_SPOT) {
+                double cd = -(wi[0] * L->direction[0] + wi[1] * L->direction[1] + wi[2] * L->direction[2]),
+                       ci = cos(L->inner_cone), co = cos(L->outer_cone);
+                double sp = (cd - co) / (ci - co > 1e-4 ? ci - co : 1e-4);
+                sp = sp < 0 ? 0 : sp > 1 ? 1 : sp;
+                fall *= sp * sp;
+            }
+        }
+        double E = L->intensity * fall * (0.2126 * L->color[0] + 0.7152 * L->color[1] + 0.0722 * L->color[2]);
+        double cl = n[0] * wi[0] + n[1] * wi[1] + n[2] * wi[2];
+        if (!(E > 0) || !(cl > 0))
+            continue;
+        double h[3] = {wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]};
+        double hl = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+        if (!(hl > 0))
+            continue;
+        double ch = (n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / hl,
+               vh = (wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2]) / hl;
+        ch = ch < 0 ? 0 : ch > 1 ? 1 : ch;
+        double sh = sqrt(1 - ch * ch), k = ch * ch * (a2 - 1) + 1;
+        double D = a2 / (PI * k * k), dD = 4 * a2 * (1 - a2) * ch * sh / (PI * k * k * k);
+        double m = 1 - (vh > 0 ? vh : 0), F = lm->f0 + (1 - lm->f0) * m * m * m * m * m;
+        double spec = E * F * D / (4 * cv), gs = E * F * dD / (4 * cv), gd = E * lm->diffuse * sqrt(1 - cl * cl) / PI;
+        /* a tilt wider than the lobe moves the highlight no further than its height */
+        double cap = spec / LIGHT_TILT;
+        gs = gs < cap ? gs : cap;
+        level += spec + E * lm->diffuse * cl / PI;
+        g2 += gs * gs + gd * gd;
+    }
+    if (!(g2 > 0) || !(level < 1))
+        return 0; /* unlit, or the pixel clamps */
+    /* a unit of the map's 8-bit MSE on its three channels is 3 / 127.5^2
+     * rad^2 of tilt, of which half lies along the slope */
+    double slope = 255 * srgb_slope(level);
+    return weight * 1.5 * slope * slope * g2 / (127.5 * 127.5);
 }
 
 /* A normal map's detail finer than the pixel does not average away as a
@@ -157,7 +297,7 @@ float texres__lobe_share(const texres_scene *scene, const texres__content *conte
             if (d->slots[s].texture != texture || d->slots[s].kind != TEXRES_KIND_NORMAL)
                 continue;
             float rough, base;
-            material_means(d, content, scene->texture_count, &rough, &base);
+            material_means(d, content, scene->texture_count, &rough, &base, NULL);
             /* glass shows its normal detail as refraction, not as a lobe */
             float q = NORMAL_LOBE_ROUGHNESS / fmaxf(rough, 1e-3f),
                   g = NORMAL_LOBE_SHARE * fminf(1, q * q * q * q) * (1 - fminf(1, fmaxf(d->transmission, 0)));
@@ -219,9 +359,9 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
             float sens = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity, f[4],
                   rough = 0, base = 0;
             if (k == TEXRES_KIND_NORMAL || k == TEXRES_KIND_METALLIC_ROUGHNESS)
-                material_means(d, content, scene->texture_count, &rough, &base);
+                material_means(d, content, scene->texture_count, &rough, &base, NULL);
             if (k == TEXRES_KIND_NORMAL)
-                sens *= fminf(NORMAL_MAX_GAIN, fmaxf(NORMAL_MIN_GAIN, NORMAL_ROUGHNESS / fmaxf(rough, 1e-3f)));
+                sens *= normal_gain(rough);
             factor_scale(d, k, f);
             for (int c = 0; c < 4; c++)
                 if ((KIND_MODEL[k].channels >> c) & 1)

@@ -370,6 +370,9 @@ typedef struct mat_groups {
     uint8_t like[TEXRES_MAX_SLOTS];
     /* per group, the demand class its steps add to (demand_class) */
     uint32_t cls[TEXRES_MAX_SLOTS];
+    /* bit g: group g is a normal map whose demand delta lights weigh
+     * (texres__light_sensitivity); such a group follows none and leads none */
+    uint32_t lit;
 } mat_groups;
 
 /* The demand by tile of groups that add the same steps (mat_groups.like)
@@ -526,14 +529,14 @@ static size_t link_groups(const texres_scene *scene, const texres__curve_plan *p
             mg->like[g] = (uint8_t)g;
             const tex_group *a = &mg->groups[g];
             const texres__curve_plan *pa = &plans[a->texture];
-            if (!pa->active || !group_uniform(mat, a))
+            if (!pa->active || !group_uniform(mat, a) || ((mg->lit >> g) & 1))
                 continue;
             const texres_texture_slot *sa = &mat->desc.slots[a->slots[0]];
             for (int h = 0; h < g; h++) {
                 const tex_group *b = &mg->groups[h];
                 const texres__curve_plan *pb = &plans[b->texture];
                 const texres_texture_slot *sb = &mat->desc.slots[b->slots[0]];
-                if (pb->active && group_uniform(mat, b) && sa->uv_set == sb->uv_set &&
+                if (pb->active && !((mg->lit >> h) & 1) && group_uniform(mat, b) && sa->uv_set == sb->uv_set &&
                     !memcmp(mat->slot_linear[a->slots[0]], mat->slot_linear[b->slots[0]], sizeof(float[4])) &&
                     sa->offset[0] == sb->offset[0] && sa->offset[1] == sb->offset[1] && pa->ref[0] == pb->ref[0] &&
                     pa->ref[1] == pb->ref[1] && pa->tiles[0] == pb->tiles[0] && pa->tiles[1] == pb->tiles[1] &&
@@ -576,6 +579,9 @@ static uint64_t *worker_calloc(texres_context *ctx, size_t n)
     return texres__calloc(ctx, n + TEXRES__WORKER_PAD / sizeof(uint64_t), sizeof(uint64_t));
 }
 
+/* The most a delta light multiplies a sample's normal-map demand by. */
+#define TEXRES__LIGHT_MAX_WEIGHT 4096.0
+
 typedef struct reducer {
     const texres_scene *scene;
     const mat_groups *groups;
@@ -588,6 +594,8 @@ typedef struct reducer {
     texres__sample_block *kept;   /* [worker], or NULL */
     size_t class_stride;          /* TEXRES__WORKER_STRIDE(class count) */
     class_accum *cacc;            /* [worker * class_stride + class] */
+    const texres__light_material_params *light; /* per material, for its lit groups (mat_groups.lit) */
+    const texres__content *light_content;       /* per texture: what light[].mr and .base name */
 } reducer;
 
 /* Texture coordinates of group g at the sample, after its first slot's
@@ -722,6 +730,19 @@ static inline void demand_put(uint64_t *bw, uint64_t *bsum, size_t at, uint64_t 
     bsum[at] += q;
 }
 
+/* The tile of plan p that UVs uv fall in (UVs repeat: glTF's default
+ * sampler), tv * tiles[0] + tu. */
+static inline size_t uv_tile(const texres__curve_plan *p, const float uv[2])
+{
+    int tile[2];
+    for (int a = 0; a < 2; a++) {
+        double f = (double)uv[a] - floor((double)uv[a]);
+        int t = (int)(f * p->tiles[a]);
+        tile[a] = t >= 0 && t < p->tiles[a] ? t : t >= p->tiles[a] ? p->tiles[a] - 1 : 0;
+    }
+    return (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0];
+}
+
 /* Adds a sample's demand to its tile's band weights in ca (in the difference
  * form of demand_fold). UVs repeat (glTF's default sampler). The shares are
  * estimate.h's band share's, its cases taken once per range of bands: finer
@@ -733,13 +754,7 @@ static inline void demand_put(uint64_t *bw, uint64_t *bsum, size_t at, uint64_t 
 static void demand_add(class_accum *ca, const texres__curve_plan *p, const float uv[2], const double d[2], uint64_t w,
                        texres_renderer_profile profile, double gain)
 {
-    int tile[2];
-    for (int a = 0; a < 2; a++) {
-        double f = (double)uv[a] - floor((double)uv[a]);
-        int t = (int)(f * p->tiles[a]);
-        tile[a] = t >= 0 && t < p->tiles[a] ? t : t >= p->tiles[a] ? p->tiles[a] - 1 : 0;
-    }
-    uint64_t *bw = ca->bw + texres__bandw_index(p, (size_t)tile[1] * (size_t)p->tiles[0] + (size_t)tile[0], 0, 0, 0);
+    uint64_t *bw = ca->bw + texres__bandw_index(p, uv_tile(p, uv), 0, 0, 0);
     uint64_t *bsum = ca->bsum;
     for (int a = 0; a < 2; a++) {
         double r = d[a] * p->gain / (double)p->ref[a], n = -log2(r);
@@ -783,6 +798,17 @@ static void demand_add(class_accum *ca, const texres__curve_plan *p, const float
     }
 }
 
+/* The mean of texture t (light_setup analyzed it) over the tile where
+ * sample s lands on it, RGBA / 255; NULL for none. */
+static const float *light_tile(const reducer *rd, const texres__sample *s, const mat_groups *mg, int t)
+{
+    float uv[2];
+    for (int g = 0; t >= 0 && g < mg->count; g++)
+        if (mg->groups[g].texture == t && group_uv(rd->scene, s, &mg->groups[g], uv))
+            return rd->light_content[t].tile_mean + uv_tile(&rd->plans[t], uv) * 4;
+    return NULL;
+}
+
 static bool reduce_sample(void *user, int worker, const texres__sample *s)
 {
     reducer *rd = user;
@@ -797,6 +823,9 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
      * size for both) has its leader's */
     double dg[TEXRES_MAX_SLOTS][2];
     uint32_t dok = 0;
+    /* a lit group's weight (mat_groups.lit): made on its first use */
+    uint64_t wl = w;
+    bool wl_made = false;
     for (int g = 0; g < mg->count; g++) {
         texres__accum *a = &acc[mg->groups[g].texture];
         texres__view_accum *va = &vacc[mg->groups[g].texture];
@@ -827,7 +856,20 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
             class_accum *ca = &rd->cacc[(size_t)worker * rd->class_stride + mg->cls[g]];
             if (!ca->bw && !(ca->bw = worker_calloc(rd->scene->ctx, texres__bandw_count(plan))))
                 return false;
-            demand_add(ca, plan, uv, rd2, w, rd->profile, gain);
+            uint64_t wd = w;
+            if ((mg->lit >> g) & 1) {
+                if (!wl_made && (s->flags & TEXRES__SAMPLE_SHADED)) {
+                    const texres__light_material_params *lm = &rd->light[s->material];
+                    texres__light_surface ls;
+                    texres__light_surface_make(&rd->scene->materials[s->material].desc, light_tile(rd, s, mg, lm->mr),
+                                               light_tile(rd, s, mg, lm->base), &ls);
+                    double f = 1 + texres__light_sensitivity(rd->scene, &ls, lm->weight, s->p, s->n, s->wo) / lm->s_env;
+                    wl = round_quanta((double)w * (f < TEXRES__LIGHT_MAX_WEIGHT ? f : TEXRES__LIGHT_MAX_WEIGHT));
+                }
+                wl_made = true;
+                wd = wl;
+            }
+            demand_add(ca, plan, uv, rd2, wd, rd->profile, gain);
         }
         for (int ax = 0; ax < 2; ax++) {
             if (d[ax] > va->max[ax])
@@ -1233,20 +1275,28 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
     /* cap mode's sizes are mip levels, as gltf-transform's resize makes them */
     int steps = o->size_mode == TEXRES_SIZE_CAP ? 1 : o->size_steps;
     double t0 = texres__now_ms();
-    texres__content *content = texres__calloc(ctx, nt + 1, sizeof *content);
-    bool *wanted = texres__calloc(ctx, nt + 1, sizeof *wanted);
+    /* what light_setup analyzed before the pre-pass is taken over */
+    bool pre = est->pre_content != NULL;
+    texres__content *content = pre ? est->pre_content : texres__calloc(ctx, nt + 1, sizeof *content);
+    uint64_t *keys = pre ? est->pre_keys : texres__calloc(ctx, nt + 1, sizeof *keys);
+    bool *tried = est->pre_tried;
+    est->pre_content = NULL;
+    est->pre_keys = NULL;
+    est->pre_tried = NULL;
+    bool *wanted = texres__calloc(ctx, nt + 1, sizeof *wanted), *todo = texres__calloc(ctx, nt + 1, sizeof *todo);
     texres__choice *items = texres__calloc(ctx, nt + 1, sizeof *items);
-    uint64_t *keys = texres__calloc(ctx, nt + 1, sizeof *keys);
     float *share = texres__calloc(ctx, nt + 1, sizeof *share);
     est->curves = texres__calloc(ctx, nt + 1, sizeof *est->curves);
     texres_result r = TEXRES_OK;
-    if (!content || !wanted || !items || !keys || !share || !est->curves) {
+    if (!content || !wanted || !todo || !items || !keys || !share || !est->curves) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
-    for (size_t t = 0; t < nt; t++)
+    for (size_t t = 0; t < nt; t++) {
         wanted[t] = plans[t].active && acc[t].dense_samples > 0;
-    TEXRES__TRY(analyze_textures(est, plans, wanted, content, keys));
+        todo[t] = wanted[t] && !(tried && tried[t]); /* warned once */
+    }
+    TEXRES__TRY(analyze_textures(est, plans, todo, content, keys));
     if (o->renderer == TEXRES_RENDERER_POINT && o->size_mode != TEXRES_SIZE_CAP) {
         for (size_t t = 0; t < nt; t++)
             share[t] = product_share(&plans[t], &acc[t], est->results[t].density);
@@ -1311,10 +1361,61 @@ fail:
             texres__content_free(ctx, &content[t]);
     texres__free(ctx, content);
     texres__free(ctx, wanted);
+    texres__free(ctx, todo);
+    texres__free(ctx, tried);
     texres__free(ctx, items);
     texres__free(ctx, keys);
     texres__free(ctx, share);
-    est->stats.analysis_ms = texres__now_ms() - t0;
+    est->stats.analysis_ms += texres__now_ms() - t0;
+    return r;
+}
+
+/* Where the scene has delta lights and the sizing is by error: per
+ * material with a normal map, the means its light term needs
+ * (texres__light_material) into light[m], from its base colour and
+ * metallic-roughness maps, analyzed here (before the pre-pass) into
+ * est->pre_content for choose_content to take over; and each material's
+ * lit groups into groups[m].lit. */
+static texres_result light_setup(texres_estimate *est, mat_groups *groups, texres__light_material_params *light)
+{
+    texres_context *ctx = est->ctx;
+    const texres_scene *scene = est->scene;
+    const texres__curve_plan *plans = est->plans;
+    size_t nt = scene->texture_count;
+    if (!scene->light_count || est->opts.size_mode == TEXRES_SIZE_GEOMETRIC || est->opts.size_mode == TEXRES_SIZE_CAP)
+        return TEXRES_OK;
+    double t0 = texres__now_ms();
+    bool *wanted = est->pre_tried = texres__calloc(ctx, nt + 1, sizeof *wanted);
+    est->pre_content = texres__calloc(ctx, nt + 1, sizeof *est->pre_content);
+    est->pre_keys = texres__calloc(ctx, nt + 1, sizeof *est->pre_keys);
+    if (!wanted || !est->pre_content || !est->pre_keys)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    bool any = false;
+    for (size_t m = 0; m < scene->material_count; m++) {
+        const texres_material_desc *d = &scene->materials[m].desc;
+        bool normal = false;
+        for (int s = 0; s < d->slot_count; s++)
+            normal |= d->slots[s].kind == TEXRES_KIND_NORMAL && d->slots[s].texture >= 0 &&
+                      plans[d->slots[s].texture].active;
+        for (int s = 0; normal && s < d->slot_count; s++) {
+            int t = d->slots[s].texture;
+            if (t >= 0 && plans[t].active &&
+                (d->slots[s].kind == TEXRES_KIND_BASE_COLOR || d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS))
+                any = wanted[t] = true;
+        }
+    }
+    texres_result r = any ? analyze_textures(est, plans, wanted, est->pre_content, est->pre_keys) : TEXRES_OK;
+    for (size_t m = 0; r == TEXRES_OK && m < scene->material_count; m++) {
+        if (!texres__light_material(scene, est->pre_content, (int)m, &est->opts, &light[m]))
+            continue;
+        const texres_material_desc *d = &scene->materials[m].desc;
+        mat_groups *mg = &groups[m];
+        for (int g = 0; g < mg->count; g++)
+            for (int i = 0; i < mg->groups[g].slot_count; i++)
+                if (d->slots[mg->groups[g].slots[i]].kind == TEXRES_KIND_NORMAL && plans[mg->groups[g].texture].active)
+                    mg->lit |= 1u << g;
+    }
+    est->stats.analysis_ms += texres__now_ms() - t0;
     return r;
 }
 
@@ -1495,6 +1596,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     float *pose = NULL;                /* per instance, for timed views */
     int workers = texres_context_threads(ctx);
     mat_groups *groups = NULL;
+    texres__light_material_params *light = NULL; /* per material */
+    uint8_t *shade = NULL;                       /* per material: its samples' shading frame wanted */
     demand_class *classes = NULL;
     class_accum *cacc = NULL;          /* per worker and class */
     size_t ncacc = 0;                  /* workers * class stride */
@@ -1538,6 +1641,20 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         goto fail;
     }
     build_groups(scene, groups);
+    if (!(light = texres__calloc(ctx, scene->material_count + 1, sizeof *light))) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto fail;
+    }
+    double t_light = texres__now_ms();
+    TEXRES__TRY(light_setup(est, groups, light));
+    t_light = texres__now_ms() - t_light; /* the analysis's, not the pre-pass's */
+    bool shade_any = false;
+    if (!(shade = texres__calloc(ctx, scene->material_count + 1, 1))) {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+        goto fail;
+    }
+    for (size_t m = 0; m < scene->material_count; m++)
+        shade_any |= (shade[m] = groups[m].lit != 0);
     size_t nclass = link_groups(scene, plans, groups, classes);
     size_t class_stride = TEXRES__WORKER_STRIDE(nclass, class_accum);
     ncacc = (size_t)workers * class_stride;
@@ -1567,12 +1684,15 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
                                   .mirror_roughness = est->opts.mirror_roughness,
                                   .glossy_roughness = est->opts.glossy_roughness,
                                   .raster_mirrors = est->opts.raster_mirrors,
-                                  .cache_dir = est->cache}; /* masks share the folder */
+                                  .cache_dir = est->cache, /* masks share the folder */
+                                  .shade = shade_any ? shade : NULL};
     texres__prepass_stats ps = {0};
     texres__view_setup first_view = {0};
     reducer rd = {.scene = scene, .groups = groups, .plans = plans, .profile = est->opts.renderer,
                   .filter = est->opts.filter, .stride = stride, .acc = acc, .vacc = vacc,
                   .class_stride = class_stride, .cacc = cacc};
+    rd.light = light;
+    rd.light_content = est->pre_content;
     double pixels = 0; /* final pixels over all views */
     texres__sample_sink sink = {.emit = reduce_sample, .user = &rd};
     bool posed = false; /* instances away from their rest transforms */
@@ -1706,7 +1826,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     double t_end = texres__now_ms();
     st->build_ms = t_build;
     /* the per-sample reduction runs inside the pre-pass (the sink) */
-    st->prepass_ms = t_prepass_end - t0;
+    st->prepass_ms = t_prepass_end - t0 - t_light;
     st->estimate_ms = t_end - t_prepass_end;
 
     backend->release(backend_state);
@@ -1714,6 +1834,8 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     free_classes(ctx, cacc, ncacc);
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
+    texres__free(ctx, light);
+    texres__free(ctx, shade);
     texres__free(ctx, classes);
     texres__free(ctx, pose);
     *out_est = est;
@@ -1729,6 +1851,8 @@ fail:
     free_classes(ctx, cacc, ncacc);
     texres__free(ctx, vacc);
     texres__free(ctx, groups);
+    texres__free(ctx, light);
+    texres__free(ctx, shade);
     texres__free(ctx, classes);
     texres__free(ctx, pose);
     texres_estimate_release(est);
@@ -1741,6 +1865,12 @@ void texres_estimate_release(texres_estimate *est)
         return;
     texres_context *ctx = est->ctx;
     texres__reduction_free(est);
+    if (est->pre_content)
+        for (size_t t = 0; t < est->scene->texture_count; t++)
+            texres__content_free(ctx, &est->pre_content[t]);
+    texres__free(ctx, est->pre_content);
+    texres__free(ctx, est->pre_keys);
+    texres__free(ctx, est->pre_tried);
     texres__free(ctx, est->results);
     texres__free(ctx, est->levels);
     texres__free(ctx, est->curves);

@@ -108,6 +108,34 @@ static inline bool texres__mask_thresholded(texres_renderer_profile renderer)
  * roughness, a metallic channel by the base colour under it. */
 void texres__channel_weights(const texres_scene *scene, const texres__content *content, int texture,
                              const texres_estimate_options *o, float out[4]);
+/* A normal-mapped material under delta lights (error.c): weight scales the
+ * light term as the caller's normal sensitivity scales the table's; s_env
+ * the normal map's sensitivity under environment light (by the material's
+ * mean roughness); mr and base its analyzed metallic-roughness and base
+ * colour maps (-1: none), whose tiles' means give the surface at a sample. */
+typedef struct texres__light_material_params {
+    float weight, s_env;
+    int mr, base;
+} texres__light_material_params;
+/* false (out zeroed) when the scene has no delta light, the material no
+ * normal map, or the normal sensitivity is 0. content may be NULL. */
+bool texres__light_material(const texres_scene *scene, const texres__content *content, int material,
+                            const texres_estimate_options *o, texres__light_material_params *out);
+/* A surface as delta lights shade it: GGX alpha, the Fresnel reflectance at
+ * normal incidence and the diffuse colour (linear, mean over RGB), from the
+ * material's factors times its maps' values mr and base (RGBA / 255 as
+ * read; NULL: none). */
+typedef struct texres__light_surface {
+    float alpha, f0, diffuse;
+} texres__light_surface;
+void texres__light_surface_make(const texres_material_desc *d, const float *mr, const float *base,
+                                texres__light_surface *out);
+/* The extra sensitivity of a normal map at a surface point p with unit
+ * normal n seen from unit direction wo, from the scene's delta lights (no
+ * shadows), times weight; 0 where none lights it. */
+double texres__light_sensitivity(const texres_scene *scene, const texres__light_surface *ls, double weight,
+                                 const float p[3], const float n[3], const float wo[3]);
+
 /* texres__content's lobe_share for a texture: a normal map's under the
  * point profile, else 0. */
 float texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
@@ -289,6 +317,13 @@ struct texres_estimate {
     int *decided;                 /* per texture: the view whose own demand is the largest, -1 unseen */
     texres__band_means *means;    /* per texture (content-aware sizing), or NULL */
     char *cache;                  /* the disk cache folder of the run (owned; NULL: none) */
+    /* Where delta lights shade normal-mapped materials (light_setup): the
+     * content of the maps their surfaces need, analyzed before the pre-pass,
+     * its keys, and which textures were tried; choose_content takes them
+     * over. NULL otherwise. */
+    texres__content *pre_content;
+    uint64_t *pre_keys;
+    bool *pre_tried;
 };
 
 /* The disk cache folder the options name (--cache, else the XDG cache

@@ -16,8 +16,9 @@
 #include <string.h>
 
 /* 2: the images' fingerprint chains their digests (texres__texture_digest),
- * which the disk cache knows without reading the files */
-#define MERGE_VERSION 5
+ * which the disk cache knows without reading the files; 6: delta lights
+ * weigh the demand of normal maps (texres__light_sensitivity) */
+#define MERGE_VERSION 6
 
 /* ---- uint64 arrays as text: LEB128 varints of (zero run, value) pairs, in base64 */
 

@@ -26,8 +26,9 @@ typedef struct texres__view_setup {
 } texres__view_setup;
 
 enum {
-    TEXRES__SAMPLE_DIFF_OK = 1,   /* the differentials transferred (not grazing) */
-    TEXRES__SAMPLE_SPECULAR = 2,  /* reached through a mirror or glass (reflection, refraction, thin transmission) */
+    TEXRES__SAMPLE_DIFF_OK = 1,  /* the differentials transferred (not grazing) */
+    TEXRES__SAMPLE_SPECULAR = 2, /* reached through a mirror or glass (reflection, refraction, thin transmission) */
+    TEXRES__SAMPLE_SHADED = 4,   /* p, n and wo are set (texres__prepass_options.shade); else not even zeroed */
 };
 
 /* One surface hit seen from the camera. */
@@ -41,6 +42,10 @@ typedef struct texres__sample {
     uint8_t flags;                /* TEXRES__SAMPLE_* */
     float jac[TEXRES_MAX_UV_SETS][4]; /* du/dx, du/dy, dv/dx, dv/dy per final pixel */
     float uv[TEXRES_MAX_UV_SETS][2];  /* texture coordinates at the hit, before the slot's transform */
+    /* with TEXRES__SAMPLE_SHADED, in world space: the hit, its unit shading
+     * normal (the mesh's interpolated normals, else the face's) on the side
+     * the ray came from, and the unit direction back along the ray */
+    float p[3], n[3], wo[3];
 } texres__sample;
 
 /* Where a backend delivers its samples: emit is called on worker threads,
@@ -68,6 +73,9 @@ typedef struct texres__prepass_options {
     float glossy_roughness;       /* metallic surfaces below: followed in the mirror direction */
     texres_raster_mirrors raster_mirrors; /* raster: what visible mirrors imply (resolved, not DEFAULT) */
     const char *cache_dir;        /* disk cache for the alpha masks (alpha.c), or NULL: decode every time */
+    /* per material, nonzero: give its samples their shading frame
+     * (TEXRES__SAMPLE_SHADED) where the backend can; NULL: none */
+    const uint8_t *shade;
     /* bench/embree_bare's replay of the very rays traced (raytrace only):
      * each batch as it is handed to Embree, n struct RTCRayHit (round 0:
      * camera rays), on worker threads; NULL: none. */

@@ -9,6 +9,7 @@
 
 #include <math.h>
 #include <stdatomic.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -331,6 +332,34 @@ static void batch_diff(const rt_job *job, const struct RTCRayHit *rays, const rt
     }
 }
 
+/* The sample's shading frame (texres__sample's p, n, wo): the shading
+ * normal as batch_bounce starts from it, turned to the side of the ray. */
+static void sample_frame(const rt_job *job, const struct RTCRayHit *rh, const texres__mesh *m, const uint32_t *tri,
+                         unsigned inst, texres__v3 ng, texres__v3 d, float t, texres__sample *s)
+{
+    texres__v3 N = ng;
+    if (m->normals) {
+        const float *nc = job->normal_columns + 12 * (size_t)inst;
+        texres__f4 c0 = load4(nc), c1 = load4(nc + 4), c2 = load4(nc + 8), nv[3];
+        for (int v = 0; v < 3; v++) {
+            const float *a = m->normals + 3 * (size_t)tri[v];
+            nv[v] = c0 * a[0] + c1 * a[1] + c2 * a[2];
+        }
+        texres__f4 n4 = nv[0] + ((nv[1] - nv[0]) * rh->hit.u + (nv[2] - nv[0]) * rh->hit.v);
+        N = texres__v3_make(n4[0], n4[1], n4[2]);
+    }
+    float nl = texres__v3_length(N), dl = texres__v3_length(d);
+    if (!(nl > 0) || !(dl > 0))
+        return;
+    N = texres__v3_scale(N, (texres__v3_dot(N, d) > 0 ? -1 : 1) / nl);
+    texres__v3 o = texres__v3_make(rh->ray.org_x, rh->ray.org_y, rh->ray.org_z),
+               p = texres__v3_add(o, texres__v3_scale(d, t)), wo = texres__v3_scale(d, -1 / dl);
+    s->p[0] = p.x, s->p[1] = p.y, s->p[2] = p.z;
+    s->n[0] = N.x, s->n[1] = N.y, s->n[2] = N.z;
+    s->wo[0] = wo.x, s->wo[1] = wo.y, s->wo[2] = wo.z;
+    s->flags |= TEXRES__SAMPLE_SHADED;
+}
+
 /* Handles the hit at the front of rh: records a sample for a textured
  * surface, and decides whether and how the path goes on. j: its entry in
  * b (batch_diff), or 0xff when it needs no differentials. On RT_BOUNCE,
@@ -369,7 +398,7 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
 
     if (mi.what & RT_HIT_RECORD) {
         texres__sample sample, *s = &sample;
-        memset(s, 0, sizeof *s);
+        memset(s, 0, offsetof(texres__sample, p)); /* p, n, wo: sample_frame's */
         s->pixel = path->pixel;
         s->material = m->material;
         s->weight = job->view->weight;
@@ -390,6 +419,8 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
         }
         if (diff_ok)
             s->flags |= TEXRES__SAMPLE_DIFF_OK;
+        if (po->shade && m->material >= 0 && po->shade[m->material])
+            sample_frame(job, rh, m, tri, inst, ng, d, t, s);
         if (!job->sink->emit(job->sink->user, worker, s))
             return false;
     }
