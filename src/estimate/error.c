@@ -217,30 +217,11 @@ double texres__light_sensitivity(const texres_scene *scene, const texres__light_
     cv = cv > 0.05 ? cv : 0.05;
     for (size_t i = 0; i < scene->light_count; i++) {
         const texres_light_desc *L = &scene->lights[i];
-        double wi[3], fall = 1;
-        if (L->type == TEXRES_LIGHT_DIRECTIONAL) {
-            for (int c = 0; c < 3; c++)
-                wi[c] = -L->direction[c];
-        } else {
-            double to[3] = {L->position[0] - p[0], L->position[1] - p[1], L->position[2] - p[2]};
-            double dist = sqrt(to[0] * to[0] + to[1] * to[1] + to[2] * to[2]);
-            if (!(dist > 0))
-                continue;
-            for (int c = 0; c < 3; c++)
-                wi[c] = to[c] / dist;
-            fall = 1 / (dist * dist);
-            if (L->range > 0) { /* glTF's recommended window, as texres render */
-                double r = dist / L->range, w = 1 - r * r * r * r;
-                fall *= w > 0 ? w * w : 0;
-            }
-            if (L->type == TEXRES_LIGHT_SPOT) {
-                double cd = -(wi[0] * L->direction[0] + wi[1] * L->direction[1] + wi[2] * L->direction[2]),
-                       ci = cos(L->inner_cone), co = cos(L->outer_cone);
-                double sp = (cd - co) / (ci - co > 1e-4 ? ci - co : 1e-4);
-                sp = sp < 0 ? 0 : sp > 1 ? 1 : sp;
-                fall *= sp * sp;
-            }
-        }
+        texres__v3 w;
+        float dist, fall;
+        if (!texres__light_towards(L, texres__v3_make(p[0], p[1], p[2]), &w, &dist, &fall))
+            continue;
+        double wi[3] = {w.x, w.y, w.z};
         double E = L->intensity * fall * (0.2126 * L->color[0] + 0.7152 * L->color[1] + 0.0722 * L->color[2]);
         double cl = n[0] * wi[0] + n[1] * wi[1] + n[2] * wi[2];
         if (!(E > 0) || !(cl > 0))

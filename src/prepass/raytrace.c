@@ -332,6 +332,19 @@ static void batch_diff(const rt_job *job, const struct RTCRayHit *rays, const rt
     }
 }
 
+/* Triangle tri's vertex normals in the world (unnormalized): texres__m3_apply's
+ * sums, instance inst's normal matrix's columns in the lanes. */
+static inline void vertex_normals(const rt_job *job, const texres__mesh *m, const uint32_t *tri, unsigned inst,
+                                  texres__f4 nv[3])
+{
+    const float *nc = job->normal_columns + 12 * (size_t)inst;
+    texres__f4 c0 = load4(nc), c1 = load4(nc + 4), c2 = load4(nc + 8);
+    for (int v = 0; v < 3; v++) {
+        const float *a = m->normals + 3 * (size_t)tri[v];
+        nv[v] = c0 * a[0] + c1 * a[1] + c2 * a[2];
+    }
+}
+
 /* The sample's shading frame (texres__sample's p, n, wo): the shading
  * normal as batch_bounce starts from it, turned to the side of the ray. */
 static void sample_frame(const rt_job *job, const struct RTCRayHit *rh, const texres__mesh *m, const uint32_t *tri,
@@ -339,12 +352,8 @@ static void sample_frame(const rt_job *job, const struct RTCRayHit *rh, const te
 {
     texres__v3 N = ng;
     if (m->normals) {
-        const float *nc = job->normal_columns + 12 * (size_t)inst;
-        texres__f4 c0 = load4(nc), c1 = load4(nc + 4), c2 = load4(nc + 8), nv[3];
-        for (int v = 0; v < 3; v++) {
-            const float *a = m->normals + 3 * (size_t)tri[v];
-            nv[v] = c0 * a[0] + c1 * a[1] + c2 * a[2];
-        }
+        texres__f4 nv[3];
+        vertex_normals(job, m, tri, inst, nv);
         texres__f4 n4 = nv[0] + ((nv[1] - nv[0]) * rh->hit.u + (nv[2] - nv[0]) * rh->hit.v);
         N = texres__v3_make(n4[0], n4[1], n4[2]);
     }
@@ -442,13 +451,8 @@ static bool shade_hit(rt_job *job, int worker, struct RTCRayHit *rh, rt_path *pa
      * shaded; here what it needs, and whether there is one. */
     int e = bb->count;
     if (m->normals) {
-        /* texres__m3_apply's sums, the normal matrix's columns in the lanes */
-        const float *nc = job->normal_columns + 12 * (size_t)inst;
-        texres__f4 c0 = load4(nc), c1 = load4(nc + 4), c2 = load4(nc + 8), nv[3];
-        for (int v = 0; v < 3; v++) {
-            const float *a = m->normals + 3 * (size_t)tri[v];
-            nv[v] = c0 * a[0] + c1 * a[1] + c2 * a[2];
-        }
+        texres__f4 nv[3];
+        vertex_normals(job, m, tri, inst, nv);
         texres__f4 ne1 = nv[1] - nv[0], ne2 = nv[2] - nv[0];
         texres__f4 N = nv[0] + (ne1 * rh->hit.u + ne2 * rh->hit.v);
         float nl = sqrtf(N[0] * N[0] + N[1] * N[1] + N[2] * N[2]);

@@ -482,29 +482,9 @@ static texres__v3 direct_light(pt_tile_ctx *tc, const pt_bsdf *b, texres__v3 p, 
     texres__v3 po = texres__v3_add(p, texres__v3_scale(ng, offset_scale(p)));
     for (size_t i = 0; i < st->scene->light_count; i++) {
         const texres_light_desc *L = &st->scene->lights[i];
-        texres__v3 wi, lpos = texres__v3_make(L->position[0], L->position[1], L->position[2]);
-        texres__v3 ldir = texres__v3_make(L->direction[0], L->direction[1], L->direction[2]);
-        float dist = INFINITY, fall = 1;
-        if (L->type == TEXRES_LIGHT_DIRECTIONAL) {
-            wi = texres__v3_scale(ldir, -1);
-        } else {
-            texres__v3 to = texres__v3_sub(lpos, po);
-            dist = texres__v3_length(to);
-            if (!(dist > 0))
-                continue;
-            wi = texres__v3_scale(to, 1 / dist);
-            fall = 1 / (dist * dist);
-            if (L->range > 0) { /* glTF's recommended window */
-                float r = dist / L->range, w = 1 - r * r * r * r;
-                fall *= w > 0 ? w * w : 0;
-            }
-            if (L->type == TEXRES_LIGHT_SPOT) {
-                float cd = -texres__v3_dot(wi, ldir), ci = cosf(L->inner_cone), co = cosf(L->outer_cone);
-                float s = fminf(fmaxf((cd - co) / fmaxf(ci - co, 1e-4f), 0), 1);
-                fall *= s * s;
-            }
-        }
-        if (!(fall > 0) || texres__v3_dot(wi, ng) <= 0)
+        texres__v3 wi;
+        float dist, fall;
+        if (!texres__light_towards(L, po, &wi, &dist, &fall) || texres__v3_dot(wi, ng) <= 0)
             continue;
         float pdf;
         texres__v3 f = bsdf_eval(b, wi, &pdf);

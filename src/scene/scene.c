@@ -689,6 +689,34 @@ texres_result texres_scene_add_light(texres_scene *s, const texres_light_desc *d
     return TEXRES_OK;
 }
 
+bool texres__light_towards(const texres_light_desc *L, texres__v3 p, texres__v3 *wi, float *dist, float *fall)
+{
+    texres__v3 lpos = texres__v3_make(L->position[0], L->position[1], L->position[2]);
+    texres__v3 ldir = texres__v3_make(L->direction[0], L->direction[1], L->direction[2]);
+    *dist = INFINITY;
+    *fall = 1;
+    if (L->type == TEXRES_LIGHT_DIRECTIONAL) {
+        *wi = texres__v3_scale(ldir, -1);
+        return true;
+    }
+    texres__v3 to = texres__v3_sub(lpos, p);
+    *dist = texres__v3_length(to);
+    if (!(*dist > 0))
+        return false;
+    *wi = texres__v3_scale(to, 1 / *dist);
+    *fall = 1 / (*dist * *dist);
+    if (L->range > 0) { /* glTF's recommended window */
+        float r = *dist / L->range, w = 1 - r * r * r * r;
+        *fall *= w > 0 ? w * w : 0;
+    }
+    if (L->type == TEXRES_LIGHT_SPOT) {
+        float cd = -texres__v3_dot(*wi, ldir), ci = cosf(L->inner_cone), co = cosf(L->outer_cone);
+        float s = fminf(fmaxf((cd - co) / fmaxf(ci - co, 1e-4f), 0), 1);
+        *fall *= s * s;
+    }
+    return *fall > 0;
+}
+
 void texres_scene_get_stats(const texres_scene *s, texres_scene_stats *st)
 {
     memset(st, 0, sizeof *st);

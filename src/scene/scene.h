@@ -206,4 +206,10 @@ bool texres__camera_from_world(const float world[16], float yfov, const char *na
  * rest; a camera without a node is returned as it is. */
 texres_result texres__anim_camera(const texres_scene *scene, int camera, double t, texres_camera_desc *out);
 
+/* Where light L reaches point p from, as texres render shades it: the
+ * unit direction towards it (wi), its distance (INFINITY for a directional
+ * light) and its fall-off (1 / distance^2, glTF's range window, a spot's
+ * cone; 1 for a directional light); false where nothing reaches p. */
+bool texres__light_towards(const texres_light_desc *L, texres__v3 p, texres__v3 *wi, float *dist, float *fall);
+
 #endif
