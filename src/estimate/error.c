@@ -113,24 +113,21 @@ float texres_estimate_default_sensitivity(texres_kind kind)
  * times their maps' means where the maps were analyzed; content may be
  * NULL). */
 static void material_means(const texres_material_desc *d, const texres__content *content, size_t n_textures,
-                           float *out_roughness, float *out_base, float *out_metallic)
+                           float *out_roughness, float *out_base)
 {
-    float base[3] = {d->base_color[0], d->base_color[1], d->base_color[2]}, metallic = d->metallic;
+    float base[3] = {d->base_color[0], d->base_color[1], d->base_color[2]};
     *out_roughness = d->roughness;
     for (int s = 0; s < d->slot_count; s++) {
         int t = d->slots[s].texture;
         if (!content || t < 0 || (size_t)t >= n_textures || !content[t].d)
             continue;
-        if (d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS) {
+        if (d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS)
             *out_roughness *= content[t].mean[1];
-            metallic *= content[t].mean[2];
-        } else if (d->slots[s].kind == TEXRES_KIND_BASE_COLOR)
+        else if (d->slots[s].kind == TEXRES_KIND_BASE_COLOR)
             for (int c = 0; c < 3; c++)
                 base[c] *= texres__srgb_to_linear(content[t].mean[c]);
     }
     *out_base = (base[0] + base[1] + base[2]) / 3;
-    if (out_metallic)
-        *out_metallic = metallic;
 }
 
 static float normal_gain(float roughness)
@@ -173,7 +170,7 @@ bool texres__light_material(const texres_scene *scene, const texres__content *co
     if (!normal || !(sens > 0))
         return false;
     float rough, base;
-    material_means(d, content, scene->texture_count, &rough, &base, NULL);
+    material_means(d, content, scene->texture_count, &rough, &base);
     /* the light term scales as the kind's sensitivity does */
     out->weight = LIGHT_GAIN * sens / KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity;
     out->s_env = KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity * normal_gain(rough);
@@ -278,7 +275,7 @@ float texres__lobe_share(const texres_scene *scene, const texres__content *conte
             if (d->slots[s].texture != texture || d->slots[s].kind != TEXRES_KIND_NORMAL)
                 continue;
             float rough, base;
-            material_means(d, content, scene->texture_count, &rough, &base, NULL);
+            material_means(d, content, scene->texture_count, &rough, &base);
             /* glass shows its normal detail as refraction, not as a lobe */
             float q = NORMAL_LOBE_ROUGHNESS / fmaxf(rough, 1e-3f),
                   g = NORMAL_LOBE_SHARE * fminf(1, q * q * q * q) * (1 - fminf(1, fmaxf(d->transmission, 0)));
@@ -340,7 +337,7 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
             float sens = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity, f[4],
                   rough = 0, base = 0;
             if (k == TEXRES_KIND_NORMAL || k == TEXRES_KIND_METALLIC_ROUGHNESS)
-                material_means(d, content, scene->texture_count, &rough, &base, NULL);
+                material_means(d, content, scene->texture_count, &rough, &base);
             if (k == TEXRES_KIND_NORMAL)
                 sens *= normal_gain(rough);
             factor_scale(d, k, f);

@@ -1371,11 +1371,12 @@ fail:
 }
 
 /* Where the scene has delta lights and the sizing is by error: per
- * material with a normal map, the means its light term needs
- * (texres__light_material) into light[m], from its base colour and
- * metallic-roughness maps, analyzed here (before the pre-pass) into
- * est->pre_content for choose_content to take over; and each material's
- * lit groups into groups[m].lit. */
+ * material with a normal map, its light term's parameters
+ * (texres__light_material) into light[m]; its base colour and
+ * metallic-roughness maps, whose tiles' means give the surface at a sample,
+ * analyzed here (before the pre-pass) into est->pre_content for
+ * choose_content to take over; and each material's lit groups into
+ * groups[m].lit. */
 static texres_result light_setup(texres_estimate *est, mat_groups *groups, texres__light_material_params *light)
 {
     texres_context *ctx = est->ctx;
