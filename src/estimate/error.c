@@ -156,34 +156,18 @@ static float normal_gain(float roughness)
 #define LIGHT_TILT 0.07
 
 bool texres__light_material(const texres_scene *scene, const texres__content *content, int material,
-                            const texres_estimate_options *o, texres__light_material_params *out)
+                            const texres_estimate_options *o, float *out_weight, float *out_s_env)
 {
     const texres_material_desc *d = &scene->materials[material].desc;
-    memset(out, 0, sizeof *out);
-    if (!scene->light_count)
-        return false;
-    bool normal = false;
-    for (int s = 0; s < d->slot_count; s++)
-        normal |= d->slots[s].kind == TEXRES_KIND_NORMAL && d->slots[s].texture >= 0;
     float sens = (o->sensitivity_set & (1u << TEXRES_KIND_NORMAL)) ? o->sensitivity[TEXRES_KIND_NORMAL]
                                                                    : KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity;
-    if (!normal || !(sens > 0))
+    if (!scene->light_count || !(sens > 0))
         return false;
     float rough, base;
     material_means(d, content, scene->texture_count, &rough, &base);
     /* the light term scales as the kind's sensitivity does */
-    out->weight = LIGHT_GAIN * sens / KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity;
-    out->s_env = KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity * normal_gain(rough);
-    out->mr = out->base = -1;
-    for (int s = 0; s < d->slot_count; s++) {
-        int t = d->slots[s].texture;
-        if (t < 0 || (size_t)t >= scene->texture_count || !content || !content[t].d)
-            continue;
-        if (d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS)
-            out->mr = t;
-        else if (d->slots[s].kind == TEXRES_KIND_BASE_COLOR)
-            out->base = t;
-    }
+    *out_weight = LIGHT_GAIN * sens / KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity;
+    *out_s_env = KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity * normal_gain(rough);
     return true;
 }
 

@@ -582,6 +582,15 @@ static uint64_t *worker_calloc(texres_context *ctx, size_t n)
 /* The most a delta light multiplies a sample's normal-map demand by. */
 #define TEXRES__LIGHT_MAX_WEIGHT 4096.0
 
+/* A material whose normal maps delta lights weigh (mat_groups.lit): the
+ * light term's weight and s_env (texres__light_material), and the groups
+ * of its analyzed metallic-roughness and base colour maps (-1: none),
+ * whose tiles' means give the surface at a sample. */
+typedef struct light_material {
+    float weight, s_env;
+    int mr_group, base_group;
+} light_material;
+
 typedef struct reducer {
     const texres_scene *scene;
     const mat_groups *groups;
@@ -594,8 +603,8 @@ typedef struct reducer {
     texres__sample_block *kept;   /* [worker], or NULL */
     size_t class_stride;          /* TEXRES__WORKER_STRIDE(class count) */
     class_accum *cacc;            /* [worker * class_stride + class] */
-    const texres__light_material_params *light; /* per material, for its lit groups (mat_groups.lit) */
-    const texres__content *light_content;       /* per texture: what light[].mr and .base name */
+    const light_material *light;  /* per material, for its lit groups (mat_groups.lit) */
+    const texres__content *light_content; /* per texture: the maps light[]'s groups read */
 } reducer;
 
 /* Texture coordinates of group g at the sample, after its first slot's
@@ -798,15 +807,15 @@ static void demand_add(class_accum *ca, const texres__curve_plan *p, const float
     }
 }
 
-/* The mean of texture t (light_setup analyzed it) over the tile where
- * sample s lands on it, RGBA / 255; NULL for none. */
-static const float *light_tile(const reducer *rd, const texres__sample *s, const mat_groups *mg, int t)
+/* The mean of group g's texture (light_setup analyzed it) over the tile
+ * where sample s lands on it, RGBA / 255; NULL for none (g < 0). */
+static const float *light_tile(const reducer *rd, const texres__sample *s, const mat_groups *mg, int g)
 {
     float uv[2];
-    for (int g = 0; t >= 0 && g < mg->count; g++)
-        if (mg->groups[g].texture == t && group_uv(rd->scene, s, &mg->groups[g], uv))
-            return rd->light_content[t].tile_mean + uv_tile(&rd->plans[t], uv) * 4;
-    return NULL;
+    if (g < 0 || !group_uv(rd->scene, s, &mg->groups[g], uv))
+        return NULL;
+    int t = mg->groups[g].texture;
+    return rd->light_content[t].tile_mean + uv_tile(&rd->plans[t], uv) * 4;
 }
 
 static bool reduce_sample(void *user, int worker, const texres__sample *s)
@@ -859,10 +868,11 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
             uint64_t wd = w;
             if ((mg->lit >> g) & 1) {
                 if (!wl_made && (s->flags & TEXRES__SAMPLE_SHADED)) {
-                    const texres__light_material_params *lm = &rd->light[s->material];
+                    const light_material *lm = &rd->light[s->material];
                     texres__light_surface ls;
-                    texres__light_surface_make(&rd->scene->materials[s->material].desc, light_tile(rd, s, mg, lm->mr),
-                                               light_tile(rd, s, mg, lm->base), &ls);
+                    texres__light_surface_make(&rd->scene->materials[s->material].desc,
+                                               light_tile(rd, s, mg, lm->mr_group),
+                                               light_tile(rd, s, mg, lm->base_group), &ls);
                     double f = 1 + texres__light_sensitivity(rd->scene, &ls, lm->weight, s->p, s->n, s->wo) / lm->s_env;
                     wl = round_quanta((double)w * (f < TEXRES__LIGHT_MAX_WEIGHT ? f : TEXRES__LIGHT_MAX_WEIGHT));
                 }
@@ -1370,14 +1380,30 @@ fail:
     return r;
 }
 
-/* Where the scene has delta lights and the sizing is by error: per
- * material with a normal map, its light term's parameters
- * (texres__light_material) into light[m]; its base colour and
- * metallic-roughness maps, whose tiles' means give the surface at a sample,
- * analyzed here (before the pre-pass) into est->pre_content for
- * choose_content to take over; and each material's lit groups into
- * groups[m].lit. */
-static texres_result light_setup(texres_estimate *est, mat_groups *groups, texres__light_material_params *light)
+/* What group g of material d is to the light term: 1 a normal map, 2 the
+ * base colour, 3 the metallic-roughness map (their tiles' means give the
+ * surface at a sample), 0 nothing (nor is a group whose plan is inactive). */
+static int light_role(const texres_material_desc *d, const tex_group *g, const texres__curve_plan *plans)
+{
+    int role = 0;
+    for (int i = 0; plans[g->texture].active && i < g->slot_count; i++) {
+        texres_kind k = d->slots[g->slots[i]].kind;
+        if (k == TEXRES_KIND_NORMAL)
+            return 1;
+        if (k == TEXRES_KIND_BASE_COLOR || k == TEXRES_KIND_METALLIC_ROUGHNESS)
+            role = k == TEXRES_KIND_BASE_COLOR ? 2 : 3;
+    }
+    return role;
+}
+
+/* Where the scene has delta lights and the sizing is by error: each
+ * material's normal-map groups into groups[m].lit, and for such a material
+ * light[m] and shade[m] = 1 (its samples' shading frame wanted; *any_lit
+ * then true). The maps whose tiles' means give the surface are analyzed
+ * here, before the pre-pass, into est->pre_content for choose_content to
+ * take over. */
+static texres_result light_setup(texres_estimate *est, mat_groups *groups, light_material *light, uint8_t *shade,
+                                 bool *any_lit)
 {
     texres_context *ctx = est->ctx;
     const texres_scene *scene = est->scene;
@@ -1394,27 +1420,30 @@ static texres_result light_setup(texres_estimate *est, mat_groups *groups, texre
     bool any = false;
     for (size_t m = 0; m < scene->material_count; m++) {
         const texres_material_desc *d = &scene->materials[m].desc;
-        bool normal = false;
-        for (int s = 0; s < d->slot_count; s++)
-            normal |= d->slots[s].kind == TEXRES_KIND_NORMAL && d->slots[s].texture >= 0 &&
-                      plans[d->slots[s].texture].active;
-        for (int s = 0; normal && s < d->slot_count; s++) {
-            int t = d->slots[s].texture;
-            if (t >= 0 && plans[t].active &&
-                (d->slots[s].kind == TEXRES_KIND_BASE_COLOR || d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS))
-                any = wanted[t] = true;
-        }
+        mat_groups *mg = &groups[m];
+        for (int g = 0; g < mg->count; g++)
+            mg->lit |= (uint32_t)(light_role(d, &mg->groups[g], plans) == 1) << g;
+        for (int g = 0; mg->lit && g < mg->count; g++)
+            if (light_role(d, &mg->groups[g], plans) > 1)
+                any = wanted[mg->groups[g].texture] = true;
     }
     texres_result r = any ? analyze_textures(est, plans, wanted, est->pre_content, est->pre_keys) : TEXRES_OK;
     for (size_t m = 0; r == TEXRES_OK && m < scene->material_count; m++) {
-        if (!texres__light_material(scene, est->pre_content, (int)m, &est->opts, &light[m]))
-            continue;
         const texres_material_desc *d = &scene->materials[m].desc;
         mat_groups *mg = &groups[m];
-        for (int g = 0; g < mg->count; g++)
-            for (int i = 0; i < mg->groups[g].slot_count; i++)
-                if (d->slots[mg->groups[g].slots[i]].kind == TEXRES_KIND_NORMAL && plans[mg->groups[g].texture].active)
-                    mg->lit |= 1u << g;
+        light_material *lm = &light[m];
+        if (!mg->lit || !texres__light_material(scene, est->pre_content, (int)m, &est->opts, &lm->weight, &lm->s_env)) {
+            mg->lit = 0;
+            continue;
+        }
+        lm->mr_group = lm->base_group = -1;
+        for (int g = 0; g < mg->count; g++) {
+            int role = light_role(d, &mg->groups[g], plans);
+            if (role > 1 && est->pre_content[mg->groups[g].texture].d)
+                *(role == 2 ? &lm->base_group : &lm->mr_group) = g;
+        }
+        shade[m] = 1;
+        *any_lit = true;
     }
     est->stats.analysis_ms += texres__now_ms() - t0;
     return r;
@@ -1597,7 +1626,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     float *pose = NULL;                /* per instance, for timed views */
     int workers = texres_context_threads(ctx);
     mat_groups *groups = NULL;
-    texres__light_material_params *light = NULL; /* per material */
+    light_material *light = NULL;                /* per material */
     uint8_t *shade = NULL;                       /* per material: its samples' shading frame wanted */
     demand_class *classes = NULL;
     class_accum *cacc = NULL;          /* per worker and class */
@@ -1642,20 +1671,16 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
         goto fail;
     }
     build_groups(scene, groups);
-    if (!(light = texres__calloc(ctx, scene->material_count + 1, sizeof *light))) {
+    light = texres__calloc(ctx, scene->material_count + 1, sizeof *light);
+    shade = texres__calloc(ctx, scene->material_count + 1, 1);
+    if (!light || !shade) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto fail;
     }
-    double t_light = texres__now_ms();
-    TEXRES__TRY(light_setup(est, groups, light));
-    t_light = texres__now_ms() - t_light; /* the analysis's, not the pre-pass's */
     bool shade_any = false;
-    if (!(shade = texres__calloc(ctx, scene->material_count + 1, 1))) {
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-        goto fail;
-    }
-    for (size_t m = 0; m < scene->material_count; m++)
-        shade_any |= (shade[m] = groups[m].lit != 0);
+    double t_light = texres__now_ms();
+    TEXRES__TRY(light_setup(est, groups, light, shade, &shade_any));
+    t_light = texres__now_ms() - t_light; /* the analysis's, not the pre-pass's */
     size_t nclass = link_groups(scene, plans, groups, classes);
     size_t class_stride = TEXRES__WORKER_STRIDE(nclass, class_accum);
     ncacc = (size_t)workers * class_stride;

@@ -108,19 +108,13 @@ static inline bool texres__mask_thresholded(texres_renderer_profile renderer)
  * roughness, a metallic channel by the base colour under it. */
 void texres__channel_weights(const texres_scene *scene, const texres__content *content, int texture,
                              const texres_estimate_options *o, float out[4]);
-/* A normal-mapped material under delta lights (error.c): weight scales the
- * light term as the caller's normal sensitivity scales the table's; s_env
- * the normal map's sensitivity under environment light (by the material's
- * mean roughness); mr and base its analyzed metallic-roughness and base
- * colour maps (-1: none), whose tiles' means give the surface at a sample. */
-typedef struct texres__light_material_params {
-    float weight, s_env;
-    int mr, base;
-} texres__light_material_params;
-/* false (out zeroed) when the scene has no delta light, the material no
- * normal map, or the normal sensitivity is 0. content may be NULL. */
+/* A normal-mapped material under delta lights (error.c): *out_weight
+ * scales the light term as the caller's normal sensitivity scales the
+ * table's; *out_s_env is the normal map's sensitivity under environment
+ * light (by the material's mean roughness). false when the scene has no
+ * delta light or the normal sensitivity is 0. content may be NULL. */
 bool texres__light_material(const texres_scene *scene, const texres__content *content, int material,
-                            const texres_estimate_options *o, texres__light_material_params *out);
+                            const texres_estimate_options *o, float *out_weight, float *out_s_env);
 /* A surface as delta lights shade it: GGX alpha, the Fresnel reflectance at
  * normal incidence and the diffuse colour (linear, mean over RGB), from the
  * material's factors times its maps' values mr and base (RGBA / 255 as
