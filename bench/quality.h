@@ -35,7 +35,7 @@ static inline int quality_open(int argc, char **argv, const char *tool, quality_
                        .spp = {atoi(argv[4]), atoi(argv[5])}};
     if (getenv("QUALITY_FILTER"))
         q->filter = (texres_render_filter)atoi(getenv("QUALITY_FILTER"));
-    if (argc > 6) {
+    if (argc > 6 && atoi(argv[6]) >= 0) { /* -1: the scene's default view */
         q->view.kind = TEXRES_VIEW_CAMERA;
         q->view.camera = atoi(argv[6]);
     }

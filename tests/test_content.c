@@ -182,6 +182,76 @@ static void flat_drops_to_min(void)
     texres_context_release(ctx);
 }
 
+/* noise_texture, counting its calls in *(int *)user. */
+static int counted_noise(void *user, int w, int h, int channels, float *out)
+{
+    ++*(int *)user;
+    return noise_texture(NULL, w, h, channels, out);
+}
+
+/* A map that no kind weighs (occlusion and thickness, whose default
+ * sensitivity is 0: path tracers compute occlusion and trace the volume)
+ * costs nothing at any size: it drops to the minimum without being
+ * synthesized (or decoded) for its content, where a map full of detail is
+ * measured and kept once its kind weighs. */
+static void weightless_skips_analysis(void)
+{
+    texres_context *ctx = make_ctx();
+    texres_scene *s = NULL;
+    REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+    int calls[2] = {0, 0};
+    int base = add_tex(s, flat_texture, NULL, 256);
+    int ao = -1, thick = -1;
+    texres_texture_desc d = {.source = TEXRES_SOURCE_PROCEDURAL,
+                             .name = "ao",
+                             .width = 1024,
+                             .height = 1024,
+                             .synthesize = counted_noise,
+                             .user = &calls[0]};
+    CHECK(texres_scene_add_texture(s, &d, &ao) == TEXRES_OK);
+    d.name = "thickness";
+    d.user = &calls[1];
+    CHECK(texres_scene_add_texture(s, &d, &thick) == TEXRES_OK);
+    texres_material_desc m = {.metallic = 0,
+                              .roughness = 1,
+                              .transmission = 0.5f,
+                              .thickness = 0.1f,
+                              .base_color = {1, 1, 1, 1},
+                              .slot_count = 3};
+    m.slots[0] = (texres_texture_slot){.texture = base, .kind = TEXRES_KIND_BASE_COLOR};
+    m.slots[1] = (texres_texture_slot){.texture = ao, .kind = TEXRES_KIND_OCCLUSION};
+    m.slots[2] = (texres_texture_slot){.texture = thick, .kind = TEXRES_KIND_THICKNESS};
+    int mat = -1;
+    CHECK(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
+    add_rect(s, -1, -1, 1, 1, 0, 1, mat);
+    texres_estimate *est = NULL;
+    texres_texture_result r = estimate_one(s, 1024, (texres_estimate_options){.target_mse = 0.1}, ao, &est);
+    CHECK_EQ_INT(r.geometric[0], 1024);
+    CHECK(!r.analyzed);
+    CHECK_EQ_INT(r.chosen[0], 32);
+    CHECK_NEAR(r.predicted_mse, 0, 0);
+    CHECK(texres_estimate_get(est, thick, &r) == TEXRES_OK);
+    CHECK(!r.analyzed);
+    CHECK_EQ_INT(r.chosen[0], 32);
+    CHECK_EQ_INT(calls[0], 0);
+    CHECK_EQ_INT(calls[1], 0);
+    double p = -1;
+    CHECK(texres_estimate_predict(est, ao, 1024, 1024, &p) == TEXRES_OK && p == 0);
+    texres_estimate_release(est);
+    /* weighed, the same map is measured and keeps its detail */
+    texres_estimate_options o = {.target_mse = 0.1, .sensitivity_set = 1u << TEXRES_KIND_OCCLUSION};
+    o.sensitivity[TEXRES_KIND_OCCLUSION] = 0.5f;
+    r = estimate_one(s, 1024, o, ao, &est);
+    CHECK(r.analyzed);
+    CHECK(calls[0] >= 1);
+    CHECK(r.chosen[0] >= 512);
+    CHECK(texres_estimate_predict(est, ao, 256, 256, &p) == TEXRES_OK && p > 0.1);
+    CHECK_EQ_INT(calls[1], 0);
+    texres_estimate_release(est);
+    texres_scene_release(s);
+    texres_context_release(ctx);
+}
+
 /* Detail only in the left half of the texture (u < 0.5). A big rectangle
  * shows the middle of the flat right half (u 0.625..0.875, away from the
  * detail that filters leak across u = 0.5 and, repeating, u = 1) at 512 x
@@ -934,4 +1004,4 @@ TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(che
           TEST_CASE(halving_matches_render), TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
           TEST_CASE(srgb_bias_matches_interpolation), TEST_CASE(weights_follow_materials),
           TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(light_slope_matches_difference),
-          TEST_CASE(light_weighs_normals))
+          TEST_CASE(light_weighs_normals), TEST_CASE(weightless_skips_analysis))

@@ -24,9 +24,17 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
      * leave the map unconnected): its resolution never shows */
     [TEXRES_KIND_OCCLUSION] = {1u, 0.0f},
     [TEXRES_KIND_EMISSIVE] = {RGB, 0.20f},
+    /* StainedGlassLamp's transmission map (shared with its clearcoat) cut
+     * to 512x256: 0.05 in Blender Cycles (bench/calibrate_cycles.sh,
+     * 320x180), 0.013 in texres render (bench/texture_cost.c, 640x360) */
+    [TEXRES_KIND_TRANSMISSION] = {1u, 0.05f},
+    /* a path tracer traces the volume's real thickness: the map is a
+     * rasterizer's stand-in for it (KHR_materials_volume), which texres
+     * render and Blender 3.4's importer leave unread (measured 0.000 in
+     * both); a rasterizer that reads it should pass
+     * --sensitivity thickness=0.05 */
+    [TEXRES_KIND_THICKNESS] = {2u, 0.0f},
     /* not calibrated yet (docs/estimate.md): below, guesses kept on the safe side */
-    [TEXRES_KIND_TRANSMISSION] = {1u, 0.3f},
-    [TEXRES_KIND_THICKNESS] = {2u, 0.05f},
     [TEXRES_KIND_CLEARCOAT] = {1u, 0.05f},
     [TEXRES_KIND_CLEARCOAT_ROUGHNESS] = {2u, 0.05f},
     [TEXRES_KIND_CLEARCOAT_NORMAL] = {RGB, 0.1f},
@@ -341,6 +349,27 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
     for (int k = 0; k < TEXRES_KIND_COUNT; k++)
         for (int c = 0; c < 4; c++)
             out[c] += w[k][c];
+}
+
+bool texres__weightless(const texres_scene *scene, int texture, const texres_estimate_options *o)
+{
+    bool used = false;
+    for (size_t m = 0; m < scene->material_count; m++) {
+        const texres_material_desc *d = &scene->materials[m].desc;
+        for (int s = 0; s < d->slot_count; s++) {
+            texres_kind k = d->slots[s].kind;
+            if (d->slots[s].texture != texture)
+                continue;
+            if (k < 0 || k >= TEXRES_KIND_COUNT || k == TEXRES_KIND_BASE_COLOR || k == TEXRES_KIND_METALLIC_ROUGHNESS ||
+                k == TEXRES_KIND_TRANSMISSION)
+                return false;
+            float sens = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity;
+            if (sens != 0)
+                return false;
+            used = true;
+        }
+    }
+    return used;
 }
 
 double texres__band_sum(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,

@@ -1293,18 +1293,20 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
     est->pre_content = NULL;
     est->pre_keys = NULL;
     est->pre_tried = NULL;
-    bool *wanted = texres__calloc(ctx, nt + 1, sizeof *wanted), *todo = texres__calloc(ctx, nt + 1, sizeof *todo);
+    bool *wanted = texres__calloc(ctx, nt + 1, sizeof *wanted), *todo = texres__calloc(ctx, nt + 1, sizeof *todo),
+         *weightless = texres__calloc(ctx, nt + 1, sizeof *weightless);
     texres__choice *items = texres__calloc(ctx, nt + 1, sizeof *items);
     float *share = texres__calloc(ctx, nt + 1, sizeof *share);
     est->curves = texres__calloc(ctx, nt + 1, sizeof *est->curves);
     texres_result r = TEXRES_OK;
-    if (!content || !wanted || !todo || !items || !keys || !share || !est->curves) {
+    if (!content || !wanted || !todo || !weightless || !items || !keys || !share || !est->curves) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
     for (size_t t = 0; t < nt; t++) {
         wanted[t] = plans[t].active && acc[t].dense_samples > 0;
-        todo[t] = wanted[t] && !(tried && tried[t]); /* warned once */
+        weightless[t] = wanted[t] && texres__weightless(scene, (int)t, o); /* nothing to decode */
+        todo[t] = wanted[t] && !weightless[t] && !(tried && tried[t]);     /* warned once */
     }
     TEXRES__TRY(analyze_textures(est, plans, todo, content, keys));
     if (o->renderer == TEXRES_RENDERER_POINT && o->size_mode != TEXRES_SIZE_CAP) {
@@ -1317,15 +1319,22 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         texres__choice *it = &items[t];
         const texres_texture_desc *d = &scene->textures[t].desc;
         it->bytes_per_texel = 4 * (d->bytes_per_channel ? d->bytes_per_channel : 1);
-        if (wanted[t] && content[t].d) {
-            float wt[4];
-            texres__channel_weights(scene, content, (int)t, o, wt);
-            content[t].lobe_share = texres__lobe_share(scene, content, (int)t, o->renderer);
-            texres__curve_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, pixels, &est->curves[t]);
-            if (est->means)
-                texres__band_means_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, &est->means[t]);
-            res->analyzed = 1;
-            est->stats.analyzed++;
+        if (wanted[t] && (content[t].d || weightless[t])) {
+            if (weightless[t]) { /* an error of 0 at every size */
+                static const double zero[2][TEXRES__CONTENT_MAX_BANDS][2];
+                texres__curve_from_bands(&plans[t], zero, pixels, &est->curves[t]);
+                if (est->means)
+                    est->means[t] = (texres__band_means){.valid = true};
+            } else {
+                float wt[4];
+                texres__channel_weights(scene, content, (int)t, o, wt);
+                content[t].lobe_share = texres__lobe_share(scene, content, (int)t, o->renderer);
+                texres__curve_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, pixels, &est->curves[t]);
+                if (est->means)
+                    texres__band_means_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, &est->means[t]);
+                res->analyzed = 1;
+                est->stats.analyzed++;
+            }
             it->curve = &est->curves[t];
             it->ref[0] = plans[t].ref[0];
             it->ref[1] = plans[t].ref[1];
@@ -1372,6 +1381,7 @@ fail:
     texres__free(ctx, content);
     texres__free(ctx, wanted);
     texres__free(ctx, todo);
+    texres__free(ctx, weightless);
     texres__free(ctx, tried);
     texres__free(ctx, items);
     texres__free(ctx, keys);

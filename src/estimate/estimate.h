@@ -108,6 +108,13 @@ static inline bool texres__mask_thresholded(texres_renderer_profile renderer)
  * roughness, a metallic channel by the base colour under it. */
 void texres__channel_weights(const texres_scene *scene, const texres__content *content, int texture,
                              const texres_estimate_options *o, float out[4]);
+/* Whether every use of a texture is of a kind no sensitivity weighs
+ * (occlusion and thickness by default: texres__channel_weights gives it
+ * zero whatever its content), so that its error is 0 at any size and it
+ * needs no analysis. Base colour, metallic-roughness and transmission maps
+ * never are: their alpha, diffuse-colour pass and products weigh them
+ * apart from their kind's sensitivity. */
+bool texres__weightless(const texres_scene *scene, int texture, const texres_estimate_options *o);
 /* A normal-mapped material under delta lights (error.c): *out_weight
  * scales the light term as the caller's normal sensitivity scales the
  * table's; *out_s_env is the normal map's sensitivity under environment

@@ -85,8 +85,10 @@ texres_result texres__views_finish(texres_estimate *est)
             it->ref[1] = geo[t][1];
             if (!content)
                 continue;
-            bool curve = res->analyzed && va[t].dense_samples && va[t].bsum && est->means && est->means[t].valid;
-            if (curve || (nv == 1 && res->analyzed)) {
+            /* analyzed, or weightless (texres__weightless) */
+            bool sized = est->curves && est->curves[t].valid;
+            bool curve = sized && va[t].dense_samples && va[t].bsum && est->means && est->means[t].valid;
+            if (curve || (nv == 1 && sized)) {
                 it->ref[0] = est->plans[t].ref[0];
                 it->ref[1] = est->plans[t].ref[1];
                 it->max_level = texres__cap_level(it->ref, 1, o->min_size) * steps;
