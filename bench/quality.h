@@ -74,12 +74,14 @@ static inline double quality_mse(quality_run *q, const int (*sizes)[2], int n, d
     return a < 0 ? 0 : a;
 }
 
-/* texres render's own model in o: its profile, and nothing for the kinds
+/* texres render's own model in o: its profile, its full render alone (it
+ * makes no albedo pass), and nothing for the kinds
  * it does not render (their textures' cuts cannot show in it; they are
  * checked in Cycles, bench/cycles_check.sh). */
 static inline void quality_render_model(texres_estimate_options *o)
 {
     o->renderer = TEXRES_RENDERER_MIPMAP;
+    o->no_albedo_pass = 1; /* texres render's full render is what is measured */
     for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
         texres_kind kind = (texres_kind)k;
         o->sensitivity[k] = texres_render_reads_kind(kind) ? texres_estimate_default_sensitivity(kind) : 0;

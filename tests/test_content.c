@@ -835,6 +835,11 @@ static void weights_follow_materials(void)
             double lin = 0.2140411, pass = 0.25 * 0.434 * pow(lin * base_factor[b], 0.833);
             CHECK_REL(wmr[2], fmax(pass, 0.0075), 1e-4);
             CHECK_REL(wmr[1], 0.0075, 1e-5);
+            /* with the full render's error alone the metallic channel weighs its kind's share */
+            o.no_albedo_pass = 1;
+            texres__channel_weights(s, content, tmr, &o, wmr);
+            CHECK_REL(wmr[2], 0.0075, 1e-5);
+            o.no_albedo_pass = 0;
             /* the caller's sensitivity scales the whole kind */
             o.sensitivity_set = 1u << TEXRES_KIND_NORMAL;
             o.sensitivity[TEXRES_KIND_NORMAL] = 1;

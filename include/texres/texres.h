@@ -610,6 +610,13 @@ typedef struct texres_estimate_options {
      * others get texres_estimate_default_sensitivity (measured). */
     float sensitivity[TEXRES_KIND_COUNT];
     uint32_t sensitivity_set;
+    /* Non-zero: only the full render's error counts. By default a quarter
+     * of the diffuse-colour (albedo) pass's, the guide that denoisers read,
+     * counts beside it (docs/estimate.md, "The diffuse-colour pass"):
+     * metallic edges and the maps that multiply into the diffuse colour
+     * show there far more than in the full render. For a renderer whose
+     * output no denoiser guided by that pass touches. */
+    int no_albedo_pass;
     /* Folder of the content-analysis cache: NULL: $XDG_CACHE_HOME/texres,
      * else ~/.cache/texres; no_cache: neither read nor written. */
     const char *cache_dir;

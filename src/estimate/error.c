@@ -336,7 +336,7 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
             for (int c = 0; c < 4; c++)
                 if ((KIND_MODEL[k].channels >> c) & 1)
                     w[k][c] = fmaxf(w[k][c], sens / (float)n * f[c]);
-            if (k == TEXRES_KIND_METALLIC_ROUGHNESS)
+            if (k == TEXRES_KIND_METALLIC_ROUGHNESS && !o->no_albedo_pass)
                 w[k][2] = fmaxf(w[k][2], sens / KIND_MODEL[k].sensitivity * ALBEDO_PASS * ALBEDO_METALLIC_SLOPE *
                                              powf(base, 0.833f) * d->metallic * d->metallic);
             if (k == TEXRES_KIND_BASE_COLOR && d->alpha_mode != TEXRES_ALPHA_OPAQUE)

@@ -1309,7 +1309,7 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         todo[t] = wanted[t] && !weightless[t] && !(tried && tried[t]);     /* warned once */
     }
     TEXRES__TRY(analyze_textures(est, plans, todo, content, keys));
-    if (o->renderer == TEXRES_RENDERER_POINT && o->size_mode != TEXRES_SIZE_CAP) {
+    if (o->renderer == TEXRES_RENDERER_POINT && o->size_mode != TEXRES_SIZE_CAP && !o->no_albedo_pass) {
         for (size_t t = 0; t < nt; t++)
             share[t] = product_share(&plans[t], &acc[t], est->results[t].density);
         TEXRES__TRY(texres__product_shifts(est, plans, keys, share, content));

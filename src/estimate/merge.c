@@ -17,8 +17,9 @@
 
 /* 2: the images' fingerprint chains their digests (texres__texture_digest),
  * which the disk cache knows without reading the files; 6: delta lights
- * weigh the demand of normal maps (texres__light_sensitivity) */
-#define MERGE_VERSION 6
+ * weigh the demand of normal maps (texres__light_sensitivity); 7: the
+ * options carry no_albedo_pass */
+#define MERGE_VERSION 7
 
 /* ---- uint64 arrays as text: LEB128 varints of (zero run, value) pairs, in base64 */
 
@@ -284,6 +285,7 @@ static cJSON *options_json(const texres_estimate_options *o)
     cJSON_AddNumberToObject(j, "unseen_size", o->unseen_size);
     cJSON_AddNumberToObject(j, "renderer", o->renderer);
     cJSON_AddNumberToObject(j, "size_steps", o->size_steps);
+    cJSON_AddNumberToObject(j, "no_albedo_pass", o->no_albedo_pass);
     double b[TEXRES_KIND_COUNT], sn[TEXRES_KIND_COUNT];
     for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
         b[k] = o->bias[k];
@@ -344,6 +346,7 @@ static bool options_parse(const cJSON *j, texres_estimate_options *o)
     I("unseen_size", unseen_size, 1, 65536);
     I("renderer", renderer, 0, 8);
     I("size_steps", size_steps, 1, 2);
+    I("no_albedo_pass", no_albedo_pass, 0, 1);
 #undef F
 #undef I
     if (!num(j, "target_mse", &o->target_mse))

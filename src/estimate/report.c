@@ -108,6 +108,7 @@ cJSON *texres__report_build(const texres_estimate *est, const texres_report_timi
     cJSON_AddNumberToObject(opt, "cap", o->cap);
     cJSON_AddNumberToObject(opt, "unseen_size", o->unseen_size);
     cJSON_AddStringToObject(opt, "renderer", o->renderer == TEXRES_RENDERER_POINT ? "point" : "mipmap");
+    cJSON_AddBoolToObject(opt, "albedo_pass", !o->no_albedo_pass);
     cJSON_AddNumberToObject(opt, "size_steps", o->size_steps);
     cJSON *sens = cJSON_AddObjectToObject(opt, "sensitivity");
     for (int k = 0; k < TEXRES_KIND_COUNT; k++)

@@ -73,6 +73,8 @@ const char cli_views_help[] =
     "                           for both), or filtered mip maps (GPU rasterizers, texture\n" \
     "                           caches, texres render) (default {estimate.renderer})\n" \
     "  --sensitivity KIND=S     pixel MSE per unit map MSE for a kind (default: measured table)\n" \
+    "  --no-albedo-pass         count the full render's error alone, not also a quarter of the\n" \
+    "                           diffuse-colour pass's (the guide denoisers read)\n" \
     "  --cache DIR              content-analysis and alpha-mask cache (default\n" \
     "                           {estimate.cache_dir})\n" \
     "  --no-cache               neither read nor write the cache\n"
@@ -164,8 +166,8 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         "--mode", "--target-mse", "--budget", "--cap", "--unseen-size", "--renderer", "--sensitivity", "--cache",
         "--raster-mirrors", "--size-steps",
     };
-    if (e && !strcmp(opt, "--no-cache")) {
-        e->no_cache = 1;
+    if (e && (!strcmp(opt, "--no-cache") || !strcmp(opt, "--no-albedo-pass"))) {
+        *(opt[5] == 'c' ? &e->no_cache : &e->no_albedo_pass) = 1;
         (*i)++;
         return 1;
     }
