@@ -124,6 +124,7 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
     if (o->unseen_size < 1 || o->unseen_size > 65536 || o->cap < 1 || o->cap > 65536)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unseen size %d / cap %d are out of range",
                              o->unseen_size, o->cap);
+    o->no_albedo_pass = o->no_albedo_pass != 0; /* a flag: the merge data keep 0 or 1 */
     if (o->target_mse == 0)
         o->target_mse = 0.4; /* docs/estimate.md, "The default target" */
     if (o->size_steps == 0)
