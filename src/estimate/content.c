@@ -81,20 +81,24 @@ static void bind_payload(texres__content *c)
     c->tile_mean = c->bias + bias_floats(c);
 }
 
-/* The channel means of w x h texels of C = 3 or 4 8-bit channels. */
-static void channel_means(const uint8_t *a, int C, int w, int h, float out[4])
+/* The channel means of texels [x0, x1) x [y0, y1) of a, w texels a row of
+ * C = 3 or 4 8-bit channels, value / 255; 1 for a channel a lacks. The sums
+ * of 8-bit values in doubles are exact, so any order gives the same means. */
+static void rect_means(const uint8_t *a, int C, int w, int x0, int x1, int y0, int y1, float out[4])
 {
     double s[4] = {0, 0, 0, 0};
-    size_t n = (size_t)w * (size_t)h;
-    for (size_t i = 0; i < n; i++)
-        for (int ch = 0; ch < C; ch++)
-            s[ch] += a[i * (size_t)C + (size_t)ch];
+    for (int y = y0; y < y1; y++) {
+        const uint8_t *row = a + ((size_t)y * (size_t)w + (size_t)x0) * (size_t)C;
+        for (size_t i = 0; i < (size_t)(x1 - x0) * (size_t)C; i += (size_t)C)
+            for (int ch = 0; ch < C; ch++)
+                s[ch] += row[i + (size_t)ch];
+    }
+    double n = 255.0 * (double)(y1 - y0) * (double)(x1 - x0);
     for (int ch = 0; ch < 4; ch++)
-        out[ch] = ch < C ? (float)(s[ch] / (255.0 * (double)n)) : 1.0f;
+        out[ch] = ch < C ? (float)(s[ch] / n) : 1.0f;
 }
 
-/* Each tile's mean of level 0 (a, C channels) into c->tile_mean, as
- * channel_means makes the texture's. */
+/* Each tile's mean of level 0 (a: w x h, C channels) into c->tile_mean. */
 static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h)
 {
     for (int tv = 0; tv < c->tiles[1]; tv++) {
@@ -103,15 +107,7 @@ static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h
         for (int tu = 0; tu < c->tiles[0]; tu++) {
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
-            double sum[4] = {0, 0, 0, 0};
-            for (int y = y0; y < y1; y++)
-                for (int x = x0; x < x1; x++)
-                    for (int ch = 0; ch < C; ch++)
-                        sum[ch] += a[((size_t)y * (size_t)w + (size_t)x) * (size_t)C + (size_t)ch];
-            float *o = c->tile_mean + ((size_t)tv * (size_t)c->tiles[0] + (size_t)tu) * 4;
-            double n = 255.0 * (double)(y1 - y0) * (double)(x1 - x0);
-            for (int ch = 0; ch < 4; ch++)
-                o[ch] = ch < C ? (float)(sum[ch] / n) : 1.0f;
+            rect_means(a, C, w, x0, x1, y0, y1, c->tile_mean + ((size_t)tv * (size_t)c->tiles[0] + (size_t)tu) * 4);
         }
     }
 }
@@ -621,7 +617,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         if (!direct && !(av = a8 = texres__pixels_to_rgba8(ctx, cur)))
             goto oom;
         if (last)
-            channel_means(av, C, w, h, c.mean);
+            rect_means(av, C, w, 0, w, 0, h, c.mean);
         if (k == 0)
             tile_means(&c, av, C, w, h);
         if (kind == TEXRES__RESIZE_COLOR)
@@ -669,7 +665,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     if (c.bands == 0) { /* one texel */
         if (!(a8 = texres__pixels_to_rgba8(ctx, px)))
             goto oom;
-        channel_means(a8, 4, 1, 1, c.mean);
+        rect_means(a8, 4, 1, 0, 1, 0, 1, c.mean);
         tile_means(&c, a8, 4, 1, 1);
         texres__free(ctx, a8);
         a8 = NULL;
