@@ -83,19 +83,26 @@ static void bind_payload(texres__content *c)
 
 /* The channel means of texels [x0, x1) x [y0, y1) of a, w texels a row of
  * C = 3 or 4 8-bit channels, value / 255; 1 for a channel a lacks. The sums
- * of 8-bit values in doubles are exact, so any order gives the same means. */
+ * are integers (a row's in 32 bits: under 2^24 texels), exact, so any
+ * order gives the same means. */
 static void rect_means(const uint8_t *a, int C, int w, int x0, int x1, int y0, int y1, float out[4])
 {
-    double s[4] = {0, 0, 0, 0};
+    uint64_t s[4] = {0, 0, 0, 0};
     for (int y = y0; y < y1; y++) {
         const uint8_t *row = a + ((size_t)y * (size_t)w + (size_t)x0) * (size_t)C;
-        for (size_t i = 0; i < (size_t)(x1 - x0) * (size_t)C; i += (size_t)C)
-            for (int ch = 0; ch < C; ch++)
-                s[ch] += row[i + (size_t)ch];
+        size_t n = (size_t)(x1 - x0) * (size_t)C;
+        uint32_t r0 = 0, r1 = 0, r2 = 0, r3 = 0;
+        if (C == 4) /* the channel count fixed, so that the loop vectorizes */
+            for (size_t i = 0; i < n; i += 4)
+                r0 += row[i], r1 += row[i + 1], r2 += row[i + 2], r3 += row[i + 3];
+        else
+            for (size_t i = 0; i < n; i += 3)
+                r0 += row[i], r1 += row[i + 1], r2 += row[i + 2];
+        s[0] += r0, s[1] += r1, s[2] += r2, s[3] += r3;
     }
     double n = 255.0 * (double)(y1 - y0) * (double)(x1 - x0);
     for (int ch = 0; ch < 4; ch++)
-        out[ch] = ch < C ? (float)(s[ch] / n) : 1.0f;
+        out[ch] = ch < C ? (float)((double)s[ch] / n) : 1.0f;
 }
 
 /* Each tile's mean of level 0 (a: w x h, C channels) into c->tile_mean. */
