@@ -13,8 +13,9 @@
  * material masks or blends: ALPHA_SENSITIVITY in src/estimate/error.c,
  * which the kind's sensitivity does not scale). Environment:
  * CALIBRATE_FROM=0 adds the cut to the geometric size itself;
- * CALIBRATE_PREDICT=1 prints the predictions alone (no render). Uses the
- * public API only. */
+ * CALIBRATE_PREDICT=1 prints the predictions alone (no render);
+ * CALIBRATE_KIND=NAME (a kind's name, as texres_kind_name gives it) cuts
+ * that kind alone. Uses the public API only. */
 #include "quality.h"
 
 #include <stdbool.h>
@@ -54,8 +55,9 @@ int main(int argc, char **argv)
      * alone, no render (a changed model against renders already measured) */
     int from = getenv("CALIBRATE_FROM") ? atoi(getenv("CALIBRATE_FROM")) : 1;
     bool predict_only = getenv("CALIBRATE_PREDICT") && atoi(getenv("CALIBRATE_PREDICT"));
+    const char *only = getenv("CALIBRATE_KIND");
     for (size_t ki = 0; ki < sizeof kinds / sizeof kinds[0]; ki++)
-        for (int lv = from < 0 ? 0 : from; lv <= 2; lv++) {
+        for (int lv = from < 0 ? 0 : from; lv <= 2 && (!only || !strcmp(only, texres_kind_name(kinds[ki]))); lv++) {
             double pred = 0, pred_alpha = 0;
             int count = 0;
             memset(sizes, 0, (size_t)n * sizeof *sizes);

@@ -916,7 +916,7 @@ static void normal_lobe(void)
 
 /* Delta lights (error.c, texres__light_sensitivity): a normal map's extra
  * sensitivity at a point is weight x 1.5 x (255 srgb'(L) g)^2 / 127.5^2
- * (weight: LIGHT_GAIN at the default sensitivity), L the GGX highlight E F
+ * (weight: LIGHT_GAIN), L the GGX highlight E F
  * D / (4 n.wo) of a white metal (no diffuse, no ambient) and g its slope
  * against the half-vector's angle, at most L / 0.07 (LIGHT_TILT: a tilt
  * wider than the lobe moves it no further than its height); checked here

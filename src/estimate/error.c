@@ -158,23 +158,27 @@ static float normal_gain(float roughness)
  * pixel LIGHT_AMBIENT times its diffuse colour; no shadows (the pre-pass
  * traces none). LIGHT_GAIN is fitted on DamagedHelmet under a sun and
  * Showroom's second camera (docs/estimate.md, "Delta lights";
- * bench/README.md, "Ninth pass"). */
+ * bench/README.md, "Ninth pass", where it reads 0.15 at 4 times the
+ * table's sensitivity; "Eleventh pass"). The term adds to the map's own
+ * sensitivity and scales as it does: the channel weights multiply both. */
 #define LIGHT_AMBIENT 1.0f
-#define LIGHT_GAIN 0.15f
+#define LIGHT_GAIN 0.6f
 #define LIGHT_TILT 0.07
+
+static float kind_sensitivity(const texres_estimate_options *o, texres_kind k)
+{
+    return (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity;
+}
 
 bool texres__light_material(const texres_scene *scene, const texres__content *content, int material,
                             const texres_estimate_options *o, float *out_weight, float *out_s_env)
 {
     const texres_material_desc *d = &scene->materials[material].desc;
-    float sens = (o->sensitivity_set & (1u << TEXRES_KIND_NORMAL)) ? o->sensitivity[TEXRES_KIND_NORMAL]
-                                                                   : KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity;
-    if (!scene->light_count || !(sens > 0))
+    if (!scene->light_count || !(kind_sensitivity(o, TEXRES_KIND_NORMAL) > 0))
         return false;
     float rough, base;
     material_means(d, content, scene->texture_count, &rough, &base);
-    /* the light term scales as the kind's sensitivity does */
-    *out_weight = LIGHT_GAIN * sens / KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity;
+    *out_weight = LIGHT_GAIN;
     *out_s_env = KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity * normal_gain(rough);
     return true;
 }
@@ -326,8 +330,7 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
             int n = 0;
             for (int c = 0; c < 4; c++)
                 n += (KIND_MODEL[k].channels >> c) & 1;
-            float sens = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity, f[4],
-                  rough = 0, base = 0;
+            float sens = kind_sensitivity(o, k), f[4], rough = 0, base = 0;
             if (k == TEXRES_KIND_NORMAL || k == TEXRES_KIND_METALLIC_ROUGHNESS)
                 material_means(d, content, scene->texture_count, &rough, &base);
             if (k == TEXRES_KIND_NORMAL)
@@ -363,7 +366,7 @@ bool texres__weightless(const texres_scene *scene, int texture, const texres_est
             if (k < 0 || k >= TEXRES_KIND_COUNT || k == TEXRES_KIND_BASE_COLOR || k == TEXRES_KIND_METALLIC_ROUGHNESS ||
                 k == TEXRES_KIND_TRANSMISSION)
                 return false;
-            float sens = (o->sensitivity_set & (1u << k)) ? o->sensitivity[k] : KIND_MODEL[k].sensitivity;
+            float sens = kind_sensitivity(o, k);
             if (sens != 0)
                 return false;
             used = true;

@@ -115,11 +115,11 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
  * never are: their alpha, diffuse-colour pass and products weigh them
  * apart from their kind's sensitivity. */
 bool texres__weightless(const texres_scene *scene, int texture, const texres_estimate_options *o);
-/* A normal-mapped material under delta lights (error.c): *out_weight
- * scales the light term as the caller's normal sensitivity scales the
- * table's; *out_s_env is the normal map's sensitivity under environment
- * light (by the material's mean roughness). false when the scene has no
- * delta light or the normal sensitivity is 0. content may be NULL. */
+/* A normal-mapped material under delta lights (error.c): *out_weight is
+ * the light term's gain, *out_s_env the normal map's sensitivity under
+ * environment light (the table's, by the material's mean roughness), which
+ * the term is weighed against. false when the scene has no delta light or
+ * the normal sensitivity is 0. content may be NULL. */
 bool texres__light_material(const texres_scene *scene, const texres__content *content, int material,
                             const texres_estimate_options *o, float *out_weight, float *out_s_env);
 /* A surface as delta lights shade it: GGX alpha, the Fresnel reflectance at

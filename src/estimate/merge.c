@@ -18,8 +18,9 @@
 /* 2: the images' fingerprint chains their digests (texres__texture_digest),
  * which the disk cache knows without reading the files; 6: delta lights
  * weigh the demand of normal maps (texres__light_sensitivity); 7: the
- * options carry no_albedo_pass */
-#define MERGE_VERSION 7
+ * options carry no_albedo_pass; 8: the light term's gain 4 times what it
+ * was at the default sensitivities */
+#define MERGE_VERSION 8
 
 /* ---- uint64 arrays as text: LEB128 varints of (zero run, value) pairs, in base64 */
 
