@@ -755,7 +755,7 @@ static void product_shift_matches_resize(void)
             REQUIRE((orig[t] = inlay_pixels(ctx, &s->textures[tex[t]], size[t], kinds[t])));
         }
         texres_estimate est = {.ctx = ctx, .scene = s};
-        REQUIRE(texres__product_shifts(&est, plans, keys, share, content) == TEXRES_OK);
+        REQUIRE(texres__product_shifts(&est, plans, keys, share, content, NULL) == TEXRES_OK);
         /* the base colour cut 1, 2 and 3 levels (from 3 on, the others are
          * read from the grid's box pyramid), the metallic and the
          * transmission map 1 */

@@ -1072,13 +1072,18 @@ typedef struct analysis_job {
     texres_scene *scene;
     texres_renderer_profile renderer;
     const texres__curve_plan *plans;
-    const bool *wanted;
     const char *cache;            /* folder or NULL */
     texres__content *content;     /* per texture */
     texres_result *results;
     char (*errors)[TEXRES__ERROR_MAX];
     uint8_t *hit;                 /* read from the cache */
     uint64_t *keys;               /* per texture: its content key, 0 for none */
+    /* the units of work: products (measured with their maps' analyses, so
+     * that each map is decoded once), then the wanted textures in none */
+    texres__products *products;
+    int *owner;  /* per texture: the product that analyzes it, -1: its own unit */
+    int *single; /* the textures of their own units */
+    int n_single;
 } analysis_job;
 
 /* Whether texture t is only ever a base colour of materials that mask or
@@ -1130,10 +1135,11 @@ static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__r
     return h | 1;
 }
 
-/* Decodes (or synthesizes) texture t and analyzes it into out. */
+/* Decodes (or synthesizes) texture t and analyzes it into out; the
+ * pixels go to *keep where the caller wants them (NULL: freed). */
 static texres_result measure_texture(texres_context *ctx, const texres__texture *t, const texres__curve_plan *p,
                                      texres__resize_kind kind, float coverage, const uint8_t *bytes, size_t size,
-                                     texres__content *out)
+                                     texres__content *out, texres__pixels *keep)
 {
     const char *name = t->name ? t->name : "texture";
     texres__pixels px = {0};
@@ -1147,16 +1153,18 @@ static texres_result measure_texture(texres_context *ctx, const texres__texture 
                           px.width, px.height, p->ref[0], p->ref[1]);
     else
         r = texres__content_analyze(ctx, &px, kind, 1, coverage, name, out);
-    texres__pixels_free(ctx, &px);
+    if (r == TEXRES_OK && keep)
+        *keep = px;
+    else
+        texres__pixels_free(ctx, &px);
     return r;
 }
 
-static void analyze_one(void *user, int index, int worker)
+/* Texture index's content key (with a cache), read from the cache or
+ * measured into job->content[index]; its pixels into *keep where it was
+ * decoded and keep is not NULL. */
+static void analyze_one(analysis_job *job, int index, texres__pixels *keep)
 {
-    (void)worker;
-    analysis_job *job = user;
-    if (!job->wanted[index])
-        return;
     texres_context *ctx = job->scene->ctx;
     const texres__texture *t = &job->scene->textures[index];
     const texres__curve_plan *p = &job->plans[index];
@@ -1179,7 +1187,7 @@ static void analyze_one(void *user, int index, int worker)
         r = texres__texture_read(ctx, t, &bytes, &size, &owned); /* digest known, analysis not */
     }
     if (r == TEXRES_OK && !job->hit[index] &&
-        (r = measure_texture(ctx, t, p, kind, coverage, bytes, size, &job->content[index])) == TEXRES_OK && key &&
+        (r = measure_texture(ctx, t, p, kind, coverage, bytes, size, &job->content[index], keep)) == TEXRES_OK && key &&
         texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK) {
         snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error); /* logged, not failed */
     }
@@ -1189,40 +1197,110 @@ static void analyze_one(void *user, int index, int worker)
     texres__free(ctx, owned);
 }
 
+/* The content key texture index has or would have (analyze_one's). */
+static uint64_t texture_key(const analysis_job *job, int index)
+{
+    const texres__texture *t = &job->scene->textures[index];
+    uint64_t digest = 0;
+    const uint8_t *bytes = NULL;
+    size_t size = 0;
+    uint8_t *owned = NULL;
+    if (!job->cache ||
+        (t->desc.source == TEXRES_SOURCE_IMAGE &&
+         texres__texture_digest(job->scene->ctx, t, job->cache, &digest, &bytes, &size, &owned) != TEXRES_OK)) {
+        texres__free(job->scene->ctx, owned);
+        return 0;
+    }
+    texres__free(job->scene->ctx, owned);
+    return content_key(t, digest, texres__resize_kind_of(texture_kinds(job->scene, index)),
+                       texture_coverage(job->scene, job->renderer, index), job->plans[index].ref);
+}
+
+/* Unit index of the analysis: a product (its maps that it owns analyzed,
+ * then its measure from the maps as decoded), or a texture alone. */
+static void analyze_unit(void *user, int index, int worker)
+{
+    (void)worker;
+    analysis_job *job = user;
+    if (index >= job->n_single) {
+        int i = index - job->n_single, tex[3];
+        texres__pixels px[3] = {{0}};
+        uint64_t key[3] = {0, 0, 0};
+        texres__products_maps(job->products, i, tex);
+        for (int side = 0; side < 3; side++) {
+            int t = tex[side];
+            if (t < 0)
+                continue;
+            if (job->owner[t] == i) {
+                analyze_one(job, t, &px[side]);
+                key[side] = job->keys[t];
+            } else {
+                key[side] = texture_key(job, t); /* another unit's, or analyzed before */
+            }
+        }
+        texres__products_measure(job->products, i, job->scene, job->plans, job->cache, key, px);
+        return;
+    }
+    analyze_one(job, job->single[index], NULL);
+}
+
 /* Measures the content of every texture in wanted (in parallel, one
- * texture per worker), into content[]. A texture that cannot be analyzed
- * is left empty, with a warning: geometry sizes it. */
+ * texture per worker), into content[]; with products, also those
+ * products' measures (the maps they read decoded once for both). A
+ * texture that cannot be analyzed is left empty, with a warning: geometry
+ * sizes it. */
 static texres_result analyze_textures(texres_estimate *est, const texres__curve_plan *plans, const bool *wanted,
-                                      texres__content *content, uint64_t *keys)
+                                      texres__content *content, uint64_t *keys, texres__products *products)
 {
     texres_context *ctx = est->ctx;
     size_t nt = est->scene->texture_count;
-    analysis_job job = {.scene = est->scene, .renderer = est->opts.renderer, .plans = plans, .wanted = wanted,
-                        .cache = est->cache, .content = content, .keys = keys};
+    int np = texres__products_count(products);
+    analysis_job job = {.scene = est->scene,
+                        .renderer = est->opts.renderer,
+                        .plans = plans,
+                        .cache = est->cache,
+                        .content = content,
+                        .keys = keys,
+                        .products = products};
     job.results = texres__calloc(ctx, nt + 1, sizeof *job.results);
     job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
     job.hit = texres__calloc(ctx, nt + 1, 1);
+    job.owner = texres__calloc(ctx, nt + 1, sizeof *job.owner);
+    job.single = texres__calloc(ctx, nt + 1, sizeof *job.single);
+    /* the memory budget: as many images (or products) decoded side by side as it holds */
+    texres__budget_item *items = texres__calloc(ctx, nt + (size_t)np + 1, sizeof *items);
     texres_result r = TEXRES_OK;
-    if (!job.results || !job.errors || !job.hit) {
+    if (!job.results || !job.errors || !job.hit || !job.owner || !job.single || !items) {
+        texres__free(ctx, items);
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
-    /* the memory budget: as many images decoded side by side as it holds */
-    texres__budget_item *items = texres__calloc(ctx, nt + 1, sizeof *items);
-    if (!items) {
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-        goto done;
+    /* each wanted texture analyzed by the first product that reads it, or alone */
+    for (size_t t = 0; t < nt; t++)
+        job.owner[t] = -1;
+    for (int i = 0; i < np; i++) {
+        int tex[3];
+        texres__products_maps(products, i, tex);
+        for (int side = 0; side < 3; side++)
+            if (tex[side] >= 0 && wanted[tex[side]] && job.owner[tex[side]] < 0)
+                job.owner[tex[side]] = i;
     }
     int n_items = 0, workers = ctx->threads;
     for (size_t t = 0; t < nt; t++)
-        if (wanted[t])
+        if (wanted[t] && job.owner[t] < 0) {
+            job.single[job.n_single++] = (int)t;
             texres__texture_budget_item(&est->scene->textures[t], &items[n_items++]);
+        }
+    /* a product holds its maps decoded, analyzes them one at a time, then
+     * makes its grid: its budget item holds both */
+    for (int i = 0; i < np; i++)
+        texres__products_budget(products, i, est->scene, plans, &items[n_items++]);
     uint64_t reserved = 0;
     r = texres__budget_reserve_items(ctx, items, n_items, &workers, &reserved);
     texres__free(ctx, items);
     if (r != TEXRES_OK)
         goto done;
-    int cancelled = texres__parallel_for_n(ctx, (int)nt, workers, analyze_one, &job, "analysis");
+    int cancelled = texres__parallel_for_n(ctx, job.n_single + np, workers, analyze_unit, &job, "analysis");
     texres__budget_release(ctx, reserved);
     if (cancelled) {
         r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "estimate: cancelled");
@@ -1247,6 +1325,8 @@ done:
     texres__free(ctx, job.results);
     texres__free(ctx, job.errors);
     texres__free(ctx, job.hit);
+    texres__free(ctx, job.owner);
+    texres__free(ctx, job.single);
     return r;
 }
 
@@ -1295,12 +1375,13 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
     est->pre_keys = NULL;
     est->pre_tried = NULL;
     bool *wanted = texres__calloc(ctx, nt + 1, sizeof *wanted), *todo = texres__calloc(ctx, nt + 1, sizeof *todo),
-         *weightless = texres__calloc(ctx, nt + 1, sizeof *weightless);
+         *weightless = texres__calloc(ctx, nt + 1, sizeof *weightless), *has = texres__calloc(ctx, nt + 1, sizeof *has);
+    texres__products *products = NULL;
     texres__choice *items = texres__calloc(ctx, nt + 1, sizeof *items);
     float *share = texres__calloc(ctx, nt + 1, sizeof *share);
     est->curves = texres__calloc(ctx, nt + 1, sizeof *est->curves);
     texres_result r = TEXRES_OK;
-    if (!content || !wanted || !todo || !weightless || !items || !keys || !share || !est->curves) {
+    if (!content || !wanted || !todo || !weightless || !has || !items || !keys || !share || !est->curves) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
@@ -1309,11 +1390,19 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         weightless[t] = wanted[t] && texres__weightless(scene, (int)t, o); /* nothing to decode */
         todo[t] = wanted[t] && !weightless[t] && !(tried && tried[t]);     /* warned once */
     }
-    TEXRES__TRY(analyze_textures(est, plans, todo, content, keys));
-    if (o->renderer == TEXRES_RENDERER_POINT && o->size_mode != TEXRES_SIZE_CAP && !o->no_albedo_pass) {
+    /* the maps that multiply are measured with their analyses, from the
+     * same decodes, where the point profile weighs the diffuse-colour pass */
+    bool multiply = o->renderer == TEXRES_RENDERER_POINT && o->size_mode != TEXRES_SIZE_CAP && !o->no_albedo_pass;
+    if (multiply) {
+        for (size_t t = 0; t < nt; t++)
+            has[t] = todo[t] || content[t].d;
+        TEXRES__TRY(texres__products_plan(scene, has, &products));
+    }
+    TEXRES__TRY(analyze_textures(est, plans, todo, content, keys, products));
+    if (multiply) {
         for (size_t t = 0; t < nt; t++)
             share[t] = product_share(&plans[t], &acc[t], est->results[t].density);
-        TEXRES__TRY(texres__product_shifts(est, plans, keys, share, content));
+        TEXRES__TRY(texres__product_shifts(est, plans, keys, share, content, products));
     }
     for (size_t t = 0; t < nt; t++) {
         texres_texture_result *res = &est->results[t];
@@ -1383,6 +1472,8 @@ fail:
     texres__free(ctx, wanted);
     texres__free(ctx, todo);
     texres__free(ctx, weightless);
+    texres__free(ctx, has);
+    texres__products_release(ctx, products);
     texres__free(ctx, tried);
     texres__free(ctx, items);
     texres__free(ctx, keys);
@@ -1438,7 +1529,7 @@ static texres_result light_setup(texres_estimate *est, mat_groups *groups, light
             if (light_role(d, &mg->groups[g], plans) > 1)
                 any = wanted[mg->groups[g].texture] = true;
     }
-    texres_result r = any ? analyze_textures(est, plans, wanted, est->pre_content, est->pre_keys) : TEXRES_OK;
+    texres_result r = any ? analyze_textures(est, plans, wanted, est->pre_content, est->pre_keys, NULL) : TEXRES_OK;
     for (size_t m = 0; r == TEXRES_OK && m < scene->material_count; m++) {
         const texres_material_desc *d = &scene->materials[m].desc;
         mat_groups *mg = &groups[m];

@@ -174,16 +174,36 @@ static inline uint64_t texres__seen_weight(const texres__curve_plan *p, const ui
  * none of them. */
 double texres__bias_sum(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float wt[4], int l, double *out_weight);
+/* The maps that multiply (product.c): the distinct products of a scene's
+ * materials (each a base colour map and a metallic or transmission map),
+ * planned from the textures in has (per texture: it is, or is to be,
+ * analyzed); *out is released with texres__products_release. */
+typedef struct texres__products texres__products;
+texres_result texres__products_plan(const texres_scene *scene, const bool *has, texres__products **out);
+int texres__products_count(const texres__products *p);
+/* Product i's maps per side (base colour, metallic, transmission; -1: none). */
+void texres__products_maps(const texres__products *p, int i, int out[3]);
+/* What measuring product i holds in memory. */
+void texres__products_budget(const texres__products *p, int i, const texres_scene *scene,
+                             const texres__curve_plan *plans, texres__budget_item *out);
+/* Measures product i: from the cache under its maps' content keys (per
+ * side; 0: not cached), or from px (per side its map decoded, or empty:
+ * decoded here); frees px. The result, and the error where it failed,
+ * stay in p (thread-safe across distinct i). */
+void texres__products_measure(texres__products *p, int i, const texres_scene *scene, const texres__curve_plan *plans,
+                              const char *cache, const uint64_t key[3], texres__pixels px[3]);
+void texres__products_release(texres_context *ctx, texres__products *p);
 /* Under the point profile, each analyzed texture's product shifts
  * (texres__content's product) from the maps its materials multiply it
- * with into their diffuse colour (product.c): each distinct set of maps
+ * with into their diffuse colour: each distinct set of maps taken from
+ * measured (may be NULL: products measured with the analysis), or
  * measured once, from the cache under keys (per texture: its content key,
  * 0 for none) or decoded; share (per texture) how much of its shift the
- * diffuse-colour pass shows (texres__content's product_share). A
- * set that cannot be measured is left out with a warning; only running
- * out of memory or a cancel fails. */
+ * diffuse-colour pass shows (texres__content's product_share). A set that
+ * cannot be measured is left out with a warning; only running out of
+ * memory or a cancel fails. */
 texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const uint64_t *keys,
-                                     const float *share, texres__content *content);
+                                     const float *share, texres__content *content, texres__products *measured);
 /* Fills curve from the demand (bandw, merged) and the content: the sum over
  * tiles and bands below l of weight x detail, per final pixel of all views
  * (pixels); under the point profile, the bias too. */

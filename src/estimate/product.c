@@ -547,85 +547,87 @@ typedef struct product_use {
     float base[3];
 } product_use;
 
-typedef struct product_job {
-    const texres_scene *scene;
-    const texres__curve_plan *plans;
-    const product_use *uses; /* the first use of each distinct product, per stats index */
-    const uint64_t *keys;
-    const char *cache;
+/* The distinct products of a scene's materials (estimate.h): per material
+ * using one its use, per distinct set of maps its first use and, once
+ * measured, its stats. */
+struct texres__products {
+    int n_uses, count;
+    product_use *uses;  /* n_uses, each naming its product (stats) */
+    product_use *first; /* count: the first use of each product */
     product_stats *stats;
-    texres_result *results;
+    texres_result *results; /* TEXRES_ERROR_UNSUPPORTED: not measured yet */
     char (*errors)[TEXRES__ERROR_MAX];
-} product_job;
+};
 
-static uint64_t product_key(const product_maps *pm, const uint64_t *keys)
+static uint64_t product_key(const product_maps *pm, const uint64_t key[SIDES])
 {
     uint64_t k[SIDES * 2];
     for (int side = 0; side < SIDES; side++) {
         uint32_t f;
         memcpy(&f, &pm->factor[side], sizeof f);
-        if (pm->tex[side] >= 0 && !keys[pm->tex[side]])
+        if (pm->tex[side] >= 0 && !key[side])
             return 0; /* a map with no key: not cached */
-        k[side * 2] = pm->tex[side] >= 0 ? keys[pm->tex[side]] : 0;
+        k[side * 2] = pm->tex[side] >= 0 ? key[side] : 0;
         k[side * 2 + 1] = (uint64_t)f << 8 | (uint64_t)pm->ch[side];
     }
     return texres__hash64(k, sizeof k, 0x70726f64u) | 1;
 }
 
-static void measure_product(void *user, int index, int worker)
+void texres__products_measure(texres__products *p, int index, const texres_scene *scene,
+                              const texres__curve_plan *plans, const char *cache, const uint64_t key[3],
+                              texres__pixels px[3])
 {
-    (void)worker;
-    product_job *job = user;
-    const product_maps *pm = &job->uses[index].maps;
-    texres_context *ctx = job->scene->ctx;
-    const texres__texture *base = &job->scene->textures[pm->tex[SIDE_BASE]];
+    const product_maps *pm = &p->first[index].maps;
+    texres_context *ctx = scene->ctx;
+    const texres__texture *base = &scene->textures[pm->tex[SIDE_BASE]];
     const char *name = base->name ? base->name : "texture";
     int ref[SIDES][2] = {{0}};
     for (int side = 0; side < SIDES; side++)
         if (pm->tex[side] >= 0)
-            memcpy(ref[side], job->plans[pm->tex[side]].ref, sizeof ref[side]);
-    uint64_t key = job->cache ? product_key(pm, job->keys) : 0;
-    if (key && stats_load(job->cache, key, ref, &job->stats[index]))
-        return;
-    texres__pixels px[SIDES] = {{0}};
+            memcpy(ref[side], plans[pm->tex[side]].ref, sizeof ref[side]);
+    uint64_t k = cache ? product_key(pm, key) : 0;
     texres_result r = TEXRES_OK;
-    for (int side = 0; side < SIDES && r == TEXRES_OK; side++) {
-        if (pm->tex[side] < 0)
-            continue;
-        const texres__texture *t = &job->scene->textures[pm->tex[side]];
-        const uint8_t *bytes = NULL;
-        size_t size = 0;
-        uint8_t *owned = NULL;
-        if (t->desc.source == TEXRES_SOURCE_IMAGE)
-            r = texres__texture_read(ctx, t, &bytes, &size, &owned);
+    if (!k || !stats_load(cache, k, ref, &p->stats[index])) {
+        /* the maps the caller has not decoded */
+        for (int side = 0; side < SIDES && r == TEXRES_OK; side++) {
+            if (pm->tex[side] < 0 || px[side].data)
+                continue;
+            const texres__texture *t = &scene->textures[pm->tex[side]];
+            const uint8_t *bytes = NULL;
+            size_t size = 0;
+            uint8_t *owned = NULL;
+            if (t->desc.source == TEXRES_SOURCE_IMAGE)
+                r = texres__texture_read(ctx, t, &bytes, &size, &owned);
+            if (r == TEXRES_OK)
+                r = texres__texture_pixels(ctx, t, bytes, size, &px[side]);
+            texres__free(ctx, owned);
+            if (r == TEXRES_OK && (px[side].width != ref[side][0] || px[side].height != ref[side][1]))
+                r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: decodes to another size than its header's",
+                                  t->name ? t->name : "texture");
+        }
         if (r == TEXRES_OK)
-            r = texres__texture_pixels(ctx, t, bytes, size, &px[side]);
-        texres__free(ctx, owned);
-        if (r == TEXRES_OK && (px[side].width != ref[side][0] || px[side].height != ref[side][1]))
-            r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: decodes to another size than its header's",
-                              t->name ? t->name : "texture");
+            r = stats_measure(ctx, px, pm, name, &p->stats[index]);
+        if (r == TEXRES_OK && k)
+            (void)stats_save(ctx, cache, k, &p->stats[index]); /* a cache is an optimization */
     }
-    if (r == TEXRES_OK)
-        r = stats_measure(ctx, px, pm, name, &job->stats[index]);
-    if (r == TEXRES_OK && key)
-        (void)stats_save(ctx, job->cache, key, &job->stats[index]); /* a cache is an optimization */
     if (r != TEXRES_OK)
-        snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error);
-    job->results[index] = r;
+        snprintf(p->errors[index], sizeof p->errors[index], "%s", ctx->error);
+    p->results[index] = r;
     for (int side = 0; side < SIDES; side++)
         texres__pixels_free(ctx, &px[side]);
 }
 
 /* Material m's diffuse product into *out: false when it has none to
  * measure (no analyzed base colour map, or no analyzed metallic or
- * transmission map read through the same UVs with a factor above 0). */
-static bool material_product(const texres_scene *scene, const texres__content *content, int m, product_use *out)
+ * transmission map read through the same UVs with a factor above 0;
+ * has: per texture, whether it is analyzed). */
+static bool material_product(const texres_scene *scene, const bool *has, int m, product_use *out)
 {
     const texres_material_desc *d = &scene->materials[m].desc;
     const texres_texture_slot *slot[SIDES] = {NULL, NULL, NULL};
     for (int s = 0; s < d->slot_count; s++) {
         const texres_texture_slot *sl = &d->slots[s];
-        if (sl->texture < 0 || (size_t)sl->texture >= scene->texture_count || !content[sl->texture].d)
+        if (sl->texture < 0 || (size_t)sl->texture >= scene->texture_count || !has[sl->texture])
             continue;
         if (sl->kind == TEXRES_KIND_BASE_COLOR)
             slot[SIDE_BASE] = sl;
@@ -694,82 +696,166 @@ static bool same_maps(const product_maps *a, const product_maps *b)
     return true;
 }
 
+texres_result texres__products_plan(const texres_scene *scene, const bool *has, texres__products **out)
+{
+    texres_context *ctx = scene->ctx;
+    size_t nm = scene->material_count;
+    texres__products *p = texres__calloc(ctx, 1, sizeof *p);
+    *out = NULL;
+    if (!p || !(p->uses = texres__calloc(ctx, nm + 1, sizeof *p->uses)) ||
+        !(p->first = texres__calloc(ctx, nm + 1, sizeof *p->first))) {
+        texres__products_release(ctx, p);
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    }
+    for (size_t m = 0; m < nm; m++)
+        if (material_product(scene, has, (int)m, &p->uses[p->n_uses])) {
+            int j = 0;
+            while (j < p->count && !same_maps(&p->first[j].maps, &p->uses[p->n_uses].maps))
+                j++;
+            if (j == p->count)
+                p->first[p->count++] = p->uses[p->n_uses];
+            p->uses[p->n_uses++].stats = j;
+        }
+    if (p->count && (!(p->stats = texres__calloc(ctx, (size_t)p->count, sizeof *p->stats)) ||
+                     !(p->results = texres__calloc(ctx, (size_t)p->count, sizeof *p->results)) ||
+                     !(p->errors = texres__calloc(ctx, (size_t)p->count, sizeof *p->errors)))) {
+        texres__products_release(ctx, p);
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    }
+    for (int i = 0; i < p->count; i++)
+        p->results[i] = TEXRES_ERROR_UNSUPPORTED;
+    *out = p;
+    return TEXRES_OK;
+}
+
+int texres__products_count(const texres__products *p) { return p ? p->count : 0; }
+
+void texres__products_maps(const texres__products *p, int i, int out[3])
+{
+    memcpy(out, p->first[i].maps.tex, sizeof p->first[i].maps.tex);
+}
+
+/* Each product holds its maps decoded and (at most) as RGBA8, the grid's
+ * box pyramid (28 bytes a cell, a third of the grid) and a level and the
+ * next (the larger map's half, twice). */
+void texres__products_budget(const texres__products *p, int i, const texres_scene *scene,
+                             const texres__curve_plan *plans, texres__budget_item *out)
+{
+    uint64_t w = 1, h = 1;
+    out->bytes = 0;
+    for (int side = SIDES - 1; side >= 0; side--) {
+        int t = p->first[i].maps.tex[side];
+        if (t < 0)
+            continue;
+        texres__budget_item ib;
+        texres__texture_budget_item(&scene->textures[t], &ib);
+        uint64_t bytes = out->bytes + ib.bytes +
+                         texres__pixel_bytes((uint64_t)plans[t].ref[0], (uint64_t)plans[t].ref[1], 4, 1);
+        *out = ib; /* the base colour's file names it, last */
+        out->bytes = bytes;
+        w = (uint64_t)plans[t].ref[0] > w ? (uint64_t)plans[t].ref[0] : w;
+        h = (uint64_t)plans[t].ref[1] > h ? (uint64_t)plans[t].ref[1] : h;
+    }
+    out->bytes += texres__pixel_bytes(w / 2 + 1, h / 2 + 1, CELL, 4 * 4 / 3 + 1) +
+                  texres__pixel_bytes(w / 2 + 1, h / 2 + 1, 4, 4);
+}
+
+void texres__products_release(texres_context *ctx, texres__products *p)
+{
+    if (!p)
+        return;
+    for (int i = 0; p->stats && i < p->count; i++)
+        stats_free(ctx, &p->stats[i]);
+    texres__free(ctx, p->stats);
+    texres__free(ctx, p->results);
+    texres__free(ctx, p->errors);
+    texres__free(ctx, p->uses);
+    texres__free(ctx, p->first);
+    texres__free(ctx, p);
+}
+
+typedef struct product_job {
+    texres__products *p;
+    const texres_scene *scene;
+    const texres__curve_plan *plans;
+    const uint64_t *keys;
+    const char *cache;
+} product_job;
+
+static void measure_product(void *user, int index, int worker)
+{
+    (void)worker;
+    product_job *job = user;
+    if (job->p->results[index] != TEXRES_ERROR_UNSUPPORTED)
+        return; /* measured with the analysis */
+    uint64_t key[SIDES] = {0, 0, 0};
+    texres__pixels px[SIDES] = {{0}};
+    for (int side = 0; side < SIDES; side++)
+        if (job->p->first[index].maps.tex[side] >= 0)
+            key[side] = job->keys[job->p->first[index].maps.tex[side]];
+    texres__products_measure(job->p, index, job->scene, job->plans, job->cache, key, px);
+}
+
 texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const uint64_t *keys,
-                                     const float *share, texres__content *content)
+                                     const float *share, texres__content *content, texres__products *measured)
 {
     texres_context *ctx = est->ctx;
     const texres_scene *scene = est->scene;
-    size_t nm = scene->material_count;
-    product_use *uses = texres__calloc(ctx, nm + 1, sizeof *uses), *first = texres__calloc(ctx, nm + 1, sizeof *first);
-    product_job job = {.scene = scene, .plans = plans, .uses = first, .keys = keys, .cache = est->cache};
+    size_t nt = scene->texture_count;
+    texres__products *p = NULL;
+    texres__budget_item *items = NULL;
+    bool *has = texres__calloc(ctx, nt + 1, sizeof *has);
     texres_result r = TEXRES_OK;
-    int n_uses = 0, n_stats = 0;
-    if (!uses || !first) {
+    if (!has) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
-    for (size_t m = 0; m < nm; m++)
-        if (material_product(scene, content, (int)m, &uses[n_uses])) {
-            int j = 0;
-            while (j < n_stats && !same_maps(&first[j].maps, &uses[n_uses].maps))
-                j++;
-            if (j == n_stats)
-                first[n_stats++] = uses[n_uses];
-            uses[n_uses++].stats = j;
-        }
-    if (!n_stats)
+    for (size_t t = 0; t < nt; t++)
+        has[t] = content[t].d != NULL;
+    TEXRES__TRY(texres__products_plan(scene, has, &p));
+    if (!p->count)
         goto done;
-    job.stats = texres__calloc(ctx, (size_t)n_stats, sizeof *job.stats);
-    job.results = texres__calloc(ctx, (size_t)n_stats, sizeof *job.results);
-    job.errors = texres__calloc(ctx, (size_t)n_stats, sizeof *job.errors);
-    texres__budget_item *items = texres__calloc(ctx, (size_t)n_stats, sizeof *items);
-    if (!job.stats || !job.results || !job.errors || !items) {
-        texres__free(ctx, items);
+    /* the products measured with the analysis (planned from the textures
+     * it was to analyze: a failed one leaves its products out) */
+    for (int i = 0; measured && i < p->count; i++)
+        for (int j = 0; j < measured->count; j++)
+            if (measured->results[j] != TEXRES_ERROR_UNSUPPORTED &&
+                same_maps(&p->first[i].maps, &measured->first[j].maps)) {
+                product_stats tmp = p->stats[i];
+                p->stats[i] = measured->stats[j];
+                measured->stats[j] = tmp;
+                p->results[i] = measured->results[j];
+                memcpy(p->errors[i], measured->errors[j], sizeof p->errors[i]);
+                break;
+            }
+    if (!(items = texres__calloc(ctx, (size_t)p->count, sizeof *items))) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
-    /* each product holds its maps decoded and (at most) as RGBA8, the
-     * grid's box pyramid (28 bytes a cell, a third of the grid) and a level
-     * and the next (the larger map's half, twice) */
-    for (int i = 0; i < n_stats; i++) {
-        uint64_t w = 1, h = 1;
-        items[i].bytes = 0;
-        for (int side = SIDES - 1; side >= 0; side--) {
-            int t = first[i].maps.tex[side];
-            if (t < 0)
-                continue;
-            texres__budget_item ib;
-            texres__texture_budget_item(&scene->textures[t], &ib);
-            uint64_t bytes = items[i].bytes + ib.bytes +
-                             texres__pixel_bytes((uint64_t)plans[t].ref[0], (uint64_t)plans[t].ref[1], 4, 1);
-            items[i] = ib; /* the base colour's file names it, last */
-            items[i].bytes = bytes;
-            w = (uint64_t)plans[t].ref[0] > w ? (uint64_t)plans[t].ref[0] : w;
-            h = (uint64_t)plans[t].ref[1] > h ? (uint64_t)plans[t].ref[1] : h;
-        }
-        items[i].bytes += texres__pixel_bytes(w / 2 + 1, h / 2 + 1, CELL, 4 * 4 / 3 + 1) +
-                          texres__pixel_bytes(w / 2 + 1, h / 2 + 1, 4, 4);
-    }
+    int n_items = 0;
+    for (int i = 0; i < p->count; i++)
+        if (p->results[i] == TEXRES_ERROR_UNSUPPORTED)
+            texres__products_budget(p, i, scene, plans, &items[n_items++]);
     int workers = ctx->threads;
     uint64_t reserved = 0;
-    r = texres__budget_reserve_items(ctx, items, n_stats, &workers, &reserved);
-    texres__free(ctx, items);
-    if (r != TEXRES_OK)
-        goto done;
-    int cancelled = texres__parallel_for_n(ctx, n_stats, workers, measure_product, &job, "products");
-    texres__budget_release(ctx, reserved);
-    if (cancelled) {
-        r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "estimate: cancelled");
-        goto done;
+    if (n_items) {
+        TEXRES__TRY(texres__budget_reserve_items(ctx, items, n_items, &workers, &reserved));
+        product_job job = {.p = p, .scene = scene, .plans = plans, .keys = keys, .cache = est->cache};
+        int cancelled = texres__parallel_for_n(ctx, p->count, workers, measure_product, &job, "products");
+        texres__budget_release(ctx, reserved);
+        if (cancelled) {
+            r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "estimate: cancelled");
+            goto done;
+        }
     }
-    for (int i = 0; i < n_stats; i++)
-        if (job.results[i] != TEXRES_OK) /* the maps' own analyses stand */
-            texres__log(ctx, TEXRES_LOG_WARNING, "%s; its product with other maps is not modelled", job.errors[i]);
+    for (int i = 0; i < p->count; i++)
+        if (p->results[i] != TEXRES_OK) /* the maps' own analyses stand */
+            texres__log(ctx, TEXRES_LOG_WARNING, "%s; its product with other maps is not modelled", p->errors[i]);
     /* Per material, each of its maps gets its own shift; over materials,
      * each tile keeps the larger (other pixels). */
-    for (int i = 0; i < n_uses; i++) {
-        const product_use *u = &uses[i];
-        if (job.results[u->stats] != TEXRES_OK)
+    for (int i = 0; i < p->n_uses; i++) {
+        const product_use *u = &p->uses[i];
+        if (p->results[u->stats] != TEXRES_OK)
             continue;
         for (int side = 0; side < SIDES; side++) {
             int t = u->maps.tex[side];
@@ -785,21 +871,17 @@ texres_result texres__product_shifts(texres_estimate *est, const texres__curve_p
                 r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
                 goto done;
             }
-            add_shift(u, &job.stats[u->stats], side, px, acc);
+            add_shift(u, &p->stats[u->stats], side, px, acc);
             for (size_t e = 0; e < n; e++)
                 if (fabsf(acc[e]) > fabsf(c->product[e]))
                     c->product[e] = acc[e];
             texres__free(ctx, acc);
         }
     }
+fail:
 done:
-    if (job.stats)
-        for (int i = 0; i < n_stats; i++)
-            stats_free(ctx, &job.stats[i]);
-    texres__free(ctx, job.stats);
-    texres__free(ctx, job.results);
-    texres__free(ctx, job.errors);
-    texres__free(ctx, uses);
-    texres__free(ctx, first);
+    texres__free(ctx, items);
+    texres__free(ctx, has);
+    texres__products_release(ctx, p);
     return r;
 }
