@@ -424,6 +424,21 @@ void *texres__calloc(texres_context *ctx, size_t count, size_t size)
     return p;
 }
 
+void texres__advise_huge_pages(void *p, size_t n)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    long page = sysconf(_SC_PAGESIZE);
+    if (!p || page <= 0 || n < ((size_t)2 << 20))
+        return;
+    uintptr_t a = ((uintptr_t)p + (uintptr_t)page - 1) & ~((uintptr_t)page - 1),
+              e = ((uintptr_t)p + n) & ~((uintptr_t)page - 1);
+    if (e > a)
+        (void)madvise((void *)a, e - a, MADV_HUGEPAGE);
+#else
+    (void)p, (void)n;
+#endif
+}
+
 void *texres__realloc(texres_context *ctx, void *ptr, size_t size)
 {
     return ctx->allocator.realloc(ctx->allocator.user, ptr, size);

@@ -82,6 +82,12 @@ void texres__limits_resolve(texres_limits *limits);
 /* Allocation through the context. NULL on failure (the caller reports it). */
 void *texres__alloc(texres_context *ctx, size_t size);
 void *texres__calloc(texres_context *ctx, size_t count, size_t size); /* overflow-checked */
+/* A hint that the n bytes at p (from texres__alloc), written once through
+ * soon after, be backed by huge pages where the kernel gives them on
+ * request: in 4 KiB pages that is one fault per page (on a VM about as dear
+ * as the writing), in huge pages one per 2 MiB. Only for buffers that can
+ * hold one; the bytes are the same. */
+void texres__advise_huge_pages(void *p, size_t n);
 void *texres__realloc(texres_context *ctx, void *ptr, size_t size);
 void texres__free(texres_context *ctx, void *ptr);
 char *texres__strdup(texres_context *ctx, const char *s); /* NULL in, NULL out */

@@ -13,10 +13,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#if defined(__linux__)
-#include <sys/mman.h>
-#include <unistd.h>
-#endif
 #if (defined(__SSE__) || defined(_M_X64)) && !defined(TEXRES_CONTENT_SCALAR) /* tests/simd_ref.c: the scalar code */
 #include <xmmintrin.h>
 /* A texel's four channels as one SSE vector: the same operations per
@@ -545,26 +541,6 @@ static size_t next_offset(int w, int h, size_t texel)
     return (u > v ? u : v) * texel;
 }
 
-/* The pyramid buffer is written once through, every analysis a fresh one:
- * in 4 KiB pages that is one fault per page (on a VM, about as dear as the
- * resize that fills it); huge pages, where the kernel gives them on
- * request, fault once per 2 MiB (for buffers that can hold one). A hint
- * only: the bytes are the same. */
-static void advise_huge_pages(void *p, size_t n)
-{
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    long page = sysconf(_SC_PAGESIZE);
-    if (page <= 0 || n < ((size_t)2 << 20))
-        return;
-    uintptr_t a = ((uintptr_t)p + (uintptr_t)page - 1) & ~((uintptr_t)page - 1),
-              e = ((uintptr_t)p + n) & ~((uintptr_t)page - 1);
-    if (e > a)
-        (void)madvise((void *)a, e - a, MADV_HUGEPAGE);
-#else
-    (void)p, (void)n;
-#endif
-}
-
 static size_t pyramid_bytes(int w, int h, int bands, size_t texel)
 {
     size_t most = 0;
@@ -598,7 +574,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     if (!taps || !scratch || (buf_n && !(buf = texres__alloc(ctx, buf_n))) ||
         texres__resizer_create(ctx, &rz) != TEXRES_OK)
         goto oom;
-    advise_huge_pages(buf, buf_n);
+    texres__advise_huge_pages(buf, buf_n); /* written once through, in every analysis a fresh one */
     TEXRES__TRY(content_alloc(ctx, &c, name));
     bias_tables bt;
     if (kind == TEXRES__RESIZE_COLOR)

@@ -273,9 +273,11 @@ static bool grid_make(texres_context *ctx, int W, int H, const texels *maps, con
         int g = gr->levels, pw = gr->w[g - 1], ph = gr->h[g - 1], stride = g == 1 ? CELL0 : CELL;
         gr->w[g] = pw > 1 ? pw >> 1 : 1;
         gr->h[g] = ph > 1 ? ph >> 1 : 1;
-        float *cells = gr->cell[g] = texres__calloc(ctx, (size_t)gr->w[g] * (size_t)gr->h[g] * CELL, sizeof(float));
+        size_t n = (size_t)gr->w[g] * (size_t)gr->h[g] * CELL; /* every cell written below */
+        float *cells = gr->cell[g] = texres__mul_ok(n, sizeof(float), &n) ? texres__alloc(ctx, n) : NULL;
         if (!cells)
             return false;
+        texres__advise_huge_pages(cells, n);
         for (int y = 0; y < gr->h[g]; y++) {
             /* level 0's rows are made one at a time into row0: the first
              * is kept in row1 */

@@ -59,6 +59,7 @@ texres_result texres__pixels_alloc(texres_context *ctx, texres__pixels *px, cons
     if (!px->data)
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for %dx%d pixels", name, px->width,
                              px->height);
+    texres__advise_huge_pages(px->data, n); /* its writer fills it once through */
     return TEXRES_OK;
 }
 
@@ -249,6 +250,8 @@ static int png_read(png_job *j)
         j->out_of_memory = true;
         return -1;
     }
+    if (!j->ctx->allow_truncated) /* the decoder fills it once through */
+        texres__advise_huge_pages(j->px.data, total);
     for (png_uint_32 y = 0; y < h; y++)
         j->rows[y] = (png_bytep)j->px.data + (size_t)y * rowbytes;
     png_read_image(j->png, j->rows);
@@ -450,6 +453,7 @@ static int jpeg_read(jpeg_job *j, const uint8_t *data, size_t size)
         j->out_of_memory = true;
         return -1;
     }
+    texres__advise_huge_pages(j->px.data, total); /* the decoder fills it once through */
     size_t stride = (size_t)j->px.width * (size_t)ch;
     while (j->d.output_scanline < j->d.output_height) {
         JSAMPROW row = (JSAMPROW)j->px.data + (size_t)j->d.output_scanline * stride;
