@@ -1079,7 +1079,8 @@ typedef struct analysis_job {
     uint8_t *hit;                 /* read from the cache */
     uint64_t *keys;               /* per texture: its content key, 0 for none */
     /* the units of work: products (measured with their maps' analyses, so
-     * that each map is decoded once), then the wanted textures in none */
+     * that each map is decoded once), first as the longest, then the
+     * wanted textures in none */
     texres__products *products;
     int *owner;  /* per texture: the product that analyzes it, -1: its own unit */
     int *single; /* the textures of their own units */
@@ -1222,8 +1223,9 @@ static void analyze_unit(void *user, int index, int worker)
 {
     (void)worker;
     analysis_job *job = user;
-    if (index >= job->n_single) {
-        int i = index - job->n_single, tex[3];
+    int np = texres__products_count(job->products);
+    if (index < np) {
+        int i = index, tex[3];
         texres__pixels px[3] = {{0}};
         uint64_t key[3] = {0, 0, 0};
         texres__products_maps(job->products, i, tex);
@@ -1241,7 +1243,7 @@ static void analyze_unit(void *user, int index, int worker)
         texres__products_measure(job->products, i, job->scene, job->plans, job->cache, key, px);
         return;
     }
-    analyze_one(job, job->single[index], NULL);
+    analyze_one(job, job->single[index - np], NULL);
 }
 
 /* Measures the content of every texture in wanted (in parallel, one
