@@ -756,6 +756,47 @@ static void product_shift_matches_resize(void)
         }
         texres_estimate est = {.ctx = ctx, .scene = s};
         REQUIRE(texres__product_shifts(&est, plans, keys, share, content, NULL) == TEXRES_OK);
+        {
+            /* measured beforehand from pixels the caller decoded (as the
+             * analysis hands them over), the same shifts to the bit */
+            size_t n = ((size_t)plans[0].bands + 1) * (size_t)plans[0].tiles[0] * (size_t)plans[0].tiles[1] * 4;
+            float *apart = malloc(n * sizeof *apart);
+            REQUIRE(apart);
+            memcpy(apart, content[0].product, n * sizeof *apart);
+            texres__free(ctx, content[0].product);
+            content[0].product = NULL;
+            const bool has[3] = {true, true, nt == 3};
+            texres__products *ps = NULL;
+            REQUIRE(texres__products_plan(s, has, &ps) == TEXRES_OK);
+            REQUIRE(texres__products_count(ps) == 1);
+            texres__pixels px[3] = {{0}};
+            int maps[3];
+            texres__products_maps(ps, 0, maps);
+            for (int side = 0; side < 3; side++) {
+                CHECK(maps[side] == (side < nt ? tex[side] : -1));
+                if (maps[side] >= 0 && side != 1) /* the metallic map left to decode there */
+                    REQUIRE(texres__texture_pixels(ctx, &s->textures[maps[side]], NULL, 0, &px[side]) == TEXRES_OK);
+            }
+            texres__products_measure(ps, 0, s, plans, NULL, keys, px);
+            REQUIRE(texres__product_shifts(&est, plans, keys, share, content, ps) == TEXRES_OK);
+            REQUIRE(content[0].product);
+            CHECK(memcmp(apart, content[0].product, n * sizeof *apart) == 0);
+            texres__products_release(ctx, ps);
+            /* and they are what it uses: measured from another base colour,
+             * other shifts */
+            int noise = add_tex(s, noise_texture, NULL, 64);
+            texres__free(ctx, content[0].product);
+            content[0].product = NULL;
+            REQUIRE(texres__products_plan(s, has, &ps) == TEXRES_OK);
+            REQUIRE(texres__texture_pixels(ctx, &s->textures[noise], NULL, 0, &px[0]) == TEXRES_OK);
+            texres__products_measure(ps, 0, s, plans, NULL, keys, px);
+            REQUIRE(texres__product_shifts(&est, plans, keys, share, content, ps) == TEXRES_OK);
+            REQUIRE(content[0].product);
+            CHECK(memcmp(apart, content[0].product, n * sizeof *apart) != 0);
+            memcpy(content[0].product, apart, n * sizeof *apart); /* for the checks below */
+            texres__products_release(ctx, ps);
+            free(apart);
+        }
         /* the base colour cut 1, 2 and 3 levels (from 3 on, the others are
          * read from the grid's box pyramid), the metallic and the
          * transmission map 1 */

@@ -7,6 +7,7 @@
 #include "../texture/texture.h"
 
 #include <math.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -1078,13 +1079,17 @@ typedef struct analysis_job {
     char (*errors)[TEXRES__ERROR_MAX];
     uint8_t *hit;                 /* read from the cache */
     uint64_t *keys;               /* per texture: its content key, 0 for none */
-    /* the units of work: products (measured with their maps' analyses, so
-     * that each map is decoded once), first as the longest, then the
-     * wanted textures in none */
+    /* Products are measured from the pixels their maps' analyses decoded:
+     * each wanted map's analysis keeps them for the first product that
+     * reads it (its owner), and the last of a product's maps to finish
+     * measures it. The units of work, in order: each product's maps, a
+     * product none of whose maps is analyzed here, the other textures. */
     texres__products *products;
-    int *owner;  /* per texture: the product that analyzes it, -1: its own unit */
-    int *single; /* the textures of their own units */
-    int n_single;
+    int *owner;           /* per texture: the product it keeps its pixels for, -1: none */
+    texres__pixels *kept; /* per texture */
+    atomic_int *pending;  /* per product: its maps still being analyzed */
+    int *units;           /* a texture, or -1 - i: product i alone */
+    int n_units;
 } analysis_job;
 
 /* Whether texture t is only ever a base colour of materials that mask or
@@ -1217,33 +1222,43 @@ static uint64_t texture_key(const analysis_job *job, int index)
                        texture_coverage(job->scene, job->renderer, index), job->plans[index].ref);
 }
 
-/* Unit index of the analysis: a product (its maps that it owns analyzed,
- * then its measure from the maps as decoded), or a texture alone. */
+/* Measures product i from the pixels its maps' analyses kept (the others
+ * decoded there). */
+static void measure_product(analysis_job *job, int i)
+{
+    int tex[3];
+    texres__pixels px[3] = {{0}};
+    uint64_t key[3] = {0, 0, 0};
+    texres__products_maps(job->products, i, tex);
+    for (int side = 0; side < 3; side++) {
+        int t = tex[side];
+        if (t < 0)
+            continue;
+        if (job->owner[t] == i) {
+            px[side] = job->kept[t];
+            memset(&job->kept[t], 0, sizeof job->kept[t]);
+            key[side] = job->keys[t];
+        } else {
+            key[side] = texture_key(job, t); /* another product's map, or analyzed before */
+        }
+    }
+    texres__products_measure(job->products, i, job->scene, job->plans, job->cache, key, px);
+}
+
 static void analyze_unit(void *user, int index, int worker)
 {
     (void)worker;
     analysis_job *job = user;
-    int np = texres__products_count(job->products);
-    if (index < np) {
-        int i = index, tex[3];
-        texres__pixels px[3] = {{0}};
-        uint64_t key[3] = {0, 0, 0};
-        texres__products_maps(job->products, i, tex);
-        for (int side = 0; side < 3; side++) {
-            int t = tex[side];
-            if (t < 0)
-                continue;
-            if (job->owner[t] == i) {
-                analyze_one(job, t, &px[side]);
-                key[side] = job->keys[t];
-            } else {
-                key[side] = texture_key(job, t); /* another unit's, or analyzed before */
-            }
-        }
-        texres__products_measure(job->products, i, job->scene, job->plans, job->cache, key, px);
+    int u = job->units[index];
+    if (u < 0) {
+        measure_product(job, -1 - u);
         return;
     }
-    analyze_one(job, job->single[index - np], NULL);
+    int i = job->owner[u];
+    analyze_one(job, u, i >= 0 ? &job->kept[u] : NULL);
+    /* the last map in: what the others wrote before their decrement is seen */
+    if (i >= 0 && atomic_fetch_sub_explicit(&job->pending[i], 1, memory_order_acq_rel) == 1)
+        measure_product(job, i);
 }
 
 /* Measures the content of every texture in wanted (in parallel, one
@@ -1268,41 +1283,51 @@ static texres_result analyze_textures(texres_estimate *est, const texres__curve_
     job.errors = texres__calloc(ctx, nt + 1, sizeof *job.errors);
     job.hit = texres__calloc(ctx, nt + 1, 1);
     job.owner = texres__calloc(ctx, nt + 1, sizeof *job.owner);
-    job.single = texres__calloc(ctx, nt + 1, sizeof *job.single);
-    /* the memory budget: as many images (or products) decoded side by side as it holds */
+    job.kept = texres__calloc(ctx, nt + 1, sizeof *job.kept);
+    job.pending = texres__calloc(ctx, (size_t)np + 1, sizeof *job.pending);
+    job.units = texres__calloc(ctx, nt + (size_t)np + 1, sizeof *job.units);
+    /* the memory budget: as many units side by side as it holds */
     texres__budget_item *items = texres__calloc(ctx, nt + (size_t)np + 1, sizeof *items);
     texres_result r = TEXRES_OK;
-    if (!job.results || !job.errors || !job.hit || !job.owner || !job.single || !items) {
+    if (!job.results || !job.errors || !job.hit || !job.owner || !job.kept || !job.pending || !job.units || !items) {
         texres__free(ctx, items);
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
-    /* each wanted texture analyzed by the first product that reads it, or alone */
     for (size_t t = 0; t < nt; t++)
         job.owner[t] = -1;
+    int workers = ctx->threads;
     for (int i = 0; i < np; i++) {
-        int tex[3];
+        int tex[3], n = 0;
+        texres__budget_item pb;
         texres__products_maps(products, i, tex);
+        /* a map that measures its product holds what the product holds:
+         * its maps decoded, then its grid */
+        texres__products_budget(products, i, est->scene, plans, &pb);
         for (int side = 0; side < 3; side++)
-            if (tex[side] >= 0 && wanted[tex[side]] && job.owner[tex[side]] < 0)
+            if (tex[side] >= 0 && wanted[tex[side]] && job.owner[tex[side]] < 0) {
                 job.owner[tex[side]] = i;
+                items[job.n_units] = pb;
+                job.units[job.n_units++] = tex[side];
+                n++;
+            }
+        atomic_init(&job.pending[i], n);
+        if (!n) {
+            items[job.n_units] = pb;
+            job.units[job.n_units++] = -1 - i;
+        }
     }
-    int n_items = 0, workers = ctx->threads;
     for (size_t t = 0; t < nt; t++)
         if (wanted[t] && job.owner[t] < 0) {
-            job.single[job.n_single++] = (int)t;
-            texres__texture_budget_item(&est->scene->textures[t], &items[n_items++]);
+            texres__texture_budget_item(&est->scene->textures[t], &items[job.n_units]);
+            job.units[job.n_units++] = (int)t;
         }
-    /* a product holds its maps decoded, analyzes them one at a time, then
-     * makes its grid: its budget item holds both */
-    for (int i = 0; i < np; i++)
-        texres__products_budget(products, i, est->scene, plans, &items[n_items++]);
     uint64_t reserved = 0;
-    r = texres__budget_reserve_items(ctx, items, n_items, &workers, &reserved);
+    r = texres__budget_reserve_items(ctx, items, job.n_units, &workers, &reserved);
     texres__free(ctx, items);
     if (r != TEXRES_OK)
         goto done;
-    int cancelled = texres__parallel_for_n(ctx, job.n_single + np, workers, analyze_unit, &job, "analysis");
+    int cancelled = texres__parallel_for_n(ctx, job.n_units, workers, analyze_unit, &job, "analysis");
     texres__budget_release(ctx, reserved);
     if (cancelled) {
         r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "estimate: cancelled");
@@ -1327,8 +1352,12 @@ done:
     texres__free(ctx, job.results);
     texres__free(ctx, job.errors);
     texres__free(ctx, job.hit);
+    for (size_t t = 0; job.kept && t < nt; t++) /* a cancel's */
+        texres__pixels_free(ctx, &job.kept[t]);
     texres__free(ctx, job.owner);
-    texres__free(ctx, job.single);
+    texres__free(ctx, job.kept);
+    texres__free(ctx, (void *)job.pending);
+    texres__free(ctx, job.units);
     return r;
 }
 
