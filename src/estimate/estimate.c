@@ -1300,6 +1300,8 @@ static texres_result analyze_textures(texres_estimate *est, const texres__curve_
     for (int i = 0; i < np; i++) {
         int tex[3], n = 0;
         texres__budget_item pb;
+        if (texres__products_measured(products, i))
+            continue; /* adopted from an earlier analysis */
         texres__products_maps(products, i, tex);
         /* a map that measures its product holds what the product holds:
          * its maps decoded, then its grid */
@@ -1384,6 +1386,13 @@ static float product_share(const texres__curve_plan *p, const texres__accum *a, 
     return (float)((1 - (double)a->specular_samples / (double)a->samples) * (f < 1 ? f : 1));
 }
 
+/* Whether the error model weighs the maps that multiply (product.c): the
+ * point profile's diffuse-colour pass. */
+static bool multiplies(const texres_estimate_options *o)
+{
+    return o->renderer == TEXRES_RENDERER_POINT && o->size_mode != TEXRES_SIZE_CAP && !o->no_albedo_pass;
+}
+
 /* Sizes by the error model: curves from the demand and content, then the
  * knapsack (or the uniform cap). Textures with no curve keep the size the
  * geometric rules gave them. */
@@ -1422,13 +1431,16 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         todo[t] = wanted[t] && !weightless[t] && !(tried && tried[t]);     /* warned once */
     }
     /* the maps that multiply are measured with their analyses, from the
-     * same decodes, where the point profile weighs the diffuse-colour pass */
-    bool multiply = o->renderer == TEXRES_RENDERER_POINT && o->size_mode != TEXRES_SIZE_CAP && !o->no_albedo_pass;
+     * same decodes (those of maps light_setup analyzed: there) */
+    bool multiply = multiplies(o);
     if (multiply) {
         for (size_t t = 0; t < nt; t++)
             has[t] = todo[t] || content[t].d;
         TEXRES__TRY(texres__products_plan(scene, has, &products));
+        texres__products_adopt(products, est->pre_products);
     }
+    texres__products_release(ctx, est->pre_products);
+    est->pre_products = NULL;
     TEXRES__TRY(analyze_textures(est, plans, todo, content, keys, products));
     if (multiply) {
         for (size_t t = 0; t < nt; t++)
@@ -1560,7 +1572,11 @@ static texres_result light_setup(texres_estimate *est, mat_groups *groups, light
             if (light_role(d, &mg->groups[g], plans) > 1)
                 any = wanted[mg->groups[g].texture] = true;
     }
-    texres_result r = any ? analyze_textures(est, plans, wanted, est->pre_content, est->pre_keys, NULL) : TEXRES_OK;
+    /* the products among those maps, measured from their decodes */
+    texres_result r = any && multiplies(&est->opts) ? texres__products_plan(scene, wanted, &est->pre_products)
+                                                    : TEXRES_OK;
+    if (any && r == TEXRES_OK)
+        r = analyze_textures(est, plans, wanted, est->pre_content, est->pre_keys, est->pre_products);
     for (size_t m = 0; r == TEXRES_OK && m < scene->material_count; m++) {
         const texres_material_desc *d = &scene->materials[m].desc;
         mat_groups *mg = &groups[m];
@@ -2030,6 +2046,7 @@ void texres_estimate_release(texres_estimate *est)
     texres__free(ctx, est->pre_content);
     texres__free(ctx, est->pre_keys);
     texres__free(ctx, est->pre_tried);
+    texres__products_release(ctx, est->pre_products);
     texres__free(ctx, est->results);
     texres__free(ctx, est->levels);
     texres__free(ctx, est->curves);

@@ -193,6 +193,10 @@ void texres__products_budget(const texres__products *p, int i, const texres_scen
 void texres__products_measure(texres__products *p, int i, const texres_scene *scene, const texres__curve_plan *plans,
                               const char *cache, const uint64_t key[3], texres__pixels px[3]);
 void texres__products_release(texres_context *ctx, texres__products *p);
+/* Whether product i is measured (texres__products_measure, or adopted). */
+bool texres__products_measured(const texres__products *p, int i);
+/* Takes over from `from` the measures of the products p also plans. */
+void texres__products_adopt(texres__products *p, texres__products *from);
 /* Under the point profile, each analyzed texture's product shifts
  * (texres__content's product) from the maps its materials multiply it
  * with into their diffuse colour: each distinct set of maps taken from
@@ -345,6 +349,7 @@ struct texres_estimate {
     texres__content *pre_content;
     uint64_t *pre_keys;
     bool *pre_tried;
+    texres__products *pre_products; /* the maps that multiply among them, measured there */
 };
 
 /* The disk cache folder the options name (--cache, else the XDG cache

@@ -776,6 +776,22 @@ void texres__products_release(texres_context *ctx, texres__products *p)
     texres__free(ctx, p);
 }
 
+bool texres__products_measured(const texres__products *p, int i) { return p->results[i] != TEXRES_ERROR_UNSUPPORTED; }
+
+void texres__products_adopt(texres__products *p, texres__products *from)
+{
+    for (int i = 0; from && i < p->count; i++)
+        for (int j = 0; !texres__products_measured(p, i) && j < from->count; j++)
+            if (texres__products_measured(from, j) && same_maps(&p->first[i].maps, &from->first[j].maps)) {
+                product_stats tmp = p->stats[i];
+                p->stats[i] = from->stats[j];
+                from->stats[j] = tmp;
+                p->results[i] = from->results[j];
+                from->results[j] = TEXRES_ERROR_UNSUPPORTED;
+                memcpy(p->errors[i], from->errors[j], sizeof p->errors[i]);
+            }
+}
+
 typedef struct product_job {
     texres__products *p;
     const texres_scene *scene;
@@ -788,7 +804,7 @@ static void measure_product(void *user, int index, int worker)
 {
     (void)worker;
     product_job *job = user;
-    if (job->p->results[index] != TEXRES_ERROR_UNSUPPORTED)
+    if (texres__products_measured(job->p, index))
         return; /* measured with the analysis */
     uint64_t key[SIDES] = {0, 0, 0};
     texres__pixels px[SIDES] = {{0}};
@@ -819,24 +835,14 @@ texres_result texres__product_shifts(texres_estimate *est, const texres__curve_p
         goto done;
     /* the products measured with the analysis (planned from the textures
      * it was to analyze: a failed one leaves its products out) */
-    for (int i = 0; measured && i < p->count; i++)
-        for (int j = 0; j < measured->count; j++)
-            if (measured->results[j] != TEXRES_ERROR_UNSUPPORTED &&
-                same_maps(&p->first[i].maps, &measured->first[j].maps)) {
-                product_stats tmp = p->stats[i];
-                p->stats[i] = measured->stats[j];
-                measured->stats[j] = tmp;
-                p->results[i] = measured->results[j];
-                memcpy(p->errors[i], measured->errors[j], sizeof p->errors[i]);
-                break;
-            }
+    texres__products_adopt(p, measured);
     if (!(items = texres__calloc(ctx, (size_t)p->count, sizeof *items))) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto done;
     }
     int n_items = 0;
     for (int i = 0; i < p->count; i++)
-        if (p->results[i] == TEXRES_ERROR_UNSUPPORTED)
+        if (!texres__products_measured(p, i))
             texres__products_budget(p, i, scene, plans, &items[n_items++]);
     int workers = ctx->threads;
     uint64_t reserved = 0;
