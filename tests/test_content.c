@@ -737,10 +737,11 @@ static void product_shift_matches_resize(void)
         }
         int mat = -1;
         REQUIRE(texres_scene_add_material(s, &md, &mat) == TEXRES_OK);
-        texres__curve_plan plans[3] = {{0}};
-        texres__content content[3] = {{0}};
-        uint64_t keys[3] = {0, 0, 0};
-        const float share[3] = {1, 1, 1};
+        /* room for the fourth texture added below */
+        texres__curve_plan plans[4] = {{0}};
+        texres__content content[4] = {{0}};
+        uint64_t keys[4] = {0, 0, 0, 0};
+        const float share[4] = {1, 1, 1, 1};
         const texres__resize_kind kinds[3] = {TEXRES__RESIZE_COLOR, TEXRES__RESIZE_DATA, TEXRES__RESIZE_DATA};
         uint8_t *orig[3] = {NULL, NULL, NULL};
         int size[3];
@@ -765,7 +766,7 @@ static void product_shift_matches_resize(void)
             memcpy(apart, content[0].product, n * sizeof *apart);
             texres__free(ctx, content[0].product);
             content[0].product = NULL;
-            const bool has[3] = {true, true, nt == 3};
+            const bool has[4] = {true, true, nt == 3, false};
             texres__products *ps = NULL;
             REQUIRE(texres__products_plan(s, has, &ps) == TEXRES_OK);
             REQUIRE(texres__products_count(ps) == 1);
