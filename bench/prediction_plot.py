@@ -48,9 +48,9 @@ for i, arg in enumerate(sys.argv[2:]):
     print("%s: %d of %d configurations with measured MSE > 0.2 within [0.5, 2] (%d points in all)"
           % (label, good, len(above), len(pts)))
     ax.scatter([p for _, p, _ in pts], [m for _, _, m in pts], s=16, marker=markers[i % len(markers)],
-               label="%s (%d/%d in band)" % (label, good, len(above)), alpha=0.8)
+               label="%s (%d/%d in band)" % (label, good, len(above)), alpha=0.8, zorder=3)
 lo, hi = 1e-3, 1e2
-ax.fill_between([lo, hi], [lo / 2, hi / 2], [lo * 2, hi * 2], color="0.9")
+ax.fill_between([lo, hi], [lo / 2, hi / 2], [lo * 2, hi * 2], color="0.9", zorder=0)  # under the points
 ax.plot([lo, hi], [lo, hi], "k-", lw=0.8)
 ax.axhline(0.2, color="0.5", lw=0.6, ls="--")
 ax.set_xscale("log")
