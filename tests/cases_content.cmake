@@ -2,4 +2,4 @@ texres_test(content flat_drops_to_min island_decides checker_keeps_resolving_lev
   aniso_lookup_at_geometric_size
   budget_and_cache srgb_bias_matches_interpolation
   weights_follow_materials product_shift_matches_resize normal_lobe
-  light_slope_matches_difference light_weighs_normals weightless_skips_analysis)
+  light_slope_matches_difference light_weighs_normals weightless_skips_analysis products_across_threads)

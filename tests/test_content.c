@@ -956,6 +956,59 @@ static void normal_lobe(void)
     texres_context_release(ctx);
 }
 
+/* The analysis runs in units side by side (estimate.c: each map alone,
+ * the last of a product's maps measuring the product, a map of two
+ * products kept for the first): the same sizes and predictions whatever
+ * the thread count, and the products are in them (without the
+ * diffuse-colour pass's share, the base colour predicts less). */
+static void products_across_threads(void)
+{
+    double pred[4][4];
+    int chosen[4][4];
+    for (int k = 0; k < 4; k++) {
+        texres_context_options co = {.threads = k < 3 ? k + 1 : 2};
+        texres_context *ctx = NULL;
+        REQUIRE(texres_context_create(&co, &ctx) == TEXRES_OK);
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        inlay_size = 64;
+        inlay_glass = 0;
+        int tex[4] = {add_tex(s, inlay_base, NULL, 64), add_tex(s, inlay_metal, NULL, 64),
+                      add_tex(s, inlay_metal, NULL, 32), add_tex(s, noise_texture, NULL, 128)};
+        /* the base colour in two products, with each metallic map; a normal map alone */
+        for (int m = 0; m < 2; m++) {
+            texres_material_desc md = {.metallic = 1, .roughness = 1, .slot_count = 3};
+            for (int c = 0; c < 4; c++)
+                md.base_color[c] = 1;
+            md.slots[0] = (texres_texture_slot){.texture = tex[0], .kind = TEXRES_KIND_BASE_COLOR};
+            md.slots[1] = (texres_texture_slot){.texture = tex[1 + m], .kind = TEXRES_KIND_METALLIC_ROUGHNESS};
+            md.slots[2] = (texres_texture_slot){.texture = tex[3], .kind = TEXRES_KIND_NORMAL};
+            int mat = -1;
+            REQUIRE(texres_scene_add_material(s, &md, &mat) == TEXRES_OK);
+            add_rect(s, m ? 0.0f : -1.0f, -1, m ? 1.0f : 0.0f, 1, 0, 1, mat);
+        }
+        texres_estimate_options o = {.target_mse = 0.05f, .no_albedo_pass = k == 3};
+        texres_estimate *est = NULL;
+        estimate_one(s, 256, o, tex[0], &est);
+        for (int t = 0; t < 4; t++) {
+            texres_texture_result r;
+            REQUIRE(texres_estimate_get(est, tex[t], &r) == TEXRES_OK);
+            CHECK(r.analyzed);
+            REQUIRE(texres_estimate_predict(est, tex[t], 16, 16, &pred[k][t]) == TEXRES_OK);
+            chosen[k][t] = r.chosen[0];
+        }
+        texres_estimate_release(est);
+        texres_scene_release(s);
+        texres_context_release(ctx);
+    }
+    for (int k = 1; k < 3; k++)
+        for (int t = 0; t < 4; t++) {
+            CHECK(pred[k][t] == pred[0][t]);
+            CHECK_EQ_INT(chosen[k][t], chosen[0][t]);
+        }
+    CHECK(pred[0][0] > pred[3][0] * 1.01);
+}
+
 /* Delta lights (error.c, texres__light_sensitivity): a normal map's extra
  * sensitivity at a point is weight x 1.5 x (255 srgb'(L) g)^2 / 127.5^2
  * (weight: LIGHT_GAIN), L the GGX highlight E F
@@ -1051,4 +1104,4 @@ TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(che
           TEST_CASE(halving_matches_render), TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
           TEST_CASE(srgb_bias_matches_interpolation), TEST_CASE(weights_follow_materials),
           TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(light_slope_matches_difference),
-          TEST_CASE(light_weighs_normals), TEST_CASE(weightless_skips_analysis))
+          TEST_CASE(light_weighs_normals), TEST_CASE(weightless_skips_analysis), TEST_CASE(products_across_threads))
