@@ -183,13 +183,11 @@ bool texres__light_material(const texres_scene *scene, const texres__content *co
     return true;
 }
 
-void texres__light_surface_make(const texres_material_desc *d, const float *mr, const float *base,
+void texres__light_surface_make(const texres_material_desc *d, const float *mr, float base_linear,
                                 texres__light_surface *out)
 {
-    /* the colours' means over RGB (one decode, not three: a sample's cost) */
     float rough = d->roughness * (mr ? mr[1] : 1), metallic = d->metallic * (mr ? mr[2] : 1),
-          b = (d->base_color[0] + d->base_color[1] + d->base_color[2]) / 3 *
-              (base ? texres__srgb_to_linear((base[0] + base[1] + base[2]) / 3) : 1);
+          b = (d->base_color[0] + d->base_color[1] + d->base_color[2]) / 3 * base_linear;
     rough = fminf(fmaxf(rough, 0.02f), 1); /* texres render's floor */
     metallic = fminf(fmaxf(metallic, 0), 1);
     out->alpha = rough * rough;

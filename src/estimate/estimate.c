@@ -587,10 +587,12 @@ static uint64_t *worker_calloc(texres_context *ctx, size_t n)
 /* A material whose normal maps delta lights weigh (mat_groups.lit): the
  * light term's weight and s_env (texres__light_material), and the groups
  * of its analyzed metallic-roughness and base colour maps (-1: none),
- * whose tiles' means give the surface at a sample. */
+ * whose tiles' means give the surface at a sample; the base colour's per
+ * tile as texres__light_surface_make reads it (base_linear, below). */
 typedef struct light_material {
     float weight, s_env;
     int mr_group, base_group;
+    const float *base_linear;
 } light_material;
 
 typedef struct reducer {
@@ -809,15 +811,14 @@ static void demand_add(class_accum *ca, const texres__curve_plan *p, const float
     }
 }
 
-/* The mean of group g's texture (light_setup analyzed it) over the tile
- * where sample s lands on it, RGBA / 255; NULL for none (g < 0). */
-static const float *light_tile(const reducer *rd, const texres__sample *s, const mat_groups *mg, int g)
+/* The tile of group g's texture (light_setup analyzed it) where sample s
+ * lands on it; -1 for none (g < 0). */
+static ptrdiff_t light_tile(const reducer *rd, const texres__sample *s, const mat_groups *mg, int g)
 {
     float uv[2];
     if (g < 0 || !group_uv(rd->scene, s, &mg->groups[g], uv))
-        return NULL;
-    int t = mg->groups[g].texture;
-    return rd->light_content[t].tile_mean + uv_tile(&rd->plans[t], uv) * 4;
+        return -1;
+    return (ptrdiff_t)uv_tile(&rd->plans[mg->groups[g].texture], uv);
 }
 
 static bool reduce_sample(void *user, int worker, const texres__sample *s)
@@ -872,9 +873,11 @@ static bool reduce_sample(void *user, int worker, const texres__sample *s)
                 if (!wl_made && (s->flags & TEXRES__SAMPLE_SHADED)) {
                     const light_material *lm = &rd->light[s->material];
                     texres__light_surface ls;
-                    texres__light_surface_make(&rd->scene->materials[s->material].desc,
-                                               light_tile(rd, s, mg, lm->mr_group),
-                                               light_tile(rd, s, mg, lm->base_group), &ls);
+                    ptrdiff_t mt = light_tile(rd, s, mg, lm->mr_group), bt = light_tile(rd, s, mg, lm->base_group);
+                    texres__light_surface_make(
+                        &rd->scene->materials[s->material].desc,
+                        mt < 0 ? NULL : rd->light_content[mg->groups[lm->mr_group].texture].tile_mean + mt * 4,
+                        bt < 0 ? 1 : lm->base_linear[bt], &ls);
                     double f = 1 + texres__light_sensitivity(rd->scene, &ls, lm->weight, s->p, s->n, s->wo) / lm->s_env;
                     wl = round_quanta((double)w * (f < TEXRES__LIGHT_MAX_WEIGHT ? f : TEXRES__LIGHT_MAX_WEIGHT));
                 }
@@ -1546,9 +1549,10 @@ static int light_role(const texres_material_desc *d, const tex_group *g, const t
  * light[m] and shade[m] = 1 (its samples' shading frame wanted; *any_lit
  * then true). The maps whose tiles' means give the surface are analyzed
  * here, before the pre-pass, into est->pre_content for choose_content to
- * take over. */
+ * take over; base_linear (per texture, the caller frees) gets the base
+ * colours' tiles decoded once, not per sample. */
 static texres_result light_setup(texres_estimate *est, mat_groups *groups, light_material *light, uint8_t *shade,
-                                 bool *any_lit)
+                                 float **base_linear, bool *any_lit)
 {
     texres_context *ctx = est->ctx;
     const texres_scene *scene = est->scene;
@@ -1590,6 +1594,18 @@ static texres_result light_setup(texres_estimate *est, mat_groups *groups, light
             int role = light_role(d, &mg->groups[g], plans);
             if (role > 1 && est->pre_content[mg->groups[g].texture].d)
                 *(role == 2 ? &lm->base_group : &lm->mr_group) = g;
+        }
+        if (lm->base_group >= 0) {
+            int t = mg->groups[lm->base_group].texture;
+            const texres__content *c = &est->pre_content[t];
+            size_t n = (size_t)c->tiles[0] * (size_t)c->tiles[1];
+            if (!base_linear[t] && (base_linear[t] = texres__calloc(ctx, n, sizeof **base_linear)))
+                for (size_t i = 0; i < n; i++) {
+                    const float *tm = c->tile_mean + i * 4;
+                    base_linear[t][i] = texres__srgb_to_linear((tm[0] + tm[1] + tm[2]) / 3);
+                }
+            if (!(lm->base_linear = base_linear[t]))
+                return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         }
         shade[m] = 1;
         *any_lit = true;
@@ -1751,6 +1767,13 @@ fail:
     return r;
 }
 
+static void free_base_linear(texres_context *ctx, float **base_linear, size_t nt)
+{
+    for (size_t t = 0; base_linear && t < nt; t++)
+        texres__free(ctx, base_linear[t]);
+    texres__free(ctx, base_linear);
+}
+
 texres_result texres_estimate_run(texres_scene *scene, const texres_view *views, int view_count,
                                   const texres_estimate_options *opts, texres_estimate **out_est)
 {
@@ -1776,6 +1799,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     int workers = texres_context_threads(ctx);
     mat_groups *groups = NULL;
     light_material *light = NULL;                /* per material */
+    float **base_linear = NULL;                  /* per texture: light_setup's */
     uint8_t *shade = NULL;                       /* per material: its samples' shading frame wanted */
     demand_class *classes = NULL;
     class_accum *cacc = NULL;          /* per worker and class */
@@ -1822,13 +1846,14 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     build_groups(scene, groups);
     light = texres__calloc(ctx, scene->material_count + 1, sizeof *light);
     shade = texres__calloc(ctx, scene->material_count + 1, 1);
-    if (!light || !shade) {
+    base_linear = texres__calloc(ctx, nt + 1, sizeof *base_linear);
+    if (!light || !shade || !base_linear) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
         goto fail;
     }
     bool shade_any = false;
     double t_light = texres__now_ms();
-    TEXRES__TRY(light_setup(est, groups, light, shade, &shade_any));
+    TEXRES__TRY(light_setup(est, groups, light, shade, base_linear, &shade_any));
     t_light = texres__now_ms() - t_light; /* the analysis's, not the pre-pass's */
     size_t nclass = link_groups(scene, plans, groups, classes);
     size_t class_stride = TEXRES__WORKER_STRIDE(nclass, class_accum);
@@ -2011,6 +2036,7 @@ texres_result texres_estimate_run(texres_scene *scene, const texres_view *views,
     texres__free(ctx, groups);
     texres__free(ctx, light);
     texres__free(ctx, shade);
+    free_base_linear(ctx, base_linear, scene->texture_count);
     texres__free(ctx, classes);
     texres__free(ctx, pose);
     *out_est = est;
@@ -2028,6 +2054,7 @@ fail:
     texres__free(ctx, groups);
     texres__free(ctx, light);
     texres__free(ctx, shade);
+    free_base_linear(ctx, base_linear, scene->texture_count);
     texres__free(ctx, classes);
     texres__free(ctx, pose);
     texres_estimate_release(est);

@@ -124,12 +124,13 @@ bool texres__light_material(const texres_scene *scene, const texres__content *co
                             const texres_estimate_options *o, float *out_weight, float *out_s_env);
 /* A surface as delta lights shade it: GGX alpha, the Fresnel reflectance at
  * normal incidence and the diffuse colour (linear, mean over RGB), from the
- * material's factors times its maps' values mr and base (RGBA / 255 as
- * read; NULL: none). */
+ * material's factors times its maps' values: mr (RGBA / 255 as read; NULL:
+ * none) and base_linear, the base colour map's mean over RGB decoded to
+ * linear (1: none). */
 typedef struct texres__light_surface {
     float alpha, f0, diffuse;
 } texres__light_surface;
-void texres__light_surface_make(const texres_material_desc *d, const float *mr, const float *base,
+void texres__light_surface_make(const texres_material_desc *d, const float *mr, float base_linear,
                                 texres__light_surface *out);
 /* The extra sensitivity of a normal map at a surface point p with unit
  * normal n seen from unit direction wo, from the scene's delta lights (no
