@@ -1169,6 +1169,27 @@ static texres_result measure_texture(texres_context *ctx, const texres__texture 
     return r;
 }
 
+/* Texture index's content key as made with kind and coverage: 0 without
+ * a cache (or for a callback, which cannot be named). With a cache an
+ * unchanged file's digest is known without reading it; where it was read,
+ * its bytes go to *bytes (*owned: to free). */
+static texres_result texture_key(const analysis_job *job, int index, texres__resize_kind kind, float coverage,
+                                 uint64_t *key, const uint8_t **bytes, size_t *size, uint8_t **owned)
+{
+    const texres__texture *t = &job->scene->textures[index];
+    uint64_t digest = 0;
+    *key = 0;
+    if (!job->cache)
+        return TEXRES_OK;
+    if (t->desc.source == TEXRES_SOURCE_IMAGE) {
+        texres_result r = texres__texture_digest(job->scene->ctx, t, job->cache, &digest, bytes, size, owned);
+        if (r != TEXRES_OK)
+            return r;
+    }
+    *key = content_key(t, digest, kind, coverage, job->plans[index].ref);
+    return TEXRES_OK;
+}
+
 /* Texture index's content key (with a cache), read from the cache or
  * measured into job->content[index]; its pixels into *keep where it was
  * decoded and keep is not NULL. */
@@ -1182,18 +1203,13 @@ static void analyze_one(analysis_job *job, int index, texres__pixels *keep)
     const uint8_t *bytes = NULL;
     size_t size = 0;
     uint8_t *owned = NULL;
-    uint64_t digest = 0;
-    texres_result r = TEXRES_OK;
-    /* with a cache, an unchanged file's digest is known without reading it */
-    if (t->desc.source == TEXRES_SOURCE_IMAGE)
-        r = job->cache ? texres__texture_digest(ctx, t, job->cache, &digest, &bytes, &size, &owned)
-                       : texres__texture_read(ctx, t, &bytes, &size, &owned);
-    uint64_t key = r == TEXRES_OK && job->cache ? content_key(t, digest, kind, coverage, p->ref) : 0;
+    uint64_t key = 0;
+    texres_result r = texture_key(job, index, kind, coverage, &key, &bytes, &size, &owned);
     job->keys[index] = key;
     if (key && texres__content_cache_load(ctx, job->cache, key, p->ref[0], p->ref[1], &job->content[index]) == TEXRES_OK) {
         job->hit[index] = 1; /* nothing to decode */
     } else if (r == TEXRES_OK && t->desc.source == TEXRES_SOURCE_IMAGE && !bytes) {
-        r = texres__texture_read(ctx, t, &bytes, &size, &owned); /* digest known, analysis not */
+        r = texres__texture_read(ctx, t, &bytes, &size, &owned); /* no cache, or the digest known, the analysis not */
     }
     if (r == TEXRES_OK && !job->hit[index] &&
         (r = measure_texture(ctx, t, p, kind, coverage, bytes, size, &job->content[index], keep)) == TEXRES_OK && key &&
@@ -1204,25 +1220,6 @@ static void analyze_one(analysis_job *job, int index, texres__pixels *keep)
         snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error);
     job->results[index] = r;
     texres__free(ctx, owned);
-}
-
-/* The content key texture index has or would have (analyze_one's). */
-static uint64_t texture_key(const analysis_job *job, int index)
-{
-    const texres__texture *t = &job->scene->textures[index];
-    uint64_t digest = 0;
-    const uint8_t *bytes = NULL;
-    size_t size = 0;
-    uint8_t *owned = NULL;
-    if (!job->cache ||
-        (t->desc.source == TEXRES_SOURCE_IMAGE &&
-         texres__texture_digest(job->scene->ctx, t, job->cache, &digest, &bytes, &size, &owned) != TEXRES_OK)) {
-        texres__free(job->scene->ctx, owned);
-        return 0;
-    }
-    texres__free(job->scene->ctx, owned);
-    return content_key(t, digest, texres__resize_kind_of(texture_kinds(job->scene, index)),
-                       texture_coverage(job->scene, job->renderer, index), job->plans[index].ref);
 }
 
 /* Measures product i from the pixels its maps' analyses kept (the others
@@ -1241,8 +1238,13 @@ static void measure_product(analysis_job *job, int i)
             px[side] = job->kept[t];
             memset(&job->kept[t], 0, sizeof job->kept[t]);
             key[side] = job->keys[t];
-        } else {
-            key[side] = texture_key(job, t); /* another product's map, or analyzed before */
+        } else { /* another product's map, or analyzed before */
+            const uint8_t *bytes = NULL;
+            size_t size = 0;
+            uint8_t *owned = NULL;
+            (void)texture_key(job, t, texres__resize_kind_of(texture_kinds(job->scene, t)),
+                              texture_coverage(job->scene, job->renderer, t), &key[side], &bytes, &size, &owned);
+            texres__free(job->scene->ctx, owned);
         }
     }
     texres__products_measure(job->products, i, job->scene, job->plans, job->cache, key, px);
