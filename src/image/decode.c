@@ -250,8 +250,7 @@ static int png_read(png_job *j)
         j->out_of_memory = true;
         return -1;
     }
-    if (!j->ctx->allow_truncated) /* the decoder fills it once through */
-        texres__advise_huge_pages(j->px.data, total);
+    texres__advise_huge_pages(j->px.data, total); /* the decoder fills it once through */
     for (png_uint_32 y = 0; y < h; y++)
         j->rows[y] = (png_bytep)j->px.data + (size_t)y * rowbytes;
     png_read_image(j->png, j->rows);

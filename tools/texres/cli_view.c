@@ -166,8 +166,13 @@ int cli_parse_view_option(int argc, char **argv, int *i, cli_view_args *v, texre
         "--mode", "--target-mse", "--budget", "--cap", "--unseen-size", "--renderer", "--sensitivity", "--cache",
         "--raster-mirrors", "--size-steps",
     };
-    if (e && (!strcmp(opt, "--no-cache") || !strcmp(opt, "--no-albedo-pass"))) {
-        *(opt[5] == 'c' ? &e->no_cache : &e->no_albedo_pass) = 1;
+    if (e && !strcmp(opt, "--no-cache")) {
+        e->no_cache = 1;
+        (*i)++;
+        return 1;
+    }
+    if (e && !strcmp(opt, "--no-albedo-pass")) {
+        e->no_albedo_pass = 1;
         (*i)++;
         return 1;
     }
