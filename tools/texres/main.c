@@ -304,8 +304,37 @@ static void usage(FILE *f)
     fprintf(f, "\n  --version    the library's version\n  --help       this text\n\n%s", cli_exit_help);
 }
 
+/* glibc's malloc takes memory from the kernel 4 KiB at a time, and each page
+ * costs a fault when first touched: about 15,000 in a warm estimate of
+ * Showroom, a third of its CPU time in a virtual machine (bench/README.md).
+ * Its tunables ask instead for transparent huge pages (one fault per 2 MiB)
+ * and a heap grown 64 MiB at a time, but glibc reads them once, at start-up:
+ * so the CLI runs itself again, once, with them set. Not where the user set
+ * GLIBC_TUNABLES (theirs stand) or a tool is preloaded (valgrind), and
+ * never again in the process it starts (the variable is then set). */
+#define CLI_TUNABLES "glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864"
+
+static void exec_with_huge_pages(char **argv)
+{
+#if defined(__linux__) && defined(__GLIBC__)
+    const char *t = getenv("GLIBC_TUNABLES");
+    if (t) {
+        if (!strcmp(t, CLI_TUNABLES))
+            unsetenv("GLIBC_TUNABLES"); /* ours, read: not for the commands a bake runs */
+        return;
+    }
+    if (getenv("LD_PRELOAD") || setenv("GLIBC_TUNABLES", CLI_TUNABLES, 0) != 0)
+        return;
+    execv("/proc/self/exe", argv);
+    unsetenv("GLIBC_TUNABLES"); /* no exec: this process goes on as it is */
+#else
+    (void)argv;
+#endif
+}
+
 int main(int argc, char **argv)
 {
+    exec_with_huge_pages(argv);
     if (argc < 2)
         return cli_fail(CLI_EXIT_USAGE, "no command (try 'texres --help')");
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help"))
