@@ -2,7 +2,8 @@
  * texture_cost.c): the command line SCENE WIDTH HEIGHT SPP_LO SPP_HI
  * [CAMERA], reference renders at both sample counts, and the MSE of a
  * render with resized textures extrapolated to convergence. Public API
- * only. */
+ * only. QUALITY_TOP=1: how much of each MSE its largest errors carry
+ * (quality_print_top). */
 #ifndef TEXRES_BENCH_QUALITY_H
 #define TEXRES_BENCH_QUALITY_H
 
@@ -52,6 +53,42 @@ fail:
     return 1;
 }
 
+static int quality_desc(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x < y) - (x > y);
+}
+
+/* QUALITY_TOP (environment) set: prints to stderr the share of img's MSE
+ * against ref carried by its 1, 10 and 100 pixels of largest error (a
+ * view whose error is a few glints shows most of it in a handful). */
+static inline void quality_print_top(const texres_image *ref, const texres_image *img)
+{
+    size_t n = (size_t)ref->width * (size_t)ref->height;
+    double *e = getenv("QUALITY_TOP") && n ? calloc(n, sizeof *e) : NULL, total = 0, part = 0;
+    if (!e)
+        return;
+    for (size_t i = 0; i < n; i++) {
+        for (int c = 0; c < 3; c++) {
+            double d = (double)ref->pixels[i * (size_t)ref->channels + (size_t)c] -
+                       (double)img->pixels[i * (size_t)img->channels + (size_t)c];
+            e[i] += d * d / 3;
+        }
+        total += e[i];
+    }
+    qsort(e, n, sizeof *e, quality_desc);
+    fprintf(stderr, "largest errors:");
+    for (size_t i = 0, mark = 1; i < n && mark <= 100; i++) {
+        part += e[i];
+        if (i + 1 == mark) {
+            fprintf(stderr, " top %zu %.3f", mark, total > 0 ? part / total : 0);
+            mark *= 10;
+        }
+    }
+    fprintf(stderr, " of MSE %.4f\n", total / (double)n);
+    free(e);
+}
+
 /* MSE against the references of renders with texture t resized to
  * sizes[t] ({0, 0}: as loaded) at both sample counts (m[0], m[1]); returns
  * the converged MSE A of MSE(N) = A + B/N through the two, or -1 on
@@ -65,6 +102,8 @@ static inline double quality_mse(quality_run *q, const int (*sizes)[2], int n, d
         texres_compare_result cr;
         bool ok = texres_render_run(q->scene, &q->view, &ro, &img, NULL) == TEXRES_OK &&
                   texres_image_compare(q->ctx, &q->ref[s], &img, 0, &cr, NULL) == TEXRES_OK;
+        if (ok && s == 1)
+            quality_print_top(&q->ref[s], &img);
         texres_image_free(q->ctx, &img);
         if (!ok)
             return -1;
