@@ -4,7 +4,9 @@
  *   calibrate_bench SCENE WIDTH HEIGHT SPP_LO SPP_HI [CAMERA]
  *
  * For every texture kind the renderer models, the scene's textures of that
- * kind alone are cut 1 and 2 mip levels (the others kept), the scene is
+ * kind alone (beside kinds it does not read, at sensitivity 0: an
+ * occlusion-roughness-metallic map counts) are cut 1 and 2 mip levels (the
+ * others kept), the scene is
  * rendered with them and with the originals at two sample counts with the
  * same seed, and the converged MSE is extrapolated from MSE(N) = A + B/N.
  * The error model's prediction for the same sizes with sensitivity 1 gives
@@ -32,8 +34,12 @@ int main(int argc, char **argv)
     texres_estimate *est = NULL;
     texres_estimate_options eo = {.sensitivity_set = (1u << TEXRES_KIND_COUNT) - 1,
                                   .renderer = TEXRES_RENDERER_MIPMAP}; /* texres render's */
+    uint32_t readable = 0; /* the kinds texres render reads: sensitivity 1, the others 0 */
     for (int k = 0; k < TEXRES_KIND_COUNT; k++)
-        eo.sensitivity[k] = 1;
+        if (texres_render_reads_kind((texres_kind)k)) {
+            eo.sensitivity[k] = 1;
+            readable |= 1u << k;
+        }
     /* the same with base colour's sensitivity 0: what is left of its
      * prediction is the alpha's */
     texres_estimate *est_alpha = NULL;
@@ -64,8 +70,10 @@ int main(int argc, char **argv)
             for (int t = 0; t < n; t++) {
                 texres_texture_result r;
                 texres_estimate_get(est, t, &r);
-                /* textures of this kind alone (a shared texture would mix kinds) */
-                if (r.kinds != (1u << kinds[ki]) || !r.analyzed || r.source != TEXRES_SOURCE_IMAGE)
+                /* textures of this kind alone (a shared texture would mix
+                 * kinds), besides kinds texres render does not read (an
+                 * occlusion-roughness-metallic map is its MR map) */
+                if ((r.kinds & readable) != (1u << kinds[ki]) || !r.analyzed || r.source != TEXRES_SOURCE_IMAGE)
                     continue;
                 /* below what the view resolves, where the model predicts a loss */
                 int w = r.geometric[0] >> lv, h = r.geometric[1] >> lv;
