@@ -840,8 +840,10 @@ static void product_shift_matches_resize(void)
  * 0.32 / roughness within [0.2, 2], roughness the factor times the
  * metallic-roughness map's mean G; a metallic channel at least a quarter of
  * 0.434 b^0.833, b the base colour factor times its map's mean in linear
- * light, else its opaque default 0.015 / 2; a masked alpha 0.05 where the
- * renderer thresholds it (mipmap), 0.3 where it is coverage (point). */
+ * light, else its opaque default 0.003 / 2 (under a sky), and the map's
+ * channels five times that in a scene with delta lights; a masked alpha 0.05
+ * where the renderer thresholds it (mipmap), 0.3 where it is coverage
+ * (point). */
 static void weights_follow_materials(void)
 {
     texres_context *ctx = make_ctx();
@@ -875,12 +877,20 @@ static void weights_follow_materials(void)
                 CHECK_REL(wn[c], 0.25 * normal_gain[r] / 3, 1e-5);
             CHECK_NEAR(wn[3], 0, 0);
             double lin = 0.2140411, pass = 0.25 * 0.434 * pow(lin * base_factor[b], 0.833);
-            CHECK_REL(wmr[2], fmax(pass, 0.0075), 1e-4);
-            CHECK_REL(wmr[1], 0.0075, 1e-5);
+            CHECK_REL(wmr[2], fmax(pass, 0.0015), 1e-4);
+            CHECK_REL(wmr[1], 0.0015, 1e-5);
             /* with the full render's error alone the metallic channel weighs its kind's share */
             o.no_albedo_pass = 1;
             texres__channel_weights(s, content, tmr, &o, wmr);
+            CHECK_REL(wmr[2], 0.0015, 1e-5);
+            /* a delta light: the map's own share five times, the normal map's unchanged */
+            texres_light_desc L = {.type = TEXRES_LIGHT_DIRECTIONAL, .intensity = 3};
+            REQUIRE(texres_scene_add_light(s, &L, NULL) == TEXRES_OK);
+            texres__channel_weights(s, content, tmr, &o, wmr);
+            CHECK_REL(wmr[1], 0.0075, 1e-5);
             CHECK_REL(wmr[2], 0.0075, 1e-5);
+            texres__channel_weights(s, content, tn, &o, wn);
+            CHECK_REL(wn[0], 0.25 * normal_gain[r] / 3, 1e-5);
             o.no_albedo_pass = 0;
             /* the caller's sensitivity scales the whole kind */
             o.sensitivity_set = 1u << TEXRES_KIND_NORMAL;

@@ -18,7 +18,8 @@ typedef struct kind_model {
 #define RGB 7u
 static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
     [TEXRES_KIND_BASE_COLOR] = {RGB, 0.20f},
-    [TEXRES_KIND_METALLIC_ROUGHNESS] = {2u | 4u, 0.015f},
+    /* under a sky; delta lights multiply it by MR_LIGHT_GAIN */
+    [TEXRES_KIND_METALLIC_ROUGHNESS] = {2u | 4u, 0.003f},
     [TEXRES_KIND_NORMAL] = {RGB, 0.25f},
     /* a path tracer computes occlusion itself (texres render and Cycles
      * leave the map unconnected): its resolution never shows */
@@ -62,15 +63,30 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
  * on GlassBrokenWindow's cracked glass and GlassVaseFlowers' petals. */
 #define ALPHA_SENSITIVITY 0.3f
 #define MASK_ALPHA_SENSITIVITY 0.05f
+/* A metallic-roughness map's detail shows little under a smooth sky (a
+ * step of roughness or metal changes the blur of a smooth reflection, and a
+ * metal of one colour reflects about what the dielectric diffuses), and far
+ * more under a delta light, whose highlight it moves. Measured with
+ * bench/calibrate.c (texres render 640x360, the maps cut 1 and 2 levels
+ * below geometric, converged; bench/README.md, "Twelfth pass"): under the
+ * built-in sky DamagedHelmet 0.003 / 0.002, GlassHurricaneCandleHolder
+ * 0.002 / 0.003, ToyCar 0.001 / 0.002, StainedGlassLamp 0.002 two levels
+ * down, FlightHelmet 0.012 / 0.007 (KIND_MODEL's 0.003 is their geometric
+ * mean); under Showroom's sun its 14 maps 0.033 / 0.022 on the first camera
+ * (the helmet's glossy metal in the sun) and 0.006 / 0.003 on the second
+ * (geometric mean of the four 0.011). So in a scene with delta lights the
+ * map weighs MR_LIGHT_GAIN times its kind's sensitivity: 0.015, what every
+ * scene had before. */
+#define MR_LIGHT_GAIN 5.0f
 /* Metallic on a transmissive material weighs 0.2 per unit of its channel's
- * MSE (times transmission squared) against KIND_MODEL's 0.0075 (0.015 over
+ * MSE (times transmission squared) against KIND_MODEL's 0.0015 (0.003 over
  * two channels) on opaque ones: it switches the surface between clear glass
  * and an opaque mirror, a far larger step than between a dielectric and a
  * metal of one colour. Measured in Cycles on GlassBrokenWindow, whose glass
  * marks its crack edges metallic: its metallic-roughness map cut to 256
  * squared costs 1.1 where 0.043 was predicted (bench/calibrate_cycles.sh;
  * texres render shows none of it). */
-#define TRANSMISSIVE_METALLIC_GAIN (0.2f / 0.0075f)
+#define TRANSMISSIVE_METALLIC_GAIN (0.2f / 0.0015f)
 
 /* A normal map's sensitivity falls as its material's roughness rises: a
  * rough lobe averages the normal's detail over a wide cone. Measured with
@@ -93,7 +109,7 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
  * value mid-edge, a sensitivity of ALBEDO_METALLIC_SLOPE b^0.833 per unit
  * MSE of the metallic channel. The full render hardly sees it (a metal of
  * the same colour reflects about what the dielectric diffuses: KIND_MODEL's
- * 0.0075), so the channel weighs at least ALBEDO_PASS times the pass's
+ * 0.0015), so the channel weighs at least ALBEDO_PASS times the pass's
  * sensitivity (scaled as the kind's sensitivity is to its default).
  * Measured in Cycles (bench/cycles_check.sh, 320x180): DamagedHelmet's
  * metallic-roughness map at 256 squared instead of 512 costs the diffuse-
@@ -284,8 +300,9 @@ float texres__lobe_share(const texres_scene *scene, const texres__content *conte
  * too — linearly for data (roughness, metallic), and for colour through the
  * sRGB encoding on both sides (about factor^(1/2.2) on the 8-bit scale of
  * map and picture alike). Squared: an MSE. Transmission makes metallic
- * weigh more (TRANSMISSIVE_METALLIC_GAIN). */
-static void factor_scale(const texres_material_desc *d, texres_kind kind, float out[4])
+ * weigh more (TRANSMISSIVE_METALLIC_GAIN); lit: a metallic-roughness map
+ * under delta lights (MR_LIGHT_GAIN). */
+static void factor_scale(const texres_material_desc *d, texres_kind kind, bool lit, float out[4])
 {
     const float *bc = d->base_color;
     bool bc_set = bc[0] != 0 || bc[1] != 0 || bc[2] != 0 || bc[3] != 0;
@@ -299,11 +316,13 @@ static void factor_scale(const texres_material_desc *d, texres_kind kind, float 
             out[3] = bc[3] * bc[3];
         }
         break;
-    case TEXRES_KIND_METALLIC_ROUGHNESS:
-        out[1] = d->roughness * d->roughness;
+    case TEXRES_KIND_METALLIC_ROUGHNESS: {
+        float light = lit ? MR_LIGHT_GAIN : 1;
+        out[1] = d->roughness * d->roughness * light;
         out[2] = d->metallic * d->metallic *
-                 fmaxf(1, TRANSMISSIVE_METALLIC_GAIN * d->transmission * d->transmission);
+                 fmaxf(light, TRANSMISSIVE_METALLIC_GAIN * d->transmission * d->transmission);
         break;
+    }
     case TEXRES_KIND_EMISSIVE:
         for (int c = 0; c < 3; c++)
             out[c] = powf(fmaxf(d->emissive[c], 0), 2 / 2.2f);
@@ -333,7 +352,7 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
                 material_means(d, content, scene->texture_count, &rough, &base);
             if (k == TEXRES_KIND_NORMAL)
                 sens *= normal_gain(rough);
-            factor_scale(d, k, f);
+            factor_scale(d, k, scene->light_count > 0, f);
             for (int c = 0; c < 4; c++)
                 if ((KIND_MODEL[k].channels >> c) & 1)
                     w[k][c] = fmaxf(w[k][c], sens / (float)n * f[c]);
