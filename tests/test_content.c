@@ -841,7 +841,8 @@ static void product_shift_matches_resize(void)
  * metallic-roughness map's mean G; a metallic channel at least a quarter of
  * 0.434 b^0.833, b the base colour factor times its map's mean in linear
  * light, else its opaque default 0.003 / 2 (under a sky), and the map's
- * channels five times that in a scene with delta lights; a masked alpha 0.05
+ * channels five times that in a scene with delta lights (its roughness also
+ * on a transmissive material, by transmission squared); a masked alpha 0.05
  * where the renderer thresholds it (mipmap), 0.3 where it is coverage
  * (point). */
 static void weights_follow_materials(void)
@@ -918,6 +919,22 @@ static void weights_follow_materials(void)
         CHECK_REL(w[0], 0.2 / 3, 1e-5);
     }
     texres_scene_release(s);
+    /* a transmissive material's roughness blurs what is behind it, lit or
+     * not: five times the opaque share, by transmission squared */
+    const float transmission[2] = {1.0f, 0.5f};
+    for (int i = 0; i < 2; i++) {
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int tmr = add_tex(s, flat_texture, NULL, 32);
+        texres_material_desc g = {.roughness = 1, .transmission = transmission[i], .slot_count = 1};
+        g.slots[0] = (texres_texture_slot){.texture = tmr, .kind = TEXRES_KIND_METALLIC_ROUGHNESS};
+        REQUIRE(texres_scene_add_material(s, &g, &mat) == TEXRES_OK);
+        texres_estimate_options o = {.no_albedo_pass = 1};
+        float w[4];
+        texres__channel_weights(s, NULL, tmr, &o, w);
+        CHECK_REL(w[1], 0.0015 * fmax(1, 5 * transmission[i] * transmission[i]), 1e-5);
+        CHECK_NEAR(w[2], 0, 0); /* metallic factor 0 */
+        texres_scene_release(s);
+    }
     texres_context_release(ctx);
 }
 

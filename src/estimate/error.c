@@ -76,7 +76,12 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
  * (the helmet's glossy metal in the sun) and 0.006 / 0.003 on the second
  * (geometric mean of the four 0.011). So in a scene with delta lights the
  * map weighs MR_LIGHT_GAIN times its kind's sensitivity: 0.015, what every
- * scene had before. */
+ * scene had before. So does the roughness of a transmissive material (times
+ * transmission squared), which blurs what is seen through it, not a sky:
+ * GlassHurricaneCandleHolder's glass shares its occlusion-roughness-metallic
+ * map, which at 256 squared instead of 512 cost Cycles' full render 0.36
+ * more (320x180; texres render, whose thin glass lets rays straight through, shows
+ * none of it). */
 #define MR_LIGHT_GAIN 5.0f
 /* Metallic on a transmissive material weighs 0.2 per unit of its channel's
  * MSE (times transmission squared) against KIND_MODEL's 0.0015 (0.003 over
@@ -300,8 +305,8 @@ float texres__lobe_share(const texres_scene *scene, const texres__content *conte
  * too — linearly for data (roughness, metallic), and for colour through the
  * sRGB encoding on both sides (about factor^(1/2.2) on the 8-bit scale of
  * map and picture alike). Squared: an MSE. Transmission makes metallic
- * weigh more (TRANSMISSIVE_METALLIC_GAIN); lit: a metallic-roughness map
- * under delta lights (MR_LIGHT_GAIN). */
+ * weigh more (TRANSMISSIVE_METALLIC_GAIN), and roughness (MR_LIGHT_GAIN);
+ * lit: a metallic-roughness map under delta lights (MR_LIGHT_GAIN). */
 static void factor_scale(const texres_material_desc *d, texres_kind kind, bool lit, float out[4])
 {
     const float *bc = d->base_color;
@@ -317,10 +322,9 @@ static void factor_scale(const texres_material_desc *d, texres_kind kind, bool l
         }
         break;
     case TEXRES_KIND_METALLIC_ROUGHNESS: {
-        float light = lit ? MR_LIGHT_GAIN : 1;
-        out[1] = d->roughness * d->roughness * light;
-        out[2] = d->metallic * d->metallic *
-                 fmaxf(light, TRANSMISSIVE_METALLIC_GAIN * d->transmission * d->transmission);
+        float light = lit ? MR_LIGHT_GAIN : 1, t2 = d->transmission * d->transmission;
+        out[1] = d->roughness * d->roughness * fmaxf(light, MR_LIGHT_GAIN * t2);
+        out[2] = d->metallic * d->metallic * fmaxf(light, TRANSMISSIVE_METALLIC_GAIN * t2);
         break;
     }
     case TEXRES_KIND_EMISSIVE:
