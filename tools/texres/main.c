@@ -309,14 +309,18 @@ static void usage(FILE *f)
  * Showroom, a third of its CPU time in a virtual machine (bench/README.md).
  * Its tunables ask instead for transparent huge pages (one fault per 2 MiB)
  * and a heap grown 64 MiB at a time, but glibc reads them once, at start-up:
- * so the CLI runs itself again, once, with them set. Not where the user set
+ * so the CLI runs itself again, once, with them set: about 12 ms of loading
+ * the libraries again, so not for a --help. Not where the user set
  * GLIBC_TUNABLES (theirs stand) or a tool is preloaded (valgrind), and
  * never again in the process it starts (the variable is then set). */
 #define CLI_TUNABLES "glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864"
 
-static void exec_with_huge_pages(char **argv)
+static void exec_with_huge_pages(int argc, char **argv)
 {
 #if defined(__linux__) && defined(__GLIBC__)
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h"))
+            return;
     const char *t = getenv("GLIBC_TUNABLES");
     if (t) {
         if (!strcmp(t, CLI_TUNABLES))
@@ -328,13 +332,12 @@ static void exec_with_huge_pages(char **argv)
     execv("/proc/self/exe", argv);
     unsetenv("GLIBC_TUNABLES"); /* no exec: this process goes on as it is */
 #else
-    (void)argv;
+    (void)argc, (void)argv;
 #endif
 }
 
 int main(int argc, char **argv)
 {
-    exec_with_huge_pages(argv);
     if (argc < 2)
         return cli_fail(CLI_EXIT_USAGE, "no command (try 'texres --help')");
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help"))
@@ -343,6 +346,7 @@ int main(int argc, char **argv)
         printf("texres %s\n", texres_version()); /* the library it runs with */
         return CLI_EXIT_OK;
     }
+    exec_with_huge_pages(argc, argv);
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name)) {
             cli_command = commands[i].name;
