@@ -311,8 +311,10 @@ static void usage(FILE *f)
  * and a heap grown 64 MiB at a time, but glibc reads them once, at start-up:
  * so the CLI runs itself again, once, with them set: about 12 ms of loading
  * the libraries again, so not for a --help. Not where the user set
- * GLIBC_TUNABLES (theirs stand) or a tool is preloaded (valgrind), and
- * never again in the process it starts (the variable is then set). */
+ * GLIBC_TUNABLES (theirs stand), a tool is preloaded (valgrind) or the
+ * dynamic loader was run by name (/proc/self/exe is then the loader, which
+ * would take the command for a program), and never again in the process it
+ * starts (the variable is then set). */
 #define CLI_TUNABLES "glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864"
 
 static void exec_with_huge_pages(int argc, char **argv)
@@ -327,7 +329,13 @@ static void exec_with_huge_pages(int argc, char **argv)
             unsetenv("GLIBC_TUNABLES"); /* ours, read: not for the commands a bake runs */
         return;
     }
-    if (getenv("LD_PRELOAD") || setenv("GLIBC_TUNABLES", CLI_TUNABLES, 0) != 0)
+    char exe[4096];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0 || getenv("LD_PRELOAD"))
+        return;
+    exe[n] = 0;
+    const char *base = strrchr(exe, '/') ? strrchr(exe, '/') + 1 : exe;
+    if (!strncmp(base, "ld-", 3) || !strncmp(base, "ld.so", 5) || setenv("GLIBC_TUNABLES", CLI_TUNABLES, 0) != 0)
         return;
     execv("/proc/self/exe", argv);
     unsetenv("GLIBC_TUNABLES"); /* no exec: this process goes on as it is */
