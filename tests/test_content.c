@@ -756,18 +756,26 @@ static void product_shift_matches_resize(void)
             REQUIRE((orig[t] = inlay_pixels(ctx, &s->textures[tex[t]], size[t], kinds[t])));
         }
         texres_estimate est = {.ctx = ctx, .scene = s};
-        REQUIRE(texres__product_shifts(&est, plans, keys, share, content, NULL) == TEXRES_OK);
+        const bool has[4] = {true, true, nt == 3, false};
+        texres__products *ps = NULL;
         {
-            /* measured beforehand from pixels the caller decoded (as the
-             * analysis hands them over), the same shifts to the bit */
+            /* measured with every map decoded there */
+            texres__pixels none[3] = {{0}};
+            REQUIRE(texres__products_plan(s, has, &ps) == TEXRES_OK);
+            texres__products_measure(ps, 0, s, plans, NULL, keys, none);
+            REQUIRE(texres__product_shifts(&est, plans, share, content, ps) == TEXRES_OK);
+            texres__products_release(ctx, ps);
+        }
+        {
+            /* measured from pixels the caller decoded (as the analysis
+             * hands them over), the same shifts to the bit */
             size_t n = ((size_t)plans[0].bands + 1) * (size_t)plans[0].tiles[0] * (size_t)plans[0].tiles[1] * 4;
             float *apart = malloc(n * sizeof *apart);
             REQUIRE(apart);
+            REQUIRE(content[0].product);
             memcpy(apart, content[0].product, n * sizeof *apart);
             texres__free(ctx, content[0].product);
             content[0].product = NULL;
-            const bool has[4] = {true, true, nt == 3, false};
-            texres__products *ps = NULL;
             REQUIRE(texres__products_plan(s, has, &ps) == TEXRES_OK);
             REQUIRE(texres__products_count(ps) == 1);
             texres__pixels px[3] = {{0}};
@@ -779,7 +787,7 @@ static void product_shift_matches_resize(void)
                     REQUIRE(texres__texture_pixels(ctx, &s->textures[maps[side]], NULL, 0, &px[side]) == TEXRES_OK);
             }
             texres__products_measure(ps, 0, s, plans, NULL, keys, px);
-            REQUIRE(texres__product_shifts(&est, plans, keys, share, content, ps) == TEXRES_OK);
+            REQUIRE(texres__product_shifts(&est, plans, share, content, ps) == TEXRES_OK);
             REQUIRE(content[0].product);
             CHECK(memcmp(apart, content[0].product, n * sizeof *apart) == 0);
             texres__products_release(ctx, ps);
@@ -791,11 +799,19 @@ static void product_shift_matches_resize(void)
             REQUIRE(texres__products_plan(s, has, &ps) == TEXRES_OK);
             REQUIRE(texres__texture_pixels(ctx, &s->textures[noise], NULL, 0, &px[0]) == TEXRES_OK);
             texres__products_measure(ps, 0, s, plans, NULL, keys, px);
-            REQUIRE(texres__product_shifts(&est, plans, keys, share, content, ps) == TEXRES_OK);
+            REQUIRE(texres__product_shifts(&est, plans, share, content, ps) == TEXRES_OK);
             REQUIRE(content[0].product);
             CHECK(memcmp(apart, content[0].product, n * sizeof *apart) != 0);
-            memcpy(content[0].product, apart, n * sizeof *apart); /* for the checks below */
             texres__products_release(ctx, ps);
+            /* and a product planned but not measured leaves no shift */
+            texres__free(ctx, content[0].product);
+            content[0].product = NULL;
+            REQUIRE(texres__products_plan(s, has, &ps) == TEXRES_OK);
+            REQUIRE(texres__product_shifts(&est, plans, share, content, ps) == TEXRES_OK);
+            CHECK(content[0].product == NULL);
+            texres__products_release(ctx, ps);
+            REQUIRE((content[0].product = texres__alloc(ctx, n * sizeof *apart)));
+            memcpy(content[0].product, apart, n * sizeof *apart); /* for the checks below */
             free(apart);
         }
         /* the base colour cut 1, 2 and 3 levels (from 3 on, the others are

@@ -1450,7 +1450,7 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
     if (multiply) {
         for (size_t t = 0; t < nt; t++)
             share[t] = product_share(&plans[t], &acc[t], est->results[t].density);
-        TEXRES__TRY(texres__product_shifts(est, plans, keys, share, content, products));
+        TEXRES__TRY(texres__product_shifts(est, plans, share, content, products));
     }
     for (size_t t = 0; t < nt; t++) {
         texres_texture_result *res = &est->results[t];

@@ -200,15 +200,14 @@ bool texres__products_measured(const texres__products *p, int i);
 void texres__products_adopt(texres__products *p, texres__products *from);
 /* Under the point profile, each analyzed texture's product shifts
  * (texres__content's product) from the maps its materials multiply it
- * with into their diffuse colour: each distinct set of maps taken from
- * measured (may be NULL: products measured with the analysis), or
- * measured once, from the cache under keys (per texture: its content key,
- * 0 for none) or decoded; share (per texture) how much of its shift the
- * diffuse-colour pass shows (texres__content's product_share). A set that
- * cannot be measured is left out with a warning; only running out of
- * memory or a cancel fails. */
-texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const uint64_t *keys,
-                                     const float *share, texres__content *content, texres__products *measured);
+ * with into their diffuse colour, from the products measured with the
+ * analysis (measured; one that is not, or whose maps were not all
+ * analyzed, is left out); share (per texture) how much of its shift the
+ * diffuse-colour pass shows (texres__content's product_share). A product
+ * whose measure failed is left out with a warning; only running out of
+ * memory fails. */
+texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const float *share,
+                                     texres__content *content, texres__products *measured);
 /* Fills curve from the demand (bandw, merged) and the content: the sum over
  * tiles and bands below l of weight x detail, per final pixel of all views
  * (pixels); under the point profile, the bias too. */

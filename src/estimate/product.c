@@ -792,36 +792,13 @@ void texres__products_adopt(texres__products *p, texres__products *from)
             }
 }
 
-typedef struct product_job {
-    texres__products *p;
-    const texres_scene *scene;
-    const texres__curve_plan *plans;
-    const uint64_t *keys;
-    const char *cache;
-} product_job;
-
-static void measure_product(void *user, int index, int worker)
-{
-    (void)worker;
-    product_job *job = user;
-    if (texres__products_measured(job->p, index))
-        return; /* measured with the analysis */
-    uint64_t key[SIDES] = {0, 0, 0};
-    texres__pixels px[SIDES] = {{0}};
-    for (int side = 0; side < SIDES; side++)
-        if (job->p->first[index].maps.tex[side] >= 0)
-            key[side] = job->keys[job->p->first[index].maps.tex[side]];
-    texres__products_measure(job->p, index, job->scene, job->plans, job->cache, key, px);
-}
-
-texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const uint64_t *keys,
-                                     const float *share, texres__content *content, texres__products *measured)
+texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const float *share,
+                                     texres__content *content, texres__products *measured)
 {
     texres_context *ctx = est->ctx;
     const texres_scene *scene = est->scene;
     size_t nt = scene->texture_count;
     texres__products *p = NULL;
-    texres__budget_item *items = NULL;
     bool *has = texres__calloc(ctx, nt + 1, sizeof *has);
     texres_result r = TEXRES_OK;
     if (!has) {
@@ -830,34 +807,12 @@ texres_result texres__product_shifts(texres_estimate *est, const texres__curve_p
     }
     for (size_t t = 0; t < nt; t++)
         has[t] = content[t].d != NULL;
+    /* the products measured with the analysis, planned again from the
+     * textures it analyzed: a map that failed leaves its products out */
     TEXRES__TRY(texres__products_plan(scene, has, &p));
-    if (!p->count)
-        goto done;
-    /* the products measured with the analysis (planned from the textures
-     * it was to analyze: a failed one leaves its products out) */
     texres__products_adopt(p, measured);
-    if (!(items = texres__calloc(ctx, (size_t)p->count, sizeof *items))) {
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-        goto done;
-    }
-    int n_items = 0;
     for (int i = 0; i < p->count; i++)
-        if (!texres__products_measured(p, i))
-            texres__products_budget(p, i, scene, plans, &items[n_items++]);
-    int workers = ctx->threads;
-    uint64_t reserved = 0;
-    if (n_items) {
-        TEXRES__TRY(texres__budget_reserve_items(ctx, items, n_items, &workers, &reserved));
-        product_job job = {.p = p, .scene = scene, .plans = plans, .keys = keys, .cache = est->cache};
-        int cancelled = texres__parallel_for_n(ctx, p->count, workers, measure_product, &job, "products");
-        texres__budget_release(ctx, reserved);
-        if (cancelled) {
-            r = texres__error(ctx, TEXRES_ERROR_CANCELLED, "estimate: cancelled");
-            goto done;
-        }
-    }
-    for (int i = 0; i < p->count; i++)
-        if (p->results[i] != TEXRES_OK) /* the maps' own analyses stand */
+        if (texres__products_measured(p, i) && p->results[i] != TEXRES_OK) /* the maps' own analyses stand */
             texres__log(ctx, TEXRES_LOG_WARNING, "%s; its product with other maps is not modelled", p->errors[i]);
     /* Per material, each of its maps gets its own shift; over materials,
      * each tile keeps the larger (other pixels). */
@@ -888,7 +843,6 @@ texres_result texres__product_shifts(texres_estimate *est, const texres__curve_p
     }
 fail:
 done:
-    texres__free(ctx, items);
     texres__free(ctx, has);
     texres__products_release(ctx, p);
     return r;
