@@ -3,7 +3,8 @@
 blender -b -P bench/quality_blender.py -- SCENE.gltf OUT.png W H SPP EX,EY,EZ TX,TY,TZ YFOV_DEG [ENV.exr]
 
 Imports the glTF, places a camera at E looking at T (glTF's Y-up coordinates,
-converted to Blender's Z-up), lights the scene with ENV (or a grey world),
+converted to Blender's Z-up), lights the scene with ENV (or a grey world) and
+the scene's own lights (in texres render's units, below),
 and renders with Cycles on the CPU, seed 0, no denoising, the 'Standard'
 view transform (plain sRGB), into an 8-bit PNG; the same render's diffuse-colour
 pass (the base colour the camera paths see, less metal and transmission, as
@@ -28,7 +29,11 @@ yfov = float(argv[7])
 env = argv[8] if len(argv) > 8 else None
 
 bpy.ops.wm.read_factory_settings(use_empty=True)
-bpy.ops.import_scene.gltf(filepath=scene_path)
+# Punctual lights in glTF's numbers as radiometric ones, as texres render reads
+# them (a directional light of intensity 3 gives an irradiance of 3, like
+# Blender's sun of strength 3). The importer's default, 'SPEC', divides them by
+# 683 lm/W, which makes Showroom's sun of 3 a 230th of the grey world below.
+bpy.ops.import_scene.gltf(filepath=scene_path, convert_lighting_mode="COMPAT")
 sc = bpy.context.scene
 
 
