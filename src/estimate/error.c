@@ -35,14 +35,28 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
      * both); a rasterizer that reads it should pass
      * --sensitivity thickness=0.05 */
     [TEXRES_KIND_THICKNESS] = {2u, 0.0f},
-    /* not calibrated yet (docs/estimate.md): below, guesses kept on the safe side */
-    [TEXRES_KIND_CLEARCOAT] = {1u, 0.05f},
-    [TEXRES_KIND_CLEARCOAT_ROUGHNESS] = {2u, 0.05f},
-    [TEXRES_KIND_CLEARCOAT_NORMAL] = {RGB, 0.1f},
-    [TEXRES_KIND_SHEEN_COLOR] = {RGB, 0.1f},
-    [TEXRES_KIND_SHEEN_ROUGHNESS] = {8u, 0.05f},
-    [TEXRES_KIND_SPECULAR] = {8u, 0.05f},
-    [TEXRES_KIND_SPECULAR_COLOR] = {RGB, 0.05f},
+    /* Measured in Blender Cycles (bench/calibrate_cycles.sh on
+     * bench/calibration_scenes.py's scenes, 320x180, converged; the larger
+     * of the sky's and a sun's; docs/estimate.md, "Sensitivities"): ToyCar's
+     * clearcoat mask 0.001-0.003 under the sky, 0.007 under a sun; its
+     * normal map as a clearcoat normal 0.005-0.006 and 0.008; its
+     * metallic-roughness map as the coat's roughness 0.0003 at factor 0.5
+     * (0.0012-0.0016 at factor 1, which is what the map's error is taken
+     * at) under both; its fabric's base colour as a sheen colour 0.005-0.009,
+     * as a sheen roughness (alpha) 0.005-0.010; its base colour as a
+     * specular colour 0.003-0.006. Blender 3.4 reads a specular texture
+     * (alpha) but leaves its values out of the Specular it computes, so the
+     * strength takes the colour's value: glTF's BRDF multiplies them into
+     * one F0. */
+    [TEXRES_KIND_CLEARCOAT] = {1u, 0.007f},
+    [TEXRES_KIND_CLEARCOAT_ROUGHNESS] = {2u, 0.0015f},
+    [TEXRES_KIND_CLEARCOAT_NORMAL] = {RGB, 0.008f},
+    [TEXRES_KIND_SHEEN_COLOR] = {RGB, 0.008f},
+    [TEXRES_KIND_SHEEN_ROUGHNESS] = {8u, 0.010f},
+    [TEXRES_KIND_SPECULAR] = {8u, 0.006f},
+    [TEXRES_KIND_SPECULAR_COLOR] = {RGB, 0.006f},
+    /* Neither texres render nor Blender 3.4's importer reads these, so no
+     * renderer here can measure them: guesses kept on the safe side */
     [TEXRES_KIND_IRIDESCENCE] = {1u, 0.05f},
     [TEXRES_KIND_IRIDESCENCE_THICKNESS] = {2u, 0.05f},
     [TEXRES_KIND_ANISOTROPY] = {RGB, 0.05f},
