@@ -86,13 +86,17 @@ def with_alpha(path, stretch=False):
     return Image.merge("RGBA", (*rgb.split(), a))
 
 
-def with_sun(doc):
-    """doc with Showroom's key light (a directional light of 3 lux, the same
-    rotation) added to its scene: the lit case of a kind's sensitivity."""
-    doc.setdefault("extensions", {})["KHR_lights_punctual"] = {"lights": [{"type": "directional", "intensity": 3}]}
+def uses(doc, extension):
     used = doc.setdefault("extensionsUsed", [])
-    if "KHR_lights_punctual" not in used:
-        used.append("KHR_lights_punctual")
+    if extension not in used:
+        used.append(extension)
+
+
+def with_sun(doc):
+    """doc with Showroom's key light (a directional light of intensity 3, the
+    same rotation) added to its scene: the lit case of a kind's sensitivity."""
+    doc.setdefault("extensions", {})["KHR_lights_punctual"] = {"lights": [{"type": "directional", "intensity": 3}]}
+    uses(doc, "KHR_lights_punctual")
     doc["nodes"].append({"name": "Key Light",
                          "rotation": [-0.13959079166529637, -0.6590063691119785, -0.12632793024247307, 0.7281938412213848],
                          "extensions": {"KHR_lights_punctual": {"light": 0}}})
@@ -146,9 +150,7 @@ car["extensions"]["KHR_materials_specular"] = {
     "specularTexture": {"index": add_texture(doc, "spec_strength.png", bc)},
     "specularColorTexture": {"index": add_texture(doc, "spec_color.png", bc)},
 }
-used = doc.setdefault("extensionsUsed", [])
-if "KHR_materials_specular" not in used:
-    used.append("KHR_materials_specular")
+uses(doc, "KHR_materials_specular")
 spec = {
     "spec_strength.png": with_alpha(os.path.join(src, bc_uri), stretch=True),
     "spec_color.png": bc_uri,
