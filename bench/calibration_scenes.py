@@ -104,8 +104,14 @@ def with_sun(doc):
     return doc
 
 
-def texture_of(doc, info):
-    return doc["textures"][info["index"]]
+def image_uri(doc, texture):
+    return doc["images"][doc["textures"][texture]["source"]]["uri"]
+
+
+def write_both(name, src, gltf, doc, extra):
+    """NAME as it is, and NAMESun under Showroom's sun."""
+    write(name, src, gltf, doc, extra)
+    write(name + "Sun", src, gltf, with_sun(doc), extra)
 
 
 # ToyCar's car paint: a rough and bumpy coat
@@ -117,44 +123,31 @@ cc = car["extensions"]["KHR_materials_clearcoat"]
 cc["clearcoatRoughnessFactor"] = 0.5
 cc["clearcoatRoughnessTexture"] = {"index": add_texture(doc, "cc_roughness.png", orm)}
 cc["clearcoatNormalTexture"] = {"index": add_texture(doc, "cc_normal.png", nrm)}
-coat = {
-    "cc_roughness.png": doc["images"][texture_of(doc, car["pbrMetallicRoughness"]["metallicRoughnessTexture"])["source"]]["uri"],
-    "cc_normal.png": doc["images"][texture_of(doc, car["normalTexture"])["source"]]["uri"],
-}
-write("ToyCarCoat", src, gltf, doc, coat)
-write("ToyCarCoatSun", src, gltf, with_sun(doc), coat)
+write_both("ToyCarCoat", src, gltf, doc, {"cc_roughness.png": image_uri(doc, orm), "cc_normal.png": image_uri(doc, nrm)})
 
 # ToyCar's fabric: a patterned sheen
 src, gltf, doc = scene("ToyCar")
 fab = material(doc, "Fabric")
 bc = fab["pbrMetallicRoughness"]["baseColorTexture"]["index"]
-bc_uri = doc["images"][doc["textures"][bc]["source"]]["uri"]
+bc_uri = image_uri(doc, bc)
 sh = fab["extensions"]["KHR_materials_sheen"]
 sh["sheenColorFactor"] = [1, 1, 1]
 sh["sheenRoughnessFactor"] = 1
 sh["sheenColorTexture"] = {"index": add_texture(doc, "sheen_color.png", bc)}
 sh["sheenRoughnessTexture"] = {"index": add_texture(doc, "sheen_roughness.png", bc)}
-sheen = {
-    "sheen_color.png": bc_uri,
-    "sheen_roughness.png": with_alpha(os.path.join(src, bc_uri)),
-}
-write("ToyCarSheen", src, gltf, doc, sheen)
-write("ToyCarSheenSun", src, gltf, with_sun(doc), sheen)
+write_both("ToyCarSheen", src, gltf, doc,
+           {"sheen_color.png": bc_uri, "sheen_roughness.png": with_alpha(os.path.join(src, bc_uri))})
 
 # ToyCar's car paint: a specular strength and colour that follow its livery
 src, gltf, doc = scene("ToyCar")
 car = material(doc, "ToyCar")
 bc = car["pbrMetallicRoughness"]["baseColorTexture"]["index"]
-bc_uri = doc["images"][doc["textures"][bc]["source"]]["uri"]
+bc_uri = image_uri(doc, bc)
 car["extensions"]["KHR_materials_specular"] = {
     "specularTexture": {"index": add_texture(doc, "spec_strength.png", bc)},
     "specularColorTexture": {"index": add_texture(doc, "spec_color.png", bc)},
 }
 uses(doc, "KHR_materials_specular")
-spec = {
-    "spec_strength.png": with_alpha(os.path.join(src, bc_uri), stretch=True),
-    "spec_color.png": bc_uri,
-}
-write("ToyCarSpecular", src, gltf, doc, spec)
-write("ToyCarSpecularSun", src, gltf, with_sun(doc), spec)
+write_both("ToyCarSpecular", src, gltf, doc,
+           {"spec_strength.png": with_alpha(os.path.join(src, bc_uri), stretch=True), "spec_color.png": bc_uri})
 print(OUT)
