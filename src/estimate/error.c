@@ -98,14 +98,14 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
  * through, shows none of it). */
 #define MR_LIGHT_GAIN 5.0f
 /* Metallic on a transmissive material weighs 0.2 per unit of its channel's
- * MSE (times transmission squared) against KIND_MODEL's 0.0015 (0.003 over
- * two channels) on opaque ones: it switches the surface between clear glass
+ * MSE (times transmission squared) against KIND_MODEL's share on opaque
+ * ones (0.003 over two channels): it switches the surface between clear glass
  * and an opaque mirror, a far larger step than between a dielectric and a
  * metal of one colour. Measured in Cycles on GlassBrokenWindow, whose glass
  * marks its crack edges metallic: its metallic-roughness map cut to 256
  * squared costs 1.1 where 0.043 was predicted (bench/calibrate_cycles.sh;
  * texres render shows none of it). */
-#define TRANSMISSIVE_METALLIC_GAIN (0.2f / 0.0015f)
+#define TRANSMISSIVE_METALLIC 0.2f
 
 /* A normal map's sensitivity falls as its material's roughness rises: a
  * rough lobe averages the normal's detail over a wide cone. Measured with
@@ -319,7 +319,8 @@ float texres__lobe_share(const texres_scene *scene, const texres__content *conte
  * too — linearly for data (roughness, metallic), and for colour through the
  * sRGB encoding on both sides (about factor^(1/2.2) on the 8-bit scale of
  * map and picture alike). Squared: an MSE. Transmission makes metallic
- * weigh more (TRANSMISSIVE_METALLIC_GAIN), and roughness (MR_LIGHT_GAIN);
+ * weigh more (TRANSMISSIVE_METALLIC, over the kind's per-channel share),
+ * and roughness (MR_LIGHT_GAIN);
  * lit: a metallic-roughness map under delta lights (MR_LIGHT_GAIN). */
 static void factor_scale(const texres_material_desc *d, texres_kind kind, bool lit, float out[4])
 {
@@ -338,7 +339,9 @@ static void factor_scale(const texres_material_desc *d, texres_kind kind, bool l
     case TEXRES_KIND_METALLIC_ROUGHNESS: {
         float light = lit ? MR_LIGHT_GAIN : 1, t2 = d->transmission * d->transmission;
         out[1] = d->roughness * d->roughness * fmaxf(light, MR_LIGHT_GAIN * t2);
-        out[2] = d->metallic * d->metallic * fmaxf(light, TRANSMISSIVE_METALLIC_GAIN * t2);
+        /* a gain on the kind's share, so that the caller's sensitivity scales it too */
+        float glass = TRANSMISSIVE_METALLIC / (KIND_MODEL[TEXRES_KIND_METALLIC_ROUGHNESS].sensitivity / 2);
+        out[2] = d->metallic * d->metallic * fmaxf(light, glass * t2);
         break;
     }
     case TEXRES_KIND_EMISSIVE:
