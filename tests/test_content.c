@@ -978,8 +978,12 @@ static void normal_lobe(void)
         m.slots[0] = (texres_texture_slot){.texture = tn, .kind = TEXRES_KIND_NORMAL};
         int mat = -1;
         REQUIRE(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
-        CHECK_NEAR(texres__lobe_share(s, NULL, tn, TEXRES_RENDERER_POINT), share[i], 1e-4 * share[i]);
-        CHECK(texres__lobe_share(s, NULL, tn, TEXRES_RENDERER_MIPMAP) == 0);
+        float ls, rl;
+        texres__lobe_share(s, NULL, tn, TEXRES_RENDERER_POINT, &ls, &rl);
+        CHECK_NEAR(ls, share[i], 1e-4 * share[i]);
+        CHECK(rl == 0);
+        texres__lobe_share(s, NULL, tn, TEXRES_RENDERER_MIPMAP, &ls, &rl);
+        CHECK(ls == 0 && rl == 0);
         if (i == 1 || i == 3) {
             add_rect(s, -1, -1, 1, 1, 0, 1, mat);
             for (int p = 0; p < 2; p++) {
@@ -996,6 +1000,70 @@ static void normal_lobe(void)
     CHECK(half[1][1] > 0);
     CHECK(half[0][1] > 4 * half[1][1]);
     CHECK_REL(half[0][0], half[1][0], 1e-6);
+    texres_context_release(ctx);
+}
+
+/* Under delta lights a metallic-roughness map's roughness detail finer than
+ * the pixel moves the highlight's mean (error.c, ROUGHNESS_LOBE_SHARE):
+ * its share falls with roughness^4 as the normal's does, none on glass,
+ * none without a light or under mipmap. A light multiplies what halving a
+ * noisy 256-squared map costs by exactly MR_LIGHT_GAIN (5) under mipmap
+ * (seen at a texel a pixel), and by more than twice that under point at 4
+ * texels a pixel, where the bands fade and the lobe counts the detail
+ * however fine it is. */
+static void roughness_lobe(void)
+{
+    texres_context *ctx = make_ctx();
+    const float rough[3] = {0.2f, 0.74f, 0.2f}, transmission[3] = {0, 0, 1};
+    const double g[3] = {1, 1.0 / 16, 0};
+    double first = -1;
+    for (int i = 0; i < 3; i++) {
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int tmr = add_tex(s, noise_texture, NULL, 256);
+        texres_material_desc m = {
+            .metallic = 1, .roughness = rough[i], .transmission = transmission[i], .slot_count = 1};
+        for (int c = 0; c < 4; c++)
+            m.base_color[c] = 1;
+        m.slots[0] = (texres_texture_slot){.texture = tmr, .kind = TEXRES_KIND_METALLIC_ROUGHNESS};
+        int mat = -1;
+        REQUIRE(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
+        add_rect(s, -1, -1, 1, 1, 0, 1, mat);
+        float ls, rl;
+        double half[2][2]; /* [unlit, lit][mipmap, point] */
+        for (int lit = 0; lit < 2; lit++) {
+            if (lit) {
+                texres_light_desc L = {.type = TEXRES_LIGHT_DIRECTIONAL, .intensity = 3};
+                REQUIRE(texres_scene_add_light(s, &L, NULL) == TEXRES_OK);
+            }
+            texres__lobe_share(s, NULL, tmr, TEXRES_RENDERER_POINT, &ls, &rl);
+            CHECK(ls == 0);
+            if (!lit)
+                CHECK(rl == 0);
+            else if (i == 0) {
+                CHECK(rl > 1);
+                first = rl;
+            } else
+                CHECK_REL(rl, first * g[i], 1e-4);
+            texres__lobe_share(s, NULL, tmr, TEXRES_RENDERER_MIPMAP, &ls, &rl);
+            CHECK(ls == 0 && rl == 0);
+            for (int p = 0; i == 0 && p < 2; p++) {
+                texres_estimate_options o = {.renderer = p ? TEXRES_RENDERER_POINT : TEXRES_RENDERER_MIPMAP,
+                                             .no_albedo_pass = 1};
+                texres_estimate *est = NULL;
+                texres_texture_result r = estimate_one(s, p ? 64 : 256, o, tmr, &est);
+                CHECK(r.analyzed);
+                REQUIRE(texres_estimate_predict(est, tmr, 128, 128, &half[lit][p]) == TEXRES_OK);
+                texres_estimate_release(est);
+            }
+        }
+        if (i == 0) {
+            CHECK(half[0][0] > 0 && half[0][1] > 0);
+            CHECK_REL(half[1][0], 5 * half[0][0], 1e-4);
+            CHECK(half[1][1] > 10 * half[0][1]);
+        }
+        texres_scene_release(s);
+    }
     texres_context_release(ctx);
 }
 
@@ -1146,5 +1214,6 @@ static void light_weighs_normals(void)
 TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
           TEST_CASE(halving_matches_render), TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
           TEST_CASE(srgb_bias_matches_interpolation), TEST_CASE(weights_follow_materials),
-          TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(light_slope_matches_difference),
-          TEST_CASE(light_weighs_normals), TEST_CASE(weightless_skips_analysis), TEST_CASE(products_across_threads))
+          TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(roughness_lobe),
+          TEST_CASE(light_slope_matches_difference), TEST_CASE(light_weighs_normals),
+          TEST_CASE(weightless_skips_analysis), TEST_CASE(products_across_threads))

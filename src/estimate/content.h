@@ -52,6 +52,9 @@ typedef struct texres__content {
      * normal detail a level drops shows however fine it is (error.c,
      * NORMAL_LOBE_SHARE): set per estimate, never cached. */
     float lobe_share;
+    /* The same for a metallic-roughness map's roughness channel (G) under
+     * delta lights (ROUGHNESS_LOBE_SHARE). */
+    float roughness_lobe;
     /* each channel's mean over the texture, 8-bit value / 255 as the renderer
      * reads it (colour sRGB-encoded: the mean of its linear light, encoded),
      * from the pyramid's coarsest level: what the error model needs of other

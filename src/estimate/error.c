@@ -293,25 +293,43 @@ double texres__light_sensitivity(const texres_scene *scene, const texres__light_
  * 0.012 (its target-0.1 bake, 0.254, with that map restored: 0.061). */
 #define NORMAL_LOBE_SHARE 0.43f
 #define NORMAL_LOBE_ROUGHNESS 0.37f
+/* The same under delta lights for a metallic-roughness map's roughness (G):
+ * a pixel that point-samples its texels averages a sharp highlight over
+ * their roughness, and the highlight is far from linear in it, so the
+ * detail a level drops moves the pixel's mean however fine it is. The
+ * share falls with roughness and transmission as the normal's does.
+ * Measured in Cycles (320x180, Showroom under its sun, both cameras, the
+ * metallic-roughness maps alone cut at four targets; bench/README.md,
+ * "Fourteenth pass"): 0.06-0.11 of MSE where the bands predicted
+ * 0.0004-0.003, nearly flat in the cut (a mild cut costs most of a deep
+ * one's); with the share, 0.80-1.48 of the prediction. Not under a sky:
+ * DamagedHelmet's map there measures the table's 0.003-0.03. */
+#define ROUGHNESS_LOBE_SHARE 7.0f
 
-float texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
-                         texres_renderer_profile profile)
+void texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
+                        texres_renderer_profile profile, float *out_normal, float *out_roughness)
 {
-    float share = 0;
+    float share = 0, rough_share = 0;
     for (size_t m = 0; profile == TEXRES_RENDERER_POINT && m < scene->material_count; m++) {
         const texres_material_desc *d = &scene->materials[m].desc;
         for (int s = 0; s < d->slot_count; s++) {
-            if (d->slots[s].texture != texture || d->slots[s].kind != TEXRES_KIND_NORMAL)
+            texres_kind k = d->slots[s].kind;
+            if (d->slots[s].texture != texture ||
+                !(k == TEXRES_KIND_NORMAL || (k == TEXRES_KIND_METALLIC_ROUGHNESS && scene->light_count)))
                 continue;
             float rough, base;
             material_means(d, content, scene->texture_count, &rough, &base);
             /* glass shows its normal detail as refraction, not as a lobe */
             float q = NORMAL_LOBE_ROUGHNESS / fmaxf(rough, 1e-3f),
-                  g = NORMAL_LOBE_SHARE * fminf(1, q * q * q * q) * (1 - fminf(1, fmaxf(d->transmission, 0)));
-            share = fmaxf(share, g);
+                  g = fminf(1, q * q * q * q) * (1 - fminf(1, fmaxf(d->transmission, 0)));
+            if (k == TEXRES_KIND_NORMAL)
+                share = fmaxf(share, NORMAL_LOBE_SHARE * g);
+            else
+                rough_share = fmaxf(rough_share, ROUGHNESS_LOBE_SHARE * g);
         }
     }
-    return share;
+    *out_normal = share;
+    *out_roughness = rough_share;
 }
 
 /* How much of a map's error reaches the shader through the material's
@@ -455,7 +473,7 @@ double texres__bias_sum(const texres__curve_plan *p, const uint64_t *bandw, cons
                         const float wt[4], int l, double *out_weight)
 {
     double sum = 0, weight = 0;
-    if ((c->bias || c->product || c->lobe_share > 0) && p->bands > 0 && l > 0 && l <= p->bands)
+    if ((c->bias || c->product || c->lobe_share > 0 || c->roughness_lobe > 0) && p->bands > 0 && l > 0 && l <= p->bands)
         for (int tv = 0; tv < p->tiles[1]; tv++)
             for (int tu = 0; tu < p->tiles[0]; tu++) {
                 size_t tile = (size_t)tv * (size_t)p->tiles[0] + (size_t)tu;
@@ -474,6 +492,9 @@ double texres__bias_sum(const texres__curve_plan *p, const uint64_t *bandw, cons
                         const float *d = c->d + texres__content_index(c, k, a, 0, tu, tv);
                         e += c->lobe_share * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
                     }
+                for (int k = 0; c->roughness_lobe > 0 && k < l; k++) /* the roughness detail of bands 0..l-1 */
+                    for (int a = 0; a < 2; a++)
+                        e += c->roughness_lobe * wt[1] * c->d[texres__content_index(c, k, a, 0, tu, tv) + 1];
                 sum += (double)q * e;
                 weight += (double)q;
             }

@@ -1466,7 +1466,8 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
             } else {
                 float wt[4];
                 texres__channel_weights(scene, content, (int)t, o, wt);
-                content[t].lobe_share = texres__lobe_share(scene, content, (int)t, o->renderer);
+                texres__lobe_share(scene, content, (int)t, o->renderer, &content[t].lobe_share,
+                                   &content[t].roughness_lobe);
                 texres__curve_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, pixels, &est->curves[t]);
                 if (est->means)
                     texres__band_means_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, &est->means[t]);

@@ -138,10 +138,11 @@ void texres__light_surface_make(const texres_material_desc *d, const float *mr, 
 double texres__light_sensitivity(const texres_scene *scene, const texres__light_surface *ls, double weight,
                                  const float p[3], const float n[3], const float wo[3]);
 
-/* texres__content's lobe_share for a texture: a normal map's under the
- * point profile, else 0. */
-float texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
-                         texres_renderer_profile profile);
+/* texres__content's lobe_share and roughness_lobe for a texture: a normal
+ * map's, and a metallic-roughness map's under delta lights, under the point
+ * profile, else 0. */
+void texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
+                        texres_renderer_profile profile, float *out_normal, float *out_roughness);
 
 /* Band k of axis a, variant var (0 magnified, 1 seen) over the tiles: the
  * sum of each tile's band weight times its detail weighed by channel (wt);
