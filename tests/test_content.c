@@ -954,6 +954,48 @@ static void weights_follow_materials(void)
     texres_context_release(ctx);
 }
 
+/* A normal map's scale multiplies the tilt its error makes, so its weight
+ * goes as the scale squared (a steeper map's at most 4 times, its tilt
+ * saturating); an occlusion map's strength squared; a zeroed strength
+ * reads as glTF's 1. The map's largest over the materials using it. */
+static void strengths_scale_weights(void)
+{
+    texres_context *ctx = make_ctx();
+    const float strength[5] = {0, 1, 0.5f, -0.5f, 3}, gain[5] = {1, 1, 0.25f, 0.25f, 4};
+    float ref[4] = {0}, ref_occ[4] = {0};
+    for (int i = 0; i < 5; i++) {
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int tn = add_tex(s, flat_texture, NULL, 64), to = add_tex(s, flat_texture, NULL, 32);
+        texres_material_desc m = {.metallic = 1, .roughness = 0.32f, .slot_count = 2};
+        m.slots[0] = (texres_texture_slot){.texture = tn, .kind = TEXRES_KIND_NORMAL, .strength = strength[i]};
+        m.slots[1] = (texres_texture_slot){
+            .texture = to, .kind = TEXRES_KIND_OCCLUSION, .strength = fminf(fabsf(strength[i]), 1)};
+        REQUIRE(texres_scene_add_material(s, &m, NULL) == TEXRES_OK);
+        texres_estimate_options o = {.sensitivity_set = 1u << TEXRES_KIND_OCCLUSION};
+        o.sensitivity[TEXRES_KIND_OCCLUSION] = 0.1f;
+        float wn[4], wo[4];
+        texres__channel_weights(s, NULL, tn, &o, wn);
+        texres__channel_weights(s, NULL, to, &o, wo);
+        if (i == 0)
+            memcpy(ref, wn, sizeof ref), memcpy(ref_occ, wo, sizeof ref_occ);
+        CHECK(ref[0] > 0 && ref_occ[0] > 0);
+        for (int c = 0; c < 3; c++)
+            CHECK_REL(wn[c], gain[i] * ref[c], 1e-6);
+        float so = fminf(fabsf(strength[i]), 1), go = i == 0 ? 1 : so * so;
+        CHECK_REL(wo[0], go * ref_occ[0], 1e-6);
+        if (i == 2) { /* the same map at scale 1 in a second material: the larger weight */
+            texres_material_desc m2 = m;
+            m2.slots[0].strength = 1;
+            REQUIRE(texres_scene_add_material(s, &m2, NULL) == TEXRES_OK);
+            texres__channel_weights(s, NULL, tn, &o, wn);
+            CHECK_REL(wn[0], ref[0], 1e-6);
+        }
+        texres_scene_release(s);
+    }
+    texres_context_release(ctx);
+}
+
 /* A normal map's detail finer than the pixel still moves a glossy opaque
  * surface's highlight under the point profile (error.c, the lobe share):
  * 0.43 at mean roughness 0.37 and below, falling with roughness^4, none on
@@ -1214,6 +1256,6 @@ static void light_weighs_normals(void)
 TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
           TEST_CASE(halving_matches_render), TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
           TEST_CASE(srgb_bias_matches_interpolation), TEST_CASE(weights_follow_materials),
-          TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(roughness_lobe),
-          TEST_CASE(light_slope_matches_difference), TEST_CASE(light_weighs_normals),
+          TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(strengths_scale_weights),
+          TEST_CASE(roughness_lobe), TEST_CASE(light_slope_matches_difference), TEST_CASE(light_weighs_normals),
           TEST_CASE(weightless_skips_analysis), TEST_CASE(products_across_threads))

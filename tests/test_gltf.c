@@ -1002,7 +1002,8 @@ static void material_factors(void)
         "\"diffuseTransmissionColorTexture\":%s}}},"
         "{\"name\":\"blend\",\"alphaMode\":\"BLEND\"},{\"name\":\"variant only\"}],"
         "\"extensions\":{\"KHR_materials_variants\":{\"variants\":[{\"name\":\"a\"}]}}",
-        ti, ti, ti, ti, ti, ti, ti, ti, ti, ti, ti, ti, ti, ti, ti, ti, ti, ti, ti);
+        ti, ti, "{\"index\":0,\"scale\":0.25}", "{\"index\":0,\"strength\":0.5}", ti, ti, ti, ti, ti,
+        "{\"index\":0,\"scale\":0}", ti, ti, ti, ti, ti, ti, ti, ti, ti);
     char *j1 = replaced(base, "\"materials\":[{\"name\":\"mat\",\"pbrMetallicRoughness\":{\"baseColorTexture\":"
                               "{\"index\":0}}}]",
                         mat);
@@ -1017,6 +1018,17 @@ static void material_factors(void)
     for (int k = 0; k < 19; k++) {
         CHECK_EQ_INT(m->desc.slots[k].kind, k); /* every kind, in texres_kind order */
         CHECK_EQ_INT(m->desc.slots[k].texture, 0);
+        /* a normal map's scale and an occlusion map's strength; 1 elsewhere;
+         * a scale of 0 kept as a tiny one (0 would read as 1) */
+        float st = texres_slot_strength(&m->desc.slots[k]);
+        if (k == TEXRES_KIND_NORMAL)
+            CHECK_NEAR(st, 0.25, 0);
+        else if (k == TEXRES_KIND_OCCLUSION)
+            CHECK_NEAR(st, 0.5, 0);
+        else if (k == TEXRES_KIND_CLEARCOAT_NORMAL)
+            CHECK(st > 0 && st < 1e-5);
+        else
+            CHECK_NEAR(st, 1, 0);
     }
     CHECK_EQ_INT(m->desc.alpha_mode, TEXRES_ALPHA_MASK);
     CHECK_NEAR(m->desc.alpha_cutoff, 0.3, 1e-7);
@@ -1570,6 +1582,10 @@ static void bad_materials(void)
                     TEXRES_ERROR_INVALID_DATA);
     EXPECT_FAIL_REP(base, "\"baseColorTexture\":{\"index\":0}",
                     "\"baseColorTexture\":{\"index\":0,\"extensions\":{\"KHR_texture_transform\":{\"rotation\":1e999}}}",
+                    TEXRES_ERROR_INVALID_DATA);
+    EXPECT_FAIL_REP(base, "\"name\":\"mat\"", "\"name\":\"mat\",\"occlusionTexture\":{\"index\":0,\"strength\":1.5}",
+                    TEXRES_ERROR_INVALID_DATA);
+    EXPECT_FAIL_REP(base, "\"name\":\"mat\"", "\"name\":\"mat\",\"normalTexture\":{\"index\":0,\"scale\":\"x\"}",
                     TEXRES_ERROR_INVALID_DATA);
     EXPECT_FAIL_REP(base, "\"name\":\"mat\"", "\"name\":5", TEXRES_ERROR_INVALID_DATA);
     EXPECT_FAIL_REP(base, "\"name\":\"mat\"", "\"alphaMode\":\"FOO\"", TEXRES_ERROR_INVALID_DATA);

@@ -285,6 +285,75 @@ static void punctual_lights(void)
     }
 }
 
+/* A normal map of one tilt towards +u, *user radians: (sin, 0, cos) encoded. */
+static int tilted_normal(void *user, int w, int h, int channels, float *out)
+{
+    double t = *(const double *)user;
+    for (size_t i = 0; i < (size_t)w * (size_t)h; i++)
+        for (int c = 0; c < channels; c++)
+            out[i * (size_t)channels + (size_t)c] = (float)(c == 0   ? 0.5 + 0.5 * sin(t)
+                                                            : c == 2 ? 0.5 + 0.5 * cos(t)
+                                                            : c == 3 ? 1
+                                                                     : 0.5);
+    return 0;
+}
+
+/* glTF's normalTexture.scale multiplies the map's X and Y before the
+ * normal is normalized: on a quad lit head-on by a sun, a map tilted 60
+ * degrees at scale 0.5 shades as one tilted atan(0.5 tan 60) = 40.9
+ * degrees at scale 1 (within 2 of 255: the maps' 8-bit steps), darker than
+ * the flat quad and lighter than the 60 degrees at scale 1; at a scale of
+ * nearly 0, as the quad without a map (within 1). */
+static void normal_scale(void)
+{
+    const float strength[5] = {0, 1, 0.5f, 1, 1e-6f}; /* [0]: no normal map */
+    const double tilt[5] = {0, M_PI / 3, M_PI / 3, 0.71372437, M_PI / 3};
+    int g[5];
+    for (int i = 0; i < 5; i++) {
+        texres_context *ctx = test_context(2);
+        texres_scene *scene = NULL;
+        REQUIRE(texres_scene_create(ctx, &scene) == TEXRES_OK);
+        texres_texture_desc td = {.source = TEXRES_SOURCE_PROCEDURAL,
+                                  .name = "tilt",
+                                  .width = 16,
+                                  .height = 16,
+                                  .synthesize = tilted_normal,
+                                  .user = (void *)&tilt[i]};
+        int tex = -1, mat = -1, mesh = -1;
+        REQUIRE(texres_scene_add_texture(scene, &td, &tex) == TEXRES_OK);
+        texres_material_desc md = {.metallic = 0, .roughness = 1, .slot_count = i > 0};
+        md.slots[0] = (texres_texture_slot){.texture = tex, .kind = TEXRES_KIND_NORMAL, .strength = strength[i]};
+        REQUIRE(texres_scene_add_material(scene, &md, &mat) == TEXRES_OK);
+        float pos[12] = {-1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1}, nrm[12] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+        float uv[8] = {0, 1, 1, 1, 1, 0, 0, 0};
+        uint32_t idx[6] = {0, 1, 2, 0, 2, 3};
+        texres_mesh_desc m = {.vertex_count = 4,
+                              .positions = pos,
+                              .normals = nrm,
+                              .uvs = {uv},
+                              .index_count = 6,
+                              .indices = idx,
+                              .material = mat};
+        REQUIRE(texres_scene_add_mesh(scene, &m, &mesh) == TEXRES_OK);
+        REQUIRE(texres_scene_add_instance(scene, mesh, NULL, NULL) == TEXRES_OK);
+        texres_light_desc L = {.type = TEXRES_LIGHT_DIRECTIONAL, .intensity = 1}; /* along -z: head-on */
+        REQUIRE(texres_scene_add_light(scene, &L, NULL) == TEXRES_OK);
+        texres_view v = quad_view(8, 8);
+        texres_render_options o = {.spp = 4, .env_intensity = 1e-6f, .max_depth = 1};
+        texres_image img = {0};
+        REQUIRE(texres_render_run(scene, &v, &o, &img, NULL) == TEXRES_OK);
+        g[i] = img.pixels[(4 * 8 + 4) * 3 + 1];
+        fprintf(stderr, "normal tilt %.3f at scale %g: centre %d\n", tilt[i], strength[i], g[i]);
+        texres_image_free(ctx, &img);
+        texres_scene_release(scene);
+        texres_context_release(ctx);
+    }
+    CHECK(g[0] > 100);
+    CHECK(g[1] < g[2] - 10 && g[2] < g[0] - 10);
+    CHECK_NEAR(g[2], g[3], 2);
+    CHECK_NEAR(g[4], g[0], 1);
+}
+
 static int run_cmd(const char *cmd)
 {
     int st = system(cmd);
@@ -417,4 +486,5 @@ static void orthographic_view(void)
 }
 
 TEST_MAIN(TEST_CASE(same_bytes_any_threads), TEST_CASE(sees_texture_resolution), TEST_CASE(environment_maps),
-          TEST_CASE(punctual_lights), TEST_CASE(render_cli), TEST_CASE(experiment_cli), TEST_CASE(orthographic_view))
+          TEST_CASE(punctual_lights), TEST_CASE(normal_scale), TEST_CASE(render_cli), TEST_CASE(experiment_cli),
+          TEST_CASE(orthographic_view))

@@ -236,7 +236,18 @@ typedef struct texres_texture_slot {
     float offset[2];
     float rotation;               /* radians, as the glTF extension defines it */
     float scale[2];
+    /* glTF's normalTexture.scale (and clearcoatNormalTexture's): the map's
+     * X and Y are multiplied by it before the normal is normalized; its
+     * occlusionTexture.strength. 0 means 1 (a scale of 0 is kept as a tiny
+     * one), so that a zeroed slot reads as glTF's default. */
+    float strength;
 } texres_texture_slot;
+
+/* A slot's strength as glTF reads it (0: 1). */
+static inline float texres_slot_strength(const texres_texture_slot *slot)
+{
+    return slot->strength != 0 ? slot->strength : 1.0f;
+}
 
 #define TEXRES_MAX_SLOTS 24
 

@@ -339,9 +339,16 @@ void texres__lobe_share(const texres_scene *scene, const texres__content *conten
  * map and picture alike). Squared: an MSE. Transmission makes metallic
  * weigh more (TRANSMISSIVE_METALLIC, over the kind's per-channel share),
  * and roughness (MR_LIGHT_GAIN);
- * lit: a metallic-roughness map under delta lights (MR_LIGHT_GAIN). */
-static void factor_scale(const texres_material_desc *d, texres_kind kind, bool lit, float out[4])
+ * lit: a metallic-roughness map under delta lights (MR_LIGHT_GAIN). A
+ * normal map's scale multiplies the tilt its error makes, an occlusion
+ * map's strength the occlusion (NORMAL_SCALE_MAX: a steeper map's tilt
+ * saturates as it nears the horizon). */
+#define NORMAL_SCALE_MAX 2.0f
+
+static void factor_scale(const texres_material_desc *d, const texres_texture_slot *sl, bool lit, float out[4])
 {
+    texres_kind kind = sl->kind;
+    float st = texres_slot_strength(sl);
     const float *bc = d->base_color;
     bool bc_set = bc[0] != 0 || bc[1] != 0 || bc[2] != 0 || bc[3] != 0;
     for (int c = 0; c < 4; c++)
@@ -365,6 +372,16 @@ static void factor_scale(const texres_material_desc *d, texres_kind kind, bool l
     case TEXRES_KIND_EMISSIVE:
         for (int c = 0; c < 3; c++)
             out[c] = powf(fmaxf(d->emissive[c], 0), 2 / 2.2f);
+        break;
+    case TEXRES_KIND_NORMAL:
+    case TEXRES_KIND_CLEARCOAT_NORMAL:
+        st = fminf(fabsf(st), NORMAL_SCALE_MAX);
+        for (int c = 0; c < 3; c++)
+            out[c] = st * st;
+        break;
+    case TEXRES_KIND_OCCLUSION:
+        for (int c = 0; c < 4; c++)
+            out[c] = st * st;
         break;
     default: break;
     }
@@ -391,7 +408,7 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
                 material_means(d, content, scene->texture_count, &rough, &base);
             if (k == TEXRES_KIND_NORMAL)
                 sens *= normal_gain(rough);
-            factor_scale(d, k, scene->light_count > 0, f);
+            factor_scale(d, &d->slots[s], scene->light_count > 0, f);
             for (int c = 0; c < 4; c++)
                 if ((KIND_MODEL[k].channels >> c) & 1)
                     w[k][c] = fmaxf(w[k][c], sens / (float)n * f[c]);

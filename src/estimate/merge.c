@@ -19,8 +19,9 @@
  * which the disk cache knows without reading the files; 6: delta lights
  * weigh the demand of normal maps (texres__light_sensitivity); 7: the
  * options carry no_albedo_pass; 8: the light term's gain 4 times what it
- * was at the default sensitivities */
-#define MERGE_VERSION 8
+ * was at the default sensitivities; 9: the fingerprint has each slot's
+ * strength (a normal map's scale, an occlusion map's strength) */
+#define MERGE_VERSION 9
 
 /* ---- uint64 arrays as text: LEB128 varints of (zero run, value) pairs, in base64 */
 
@@ -213,11 +214,12 @@ static uint64_t scene_hash(const texres_scene *s)
         h = hash_f(f, sizeof f / sizeof f[0], h);
         for (int k = 0; k < d->slot_count; k++) {
             const texres_texture_slot *sl = &d->slots[k];
-            float g[] = {sl->offset[0], sl->offset[1], sl->rotation, sl->scale[0], sl->scale[1]};
+            float g[] = {sl->offset[0], sl->offset[1], sl->rotation,
+                         sl->scale[0],  sl->scale[1],  texres_slot_strength(sl)};
             h = hash_i(sl->texture, h);
             h = hash_i(sl->kind, h);
             h = hash_i(sl->uv_set, h);
-            h = hash_f(g, 5, h);
+            h = hash_f(g, 6, h);
         }
     }
     return h;

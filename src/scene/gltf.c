@@ -1207,7 +1207,13 @@ static texres_result material_slot(gltf *g, int mi, const char *mname, const cJS
     int64_t texcoord;
     TEXRES__TRY(j_index(g, info, "index", what, true, g->n_textures, "textures", &tex));
     TEXRES__TRY(j_int(g, info, "texCoord", what, false, 0, 0, INT32_MAX, &texcoord));
-    texres_texture_slot sl = {.texture = -1, .kind = kind, .scale = {1, 1}};
+    texres_texture_slot sl = {.texture = -1, .kind = kind, .scale = {1, 1}, .strength = 1};
+    if (kind == TEXRES_KIND_NORMAL || kind == TEXRES_KIND_CLEARCOAT_NORMAL)
+        TEXRES__TRY(j_num(g, info, "scale", what, 1, -GLTF_BIG, GLTF_BIG, &sl.strength));
+    else if (kind == TEXRES_KIND_OCCLUSION)
+        TEXRES__TRY(j_num(g, info, "strength", what, 1, 0, 1, &sl.strength));
+    if (sl.strength == 0)
+        sl.strength = 1e-6f; /* 0 would read as the default, 1 */
     TEXRES__TRY(j_obj(g, info, "extensions", what, &ext));
     TEXRES__TRY(j_obj(g, ext, "KHR_texture_transform", what, &tt));
     if (tt) {

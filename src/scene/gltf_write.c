@@ -252,6 +252,11 @@ static void write_material(writer *w, const texres__material *mat, cJSON *materi
         cJSON_AddItemToObject(ti, "index", num(sl->texture));
         if (sl->uv_set > 0)
             cJSON_AddItemToObject(ti, "texCoord", num(sl->uv_set));
+        float st = texres_slot_strength(sl);
+        if (st != 1 && (sl->kind == TEXRES_KIND_NORMAL || sl->kind == TEXRES_KIND_CLEARCOAT_NORMAL))
+            cJSON_AddItemToObject(ti, "scale", num(st));
+        else if (st != 1 && sl->kind == TEXRES_KIND_OCCLUSION)
+            cJSON_AddItemToObject(ti, "strength", num(fmin(fmax(st, 0), 1)));
         float sx = sl->scale[0] == 0 && sl->scale[1] == 0 ? 1 : sl->scale[0];
         float sy = sl->scale[0] == 0 && sl->scale[1] == 0 ? 1 : sl->scale[1];
         if (sl->offset[0] || sl->offset[1] || sl->rotation || sx != 1 || sy != 1) {
