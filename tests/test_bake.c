@@ -730,13 +730,29 @@ static void fold_normal_variance(void)
     mkdir(dir, 0777);
     made_image imgs[3] = {{"c.png", 0}, {"n.png", 1}, {"mr.png", 2}};
     REQUIRE(make_scene(dir, "f.gltf", imgs, 3, false));
-    for (int fold = 0; fold < 2; fold++) {
+    /* the same scene with the normal map at scale 0.5 (s.gltf) */
+    snprintf(p, sizeof p, "%s/f.gltf", dir);
+    cJSON *sg = read_json(p);
+    REQUIRE(sg);
+    cJSON *nt = cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(sg, "materials"), 0), "normalTexture");
+    REQUIRE(nt);
+    cJSON_AddNumberToObject(nt, "scale", 0.5);
+    char *text = cJSON_Print(sg);
+    snprintf(p, sizeof p, "%s/s.gltf", dir);
+    FILE *fs = fopen(p, "w");
+    REQUIRE(fs && text);
+    fputs(text, fs);
+    fclose(fs);
+    free(text);
+    cJSON_Delete(sg);
+    for (int fold = 0; fold < 3; fold++) {
+        const char *name = fold == 2 ? "s.gltf" : "f.gltf";
         snprintf(out, sizeof out, "%s/fold-out-%d", tmp(), fold);
         /* the mipmap profile: the normal map must shrink at 64x64 for there to be a fold */
-        snprintf(args, sizeof args, "bake '%s/f.gltf' -o '%s' --width 64 --height 64 --renderer mipmap --quiet %s", dir, out,
-                 fold ? "--fold-normal-variance" : "");
+        snprintf(args, sizeof args, "bake '%s/%s' -o '%s' --width 64 --height 64 --renderer mipmap --quiet %s", dir,
+                 name, out, fold ? "--fold-normal-variance" : "");
         REQUIRE(run_cli(args) == 0);
-        snprintf(p, sizeof p, "%s/f.gltf", out);
+        snprintf(p, sizeof p, "%s/%s", out, name);
         CHECK(validate(p) == 0);
         cJSON *g = read_json(p);
         REQUIRE(g);
@@ -745,8 +761,10 @@ static void fold_normal_variance(void)
         snprintf(p, sizeof p, "%s/%s", out, mr);
         double rough = mean_channel(p, 1) / 255.0;
         /* normals +-0.5 rad averaged: length cos(0.5) = 0.8776, s2 = 0.1395,
-         * alpha'^2 = 0.2^4 + 0.279, roughness' = 0.728 */
-        double expect = fold ? pow(pow(0.2, 4) + 2 * (1 - cos(0.5)) / cos(0.5), 0.25) : 0.2;
+         * alpha'^2 = 0.2^4 + 0.279, roughness' = 0.728; at scale 0.5 the
+         * variance a quarter: 0.523 */
+        double var = 2 * (1 - cos(0.5)) / cos(0.5) * (fold == 2 ? 0.25 : 1);
+        double expect = fold ? pow(pow(0.2, 4) + var, 0.25) : 0.2;
         CHECK_NEAR(rough, expect, 0.02);
         cJSON_Delete(g);
     }

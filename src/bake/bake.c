@@ -45,6 +45,7 @@ typedef enum item_action {
 typedef struct fold_source {
     int item;        /* the normal map's item */
     float factor;    /* the material's roughnessFactor */
+    float scale;     /* the normal map's normalTexture.scale */
 } fold_source;
 
 /* One texture to write: a glTF image (image >= 0) or, for scenes without a
@@ -516,7 +517,7 @@ static texres_result plan_folds(bake *b, const int *item_of_texture)
         if (!f)
             return oom(b);
         rit->folds = f;
-        f[rit->fold_count++] = (fold_source){.item = ni, .factor = md->roughness};
+        f[rit->fold_count++] = (fold_source){.item = ni, .factor = md->roughness, .scale = texres_slot_strength(ns)};
         n->want_length = true;
         rit->action = ACT_RESIZE; /* re-encoded, at its chosen size (which may be the original) */
     }
@@ -582,7 +583,9 @@ static void apply_folds(bake *b, item *it, texres__pixels *px)
                     continue;
                 float u = ((float)x + 0.5f) / (float)W, v = ((float)y + 0.5f) / (float)H;
                 float len = bilinear(n->length, n->w, n->h, u * n->w - 0.5f, v * n->h - 0.5f);
-                float f = it->folds[k].factor;
+                float f = it->folds[k].factor, s = it->folds[k].scale;
+                if (s != 1 && len > 0) /* the scale multiplies the tilts: their variance, 2 (1 - len) / len, by s^2 */
+                    len = 2 / (2 + s * s * 2 * (1 - len) / len);
                 float nt = texres__toksvig_roughness(t * f, len) / f;
                 if (nt > best)
                     best = nt;
