@@ -181,8 +181,10 @@ static texres__v3 apply_normal_map(const pt_hit *h, int slot, const float texel[
     texres__v3 b = texres__v3_cross(n, t);
     if (texres__v3_dot(b, dpdv) > 0)
         b = texres__v3_scale(b, -1);
-    /* glTF: X and Y times the slot's scale, then normalized */
-    float st = texres_slot_strength(sl), x = (texel[0] * 2 - 1) * st, y = (texel[1] * 2 - 1) * st, z = texel[2] * 2 - 1;
+    /* glTF: X and Y times the slot's scale, then normalized (a scale past
+     * 1000 tilts as far, and its squares stay finite) */
+    float st = fminf(fmaxf(texres_slot_strength(sl), -1000.0f), 1000.0f);
+    float x = (texel[0] * 2 - 1) * st, y = (texel[1] * 2 - 1) * st, z = texel[2] * 2 - 1;
     texres__v3 r = texres__v3_add(texres__v3_scale(t, x), texres__v3_add(texres__v3_scale(b, y), texres__v3_scale(n, z)));
     return texres__v3_length(r) > 0 ? texres__v3_normalize(r) : n;
 }
