@@ -1092,7 +1092,7 @@ static void jpeg_data_quality(void)
 /* texres_scene_save on a scene built through the API: .gltf (with .bin)
  * and .glb both validate, and read back with the same meshes, triangles,
  * bounds, instance transform, camera, texture slots (UV set, transform,
- * extension kinds) and procedural recipe. */
+ * extension kinds, a normal map's scale) and procedural recipe. */
 static void scene_save_validates(void)
 {
     char dir[512], p[700];
@@ -1123,7 +1123,7 @@ static void scene_save_validates(void)
     md.slots[0] = (texres_texture_slot){.texture = t0, .kind = TEXRES_KIND_BASE_COLOR, .uv_set = 1,
                                         .offset = {0.25f, 0}, .rotation = 0.5f, .scale = {2, 3}};
     md.slots[1] = (texres_texture_slot){.texture = t1, .kind = TEXRES_KIND_CLEARCOAT_ROUGHNESS};
-    md.slots[2] = (texres_texture_slot){.texture = t1, .kind = TEXRES_KIND_NORMAL};
+    md.slots[2] = (texres_texture_slot){.texture = t1, .kind = TEXRES_KIND_NORMAL, .strength = 0.5f};
     int m = -1;
     REQUIRE(texres_scene_add_material(sc, &md, &m) == TEXRES_OK);
     const float pos[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, nrm[12] = {0, 0, 2, 0, 0, 2, 0, 0, 2, 0, 0, 2};
@@ -1168,6 +1168,14 @@ static void scene_save_validates(void)
         CHECK(tb.width == 128 && tb.height == 64);
         REQUIRE(texres_scene_get_texture(back, 0, &tb) == TEXRES_OK);
         CHECK(tb.source == TEXRES_SOURCE_IMAGE && tb.width == 16);
+        if (f == 0) { /* the normal map's scale written */
+            cJSON *g = read_json(p);
+            REQUIRE(g);
+            const cJSON *nt = cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(g, "materials"), 0),
+                                                  "normalTexture");
+            CHECK(nt && cJSON_GetNumberValue(cJSON_GetObjectItem(nt, "scale")) == 0.5);
+            cJSON_Delete(g);
+        }
         texres_scene_release(back);
     }
     texres_scene_release(sc);
