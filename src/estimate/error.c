@@ -348,7 +348,7 @@ void texres__lobe_share(const texres_scene *scene, const texres__content *conten
 static void factor_scale(const texres_material_desc *d, const texres_texture_slot *sl, bool lit, float out[4])
 {
     texres_kind kind = sl->kind;
-    float st = texres_slot_strength(sl);
+    float st;
     const float *bc = d->base_color;
     bool bc_set = bc[0] != 0 || bc[1] != 0 || bc[2] != 0 || bc[3] != 0;
     for (int c = 0; c < 4; c++)
@@ -375,11 +375,12 @@ static void factor_scale(const texres_material_desc *d, const texres_texture_slo
         break;
     case TEXRES_KIND_NORMAL:
     case TEXRES_KIND_CLEARCOAT_NORMAL:
-        st = fminf(fabsf(st), NORMAL_SCALE_MAX);
+        st = fminf(fabsf(texres_slot_strength(sl)), NORMAL_SCALE_MAX);
         for (int c = 0; c < 3; c++)
             out[c] = st * st;
         break;
     case TEXRES_KIND_OCCLUSION:
+        st = texres_slot_strength(sl);
         for (int c = 0; c < 4; c++)
             out[c] = st * st;
         break;
@@ -504,14 +505,15 @@ double texres__bias_sum(const texres__curve_plan *p, const uint64_t *bandw, cons
                 for (int ch = 0; c->product && ch < 3; ch++)
                     e += PRODUCT_WEIGHT * c->product_share * (double)(c->product[il + ch] - c->product[i0 + ch]) *
                          (c->product[il + ch] - c->product[i0 + ch]);
-                for (int k = 0; c->lobe_share > 0 && k < l; k++) /* the normal detail of bands 0..l-1 */
+                /* the lobes: the normal detail, or the roughness (G), of bands 0..l-1 */
+                for (int k = 0; (c->lobe_share > 0 || c->roughness_lobe > 0) && k < l; k++)
                     for (int a = 0; a < 2; a++) {
                         const float *d = c->d + texres__content_index(c, k, a, 0, tu, tv);
-                        e += c->lobe_share * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
+                        if (c->lobe_share > 0)
+                            e += c->lobe_share * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
+                        if (c->roughness_lobe > 0)
+                            e += c->roughness_lobe * wt[1] * d[1];
                     }
-                for (int k = 0; c->roughness_lobe > 0 && k < l; k++) /* the roughness detail of bands 0..l-1 */
-                    for (int a = 0; a < 2; a++)
-                        e += c->roughness_lobe * wt[1] * c->d[texres__content_index(c, k, a, 0, tu, tv) + 1];
                 sum += (double)q * e;
                 weight += (double)q;
             }
