@@ -584,8 +584,8 @@ static void apply_folds(bake *b, item *it, texres__pixels *px)
                 float u = ((float)x + 0.5f) / (float)W, v = ((float)y + 0.5f) / (float)H;
                 float len = bilinear(n->length, n->w, n->h, u * n->w - 0.5f, v * n->h - 0.5f);
                 float f = it->folds[k].factor, s = it->folds[k].scale;
-                if (s != 1 && len > 0) /* the scale multiplies the tilts: their variance, 2 (1 - len) / len, by s^2 */
-                    len = 2 / (2 + s * s * 2 * (1 - len) / len);
+                if (s != 1) /* the scale multiplies the tilts: their variance, 2 (1 - len) / len, by s^2 */
+                    len = len / (len + s * s * (1 - len));
                 float nt = texres__toksvig_roughness(t * f, len) / f;
                 if (nt > best)
                     best = nt;
