@@ -996,6 +996,25 @@ static void strengths_scale_weights(void)
     texres_context_release(ctx);
 }
 
+/* A white metal of roughness `rough` and transmission `transmission` whose
+ * one map, a noisy 256-squared texture of `kind`, is *out_tex; its material
+ * id in *out_mat. */
+static texres_scene *one_map_metal(texres_context *ctx, texres_kind kind, float rough, float transmission, int *out_tex,
+                                   int *out_mat)
+{
+    texres_scene *s = NULL;
+    if (texres_scene_create(ctx, &s) != TEXRES_OK)
+        abort();
+    *out_tex = add_tex(s, noise_texture, NULL, 256);
+    texres_material_desc m = {.metallic = 1, .roughness = rough, .transmission = transmission, .slot_count = 1};
+    for (int c = 0; c < 4; c++)
+        m.base_color[c] = 1;
+    m.slots[0] = (texres_texture_slot){.texture = *out_tex, .kind = kind};
+    if (texres_scene_add_material(s, &m, out_mat) != TEXRES_OK)
+        abort();
+    return s;
+}
+
 /* A normal map's detail finer than the pixel still moves a glossy opaque
  * surface's highlight under the point profile (error.c, the lobe share):
  * 0.43 at mean roughness 0.37 and below, falling with roughness^4, none on
@@ -1010,16 +1029,8 @@ static void normal_lobe(void)
     const double share[4] = {0.43, 0.43, 0.43 / 16, 0};
     double half[2][2]; /* [opaque, glass][mipmap, point] */
     for (int i = 0; i < 4; i++) {
-        texres_scene *s = NULL;
-        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
-        int tn = add_tex(s, noise_texture, NULL, 256);
-        texres_material_desc m = {
-            .metallic = 1, .roughness = rough[i], .transmission = transmission[i], .slot_count = 1};
-        for (int c = 0; c < 4; c++)
-            m.base_color[c] = 1;
-        m.slots[0] = (texres_texture_slot){.texture = tn, .kind = TEXRES_KIND_NORMAL};
-        int mat = -1;
-        REQUIRE(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
+        int tn = -1, mat = -1;
+        texres_scene *s = one_map_metal(ctx, TEXRES_KIND_NORMAL, rough[i], transmission[i], &tn, &mat);
         float ls, rl;
         texres__lobe_share(s, NULL, tn, TEXRES_RENDERER_POINT, &ls, &rl);
         CHECK_NEAR(ls, share[i], 1e-4 * share[i]);
@@ -1060,16 +1071,8 @@ static void roughness_lobe(void)
     const double g[3] = {1, 1.0 / 16, 0};
     double first = -1;
     for (int i = 0; i < 3; i++) {
-        texres_scene *s = NULL;
-        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
-        int tmr = add_tex(s, noise_texture, NULL, 256);
-        texres_material_desc m = {
-            .metallic = 1, .roughness = rough[i], .transmission = transmission[i], .slot_count = 1};
-        for (int c = 0; c < 4; c++)
-            m.base_color[c] = 1;
-        m.slots[0] = (texres_texture_slot){.texture = tmr, .kind = TEXRES_KIND_METALLIC_ROUGHNESS};
-        int mat = -1;
-        REQUIRE(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
+        int tmr = -1, mat = -1;
+        texres_scene *s = one_map_metal(ctx, TEXRES_KIND_METALLIC_ROUGHNESS, rough[i], transmission[i], &tmr, &mat);
         add_rect(s, -1, -1, 1, 1, 0, 1, mat);
         float ls, rl;
         double half[2][2]; /* [unlit, lit][mipmap, point] */

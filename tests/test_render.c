@@ -34,8 +34,26 @@ static int stripes_texture(void *user, int w, int h, int channels, float *out)
     return 0;
 }
 
-/* A 2x2 quad at z = -1 seen from the origin with a 90 degree field of view:
- * it fills the picture. Base colour: a 256x256 striped texture. */
+/* A 2x2 quad at z = -1 facing +z, of material mat, in scene: seen from the
+ * origin with a 90 degree field of view it fills the picture. */
+static void add_quad(texres_scene *scene, int mat)
+{
+    float pos[12] = {-1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1}, nrm[12] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+    float uv[8] = {0, 1, 1, 1, 1, 0, 0, 0};
+    uint32_t idx[6] = {0, 1, 2, 0, 2, 3};
+    texres_mesh_desc m = {.vertex_count = 4,
+                          .positions = pos,
+                          .normals = nrm,
+                          .uvs = {uv},
+                          .index_count = 6,
+                          .indices = idx,
+                          .material = mat};
+    int mesh = -1;
+    CHECK(texres_scene_add_mesh(scene, &m, &mesh) == TEXRES_OK);
+    CHECK(texres_scene_add_instance(scene, mesh, NULL, NULL) == TEXRES_OK);
+}
+
+/* The quad with a 256x256 striped base colour. */
 static texres_scene *stripes_quad_scene(texres_context *ctx)
 {
     texres_scene *scene = NULL;
@@ -43,18 +61,12 @@ static texres_scene *stripes_quad_scene(texres_context *ctx)
         return NULL;
     texres_texture_desc td = {.source = TEXRES_SOURCE_PROCEDURAL, .name = "stripes", .width = 256, .height = 256,
                               .synthesize = stripes_texture};
-    int tex = -1, mat = -1, mesh = -1;
+    int tex = -1, mat = -1;
     CHECK(texres_scene_add_texture(scene, &td, &tex) == TEXRES_OK);
     texres_material_desc md = {.metallic = 0, .roughness = 0.8f, .slot_count = 1};
     md.slots[0] = (texres_texture_slot){.texture = tex, .kind = TEXRES_KIND_BASE_COLOR};
     CHECK(texres_scene_add_material(scene, &md, &mat) == TEXRES_OK);
-    float pos[12] = {-1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1};
-    float uv[8] = {0, 1, 1, 1, 1, 0, 0, 0};
-    uint32_t idx[6] = {0, 1, 2, 0, 2, 3};
-    texres_mesh_desc m = {.vertex_count = 4, .positions = pos, .uvs = {uv}, .index_count = 6, .indices = idx,
-                          .material = mat};
-    CHECK(texres_scene_add_mesh(scene, &m, &mesh) == TEXRES_OK);
-    CHECK(texres_scene_add_instance(scene, mesh, NULL, NULL) == TEXRES_OK);
+    add_quad(scene, mat);
     return scene;
 }
 
@@ -319,23 +331,12 @@ static void normal_scale(void)
                                   .height = 16,
                                   .synthesize = tilted_normal,
                                   .user = (void *)&tilt[i]};
-        int tex = -1, mat = -1, mesh = -1;
+        int tex = -1, mat = -1;
         REQUIRE(texres_scene_add_texture(scene, &td, &tex) == TEXRES_OK);
         texres_material_desc md = {.metallic = 0, .roughness = 1, .slot_count = i > 0};
         md.slots[0] = (texres_texture_slot){.texture = tex, .kind = TEXRES_KIND_NORMAL, .strength = strength[i]};
         REQUIRE(texres_scene_add_material(scene, &md, &mat) == TEXRES_OK);
-        float pos[12] = {-1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1}, nrm[12] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
-        float uv[8] = {0, 1, 1, 1, 1, 0, 0, 0};
-        uint32_t idx[6] = {0, 1, 2, 0, 2, 3};
-        texres_mesh_desc m = {.vertex_count = 4,
-                              .positions = pos,
-                              .normals = nrm,
-                              .uvs = {uv},
-                              .index_count = 6,
-                              .indices = idx,
-                              .material = mat};
-        REQUIRE(texres_scene_add_mesh(scene, &m, &mesh) == TEXRES_OK);
-        REQUIRE(texres_scene_add_instance(scene, mesh, NULL, NULL) == TEXRES_OK);
+        add_quad(scene, mat);
         texres_light_desc L = {.type = TEXRES_LIGHT_DIRECTIONAL, .intensity = 1}; /* along -z: head-on */
         REQUIRE(texres_scene_add_light(scene, &L, NULL) == TEXRES_OK);
         texres_view v = quad_view(8, 8);
