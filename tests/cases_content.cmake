@@ -1,4 +1,4 @@
-texres_test(content flat_drops_to_min island_decides checker_keeps_resolving_level halving_matches_render
+texres_test(content flat_drops_to_min island_decides checker_keeps_resolving_level halving_matches_render rounding_excess_predicted
   aniso_lookup_at_geometric_size
   budget_and_cache srgb_bias_matches_interpolation
   weights_follow_materials product_shift_matches_resize normal_lobe

@@ -400,6 +400,51 @@ static void halving_matches_render(void)
     }
 }
 
+/* Rounding the picture to 8 bits: a change far under a level moves a
+ * share of the pixels by one whole level, so the MSE two 8-bit pictures
+ * measure is E[d^2] plus E[r (1 - r)], r = frac |d| (error.c; Showroom in
+ * Cycles, bench/README.md, "Fifteenth pass"). The sines lose about the same
+ * detail in every tile when halved; weighed at 1/5000 of the emission's 0.8,
+ * the bands' part e is 1/5000 of the full weight's, and the prediction is e
+ * plus that excess for d normal with variance e, summed here from its
+ * Fourier series, 1/6 - sum_n exp(-2 pi^2 n^2 e) / (pi n)^2: within 3%
+ * (the tiles' spread), and 3.5 times e. At the full weight the excess is
+ * 1/6 of 255. */
+static double excess_series(double e)
+{
+    double g = 1.0 / 6;
+    for (int n = 1; n <= 20000; n++)
+        g -= exp(-2 * M_PI * M_PI * n * n * e) / (M_PI * M_PI * n * n);
+    return g;
+}
+
+static void rounding_excess_predicted(void)
+{
+    const double weak = 5000;
+    double pred[2];
+    for (int i = 0; i < 2; i++) {
+        texres_context *ctx = make_ctx();
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int t = add_tex(s, sines_texture, NULL, 128);
+        add_rect(s, -1, -1, 1, 1, 0, 1, add_mat(s, t, TEXRES_KIND_EMISSIVE));
+        texres_estimate_options o = emission_options(0);
+        o.sensitivity[TEXRES_KIND_EMISSIVE] /= i ? (float)weak : 1.0f;
+        texres_estimate *est = NULL;
+        estimate_one(s, 128, o, t, &est);
+        REQUIRE(texres_estimate_predict(est, t, 64, 64, &pred[i]) == TEXRES_OK);
+        texres_estimate_release(est);
+        texres_scene_release(s);
+        texres_context_release(ctx);
+    }
+    double e = (pred[0] - 1.0 / 6) / weak, want = e + excess_series(e);
+    fprintf(stderr, "halved: full weight %.3f; weak %.4f, bands %.4f, with the excess %.4f\n", pred[0], pred[1], e,
+            want);
+    CHECK(pred[0] > 100);
+    CHECK(fabs(pred[1] / want - 1) < 0.03);
+    CHECK(pred[1] > 3 * e);
+}
+
 /* Emission at its geometric size, seen through texres render's anisotropic
  * lookup. Isotropic (two texels a pixel both ways) the lookup reads the
  * level the size keeps, and nothing is lost; with u stretched by 1.25 the
@@ -1257,7 +1302,8 @@ static void light_weighs_normals(void)
 }
 
 TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
-          TEST_CASE(halving_matches_render), TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
+          TEST_CASE(halving_matches_render), TEST_CASE(rounding_excess_predicted),
+          TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
           TEST_CASE(srgb_bias_matches_interpolation), TEST_CASE(weights_follow_materials),
           TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(strengths_scale_weights),
           TEST_CASE(roughness_lobe), TEST_CASE(light_slope_matches_difference), TEST_CASE(light_weighs_normals),

@@ -67,13 +67,16 @@ static inline size_t texres__bandw_index(const texres__curve_plan *p, size_t til
 /* A texture's predicted MSE of the final picture when served at level l
  * along each axis: e[0][lu] + e[1][lv] (bands along u and v add, being
  * nearly orthogonal), plus dc[max(lu, lv)], the square of the mean's shift
- * under the point profile (texres__content's bias). e[a][0] = dc[0] = 0. */
+ * under the point profile (texres__content's bias), plus round[max(lu,
+ * lv)], what rounding the picture to 8 bits adds to the MSE of so small a
+ * change (texres__rounding_sums). e[a][0] = dc[0] = round[0] = 0. */
 typedef struct texres__curve {
     bool valid;
     int bands;
     int ref[2];                   /* level 0 */
     double e[2][TEXRES__CONTENT_MAX_BANDS + 1];
     double dc[TEXRES__CONTENT_MAX_BANDS + 1];
+    double round[TEXRES__CONTENT_MAX_BANDS + 1];
 } texres__curve;
 
 /* v at fractional level f in [0, n]: linear between the two whole levels
@@ -87,8 +90,9 @@ static inline double texres__level_lerp(const double *v, int n, double f)
 /* The curve's error at fractional levels fu, fv (in [0, bands]). */
 static inline double texres__curve_error(const texres__curve *c, double fu, double fv)
 {
+    double f = fu > fv ? fu : fv;
     return texres__level_lerp(c->e[0], c->bands, fu) + texres__level_lerp(c->e[1], c->bands, fv) +
-           texres__level_lerp(c->dc, c->bands, fu > fv ? fu : fv);
+           texres__level_lerp(c->dc, c->bands, f) + texres__level_lerp(c->round, c->bands, f);
 }
 
 /* Whether a renderer of this profile thresholds a MASK material's alpha at
@@ -176,6 +180,14 @@ static inline uint64_t texres__seen_weight(const texres__curve_plan *p, const ui
  * none of them. */
 double texres__bias_sum(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float wt[4], int l, double *out_weight);
+/* What rounding the final picture to 8 bits adds to its MSE, the texture
+ * served at each level l (out[l], out[0] = 0) along both axes: over the
+ * tiles, each tile's seen weight times the excess of its mean error per
+ * pixel (its bands, and under the point profile its texres__bias_sum
+ * terms), in weight quanta. Returns the sum of the tiles' weights. */
+double texres__rounding_sums(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
+                             const float wt[4], texres_renderer_profile profile,
+                             double out[TEXRES__CONTENT_MAX_BANDS + 1]);
 /* The maps that multiply (product.c): the distinct products of a scene's
  * materials (each a base colour map and a metallic or transmission map),
  * planned from the textures in has (per texture: it is, or is to be,
@@ -211,7 +223,8 @@ texres_result texres__product_shifts(texres_estimate *est, const texres__curve_p
                                      texres__content *content, texres__products *measured);
 /* Fills curve from the demand (bandw, merged) and the content: the sum over
  * tiles and bands below l of weight x detail, per final pixel of all views
- * (pixels); under the point profile, the bias too. */
+ * (pixels); under the point profile, the bias too; and the 8-bit rounding's
+ * excess (texres__rounding_sums). */
 void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float weights[4], texres_renderer_profile profile, double pixels, texres__curve *out);
 
@@ -320,7 +333,8 @@ typedef struct texres__view_record {
 typedef struct texres__band_means {
     bool valid;
     double d[2][TEXRES__CONTENT_MAX_BANDS][2];
-    double dc[TEXRES__CONTENT_MAX_BANDS + 1]; /* texres__bias_sum per unit of weight */
+    double dc[TEXRES__CONTENT_MAX_BANDS + 1];    /* texres__bias_sum per unit of weight */
+    double round[TEXRES__CONTENT_MAX_BANDS + 1]; /* texres__rounding_sums per unit of weight */
 } texres__band_means;
 
 struct texres_estimate {

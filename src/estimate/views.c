@@ -24,6 +24,9 @@ void texres__band_means_make(const texres__curve_plan *p, const uint64_t *bandw,
             double count, e = texres__bias_sum(p, bandw, c, wt, l, &count);
             out->dc[l] = count > 0 ? e / count : 0;
         }
+    double count = texres__rounding_sums(p, bandw, c, wt, profile, out->round);
+    for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++)
+        out->round[l] = count > 0 ? out->round[l] / count : 0;
     out->valid = true;
 }
 
@@ -39,8 +42,10 @@ static void view_curve(const texres__curve_plan *p, const uint64_t *bsum, const 
                     (double)bsum[((size_t)a * (size_t)p->bands + (size_t)k) * 2 + (size_t)var] * m->d[a][k][var];
     texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])band, pixels, out);
     double w = (double)texres__seen_weight(p, bsum);
-    for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++)
+    for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++) {
         out->dc[l] = w * m->dc[l] / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
+        out->round[l] = w * m->round[l] / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
+    }
 }
 
 texres_result texres__views_finish(texres_estimate *est)
