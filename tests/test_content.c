@@ -409,7 +409,7 @@ static void halving_matches_render(void)
  * plus that excess for d normal with variance e, summed here from its
  * Fourier series, 1/6 - sum_n exp(-2 pi^2 n^2 e) / (pi n)^2: within 3%
  * (the tiles' spread), and 3.5 times e. At the full weight the excess is
- * 1/6 of 255. */
+ * 1/6, beside the bands' 255. */
 static double excess_series(double e)
 {
     double g = 1.0 / 6;
