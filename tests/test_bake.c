@@ -737,14 +737,11 @@ static void fold_normal_variance(void)
     cJSON *nt = cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(sg, "materials"), 0), "normalTexture");
     REQUIRE(nt);
     cJSON_AddNumberToObject(nt, "scale", 0.5);
-    char *text = cJSON_Print(sg);
-    snprintf(p, sizeof p, "%s/s.gltf", dir);
-    FILE *fs = fopen(p, "w");
-    REQUIRE(fs && text);
-    fputs(text, fs);
-    fclose(fs);
-    free(text);
+    char *text = cJSON_PrintUnformatted(sg);
     cJSON_Delete(sg);
+    snprintf(p, sizeof p, "%s/s.gltf", dir);
+    REQUIRE(text && test_write_file(p, text, strlen(text)));
+    free(text);
     for (int fold = 0; fold < 3; fold++) {
         const char *name = fold == 2 ? "s.gltf" : "f.gltf";
         snprintf(out, sizeof out, "%s/fold-out-%d", tmp(), fold);

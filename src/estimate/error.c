@@ -487,52 +487,6 @@ void texres__curve_from_bands(const texres__curve_plan *p, const double band[2][
     out->valid = true;
 }
 
-/* Tile (tu, tv)'s share of texres__bias_sum at level l, per final pixel. */
-static double tile_dc(const texres__content *c, const float wt[4], int l, int tu, int tv)
-{
-    size_t i0 = texres__content_bias_index(c, 0, tu, tv), il = texres__content_bias_index(c, l, tu, tv);
-    double e = 0;
-    for (int ch = 0; c->bias && ch < 4; ch++)
-        e += wt[ch] * (double)(c->bias[il + ch] - c->bias[i0 + ch]) * (c->bias[il + ch] - c->bias[i0 + ch]);
-    for (int ch = 0; c->product && ch < 3; ch++)
-        e += PRODUCT_WEIGHT * c->product_share * (double)(c->product[il + ch] - c->product[i0 + ch]) *
-             (c->product[il + ch] - c->product[i0 + ch]);
-    /* the lobes: the normal detail, or the roughness (G), of bands 0..l-1 */
-    for (int k = 0; (c->lobe_share > 0 || c->roughness_lobe > 0) && k < l; k++)
-        for (int a = 0; a < 2; a++) {
-            const float *d = c->d + texres__content_index(c, k, a, 0, tu, tv);
-            if (c->lobe_share > 0)
-                e += c->lobe_share * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
-            if (c->roughness_lobe > 0)
-                e += c->roughness_lobe * wt[1] * d[1];
-        }
-    return e;
-}
-
-static bool has_dc(const texres__content *c)
-{
-    return c->bias || c->product || c->lobe_share > 0 || c->roughness_lobe > 0;
-}
-
-double texres__bias_sum(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
-                        const float wt[4], int l, double *out_weight)
-{
-    double sum = 0, weight = 0;
-    if (has_dc(c) && p->bands > 0 && l > 0 && l <= p->bands)
-        for (int tv = 0; tv < p->tiles[1]; tv++)
-            for (int tu = 0; tu < p->tiles[0]; tu++) {
-                size_t tile = (size_t)tv * (size_t)p->tiles[0] + (size_t)tu;
-                uint64_t q = texres__seen_weight(p, bandw + texres__bandw_index(p, tile, 0, 0, 0));
-                if (!q)
-                    continue;
-                sum += (double)q * tile_dc(c, wt, l, tu, tv);
-                weight += (double)q;
-            }
-    if (out_weight)
-        *out_weight = weight;
-    return sum;
-}
-
 /* An 8-bit picture moves by whole levels: a pixel whose value moves by d
  * (on the 8-bit scale, |d| < 1) rounds to one level more or less in a
  * share |d| of pixels, whose fractional parts are spread evenly (by a
@@ -558,13 +512,15 @@ static double rounding_excess(double m)
     return g;
 }
 
-double texres__rounding_sums(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
-                             const float wt[4], texres_renderer_profile profile,
-                             double out[TEXRES__CONTENT_MAX_BANDS + 1])
+double texres__level_sums(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
+                          const float wt[4], texres_renderer_profile profile,
+                          double out_dc[TEXRES__CONTENT_MAX_BANDS + 1], double out_round[TEXRES__CONTENT_MAX_BANDS + 1])
 {
     int bands = p->bands < TEXRES__CONTENT_MAX_BANDS ? p->bands : TEXRES__CONTENT_MAX_BANDS;
+    bool dc = profile == TEXRES_RENDERER_POINT && (c->bias || c->product || c->lobe_share > 0 || c->roughness_lobe > 0);
     double weight = 0;
-    memset(out, 0, (TEXRES__CONTENT_MAX_BANDS + 1) * sizeof *out);
+    memset(out_dc, 0, (TEXRES__CONTENT_MAX_BANDS + 1) * sizeof *out_dc);
+    memset(out_round, 0, (TEXRES__CONTENT_MAX_BANDS + 1) * sizeof *out_round);
     for (int tv = 0; tv < p->tiles[1]; tv++)
         for (int tu = 0; tu < p->tiles[0]; tu++) {
             size_t tile = (size_t)tv * (size_t)p->tiles[0] + (size_t)tu;
@@ -572,19 +528,35 @@ double texres__rounding_sums(const texres__curve_plan *p, const uint64_t *bandw,
             uint64_t q = texres__seen_weight(p, w);
             if (!q)
                 continue;
-            /* the tile's mean error per pixel at level l, both axes coarser */
-            double band = 0;
+            size_t i0 = texres__content_bias_index(c, 0, tu, tv);
+            /* the tile's mean error per pixel at level l = k + 1, both axes
+             * coarser: its bands below l, and its DC terms at l */
+            double band = 0, lobe = 0;
             for (int k = 0; k < bands; k++) {
                 for (int a = 0; a < 2; a++)
                     for (int var = 0; var < 2; var++) {
                         const float *d = c->d + texres__content_index(c, k, a, var, tu, tv);
-                        band += (double)w[texres__bandw_index(p, 0, a, k, var)] *
-                                (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
+                        double detail = wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3];
+                        band += (double)w[texres__bandw_index(p, 0, a, k, var)] * detail;
+                        /* the lobes: the normal detail, or the roughness (G), of bands 0..l-1 */
+                        if (dc && var == 0)
+                            lobe += c->lobe_share * detail + c->roughness_lobe * wt[1] * d[1];
                     }
                 double e = band / (double)q;
-                if (profile == TEXRES_RENDERER_POINT && has_dc(c))
-                    e += tile_dc(c, wt, k + 1, tu, tv);
-                out[k + 1] += (double)q * rounding_excess(e);
+                if (dc) {
+                    size_t il = texres__content_bias_index(c, k + 1, tu, tv);
+                    double shift = lobe;
+                    for (int ch = 0; c->bias && ch < 4; ch++)
+                        shift += wt[ch] * (double)(c->bias[il + ch] - c->bias[i0 + ch]) *
+                                 (c->bias[il + ch] - c->bias[i0 + ch]);
+                    for (int ch = 0; c->product && ch < 3; ch++)
+                        shift += PRODUCT_WEIGHT * c->product_share *
+                                 (double)(c->product[il + ch] - c->product[i0 + ch]) *
+                                 (c->product[il + ch] - c->product[i0 + ch]);
+                    out_dc[k + 1] += (double)q * shift;
+                    e += shift;
+                }
+                out_round[k + 1] += (double)q * rounding_excess(e);
             }
             weight += (double)q;
         }
@@ -601,12 +573,11 @@ void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, cons
                 band[a][k][var] = texres__band_sum(p, bandw, c, wt, a, k, var, NULL);
     texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])band, pixels, out);
     double norm = 1.0 / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
-    if (profile == TEXRES_RENDERER_POINT)
-        for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++)
-            out->dc[l] = texres__bias_sum(p, bandw, c, wt, l, NULL) * norm;
-    texres__rounding_sums(p, bandw, c, wt, profile, out->round);
-    for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++)
+    texres__level_sums(p, bandw, c, wt, profile, out->dc, out->round);
+    for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++) {
+        out->dc[l] *= norm;
         out->round[l] *= norm;
+    }
 }
 
 static uint64_t item_bytes(const texres__choice *it, int l, int steps)

@@ -69,7 +69,7 @@ static inline size_t texres__bandw_index(const texres__curve_plan *p, size_t til
  * nearly orthogonal), plus dc[max(lu, lv)], the square of the mean's shift
  * under the point profile (texres__content's bias), plus round[max(lu,
  * lv)], what rounding the picture to 8 bits adds to the MSE of so small a
- * change (texres__rounding_sums). e[a][0] = dc[0] = round[0] = 0. */
+ * change (texres__level_sums). e[a][0] = dc[0] = round[0] = 0. */
 typedef struct texres__curve {
     bool valid;
     int bands;
@@ -171,23 +171,21 @@ static inline uint64_t texres__seen_weight(const texres__curve_plan *p, const ui
     return q;
 }
 
-/* The mean's shift of level l (texres__content's bias) against level 0,
- * squared and weighed by channel (wt), plus the diffuse colour's shift
- * (its product) squared and weighed as the diffuse-colour pass is, plus a
- * normal map's lobe (its lobe_share times bands 0..l-1 weighed by wt), summed
- * over the tiles with each tile's texres__seen_weight; *out_weight (may be
- * NULL) gets the sum of the tiles' weights. Zero for a texture with
- * none of them. */
-double texres__bias_sum(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
-                        const float wt[4], int l, double *out_weight);
-/* What rounding the final picture to 8 bits adds to its MSE, the texture
- * served at each level l (out[l], out[0] = 0) along both axes: over the
- * tiles, each tile's seen weight times the excess of its mean error per
- * pixel (its bands, and under the point profile its texres__bias_sum
- * terms), in weight quanta. Returns the sum of the tiles' weights. */
-double texres__rounding_sums(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
-                             const float wt[4], texres_renderer_profile profile,
-                             double out[TEXRES__CONTENT_MAX_BANDS + 1]);
+/* Per level l of the texture (out[l], l = 1..bands; out[0] = 0), summed
+ * over the tiles with each tile's texres__seen_weight: in out_dc, under
+ * the point profile, the mean's shift of level l (texres__content's bias)
+ * against level 0, squared and weighed by channel (wt), plus the diffuse
+ * colour's shift (its product) squared and weighed as the diffuse-colour
+ * pass is, plus the lobes (lobe_share times the normal detail of bands
+ * 0..l-1 weighed by wt, roughness_lobe times their roughness); in
+ * out_round, what rounding the final picture to 8 bits adds to its MSE
+ * (error.c, rounding_excess) for the tile's mean error per pixel, its bands
+ * below l along both axes plus its out_dc terms. In weight quanta; returns
+ * the sum of the tiles' weights. */
+double texres__level_sums(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
+                          const float wt[4], texres_renderer_profile profile,
+                          double out_dc[TEXRES__CONTENT_MAX_BANDS + 1],
+                          double out_round[TEXRES__CONTENT_MAX_BANDS + 1]);
 /* The maps that multiply (product.c): the distinct products of a scene's
  * materials (each a base colour map and a metallic or transmission map),
  * planned from the textures in has (per texture: it is, or is to be,
@@ -223,8 +221,7 @@ texres_result texres__product_shifts(texres_estimate *est, const texres__curve_p
                                      texres__content *content, texres__products *measured);
 /* Fills curve from the demand (bandw, merged) and the content: the sum over
  * tiles and bands below l of weight x detail, per final pixel of all views
- * (pixels); under the point profile, the bias too; and the 8-bit rounding's
- * excess (texres__rounding_sums). */
+ * (pixels); and texres__level_sums' DC terms and 8-bit rounding. */
 void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
                         const float weights[4], texres_renderer_profile profile, double pixels, texres__curve *out);
 
@@ -333,8 +330,8 @@ typedef struct texres__view_record {
 typedef struct texres__band_means {
     bool valid;
     double d[2][TEXRES__CONTENT_MAX_BANDS][2];
-    double dc[TEXRES__CONTENT_MAX_BANDS + 1];    /* texres__bias_sum per unit of weight */
-    double round[TEXRES__CONTENT_MAX_BANDS + 1]; /* texres__rounding_sums per unit of weight */
+    double dc[TEXRES__CONTENT_MAX_BANDS + 1];    /* texres__level_sums per unit of weight */
+    double round[TEXRES__CONTENT_MAX_BANDS + 1]; /* the same */
 } texres__band_means;
 
 struct texres_estimate {

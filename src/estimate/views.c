@@ -19,14 +19,11 @@ void texres__band_means_make(const texres__curve_plan *p, const uint64_t *bandw,
                 double count, band = texres__band_sum(p, bandw, c, wt, a, k, var, &count);
                 out->d[a][k][var] = count > 0 ? band / count : 0;
             }
-    if (profile == TEXRES_RENDERER_POINT)
-        for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++) {
-            double count, e = texres__bias_sum(p, bandw, c, wt, l, &count);
-            out->dc[l] = count > 0 ? e / count : 0;
-        }
-    double count = texres__rounding_sums(p, bandw, c, wt, profile, out->round);
-    for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++)
+    double count = texres__level_sums(p, bandw, c, wt, profile, out->dc, out->round);
+    for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++) {
+        out->dc[l] = count > 0 ? out->dc[l] / count : 0;
         out->round[l] = count > 0 ? out->round[l] / count : 0;
+    }
     out->valid = true;
 }
 
