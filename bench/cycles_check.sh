@@ -10,6 +10,7 @@
 #   default            texres bake with no option
 #   mipmap | point     --renderer mipmap | point
 #   tE                 --target-mse E (default profile)
+#   fE                 --target-mse E --no-albedo-pass (the full render alone)
 #   capN               --mode cap --cap N
 # (default "default mipmap cap512 cap256"). One line per view and bake:
 #   scene camera config saved predicted full_lo full_hi full diffcol_lo diffcol_hi diffcol
@@ -36,6 +37,7 @@ for v in $VIEWS; do
             default) opt="" ;;
             mipmap|point) opt="--renderer $cfg" ;;
             t*) opt="--target-mse ${cfg#t}" ;;
+            f*) opt="--target-mse ${cfg#f} --no-albedo-pass" ;;
             cap*) opt="--mode cap --cap ${cfg#cap}" ;;
             *) echo "cycles_check: unknown config $cfg" >&2; exit 2 ;;
         esac

@@ -1105,7 +1105,8 @@ static void normal_lobe(void)
  * the pixel moves the highlight's mean (error.c, ROUGHNESS_LOBE_SHARE):
  * its share falls with roughness^4 as the normal's does, none on glass,
  * none without a light or under mipmap. A light multiplies what halving a
- * noisy 256-squared map costs by exactly MR_LIGHT_GAIN (5) under mipmap
+ * noisy 256-squared map costs (the bands' and DC terms: the 8-bit
+ * rounding's excess is not linear in them) by exactly MR_LIGHT_GAIN (5) under mipmap
  * (seen at a texel a pixel), and by more than twice that under point at 4
  * texels a pixel, where the bands fade and the lobe counts the detail
  * however fine it is. */
@@ -1143,7 +1144,14 @@ static void roughness_lobe(void)
                 texres_estimate *est = NULL;
                 texres_texture_result r = estimate_one(s, p ? 64 : 256, o, tmr, &est);
                 CHECK(r.analyzed);
-                REQUIRE(texres_estimate_predict(est, tmr, 128, 128, &half[lit][p]) == TEXRES_OK);
+                /* the curve's level 1 (128 squared) less the 8-bit rounding's
+                 * excess, which is not linear in the weight */
+                const texres__curve *c = &est->curves[tmr];
+                REQUIRE(c->valid && c->bands >= 1);
+                half[lit][p] = c->e[0][1] + c->e[1][1] + c->dc[1];
+                double whole = 0;
+                REQUIRE(texres_estimate_predict(est, tmr, 128, 128, &whole) == TEXRES_OK);
+                CHECK_REL(whole, half[lit][p] + c->round[1], 1e-9);
                 texres_estimate_release(est);
             }
         }
@@ -1258,33 +1266,45 @@ static void light_slope_matches_difference(void)
     texres_context_release(ctx);
 }
 
-/* Seen head-on, lit from the camera by a sun whose highlight the view
- * holds (below the clamp), a glossy metal's normal map at half size costs
- * more than twice what it costs unlit (3.7); lit from behind the surface, exactly what it costs unlit; a base
- * colour in the same material costs the same in all three. */
+/* A glossy metal rect with a normal map (*tn, 256 squared) and a base
+ * colour (*tb, 128 squared), seen head-on; light 0: unlit, 1: lit from the
+ * camera by a sun whose highlight the view holds (below the clamp), 2: lit
+ * from behind the surface. */
+static texres_scene *lit_metal_scene(texres_context *ctx, int light, int *tn, int *tb)
+{
+    texres_scene *s = NULL;
+    if (texres_scene_create(ctx, &s) != TEXRES_OK)
+        abort();
+    *tn = add_tex(s, noise_texture, NULL, 256);
+    *tb = add_tex(s, noise_texture, NULL, 128);
+    texres_material_desc m = {.metallic = 1, .roughness = 0.37f, .slot_count = 2};
+    for (int c = 0; c < 4; c++)
+        m.base_color[c] = 1;
+    m.slots[0] = (texres_texture_slot){.texture = *tn, .kind = TEXRES_KIND_NORMAL};
+    m.slots[1] = (texres_texture_slot){.texture = *tb, .kind = TEXRES_KIND_BASE_COLOR};
+    int mat = -1;
+    if (texres_scene_add_material(s, &m, &mat) != TEXRES_OK)
+        abort();
+    add_rect(s, -1, -1, 1, 1, 0, 1, mat);
+    texres_light_desc L = {.type = TEXRES_LIGHT_DIRECTIONAL,
+                           .color = {1, 1, 1},
+                           .intensity = 0.2f,
+                           .direction = {0, 0, light == 1 ? -1.0f : 1.0f}};
+    if (light > 0 && texres_scene_add_light(s, &L, NULL) != TEXRES_OK)
+        abort();
+    return s;
+}
+
+/* lit_metal_scene's normal map at half size costs more than twice what it
+ * costs unlit (3.7); lit from behind the surface, exactly what it costs
+ * unlit; its base colour costs the same in all three. */
 static void light_weighs_normals(void)
 {
     texres_context *ctx = make_ctx();
     double cost[3][2]; /* [unlit, lit, lit from behind][normal, base colour] */
     for (int i = 0; i < 3; i++) {
-        texres_scene *s = NULL;
-        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
-        int tn = add_tex(s, noise_texture, NULL, 256), tb = add_tex(s, noise_texture, NULL, 128);
-        texres_material_desc m = {.metallic = 1, .roughness = 0.37f, .slot_count = 2};
-        for (int c = 0; c < 4; c++)
-            m.base_color[c] = 1;
-        m.slots[0] = (texres_texture_slot){.texture = tn, .kind = TEXRES_KIND_NORMAL};
-        m.slots[1] = (texres_texture_slot){.texture = tb, .kind = TEXRES_KIND_BASE_COLOR};
-        int mat = -1;
-        REQUIRE(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
-        add_rect(s, -1, -1, 1, 1, 0, 1, mat);
-        if (i > 0) {
-            texres_light_desc L = {.type = TEXRES_LIGHT_DIRECTIONAL,
-                                   .color = {1, 1, 1},
-                                   .intensity = 0.2f,
-                                   .direction = {0, 0, i == 1 ? -1.0f : 1.0f}};
-            REQUIRE(texres_scene_add_light(s, &L, NULL) == TEXRES_OK);
-        }
+        int tn, tb;
+        texres_scene *s = lit_metal_scene(ctx, i, &tn, &tb);
         texres_estimate_options o = {.renderer = TEXRES_RENDERER_MIPMAP};
         texres_estimate *est = NULL;
         texres_texture_result r = estimate_one(s, 256, o, tn, &est);
@@ -1301,10 +1321,38 @@ static void light_weighs_normals(void)
     texres_context_release(ctx);
 }
 
+/* The blind cap's report predicts by the same model as the error modes,
+ * the light term included: under the sun, the normal map capped at 128
+ * predicts what the target mode predicts for it at 128. */
+static void cap_predicts_as_target(void)
+{
+    texres_context *ctx = make_ctx();
+    int tn, tb;
+    texres_scene *s = lit_metal_scene(ctx, 1, &tn, &tb);
+    texres_estimate *est = NULL;
+    estimate_one(s, 256, (texres_estimate_options){.renderer = TEXRES_RENDERER_MIPMAP}, tn, &est);
+    double want = 0, unlit = 0;
+    REQUIRE(texres_estimate_predict(est, tn, 128, 128, &want) == TEXRES_OK);
+    texres_estimate_release(est);
+    texres_texture_result r = estimate_one(
+        s, 256, (texres_estimate_options){.renderer = TEXRES_RENDERER_MIPMAP, .size_mode = TEXRES_SIZE_CAP, .cap = 128},
+        tn, NULL);
+    CHECK_EQ_INT(r.chosen[0], 128);
+    CHECK_REL(r.predicted_mse, want, 1e-9);
+    texres_scene_release(s);
+    s = lit_metal_scene(ctx, 0, &tn, &tb);
+    estimate_one(s, 256, (texres_estimate_options){.renderer = TEXRES_RENDERER_MIPMAP}, tn, &est);
+    REQUIRE(texres_estimate_predict(est, tn, 128, 128, &unlit) == TEXRES_OK);
+    CHECK(want > 2 * unlit); /* the light term is in it */
+    texres_estimate_release(est);
+    texres_scene_release(s);
+    texres_context_release(ctx);
+}
+
 TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
           TEST_CASE(halving_matches_render), TEST_CASE(rounding_excess_predicted),
           TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
           TEST_CASE(srgb_bias_matches_interpolation), TEST_CASE(weights_follow_materials),
           TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(strengths_scale_weights),
           TEST_CASE(roughness_lobe), TEST_CASE(light_slope_matches_difference), TEST_CASE(light_weighs_normals),
-          TEST_CASE(weightless_skips_analysis), TEST_CASE(products_across_threads))
+          TEST_CASE(cap_predicts_as_target), TEST_CASE(weightless_skips_analysis), TEST_CASE(products_across_threads))

@@ -1547,7 +1547,8 @@ static int light_role(const texres_material_desc *d, const tex_group *g, const t
     return role;
 }
 
-/* Where the scene has delta lights and the sizing is by error: each
+/* Where the scene has delta lights and sizes are predicted (by error, or
+ * the cap's, whose report predicts by the same model): each
  * material's normal-map groups into groups[m].lit, and for such a material
  * light[m] and shade[m] = 1 (its samples' shading frame wanted; *any_lit
  * then true). The maps whose tiles' means give the surface are analyzed
@@ -1561,7 +1562,7 @@ static texres_result light_setup(texres_estimate *est, mat_groups *groups, light
     const texres_scene *scene = est->scene;
     const texres__curve_plan *plans = est->plans;
     size_t nt = scene->texture_count;
-    if (!scene->light_count || est->opts.size_mode == TEXRES_SIZE_GEOMETRIC || est->opts.size_mode == TEXRES_SIZE_CAP)
+    if (!scene->light_count || est->opts.size_mode == TEXRES_SIZE_GEOMETRIC)
         return TEXRES_OK;
     double t0 = texres__now_ms();
     bool *wanted = est->pre_tried = texres__calloc(ctx, nt + 1, sizeof *wanted);

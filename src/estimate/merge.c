@@ -20,8 +20,9 @@
  * weigh the demand of normal maps (texres__light_sensitivity); 7: the
  * options carry no_albedo_pass; 8: the light term's gain 4 times what it
  * was at the default sensitivities; 9: the fingerprint has each slot's
- * strength (a normal map's scale, an occlusion map's strength) */
-#define MERGE_VERSION 9
+ * strength (a normal map's scale, an occlusion map's strength); 10:
+ * --mode cap weighs normal maps under delta lights as the error modes do */
+#define MERGE_VERSION 10
 
 /* ---- uint64 arrays as text: LEB128 varints of (zero run, value) pairs, in base64 */
 
