@@ -1106,10 +1106,10 @@ static void normal_lobe(void)
  * its share falls with roughness^4 as the normal's does, none on glass,
  * none without a light or under mipmap. A light multiplies what halving a
  * noisy 256-squared map costs (the bands' and DC terms: the 8-bit
- * rounding's excess is not linear in them) by exactly MR_LIGHT_GAIN (5) under mipmap
- * (seen at a texel a pixel), and by more than twice that under point at 4
- * texels a pixel, where the bands fade and the lobe counts the detail
- * however fine it is. */
+ * rounding's excess is not linear in them) by exactly MR_LIGHT_GAIN (5)
+ * under mipmap (seen at a texel a pixel), and by more than twice that
+ * under point at 4 texels a pixel, where the bands fade and the lobe
+ * counts the detail however fine it is. */
 static void roughness_lobe(void)
 {
     texres_context *ctx = make_ctx();
