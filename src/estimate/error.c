@@ -449,26 +449,6 @@ bool texres__weightless(const texres_scene *scene, int texture, const texres_est
     return used;
 }
 
-double texres__band_sum(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
-                        const float wt[4], int a, int k, int var, double *out_weight)
-{
-    const uint64_t *w = bandw + texres__bandw_index(p, 0, a, k, var);
-    size_t step = texres__bandw_index(p, 1, 0, 0, 0);
-    double band = 0, weight = 0;
-    for (int tv = 0; tv < p->tiles[1]; tv++)
-        for (int tu = 0; tu < p->tiles[0]; tu++) {
-            uint64_t q = w[((size_t)tv * (size_t)p->tiles[0] + (size_t)tu) * step];
-            if (!q)
-                continue;
-            const float *d = c->d + texres__content_index(c, k, a, var, tu, tv);
-            band += (double)q * (wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3]);
-            weight += (double)q;
-        }
-    if (out_weight)
-        *out_weight = weight;
-    return band;
-}
-
 void texres__curve_from_bands(const texres__curve_plan *p, const double band[2][TEXRES__CONTENT_MAX_BANDS][2],
                               double pixels, texres__curve *out)
 {
@@ -512,22 +492,17 @@ static double rounding_excess(double m)
     return g;
 }
 
-double texres__level_sums(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
-                          const float wt[4], texres_renderer_profile profile,
-                          double out_dc[TEXRES__CONTENT_MAX_BANDS + 1], double out_round[TEXRES__CONTENT_MAX_BANDS + 1])
+void texres__level_sums(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c, const float wt[4],
+                        texres_renderer_profile profile, texres__level_totals *out)
 {
     int bands = p->bands < TEXRES__CONTENT_MAX_BANDS ? p->bands : TEXRES__CONTENT_MAX_BANDS;
     bool dc = profile == TEXRES_RENDERER_POINT && (c->bias || c->product || c->lobe_share > 0 || c->roughness_lobe > 0);
-    double weight = 0;
-    memset(out_dc, 0, (TEXRES__CONTENT_MAX_BANDS + 1) * sizeof *out_dc);
-    memset(out_round, 0, (TEXRES__CONTENT_MAX_BANDS + 1) * sizeof *out_round);
+    memset(out, 0, sizeof *out);
     for (int tv = 0; tv < p->tiles[1]; tv++)
         for (int tu = 0; tu < p->tiles[0]; tu++) {
             size_t tile = (size_t)tv * (size_t)p->tiles[0] + (size_t)tu;
             const uint64_t *w = bandw + texres__bandw_index(p, tile, 0, 0, 0);
             uint64_t q = texres__seen_weight(p, w);
-            if (!q)
-                continue;
             size_t i0 = texres__content_bias_index(c, 0, tu, tv);
             /* the tile's mean error per pixel at level l = k + 1, both axes
              * coarser: its bands below l, and its DC terms at l */
@@ -535,13 +510,21 @@ double texres__level_sums(const texres__curve_plan *p, const uint64_t *bandw, co
             for (int k = 0; k < bands; k++) {
                 for (int a = 0; a < 2; a++)
                     for (int var = 0; var < 2; var++) {
+                        uint64_t wk = w[texres__bandw_index(p, 0, a, k, var)];
                         const float *d = c->d + texres__content_index(c, k, a, var, tu, tv);
                         double detail = wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3];
-                        band += (double)w[texres__bandw_index(p, 0, a, k, var)] * detail;
+                        if (wk) {
+                            double x = (double)wk * detail;
+                            out->band[a][k][var] += x;
+                            out->count[a][k][var] += (double)wk;
+                            band += x;
+                        }
                         /* the lobes: the normal detail, or the roughness (G), of bands 0..l-1 */
-                        if (dc && var == 0)
+                        if (q && dc && var == 0)
                             lobe += c->lobe_share * detail + c->roughness_lobe * wt[1] * d[1];
                     }
+                if (!q)
+                    continue;
                 double e = band / (double)q;
                 if (dc) {
                     size_t il = texres__content_bias_index(c, k + 1, tu, tv);
@@ -553,30 +536,25 @@ double texres__level_sums(const texres__curve_plan *p, const uint64_t *bandw, co
                         shift += PRODUCT_WEIGHT * c->product_share *
                                  (double)(c->product[il + ch] - c->product[i0 + ch]) *
                                  (c->product[il + ch] - c->product[i0 + ch]);
-                    out_dc[k + 1] += (double)q * shift;
+                    out->dc[k + 1] += (double)q * shift;
                     e += shift;
                 }
-                out_round[k + 1] += (double)q * rounding_excess(e);
+                out->round[k + 1] += (double)q * rounding_excess(e);
             }
-            weight += (double)q;
+            out->seen += (double)q;
         }
-    return weight;
 }
 
 void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
                         const float wt[4], texres_renderer_profile profile, double pixels, texres__curve *out)
 {
-    double band[2][TEXRES__CONTENT_MAX_BANDS][2];
-    for (int a = 0; a < 2; a++)
-        for (int k = 0; k < p->bands && k < TEXRES__CONTENT_MAX_BANDS; k++)
-            for (int var = 0; var < 2; var++)
-                band[a][k][var] = texres__band_sum(p, bandw, c, wt, a, k, var, NULL);
-    texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])band, pixels, out);
+    texres__level_totals t;
+    texres__level_sums(p, bandw, c, wt, profile, &t);
+    texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])t.band, pixels, out);
     double norm = 1.0 / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
-    texres__level_sums(p, bandw, c, wt, profile, out->dc, out->round);
     for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++) {
-        out->dc[l] *= norm;
-        out->round[l] *= norm;
+        out->dc[l] = t.dc[l] * norm;
+        out->round[l] = t.round[l] * norm;
     }
 }
 

@@ -148,13 +148,8 @@ double texres__light_sensitivity(const texres_scene *scene, const texres__light_
 void texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
                         texres_renderer_profile profile, float *out_normal, float *out_roughness);
 
-/* Band k of axis a, variant var (0 magnified, 1 seen) over the tiles: the
- * sum of each tile's band weight times its detail weighed by channel (wt);
- * *out_weight (may be NULL) gets the sum of the weights. */
-double texres__band_sum(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
-                        const float wt[4], int a, int k, int var, double *out_weight);
 /* The curve from each band's weighted detail, band[a][k][var] in weight
- * quanta (as texres__band_sum gives it), over pixels final pixels. */
+ * quanta (texres__level_totals' band), over pixels final pixels. */
 void texres__curve_from_bands(const texres__curve_plan *plan, const double band[2][TEXRES__CONTENT_MAX_BANDS][2],
                               double pixels, texres__curve *out);
 /* The final pixels (quanta) of a tile's demand words w ([axis][band][variant],
@@ -171,21 +166,26 @@ static inline uint64_t texres__seen_weight(const texres__curve_plan *p, const ui
     return q;
 }
 
-/* Per level l of the texture (out[l], l = 1..bands; out[0] = 0), summed
- * over the tiles with each tile's texres__seen_weight: in out_dc, under
- * the point profile, the mean's shift of level l (texres__content's bias)
- * against level 0, squared and weighed by channel (wt), plus the diffuse
+/* A texture's demand (bandw) against its content, summed over the tiles
+ * in weight quanta (texres__level_sums). band[a][k][var]: band k of axis a,
+ * variant var (0 magnified, 1 seen), each tile's band weight times its
+ * detail weighed by channel (wt); count: those weights. Per level l (l =
+ * 1..bands; [0] = 0), with each tile's texres__seen_weight: dc, under the
+ * point profile, the mean's shift of level l (texres__content's bias)
+ * against level 0, squared and weighed by channel, plus the diffuse
  * colour's shift (its product) squared and weighed as the diffuse-colour
  * pass is, plus the lobes (lobe_share times the normal detail of bands
- * 0..l-1 weighed by wt, roughness_lobe times their roughness); in
- * out_round, what rounding the final picture to 8 bits adds to its MSE
- * (error.c, rounding_excess) for the tile's mean error per pixel, its bands
- * below l along both axes plus its out_dc terms. In weight quanta; returns
- * the sum of the tiles' weights. */
-double texres__level_sums(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
-                          const float wt[4], texres_renderer_profile profile,
-                          double out_dc[TEXRES__CONTENT_MAX_BANDS + 1],
-                          double out_round[TEXRES__CONTENT_MAX_BANDS + 1]);
+ * 0..l-1 weighed by wt, roughness_lobe times their roughness); round, what
+ * rounding the final picture to 8 bits adds to its MSE (error.c,
+ * rounding_excess) for the tile's mean error per pixel, its bands below l
+ * along both axes plus its dc terms. seen: the tiles' seen weights. */
+typedef struct texres__level_totals {
+    double band[2][TEXRES__CONTENT_MAX_BANDS][2], count[2][TEXRES__CONTENT_MAX_BANDS][2];
+    double dc[TEXRES__CONTENT_MAX_BANDS + 1], round[TEXRES__CONTENT_MAX_BANDS + 1];
+    double seen;
+} texres__level_totals;
+void texres__level_sums(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
+                        const float wt[4], texres_renderer_profile profile, texres__level_totals *out);
 /* The maps that multiply (product.c): the distinct products of a scene's
  * materials (each a base colour map and a metallic or transmission map),
  * planned from the textures in has (per texture: it is, or is to be,
@@ -330,7 +330,7 @@ typedef struct texres__view_record {
 typedef struct texres__band_means {
     bool valid;
     double d[2][TEXRES__CONTENT_MAX_BANDS][2];
-    double dc[TEXRES__CONTENT_MAX_BANDS + 1];    /* texres__level_sums per unit of weight */
+    double dc[TEXRES__CONTENT_MAX_BANDS + 1];    /* texres__level_totals' per unit of seen weight */
     double round[TEXRES__CONTENT_MAX_BANDS + 1]; /* the same */
 } texres__band_means;
 

@@ -13,16 +13,15 @@ void texres__band_means_make(const texres__curve_plan *p, const uint64_t *bandw,
                              const float wt[4], texres_renderer_profile profile, texres__band_means *out)
 {
     memset(out, 0, sizeof *out);
+    texres__level_totals t;
+    texres__level_sums(p, bandw, c, wt, profile, &t);
     for (int a = 0; a < 2; a++)
         for (int k = 0; k < p->bands && k < TEXRES__CONTENT_MAX_BANDS; k++)
-            for (int var = 0; var < 2; var++) {
-                double count, band = texres__band_sum(p, bandw, c, wt, a, k, var, &count);
-                out->d[a][k][var] = count > 0 ? band / count : 0;
-            }
-    double count = texres__level_sums(p, bandw, c, wt, profile, out->dc, out->round);
+            for (int var = 0; var < 2; var++)
+                out->d[a][k][var] = t.count[a][k][var] > 0 ? t.band[a][k][var] / t.count[a][k][var] : 0;
     for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++) {
-        out->dc[l] = count > 0 ? out->dc[l] / count : 0;
-        out->round[l] = count > 0 ? out->round[l] / count : 0;
+        out->dc[l] = t.seen > 0 ? t.dc[l] / t.seen : 0;
+        out->round[l] = t.seen > 0 ? t.round[l] / t.seen : 0;
     }
     out->valid = true;
 }
