@@ -12,7 +12,10 @@
 #   tE                 --target-mse E (default profile)
 #   fE                 --target-mse E --no-albedo-pass (the full render alone)
 #   capN               --mode cap --cap N
-# (default "default mipmap cap512 cap256"). One line per view and bake:
+#   bB                 --budget B (bytes, K/M/G suffixes)
+#   gB                 --budget B --no-albedo-pass
+# (default "default mipmap cap512 cap256"). KEEP=1 (environment): renders already in WORK are
+# kept, not only the original's. One line per view and bake:
 #   scene camera config saved predicted full_lo full_hi full diffcol_lo diffcol_hi diffcol
 set -e
 BUILD=$(cd "${1:-build}" && pwd); SHARED=$(cd "${2:-../shared}" && pwd); WORK=${3:-/tmp/texres-cycles}
@@ -37,6 +40,8 @@ for v in $VIEWS; do
             default) opt="" ;;
             mipmap|point) opt="--renderer $cfg" ;;
             t*) opt="--target-mse ${cfg#t}" ;;
+            b*) opt="--budget ${cfg#b}" ;;
+            g*) opt="--budget ${cfg#g} --no-albedo-pass" ;;
             f*) opt="--target-mse ${cfg#f} --no-albedo-pass" ;;
             cap*) opt="--mode cap --cap ${cfg#cap}" ;;
             *) echo "cycles_check: unknown config $cfg" >&2; exit 2 ;;
@@ -53,7 +58,11 @@ for v in $VIEWS; do
         for cfg in orig $CONFIGS; do
             if [ $cfg = orig ]; then f=$orig; else f=$(ls "$WORK/$tag-$cfg/"*.gltf | head -1); fi
             out=$WORK/$tag-$cfg-$spp.png
-            [ $cfg = orig ] && [ -f "$out" ] && [ -f "$WORK/$tag-$cfg-$spp-diffcol.png" ] && continue
+            # the original's renders are kept; with KEEP=1 every render already there is (the bakes
+            # are deterministic: copy an earlier run's PNGs into WORK to render only what is new)
+            if [ $cfg = orig ] || [ -n "$KEEP" ]; then
+                [ -f "$out" ] && [ -f "$WORK/$tag-$cfg-$spp-diffcol.png" ] && continue
+            fi
             blender -b -P "$PY" -- "$f" "$out" "$W" "$H" "$spp" "$E" "$TG" "$FOV" >/dev/null 2>&1
         done
     done

@@ -1,2 +1,2 @@
 texres_test(render same_bytes_any_threads sees_texture_resolution environment_maps punctual_lights render_cli
-  experiment_cli orthographic_view normal_scale)
+  experiment_cli orthographic_view normal_scale rough_glass_blurs)

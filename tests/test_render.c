@@ -34,11 +34,10 @@ static int stripes_texture(void *user, int w, int h, int channels, float *out)
     return 0;
 }
 
-/* A 2x2 quad at z = -1 facing +z, of material mat, in scene: seen from the
- * origin with a 90 degree field of view it fills the picture. */
-static void add_quad(texres_scene *scene, int mat)
+/* A 2x2 quad at z facing +z, of material mat, in scene. */
+static void add_quad_at(texres_scene *scene, int mat, float z)
 {
-    float pos[12] = {-1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1}, nrm[12] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+    float pos[12] = {-1, -1, z, 1, -1, z, 1, 1, z, -1, 1, z}, nrm[12] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
     float uv[8] = {0, 1, 1, 1, 1, 0, 0, 0};
     uint32_t idx[6] = {0, 1, 2, 0, 2, 3};
     texres_mesh_desc m = {.vertex_count = 4,
@@ -52,6 +51,10 @@ static void add_quad(texres_scene *scene, int mat)
     CHECK(texres_scene_add_mesh(scene, &m, &mesh) == TEXRES_OK);
     CHECK(texres_scene_add_instance(scene, mesh, NULL, NULL) == TEXRES_OK);
 }
+
+/* The quad at z = -1: seen from the origin with a 90 degree field of view
+ * it fills the picture. */
+static void add_quad(texres_scene *scene, int mat) { add_quad_at(scene, mat, -1); }
 
 /* The quad with a 256x256 striped base colour. */
 static texres_scene *stripes_quad_scene(texres_context *ctx)
@@ -355,6 +358,53 @@ static void normal_scale(void)
     CHECK_NEAR(g[4], g[0], 1);
 }
 
+/* The striped quad seen through a pane of thin glass half-way to it: a
+ * smooth pane shows the stripes as they are, a rough one (roughness 0.5,
+ * GGX alpha 0.25: a lobe about 16 texels wide on the quad, the stripes'
+ * period 11) blurs them. The stripes along x are measured in the picture's
+ * column means (64 rows average the noise out), from one column to the
+ * next (the stripes' period is under 3 pixels; the pane's reflection of
+ * the sky, brighter at a slant, varies slowly). */
+static void rough_glass_blurs(void)
+{
+    const float roughness[3] = {-1, 0, 0.5f}; /* [0]: no pane */
+    double mean[3], contrast[3];
+    for (int i = 0; i < 3; i++) {
+        texres_context *ctx = test_context(2);
+        texres_scene *scene = stripes_quad_scene(ctx);
+        REQUIRE(scene);
+        if (roughness[i] >= 0) {
+            texres_material_desc md = {
+                .base_color = {1, 1, 1, 1}, .metallic = 0, .roughness = roughness[i], .transmission = 1, .ior = 1.5f};
+            int mat = -1;
+            REQUIRE(texres_scene_add_material(scene, &md, &mat) == TEXRES_OK);
+            add_quad_at(scene, mat, -0.5f);
+        }
+        texres_view v = quad_view(64, 64);
+        texres_render_options o = {.spp = 16, .seed = 5};
+        texres_image img = {0};
+        REQUIRE(texres_render_run(scene, &v, &o, &img, NULL) == TEXRES_OK);
+        double col[64], sum = 0, var = 0;
+        for (int x = 0; x < 64; x++) {
+            col[x] = 0;
+            for (int y = 0; y < 64; y++)
+                col[x] += img.pixels[((size_t)y * 64 + x) * 3 + 1] / 64.0;
+            sum += col[x];
+        }
+        mean[i] = sum / 64;
+        for (int x = 0; x + 1 < 64; x++)
+            var += (col[x + 1] - col[x]) * (col[x + 1] - col[x]) / 63;
+        contrast[i] = sqrt(var);
+        fprintf(stderr, "pane roughness %g: mean %.1f, column contrast %.2f\n", roughness[i], mean[i], contrast[i]);
+        texres_image_free(ctx, &img);
+        texres_scene_release(scene);
+        texres_context_release(ctx);
+    }
+    CHECK(contrast[0] > 8);
+    CHECK(contrast[1] > 0.7 * contrast[0]); /* a smooth pane shows the stripes */
+    CHECK(contrast[2] < 0.4 * contrast[1]); /* a rough one blurs them */
+}
+
 static int run_cmd(const char *cmd)
 {
     int st = system(cmd);
@@ -488,4 +538,4 @@ static void orthographic_view(void)
 
 TEST_MAIN(TEST_CASE(same_bytes_any_threads), TEST_CASE(sees_texture_resolution), TEST_CASE(environment_maps),
           TEST_CASE(punctual_lights), TEST_CASE(normal_scale), TEST_CASE(render_cli), TEST_CASE(experiment_cli),
-          TEST_CASE(orthographic_view))
+          TEST_CASE(orthographic_view), TEST_CASE(rough_glass_blurs))

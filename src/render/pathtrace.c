@@ -18,6 +18,8 @@
 #define PI_F 3.14159265358979f
 #define MAX_LAYERS 16      /* pass-throughs (cut-outs, BLEND, thin glass) per path */
 #define MIN_ROUGHNESS 0.03f
+#define ROUGH_SPREAD 0.2f     /* lobes from this roughness on widen a ray's differentials to their cone */
+#define PASS_DIMS 0x40000000u /* rough glass's random dimensions, apart from the events' */
 
 typedef struct pt_state {
     texres_scene *scene;
@@ -347,26 +349,32 @@ static texres__v3 to_world(const pt_bsdf *b, texres__v3 l)
     return texres__v3_add(texres__v3_scale(b->t, l.x), texres__v3_add(texres__v3_scale(b->b, l.y), texres__v3_scale(b->n, l.z)));
 }
 
-/* Picks wi (visible-normal sampling of GGX, Heitz 2018, or a cosine
- * hemisphere); false when the sample leaves below the surface. */
+/* A microfacet normal seen from wo, in the world (visible-normal sampling
+ * of GGX, Heitz 2018). */
+static texres__v3 ggx_sample_h(const pt_bsdf *b, float u1, float u2)
+{
+    texres__v3 v = texres__v3_make(texres__v3_dot(b->wo, b->t), texres__v3_dot(b->wo, b->b), b->nwo);
+    texres__v3 vh = texres__v3_normalize(texres__v3_make(b->a * v.x, b->a * v.y, v.z));
+    float lensq = vh.x * vh.x + vh.y * vh.y;
+    texres__v3 t1 = lensq > 0 ? texres__v3_scale(texres__v3_make(-vh.y, vh.x, 0), 1 / sqrtf(lensq))
+                              : texres__v3_make(1, 0, 0);
+    texres__v3 t2 = texres__v3_cross(vh, t1);
+    float r = sqrtf(u1), phi = 2 * PI_F * u2;
+    float p1 = r * cosf(phi), p2 = r * sinf(phi), s = 0.5f * (1 + vh.z);
+    p2 = (1 - s) * sqrtf(fmaxf(0, 1 - p1 * p1)) + s * p2;
+    texres__v3 nh = texres__v3_add(
+        texres__v3_scale(t1, p1),
+        texres__v3_add(texres__v3_scale(t2, p2), texres__v3_scale(vh, sqrtf(fmaxf(0, 1 - p1 * p1 - p2 * p2)))));
+    return to_world(b, texres__v3_normalize(texres__v3_make(b->a * nh.x, b->a * nh.y, fmaxf(1e-6f, nh.z))));
+}
+
+/* Picks wi (GGX's visible normals, or a cosine hemisphere); false when the
+ * sample leaves below the surface. */
 static bool bsdf_sample(const pt_bsdf *b, float u0, float u1, float u2, texres__v3 *out_wi, bool *out_spec)
 {
     texres__v3 wi;
     if (u0 < b->p_spec) {
-        texres__v3 v = texres__v3_make(texres__v3_dot(b->wo, b->t), texres__v3_dot(b->wo, b->b), b->nwo);
-        texres__v3 vh = texres__v3_normalize(texres__v3_make(b->a * v.x, b->a * v.y, v.z));
-        float lensq = vh.x * vh.x + vh.y * vh.y;
-        texres__v3 t1 = lensq > 0 ? texres__v3_scale(texres__v3_make(-vh.y, vh.x, 0), 1 / sqrtf(lensq))
-                                  : texres__v3_make(1, 0, 0);
-        texres__v3 t2 = texres__v3_cross(vh, t1);
-        float r = sqrtf(u1), phi = 2 * PI_F * u2;
-        float p1 = r * cosf(phi), p2 = r * sinf(phi), s = 0.5f * (1 + vh.z);
-        p2 = (1 - s) * sqrtf(fmaxf(0, 1 - p1 * p1)) + s * p2;
-        texres__v3 nh = texres__v3_add(texres__v3_scale(t1, p1),
-                                       texres__v3_add(texres__v3_scale(t2, p2),
-                                                      texres__v3_scale(vh, sqrtf(fmaxf(0, 1 - p1 * p1 - p2 * p2)))));
-        texres__v3 hl = texres__v3_normalize(texres__v3_make(b->a * nh.x, b->a * nh.y, fmaxf(1e-6f, nh.z)));
-        texres__v3 h = to_world(b, hl);
+        texres__v3 h = ggx_sample_h(b, u1, u2);
         wi = texres__v3_sub(texres__v3_scale(h, 2 * texres__v3_dot(b->wo, h)), b->wo);
         *out_spec = true;
     } else {
@@ -376,6 +384,45 @@ static bool bsdf_sample(const pt_bsdf *b, float u0, float u1, float u2, texres__
     }
     *out_wi = wi;
     return texres__v3_dot(wi, b->n) > 0;
+}
+
+/* Thin glass rougher than the floor: the ray leaves along GGX's reflection
+ * of wo mirrored through the surface, the thin-walled BTDF of
+ * KHR_materials_transmission (the specular lobe on the far side, centred
+ * on the straight line whatever the normal); *out_g: the lobe's masking of
+ * it (Smith G1). false when the sample does not reach the far side (the
+ * ray then goes on straight). ng faces wo. */
+static bool rough_pass(const pt_material *m, texres__v3 wo, texres__v3 ng, float u1, float u2, texres__v3 *out_d,
+                       float *out_g)
+{
+    pt_bsdf b;
+    b.n = texres__v3_dot(m->n, wo) > 0 ? m->n : texres__v3_scale(m->n, -1);
+    frame(b.n, &b.t, &b.b);
+    b.wo = wo;
+    b.nwo = fmaxf(texres__v3_dot(b.n, wo), 1e-4f);
+    b.a = m->roughness * m->roughness;
+    b.a2 = b.a * b.a;
+    texres__v3 h = ggx_sample_h(&b, u1, u2);
+    texres__v3 r = texres__v3_sub(texres__v3_scale(h, 2 * texres__v3_dot(wo, h)), wo);
+    float rn = texres__v3_dot(r, b.n);
+    if (!(rn > 0))
+        return false;
+    texres__v3 t = texres__v3_sub(r, texres__v3_scale(b.n, 2 * rn));
+    if (!(texres__v3_dot(t, ng) < 0))
+        return false;
+    *out_d = t;
+    *out_g = smith_g1(&b, rn);
+    return true;
+}
+
+/* Spreads a ray's direction differentials to a cone of about a lobe's
+ * width around d (unit), as after a rough bounce. */
+static void cone_differentials(texres__v3 d, float spread, texres__v3 ddir[2])
+{
+    texres__v3 t, bb;
+    frame(d, &t, &bb);
+    ddir[0] = texres__v3_scale(t, spread);
+    ddir[1] = texres__v3_scale(bb, spread);
 }
 
 /* ------------------------------------------------------------------ transport */
@@ -558,7 +605,7 @@ static texres__v3 trace(pt_tile_ctx *tc, texres__v3 o, texres__v3 d, const texre
         eval_material(st, &h, ns, true, &m);
         /* Pass-throughs: cut-outs, BLEND by alpha, thin glass. The path goes
          * on along the same line; the MIS state is kept. */
-        bool pass = false;
+        bool pass = false, glass = false;
         float pass_glass = 0;
         if (h.mat && h.mat->desc.alpha_mode == TEXRES_ALPHA_MASK && m.alpha < h.mat->desc.alpha_cutoff)
             pass = true;
@@ -567,7 +614,7 @@ static texres__v3 trace(pt_tile_ctx *tc, texres__v3 o, texres__v3 d, const texre
         if (!pass) {
             pass_glass = pass_probability(&m, texres__v3_dot(wo, ng));
             if (pass_glass > 0 && rnd(key, dim + 1) < pass_glass) {
-                pass = true;
+                pass = glass = true;
                 beta = mul3(beta, m.base);
             }
         }
@@ -576,8 +623,23 @@ static texres__v3 trace(pt_tile_ctx *tc, texres__v3 o, texres__v3 d, const texre
                 break;
             dorg[0] = h.dp[0];
             dorg[1] = h.dp[1];
-            o = h.p;
-            tnear = offset_scale(h.p) * 2 / fmaxf(texres__v3_length(d), 1e-20f);
+            texres__v3 td;
+            float g;
+            /* rough glass blurs what is behind it (its own dimensions, one
+             * pair per layer: the surface behind keeps the path's) */
+            if (glass && m.roughness > MIN_ROUGHNESS &&
+                rough_pass(&m, wo, ng, rnd(key, PASS_DIMS + 2 * (uint32_t)layers),
+                           rnd(key, PASS_DIMS + 2 * (uint32_t)layers + 1), &td, &g)) {
+                beta = texres__v3_scale(beta, g);
+                if (m.roughness >= ROUGH_SPREAD)
+                    cone_differentials(td, fmaxf(0.05f, m.roughness * m.roughness), ddir);
+                d = td;
+                o = texres__v3_sub(h.p, texres__v3_scale(ng, offset_scale(h.p)));
+                tnear = 0;
+            } else {
+                o = h.p;
+                tnear = offset_scale(h.p) * 2 / fmaxf(texres__v3_length(d), 1e-20f);
+            }
             event--; /* a pass-through keeps the path's dimensions for the surface behind */
             continue;
         }
@@ -610,7 +672,7 @@ static texres__v3 trace(pt_tile_ctx *tc, texres__v3 o, texres__v3 d, const texre
         last_pdf = pdf;
         /* Differentials: near-mirror reflections carry them (Igehy); rougher
          * bounces widen them to a cone of about the lobe's width. */
-        if (spec && m.roughness < 0.2f && h.diff_ok) {
+        if (spec && m.roughness < ROUGH_SPREAD && h.diff_ok) {
             texres__v3 dd[2], dr[2], zero[2] = {{0, 0, 0}, {0, 0, 0}};
             float dl = texres__v3_length(d);
             for (int k = 0; k < 2; k++)
@@ -620,11 +682,7 @@ static texres__v3 trace(pt_tile_ctx *tc, texres__v3 o, texres__v3 d, const texre
             ddir[0] = dr[0];
             ddir[1] = dr[1];
         } else {
-            texres__v3 t, bb;
-            frame(wi, &t, &bb);
-            float spread = fmaxf(0.05f, spec ? b.a : 0.5f);
-            ddir[0] = texres__v3_scale(t, spread);
-            ddir[1] = texres__v3_scale(bb, spread);
+            cone_differentials(wi, fmaxf(0.05f, spec ? b.a : 0.5f), ddir);
         }
         dorg[0] = h.dp[0];
         dorg[1] = h.dp[1];
