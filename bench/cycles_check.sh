@@ -14,7 +14,8 @@
 #   capN               --mode cap --cap N
 #   bB                 --budget B (bytes, K/M/G suffixes)
 #   gB                 --budget B --no-albedo-pass
-# (default "default mipmap cap512 cap256"). KEEP=1 (environment): renders already in WORK are
+# (default "default mipmap cap512 cap256"). Showroom under its sun converges more slowly than 1/N:
+# judge it from 512 and 2048 spp (docs/estimate.md). KEEP=1 (environment): renders already in WORK are
 # kept, not only the original's. One line per view and bake:
 #   scene camera config saved predicted full_lo full_hi full diffcol_lo diffcol_hi diffcol
 set -e

@@ -94,8 +94,9 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
  * transmission squared), which blurs what is seen through it, not a sky:
  * GlassHurricaneCandleHolder's glass shares its occlusion-roughness-metallic
  * map, which at 256 squared instead of 512 cost Cycles' full render 0.36
- * more (320x180; texres render, whose thin glass lets rays straight
- * through, shows none of it). */
+ * more (320x180); texres render, since its thin glass blurs by roughness,
+ * measures its target-1 bake at 1920x1080 0.75 for 0.89 predicted (0.31
+ * when the glass let rays straight through). */
 #define MR_LIGHT_GAIN 5.0f
 /* Metallic on a transmissive material weighs 0.2 per unit of its channel's
  * MSE (times transmission squared) against KIND_MODEL's share on opaque
