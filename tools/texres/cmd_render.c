@@ -22,18 +22,19 @@ const char cli_render_help[] =
 static void help(FILE *f)
 {
     cli_help(f,
-            "usage: texres render SCENE -o OUT.png [view] [options]\n"
-            "\n"
-            "Path-traces SCENE from the view (glTF metallic-roughness materials, punctual lights,\n"
-            "an environment map; mip-mapped textures filtered by ray differentials) into an\n"
-            "8-bit sRGB PNG of the view's size.\n"
-            "\n"
-            "%s%s%s"
-            "output:\n"
-            "  -o, --output OUT.png     the picture (written to a temporary name, then renamed)\n"
-            "  --help                   this text\n"
-            "\n%s",
-            cli_view_help, cli_input_help, cli_render_help, cli_exit_help);
+             "usage: texres render SCENE -o OUT.png [view] [options]\n"
+             "\n"
+             "Path-traces SCENE from the view (glTF metallic-roughness materials, punctual lights,\n"
+             "an environment map; mip-mapped textures filtered by ray differentials) into an\n"
+             "8-bit sRGB PNG of the view's size.\n"
+             "\n"
+             "%s%s%s"
+             "output:\n"
+             "  -o, --output OUT.png     the picture (written to a temporary name, then renamed)\n"
+             "  -q, --quiet              no summary line\n"
+             "  --help                   this text\n"
+             "\n%s",
+             cli_view_help, cli_input_help, cli_render_help, cli_exit_help);
 }
 
 int cli_parse_render_option(int argc, char **argv, int *i, texres_render_options *o)
@@ -92,6 +93,7 @@ int texres_cmd_render(int argc, char **argv)
     cli_view_args view = {.single = true};
     texres_render_options ropts = {0};
     const char *scene_path = NULL, *out_path = NULL;
+    bool quiet = false;
     for (int i = 1; i < argc;) {
         int got = cli_parse_view_option(argc, argv, &i, &view, NULL); /* render does not estimate */
         if (!got)
@@ -109,6 +111,9 @@ int texres_cmd_render(int argc, char **argv)
                 return cli_fail(CLI_EXIT_USAGE, "%s needs a file name", a);
             out_path = argv[i + 1];
             i += 2;
+        } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
+            quiet = true;
+            i++;
         } else {
             int c = cli_scene_arg("render", a, &scene_path, help);
             if (c != CLI_EXIT_OK)
@@ -145,8 +150,10 @@ int texres_cmd_render(int argc, char **argv)
         code = cli_fail_ctx(ctx);
         goto done;
     }
-    fprintf(stderr, "render %dx%d, %d spp: %.2f Mrays in %.1f s (+%.1f s loading, %.0f MiB of textures)\n", st.width,
-            st.height, st.spp, st.rays / 1e6, st.render_ms / 1e3, st.load_ms / 1e3, st.texture_bytes / 1048576.0);
+    if (!quiet)
+        fprintf(stderr, "render %dx%d, %d spp: %.2f Mrays in %.1f s (+%.1f s loading, %.0f MiB of textures)\n",
+                st.width, st.height, st.spp, st.rays / 1e6, st.render_ms / 1e3, st.load_ms / 1e3,
+                st.texture_bytes / 1048576.0);
 done:
     texres_image_free(ctx, &img);
     free(views);
