@@ -604,7 +604,8 @@ static texres__v3 trace(pt_tile_ctx *tc, texres__v3 o, texres__v3 d, const texre
         pt_material m;
         eval_material(st, &h, ns, true, &m);
         /* Pass-throughs: cut-outs, BLEND by alpha, thin glass. The path goes
-         * on along the same line; the MIS state is kept. */
+         * on along the same line (rough glass: around it); the MIS state is
+         * kept. */
         bool pass = false, glass = false;
         float pass_glass = 0;
         if (h.mat && h.mat->desc.alpha_mode == TEXRES_ALPHA_MASK && m.alpha < h.mat->desc.alpha_cutoff)
