@@ -368,7 +368,7 @@ static void normal_scale(void)
 static void rough_glass_blurs(void)
 {
     const float roughness[3] = {-1, 0, 0.5f}; /* [0]: no pane */
-    double mean[3], contrast[3];
+    double contrast[3];
     for (int i = 0; i < 3; i++) {
         texres_context *ctx = test_context(2);
         texres_scene *scene = stripes_quad_scene(ctx);
@@ -384,18 +384,16 @@ static void rough_glass_blurs(void)
         texres_render_options o = {.spp = 16, .seed = 5};
         texres_image img = {0};
         REQUIRE(texres_render_run(scene, &v, &o, &img, NULL) == TEXRES_OK);
-        double col[64], sum = 0, var = 0;
+        double col[64], var = 0;
         for (int x = 0; x < 64; x++) {
             col[x] = 0;
             for (int y = 0; y < 64; y++)
                 col[x] += img.pixels[((size_t)y * 64 + x) * 3 + 1] / 64.0;
-            sum += col[x];
         }
-        mean[i] = sum / 64;
         for (int x = 0; x + 1 < 64; x++)
             var += (col[x + 1] - col[x]) * (col[x + 1] - col[x]) / 63;
         contrast[i] = sqrt(var);
-        fprintf(stderr, "pane roughness %g: mean %.1f, column contrast %.2f\n", roughness[i], mean[i], contrast[i]);
+        fprintf(stderr, "pane roughness %g: column contrast %.2f\n", roughness[i], contrast[i]);
         texres_image_free(ctx, &img);
         texres_scene_release(scene);
         texres_context_release(ctx);

@@ -292,14 +292,20 @@ static float f0_dielectric(float ior)
     return r * r;
 }
 
-static void bsdf_setup(const pt_material *m, texres__v3 wo, float pass_prob, pt_bsdf *b)
+/* b's GGX lobe: the shading frame at n (unit, facing wo) and alpha. */
+static void bsdf_lobe(texres__v3 n, texres__v3 wo, float roughness, pt_bsdf *b)
 {
-    b->n = m->n;
+    b->n = n;
     frame(b->n, &b->t, &b->b);
     b->wo = wo;
     b->nwo = fmaxf(texres__v3_dot(b->n, wo), 1e-4f);
-    b->a = m->roughness * m->roughness;
+    b->a = roughness * roughness;
     b->a2 = b->a * b->a;
+}
+
+static void bsdf_setup(const pt_material *m, texres__v3 wo, float pass_prob, pt_bsdf *b)
+{
+    bsdf_lobe(m->n, wo, m->roughness, b);
     float fd = f0_dielectric(m->ior);
     b->f0 = lerp3(texres__v3_make(fd, fd, fd), m->base, m->metallic);
     float fview = luminance(schlick(texres__v3_make(fd, fd, fd), b->nwo));
@@ -391,17 +397,12 @@ static bool bsdf_sample(const pt_bsdf *b, float u0, float u1, float u2, texres__
  * KHR_materials_transmission (the specular lobe on the far side, centred
  * on the straight line whatever the normal); *out_g: the lobe's masking of
  * it (Smith G1). false when the sample does not reach the far side (the
- * ray then goes on straight). ng faces wo. */
+ * ray then goes on straight). m->n and ng face wo. */
 static bool rough_pass(const pt_material *m, texres__v3 wo, texres__v3 ng, float u1, float u2, texres__v3 *out_d,
                        float *out_g)
 {
     pt_bsdf b;
-    b.n = texres__v3_dot(m->n, wo) > 0 ? m->n : texres__v3_scale(m->n, -1);
-    frame(b.n, &b.t, &b.b);
-    b.wo = wo;
-    b.nwo = fmaxf(texres__v3_dot(b.n, wo), 1e-4f);
-    b.a = m->roughness * m->roughness;
-    b.a2 = b.a * b.a;
+    bsdf_lobe(m->n, wo, m->roughness, &b);
     texres__v3 h = ggx_sample_h(&b, u1, u2);
     texres__v3 r = texres__v3_sub(texres__v3_scale(h, 2 * texres__v3_dot(wo, h)), wo);
     float rn = texres__v3_dot(r, b.n);
@@ -603,6 +604,10 @@ static texres__v3 trace(pt_tile_ctx *tc, texres__v3 o, texres__v3 d, const texre
             ns = texres__v3_scale(ns, -1);
         pt_material m;
         eval_material(st, &h, ns, true, &m);
+        /* the shading normal must face the viewer */
+        if (texres__v3_dot(m.n, wo) < 1e-3f) {
+            m.n = texres__v3_normalize(texres__v3_add(m.n, texres__v3_scale(wo, 1e-3f - texres__v3_dot(m.n, wo))));
+        }
         /* Pass-throughs: cut-outs, BLEND by alpha, thin glass. The path goes
          * on along the same line (rough glass: around it); the MIS state is
          * kept. */
@@ -652,10 +657,6 @@ static texres__v3 trace(pt_tile_ctx *tc, texres__v3 o, texres__v3 d, const texre
         }
         if (depth >= opts->max_depth)
             break;
-        /* the shading normal must face the viewer */
-        if (texres__v3_dot(m.n, wo) < 1e-3f) {
-            m.n = texres__v3_normalize(texres__v3_add(m.n, texres__v3_scale(wo, 1e-3f - texres__v3_dot(m.n, wo))));
-        }
         pt_bsdf b;
         bsdf_setup(&m, wo, pass_glass, &b);
         texres__v3 direct = mul3(beta, direct_light(tc, &b, h.p, ng, key, dim + 2));
