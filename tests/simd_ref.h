@@ -19,7 +19,7 @@ float ref_linear_to_srgb(float v);
 void ref_content_layout(int w, int h, int out_tiles[2], int *out_bands);
 void ref_make_taps(texres__tap *t, int n, int hn);
 texres_result ref_content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind, int serial,
-                                  float coverage, const char *name, texres__content *out);
+                                  float coverage, const uint8_t *cover, const char *name, texres__content *out);
 void ref_content_free(texres_context *ctx, texres__content *c);
 texres_result ref_content_cache_load(texres_context *ctx, const char *dir, uint64_t key, int w, int h,
                                      texres__content *out);

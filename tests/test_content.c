@@ -302,6 +302,52 @@ static void island_decides(void)
     texres_context_release(ctx);
 }
 
+/* Per-texel noise in the first quarter of every 32-texel column band (a
+ * tile's width at 512 texels), flat grey elsewhere. */
+static int banded_noise(void *user, int w, int h, int channels, float *out)
+{
+    (void)user;
+    uint32_t s = 7;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            double n = (lcg(&s) & 255) / 255.0 - 0.5;
+            double g = x % 32 < 8 ? 0.5 + 0.4 * n : 0.5;
+            for (int c = 0; c < channels; c++)
+                out[((size_t)y * w + x) * channels + c] = c == 3 ? 1.0f : (float)g;
+        }
+    return 0;
+}
+
+/* The analysis weighs a tile over the texels the UVs reach: strips that
+ * map only the flat part of each tile (u 16..24 of every 32 texels) lose
+ * nothing to a halving, although their tiles share the noise; the same
+ * strips over the noise (u 0..8) lose it whole. */
+static void uv_cover_weighs_reached_texels(void)
+{
+    texres_context *ctx = make_ctx();
+    double e[2];
+    for (int i = 0; i < 2; i++) {
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int t = add_tex(s, banded_noise, NULL, 512);
+        int m = add_mat(s, t, TEXRES_KIND_EMISSIVE);
+        int u0 = i == 0 ? 16 : 0;
+        for (int k = 0; k < 16; k++) { /* 8 texels to 8 pixels of 512, in every 32 */
+            float x0 = -1 + (float)(32 * k) / 256;
+            add_rect(s, x0, -1, x0 + 8.0f / 256, 1, (float)(32 * k + u0) / 512, (float)(32 * k + u0 + 8) / 512, m);
+        }
+        texres_estimate *est = NULL;
+        (void)estimate_one(s, 512, emission_options(1), t, &est);
+        REQUIRE(texres_estimate_predict(est, t, 256, 256, &e[i]) == TEXRES_OK);
+        texres_estimate_release(est);
+        texres_scene_release(s);
+    }
+    fprintf(stderr, "halving: strips over the flat part %.4f, over the noise %.2f\n", e[0], e[1]);
+    CHECK(e[1] > 20);
+    CHECK(e[0] < 0.01 * e[1]);
+    texres_context_release(ctx);
+}
+
 /* A smooth checkerboard of period P texels, seen at one texel per pixel:
  * the level that keeps it is set by texels per period alone, not by P or
  * the texture's size, and lies where the period still has 4 to 16 texels
@@ -598,7 +644,7 @@ static void srgb_bias_matches_interpolation(void)
             for (int c = 0; c < 3; c++)
                 p[i * 3 + c] = (uint8_t)lrint(255 * (lo[c] + (flat ? 0.5 : (lcg(&seed) & 255) / 255.0) * amp[c]));
         texres__content ca = {0};
-        REQUIRE(texres__content_analyze(ctx, &px, TEXRES__RESIZE_COLOR, 1, 0, "t", &ca) == TEXRES_OK);
+        REQUIRE(texres__content_analyze(ctx, &px, TEXRES__RESIZE_COLOR, 1, 0, NULL, "t", &ca) == TEXRES_OK);
         for (int c = 0; c < 3; c++) {
             double mean = 0, lin = 0, interp = 0;
             for (int i = 0; i < n * n; i++) {
@@ -796,7 +842,7 @@ static void product_shift_matches_resize(void)
             size[t] = plans[t].ref[0] = plans[t].ref[1] = t == 1 ? inlay_size : 64;
             texres__content_layout(plans[t].ref[0], plans[t].ref[1], plans[t].tiles, &plans[t].bands);
             REQUIRE(texres__texture_pixels(ctx, &s->textures[tex[t]], NULL, 0, &px) == TEXRES_OK);
-            REQUIRE(texres__content_analyze(ctx, &px, kinds[t], 1, 0, "t", &content[t]) == TEXRES_OK);
+            REQUIRE(texres__content_analyze(ctx, &px, kinds[t], 1, 0, NULL, "t", &content[t]) == TEXRES_OK);
             texres__pixels_free(ctx, &px);
             REQUIRE((orig[t] = inlay_pixels(ctx, &s->textures[tex[t]], size[t], kinds[t])));
         }
@@ -1349,9 +1395,9 @@ static void cap_predicts_as_target(void)
     texres_context_release(ctx);
 }
 
-TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(checker_keeps_resolving_level),
-          TEST_CASE(halving_matches_render), TEST_CASE(rounding_excess_predicted),
-          TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
+TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(uv_cover_weighs_reached_texels),
+          TEST_CASE(checker_keeps_resolving_level), TEST_CASE(halving_matches_render),
+          TEST_CASE(rounding_excess_predicted), TEST_CASE(aniso_lookup_at_geometric_size), TEST_CASE(budget_and_cache),
           TEST_CASE(srgb_bias_matches_interpolation), TEST_CASE(weights_follow_materials),
           TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(strengths_scale_weights),
           TEST_CASE(roughness_lobe), TEST_CASE(light_slope_matches_difference), TEST_CASE(light_weighs_normals),

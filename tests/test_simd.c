@@ -9,6 +9,7 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 
 static uint32_t rng_next(uint32_t *s)
 {
@@ -133,16 +134,27 @@ static void content_matches_scalar(void)
     for (int kind = 0; kind < 3; kind++)
         for (size_t l = 0; l < sizeof layouts / sizeof layouts[0]; l++)
             for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++)
-                for (int cov = 0; cov < 2; cov++) {
+                for (int cov = 0; cov < 3; cov++) {
                     const int *z = sizes[s];
                     texres__pixels px = make_image(ctx, z[0], z[1], layouts[l][0], layouts[l][1],
                                                    (uint32_t)(s * 31 + l * 5 + kind));
                     texres__content a = {0}, r = {0};
-                    float coverage = cov ? 0.5f : 0;
-                    REQUIRE(texres__content_analyze(ctx, &px, (texres__resize_kind)kind, 1, coverage, "t", &a) ==
+                    float coverage = cov == 1 ? 0.5f : 0;
+                    /* cov 2: a UV coverage, a disc and a stripe */
+                    uint8_t *cover = NULL;
+                    if (cov == 2) {
+                        REQUIRE((cover = malloc((size_t)z[0] * (size_t)z[1])) != NULL);
+                        for (int y = 0; y < z[1]; y++)
+                            for (int x = 0; x < z[0]; x++) {
+                                double dx = (x + 0.5) / z[0] - 0.4, dy = (y + 0.5) / z[1] - 0.5;
+                                cover[(size_t)y * (size_t)z[0] + (size_t)x] = dx * dx + dy * dy < 0.06 || x % 37 == 3;
+                            }
+                    }
+                    REQUIRE(texres__content_analyze(ctx, &px, (texres__resize_kind)kind, 1, coverage, cover, "t", &a) ==
                             TEXRES_OK);
-                    REQUIRE(ref_content_analyze(ctx, &px, (texres__resize_kind)kind, 1, coverage, "t", &r) ==
+                    REQUIRE(ref_content_analyze(ctx, &px, (texres__resize_kind)kind, 1, coverage, cover, "t", &r) ==
                             TEXRES_OK);
+                    free(cover);
                     size_t tiles = (size_t)a.tiles[0] * (size_t)a.tiles[1];
                     size_t n = (size_t)a.bands * 16 * tiles + ((size_t)a.bands + 1) * tiles * 4 + 4;
                     CHECK(a.bands == r.bands && a.tiles[0] == r.tiles[0] && a.tiles[1] == r.tiles[1]);

@@ -23,7 +23,7 @@
 #endif
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
-#define CACHE_VERSION 9u
+#define CACHE_VERSION 10u
 
 static int tiles_for(int n)
 {
@@ -101,8 +101,39 @@ static void rect_means(const uint8_t *a, int C, int w, int x0, int x1, int y0, i
         out[ch] = ch < C ? (float)((double)s[ch] / n) : 1.0f;
 }
 
-/* Each tile's mean of level 0 (a: w x h, C channels) into c->tile_mean. */
-static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h)
+/* How many texels of [x0, x1) x [y0, y1) mask (w a row) marks; the
+ * rect's size without a mask. */
+static size_t rect_count(const uint8_t *mask, int w, int x0, int x1, int y0, int y1)
+{
+    if (!mask)
+        return (size_t)(y1 - y0) * (size_t)(x1 - x0);
+    size_t n = 0;
+    for (int y = y0; y < y1; y++)
+        for (int x = x0; x < x1; x++)
+            n += mask[(size_t)y * (size_t)w + (size_t)x] != 0;
+    return n;
+}
+
+/* The channel means of the texels of a rect that mask marks (as
+ * rect_means). */
+static void rect_means_masked(const uint8_t *a, int C, int w, const uint8_t *mask, int x0, int x1, int y0, int y1,
+                              size_t count, float out[4])
+{
+    uint64_t s[4] = {0, 0, 0, 0};
+    for (int y = y0; y < y1; y++)
+        for (int x = x0; x < x1; x++) {
+            size_t i = (size_t)y * (size_t)w + (size_t)x;
+            if (mask[i])
+                for (int ch = 0; ch < C; ch++)
+                    s[ch] += a[i * (size_t)C + (size_t)ch];
+        }
+    for (int ch = 0; ch < 4; ch++)
+        out[ch] = ch < C ? (float)((double)s[ch] / (255.0 * (double)count)) : 1.0f;
+}
+
+/* Each tile's mean of level 0 (a: w x h, C channels) into c->tile_mean:
+ * over the texels mask marks (NULL: all), or all where it marks none. */
+static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h, const uint8_t *mask)
 {
     for (int tv = 0; tv < c->tiles[1]; tv++) {
         int y0, y1;
@@ -110,7 +141,12 @@ static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h
         for (int tu = 0; tu < c->tiles[0]; tu++) {
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
-            rect_means(a, C, w, x0, x1, y0, y1, c->tile_mean + ((size_t)tv * (size_t)c->tiles[0] + (size_t)tu) * 4);
+            float *out = c->tile_mean + ((size_t)tv * (size_t)c->tiles[0] + (size_t)tu) * 4;
+            size_t n = rect_count(mask, w, x0, x1, y0, y1);
+            if (mask && n > 0 && n < (size_t)(y1 - y0) * (size_t)(x1 - x0))
+                rect_means_masked(a, C, w, mask, x0, x1, y0, y1, n, out);
+            else
+                rect_means(a, C, w, x0, x1, y0, y1, out);
         }
     }
 }
@@ -263,10 +299,11 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
  * energy of the difference as a magnified (bilinear) texture shows it,
  * variant 1 as a pixel of one texel shows it (the difference filtered by
  * SEEN_* in both axes); both wrap. Each tile averages the texels whose
- * index range it covers (at coarse levels, the one texel under it).
+ * index range it covers (at coarse levels, the one texel under it) that
+ * mask marks (w x h, NULL: all of them; a tile it marks nothing of is 0).
  * scratch: 11 rows of w x 4 floats. */
-static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int C, int w, int h, const uint8_t *half,
-                         float coverage, texres__tap *taps, float *scratch)
+static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int C, int w, int h,
+                         const uint8_t *half, float coverage, const uint8_t *mask, texres__tap *taps, float *scratch)
 {
     int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
     texres__make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
@@ -299,7 +336,7 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
                 if (y < y1)
                     break;
             }
-            const uint8_t *row = a + (size_t)y * (size_t)w * 4;
+            const uint8_t *row = a + (size_t)y * (size_t)w * 4, *mrow = mask ? mask + (size_t)y * (size_t)w : NULL;
             bool cov_on = coverage > 0 && C == 4;
             for (int tu = 0; tu < c->tiles[0]; tu++) {
                 int x0, x1;
@@ -308,6 +345,8 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
                 float *o1 = c->d + texres__content_index(c, k, axis, 1, tu, tv);
                 __m128 s0 = _mm_loadu_ps(o0), s1 = _mm_loadu_ps(o1);
                 for (int x = x0; x < x1; x++) {
+                    if (mrow && !mrow[x])
+                        continue; /* no sample reads it */
                     size_t i = (size_t)x * 4;
                     __m128 f = _mm_add_ps(
                         _mm_mul_ps(_mm_set1_ps(SEEN_MID), _mm_loadu_ps(sm + i)),
@@ -355,6 +394,13 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
                 }
             }
         }
+        if (mask) {
+            const uint8_t *mrow = mask + (size_t)y * (size_t)w;
+            for (int x = 0; x < w; x++)
+                if (!mrow[x])
+                    for (int ch = 0; ch < 4; ch++)
+                        es[(size_t)x * 4 + ch] = em[(size_t)x * 4 + ch] = 0;
+        }
         for (int tv = 0; tv < c->tiles[1]; tv++) {
             int y0, y1;
             texres__tile_range(tv, c->tiles[1], h, &y0, &y1);
@@ -397,11 +443,11 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
         for (int tu = 0; tu < c->tiles[0]; tu++) {
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
-            float cnt = (float)(y1 - y0) * (float)(x1 - x0);
+            float cnt = (float)rect_count(mask, w, x0, x1, y0, y1);
             for (int v = 0; v < 2; v++) {
                 float *o = c->d + texres__content_index(c, k, axis, v, tu, tv);
                 for (int ch = 0; ch < 4; ch++)
-                    o[ch] = o[ch] > 0 ? o[ch] / cnt : 0; /* a mean square is never negative */
+                    o[ch] = o[ch] > 0 && cnt > 0 ? o[ch] / cnt : 0; /* a mean square is never negative */
             }
         }
     }
@@ -444,7 +490,7 @@ static void bias_tables_make(bias_tables *t)
 }
 
 static void measure_bias(texres__content *c, const bias_tables *bt, int k, const uint8_t *a, int C, int w, int h,
-                         float coverage)
+                         float coverage, const uint8_t *mask)
 {
     const float *lin = bt->lin, *half_d2 = bt->half_d2;
     for (int tv = 0; tv < c->tiles[1]; tv++) {
@@ -466,6 +512,8 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                 const uint8_t *row = a + (size_t)y * (size_t)w * (size_t)C,
                               *down = a + (size_t)(y + 1 < h ? y + 1 : 0) * (size_t)w * (size_t)C;
                 for (int x = x0; x < x1; x++) {
+                    if (mask && !mask[(size_t)y * (size_t)w + (size_t)x])
+                        continue;
                     size_t x_0 = (size_t)x * (size_t)C, x_1 = x + 1 < w ? x_0 + (size_t)C : 0;
                     float cov = coverage > 0 && C == 4 ? fminf(1, row[x_0 + 3] * (1.0f / 255) / coverage) : 1;
                     __m128i ia = texel_u8(row + x_0, C, end), ib = texel_u8(row + x_1, C, end),
@@ -505,6 +553,8 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                 const uint8_t *row = a + (size_t)y * (size_t)w * (size_t)C,
                               *down = a + (size_t)(y + 1 < h ? y + 1 : 0) * (size_t)w * (size_t)C;
                 for (int x = x0; x < x1; x++) {
+                    if (mask && !mask[(size_t)y * (size_t)w + (size_t)x])
+                        continue;
                     size_t x_0 = (size_t)x * (size_t)C, x_1 = x + 1 < w ? x_0 + (size_t)C : 0;
                     float cov = coverage > 0 && C == 4 ? fminf(1, row[x_0 + 3] * (1.0f / 255) / coverage) : 1;
                     for (int ch = 0; ch < 3; ch++) {
@@ -519,10 +569,12 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                 }
             }
 #endif
-            double n = (double)(y1 - y0) * (double)(x1 - x0);
+            double n = (double)rect_count(mask, w, x0, x1, y0, y1);
             float *out = c->bias + texres__content_bias_index(c, k, tu, tv);
             for (int ch = 0; ch < 3; ch++)
-                out[ch] = (float)(255 * (loss[ch] / n) / srgb_decode_d1(texres__linear_to_srgb((float)(mean[ch] / n))));
+                out[ch] = n > 0 ? (float)(255 * (loss[ch] / n) /
+                                          srgb_decode_d1(texres__linear_to_srgb((float)(mean[ch] / n))))
+                                : 0;
             out[3] = 0;
         }
     }
@@ -554,8 +606,45 @@ static size_t pyramid_bytes(int w, int h, int bands, size_t texel)
     return most;
 }
 
+/* Level k+1's coverage (nw x nh) from level k's (w x h): a texel is
+ * covered where a texel it is made from is. */
+static void cover_halve(const uint8_t *src, int w, int h, uint8_t *dst, int nw, int nh)
+{
+    memset(dst, 0, (size_t)nw * (size_t)nh);
+    for (int y = 0; y < h; y++) {
+        const uint8_t *row = src + (size_t)y * (size_t)w;
+        uint8_t *out = dst + (size_t)(y >> 1 < nh ? y >> 1 : nh - 1) * (size_t)nw;
+        for (int x = 0; x < w; x++)
+            if (row[x])
+                out[x >> 1 < nw ? x >> 1 : nw - 1] = 1;
+    }
+}
+
+/* What the lookups near covered texels read (w x h): src dilated by one
+ * texel, wrapping (a bilinear tap's neighbour, a pixel's one-texel
+ * filter). false when that is every texel (then dst is not to be used). */
+static bool cover_dilate(const uint8_t *src, int w, int h, uint8_t *dst)
+{
+    bool some_out = false;
+    for (int y = 0; y < h; y++) {
+        const uint8_t *r[3] = {src + (size_t)texres__wrap(y - 1, h) * (size_t)w, src + (size_t)y * (size_t)w,
+                               src + (size_t)texres__wrap(y + 1, h) * (size_t)w};
+        uint8_t *out = dst + (size_t)y * (size_t)w;
+        for (int x = 0; x < w; x++) {
+            int xl = x > 0 ? x - 1 : w - 1, xr = x + 1 < w ? x + 1 : 0;
+            uint8_t m = 0;
+            for (int i = 0; i < 3; i++)
+                m |= r[i][xl] | r[i][x] | r[i][xr];
+            out[x] = m;
+            some_out |= !m;
+        }
+    }
+    return some_out;
+}
+
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
-                                      int serial, float coverage, const char *name, texres__content *out)
+                                      int serial, float coverage, const uint8_t *cover, const char *name,
+                                      texres__content *out)
 {
     texres__content c = {.width = px->width, .height = px->height};
     texres__content_layout(px->width, px->height, c.tiles, &c.bands);
@@ -571,6 +660,13 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     texres__tap *taps = texres__calloc(ctx, (size_t)(px->width > px->height ? px->width : px->height), sizeof *taps);
     float *scratch = texres__calloc(ctx, (size_t)px->width * 4 * 11, sizeof *scratch);
     size_t buf_n = pyramid_bytes(px->width, px->height, c.bands, texel);
+    /* the coverage by level: the level's own (level 0's the caller's),
+     * the next one's, and the level's dilated */
+    size_t n0 = (size_t)px->width * (size_t)px->height, half_n = n0 / 2 + 1;
+    uint8_t *cov_buf = cover ? texres__alloc(ctx, n0 + 2 * half_n) : NULL;
+    const uint8_t *cov_level = cover;
+    if (cover && !cov_buf)
+        goto oom;
     if (!taps || !scratch || (buf_n && !(buf = texres__alloc(ctx, buf_n))) ||
         texres__resizer_create(ctx, &rz) != TEXRES_OK)
         goto oom;
@@ -599,12 +695,13 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         bool made = false;
         if (!direct && !(av = a8 = texres__pixels_to_rgba8(ctx, cur)))
             goto oom;
+        const uint8_t *seen = cov_level && cover_dilate(cov_level, w, h, cov_buf) ? cov_buf : NULL;
         if (last)
             rect_means(av, C, w, 0, w, 0, h, c.mean);
         if (k == 0)
-            tile_means(&c, av, C, w, h);
+            tile_means(&c, av, C, w, h, seen);
         if (kind == TEXRES__RESIZE_COLOR)
-            measure_bias(&c, &bt, k, av, C, w, h, coverage);
+            measure_bias(&c, &bt, k, av, C, w, h, coverage, seen);
         for (int axis = 0; axis < 2; axis++) {
             if ((axis == 0 ? w : h) < 2)
                 continue; /* nothing to halve: the band is zero */
@@ -614,7 +711,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
             const uint8_t *hv = half.data;
             if (!direct && !(hv = h8 = texres__pixels_to_rgba8(ctx, &half)))
                 goto oom;
-            measure_band(&c, k, axis, av, C, w, h, hv, coverage, taps, scratch);
+            measure_band(&c, k, axis, av, C, w, h, hv, coverage, seen, taps, scratch);
             texres__free(ctx, h8);
             h8 = NULL;
             if (axis == 0 && !last) {
@@ -626,6 +723,11 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         }
         texres__free(ctx, a8);
         a8 = NULL;
+        if (cov_level && !last) {
+            uint8_t *dst = cov_buf + n0 + (k % 2) * half_n; /* the other of the two */
+            cover_halve(cov_level, w, h, dst, next.width, next.height);
+            cov_level = dst;
+        }
         if (!last) {
             if (!made) /* one texel wide: only v halves */
                 TEXRES__TRY(texres__resizer_run(rz, cur, &next, &ro, name));
@@ -649,12 +751,13 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         if (!(a8 = texres__pixels_to_rgba8(ctx, px)))
             goto oom;
         rect_means(a8, 4, 1, 0, 1, 0, 1, c.mean);
-        tile_means(&c, a8, 4, 1, 1);
+        tile_means(&c, a8, 4, 1, 1, NULL);
         texres__free(ctx, a8);
         a8 = NULL;
     }
     memcpy(c.d + payload_floats(&c) - 4, c.mean, sizeof c.mean);
     texres__resizer_release(rz);
+    texres__free(ctx, cov_buf);
     texres__free(ctx, buf);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);
@@ -664,6 +767,7 @@ oom:
     r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory for its analysis", name);
 fail:
     texres__resizer_release(rz);
+    texres__free(ctx, cov_buf);
     texres__free(ctx, buf);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);

@@ -111,9 +111,15 @@ static inline size_t texres__content_index(const texres__content *c, int band, i
  * coverage up: the RGB detail of each texel is weighed by min(1, alpha /
  * coverage) squared — 1 for a blend (the error of the colour premultiplied),
  * the alpha cutoff for a mask (a texel at the cutoff is seen whole once the
- * renderer thresholds) — so that what the alpha cuts away costs nothing. */
+ * renderer thresholds) — so that what the alpha cuts away costs nothing.
+ * cover (px's size, NULL: every texel): the texels the scene's UVs reach
+ * (cover.h); each level's tiles are measured over the texels a lookup near
+ * them reads (the coverage carried down the pyramid, dilated by one
+ * texel), so that an atlas's background and the edges next to an island
+ * cost what the samples that land there see. */
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
-                                      int serial, float coverage, const char *name, texres__content *out);
+                                      int serial, float coverage, const uint8_t *cover, const char *name,
+                                      texres__content *out);
 void texres__content_free(texres_context *ctx, texres__content *c);
 
 /* Cache file for a key in dir: TEXRES_OK and *out filled (d read-only,

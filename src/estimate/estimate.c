@@ -5,6 +5,7 @@
  * result is the same for any thread count. */
 #include "estimate.h"
 #include "../texture/texture.h"
+#include "cover.h"
 
 #include <math.h>
 #include <stdatomic.h>
@@ -1120,16 +1121,17 @@ static float texture_coverage(const texres_scene *scene, texres_renderer_profile
     return coverage > 0 ? fminf(coverage, 1) : 0;
 }
 
-/* The cache key of texture t made as kind with coverage: its bytes'
- * digest (images), its generator, parameters and size (built-in
- * procedural), its command; 0 for a callback, which cannot be named. */
+/* The cache key of texture t made as kind with coverage and the UV
+ * coverage whose digest is uv (texres__cover_digest): its bytes' digest
+ * (images), its generator, parameters and size (built-in procedural), its
+ * command; 0 for a callback, which cannot be named. */
 static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__resize_kind kind, float coverage,
-                            const int ref[2])
+                            uint64_t uv, const int ref[2])
 {
     uint32_t cov;
     memcpy(&cov, &coverage, sizeof cov);
     uint64_t seed = (uint64_t)kind * 0x100000001b3ull + (uint64_t)ref[0] * 65537u + (uint64_t)ref[1] +
-                    ((uint64_t)cov << 20);
+                    ((uint64_t)cov << 20) + uv * 0x9e3779b97f4a7c15ull;
     if (t->desc.source == TEXRES_SOURCE_IMAGE)
         return texres__hash64(&digest, sizeof digest, seed) | 1;
     if (t->desc.source == TEXRES_SOURCE_COMMAND && t->command)
@@ -1144,14 +1146,17 @@ static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__r
     return h | 1;
 }
 
-/* Decodes (or synthesizes) texture t and analyzes it into out; the
- * pixels go to *keep where the caller wants them (NULL: freed). */
-static texres_result measure_texture(texres_context *ctx, const texres__texture *t, const texres__curve_plan *p,
-                                     texres__resize_kind kind, float coverage, const uint8_t *bytes, size_t size,
-                                     texres__content *out, texres__pixels *keep)
+/* Decodes (or synthesizes) texture index of scene and analyzes it into out,
+ * over the texels its meshes' UVs reach; the pixels go to *keep where the
+ * caller wants them (NULL: freed). */
+static texres_result measure_texture(texres_context *ctx, const texres_scene *scene, int index,
+                                     const texres__curve_plan *p, texres__resize_kind kind, float coverage,
+                                     const uint8_t *bytes, size_t size, texres__content *out, texres__pixels *keep)
 {
+    const texres__texture *t = &scene->textures[index];
     const char *name = t->name ? t->name : "texture";
     texres__pixels px = {0};
+    uint8_t *cover = NULL;
     texres_result r = texres__texture_pixels(ctx, t, bytes, size, &px);
     if (r != TEXRES_OK)
         return r;
@@ -1160,8 +1165,9 @@ static texres_result measure_texture(texres_context *ctx, const texres__texture 
     else if (px.width != p->ref[0] || px.height != p->ref[1])
         r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: decodes to %dx%d, its header says %dx%d", name,
                           px.width, px.height, p->ref[0], p->ref[1]);
-    else
-        r = texres__content_analyze(ctx, &px, kind, 1, coverage, name, out);
+    else if ((r = texres__cover_make(ctx, scene, index, px.width, px.height, &cover)) == TEXRES_OK)
+        r = texres__content_analyze(ctx, &px, kind, 1, coverage, cover, name, out);
+    texres__free(ctx, cover);
     if (r == TEXRES_OK && keep)
         *keep = px;
     else
@@ -1186,7 +1192,7 @@ static texres_result texture_key(const analysis_job *job, int index, texres__res
         if (r != TEXRES_OK)
             return r;
     }
-    *key = content_key(t, digest, kind, coverage, job->plans[index].ref);
+    *key = content_key(t, digest, kind, coverage, texres__cover_digest(job->scene, index), job->plans[index].ref);
     return TEXRES_OK;
 }
 
@@ -1212,8 +1218,9 @@ static void analyze_one(analysis_job *job, int index, texres__pixels *keep)
         r = texres__texture_read(ctx, t, &bytes, &size, &owned); /* no cache, or the digest known, the analysis not */
     }
     if (r == TEXRES_OK && !job->hit[index] &&
-        (r = measure_texture(ctx, t, p, kind, coverage, bytes, size, &job->content[index], keep)) == TEXRES_OK && key &&
-        texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK) {
+        (r = measure_texture(ctx, job->scene, index, p, kind, coverage, bytes, size, &job->content[index], keep)) ==
+            TEXRES_OK &&
+        key && texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK) {
         snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error); /* logged, not failed */
     }
     if (r != TEXRES_OK)
