@@ -6,7 +6,8 @@
  * RGB read as it is, with alpha 255). Peak memory per call: the source,
  * one level's half along u with the next level, or its half along v (1.75x
  * the source, in one buffer made once, 7/16 of the source's after level 0),
- * plus RGBA8 copies for gray or 16-bit sources and O(width) rows. */
+ * plus RGBA8 copies for gray or 16-bit sources, O(width) rows and, with a
+ * UV coverage, two bytes per texel of level 0. */
 #include "content.h"
 
 #include <math.h>
@@ -101,17 +102,19 @@ static void rect_means(const uint8_t *a, int C, int w, int x0, int x1, int y0, i
         out[ch] = ch < C ? (float)((double)s[ch] / n) : 1.0f;
 }
 
-/* How many texels of [x0, x1) x [y0, y1) mask (w a row) marks; the
- * rect's size without a mask. */
-static size_t rect_count(const uint8_t *mask, int w, int x0, int x1, int y0, int y1)
+/* A level's UV coverage (texres__content_analyze): the texels a lookup
+ * near the UVs reads (w x h, 0 or 1) and how many of them each tile has. */
+typedef struct level_cover {
+    const uint8_t *seen;
+    uint32_t *count; /* [tile v][tile u] */
+} level_cover;
+
+/* How many texels of tile (tu, tv), [x0, x1) x [y0, y1), count: all of them
+ * without a coverage. */
+static size_t tile_count(const level_cover *lc, const texres__content *c, int tu, int tv, int x0, int x1, int y0,
+                         int y1)
 {
-    if (!mask)
-        return (size_t)(y1 - y0) * (size_t)(x1 - x0);
-    size_t n = 0;
-    for (int y = y0; y < y1; y++)
-        for (int x = x0; x < x1; x++)
-            n += mask[(size_t)y * (size_t)w + (size_t)x] != 0;
-    return n;
+    return lc ? lc->count[(size_t)tv * (size_t)c->tiles[0] + (size_t)tu] : (size_t)(y1 - y0) * (size_t)(x1 - x0);
 }
 
 /* The channel means of the texels of a rect that mask marks (as
@@ -132,8 +135,8 @@ static void rect_means_masked(const uint8_t *a, int C, int w, const uint8_t *mas
 }
 
 /* Each tile's mean of level 0 (a: w x h, C channels) into c->tile_mean:
- * over the texels mask marks (NULL: all), or all where it marks none. */
-static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h, const uint8_t *mask)
+ * over the texels lc covers (NULL: all), or all where it covers none. */
+static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h, const level_cover *lc)
 {
     for (int tv = 0; tv < c->tiles[1]; tv++) {
         int y0, y1;
@@ -142,9 +145,9 @@ static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
             float *out = c->tile_mean + ((size_t)tv * (size_t)c->tiles[0] + (size_t)tu) * 4;
-            size_t n = rect_count(mask, w, x0, x1, y0, y1);
-            if (mask && n > 0 && n < (size_t)(y1 - y0) * (size_t)(x1 - x0))
-                rect_means_masked(a, C, w, mask, x0, x1, y0, y1, n, out);
+            size_t n = tile_count(lc, c, tu, tv, x0, x1, y0, y1);
+            if (lc && n > 0 && n < (size_t)(y1 - y0) * (size_t)(x1 - x0))
+                rect_means_masked(a, C, w, lc->seen, x0, x1, y0, y1, n, out);
             else
                 rect_means(a, C, w, x0, x1, y0, y1, out);
         }
@@ -300,11 +303,12 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
  * variant 1 as a pixel of one texel shows it (the difference filtered by
  * SEEN_* in both axes); both wrap. Each tile averages the texels whose
  * index range it covers (at coarse levels, the one texel under it) that
- * mask marks (w x h, NULL: all of them; a tile it marks nothing of is 0).
+ * lc covers (NULL: all of them; a tile it covers none of is 0).
  * scratch: 11 rows of w x 4 floats. */
 static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int C, int w, int h,
-                         const uint8_t *half, float coverage, const uint8_t *mask, texres__tap *taps, float *scratch)
+                         const uint8_t *half, float coverage, const level_cover *lc, texres__tap *taps, float *scratch)
 {
+    const uint8_t *mask = lc ? lc->seen : NULL;
     int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
     texres__make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
     size_t rw = (size_t)w * 4;
@@ -443,7 +447,7 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
         for (int tu = 0; tu < c->tiles[0]; tu++) {
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
-            float cnt = (float)rect_count(mask, w, x0, x1, y0, y1);
+            float cnt = (float)tile_count(lc, c, tu, tv, x0, x1, y0, y1);
             for (int v = 0; v < 2; v++) {
                 float *o = c->d + texres__content_index(c, k, axis, v, tu, tv);
                 for (int ch = 0; ch < 4; ch++)
@@ -490,8 +494,9 @@ static void bias_tables_make(bias_tables *t)
 }
 
 static void measure_bias(texres__content *c, const bias_tables *bt, int k, const uint8_t *a, int C, int w, int h,
-                         float coverage, const uint8_t *mask)
+                         float coverage, const level_cover *lc)
 {
+    const uint8_t *mask = lc ? lc->seen : NULL;
     const float *lin = bt->lin, *half_d2 = bt->half_d2;
     for (int tv = 0; tv < c->tiles[1]; tv++) {
         int y0, y1;
@@ -569,7 +574,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                 }
             }
 #endif
-            double n = (double)rect_count(mask, w, x0, x1, y0, y1);
+            double n = (double)tile_count(lc, c, tu, tv, x0, x1, y0, y1);
             float *out = c->bias + texres__content_bias_index(c, k, tu, tv);
             for (int ch = 0; ch < 3; ch++)
                 out[ch] = n > 0 ? (float)(255 * (loss[ch] / n) /
@@ -607,39 +612,62 @@ static size_t pyramid_bytes(int w, int h, int bands, size_t texel)
 }
 
 /* Level k+1's coverage (nw x nh) from level k's (w x h): a texel is
- * covered where a texel it is made from is. */
+ * covered where a texel it is made from is (an odd size's last column or
+ * row joins the texel before it). */
 static void cover_halve(const uint8_t *src, int w, int h, uint8_t *dst, int nw, int nh)
 {
     memset(dst, 0, (size_t)nw * (size_t)nh);
     for (int y = 0; y < h; y++) {
         const uint8_t *row = src + (size_t)y * (size_t)w;
         uint8_t *out = dst + (size_t)(y >> 1 < nh ? y >> 1 : nh - 1) * (size_t)nw;
-        for (int x = 0; x < w; x++)
-            if (row[x])
-                out[x >> 1 < nw ? x >> 1 : nw - 1] = 1;
+        int pairs = w >> 1 < nw ? w >> 1 : nw;
+        for (int x = 0; x < pairs; x++)
+            out[x] |= row[2 * x] | row[2 * x + 1];
+        for (int x = 2 * pairs; x < w; x++)
+            out[nw - 1] |= row[x];
     }
 }
 
 /* What the lookups near covered texels read (w x h): src dilated by one
  * texel, wrapping (a bilinear tap's neighbour, a pixel's one-texel
- * filter). false when that is every texel (then dst is not to be used). */
-static bool cover_dilate(const uint8_t *src, int w, int h, uint8_t *dst)
+ * filter), rows OR-ed first into dst's row, then its neighbours through
+ * tmp (w bytes). false when that is every texel (dst then unused). */
+static bool cover_dilate(const uint8_t *src, int w, int h, uint8_t *dst, uint8_t *tmp)
 {
-    bool some_out = false;
     for (int y = 0; y < h; y++) {
-        const uint8_t *r[3] = {src + (size_t)texres__wrap(y - 1, h) * (size_t)w, src + (size_t)y * (size_t)w,
-                               src + (size_t)texres__wrap(y + 1, h) * (size_t)w};
+        const uint8_t *r0 = src + (size_t)texres__wrap(y - 1, h) * (size_t)w, *r1 = src + (size_t)y * (size_t)w,
+                      *r2 = src + (size_t)texres__wrap(y + 1, h) * (size_t)w;
+        for (int x = 0; x < w; x++)
+            tmp[x] = r0[x] | r1[x] | r2[x];
         uint8_t *out = dst + (size_t)y * (size_t)w;
-        for (int x = 0; x < w; x++) {
-            int xl = x > 0 ? x - 1 : w - 1, xr = x + 1 < w ? x + 1 : 0;
-            uint8_t m = 0;
-            for (int i = 0; i < 3; i++)
-                m |= r[i][xl] | r[i][x] | r[i][xr];
-            out[x] = m;
-            some_out |= !m;
+        for (int x = 1; x + 1 < w; x++)
+            out[x] = tmp[x - 1] | tmp[x] | tmp[x + 1];
+        out[0] = tmp[w - 1] | tmp[0] | tmp[w > 1 ? 1 : 0];
+        if (w > 1)
+            out[w - 1] = tmp[w - 2] | tmp[w - 1] | tmp[0];
+    }
+    return memchr(dst, 0, (size_t)w * (size_t)h) != NULL;
+}
+
+/* lc->count from lc->seen (w x h) over c's tiles. */
+static void cover_count(level_cover *lc, const texres__content *c, int w, int h)
+{
+    memset(lc->count, 0, (size_t)c->tiles[0] * (size_t)c->tiles[1] * sizeof *lc->count);
+    for (int tv = 0; tv < c->tiles[1]; tv++) {
+        int y0, y1;
+        texres__tile_range(tv, c->tiles[1], h, &y0, &y1);
+        for (int tu = 0; tu < c->tiles[0]; tu++) {
+            int x0, x1;
+            texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
+            uint32_t n = 0;
+            for (int y = y0; y < y1; y++) {
+                const uint8_t *row = lc->seen + (size_t)y * (size_t)w;
+                for (int x = x0; x < x1; x++)
+                    n += row[x];
+            }
+            lc->count[(size_t)tv * (size_t)c->tiles[0] + (size_t)tu] = n;
         }
     }
-    return some_out;
 }
 
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
@@ -663,9 +691,11 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     /* the coverage by level: the level's own (level 0's the caller's),
      * the next one's, and the level's dilated */
     size_t n0 = (size_t)px->width * (size_t)px->height, half_n = n0 / 2 + 1;
-    uint8_t *cov_buf = cover ? texres__alloc(ctx, n0 + 2 * half_n) : NULL;
+    uint8_t *cov_buf = cover ? texres__alloc(ctx, n0 + 2 * half_n + (size_t)px->width) : NULL;
+    uint32_t *cov_count = cover ? texres__alloc(ctx, (size_t)c.tiles[0] * (size_t)c.tiles[1] * sizeof *cov_count)
+                                : NULL;
     const uint8_t *cov_level = cover;
-    if (cover && !cov_buf)
+    if (cover && (!cov_buf || !cov_count))
         goto oom;
     if (!taps || !scratch || (buf_n && !(buf = texres__alloc(ctx, buf_n))) ||
         texres__resizer_create(ctx, &rz) != TEXRES_OK)
@@ -695,13 +725,17 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         bool made = false;
         if (!direct && !(av = a8 = texres__pixels_to_rgba8(ctx, cur)))
             goto oom;
-        const uint8_t *seen = cov_level && cover_dilate(cov_level, w, h, cov_buf) ? cov_buf : NULL;
+        level_cover lcv = {.seen = cov_buf, .count = cov_count}, *lc = NULL;
+        if (cov_level && cover_dilate(cov_level, w, h, cov_buf, cov_buf + n0 + 2 * half_n)) {
+            cover_count(&lcv, &c, w, h);
+            lc = &lcv;
+        }
         if (last)
             rect_means(av, C, w, 0, w, 0, h, c.mean);
         if (k == 0)
-            tile_means(&c, av, C, w, h, seen);
+            tile_means(&c, av, C, w, h, lc);
         if (kind == TEXRES__RESIZE_COLOR)
-            measure_bias(&c, &bt, k, av, C, w, h, coverage, seen);
+            measure_bias(&c, &bt, k, av, C, w, h, coverage, lc);
         for (int axis = 0; axis < 2; axis++) {
             if ((axis == 0 ? w : h) < 2)
                 continue; /* nothing to halve: the band is zero */
@@ -711,7 +745,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
             const uint8_t *hv = half.data;
             if (!direct && !(hv = h8 = texres__pixels_to_rgba8(ctx, &half)))
                 goto oom;
-            measure_band(&c, k, axis, av, C, w, h, hv, coverage, seen, taps, scratch);
+            measure_band(&c, k, axis, av, C, w, h, hv, coverage, lc, taps, scratch);
             texres__free(ctx, h8);
             h8 = NULL;
             if (axis == 0 && !last) {
@@ -758,6 +792,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     memcpy(c.d + payload_floats(&c) - 4, c.mean, sizeof c.mean);
     texres__resizer_release(rz);
     texres__free(ctx, cov_buf);
+    texres__free(ctx, cov_count);
     texres__free(ctx, buf);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);
@@ -768,6 +803,7 @@ oom:
 fail:
     texres__resizer_release(rz);
     texres__free(ctx, cov_buf);
+    texres__free(ctx, cov_count);
     texres__free(ctx, buf);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);

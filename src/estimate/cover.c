@@ -71,59 +71,70 @@ static inline size_t wrap64(int64_t i, int n)
     return (size_t)(r < 0 ? r + n : r);
 }
 
-/* Marks the texels triangle p (texel coordinates) overlaps: a texel's square
- * against each edge's half-plane, pushed out by the square's half-width
- * along the edge's normal (conservative rasterization); a degenerate
- * triangle marks its bounding box. */
+/* Marks texels [x0, x1] of row (wrapping; x1 >= x0). */
+static void mark_span(uint8_t *row, int w, int64_t x0, int64_t x1)
+{
+    if (x1 - x0 + 1 >= w) {
+        memset(row, 1, (size_t)w);
+        return;
+    }
+    size_t a = wrap64(x0, w), n = (size_t)(x1 - x0 + 1);
+    if (a + n <= (size_t)w) {
+        memset(row + a, 1, n);
+    } else {
+        memset(row + a, 1, (size_t)w - a);
+        memset(row, 1, a + n - (size_t)w);
+    }
+}
+
+/* Marks the texels triangle p (texel coordinates) overlaps, row by row: the
+ * x extent of the triangle within the row's band [y, y + 1] (its vertices
+ * there and its edges' crossings of the band's two lines: the extent of a
+ * convex slice) gives the row's texels exactly (conservative
+ * rasterization); a degenerate triangle marks the texels its segment
+ * crosses. */
 static void raster_triangle(cover_raster *r, const double p[3][2])
 {
-    double lo[2], hi[2];
-    for (int a = 0; a < 2; a++) {
-        lo[a] = fmin(p[0][a], fmin(p[1][a], p[2][a]));
-        hi[a] = fmax(p[0][a], fmax(p[1][a], p[2][a]));
-        if (!isfinite(lo[a]) || !isfinite(hi[a]))
-            return; /* no sample lands on a triangle without UVs */
-        if (fabs(lo[a]) > 1e15 || fabs(hi[a]) > 1e15) {
-            r->whole = true;
-            return;
+    double lo = fmin(p[0][1], fmin(p[1][1], p[2][1])), hi = fmax(p[0][1], fmax(p[1][1], p[2][1]));
+    for (int k = 0; k < 3; k++)
+        for (int a = 0; a < 2; a++) {
+            if (!isfinite(p[k][a]))
+                return; /* no sample lands on a triangle without UVs */
+            if (fabs(p[k][a]) > 1e15) {
+                r->whole = true;
+                return;
+            }
         }
-    }
-    int64_t x0 = (int64_t)floor(lo[0]), x1 = (int64_t)floor(hi[0]);
-    int64_t y0 = (int64_t)floor(lo[1]), y1 = (int64_t)floor(hi[1]);
-    double tests = ((double)(x1 - x0) + 1) *
-                   ((double)(y1 - y0) + 1); /* a triangle over many periods: past the budget */
-    if (tests > (double)(r->budget - r->work)) {
+    int64_t y0 = (int64_t)floor(lo), y1 = (int64_t)floor(hi);
+    double rows = (double)(y1 - y0) + 1; /* a triangle over many periods: past the budget */
+    if (rows * 2 > (double)(r->budget - r->work)) {
         r->whole = true;
         return;
     }
-    r->work += (size_t)tests;
-    double area = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
-    double sg = area > 0 ? 1 : -1;
-    double ex[3], ey[3], ec[3], push[3];
-    for (int e = 0; e < 3; e++) {
-        const double *a = p[e], *b = p[(e + 1) % 3];
-        /* inside: sg * ((b - a) x (q - a)) >= 0 */
-        ex[e] = -sg * (b[1] - a[1]);
-        ey[e] = sg * (b[0] - a[0]);
-        ec[e] = -(ex[e] * a[0] + ey[e] * a[1]);
-        push[e] = 0.5 * (fabs(ex[e]) + fabs(ey[e]));
-    }
-    bool flat = !(fabs(area) > 1e-12);
     for (int64_t y = y0; y <= y1; y++) {
-        uint8_t *row = r->mask + wrap64(y, r->h) * (size_t)r->w;
-        double cy = (double)y + 0.5;
-        for (int64_t x = x0; x <= x1; x++) {
-            double cx = (double)x + 0.5;
-            bool in = flat;
-            if (!in) {
-                in = true;
-                for (int e = 0; e < 3 && in; e++)
-                    in = ex[e] * cx + ey[e] * cy + ec[e] + push[e] >= 0;
+        double b0 = (double)y, b1 = b0 + 1, xmin = INFINITY, xmax = -INFINITY;
+        for (int e = 0; e < 3; e++) {
+            const double *a = p[e], *b = p[(e + 1) % 3];
+            if (a[1] >= b0 && a[1] <= b1)
+                xmin = fmin(xmin, a[0]), xmax = fmax(xmax, a[0]);
+            if (a[1] == b[1])
+                continue;
+            for (int side = 0; side < 2; side++) {
+                double yb = side ? b1 : b0, t = (yb - a[1]) / (b[1] - a[1]);
+                if (t >= 0 && t <= 1) {
+                    double x = a[0] + t * (b[0] - a[0]);
+                    xmin = fmin(xmin, x), xmax = fmax(xmax, x);
+                }
             }
-            if (in)
-                row[wrap64(x, r->w)] = 1;
         }
+        if (!(xmin <= xmax))
+            continue;
+        int64_t x0 = (int64_t)floor(xmin), x1 = (int64_t)floor(xmax);
+        r->work += 1 + (size_t)(x1 - x0 < r->w ? x1 - x0 + 1 : r->w);
+        mark_span(r->mask + wrap64(y, r->h) * (size_t)r->w, r->w, x0, x1);
     }
+    if (r->work > r->budget)
+        r->whole = true;
 }
 
 static bool raster_use(void *user, const texres__mesh *m, const texres__material *mat, int slot)

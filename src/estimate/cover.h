@@ -11,9 +11,9 @@
 
 #include "../scene/scene.h"
 
-/* At most this many texel tests per texel of the texture: past it the
- * texture counts as covered whole (its triangles are large in UV space, a
- * tiling or a pathological mesh). */
+/* At most this many rows and texels marked per texel of the texture: past
+ * it the texture counts as covered whole (its triangles span many UV
+ * periods, or overlap many times over). */
 #define TEXRES__COVER_WORK 64
 
 /* A digest of what decides texture t's coverage: the UVs, indices and UV
