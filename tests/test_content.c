@@ -318,10 +318,10 @@ static int banded_noise(void *user, int w, int h, int channels, float *out)
     return 0;
 }
 
-/* The analysis weighs a tile over the texels the UVs reach: strips that
+/* The analysis counts only the detail of texels the UVs reach: strips that
  * map only the flat part of each tile (u 16..24 of every 32 texels) lose
  * nothing to a halving, although their tiles share the noise; the same
- * strips over the noise (u 0..8) lose it whole. */
+ * strips over the noise (u 0..8) lose what their whole tiles do. */
 static void uv_cover_weighs_reached_texels(void)
 {
     texres_context *ctx = make_ctx();
@@ -343,7 +343,7 @@ static void uv_cover_weighs_reached_texels(void)
         texres_scene_release(s);
     }
     fprintf(stderr, "halving: strips over the flat part %.4f, over the noise %.2f\n", e[0], e[1]);
-    CHECK(e[1] > 20);
+    CHECK(e[1] > 5);
     CHECK(e[0] < 0.01 * e[1]);
     texres_context_release(ctx);
 }

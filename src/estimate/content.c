@@ -102,41 +102,29 @@ static void rect_means(const uint8_t *a, int C, int w, int x0, int x1, int y0, i
         out[ch] = ch < C ? (float)((double)s[ch] / n) : 1.0f;
 }
 
-/* A level's UV coverage (texres__content_analyze): the texels a lookup
- * near the UVs reads (w x h, 0 or 1) and how many of them each tile has. */
-typedef struct level_cover {
-    const uint8_t *seen;
-    uint32_t *count; /* [tile v][tile u] */
-} level_cover;
-
-/* How many texels of tile (tu, tv), [x0, x1) x [y0, y1), count: all of them
- * without a coverage. */
-static size_t tile_count(const level_cover *lc, const texres__content *c, int tu, int tv, int x0, int x1, int y0,
-                         int y1)
-{
-    return lc ? lc->count[(size_t)tv * (size_t)c->tiles[0] + (size_t)tu] : (size_t)(y1 - y0) * (size_t)(x1 - x0);
-}
-
 /* The channel means of the texels of a rect that mask marks (as
- * rect_means). */
-static void rect_means_masked(const uint8_t *a, int C, int w, const uint8_t *mask, int x0, int x1, int y0, int y1,
-                              size_t count, float out[4])
+ * rect_means); false when it marks none. */
+static bool rect_means_masked(const uint8_t *a, int C, int w, const uint8_t *mask, int x0, int x1, int y0, int y1,
+                              float out[4])
 {
-    uint64_t s[4] = {0, 0, 0, 0};
+    uint64_t s[4] = {0, 0, 0, 0}, n = 0;
     for (int y = y0; y < y1; y++)
         for (int x = x0; x < x1; x++) {
             size_t i = (size_t)y * (size_t)w + (size_t)x;
-            if (mask[i])
-                for (int ch = 0; ch < C; ch++)
-                    s[ch] += a[i * (size_t)C + (size_t)ch];
+            if (!mask[i])
+                continue;
+            n++;
+            for (int ch = 0; ch < C; ch++)
+                s[ch] += a[i * (size_t)C + (size_t)ch];
         }
     for (int ch = 0; ch < 4; ch++)
-        out[ch] = ch < C ? (float)((double)s[ch] / (255.0 * (double)count)) : 1.0f;
+        out[ch] = ch < C ? (float)((double)s[ch] / (255.0 * (double)n)) : 1.0f;
+    return n > 0;
 }
 
 /* Each tile's mean of level 0 (a: w x h, C channels) into c->tile_mean:
- * over the texels lc covers (NULL: all), or all where it covers none. */
-static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h, const level_cover *lc)
+ * over the texels mask covers (NULL: all), or all where it covers none. */
+static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h, const uint8_t *mask)
 {
     for (int tv = 0; tv < c->tiles[1]; tv++) {
         int y0, y1;
@@ -145,10 +133,7 @@ static void tile_means(texres__content *c, const uint8_t *a, int C, int w, int h
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
             float *out = c->tile_mean + ((size_t)tv * (size_t)c->tiles[0] + (size_t)tu) * 4;
-            size_t n = tile_count(lc, c, tu, tv, x0, x1, y0, y1);
-            if (lc && n > 0 && n < (size_t)(y1 - y0) * (size_t)(x1 - x0))
-                rect_means_masked(a, C, w, lc->seen, x0, x1, y0, y1, n, out);
-            else
+            if (!mask || !rect_means_masked(a, C, w, mask, x0, x1, y0, y1, out))
                 rect_means(a, C, w, x0, x1, y0, y1, out);
         }
     }
@@ -302,13 +287,13 @@ static void band_row(int yy, int axis, const uint8_t *a, int C, int w, int h, co
  * energy of the difference as a magnified (bilinear) texture shows it,
  * variant 1 as a pixel of one texel shows it (the difference filtered by
  * SEEN_* in both axes); both wrap. Each tile averages the texels whose
- * index range it covers (at coarse levels, the one texel under it) that
- * lc covers (NULL: all of them; a tile it covers none of is 0).
+ * index range it covers (at coarse levels, the one texel under it), a
+ * texel mask does not cover (NULL: all covered) as 0, since no sample
+ * reads it.
  * scratch: 11 rows of w x 4 floats. */
 static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, int C, int w, int h,
-                         const uint8_t *half, float coverage, const level_cover *lc, texres__tap *taps, float *scratch)
+                         const uint8_t *half, float coverage, const uint8_t *mask, texres__tap *taps, float *scratch)
 {
-    const uint8_t *mask = lc ? lc->seen : NULL;
     int hw = axis == 0 ? (w >> 1 > 0 ? w >> 1 : 1) : w;
     texres__make_taps(taps, axis == 0 ? w : h, axis == 0 ? hw : (h >> 1 > 0 ? h >> 1 : 1));
     size_t rw = (size_t)w * 4;
@@ -447,11 +432,11 @@ static void measure_band(texres__content *c, int k, int axis, const uint8_t *a, 
         for (int tu = 0; tu < c->tiles[0]; tu++) {
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
-            float cnt = (float)tile_count(lc, c, tu, tv, x0, x1, y0, y1);
+            float cnt = (float)(y1 - y0) * (float)(x1 - x0);
             for (int v = 0; v < 2; v++) {
                 float *o = c->d + texres__content_index(c, k, axis, v, tu, tv);
                 for (int ch = 0; ch < 4; ch++)
-                    o[ch] = o[ch] > 0 && cnt > 0 ? o[ch] / cnt : 0; /* a mean square is never negative */
+                    o[ch] = o[ch] > 0 ? o[ch] / cnt : 0; /* a mean square is never negative */
             }
         }
     }
@@ -494,9 +479,8 @@ static void bias_tables_make(bias_tables *t)
 }
 
 static void measure_bias(texres__content *c, const bias_tables *bt, int k, const uint8_t *a, int C, int w, int h,
-                         float coverage, const level_cover *lc)
+                         float coverage, const uint8_t *mask)
 {
-    const uint8_t *mask = lc ? lc->seen : NULL;
     const float *lin = bt->lin, *half_d2 = bt->half_d2;
     for (int tv = 0; tv < c->tiles[1]; tv++) {
         int y0, y1;
@@ -505,6 +489,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
             double loss[3] = {0, 0, 0}, mean[3] = {0, 0, 0};
+            size_t seen = 0; /* texels covered */
 #ifdef CONTENT_SSE
             /* a cell's three channels in lanes (the fourth dropped): the
              * integer variance in floats is exact (every term under 2^24),
@@ -519,6 +504,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                 for (int x = x0; x < x1; x++) {
                     if (mask && !mask[(size_t)y * (size_t)w + (size_t)x])
                         continue;
+                    seen++;
                     size_t x_0 = (size_t)x * (size_t)C, x_1 = x + 1 < w ? x_0 + (size_t)C : 0;
                     float cov = coverage > 0 && C == 4 ? fminf(1, row[x_0 + 3] * (1.0f / 255) / coverage) : 1;
                     __m128i ia = texel_u8(row + x_0, C, end), ib = texel_u8(row + x_1, C, end),
@@ -560,6 +546,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                 for (int x = x0; x < x1; x++) {
                     if (mask && !mask[(size_t)y * (size_t)w + (size_t)x])
                         continue;
+                    seen++;
                     size_t x_0 = (size_t)x * (size_t)C, x_1 = x + 1 < w ? x_0 + (size_t)C : 0;
                     float cov = coverage > 0 && C == 4 ? fminf(1, row[x_0 + 3] * (1.0f / 255) / coverage) : 1;
                     for (int ch = 0; ch < 3; ch++) {
@@ -574,12 +561,12 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                 }
             }
 #endif
-            double n = (double)tile_count(lc, c, tu, tv, x0, x1, y0, y1);
+            /* the loss per texel of the tile (as the bands), at the covered texels' mean */
+            double n = (double)(y1 - y0) * (double)(x1 - x0), nm = seen ? (double)seen : 1;
             float *out = c->bias + texres__content_bias_index(c, k, tu, tv);
             for (int ch = 0; ch < 3; ch++)
-                out[ch] = n > 0 ? (float)(255 * (loss[ch] / n) /
-                                          srgb_decode_d1(texres__linear_to_srgb((float)(mean[ch] / n))))
-                                : 0;
+                out[ch] = (float)(255 * (loss[ch] / n) /
+                                  srgb_decode_d1(texres__linear_to_srgb((float)(mean[ch] / nm))));
             out[3] = 0;
         }
     }
@@ -649,27 +636,6 @@ static bool cover_dilate(const uint8_t *src, int w, int h, uint8_t *dst, uint8_t
     return memchr(dst, 0, (size_t)w * (size_t)h) != NULL;
 }
 
-/* lc->count from lc->seen (w x h) over c's tiles. */
-static void cover_count(level_cover *lc, const texres__content *c, int w, int h)
-{
-    memset(lc->count, 0, (size_t)c->tiles[0] * (size_t)c->tiles[1] * sizeof *lc->count);
-    for (int tv = 0; tv < c->tiles[1]; tv++) {
-        int y0, y1;
-        texres__tile_range(tv, c->tiles[1], h, &y0, &y1);
-        for (int tu = 0; tu < c->tiles[0]; tu++) {
-            int x0, x1;
-            texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
-            uint32_t n = 0;
-            for (int y = y0; y < y1; y++) {
-                const uint8_t *row = lc->seen + (size_t)y * (size_t)w;
-                for (int x = x0; x < x1; x++)
-                    n += row[x];
-            }
-            lc->count[(size_t)tv * (size_t)c->tiles[0] + (size_t)tu] = n;
-        }
-    }
-}
-
 texres_result texres__content_analyze(texres_context *ctx, const texres__pixels *px, texres__resize_kind kind,
                                       int serial, float coverage, const uint8_t *cover, const char *name,
                                       texres__content *out)
@@ -692,10 +658,8 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
      * the next one's, and the level's dilated */
     size_t n0 = (size_t)px->width * (size_t)px->height, half_n = n0 / 2 + 1;
     uint8_t *cov_buf = cover ? texres__alloc(ctx, n0 + 2 * half_n + (size_t)px->width) : NULL;
-    uint32_t *cov_count = cover ? texres__alloc(ctx, (size_t)c.tiles[0] * (size_t)c.tiles[1] * sizeof *cov_count)
-                                : NULL;
     const uint8_t *cov_level = cover;
-    if (cover && (!cov_buf || !cov_count))
+    if (cover && !cov_buf)
         goto oom;
     if (!taps || !scratch || (buf_n && !(buf = texres__alloc(ctx, buf_n))) ||
         texres__resizer_create(ctx, &rz) != TEXRES_OK)
@@ -725,17 +689,14 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
         bool made = false;
         if (!direct && !(av = a8 = texres__pixels_to_rgba8(ctx, cur)))
             goto oom;
-        level_cover lcv = {.seen = cov_buf, .count = cov_count}, *lc = NULL;
-        if (cov_level && cover_dilate(cov_level, w, h, cov_buf, cov_buf + n0 + 2 * half_n)) {
-            cover_count(&lcv, &c, w, h);
-            lc = &lcv;
-        }
+        const uint8_t *seen = cov_level && cover_dilate(cov_level, w, h, cov_buf, cov_buf + n0 + 2 * half_n) ? cov_buf
+                                                                                                             : NULL;
         if (last)
             rect_means(av, C, w, 0, w, 0, h, c.mean);
         if (k == 0)
-            tile_means(&c, av, C, w, h, lc);
+            tile_means(&c, av, C, w, h, seen);
         if (kind == TEXRES__RESIZE_COLOR)
-            measure_bias(&c, &bt, k, av, C, w, h, coverage, lc);
+            measure_bias(&c, &bt, k, av, C, w, h, coverage, seen);
         for (int axis = 0; axis < 2; axis++) {
             if ((axis == 0 ? w : h) < 2)
                 continue; /* nothing to halve: the band is zero */
@@ -745,7 +706,7 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
             const uint8_t *hv = half.data;
             if (!direct && !(hv = h8 = texres__pixels_to_rgba8(ctx, &half)))
                 goto oom;
-            measure_band(&c, k, axis, av, C, w, h, hv, coverage, lc, taps, scratch);
+            measure_band(&c, k, axis, av, C, w, h, hv, coverage, seen, taps, scratch);
             texres__free(ctx, h8);
             h8 = NULL;
             if (axis == 0 && !last) {
@@ -792,7 +753,6 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
     memcpy(c.d + payload_floats(&c) - 4, c.mean, sizeof c.mean);
     texres__resizer_release(rz);
     texres__free(ctx, cov_buf);
-    texres__free(ctx, cov_count);
     texres__free(ctx, buf);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);
@@ -803,7 +763,6 @@ oom:
 fail:
     texres__resizer_release(rz);
     texres__free(ctx, cov_buf);
-    texres__free(ctx, cov_count);
     texres__free(ctx, buf);
     texres__free(ctx, taps);
     texres__free(ctx, scratch);
