@@ -5,6 +5,7 @@
 #include "../core/cache.h"
 
 #include <math.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -87,15 +88,20 @@ static void mark_span(uint8_t *row, int w, int64_t x0, int64_t x1)
     }
 }
 
+/* x at height y on the edge from a to b (a[1] < b[1], y between them) */
+static inline double edge_x(const double *a, const double *b, double y)
+{
+    return a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+}
+
 /* Marks the texels triangle p (texel coordinates) overlaps, row by row: the
- * x extent of the triangle within the row's band [y, y + 1] (its vertices
- * there and its edges' crossings of the band's two lines: the extent of a
- * convex slice) gives the row's texels exactly (conservative
- * rasterization); a degenerate triangle marks the texels its segment
- * crosses. */
+ * slice of the triangle in the row's band [y, y + 1] is convex, so its x
+ * extent is that of its corners, the edges' points at the band's clipped
+ * top and bottom and the middle vertex where it lies inside; the texels
+ * under that extent are marked (conservative rasterization, exact). A
+ * degenerate triangle marks the texels its segment crosses. */
 static void raster_triangle(cover_raster *r, const double p[3][2])
 {
-    double lo = fmin(p[0][1], fmin(p[1][1], p[2][1])), hi = fmax(p[0][1], fmax(p[1][1], p[2][1]));
     for (int k = 0; k < 3; k++)
         for (int a = 0; a < 2; a++) {
             if (!isfinite(p[k][a]))
@@ -105,30 +111,40 @@ static void raster_triangle(cover_raster *r, const double p[3][2])
                 return;
             }
         }
-    int64_t y0 = (int64_t)floor(lo), y1 = (int64_t)floor(hi);
+    /* sorted by y: a (top), b, c (bottom) */
+    const double *a = p[0], *b = p[1], *c = p[2], *t;
+    if (b[1] < a[1])
+        t = a, a = b, b = t;
+    if (c[1] < b[1])
+        t = b, b = c, c = t;
+    if (b[1] < a[1])
+        t = a, a = b, b = t;
+    int64_t y0 = (int64_t)floor(a[1]), y1 = (int64_t)floor(c[1]);
     double rows = (double)(y1 - y0) + 1; /* a triangle over many periods: past the budget */
     if (rows * 2 > (double)(r->budget - r->work)) {
         r->whole = true;
         return;
     }
     for (int64_t y = y0; y <= y1; y++) {
-        double b0 = (double)y, b1 = b0 + 1, xmin = INFINITY, xmax = -INFINITY;
-        for (int e = 0; e < 3; e++) {
-            const double *a = p[e], *b = p[(e + 1) % 3];
-            if (a[1] >= b0 && a[1] <= b1)
-                xmin = fmin(xmin, a[0]), xmax = fmax(xmax, a[0]);
-            if (a[1] == b[1])
-                continue;
-            for (int side = 0; side < 2; side++) {
-                double yb = side ? b1 : b0, t = (yb - a[1]) / (b[1] - a[1]);
-                if (t >= 0 && t <= 1) {
-                    double x = a[0] + t * (b[0] - a[0]);
-                    xmin = fmin(xmin, x), xmax = fmax(xmax, x);
-                }
+        double lo = (double)y > a[1] ? (double)y : a[1], hi = (double)y + 1 < c[1] ? (double)y + 1 : c[1];
+        double xs[5];
+        int n = 0;
+        if (c[1] > a[1]) {
+            for (int e = 0; e < 2; e++) {
+                double yy = e ? hi : lo;
+                xs[n++] = edge_x(a, c, yy);
+                xs[n++] = yy < b[1] ? edge_x(a, b, yy) : c[1] > b[1] ? edge_x(b, c, yy) : b[0];
             }
+            if (b[1] >= lo && b[1] <= hi)
+                xs[n++] = b[0];
+        } else { /* flat: one row */
+            xs[n++] = a[0], xs[n++] = b[0], xs[n++] = c[0];
         }
-        if (!(xmin <= xmax))
-            continue;
+        double xmin = xs[0], xmax = xs[0];
+        for (int i = 1; i < n; i++) {
+            xmin = xs[i] < xmin ? xs[i] : xmin;
+            xmax = xs[i] > xmax ? xs[i] : xmax;
+        }
         int64_t x0 = (int64_t)floor(xmin), x1 = (int64_t)floor(xmax);
         r->work += 1 + (size_t)(x1 - x0 < r->w ? x1 - x0 + 1 : r->w);
         mark_span(r->mask + wrap64(y, r->h) * (size_t)r->w, r->w, x0, x1);
@@ -155,10 +171,13 @@ static bool raster_use(void *user, const texres__mesh *m, const texres__material
     return !r->whole;
 }
 
-texres_result texres__cover_make(texres_context *ctx, const texres_scene *scene, int t, int w, int h, uint8_t **out)
+/* Texture t's coverage at w x h texels into *out (w * h bytes, 1 where
+ * covered), or *out NULL where every texel counts: the meshes cover it
+ * whole, or the work bound was reached. */
+static texres_result cover_make(texres_context *ctx, const texres_scene *scene, int t, int w, int h, uint8_t **out)
 {
     *out = NULL;
-    if (w <= 0 || h <= 0 || !texres__cover_digest(scene, t))
+    if (w <= 0 || h <= 0)
         return TEXRES_OK;
     size_t n = (size_t)w * (size_t)h;
     cover_raster r = {.w = w, .h = h, .budget = n * TEXRES__COVER_WORK};
@@ -172,4 +191,115 @@ texres_result texres__cover_make(texres_context *ctx, const texres_scene *scene,
     }
     *out = r.mask;
     return TEXRES_OK;
+}
+
+enum { SLOT_EMPTY, SLOT_MAKING, SLOT_READY };
+
+typedef struct cover_slot {
+    uint64_t digest;
+    int texture, w, h; /* the first texture with it, which makes it */
+    atomic_int state, users;
+    uint8_t *mask;
+} cover_slot;
+
+struct texres__cover_set {
+    texres_context *ctx;
+    const texres_scene *scene;
+    int *slot_of;     /* per texture, -1: none */
+    uint64_t *digest; /* per texture */
+    cover_slot *slots;
+    int slot_count;
+};
+
+texres_result texres__cover_set_make(texres_context *ctx, const texres_scene *scene, const bool *wanted, const int *ref,
+                                     texres__cover_set **out)
+{
+    size_t nt = scene->texture_count;
+    texres__cover_set *set = texres__calloc(ctx, 1, sizeof *set);
+    *out = NULL;
+    if (set)
+        set->ctx = ctx;
+    if (!set || !(set->slot_of = texres__calloc(ctx, nt + 1, sizeof *set->slot_of)) ||
+        !(set->digest = texres__calloc(ctx, nt + 1, sizeof *set->digest)) ||
+        !(set->slots = texres__calloc(ctx, nt + 1, sizeof *set->slots))) {
+        texres__cover_set_release(set);
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    }
+    set->scene = scene;
+    for (size_t t = 0; t < nt; t++) {
+        set->slot_of[t] = -1;
+        set->digest[t] = texres__cover_digest(scene, (int)t); /* every texture's: a product's keys need them */
+        if (!wanted[t] || !set->digest[t])
+            continue;
+        int w = ref[2 * t], h = ref[2 * t + 1], s = 0;
+        while (s < set->slot_count &&
+               !(set->slots[s].digest == set->digest[t] && set->slots[s].w == w && set->slots[s].h == h))
+            s++;
+        cover_slot *sl = &set->slots[s];
+        if (s == set->slot_count) {
+            set->slot_count++;
+            sl->digest = set->digest[t];
+            sl->texture = (int)t, sl->w = w, sl->h = h;
+            atomic_init(&sl->state, SLOT_EMPTY);
+            atomic_init(&sl->users, 0);
+        }
+        atomic_fetch_add_explicit(&sl->users, 1, memory_order_relaxed);
+        set->slot_of[t] = s;
+    }
+    *out = set;
+    return TEXRES_OK;
+}
+
+uint64_t texres__cover_set_digest(const texres__cover_set *set, int t) { return set ? set->digest[t] : 0; }
+
+texres_result texres__cover_set_get(texres__cover_set *set, int t, const uint8_t **out, uint8_t **owned)
+{
+    *out = NULL;
+    *owned = NULL;
+    int s = set ? set->slot_of[t] : -1;
+    if (s < 0)
+        return TEXRES_OK;
+    cover_slot *sl = &set->slots[s];
+    int expect = SLOT_EMPTY;
+    if (atomic_compare_exchange_strong_explicit(&sl->state, &expect, SLOT_MAKING, memory_order_acq_rel,
+                                                memory_order_acquire)) {
+        texres_result r = cover_make(set->ctx, set->scene, t, sl->w, sl->h, &sl->mask);
+        atomic_store_explicit(&sl->state, SLOT_READY, memory_order_release);
+        *out = sl->mask;
+        return r;
+    }
+    if (expect == SLOT_READY) {
+        *out = sl->mask;
+        return TEXRES_OK;
+    }
+    /* being made by another worker: one of its own rather than a wait */
+    texres_result r = cover_make(set->ctx, set->scene, t, sl->w, sl->h, owned);
+    *out = *owned;
+    return r;
+}
+
+void texres__cover_set_done(texres__cover_set *set, int t)
+{
+    int s = set ? set->slot_of[t] : -1;
+    if (s < 0)
+        return;
+    cover_slot *sl = &set->slots[s];
+    /* the last user: every get has returned, so the state is settled */
+    if (atomic_fetch_sub_explicit(&sl->users, 1, memory_order_acq_rel) == 1) {
+        texres__free(set->ctx, sl->mask);
+        sl->mask = NULL;
+    }
+}
+
+void texres__cover_set_release(texres__cover_set *set)
+{
+    if (!set)
+        return;
+    texres_context *ctx = set->ctx;
+    for (int s = 0; set->slots && s < set->slot_count; s++)
+        texres__free(ctx, set->slots[s].mask);
+    texres__free(ctx, set->slots);
+    texres__free(ctx, set->digest);
+    texres__free(ctx, set->slot_of);
+    texres__free(ctx, set);
 }

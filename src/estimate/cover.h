@@ -20,10 +20,24 @@
  * transforms of every mesh that reads it; 0 when no mesh does (no mask). */
 uint64_t texres__cover_digest(const texres_scene *scene, int t);
 
-/* Texture t's coverage at w x h texels into *out (w * h bytes, 1 where
- * covered; the caller frees it with texres__free), or *out NULL where
- * every texel counts: no mesh reads it, the meshes cover it whole, or the
- * work bound was reached. */
-texres_result texres__cover_make(texres_context *ctx, const texres_scene *scene, int t, int w, int h, uint8_t **out);
+/* The coverages of a set of textures, made once for every texture whose
+ * UVs and size are the same (an ORM, a normal and a base colour map of one
+ * material) and shared between the workers that analyze them: the first
+ * to ask makes it, the others read it (or, while it is being made, make
+ * their own); it is freed when the last texture that may use it is done. */
+typedef struct texres__cover_set texres__cover_set;
+
+/* The set for the textures wanted[] marks, at sizes ref[2 t], ref[2 t + 1];
+ * the digests are taken here, once. */
+texres_result texres__cover_set_make(texres_context *ctx, const texres_scene *scene, const bool *wanted, const int *ref,
+                                     texres__cover_set **out);
+/* Texture t's digest (texres__cover_digest), of every texture of the scene. */
+uint64_t texres__cover_set_digest(const texres__cover_set *set, int t);
+/* Texture t's coverage (NULL: every texel counts): shared, or made for the
+ * caller into *owned (to free). */
+texres_result texres__cover_set_get(texres__cover_set *set, int t, const uint8_t **out, uint8_t **owned);
+/* Texture t will not ask again. */
+void texres__cover_set_done(texres__cover_set *set, int t);
+void texres__cover_set_release(texres__cover_set *set);
 
 #endif

@@ -1094,6 +1094,7 @@ typedef struct analysis_job {
     atomic_int *pending;  /* per product: its maps still being analyzed */
     int *units;           /* a texture, or -1 - i: product i alone */
     int n_units;
+    texres__cover_set *covers; /* the wanted textures' UV coverages, shared */
 } analysis_job;
 
 /* Whether texture t is only ever a base colour of materials that mask or
@@ -1147,16 +1148,17 @@ static uint64_t content_key(const texres__texture *t, uint64_t digest, texres__r
 }
 
 /* Decodes (or synthesizes) texture index of scene and analyzes it into out,
- * over the texels its meshes' UVs reach; the pixels go to *keep where the
- * caller wants them (NULL: freed). */
-static texres_result measure_texture(texres_context *ctx, const texres_scene *scene, int index,
-                                     const texres__curve_plan *p, texres__resize_kind kind, float coverage,
+ * over the texels its meshes' UVs reach (covers); the pixels go to *keep
+ * where the caller wants them (NULL: freed). */
+static texres_result measure_texture(texres_context *ctx, const texres_scene *scene, texres__cover_set *covers,
+                                     int index, const texres__curve_plan *p, texres__resize_kind kind, float coverage,
                                      const uint8_t *bytes, size_t size, texres__content *out, texres__pixels *keep)
 {
     const texres__texture *t = &scene->textures[index];
     const char *name = t->name ? t->name : "texture";
     texres__pixels px = {0};
-    uint8_t *cover = NULL;
+    const uint8_t *cover = NULL;
+    uint8_t *owned = NULL;
     texres_result r = texres__texture_pixels(ctx, t, bytes, size, &px);
     if (r != TEXRES_OK)
         return r;
@@ -1165,9 +1167,9 @@ static texres_result measure_texture(texres_context *ctx, const texres_scene *sc
     else if (px.width != p->ref[0] || px.height != p->ref[1])
         r = texres__error(ctx, TEXRES_ERROR_INVALID_DATA, "%s: decodes to %dx%d, its header says %dx%d", name,
                           px.width, px.height, p->ref[0], p->ref[1]);
-    else if ((r = texres__cover_make(ctx, scene, index, px.width, px.height, &cover)) == TEXRES_OK)
+    else if ((r = texres__cover_set_get(covers, index, &cover, &owned)) == TEXRES_OK)
         r = texres__content_analyze(ctx, &px, kind, 1, coverage, cover, name, out);
-    texres__free(ctx, cover);
+    texres__free(ctx, owned);
     if (r == TEXRES_OK && keep)
         *keep = px;
     else
@@ -1192,7 +1194,7 @@ static texres_result texture_key(const analysis_job *job, int index, texres__res
         if (r != TEXRES_OK)
             return r;
     }
-    *key = content_key(t, digest, kind, coverage, texres__cover_digest(job->scene, index), job->plans[index].ref);
+    *key = content_key(t, digest, kind, coverage, texres__cover_set_digest(job->covers, index), job->plans[index].ref);
     return TEXRES_OK;
 }
 
@@ -1218,14 +1220,15 @@ static void analyze_one(analysis_job *job, int index, texres__pixels *keep)
         r = texres__texture_read(ctx, t, &bytes, &size, &owned); /* no cache, or the digest known, the analysis not */
     }
     if (r == TEXRES_OK && !job->hit[index] &&
-        (r = measure_texture(ctx, job->scene, index, p, kind, coverage, bytes, size, &job->content[index], keep)) ==
-            TEXRES_OK &&
+        (r = measure_texture(ctx, job->scene, job->covers, index, p, kind, coverage, bytes, size, &job->content[index],
+                             keep)) == TEXRES_OK &&
         key && texres__content_cache_save(ctx, job->cache, key, &job->content[index]) != TEXRES_OK) {
         snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error); /* logged, not failed */
     }
     if (r != TEXRES_OK)
         snprintf(job->errors[index], sizeof job->errors[index], "%s", ctx->error);
     job->results[index] = r;
+    texres__cover_set_done(job->covers, index);
     texres__free(ctx, owned);
 }
 
@@ -1308,6 +1311,19 @@ static texres_result analyze_textures(texres_estimate *est, const texres__curve_
     }
     for (size_t t = 0; t < nt; t++)
         job.owner[t] = -1;
+    int *refs = texres__calloc(ctx, 2 * nt + 1, sizeof *refs);
+    if (refs) {
+        for (size_t t = 0; t < nt; t++)
+            refs[2 * t] = plans[t].ref[0], refs[2 * t + 1] = plans[t].ref[1];
+        r = texres__cover_set_make(ctx, est->scene, wanted, refs, &job.covers);
+    } else {
+        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    }
+    texres__free(ctx, refs);
+    if (r != TEXRES_OK) {
+        texres__free(ctx, items);
+        goto done;
+    }
     int workers = ctx->threads;
     for (int i = 0; i < np; i++) {
         int tex[3], n = 0;
@@ -1372,6 +1388,7 @@ done:
     texres__free(ctx, job.kept);
     texres__free(ctx, (void *)job.pending);
     texres__free(ctx, job.units);
+    texres__cover_set_release(job.covers);
     return r;
 }
 
