@@ -24,7 +24,7 @@
 #endif
 
 #define CACHE_MAGIC 0x43525854u /* "TXRC" */
-#define CACHE_VERSION 10u
+#define CACHE_VERSION 11u
 
 static int tiles_for(int n)
 {
