@@ -320,17 +320,25 @@ static int banded_noise(void *user, int w, int h, int channels, float *out)
 
 /* The analysis counts only the detail of texels the UVs reach: strips that
  * map only the flat part of each tile (u 16..24 of every 32 texels) lose
- * nothing to a halving, although their tiles share the noise; the same
- * strips over the noise (u 0..8) lose what their whole tiles do. */
+ * nothing to a halving, although their tiles share the noise, and so do
+ * strips over u 0..8 moved there by KHR_texture_transform's offset; the
+ * same strips over the noise (u 0..8) lose what their whole tiles do. A
+ * rect over 10^5 UV periods, and a triangle whose UVs are not numbers,
+ * end the coverage's work (the texture counted whole) and are estimated. */
 static void uv_cover_weighs_reached_texels(void)
 {
     texres_context *ctx = make_ctx();
-    double e[2];
-    for (int i = 0; i < 2; i++) {
+    double e[3];
+    for (int i = 0; i < 3; i++) {
         texres_scene *s = NULL;
         REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
         int t = add_tex(s, banded_noise, NULL, 512);
         int m = add_mat(s, t, TEXRES_KIND_EMISSIVE);
+        if (i == 2) { /* the same material, its slot offset by 16 texels */
+            texres_material_desc d = s->materials[m].desc;
+            d.slots[0].offset[0] = 16.0f / 512;
+            REQUIRE(texres_scene_add_material(s, &d, &m) == TEXRES_OK);
+        }
         int u0 = i == 0 ? 16 : 0;
         for (int k = 0; k < 16; k++) { /* 8 texels to 8 pixels of 512, in every 32 */
             float x0 = -1 + (float)(32 * k) / 256;
@@ -342,9 +350,23 @@ static void uv_cover_weighs_reached_texels(void)
         texres_estimate_release(est);
         texres_scene_release(s);
     }
-    fprintf(stderr, "halving: strips over the flat part %.4f, over the noise %.2f\n", e[0], e[1]);
+    fprintf(stderr, "halving: strips over the flat part %.4f, offset there %.4f, over the noise %.2f\n", e[0], e[2],
+            e[1]);
     CHECK(e[1] > 5);
     CHECK(e[0] < 0.01 * e[1]);
+    CHECK(e[2] < 0.01 * e[1]);
+    for (int i = 0; i < 2; i++) {
+        texres_scene *s = NULL;
+        REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+        int t = add_tex(s, banded_noise, NULL, 512);
+        int m = add_mat(s, t, TEXRES_KIND_EMISSIVE);
+        add_rect(s, -1, -1, 0, 1, 0, i == 0 ? 1e5f : NAN, m);
+        add_rect(s, 0, -1, 1, 1, 0, 0.5f, m);
+        texres_texture_result r = estimate_one(s, 256, emission_options(1), t, NULL);
+        CHECK(r.analyzed);
+        CHECK(isfinite(r.predicted_mse));
+        texres_scene_release(s);
+    }
     texres_context_release(ctx);
 }
 
