@@ -90,14 +90,19 @@ static const kind_model KIND_MODEL[TEXRES_KIND_COUNT] = {
  * (the helmet's glossy metal in the sun) and 0.006 / 0.003 on the second
  * (geometric mean of the four 0.011). So in a scene with delta lights the
  * map weighs MR_LIGHT_GAIN times its kind's sensitivity: 0.015, what every
- * scene had before. So does the roughness of a transmissive material (times
- * transmission squared), which blurs what is seen through it, not a sky:
- * GlassHurricaneCandleHolder's glass shares its occlusion-roughness-metallic
- * map, which at 256 squared instead of 512 cost Cycles' full render 0.36
- * more (320x180); texres render, since its thin glass blurs by roughness,
- * measures its target-1 bake at 1920x1080 0.75 for 0.89 predicted (0.31
- * when the glass let rays straight through). */
+ * scene had before. The roughness of a transmissive material (times
+ * transmission squared), which blurs what is seen through it, not a sky,
+ * weighs TRANSMISSIVE_ROUGHNESS_GAIN times: GlassHurricaneCandleHolder's
+ * glass shares its occlusion-roughness-metallic map, which at 256 squared
+ * instead of 512 cost Cycles' full render 0.36 more (320x180); texres
+ * render, since its thin glass blurs by roughness, measured its target-1
+ * bake at 1920x1080 0.75 for 0.89 predicted (0.31 when the glass let rays
+ * straight through), at MR_LIGHT_GAIN. Since the analysis counts only the
+ * texels the UVs reach (cover.c), that map's prediction is 35% lower at
+ * every size (its atlas's background carried that much of its tiles'
+ * detail), and the gain fitted then is 5 / 0.65. */
 #define MR_LIGHT_GAIN 5.0f
+#define TRANSMISSIVE_ROUGHNESS_GAIN 7.5f
 /* Metallic on a transmissive material weighs 0.2 per unit of its channel's
  * MSE (times transmission squared) against KIND_MODEL's share on opaque
  * ones (0.003 over two channels): it switches the surface between clear glass
@@ -339,7 +344,7 @@ void texres__lobe_share(const texres_scene *scene, const texres__content *conten
  * sRGB encoding on both sides (about factor^(1/2.2) on the 8-bit scale of
  * map and picture alike). Squared: an MSE. Transmission makes metallic
  * weigh more (TRANSMISSIVE_METALLIC, over the kind's per-channel share),
- * and roughness (MR_LIGHT_GAIN);
+ * and roughness (TRANSMISSIVE_ROUGHNESS_GAIN);
  * lit: a metallic-roughness map under delta lights (MR_LIGHT_GAIN). A
  * normal map's scale multiplies the tilt its error makes, an occlusion
  * map's strength the occlusion (NORMAL_SCALE_MAX: a steeper map's tilt
@@ -364,7 +369,7 @@ static void factor_scale(const texres_material_desc *d, const texres_texture_slo
         break;
     case TEXRES_KIND_METALLIC_ROUGHNESS: {
         float light = lit ? MR_LIGHT_GAIN : 1, t2 = d->transmission * d->transmission;
-        out[1] = d->roughness * d->roughness * fmaxf(light, MR_LIGHT_GAIN * t2);
+        out[1] = d->roughness * d->roughness * fmaxf(light, TRANSMISSIVE_ROUGHNESS_GAIN * t2);
         /* a gain on the kind's share, so that the caller's sensitivity scales it too */
         float glass = TRANSMISSIVE_METALLIC / (KIND_MODEL[TEXRES_KIND_METALLIC_ROUGHNESS].sensitivity / 2);
         out[2] = d->metallic * d->metallic * fmaxf(light, glass * t2);
