@@ -1049,7 +1049,7 @@ static void weights_follow_materials(void)
     }
     texres_scene_release(s);
     /* a transmissive material's roughness blurs what is behind it, lit or
-     * not: five times the opaque share, by transmission squared */
+     * not: 7.5 times the opaque share, by transmission squared */
     const float transmission[2] = {1.0f, 0.5f};
     for (int i = 0; i < 2; i++) {
         REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
@@ -1060,7 +1060,7 @@ static void weights_follow_materials(void)
         texres_estimate_options o = {.no_albedo_pass = 1};
         float w[4];
         texres__channel_weights(s, NULL, tmr, &o, w);
-        CHECK_REL(w[1], 0.0015 * fmax(1, 5 * transmission[i] * transmission[i]), 1e-5);
+        CHECK_REL(w[1], 0.0015 * fmax(1, 7.5 * transmission[i] * transmission[i]), 1e-5);
         CHECK_NEAR(w[2], 0, 0); /* metallic factor 0 */
         texres_scene_release(s);
     }
