@@ -489,7 +489,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
             int x0, x1;
             texres__tile_range(tu, c->tiles[0], w, &x0, &x1);
             double loss[3] = {0, 0, 0}, mean[3] = {0, 0, 0};
-            size_t seen = 0; /* texels covered */
+            size_t covered = 0;
 #ifdef CONTENT_SSE
             /* a cell's three channels in lanes (the fourth dropped): the
              * integer variance in floats is exact (every term under 2^24),
@@ -504,7 +504,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                 for (int x = x0; x < x1; x++) {
                     if (mask && !mask[(size_t)y * (size_t)w + (size_t)x])
                         continue;
-                    seen++;
+                    covered++;
                     size_t x_0 = (size_t)x * (size_t)C, x_1 = x + 1 < w ? x_0 + (size_t)C : 0;
                     float cov = coverage > 0 && C == 4 ? fminf(1, row[x_0 + 3] * (1.0f / 255) / coverage) : 1;
                     __m128i ia = texel_u8(row + x_0, C, end), ib = texel_u8(row + x_1, C, end),
@@ -546,7 +546,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
                 for (int x = x0; x < x1; x++) {
                     if (mask && !mask[(size_t)y * (size_t)w + (size_t)x])
                         continue;
-                    seen++;
+                    covered++;
                     size_t x_0 = (size_t)x * (size_t)C, x_1 = x + 1 < w ? x_0 + (size_t)C : 0;
                     float cov = coverage > 0 && C == 4 ? fminf(1, row[x_0 + 3] * (1.0f / 255) / coverage) : 1;
                     for (int ch = 0; ch < 3; ch++) {
@@ -562,7 +562,7 @@ static void measure_bias(texres__content *c, const bias_tables *bt, int k, const
             }
 #endif
             /* the loss per texel of the tile (as the bands), at the covered texels' mean */
-            double n = (double)(y1 - y0) * (double)(x1 - x0), nm = seen ? (double)seen : 1;
+            double n = (double)(y1 - y0) * (double)(x1 - x0), nm = covered ? (double)covered : 1;
             float *out = c->bias + texres__content_bias_index(c, k, tu, tv);
             for (int ch = 0; ch < 3; ch++)
                 out[ch] = (float)(255 * (loss[ch] / n) /
@@ -691,6 +691,8 @@ texres_result texres__content_analyze(texres_context *ctx, const texres__pixels 
             goto oom;
         const uint8_t *seen = cov_level && cover_dilate(cov_level, w, h, cov_buf, cov_buf + n0 + 2 * half_n) ? cov_buf
                                                                                                              : NULL;
+        if (!seen)
+            cov_level = NULL; /* all covered here, so at every coarser level */
         if (last)
             rect_means(av, C, w, 0, w, 0, h, c.mean);
         if (k == 0)
