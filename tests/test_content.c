@@ -323,8 +323,9 @@ static int banded_noise(void *user, int w, int h, int channels, float *out)
  * nothing to a halving, although their tiles share the noise, and so do
  * strips over u 0..8 moved there by KHR_texture_transform's offset; the
  * same strips over the noise (u 0..8) lose what their whole tiles do. A
- * rect over 10^5 UV periods, and a triangle whose UVs are not numbers,
- * end the coverage's work (the texture counted whole) and are estimated. */
+ * rect over 10^5 UV periods, a triangle over 10^5 in both axes and one
+ * whose UVs are not numbers end the coverage's work (the texture counted
+ * whole) and are estimated. */
 static void uv_cover_weighs_reached_texels(void)
 {
     texres_context *ctx = make_ctx();
@@ -355,12 +356,22 @@ static void uv_cover_weighs_reached_texels(void)
     CHECK(e[1] > 5);
     CHECK(e[0] < 0.01 * e[1]);
     CHECK(e[2] < 0.01 * e[1]);
-    for (int i = 0; i < 2; i++) {
+    for (int i = 0; i < 3; i++) {
         texres_scene *s = NULL;
         REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
         int t = add_tex(s, banded_noise, NULL, 512);
         int m = add_mat(s, t, TEXRES_KIND_EMISSIVE);
-        add_rect(s, -1, -1, 0, 1, 0, i == 0 ? 1e5f : NAN, m);
+        if (i < 2) {
+            add_rect(s, -1, -1, 0, 1, 0, i == 0 ? 1e5f : NAN, m);
+        } else { /* one triangle over 10^5 periods both ways: 10^10 rows' worth of texels */
+            float pos[9] = {-1, -1, -1, 0, -1, -1, -1, 1, -1}, uv[6] = {0, 0, 1e5f, 0, 0, 1e5f};
+            uint32_t idx[3] = {0, 1, 2};
+            texres_mesh_desc md = {
+                .vertex_count = 3, .positions = pos, .uvs = {uv}, .index_count = 3, .indices = idx, .material = m};
+            int mesh = -1;
+            REQUIRE(texres_scene_add_mesh(s, &md, &mesh) == TEXRES_OK);
+            REQUIRE(texres_scene_add_instance(s, mesh, NULL, NULL) == TEXRES_OK);
+        }
         add_rect(s, 0, -1, 1, 1, 0, 0.5f, m);
         texres_texture_result r = estimate_one(s, 256, emission_options(1), t, NULL);
         CHECK(r.analyzed);

@@ -62,8 +62,8 @@ uint64_t texres__cover_digest(const texres_scene *scene, int t)
 typedef struct cover_raster {
     uint8_t *mask;
     int w, h;
-    size_t work, budget; /* texel tests made, and the most allowed */
-    bool whole;          /* the budget ran out (or UVs beyond any period) */
+    size_t work, budget; /* rows and texels marked, and the most allowed */
+    bool whole;          /* the budget ran out, or UVs beyond 1e15 */
 } cover_raster;
 
 static inline size_t wrap64(int64_t i, int n)
@@ -121,7 +121,7 @@ static void raster_triangle(cover_raster *r, const double p[3][2])
         t = a, a = b, b = t;
     int64_t y0 = (int64_t)floor(a[1]), y1 = (int64_t)floor(c[1]);
     double rows = (double)(y1 - y0) + 1; /* a triangle over many periods: past the budget */
-    if (rows * 2 > (double)(r->budget - r->work)) {
+    if (rows > (double)(r->budget - r->work)) {
         r->whole = true;
         return;
     }
@@ -147,10 +147,12 @@ static void raster_triangle(cover_raster *r, const double p[3][2])
         }
         int64_t x0 = (int64_t)floor(xmin), x1 = (int64_t)floor(xmax);
         r->work += 1 + (size_t)(x1 - x0 < r->w ? x1 - x0 + 1 : r->w);
+        if (r->work > r->budget) { /* a row at most past it */
+            r->whole = true;
+            return;
+        }
         mark_span(r->mask + wrap64(y, r->h) * (size_t)r->w, r->w, x0, x1);
     }
-    if (r->work > r->budget)
-        r->whole = true;
 }
 
 static bool raster_use(void *user, const texres__mesh *m, const texres__material *mat, int slot)
