@@ -9,6 +9,16 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* Whether slot s is the first of its material's slots of its texture to
+ * read it through these UVs (a use counts once per UV set and transform). */
+static bool first_use(const texres_texture_slot *slots, int s)
+{
+    for (int e = 0; e < s; e++)
+        if (slots[e].texture == slots[s].texture && texres__slot_same_uv(&slots[e], &slots[s]))
+            return false;
+    return true;
+}
+
 /* Calls fn for every (mesh, slot) of the scene that reads texture t through
  * UVs the mesh has, once per mesh and distinct UV transform; false when fn
  * stops. */
@@ -23,40 +33,45 @@ static bool for_each_use(const texres_scene *scene, int t, cover_use_fn fn, void
         const texres__material *mat = &scene->materials[m->material];
         const texres_texture_slot *slots = mat->desc.slots;
         for (int s = 0; s < mat->desc.slot_count; s++) {
-            if (slots[s].texture != t || !m->uvs[slots[s].uv_set])
-                continue;
-            bool seen = false; /* the same UVs as an earlier slot of this texture */
-            for (int e = 0; e < s && !seen; e++)
-                seen = slots[e].texture == t && texres__slot_same_uv(&slots[e], &slots[s]);
-            if (!seen && !fn(user, m, mat, s))
+            if (slots[s].texture == t && m->uvs[slots[s].uv_set] && first_use(slots, s) && !fn(user, m, mat, s))
                 return false;
         }
     }
     return true;
 }
 
-static bool digest_use(void *user, const texres__mesh *m, const texres__material *mat, int slot)
+texres_result texres__cover_digests(texres_context *ctx, const texres_scene *scene, uint64_t **out)
 {
-    uint64_t *h = user;
-    const texres_texture_slot *sl = &mat->desc.slots[slot];
-    const float tf[6] = {sl->offset[0],
-                         sl->offset[1],
-                         mat->slot_linear[slot][0],
-                         mat->slot_linear[slot][1],
-                         mat->slot_linear[slot][2],
-                         mat->slot_linear[slot][3]};
-    *h = texres__checksum64(m->uvs[sl->uv_set], (size_t)m->vertex_count * 2 * sizeof(float), *h);
-    *h = texres__checksum64(m->indices, (size_t)m->triangle_count * 3 * sizeof(uint32_t), *h);
-    *h = texres__hash64(tf, sizeof tf, *h);
-    return true;
-}
-
-uint64_t texres__cover_digest(const texres_scene *scene, int t)
-{
-    uint64_t h = 0x636f766572ull; /* "cover" */
-    uint64_t start = h;
-    for_each_use(scene, t, digest_use, &h);
-    return h == start ? 0 : h | 1;
+    uint64_t *h = texres__calloc(ctx, scene->texture_count + 1, sizeof *h);
+    *out = h;
+    if (!h)
+        return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
+    for (size_t i = 0; i < scene->mesh_count; i++) {
+        const texres__mesh *m = &scene->meshes[i];
+        if (m->material < 0)
+            continue;
+        const texres__material *mat = &scene->materials[m->material];
+        const texres_texture_slot *slots = mat->desc.slots;
+        uint64_t set_sum[TEXRES_MAX_UV_SETS] = {0}; /* this mesh's UVs and indices, per set: 0 not yet */
+        for (int s = 0; s < mat->desc.slot_count; s++) {
+            int t = slots[s].texture, k = slots[s].uv_set;
+            if (t < 0 || !m->uvs[k] || !first_use(slots, s))
+                continue;
+            if (!set_sum[k])
+                set_sum[k] = texres__checksum64(m->indices, (size_t)m->triangle_count * 3 * sizeof(uint32_t),
+                                                texres__checksum64(m->uvs[k],
+                                                                   (size_t)m->vertex_count * 2 * sizeof(float),
+                                                                   0x636f766572ull)) | /* "cover" */
+                             1;
+            const float *L = mat->slot_linear[s];
+            const float tf[6] = {slots[s].offset[0], slots[s].offset[1], L[0], L[1], L[2], L[3]};
+            uint8_t use[sizeof set_sum[k] + sizeof tf]; /* this use: the mesh's set and the transform */
+            memcpy(use, &set_sum[k], sizeof set_sum[k]);
+            memcpy(use + sizeof set_sum[k], tf, sizeof tf);
+            h[t] = texres__hash64(use, sizeof use, h[t]) | 1;
+        }
+    }
+    return TEXRES_OK;
 }
 
 typedef struct cover_raster {
@@ -199,7 +214,7 @@ enum { SLOT_EMPTY, SLOT_MAKING, SLOT_READY };
 
 typedef struct cover_slot {
     uint64_t digest;
-    int texture, w, h; /* the first texture with it, which makes it */
+    int w, h;
     atomic_int state, users;
     uint8_t *mask;
 } cover_slot;
@@ -207,14 +222,13 @@ typedef struct cover_slot {
 struct texres__cover_set {
     texres_context *ctx;
     const texres_scene *scene;
-    int *slot_of;     /* per texture, -1: none */
-    uint64_t *digest; /* per texture */
+    int *slot_of; /* per texture, -1: none */
     cover_slot *slots;
     int slot_count;
 };
 
-texres_result texres__cover_set_make(texres_context *ctx, const texres_scene *scene, const bool *wanted, const int *ref,
-                                     texres__cover_set **out)
+texres_result texres__cover_set_make(texres_context *ctx, const texres_scene *scene, const bool *wanted,
+                                     const texres__curve_plan *plans, const uint64_t *digests, texres__cover_set **out)
 {
     size_t nt = scene->texture_count;
     texres__cover_set *set = texres__calloc(ctx, 1, sizeof *set);
@@ -222,7 +236,6 @@ texres_result texres__cover_set_make(texres_context *ctx, const texres_scene *sc
     if (set)
         set->ctx = ctx;
     if (!set || !(set->slot_of = texres__calloc(ctx, nt + 1, sizeof *set->slot_of)) ||
-        !(set->digest = texres__calloc(ctx, nt + 1, sizeof *set->digest)) ||
         !(set->slots = texres__calloc(ctx, nt + 1, sizeof *set->slots))) {
         texres__cover_set_release(set);
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
@@ -230,18 +243,17 @@ texres_result texres__cover_set_make(texres_context *ctx, const texres_scene *sc
     set->scene = scene;
     for (size_t t = 0; t < nt; t++) {
         set->slot_of[t] = -1;
-        set->digest[t] = texres__cover_digest(scene, (int)t); /* every texture's: a product's keys need them */
-        if (!wanted[t] || !set->digest[t])
+        if (!wanted[t] || !digests[t])
             continue;
-        int w = ref[2 * t], h = ref[2 * t + 1], s = 0;
+        int w = plans[t].ref[0], h = plans[t].ref[1], s = 0;
         while (s < set->slot_count &&
-               !(set->slots[s].digest == set->digest[t] && set->slots[s].w == w && set->slots[s].h == h))
+               !(set->slots[s].digest == digests[t] && set->slots[s].w == w && set->slots[s].h == h))
             s++;
         cover_slot *sl = &set->slots[s];
         if (s == set->slot_count) {
             set->slot_count++;
-            sl->digest = set->digest[t];
-            sl->texture = (int)t, sl->w = w, sl->h = h;
+            sl->digest = digests[t];
+            sl->w = w, sl->h = h;
             atomic_init(&sl->state, SLOT_EMPTY);
             atomic_init(&sl->users, 0);
         }
@@ -251,8 +263,6 @@ texres_result texres__cover_set_make(texres_context *ctx, const texres_scene *sc
     *out = set;
     return TEXRES_OK;
 }
-
-uint64_t texres__cover_set_digest(const texres__cover_set *set, int t) { return set ? set->digest[t] : 0; }
 
 texres_result texres__cover_set_get(texres__cover_set *set, int t, const uint8_t **out, uint8_t **owned)
 {
@@ -301,7 +311,6 @@ void texres__cover_set_release(texres__cover_set *set)
     for (int s = 0; set->slots && s < set->slot_count; s++)
         texres__free(ctx, set->slots[s].mask);
     texres__free(ctx, set->slots);
-    texres__free(ctx, set->digest);
     texres__free(ctx, set->slot_of);
     texres__free(ctx, set);
 }

@@ -9,16 +9,18 @@
 #ifndef TEXRES_ESTIMATE_COVER_H
 #define TEXRES_ESTIMATE_COVER_H
 
-#include "../scene/scene.h"
+#include "estimate.h"
 
 /* At most this many rows and texels marked per texel of the texture: past
  * it the texture counts as covered whole (its triangles span many UV
  * periods, or overlap many times over). */
 #define TEXRES__COVER_WORK 64
 
-/* A digest of what decides texture t's coverage: the UVs, indices and UV
- * transforms of every mesh that reads it; 0 when no mesh does (no mask). */
-uint64_t texres__cover_digest(const texres_scene *scene, int t);
+/* Every texture's digest of what decides its coverage (the UVs, indices
+ * and UV transforms of the meshes that read it; 0 where no mesh does)
+ * into *out (scene->texture_count entries, freed with texres__free), in one
+ * pass over the meshes, each mesh's UV set hashed once. */
+texres_result texres__cover_digests(texres_context *ctx, const texres_scene *scene, uint64_t **out);
 
 /* The coverages of a set of textures, made once for every texture whose
  * UVs and size are the same (an ORM, a normal and a base colour map of one
@@ -27,12 +29,10 @@ uint64_t texres__cover_digest(const texres_scene *scene, int t);
  * their own); it is freed when the last texture that may use it is done. */
 typedef struct texres__cover_set texres__cover_set;
 
-/* The set for the textures wanted[] marks, at sizes ref[2 t], ref[2 t + 1];
- * the digests are taken here, once. */
-texres_result texres__cover_set_make(texres_context *ctx, const texres_scene *scene, const bool *wanted, const int *ref,
-                                     texres__cover_set **out);
-/* Texture t's digest (texres__cover_digest), of every texture of the scene. */
-uint64_t texres__cover_set_digest(const texres__cover_set *set, int t);
+/* The set for the textures wanted[] marks, at their plans' sizes, with
+ * their digests (texres__cover_digests). */
+texres_result texres__cover_set_make(texres_context *ctx, const texres_scene *scene, const bool *wanted,
+                                     const texres__curve_plan *plans, const uint64_t *digests, texres__cover_set **out);
 /* Texture t's coverage (NULL: every texel counts): shared, or made for the
  * caller into *owned (to free). */
 texres_result texres__cover_set_get(texres__cover_set *set, int t, const uint8_t **out, uint8_t **owned);

@@ -1094,7 +1094,8 @@ typedef struct analysis_job {
     atomic_int *pending;  /* per product: its maps still being analyzed */
     int *units;           /* a texture, or -1 - i: product i alone */
     int n_units;
-    texres__cover_set *covers; /* the wanted textures' UV coverages, shared */
+    const uint64_t *uv_digests; /* per texture (texres__cover_digests) */
+    texres__cover_set *covers;  /* the wanted textures' UV coverages, shared */
 } analysis_job;
 
 /* Whether texture t is only ever a base colour of materials that mask or
@@ -1194,7 +1195,7 @@ static texres_result texture_key(const analysis_job *job, int index, texres__res
         if (r != TEXRES_OK)
             return r;
     }
-    *key = content_key(t, digest, kind, coverage, texres__cover_set_digest(job->covers, index), job->plans[index].ref);
+    *key = content_key(t, digest, kind, coverage, job->uv_digests[index], job->plans[index].ref);
     return TEXRES_OK;
 }
 
@@ -1311,15 +1312,13 @@ static texres_result analyze_textures(texres_estimate *est, const texres__curve_
     }
     for (size_t t = 0; t < nt; t++)
         job.owner[t] = -1;
-    int *refs = texres__calloc(ctx, 2 * nt + 1, sizeof *refs);
-    if (refs) {
-        for (size_t t = 0; t < nt; t++)
-            refs[2 * t] = plans[t].ref[0], refs[2 * t + 1] = plans[t].ref[1];
-        r = texres__cover_set_make(ctx, est->scene, wanted, refs, &job.covers);
-    } else {
-        r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-    }
-    texres__free(ctx, refs);
+    /* the UVs' digests once per estimate (the light term's analysis and the
+     * main one share them) */
+    if (!est->uv_digests)
+        r = texres__cover_digests(ctx, est->scene, &est->uv_digests);
+    if (r == TEXRES_OK)
+        r = texres__cover_set_make(ctx, est->scene, wanted, plans, est->uv_digests, &job.covers);
+    job.uv_digests = est->uv_digests;
     if (r != TEXRES_OK) {
         texres__free(ctx, items);
         goto done;
@@ -2101,6 +2100,7 @@ void texres_estimate_release(texres_estimate *est)
     texres__free(ctx, est->pre_content);
     texres__free(ctx, est->pre_keys);
     texres__free(ctx, est->pre_tried);
+    texres__free(ctx, est->uv_digests);
     texres__products_release(ctx, est->pre_products);
     texres__free(ctx, est->results);
     texres__free(ctx, est->levels);

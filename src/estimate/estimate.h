@@ -362,6 +362,7 @@ struct texres_estimate {
     uint64_t *pre_keys;
     bool *pre_tried;
     texres__products *pre_products; /* the maps that multiply among them, measured there */
+    uint64_t *uv_digests;           /* per texture, texres__cover_digests (made by the first analysis) */
 };
 
 /* The disk cache folder the options name (--cache, else the XDG cache
