@@ -19,9 +19,9 @@ static bool first_use(const texres_texture_slot *slots, int s)
     return true;
 }
 
-/* Calls fn for every (mesh, slot) of the scene that reads texture t through
- * UVs the mesh has, once per mesh and distinct UV transform; false when fn
- * stops. */
+/* Calls fn for every (mesh, slot) of the scene that reads texture t (t < 0:
+ * any texture) through UVs the mesh has, once per mesh and distinct UV
+ * transform, in mesh order; false when fn stops. */
 typedef bool (*cover_use_fn)(void *user, const texres__mesh *m, const texres__material *mat, int slot);
 
 static bool for_each_use(const texres_scene *scene, int t, cover_use_fn fn, void *user)
@@ -33,44 +33,52 @@ static bool for_each_use(const texres_scene *scene, int t, cover_use_fn fn, void
         const texres__material *mat = &scene->materials[m->material];
         const texres_texture_slot *slots = mat->desc.slots;
         for (int s = 0; s < mat->desc.slot_count; s++) {
-            if (slots[s].texture == t && m->uvs[slots[s].uv_set] && first_use(slots, s) && !fn(user, m, mat, s))
+            bool reads = t < 0 ? slots[s].texture >= 0 : slots[s].texture == t;
+            if (reads && m->uvs[slots[s].uv_set] && first_use(slots, s) && !fn(user, m, mat, s))
                 return false;
         }
     }
     return true;
 }
 
+/* texres__cover_digests' walk: per texture its digest so far, and the
+ * current mesh's UVs and indices per set (0: not hashed yet). */
+typedef struct digest_walk {
+    uint64_t *h;
+    const texres__mesh *mesh;
+    uint64_t set_sum[TEXRES_MAX_UV_SETS];
+} digest_walk;
+
+static bool digest_use(void *user, const texres__mesh *m, const texres__material *mat, int slot)
+{
+    digest_walk *dw = user;
+    const texres_texture_slot *sl = &mat->desc.slots[slot];
+    int k = sl->uv_set;
+    if (dw->mesh != m) {
+        dw->mesh = m;
+        memset(dw->set_sum, 0, sizeof dw->set_sum);
+    }
+    if (!dw->set_sum[k])
+        dw->set_sum[k] = texres__checksum64(m->indices, (size_t)m->triangle_count * 3 * sizeof(uint32_t),
+                                            texres__checksum64(m->uvs[k], (size_t)m->vertex_count * 2 * sizeof(float),
+                                                               0x636f766572ull)) | /* "cover" */
+                         1;
+    const float *L = mat->slot_linear[slot];
+    const float tf[6] = {sl->offset[0], sl->offset[1], L[0], L[1], L[2], L[3]};
+    uint8_t use[sizeof dw->set_sum[k] + sizeof tf]; /* this use: the mesh's set and the transform */
+    memcpy(use, &dw->set_sum[k], sizeof dw->set_sum[k]);
+    memcpy(use + sizeof dw->set_sum[k], tf, sizeof tf);
+    dw->h[sl->texture] = texres__hash64(use, sizeof use, dw->h[sl->texture]) | 1;
+    return true;
+}
+
 texres_result texres__cover_digests(texres_context *ctx, const texres_scene *scene, uint64_t **out)
 {
-    uint64_t *h = texres__calloc(ctx, scene->texture_count + 1, sizeof *h);
-    *out = h;
-    if (!h)
+    digest_walk dw = {.h = texres__calloc(ctx, scene->texture_count + 1, sizeof *dw.h)};
+    *out = dw.h;
+    if (!dw.h)
         return texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "estimate: out of memory");
-    for (size_t i = 0; i < scene->mesh_count; i++) {
-        const texres__mesh *m = &scene->meshes[i];
-        if (m->material < 0)
-            continue;
-        const texres__material *mat = &scene->materials[m->material];
-        const texres_texture_slot *slots = mat->desc.slots;
-        uint64_t set_sum[TEXRES_MAX_UV_SETS] = {0}; /* this mesh's UVs and indices, per set: 0 not yet */
-        for (int s = 0; s < mat->desc.slot_count; s++) {
-            int t = slots[s].texture, k = slots[s].uv_set;
-            if (t < 0 || !m->uvs[k] || !first_use(slots, s))
-                continue;
-            if (!set_sum[k])
-                set_sum[k] = texres__checksum64(m->indices, (size_t)m->triangle_count * 3 * sizeof(uint32_t),
-                                                texres__checksum64(m->uvs[k],
-                                                                   (size_t)m->vertex_count * 2 * sizeof(float),
-                                                                   0x636f766572ull)) | /* "cover" */
-                             1;
-            const float *L = mat->slot_linear[s];
-            const float tf[6] = {slots[s].offset[0], slots[s].offset[1], L[0], L[1], L[2], L[3]};
-            uint8_t use[sizeof set_sum[k] + sizeof tf]; /* this use: the mesh's set and the transform */
-            memcpy(use, &set_sum[k], sizeof set_sum[k]);
-            memcpy(use + sizeof set_sum[k], tf, sizeof tf);
-            h[t] = texres__hash64(use, sizeof use, h[t]) | 1;
-        }
-    }
+    for_each_use(scene, -1, digest_use, &dw);
     return TEXRES_OK;
 }
 
