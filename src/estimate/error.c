@@ -312,6 +312,56 @@ double texres__light_sensitivity(const texres_scene *scene, const texres__light_
  * DamagedHelmet's map there measures the table's 0.003-0.03. */
 #define ROUGHNESS_LOBE_SHARE 7.0f
 
+/* A metallic-roughness map cut well below what the view needs costs more
+ * than its bands say, and the more so the deeper the cut: the error of a
+ * fine cut lies along the map's edges (metal against dielectric, one
+ * roughness against another), where a pixel straddling the edge sees its
+ * two sides' errors cancel, while a deep cut turns whole regions half
+ * metal. Measured one map at a time in texres render (640x360,
+ * texture_cost_bench, converged from 16/64 spp; bench/README.md,
+ * "Nineteenth pass"), band by band against the bands' prediction, the
+ * bands whose coarser end lies 1, 2, 3 and 4 levels below the geometric
+ * need: DamagedHelmet's map 1.1 (the first two together), 1.6, 3.6, 7.0;
+ * ToyCar's 1.6, 2.6, 6.9, 19.6; FlightHelmet's metal parts, cut 2-4
+ * levels, 3.3-9.5 in all; the base colours of the same views 1.8-2.4 at
+ * every depth, no growth. So under the mipmap profile each band of such a
+ * map weighs MR_DEPTH_GAIN more per level past the first below the need,
+ * for at most MR_DEPTH_LEVELS levels (the deepest measured). Not under the
+ * point profile, where it is not measured. */
+#define MR_DEPTH_GAIN 2.2f
+#define MR_DEPTH_LEVELS 4
+
+void texres__depth_gain(const texres_scene *scene, int texture, texres_renderer_profile profile,
+                        const texres__curve_plan *p, const double density[2], float *out_gain, float out_need[2])
+{
+    *out_gain = 1;
+    out_need[0] = out_need[1] = 0;
+    bool mr = false;
+    for (size_t m = 0; m < scene->material_count && !mr; m++) {
+        const texres_material_desc *d = &scene->materials[m].desc;
+        for (int s = 0; s < d->slot_count; s++)
+            mr |= d->slots[s].texture == texture && d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS;
+    }
+    if (!mr || profile != TEXRES_RENDERER_MIPMAP)
+        return;
+    *out_gain = MR_DEPTH_GAIN;
+    for (int a = 0; a < 2; a++) {
+        double need = density[a] * p->gain;
+        out_need[a] = need > 0 && need < p->ref[a] ? (float)log2(p->ref[a] / need) : 0;
+    }
+}
+
+/* Band k of axis a's weight under c's depth gain: gain^(k - need), the
+ * exponent within [0, MR_DEPTH_LEVELS]. */
+static double depth_weight(const texres__content *c, int a, int k)
+{
+    if (!(c->depth_gain > 1))
+        return 1;
+    double x = (double)k - c->depth_need[a];
+    x = x < 0 ? 0 : x > MR_DEPTH_LEVELS ? MR_DEPTH_LEVELS : x;
+    return pow(c->depth_gain, x);
+}
+
 void texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
                         texres_renderer_profile profile, float *out_normal, float *out_roughness)
 {
@@ -504,6 +554,10 @@ void texres__level_sums(const texres__curve_plan *p, const uint64_t *bandw, cons
     int bands = p->bands < TEXRES__CONTENT_MAX_BANDS ? p->bands : TEXRES__CONTENT_MAX_BANDS;
     bool dc = profile == TEXRES_RENDERER_POINT && (c->bias || c->product || c->lobe_share > 0 || c->roughness_lobe > 0);
     memset(out, 0, sizeof *out);
+    double depth[2][TEXRES__CONTENT_MAX_BANDS];
+    for (int a = 0; a < 2; a++)
+        for (int k = 0; k < bands; k++)
+            depth[a][k] = depth_weight(c, a, k);
     for (int tv = 0; tv < p->tiles[1]; tv++)
         for (int tu = 0; tu < p->tiles[0]; tu++) {
             size_t tile = (size_t)tv * (size_t)p->tiles[0] + (size_t)tu;
@@ -520,7 +574,7 @@ void texres__level_sums(const texres__curve_plan *p, const uint64_t *bandw, cons
                         const float *d = c->d + texres__content_index(c, k, a, var, tu, tv);
                         double detail = wt[0] * d[0] + wt[1] * d[1] + wt[2] * d[2] + wt[3] * d[3];
                         if (wk) {
-                            double x = (double)wk * detail;
+                            double x = (double)wk * detail * depth[a][k];
                             out->band[a][k][var] += x;
                             out->count[a][k][var] += (double)wk;
                             band += x;

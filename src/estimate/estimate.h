@@ -148,6 +148,12 @@ double texres__light_sensitivity(const texres_scene *scene, const texres__light_
 void texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
                         texres_renderer_profile profile, float *out_normal, float *out_roughness);
 
+/* texres__content's depth_gain and depth_need for texture, whose plan is p
+ * and whose demand has the densities density (texels of level 0 per
+ * pixel along u and v; texres_texture_result's). */
+void texres__depth_gain(const texres_scene *scene, int texture, texres_renderer_profile profile,
+                        const texres__curve_plan *p, const double density[2], float *out_gain, float out_need[2]);
+
 /* The curve from each band's weighted detail, band[a][k][var] in weight
  * quanta (texres__level_totals' band), over pixels final pixels. */
 void texres__curve_from_bands(const texres__curve_plan *plan, const double band[2][TEXRES__CONTENT_MAX_BANDS][2],
