@@ -1244,6 +1244,59 @@ static void roughness_lobe(void)
     texres_context_release(ctx);
 }
 
+/* A metallic-roughness map cut below what the view needs weighs its bands
+ * 2.2 times more per level past the first below the need, for at most 4
+ * levels, under the mipmap profile only (error.c, MR_DEPTH_GAIN). The same
+ * grey noise as an occlusion map (given a weight; no gain) and as a
+ * metallic-roughness map, seen at 4 texels a pixel (need 64 of 256): band
+ * by band, the second's error over the first's is the gain's power of the
+ * band's depth below the need, and constant under point. */
+static void mr_depth_gain(void)
+{
+    texres_context *ctx = make_ctx();
+    for (int p = 0; p < 2; p++) {
+        texres_estimate_options o = {.renderer = p ? TEXRES_RENDERER_POINT : TEXRES_RENDERER_MIPMAP,
+                                     .no_albedo_pass = 1,
+                                     .sensitivity_set = 1u << TEXRES_KIND_OCCLUSION};
+        o.sensitivity[TEXRES_KIND_OCCLUSION] = 0.01f; /* weightless by default */
+        double inc[2][TEXRES__CONTENT_MAX_BANDS];     /* [occlusion, metallic-roughness][band] */
+        float need[2] = {0, 0};
+        int bands = 0;
+        for (int i = 0; i < 2; i++) {
+            int t = -1, mat = -1;
+            texres_scene *s = one_map_metal(ctx, i ? TEXRES_KIND_METALLIC_ROUGHNESS : TEXRES_KIND_OCCLUSION, 0.5f, 0,
+                                            &t, &mat);
+            add_rect(s, -1, -1, 1, 1, 0, 1, mat);
+            texres_estimate *est = NULL;
+            texres_texture_result r = estimate_one(s, 64, o, t, &est);
+            CHECK(r.analyzed);
+            float gain;
+            texres__depth_gain(s, t, o.renderer, &est->plans[t], r.density, &gain, need);
+            CHECK(gain == (i && !p ? 2.2f : 1.0f));
+            if (i && !p)
+                for (int a = 0; a < 2; a++) /* 64 texels of 256 a pixel, give or take the default bias */
+                    CHECK(need[a] > 1 && need[a] < 3);
+            const texres__curve *c = &est->curves[t];
+            REQUIRE(c->valid && c->bands >= 6);
+            bands = c->bands;
+            for (int k = 0; k < bands; k++)
+                inc[i][k] = c->e[0][k + 1] - c->e[0][k];
+            texres_estimate_release(est);
+            texres_scene_release(s);
+        }
+        /* against the first band that costs anything (finer ones vanish under mipmap) */
+        int k0 = 0, n = 0;
+        while (k0 < bands && !(inc[0][k0] > 0))
+            k0++;
+        for (int k = k0; k < bands; k++, n++) {
+            double x = p ? 0 : fmin(fmax(k - need[0], 0), 4) - fmin(fmax(k0 - need[0], 0), 4);
+            CHECK_REL(inc[1][k] / inc[0][k], inc[1][k0] / inc[0][k0] * pow(2.2, x), 1e-4);
+        }
+        CHECK(n >= 5);
+    }
+    texres_context_release(ctx);
+}
+
 /* The analysis runs in units side by side (estimate.c: each map alone,
  * the last of a product's maps measuring the product, a map of two
  * products kept for the first): the same sizes and predictions whatever
@@ -1434,4 +1487,5 @@ TEST_MAIN(TEST_CASE(flat_drops_to_min), TEST_CASE(island_decides), TEST_CASE(uv_
           TEST_CASE(srgb_bias_matches_interpolation), TEST_CASE(weights_follow_materials),
           TEST_CASE(product_shift_matches_resize), TEST_CASE(normal_lobe), TEST_CASE(strengths_scale_weights),
           TEST_CASE(roughness_lobe), TEST_CASE(light_slope_matches_difference), TEST_CASE(light_weighs_normals),
-          TEST_CASE(cap_predicts_as_target), TEST_CASE(weightless_skips_analysis), TEST_CASE(products_across_threads))
+          TEST_CASE(cap_predicts_as_target), TEST_CASE(weightless_skips_analysis), TEST_CASE(mr_depth_gain),
+          TEST_CASE(products_across_threads))
