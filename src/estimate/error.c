@@ -157,26 +157,32 @@ float texres_estimate_default_sensitivity(texres_kind kind)
     return kind >= 0 && kind < TEXRES_KIND_COUNT ? KIND_MODEL[kind].sensitivity : 0.0f;
 }
 
-/* What a material's maps are like on average: its mean roughness and its
- * mean base colour in linear light (factors, which the scene defaults,
- * times their maps' means where the maps were analyzed; content may be
- * NULL). */
-static void material_means(const texres_material_desc *d, const texres__content *content, size_t n_textures,
-                           float *out_roughness, float *out_base)
+/* What a material's maps are like on average: its mean roughness, its mean
+ * base colour in linear light and its mean transmission (factors, which
+ * the scene defaults, times their maps' means where the maps were
+ * analyzed; content may be NULL). */
+typedef struct material_mean {
+    float roughness, base, transmission;
+} material_mean;
+
+static material_mean material_means(const texres_material_desc *d, const texres__content *content, size_t n_textures)
 {
     float base[3] = {d->base_color[0], d->base_color[1], d->base_color[2]};
-    *out_roughness = d->roughness;
+    material_mean mm = {.roughness = d->roughness, .transmission = fminf(fmaxf(d->transmission, 0), 1)};
     for (int s = 0; s < d->slot_count; s++) {
         int t = d->slots[s].texture;
         if (!content || t < 0 || (size_t)t >= n_textures || !content[t].d)
             continue;
         if (d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS)
-            *out_roughness *= content[t].mean[1];
+            mm.roughness *= content[t].mean[1];
+        else if (d->slots[s].kind == TEXRES_KIND_TRANSMISSION)
+            mm.transmission *= content[t].mean[0];
         else if (d->slots[s].kind == TEXRES_KIND_BASE_COLOR)
             for (int c = 0; c < 3; c++)
                 base[c] *= texres__srgb_to_linear(content[t].mean[c]);
     }
-    *out_base = (base[0] + base[1] + base[2]) / 3;
+    mm.base = (base[0] + base[1] + base[2]) / 3;
+    return mm;
 }
 
 static float normal_gain(float roughness)
@@ -217,10 +223,9 @@ bool texres__light_material(const texres_scene *scene, const texres__content *co
     const texres_material_desc *d = &scene->materials[material].desc;
     if (!scene->light_count || !(kind_sensitivity(o, TEXRES_KIND_NORMAL) > 0))
         return false;
-    float rough, base;
-    material_means(d, content, scene->texture_count, &rough, &base);
     *out_weight = LIGHT_GAIN;
-    *out_s_env = KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity * normal_gain(rough);
+    *out_s_env = KIND_MODEL[TEXRES_KIND_NORMAL].sensitivity *
+                 normal_gain(material_means(d, content, scene->texture_count).roughness);
     return true;
 }
 
@@ -373,11 +378,10 @@ void texres__lobe_share(const texres_scene *scene, const texres__content *conten
             if (d->slots[s].texture != texture ||
                 !(k == TEXRES_KIND_NORMAL || (k == TEXRES_KIND_METALLIC_ROUGHNESS && scene->light_count)))
                 continue;
-            float rough, base;
-            material_means(d, content, scene->texture_count, &rough, &base);
+            material_mean mm = material_means(d, content, scene->texture_count);
             /* glass shows its normal detail as refraction, not as a lobe */
-            float q = NORMAL_LOBE_ROUGHNESS / fmaxf(rough, 1e-3f),
-                  g = fminf(1, q * q * q * q) * (1 - fminf(1, fmaxf(d->transmission, 0)));
+            float q = NORMAL_LOBE_ROUGHNESS / fmaxf(mm.roughness, 1e-3f),
+                  g = fminf(1, q * q * q * q) * (1 - mm.transmission);
             if (k == TEXRES_KIND_NORMAL)
                 share = fmaxf(share, NORMAL_LOBE_SHARE * g);
             else
@@ -392,16 +396,18 @@ void texres__lobe_share(const texres_scene *scene, const texres__content *conten
  * factors, per channel: the factor multiplies the map's value, so its error
  * too — linearly for data (roughness, metallic), and for colour through the
  * sRGB encoding on both sides (about factor^(1/2.2) on the 8-bit scale of
- * map and picture alike). Squared: an MSE. Transmission makes metallic
- * weigh more (TRANSMISSIVE_METALLIC, over the kind's per-channel share),
- * and roughness (TRANSMISSIVE_ROUGHNESS_GAIN);
+ * map and picture alike). Squared: an MSE. Transmission (the material's:
+ * its factor times its map's mean, material_means) makes metallic weigh
+ * more (TRANSMISSIVE_METALLIC, over the kind's per-channel share), and
+ * roughness (TRANSMISSIVE_ROUGHNESS_GAIN);
  * lit: a metallic-roughness map under delta lights (MR_LIGHT_GAIN). A
  * normal map's scale multiplies the tilt its error makes, an occlusion
  * map's strength the occlusion (NORMAL_SCALE_MAX: a steeper map's tilt
  * saturates as it nears the horizon). */
 #define NORMAL_SCALE_MAX 2.0f
 
-static void factor_scale(const texres_material_desc *d, const texres_texture_slot *sl, bool lit, float out[4])
+static void factor_scale(const texres_material_desc *d, const texres_texture_slot *sl, bool lit, float transmission,
+                         float out[4])
 {
     texres_kind kind = sl->kind;
     float st;
@@ -418,7 +424,7 @@ static void factor_scale(const texres_material_desc *d, const texres_texture_slo
         }
         break;
     case TEXRES_KIND_METALLIC_ROUGHNESS: {
-        float light = lit ? MR_LIGHT_GAIN : 1, t2 = d->transmission * d->transmission;
+        float light = lit ? MR_LIGHT_GAIN : 1, t2 = transmission * transmission;
         out[1] = d->roughness * d->roughness * fmaxf(light, TRANSMISSIVE_ROUGHNESS_GAIN * t2);
         /* a gain on the kind's share, so that the caller's sensitivity scales it too */
         float glass = TRANSMISSIVE_METALLIC / (KIND_MODEL[TEXRES_KIND_METALLIC_ROUGHNESS].sensitivity / 2);
@@ -460,18 +466,17 @@ void texres__channel_weights(const texres_scene *scene, const texres__content *c
             int n = 0;
             for (int c = 0; c < 4; c++)
                 n += (KIND_MODEL[k].channels >> c) & 1;
-            float sens = kind_sensitivity(o, k), f[4], rough = 0, base = 0;
-            if (k == TEXRES_KIND_NORMAL || k == TEXRES_KIND_METALLIC_ROUGHNESS)
-                material_means(d, content, scene->texture_count, &rough, &base);
+            float sens = kind_sensitivity(o, k), f[4];
+            material_mean mm = material_means(d, content, scene->texture_count);
             if (k == TEXRES_KIND_NORMAL)
-                sens *= normal_gain(rough);
-            factor_scale(d, &d->slots[s], scene->light_count > 0, f);
+                sens *= normal_gain(mm.roughness);
+            factor_scale(d, &d->slots[s], scene->light_count > 0, mm.transmission, f);
             for (int c = 0; c < 4; c++)
                 if ((KIND_MODEL[k].channels >> c) & 1)
                     w[k][c] = fmaxf(w[k][c], sens / (float)n * f[c]);
             if (k == TEXRES_KIND_METALLIC_ROUGHNESS && !o->no_albedo_pass)
                 w[k][2] = fmaxf(w[k][2], sens / KIND_MODEL[k].sensitivity * ALBEDO_PASS * ALBEDO_METALLIC_SLOPE *
-                                             powf(base, 0.833f) * d->metallic * d->metallic);
+                                             powf(mm.base, 0.833f) * d->metallic * d->metallic);
             if (k == TEXRES_KIND_BASE_COLOR && d->alpha_mode != TEXRES_ALPHA_OPAQUE)
                 w[k][3] = fmaxf(w[k][3], (d->alpha_mode == TEXRES_ALPHA_MASK && texres__mask_thresholded(o->renderer)
                                               ? MASK_ALPHA_SENSITIVITY
