@@ -1060,17 +1060,25 @@ static void weights_follow_materials(void)
     }
     texres_scene_release(s);
     /* a transmissive material's roughness blurs what is behind it, lit or
-     * not: 7.5 times the opaque share, by transmission squared */
-    const float transmission[2] = {1.0f, 0.5f};
-    for (int i = 0; i < 2; i++) {
+     * not: 7.5 times the opaque share, by transmission squared; the
+     * transmission is the factor times its map's mean (i = 2: a map of mean
+     * 0.5 under a factor of 1 weighs as a factor of 0.5 without one) */
+    const float transmission[3] = {1.0f, 0.5f, 0.5f};
+    for (int i = 0; i < 3; i++) {
         REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
-        int tmr = add_tex(s, flat_texture, NULL, 32);
-        texres_material_desc g = {.roughness = 1, .transmission = transmission[i], .slot_count = 1};
+        int tmr = add_tex(s, flat_texture, NULL, 32), tt = add_tex(s, flat_texture, NULL, 16);
+        texres_material_desc g = {.roughness = 1, .transmission = i == 2 ? 1 : transmission[i],
+                                  .slot_count = i == 2 ? 2 : 1};
         g.slots[0] = (texres_texture_slot){.texture = tmr, .kind = TEXRES_KIND_METALLIC_ROUGHNESS};
+        g.slots[1] = (texres_texture_slot){.texture = tt, .kind = TEXRES_KIND_TRANSMISSION};
         REQUIRE(texres_scene_add_material(s, &g, &mat) == TEXRES_OK);
+        float dummy = 0;
+        texres__content content[2] = {{.d = &dummy}, {.d = &dummy}};
+        content[tmr].mean[1] = 1;
+        content[tt].mean[0] = 0.5f;
         texres_estimate_options o = {.no_albedo_pass = 1};
         float w[4];
-        texres__channel_weights(s, NULL, tmr, &o, w);
+        texres__channel_weights(s, content, tmr, &o, w);
         CHECK_REL(w[1], 0.0015 * fmax(1, 7.5 * transmission[i] * transmission[i]), 1e-5);
         CHECK_NEAR(w[2], 0, 0); /* metallic factor 0 */
         texres_scene_release(s);
