@@ -149,8 +149,8 @@ void texres__lobe_share(const texres_scene *scene, const texres__content *conten
                         texres_renderer_profile profile, float *out_normal, float *out_roughness);
 
 /* texres__content's depth_gain and depth_need for texture, whose plan is p
- * and whose demand has the densities density (texels of level 0 per
- * pixel along u and v; texres_texture_result's). */
+ * and whose demand has the densities density (texres_texture_result's:
+ * texels per UV unit along u and v; the need is density times p's gain). */
 void texres__depth_gain(const texres_scene *scene, int texture, texres_renderer_profile profile,
                         const texres__curve_plan *p, const double density[2], float *out_gain, float out_need[2]);
 
