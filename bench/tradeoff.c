@@ -51,6 +51,8 @@ int main(int argc, char **argv)
         {"target 0.25", {.target_mse = 0.25}},
         {"target 0.5", {.target_mse = 0.5}},
         {"target 1", {.target_mse = 1}},
+        {"target 5", {.target_mse = 5}}, /* the caps' MSE at 256 and 128 on the single objects */
+        {"target 20", {.target_mse = 20}},
         {"geometric", {.size_mode = TEXRES_SIZE_GEOMETRIC}},
         {"cap 1024", {.size_mode = TEXRES_SIZE_CAP, .cap = 1024}},
         {"cap 512", {.size_mode = TEXRES_SIZE_CAP, .cap = 512}},
