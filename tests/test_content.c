@@ -1279,7 +1279,7 @@ static void mr_depth_gain(void)
             texres_texture_result r = estimate_one(s, 64, o, t, &est);
             CHECK(r.analyzed);
             float gain;
-            texres__depth_gain(s, t, o.renderer, &est->plans[t], r.density, &gain, need);
+            texres__depth_gain(r.kinds, o.renderer, &est->plans[t], r.density, &gain, need);
             CHECK(gain == (i && !p ? 2.2f : 1.0f));
             if (i && !p)
                 for (int a = 0; a < 2; a++) /* 64 texels of 256 a pixel, give or take the default bias */

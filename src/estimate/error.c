@@ -336,18 +336,12 @@ double texres__light_sensitivity(const texres_scene *scene, const texres__light_
 #define MR_DEPTH_GAIN 2.2f
 #define MR_DEPTH_LEVELS 4
 
-void texres__depth_gain(const texres_scene *scene, int texture, texres_renderer_profile profile,
-                        const texres__curve_plan *p, const double density[2], float *out_gain, float out_need[2])
+void texres__depth_gain(uint32_t kinds, texres_renderer_profile profile, const texres__curve_plan *p,
+                        const double density[2], float *out_gain, float out_need[2])
 {
     *out_gain = 1;
     out_need[0] = out_need[1] = 0;
-    bool mr = false;
-    for (size_t m = 0; m < scene->material_count && !mr; m++) {
-        const texres_material_desc *d = &scene->materials[m].desc;
-        for (int s = 0; s < d->slot_count; s++)
-            mr |= d->slots[s].texture == texture && d->slots[s].kind == TEXRES_KIND_METALLIC_ROUGHNESS;
-    }
-    if (!mr || profile != TEXRES_RENDERER_MIPMAP)
+    if (!(kinds & (1u << TEXRES_KIND_METALLIC_ROUGHNESS)) || profile != TEXRES_RENDERER_MIPMAP)
         return;
     *out_gain = MR_DEPTH_GAIN;
     for (int a = 0; a < 2; a++) {

@@ -1491,7 +1491,7 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
                 texres__channel_weights(scene, content, (int)t, o, wt);
                 texres__lobe_share(scene, content, (int)t, o->renderer, &content[t].lobe_share,
                                    &content[t].roughness_lobe);
-                texres__depth_gain(scene, (int)t, o->renderer, &plans[t], res->density, &content[t].depth_gain,
+                texres__depth_gain(res->kinds, o->renderer, &plans[t], res->density, &content[t].depth_gain,
                                    content[t].depth_need);
                 texres__curve_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, pixels, &est->curves[t]);
                 if (est->means)
