@@ -604,16 +604,13 @@ void texres__level_sums(const texres__curve_plan *p, const uint64_t *bandw, cons
         }
 }
 
-void texres__curve_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
-                        const float wt[4], texres_renderer_profile profile, double pixels, texres__curve *out)
+void texres__curve_make(const texres__curve_plan *p, const texres__level_totals *t, double pixels, texres__curve *out)
 {
-    texres__level_totals t;
-    texres__level_sums(p, bandw, c, wt, profile, &t);
-    texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])t.band, pixels, out);
+    texres__curve_from_bands(p, (const double(*)[TEXRES__CONTENT_MAX_BANDS][2])t->band, pixels, out);
     double norm = 1.0 / (TEXRES__WEIGHT_QUANTUM * (pixels > 0 ? pixels : 1));
     for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++) {
-        out->dc[l] = t.dc[l] * norm;
-        out->round[l] = t.round[l] * norm;
+        out->dc[l] = t->dc[l] * norm;
+        out->round[l] = t->round[l] * norm;
     }
 }
 

@@ -1493,9 +1493,11 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
                                    &content[t].roughness_lobe);
                 texres__depth_gain(res->kinds, o->renderer, &plans[t], res->density, &content[t].depth_gain,
                                    content[t].depth_need);
-                texres__curve_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, pixels, &est->curves[t]);
+                texres__level_totals lt; /* once, for the curve and the views' band means */
+                texres__level_sums(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, &lt);
+                texres__curve_make(&plans[t], &lt, pixels, &est->curves[t]);
                 if (est->means)
-                    texres__band_means_make(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, &est->means[t]);
+                    texres__band_means_make(&plans[t], &lt, &est->means[t]);
                 res->analyzed = 1;
                 est->stats.analyzed++;
             }

@@ -226,11 +226,12 @@ void texres__products_adopt(texres__products *p, texres__products *from);
  * memory fails. */
 texres_result texres__product_shifts(texres_estimate *est, const texres__curve_plan *plans, const float *share,
                                      texres__content *content, texres__products *measured);
-/* Fills curve from the demand (bandw, merged) and the content: the sum over
- * tiles and bands below l of weight x detail, per final pixel of all views
- * (pixels); and texres__level_sums' DC terms and 8-bit rounding. */
-void texres__curve_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
-                        const float weights[4], texres_renderer_profile profile, double pixels, texres__curve *out);
+/* Fills curve from the level totals of the demand (merged) against the
+ * content (texres__level_sums): the sum over tiles and bands below l of
+ * weight x detail, per final pixel of all views (pixels); and the totals'
+ * DC terms and 8-bit rounding. */
+void texres__curve_make(const texres__curve_plan *plan, const texres__level_totals *t, double pixels,
+                        texres__curve *out);
 
 /* How a sample needing level n (fractional, per axis) sees band k when it
  * is lost, x = k + 1 - n (band k holds the detail between level k and k+1):
@@ -394,9 +395,9 @@ texres_result texres__estimate_reduction_create(texres_estimate *est, size_t vie
 /* Frees the reduction of an estimate (acc, plans, views). */
 void texres__reduction_free(texres_estimate *est);
 
-/* Fills m from the all-view band weights and the content (views.c). */
-void texres__band_means_make(const texres__curve_plan *plan, const uint64_t *bandw, const texres__content *c,
-                             const float weights[4], texres_renderer_profile profile, texres__band_means *out);
+/* Fills m from the level totals of the all-view band weights against the
+ * content, the same as texres__curve_make's (views.c). */
+void texres__band_means_make(const texres__curve_plan *plan, const texres__level_totals *t, texres__band_means *out);
 
 /* Every view's own sizes and memory, and the view that decided each
  * texture (views.c); after the all-view sizes are chosen. */

@@ -9,19 +9,16 @@
 #include <math.h>
 #include <string.h>
 
-void texres__band_means_make(const texres__curve_plan *p, const uint64_t *bandw, const texres__content *c,
-                             const float wt[4], texres_renderer_profile profile, texres__band_means *out)
+void texres__band_means_make(const texres__curve_plan *p, const texres__level_totals *t, texres__band_means *out)
 {
     memset(out, 0, sizeof *out);
-    texres__level_totals t;
-    texres__level_sums(p, bandw, c, wt, profile, &t);
     for (int a = 0; a < 2; a++)
         for (int k = 0; k < p->bands && k < TEXRES__CONTENT_MAX_BANDS; k++)
             for (int var = 0; var < 2; var++)
-                out->d[a][k][var] = t.count[a][k][var] > 0 ? t.band[a][k][var] / t.count[a][k][var] : 0;
+                out->d[a][k][var] = t->count[a][k][var] > 0 ? t->band[a][k][var] / t->count[a][k][var] : 0;
     for (int l = 1; l <= p->bands && l <= TEXRES__CONTENT_MAX_BANDS; l++) {
-        out->dc[l] = t.seen > 0 ? t.dc[l] / t.seen : 0;
-        out->round[l] = t.seen > 0 ? t.round[l] / t.seen : 0;
+        out->dc[l] = t->seen > 0 ? t->dc[l] / t->seen : 0;
+        out->round[l] = t->seen > 0 ? t->round[l] / t->seen : 0;
     }
     out->valid = true;
 }
