@@ -249,6 +249,30 @@ static void weightless_skips_analysis(void)
     CHECK_EQ_INT(calls[1], 0);
     texres_estimate_release(est);
     texres_scene_release(s);
+    /* seen only by samples with no density (a mesh without UVs): the
+     * weightless map still drops to the minimum, a weighed one keeps its
+     * size (its need is unknown) */
+    REQUIRE(texres_scene_create(ctx, &s) == TEXRES_OK);
+    base = add_tex(s, flat_texture, NULL, 256);
+    d.user = &calls[0];
+    CHECK(texres_scene_add_texture(s, &d, &ao) == TEXRES_OK);
+    m.slot_count = 2;
+    CHECK(texres_scene_add_material(s, &m, &mat) == TEXRES_OK);
+    float pos[12] = {-1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1};
+    uint32_t idx[6] = {0, 1, 2, 0, 2, 3};
+    texres_mesh_desc md = {.vertex_count = 4, .positions = pos, .index_count = 6, .indices = idx, .material = mat};
+    int mesh = -1;
+    CHECK(texres_scene_add_mesh(s, &md, &mesh) == TEXRES_OK);
+    CHECK(texres_scene_add_instance(s, mesh, NULL, NULL) == TEXRES_OK);
+    r = estimate_one(s, 256, (texres_estimate_options){.target_mse = 0.1}, ao, &est);
+    CHECK(r.seen && !(r.density[0] > 0));
+    CHECK_EQ_INT(r.chosen[0], 32);
+    CHECK_NEAR(r.predicted_mse, 0, 0);
+    CHECK(texres_estimate_get(est, base, &r) == TEXRES_OK);
+    CHECK(r.seen);
+    CHECK_EQ_INT(r.chosen[0], 256);
+    texres_estimate_release(est);
+    texres_scene_release(s);
     texres_context_release(ctx);
 }
 

@@ -1454,9 +1454,12 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
         goto done;
     }
     for (size_t t = 0; t < nt; t++) {
-        wanted[t] = plans[t].active && acc[t].dense_samples > 0;
-        weightless[t] = wanted[t] && texres__weightless(scene, (int)t, o); /* nothing to decode */
-        todo[t] = wanted[t] && !weightless[t] && !(tried && tried[t]);     /* warned once */
+        bool seen = plans[t].active && acc[t].samples > 0;
+        weightless[t] = seen && texres__weightless(scene, (int)t, o); /* nothing to decode */
+        /* a weightless map costs nothing at any size, whether or not its
+         * samples had a density (seen only where rays carry none) */
+        wanted[t] = seen && (acc[t].dense_samples > 0 || weightless[t]);
+        todo[t] = wanted[t] && !weightless[t] && !(tried && tried[t]); /* warned once */
     }
     /* the maps that multiply are measured with their analyses, from the
      * same decodes (those of maps light_setup analyzed: there) */
