@@ -75,8 +75,16 @@ int main(int argc, char **argv)
                  * occlusion-roughness-metallic map is its MR map) */
                 if ((r.kinds & readable) != (1u << kinds[ki]) || !r.analyzed || r.source != TEXRES_SOURCE_IMAGE)
                     continue;
-                /* below what the view resolves, where the model predicts a loss */
-                int w = r.geometric[0] >> lv, h = r.geometric[1] >> lv;
+                /* below what the view resolves, where the model predicts a
+                 * loss: lv levels below the finer axis's need, on both axes,
+                 * as the content-aware sizes cut (a texture of non-square
+                 * texels costs a mip-mapped renderer more than its detail:
+                 * its lookups take the level of the footprint's longer axis
+                 * in texels; bench/README.md, "Twentieth pass") */
+                int k = 0;
+                while ((r.original[0] >> (k + 1)) >= r.geometric[0] && (r.original[1] >> (k + 1)) >= r.geometric[1])
+                    k++;
+                int w = r.original[0] >> (k + lv), h = r.original[1] >> (k + lv);
                 double p;
                 if (w < 1 || h < 1 || texres_estimate_predict(est, t, w, h, &p) != TEXRES_OK)
                     continue;

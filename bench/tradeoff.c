@@ -9,7 +9,8 @@
  *   tradeoff_bench SCENE WIDTH HEIGHT SPP_LO SPP_HI [CAMERA]
  *
  * TRADEOFF_CONFIGS (environment), e.g. "target 0.25,target 1,cap 256",
- * runs only the configurations named. Every estimate but "default" uses
+ * runs only the configurations named, in that order; "target E" may name
+ * any target, listed below or not. Every estimate but "default" uses
  * texres render's model: the mipmap profile, and sensitivity 0 for the
  * kinds texres render does not read (thickness, clearcoat, sheen, ...);
  * "default" is the estimate with no option (`texres bake` as a user runs
@@ -24,22 +25,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Whether list (labels separated by commas) names label. */
-static int config_named(const char *list, const char *label)
-{
-    size_t n = strlen(label);
-    for (const char *p = list; p; p = strchr(p, ',') ? strchr(p, ',') + 1 : NULL)
-        if (strncmp(p, label, n) == 0 && (p[n] == ',' || p[n] == '\0'))
-            return 1;
-    return 0;
-}
-
 int main(int argc, char **argv)
 {
-    quality_run q;
-    int code = quality_open(argc, argv, "tradeoff_bench", &q);
-    if (code)
-        return code;
     typedef struct config {
         const char *label;
         texres_estimate_options o;
@@ -59,21 +46,47 @@ int main(int argc, char **argv)
         {"cap 256", {.size_mode = TEXRES_SIZE_CAP, .cap = 256}},
         {"cap 128", {.size_mode = TEXRES_SIZE_CAP, .cap = 128}},
     };
+    size_t ncfg = sizeof cfgs / sizeof cfgs[0];
+    /* the configurations run: every one, or those TRADEOFF_CONFIGS names */
+    config run[64];
+    char labels[64][32];
+    size_t nrun = 0;
     const char *only = getenv("TRADEOFF_CONFIGS");
+    for (const char *p = only; p && *p && nrun < 64; p = strchr(p, ',') ? strchr(p, ',') + 1 : NULL) {
+        size_t n = strcspn(p, ",");
+        snprintf(labels[nrun], sizeof labels[nrun], "%.*s", (int)(n < 31 ? n : 31), p);
+        size_t c = 0;
+        while (c < ncfg && strcmp(cfgs[c].label, labels[nrun]))
+            c++;
+        double e;
+        if (c < ncfg)
+            run[nrun] = cfgs[c];
+        else if (sscanf(labels[nrun], "target %lf", &e) == 1 && e > 0)
+            run[nrun] = (config){labels[nrun], {.target_mse = e}, 0};
+        else {
+            fprintf(stderr, "tradeoff_bench: no configuration '%s'\n", labels[nrun]);
+            return 2;
+        }
+        nrun++;
+    }
+    for (size_t c = 0; !only && c < ncfg; c++)
+        run[nrun++] = cfgs[c];
+    quality_run q;
+    int code = quality_open(argc, argv, "tradeoff_bench", &q);
+    if (code)
+        return code;
     const char *name = strrchr(argv[1], '/');
     name = name ? name + 1 : argv[1];
     printf("%-26s %-6s %-12s %12s %8s %9s %9s %9s %9s\n", "scene", "camera", "config", "bytes", "ratio", "predicted",
            "mse_lo", "mse_hi", "converged");
-    for (size_t c = 0; c < sizeof cfgs / sizeof cfgs[0]; c++) {
-        if (only && !config_named(only, cfgs[c].label))
-            continue;
-        if (!cfgs[c].as_is)
-            quality_render_model(&cfgs[c].o);
+    for (size_t c = 0; c < nrun; c++) {
+        if (!run[c].as_is)
+            quality_render_model(&run[c].o);
         quality_estimate e;
-        if (!quality_estimate_measure(&q, &cfgs[c].o, "tradeoff", &e))
+        if (!quality_estimate_measure(&q, &run[c].o, "tradeoff", &e))
             return 1;
         const texres_estimate_stats *st = &e.st;
-        printf("%-26s %-6s %-12s %12llu %8.2f %9.4f %9.4f %9.4f %9.4f\n", name, argc > 6 ? argv[6] : "-", cfgs[c].label,
+        printf("%-26s %-6s %-12s %12llu %8.2f %9.4f %9.4f %9.4f %9.4f\n", name, argc > 6 ? argv[6] : "-", run[c].label,
                (unsigned long long)st->bytes_chosen,
                st->bytes_chosen ? (double)st->bytes_original / (double)st->bytes_chosen : 0.0,
                st->analyzed ? st->predicted_mse : NAN, e.m[0], e.m[1], e.mse);

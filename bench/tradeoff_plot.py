@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt
 rows = []
 for line in open(sys.argv[1]):
     p = line.split()
-    if len(p) < 9 or p[0] == "scene":
+    if len(p) < 9 or p[0] == "scene" or p[0].startswith("#"):
         continue
     # scene camera config... : the config label is one or two words
     scene, cam = p[0], p[1]
@@ -42,6 +42,9 @@ for ax, (s, rs) in zip(axes.flat, sorted(by.items())):
         ax.annotate(l.split()[1], (x, y), fontsize=6)
     if g:
         ax.plot([g[0][0]], [g[0][1]], "k^", label="geometric")
+    d = [(r[5], r[3]) for r in rs if r[1] == "default"]
+    if d:
+        ax.plot([d[0][0]], [d[0][1]], "r*", markersize=9, label="default (point profile)")
     ax.set_xscale("symlog", linthresh=0.01)
     ax.set_yscale("log")
     ax.set_title(s, fontsize=9)

@@ -3,17 +3,20 @@
 and converged MSE for texres's targets, the geometric rule and the uniform
 caps, and whether texres beats the best cap at no higher MSE.
   tradeoff_table.py TABLE"""
+import math
 import sys
 from collections import defaultdict
 
 by = defaultdict(list)
 for line in open(sys.argv[1]):
     p = line.split()
-    if len(p) < 9 or p[0] == "scene":
+    if len(p) < 9 or p[0] == "scene" or p[0].startswith("#"):
         continue
     key = p[0].replace(".gltf", "") + ("" if p[1] == "-" else " cam " + p[1])
     by[key].append((" ".join(p[2:-6]), float(p[-5]), p[-4], float(p[-1])))
-cols = ["target 0.1", "target 0.25", "target 0.5", "target 1", "geometric", "cap 1024", "cap 512", "cap 256", "cap 128"]
+cols = ["default", "target 0.01", "target 0.02", "target 0.05", "target 0.1", "target 0.25", "target 0.5", "target 1", "target 5",
+        "target 10", "target 20", "geometric", "cap 1024", "cap 512", "cap 256", "cap 128"]
+cols = [c for c in cols if any(r[0] == c for rs in by.values() for r in rs)]
 print("| scene | " + " | ".join(cols) + " |")
 print("|---|" + "---|" * len(cols))
 for k, rs in by.items():
@@ -47,6 +50,40 @@ for k, rs in by.items():
     for c in (r for r in rs if r[0].startswith("cap") and r[1] > 1.001):
         (won if any(t[1] >= c[1] and t[3] <= c[3] + 1e-9 for t in ts) else lost).append(c[0].split()[1])
     print("| %s | %s | %s |" % (k, ", ".join(won) or "-", ", ".join(lost) or "-"))
+print()
+
+
+def at_saving(ts, ratio):
+    """texres's MSE at a saving, read between its two nearest targets
+    (log MSE linear in log saving); None outside them."""
+    ts = sorted(ts, key=lambda r: r[1])
+    for a, b in zip(ts, ts[1:]):
+        if a[1] <= ratio <= b[1] and b[1] > a[1]:
+            la, lb = math.log(max(a[3], 1e-4)), math.log(max(b[3], 1e-4))
+            f = math.log(ratio / a[1]) / math.log(b[1] / a[1])
+            return math.exp(la + f * (lb - la))
+    return None
+
+
+print("| scene | cap | cap: saved / MSE | texres at that saving | beaten? |")
+print("|---|---|---|---|---|")
+for k, rs in by.items():
+    ts = [r for r in rs if r[0].startswith("target")]
+    for c in (r for r in rs if r[0].startswith("cap") and r[1] > 1.001):
+        direct = [t for t in ts if t[1] >= c[1] and t[3] <= c[3] + 1e-9]
+        m = at_saving(ts, c[1])
+        if direct:
+            t = min(direct, key=lambda t: t[1])
+            cell, won = "%s: %.1f× at %.3f" % (t[0], t[1], t[3]), "yes"
+        elif m is not None:
+            cell, won = "about %.3f (between targets)" % m, "yes" if m <= c[3] else "no"
+        elif ts and all(t[1] > c[1] for t in ts):
+            # every target saves more: texres's least MSE is above the cap's
+            t = min(ts, key=lambda t: t[3])
+            cell, won = "least MSE %.3f (%s, %.1f×)" % (t[3], t[0], t[1]), "no"
+        else:
+            cell, won = "not measured", "-"
+        print("| %s | %s | %.1f× / %.3f | %s | %s |" % (k, c[0], c[1], c[3], cell, won))
 print()
 pairs = [(float(r[2]), r[3]) for rs in by.values() for r in rs if r[2] != "nan" and r[3] > 0.2]
 good = sum(1 for p, m in pairs if p > 0 and 0.5 <= m / p <= 2)
