@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """bench/tradeoff.sh's table as markdown: per scene and view, memory saved
 and converged MSE for texres's targets, the geometric rule and the uniform
-caps, and whether texres beats the best cap at no higher MSE.
+caps, whether texres beats the best cap at no higher MSE, and each cap
+against texres at the cap's own saving (a target saving at least as much at
+no higher MSE, or texres's MSE read between its two nearest targets).
   tradeoff_table.py TABLE"""
 import math
 import sys
@@ -14,9 +16,13 @@ for line in open(sys.argv[1]):
         continue
     key = p[0].replace(".gltf", "") + ("" if p[1] == "-" else " cam " + p[1])
     by[key].append((" ".join(p[2:-6]), float(p[-5]), p[-4], float(p[-1])))
-cols = ["default", "target 0.01", "target 0.02", "target 0.05", "target 0.1", "target 0.25", "target 0.5", "target 1", "target 5",
-        "target 10", "target 20", "geometric", "cap 1024", "cap 512", "cap 256", "cap 128"]
-cols = [c for c in cols if any(r[0] == c for rs in by.values() for r in rs)]
+# the configurations the table holds: the default, the targets by value,
+# the geometric rule, the caps from the largest
+labels = {r[0] for rs in by.values() for r in rs}
+cols = ([c for c in ["default"] if c in labels] +
+        sorted((c for c in labels if c.startswith("target")), key=lambda c: float(c.split()[1])) +
+        [c for c in ["geometric"] if c in labels] +
+        sorted((c for c in labels if c.startswith("cap")), key=lambda c: -int(c.split()[1])))
 print("| scene | " + " | ".join(cols) + " |")
 print("|---|" + "---|" * len(cols))
 for k, rs in by.items():
@@ -42,16 +48,6 @@ for k, rs in by.items():
     print("| %s | %.1f× / %.3f | %s | %s |" % (k, t[1], t[3], "%s: %.1f× / %.3f" % (best[0], best[1], best[3]) if best else "none",
                                              "yes" if not best or t[1] >= best[1] else "no"))
 print()
-print("| scene | caps matched or beaten by a texres target (more saved, no higher MSE) | caps no texres target matches |")
-print("|---|---|---|")
-for k, rs in by.items():
-    ts = [r for r in rs if r[0].startswith("target")]
-    won, lost = [], []
-    for c in (r for r in rs if r[0].startswith("cap") and r[1] > 1.001):
-        (won if any(t[1] >= c[1] and t[3] <= c[3] + 1e-9 for t in ts) else lost).append(c[0].split()[1])
-    print("| %s | %s | %s |" % (k, ", ".join(won) or "-", ", ".join(lost) or "-"))
-print()
-
 
 def at_saving(ts, ratio):
     """texres's MSE at a saving, read between its two nearest targets
