@@ -907,9 +907,10 @@ static void memory_budget(void)
     expect_one_failure("bake '%s' -o baked --quiet --max-memory 8M", s,
                        "texres: big.png: decoding its 2048x2048 pixels needs 16 MiB, over the --max-memory budget of "
                        "8 MiB\n");
-    /* past the estimate, the bake's own: the decoded image and its resized copy, up to 16 bits */
+    /* past the estimate, the bake's own: the decoded image (32 MiB at up to 16 bits in 4 channels), its
+     * resized copy (32x32) and the first halving of the chain that makes it (16 MiB) */
     expect_one_failure("bake '%s' -o baked --quiet --width 64 --height 64 --max-memory 24M", s,
-                       "texres: big.png: baking 2048x2048 into 32x32 needs 32.1 MiB, over the --max-memory budget of "
+                       "texres: big.png: baking 2048x2048 into 32x32 needs 48.1 MiB, over the --max-memory budget of "
                        "24 MiB\n");
     /* the render keeps every mip pyramid (RGBA8, 4/3) */
     expect_one_failure("render '%s' -o out.png --spp 1 --width 32 --height 32 --max-memory 16M", s,

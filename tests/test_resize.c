@@ -3,7 +3,8 @@
  * resize against closed forms (constants stay constant, a linear ramp stays
  * linear, sRGB averaging happens in linear light, premultiplied alpha keeps
  * colour out of transparent texels, normals stay unit length), the
- * Toksvig fold, and the same bytes for any thread count. */
+ * Toksvig fold, power-of-two reductions as mip chains, and the same bytes
+ * for any thread count. */
 #include "harness.h"
 
 #include "image/decode.h"
@@ -372,7 +373,8 @@ static void resize_box_prefilter_close_to_exact(void)
         for (int x = 0; x < W; x++) /* band-limited content below the output's Nyquist, plus fine detail */
             ((float *)px.data)[(size_t)y * W + x] = 0.5f + 0.25f * sinf(x * 0.02f) * cosf(y * 0.03f) +
                                                   0.2f * sinf(x * 1.3f + y * 0.7f);
-    texres__resize_options box = {.kind = TEXRES__RESIZE_DATA}, exact = {.kind = TEXRES__RESIZE_DATA, .no_box = 1};
+    texres__resize_options box = {.kind = TEXRES__RESIZE_DATA, .one_step = 1},
+                           exact = {.kind = TEXRES__RESIZE_DATA, .no_box = 1, .one_step = 1};
     texres__pixels a = {0}, b = {0};
     REQUIRE(texres__resize(ctx, &px, 64, 64, &box, "box", &a) == TEXRES_OK);
     REQUIRE(texres__resize(ctx, &px, 64, 64, &exact, "exact", &b) == TEXRES_OK);
@@ -426,7 +428,7 @@ static void resize_one_axis_is_transpose(void)
                     ((uint8_t *)wide.data)[((size_t)x * (size_t)n + (size_t)y) * 2 + (size_t)c] = v;
                 }
         for (int kind = 0; kind < 2; kind++) {
-            texres__resize_options o = {.kind = kind ? TEXRES__RESIZE_DATA : TEXRES__RESIZE_COLOR};
+            texres__resize_options o = {.kind = kind ? TEXRES__RESIZE_DATA : TEXRES__RESIZE_COLOR, .one_step = 1};
             texres__pixels a = {0}, b = {0};
             REQUIRE(texres__resize(ctx, &tall, 8, m, &o, "tall", &a) == TEXRES_OK);
             REQUIRE(texres__resize(ctx, &wide, m, 8, &o, "wide", &b) == TEXRES_OK);
@@ -443,6 +445,53 @@ static void resize_one_axis_is_transpose(void)
         texres__pixels_free(ctx, &tall);
         texres__pixels_free(ctx, &wide);
     }
+    texres_context_release(ctx);
+}
+
+/* A reduction by a power of two per axis is the mip chain: per level u
+ * halved, then v, each from the one before (the content analysis's
+ * levels), to the bit; and that is not what one step gives. */
+static void resize_power_of_two_is_chain(void)
+{
+    texres_context *ctx = test_context(2);
+    texres__resizer *rz = NULL;
+    REQUIRE(texres__resizer_create(ctx, &rz) == TEXRES_OK);
+    /* source size, target size, and the axes halved in order (0 u, 1 v) */
+    static const struct {
+        int w, h, tw, th, steps;
+        const char *order;
+    } cases[] = {
+        {64, 40, 16, 10, 4, "0101"}, {64, 40, 16, 20, 3, "010"}, {1, 64, 1, 16, 2, "11"}, {48, 8, 6, 1, 6, "010101"}};
+    for (size_t ci = 0; ci < sizeof cases / sizeof cases[0]; ci++)
+        for (int kind = 0; kind < 3; kind++) {
+            texres__pixels px = make_pixels(ctx, cases[ci].w, cases[ci].h, 3, 1);
+            uint32_t seed = 3 + (uint32_t)ci;
+            for (size_t i = 0; i < sample_count(&px); i++)
+                ((uint8_t *)px.data)[i] = (uint8_t)rng_next(&seed);
+            texres__resize_options o = {.kind = (texres__resize_kind)kind};
+            texres__pixels got = {0}, one = {0}, cur = px;
+            REQUIRE(texres__resize(ctx, &px, cases[ci].tw, cases[ci].th, &o, "t", &got) == TEXRES_OK);
+            for (int k = 0; k < cases[ci].steps; k++) {
+                bool u = cases[ci].order[k] == '0';
+                texres__pixels next = make_pixels(ctx, u ? cur.width / 2 : cur.width, u ? cur.height : cur.height / 2,
+                                                  3, 1);
+                REQUIRE(texres__resizer_run(rz, &cur, &next, &o, "t") == TEXRES_OK);
+                if (k > 0)
+                    texres__pixels_free(ctx, &cur);
+                cur = next;
+            }
+            CHECK_EQ_INT(got.width, cur.width);
+            CHECK_EQ_INT(got.height, cur.height);
+            CHECK(memcmp(got.data, cur.data, sample_count(&cur)) == 0);
+            o.one_step = 1;
+            REQUIRE(texres__resize(ctx, &px, cases[ci].tw, cases[ci].th, &o, "t", &one) == TEXRES_OK);
+            CHECK(memcmp(one.data, cur.data, sample_count(&cur)) != 0);
+            texres__pixels_free(ctx, &cur);
+            texres__pixels_free(ctx, &got);
+            texres__pixels_free(ctx, &one);
+            texres__pixels_free(ctx, &px);
+        }
+    texres__resizer_release(rz);
     texres_context_release(ctx);
 }
 
@@ -464,4 +513,5 @@ TEST_MAIN(TEST_CASE(decode_png_roundtrip_8_and_16), TEST_CASE(decode_jpeg_roundt
           TEST_CASE(resize_premultiplied_alpha), TEST_CASE(resize_linear_ramp_data),
           TEST_CASE(resize_normals_unit_length), TEST_CASE(resize_same_bytes_any_threads),
           TEST_CASE(resize_box_prefilter_close_to_exact), TEST_CASE(resize_same_size_is_identity),
-          TEST_CASE(resize_one_axis_is_transpose), TEST_CASE(toksvig_roughness))
+          TEST_CASE(resize_one_axis_is_transpose), TEST_CASE(resize_power_of_two_is_chain),
+          TEST_CASE(toksvig_roughness))

@@ -105,7 +105,7 @@ static void resizer_reuse_matches_resize(void)
             for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++) {
                 const int *z = sizes[s];
                 texres__pixels px = make_image(ctx, z[0], z[1], ch, 1, (uint32_t)(s + 17 * ch));
-                texres__resize_options o = {.kind = (texres__resize_kind)kind, .serial = 1};
+                texres__resize_options o = {.kind = (texres__resize_kind)kind, .serial = 1, .one_step = 1};
                 texres__pixels a = {0}, b = {.width = z[2], .height = z[3], .channels = ch, .bytes_per_channel = 1};
                 REQUIRE(texres__pixels_alloc(ctx, &b, "t") == TEXRES_OK);
                 REQUIRE(texres__resize(ctx, &px, z[2], z[3], &o, "t", &a) == TEXRES_OK);

@@ -25,7 +25,7 @@
 #include <string.h>
 
 #define PRODUCT_MAGIC 0x50525854u /* "TXRP" */
-#define PRODUCT_VERSION 4u
+#define PRODUCT_VERSION 5u /* 5: levels by the chain of one-axis halvings (texres__resize), as the analysis makes them */
 
 /* The sides of a product: the base colour, the metallic and the
  * transmission map. */

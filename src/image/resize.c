@@ -920,6 +920,62 @@ texres_result texres__resizer_run(texres__resizer *rz, const texres__pixels *src
     return TEXRES_OK;
 }
 
+/* The levels a along u and b along v that reduce n_u x n_v to w x h, each
+ * level halving an axis (max(n >> 1, 1)); false when w x h is no such
+ * reduction (or src's own size). */
+static bool mip_levels(int nu, int nv, int w, int h, int *a, int *b)
+{
+    *a = *b = 0;
+    while (nu > w && nu > 1)
+        nu >>= 1, ++*a;
+    while (nv > h && nv > 1)
+        nv >>= 1, ++*b;
+    return nu == w && nv == h && *a + *b > 0;
+}
+
+/* One step of the chain: cur halved along u (0) or v (1) into *next (allocated). */
+static bool chain_step(texres_context *ctx, texres__resizer *rz, const texres__pixels *cur, int along,
+                       const texres__resize_options *o, const char *name, texres__pixels *next)
+{
+    *next = (texres__pixels){.width = along == 0 ? (cur->width > 1 ? cur->width >> 1 : 1) : cur->width,
+                             .height = along == 1 ? (cur->height > 1 ? cur->height >> 1 : 1) : cur->height,
+                             .channels = cur->channels,
+                             .bytes_per_channel = cur->bytes_per_channel,
+                             .format = cur->format};
+    if (texres__pixels_alloc(ctx, next, name) != TEXRES_OK)
+        return false;
+    if (resize_run(rz, cur, next, o))
+        return true;
+    texres__pixels_free(ctx, next);
+    return false;
+}
+
+/* src reduced by a levels along u and b along v as a mip chain makes them:
+ * per level, u halved then v, each from the one before. */
+static bool chain_run(texres_context *ctx, texres__resizer *rz, const texres__pixels *src, int a, int b,
+                      const texres__resize_options *o, const char *name, texres__pixels *out)
+{
+    texres__pixels cur = *src, next;
+    bool owned = false;
+    while (a > 0 || b > 0) {
+        for (int along = 0; along < 2; along++) {
+            int *left = along == 0 ? &a : &b;
+            if (*left == 0)
+                continue;
+            bool ok = chain_step(ctx, rz, &cur, along, o, name, &next);
+            if (owned)
+                texres__pixels_free(ctx, &cur);
+            if (!ok)
+                return false;
+            cur = next;
+            owned = true;
+            --*left;
+        }
+    }
+    *out = cur;
+    return true;
+}
+
 texres_result texres__resize(texres_context *ctx, const texres__pixels *src, int width, int height,
                              const texres__resize_options *opts, const char *name, texres__pixels *out)
 {
@@ -938,6 +994,16 @@ texres_result texres__resize(texres_context *ctx, const texres__pixels *src, int
                           .format = src->format};
     if (width < 1 || height < 1)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: target size %dx%d is empty", name, width, height);
+    int a, b;
+    if (!o->one_step && !o->out_normal_length && mip_levels(src->width, src->height, width, height, &a, &b)) {
+        texres__resizer *rz = NULL;
+        texres_result r = texres__resizer_create(ctx, &rz);
+        if (r == TEXRES_OK && !chain_run(ctx, rz, src, a, b, o, name, out))
+            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory resizing to %dx%d", name, width,
+                              height);
+        texres__resizer_release(rz);
+        return r;
+    }
     texres_result r = texres__pixels_alloc(ctx, &dst, name);
     if (r != TEXRES_OK)
         return r;

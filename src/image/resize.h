@@ -32,6 +32,9 @@ typedef struct texres__resize_options {
     texres__resize_filter filter;
     /* Non-zero: no box prefilter, whatever the ratio (for reference runs). */
     int no_box;
+    /* Non-zero: texres__resize makes a power-of-two reduction in one step
+     * too (see there), as it makes every other size. */
+    int one_step;
     /* Non-zero: run on the calling thread only (a caller that already runs
      * one image per worker); otherwise row bands on the context's threads. */
     int serial;
@@ -43,7 +46,13 @@ typedef struct texres__resize_options {
 
 /* Resizes src to width x height (any ratio; upscaling interpolates) into
  * out, which gets src's channels, sample type and format and is allocated
- * through ctx (free with texres__pixels_free). Edges: the filter's weights
+ * through ctx (free with texres__pixels_free). A reduction by a power of
+ * two per axis (each level max(n >> 1, 1)) is made as a mip chain is:
+ * per level u halved, then v, each from the one before and stored as the
+ * output is. So a cut is bit for bit the content analysis's level, and a
+ * renderer that builds its mips by halving reads, below the cut, the levels
+ * it would have made from the original (with opts->out_normal_length or
+ * opts->one_step: one step, as other sizes). Edges: the filter's weights
  * are renormalized over the texels inside the image. The result is the same
  * bytes for any thread count. Errors name `name`: TEXRES_ERROR_LIMIT for a
  * size over the limits, TEXRES_ERROR_OUT_OF_MEMORY. May be called from
@@ -61,7 +70,8 @@ void texres__resizer_release(texres__resizer *rz);
 
 /* Resizes src to dst->width x dst->height into dst->data, which the caller
  * allocated for that size in src's channels and sample type (dst->format is
- * left as it is): the same bytes texres__resize gives. Errors name `name`:
+ * left as it is), in one step: the same bytes texres__resize gives with
+ * opts->one_step (or for a halving of one axis). Errors name `name`:
  * TEXRES_ERROR_INVALID_ARGUMENT for mismatched pixels, or
  * TEXRES_ERROR_OUT_OF_MEMORY. */
 texres_result texres__resizer_run(texres__resizer *rz, const texres__pixels *src, texres__pixels *dst,

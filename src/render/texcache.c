@@ -41,21 +41,23 @@ static bool to_rgba8(texres_context *ctx, const texres__pixels *px, texres__mip 
     return out->texels != NULL;
 }
 
-/* Level k of the pyramid, made from the full-resolution pixels with the
- * bake's own resize (texres__resize: Lanczos3, colour in linear light,
- * normals renormalized). So a texture the bake cut to half its size is
- * exactly the original's level 1, and the experiment measures the cost of
- * the chosen sizes, not a difference between two downsampling filters. */
-static bool make_level(texres_context *ctx, const texres__pixels *px, int level, const texres__resize_options *ro,
-                       const char *name, texres__mip *out)
+/* The next level of the pyramid: *px halved (replaced by the half) with
+ * the bake's own resize (texres__resize: Lanczos3, colour in linear light,
+ * normals renormalized), as the bake's power-of-two cuts are made. So a
+ * texture the bake cut to a quarter of its size is exactly the original's
+ * level 2, the levels below it are the original's too, and the experiment
+ * measures the cost of the chosen sizes, not a difference between two
+ * downsampling filters. */
+static bool make_level(texres_context *ctx, texres__pixels *px, const texres__resize_options *ro, const char *name,
+                       texres__mip *out)
 {
-    int w = px->width >> level, h = px->height >> level;
+    int w = px->width >> 1, h = px->height >> 1;
     texres__pixels small = {0};
     if (texres__resize(ctx, px, w > 0 ? w : 1, h > 0 ? h : 1, ro, name, &small) != TEXRES_OK)
         return false;
-    bool ok = to_rgba8(ctx, &small, out);
-    texres__pixels_free(ctx, &small);
-    return ok;
+    texres__pixels_free(ctx, px);
+    *px = small;
+    return to_rgba8(ctx, px, out);
 }
 
 static texres_result decode_one(texres_context *ctx, const texres__texture *t, texres__pixels *px)
@@ -110,7 +112,7 @@ static void load_texture(void *user, int index, int worker)
     bool ok = to_rgba8(ctx, &px, &rt->mip[0]);
     int levels = ok ? 1 : 0;
     while (ok && levels < TEXRES__MAX_MIPS && (rt->mip[levels - 1].width > 1 || rt->mip[levels - 1].height > 1)) {
-        ok = make_level(ctx, &px, levels, &ro, t->name ? t->name : "texture", &rt->mip[levels]);
+        ok = make_level(ctx, &px, &ro, t->name ? t->name : "texture", &rt->mip[levels]);
         levels += ok;
     }
     texres__pixels_free(ctx, &px);
