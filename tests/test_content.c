@@ -1278,7 +1278,8 @@ static void roughness_lobe(void)
 
 /* A metallic-roughness map cut below what the view needs weighs its bands
  * 2.2 times more per level past the first below the need, for at most 4
- * levels, under the mipmap profile only (error.c, MR_DEPTH_GAIN). The same
+ * levels (a normal map's, 2), under the mipmap profile only (error.c,
+ * MR_DEPTH_GAIN). The same
  * grey noise as an occlusion map (given a weight; no gain) and as a
  * metallic-roughness map, seen at 4 texels a pixel (need 64 of 256): band
  * by band, the second's error over the first's is the gain's power of the
@@ -1302,9 +1303,17 @@ static void mr_depth_gain(void)
             texres_estimate *est = NULL;
             texres_texture_result r = estimate_one(s, 64, o, t, &est);
             CHECK(r.analyzed);
-            float gain;
-            texres__depth_gain(r.kinds, o.renderer, &est->plans[t], r.density, &gain, need);
+            float gain, levels, ngain, nlevels, nneed[2];
+            texres__depth_gain(r.kinds, o.renderer, &est->plans[t], r.density, &gain, need, &levels);
             CHECK(gain == (i && !p ? 2.2f : 1.0f));
+            CHECK(levels == (i && !p ? 4.0f : 0.0f));
+            /* a normal map's gain stops after two levels */
+            texres__depth_gain(1u << TEXRES_KIND_NORMAL, o.renderer, &est->plans[t], r.density, &ngain, nneed,
+                               &nlevels);
+            CHECK(ngain == (!p ? 2.2f : 1.0f));
+            CHECK(nlevels == (!p ? 2.0f : 0.0f));
+            if (i)
+                CHECK(nneed[0] == need[0]);
             if (i && !p)
                 for (int a = 0; a < 2; a++) /* 64 texels of 256 a pixel, give or take the default bias */
                     CHECK(need[a] > 1 && need[a] < 3);

@@ -635,7 +635,9 @@ typedef struct texres_estimate_options {
     /* Steps of the content-aware sizes (target, budget) per octave: 1, mip
      * levels of the original (side / 2^k); 2, also the sizes halfway (the
      * finer side / sqrt(2), a multiple of 4 from 8 texels up: half the
-     * texels of the level above). 0: 2. */
+     * texels of the level above). 0: 2, or 1 under TEXRES_RENDERER_MIPMAP
+     * (whose mip chain re-filters a size between two levels into levels
+     * the original's pyramid does not have). */
     int size_steps;
 } texres_estimate_options;
 

@@ -125,7 +125,7 @@ static void build(table *t)
     put(t, "estimate.cap", "texels per side, size_mode cap", "%d", e.cap);
     put(t, "estimate.unseen_size", "texels per side, unseen cap", "%d", e.unseen_size);
     put(t, "estimate.renderer", "renderer profile", "%s", renderer_name(e.renderer));
-    put(t, "estimate.size_steps", "content-aware sizes per octave", "%d", e.size_steps);
+    put(t, "estimate.size_steps", "content-aware sizes per octave", "%d, 1 under renderer mipmap", e.size_steps);
     put(t, "estimate.sensitivity", "pixel MSE per unit map MSE",
         "measured per kind (texres_estimate_default_sensitivity)");
     put(t, "estimate.cache_dir", "content-analysis cache", "$XDG_CACHE_HOME/texres, else ~/.cache/texres");

@@ -55,13 +55,14 @@ typedef struct texres__content {
     /* The same for a metallic-roughness map's roughness channel (G) under
      * delta lights (ROUGHNESS_LOBE_SHARE). */
     float roughness_lobe;
-    /* A metallic-roughness map under the mipmap profile (1 otherwise): each
-     * band's weight grows by depth_gain per level that its coarser end lies
-     * past depth_need[a] + 1 (the view's geometric need along axis a, in
-     * levels below level 0), at most MR_DEPTH_LEVELS levels (error.c,
-     * texres__depth_gain): set per estimate, never cached. */
+    /* A metallic-roughness or normal map under the mipmap profile (1
+     * otherwise): each band's weight grows by depth_gain per level that its
+     * coarser end lies past depth_need[a] + 1 (the view's geometric need
+     * along axis a, in levels below level 0), at most depth_levels levels
+     * (error.c, texres__depth_gain): set per estimate, never cached. */
     float depth_gain;
     float depth_need[2];
+    float depth_levels;
     /* each channel's mean over the texture, 8-bit value / 255 as the renderer
      * reads it (colour sRGB-encoded: the mean of its linear light, encoded),
      * from the pyramid's coarsest level: what the error model needs of other

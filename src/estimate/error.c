@@ -335,15 +335,28 @@ double texres__light_sensitivity(const texres_scene *scene, const texres__light_
  * point profile, where it is not measured. */
 #define MR_DEPTH_GAIN 2.2f
 #define MR_DEPTH_LEVELS 4
+/* The same for a normal map, whose cost grows as the cut reaches the large
+ * features that shape its highlights (a panel's bevel, not its scratches).
+ * Measured one map at a time as above (bench/normal_depth21.txt), band by
+ * band against the prediction, 1, 2, 3 and 4 levels below the need:
+ * DamagedHelmet's 0.56, 1.37, 4.9, 2.9; FlightHelmet's metal parts 1.17,
+ * 4.5, 5.4; ToyCar's body 0.02, 0.18; its fabric 0.35, 0.28, 0.22;
+ * FlightHelmet's rubber and wood 0.45, 0.62. From one band to the next the
+ * ratio grows 2.4 times (geometric mean of the five) and then 1.5, so
+ * the gain stops after two levels. */
+#define NORMAL_DEPTH_LEVELS 2
 
 void texres__depth_gain(uint32_t kinds, texres_renderer_profile profile, const texres__curve_plan *p,
-                        const double density[2], float *out_gain, float out_need[2])
+                        const double density[2], float *out_gain, float out_need[2], float *out_levels)
 {
     *out_gain = 1;
+    *out_levels = 0;
     out_need[0] = out_need[1] = 0;
-    if (!(kinds & (1u << TEXRES_KIND_METALLIC_ROUGHNESS)) || profile != TEXRES_RENDERER_MIPMAP)
+    bool mr = kinds & (1u << TEXRES_KIND_METALLIC_ROUGHNESS), normal = kinds & (1u << TEXRES_KIND_NORMAL);
+    if (!(mr || normal) || profile != TEXRES_RENDERER_MIPMAP)
         return;
     *out_gain = MR_DEPTH_GAIN;
+    *out_levels = mr ? MR_DEPTH_LEVELS : NORMAL_DEPTH_LEVELS;
     for (int a = 0; a < 2; a++) {
         double need = density[a] * p->gain;
         out_need[a] = need > 0 && need < p->ref[a] ? (float)log2(p->ref[a] / need) : 0;
@@ -351,13 +364,13 @@ void texres__depth_gain(uint32_t kinds, texres_renderer_profile profile, const t
 }
 
 /* Band k of axis a's weight under c's depth gain: gain^(k - need), the
- * exponent within [0, MR_DEPTH_LEVELS]. */
+ * exponent within [0, c->depth_levels]. */
 static double depth_weight(const texres__content *c, int a, int k)
 {
     if (!(c->depth_gain > 1))
         return 1;
     double x = (double)k - c->depth_need[a];
-    x = x < 0 ? 0 : x > MR_DEPTH_LEVELS ? MR_DEPTH_LEVELS : x;
+    x = x < 0 ? 0 : x > c->depth_levels ? c->depth_levels : x;
     return pow(c->depth_gain, x);
 }
 

@@ -129,10 +129,6 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
     o->no_albedo_pass = o->no_albedo_pass != 0; /* a flag: the merge data keep 0 or 1 */
     if (o->target_mse == 0)
         o->target_mse = 0.4; /* docs/estimate.md, "The default target" */
-    if (o->size_steps == 0)
-        o->size_steps = 2;
-    if (o->size_steps != 1 && o->size_steps != 2)
-        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: size steps %d is not 1 or 2", o->size_steps);
     if (!(o->target_mse > 0 && o->target_mse < 65025))
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: target MSE %g is not in (0, 65025)",
                              o->target_mse);
@@ -143,6 +139,13 @@ texres_result texres__estimate_options_resolve(texres_context *ctx, const texres
     if (o->renderer != TEXRES_RENDERER_MIPMAP && o->renderer != TEXRES_RENDERER_POINT)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: unknown renderer profile %d",
                              (int)o->renderer);
+    /* a mip-mapped renderer re-filters a size between two levels into
+     * levels its pyramid does not have (docs/estimate.md, "Half steps") */
+    if (o->size_steps == 0)
+        o->size_steps = o->renderer == TEXRES_RENDERER_MIPMAP ? 1 : 2;
+    if (o->size_steps != 1 && o->size_steps != 2)
+        return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "estimate: size steps %d is not 1 or 2",
+                             o->size_steps);
     for (int k = 0; k < TEXRES_KIND_COUNT; k++) {
         if (!(o->sensitivity_set & (1u << k)))
             o->sensitivity[k] = texres_estimate_default_sensitivity((texres_kind)k);
@@ -1495,7 +1498,7 @@ static texres_result choose_content(texres_estimate *est, const texres__curve_pl
                 texres__lobe_share(scene, content, (int)t, o->renderer, &content[t].lobe_share,
                                    &content[t].roughness_lobe);
                 texres__depth_gain(res->kinds, o->renderer, &plans[t], res->density, &content[t].depth_gain,
-                                   content[t].depth_need);
+                                   content[t].depth_need, &content[t].depth_levels);
                 texres__level_totals lt; /* once, for the curve and the views' band means */
                 texres__level_sums(&plans[t], acc[t].bandw, &content[t], wt, o->renderer, &lt);
                 texres__curve_make(&plans[t], &lt, pixels, &est->curves[t]);

@@ -148,12 +148,12 @@ double texres__light_sensitivity(const texres_scene *scene, const texres__light_
 void texres__lobe_share(const texres_scene *scene, const texres__content *content, int texture,
                         texres_renderer_profile profile, float *out_normal, float *out_roughness);
 
-/* texres__content's depth_gain and depth_need for a texture of kinds
+/* texres__content's depth_gain, depth_need and depth_levels for a texture of kinds
  * (texres_texture_result's: a bit per kind it is read as), whose plan is p
  * and whose demand has the densities density (texres_texture_result's:
  * texels per UV unit along u and v; the need is density times p's gain). */
 void texres__depth_gain(uint32_t kinds, texres_renderer_profile profile, const texres__curve_plan *p,
-                        const double density[2], float *out_gain, float out_need[2]);
+                        const double density[2], float *out_gain, float out_need[2], float *out_levels);
 
 /* The curve from each band's weighted detail, band[a][k][var] in weight
  * quanta (texres__level_totals' band), over pixels final pixels. */
