@@ -280,7 +280,7 @@ int main(int argc, char **argv)
             renormalize(ref);
         const char *base = strrchr(x->uri, '/');
         base = base ? base + 1 : x->uri;
-        snprintf(mine, sizeof mine, "%s/%d_%s", out, x->id, base);
+        snprintf(mine, sizeof mine, "%s/%s", out, base); /* the bake keeps the image's name */
         snprintf(vp, sizeof vp, "%s/vips_%d.png", tmpdir, x->id);
         double s1 = 0, s2 = 0;
         double p1 = psnr_files(mine, ref, x->colour, &s1),
