@@ -377,6 +377,31 @@ static void options_rejected(void)
     texres_context_release(ctx);
 }
 
+/* --size-steps follows the renderer profile unless set: whole mip levels
+ * under mipmap (its chain would re-filter a half step), half steps under
+ * point; 1 and 2 only. */
+static void size_steps_by_profile(void)
+{
+    texres_context *ctx;
+    REQUIRE(texres_context_create(NULL, &ctx) == TEXRES_OK);
+    texres_estimate_options in = {0}, out;
+    REQUIRE(texres__estimate_options_resolve(ctx, &in, &out) == TEXRES_OK);
+    CHECK_EQ_INT(out.size_steps, 2);
+    in.renderer = TEXRES_RENDERER_MIPMAP;
+    REQUIRE(texres__estimate_options_resolve(ctx, &in, &out) == TEXRES_OK);
+    CHECK_EQ_INT(out.size_steps, 1);
+    in.size_steps = 2;
+    REQUIRE(texres__estimate_options_resolve(ctx, &in, &out) == TEXRES_OK);
+    CHECK_EQ_INT(out.size_steps, 2);
+    in = (texres_estimate_options){.renderer = TEXRES_RENDERER_POINT, .size_steps = 1};
+    REQUIRE(texres__estimate_options_resolve(ctx, &in, &out) == TEXRES_OK);
+    CHECK_EQ_INT(out.size_steps, 1);
+    in.size_steps = 3;
+    CHECK(texres__estimate_options_resolve(ctx, &in, &out) == TEXRES_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(texres_context_error(ctx), "size steps 3") != NULL);
+    texres_context_release(ctx);
+}
+
 /* An orthographic camera (parallel rays, origin differentials of one
  * final pixel on the image plane): a fronto-parallel quad of side S world
  * units with UV [0,1]^2 needs S / (2 xmag / W) texels per UV unit along u
@@ -466,5 +491,5 @@ TEST_MAIN(TEST_CASE(fronto_quad_full_prepass), TEST_CASE(fronto_quad_default_pre
           TEST_CASE(tiled_u4_isotropic), TEST_CASE(texture_transform), TEST_CASE(grazing_plane_full_prepass),
           TEST_CASE(grazing_plane_default_prepass), TEST_CASE(nearer_quad_decides), TEST_CASE(hidden_texture_unseen),
           TEST_CASE(blend_surface_passes_rays), TEST_CASE(instance_transform), TEST_CASE(deterministic_across_threads),
-          TEST_CASE(choose_rounding), TEST_CASE(density_formulas), TEST_CASE(options_rejected), TEST_CASE(orthographic_plane),
-          TEST_CASE(default_prepass_size))
+          TEST_CASE(choose_rounding), TEST_CASE(density_formulas), TEST_CASE(options_rejected),
+          TEST_CASE(size_steps_by_profile), TEST_CASE(orthographic_plane), TEST_CASE(default_prepass_size))
