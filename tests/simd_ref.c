@@ -8,6 +8,7 @@
 #define texres__resizer_create ref_resizer_create
 #define texres__resizer_release ref_resizer_release
 #define texres__resizer_run ref_resizer_run
+#define texres__resize_chains ref_resize_chains
 #define texres__toksvig_roughness ref_toksvig_roughness
 #define texres__srgb_to_linear ref_srgb_to_linear
 #define texres__linear_to_srgb ref_linear_to_srgb

@@ -912,6 +912,13 @@ static void memory_budget(void)
     expect_one_failure("bake '%s' -o baked --quiet --width 64 --height 64 --max-memory 24M", s,
                        "texres: big.png: baking 2048x2048 into 32x32 needs 48.1 MiB, over the --max-memory budget of "
                        "24 MiB\n");
+    /* a size no chain makes (rounded to a multiple of 4) is resized in one step: 32 MiB and its
+     * 96x100 copy (75 KiB), no halving counted */
+    expect_one_failure("bake '%s' -o baked --quiet --mode geometric --round mult4 --width 100 --height 100 "
+                       "--max-memory 24M",
+                       s,
+                       "texres: big.png: baking 2048x2048 into 96x100 needs 32.1 MiB, over the --max-memory budget of "
+                       "24 MiB\n");
     /* the render keeps every mip pyramid (RGBA8, 4/3) */
     expect_one_failure("render '%s' -o out.png --spp 1 --width 32 --height 32 --max-memory 16M", s,
                        "texres: big.png: its 2048x2048 mip pyramid needs 21.4 MiB, over the --max-memory budget of "

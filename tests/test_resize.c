@@ -480,6 +480,7 @@ static void resize_power_of_two_is_chain(void)
                     texres__pixels_free(ctx, &cur);
                 cur = next;
             }
+            CHECK(texres__resize_chains(cases[ci].w, cases[ci].h, cases[ci].tw, cases[ci].th));
             CHECK_EQ_INT(got.width, cur.width);
             CHECK_EQ_INT(got.height, cur.height);
             CHECK(memcmp(got.data, cur.data, sample_count(&cur)) == 0);
@@ -491,6 +492,10 @@ static void resize_power_of_two_is_chain(void)
             texres__pixels_free(ctx, &one);
             texres__pixels_free(ctx, &px);
         }
+    /* not a chain: another size, the same size, an enlargement */
+    CHECK(!texres__resize_chains(64, 40, 24, 10));
+    CHECK(!texres__resize_chains(64, 40, 64, 40));
+    CHECK(!texres__resize_chains(64, 40, 128, 20));
     texres__resizer_release(rz);
     texres_context_release(ctx);
 }

@@ -762,8 +762,8 @@ static texres_result run_phase(bake *b, int phase)
         return TEXRES_OK;
     int threads = b->ctx->threads;
     /* the memory budget: what each image holds at once (decoded, resized,
-     * the normal lengths a fold reads, and a chain of halvings' first step,
-     * half the decoded), as many side by side as it holds */
+     * the normal lengths a fold reads, and a chain of halvings' first step),
+     * as many side by side as it holds */
     texres__budget_item *need = texres__calloc(b->ctx, (size_t)n, sizeof *need);
     if (!need)
         return oom(b);
@@ -773,7 +773,11 @@ static texres_result run_phase(bake *b, int phase)
         uint64_t in = it->action == ACT_SYNTH ? texres__pixel_bytes((uint64_t)it->w, (uint64_t)it->h, 4, 4)
                                               : texres__pixel_bytes((uint64_t)it->orig_w, (uint64_t)it->orig_h, 1, px);
         uint64_t out = texres__pixel_bytes((uint64_t)it->w, (uint64_t)it->h, 1, px + (it->want_length ? 4 : 0));
-        uint64_t step = it->action == ACT_SYNTH ? 0 : in / 2;
+        /* a fold's normal map (want_length) is resized in one step */
+        uint64_t step = it->action == ACT_RESIZE && !it->want_length &&
+                                texres__resize_chains(it->orig_w, it->orig_h, it->w, it->h)
+                            ? in / 2
+                            : 0;
         need[i].bytes = in + out + step < in ? UINT64_MAX : in + out + step;
         need[i].file = it->src_path ? it->src_path : it->name;
         snprintf(need[i].what, sizeof need[i].what, "baking %dx%d into %dx%d", it->orig_w, it->orig_h, it->w, it->h);

@@ -933,6 +933,12 @@ static bool mip_levels(int nu, int nv, int w, int h, int *a, int *b)
     return nu == w && nv == h && *a + *b > 0;
 }
 
+bool texres__resize_chains(int src_width, int src_height, int width, int height)
+{
+    int a, b;
+    return mip_levels(src_width, src_height, width, height, &a, &b);
+}
+
 /* One step of the chain: cur halved along u (0) or v (1) into *next (allocated). */
 static bool chain_step(texres_context *ctx, texres__resizer *rz, const texres__pixels *cur, int along,
                        const texres__resize_options *o, const char *name, texres__pixels *next)
@@ -994,23 +1000,16 @@ texres_result texres__resize(texres_context *ctx, const texres__pixels *src, int
                           .format = src->format};
     if (width < 1 || height < 1)
         return texres__error(ctx, TEXRES_ERROR_INVALID_ARGUMENT, "%s: target size %dx%d is empty", name, width, height);
-    int a, b;
-    if (!o->one_step && !o->out_normal_length && mip_levels(src->width, src->height, width, height, &a, &b)) {
-        texres__resizer *rz = NULL;
-        texres_result r = texres__resizer_create(ctx, &rz);
-        if (r == TEXRES_OK && !chain_run(ctx, rz, src, a, b, o, name, out))
-            r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory resizing to %dx%d", name, width,
-                              height);
-        texres__resizer_release(rz);
-        return r;
-    }
-    texres_result r = texres__pixels_alloc(ctx, &dst, name);
+    int a, b; /* a chain allocates its own steps, each under src's size */
+    bool chain = !o->one_step && !o->out_normal_length && mip_levels(src->width, src->height, width, height, &a, &b);
+    texres_result r = chain ? TEXRES_OK : texres__pixels_alloc(ctx, &dst, name);
     if (r != TEXRES_OK)
         return r;
     texres__resizer *rz = NULL;
-    if (texres__resizer_create(ctx, &rz) != TEXRES_OK || !resize_run(rz, src, &dst, o)) {
+    if (texres__resizer_create(ctx, &rz) != TEXRES_OK ||
+        !(chain ? chain_run(ctx, rz, src, a, b, o, name, &dst) : resize_run(rz, src, &dst, o))) {
         r = texres__error(ctx, TEXRES_ERROR_OUT_OF_MEMORY, "%s: out of memory resizing to %dx%d", name, width, height);
-        texres__pixels_free(ctx, &dst);
+        texres__pixels_free(ctx, &dst); /* a failed chain left it empty */
     } else {
         *out = dst;
     }

@@ -60,6 +60,13 @@ typedef struct texres__resize_options {
 texres_result texres__resize(texres_context *ctx, const texres__pixels *src, int width, int height,
                              const texres__resize_options *opts, const char *name, texres__pixels *out);
 
+/* Whether width x height is src_width x src_height reduced by a power of
+ * two per axis, which texres__resize makes as a chain of halvings (unless
+ * opts->one_step or opts->out_normal_length): a caller budgeting memory
+ * counts the chain's first step, at most half of src's bytes, beside src
+ * and the result. */
+bool texres__resize_chains(int src_width, int src_height, int width, int height);
+
 /* A resizer: the conversion tables made once, and with opts->serial the
  * scratch rows kept, for many resizes into pixels the caller owns (the
  * content analysis's pyramid). One thread at a time; release(NULL) does
